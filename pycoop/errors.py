@@ -1,0 +1,24 @@
+"""Exceptions of pycoop; each subclasses a built-in so callers may catch either."""
+
+__all__ = ["ScenarioError", "SingularConfigurationError", "LibraryMismatchError",
+           "SimulationDiverged"]
+
+
+class ScenarioError(ValueError):
+    """A scenario file or override is malformed; the message names the key and the file."""
+
+
+class SingularConfigurationError(ValueError):
+    """A Jacobian or the closure is (near) singular at the requested state."""
+
+
+class LibraryMismatchError(RuntimeError):
+    """The compiled library does not match this package's manifest."""
+
+
+class SimulationDiverged(RuntimeError):
+    """A closed-loop run stopped early; ``time`` (s) and ``cause`` say when and why."""
+
+    def __init__(self, message, time=None, cause=None, result=None):
+        super().__init__(message)
+        self.time, self.cause, self.result = time, cause, result

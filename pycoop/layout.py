@@ -1,0 +1,56 @@
+"""Pack a Scenario into the ``kin`` and ``theta`` vectors of the generated functions.
+
+The layouts (names, order) come from the manifest written by ``pycoop generate``.
+"""
+import numpy as np
+
+from ._library import manifest
+from .errors import ScenarioError
+
+__all__ = ["kin_names", "theta_names", "pack_kin", "pack_theta", "check_adapted"]
+
+
+def kin_names():
+    return tuple(manifest()["kin_names"])
+
+
+def theta_names():
+    """Names of Θ: ``<arm>.link<k>.{m, mc, I}`` (kg, kg m, kg m² about the joint), ``object.{m, I}``."""
+    return tuple(manifest()["theta_names"])
+
+
+def pack_kin(scenario):
+    """kin vector (gravity, then per arm base, grasp, elbow, lengths)."""
+    values = {"gravity_x": scenario.gravity[0], "gravity_y": scenario.gravity[1]}
+    for tag, arm in zip("ab", scenario.arms):
+        for key, v in zip(("base_x", "base_y", "base_theta"), arm.base):
+            values[f"{tag}.{key}"] = v
+        for key, v in zip(("grasp_x", "grasp_y", "grasp_angle"), arm.grasp):
+            values[f"{tag}.{key}"] = v
+        values[f"{tag}.elbow"] = arm.elbow
+        for k, link in enumerate(arm.links):
+            values[f"{tag}.length{k + 1}"] = link.length
+    return np.array([values[n] for n in kin_names()], dtype=float)
+
+
+def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0):
+    """Θ of the scenario (true values unless overridden): per link m, m·c, I_c + m c²."""
+    values = {"object.m": scenario.object_mass if object_mass is None else object_mass,
+              "object.I": scenario.object_inertia if object_inertia is None else object_inertia}
+    for tag, arm in zip("ab", scenario.arms):
+        for k, link in enumerate(arm.links):
+            key = f"{tag}.link{k + 1}"
+            values[key + ".m"] = arm_scale * link.mass
+            values[key + ".mc"] = arm_scale * link.mass * link.com
+            values[key + ".I"] = arm_scale * (link.inertia + link.mass * link.com ** 2)
+    return np.array([values[n] for n in theta_names()], dtype=float)
+
+
+def check_adapted(names, where):
+    """Raise ScenarioError unless ``names`` are distinct entries of Θ."""
+    known = theta_names()
+    for name in names:
+        if name not in known:
+            raise ScenarioError(f"{where}: unknown parameter {name!r}; expected names from {', '.join(known)}")
+    if len(set(names)) != len(names):
+        raise ScenarioError(f"{where}: repeated names in {list(names)}")

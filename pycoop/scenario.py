@@ -1,0 +1,274 @@
+"""Scenario files (TOML): two arms, one object, and the experiment around them.
+
+The fixed tables ``[world]``, ``[[arms]]`` (with ``[[arms.links]]``) and ``[object]`` describe
+the mechanism; ``[control]``, ``[sim]``, ``[trajectory]``, ``[desired_force]``,
+``[disturbance]`` and ``[estimates]`` describe the experiment. Every key, its unit and
+its default is in ``SCHEMA`` (and in the README). Values are validated once, at load.
+"""
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from .errors import ScenarioError
+
+__all__ = ["Scenario", "load_scenario", "builtin_scenarios", "SCHEMA"]
+
+
+# kind: "vec<N>" (N reals), "gain" (a real or one per force channel), "real", "int", "str",
+# "names" (list of strings); check: "pos" (> 0), "nonneg" (>= 0), "sign" (+1 or -1), None
+def _k(default, kind, check, doc):
+    return {"default": default, "kind": kind, "check": check, "doc": doc}
+
+
+REQUIRED = object()
+SCHEMA = {
+    "world": {
+        "gravity": _k([0.0, 0.0], "vec2", None, "acceleration of gravity in the plane, m/s^2"),
+    },
+    "arm": {
+        "base": _k(REQUIRED, "vec3", None, "pose of the first joint: x (m), y (m), theta (rad)"),
+        "grasp": _k(REQUIRED, "vec3", None, "end-effector frame in the object frame: x, y (m), angle (rad)"),
+        "elbow": _k(1, "int", "sign", "inverse-kinematics branch: sign of sin(q2) at the start"),
+    },
+    "link": {
+        "length": _k(REQUIRED, "real", "pos", "joint to joint, m"),
+        "mass": _k(REQUIRED, "real", "pos", "kg"),
+        "com": _k(REQUIRED, "real", None, "centre of mass from its joint along the link, m"),
+        "inertia": _k(REQUIRED, "real", "pos", "about the centre of mass, kg m^2"),
+    },
+    "object": {
+        "mass": _k(REQUIRED, "real", "pos", "kg"),
+        "inertia": _k(REQUIRED, "real", "pos", "about the centre of mass, kg m^2"),
+    },
+    "control": {
+        "rate": _k(1000.0, "real", "pos", "control rate, Hz"),
+        "kp": _k(0.5, "gain", "nonneg", "proportional internal-force gain (dimensionless)"),
+        "ki": _k(20.0, "gain", "pos", "integral internal-force gain, 1/s"),
+        "force_delay": _k(0.0, "real", "nonneg", "delay of the force measurement, s (rounded to periods)"),
+        "lambda_p": _k(10.0, "gain", "pos", "Λ_p: position-error weight in q̇_r, 1/s"),
+        "gamma": _k(20.0, "real", "nonneg", "γ: velocity-error gain, N m s/rad"),
+        "adaptation_gain": _k(20.0, "real", "pos", "Γ = adaptation_gain · I on the adapted entries"),
+        "adapt": _k(["object.m", "object.I"], "names", None, "entries of Θ that are adapted"),
+        "robust": _k("saturation", "str", ("saturation", "off"), "robust term: δd ⊙ sat(T e_v/ε) or off"),
+        "boundary_layer": _k(0.05, "real", "pos", "ε of the saturation, rad/s"),
+        "arm_disturbance_bound": _k([2.5, 2.5, 0.0], "vec3", "nonneg", "δd per arm joint, N m"),
+        "object_disturbance_bound": _k([2.5, 2.5, 0.0], "vec3", "nonneg", "δd_o on the object, N, N, N m"),
+        "adaptation_sign": _k(1, "int", "sign", "+1: Θ̂' = +Γ Wᵀ T e_v (correct); -1: the paper's sign"),
+    },
+    "sim": {
+        "duration": _k(12.0, "real", "pos", "simulated time, s"),
+        "substeps": _k(1, "int", "pos", "RK4 steps per control period"),
+        "max_speed": _k(100.0, "real", "pos", "divergence bound on |q̇|, rad/s"),
+        "max_force": _k(1.0e5, "real", "pos", "divergence bound on |f|, N"),
+    },
+    "trajectory": {
+        "center": _k([0.0, 0.5], "vec2", None, "centre of the ellipse x²/2 + y² = r², m"),
+        "radius": _k(0.1, "real", "nonneg", "r, m"),
+        "period": _k(6.0, "real", "pos", "s"),
+        "orientation": _k(0.0, "real", None, "object angle φ_d, rad"),
+        "orientation_amplitude": _k(0.0, "real", None, "excitation φ_d + a sin(2πt/period), rad"),
+    },
+    "desired_force": {
+        "offset": _k([10.0, 10.0, 0.0], "vec3", None, "internal force f_d (object frame), N, N, N m"),
+        "amplitude": _k([2.0, 2.0, 0.0], "vec3", None, "N, N, N m"),
+        "period": _k(6.0, "real", "pos", "s"),
+    },
+    "disturbance": {
+        "arm_offset": _k([2.0, 2.0, 0.0], "vec3", None, "d_a = d_b joint disturbance, N m"),
+        "arm_amplitude": _k([0.5, 0.5, 0.0], "vec3", None, "N m"),
+        "object_offset": _k([2.0, 2.0, 0.0], "vec3", None, "d_o on the object, N, N, N m"),
+        "object_amplitude": _k([0.5, 0.5, 0.0], "vec3", None, "N, N, N m"),
+        "period": _k(4.0, "real", "pos", "s"),
+    },
+    "estimates": {
+        "object_mass": _k(10.0, "real", "pos", "initial estimate of the object's mass, kg"),
+        "object_inertia": _k(2.0, "real", "pos", "initial estimate of the object's inertia, kg m^2"),
+        "arm_scale": _k(1.0, "real", "pos", "initial arm parameters = true × arm_scale"),
+    },
+}
+EXPERIMENT = ("control", "sim", "trajectory", "desired_force", "disturbance", "estimates")
+
+
+@dataclass(frozen=True)
+class Link:
+    length: float
+    mass: float
+    com: float
+    inertia: float
+
+
+@dataclass(frozen=True)
+class Arm:
+    base: tuple
+    grasp: tuple
+    elbow: int
+    links: tuple
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. ``sections`` maps experiment sections to {key: value}."""
+
+    name: str
+    source: str
+    gravity: tuple
+    arms: tuple
+    object_mass: float
+    object_inertia: float
+    sections: dict = field(default_factory=dict)
+
+    def get(self, section, key):
+        return self.sections[section][key]
+
+    def with_overrides(self, overrides):
+        """A new Scenario with ``{"section.key": value}`` applied and validated."""
+        raw = copy.deepcopy(self._raw())
+        for dotted, value in overrides.items():
+            section, _, key = dotted.partition(".")
+            if section in ("world", "object") + EXPERIMENT:
+                if key not in SCHEMA[section]:
+                    raise ScenarioError(f"override {dotted!r}: unknown key {key!r} in [{section}]; "
+                                        f"known: {', '.join(SCHEMA[section])}")
+                raw.setdefault(section, {})[key] = value
+            else:
+                raise ScenarioError(f"override {dotted!r}: unknown section {section!r}; expected one of "
+                                    f"{', '.join(('world', 'object') + EXPERIMENT)}")
+        return _build(raw, self.name, self.source + " with overrides")
+
+    def _raw(self):
+        raw = {"world": {"gravity": list(self.gravity)},
+               "object": {"mass": self.object_mass, "inertia": self.object_inertia},
+               "arms": [{"base": list(a.base), "grasp": list(a.grasp), "elbow": a.elbow,
+                         "links": [vars(link).copy() for link in a.links]} for a in self.arms]}
+        raw.update(copy.deepcopy(self.sections))
+        return raw
+
+
+def _check_value(value, spec, where):
+    kind, check = spec["kind"], spec["check"]
+    def fail(expected):
+        raise ScenarioError(f"{where}: expected {expected}, got {value!r}")
+    def real(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            fail("a finite number")
+        if check == "pos" and v <= 0:
+            fail("a positive number")
+        if check == "nonneg" and v < 0:
+            fail("a non-negative number")
+        return float(v)
+    if kind.startswith("vec"):
+        size = int(kind[3:])
+        if not isinstance(value, (list, tuple)) or len(value) != size:
+            fail(f"a list of {size} numbers")
+        return tuple(real(v) for v in value)
+    if kind == "gain":
+        if isinstance(value, (list, tuple)):
+            if len(value) != 3:
+                fail("a number or a list of 3 numbers (one per force channel)")
+            return tuple(real(v) for v in value)
+        return real(value)
+    if kind == "real":
+        return real(value)
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int) and not (
+                isinstance(value, float) and value.is_integer()):
+            fail("an integer")
+        value = int(value)
+        if check == "sign" and value not in (1, -1):
+            fail("+1 or -1")
+        if check == "pos" and value <= 0:
+            fail("a positive integer")
+        return value
+    if kind == "str":
+        if value not in check:
+            fail(f"one of {', '.join(map(repr, check))}")
+        return value
+    if kind == "names":
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            fail("a list of names")
+        return tuple(value)
+    raise AssertionError(kind)
+
+
+def _table(raw, schema_name, where, source):
+    schema = SCHEMA[schema_name]
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{source}: [{where}] must be a table")
+    unknown = sorted(set(raw) - set(schema))
+    if unknown:
+        raise ScenarioError(f"{source}: unknown key {where}.{unknown[0]}; known keys: {', '.join(schema)}")
+    out = {}
+    for key, spec in schema.items():
+        if key in raw:
+            out[key] = _check_value(raw[key], spec, f"{source}: {where}.{key}")
+        elif spec["default"] is REQUIRED:
+            raise ScenarioError(f"{source}: missing key {where}.{key} ({spec['doc']})")
+        else:
+            out[key] = _check_value(spec["default"], spec, f"{where}.{key}")
+    return out
+
+
+def _build(raw, name, source):
+    known = {"world", "arms", "object"} | set(EXPERIMENT)
+    unknown = sorted(set(raw) - known)
+    if unknown:
+        raise ScenarioError(f"{source}: unknown section [{unknown[0]}]; known: {', '.join(sorted(known))}")
+    world = _table(raw.get("world", {}), "world", "world", source)
+    if "object" not in raw:
+        raise ScenarioError(f"{source}: missing table [object]")
+    obj = _table(raw["object"], "object", "object", source)
+    arms_raw = raw.get("arms")
+    if not isinstance(arms_raw, list) or len(arms_raw) != 2:
+        got = len(arms_raw) if isinstance(arms_raw, list) else 0
+        raise ScenarioError(f"{source}: arms: expected exactly 2 [[arms]] tables, got {got}")
+    arms = []
+    for i, arm_raw in enumerate(arms_raw):
+        arm_raw = dict(arm_raw)
+        links_raw = arm_raw.pop("links", None)
+        arm = _table(arm_raw, "arm", f"arms[{i}]", source)
+        if not isinstance(links_raw, list) or len(links_raw) != 3:
+            got = len(links_raw) if isinstance(links_raw, list) else 0
+            raise ScenarioError(f"{source}: arms[{i}].links: expected exactly 3 [[arms.links]] tables, got {got}")
+        links = tuple(Link(**_table(l, "link", f"arms[{i}].links[{k}]", source))
+                      for k, l in enumerate(links_raw))
+        arms.append(Arm(arm["base"], arm["grasp"], arm["elbow"], links))
+    sections = {s: _table(raw.get(s, {}), s, s, source) for s in EXPERIMENT}
+    from .layout import check_adapted
+    check_adapted(sections["control"]["adapt"], f"{source}: control.adapt")
+    scenario = Scenario(name, source, world["gravity"], tuple(arms), obj["mass"], obj["inertia"], sections)
+    from .model import check_start
+    check_start(scenario)
+    return scenario
+
+
+def builtin_scenarios():
+    """Names of the scenarios shipped with pycoop."""
+    return sorted(p.stem for p in resources.files("pycoop.scenarios").iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(path_or_name):
+    """Read and validate a scenario from a TOML path or a built-in name (e.g. ``"seed"``).
+
+    Raises ScenarioError naming the key and the file for unknown or missing keys, wrong
+    lengths, non-positive masses or lengths, and an unreachable or singular start.
+    """
+    if isinstance(path_or_name, Scenario):
+        return path_or_name
+    text = str(path_or_name)
+    path = Path(text)
+    if path.suffix != ".toml" and not path.exists() and text in builtin_scenarios():
+        res = resources.files("pycoop.scenarios") / f"{text}.toml"
+        source, data, name = f"<builtin {text}>", res.read_text(), text
+    elif path.exists():
+        source, data, name = str(path), path.read_text(), path.stem
+    else:
+        raise ScenarioError(f"scenario {text!r}: no such file, and not a built-in "
+                            f"({', '.join(builtin_scenarios())})")
+    try:
+        raw = tomllib.loads(data)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: not valid TOML: {exc}") from exc
+    return _build(raw, name, source)

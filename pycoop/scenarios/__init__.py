@@ -1,0 +1,1 @@
+"""Built-in scenario files (``pycoop.load_scenario("seed")``)."""

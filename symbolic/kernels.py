@@ -1,0 +1,78 @@
+"""The named CasADi functions that ``pycoop generate`` turns into C.
+
+Each function has named inputs and outputs so that the generated header documents
+itself; matrices are dense and column-major (CasADi's convention).
+"""
+import casadi as ca
+
+from . import frames, layout, rigid_object
+from .closed_chain import ClosedChain, Symbols, _arm
+
+PREFIX = "pycoop_"
+
+
+def _function(name, inputs, outputs, chain=None):
+    names_in, values_in = zip(*inputs)
+    names_out, values_out = zip(*outputs)
+    values_out = list(values_out)
+    if chain is not None:
+        values_out = chain.substitute_closure(values_out)
+    values_out = [ca.densify(v) for v in values_out]
+    return ca.Function(PREFIX + name, list(values_in), values_out, list(names_in), list(names_out))
+
+
+def _health(chain):
+    """[det J_a/(l1 l2), det J_b/(l1 l2), 1 − cos²q2 of arm b's inverse kinematics]."""
+    dets = [ca.det(j) / (arm.lengths[0] * arm.lengths[1]) for j, arm in zip(chain.jac, chain.arms)]
+    return ca.vertcat(*dets, chain.reach)
+
+
+def desired_joints(sym):
+    """Map a desired object trajectory to arm a's desired joints q_d, q̇_d, q̈_d."""
+    xo, dxo, ddxo = (ca.SX.sym(s, 3) for s in ("xo", "dxo", "ddxo"))
+    arm, grasp = _arm(sym, "a")
+    qd, reach = arm.inverse_kinematics(frames.compose(xo, grasp))
+    jac = arm.jacobian(sym.q)
+    d = rigid_object.grasp_matrix(sym.q[0] * 0 + xo[2], grasp)
+    d_dot = ca.jtimes(d, xo, dxo)
+    dqd = ca.solve(jac, d @ dxo)
+    jdot_dq = ca.jtimes(jac, sym.q, dqd) @ dqd
+    ddqd = ca.solve(jac, d @ ddxo + d_dot @ dxo - jdot_dq)
+    out = ca.substitute([qd, dqd, ddqd], [sym.q], [qd])
+    det = ca.det(ca.substitute(jac, sym.q, qd)) / (arm.lengths[0] * arm.lengths[1])
+    return [("xo", xo), ("dxo", dxo), ("ddxo", ddxo), ("kin", sym.kin)], \
+        [("qd", out[0]), ("dqd", out[1]), ("ddqd", out[2]), ("health", ca.vertcat(det, reach))]
+
+
+def build():
+    """All generated functions, in a fixed order."""
+    sym = Symbols.create()
+    chain = ClosedChain(sym)
+    n = layout.N_JOINTS
+    q, dq, kin, theta = ("q", sym.q), ("dq", sym.dq), ("kin", sym.kin), ("theta", sym.theta)
+    tau, d_t, d_o = ca.SX.sym("tau", 2 * n), ca.SX.sym("d_t", 2 * n), ca.SX.sym("d_o", n)
+    dqr, ddqr = ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n)
+    ddq, f, grasp_wrench = chain.forward_dynamics(tau, d_t, d_o)
+    kinetic, potential = chain.energies()
+    w = chain.regressor(dqr, ddqr)
+    functions = [
+        _function("closure", [q, kin],
+                  [("qc", chain.omega), ("residual", chain.closure_residual), ("health", _health(chain))],
+                  chain),
+        _function("terms", [q, dq, kin, theta],
+                  [("qc", chain.omega), ("H", chain.H), ("N", chain.N), ("G", chain.G),
+                   ("B", chain.Bt.T), ("T", chain.T), ("E", chain.E), ("Tdot", chain.Tdot),
+                   ("A", chain.A), ("health", _health(chain))], chain),
+        _function("regressor", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)], chain),
+        _function("forward_dynamics", [q, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
+                  [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("qc", chain.omega),
+                   ("health", _health(chain))], chain),
+        _function("control_terms", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
+                  [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)], chain),
+        _function("object_state", [q, dq, kin],
+                  [("pose", chain.pose), ("dpose", chain.dpose)], chain),
+        _function("energy", [q, dq, kin, theta],
+                  [("kinetic", kinetic), ("potential", potential)], chain),
+        _function("desired", *desired_joints(sym)),
+    ]
+    return functions
