@@ -1,0 +1,226 @@
+"""Code generation and the C library: generated/ is current and deterministic, the C
+compiles cleanly as C99, a C program linked against the installed library reproduces
+the Python numbers, the exported symbols are all prefixed, the header's dimensions
+match the manifest, and the CLI's help works.
+
+The C tests need gcc and nm (skipped without them); the generation tests need CasADi.
+"""
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pycoop
+from pycoop._library import manifest
+from conftest import random_states, rel_err
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+PYCOOP = str(BIN / "pycoop")
+GCC = shutil.which("gcc")
+NM = shutil.which("nm")
+C_FLAGS = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror"]
+needs_gcc = pytest.mark.skipif(GCC is None, reason="gcc not found")
+
+
+def _run(args, **kw):
+    return subprocess.run(args, capture_output=True, text=True, timeout=300, **kw)
+
+
+def _info():
+    out = _run([PYCOOP, "info", "--json"])
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+# --------------------------------------------------------------------------- generation
+def test_generate_check_passes_on_committed_tree():
+    pytest.importorskip("casadi")
+    out = _run([PYCOOP, "generate", "--check", "--root", str(ROOT)])
+    assert out.returncode == 0, f"generated/ is stale:\n{out.stdout}\n{out.stderr}"
+    assert "current" in out.stdout
+
+
+_RENDER = """
+import json, sys
+from pathlib import Path
+root = Path(sys.argv[1]).resolve()
+sys.path.insert(0, str(root))
+from symbolic import codegen
+assert Path(codegen.__file__).resolve().parent == root / "symbolic", codegen.__file__
+print(json.dumps([codegen.render(), codegen.render()]))
+"""
+
+
+def test_render_is_deterministic_and_equals_generated():
+    # rendered from the source tree's symbolic/ (not the installed copy), in a subprocess
+    pytest.importorskip("casadi")
+    out = _run([sys.executable, "-c", _RENDER, str(ROOT)], cwd=str(ROOT))
+    assert out.returncode == 0, out.stderr
+    first, second = json.loads(out.stdout)
+    assert first == second, "render() is not deterministic: " + ", ".join(
+        n for n in first if first[n] != second.get(n))
+    committed = {p.name: p.read_text() for p in (ROOT / "generated").iterdir() if p.is_file()}
+    assert sorted(first) == sorted(committed)
+    differ = [n for n in first if first[n] != committed[n]]
+    assert not differ, f"generated/ differs from render(): {differ}"
+
+
+def test_changed_symbolic_source_is_reported_stale(tmp_path):
+    pytest.importorskip("casadi")
+    shutil.copytree(ROOT / "symbolic", tmp_path / "symbolic",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(ROOT / "generated", tmp_path / "generated")
+    shutil.copy(ROOT / "CMakeLists.txt", tmp_path / "CMakeLists.txt")
+    # the unchanged copy is current (regenerated first so that work in progress in the
+    # source tree's symbolic/ cannot make this precondition fail) ...
+    out = _run([PYCOOP, "generate", "--root", str(tmp_path)], cwd=str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    out = _run([PYCOOP, "generate", "--check", "--root", str(tmp_path)], cwd=str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    # ... and a comment in a symbolic source changes the source hash
+    with open(tmp_path / "symbolic" / "kernels.py", "a") as fh:
+        fh.write("\n# a change to the symbolic sources\n")
+    out = _run([PYCOOP, "generate", "--check", "--root", str(tmp_path)], cwd=str(tmp_path))
+    assert out.returncode == 1, (out.returncode, out.stdout, out.stderr)
+    # the hash lives in the manifest and in the library's pycoop_model_hash()
+    for name in ("manifest.json", "pycoop_model_info.c"):
+        assert name in out.stderr, out.stderr
+    assert "pycoop_model.c" not in re.sub(r"pycoop_model_info\.c", "", out.stderr)
+    assert "pip install ." in out.stderr
+
+
+# --------------------------------------------------------------------------- C sources
+def _c_sources():
+    return sorted((ROOT / "generated").glob("*.c")) + sorted((ROOT / "cbuild" / "src").glob("*.c"))
+
+
+@needs_gcc
+@pytest.mark.parametrize("source", _c_sources(), ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_c_compiles_pedantic_c99(source, tmp_path):
+    out = _run([GCC, *C_FLAGS, f"-I{ROOT / 'cbuild' / 'include'}", f"-I{ROOT / 'generated'}",
+                "-c", str(source), "-o", str(tmp_path / (source.stem + ".o"))])
+    assert out.returncode == 0, f"{source.name}:\n{out.stderr}"
+
+
+_PROGRAM = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "pycoop.h"
+
+%(data)s
+
+int main(void)
+{
+    const casadi_real *arg[64];
+    casadi_real *res[64];
+    casadi_real ddq[3], f[3], F[6], qc[3], health[3];
+    casadi_int sz_arg, sz_res, sz_iw, sz_w;
+    casadi_int *iw;
+    casadi_real *w;
+    int status, i;
+    if (pycoop_forward_dynamics_work(&sz_arg, &sz_res, &sz_iw, &sz_w)) return 10;
+    if (sz_arg > 64 || sz_res > 64) return 11;
+    if (pycoop_forward_dynamics_n_in() != 7 || pycoop_forward_dynamics_n_out() != 5) return 12;
+    iw = malloc(sizeof(casadi_int) * (size_t)(sz_iw > 0 ? sz_iw : 1));
+    w = malloc(sizeof(casadi_real) * (size_t)(sz_w > 0 ? sz_w : 1));
+    arg[0] = q; arg[1] = dq; arg[2] = tau; arg[3] = d_t; arg[4] = d_o; arg[5] = kin; arg[6] = theta;
+    res[0] = ddq; res[1] = f; res[2] = F; res[3] = qc; res[4] = health;
+    status = pycoop_forward_dynamics(arg, res, iw, w, 0);
+    if (status) return 20 + status;
+    printf("hash %%s\n", pycoop_model_hash());
+    printf("version %%s\n", pycoop_version());
+    printf("ddq"); for (i = 0; i < 3; i++) printf(" %%.17g", ddq[i]); printf("\n");
+    printf("f"); for (i = 0; i < 3; i++) printf(" %%.17g", f[i]); printf("\n");
+    printf("F"); for (i = 0; i < 6; i++) printf(" %%.17g", F[i]); printf("\n");
+    printf("qc"); for (i = 0; i < 3; i++) printf(" %%.17g", qc[i]); printf("\n");
+    free(iw); free(w);
+    return 0;
+}
+"""
+
+
+def _c_array(name, values):
+    return f"static const casadi_real {name}[{len(values)}] = {{" + \
+        ", ".join(repr(float(v)) for v in values) + "};"
+
+
+@needs_gcc
+def test_c_program_against_installed_library(tmp_path):
+    """A C user's program: include pycoop.h, call pycoop_forward_dynamics through the CasADi
+    ABI at one state (random_states seed 4, gravity on, random τ, d_t, d_o), print %.17g."""
+    info = _info()
+    lib, include = Path(info["library"]), Path(info["include_dir"])
+    assert (include / "pycoop.h").exists() and (include / "pycoop_model.h").exists()
+    model = pycoop.Model(pycoop.load_scenario("seed").with_overrides({"world.gravity": [0.0, -9.81]}))
+    q, dq = random_states(model, 1, seed=4)[0]
+    rng = np.random.default_rng(4)
+    tau, d_t, d_o = rng.normal(0, 5, 6), rng.normal(0, 1, 6), rng.normal(0, 1, 3)
+    data = "\n".join(_c_array(n, v) for n, v in (("q", q), ("dq", dq), ("tau", tau), ("d_t", d_t),
+                                                  ("d_o", d_o), ("kin", model.kin),
+                                                  ("theta", model.theta())))
+    src = tmp_path / "user.c"
+    src.write_text(_PROGRAM % {"data": data})
+    exe = tmp_path / "user"
+    out = _run([GCC, *C_FLAGS, f"-I{include}", str(src), "-o", str(exe),
+                f"-L{lib.parent}", f"-l:{lib.name}", f"-Wl,-rpath,{lib.parent}", "-lm"])
+    assert out.returncode == 0, out.stderr
+    run = _run([str(exe)])
+    assert run.returncode == 0, f"exit {run.returncode}: {run.stderr}"
+    printed = {}
+    for line in run.stdout.splitlines():
+        key, *vals = line.split()
+        printed[key] = vals
+    assert printed["hash"] == [manifest()["source_hash"]]
+    assert printed["version"] == [pycoop.__version__]
+    want = model.forward_dynamics_full(q, dq, tau, d_t, d_o)
+    for key in ("ddq", "f", "F", "qc"):
+        got = np.array([float(v) for v in printed[key]])
+        ref = np.asarray(want[key]).ravel()      # F: rows arm a, arm b == C's 6-vector
+        assert rel_err(got, ref) <= 1e-13, f"{key}: C {got} vs Python {ref}"
+
+
+@pytest.mark.skipif(NM is None, reason="nm not found")
+def test_exported_symbols_are_prefixed():
+    lib = _info()["library"]
+    out = _run([NM, "-D", "--defined-only", lib])
+    assert out.returncode == 0, out.stderr
+    functions = [line.split()[-1] for line in out.stdout.splitlines()
+                 if len(line.split()) >= 3 and line.split()[1] in ("T", "W", "i")]
+    assert functions, out.stdout
+    offenders = sorted(s for s in functions if not s.startswith("pycoop_"))
+    assert not offenders, f"exported symbols without the pycoop_ prefix: {offenders}"
+    # every manifest function and the runtime are there
+    for fn in manifest()["functions"]:
+        assert fn["name"] in functions and fn["name"] + "_work" in functions
+    for name in ("pycoop_version", "pycoop_model_hash", "pycoop_status_message"):
+        assert name in functions
+
+
+@pytest.mark.parametrize("where", ["source tree", "installed"])
+def test_header_dimensions_match_manifest(where):
+    # the source header against generated/manifest.json, the installed one against the
+    # manifest installed beside the library
+    if where == "source tree":
+        header = (ROOT / "cbuild" / "include" / "pycoop.h").read_text()
+        m = json.loads((ROOT / "generated" / "manifest.json").read_text())
+    else:
+        header = (Path(_info()["include_dir"]) / "pycoop.h").read_text()
+        m = manifest()
+    defines = {k: int(v) for k, v in re.findall(r"^\s*#\s*define\s+(PYCOOP_N\w*)\s+(\d+)", header, re.M)}
+    want = {"PYCOOP_N": m["n"], "PYCOOP_N_KIN": len(m["kin_names"]),
+            "PYCOOP_N_THETA": len(m["theta_names"])}
+    assert {k: defines.get(k) for k in want} == want, f"{where} pycoop.h vs manifest"
+
+
+@pytest.mark.parametrize("args", [["--help"], ["generate", "--help"], ["info", "--help"]],
+                         ids=" ".join)
+def test_cli_help(args):
+    out = _run([PYCOOP, *args])
+    assert out.returncode == 0, out.stderr
+    assert "usage: pycoop" in out.stdout
