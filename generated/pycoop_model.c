@@ -7057,7 +7057,7 @@ CASADI_SYMBOL_EXPORT int pycoop_regressor_work_bytes(casadi_int *sz_arg, casadi_
   return 0;
 }
 
-/* pycoop_forward_dynamics:(q[3],dq[3],tau[6],d_t[6],d_o[3],kin[22],theta[20])->(ddq[3],f[3],F[6],qc[3],health[3]) */
+/* pycoop_forward_dynamics:(q[3],dq[3],tau[6],d_t[6],d_o[3],kin[22],theta[20])->(ddq[3],f[3],F[6],qc[3],dqc[3],health[3]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
@@ -10348,6 +10348,10 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][0]=a068;
   if (res[3]!=0) res[3][1]=a070;
   if (res[3]!=0) res[3][2]=a065;
+  if (res[4]!=0) res[4][0]=a231;
+  a232=(-a232);
+  if (res[4]!=0) res[4][1]=a232;
+  if (res[4]!=0) res[4][2]=a240;
   a040=(a040*a211);
   a039=(a039*a046);
   a040=(a040-a039);
@@ -10356,7 +10360,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a040=(a040-a159);
   a060=(a060*a010);
   a040=(a040/a060);
-  if (res[4]!=0) res[4][0]=a040;
+  if (res[5]!=0) res[5][0]=a040;
   a044=(a044*a027);
   a062=(a062*a071);
   a044=(a044-a062);
@@ -10365,8 +10369,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a044=(a044-a063);
   a056=(a056*a059);
   a044=(a044/a056);
-  if (res[4]!=0) res[4][1]=a044;
-  if (res[4]!=0) res[4][2]=a066;
+  if (res[5]!=0) res[5][1]=a044;
+  if (res[5]!=0) res[5][2]=a066;
   return 0;
 }
 
@@ -10390,7 +10394,7 @@ CASADI_SYMBOL_EXPORT void pycoop_forward_dynamics_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int pycoop_forward_dynamics_n_in(void) { return 7;}
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_forward_dynamics_n_out(void) { return 5;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_forward_dynamics_n_out(void) { return 6;}
 
 CASADI_SYMBOL_EXPORT casadi_real pycoop_forward_dynamics_default_in(casadi_int i) {
   switch (i) {
@@ -10417,7 +10421,8 @@ CASADI_SYMBOL_EXPORT const char* pycoop_forward_dynamics_name_out(casadi_int i) 
     case 1: return "f";
     case 2: return "F";
     case 3: return "qc";
-    case 4: return "health";
+    case 4: return "dqc";
+    case 5: return "health";
     default: return 0;
   }
 }
@@ -10442,13 +10447,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* pycoop_forward_dynamics_sparsity_out(casa
     case 2: return casadi_s4;
     case 3: return casadi_s0;
     case 4: return casadi_s0;
+    case 5: return casadi_s0;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int pycoop_forward_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 7;
-  if (sz_res) *sz_res = 5;
+  if (sz_res) *sz_res = 6;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -10456,7 +10462,7 @@ CASADI_SYMBOL_EXPORT int pycoop_forward_dynamics_work(casadi_int *sz_arg, casadi
 
 CASADI_SYMBOL_EXPORT int pycoop_forward_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 6*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

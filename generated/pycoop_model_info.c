@@ -1,2 +1,2 @@
 /* Written by pycoop generate; do not edit. */
-const char *pycoop_model_hash(void) { return "56bff5cb9c29c6c711da23a923e72ec25475c47c6e8367df120dc370bc1da1f9"; }
+const char *pycoop_model_hash(void) { return "ec75d062c996142d303d4b250ad138335469660849535e46e26863c54e71b342"; }

@@ -13,3 +13,6 @@ from .model import Model  # noqa: E402
 __all__ = ["Model", "Scenario", "load_scenario", "builtin_scenarios", "ScenarioError",
            "SingularConfigurationError", "LibraryMismatchError", "SimulationDiverged",
            "__version__"]
+from .simulation import SimResult, simulate  # noqa: E402
+
+__all__ += ["simulate", "SimResult"]

@@ -61,6 +61,7 @@ __all__ = [
     "growth_rate",
     "neutral_chain_asymptote",
     "sampled_data_polynomial",
+    "sampled_data_loop",
     "sampled_data_closed_loop",
     "sampled_data_spectral_radius",
     "sampled_data_stable",
@@ -404,6 +405,8 @@ def neutral_chain_asymptote(kp, delay):
 def _newton(s, kp, ki, T, maxiter=80):
     """Newton on g(s) = s e^{sT} + kp s + ki (the equation times e^{sT})."""
     for _ in range(maxiter):
+        if (s * T).real > 700.0:  # far in the right half plane: e^{sT} overflows
+            return None
         e = np.exp(s * T)
         g = s * e + kp * s + ki
         dg = e * (1.0 + s * T) + kp
@@ -443,13 +446,14 @@ def _roots(kp, ki, T, pade_order=10, branches=20):
         seeds.extend([1j * w + 1e-3 / T, 1j * w - 1.0 / T])
     seeds.extend([-ki / (1.0 + kp), -1.0 / T])
     out = []
-    for s0 in seeds:
-        s0 = complex(s0)
-        if s0.imag < 0:
-            s0 = s0.conjugate()
-        r = _newton(s0, kp, ki, T)
-        if r is not None:
-            out.append(complex(r.real, abs(r.imag)))
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for s0 in seeds:
+            s0 = complex(s0)
+            if s0.imag < 0:
+                s0 = s0.conjugate()
+            r = _newton(s0, kp, ki, T)
+            if r is not None:
+                out.append(complex(r.real, abs(r.imag)))
     return out
 
 
@@ -661,12 +665,8 @@ def sampled_data_polynomial(kp, ki, period, delay_periods):
     return c
 
 
-def sampled_data_closed_loop(kp, ki, period, delay_periods):
-    """Closed loop from the disturbance w to the error e, built with python-control.
-
-    Interconnection: controller C(z) = kp + ki h z/(z-1), measurement delay
-    z^{-d}, one period from command to force z^{-1};
-    returns ``control.feedback(1, L)`` with L(z) = z^{-(d+1)} C(z).
+def sampled_data_loop(kp, ki, period, delay_periods):
+    """Open loop L(z) = z^{-(d+1)} C(z), C(z) = kp + ki h z/(z-1), as a python-control TF.
 
     Parameters
     ----------
@@ -676,8 +676,8 @@ def sampled_data_closed_loop(kp, ki, period, delay_periods):
     Returns
     -------
     control.TransferFunction
-        Discrete-time, ``dt = period``; its poles are the roots of
-        :func:`sampled_data_polynomial` (no cancellation is performed).
+        Discrete-time with ``dt = period``; 1 + L(z) = 0 is the characteristic
+        equation of :func:`sampled_data_polynomial`.
     """
     import control
 
@@ -685,8 +685,43 @@ def sampled_data_closed_loop(kp, ki, period, delay_periods):
     h = _positive("period", period)
     d = _periods("delay_periods", delay_periods)
     C = control.tf([kp + ki * h, -kp], [1.0, -1.0], dt=h)
-    delay = control.tf([1.0], [1.0] + [0.0] * (d + 1), dt=h)
-    return control.feedback(control.tf([1.0], [1.0], dt=h), delay * C)
+    Z = control.tf([1.0], [1.0] + [0.0] * (d + 1), dt=h)
+    return Z * C
+
+
+def sampled_data_closed_loop(kp, ki, period, delay_periods):
+    """Closed loop from the disturbance w to the error e, built with python-control.
+
+    The blocks are discrete transfer functions (``control.tf(num, den, dt=h)``):
+    the controller C(z) = kp + ki h z/(z-1) and the loop delay z^{-(d+1)}
+    (d periods of measurement delay plus the one period from command to force).
+    Each block is realised as a state space (the delay becomes a shift register)
+    and the loop is closed with ``control.feedback(1, L)``.
+
+    Poles are computed from this state space rather than from the closed-loop
+    transfer function: python-control 0.10.2's ``TransferFunction.poles()``
+    rebuilds the common denominator from its roots and loses accuracy above
+    degree ~60 (it reports |z| > 1 for stable loops with d >= 65 at h = 1 ms).
+
+    Parameters
+    ----------
+    kp, ki, period, delay_periods
+        As in :func:`sampled_data_polynomial`.
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete-time, ``dt = period``, d + 2 states; its poles are the roots
+        of :func:`sampled_data_polynomial`.
+    """
+    import control
+
+    kp, ki = _gains(kp, ki)
+    h = _positive("period", period)
+    d = _periods("delay_periods", delay_periods)
+    C = control.ss(control.tf([kp + ki * h, -kp], [1.0, -1.0], dt=h))
+    Z = control.ss(control.tf([1.0], [1.0] + [0.0] * (d + 1), dt=h))
+    return control.feedback(control.ss([], [], [], [[1.0]], dt=h), Z * C)
 
 
 def sampled_data_spectral_radius(kp, ki, period, delay_periods):

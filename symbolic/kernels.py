@@ -66,7 +66,7 @@ def build():
         _function("regressor", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)], chain),
         _function("forward_dynamics", [q, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
                   [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("qc", chain.omega),
-                   ("health", _health(chain))], chain),
+                   ("dqc", chain.dqt[n:]), ("health", _health(chain))], chain),
         _function("control_terms", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
                   [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)], chain),
         _function("object_state", [q, dq, kin],

@@ -1,0 +1,37 @@
+/* The experiment's signals: the desired object trajectory and internal force, the
+ * disturbances. The ellipse x²/2 + y² = r² is traced as x = cx − √2 r cos(ωt),
+ * y = cy + r sin(ωt), ω = 2π/period (DESIGN.md item 9). */
+#include <math.h>
+
+#include "internal.h"
+
+static const double TWO_PI = 6.283185307179586476925;
+
+void pycoop_reference_eval(const pycoop_reference *r, double t, double *pose, double *dpose,
+                           double *ddpose, double *fd)
+{
+    const double w = TWO_PI / r->period, c = cos(w * t), s = sin(w * t);
+    const double a = sqrt(2.0) * r->radius, b = r->radius, e = r->orientation_amplitude;
+    const double wf = TWO_PI / r->force_period, sf = sin(wf * t);
+    int i;
+    pose[0] = r->center[0] - a * c;
+    pose[1] = r->center[1] + b * s;
+    pose[2] = r->orientation + e * s;
+    dpose[0] = a * w * s;
+    dpose[1] = b * w * c;
+    dpose[2] = e * w * c;
+    ddpose[0] = a * w * w * c;
+    ddpose[1] = -b * w * w * s;
+    ddpose[2] = -e * w * w * s;
+    for (i = 0; i < PYCOOP_N; ++i) fd[i] = r->force_offset[i] + r->force_amplitude[i] * sf;
+}
+
+void pycoop_disturbance_eval(const pycoop_disturbance *d, double t, double *d_t, double *d_o)
+{
+    const double s = sin(TWO_PI / d->period * t);
+    int i;
+    for (i = 0; i < PYCOOP_N; ++i) {
+        d_t[i] = d_t[i + PYCOOP_N] = d->arm_offset[i] + d->arm_amplitude[i] * s;
+        d_o[i] = d->object_offset[i] + d->object_amplitude[i] * s;
+    }
+}

@@ -1,0 +1,32 @@
+/* Internal helpers of the hand-written runtime (not installed). */
+#ifndef PYCOOP_INTERNAL_H
+#define PYCOOP_INTERNAL_H
+
+#include "pycoop.h"
+
+typedef int (*pycoop_kernel)(const casadi_real **arg, casadi_real **res, casadi_int *iw,
+                             casadi_real *w, int mem);
+
+/* Upper bounds of the generated functions' work sizes; checked at compile time in kernels.c. */
+#define PYCOOP_KERNEL_ARGS 16
+#define PYCOOP_KERNEL_WORK 64
+
+/* Health measures below this are singular: sin(q2) of either arm, arm b's reach 1 − cos²(q2). */
+#define PYCOOP_SINGULAR_TOLERANCE 1e-6
+
+/* Call a generated kernel with n_in inputs and n_out outputs (NULL outputs are skipped). */
+int pycoop_call(pycoop_kernel k, const double *const *in, int n_in, double *const *out, int n_out);
+
+/* 1 if all n values are finite. */
+int pycoop_all_finite(const double *x, int n);
+
+/* Reference and disturbance signals at time t. */
+void pycoop_reference_eval(const pycoop_reference *r, double t, double *pose, double *dpose,
+                           double *ddpose, double *fd);
+void pycoop_disturbance_eval(const pycoop_disturbance *d, double t, double *d_t, double *d_o);
+
+/* The plant's internal force f and q_c, q̇_c at state x under tau (plant.c). */
+int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x, const double *tau,
+                         double *f, double *qc, double *dqc);
+
+#endif

@@ -1,0 +1,210 @@
+"""Closed-loop simulation of the adaptive motion + PI internal-force controller.
+
+The whole loop runs in C (``pycoop_simulate``) into arrays owned here; see
+``reference_loop`` for the plain-Python twin used by the tests.
+"""
+import ctypes
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _cstructs, layout
+from .errors import ScenarioError, SimulationDiverged
+from .model import Model, start_pose
+from .scenario import EXPERIMENT, SCHEMA, load_scenario
+
+__all__ = ["simulate", "SimResult", "resolve_overrides", "build_params", "initial_state"]
+
+STATUS_CAUSES = {
+    1: "bad argument", 2: "a non-finite value appeared", 3: "a singular configuration was reached",
+    4: "a divergence bound was exceeded", 5: "a generated kernel failed",
+}
+
+
+@dataclass
+class SimResult:
+    """A closed-loop run; rows are control ticks t_k = k h.
+
+    t (s); q (k×2n, arm a then b, rad); dq, q_d, dq_d, e_p = q_d − q (k×n); f, f_d (k×n,
+    internal force in the object frame, N, N, N m); tau (k×2n, N m); theta_hat (k×p);
+    closure (k, max |closure residual|); diverged, cause, fail_time; wall_time (s).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    q_d: np.ndarray
+    dq_d: np.ndarray
+    f: np.ndarray
+    f_d: np.ndarray
+    tau: np.ndarray
+    theta_hat: np.ndarray
+    closure: np.ndarray
+    theta_names: tuple
+    theta_true: np.ndarray
+    scenario: object = None
+    diverged: bool = False
+    cause: str = ""
+    fail_time: float = float("nan")
+    wall_time: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def e_p(self):
+        return self.q_d - self.q[:, :self.q_d.shape[1]]
+
+    @property
+    def e_f(self):
+        return self.f_d - self.f
+
+    def summary(self):
+        """Max and final position (rad) and force (N) errors, final estimates by name, times."""
+        ep, ef = np.abs(self.e_p), np.abs(self.e_f)
+        late = self.t >= self.t[-1] - 1.0
+        return {
+            "scenario": getattr(self.scenario, "name", None),
+            "simulated_time_s": float(self.t[-1]),
+            "wall_time_s": self.wall_time,
+            "diverged": self.diverged, "cause": self.cause,
+            "fail_time_s": None if not self.diverged else self.fail_time,
+            "max_position_error_rad": float(ep.max()),
+            "final_position_error_rad": float(ep[late].max()),
+            "max_force_error": float(ef.max()),
+            "final_force_error": float(ef[late].max()),
+            "max_closure_residual": float(np.max(self.closure)),
+            "final_estimates": {n: float(v) for n, v in zip(self.theta_names, self.theta_hat[-1])},
+            "true_values": {n: float(v) for n, v in zip(self.theta_names, self.theta_true)},
+        }
+
+
+def resolve_overrides(overrides):
+    """Map keyword overrides to ``section.key``: ``control__kp`` or ``"control.kp"``, or a bare
+    key that belongs to exactly one section (``kp``, ``duration``, ``force_delay``)."""
+    out = {}
+    for key, value in overrides.items():
+        if "." in key or "__" in key:
+            section, _, name = key.replace("__", ".").partition(".")
+            out[f"{section}.{name}"] = value
+            continue
+        owners = [s for s in ("world", "object") + EXPERIMENT if key in SCHEMA[s]]
+        if len(owners) != 1:
+            what = "unknown key" if not owners else f"ambiguous key (in {', '.join(owners)})"
+            raise ScenarioError(f"override {key!r}: {what}; write section__key, e.g. control__kp")
+        out[f"{owners[0]}.{key}"] = value
+    return out
+
+
+def _channels(value):
+    return tuple(value) if isinstance(value, tuple) else (value,) * 3
+
+
+def build_params(scenario):
+    """ctypes (ControllerParams, PlantParams) for a validated scenario."""
+    c, sim = scenario.sections["control"], scenario.sections["sim"]
+    tr, fd, dist, est = (scenario.sections[s] for s in ("trajectory", "desired_force", "disturbance", "estimates"))
+    period = 1.0 / c["rate"]
+    delay = int(round(c["force_delay"] / period))
+    if delay > _cstructs.MAX_DELAY:
+        raise ScenarioError(f"{scenario.source}: control.force_delay: at most {_cstructs.MAX_DELAY} control "
+                            f"periods ({_cstructs.MAX_DELAY * period:g} s), got {c['force_delay']!r}")
+    names = layout.theta_names()
+    gain = np.array([c["adaptation_gain"] if n in c["adapt"] else 0.0 for n in names])
+    theta0 = layout.pack_theta(scenario, est["object_mass"], est["object_inertia"], est["arm_scale"])
+    cp = _cstructs.ControllerParams()
+    cp.kin[:] = layout.pack_kin(scenario)
+    cp.theta0[:] = theta0
+    cp.adaptation_gain[:] = gain
+    cp.lambda_p[:] = _channels(c["lambda_p"])
+    cp.gamma = c["gamma"]
+    cp.kp[:], cp.ki[:] = _channels(c["kp"]), _channels(c["ki"])
+    cp.boundary_layer = c["boundary_layer"] if c["robust"] == "saturation" else 0.0
+    cp.arm_disturbance_bound[:] = c["arm_disturbance_bound"]
+    cp.object_disturbance_bound[:] = c["object_disturbance_bound"]
+    cp.period, cp.delay_periods, cp.adaptation_sign = period, delay, c["adaptation_sign"]
+    r = cp.reference
+    r.center[:], r.radius, r.period = tr["center"], tr["radius"], tr["period"]
+    r.orientation, r.orientation_amplitude = tr["orientation"], tr["orientation_amplitude"]
+    r.force_offset[:], r.force_amplitude[:], r.force_period = fd["offset"], fd["amplitude"], fd["period"]
+    pp = _cstructs.PlantParams()
+    pp.kin[:] = cp.kin
+    pp.theta[:] = layout.pack_theta(scenario)
+    d = pp.disturbance
+    d.arm_offset[:], d.arm_amplitude[:] = dist["arm_offset"], dist["arm_amplitude"]
+    d.object_offset[:], d.object_amplitude[:], d.period = dist["object_offset"], dist["object_amplitude"], dist["period"]
+    pp.substeps, pp.max_speed, pp.max_force = sim["substeps"], sim["max_speed"], sim["max_force"]
+    return cp, pp
+
+
+def initial_state(scenario):
+    """x0 = (q, q̇): arm a grasping the object at the trajectory's first point, at rest."""
+    q0 = Model(scenario).desired(start_pose(scenario), np.zeros(3), np.zeros(3))[0]
+    return np.concatenate([q0, np.zeros(3)])
+
+
+def _allocate(steps):
+    n, p = 3, len(layout.theta_names())
+    widths = {"t": 0, "q": 2 * n, "dq": n, "q_d": n, "dq_d": n, "f": n, "f_d": n, "tau": 2 * n,
+              "theta_hat": p, "closure": 0}
+    return {k: np.full((steps + 1,) if w == 0 else (steps + 1, w), np.nan) for k, w in widths.items()}
+
+
+def _finish(arrays, done, status, scenario, wall, on_diverge):
+    rows = done + 1
+    cut = {k: v[:rows] for k, v in arrays.items()}
+    # the failing tick may be partly written: keep only complete rows
+    if status and rows > 1 and not np.all(np.isfinite(cut["tau"][-1])):
+        cut = {k: v[:-1] for k, v in cut.items()}
+    result = SimResult(**cut, theta_names=layout.theta_names(), theta_true=layout.pack_theta(scenario),
+                       scenario=scenario, wall_time=wall)
+    if status:
+        result.diverged = True
+        result.fail_time = float(arrays["t"][done])
+        result.cause = STATUS_CAUSES.get(status, f"status {status}")
+        if status == 4:
+            sim = scenario.sections["sim"]
+            last = arrays["f"][done]
+            result.cause += (f" (|f| > sim.max_force = {sim['max_force']:g})"
+                             if np.nanmax(np.abs(last)) > sim["max_force"]
+                             else f" (|q̇| > sim.max_speed = {sim['max_speed']:g})")
+        message = f"simulation of {scenario.name!r} diverged at t = {result.fail_time:.4f} s: {result.cause}"
+        if on_diverge == "raise":
+            raise SimulationDiverged(message, result.fail_time, result.cause, result)
+    return result
+
+
+def simulate(scenario, on_diverge="raise", overrides=None, **kw):
+    """Run the closed loop of ``scenario`` (a Scenario, path or built-in name) in C.
+
+    Parameters
+    ----------
+    scenario : Scenario, str or path
+    on_diverge : "raise" (default) raises SimulationDiverged (its ``.result`` holds the run up
+        to the failure); "flag" returns the partial SimResult with ``diverged=True``.
+    overrides : dict of ``"section.key": value``; keyword arguments add more (see
+        ``resolve_overrides``), e.g. ``simulate("seed", kp=0.8, force_delay=0.002)``.
+
+    Returns
+    -------
+    SimResult
+    """
+    if on_diverge not in ("raise", "flag"):
+        raise ValueError(f"on_diverge: expected 'raise' or 'flag', got {on_diverge!r}")
+    scenario = load_scenario(scenario)
+    changes = dict(overrides or {})
+    changes.update(resolve_overrides(kw))
+    if changes:
+        scenario = scenario.with_overrides(changes)
+    lib = _cstructs.runtime()
+    cp, pp = build_params(scenario)
+    steps = int(round(scenario.sections["sim"]["duration"] * scenario.sections["control"]["rate"]))
+    x0 = np.ascontiguousarray(initial_state(scenario))
+    arrays = _allocate(steps)
+    trace = _cstructs.Trace(**{k: _cstructs.as_pointer(v) for k, v in arrays.items()})
+    workspace = _cstructs.Controller()
+    done = ctypes.c_long(0)
+    start = time.perf_counter()
+    status = lib.pycoop_simulate(ctypes.byref(cp), ctypes.byref(pp), ctypes.byref(workspace),
+                                 _cstructs.as_pointer(x0), steps, ctypes.byref(trace), ctypes.byref(done))
+    wall = time.perf_counter() - start
+    return _finish(arrays, done.value, status, scenario, wall, on_diverge)
