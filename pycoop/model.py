@@ -15,6 +15,7 @@ __all__ = ["Model", "check_start", "SINGULAR_TOLERANCE"]
 #: A configuration is singular when det(J_i)/(l1 l2) = sin(q2) of either arm, or
 #: 1 − cos²(q2) of arm b's inverse kinematics, falls below this.
 SINGULAR_TOLERANCE = 1e-6
+_NO_DQ = object()
 
 
 def _check_health(health, what):
@@ -59,9 +60,10 @@ class Model:
         """Θ of this model (true scenario values unless given), named by ``theta_names``."""
         return self._theta.copy()
 
-    def _q(self, q, dq=None):
+    def _q(self, q, dq=_NO_DQ):
+        # a sentinel, not None: terms(q, None) must be refused as a bad dq, not mis-unpacked
         q = as_array("q", q, (self.n,))
-        return q if dq is None else (q, as_array("dq", dq, (self.n,)))
+        return q if dq is _NO_DQ else (q, as_array("dq", dq, (self.n,)))
 
     def dependent(self, q):
         """q_c = Ω(q): arm b's joints (rad) closing the chain (closed-form, elbow branch)."""

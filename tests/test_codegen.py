@@ -113,59 +113,77 @@ _PROGRAM = r"""
 #include <stdlib.h>
 #include "pycoop.h"
 
+/* inputs (from Python) and outputs, in the order of the manifest */
 %(data)s
 
 int main(void)
 {
     const casadi_real *arg[64];
     casadi_real *res[64];
-    casadi_real ddq[3], f[3], F[6], qc[3], health[3];
     casadi_int sz_arg, sz_res, sz_iw, sz_w;
     casadi_int *iw;
     casadi_real *w;
-    int status, i;
+    int status, i, k;
     if (pycoop_forward_dynamics_work(&sz_arg, &sz_res, &sz_iw, &sz_w)) return 10;
     if (sz_arg > 64 || sz_res > 64) return 11;
-    if (pycoop_forward_dynamics_n_in() != 7 || pycoop_forward_dynamics_n_out() != 5) return 12;
+    if (pycoop_forward_dynamics_n_in() != N_IN || pycoop_forward_dynamics_n_out() != N_OUT) return 12;
     iw = malloc(sizeof(casadi_int) * (size_t)(sz_iw > 0 ? sz_iw : 1));
     w = malloc(sizeof(casadi_real) * (size_t)(sz_w > 0 ? sz_w : 1));
-    arg[0] = q; arg[1] = dq; arg[2] = tau; arg[3] = d_t; arg[4] = d_o; arg[5] = kin; arg[6] = theta;
-    res[0] = ddq; res[1] = f; res[2] = F; res[3] = qc; res[4] = health;
+    if (!iw || !w) return 13;
+    for (i = 0; i < N_IN; i++) arg[i] = inputs[i];
+    for (i = 0; i < N_OUT; i++) res[i] = outputs[i];
     status = pycoop_forward_dynamics(arg, res, iw, w, 0);
     if (status) return 20 + status;
     printf("hash %%s\n", pycoop_model_hash());
     printf("version %%s\n", pycoop_version());
-    printf("ddq"); for (i = 0; i < 3; i++) printf(" %%.17g", ddq[i]); printf("\n");
-    printf("f"); for (i = 0; i < 3; i++) printf(" %%.17g", f[i]); printf("\n");
-    printf("F"); for (i = 0; i < 6; i++) printf(" %%.17g", F[i]); printf("\n");
-    printf("qc"); for (i = 0; i < 3; i++) printf(" %%.17g", qc[i]); printf("\n");
+    for (k = 0; k < N_OUT; k++) {
+        printf("%%s", pycoop_forward_dynamics_name_out(k));
+        for (i = 0; i < out_size[k]; i++) printf(" %%.17g", outputs[k][i]);
+        printf("\n");
+    }
     free(iw); free(w);
     return 0;
 }
 """
 
 
-def _c_array(name, values):
-    return f"static const casadi_real {name}[{len(values)}] = {{" + \
-        ", ".join(repr(float(v)) for v in values) + "};"
+def _c_program(spec, values):
+    """C declarations of ``spec``'s inputs (literal values, round-trip repr) and outputs."""
+    lines, ins, outs, sizes = [], [], [], []
+    for p in spec["inputs"]:
+        v = np.asarray(values[p["name"]], float).ravel(order="F")
+        assert v.size == p["shape"][0] * p["shape"][1], p
+        lines.append(f"static const casadi_real in_{p['name']}[{v.size}] = {{"
+                     + ", ".join(repr(float(x)) for x in v) + "};")
+        ins.append(f"in_{p['name']}")
+    for p in spec["outputs"]:
+        size = p["shape"][0] * p["shape"][1]
+        lines.append(f"static casadi_real out_{p['name']}[{size}];")
+        outs.append(f"out_{p['name']}")
+        sizes.append(str(size))
+    lines += [f"#define N_IN {len(ins)}", f"#define N_OUT {len(outs)}",
+              "static const casadi_real *inputs[N_IN] = {" + ", ".join(ins) + "};",
+              "static casadi_real *outputs[N_OUT] = {" + ", ".join(outs) + "};",
+              "static const int out_size[N_OUT] = {" + ", ".join(sizes) + "};"]
+    return _PROGRAM % {"data": "\n".join(lines)}
 
 
 @needs_gcc
 def test_c_program_against_installed_library(tmp_path):
     """A C user's program: include pycoop.h, call pycoop_forward_dynamics through the CasADi
-    ABI at one state (random_states seed 4, gravity on, random τ, d_t, d_o), print %.17g."""
+    ABI at one state (random_states seed 4, gravity on, random τ, d_t, d_o), print %.17g.
+    Its inputs and outputs are laid out from the installed manifest."""
     info = _info()
     lib, include = Path(info["library"]), Path(info["include_dir"])
     assert (include / "pycoop.h").exists() and (include / "pycoop_model.h").exists()
     model = pycoop.Model(pycoop.load_scenario("seed").with_overrides({"world.gravity": [0.0, -9.81]}))
     q, dq = random_states(model, 1, seed=4)[0]
     rng = np.random.default_rng(4)
-    tau, d_t, d_o = rng.normal(0, 5, 6), rng.normal(0, 1, 6), rng.normal(0, 1, 3)
-    data = "\n".join(_c_array(n, v) for n, v in (("q", q), ("dq", dq), ("tau", tau), ("d_t", d_t),
-                                                  ("d_o", d_o), ("kin", model.kin),
-                                                  ("theta", model.theta())))
+    values = {"q": q, "dq": dq, "tau": rng.normal(0, 5, 6), "d_t": rng.normal(0, 1, 6),
+              "d_o": rng.normal(0, 1, 3), "kin": model.kin, "theta": model.theta()}
+    spec = next(f for f in manifest()["functions"] if f["name"] == "pycoop_forward_dynamics")
     src = tmp_path / "user.c"
-    src.write_text(_PROGRAM % {"data": data})
+    src.write_text(_c_program(spec, values))
     exe = tmp_path / "user"
     out = _run([GCC, *C_FLAGS, f"-I{include}", str(src), "-o", str(exe),
                 f"-L{lib.parent}", f"-l:{lib.name}", f"-Wl,-rpath,{lib.parent}", "-lm"])
@@ -178,11 +196,17 @@ def test_c_program_against_installed_library(tmp_path):
         printed[key] = vals
     assert printed["hash"] == [manifest()["source_hash"]]
     assert printed["version"] == [pycoop.__version__]
-    want = model.forward_dynamics_full(q, dq, tau, d_t, d_o)
-    for key in ("ddq", "f", "F", "qc"):
+    want = model.forward_dynamics_full(q, dq, values["tau"], values["d_t"], values["d_o"])
+    assert {"ddq", "f", "F", "qc"} <= set(want)
+    compared = 0
+    for key, ref in want.items():
+        if key not in printed:
+            continue
         got = np.array([float(v) for v in printed[key]])
-        ref = np.asarray(want[key]).ravel()      # F: rows arm a, arm b == C's 6-vector
+        ref = np.asarray(ref).ravel()      # F: rows arm a, arm b == C's 6-vector
         assert rel_err(got, ref) <= 1e-13, f"{key}: C {got} vs Python {ref}"
+        compared += 1
+    assert compared >= 4, (sorted(printed), sorted(want))
 
 
 @pytest.mark.skipif(NM is None, reason="nm not found")
