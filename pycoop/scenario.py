@@ -53,7 +53,7 @@ SCHEMA = {
         "adaptation_gain": _k(1.0e4, "real", "pos", "Γ = adaptation_gain · I on the adapted entries"),
         "adapt": _k(["object.m", "object.I"], "names", None, "entries of Θ that are adapted"),
         "robust": _k("saturation", "str", ("saturation", "off"), "robust term: δd ⊙ sat(T e_v/ε) or off"),
-        "boundary_layer": _k(0.05, "real", "pos", "ε of the saturation, rad/s"),
+        "boundary_layer": _k(0.005, "real", "pos", "ε of the saturation, rad/s"),
         "arm_disturbance_bound": _k([2.5, 2.5, 0.0], "vec3", "nonneg", "δd per arm joint, N m"),
         "object_disturbance_bound": _k([2.5, 2.5, 0.0], "vec3", "nonneg", "δd_o on the object, N, N, N m"),
         "adaptation_sign": _k(1, "int", "sign", "+1: Θ̂' = +Γ Wᵀ T e_v (correct); -1: the paper's sign"),

@@ -4,6 +4,8 @@ The whole loop runs in C (``pycoop_simulate``) into arrays owned here; see
 ``reference_loop`` for the plain-Python twin used by the tests.
 """
 import ctypes
+import sys
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -173,7 +175,18 @@ def _finish(arrays, done, status, scenario, wall, on_diverge):
     return result
 
 
-def simulate(scenario, on_diverge="raise", overrides=None, **kw):
+def _report_progress(times, stop):
+    """Print percent done to stderr while the C loop fills ``times`` (NaN until written)."""
+    start = time.perf_counter()
+    while not stop.wait(0.5):
+        frac = np.count_nonzero(np.isfinite(times)) / len(times)
+        elapsed = time.perf_counter() - start
+        if frac > 0:
+            print(f"\r  {100 * frac:5.1f} % after {elapsed:.1f} s, about {elapsed * (1 / frac - 1):.1f} s left",
+                  end="", file=sys.stderr, flush=True)
+
+
+def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw):
     """Run the closed loop of ``scenario`` (a Scenario, path or built-in name) in C.
 
     Parameters
@@ -183,6 +196,7 @@ def simulate(scenario, on_diverge="raise", overrides=None, **kw):
         to the failure); "flag" returns the partial SimResult with ``diverged=True``.
     overrides : dict of ``"section.key": value``; keyword arguments add more (see
         ``resolve_overrides``), e.g. ``simulate("seed", kp=0.8, force_delay=0.002)``.
+    progress : print percent done to stderr every 0.5 s while the run lasts.
 
     Returns
     -------
@@ -203,8 +217,12 @@ def simulate(scenario, on_diverge="raise", overrides=None, **kw):
     trace = _cstructs.Trace(**{k: _cstructs.as_pointer(v) for k, v in arrays.items()})
     workspace = _cstructs.Controller()
     done = ctypes.c_long(0)
+    stop = threading.Event()
+    if progress:
+        threading.Thread(target=_report_progress, args=(arrays["t"], stop), daemon=True).start()
     start = time.perf_counter()
     status = lib.pycoop_simulate(ctypes.byref(cp), ctypes.byref(pp), ctypes.byref(workspace),
                                  _cstructs.as_pointer(x0), steps, ctypes.byref(trace), ctypes.byref(done))
     wall = time.perf_counter() - start
+    stop.set()
     return _finish(arrays, done.value, status, scenario, wall, on_diverge)

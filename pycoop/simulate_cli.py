@@ -1,0 +1,71 @@
+"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...]``."""
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["register", "run", "parse_set"]
+
+
+def parse_set(items):
+    """``["control.kp=0.8", "sim.duration=3"]`` → {"control.kp": 0.8, ...} (values as TOML)."""
+    out = {}
+    from .errors import ScenarioError
+    for item in items or []:
+        key, sep, text = item.partition("=")
+        if not sep or "." not in key:
+            raise ScenarioError(f"--set {item!r}: expected section.key=value, e.g. control.kp=0.8")
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        out[key.strip()] = value
+    return out
+
+
+def register(sub):
+    p = sub.add_parser("simulate", help="run a closed-loop simulation and save data and figures",
+                       description="Run the adaptive motion + PI internal-force controller on a scenario "
+                                   "(a TOML path or a built-in name such as 'seed').")
+    p.add_argument("scenario", help="scenario file or built-in name")
+    p.add_argument("--out", required=True, help="output directory (created)")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a scenario value (repeatable), e.g. --set control.kp=0.8")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.set_defaults(run=run)
+
+
+def run(args):
+    from . import simulation
+    from .errors import SimulationDiverged
+    from .scenario import load_scenario
+    scenario = load_scenario(args.scenario)
+    overrides = parse_set(args.set)
+    if overrides:
+        scenario = scenario.with_overrides(overrides)
+    sim = scenario.sections["sim"]
+    print(f"simulating {scenario.name!r}: {sim['duration']:g} s at {scenario.sections['control']['rate']:g} Hz")
+    result = simulation.simulate(scenario, on_diverge="flag", progress=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(out / "trajectory.npz", t=result.t, q=result.q, dq=result.dq, q_d=result.q_d,
+                        dq_d=result.dq_d, e_p=result.e_p, f=result.f, f_d=result.f_d, tau=result.tau,
+                        theta_hat=result.theta_hat, theta_names=np.array(result.theta_names),
+                        closure=result.closure)
+    summary = result.summary()
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if not args.no_figures and len(result.t) > 1:
+        import matplotlib
+        matplotlib.use("Agg")
+        from .figures import save_all
+        for path in save_all(result, out):
+            print(f"wrote {path}")
+    print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
+    print(f"position error: max {summary['max_position_error_rad']:.3g} rad, last second "
+          f"{summary['final_position_error_rad']:.3g} rad; force error: max {summary['max_force_error']:.3g}, "
+          f"last second {summary['final_force_error']:.3g}; wall time {1e3 * result.wall_time:.1f} ms")
+    if result.diverged:
+        raise SimulationDiverged(f"diverged at t = {result.fail_time:.4f} s: {result.cause} "
+                                 f"(data up to then saved in {out})", result.fail_time, result.cause, result)
+    return 0
