@@ -1,0 +1,159 @@
+"""``pycoop bench``: where the time goes, measured in one run against named baselines.
+
+Figures are medians over repeats (this machine is shared and noisy); ratios are taken
+within the same run. CasADi's own Python call is measured when CasADi is installed.
+"""
+import ctypes
+import json
+import platform
+import time
+
+import numpy as np
+
+from . import _cstructs
+from ._library import Kernel, manifest
+
+__all__ = ["run_benchmarks", "register", "run"]
+
+_dp = ctypes.POINTER(ctypes.c_double)
+
+
+def _median_ns(fn, repeats=7, number=200):
+    samples = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(number):
+            fn()
+        samples.append((time.perf_counter() - start) / number * 1e9)
+    return float(np.median(samples))
+
+
+def _seed_inputs(model):
+    q = model.desired([0.0, 0.5, 0.0], np.zeros(3), np.zeros(3))[0]
+    dq = np.array([0.1, -0.2, 0.3])
+    rng = np.random.default_rng(0)
+    values = {"q": q, "dq": dq, "dqr": dq + 0.01, "ddqr": rng.normal(size=3), "kin": model.kin,
+              "theta": model.theta(), "tau": rng.normal(size=6), "d_t": np.zeros(6), "d_o": np.zeros(3),
+              "xo": np.array([0.0, 0.5, 0.0]), "dxo": np.array([0.1, 0.0, 0.0]), "ddxo": np.zeros(3)}
+    return values
+
+
+def run_benchmarks(repeats=7):
+    """Dict of figures (ns unless the key says ms), with what each is compared with."""
+    import pycoop
+    from .simulation import build_params, initial_state, simulate
+    lib = _cstructs.runtime()
+    lib.pycoop_bench_kernel.restype = ctypes.c_int
+    lib.pycoop_bench_kernel.argtypes = [ctypes.c_int, ctypes.POINTER(_dp), ctypes.c_int, ctypes.POINTER(_dp),
+                                        ctypes.c_int, ctypes.c_long, _dp]
+    lib.pycoop_bench_controller.restype = ctypes.c_int
+    lib.pycoop_bench_controller.argtypes = [ctypes.POINTER(_cstructs.Controller), _dp, _dp, _dp, ctypes.c_long, _dp]
+    model = pycoop.Model("seed")
+    values = _seed_inputs(model)
+    out = {"machine": f"{platform.machine()} {platform.processor() or ''} {platform.python_version()}".strip(),
+           "date": time.strftime("%Y-%m-%d"), "kernels": {}}
+    try:
+        import sys
+        from .generate import source_tree
+        root = source_tree()
+        if root is not None and str(root) not in sys.path:
+            sys.path.append(str(root))
+        from symbolic import kernels as symbolic_kernels
+        casadi_functions = {f.name(): f for f in symbolic_kernels.build()}
+    except ImportError as exc:
+        casadi_functions, out["casadi_skipped"] = {}, f"CasADi not installed ({exc})"
+    for index, spec in enumerate(manifest()["functions"]):
+        name = spec["name"][len("pycoop_"):]
+        kernel = Kernel(name)
+        inputs = [values[n] for n in kernel.input_names]
+        for buf, v in zip(kernel._in, inputs):
+            buf[...] = v
+        c_samples = []
+        for _ in range(repeats):
+            ns = ctypes.c_double()
+            lib.pycoop_bench_kernel(index, kernel._arg, len(kernel._in), kernel._res, len(kernel._out), 2000,
+                                    ctypes.byref(ns))
+            c_samples.append(ns.value)
+        row = {"instructions": spec["instructions"], "c_loop_ns": float(np.median(c_samples)),
+               "python_kernel_ns": _median_ns(lambda: kernel(*inputs), repeats)}
+        if spec["name"] in casadi_functions:
+            f = casadi_functions[spec["name"]]
+            row["casadi_python_ns"] = _median_ns(lambda: f(*inputs), repeats, 50)
+        out["kernels"][name] = row
+    k = out["kernels"]
+    out["terms_plus_W_c_ns"] = k["terms"]["c_loop_ns"] + k["regressor"]["c_loop_ns"]
+    out["terms_plus_W_instructions"] = k["terms"]["instructions"] + k["regressor"]["instructions"]
+    q, dq = values["q"], values["dq"]
+    out["terms_plus_W_python_api_ns"] = _median_ns(
+        lambda: (model.terms(q, dq), model.regressor(q, dq, values["dqr"], values["ddqr"])), repeats)
+    if "casadi_python_ns" in k["terms"]:
+        out["terms_plus_W_casadi_ns"] = k["terms"]["casadi_python_ns"] + k["regressor"]["casadi_python_ns"]
+
+    # controller step in C (per-step samples), closed-loop step, seed run, Python loop
+    scenario = pycoop.load_scenario("seed")
+    cp, _ = build_params(scenario)
+    ctrl = _cstructs.Controller()
+    lib.pycoop_controller_init(ctypes.byref(ctrl), ctypes.byref(cp))
+    x0 = initial_state(scenario)
+    qfull = np.concatenate([x0[:3], model.dependent(x0[:3])])
+    dqfull, f = np.zeros(6), np.array([10.0, 10.0, 0.0])
+    samples = np.zeros(20000)
+    lib.pycoop_bench_controller(ctypes.byref(ctrl), _cstructs.as_pointer(qfull), _cstructs.as_pointer(dqfull),
+                                _cstructs.as_pointer(f), len(samples), _cstructs.as_pointer(samples))
+    samples = samples[1000:]
+    out["controller_step_ns_p50"] = float(np.percentile(samples, 50))
+    out["controller_step_ns_p99"] = float(np.percentile(samples, 99))
+    out["controller_step_ns_p999"] = float(np.percentile(samples, 99.9))
+    runs = [simulate("seed") for _ in range(max(3, repeats // 2))]
+    steps = len(runs[0].t) - 1
+    seed_ms = float(np.median([r.wall_time for r in runs]) * 1e3)
+    out["seed_run_ms"] = seed_ms
+    out["closed_loop_step_ns"] = seed_ms * 1e6 / steps
+    from .reference_loop import simulate_reference
+    ref = simulate_reference("seed", duration=0.5)
+    out["python_reference_step_ns"] = ref.wall_time * 1e9 / (len(ref.t) - 1)
+    out["speedup_c_loop_vs_python_loop"] = out["python_reference_step_ns"] / out["closed_loop_step_ns"]
+    out["mujoco_euler_step_ns"] = out["mujoco_rk4_step_ns"] = None
+    out["skipped"] = {"mujoco": "MuJoCo baseline not implemented yet (issue 5)",
+                      "pinocchio": "Pinocchio baseline not implemented yet (issue 5)"}
+    return out
+
+
+def _print_table(r):
+    print(f"pycoop bench on {r['machine']}, {r['date']} (medians)")
+    print(f"{'kernel':20s} {'instr':>7s} {'C loop ns':>10s} {'Python ns':>10s} {'CasADi ns':>10s}")
+    for name, row in r["kernels"].items():
+        cas = row.get("casadi_python_ns")
+        print(f"{name:20s} {row['instructions']:7d} {row['c_loop_ns']:10.0f} {row['python_kernel_ns']:10.0f} "
+              f"{'-' if cas is None else f'{cas:10.0f}':>10s}")
+    print(f"H,N,G,B,T + W at one state: C {r['terms_plus_W_c_ns']:.0f} ns, Python API "
+          f"{r['terms_plus_W_python_api_ns']:.0f} ns"
+          + (f", CasADi {r['terms_plus_W_casadi_ns']:.0f} ns" if "terms_plus_W_casadi_ns" in r else ""))
+    print(f"controller step (C): p50 {r['controller_step_ns_p50']:.0f} ns, p99 {r['controller_step_ns_p99']:.0f} ns, "
+          f"p99.9 {r['controller_step_ns_p999']:.0f} ns")
+    print(f"closed-loop step (controller + RK4 plant, C): {r['closed_loop_step_ns']:.0f} ns; seed run (12 s at 1 kHz) "
+          f"through pycoop.simulate: {r['seed_run_ms']:.1f} ms")
+    print(f"Python reference loop: {r['python_reference_step_ns']:.0f} ns per step, "
+          f"{r['speedup_c_loop_vs_python_loop']:.0f}x slower than the C loop")
+    for name, why in r.get("skipped", {}).items():
+        print(f"skipped {name}: {why}")
+
+
+def register(sub):
+    p = sub.add_parser("bench", help="benchmark kernels, controller step and closed loop against baselines",
+                       description="Measure the generated kernels, the controller step and the closed loop, "
+                                   "with the baselines, in one run (medians).")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--repeats", type=int, default=7, help="repeats per figure (median taken), default 7")
+    p.set_defaults(run=run)
+
+
+def run(args):
+    if args.repeats < 1:
+        raise ValueError(f"--repeats: expected a positive integer, got {args.repeats}")
+    result = run_benchmarks(args.repeats)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        _print_table(result)
+    return 0
