@@ -50,7 +50,7 @@ SCHEMA = {
         "force_delay": _k(0.0, "real", "nonneg", "delay of the force measurement, s (rounded to periods)"),
         "lambda_p": _k(10.0, "gain", "pos", "Λ_p: position-error weight in q̇_r, 1/s"),
         "gamma": _k(50.0, "real", "nonneg", "γ: velocity-error gain, N m s/rad"),
-        "adaptation_gain": _k(1.0e4, "real", "pos", "Γ = adaptation_gain · I on the adapted entries"),
+        "adaptation_gain": _k(1.0e4, "reals", "pos", "Γ on the adapted entries: one number, or one per entry of adapt"),
         "adapt": _k(["object.m", "object.I"], "names", None, "entries of Θ that are adapted"),
         "robust": _k("saturation", "str", ("saturation", "off"), "robust term: δd ⊙ sat(T e_v/ε) or off"),
         "boundary_layer": _k(0.005, "real", "pos", "ε of the saturation, rad/s"),
@@ -172,6 +172,8 @@ def _check_value(value, spec, where):
         return real(value)
     if kind == "real":
         return real(value)
+    if kind == "reals":
+        return tuple(real(v) for v in value) if isinstance(value, (list, tuple)) else real(value)
     if kind == "int":
         if isinstance(value, bool) or not isinstance(value, int) and not (
                 isinstance(value, float) and value.is_integer()):
@@ -237,7 +239,11 @@ def _build(raw, name, source):
         arms.append(Arm(arm["base"], arm["grasp"], arm["elbow"], links))
     sections = {s: _table(raw.get(s, {}), s, s, source) for s in EXPERIMENT}
     from .layout import check_adapted
-    check_adapted(sections["control"]["adapt"], f"{source}: control.adapt")
+    control = sections["control"]
+    check_adapted(control["adapt"], f"{source}: control.adapt")
+    if isinstance(control["adaptation_gain"], tuple) and len(control["adaptation_gain"]) != len(control["adapt"]):
+        raise ScenarioError(f"{source}: control.adaptation_gain: expected one number or {len(control['adapt'])} "
+                            f"(one per entry of control.adapt), got {len(control['adaptation_gain'])}")
     scenario = Scenario(name, source, world["gravity"], tuple(arms), obj["mass"], obj["inertia"], sections)
     from .model import check_start
     check_start(scenario)

@@ -111,7 +111,9 @@ def build_params(scenario):
         raise ScenarioError(f"{scenario.source}: control.force_delay: at most {_cstructs.MAX_DELAY} control "
                             f"periods ({_cstructs.MAX_DELAY * period:g} s), got {c['force_delay']!r}")
     names = layout.theta_names()
-    gain = np.array([c["adaptation_gain"] if n in c["adapt"] else 0.0 for n in names])
+    per_entry = dict(zip(c["adapt"], c["adaptation_gain"] if isinstance(c["adaptation_gain"], tuple)
+                         else [c["adaptation_gain"]] * len(c["adapt"])))
+    gain = np.array([per_entry.get(n, 0.0) for n in names])
     theta0 = layout.pack_theta(scenario, est["object_mass"], est["object_inertia"], est["arm_scale"])
     cp = _cstructs.ControllerParams()
     cp.kin[:] = layout.pack_kin(scenario)

@@ -33,6 +33,12 @@ def test_c_loop_equals_python_loop(overrides):
         assert rel_err(getattr(a, name), getattr(b, name)) <= 1e-9, name
 
 
+def _gains(result):
+    c = result.scenario.sections["control"]
+    g = c["adaptation_gain"]
+    return np.array(g if isinstance(g, tuple) else [g] * len(c["adapt"]))
+
+
 def _lyapunov(result, gain):
     """V = ½(e_vᵀ E e_v + Θ̃ᵀΓ⁻¹Θ̃) along a run, E = TᵀH at the true parameters."""
     model = pycoop.Model(result.scenario)
@@ -43,7 +49,7 @@ def _lyapunov(result, gain):
     for k in range(len(result.t)):
         e = model.terms(result.q[k, :3], result.dq[k])["E"]
         err = result.theta_hat[k, adapted] - result.theta_true[adapted]
-        v[k] = 0.5 * (e_v[k] @ e @ e_v[k] + err @ err / gain)
+        v[k] = 0.5 * (e_v[k] @ e @ e_v[k] + np.sum(err ** 2 / gain))
     return v
 
 
@@ -52,7 +58,7 @@ def test_lyapunov_function_does_not_increase():
     # Discretisation (1 kHz hold, explicit-Euler adaptation) may add O(h²) per step; we
     # allow an increase of at most 1e-9 V(0) per tick (measured: V decreases at every tick).
     r = pycoop.simulate("seed", overrides=dict(NO_DISTURBANCE, **{"control.robust": "off"}), duration=6.0)
-    v = _lyapunov(r, r.scenario.sections["control"]["adaptation_gain"])
+    v = _lyapunov(r, _gains(r))
     assert np.max(np.diff(v)) <= 1e-9 * v[0]
     assert v[-1] < 0.01 * v[0]
 
@@ -66,7 +72,7 @@ def test_paper_sign_makes_estimates_run_away():
     m = list(good.theta_names).index("object.m")
     assert abs(good.theta_hat[-1, m] - 20.0) < 1.0
     assert bad.diverged or not (0.0 < bad.theta_hat[-1, m] < 40.0)
-    v = _lyapunov(bad, bad.scenario.sections["control"]["adaptation_gain"])
+    v = _lyapunov(bad, _gains(bad))
     assert v[-1] > v[0]
 
 
