@@ -62,12 +62,14 @@ def build_parser():
                           description="Show the installed library, include directory and manifest.")
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(run=_info)
-    for module in ("simulate_cli", "margins_cli", "bench"):
+    for module in ("simulate_cli", "margins_cli", "sweep_cli", "bench"):
         try:
             mod = __import__(f"pycoop.{module}", fromlist=["register"])
         except ImportError:
             continue
         mod.register(sub)
+        if module == "margins_cli":  # its register() may leave the handler to run()
+            sub.choices["margins"].set_defaults(run=getattr(mod, "run"))
     return parser
 
 
