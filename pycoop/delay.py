@@ -661,7 +661,10 @@ def sampled_data_polynomial(kp, ki, period, delay_periods):
     h = _positive("period", period)
     d = _periods("delay_periods", delay_periods)
     c = np.zeros(d + 3)
-    c[0], c[1], c[-2], c[-1] = 1.0, -1.0, kp + ki * h, -kp
+    c[0] = 1.0
+    c[1] -= 1.0
+    c[-2] += kp + ki * h  # the same coefficient as c[1] when d = 0
+    c[-1] -= kp
     return c
 
 
@@ -761,7 +764,7 @@ def _sampled_crossover(kp, ki, h):
     return theta, math.pi - math.acos(sigma)
 
 
-def sampled_data_delay_margin(kp, ki, period):
+def sampled_data_delay_margin(kp, ki, period, *, verify=True):
     """Largest measurement delay d (whole periods) for which the sampled loop is stable.
 
     A candidate comes from the discrete Nyquist condition (d+1) θ_g < PM_d
@@ -777,6 +780,10 @@ def sampled_data_delay_margin(kp, ki, period):
         Integral gain [1/s], > 0.
     period : float
         h [s], > 0.
+    verify : bool
+        Confirm the candidate with the poles at d_max and d_max + 1 (default).
+        Each check is an eigenvalue problem of size d + 2, so the cost grows
+        like (Δt_max/h)³: about 0.07 s at d ~ 180, 1 s at d ~ 600, 10 s at d ~ 1800.
 
     Returns
     -------
@@ -784,15 +791,17 @@ def sampled_data_delay_margin(kp, ki, period):
         d_max >= 0, or -1 if even d = 0 is unstable.  For kp >= 1 it is always
         -1: the product of the d+2 roots has modulus kp >= 1.
     """
-    return sampled_data_margin(kp, ki, period).delay_periods
+    return sampled_data_margin(kp, ki, period, verify=verify).delay_periods
 
 
-def sampled_data_margin(kp, ki, period):
+def sampled_data_margin(kp, ki, period, *, verify=True):
     """Sampled-data delay margin in periods and seconds.
 
     Parameters
     ----------
     kp, ki, period : float
+        As in :func:`sampled_data_delay_margin`.
+    verify : bool
         As in :func:`sampled_data_delay_margin`.
 
     Returns
@@ -816,6 +825,8 @@ def sampled_data_margin(kp, ki, period):
 
     if kp >= 1.0:
         dmax = -1
+    elif not verify:
+        dmax = candidate
     elif (candidate < 0 or stable(candidate)) and not stable(candidate + 1):
         dmax = candidate
     else:  # pragma: no cover - the Nyquist candidate has always been confirmed
