@@ -86,7 +86,7 @@ const casadi_int* pycoop_forward_dynamics_sparsity_out(casadi_int i);
 int pycoop_forward_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int pycoop_forward_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define pycoop_forward_dynamics_SZ_ARG 7
-#define pycoop_forward_dynamics_SZ_RES 6
+#define pycoop_forward_dynamics_SZ_RES 7
 #define pycoop_forward_dynamics_SZ_IW 0
 #define pycoop_forward_dynamics_SZ_W 0
 int pycoop_control_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -161,6 +161,24 @@ int pycoop_desired_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define pycoop_desired_SZ_RES 4
 #define pycoop_desired_SZ_IW 0
 #define pycoop_desired_SZ_W 0
+int pycoop_plant_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pycoop_plant_rhs_checkout(void);
+void pycoop_plant_rhs_release(int mem);
+void pycoop_plant_rhs_incref(void);
+void pycoop_plant_rhs_decref(void);
+casadi_int pycoop_plant_rhs_n_in(void);
+casadi_int pycoop_plant_rhs_n_out(void);
+casadi_real pycoop_plant_rhs_default_in(casadi_int i);
+const char* pycoop_plant_rhs_name_in(casadi_int i);
+const char* pycoop_plant_rhs_name_out(casadi_int i);
+const casadi_int* pycoop_plant_rhs_sparsity_in(casadi_int i);
+const casadi_int* pycoop_plant_rhs_sparsity_out(casadi_int i);
+int pycoop_plant_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pycoop_plant_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pycoop_plant_rhs_SZ_ARG 7
+#define pycoop_plant_rhs_SZ_RES 1
+#define pycoop_plant_rhs_SZ_IW 0
+#define pycoop_plant_rhs_SZ_W 0
 void pycoop_model_casadi_version(int* major, int* minor, int* patch);
 int pycoop_model_casadi_int_size(void);
 int pycoop_model_casadi_real_size(void);

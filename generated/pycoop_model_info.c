@@ -1,2 +1,2 @@
 /* Written by pycoop generate; do not edit. */
-const char *pycoop_model_hash(void) { return "ec75d062c996142d303d4b250ad138335469660849535e46e26863c54e71b342"; }
+const char *pycoop_model_hash(void) { return "96e17c4f0c26e3a85d12eac56b6f46c5a6b77ef6e3de04ff1b9ad8b9d99f9be9"; }

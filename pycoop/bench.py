@@ -44,7 +44,7 @@ def run_benchmarks(repeats=7):
     from .simulation import build_params, initial_state, simulate
     lib = _cstructs.runtime()
     lib.pycoop_bench_kernel.restype = ctypes.c_int
-    lib.pycoop_bench_kernel.argtypes = [ctypes.c_int, ctypes.POINTER(_dp), ctypes.c_int, ctypes.POINTER(_dp),
+    lib.pycoop_bench_kernel.argtypes = [ctypes.c_char_p, ctypes.POINTER(_dp), ctypes.c_int, ctypes.POINTER(_dp),
                                         ctypes.c_int, ctypes.c_long, _dp]
     lib.pycoop_bench_controller.restype = ctypes.c_int
     lib.pycoop_bench_controller.argtypes = [ctypes.POINTER(_cstructs.Controller), _dp, _dp, _dp, ctypes.c_long, _dp]
@@ -62,7 +62,7 @@ def run_benchmarks(repeats=7):
         casadi_functions = {f.name(): f for f in symbolic_kernels.build()}
     except ImportError as exc:
         casadi_functions, out["casadi_skipped"] = {}, f"CasADi not installed ({exc})"
-    for index, spec in enumerate(manifest()["functions"]):
+    for spec in manifest()["functions"]:
         name = spec["name"][len("pycoop_"):]
         kernel = Kernel(name)
         inputs = [values[n] for n in kernel.input_names]
@@ -71,7 +71,7 @@ def run_benchmarks(repeats=7):
         c_samples = []
         for _ in range(repeats):
             ns = ctypes.c_double()
-            lib.pycoop_bench_kernel(index, kernel._arg, len(kernel._in), kernel._res, len(kernel._out), 2000,
+            lib.pycoop_bench_kernel(spec["name"].encode(), kernel._arg, len(kernel._in), kernel._res, len(kernel._out), 2000,
                                     ctypes.byref(ns))
             c_samples.append(ns.value)
         row = {"instructions": spec["instructions"], "c_loop_ns": float(np.median(c_samples)),

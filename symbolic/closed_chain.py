@@ -89,7 +89,7 @@ class ClosedChain:
         self.Go = self.object.gravity(self.gravity)
 
         # eq. 16, corrected
-        mbar = self.Mt + self.A.T @ self.Mo @ self.A
+        self.Mbar = mbar = self.Mt + self.A.T @ self.Mo @ self.A
         self.H = mbar @ self.T
         self.N = mbar @ self.Tdot + self.Ct @ self.T + self.A.T @ self.Mo @ self.Adot @ self.T
         self.G = self.A.T @ self.Go + self.Gt
@@ -99,6 +99,21 @@ class ClosedChain:
     def ddt(self, expr):
         """Time derivative of an expression of q_t along q̇_t = T q̇."""
         return ca.jtimes(expr, self.qt, self.dqt)
+
+    def n_times(self, w):
+        """N(q, q̇) w for an n-vector w, by directional derivatives (no 2n×n matrix):
+        N w = M̄ Ṫ w + C_t T w + AᵀM_o Ȧ T w, with the Christoffel product
+        C_t u = ½[∂(M_t u)/∂q_t q̇_t + ∂(M_t q̇_t)/∂q_t u − ∇_{q_t}(q̇_tᵀ M_t u)], u = T w."""
+        n2 = self.qt.numel()
+        a, b = ca.SX.sym("a", w.numel()), ca.SX.sym("b", n2)   # placeholders held fixed
+        c, e = ca.SX.sym("c", n2), ca.SX.sym("e", n2)
+        tdot_w = ca.substitute(ca.jtimes(self.T @ a, self.qt, self.dqt), a, w)
+        u = self.T @ w
+        christoffel = 0.5 * (ca.jtimes(self.Mt @ b, self.qt, c) + ca.jtimes(self.Mt @ c, self.qt, b)
+                             - ca.gradient(ca.dot(c, self.Mt @ b), self.qt))
+        christoffel = ca.substitute(christoffel, ca.vertcat(b, c), ca.vertcat(u, self.dqt))
+        adot_u = ca.substitute(ca.jtimes(self.A @ e, self.qt, self.dqt), e, u)
+        return self.Mbar @ tdot_w + christoffel + self.A.T @ self.Mo @ adot_u
 
     def object_acceleration(self, ddq):
         """ẍ_o = A T q̈ + (Ȧ T + A Ṫ) q̇ (eq. 14)."""
@@ -111,7 +126,7 @@ class ClosedChain:
         then Bᵀf = r − H q̈ gives f = P⁺ J_t⁻ᵀ (r − H q̈) with one n×n solve per arm.
         """
         n = layout.N_JOINTS
-        rhs = tau - self.N @ self.sym.dq - self.G - d_t - self.A.T @ d_o
+        rhs = self.applied(tau, d_t, d_o) - self.n_times(self.sym.dq)
         ddq = ca.solve(self.E, self.T.T @ rhs)
         rest = rhs - self.H @ ddq
         wrench = ca.vertcat(*[ca.solve(self.jac[i].T, rest[i * n:(i + 1) * n]) for i in range(2)])
@@ -120,9 +135,17 @@ class ClosedChain:
         grasp_wrench = self.Dplus.T @ f_object + self.P @ f
         return ddq, f, grasp_wrench
 
+    def applied(self, tau, d_t, d_o):
+        """τ − G − d with d = d_t + Aᵀd_o: every generalised force but inertia (2n)."""
+        return tau - self.G - d_t - self.A.T @ d_o
+
+    def joint_accelerations(self, tau, d_t, d_o):
+        """q̈ alone (the RK4 stages' right-hand side): E⁻¹Tᵀ(τ − N q̇ − G − d)."""
+        return ca.solve(self.E, self.T.T @ (self.applied(tau, d_t, d_o) - self.n_times(self.sym.dq)))
+
     def regressor(self, dqr, ddqr):
         """W with W Θ = H q̈_r + N q̇_r + G (linear in Θ = theta)."""
-        return ca.jacobian(self.H @ ddqr + self.N @ dqr + self.G, self.sym.theta)
+        return ca.jacobian(self.H @ ddqr + self.n_times(dqr) + self.G, self.sym.theta)
 
     def energies(self):
         """Kinetic and potential energy of arms and object (J)."""

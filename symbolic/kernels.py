@@ -17,7 +17,9 @@ def _function(name, inputs, outputs, chain=None):
     values_out = list(values_out)
     if chain is not None:
         values_out = chain.substitute_closure(values_out)
-    values_out = [ca.densify(v) for v in values_out]
+    # SX graphs built by substitution and AD repeat subexpressions (e.g. sin/cos of the same
+    # angle built twice); common-subexpression elimination merges them before code generation.
+    values_out = ca.cse([ca.densify(v) for v in values_out])
     return ca.Function(PREFIX + name, list(values_in), values_out, list(names_in), list(names_out))
 
 
@@ -66,7 +68,8 @@ def build():
         _function("regressor", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)], chain),
         _function("forward_dynamics", [q, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
                   [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("qc", chain.omega),
-                   ("dqc", chain.dqt[n:]), ("health", _health(chain))], chain),
+                   ("dqc", chain.dqt[n:]), ("ddq_dtau", ca.solve(chain.E, chain.T.T)),
+                   ("health", _health(chain))], chain),
         _function("control_terms", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
                   [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)], chain),
         _function("object_state", [q, dq, kin],
@@ -74,5 +77,7 @@ def build():
         _function("energy", [q, dq, kin, theta],
                   [("kinetic", kinetic), ("potential", potential)], chain),
         _function("desired", *desired_joints(sym)),
+        _function("plant_rhs", [q, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
+                  [("ddq", chain.joint_accelerations(tau, d_t, d_o))], chain),
     ]
     return functions

@@ -203,7 +203,10 @@ def test_c_program_against_installed_library(tmp_path):
         if key not in printed:
             continue
         got = np.array([float(v) for v in printed[key]])
-        ref = np.asarray(ref).ravel()      # F: rows arm a, arm b == C's 6-vector
+        # C prints outputs in CasADi's column-major order; F is a 6-vector whose (2, 3)
+        # reshape in Python has rows arm a, arm b, so row-major ravel gives it back.
+        ref = np.asarray(ref)
+        ref = ref.ravel() if key == "F" else ref.ravel(order="F")
         assert rel_err(got, ref) <= 1e-13, f"{key}: C {got} vs Python {ref}"
         compared += 1
     assert compared >= 4, (sorted(printed), sorted(want))

@@ -1,6 +1,7 @@
 /* Timing loops for `pycoop bench`: the generated kernels and the controller step, timed in C
  * with a monotonic clock so that no Python overhead enters the figures. */
 #define _POSIX_C_SOURCE 199309L
+#include <string.h>
 #include <time.h>
 
 #include "internal.h"
@@ -12,28 +13,34 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* The generated kernels in manifest order. */
-static const pycoop_kernel KERNELS[] = {
-    pycoop_closure, pycoop_terms, pycoop_regressor, pycoop_forward_dynamics,
-    pycoop_control_terms, pycoop_object_state, pycoop_energy, pycoop_desired,
+static const struct {
+    const char *name;
+    pycoop_kernel fn;
+} KERNELS[] = {
+    {"pycoop_closure", pycoop_closure}, {"pycoop_terms", pycoop_terms},
+    {"pycoop_regressor", pycoop_regressor}, {"pycoop_forward_dynamics", pycoop_forward_dynamics},
+    {"pycoop_control_terms", pycoop_control_terms}, {"pycoop_object_state", pycoop_object_state},
+    {"pycoop_energy", pycoop_energy}, {"pycoop_desired", pycoop_desired},
+    {"pycoop_plant_rhs", pycoop_plant_rhs},
 };
 
-PYCOOP_EXPORT int pycoop_bench_kernel(int index, const double *const *in, int n_in,
+PYCOOP_EXPORT int pycoop_bench_kernel(const char *name, const double *const *in, int n_in,
                                       double *const *out, int n_out, long iterations, double *ns);
 PYCOOP_EXPORT int pycoop_bench_controller(pycoop_controller *c, const double *q, const double *dq,
                                           const double *f, long iterations, double *ns_samples);
 
-/* Mean ns per call of kernel `index` over `iterations` calls. */
-int pycoop_bench_kernel(int index, const double *const *in, int n_in, double *const *out, int n_out,
+/* Mean ns per call of the kernel called `name` over `iterations` calls. */
+int pycoop_bench_kernel(const char *name, const double *const *in, int n_in, double *const *out, int n_out,
                         long iterations, double *ns)
 {
     long i;
     double start;
-    int status = PYCOOP_OK;
-    if (index < 0 || index >= (int)(sizeof KERNELS / sizeof KERNELS[0]) || iterations < 1 || !ns)
-        return PYCOOP_ERR_ARGUMENT;
+    int status = PYCOOP_OK, k = -1, j;
+    for (j = 0; name && j < (int)(sizeof KERNELS / sizeof KERNELS[0]); ++j)
+        if (!strcmp(KERNELS[j].name, name)) k = j;
+    if (k < 0 || iterations < 1 || !ns) return PYCOOP_ERR_ARGUMENT;
     start = now();
-    for (i = 0; i < iterations && !status; ++i) status = pycoop_call(KERNELS[index], in, n_in, out, n_out);
+    for (i = 0; i < iterations && !status; ++i) status = pycoop_call(KERNELS[k].fn, in, n_in, out, n_out);
     *ns = 1e9 * (now() - start) / (double)iterations;
     return status;
 }

@@ -14,6 +14,7 @@ PYCOOP_FITS(pycoop_control_terms);
 PYCOOP_FITS(pycoop_object_state);
 PYCOOP_FITS(pycoop_energy);
 PYCOOP_FITS(pycoop_desired);
+PYCOOP_FITS(pycoop_plant_rhs);
 
 int pycoop_call(pycoop_kernel k, const double *const *in, int n_in, double *const *out, int n_out)
 {

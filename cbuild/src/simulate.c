@@ -35,7 +35,8 @@ static double norm_inf(const double *x, int n)
 int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_params *pp,
                     pycoop_controller *c, const double *x0, long steps, pycoop_trace *trace, long *done)
 {
-    double x[2 * N], q[2 * N], dq[2 * N], f[N], tau[2 * N], residual[3], health[3];
+    double x[2 * N], q[2 * N], dq[2 * N], f[N], tau[2 * N], tau_old[2 * N], residual[3], health[3];
+    double ddq[N], ddq_dtau[N * 2 * N], first[2 * N];
     const double h = cp ? cp->period : 0.0;
     long k;
     int status, i;
@@ -49,7 +50,8 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
         const double t = (double)k * h;
         *done = k;
         if (trace->t) trace->t[k] = t;
-        if ((status = pycoop_plant_measure(pp, t, x, tau, f, q + N, dq + N))) return status;
+        if ((status = pycoop_plant_measure(pp, t, x, tau, f, q + N, dq + N, ddq, ddq_dtau))) return status;
+        memcpy(tau_old, tau, sizeof tau);
         memcpy(q, x, N * sizeof(double));
         memcpy(dq, x + N, N * sizeof(double));
         put(trace->q, k, q, 2 * N);
@@ -70,7 +72,14 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
         put(trace->f_d, k, c->f_d, N);
         put(trace->tau, k, tau, 2 * N);
         if (k == steps) break;
-        if ((status = pycoop_plant_advance(pp, t, h, tau, x))) return status;
+        /* RK4's first stage at the new torque: q̈ + ∂q̈/∂τ (τ_k − τ_k−1), no kernel call */
+        for (i = 0; i < N; ++i) {
+            int j;
+            first[i] = x[N + i];
+            first[N + i] = ddq[i];
+            for (j = 0; j < 2 * N; ++j) first[N + i] += ddq_dtau[i + N * j] * (tau[j] - tau_old[j]);
+        }
+        if ((status = pycoop_plant_advance_from(pp, t, h, tau, x, first))) return status;
         for (i = 0; i < 2 * N; ++i)
             if (!isfinite(x[i])) return PYCOOP_ERR_NONFINITE;
     }
