@@ -191,7 +191,11 @@ def mujoco_step_ns(scenario, integrator="Euler", steps=2000, repeats=7, check_se
       the same check with the scenario's gravity replaced by ``check_gravity`` (m/s², in
       the plane), so that the chain moves and loads the welds (with the seed's zero gravity
       and zero control nothing moves and the first check is trivially ~0); None if
-      ``check_gravity`` is None,
+      ``check_gravity`` is None (the falling chain passes through folded, near-singular
+      configurations, where MuJoCo's soft welds yield most),
+      ``c_loop_ns_gravity``: median ns per step (C loop) of that falling run: with the
+      seed's zero gravity the timed runs stay at rest and the constraint solver needs 0
+      iterations, so this is the figure for a moving state (None with ``check_gravity`` None),
       ``mujoco_version``, ``nq``, ``nv``, ``neq`` and ``nefc`` (constraint rows at the start).
     """
     import mujoco
@@ -231,13 +235,19 @@ def mujoco_step_ns(scenario, integrator="Euler", steps=2000, repeats=7, check_se
     _reset_start(m, d)
     mujoco.mj_step(m, d, nstep=int(round(check_seconds / m.opt.timestep)))
     v1 = mujoco_weld_violation(m, d)
-    vg = None
+    vg = moving_ns = None
     if check_gravity is not None:
         mg = _mujoco_model(scenario.with_overrides({"world.gravity": [float(x) for x in check_gravity]}),
                            integrator)
         dg = mujoco.MjData(mg)
-        _reset_start(mg, dg)
-        mujoco.mj_step(mg, dg, nstep=int(round(check_seconds / mg.opt.timestep)))
+        nstep = int(round(check_seconds / mg.opt.timestep))
+        samples = []
+        for _ in range(repeats):
+            _reset_start(mg, dg)
+            t0 = time.perf_counter_ns()
+            mujoco.mj_step(mg, dg, nstep=nstep)
+            samples.append((time.perf_counter_ns() - t0) / nstep)
+        moving_ns = float(statistics.median(samples))
         vg = mujoco_weld_violation(mg, dg)
     return {
         "integrator": "RK4" if integrator.lower() == "rk4" else "Euler",
@@ -250,6 +260,7 @@ def mujoco_step_ns(scenario, integrator="Euler", steps=2000, repeats=7, check_se
         "check_gravity": None if check_gravity is None else [float(x) for x in check_gravity],
         "weld_violation_m_gravity": None if vg is None else max(v[0] for v in vg.values()),
         "weld_violation_rad_gravity": None if vg is None else max(v[1] for v in vg.values()),
+        "c_loop_ns_gravity": None if vg is None else moving_ns,
         "mujoco_version": mujoco.__version__,
         "nq": int(m.nq), "nv": int(m.nv), "neq": int(m.neq), "nefc": nefc,
     }
@@ -298,23 +309,39 @@ def _pin_terms(pin, model, data, fid, q, v):
     return M, b, J, dJ
 
 
+def _reference_arm_terms():
+    """``arm_terms`` of tests/reference_dynamics.py: importable as ``reference_dynamics`` (under
+    pytest), else loaded from the source checkout around the cwd; None when neither."""
+    try:
+        from reference_dynamics import arm_terms
+        return arm_terms
+    except ImportError:
+        pass
+    import importlib.util
+    from .generate import source_tree
+    root = source_tree()
+    path = None if root is None else root / "tests" / "reference_dynamics.py"
+    if path is None or not path.exists():
+        return None
+    spec = importlib.util.spec_from_file_location("_pycoop_reference_dynamics", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.arm_terms
+
+
 def pinocchio_check(scenario, q=None, dq=None):
     """Pinocchio's per-arm terms against ``tests/reference_dynamics.arm_terms`` (if importable).
 
     At (q, dq) per arm (default: the scenario's start, and dq = (0.7, -1.1, 1.9) rad/s).
     Returns {"a": {...}, "b": {...}} of max abs differences for M, nle (= c + G), J (rows
-    vx, vy, ω) and J̇q̇; or None when the reference module is not importable (it lives in
-    tests/, not in the installed package).
+    vx, vy, ω) and J̇q̇; or None when the reference is not found (it lives in tests/ of the
+    source checkout, not in the installed package: run from inside the checkout).
     """
     import pinocchio as pin
     from .scenario import load_scenario
-    try:
-        from reference_dynamics import arm_terms
-    except ImportError:
-        try:
-            from tests.reference_dynamics import arm_terms
-        except ImportError:
-            return None
+    arm_terms = _reference_arm_terms()
+    if arm_terms is None:
+        return None
     scenario = load_scenario(scenario)
     if q is None:
         q_a, q_b, _ = start_state(scenario)
@@ -338,7 +365,7 @@ def pinocchio_check(scenario, q=None, dq=None):
     return out
 
 
-def pinocchio_terms_ns(scenario, repeats=7, number=2000):
+def pinocchio_terms_ns(scenario, repeats=7, number=2000, check_gravity=(0.7, -9.81)):
     """Median ns, timed from Python, for Pinocchio to compute the per-arm terms our generated
     code computes, for both arms: crba (M), nonLinearEffects (C q̇ + G),
     computeJointJacobiansTimeVariation + updateFramePlacements + getFrameJacobian +
@@ -350,6 +377,8 @@ def pinocchio_terms_ns(scenario, repeats=7, number=2000):
       ``per_call_ns`` {"crba", "nle", "jacobians"} (median ns per call, one arm, the last
       being the four Jacobian calls together), ``repeats``, ``number`` (calls per sample),
       ``check`` (see :func:`pinocchio_check`; None without tests/reference_dynamics.py),
+      ``check_gravity`` and ``check_gravity_max_abs``: the same check with gravity replaced
+      by ``check_gravity`` (the seed's is zero, which would leave G unchecked),
       ``check_max_abs`` (max over arms of the M and nle differences, or None),
       ``pinocchio_version``.
     """
@@ -400,10 +429,17 @@ def pinocchio_terms_ns(scenario, repeats=7, number=2000):
     both_ns = median_ns(both, max(1, number // 2))
     per_call = {k: median_ns(fn, number) for k, fn in singles.items()}
     check = pinocchio_check(scenario)
+    check_g = None if check_gravity is None else pinocchio_check(
+        scenario.with_overrides({"world.gravity": [float(x) for x in check_gravity]}))
+
+    def worst(c):
+        return None if c is None else max(max(v["M"], v["nle"]) for v in c.values())
+
     return {
         "both_arms_ns": both_ns, "per_arm_ns": 0.5 * both_ns, "per_call_ns": per_call,
         "repeats": repeats, "number": number, "check": check,
-        "check_max_abs": None if check is None else
-        max(max(c["M"], c["nle"]) for c in check.values()),
+        "check_max_abs": worst(check),
+        "check_gravity": None if check_gravity is None else [float(x) for x in check_gravity],
+        "check_gravity_max_abs": worst(check_g),
         "pinocchio_version": pin.__version__,
     }

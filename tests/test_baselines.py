@@ -87,6 +87,22 @@ def test_start_satisfies_the_welds(seed_g):
         assert math.atan2(R[1, 0], R[0, 0]) == pytest.approx(pose[2], abs=1e-12)
 
 
+def test_object_joints_are_world_x_y_phi(seed):
+    """With the object turned at the start, qpos[6:9] still is its world (x, y, φ)."""
+    mujoco = pytest.importorskip("mujoco")
+    turned = seed.with_overrides({"trajectory.orientation": 0.3})
+    m = mujoco.MjModel.from_xml_string(baselines.mjcf_from_scenario(turned))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetData(m, d)
+    assert max(v[0] for v in baselines.mujoco_weld_violation(m, d).values()) < 1e-9
+    d.qpos[6:9] = [0.11, 0.43, -0.7]
+    mujoco.mj_kinematics(m, d)
+    ob = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "object")
+    np.testing.assert_allclose(d.xpos[ob], [0.11, 0.43, 0.0], atol=1e-12)
+    R = d.xmat[ob].reshape(3, 3)
+    assert math.atan2(R[1, 0], R[0, 0]) == pytest.approx(-0.7, abs=1e-12)
+
+
 def test_mujoco_mass_matrix_and_bias_match_the_reference(seed_g):
     mujoco = pytest.importorskip("mujoco")
     m = mujoco.MjModel.from_xml_string(baselines.mjcf_from_scenario(seed_g))
@@ -135,6 +151,7 @@ def test_mujoco_step_ns_reports(seed, integrator):
     assert r["weld_violation_m_t0"] < 1e-9
     assert math.isfinite(r["weld_violation_m"]) and r["weld_violation_m"] < 1e-6
     assert math.isfinite(r["weld_violation_m_gravity"]) and r["weld_violation_m_gravity"] >= 0
+    assert math.isfinite(r["c_loop_ns_gravity"]) and r["c_loop_ns_gravity"] > 0
     assert r["nq"] == r["nv"] == 9 and r["neq"] == 2
     with pytest.raises(ValueError, match="integrator"):
         baselines.mujoco_step_ns(seed, "implicit", steps=1, repeats=1)
