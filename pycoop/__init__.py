@@ -15,4 +15,6 @@ __all__ = ["Model", "Scenario", "load_scenario", "builtin_scenarios", "ScenarioE
            "__version__"]
 from .simulation import SimResult, simulate  # noqa: E402
 
-__all__ += ["simulate", "SimResult"]
+from .controller import Controller, ControllerError  # noqa: E402
+
+__all__ += ["simulate", "SimResult", "Controller", "ControllerError"]

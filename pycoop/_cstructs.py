@@ -33,7 +33,8 @@ class Controller(ctypes.Structure):
     _fields_ = [("p", ControllerParams), ("tick", ctypes.c_long), ("theta_hat", _d * N_THETA),
                 ("force_integral", _d * N), ("f_ring", (_d * N) * (MAX_DELAY + 1)),
                 ("fd_ring", (_d * N) * (MAX_DELAY + 1)), ("q_d", _d * N), ("dq_d", _d * N),
-                ("e_p", _d * N), ("e_v", _d * N), ("f_d", _d * N), ("f_c", _d * N), ("tau", _d * 2 * N)]
+                ("e_p", _d * N), ("e_v", _d * N), ("f_d", _d * N), ("f_c", _d * N), ("e_f", _d * N),
+                ("tau", _d * 2 * N)]
 
 
 class PlantParams(ctypes.Structure):
@@ -56,6 +57,11 @@ SYMBOLS = {
     "pycoop_controller_init": (ctypes.c_int, [ctypes.POINTER(Controller), ctypes.POINTER(ControllerParams)]),
     "pycoop_controller_reset": (ctypes.c_int, [ctypes.POINTER(Controller)]),
     "pycoop_controller_step": (ctypes.c_int, [ctypes.POINTER(Controller), _d, _dp, _dp, _dp, _dp]),
+    "pycoop_controller_step_checked": (ctypes.c_int, [ctypes.POINTER(Controller), _d, _dp, ctypes.c_int, _dp,
+                                                      ctypes.c_int, _dp, ctypes.c_int, _dp, ctypes.c_int]),
+    "pycoop_controller_estimates": (ctypes.c_int, [ctypes.POINTER(Controller), _dp]),
+    "pycoop_controller_errors": (ctypes.c_int, [ctypes.POINTER(Controller), _dp, _dp, _dp]),
+    "pycoop_status_message": (ctypes.c_char_p, [ctypes.c_int]),
     "pycoop_plant_eval": (ctypes.c_int, [ctypes.POINTER(PlantParams), _d, _dp, _dp, _dp, _dp, _dp, _dp]),
     "pycoop_plant_advance": (ctypes.c_int, [ctypes.POINTER(PlantParams), _d, _d, _dp, _dp]),
     "pycoop_simulate": (ctypes.c_int, [ctypes.POINTER(ControllerParams), ctypes.POINTER(PlantParams),

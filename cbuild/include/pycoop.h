@@ -37,7 +37,8 @@ typedef enum {
     PYCOOP_ERR_NONFINITE = 2,   /* an input or a state is NaN or infinite */
     PYCOOP_ERR_SINGULAR = 3,    /* a Jacobian is singular or the closure has no solution */
     PYCOOP_ERR_BOUND = 4,       /* a divergence bound (speed, force) was exceeded */
-    PYCOOP_ERR_KERNEL = 5       /* a generated kernel returned non-zero */
+    PYCOOP_ERR_KERNEL = 5,      /* a generated kernel returned non-zero */
+    PYCOOP_ERR_DIMENSION = 6    /* an array length differs from the dimension expected */
 } pycoop_status;
 
 #define PYCOOP_MAX_DELAY 1024 /* force-feedback delay, control periods */
@@ -89,7 +90,7 @@ typedef struct {
     double fd_ring[PYCOOP_MAX_DELAY + 1][PYCOOP_N]; /* f_d at the same ticks */
     /* last step, for read-out */
     double q_d[PYCOOP_N], dq_d[PYCOOP_N], e_p[PYCOOP_N], e_v[PYCOOP_N];
-    double f_d[PYCOOP_N], f_c[PYCOOP_N], tau[2 * PYCOOP_N];
+    double f_d[PYCOOP_N], f_c[PYCOOP_N], e_f[PYCOOP_N], tau[2 * PYCOOP_N];
 } pycoop_controller;
 
 /* Copy and check the parameters, then reset. No allocation: the caller owns *c. */
@@ -101,6 +102,17 @@ PYCOOP_EXPORT int pycoop_controller_reset(pycoop_controller *c);
  * Writes the 2n joint torques tau (N m). */
 PYCOOP_EXPORT int pycoop_controller_step(pycoop_controller *c, double t, const double *q,
                                          const double *dq, const double *f, double *tau);
+
+/* As pycoop_controller_step, with the length of every array checked first (bindings use this):
+ * nq = ndq = ntau = 2n and nf = n, else PYCOOP_ERR_DIMENSION. */
+PYCOOP_EXPORT int pycoop_controller_step_checked(pycoop_controller *c, double t, const double *q, int nq,
+                                                 const double *dq, int ndq, const double *f, int nf,
+                                                 double *tau, int ntau);
+/* Current estimates Θ̂ (PYCOOP_N_THETA values). */
+PYCOOP_EXPORT int pycoop_controller_estimates(const pycoop_controller *c, double *theta_hat);
+/* Errors of the last step: e_p = q_d − q (n, rad), e_v = q̇_r − q̇ (n, rad/s), force error
+ * e_f = f_d(t) − f (n, the newest measurement, undelayed); any pointer may be NULL. */
+PYCOOP_EXPORT int pycoop_controller_errors(const pycoop_controller *c, double *e_p, double *e_v, double *e_f);
 
 /* ---- the plant: closed-chain forward dynamics with the true parameters ---- */
 typedef struct {

@@ -32,6 +32,7 @@ int pycoop_controller_reset(pycoop_controller *c)
     memset(c->e_v, 0, sizeof c->e_v);
     memset(c->f_d, 0, sizeof c->f_d);
     memset(c->f_c, 0, sizeof c->f_c);
+    memset(c->e_f, 0, sizeof c->e_f);
     memset(c->tau, 0, sizeof c->tau);
     return PYCOOP_OK;
 }
@@ -124,6 +125,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
         }
         for (i = 0; i < N; ++i) {
             c->f_d[i] = fd[i];
+            c->e_f[i] = fd[i] - f[i];
             c->f_c[i] = fd[i] + p->kp[i] * eps[i] + p->ki[i] * c->force_integral[i];
         }
     }
@@ -140,5 +142,28 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
     if (!pycoop_all_finite(tau, N2) || !pycoop_all_finite(c->theta_hat, P)) return PYCOOP_ERR_NONFINITE;
     memcpy(c->tau, tau, sizeof c->tau);
     c->tick += 1;
+    return PYCOOP_OK;
+}
+
+int pycoop_controller_step_checked(pycoop_controller *c, double t, const double *q, int nq, const double *dq,
+                                   int ndq, const double *f, int nf, double *tau, int ntau)
+{
+    if (nq != N2 || ndq != N2 || nf != N || ntau != N2) return PYCOOP_ERR_DIMENSION;
+    return pycoop_controller_step(c, t, q, dq, f, tau);
+}
+
+int pycoop_controller_estimates(const pycoop_controller *c, double *theta_hat)
+{
+    if (!c || !theta_hat) return PYCOOP_ERR_ARGUMENT;
+    memcpy(theta_hat, c->theta_hat, sizeof c->theta_hat);
+    return PYCOOP_OK;
+}
+
+int pycoop_controller_errors(const pycoop_controller *c, double *e_p, double *e_v, double *e_f)
+{
+    if (!c) return PYCOOP_ERR_ARGUMENT;
+    if (e_p) memcpy(e_p, c->e_p, sizeof c->e_p);
+    if (e_v) memcpy(e_v, c->e_v, sizeof c->e_v);
+    if (e_f) memcpy(e_f, c->e_f, sizeof c->e_f);
     return PYCOOP_OK;
 }

@@ -12,6 +12,7 @@ const char *pycoop_status_message(int status)
     case PYCOOP_ERR_SINGULAR: return "singular configuration (Jacobian or closure)";
     case PYCOOP_ERR_BOUND: return "divergence bound exceeded";
     case PYCOOP_ERR_KERNEL: return "generated kernel failed";
+    case PYCOOP_ERR_DIMENSION: return "array length differs from the dimension expected";
     default: return "unknown status";
     }
 }
