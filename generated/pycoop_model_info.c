@@ -1,2 +1,2 @@
 /* Written by pycoop generate; do not edit. */
-const char *pycoop_model_hash(void) { return "96e17c4f0c26e3a85d12eac56b6f46c5a6b77ef6e3de04ff1b9ad8b9d99f9be9"; }
+const char *pycoop_model_hash(void) { return "03be64bc8debaffe96ea2b7116f547015876763dc2381572cdccedc2f1cf0f6d"; }

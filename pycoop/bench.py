@@ -113,9 +113,25 @@ def run_benchmarks(repeats=7):
     ref = simulate_reference("seed", duration=0.5)
     out["python_reference_step_ns"] = ref.wall_time * 1e9 / (len(ref.t) - 1)
     out["speedup_c_loop_vs_python_loop"] = out["python_reference_step_ns"] / out["closed_loop_step_ns"]
+    # baselines (optional extras): MuJoCo's step of the equivalent welded model, Pinocchio's
+    # per-arm terms from Python
+    from . import baselines
+    missing = baselines.available()
+    out["skipped"] = {k: f"not installed ({v}); pip install .[bench]" for k, v in missing.items() if v}
     out["mujoco_euler_step_ns"] = out["mujoco_rk4_step_ns"] = None
-    out["skipped"] = {"mujoco": "MuJoCo baseline not implemented yet (issue 5)",
-                      "pinocchio": "Pinocchio baseline not implemented yet (issue 5)"}
+    if not missing["mujoco"]:
+        for integrator in ("Euler", "RK4"):
+            mj = baselines.mujoco_step_ns(scenario, integrator=integrator, repeats=repeats)
+            key = integrator.lower()
+            out[f"mujoco_{key}_step_ns"] = mj["c_loop_ns"]
+            out[f"mujoco_{key}_step_ns_moving"] = mj["c_loop_ns_gravity"]
+            out[f"mujoco_{key}_python_loop_ns"] = mj["python_loop_ns"]
+            out[f"speedup_vs_mujoco_{key}"] = mj["c_loop_ns"] / out["closed_loop_step_ns"]
+        out["mujoco_version"] = mj["mujoco_version"]
+    if not missing["pinocchio"]:
+        pin = baselines.pinocchio_terms_ns(scenario, repeats=repeats)
+        out["pinocchio_both_arms_terms_ns"] = pin["both_arms_ns"]
+        out["pinocchio_version"] = pin["pinocchio_version"]
     return out
 
 
@@ -135,6 +151,15 @@ def _print_table(r):
           f"through pycoop.simulate: {r['seed_run_ms']:.1f} ms")
     print(f"Python reference loop: {r['python_reference_step_ns']:.0f} ns per step, "
           f"{r['speedup_c_loop_vs_python_loop']:.0f}x slower than the C loop")
+    if r.get("mujoco_euler_step_ns"):
+        print(f"MuJoCo {r['mujoco_version']} mj_step (C loop, equivalent welded model): Euler "
+              f"{r['mujoco_euler_step_ns']:.0f} ns ({r['speedup_vs_mujoco_euler']:.1f}x our closed-loop step), "
+              f"RK4 {r['mujoco_rk4_step_ns']:.0f} ns ({r['speedup_vs_mujoco_rk4']:.1f}x); moving under gravity: "
+              f"Euler {r['mujoco_euler_step_ns_moving']:.0f}, RK4 {r['mujoco_rk4_step_ns_moving']:.0f} ns")
+    if r.get("pinocchio_both_arms_terms_ns"):
+        print(f"Pinocchio {r['pinocchio_version']} per-arm M, nle, J, J̇ for both arms from Python: "
+              f"{r['pinocchio_both_arms_terms_ns']:.0f} ns (ours, H,N,G,B,T + W through Python: "
+              f"{r['terms_plus_W_python_api_ns']:.0f} ns; in C {r['terms_plus_W_c_ns']:.0f} ns)")
     for name, why in r.get("skipped", {}).items():
         print(f"skipped {name}: {why}")
 

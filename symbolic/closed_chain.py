@@ -58,7 +58,7 @@ class ClosedChain:
         self.ee = (arm_a.end_effector(q), arm_b.end_effector(qc))
         self.pose = frames.compose(self.ee[0], frames.inverse(grasp_a))
         target_b = frames.compose(self.pose, grasp_b)
-        self.omega, self.reach = arm_b.inverse_kinematics(target_b)
+        self.omega, self._omega_unwrapped, self.reach = arm_b.inverse_kinematics(target_b)
         residual = self.ee[1] - target_b
         self.closure_residual = ca.vertcat(residual[0:2], frames.wrap(residual[2]))
         phi = self.pose[2]
@@ -159,5 +159,6 @@ class ClosedChain:
         return kin, pot
 
     def substitute_closure(self, exprs):
-        """Replace q_c by Ω(q) in a list of expressions."""
-        return ca.substitute(exprs, [self.sym.qc], [self.omega])
+        """Replace q_c by Ω(q) in a list of expressions (the unwrapped angles: only their
+        sines and cosines enter, and wrapping would cost two atan2 and two sincos)."""
+        return ca.substitute(exprs, [self.sym.qc], [self._omega_unwrapped])

@@ -33,7 +33,7 @@ def desired_joints(sym):
     """Map a desired object trajectory to arm a's desired joints q_d, q̇_d, q̈_d."""
     xo, dxo, ddxo = (ca.SX.sym(s, 3) for s in ("xo", "dxo", "ddxo"))
     arm, grasp = _arm(sym, "a")
-    qd, reach = arm.inverse_kinematics(frames.compose(xo, grasp))
+    qd, _, reach = arm.inverse_kinematics(frames.compose(xo, grasp))
     jac = arm.jacobian(sym.q)
     d = rigid_object.grasp_matrix(sym.q[0] * 0 + xo[2], grasp)
     d_dot = ca.jtimes(d, xo, dxo)

@@ -76,8 +76,9 @@ class PlanarArm:
     def inverse_kinematics(self, pose):
         """Joint angles putting the end effector at ``pose`` (3-link closed form).
 
-        Returns (q, reach) where reach = 1 − cos²(q2) must be positive for the
-        pose to be reachable off the elbow singularity.
+        Returns (q, q_unwrapped, reach): q with q1, q3 wrapped to (−π, π]; the same angles
+        unwrapped (cheaper where only their sines and cosines matter); reach = 1 − cos²(q2),
+        positive where the pose is reachable off the elbow singularity.
         """
         if self.n != 3:
             raise NotImplementedError("closed-form inverse kinematics is for 3-link arms")
@@ -88,6 +89,7 @@ class PlanarArm:
         reach = 1 - c2 ** 2
         s2 = self.elbow * ca.sqrt(reach)
         q2 = ca.atan2(s2, c2)
-        q1 = frames.wrap(ca.atan2(w[1], w[0]) - ca.atan2(l2 * s2, l1 + l2 * c2))
-        q3 = frames.wrap(pose[2] - self.base[2] - q1 - q2)
-        return ca.vertcat(q1, q2, q3), reach
+        q1 = ca.atan2(w[1], w[0]) - ca.atan2(l2 * s2, l1 + l2 * c2)
+        q3 = pose[2] - self.base[2] - q1 - q2
+        wrapped = ca.vertcat(frames.wrap(q1), q2, frames.wrap(pose[2] - self.base[2] - frames.wrap(q1) - q2))
+        return wrapped, ca.vertcat(q1, q2, q3), reach
