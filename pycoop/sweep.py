@@ -521,9 +521,9 @@ def _mp_context():
     if "fork" in methods and threading.active_count() == 1:
         return mp.get_context("fork")
     if "forkserver" in methods:
-        ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["pycoop.simulation"])
-        return ctx
+        # no preload: the server starts with the cwd first on sys.path (``python -c``), which in
+        # a source checkout would import the unbuilt tree; children get this process's sys.path
+        return mp.get_context("forkserver")
     return mp.get_context("spawn")
 
 
