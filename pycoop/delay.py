@@ -170,7 +170,8 @@ class DelayMargins:
     delay : float or None
         The delay Δt that was analysed [s], if one was given.
     stable : bool or None
-        Whether the continuous loop with ``delay`` is asymptotically stable.
+        Whether the continuous loop with ``delay`` is asymptotically stable:
+        ``delay < delay_margin``, or ``delay == 0`` (stable for every kp >= 0).
     growth_rate : float or None
         Real part of the rightmost root of s + (kp s + ki) e^{-sΔt} = 0 [1/s].
     period : float or None
@@ -563,7 +564,7 @@ def margins(kp, ki, delay=None, period=None):
     if delay is not None:
         fields.update(
             delay=delay,
-            stable=bool(delay < dtmax),
+            stable=bool(delay < dtmax or delay == 0.0),  # Δt = 0: root -ki/(1+kp)
             growth_rate=growth_rate(kp, ki, delay),
         )
     if period is not None:

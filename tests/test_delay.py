@@ -123,6 +123,17 @@ def test_growth_rate_zero_delay_is_first_order_pole():
     np.testing.assert_allclose(D.growth_rate(0.5, 10.0, 1e-5), -10.0 / 1.5, rtol=1e-3)
 
 
+def test_stable_flag_agrees_with_growth_rate():
+    # reference: the closed-form verdict (stable iff Δt < Δt_max, or Δt = 0) vs the root finder
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        kp, ki = rng.uniform(0.0, 1.3), rng.uniform(0.5, 100.0)
+        dt = rng.uniform(0.0, 2.0) * max(D.delay_margin(kp, ki), 0.01 / ki)
+        m = D.margins(kp, ki, delay=dt)
+        assert m.stable is bool(m.growth_rate < 0.0), (kp, ki, dt)
+    assert D.margins(1.5, 10.0, delay=0.0).stable is True
+
+
 def test_delayed_frequency_response_touches_minus_one_at_margin():
     # reference: condition 33 with equality — G(jω_g) = -1 at Δt = Δt_max
     kp, ki = 0.3, 7.0
