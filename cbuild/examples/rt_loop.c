@@ -1,0 +1,303 @@
+/* rt_loop.c — pycoop's controller in a real-time loop against the simulated C plant.
+ *
+ *   pycoop_rt_loop PARAMS [--rate HZ] [--duration S] [--no-sleep]
+ *
+ * PARAMS is a parameter file (format: params_file.h; write one with
+ * `pycoop export-params seed --out seed.params`): the controller's and the plant's structs
+ * of pycoop.h, one line per field, and x0 = (q, q̇) of arm a.
+ *
+ * Every tick k (simulated time t_k = k h, h = controller.period) the loop
+ *   1. sleeps to its absolute deadline start + k / rate (clock_nanosleep, CLOCK_MONOTONIC,
+ *      TIMER_ABSTIME);
+ *   2. "measures": pycoop_plant_eval gives the internal force f(t_k^-) (the plant at x under
+ *      the previous torque) and arm b's joints q_c; arm b's rates q̇_c come from the generated
+ *      forward-dynamics kernel (pycoop_plant_eval does not return them);
+ *   3. steps the controller (the call timed with clock_gettime);
+ *   4. advances the plant over [t_k, t_k + h] with the new torque held (pycoop_plant_advance).
+ * This is the tick of pycoop_simulate, so the errors printed match `pycoop simulate`.
+ * Ticks run k = 0 .. round(duration * rate) (as many as pycoop_simulate's rows). The wall-clock
+ * rate and the controller's rate 1/h are separate: when they differ the plant runs at
+ * rate·h times real time (a note says so).
+ *
+ * Real time: mlockall(MCL_CURRENT | MCL_FUTURE) and SCHED_FIFO priority 80 are tried at
+ * start; when refused the loop says so in one line and runs without them. --no-sleep runs the
+ * ticks back to back (tests, valgrind) and then does not ask for SCHED_FIFO (a busy loop at
+ * real-time priority would starve the CPU it runs on); no deadlines are counted.
+ *
+ * A deadline is missed when a tick starts (wakes) more than one period after its deadline.
+ * The schedule is not shifted after a miss: later ticks catch up.
+ *
+ * Output: the latency of pycoop_controller_step (p50, p99, p99.9, max, ns; nearest rank),
+ * the wake-up latency, missed deadlines, and the tracking error max |e_p| and force error
+ * max |e_f| over the last simulated second (pycoop_controller_errors). A non-zero status
+ * prints pycoop_status_message and the simulated time and exits 1; bad usage exits 2.
+ *
+ * All memory (the ~50 kB controller, the latency buffers) is allocated before the loop.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <errno.h>
+#include <math.h>
+#include <sched.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <pycoop.h>
+
+#include "params_file.h"
+
+#define N PYCOOP_N
+#define NS_PER_S 1000000000LL
+
+static pycoop_controller controller; /* static: ~50 kB, never on the stack */
+
+static long long ns_of(const struct timespec *ts) { return (long long)ts->tv_sec * NS_PER_S + ts->tv_nsec; }
+
+static struct timespec timespec_of(long long ns)
+{
+    struct timespec ts;
+    ts.tv_sec = (time_t)(ns / NS_PER_S);
+    ts.tv_nsec = (long)(ns % NS_PER_S);
+    return ts;
+}
+
+static long long now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ns_of(&ts);
+}
+
+static int compare_ll(const void *a, const void *b)
+{
+    const long long x = *(const long long *)a, y = *(const long long *)b;
+    return (x > y) - (x < y);
+}
+
+/* nearest-rank percentile of sorted[0..n-1] */
+static long long percentile(const long long *sorted, long n, double pct)
+{
+    long rank = (long)ceil(pct / 100.0 * (double)n);
+    if (rank < 1) rank = 1;
+    if (rank > n) rank = n;
+    return sorted[rank - 1];
+}
+
+static double max_abs(const double *x, int n)
+{
+    double m = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) m = fabs(x[i]) > m ? fabs(x[i]) : m;
+    return m;
+}
+
+/* arm b's joint rates q̇_c at (q, q̇) of arm a: the dqc output of the generated forward
+ * dynamics (it depends on q, q̇ and kin only; the other inputs are zeros). */
+static int arm_b_rates(const pycoop_plant_params *pp, const double *x, double *dqc)
+{
+    static const double zeros[2 * N] = {0};
+    const casadi_real *arg[pycoop_forward_dynamics_SZ_ARG];
+    casadi_real *res[pycoop_forward_dynamics_SZ_RES];
+    casadi_int iw[pycoop_forward_dynamics_SZ_IW + 1];
+    casadi_real w[pycoop_forward_dynamics_SZ_W + 1];
+    int i;
+    for (i = 0; i < pycoop_forward_dynamics_SZ_ARG; ++i) arg[i] = 0;
+    for (i = 0; i < pycoop_forward_dynamics_SZ_RES; ++i) res[i] = 0;
+    arg[0] = x;          /* q */
+    arg[1] = x + N;      /* dq */
+    arg[2] = zeros;      /* tau */
+    arg[3] = zeros;      /* d_t */
+    arg[4] = zeros;      /* d_o */
+    arg[5] = pp->kin;
+    arg[6] = pp->theta;
+    res[4] = dqc;        /* outputs: ddq f F qc dqc ddq_dtau health */
+    if (pycoop_forward_dynamics(arg, res, iw, w, 0)) return PYCOOP_ERR_KERNEL;
+    for (i = 0; i < N; ++i)
+        if (!(dqc[i] - dqc[i] == 0.0)) return PYCOOP_ERR_NONFINITE;
+    return PYCOOP_OK;
+}
+
+static void usage(FILE *to)
+{
+    fprintf(to, "usage: pycoop_rt_loop PARAMS [--rate HZ] [--duration S] [--no-sleep]\n"
+                "  PARAMS      parameter file (pycoop export-params SCENARIO --out PARAMS)\n"
+                "  --rate HZ   loop rate, ticks per wall-clock second (default 1000)\n"
+                "  --duration S  simulated seconds (default 5)\n"
+                "  --no-sleep  run the ticks back to back, no SCHED_FIFO, no deadlines\n");
+}
+
+static int parse_positive(const char *text, double *out)
+{
+    char *end;
+    double v = strtod(text, &end);
+    if (end == text || *end || !(v > 0) || !(v < 1e12)) return -1;
+    *out = v;
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static pycoop_params_file pf;
+    const char *path = 0;
+    double rate = 1000.0, duration = 5.0, h;
+    int no_sleep = 0, i, status = PYCOOP_OK;
+    const char *where = "";
+    char err[512];
+    long steps, k, ticks = 0, missed = 0;
+    long long period_ns, start, *latency, *wake;
+    double x[2 * N], q[2 * N], dq[2 * N], f[N], tau[2 * N], e_p[N], e_f[N];
+    double ep_late = 0.0, ef_late = 0.0, t_end, t = 0.0;
+    long long t_begin, t_finish;
+
+    for (i = 1; i < argc; ++i) {
+        if (!strcmp(argv[i], "--rate") && i + 1 < argc) {
+            if (parse_positive(argv[++i], &rate)) { fprintf(stderr, "pycoop_rt_loop: bad --rate '%s'\n", argv[i]); return 2; }
+        } else if (!strcmp(argv[i], "--duration") && i + 1 < argc) {
+            if (parse_positive(argv[++i], &duration)) { fprintf(stderr, "pycoop_rt_loop: bad --duration '%s'\n", argv[i]); return 2; }
+        } else if (!strcmp(argv[i], "--no-sleep")) {
+            no_sleep = 1;
+        } else if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            usage(stdout);
+            return 0;
+        } else if (argv[i][0] != '-' && !path) {
+            path = argv[i];
+        } else {
+            fprintf(stderr, "pycoop_rt_loop: unexpected argument '%s'\n", argv[i]);
+            usage(stderr);
+            return 2;
+        }
+    }
+    if (!path) { usage(stderr); return 2; }
+
+    /* ---- initialisation: everything allocated and checked here ---- */
+    if (pycoop_params_read(path, &pf, err, sizeof err)) {
+        fprintf(stderr, "pycoop_rt_loop: %s\n", err);
+        return 2;
+    }
+    if ((status = pycoop_controller_init(&controller, &pf.controller))) {
+        printf("pycoop_controller_init: %s (status %d) at t = 0 s\n", pycoop_status_message(status), status);
+        return 1;
+    }
+    if (!(pf.plant.max_speed > 0) || !(pf.plant.max_force > 0) || pf.plant.substeps < 1) {
+        printf("plant params: %s (status %d) at t = 0 s\n", pycoop_status_message(PYCOOP_ERR_ARGUMENT),
+               PYCOOP_ERR_ARGUMENT);
+        return 1;
+    }
+    h = pf.controller.period;
+    steps = (long)floor(duration * rate + 0.5);
+    if (steps < 1) steps = 1;
+    t_end = (double)steps * h;
+    period_ns = (long long)floor(1e9 / rate + 0.5);
+    if (period_ns < 1) period_ns = 1;
+    latency = malloc((size_t)(steps + 1) * sizeof *latency);
+    wake = malloc((size_t)(steps + 1) * sizeof *wake);
+    if (!latency || !wake) {
+        fprintf(stderr, "pycoop_rt_loop: out of memory for %ld ticks\n", steps + 1);
+        free(latency);
+        free(wake);
+        return 2;
+    }
+    memset(latency, 0, (size_t)(steps + 1) * sizeof *latency); /* touch the pages before locking */
+    memset(wake, 0, (size_t)(steps + 1) * sizeof *wake);
+
+    printf("pycoop_rt_loop: libpycoop %s, model %.12s, params %s\n", pycoop_version(), pycoop_model_hash(), path);
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
+        printf("memory: mlockall(MCL_CURRENT|MCL_FUTURE) ok\n");
+    else
+        printf("memory: mlockall not permitted (%s); pages may fault\n", strerror(errno));
+    if (no_sleep) {
+        printf("scheduling: --no-sleep, SCHED_FIFO not requested\n");
+    } else {
+        struct sched_param sp;
+        memset(&sp, 0, sizeof sp);
+        sp.sched_priority = 80;
+        if (sched_get_priority_max(SCHED_FIFO) < sp.sched_priority) sp.sched_priority = sched_get_priority_max(SCHED_FIFO);
+        if (sched_setscheduler(0, SCHED_FIFO, &sp) == 0)
+            printf("scheduling: SCHED_FIFO priority %d\n", sp.sched_priority);
+        else
+            printf("scheduling: SCHED_FIFO not permitted (%s); running under the default policy\n", strerror(errno));
+    }
+    {   /* pre-fault some stack for the loop */
+        volatile char stack[64 * 1024];
+        memset((char *)stack, 0, sizeof stack);
+    }
+    if (fabs(rate * h - 1.0) > 1e-9)
+        printf("note: loop rate %g Hz, controller rate %g Hz: the plant runs at %g x real time\n", rate, 1.0 / h,
+               rate * h);
+    printf("running %ld ticks at %g Hz%s (%g s simulated)\n", steps + 1, rate,
+           no_sleep ? " without sleeping" : "", t_end);
+    fflush(stdout);
+
+    /* ---- the loop: no allocation, no I/O ---- */
+    memcpy(x, pf.x0, sizeof x);
+    memset(tau, 0, sizeof tau);
+    t_begin = now_ns();
+    start = t_begin + period_ns; /* first deadline one period ahead */
+    for (k = 0; k <= steps; ++k) {
+        const long long deadline = start + (long long)k * period_ns;
+        long long woke, t0, t1;
+        t = (double)k * h;
+        if (!no_sleep) {
+            struct timespec ts = timespec_of(deadline);
+            int rc;
+            while ((rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, 0)) == EINTR) {}
+            woke = now_ns();
+            wake[k] = woke - deadline;
+            if (woke > deadline + period_ns) ++missed;
+        }
+        /* measure: f(t_k^-) under the previous torque; arm b from the closure */
+        if ((status = pycoop_plant_eval(&pf.plant, t, x, tau, 0, f, 0, q + N))) { where = "pycoop_plant_eval"; break; }
+        if ((status = arm_b_rates(&pf.plant, x, dq + N))) { where = "forward dynamics (arm b rates)"; break; }
+        memcpy(q, x, N * sizeof(double));
+        memcpy(dq, x + N, N * sizeof(double));
+        if (max_abs(dq, 2 * N) > pf.plant.max_speed || max_abs(f, N) > pf.plant.max_force) {
+            status = PYCOOP_ERR_BOUND;
+            where = max_abs(f, N) > pf.plant.max_force ? "plant (|f| > max_force)" : "plant (|dq| > max_speed)";
+            break;
+        }
+        t0 = now_ns();
+        status = pycoop_controller_step(&controller, t, q, dq, f, tau);
+        t1 = now_ns();
+        if (status) { where = "pycoop_controller_step"; break; }
+        latency[k] = t1 - t0;
+        ++ticks;
+        if (t >= t_end - 1.0) {
+            pycoop_controller_errors(&controller, e_p, 0, e_f);
+            if (max_abs(e_p, N) > ep_late) ep_late = max_abs(e_p, N);
+            if (max_abs(e_f, N) > ef_late) ef_late = max_abs(e_f, N);
+        }
+        if (k == steps) break;
+        if ((status = pycoop_plant_advance(&pf.plant, t, h, tau, x))) { where = "pycoop_plant_advance"; break; }
+    }
+    t_finish = now_ns();
+
+    /* ---- report ---- */
+    if (status) {
+        printf("error: %s: %s (status %d) at t = %.6f s (tick %ld)\n", where, pycoop_status_message(status), status,
+               t, k);
+        free(latency);
+        free(wake);
+        return 1;
+    }
+    printf("ran %ld ticks in %.3f s wall\n", ticks, (double)(t_finish - t_begin) / 1e9);
+    qsort(latency, (size_t)ticks, sizeof *latency, compare_ll);
+    printf("controller step latency (ns): p50 %lld p99 %lld p99.9 %lld max %lld\n", percentile(latency, ticks, 50.0),
+           percentile(latency, ticks, 99.0), percentile(latency, ticks, 99.9), latency[ticks - 1]);
+    if (no_sleep) {
+        printf("missed deadlines: n/a (--no-sleep)\n");
+    } else {
+        qsort(wake, (size_t)ticks, sizeof *wake, compare_ll);
+        printf("wake-up latency (ns): p50 %lld p99 %lld p99.9 %lld max %lld\n", percentile(wake, ticks, 50.0),
+               percentile(wake, ticks, 99.0), percentile(wake, ticks, 99.9), wake[ticks - 1]);
+        printf("missed deadlines: %ld of %ld (tick started more than one period, %lld ns, after its deadline)\n",
+               missed, ticks, period_ns);
+    }
+    printf("tracking error (max |e_p| over the last second): %.6e rad\n", ep_late);
+    printf("force error (max |e_f| over the last second): %.6e\n", ef_late);
+    free(latency);
+    free(wake);
+    return 0;
+}
