@@ -1,6 +1,6 @@
 /* rt_loop.c — pycoop's controller in a real-time loop against the simulated C plant.
  *
- *   pycoop_rt_loop PARAMS [--rate HZ] [--duration S] [--no-sleep]
+ *   pycoop_rt_loop PARAMS [--rate HZ] [--duration S] [--no-sleep] [--no-rt]
  *
  * PARAMS is a parameter file (format: params_file.h; write one with
  * `pycoop export-params seed --out seed.params`): the controller's and the plant's structs
@@ -22,7 +22,8 @@
  * Real time: mlockall(MCL_CURRENT | MCL_FUTURE) and SCHED_FIFO priority 80 are tried at
  * start; when refused the loop says so in one line and runs without them. --no-sleep runs the
  * ticks back to back (tests, valgrind) and then does not ask for SCHED_FIFO (a busy loop at
- * real-time priority would starve the CPU it runs on); no deadlines are counted.
+ * real-time priority would starve the CPU it runs on); no deadlines are counted. --no-rt
+ * asks for neither (to compare with the default policy and paging).
  *
  * A deadline is missed when a tick starts (wakes) more than one period after its deadline.
  * The schedule is not shifted after a miss: later ticks catch up.
@@ -122,11 +123,12 @@ static int arm_b_rates(const pycoop_plant_params *pp, const double *x, double *d
 
 static void usage(FILE *to)
 {
-    fprintf(to, "usage: pycoop_rt_loop PARAMS [--rate HZ] [--duration S] [--no-sleep]\n"
+    fprintf(to, "usage: pycoop_rt_loop PARAMS [--rate HZ] [--duration S] [--no-sleep] [--no-rt]\n"
                 "  PARAMS      parameter file (pycoop export-params SCENARIO --out PARAMS)\n"
                 "  --rate HZ   loop rate, ticks per wall-clock second (default 1000)\n"
                 "  --duration S  simulated seconds (default 5)\n"
-                "  --no-sleep  run the ticks back to back, no SCHED_FIFO, no deadlines\n");
+                "  --no-sleep  run the ticks back to back, no SCHED_FIFO, no deadlines\n"
+                "  --no-rt     ask for neither mlockall nor SCHED_FIFO\n");
 }
 
 static int parse_positive(const char *text, double *out)
@@ -143,7 +145,7 @@ int main(int argc, char **argv)
     static pycoop_params_file pf;
     const char *path = 0;
     double rate = 1000.0, duration = 5.0, h;
-    int no_sleep = 0, i, status = PYCOOP_OK;
+    int no_sleep = 0, no_rt = 0, i, status = PYCOOP_OK;
     const char *where = "";
     char err[512];
     long steps, k, ticks = 0, missed = 0;
@@ -159,6 +161,8 @@ int main(int argc, char **argv)
             if (parse_positive(argv[++i], &duration)) { fprintf(stderr, "pycoop_rt_loop: bad --duration '%s'\n", argv[i]); return 2; }
         } else if (!strcmp(argv[i], "--no-sleep")) {
             no_sleep = 1;
+        } else if (!strcmp(argv[i], "--no-rt")) {
+            no_rt = 1;
         } else if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             usage(stdout);
             return 0;
@@ -204,12 +208,14 @@ int main(int argc, char **argv)
     memset(wake, 0, (size_t)(steps + 1) * sizeof *wake);
 
     printf("pycoop_rt_loop: libpycoop %s, model %.12s, params %s\n", pycoop_version(), pycoop_model_hash(), path);
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
+    if (no_rt)
+        printf("memory: --no-rt, mlockall not requested\n");
+    else if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
         printf("memory: mlockall(MCL_CURRENT|MCL_FUTURE) ok\n");
     else
         printf("memory: mlockall not permitted (%s); pages may fault\n", strerror(errno));
-    if (no_sleep) {
-        printf("scheduling: --no-sleep, SCHED_FIFO not requested\n");
+    if (no_sleep || no_rt) {
+        printf("scheduling: %s, SCHED_FIFO not requested\n", no_rt ? "--no-rt" : "--no-sleep");
     } else {
         struct sched_param sp;
         memset(&sp, 0, sizeof sp);
