@@ -21,7 +21,10 @@ target_include_directories(pycoop PUBLIC
   $<INSTALL_INTERFACE:include/pycoop>)
 target_compile_options(pycoop PRIVATE -Wall -Wextra -pedantic -Werror)
 target_link_libraries(pycoop PRIVATE m)
-set_target_properties(pycoop PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+if(NOT SKBUILD)
+  # a versioned library for system installs; the Python wheel carries one plain libpycoop.so
+  set_target_properties(pycoop PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+endif()
 
 if(SKBUILD)
   # Inside the Python wheel: the library and its manifest live in the pycoop package.
@@ -47,3 +50,4 @@ else()
     ${CMAKE_CURRENT_BINARY_DIR}/pycoopConfigVersion.cmake
     DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pycoop)
 endif()
+add_subdirectory(cbuild/examples)

@@ -32,6 +32,7 @@ def _info(args):
         "version": __version__,
         "library": str(library_path()),
         "include_dir": str(Path(library_path()).parent / "include"),
+        "example_loop": str(Path(library_path()).parent / "bin" / "pycoop_rt_loop"),
         "model_hash": lib.pycoop_model_hash().decode(),
         "casadi_version": manifest()["casadi_version"],
         "functions": {f["name"]: f["instructions"] for f in manifest()["functions"]},
@@ -62,7 +63,7 @@ def build_parser():
                           description="Show the installed library, include directory and manifest.")
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(run=_info)
-    for module in ("simulate_cli", "margins_cli", "sweep_cli", "bench"):
+    for module in ("simulate_cli", "margins_cli", "sweep_cli", "bench", "params_file"):
         try:
             mod = __import__(f"pycoop.{module}", fromlist=["register"])
         except ImportError:
