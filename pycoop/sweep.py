@@ -71,6 +71,7 @@ _FLOAT_COLUMNS = {"fail_time_s", "max_position_error_rad", "final_position_error
                   "final_force_error_N", "final_object_m_kg", "final_object_I_kgm2", "max_closure_residual",
                   "wall_time_s", "point_time_s"}
 _MAX_IN_FLIGHT_PER_WORKER = 4
+_DASK_IN_FLIGHT_PER_WORKER = 16  # more latency to hide than a local pipe
 
 
 class SweepAxisError(ScenarioError):
@@ -546,13 +547,16 @@ def _run_dask(scenario, todo, scheduler, workers, on_done):
     client, cluster = _dask_client(scheduler, workers)
     try:
         n = max(1, sum(client.nthreads().values()))
-        sc = client.scatter(scenario, broadcast=True)
+        sc = client.scatter(scenario, broadcast=True, hash=False)  # a fresh key per sweep
         it = iter(todo)
         first = [client.submit(run_point, sc, i, ov, pure=False) for i, ov in
-                 itertools.islice(it, n * _MAX_IN_FLIGHT_PER_WORKER)]
-        ac = as_completed(first)
-        for fut in ac:
-            on_done(*fut.result())
+                 itertools.islice(it, n * _DASK_IN_FLIGHT_PER_WORKER)]
+        ac = as_completed(first, with_results=True)  # results come with the completion message
+        for fut, result in ac:
+            if isinstance(result, BaseException):  # lost worker, cancelled, ...
+                raise RuntimeError(f"the Dask cluster failed a point ({type(result).__name__}: {result}); "
+                                   f"the finished points are kept, re-run to resume") from result
+            on_done(*result)
             fut.release()
             nxt = next(it, None)
             if nxt is not None:
@@ -734,6 +738,10 @@ def benchmark(points=24, duration=12.0, repeats=3, stream=None):
     (``ProcessPoolExecutor``, forkserver) and the Dask ``LocalCluster`` (2 worker processes,
     1 thread each) are created and warmed once, then passed in as ``scheduler``.
 
+    The Dask overhead is measured twice: on the seed-length points, and on the same number of
+    one-tick points (``sim.duration`` = 1 ms), where the per-point cost is nearly all
+    scheduling and transport.
+
     Returns a dict; ``parallel_efficiency`` = (rate with 2) / (2 × rate with 1), against the
     in-process run and against a 1-process pool; ``dask_overhead_per_point_ms`` = (Dask time −
     2-process pool time) / points.
@@ -747,9 +755,9 @@ def benchmark(points=24, duration=12.0, repeats=3, stream=None):
     ov = {"sim.duration": float(duration)}
     res = {"points": points, "duration_s": duration, "repeats": repeats, "cores": _cores()}
 
-    def timed(**kw):
+    def timed(overrides=ov, **kw):
         t = time.perf_counter()
-        sweep("seed", grid=grid, overrides=ov, progress=False, **kw)
+        sweep("seed", grid=grid, overrides=overrides, progress=False, **kw)
         return time.perf_counter() - t
 
     ctx = _mp_context()
@@ -769,16 +777,23 @@ def benchmark(points=24, duration=12.0, repeats=3, stream=None):
     configs = {"in_process": {"workers": 1}, "pool_1": {"scheduler": pool1}, "pool_2": {"scheduler": pool2},
                "dask_2": {"scheduler": client}}
     times = {k: [] for k in configs}
+    empty = {"sim.duration": 0.001}  # one control tick: the per-point cost without the simulation
+    empty_times = {"pool_2": [], "dask_2": []}
     try:
         for _ in range(repeats):
             for name, kw in configs.items():
                 times[name].append(timed(**kw))
+            for name in empty_times:
+                empty_times[name].append(timed(overrides=empty, **configs[name]))
     finally:
         client.close()
         cluster.close()
         pool1.shutdown()
         pool2.shutdown()
+    import statistics
     best = {k: min(v) for k, v in times.items()}
+    median = {k: statistics.median(v) for k, v in times.items()}
+    empty_best = {k: min(v) for k, v in empty_times.items()}
     for k, v in times.items():
         print(f"{k:10s} best {v and min(v):.3f} s  all {[round(x, 3) for x in v]}", file=stream)
     rate = {k: points / v for k, v in best.items()}
@@ -788,6 +803,12 @@ def benchmark(points=24, duration=12.0, repeats=3, stream=None):
         "parallel_efficiency_vs_in_process": rate["pool_2"] / (2 * rate["in_process"]),
         "parallel_efficiency_vs_pool_1": rate["pool_2"] / (2 * rate["pool_1"]),
         "dask_overhead_per_point_ms": 1e3 * (best["dask_2"] - best["pool_2"]) / points,
+        "median_s": median,
+        "parallel_efficiency_vs_in_process_medians": median["in_process"] / (2 * median["pool_2"]),
+        "dask_overhead_per_point_ms_medians": 1e3 * (median["dask_2"] - median["pool_2"]) / points,
+        "empty_point_ms": {k: 1e3 * v / points for k, v in empty_best.items()},
+        "dask_overhead_per_empty_point_ms": 1e3 * (empty_best["dask_2"] - empty_best["pool_2"]) / points,
+        "empty_times_s": empty_times,
         "start_up_s": starts,
     })
     return res

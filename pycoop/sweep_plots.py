@@ -205,6 +205,8 @@ def error_distribution(result, path, metrics=None, bins=30):
     -------
     matplotlib.figure.Figure
     """
+    from matplotlib.ticker import MaxNLocator
+
     res = _result(result)
     ok = [r for r in res.rows if not r["error"] and not r["diverged"]]
     n_div = sum(1 for r in res.rows if r["diverged"] and not r["error"])
@@ -223,6 +225,7 @@ def error_distribution(result, path, metrics=None, bins=30):
             ax.hist(v, bins=bins, color="#4a7ab5", edgecolor="white")
             ax.axvline(np.median(v), color="black", lw=1, ls="--", label=f"median {np.median(v):.3g}")
             ax.legend(fontsize=7)
+        ax.xaxis.set_major_locator(MaxNLocator(5))
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
         ax.set_title(f"{v.size} runs" + (f", {n_div} diverged" if n_div else "")
