@@ -67,6 +67,9 @@ def run(args):
     except (ScenarioError, ValueError) as exc:
         print(f"pycoop sweep: error: {exc}", file=sys.stderr)
         return 2
+    except (OSError, RuntimeError) as exc:  # an unreachable scheduler, a dead worker
+        print(f"pycoop sweep: error: {exc}", file=sys.stderr)
+        return 1
     s = result.summary
     pts = s["points"]
     rate = s["points_per_second"]
