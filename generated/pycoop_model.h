@@ -86,7 +86,7 @@ const casadi_int* pycoop_forward_dynamics_sparsity_out(casadi_int i);
 int pycoop_forward_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int pycoop_forward_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define pycoop_forward_dynamics_SZ_ARG 7
-#define pycoop_forward_dynamics_SZ_RES 7
+#define pycoop_forward_dynamics_SZ_RES 8
 #define pycoop_forward_dynamics_SZ_IW 0
 #define pycoop_forward_dynamics_SZ_W 0
 int pycoop_control_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);

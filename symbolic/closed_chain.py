@@ -61,6 +61,9 @@ class ClosedChain:
         self.omega, self._omega_unwrapped, self.reach = arm_b.inverse_kinematics(target_b)
         residual = self.ee[1] - target_b
         self.closure_residual = ca.vertcat(residual[0:2], frames.wrap(residual[2]))
+        # the same without wrapping the angle: with the unwrapped Ω it is 0 up to rounding, and
+        # it costs no trigonometry (the plant's per-tick closure check)
+        self.closure_residual_raw = residual
         phi = self.pose[2]
 
         # velocity maps

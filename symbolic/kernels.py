@@ -69,7 +69,7 @@ def build():
         _function("forward_dynamics", [q, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
                   [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("qc", chain.omega),
                    ("dqc", chain.dqt[n:]), ("ddq_dtau", ca.solve(chain.E, chain.T.T)),
-                   ("health", _health(chain))], chain),
+                   ("closure", chain.closure_residual_raw), ("health", _health(chain))], chain),
         _function("control_terms", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
                   [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)], chain),
         _function("object_state", [q, dq, kin],

@@ -114,7 +114,7 @@ static int arm_b_rates(const pycoop_plant_params *pp, const double *x, double *d
     arg[4] = zeros;      /* d_o */
     arg[5] = pp->kin;
     arg[6] = pp->theta;
-    res[4] = dqc;        /* outputs: ddq f F qc dqc ddq_dtau health */
+    res[4] = dqc;        /* outputs: ddq f F qc dqc ... (manifest.json lists them all) */
     if (pycoop_forward_dynamics(arg, res, iw, w, 0)) return PYCOOP_ERR_KERNEL;
     for (i = 0; i < N; ++i)
         if (!(dqc[i] - dqc[i] == 0.0)) return PYCOOP_ERR_NONFINITE;

@@ -14,16 +14,18 @@ static int health_ok(const double *h)
 }
 
 static int evaluate(const pycoop_plant_params *p, double t, const double *x, const double *tau,
-                    double *ddq, double *f, double *F, double *qc, double *dqc, double *ddq_dtau)
+                    double *ddq, double *f, double *F, double *qc, double *dqc, double *ddq_dtau,
+                    double *closure)
 {
-    double d_t[2 * N], d_o[N], f_buf[N], F_buf[2 * N], qc_buf[N], dqc_buf[N], s_buf[N * 2 * N], health[3];
+    double d_t[2 * N], d_o[N], f_buf[N], F_buf[2 * N], qc_buf[N], dqc_buf[N], s_buf[N * 2 * N], r_buf[N];
+    double health[3];
     const double *in[] = {x, x + N, tau, d_t, d_o, p->kin, p->theta};
     double *out[] = {ddq, f ? f : f_buf, F ? F : F_buf, qc ? qc : qc_buf, dqc ? dqc : dqc_buf,
-                     ddq_dtau ? ddq_dtau : s_buf, health};
+                     ddq_dtau ? ddq_dtau : s_buf, closure ? closure : r_buf, health};
     int status;
     if (!pycoop_all_finite(x, 2 * N) || !pycoop_all_finite(tau, 2 * N)) return PYCOOP_ERR_NONFINITE;
     pycoop_disturbance_eval(&p->disturbance, t, d_t, d_o);
-    if ((status = pycoop_call(pycoop_forward_dynamics, in, 7, out, 7))) return status;
+    if ((status = pycoop_call(pycoop_forward_dynamics, in, 7, out, 8))) return status;
     if (!(health[0] == health[0] && health[1] == health[1] && health[2] == health[2]) || !health_ok(health))
         return PYCOOP_ERR_SINGULAR;
     if (!pycoop_all_finite(ddq, N)) return PYCOOP_ERR_NONFINITE;
@@ -31,9 +33,9 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
 }
 
 int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x, const double *tau,
-                         double *f, double *qc, double *dqc, double *ddq, double *ddq_dtau)
+                         double *f, double *qc, double *dqc, double *ddq, double *ddq_dtau, double *closure)
 {
-    return evaluate(p, t, x, tau, ddq, f, 0, qc, dqc, ddq_dtau);
+    return evaluate(p, t, x, tau, ddq, f, 0, qc, dqc, ddq_dtau, closure);
 }
 
 int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, const double *tau,
@@ -41,7 +43,7 @@ int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, c
 {
     double ddq_buf[N];
     if (!p || !x || !tau) return PYCOOP_ERR_ARGUMENT;
-    return evaluate(p, t, x, tau, ddq ? ddq : ddq_buf, f, F, qc, 0, 0);
+    return evaluate(p, t, x, tau, ddq ? ddq : ddq_buf, f, F, qc, 0, 0, 0);
 }
 
 /* dx = (q̇, q̈) from the q̈-only kernel (no f, F or health: the RK4 stages' fast path). */

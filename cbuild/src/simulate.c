@@ -35,7 +35,7 @@ static double norm_inf(const double *x, int n)
 int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_params *pp,
                     pycoop_controller *c, const double *x0, long steps, pycoop_trace *trace, long *done)
 {
-    double x[2 * N], q[2 * N], dq[2 * N], f[N], tau[2 * N], tau_old[2 * N], residual[3], health[3];
+    double x[2 * N], q[2 * N], dq[2 * N], f[N], tau[2 * N], tau_old[2 * N], residual[3];
     double ddq[N], ddq_dtau[N * 2 * N], first[2 * N];
     const double h = cp ? cp->period : 0.0;
     long k;
@@ -50,7 +50,8 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
         const double t = (double)k * h;
         *done = k;
         if (trace->t) trace->t[k] = t;
-        if ((status = pycoop_plant_measure(pp, t, x, tau, f, q + N, dq + N, ddq, ddq_dtau))) return status;
+        if ((status = pycoop_plant_measure(pp, t, x, tau, f, q + N, dq + N, ddq, ddq_dtau, residual)))
+            return status;
         memcpy(tau_old, tau, sizeof tau);
         memcpy(q, x, N * sizeof(double));
         memcpy(dq, x + N, N * sizeof(double));
@@ -58,12 +59,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
         put(trace->dq, k, dq, N);
         put(trace->f, k, f, N);
         put(trace->theta_hat, k, c->theta_hat, PYCOOP_N_THETA);
-        if (trace->closure) {
-            const double *in[] = {x, pp->kin};
-            double *out[] = {q + N, residual, health};
-            if ((status = pycoop_call(pycoop_closure, in, 2, out, 3))) return status;
-            trace->closure[k] = norm_inf(residual, 3);
-        }
+        if (trace->closure) trace->closure[k] = norm_inf(residual, 3);
         if (norm_inf(x + N, N) > pp->max_speed || norm_inf(dq + N, N) > pp->max_speed) return PYCOOP_ERR_BOUND;
         if (norm_inf(f, N) > pp->max_force) return PYCOOP_ERR_BOUND;
         if ((status = pycoop_controller_step(c, t, q, dq, f, tau))) return status;
