@@ -53,6 +53,23 @@ def register(sub):
 
 
 def run(args):
+    import signal
+    import threading
+
+    def terminate(signum, frame):  # SIGTERM: unwind like Ctrl-C, so the pool is shut down and
+        raise SystemExit(128 + signum)  # summary.json / results.csv are finalised
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, terminate)
+    else:  # pragma: no cover
+        previous = None
+    try:
+        return _run(args)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args):
     from .errors import ScenarioError
     from .simulate_cli import parse_set
     from .sweep import sweep
