@@ -148,8 +148,7 @@ def start_pose(scenario):
 
 def check_start(scenario):
     """Raise ScenarioError if the starting grasp is unreachable or singular."""
-    model = Model.__new__(Model)
-    Model.__init__(model, scenario)
+    model = Model(scenario)
     pose = start_pose(scenario)
     where = f"{scenario.source}: the starting grasp (arms[].base, arms[].grasp, arms[].links, trajectory.center)"
     out = model._k("desired")(pose, np.zeros(3), np.zeros(3), model.kin)
