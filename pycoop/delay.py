@@ -14,7 +14,7 @@ and the characteristic equation is the quasi-polynomial
 
     s + (k_p s + k_i) e^{-s Δt} = 0.
 
-Closed form (derived in ``docs/delay.md``): for ``0 <= kp < 1``
+Closed form (derived in the README ("Delay margin")): for ``0 <= kp < 1``
 
     |G1(jω)| = 1   at   ω_g = k_i / sqrt(1 - k_p²)               [rad/s]
     ∠G1(jω_g) = -90° + atan(k_p ω_g / k_i) = -90° + asin(k_p)

@@ -6,7 +6,7 @@ pycoop.h, one line per field (``controller.FIELD`` / ``plant.FIELD``, nested str
 ``x0``: the initial state (q, q̇) of arm a. Each line is the name and its values separated by
 blanks; reals are written with ``repr`` (17 significant digits, exact round trip through
 strtod); ``#`` starts a comment line. The C reader is cbuild/examples/params_file.c; the
-format is documented in cbuild/examples/params_file.h and docs/embedding.md.
+format is documented in cbuild/examples/params_file.h and the README ("Embedding").
 """
 import ctypes
 from pathlib import Path

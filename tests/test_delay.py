@@ -1,7 +1,7 @@
 """Tests of pycoop.delay (section 4 of the paper), its figures and the `margins` CLI.
 
 Reference values and where they come from:
-- closed form (DESIGN.md item 8, derived in docs/delay.md):
+- closed form (DESIGN.md item 8, derived in the README, "Delay margin"):
   ω_g = ki/sqrt(1-kp²), PM = 90° + asin(kp), Δt_max = (π/2 + asin kp) sqrt(1-kp²)/ki;
   at kp = 0.5, ki = 10: ω_g = 20/sqrt(3) rad/s, PM = 120°, Δt_max = π sqrt(3)/30 s.
 - kp = 0: s + ki e^{-sΔt} = 0 is solved by s = W_0(-ki Δt)/Δt (Lambert W, principal
