@@ -170,15 +170,15 @@ BAD = {
     "None": lambda v: None,
     "object list": lambda v: [object()] * v.size,
 }
-CALLS = [(m, a, b) for m, args in METHODS.items() for a in args for b in BAD]
+# None is a valid d or d_o (no disturbance), so that pair is not a bad argument
+CALLS = [(m, a, b) for m, args in METHODS.items() for a in args for b in BAD
+         if not (a in ("d", "d_o") and b == "None")]
 
 
 @pytest.mark.parametrize("method, arg, bad", CALLS, ids=[f"{m}-{a}-{b}" for m, a, b in CALLS])
 def test_model_rejects_bad_argument(model, good, method, arg, bad):
     args = [good[a] for a in METHODS[method]]
     index = METHODS[method].index(arg)
-    if arg in ("d", "d_o") and bad == "None":
-        pytest.skip("None means 'no disturbance' for d and d_o")
     args[index] = BAD[bad](np.asarray(good[arg], float))
     with pytest.raises(ValueError) as info:
         getattr(model, method)(*args)
