@@ -78,20 +78,15 @@ def register(sub):
                        description="Write the controller and plant parameters and the initial state of a "
                                    "scenario as the plain-text file read by the C example loop "
                                    "(cbuild/examples/params_file.h documents the format).")
-    p.add_argument("scenario", help="scenario file or built-in name")
+    from .cli_args import add_scenario_arguments
+    add_scenario_arguments(p)
     p.add_argument("--out", required=True, help="parameter file to write")
-    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override a scenario value (repeatable), e.g. --set control.kp=0.8")
     p.set_defaults(run=run)
 
 
 def run(args):
-    from .scenario import load_scenario
-    from .simulate_cli import parse_set
-    scenario = load_scenario(args.scenario)
-    overrides = parse_set(args.set)
-    if overrides:
-        scenario = scenario.with_overrides(overrides)
+    from .cli_args import scenario_from_args
+    scenario = scenario_from_args(args)
     path = write_params(scenario, args.out)
     print(f"wrote {path}")
     return 0

@@ -1,37 +1,20 @@
 """``pycoop simulate SCENARIO --out DIR [--set section.key=value ...]``."""
 import json
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["register", "run", "parse_set"]
+from .cli_args import add_scenario_arguments, scenario_from_args
 
-
-def parse_set(items):
-    """``["control.kp=0.8", "sim.duration=3"]`` → {"control.kp": 0.8, ...} (values as TOML)."""
-    out = {}
-    from .errors import ScenarioError
-    for item in items or []:
-        key, sep, text = item.partition("=")
-        if not sep or "." not in key:
-            raise ScenarioError(f"--set {item!r}: expected section.key=value, e.g. control.kp=0.8")
-        try:
-            value = tomllib.loads(f"v = {text}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = text
-        out[key.strip()] = value
-    return out
+__all__ = ["register", "run"]
 
 
 def register(sub):
     p = sub.add_parser("simulate", help="run a closed-loop simulation and save data and figures",
                        description="Run the adaptive motion + PI internal-force controller on a scenario "
                                    "(a TOML path or a built-in name such as 'seed').")
-    p.add_argument("scenario", help="scenario file or built-in name")
+    add_scenario_arguments(p)
     p.add_argument("--out", required=True, help="output directory (created)")
-    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override a scenario value (repeatable), e.g. --set control.kp=0.8")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.set_defaults(run=run)
 
@@ -39,11 +22,7 @@ def register(sub):
 def run(args):
     from . import simulation
     from .errors import SimulationDiverged
-    from .scenario import load_scenario
-    scenario = load_scenario(args.scenario)
-    overrides = parse_set(args.set)
-    if overrides:
-        scenario = scenario.with_overrides(overrides)
+    scenario = scenario_from_args(args)
     sim = scenario.sections["sim"]
     print(f"simulating {scenario.name!r}: {sim['duration']:g} s at {scenario.sections['control']['rate']:g} Hz")
     result = simulation.simulate(scenario, on_diverge="flag", progress=True)

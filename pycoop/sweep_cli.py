@@ -71,7 +71,7 @@ def run(args):
 
 def _run(args):
     from .errors import ScenarioError
-    from .simulate_cli import parse_set
+    from .cli_args import parse_set
     from .sweep import sweep
     try:
         grid = parse_axis_args(args.grid, "--grid")

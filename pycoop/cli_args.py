@@ -1,0 +1,35 @@
+"""Arguments the scenario-driven commands share: SCENARIO and --set section.key=value."""
+import tomllib
+
+__all__ = ["add_scenario_arguments", "parse_set", "scenario_from_args"]
+
+
+def add_scenario_arguments(parser):
+    """Add the positional SCENARIO and the repeatable --set to an argparse parser."""
+    parser.add_argument("scenario", help="scenario file or built-in name")
+    parser.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                        help="override a scenario value (repeatable), e.g. --set control.kp=0.8")
+
+
+def parse_set(items):
+    """``["control.kp=0.8", "sim.duration=3"]`` → {"control.kp": 0.8, ...} (values as TOML)."""
+    from .errors import ScenarioError
+    out = {}
+    for item in items or []:
+        key, sep, text = item.partition("=")
+        if not sep or "." not in key:
+            raise ScenarioError(f"--set {item!r}: expected section.key=value, e.g. control.kp=0.8")
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        out[key.strip()] = value
+    return out
+
+
+def scenario_from_args(args):
+    """The validated Scenario named by ``args.scenario`` with ``args.set`` applied."""
+    from .scenario import load_scenario
+    scenario = load_scenario(args.scenario)
+    overrides = parse_set(args.set)
+    return scenario.with_overrides(overrides) if overrides else scenario
