@@ -69,9 +69,10 @@ class ClosedChain:
         # velocity maps
         self.jac = (arm_a.jacobian(q), arm_b.jacobian(qc))
         self.D = tuple(rigid_object.grasp_matrix(phi, g) for g in self.grasps)
-        d_inv = tuple(rigid_object.grasp_matrix_inverse(phi, g) for g in self.grasps)
-        t1 = ca.solve(self.jac[1], self.D[1] @ d_inv[0] @ self.jac[0])
-        self.T = ca.vertcat(ca.SX.eye(n), t1)
+        self.Dinv = tuple(rigid_object.grasp_matrix_inverse(phi, g) for g in self.grasps)
+        self.V = self.Dinv[0] @ self.jac[0]            # ẋ_o = V q̇ (= A T)
+        self.T1 = ca.solve(self.jac[1], self.D[1] @ self.V)
+        self.T = ca.vertcat(ca.SX.eye(n), self.T1)
         self.dqt = self.T @ dq
         self.Jt = ca.diagcat(*self.jac)
         self.Dplus = rigid_object.generalized_inverse(phi, self.grasps)
@@ -97,58 +98,81 @@ class ClosedChain:
         self.N = mbar @ self.Tdot + self.Ct @ self.T + self.A.T @ self.Mo @ self.Adot @ self.T
         self.G = self.A.T @ self.Go + self.Gt
         self.Bt = self.Jt.T @ self.P
-        self.E = self.T.T @ self.H
+        # E = TᵀH = M_a + T₁ᵀM_bT₁ + VᵀM_oV, written per part (no 6×6 products)
+        self.E = self.Mt[:n, :n] + self.T1.T @ self.Mt[n:, n:] @ self.T1 + self.V.T @ self.Mo @ self.V
 
     def ddt(self, expr):
         """Time derivative of an expression of q_t along q̇_t = T q̇."""
         return ca.jtimes(expr, self.qt, self.dqt)
 
-    def n_times(self, w):
-        """N(q, q̇) w for an n-vector w, by directional derivatives (no 2n×n matrix):
-        N w = M̄ Ṫ w + C_t T w + AᵀM_o Ȧ T w, with the Christoffel product
-        C_t u = ½[∂(M_t u)/∂q_t q̇_t + ∂(M_t q̇_t)/∂q_t u − ∇_{q_t}(q̇_tᵀ M_t u)], u = T w."""
-        n2 = self.qt.numel()
-        a, b = ca.SX.sym("a", w.numel()), ca.SX.sym("b", n2)   # placeholders held fixed
-        c, e = ca.SX.sym("c", n2), ca.SX.sym("e", n2)
-        tdot_w = ca.substitute(ca.jtimes(self.T @ a, self.qt, self.dqt), a, w)
-        u = self.T @ w
-        christoffel = 0.5 * (ca.jtimes(self.Mt @ b, self.qt, c) + ca.jtimes(self.Mt @ c, self.qt, b)
-                             - ca.gradient(ca.dot(c, self.Mt @ b), self.qt))
-        christoffel = ca.substitute(christoffel, ca.vertcat(b, c), ca.vertcat(u, self.dqt))
-        adot_u = ca.substitute(ca.jtimes(self.A @ e, self.qt, self.dqt), e, u)
-        return self.Mbar @ tdot_w + christoffel + self.A.T @ self.Mo @ adot_u
+    def _motion_rates(self, w):
+        """(Ṫ₁w, V̇w) along the motion, for an n-vector w, from differentiating the constraint
+        identities V = D_a⁻¹J_a and J_b T₁ = D_b V along q̇ (no derivative of a solve):
+        V̇w = D_a⁻¹(J̇_a w − Ḋ_a V w),  Ṫ₁w = J_b⁻¹(Ḋ_b V w + D_b V̇w − J̇_b T₁w)."""
+        n = layout.N_JOINTS
+        q, qc, dq = self.sym.q, self.sym.qc, self.sym.dq
+        dqc = self.dqt[n:]
+        u, e = ca.SX.sym("u", n), ca.SX.sym("e", 3)   # placeholders held fixed
+        along = lambda expr, x, dx, hold, value: ca.substitute(ca.jtimes(expr, x, dx), hold, value)
+        vw, t1w = self.V @ w, self.T1 @ w
+        vdot_w = self.Dinv[0] @ (along(self.jac[0] @ u, q, dq, u, w) - along(self.D[0] @ e, q, dq, e, vw))
+        t1dot_w = ca.solve(self.jac[1], along(self.D[1] @ e, q, dq, e, vw) + self.D[1] @ vdot_w
+                           - along(self.jac[1] @ u, qc, dqc, u, t1w))
+        return t1dot_w, vdot_w
 
-    def object_acceleration(self, ddq):
-        """ẍ_o = A T q̈ + (Ȧ T + A Ṫ) q̇ (eq. 14)."""
-        return self.A @ (self.T @ ddq + self.Tdot @ self.sym.dq) + self.Adot @ self.dqt
+    def inverse_dynamics(self, dqr, ddqr):
+        """H q̈_r + N q̇_r + G without forming H, N (2n×n), A's derivative or M̄:
+        M_t(T q̈_r + Ṫ q̇_r) + C_t(q̇_t) T q̇_r + AᵀM_o(V q̈_r + V̇ q̇_r) + G,
+        using AT = V (so ȦT + AṪ = V̇) and each arm's Christoffel product."""
+        n = layout.N_JOINTS
+        t1dot_w, vdot_w = self._motion_rates(dqr)
+        acc = ca.vertcat(ddqr, self.T1 @ ddqr + t1dot_w)
+        vel = ca.vertcat(dqr, self.T1 @ dqr)
+        coriolis = ca.vertcat(*[arm.christoffel(qi, self.dqt[i * n:(i + 1) * n], vel[i * n:(i + 1) * n],
+                                                self.gravity)
+                                for i, (arm, qi) in enumerate(zip(self.arms, (self.sym.q, self.sym.qc)))])
+        return self.Mt @ acc + coriolis + self.A.T @ self.Mo @ (self.V @ ddqr + vdot_w) + self.G
+
+    def _velocity_products(self):
+        """At q̈ = 0: ẍ_o⁰ = V̇q̇, q̈_c⁰ = Ṫ₁q̇ and the arms' Coriolis vectors C_i q̇_i; then
+        N q̇ = M_t [0; q̈_c⁰] + C_t q̇_t + AᵀM_o ẍ_o⁰ without forming N, Ȧ or M̄."""
+        n = layout.N_JOINTS
+        qc0, xo0 = self._motion_rates(self.sym.dq)
+        dqs = (self.sym.dq, self.dqt[n:])
+        coriolis = [arm.coriolis(qi, v, self.gravity)
+                    for arm, qi, v in zip(self.arms, (self.sym.q, self.sym.qc), dqs)]
+        return xo0, qc0, coriolis
+
+    def joint_accelerations(self, tau, d_t, d_o):
+        """q̈ of the true plant: E⁻¹Tᵀ(τ − N q̇ − G − d), d = d_t + Aᵀd_o, with TᵀBᵀ = 0
+        removing the internal force. Written per arm: Tᵀx = x_a + T₁ᵀx_b, TᵀAᵀ = Vᵀ."""
+        n = layout.N_JOINTS
+        xo0, qc0, (c_a, c_b) = self._velocity_products()
+        mb = self.Mt[n:, n:]
+        r_a = tau[:n] - d_t[:n] - self.Gt[:n] - c_a
+        r_b = tau[n:] - d_t[n:] - self.Gt[n:] - c_b - mb @ qc0
+        rhs = r_a + self.T1.T @ r_b - self.V.T @ (d_o + self.Go + self.Mo @ xo0)
+        return ca.solve(self.E, rhs)
 
     def forward_dynamics(self, tau, d_t, d_o):
         """q̈, internal force f and grasp wrenches F (2n: F_a then F_b) of the true plant.
 
-        Uses TᵀBᵀ = 0: q̈ = E⁻¹Tᵀ r with r = τ − N q̇ − G − d and d = d_t + Aᵀd_o;
-        then Bᵀf = r − H q̈ gives f = P⁺ J_t⁻ᵀ (r − H q̈) with one n×n solve per arm.
+        q̈ from ``joint_accelerations``; then each arm's equation gives its wrench,
+        J_iᵀF_i = τ_i − d_i − G_i − C_i q̇_i − M_i q̈_i (one n×n solve per arm), and f = P⁺F.
         """
         n = layout.N_JOINTS
-        rhs = self.applied(tau, d_t, d_o) - self.n_times(self.sym.dq)
-        ddq = ca.solve(self.E, self.T.T @ rhs)
-        rest = rhs - self.H @ ddq
-        wrench = ca.vertcat(*[ca.solve(self.jac[i].T, rest[i * n:(i + 1) * n]) for i in range(2)])
-        f = self.Pplus @ wrench
-        f_object = self.Mo @ self.object_acceleration(ddq) + self.Go + d_o
-        grasp_wrench = self.Dplus.T @ f_object + self.P @ f
+        ddq = self.joint_accelerations(tau, d_t, d_o)
+        xo0, qc0, (c_a, c_b) = self._velocity_products()
+        ddqc = self.T1 @ ddq + qc0
+        rest_a = tau[:n] - d_t[:n] - self.Gt[:n] - c_a - self.Mt[:n, :n] @ ddq
+        rest_b = tau[n:] - d_t[n:] - self.Gt[n:] - c_b - self.Mt[n:, n:] @ ddqc
+        grasp_wrench = ca.vertcat(ca.solve(self.jac[0].T, rest_a), ca.solve(self.jac[1].T, rest_b))
+        f = self.Pplus @ grasp_wrench
         return ddq, f, grasp_wrench
-
-    def applied(self, tau, d_t, d_o):
-        """τ − G − d with d = d_t + Aᵀd_o: every generalised force but inertia (2n)."""
-        return tau - self.G - d_t - self.A.T @ d_o
-
-    def joint_accelerations(self, tau, d_t, d_o):
-        """q̈ alone (the RK4 stages' right-hand side): E⁻¹Tᵀ(τ − N q̇ − G − d)."""
-        return ca.solve(self.E, self.T.T @ (self.applied(tau, d_t, d_o) - self.n_times(self.sym.dq)))
 
     def regressor(self, dqr, ddqr):
         """W with W Θ = H q̈_r + N q̇_r + G (linear in Θ = theta)."""
-        return ca.jacobian(self.H @ ddqr + self.n_times(dqr) + self.G, self.sym.theta)
+        return ca.jacobian(self.inverse_dynamics(dqr, ddqr), self.sym.theta)
 
     def energies(self):
         """Kinetic and potential energy of arms and object (J)."""

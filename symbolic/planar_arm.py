@@ -73,6 +73,23 @@ class PlanarArm:
         grav = ca.gradient(potential, q)
         return mass, coriolis, grav
 
+    def coriolis(self, q, dq, gravity):
+        """C(q, q̇) q̇ from the kinetic energy: d/dt(∂K/∂q̇) at q̈ = 0 minus ∂K/∂q (no M, no Ṁ)."""
+        v = ca.SX.sym("v", self.n)
+        kinetic, _ = self.energies(q, v, gravity)
+        momentum = ca.gradient(kinetic, v)
+        return ca.substitute(ca.jtimes(momentum, q, v) - ca.gradient(kinetic, q), v, dq)
+
+    def christoffel(self, q, dq, w, gravity):
+        """C(q, q̇) w (Christoffel form) from the kinetic energy, without forming M or Ṁ:
+        ½[∂(M w)/∂q q̇ + ∂(M q̇)/∂q w − ∇_q(q̇ᵀM w)], with M v = ∂K/∂v."""
+        v, a, b = (ca.SX.sym(s, self.n) for s in ("v", "a", "b"))   # a ← w, b ← q̇ held fixed
+        kinetic, _ = self.energies(q, v, gravity)
+        momentum = ca.gradient(kinetic, v)
+        m_a, m_b = ca.substitute(momentum, v, a), ca.substitute(momentum, v, b)
+        product = 0.5 * (ca.jtimes(m_a, q, b) + ca.jtimes(m_b, q, a) - ca.gradient(ca.dot(b, m_a), q))
+        return ca.substitute(product, ca.vertcat(a, b), ca.vertcat(w, dq))
+
     def inverse_kinematics(self, pose):
         """Joint angles putting the end effector at ``pose`` (3-link closed form).
 
