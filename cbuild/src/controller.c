@@ -92,7 +92,9 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
         double *out[] = {W, T, Bt, A};
         if ((status = pycoop_call(pycoop_control_terms, in, 5, out, 4))) return status;
     }
-    if (!pycoop_all_finite(W, N2 * P) || !pycoop_all_finite(T, N2 * N)) return PYCOOP_ERR_SINGULAR;
+    /* T holds J_b⁻¹ and the closure: non-finite there means singular. A non-finite W (built
+     * from the same closure) would reach tau, which is checked below. */
+    if (!pycoop_all_finite(T, N2 * N)) return PYCOOP_ERR_SINGULAR;
 
     /* motion law: s = T e_v; τ_m = W Θ̂ + γ s + δd ⊙ sat(s/ε) (matrices column-major) */
     for (i = 0; i < N2; ++i) {
