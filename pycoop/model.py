@@ -110,6 +110,7 @@ class Model:
         out = self._k("forward_dynamics")(q, dq, tau, d, d_o, self.kin, self._theta)
         _check_health(out.pop("health"), "forward_dynamics")
         out["F"] = out["F"].reshape(2, self.n)
+        out["qc"] = _wrap(out["qc"])
         return out
 
     def regressor(self, q, dq, dqr, ddqr):
@@ -137,7 +138,12 @@ class Model:
         out = self._k("desired")(*args, self.kin)
         health = out.pop("health")
         _check_health([health[0], 1.0, health[1]], "desired(pose)")
-        return out["qd"], out["dqd"], out["ddqd"]
+        return _wrap(out["qd"]), out["dqd"], out["ddqd"]
+
+
+def _wrap(angles):
+    """Angles to [−π, π] (the kernels may return any 2π branch where only trig matters)."""
+    return np.remainder(np.asarray(angles) + np.pi, 2 * np.pi) - np.pi
 
 
 def start_pose(scenario):
@@ -152,6 +158,7 @@ def check_start(scenario):
     pose = start_pose(scenario)
     where = f"{scenario.source}: the starting grasp (arms[].base, arms[].grasp, arms[].links, trajectory.center)"
     out = model._k("desired")(pose, np.zeros(3), np.zeros(3), model.kin)
+    out["qd"] = _wrap(out["qd"])
     try:
         _check_health([out["health"][0], 1.0, out["health"][1]], "arm a (arms[0])")
         _check_health(model._k("closure")(out["qd"], model.kin)["health"], "arm b (arms[1])")

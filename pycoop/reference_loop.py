@@ -1,5 +1,6 @@
 """The closed loop in plain Python on the same generated kernels: the tests' reference for
 the C loop (``pycoop_simulate``), and a readable statement of what it does. Slow."""
+import math
 import time
 
 import numpy as np
@@ -20,6 +21,11 @@ def _reference(r, t):
     ddpose = np.array([a * w * w * c, -b * w * w * s, -e * w * w * s])
     fd = np.array(r.force_offset) + np.array(r.force_amplitude) * np.sin(2 * np.pi / r.force_period * t)
     return pose, dpose, ddpose, fd
+
+
+def _wrap(angles):
+    """Angles wrapped to [−π, π] exactly as the C runtime does (IEEE remainder by 2π)."""
+    return np.array([math.remainder(a, 2 * math.pi) for a in angles])
 
 
 def _disturbance(d, t):
@@ -69,7 +75,7 @@ def simulate_reference(scenario, overrides=None, **kw):
             arrays["t"][k] = t
             m = plant(t, x, tau)
             f = m["f"]
-            arrays["q"][k] = np.concatenate([x[:3], m["qc"]])
+            arrays["q"][k] = np.concatenate([x[:3], _wrap(m["qc"])])
             arrays["dq"][k] = x[3:]
             arrays["f"][k] = f
             arrays["theta_hat"][k] = theta_hat
@@ -83,7 +89,7 @@ def simulate_reference(scenario, overrides=None, **kw):
             if not (abs(des["health"][0]) >= SINGULAR_TOLERANCE and des["health"][1] >= SINGULAR_TOLERANCE):
                 raise _Stop(3)
             q, dq = x[:3], x[3:]
-            e_p = des["qd"] - q
+            e_p = _wrap(des["qd"] - q)
             dqr = des["dqd"] + lam * e_p
             ddqr = des["ddqd"] + lam * (des["dqd"] - dq)
             e_v = dqr - dq
@@ -101,7 +107,7 @@ def simulate_reference(scenario, overrides=None, **kw):
             f_c = fd + kp * eps + ki * integral
             tau = tau + terms["Bt"] @ f_c
             theta_hat = theta_hat + h * cp.adaptation_sign * gain * (terms["W"].T @ s)
-            arrays["q_d"][k], arrays["dq_d"][k], arrays["f_d"][k], arrays["tau"][k] = des["qd"], des["dqd"], fd, tau
+            arrays["q_d"][k], arrays["dq_d"][k], arrays["f_d"][k], arrays["tau"][k] = q + e_p, des["dqd"], fd, tau
             if k == steps:
                 break
             # RK4, torque held

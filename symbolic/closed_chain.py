@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from . import frames, layout, rigid_object
+from . import frames, layout, rigid_object, trig
 from .planar_arm import PlanarArm
 from .rigid_object import PlanarObject
 
@@ -31,13 +31,16 @@ class Symbols:
                    ca.SX.sym("kin", len(layout.KIN_NAMES)), ca.SX.sym("theta", len(layout.THETA_NAMES)))
 
 
-def _arm(sym, arm):
+def _arm(sym, arm, joints=None):
+    """(PlanarArm, grasp pose) of arm ``arm`` ("a" or "b") from kin and theta. Given its joint
+    symbols, the arm's link cosines/sines are carried as symbols (trig.AngleTrig)."""
     k = lambda key: sym.kin[layout.index(layout.KIN_NAMES, f"{arm}.{key}")]
     n = layout.N_JOINTS
     start = layout.index(layout.THETA_NAMES, f"{arm}.link1.m")
-    return (PlanarArm(base=ca.vertcat(k("base_x"), k("base_y"), k("base_theta")),
-                      lengths=ca.vertcat(*[k(f"length{i + 1}") for i in range(n)]),
-                      inertial=sym.theta[start:start + 3 * n], elbow=k("elbow")),
+    base = ca.vertcat(k("base_x"), k("base_y"), k("base_theta"))
+    calculus = trig.PLAIN if joints is None else trig.AngleTrig(base[2] + ca.cumsum(joints), arm)
+    return (PlanarArm(base=base, lengths=ca.vertcat(*[k(f"length{i + 1}") for i in range(n)]),
+                      inertial=sym.theta[start:start + 3 * n], elbow=k("elbow"), calculus=calculus),
             ca.vertcat(k("grasp_x"), k("grasp_y"), k("grasp_angle")))
 
 
@@ -47,7 +50,7 @@ class ClosedChain:
     def __init__(self, sym):
         self.sym = sym
         n = layout.N_JOINTS
-        (arm_a, grasp_a), (arm_b, grasp_b) = _arm(sym, "a"), _arm(sym, "b")
+        (arm_a, grasp_a), (arm_b, grasp_b) = _arm(sym, "a"), _arm(sym, "b", joints=sym.qc)
         self.arms, self.grasps = (arm_a, arm_b), (grasp_a, grasp_b)
         self.gravity = sym.kin[0:2]
         self.object = PlanarObject(sym.theta[-2], sym.theta[-1])
@@ -58,7 +61,11 @@ class ClosedChain:
         self.ee = (arm_a.end_effector(q), arm_b.end_effector(qc))
         self.pose = frames.compose(self.ee[0], frames.inverse(grasp_a))
         target_b = frames.compose(self.pose, grasp_b)
-        self.omega, self._omega_unwrapped, self.reach = arm_b.inverse_kinematics(target_b)
+        ik = arm_b.inverse_kinematics(target_b)
+        self.omega, self.omega_unwrapped, self.reach = ik.q, ik.q_unwrapped, ik.reach
+        # q_c = Ω(q) unwrapped, and arm b's cos/sin symbols by their algebraic values
+        self._closure_symbols = ca.vertcat(sym.qc, arm_b.calculus.symbols)
+        self._closure_values = ca.vertcat(self.omega_unwrapped, ik.cos, ik.sin)
         residual = self.ee[1] - target_b
         self.closure_residual = ca.vertcat(residual[0:2], frames.wrap(residual[2]))
         # the same without wrapping the angle: with the unwrapped Ω it is 0 up to rounding, and
@@ -102,8 +109,8 @@ class ClosedChain:
         self.E = self.Mt[:n, :n] + self.T1.T @ self.Mt[n:, n:] @ self.T1 + self.V.T @ self.Mo @ self.V
 
     def ddt(self, expr):
-        """Time derivative of an expression of q_t along q̇_t = T q̇."""
-        return ca.jtimes(expr, self.qt, self.dqt)
+        """Time derivative of an expression of q_t (and arm b's cos/sin symbols) along q̇_t = T q̇."""
+        return self.arms[1].calculus.jtimes(expr, self.qt, self.dqt)
 
     def _motion_rates(self, w):
         """(Ṫ₁w, V̇w) along the motion, for an n-vector w, from differentiating the constraint
@@ -117,7 +124,7 @@ class ClosedChain:
         vw, t1w = self.V @ w, self.T1 @ w
         vdot_w = self.Dinv[0] @ (along(self.jac[0] @ u, q, dq, u, w) - along(self.D[0] @ e, q, dq, e, vw))
         t1dot_w = ca.solve(self.jac[1], along(self.D[1] @ e, q, dq, e, vw) + self.D[1] @ vdot_w
-                           - along(self.jac[1] @ u, qc, dqc, u, t1w))
+                           - ca.substitute(self.arms[1].calculus.jtimes(self.jac[1] @ u, qc, dqc), u, t1w))
         return t1dot_w, vdot_w
 
     def inverse_dynamics(self, dqr, ddqr):
@@ -186,6 +193,6 @@ class ClosedChain:
         return kin, pot
 
     def substitute_closure(self, exprs):
-        """Replace q_c by Ω(q) in a list of expressions (the unwrapped angles: only their
-        sines and cosines enter, and wrapping would cost two atan2 and two sincos)."""
-        return ca.substitute(exprs, [self.sym.qc], [self._omega_unwrapped])
+        """Replace q_c by Ω(q) in a list of expressions: the unwrapped angles (wrapping would
+        cost two atan2 and two sincos) and arm b's link cosines and sines algebraically."""
+        return ca.substitute(exprs, [self._closure_symbols], [self._closure_values])

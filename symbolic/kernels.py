@@ -33,7 +33,8 @@ def desired_joints(sym):
     """Map a desired object trajectory to arm a's desired joints q_d, q̇_d, q̈_d."""
     xo, dxo, ddxo = (ca.SX.sym(s, 3) for s in ("xo", "dxo", "ddxo"))
     arm, grasp = _arm(sym, "a")
-    qd, _, reach = arm.inverse_kinematics(frames.compose(xo, grasp))
+    ik = arm.inverse_kinematics(frames.compose(xo, grasp))
+    qd, reach = ik.q_unwrapped, ik.reach   # the controller wraps q_d − q itself
     jac = arm.jacobian(sym.q)
     d = rigid_object.grasp_matrix(sym.q[0] * 0 + xo[2], grasp)
     d_dot = ca.jtimes(d, xo, dxo)
@@ -67,7 +68,7 @@ def build():
                    ("A", chain.A), ("health", _health(chain))], chain),
         _function("regressor", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)], chain),
         _function("forward_dynamics", [q, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
-                  [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("qc", chain.omega),
+                  [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("qc", chain.omega_unwrapped),
                    ("dqc", chain.dqt[n:]), ("ddq_dtau", ca.solve(chain.E, chain.T.T)),
                    ("closure", chain.closure_residual_raw), ("health", _health(chain))], chain),
         _function("control_terms", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin],

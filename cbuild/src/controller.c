@@ -82,7 +82,10 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
             return PYCOOP_ERR_SINGULAR;
     }
     for (i = 0; i < N; ++i) {
-        c->e_p[i] = c->q_d[i] - q[i];
+        /* q_d comes from the inverse kinematics on any 2π branch: compare angles modulo 2π,
+         * and report the desired angle nearest to the measured one */
+        c->e_p[i] = pycoop_wrap(c->q_d[i] - q[i]);
+        c->q_d[i] = q[i] + c->e_p[i];
         dqr[i] = c->dq_d[i] + p->lambda_p[i] * c->e_p[i];
         ddqr[i] = ddq_d[i] + p->lambda_p[i] * (c->dq_d[i] - dq[i]);
         c->e_v[i] = dqr[i] - dq[i];

@@ -17,6 +17,9 @@ typedef int (*pycoop_kernel)(const casadi_real **arg, casadi_real **res, casadi_
 /* Call a generated kernel with n_in inputs and n_out outputs (NULL outputs are skipped). */
 int pycoop_call(pycoop_kernel k, const double *const *in, int n_in, double *const *out, int n_out);
 
+/* x wrapped to [−π, π] (IEEE remainder by 2π). */
+double pycoop_wrap(double x);
+
 /* 1 if all n values are finite. */
 int pycoop_all_finite(const double *x, int n);
 

@@ -30,6 +30,8 @@ int pycoop_call(pycoop_kernel k, const double *const *in, int n_in, double *cons
     return k(arg, res, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
 }
 
+double pycoop_wrap(double x) { return remainder(x, 6.283185307179586476925); }
+
 int pycoop_all_finite(const double *x, int n)
 {
     int i;

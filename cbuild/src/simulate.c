@@ -54,6 +54,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
             return status;
         memcpy(tau_old, tau, sizeof tau);
         memcpy(q, x, N * sizeof(double));
+        for (i = N; i < 2 * N; ++i) q[i] = pycoop_wrap(q[i]);   /* arm b as reported */
         memcpy(dq, x + N, N * sizeof(double));
         put(trace->q, k, q, 2 * N);
         put(trace->dq, k, dq, N);
