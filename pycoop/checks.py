@@ -9,16 +9,20 @@ def as_array(name, value, shape):
 
     The message names the argument, the shape expected and what came.
     """
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: expected real numbers of shape {shape}, got {value!r}") from exc
-    if arr.shape != tuple(shape):
+    shape = tuple(shape)
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == shape:
+        arr = value  # the common case, without conversion
+    else:
+        try:
+            arr = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name}: expected real numbers of shape {shape}, got {value!r}") from exc
+    if arr.shape != shape:
         column = len(shape) == 1 and arr.ndim == 2 and arr.shape in ((shape[0], 1), (1, shape[0]))
         if column:
             arr = arr.reshape(shape)
         else:
             raise ValueError(f"{name}: expected shape {tuple(shape)}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name}: expected finite values, got {arr.tolist()}")
     return np.ascontiguousarray(arr)

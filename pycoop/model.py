@@ -3,6 +3,8 @@
 ``Model`` holds a scenario's parameters (kin, Θ) and one buffer set per kernel: a Model
 is cheap to call but not thread-safe (make one per thread).
 """
+import math
+
 import numpy as np
 
 from . import layout
@@ -19,11 +21,11 @@ _NO_DQ = object()
 
 
 def _check_health(health, what):
-    health = np.asarray(health)
-    if not np.all(np.isfinite(health)):
-        raise SingularConfigurationError(f"{what}: the closure has no solution (arm b cannot reach its grasp)")
     labels = ("arm a's Jacobian", "arm b's Jacobian", "arm b's inverse kinematics (reach)")
-    for value, label in zip(health, labels):
+    values = [float(v) for v in health]
+    if not all(math.isfinite(v) for v in values):
+        raise SingularConfigurationError(f"{what}: the closure has no solution (arm b cannot reach its grasp)")
+    for value, label in zip(values, labels):
         if abs(value) < SINGULAR_TOLERANCE or (label.endswith("(reach)") and value < 0):
             raise SingularConfigurationError(
                 f"{what}: {label} is singular (measure {value:.3g} < {SINGULAR_TOLERANCE:g}); "
