@@ -7,6 +7,7 @@ installed beside the library. Hand-written runtime symbols are declared in ``RUN
 import ctypes
 import json
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,27 +30,54 @@ RUNTIME = {
 _extra_tables = []
 
 
-def library_path():
-    """Path of the shared library: $PYCOOP_LIBRARY or the copy inside this package."""
-    env = os.environ.get("PYCOOP_LIBRARY")
-    if env:
-        return Path(env)
-    for name in ("libpycoop.so", "libpycoop.dylib", "pycoop.dll"):
-        if (_HERE / name).exists():
-            return _HERE / name
-    raise LibraryMismatchError(f"no compiled pycoop library in {_HERE}; {REBUILD}")
-
-
+_LIBRARY_NAMES = ("libpycoop.so", "libpycoop.dylib", "pycoop.dll")
 _cache = {}
 
 
+def _artifacts():
+    """The folder holding the compiled library and its manifest: this package's own, or —
+    when pycoop is imported from a source checkout (say, Python started in its root) — the
+    installed copy further down sys.path, provided it was built from this checkout's
+    generated/ (same source hash); otherwise a LibraryMismatchError says what to do."""
+    if "artifacts" in _cache:
+        return _cache["artifacts"]
+    if (_HERE / "_manifest.json").exists():
+        folder = _HERE
+    else:
+        source = _HERE.parent / "generated" / "manifest.json"
+        found = [Path(entry or ".").resolve() / "pycoop" for entry in sys.path]
+        found = [f for f in found if f != _HERE and (f / "_manifest.json").exists()]
+        if not found:
+            raise LibraryMismatchError(f"pycoop is imported from {_HERE}, which holds no compiled library, and "
+                                       f"no installed copy was found; {REBUILD}")
+        folder = found[0]
+        if source.exists():
+            want = json.loads(source.read_text())["source_hash"]
+            got = json.loads((folder / "_manifest.json").read_text())["source_hash"]
+            if want != got:
+                raise LibraryMismatchError(
+                    f"pycoop is imported from the source tree {_HERE.parent}, whose generated/ ({want[:12]}) "
+                    f"differs from the installed library in {folder} ({got[:12]}); {REBUILD}")
+    _cache["artifacts"] = folder
+    return folder
+
+
+def library_path():
+    """Path of the shared library: $PYCOOP_LIBRARY, or the compiled copy (see ``_artifacts``)."""
+    env = os.environ.get("PYCOOP_LIBRARY")
+    if env:
+        return Path(env)
+    folder = _artifacts()
+    for name in _LIBRARY_NAMES:
+        if (folder / name).exists():
+            return folder / name
+    raise LibraryMismatchError(f"no compiled pycoop library in {folder}; {REBUILD}")
+
+
 def manifest():
-    """The manifest of the generated code this package was built with (dict)."""
+    """The manifest of the generated code the library was built with (dict)."""
     if "manifest" not in _cache:
-        path = _HERE / "_manifest.json"
-        if not path.exists():
-            raise LibraryMismatchError(f"{path} is missing; {REBUILD}")
-        _cache["manifest"] = json.loads(path.read_text())
+        _cache["manifest"] = json.loads((_artifacts() / "_manifest.json").read_text())
     return _cache["manifest"]
 
 

@@ -38,6 +38,19 @@ def _seed_inputs(model):
     return values
 
 
+def _machine():
+    """'x86_64, <CPU model>, N CPUs, Python X.Y.Z' (the CPU model from /proc/cpuinfo where there is one)."""
+    import os
+    cpu = platform.processor()
+    try:
+        with open("/proc/cpuinfo") as info:
+            cpu = next((line.split(":", 1)[1].strip() for line in info if line.startswith("model name")), cpu)
+    except OSError:
+        pass
+    parts = [platform.machine(), cpu, f"{os.cpu_count()} CPUs", f"Python {platform.python_version()}"]
+    return ", ".join(p for p in parts if p)
+
+
 def run_benchmarks(repeats=7):
     """Dict of figures (ns unless the key says ms), with what each is compared with."""
     import pycoop
@@ -50,7 +63,7 @@ def run_benchmarks(repeats=7):
     lib.pycoop_bench_controller.argtypes = [ctypes.POINTER(_cstructs.Controller), _dp, _dp, _dp, ctypes.c_long, _dp]
     model = pycoop.Model("seed")
     values = _seed_inputs(model)
-    out = {"machine": f"{platform.machine()} {platform.processor() or ''} {platform.python_version()}".strip(),
+    out = {"machine": _machine(),
            "date": time.strftime("%Y-%m-%d"), "kernels": {}}
     try:
         import sys

@@ -1,4 +1,4 @@
-"""The ``pycoop`` command line: generate, info, simulate, margins, bench."""
+"""The ``pycoop`` command line: generate, info, simulate, margins, sweep, export-params, bench."""
 import argparse
 import json
 import sys
