@@ -133,3 +133,18 @@ def test_cli_bad_set(tmp_path):
     run = subprocess.run([PYCOOP, "simulate", "seed", "--out", str(tmp_path), "--set", "control.kq=1"],
                          capture_output=True, text=True)
     assert run.returncode == 2 and "kq" in run.stderr
+
+
+def test_joint_angle_crossing_pi_is_harmless(tmp_path):
+    # arm a's base turned by −0.8 rad puts its first joint near ±π along the ellipse: the plant
+    # integrates q continuously while the inverse kinematics returns wrapped angles, so the
+    # controller must compare them modulo 2π. Same geometry as the seed up to the base angle,
+    # so the same errors (seed: 0.34 mrad, 0.031 N over the last second).
+    from importlib import resources
+    text = (resources.files("pycoop.scenarios") / "seed.toml").read_text()
+    path = tmp_path / "turned.toml"
+    path.write_text(text.replace("base  = [-0.5, 0.0, 0.0]", "base  = [-0.5, 0.0, -0.8]", 1))
+    r = pycoop.simulate(path)
+    assert np.min(r.q[:, 0]) < -np.pi < np.max(r.q[:, 0]) or np.max(r.q[:, 0]) > np.pi > np.min(r.q[:, 0])
+    s = r.summary()
+    assert s["final_position_error_rad"] <= 1e-3 and s["final_force_error"] <= 0.1
