@@ -8,38 +8,57 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-# generated/ is written by `pycoop generate` only; cbuild/ holds the hand-written C.
+set(PYCOOP_STRICT -Wall -Wextra -pedantic -Werror)
+
+# The hand-written runtime (cbuild/): controller, plant, simulation loop; generic in the
+# dimensions, it reaches a model's kernels through the model's table (pycoop_model.h).
 file(GLOB PYCOOP_RUNTIME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cbuild/src/*.c)
-add_library(pycoop SHARED
-  ${CMAKE_CURRENT_SOURCE_DIR}/generated/pycoop_model.c
-  ${CMAKE_CURRENT_SOURCE_DIR}/generated/pycoop_model_info.c
-  ${PYCOOP_RUNTIME_SOURCES})
+add_library(pycoop SHARED ${PYCOOP_RUNTIME_SOURCES})
 add_library(pycoop::pycoop ALIAS pycoop)
 target_include_directories(pycoop PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cbuild/include>
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/generated>
   $<INSTALL_INTERFACE:include/pycoop>)
-target_compile_options(pycoop PRIVATE -Wall -Wextra -pedantic -Werror)
+target_compile_options(pycoop PRIVATE ${PYCOOP_STRICT})
 target_link_libraries(pycoop PRIVATE m)
+
+# The built-in planar model (generated/planar, written by `pycoop generate` only): its kernels
+# and its table, one library with the prefix pycoop_planar_. Models generated at user time are
+# compiled the same way by pycoop.build (pycoop generate SCENARIO).
+set(PYCOOP_PLANAR_DIR ${CMAKE_CURRENT_SOURCE_DIR}/generated/planar)
+add_library(pycoop_planar SHARED ${PYCOOP_PLANAR_DIR}/pycoop_planar_kernels.c ${PYCOOP_PLANAR_DIR}/pycoop_planar_model.c)
+add_library(pycoop::pycoop_planar ALIAS pycoop_planar)
+target_include_directories(pycoop_planar PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cbuild/include>
+  $<BUILD_INTERFACE:${PYCOOP_PLANAR_DIR}>
+  $<INSTALL_INTERFACE:include/pycoop>)
+target_compile_options(pycoop_planar PRIVATE ${PYCOOP_STRICT})
+target_link_libraries(pycoop_planar PRIVATE m)
 if(NOT SKBUILD)
-  # a versioned library for system installs; the Python wheel carries one plain libpycoop.so
-  set_target_properties(pycoop PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+  # versioned libraries for system installs; the Python wheel carries plain .so files
+  set_target_properties(pycoop pycoop_planar PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 endif()
+set(PYCOOP_HEADERS cbuild/include/pycoop.h cbuild/include/pycoop_model.h
+  ${PYCOOP_PLANAR_DIR}/pycoop_planar_kernels.h ${PYCOOP_PLANAR_DIR}/pycoop_planar_dims.h)
 
 if(SKBUILD)
   # Inside the Python wheel: the library and its manifest live in the pycoop package.
+  # Inside the Python wheel: the runtime in pycoop/, each built-in model library beside its
+  # manifest in pycoop/models/<name>/, the headers in pycoop/include, and the symbolic sources
+  # under the project's namespace as pycoop/symbolic (imported only by `pycoop generate`).
   install(TARGETS pycoop LIBRARY DESTINATION pycoop RUNTIME DESTINATION pycoop)
-  install(FILES generated/manifest.json DESTINATION pycoop RENAME _manifest.json)
-  install(FILES cbuild/include/pycoop.h generated/pycoop_model.h DESTINATION pycoop/include)
+  install(TARGETS pycoop_planar LIBRARY DESTINATION pycoop/models/planar RUNTIME DESTINATION pycoop/models/planar)
+  install(FILES ${PYCOOP_PLANAR_DIR}/manifest.json DESTINATION pycoop/models/planar)
+  install(FILES ${PYCOOP_HEADERS} DESTINATION pycoop/include)
+  install(DIRECTORY symbolic/ DESTINATION pycoop/symbolic FILES_MATCHING PATTERN "*.py"
+    PATTERN "__pycache__" EXCLUDE)
 else()
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
-  install(TARGETS pycoop EXPORT pycoopTargets
+  install(TARGETS pycoop pycoop_planar EXPORT pycoopTargets
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
     RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-  install(FILES cbuild/include/pycoop.h generated/pycoop_model.h
-    DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pycoop)
+  install(FILES ${PYCOOP_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pycoop)
   install(EXPORT pycoopTargets NAMESPACE pycoop:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pycoop)
   configure_package_config_file(cbuild/cmake/pycoopConfig.cmake.in
     ${CMAKE_CURRENT_BINARY_DIR}/pycoopConfig.cmake

@@ -1,124 +1,81 @@
-"""Load the compiled library and declare its symbols once (ctypes).
+"""Load the compiled libraries: the runtime (libpycoop) and the model libraries (ctypes).
 
+The runtime is one library, generic in the dimensions. Each model (the built-in planar one,
+or one generated at user time) is a library of its own whose symbols carry the model's prefix;
+it exports ``<prefix>model()``, the table of pycoop_model.h, and sits in a folder beside its
+``manifest.json`` (names, shapes, layouts, hash). Several model libraries load in one process.
 The generated kernels all share CasADi's ABI ``int f(const double **arg, double **res,
-int *iw, double *w, int mem)``; their names, inputs and shapes come from the manifest
-installed beside the library. Hand-written runtime symbols are declared in ``RUNTIME``.
+int *iw, double *w, int mem)``; their names, inputs and shapes come from the manifest.
 """
 import ctypes
 import json
 import os
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
 
 from .errors import LibraryMismatchError
 
-__all__ = ["library", "manifest", "Kernel", "library_path"]
+__all__ = ["runtime_path", "package_folder", "builtin_model_folder", "ModelLibrary", "model_library",
+           "Kernel", "REBUILD"]
 
 _HERE = Path(__file__).resolve().parent
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 _INT_P = ctypes.POINTER(ctypes.c_int)
 REBUILD = "rebuild it with `pip install .` from the source tree"
-
-# name: (restype, argtypes) of the hand-written C runtime (cbuild/src)
-RUNTIME = {
-    "pycoop_version": (ctypes.c_char_p, []),
-    "pycoop_model_hash": (ctypes.c_char_p, []),
-    "pycoop_status_message": (ctypes.c_char_p, [ctypes.c_int]),
-}
-_extra_tables = []
-
-
-_LIBRARY_NAMES = ("libpycoop.so", "libpycoop.dylib", "pycoop.dll")
+_SUFFIXES = (".so", ".dylib", ".dll")
+_lock = threading.Lock()
 _cache = {}
 
 
-def _artifacts():
-    """The folder holding the compiled library and its manifest: this package's own, or —
+def package_folder():
+    """The folder holding the compiled runtime and the built-in models: this package's own, or —
     when pycoop is imported from a source checkout (say, Python started in its root) — the
     installed copy further down sys.path, provided it was built from this checkout's
     generated/ (same source hash); otherwise a LibraryMismatchError says what to do."""
-    if "artifacts" in _cache:
-        return _cache["artifacts"]
-    if (_HERE / "_manifest.json").exists():
+    if "folder" in _cache:
+        return _cache["folder"]
+    if (_HERE / "models").is_dir():
         folder = _HERE
     else:
-        source = _HERE.parent / "generated" / "manifest.json"
         found = [Path(entry or ".").resolve() / "pycoop" for entry in sys.path]
-        found = [f for f in found if f != _HERE and (f / "_manifest.json").exists()]
+        found = [f for f in found if f != _HERE and (f / "models").is_dir()]
         if not found:
             raise LibraryMismatchError(f"pycoop is imported from {_HERE}, which holds no compiled library, and "
                                        f"no installed copy was found; {REBUILD}")
         folder = found[0]
-        if source.exists():
+        source = _HERE.parent / "generated" / "planar" / "manifest.json"
+        installed = folder / "models" / "planar" / "manifest.json"
+        if source.exists() and installed.exists():
             want = json.loads(source.read_text())["source_hash"]
-            got = json.loads((folder / "_manifest.json").read_text())["source_hash"]
+            got = json.loads(installed.read_text())["source_hash"]
             if want != got:
                 raise LibraryMismatchError(
                     f"pycoop is imported from the source tree {_HERE.parent}, whose generated/ ({want[:12]}) "
                     f"differs from the installed library in {folder} ({got[:12]}); {REBUILD}")
-    _cache["artifacts"] = folder
+    _cache["folder"] = folder
     return folder
 
 
-def library_path():
-    """Path of the shared library: $PYCOOP_LIBRARY, or the compiled copy (see ``_artifacts``)."""
+def _shared_library(folder, stem):
+    for suffix in _SUFFIXES:
+        path = Path(folder) / (stem + suffix)
+        if path.exists():
+            return path
+    raise LibraryMismatchError(f"no compiled library {stem} in {folder}; {REBUILD}")
+
+
+def runtime_path():
+    """Path of the runtime library: $PYCOOP_LIBRARY, or the compiled copy (``package_folder``)."""
     env = os.environ.get("PYCOOP_LIBRARY")
-    if env:
-        return Path(env)
-    folder = _artifacts()
-    for name in _LIBRARY_NAMES:
-        if (folder / name).exists():
-            return folder / name
-    raise LibraryMismatchError(f"no compiled pycoop library in {folder}; {REBUILD}")
+    return Path(env) if env else _shared_library(package_folder(), "libpycoop")
 
 
-def manifest():
-    """The manifest of the generated code the library was built with (dict)."""
-    if "manifest" not in _cache:
-        _cache["manifest"] = json.loads((_artifacts() / "_manifest.json").read_text())
-    return _cache["manifest"]
-
-
-def register_symbols(table):
-    """Add a {name: (restype, argtypes)} table (used by runtime modules)."""
-    _extra_tables.append(table)
-    if "lib" in _cache:
-        _declare(_cache["lib"], table)
-
-
-def _declare(lib, table):
-    for name, (restype, argtypes) in table.items():
-        fn = getattr(lib, name)
-        fn.restype, fn.argtypes = restype, argtypes
-
-
-def library():
-    """The loaded ctypes library, checked against the manifest."""
-    if "lib" not in _cache:
-        from . import __version__
-        path = library_path()
-        lib = ctypes.CDLL(str(path))
-        _declare(lib, RUNTIME)
-        got = lib.pycoop_model_hash().decode()
-        want = manifest()["source_hash"]
-        if got != want:
-            raise LibraryMismatchError(
-                f"{path} was built from generated code {got[:12]}, but this package expects "
-                f"{want[:12]}; {REBUILD}")
-        version = lib.pycoop_version().decode()
-        if version != __version__:
-            raise LibraryMismatchError(f"{path} is version {version}, the package {__version__}; {REBUILD}")
-        for fn in manifest()["functions"]:
-            sym = getattr(lib, fn["name"])
-            sym.restype = ctypes.c_int
-            sym.argtypes = [ctypes.POINTER(_DOUBLE_P), ctypes.POINTER(_DOUBLE_P), _INT_P, _DOUBLE_P,
-                            ctypes.c_int]
-        for table in _extra_tables:
-            _declare(lib, table)
-        _cache["lib"] = lib
-    return _cache["lib"]
+def builtin_model_folder(name="planar"):
+    """Folder of a built-in model library and its manifest (``pycoop/models/<name>``)."""
+    return package_folder() / "models" / name
 
 
 def _buffer_shape(shape):
@@ -127,30 +84,74 @@ def _buffer_shape(shape):
     return (rows,) if cols == 1 else (rows, cols)
 
 
-class Kernel:
-    """One generated function with its own input, output and work buffers.
+class ModelLibrary:
+    """One loaded model library: its manifest, its ctypes handle and the address of its table.
 
-    ``kernel(*inputs)`` copies the (already checked) inputs into the buffers, calls C and
-    returns views of the outputs shaped as in the manifest (column-major, like CasADi).
-    Not thread-safe: give each thread its own Model.
+    Immutable once loaded; share it between threads. Make kernels (with their own buffers)
+    with ``kernel(name)``.
     """
 
-    def __init__(self, name):
-        spec = next((f for f in manifest()["functions"] if f["name"] == "pycoop_" + name), None)
+    def __init__(self, folder):
+        self.folder = Path(folder).resolve()
+        path = self.folder / "manifest.json"
+        try:
+            self.manifest = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise LibraryMismatchError(f"{path}: no readable model manifest ({exc}); {REBUILD}") from None
+        m = self.manifest
+        self.name, self.prefix, self.hash = m["name"], m["prefix"], m["source_hash"]
+        self.path = _shared_library(self.folder, m["library"])
+        self.cdll = ctypes.CDLL(str(self.path))
+        table = getattr(self.cdll, self.prefix + "model")
+        table.restype, table.argtypes = ctypes.c_void_p, []
+        self.table = table()
+        from . import _abi
+        _abi.check_model_table(self)
+        self.functions = {f["name"][len(self.prefix):]: f for f in m["functions"]}
+        for spec in m["functions"]:
+            sym = getattr(self.cdll, spec["name"])
+            sym.restype = ctypes.c_int
+            sym.argtypes = [ctypes.POINTER(_DOUBLE_P), ctypes.POINTER(_DOUBLE_P), _INT_P, _DOUBLE_P, ctypes.c_int]
+            work = getattr(self.cdll, spec["name"] + "_work")
+            work.restype, work.argtypes = ctypes.c_int, [_INT_P] * 4
+
+    def kernel(self, name):
+        """A ``Kernel`` (own buffers) for the generated function ``<prefix><name>``."""
+        return Kernel(self, name)
+
+    def __repr__(self):
+        return f"ModelLibrary({self.name!r}, prefix={self.prefix!r}, {self.path})"
+
+
+def model_library(folder=None):
+    """The ModelLibrary of ``folder`` (default: the built-in planar model), loaded once."""
+    folder = Path(folder).resolve() if folder is not None else builtin_model_folder("planar")
+    with _lock:
+        if folder not in _cache:
+            _cache[folder] = ModelLibrary(folder)
+        return _cache[folder]
+
+
+class Kernel:
+    """One generated function of a model library with its own input, output and work buffers.
+
+    ``kernel(*inputs)`` copies the (already checked) inputs into the buffers, calls C and
+    returns copies of the outputs shaped as in the manifest (column-major, like CasADi).
+    Not thread-safe: a kernel belongs to one ``Data``.
+    """
+
+    def __init__(self, library, name):
+        spec = library.functions.get(name)
         if spec is None:
-            raise KeyError(f"no generated function pycoop_{name}")
-        lib = library()
+            raise KeyError(f"model {library.name!r} has no generated function {library.prefix}{name}")
         self.name = name
         self.input_names = [p["name"] for p in spec["inputs"]]
         self.output_names = [p["name"] for p in spec["outputs"]]
-        self._fn = getattr(lib, spec["name"])
+        self._fn = getattr(library.cdll, spec["name"])
         self._in = [np.zeros(_buffer_shape(p["shape"]), order="F") for p in spec["inputs"]]
         self._out = [np.zeros(_buffer_shape(p["shape"]), order="F") for p in spec["outputs"]]
-        work = getattr(lib, spec["name"] + "_work")
-        work.restype = ctypes.c_int
-        work.argtypes = [_INT_P] * 4
         sizes = [ctypes.c_int() for _ in range(4)]
-        work(*[ctypes.byref(s) for s in sizes])
+        getattr(library.cdll, spec["name"] + "_work")(*[ctypes.byref(s) for s in sizes])
         self._iw = np.zeros(max(sizes[2].value, 1), dtype=np.intc)
         self._w = np.zeros(max(sizes[3].value, 1))
         self._arg = (_DOUBLE_P * max(sizes[0].value, len(self._in)))(
@@ -165,6 +166,6 @@ class Kernel:
             buf[...] = value
         status = self._fn(self._arg, self._res, self._iw_p, self._w_p, 0)
         if status != 0:
-            raise RuntimeError(f"pycoop_{self.name} returned status {status}")
+            raise RuntimeError(f"{self.name} returned status {status}")
         return {name: out.copy(order="C") if out.ndim > 1 else out.copy()
                 for name, out in zip(self.output_names, self._out)}

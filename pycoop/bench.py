@@ -10,8 +10,7 @@ import time
 
 import numpy as np
 
-from . import _cstructs
-from ._library import Kernel, manifest
+from . import _abi
 
 __all__ = ["run_benchmarks", "register", "run"]
 
@@ -34,7 +33,8 @@ def _seed_inputs(model):
     rng = np.random.default_rng(0)
     values = {"q": q, "dq": dq, "dqr": dq + 0.01, "ddqr": rng.normal(size=3), "kin": model.kin,
               "theta": model.theta(), "tau": rng.normal(size=6), "d_t": np.zeros(6), "d_o": np.zeros(3),
-              "xo": np.array([0.0, 0.5, 0.0]), "dxo": np.array([0.1, 0.0, 0.0]), "ddxo": np.zeros(3)}
+              "xo": np.array([0.0, 0.5, 0.0]), "dxo": np.array([0.1, 0.0, 0.0]), "ddxo": np.zeros(3),
+              "qc": np.zeros(3), "qguess": np.zeros(3)}
     return values
 
 
@@ -54,38 +54,31 @@ def _machine():
 def run_benchmarks(repeats=7):
     """Dict of figures (ns unless the key says ms), with what each is compared with."""
     import pycoop
-    from .simulation import build_params, initial_state, simulate
-    lib = _cstructs.runtime()
-    lib.pycoop_bench_kernel.restype = ctypes.c_int
-    lib.pycoop_bench_kernel.argtypes = [ctypes.c_char_p, ctypes.POINTER(_dp), ctypes.c_int, ctypes.POINTER(_dp),
-                                        ctypes.c_int, ctypes.c_long, _dp]
-    lib.pycoop_bench_controller.restype = ctypes.c_int
-    lib.pycoop_bench_controller.argtypes = [ctypes.POINTER(_cstructs.Controller), _dp, _dp, _dp, ctypes.c_long, _dp]
+    from ._pack import initial_state, pack
+    from .simulation import simulate
+    lib = _abi.runtime()
     model = pycoop.Model("seed")
+    library = model.library
     values = _seed_inputs(model)
     out = {"machine": _machine(),
            "date": time.strftime("%Y-%m-%d"), "kernels": {}}
     try:
-        import sys
-        from .generate import source_tree
-        root = source_tree()
-        if root is not None and str(root) not in sys.path:
-            sys.path.append(str(root))
-        from symbolic import kernels as symbolic_kernels
-        casadi_functions = {f.name(): f for f in symbolic_kernels.build()}
+        from .generate import symbolic_package
+        symbolic_kernels = symbolic_package().kernels
+        casadi_functions = {f.name(): f for f in symbolic_kernels.build(library.prefix)}
     except ImportError as exc:
         casadi_functions, out["casadi_skipped"] = {}, f"CasADi not installed ({exc})"
-    for spec in manifest()["functions"]:
-        name = spec["name"][len("pycoop_"):]
-        kernel = Kernel(name)
+    for slot, name in enumerate(library.manifest["kernels"]):
+        spec = library.functions[name]
+        kernel = library.kernel(name)
         inputs = [values[n] for n in kernel.input_names]
         for buf, v in zip(kernel._in, inputs):
             buf[...] = v
         c_samples = []
         for _ in range(repeats):
             ns = ctypes.c_double()
-            lib.pycoop_bench_kernel(spec["name"].encode(), kernel._arg, len(kernel._in), kernel._res, len(kernel._out), 2000,
-                                    ctypes.byref(ns))
+            lib.pycoop_bench_kernel(library.table, slot, kernel._arg, len(kernel._in), kernel._res, len(kernel._out),
+                                    2000, ctypes.byref(ns))
             c_samples.append(ns.value)
         row = {"instructions": spec["instructions"], "c_loop_ns": float(np.median(c_samples)),
                "python_kernel_ns": _median_ns(lambda: kernel(*inputs), repeats)}
@@ -104,15 +97,17 @@ def run_benchmarks(repeats=7):
 
     # controller step in C (per-step samples), closed-loop step, seed run, Python loop
     scenario = pycoop.load_scenario("seed")
-    cp, _ = build_params(scenario)
-    ctrl = _cstructs.Controller()
-    lib.pycoop_controller_init(ctypes.byref(ctrl), ctypes.byref(cp))
-    x0 = initial_state(scenario)
+    packed = pack(scenario, library)
+    ctrl = _abi.Controller()
+    memory = np.zeros(lib.pycoop_controller_memory_size(library.table))
+    lib.pycoop_controller_init(ctypes.byref(ctrl), ctypes.byref(packed.controller), _abi.as_pointer(memory),
+                               memory.size)
+    x0 = initial_state(scenario, library)
     qfull = np.concatenate([x0[:3], model.dependent(x0[:3])])
     dqfull, f = np.zeros(6), np.array([10.0, 10.0, 0.0])
     samples = np.zeros(20000)
-    lib.pycoop_bench_controller(ctypes.byref(ctrl), _cstructs.as_pointer(qfull), _cstructs.as_pointer(dqfull),
-                                _cstructs.as_pointer(f), len(samples), _cstructs.as_pointer(samples))
+    lib.pycoop_bench_controller(ctypes.byref(ctrl), _abi.as_pointer(qfull), _abi.as_pointer(dqfull),
+                                _abi.as_pointer(f), len(samples), _abi.as_pointer(samples))
     samples = samples[1000:]
     out["controller_step_ns_p50"] = float(np.percentile(samples, 50))
     out["controller_step_ns_p99"] = float(np.percentile(samples, 99))

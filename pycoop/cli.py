@@ -25,17 +25,21 @@ def _generate(args):
 
 def _info(args):
     from . import __version__
-    from ._library import library, library_path, manifest
-    from pathlib import Path
-    lib = library()
+    from . import _abi
+    from ._library import model_library, package_folder, runtime_path
+    _abi.runtime()
+    model = model_library()
     info = {
         "version": __version__,
-        "library": str(library_path()),
-        "include_dir": str(Path(library_path()).parent / "include"),
-        "example_loop": str(Path(library_path()).parent / "bin" / "pycoop_rt_loop"),
-        "model_hash": lib.pycoop_model_hash().decode(),
-        "casadi_version": manifest()["casadi_version"],
-        "functions": {f["name"]: f["instructions"] for f in manifest()["functions"]},
+        "library": str(runtime_path()),
+        "include_dir": str(package_folder() / "include"),
+        "example_loop": str(package_folder() / "bin" / "pycoop_rt_loop"),
+        "model": model.name,
+        "model_library": str(model.path),
+        "model_prefix": model.prefix,
+        "model_hash": model.hash,
+        "casadi_version": model.manifest["casadi_version"],
+        "functions": {f["name"]: f["instructions"] for f in model.manifest["functions"]},
     }
     if args.json:
         print(json.dumps(info, indent=2))

@@ -1,8 +1,20 @@
-"""``pycoop generate``: write generated/ from symbolic/ (imports CasADi lazily)."""
+"""``pycoop generate``: write a model's generated C from symbolic/ (imports CasADi lazily).
+
+Two uses:
+- the built-in planar model in a source checkout: ``generate()`` rewrites ``generated/planar``
+  from the checkout's own ``symbolic/`` (``check()`` compares without writing);
+- a model at user time: ``generate_model(out=None, prefix=...)`` writes a model folder into the
+  cache (``pycoop.build.cache_folder``) or ``out`` and compiles its library there.
+"""
+import importlib
+import importlib.util
 import sys
 from pathlib import Path
 
-__all__ = ["source_tree", "generate", "check"]
+__all__ = ["source_tree", "symbolic_package", "generate", "check", "generate_model", "CASADI_HINT"]
+
+CASADI_HINT = 'pip install "pycoop[generate]"'
+_SOURCE_PACKAGE = "_pycoop_symbolic_source"
 
 
 def source_tree(start=None):
@@ -14,16 +26,31 @@ def source_tree(start=None):
     return None
 
 
-def _codegen(root):
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
+def symbolic_package(root=None):
+    """The symbolic package (CasADi): a checkout's ``root/symbolic`` loaded from its files (not
+    through sys.path), or the copy installed with pycoop (``pycoop.symbolic``). Its modules
+    ``codegen`` and ``kernels`` are attributes of the returned namespace."""
     try:
-        from symbolic import codegen
+        import casadi  # noqa: F401
     except ImportError as exc:
-        raise RuntimeError(f"pycoop generate needs CasADi: pip install casadi==3.8.2 ({exc})") from exc
-    if Path(codegen.__file__).resolve().parent != root / "symbolic":
-        raise RuntimeError(f"symbolic/ imported from {codegen.__file__}, not from {root}")
-    return codegen
+        raise ImportError(f"pycoop generate needs CasADi: {CASADI_HINT} ({exc})") from exc
+    if root is None:
+        name = "pycoop.symbolic"
+    else:
+        init = Path(root) / "symbolic" / "__init__.py"
+        name = _SOURCE_PACKAGE
+        loaded = sys.modules.get(name)
+        if loaded is None or Path(loaded.__file__).resolve() != init.resolve():
+            for key in [k for k in sys.modules if k == name or k.startswith(name + ".")]:
+                del sys.modules[key]
+            spec = importlib.util.spec_from_file_location(name, init, submodule_search_locations=[str(init.parent)])
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[name] = module
+            spec.loader.exec_module(module)
+    package = importlib.import_module(name)
+    package.codegen = importlib.import_module(name + ".codegen")
+    package.kernels = importlib.import_module(name + ".kernels")
+    return package
 
 
 def _root(root):
@@ -35,12 +62,36 @@ def _root(root):
 
 
 def generate(root=None):
-    """Regenerate ``root/generated``; return the file names written."""
+    """Regenerate the built-in model in ``root/generated/planar``; return the file names written."""
     root = _root(root)
-    return _codegen(root).write(root / "generated")
+    return symbolic_package(root).codegen.write(root / "generated" / "planar")
 
 
 def check(root=None):
-    """Names of stale files in ``root/generated`` (empty when current)."""
+    """Names of stale files in ``root/generated/planar`` (empty when current)."""
     root = _root(root)
-    return _codegen(root).check(root / "generated")
+    return symbolic_package(root).codegen.check(root / "generated" / "planar")
+
+
+def generate_model(out=None, name=None, prefix=None, compile=True, progress=None):
+    """Generate the planar model under its own prefix into ``out`` (default: the cache folder of
+    its content hash) and compile its library there; return the folder.
+
+    ``name`` defaults to ``"planar_" + hash[:10]``, ``prefix`` to ``"pycoop_<name>_"``.
+    """
+    from . import build
+    codegen = symbolic_package().codegen
+    description = {"kind": "planar", "n_joints": 3, "task_dim": 3}
+    digest = codegen.source_hash(description)
+    name = name or "planar_" + digest[:10]
+    prefix = prefix or f"pycoop_{name}_"
+    build.check_prefix(prefix)
+    folder = Path(out) if out is not None else build.cache_folder(digest, prefix)
+    if progress:
+        progress(f"generating model {name!r} (prefix {prefix}) into {folder}")
+    codegen.write(folder, name=name, prefix=prefix, description=description)
+    if compile:
+        if progress:
+            progress(f"compiling {folder / ('lib' + prefix.rstrip('_'))}")
+        build.compile_model(folder)
+    return folder

@@ -1,25 +1,26 @@
-"""Pack a Scenario into the ``kin`` and ``theta`` vectors of the generated functions.
+"""Pack a planar Scenario into the ``kin`` and ``theta`` vectors of the generated functions.
 
-The layouts (names, order) come from the manifest written by ``pycoop generate``.
+The layouts (names, order) come from the model's manifest written by ``pycoop generate``;
+the default is the built-in planar model.
 """
 import numpy as np
 
-from ._library import manifest
+from ._library import model_library
 from .errors import ScenarioError
 
 __all__ = ["kin_names", "theta_names", "pack_kin", "pack_theta", "check_adapted"]
 
 
-def kin_names():
-    return tuple(manifest()["kin_names"])
+def kin_names(library=None):
+    return tuple((library or model_library()).manifest["kin_names"])
 
 
-def theta_names():
+def theta_names(library=None):
     """Names of Θ: ``<arm>.link<k>.{m, mc, I}`` (kg, kg m, kg m² about the joint), ``object.{m, I}``."""
-    return tuple(manifest()["theta_names"])
+    return tuple((library or model_library()).manifest["theta_names"])
 
 
-def pack_kin(scenario):
+def pack_kin(scenario, library=None):
     """kin vector (gravity, then per arm base, grasp, elbow, lengths)."""
     values = {"gravity_x": scenario.gravity[0], "gravity_y": scenario.gravity[1]}
     for tag, arm in zip("ab", scenario.arms):
@@ -30,10 +31,10 @@ def pack_kin(scenario):
         values[f"{tag}.elbow"] = arm.elbow
         for k, link in enumerate(arm.links):
             values[f"{tag}.length{k + 1}"] = link.length
-    return np.array([values[n] for n in kin_names()], dtype=float)
+    return np.array([values[n] for n in kin_names(library)], dtype=float)
 
 
-def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0):
+def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, library=None):
     """Θ of the scenario (true values unless overridden): per link m, m·c, I_c + m c²."""
     values = {"object.m": scenario.object_mass if object_mass is None else object_mass,
               "object.I": scenario.object_inertia if object_inertia is None else object_inertia}
@@ -43,7 +44,7 @@ def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0):
             values[key + ".m"] = arm_scale * link.mass
             values[key + ".mc"] = arm_scale * link.mass * link.com
             values[key + ".I"] = arm_scale * (link.inertia + link.mass * link.com ** 2)
-    return np.array([values[n] for n in theta_names()], dtype=float)
+    return np.array([values[n] for n in theta_names(library)], dtype=float)
 
 
 def check_adapted(names, where):

@@ -1,39 +1,42 @@
-"""The closed-chain model of a scenario, evaluated by the compiled C kernels.
+"""The closed-chain model of a scenario, evaluated by a model library's compiled C kernels.
 
-``Model`` holds a scenario's parameters (kin, Θ) and one buffer set per kernel: a Model
-is cheap to call but not thread-safe (make one per thread).
+As in Pinocchio, a ``Model`` is the constant description (its model library, dimensions,
+names, kin and Θ) and a ``Data`` holds the working buffers (``model.create_data()``). The
+functions of this module take both: ``terms(model, data, q, dq)``. A Model may be shared
+between threads; a Data may not. ``Model``'s methods of the same names are conveniences that
+use one Data per thread.
 """
 import math
+import threading
 
 import numpy as np
 
 from . import layout
-from ._library import Kernel, manifest
+from ._library import model_library
 from .checks import as_array
 from .errors import ScenarioError, SingularConfigurationError
 
-__all__ = ["Model", "check_start", "SINGULAR_TOLERANCE"]
+__all__ = ["Model", "Data", "dependent", "closure_residual", "terms", "forward_dynamics",
+           "forward_dynamics_full", "regressor", "object_state", "energy", "desired", "check_start"]
 
-#: A configuration is singular when det(J_i)/(l1 l2) = sin(q2) of either arm, or
-#: 1 − cos²(q2) of arm b's inverse kinematics, falls below this.
-SINGULAR_TOLERANCE = 1e-6
 _NO_DQ = object()
+_HEALTH_LABELS = ("arm a's Jacobian", "arm b's Jacobian", "arm b's inverse kinematics (reach)")
+_DESIRED_LABELS = ("arm a's Jacobian", "arm a's inverse kinematics (reach)")
 
 
-def _check_health(health, what):
-    labels = ("arm a's Jacobian", "arm b's Jacobian", "arm b's inverse kinematics (reach)")
+def _check_health(model, health, what, labels=_HEALTH_LABELS):
     values = [float(v) for v in health]
     if not all(math.isfinite(v) for v in values):
         raise SingularConfigurationError(f"{what}: the closure has no solution (arm b cannot reach its grasp)")
     for value, label in zip(values, labels):
-        if abs(value) < SINGULAR_TOLERANCE or (label.endswith("(reach)") and value < 0):
+        if value < model.singular_tolerance:
             raise SingularConfigurationError(
-                f"{what}: {label} is singular (measure {value:.3g} < {SINGULAR_TOLERANCE:g}); "
+                f"{what}: {label} is singular (measure {value:.3g} < {model.singular_tolerance:g}); "
                 "the closed-chain model is not defined here")
 
 
 class Model:
-    """Closed-chain model of two arms (n joints each) and one object.
+    """Closed-chain model of two arms (``n`` joints each) and one object (``n_task``-D wrenches).
 
     Parameters
     ----------
@@ -41,106 +44,185 @@ class Model:
         A scenario or the path/built-in name of one.
     theta : array_like, optional
         Θ to evaluate with (defaults to the scenario's true values, ``theta()``).
+    library : ModelLibrary, optional
+        The compiled model to evaluate with (default: the built-in planar model).
     """
 
-    def __init__(self, scenario, theta=None):
+    def __init__(self, scenario, theta=None, library=None):
         from .scenario import load_scenario
         self.scenario = load_scenario(scenario)
-        self.n = int(manifest()["n"])
-        self.theta_names = layout.theta_names()
-        self.kin = layout.pack_kin(self.scenario)
-        self._theta = layout.pack_theta(self.scenario) if theta is None else \
+        self.library = library or model_library()
+        m = self.library.manifest
+        self.n, self.n_task = int(m["n_joints"]), int(m["n_task"])
+        self.singular_tolerance = float(m["singular_tolerance"])
+        self.kin_names = tuple(m["kin_names"])
+        self.theta_names = tuple(m["theta_names"])
+        self.kin = layout.pack_kin(self.scenario, self.library)
+        self.kin.setflags(write=False)
+        self._theta = layout.pack_theta(self.scenario, library=self.library) if theta is None else \
             as_array("theta", theta, (len(self.theta_names),))
-        self._kernels = {}
+        self._theta.setflags(write=False)
+        self._local = threading.local()
 
-    def _k(self, name):
-        if name not in self._kernels:
-            self._kernels[name] = Kernel(name)
-        return self._kernels[name]
+    def create_data(self):
+        """A new ``Data`` (working buffers) for this model."""
+        return Data(self)
 
     def theta(self):
         """Θ of this model (true scenario values unless given), named by ``theta_names``."""
         return self._theta.copy()
 
-    def _q(self, q, dq=_NO_DQ):
-        # a sentinel, not None: terms(q, None) must be refused as a bad dq, not mis-unpacked
-        q = as_array("q", q, (self.n,))
-        return q if dq is _NO_DQ else (q, as_array("dq", dq, (self.n,)))
+    def _data(self):
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = Data(self)
+        return data
 
     def dependent(self, q):
         """q_c = Ω(q): arm b's joints (rad) closing the chain (closed-form, elbow branch)."""
-        out = self._k("closure")(self._q(q), self.kin)
-        _check_health(out["health"], "dependent(q)")
-        return out["qc"]
+        return dependent(self, self._data(), q)
 
     def closure_residual(self, q):
         """Arm b's end-effector pose minus the grasp pose the object asks for (m, m, rad)."""
-        return self._k("closure")(self._q(q), self.kin)["residual"]
+        return closure_residual(self, self._data(), q)
 
     def terms(self, q, dq):
-        """Closed-chain terms at (q, q̇): H, N (2n×n), G (2n), B (n×2n), T (2n×n), E = TᵀH,
-        Tdot, A, and q_c. Raises SingularConfigurationError near a singularity."""
-        q, dq = self._q(q, dq)
-        out = self._k("terms")(q, dq, self.kin, self._theta)
-        _check_health(out.pop("health"), "terms(q, dq)")
-        return out
+        """Closed-chain terms at (q, q̇); see ``pycoop.model.terms``."""
+        return terms(self, self._data(), q, dq)
 
     def forward_dynamics(self, q, dq, tau, d=None, d_o=None):
-        """Closed-chain forward dynamics of the plant.
-
-        Parameters
-        ----------
-        q, dq : (n,) independent joints (rad) and rates (rad/s).
-        tau : (2n,) joint torques of arm a then arm b, N m.
-        d : (2n,) joint disturbances d_t, N m (default 0).
-        d_o : (n,) disturbance wrench on the object, N, N, N m (default 0).
-
-        Returns
-        -------
-        ddq : (n,) rad/s²
-        F : (2, n) wrench each arm applies to the object at its grasp, world axes.
-        """
-        out = self.forward_dynamics_full(q, dq, tau, d, d_o)
-        return out["ddq"], out["F"]
+        """(q̈, F); see ``pycoop.model.forward_dynamics``."""
+        return forward_dynamics(self, self._data(), q, dq, tau, d, d_o)
 
     def forward_dynamics_full(self, q, dq, tau, d=None, d_o=None):
-        """As ``forward_dynamics`` but returns a dict with ddq, f (internal force), F, qc."""
-        q, dq = self._q(q, dq)
-        tau = as_array("tau", tau, (2 * self.n,))
-        d = np.zeros(2 * self.n) if d is None else as_array("d", d, (2 * self.n,))
-        d_o = np.zeros(self.n) if d_o is None else as_array("d_o", d_o, (self.n,))
-        out = self._k("forward_dynamics")(q, dq, tau, d, d_o, self.kin, self._theta)
-        _check_health(out.pop("health"), "forward_dynamics")
-        out["F"] = out["F"].reshape(2, self.n)
-        out["qc"] = _wrap(out["qc"])
-        return out
+        """dict with ddq, f, F, qc; see ``pycoop.model.forward_dynamics_full``."""
+        return forward_dynamics_full(self, self._data(), q, dq, tau, d, d_o)
 
     def regressor(self, q, dq, dqr, ddqr):
-        """W (2n×p) with W Θ = H q̈_r + N q̇_r + G; columns named by ``theta_names``."""
-        q, dq = self._q(q, dq)
-        dqr = as_array("dqr", dqr, (self.n,))
-        ddqr = as_array("ddqr", ddqr, (self.n,))
-        return self._k("regressor")(q, dq, dqr, ddqr, self.kin)["W"]
+        """W (2n×p); see ``pycoop.model.regressor``."""
+        return regressor(self, self._data(), q, dq, dqr, ddqr)
 
     def object_state(self, q, dq):
-        """Object pose (x, y, φ) and velocity from arm a's joints."""
-        q, dq = self._q(q, dq)
-        out = self._k("object_state")(q, dq, self.kin)
-        return out["pose"], out["dpose"]
+        """Object pose and velocity; see ``pycoop.model.object_state``."""
+        return object_state(self, self._data(), q, dq)
 
     def energy(self, q, dq):
-        """(kinetic, potential) energy of arms and object, J."""
-        q, dq = self._q(q, dq)
-        out = self._k("energy")(q, dq, self.kin, self._theta)
-        return float(out["kinetic"][0]), float(out["potential"][0])
+        """(kinetic, potential) energy, J; see ``pycoop.model.energy``."""
+        return energy(self, self._data(), q, dq)
 
     def desired(self, pose, dpose, ddpose):
-        """Arm a's q_d, q̇_d, q̈_d that move the object along (pose, velocity, acceleration)."""
-        args = [as_array(nm, v, (3,)) for nm, v in (("pose", pose), ("dpose", dpose), ("ddpose", ddpose))]
-        out = self._k("desired")(*args, self.kin)
-        health = out.pop("health")
-        _check_health([health[0], 1.0, health[1]], "desired(pose)")
-        return _wrap(out["qd"]), out["dqd"], out["ddqd"]
+        """Arm a's q_d, q̇_d, q̈_d; see ``pycoop.model.desired``."""
+        return desired(self, self._data(), pose, dpose, ddpose)
+
+
+class Data:
+    """Working buffers of one ``Model``: one kernel (with its input, output and work arrays)
+    per generated function, made on first use. Not thread-safe: one Data per thread."""
+
+    def __init__(self, model):
+        self.model = model
+        self._kernels = {}
+
+    def kernel(self, name):
+        if name not in self._kernels:
+            self._kernels[name] = self.model.library.kernel(name)
+        return self._kernels[name]
+
+
+def _q(model, q, dq=_NO_DQ):
+    # a sentinel, not None: terms(q, None) must be refused as a bad dq, not mis-unpacked
+    q = as_array("q", q, (model.n,))
+    return q if dq is _NO_DQ else (q, as_array("dq", dq, (model.n,)))
+
+
+def _no_qc(model):
+    """The qc input of the planar kernels, which compute q_c = Ω(q) in closed form themselves."""
+    return np.zeros(model.n)
+
+
+def dependent(model, data, q):
+    """q_c = Ω(q): arm b's joints (rad) closing the chain (closed-form, elbow branch)."""
+    out = data.kernel("closure")(_q(model, q), _no_qc(model), model.kin)
+    _check_health(model, out["health"], "dependent(q)")
+    return out["omega"]
+
+
+def closure_residual(model, data, q):
+    """Arm b's end-effector pose minus the grasp pose the object asks for (m, m, rad)."""
+    return data.kernel("closure")(_q(model, q), _no_qc(model), model.kin)["residual"]
+
+
+def terms(model, data, q, dq):
+    """Closed-chain terms at (q, q̇): H, N (2n×n), G (2n), B (n_task×2n), T (2n×n), E = TᵀH,
+    Tdot, A, and q_c. Raises SingularConfigurationError near a singularity."""
+    q, dq = _q(model, q, dq)
+    out = data.kernel("terms")(q, _no_qc(model), dq, model.kin, model._theta)
+    _check_health(model, out.pop("health"), "terms(q, dq)")
+    out["qc"] = out.pop("omega")
+    return out
+
+
+def forward_dynamics(model, data, q, dq, tau, d=None, d_o=None):
+    """Closed-chain forward dynamics of the plant.
+
+    Parameters
+    ----------
+    q, dq : (n,) independent joints (rad) and rates (rad/s).
+    tau : (2n,) joint torques of arm a then arm b, N m.
+    d : (2n,) joint disturbances d_t, N m (default 0).
+    d_o : (n_task,) disturbance wrench on the object (default 0).
+
+    Returns
+    -------
+    ddq : (n,) rad/s²
+    F : (2, n_task) wrench each arm applies to the object at its grasp, world axes.
+    """
+    out = forward_dynamics_full(model, data, q, dq, tau, d, d_o)
+    return out["ddq"], out["F"]
+
+
+def forward_dynamics_full(model, data, q, dq, tau, d=None, d_o=None):
+    """As ``forward_dynamics`` but returns a dict with ddq, f (internal force), F, qc."""
+    q, dq = _q(model, q, dq)
+    n2 = 2 * model.n
+    tau = as_array("tau", tau, (n2,))
+    d = np.zeros(n2) if d is None else as_array("d", d, (n2,))
+    d_o = np.zeros(model.n_task) if d_o is None else as_array("d_o", d_o, (model.n_task,))
+    out = data.kernel("forward_dynamics")(q, _no_qc(model), dq, tau, d, d_o, model.kin, model._theta)
+    _check_health(model, out.pop("health"), "forward_dynamics")
+    out["F"] = out["F"].reshape(2, model.n_task)
+    out["qc"] = _wrap(out.pop("omega"))
+    return out
+
+
+def regressor(model, data, q, dq, dqr, ddqr):
+    """W (2n×p) with W Θ = H q̈_r + N q̇_r + G; columns named by ``theta_names``."""
+    q, dq = _q(model, q, dq)
+    dqr = as_array("dqr", dqr, (model.n,))
+    ddqr = as_array("ddqr", ddqr, (model.n,))
+    return data.kernel("regressor")(q, _no_qc(model), dq, dqr, ddqr, model.kin)["W"]
+
+
+def object_state(model, data, q, dq):
+    """Object pose (x, y, φ) and velocity from arm a's joints."""
+    q, dq = _q(model, q, dq)
+    out = data.kernel("object_state")(q, dq, model.kin)
+    return out["pose"], out["dpose"]
+
+
+def energy(model, data, q, dq):
+    """(kinetic, potential) energy of arms and object, J."""
+    q, dq = _q(model, q, dq)
+    out = data.kernel("energy")(q, _no_qc(model), dq, model.kin, model._theta)
+    return float(out["kinetic"][0]), float(out["potential"][0])
+
+
+def desired(model, data, pose, dpose, ddpose):
+    """Arm a's q_d, q̇_d, q̈_d that move the object along (pose, velocity, acceleration)."""
+    args = [as_array(nm, v, (3,)) for nm, v in (("pose", pose), ("dpose", dpose), ("ddpose", ddpose))]
+    out = data.kernel("desired")(*args, _no_qc(model), model.kin)
+    _check_health(model, out.pop("health"), "desired(pose)", _DESIRED_LABELS)
+    return _wrap(out["qd"]), out["dqd"], out["ddqd"]
 
 
 def _wrap(angles):
@@ -154,15 +236,15 @@ def start_pose(scenario):
     return np.array([tr["center"][0] - np.sqrt(2.0) * tr["radius"], tr["center"][1], tr["orientation"]])
 
 
-def check_start(scenario):
+def check_start(scenario, model=None):
     """Raise ScenarioError if the starting grasp is unreachable or singular."""
-    model = Model(scenario)
-    pose = start_pose(scenario)
+    model = model or Model(scenario)
+    data = model.create_data()
     where = f"{scenario.source}: the starting grasp (arms[].base, arms[].grasp, arms[].links, trajectory.center)"
-    out = model._k("desired")(pose, np.zeros(3), np.zeros(3), model.kin)
-    out["qd"] = _wrap(out["qd"])
+    out = data.kernel("desired")(start_pose(scenario), np.zeros(3), np.zeros(3), _no_qc(model), model.kin)
     try:
-        _check_health([out["health"][0], 1.0, out["health"][1]], "arm a (arms[0])")
-        _check_health(model._k("closure")(out["qd"], model.kin)["health"], "arm b (arms[1])")
+        _check_health(model, out["health"], "arm a (arms[0])", _DESIRED_LABELS)
+        _check_health(model, data.kernel("closure")(_wrap(out["qd"]), _no_qc(model), model.kin)["health"],
+                      "arm b (arms[1])")
     except SingularConfigurationError as exc:
         raise ScenarioError(f"{where}: {exc}") from None

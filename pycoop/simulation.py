@@ -11,17 +11,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _cstructs, layout
+from . import _abi, layout
+from ._pack import initial_state, pack
 from .errors import ScenarioError, SimulationDiverged
-from .model import Model, start_pose
 from .scenario import EXPERIMENT, SCHEMA, load_scenario
 
-__all__ = ["simulate", "SimResult", "resolve_overrides", "build_params", "initial_state"]
+__all__ = ["simulate", "SimResult", "resolve_overrides", "initial_state", "cause_of"]
 
-STATUS_CAUSES = {
-    1: "bad argument", 2: "a non-finite value appeared", 3: "a singular configuration was reached",
-    4: "a divergence bound was exceeded", 5: "a generated kernel failed",
-}
+_CAUSES = {"ERR_ARGUMENT": "bad argument", "ERR_NONFINITE": "a non-finite value appeared",
+           "ERR_SINGULAR": "a singular configuration was reached",
+           "ERR_BOUND": "a divergence bound was exceeded", "ERR_KERNEL": "a generated kernel failed"}
+
+
+def cause_of(status):
+    """Words for a failed run's status (the runtime's message where no phrase is ours)."""
+    status = _abi.Status(status)
+    return _CAUSES.get(status.name, _abi.status_message(status))
 
 
 @dataclass
@@ -97,75 +102,27 @@ def resolve_overrides(overrides):
     return out
 
 
-def _channels(value):
-    return tuple(value) if isinstance(value, tuple) else (value,) * 3
-
-
-def build_params(scenario):
-    """ctypes (ControllerParams, PlantParams) for a validated scenario."""
-    c, sim = scenario.sections["control"], scenario.sections["sim"]
-    tr, fd, dist, est = (scenario.sections[s] for s in ("trajectory", "desired_force", "disturbance", "estimates"))
-    period = 1.0 / c["rate"]
-    delay = int(round(c["force_delay"] / period))
-    if delay > _cstructs.MAX_DELAY:
-        raise ScenarioError(f"{scenario.source}: control.force_delay: at most {_cstructs.MAX_DELAY} control "
-                            f"periods ({_cstructs.MAX_DELAY * period:g} s), got {c['force_delay']!r}")
-    names = layout.theta_names()
-    per_entry = dict(zip(c["adapt"], c["adaptation_gain"] if isinstance(c["adaptation_gain"], tuple)
-                         else [c["adaptation_gain"]] * len(c["adapt"])))
-    gain = np.array([per_entry.get(n, 0.0) for n in names])
-    theta0 = layout.pack_theta(scenario, est["object_mass"], est["object_inertia"], est["arm_scale"])
-    cp = _cstructs.ControllerParams()
-    cp.kin[:] = layout.pack_kin(scenario)
-    cp.theta0[:] = theta0
-    cp.adaptation_gain[:] = gain
-    cp.lambda_p[:] = _channels(c["lambda_p"])
-    cp.gamma = c["gamma"]
-    cp.kp[:], cp.ki[:] = _channels(c["kp"]), _channels(c["ki"])
-    cp.boundary_layer = c["boundary_layer"] if c["robust"] == "saturation" else 0.0
-    cp.arm_disturbance_bound[:] = c["arm_disturbance_bound"]
-    cp.object_disturbance_bound[:] = c["object_disturbance_bound"]
-    cp.period, cp.delay_periods, cp.adaptation_sign = period, delay, c["adaptation_sign"]
-    r = cp.reference
-    r.center[:], r.radius, r.period = tr["center"], tr["radius"], tr["period"]
-    r.orientation, r.orientation_amplitude = tr["orientation"], tr["orientation_amplitude"]
-    r.force_offset[:], r.force_amplitude[:], r.force_period = fd["offset"], fd["amplitude"], fd["period"]
-    pp = _cstructs.PlantParams()
-    pp.kin[:] = cp.kin
-    pp.theta[:] = layout.pack_theta(scenario)
-    d = pp.disturbance
-    d.arm_offset[:], d.arm_amplitude[:] = dist["arm_offset"], dist["arm_amplitude"]
-    d.object_offset[:], d.object_amplitude[:], d.period = dist["object_offset"], dist["object_amplitude"], dist["period"]
-    pp.substeps, pp.max_speed, pp.max_force = sim["substeps"], sim["max_speed"], sim["max_force"]
-    return cp, pp
-
-
-def initial_state(scenario):
-    """x0 = (q, q̇): arm a grasping the object at the trajectory's first point, at rest."""
-    q0 = Model(scenario).desired(start_pose(scenario), np.zeros(3), np.zeros(3))[0]
-    return np.concatenate([q0, np.zeros(3)])
-
-
-def _allocate(steps):
-    n, p = 3, len(layout.theta_names())
-    widths = {"t": 0, "q": 2 * n, "dq": n, "q_d": n, "dq_d": n, "f": n, "f_d": n, "tau": 2 * n,
+def _allocate(steps, library):
+    m = library.manifest
+    n, nt, p = int(m["n_joints"]), int(m["n_task"]), len(m["theta_names"])
+    widths = {"t": 0, "q": 2 * n, "dq": n, "q_d": n, "dq_d": n, "f": nt, "f_d": nt, "tau": 2 * n,
               "theta_hat": p, "closure": 0}
     return {k: np.full((steps + 1,) if w == 0 else (steps + 1, w), np.nan) for k, w in widths.items()}
 
 
-def _finish(arrays, done, status, scenario, wall, on_diverge):
+def _finish(arrays, done, status, scenario, wall, on_diverge, library=None):
     rows = done + 1
     cut = {k: v[:rows] for k, v in arrays.items()}
     # the failing tick may be partly written: keep only complete rows
     if status and rows > 1 and not np.all(np.isfinite(cut["tau"][-1])):
         cut = {k: v[:-1] for k, v in cut.items()}
-    result = SimResult(**cut, theta_names=layout.theta_names(), theta_true=layout.pack_theta(scenario),
-                       scenario=scenario, wall_time=wall)
+    result = SimResult(**cut, theta_names=layout.theta_names(library),
+                       theta_true=layout.pack_theta(scenario, library=library), scenario=scenario, wall_time=wall)
     if status:
         result.diverged = True
         result.fail_time = float(arrays["t"][done])
-        result.cause = STATUS_CAUSES.get(status, f"status {status}")
-        if status == 4:
+        result.cause = cause_of(status)
+        if status == _abi.Status.ERR_BOUND:
             sim = scenario.sections["sim"]
             last = arrays["f"][done]
             result.cause += (f" (|f| > sim.max_force = {sim['max_force']:g})"
@@ -211,20 +168,23 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
     changes.update(resolve_overrides(kw))
     if changes:
         scenario = scenario.with_overrides(changes)
-    lib = _cstructs.runtime()
-    cp, pp = build_params(scenario)
+    lib = _abi.runtime()
+    packed = pack(scenario)
+    library = packed.library
     steps = int(round(scenario.sections["sim"]["duration"] * scenario.sections["control"]["rate"]))
-    x0 = np.ascontiguousarray(initial_state(scenario))
-    arrays = _allocate(steps)
-    trace = _cstructs.Trace(**{k: _cstructs.as_pointer(v) for k, v in arrays.items()})
-    workspace = _cstructs.Controller()
+    x0 = np.ascontiguousarray(initial_state(scenario, library))
+    arrays = _allocate(steps, library)
+    trace = _abi.Trace(**{k: _abi.as_pointer(v) for k, v in arrays.items()})
+    workspace = _abi.Controller()
+    memory = np.zeros(lib.pycoop_controller_memory_size(library.table))
     done = ctypes.c_long(0)
     stop = threading.Event()
     if progress:
         threading.Thread(target=_report_progress, args=(arrays["t"], stop), daemon=True).start()
     start = time.perf_counter()
-    status = lib.pycoop_simulate(ctypes.byref(cp), ctypes.byref(pp), ctypes.byref(workspace),
-                                 _cstructs.as_pointer(x0), steps, ctypes.byref(trace), ctypes.byref(done))
+    status = lib.pycoop_simulate(ctypes.byref(packed.controller), ctypes.byref(packed.plant),
+                                 ctypes.byref(workspace), _abi.as_pointer(memory), memory.size,
+                                 _abi.as_pointer(x0), steps, ctypes.byref(trace), ctypes.byref(done))
     wall = time.perf_counter() - start
     stop.set()
-    return _finish(arrays, done.value, status, scenario, wall, on_diverge)
+    return _finish(arrays, done.value, status, scenario, wall, on_diverge, library)

@@ -13,16 +13,18 @@ import casadi as ca
 from . import kernels, layout
 
 CASADI_VERSION = "3.8.2"
-BASENAME = "pycoop_model"
 SOURCE_DIR = Path(__file__).resolve().parent
 
 
-def source_hash():
-    """SHA-256 over the symbolic sources (sorted by name) and the CasADi version."""
+def source_hash(description=None):
+    """SHA-256 over the symbolic sources (sorted by name), the CasADi version and, for a model
+    generated at user time, its description (canonical JSON)."""
     digest = hashlib.sha256(CASADI_VERSION.encode())
     for path in sorted(SOURCE_DIR.glob("*.py")):
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
+    if description is not None:
+        digest.update(json.dumps(description, sort_keys=True, separators=(",", ":")).encode())
     return digest.hexdigest()
 
 
@@ -53,56 +55,125 @@ def _mark_unused(text):
     return text
 
 
-def render(functions=None):
-    """Return {file name: text} of everything ``generated/`` holds."""
+def _c_strings(names):
+    return ",\n".join(f'    "{n}"' for n in names)
+
+
+def _table(name, prefix, digest, functions, dims):
+    """The model library's table (pycoop_model.h): dims, names, kernel entry points."""
+    by_name = {f.name()[len(prefix):]: f for f in functions}
+    slots = []
+    for kernel in kernels.KERNEL_NAMES:
+        f = by_name.get(kernel)
+        if f is None:
+            slots.append("    {0, 0, 0, 0, 0, 0, 0, 0}")
+            continue
+        sym = f.name()
+        slots.append(f"    {{\"{sym}\", {sym}, {f.n_in()}, {f.n_out()}, "
+                     f"{sym}_SZ_ARG, {sym}_SZ_RES, {sym}_SZ_IW, {sym}_SZ_W}}")
+    return (
+        "/* Written by pycoop generate; do not edit. The model table of pycoop_model.h. */\n"
+        "#include \"pycoop_model.h\"\n"
+        f"#include \"{prefix}kernels.h\"\n\n"
+        f"static const char *const KIN_NAMES[] = {{\n{_c_strings(dims['kin_names'])}\n}};\n"
+        f"static const char *const THETA_NAMES[] = {{\n{_c_strings(dims['theta_names'])}\n}};\n\n"
+        "static const pycoop_model MODEL = {\n"
+        f"    PYCOOP_MODEL_ABI_VERSION, \"{name}\", \"{prefix}\",\n"
+        f"    \"{digest}\",\n"
+        f"    \"{CASADI_VERSION}\",\n"
+        f"    {dims['n_joints']}, {dims['n_task']}, {dims['n_pose']}, {len(dims['kin_names'])}, "
+        f"{len(dims['theta_names'])}, {dims['n_health']}, {dims['n_desired_health']}, "
+        f"{dims['singular_tolerance']!r},\n"
+        "    KIN_NAMES, THETA_NAMES,\n"
+        "    {\n" + ",\n".join("    " + s for s in slots) + "\n    }\n"
+        "};\n\n"
+        f"PYCOOP_EXPORT const pycoop_model *{prefix}model(void) {{ return &MODEL; }}\n")
+
+
+def _dims_header(prefix, dims):
+    macro = prefix.upper()
+    guard = macro + "DIMS_H"
+    lines = [f"/* Written by pycoop generate; do not edit. Dimensions of the model {prefix}. */",
+             f"#ifndef {guard}", f"#define {guard}", "",
+             f"#define {macro}N_JOINTS {dims['n_joints']} /* joints per arm */",
+             f"#define {macro}N_TASK {dims['n_task']} /* wrench / task dimension */",
+             f"#define {macro}N_POSE {dims['n_pose']} /* object pose coordinates */",
+             f"#define {macro}N_KIN {len(dims['kin_names'])} /* kinematic parameters */",
+             f"#define {macro}N_THETA {len(dims['theta_names'])} /* inertial parameters */",
+             "", f"#endif /* {guard} */", ""]
+    return "\n".join(lines)
+
+
+def planar_dims():
+    """Dimensions and parameter names of the built-in planar model."""
+    return {"n_joints": layout.N_JOINTS, "n_task": layout.N_TASK, "n_pose": layout.N_POSE,
+            "kin_names": list(layout.KIN_NAMES), "theta_names": list(layout.THETA_NAMES),
+            "n_health": 3, "n_desired_health": 2, "singular_tolerance": layout.SINGULAR_TOLERANCE}
+
+
+def render(name=kernels.NAME, prefix=kernels.PREFIX, functions=None, dims=None, description=None):
+    """Return {file name: text} of a model's folder (the built-in planar model by default):
+    ``<prefix>kernels.c/.h`` (CasADi), ``<prefix>model.c`` (the table), ``<prefix>dims.h``
+    and ``manifest.json``."""
     if ca.__version__ != CASADI_VERSION:
         raise RuntimeError(f"casadi=={CASADI_VERSION} is pinned (its version is written into every "
                            f"generated file); this environment has {ca.__version__}")
-    functions = kernels.build() if functions is None else functions
-    gen = ca.CodeGenerator(BASENAME + ".c", {"with_header": True, "casadi_int": "int",
-                                              "verbose": False, "mex": False})
+    functions = kernels.build(prefix) if functions is None else functions
+    dims = planar_dims() if dims is None else dims
+    base = prefix + "kernels"
+    gen = ca.CodeGenerator(base + ".c", {"with_header": True, "casadi_int": "int",
+                                         "verbose": False, "mex": False})
     for function in functions:
         gen.add(function)
     files = {}
     # CasADi writes the files itself; render into a scratch directory and read them back.
     with tempfile.TemporaryDirectory() as tmp:
         gen.generate(tmp + "/")
-        for name in (BASENAME + ".c", BASENAME + ".h"):
-            files[name] = Path(tmp, name).read_text()
-    files[BASENAME + ".c"] = _mark_unused(files[BASENAME + ".c"])
-    digest = source_hash()
+        for fname in (base + ".c", base + ".h"):
+            files[fname] = Path(tmp, fname).read_text()
+    files[base + ".c"] = _mark_unused(files[base + ".c"])
+    digest = source_hash(description)
     manifest = {
         "generator": "pycoop generate",
         "casadi_version": CASADI_VERSION,
         "source_hash": digest,
-        "prefix": kernels.PREFIX,
-        "n": layout.N_JOINTS,
-        "kin_names": list(layout.KIN_NAMES),
-        "theta_names": list(layout.THETA_NAMES),
+        "name": name,
+        "prefix": prefix,
+        "library": "lib" + prefix.rstrip("_"),
+        "n_joints": dims["n_joints"],
+        "n_task": dims["n_task"],
+        "n_pose": dims["n_pose"],
+        "n_health": dims["n_health"],
+        "n_desired_health": dims["n_desired_health"],
+        "singular_tolerance": dims["singular_tolerance"],
+        "kin_names": list(dims["kin_names"]),
+        "theta_names": list(dims["theta_names"]),
+        "kernels": list(kernels.KERNEL_NAMES),
         "functions": [_signature(f) for f in functions],
     }
+    if description is not None:
+        manifest["description"] = description
     files["manifest.json"] = json.dumps(manifest, indent=2) + "\n"
-    files[BASENAME + "_info.c"] = (
-        "/* Written by pycoop generate; do not edit. */\n"
-        f'const char *pycoop_model_hash(void) {{ return "{digest}"; }}\n')
+    files[prefix + "model.c"] = _table(name, prefix, digest, functions, dims)
+    files[prefix + "dims.h"] = _dims_header(prefix, dims)
     return files
 
 
-def write(out_dir):
-    """Write the rendered files into ``out_dir``; return their names."""
+def write(out_dir, **model):
+    """Write the rendered files of a model (``render``'s arguments) into ``out_dir``; return their names."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    files = render()
+    files = render(**model)
     for name, text in files.items():
         (out_dir / name).write_text(text)
     return sorted(files)
 
 
-def check(out_dir):
+def check(out_dir, **model):
     """Names of files in ``out_dir`` that differ from what ``render`` gives (empty: current)."""
     out_dir = Path(out_dir)
     stale = []
-    for name, text in render().items():
+    for name, text in render(**model).items():
         path = out_dir / name
         if not path.exists() or path.read_text() != text:
             stale.append(name)

@@ -8,10 +8,16 @@ import casadi as ca
 from . import frames, layout, rigid_object
 from .closed_chain import ClosedChain, Symbols, _arm
 
-PREFIX = "pycoop_"
+#: The built-in planar model: its name, and the prefix of every generated symbol.
+NAME = "planar"
+PREFIX = "pycoop_planar_"
+
+#: The kernels of a model, in the slot order of ``pycoop_model.kernels`` (cbuild/include/pycoop_model.h).
+KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
+                "energy", "desired", "plant_rhs")
 
 
-def _function(name, inputs, outputs, chain=None):
+def _function(name, inputs, outputs, chain=None, prefix=PREFIX):
     names_in, values_in = zip(*inputs)
     names_out, values_out = zip(*outputs)
     values_out = list(values_out)
@@ -20,12 +26,13 @@ def _function(name, inputs, outputs, chain=None):
     # SX graphs built by substitution and AD repeat subexpressions (e.g. sin/cos of the same
     # angle built twice); common-subexpression elimination merges them before code generation.
     values_out = ca.cse([ca.densify(v) for v in values_out])
-    return ca.Function(PREFIX + name, list(values_in), values_out, list(names_in), list(names_out))
+    return ca.Function(prefix + name, list(values_in), values_out, list(names_in), list(names_out))
 
 
 def _health(chain):
-    """[det J_a/(l1 l2), det J_b/(l1 l2), 1 − cos²q2 of arm b's inverse kinematics]."""
-    dets = [ca.det(j) / (arm.lengths[0] * arm.lengths[1]) for j, arm in zip(chain.jac, chain.arms)]
+    """[|det J_a|/(l1 l2), |det J_b|/(l1 l2), 1 − cos²q2 of arm b's inverse kinematics]: the
+    configuration is regular where every entry is at least ``layout.SINGULAR_TOLERANCE``."""
+    dets = [ca.fabs(ca.det(j)) / (arm.lengths[0] * arm.lengths[1]) for j, arm in zip(chain.jac, chain.arms)]
     return ca.vertcat(*dets, chain.reach)
 
 
@@ -42,43 +49,55 @@ def desired_joints(sym):
     jdot_dq = ca.jtimes(jac, sym.q, dqd) @ dqd
     ddqd = ca.solve(jac, d @ ddxo + d_dot @ dxo - jdot_dq)
     out = ca.substitute([qd, dqd, ddqd], [sym.q], [qd])
-    det = ca.det(ca.substitute(jac, sym.q, qd)) / (arm.lengths[0] * arm.lengths[1])
-    return [("xo", xo), ("dxo", dxo), ("ddxo", ddxo), ("kin", sym.kin)], \
+    det = ca.fabs(ca.det(ca.substitute(jac, sym.q, qd))) / (arm.lengths[0] * arm.lengths[1])
+    # qguess: the warm start of an iterative inverse kinematics (spatial models); the planar
+    # one is in closed form and ignores it
+    qguess = ca.SX.sym("qguess", layout.N_JOINTS)
+    return [("xo", xo), ("dxo", dxo), ("ddxo", ddxo), ("qguess", qguess), ("kin", sym.kin)], \
         [("qd", out[0]), ("dqd", out[1]), ("ddqd", out[2]), ("health", ca.vertcat(det, reach))]
 
 
-def build():
-    """All generated functions, in a fixed order."""
+def build(prefix=PREFIX):
+    """All generated functions, in the order of ``KERNEL_NAMES``.
+
+    Every kernel of the state takes arm b's joints ``qc`` after ``q``: a spatial model carries
+    them (corrected by Newton on the closure); the planar closure has a closed form, so these
+    kernels compute q_c = Ω(q) themselves (output ``omega``) and ignore that input.
+    """
     sym = Symbols.create()
     chain = ClosedChain(sym)
     n = layout.N_JOINTS
-    q, dq, kin, theta = ("q", sym.q), ("dq", sym.dq), ("kin", sym.kin), ("theta", sym.theta)
+    q, qc, dq = ("q", sym.q), ("qc", sym.qc), ("dq", sym.dq)
+    kin, theta = ("kin", sym.kin), ("theta", sym.theta)
     tau, d_t, d_o = ca.SX.sym("tau", 2 * n), ca.SX.sym("d_t", 2 * n), ca.SX.sym("d_o", n)
     dqr, ddqr = ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n)
     ddq, f, grasp_wrench = chain.forward_dynamics(tau, d_t, d_o)
     kinetic, potential = chain.energies()
     w = chain.regressor(dqr, ddqr)
+    fn = lambda *args, **kw: _function(*args, prefix=prefix, **kw)
     functions = [
-        _function("closure", [q, kin],
-                  [("qc", chain.omega), ("residual", chain.closure_residual), ("health", _health(chain))],
-                  chain),
-        _function("terms", [q, dq, kin, theta],
-                  [("qc", chain.omega), ("H", chain.H), ("N", chain.N), ("G", chain.G),
-                   ("B", chain.Bt.T), ("T", chain.T), ("E", chain.E), ("Tdot", chain.Tdot),
-                   ("A", chain.A), ("health", _health(chain))], chain),
-        _function("regressor", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)], chain),
-        _function("forward_dynamics", [q, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
-                  [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("qc", chain.omega_unwrapped),
-                   ("dqc", chain.dqt[n:]), ("ddq_dtau", ca.solve(chain.E, chain.T.T)),
-                   ("closure", chain.closure_residual_raw), ("health", _health(chain))], chain),
-        _function("control_terms", [q, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
-                  [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)], chain),
-        _function("object_state", [q, dq, kin],
-                  [("pose", chain.pose), ("dpose", chain.dpose)], chain),
-        _function("energy", [q, dq, kin, theta],
-                  [("kinetic", kinetic), ("potential", potential)], chain),
-        _function("desired", *desired_joints(sym)),
-        _function("plant_rhs", [q, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
-                  [("ddq", chain.joint_accelerations(tau, d_t, d_o))], chain),
+        fn("closure", [q, qc, kin],
+           [("omega", chain.omega), ("residual", chain.closure_residual), ("health", _health(chain))],
+           chain),
+        fn("terms", [q, qc, dq, kin, theta],
+           [("omega", chain.omega), ("H", chain.H), ("N", chain.N), ("G", chain.G),
+            ("B", chain.Bt.T), ("T", chain.T), ("E", chain.E), ("Tdot", chain.Tdot),
+            ("A", chain.A), ("health", _health(chain))], chain),
+        fn("regressor", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)], chain),
+        fn("forward_dynamics", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
+           [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("omega", chain.omega_unwrapped),
+            ("dqc", chain.dqt[n:]), ("ddq_dtau", ca.solve(chain.E, chain.T.T)),
+            ("closure", chain.closure_residual_raw), ("health", _health(chain))], chain),
+        fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
+           [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)], chain),
+        fn("object_state", [q, dq, kin],
+           [("pose", chain.pose), ("dpose", chain.dpose)], chain),
+        fn("energy", [q, qc, dq, kin, theta],
+           [("kinetic", kinetic), ("potential", potential)], chain),
+        fn("desired", *desired_joints(sym)),
+        fn("plant_rhs", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
+           [("ddq", chain.joint_accelerations(tau, d_t, d_o))], chain),
     ]
+    if tuple(f.name()[len(prefix):] for f in functions) != KERNEL_NAMES:
+        raise RuntimeError("symbolic/kernels.py: the kernels are out of the order of KERNEL_NAMES")
     return functions

@@ -6,7 +6,13 @@ in the form in which the dynamics are linear. The names are written into
 """
 
 ARMS = ("a", "b")
-N_JOINTS = 3
+N_JOINTS = 3          # joints per arm
+N_TASK = 3            # components of a planar wrench (fx, fy, mz)
+N_POSE = 3            # object pose coordinates (x, y, φ)
+#: a configuration is singular where a health measure of the kernels falls below this
+#: (|det J_i|/(l1 l2) of either arm, 1 − cos²q2 of arm b's inverse kinematics); written into
+#: the manifest and the model table, the one source of the value
+SINGULAR_TOLERANCE = 1e-6
 ARM_KIN = ("base_x", "base_y", "base_theta", "grasp_x", "grasp_y", "grasp_angle", "elbow",
            "length1", "length2", "length3")
 LINK_THETA = ("m", "mc", "I")

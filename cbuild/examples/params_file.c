@@ -8,29 +8,31 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { REAL, INT };
+enum { REAL, INT, KIN, THETA, MODEL, STATE };
 
 typedef struct {
     const char *name;
-    size_t offset; /* in pycoop_params_file */
-    int count;
+    size_t offset; /* in pycoop_params_file (for KIN/THETA: of the pointer to set) */
+    int count;     /* values (for KIN, THETA, MODEL and STATE: from the model) */
     int type;
 } field;
 
 #define CP(member, n, ty) {"controller." #member, offsetof(pycoop_params_file, controller.member), n, ty}
 #define PP(member, n, ty) {"plant." #member, offsetof(pycoop_params_file, plant.member), n, ty}
+#define D PYCOOP_MAX_DOF
 
 static const field FIELDS[] = {
-    CP(kin, PYCOOP_N_KIN, REAL),
-    CP(theta0, PYCOOP_N_THETA, REAL),
-    CP(adaptation_gain, PYCOOP_N_THETA, REAL),
-    CP(lambda_p, PYCOOP_N, REAL),
+    {"model", 0, 2, MODEL},
+    CP(kin, 0, KIN),
+    CP(theta0, 0, THETA),
+    CP(adaptation_gain, 0, THETA),
+    CP(lambda_p, D, REAL),
     CP(gamma, 1, REAL),
-    CP(kp, PYCOOP_N, REAL),
-    CP(ki, PYCOOP_N, REAL),
+    CP(kp, D, REAL),
+    CP(ki, D, REAL),
     CP(boundary_layer, 1, REAL),
-    CP(arm_disturbance_bound, PYCOOP_N, REAL),
-    CP(object_disturbance_bound, PYCOOP_N, REAL),
+    CP(arm_disturbance_bound, D, REAL),
+    CP(object_disturbance_bound, D, REAL),
     CP(period, 1, REAL),
     CP(delay_periods, 1, INT),
     CP(adaptation_sign, 1, INT),
@@ -39,20 +41,20 @@ static const field FIELDS[] = {
     CP(reference.period, 1, REAL),
     CP(reference.orientation, 1, REAL),
     CP(reference.orientation_amplitude, 1, REAL),
-    CP(reference.force_offset, PYCOOP_N, REAL),
-    CP(reference.force_amplitude, PYCOOP_N, REAL),
+    CP(reference.force_offset, D, REAL),
+    CP(reference.force_amplitude, D, REAL),
     CP(reference.force_period, 1, REAL),
-    PP(kin, PYCOOP_N_KIN, REAL),
-    PP(theta, PYCOOP_N_THETA, REAL),
-    PP(disturbance.arm_offset, PYCOOP_N, REAL),
-    PP(disturbance.arm_amplitude, PYCOOP_N, REAL),
-    PP(disturbance.object_offset, PYCOOP_N, REAL),
-    PP(disturbance.object_amplitude, PYCOOP_N, REAL),
+    PP(kin, 0, KIN),
+    PP(theta, 0, THETA),
+    PP(disturbance.arm_offset, D, REAL),
+    PP(disturbance.arm_amplitude, D, REAL),
+    PP(disturbance.object_offset, D, REAL),
+    PP(disturbance.object_amplitude, D, REAL),
     PP(disturbance.period, 1, REAL),
     PP(substeps, 1, INT),
     PP(max_speed, 1, REAL),
     PP(max_force, 1, REAL),
-    {"x0", offsetof(pycoop_params_file, x0), 2 * PYCOOP_N, REAL},
+    {"x0", offsetof(pycoop_params_file, x0), 0, STATE},
 };
 #define N_FIELDS ((int)(sizeof FIELDS / sizeof FIELDS[0]))
 
@@ -67,17 +69,47 @@ static int fail(char *err, size_t errlen, const char *fmt, ...)
     return -1;
 }
 
-int pycoop_params_read(const char *path, pycoop_params_file *out, char *err, size_t errlen)
+void pycoop_params_free(pycoop_params_file *pf)
+{
+    if (!pf) return;
+    free(pf->storage);
+    pf->storage = 0;
+}
+
+/* The values a field holds, and where they go (model-sized arrays into the storage). */
+static int field_count(const field *fd, const pycoop_model *m)
+{
+    switch (fd->type) {
+    case KIN: return m->n_kin;
+    case THETA: return m->n_theta;
+    case STATE: return 2 * m->n_joints;
+    default: return fd->count;
+    }
+}
+
+static int read_file(const char *path, const pycoop_model *model, pycoop_params_file *out, char *err,
+                     size_t errlen)
 {
     char line[PYCOOP_PARAMS_LINE_MAX];
     int seen[N_FIELDS];
     long lineno = 0;
     int i;
+    double *next;
     FILE *fp;
-    if (!path || !out) return fail(err, errlen, "pycoop_params_read: null argument");
+    if (!path || !out || !model) return fail(err, errlen, "pycoop_params_read: null argument");
+    if (pycoop_model_check(model))
+        return fail(err, errlen, "pycoop_params_read: %s", pycoop_status_message(PYCOOP_ERR_MODEL));
     if (!(fp = fopen(path, "r"))) return fail(err, errlen, "%s: %s", path, strerror(errno));
     memset(out, 0, sizeof *out);
     memset(seen, 0, sizeof seen);
+    /* kin twice (controller, plant), Θ three times (theta0, adaptation_gain, theta) */
+    out->storage = malloc((size_t)(2 * model->n_kin + 3 * model->n_theta) * sizeof(double));
+    if (!out->storage) {
+        fclose(fp);
+        return fail(err, errlen, "%s: out of memory", path);
+    }
+    next = out->storage;
+    out->controller.model = out->plant.model = model;
     while (fgets(line, sizeof line, fp)) {
         char *name, *cursor, *save = 0;
         const field *fd = 0;
@@ -100,11 +132,28 @@ int pycoop_params_read(const char *path, pycoop_params_file *out, char *err, siz
             fclose(fp);
             return fail(err, errlen, "%s:%ld: field '%s' given twice", path, lineno, name);
         }
+        if (fd->type == MODEL) {
+            const char *got_name = strtok_r(0, " \t\r\n", &save), *got_hash = strtok_r(0, " \t\r\n", &save);
+            if (!got_name || !got_hash || strtok_r(0, " \t\r\n", &save) || strcmp(got_name, model->name) ||
+                strcmp(got_hash, model->hash)) {
+                fclose(fp);
+                pycoop_params_free(out);
+                return fail(err, errlen, "%s:%ld: written for model '%s %.12s', this program has '%s %.12s'", path,
+                            lineno, got_name ? got_name : "?", got_hash ? got_hash : "?", model->name, model->hash);
+            }
+            continue;
+        }
+        if (fd->type == KIN || fd->type == THETA) {
+            *(double **)((char *)out + fd->offset) = next;
+            next += field_count(fd, model);
+        }
         for (k = 0; (cursor = strtok_r(0, " \t\r\n", &save)) != 0; ++k) {
             char *end;
-            if (k >= fd->count) break;
+            if (k >= field_count(fd, model)) break;
             errno = 0;
-            if (fd->type == REAL) {
+            if (fd->type == KIN || fd->type == THETA) {
+                (*(double **)((char *)out + fd->offset))[k] = strtod(cursor, &end);
+            } else if (fd->type == REAL || fd->type == STATE) {
                 double v = strtod(cursor, &end);
                 ((double *)((char *)out + fd->offset))[k] = v;
             } else {
@@ -115,13 +164,14 @@ int pycoop_params_read(const char *path, pycoop_params_file *out, char *err, siz
             if (end == cursor || *end) {
                 fclose(fp);
                 return fail(err, errlen, "%s:%ld: field '%s': value %d '%s' is not %s", path, lineno, name,
-                            k + 1, cursor, fd->type == REAL ? "a number" : "an integer");
+                            k + 1, cursor, fd->type == INT ? "an integer" : "a number");
             }
         }
-        if (k != fd->count) {
+        if (k != field_count(fd, model)) {
             fclose(fp);
+            pycoop_params_free(out);
             return fail(err, errlen, "%s:%ld: field '%s' needs %d value%s, got %s%d", path, lineno, name,
-                        fd->count, fd->count == 1 ? "" : "s", cursor ? "more than " : "", k);
+                        field_count(fd, model), field_count(fd, model) == 1 ? "" : "s", cursor ? "more than " : "", k);
         }
     }
     if (ferror(fp)) {
@@ -132,4 +182,12 @@ int pycoop_params_read(const char *path, pycoop_params_file *out, char *err, siz
     for (i = 0; i < N_FIELDS; ++i)
         if (!seen[i]) return fail(err, errlen, "%s: field '%s' is missing", path, FIELDS[i].name);
     return 0;
+}
+
+int pycoop_params_read(const char *path, const pycoop_model *model, pycoop_params_file *out, char *err,
+                       size_t errlen)
+{
+    const int rc = read_file(path, model, out, err, errlen);
+    if (rc && out) pycoop_params_free(out);
+    return rc;
 }

@@ -7,14 +7,18 @@
  *
  * NAME is the path of a field of pycoop.h's structs: `controller.FIELD` for
  * pycoop_controller_params (nested: `controller.reference.FIELD`), `plant.FIELD` for
- * pycoop_plant_params (nested: `plant.disturbance.FIELD`), and `x0` for the initial state
- * (q then q̇ of arm a, 6 numbers). Every field must appear exactly once, with exactly as
- * many values as the field has elements (kin 22, theta/theta0/adaptation_gain 20, the
- * per-channel arrays 3, reference.center 2, scalars 1), in any order; an unknown name, a
- * repeat, a missing field or a wrong count is an error. Reals are read with strtod (write
- * them with 17 significant digits to round-trip exactly); delay_periods, adaptation_sign
- * and substeps are decimal integers. The writer emits the fields in pycoop.h's order:
+ * pycoop_plant_params (nested: `plant.disturbance.FIELD`), `model` (the model's name and hash,
+ * checked against the model the program links), and `x0` for the initial state (q then q̇ of
+ * arm a, 2n numbers). Every field must appear exactly once, with exactly as many values as the
+ * field has elements — the model-sized arrays kin (model->n_kin) and theta/theta0/
+ * adaptation_gain (model->n_theta); the fixed arrays of pycoop.h (PYCOOP_MAX_DOF per-joint and
+ * per-channel values, of which the model uses the first n_joints or n_task; reference.center
+ * 2); scalars 1 — in any order; an unknown name, a repeat, a missing field or a wrong count is
+ * an error. Reals are read with strtod (write them with 17 significant digits to round-trip
+ * exactly); delay_periods, adaptation_sign and substeps are decimal integers. The writer emits
+ * the fields in pycoop.h's order:
  *
+ *     model NAME HASH
  *     controller.kin  controller.theta0  controller.adaptation_gain  controller.lambda_p
  *     controller.gamma  controller.kp  controller.ki  controller.boundary_layer
  *     controller.arm_disturbance_bound  controller.object_disturbance_bound
@@ -26,8 +30,9 @@
  *     plant.substeps  plant.max_speed  plant.max_force
  *     x0
  *
- * Lines are at most PYCOOP_PARAMS_LINE_MAX - 1 characters. The reader allocates nothing
- * beyond the stdio FILE; it does not check the values (pycoop_controller_init does).
+ * Lines are at most PYCOOP_PARAMS_LINE_MAX - 1 characters. The reader allocates the
+ * model-sized arrays (pycoop_params_free releases them); it does not check the values
+ * (pycoop_controller_init does).
  */
 #ifndef PYCOOP_PARAMS_FILE_H
 #define PYCOOP_PARAMS_FILE_H
@@ -39,13 +44,17 @@
 #define PYCOOP_PARAMS_LINE_MAX 4096
 
 typedef struct {
-    pycoop_controller_params controller;
+    pycoop_controller_params controller; /* .model and .plant.model are the model read for */
     pycoop_plant_params plant;
-    double x0[2 * PYCOOP_N]; /* q (n) then q̇ (n) of arm a */
+    double x0[2 * PYCOOP_MAX_DOF];       /* q (n) then q̇ (n) of arm a */
+    double *storage;                     /* the model-sized arrays, one allocation */
 } pycoop_params_file;
 
-/* Read `path` into *out. Returns 0 on success; otherwise -1 with a one-line message
- * ("file:line: what") in err (errlen bytes, may be 0). */
-int pycoop_params_read(const char *path, pycoop_params_file *out, char *err, size_t errlen);
+/* Read `path`, written for `model`, into *out. Returns 0 on success; otherwise -1 with a
+ * one-line message ("file:line: what") in err (errlen bytes, may be 0). */
+int pycoop_params_read(const char *path, const pycoop_model *model, pycoop_params_file *out, char *err,
+                       size_t errlen);
+/* Release what pycoop_params_read allocated (safe on a zeroed or already freed struct). */
+void pycoop_params_free(pycoop_params_file *pf);
 
 #endif

@@ -47,13 +47,16 @@
 #include <time.h>
 
 #include <pycoop.h>
+#include <pycoop_planar_kernels.h>
 
 #include "params_file.h"
 
-#define N PYCOOP_N
+/* The model this loop runs: the built-in planar model, linked as libpycoop_planar. */
+PYCOOP_EXPORT const pycoop_model *pycoop_planar_model(void);
+
 #define NS_PER_S 1000000000LL
 
-static pycoop_controller controller; /* static: ~50 kB, never on the stack */
+static pycoop_controller controller; /* static: ~100 kB, never on the stack */
 
 static long long ns_of(const struct timespec *ts) { return (long long)ts->tv_sec * NS_PER_S + ts->tv_nsec; }
 
@@ -95,32 +98,6 @@ static double max_abs(const double *x, int n)
     return m;
 }
 
-/* arm b's joint rates q̇_c at (q, q̇) of arm a: the dqc output of the generated forward
- * dynamics (it depends on q, q̇ and kin only; the other inputs are zeros). */
-static int arm_b_rates(const pycoop_plant_params *pp, const double *x, double *dqc)
-{
-    static const double zeros[2 * N] = {0};
-    const casadi_real *arg[pycoop_forward_dynamics_SZ_ARG];
-    casadi_real *res[pycoop_forward_dynamics_SZ_RES];
-    casadi_int iw[pycoop_forward_dynamics_SZ_IW + 1];
-    casadi_real w[pycoop_forward_dynamics_SZ_W + 1];
-    int i;
-    for (i = 0; i < pycoop_forward_dynamics_SZ_ARG; ++i) arg[i] = 0;
-    for (i = 0; i < pycoop_forward_dynamics_SZ_RES; ++i) res[i] = 0;
-    arg[0] = x;          /* q */
-    arg[1] = x + N;      /* dq */
-    arg[2] = zeros;      /* tau */
-    arg[3] = zeros;      /* d_t */
-    arg[4] = zeros;      /* d_o */
-    arg[5] = pp->kin;
-    arg[6] = pp->theta;
-    res[4] = dqc;        /* outputs: ddq f F qc dqc ... (manifest.json lists them all) */
-    if (pycoop_forward_dynamics(arg, res, iw, w, 0)) return PYCOOP_ERR_KERNEL;
-    for (i = 0; i < N; ++i)
-        if (!(dqc[i] - dqc[i] == 0.0)) return PYCOOP_ERR_NONFINITE;
-    return PYCOOP_OK;
-}
-
 static void usage(FILE *to)
 {
     fprintf(to, "usage: pycoop_rt_loop PARAMS [--rate HZ] [--duration S] [--no-sleep] [--no-rt]\n"
@@ -150,7 +127,11 @@ int main(int argc, char **argv)
     char err[512];
     long steps, k, ticks = 0, missed = 0;
     long long period_ns, start, *latency, *wake;
-    double x[2 * N], q[2 * N], dq[2 * N], f[N], tau[2 * N], e_p[N], e_f[N];
+    const pycoop_model *model = pycoop_planar_model();
+    double x[2 * PYCOOP_MAX_DOF], q[2 * PYCOOP_MAX_DOF], dq[2 * PYCOOP_MAX_DOF], f[PYCOOP_MAX_DOF];
+    double tau[2 * PYCOOP_MAX_DOF], e_p[PYCOOP_MAX_DOF], e_f[PYCOOP_MAX_DOF];
+    static double *memory; /* static: reachable until exit, like pf */
+    int n, nt;
     double ep_late = 0.0, ef_late = 0.0, t_end, t = 0.0;
     long long t_begin, t_finish;
 
@@ -177,11 +158,22 @@ int main(int argc, char **argv)
     if (!path) { usage(stderr); return 2; }
 
     /* ---- initialisation: everything allocated and checked here ---- */
-    if (pycoop_params_read(path, &pf, err, sizeof err)) {
+    if ((status = pycoop_model_check(model))) {
+        fprintf(stderr, "pycoop_rt_loop: %s\n", pycoop_status_message(status));
+        return 2;
+    }
+    n = model->n_joints, nt = model->n_task;
+    if (pycoop_params_read(path, model, &pf, err, sizeof err)) {
         fprintf(stderr, "pycoop_rt_loop: %s\n", err);
         return 2;
     }
-    if ((status = pycoop_controller_init(&controller, &pf.controller))) {
+    memory = malloc((size_t)pycoop_controller_memory_size(model) * sizeof(double));
+    if (!memory) {
+        fprintf(stderr, "pycoop_rt_loop: out of memory\n");
+        pycoop_params_free(&pf);
+        return 2;
+    }
+    if ((status = pycoop_controller_init(&controller, &pf.controller, memory, pycoop_controller_memory_size(model)))) {
         printf("pycoop_controller_init: %s (status %d) at t = 0 s\n", pycoop_status_message(status), status);
         return 1;
     }
@@ -207,7 +199,7 @@ int main(int argc, char **argv)
     memset(latency, 0, (size_t)(steps + 1) * sizeof *latency); /* touch the pages before locking */
     memset(wake, 0, (size_t)(steps + 1) * sizeof *wake);
 
-    printf("pycoop_rt_loop: libpycoop %s, model %.12s, params %s\n", pycoop_version(), pycoop_model_hash(), path);
+    printf("pycoop_rt_loop: libpycoop %s, model %.12s, params %s\n", pycoop_version(), model->hash, path);
     if (no_rt)
         printf("memory: --no-rt, mlockall not requested\n");
     else if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
@@ -238,7 +230,7 @@ int main(int argc, char **argv)
     fflush(stdout);
 
     /* ---- the loop: no allocation, no I/O ---- */
-    memcpy(x, pf.x0, sizeof x);
+    memcpy(x, pf.x0, (size_t)(2 * n) * sizeof(double));
     memset(tau, 0, sizeof tau);
     t_begin = now_ns();
     start = t_begin + period_ns; /* first deadline one period ahead */
@@ -255,13 +247,15 @@ int main(int argc, char **argv)
             if (woke > deadline + period_ns) ++missed;
         }
         /* measure: f(t_k^-) under the previous torque; arm b from the closure */
-        if ((status = pycoop_plant_eval(&pf.plant, t, x, tau, 0, f, 0, q + N))) { where = "pycoop_plant_eval"; break; }
-        if ((status = arm_b_rates(&pf.plant, x, dq + N))) { where = "forward dynamics (arm b rates)"; break; }
-        memcpy(q, x, N * sizeof(double));
-        memcpy(dq, x + N, N * sizeof(double));
-        if (max_abs(dq, 2 * N) > pf.plant.max_speed || max_abs(f, N) > pf.plant.max_force) {
+        if ((status = pycoop_plant_eval(&pf.plant, t, x, tau, 0, f, 0, q + n, dq + n))) {
+            where = "pycoop_plant_eval";
+            break;
+        }
+        memcpy(q, x, (size_t)n * sizeof(double));
+        memcpy(dq, x + n, (size_t)n * sizeof(double));
+        if (max_abs(dq, 2 * n) > pf.plant.max_speed || max_abs(f, nt) > pf.plant.max_force) {
             status = PYCOOP_ERR_BOUND;
-            where = max_abs(f, N) > pf.plant.max_force ? "plant (|f| > max_force)" : "plant (|dq| > max_speed)";
+            where = max_abs(f, nt) > pf.plant.max_force ? "plant (|f| > max_force)" : "plant (|dq| > max_speed)";
             break;
         }
         t0 = now_ns();
@@ -272,8 +266,8 @@ int main(int argc, char **argv)
         ++ticks;
         if (t >= t_end - 1.0) {
             pycoop_controller_errors(&controller, e_p, 0, e_f);
-            if (max_abs(e_p, N) > ep_late) ep_late = max_abs(e_p, N);
-            if (max_abs(e_f, N) > ef_late) ef_late = max_abs(e_f, N);
+            if (max_abs(e_p, n) > ep_late) ep_late = max_abs(e_p, n);
+            if (max_abs(e_f, nt) > ef_late) ef_late = max_abs(e_f, nt);
         }
         if (k == steps) break;
         if ((status = pycoop_plant_advance(&pf.plant, t, h, tau, x))) { where = "pycoop_plant_advance"; break; }

@@ -1,13 +1,14 @@
 /* The experiment's signals: the desired object trajectory and internal force, the
  * disturbances. The ellipse x²/2 + y² = r² is traced as x = cx − √2 r cos(ωt),
- * y = cy + r sin(ωt), ω = 2π/period (DESIGN.md item 9). */
+ * y = cy + r sin(ωt), ω = 2π/period: the paper's period on the ellipse it names (README,
+ * "Corrections to the paper"). This is the planar experiment (object pose x, y, φ). */
 #include <math.h>
 
 #include "internal.h"
 
 static const double TWO_PI = 6.283185307179586476925;
 
-void pycoop_reference_eval(const pycoop_reference *r, double t, double *pose, double *dpose,
+void pycoop_reference_eval(const pycoop_reference *r, int n_task, double t, double *pose, double *dpose,
                            double *ddpose, double *fd)
 {
     const double w = TWO_PI / r->period, c = cos(w * t), s = sin(w * t);
@@ -23,15 +24,14 @@ void pycoop_reference_eval(const pycoop_reference *r, double t, double *pose, do
     ddpose[0] = a * w * w * c;
     ddpose[1] = -b * w * w * s;
     ddpose[2] = -e * w * w * s;
-    for (i = 0; i < PYCOOP_N; ++i) fd[i] = r->force_offset[i] + r->force_amplitude[i] * sf;
+    for (i = 0; i < n_task; ++i) fd[i] = r->force_offset[i] + r->force_amplitude[i] * sf;
 }
 
-void pycoop_disturbance_eval(const pycoop_disturbance *d, double t, double *d_t, double *d_o)
+void pycoop_disturbance_eval(const pycoop_disturbance *d, int n_joints, int n_task, double t, double *d_t,
+                             double *d_o)
 {
     const double s = sin(TWO_PI / d->period * t);
     int i;
-    for (i = 0; i < PYCOOP_N; ++i) {
-        d_t[i] = d_t[i + PYCOOP_N] = d->arm_offset[i] + d->arm_amplitude[i] * s;
-        d_o[i] = d->object_offset[i] + d->object_amplitude[i] * s;
-    }
+    for (i = 0; i < n_joints; ++i) d_t[i] = d_t[i + n_joints] = d->arm_offset[i] + d->arm_amplitude[i] * s;
+    for (i = 0; i < n_task; ++i) d_o[i] = d->object_offset[i] + d->object_amplitude[i] * s;
 }

@@ -4,18 +4,10 @@
 
 #include "pycoop.h"
 
-typedef int (*pycoop_kernel)(const casadi_real **arg, casadi_real **res, casadi_int *iw,
-                             casadi_real *w, int mem);
-
-/* Upper bounds of the generated functions' work sizes; checked at compile time in kernels.c. */
-#define PYCOOP_KERNEL_ARGS 16
-#define PYCOOP_KERNEL_WORK 64
-
-/* Health measures below this are singular: sin(q2) of either arm, arm b's reach 1 − cos²(q2). */
-#define PYCOOP_SINGULAR_TOLERANCE 1e-6
-
-/* Call a generated kernel with n_in inputs and n_out outputs (NULL outputs are skipped). */
-int pycoop_call(pycoop_kernel k, const double *const *in, int n_in, double *const *out, int n_out);
+/* Call kernel `slot` of model m with n_in inputs and n_out outputs (NULL outputs are skipped);
+ * its work arrays live on the stack, sized by the kernel's own work sizes. */
+int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_in, double *const *out,
+                int n_out);
 
 /* x wrapped to [−π, π] (IEEE remainder by 2π). */
 double pycoop_wrap(double x);
@@ -23,14 +15,18 @@ double pycoop_wrap(double x);
 /* 1 if all n values are finite. */
 int pycoop_all_finite(const double *x, int n);
 
-/* Reference and disturbance signals at time t. */
-void pycoop_reference_eval(const pycoop_reference *r, double t, double *pose, double *dpose,
+/* 1 if every one of the n health measures is at least the model's singular tolerance (NaN is not). */
+int pycoop_healthy(const pycoop_model *m, const double *health, int n);
+
+/* Reference and disturbance signals at time t (n_task channels, n_joints joints). */
+void pycoop_reference_eval(const pycoop_reference *r, int n_task, double t, double *pose, double *dpose,
                            double *ddpose, double *fd);
-void pycoop_disturbance_eval(const pycoop_disturbance *d, double t, double *d_t, double *d_o);
+void pycoop_disturbance_eval(const pycoop_disturbance *d, int n_joints, int n_task, double t, double *d_t,
+                             double *d_o);
 
 /* The plant at state x under tau (plant.c): internal force f, q_c, q̇_c, q̈, ∂q̈/∂τ (n×2n,
  * column-major; q̈ is affine in τ, so the next RK4 stage at a new torque costs no kernel call)
- * and the closure residual (n: arm b's end-effector pose minus its grasp pose). */
+ * and the closure residual (n_task: arm b's end-effector pose minus its grasp pose). */
 int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x, const double *tau,
                          double *f, double *qc, double *dqc, double *ddq, double *ddq_dtau, double *closure);
 /* RK4 over [t, t + h]; `first` (2n, may be NULL) is the known derivative at (t, x). */

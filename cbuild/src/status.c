@@ -1,18 +1,32 @@
-/* Version and status strings of libpycoop. */
+/* Version and the status table of libpycoop (the one source of codes, names and messages). */
+#include <stddef.h>
+
 #include "pycoop.h"
+
+static const pycoop_status_info STATUSES[] = {
+    {PYCOOP_OK, "PYCOOP_OK", "ok"},
+    {PYCOOP_ERR_ARGUMENT, "PYCOOP_ERR_ARGUMENT", "bad argument (null pointer or value out of range)"},
+    {PYCOOP_ERR_NONFINITE, "PYCOOP_ERR_NONFINITE", "non-finite input or state"},
+    {PYCOOP_ERR_SINGULAR, "PYCOOP_ERR_SINGULAR", "singular configuration (Jacobian or closure)"},
+    {PYCOOP_ERR_BOUND, "PYCOOP_ERR_BOUND", "divergence bound exceeded"},
+    {PYCOOP_ERR_KERNEL, "PYCOOP_ERR_KERNEL", "generated kernel failed"},
+    {PYCOOP_ERR_DIMENSION, "PYCOOP_ERR_DIMENSION", "array length differs from the dimension expected"},
+    {PYCOOP_ERR_MODEL, "PYCOOP_ERR_MODEL", "model table missing, of another ABI version, or inconsistent"},
+};
+#define N_STATUSES ((int)(sizeof STATUSES / sizeof STATUSES[0]))
 
 const char *pycoop_version(void) { return PYCOOP_VERSION; }
 
+const pycoop_status_info *pycoop_statuses(int *count)
+{
+    if (count) *count = N_STATUSES;
+    return STATUSES;
+}
+
 const char *pycoop_status_message(int status)
 {
-    switch (status) {
-    case PYCOOP_OK: return "ok";
-    case PYCOOP_ERR_ARGUMENT: return "bad argument (null pointer or size out of range)";
-    case PYCOOP_ERR_NONFINITE: return "non-finite input or state";
-    case PYCOOP_ERR_SINGULAR: return "singular configuration (Jacobian or closure)";
-    case PYCOOP_ERR_BOUND: return "divergence bound exceeded";
-    case PYCOOP_ERR_KERNEL: return "generated kernel failed";
-    case PYCOOP_ERR_DIMENSION: return "array length differs from the dimension expected";
-    default: return "unknown status";
-    }
+    int i;
+    for (i = 0; i < N_STATUSES; ++i)
+        if (STATUSES[i].code == status) return STATUSES[i].message;
+    return "unknown status";
 }

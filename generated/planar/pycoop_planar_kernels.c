@@ -15,7 +15,7 @@ extern "C" {
   #define _CASADI_NAMESPACE_CONCAT(NS, ID) NS ## ID
   #define CASADI_PREFIX(ID) CASADI_NAMESPACE_CONCAT(CODEGEN_PREFIX, ID)
 #else
-  #define CASADI_PREFIX(ID) pycoop_model_ ## ID
+  #define CASADI_PREFIX(ID) pycoop_planar_kernels_ ## ID
 #endif
 
 #include <math.h>
@@ -38,6 +38,7 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -67,14 +68,23 @@ extern "C" {
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
 
+casadi_real casadi_fabs(casadi_real x) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>0 ? x : -x;
+#else
+  return fabs(x);
+#endif
+}
+
 /* Configuration this file was compiled with */
-CASADI_SYMBOL_EXPORT void pycoop_model_casadi_version(int* major, int* minor, int* patch) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_kernels_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
   *minor = 8;
   *patch = 2;
 }
-CASADI_SYMBOL_EXPORT int pycoop_model_casadi_int_size(void) { return (int) sizeof(casadi_int); }
-CASADI_SYMBOL_EXPORT int pycoop_model_casadi_real_size(void) { return (int) sizeof(casadi_real); }
+CASADI_SYMBOL_EXPORT int pycoop_planar_kernels_casadi_int_size(void) { return (int) sizeof(casadi_int); }
+CASADI_SYMBOL_EXPORT int pycoop_planar_kernels_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
 static const casadi_int casadi_s0[3] = {3, 1, 1};
 static const casadi_int casadi_s1[3] = {22, 1, 1};
@@ -87,42 +97,42 @@ static const casadi_int casadi_s7[3] = {6, 20, 1};
 static const casadi_int casadi_s8[3] = {1, 1, 1};
 static const casadi_int casadi_s9[3] = {2, 1, 1};
 
-/* pycoop_closure:(q[3],kin[22])->(qc[3],residual[3],health[3]) */
+/* pycoop_planar_closure:(q[3],qc[3],kin[22])->(omega[3],residual[3],health[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32;
-  a00=arg[1]? arg[1][14] : 0;
+  a00=arg[2]? arg[2][14] : 0;
   a01=cos(a00);
-  a02=arg[1]? arg[1][3] : 0;
-  a03=arg[1]? arg[1][9] : 0;
-  a04=arg[1]? arg[1][4] : 0;
+  a02=arg[2]? arg[2][3] : 0;
+  a03=arg[2]? arg[2][9] : 0;
+  a04=arg[2]? arg[2][4] : 0;
   a05=arg[0]? arg[0][0] : 0;
   a06=(a04+a05);
   a07=sin(a06);
   a07=(a03*a07);
   a02=(a02+a07);
-  a08=arg[1]? arg[1][10] : 0;
+  a08=arg[2]? arg[2][10] : 0;
   a09=arg[0]? arg[0][1] : 0;
   a09=(a09+a05);
   a05=(a04+a09);
   a10=sin(a05);
   a10=(a08*a10);
   a02=(a02+a10);
-  a11=arg[1]? arg[1][11] : 0;
+  a11=arg[2]? arg[2][11] : 0;
   a12=arg[0]? arg[0][2] : 0;
   a12=(a12+a09);
   a04=(a04+a12);
   a12=sin(a04);
   a09=(a11*a12);
   a02=(a02+a09);
-  a13=arg[1]? arg[1][7] : 0;
+  a13=arg[2]? arg[2][7] : 0;
   a14=cos(a13);
-  a15=arg[1]? arg[1][5] : 0;
+  a15=arg[2]? arg[2][5] : 0;
   a16=(a14*a15);
   a17=sin(a13);
-  a18=arg[1]? arg[1][6] : 0;
+  a18=arg[2]? arg[2][6] : 0;
   a19=(a17*a18);
   a16=(a16+a19);
   a19=(a12*a16);
@@ -135,24 +145,24 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a02=(a02-a19);
   a04=(a04-a13);
   a13=sin(a04);
-  a19=arg[1]? arg[1][15] : 0;
+  a19=arg[2]? arg[2][15] : 0;
   a17=(a13*a19);
   a15=cos(a04);
-  a18=arg[1]? arg[1][16] : 0;
+  a18=arg[2]? arg[2][16] : 0;
   a21=(a15*a18);
   a17=(a17+a21);
   a02=(a02+a17);
-  a17=arg[1]? arg[1][21] : 0;
-  a21=arg[1]? arg[1][17] : 0;
+  a17=arg[2]? arg[2][21] : 0;
+  a21=arg[2]? arg[2][17] : 0;
   a04=(a04+a21);
   a21=sin(a04);
   a21=(a17*a21);
   a22=(a02-a21);
-  a23=arg[1]? arg[1][13] : 0;
+  a23=arg[2]? arg[2][13] : 0;
   a22=(a22-a23);
   a24=(a01*a22);
   a25=sin(a00);
-  a26=arg[1]? arg[1][2] : 0;
+  a26=arg[2]? arg[2][2] : 0;
   a06=cos(a06);
   a06=(a03*a06);
   a26=(a26+a06);
@@ -172,7 +182,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=cos(a04);
   a17=(a17*a15);
   a15=(a26-a17);
-  a13=arg[1]? arg[1][12] : 0;
+  a13=arg[2]? arg[2][12] : 0;
   a15=(a15-a13);
   a18=(a25*a15);
   a24=(a24-a18);
@@ -180,13 +190,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a25*a22);
   a15=(a15+a22);
   a22=atan2(a24,a15);
-  a18=arg[1]? arg[1][20] : 0;
-  a19=arg[1]? arg[1][18] : 0;
+  a18=arg[2]? arg[2][20] : 0;
+  a19=arg[2]? arg[2][18] : 0;
   a12=1.;
   a20=casadi_sq(a15);
   a16=casadi_sq(a24);
   a20=(a20+a16);
-  a16=arg[1]? arg[1][19] : 0;
+  a16=arg[2]? arg[2][19] : 0;
   a14=casadi_sq(a16);
   a14=(a20-a14);
   a27=casadi_sq(a18);
@@ -272,6 +282,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=(a06-a05);
   a09=(a09*a06);
   a04=(a04-a09);
+  a04=casadi_fabs(a04);
   a03=(a03*a08);
   a04=(a04/a03);
   if (res[2]!=0) res[2][0]=a04;
@@ -287,6 +298,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a20-a15);
   a21=(a21*a20);
   a04=(a04-a21);
+  a04=casadi_fabs(a04);
   a16=(a16*a18);
   a04=(a04/a16);
   if (res[2]!=0) res[2][1]=a04;
@@ -294,60 +306,62 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_closure(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int pycoop_planar_closure(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_closure_checkout(void) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_closure_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_closure_release(int mem) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_closure_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_closure_incref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_closure_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_closure_decref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_closure_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_closure_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_closure_n_in(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_closure_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_closure_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real pycoop_closure_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real pycoop_planar_closure_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_closure_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_closure_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
-    case 1: return "kin";
+    case 1: return "qc";
+    case 2: return "kin";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_closure_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_closure_name_out(casadi_int i) {
   switch (i) {
-    case 0: return "qc";
+    case 0: return "omega";
     case 1: return "residual";
     case 2: return "health";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_closure_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_closure_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s1;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_closure_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_closure_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -356,23 +370,23 @@ CASADI_SYMBOL_EXPORT const casadi_int* pycoop_closure_sparsity_out(casadi_int i)
   }
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_closure_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 2;
+CASADI_SYMBOL_EXPORT int pycoop_planar_closure_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_closure_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+CASADI_SYMBOL_EXPORT int pycoop_planar_closure_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* pycoop_terms:(q[3],dq[3],kin[22],theta[20])->(qc[3],H[6x3],N[6x3],G[6],B[3x6],T[6x3],E[3x3],Tdot[6x3],A[3x6],health[3]) */
+/* pycoop_planar_terms:(q[3],qc[3],dq[3],kin[22],theta[20])->(omega[3],H[6x3],N[6x3],G[6],B[3x6],T[6x3],E[3x3],Tdot[6x3],A[3x6],health[3]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
@@ -396,36 +410,36 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a216, a217, a218, a219, a220, a221, a222, a223, a224, a225, a226, a227;
   casadi_real a228, a229, a230, a231, a232, a233, a234, a235, a236, a237, a238, a239;
   casadi_real a240, a241, a242;
-  a000=arg[2]? arg[2][14] : 0;
+  a000=arg[3]? arg[3][14] : 0;
   a001=cos(a000);
-  a002=arg[2]? arg[2][3] : 0;
-  a003=arg[2]? arg[2][9] : 0;
-  a004=arg[2]? arg[2][4] : 0;
+  a002=arg[3]? arg[3][3] : 0;
+  a003=arg[3]? arg[3][9] : 0;
+  a004=arg[3]? arg[3][4] : 0;
   a005=arg[0]? arg[0][0] : 0;
   a006=(a004+a005);
   a007=sin(a006);
   a008=(a003*a007);
   a002=(a002+a008);
-  a009=arg[2]? arg[2][10] : 0;
+  a009=arg[3]? arg[3][10] : 0;
   a010=arg[0]? arg[0][1] : 0;
   a010=(a010+a005);
   a005=(a004+a010);
   a011=sin(a005);
   a012=(a009*a011);
   a002=(a002+a012);
-  a013=arg[2]? arg[2][11] : 0;
+  a013=arg[3]? arg[3][11] : 0;
   a014=arg[0]? arg[0][2] : 0;
   a014=(a014+a010);
   a004=(a004+a014);
   a014=sin(a004);
   a010=(a013*a014);
   a002=(a002+a010);
-  a015=arg[2]? arg[2][7] : 0;
+  a015=arg[3]? arg[3][7] : 0;
   a016=cos(a015);
-  a017=arg[2]? arg[2][5] : 0;
+  a017=arg[3]? arg[3][5] : 0;
   a018=(a016*a017);
   a019=sin(a015);
-  a020=arg[2]? arg[2][6] : 0;
+  a020=arg[3]? arg[3][6] : 0;
   a021=(a019*a020);
   a018=(a018+a021);
   a021=(a014*a018);
@@ -438,24 +452,24 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a002=(a002-a021);
   a004=(a004-a015);
   a015=sin(a004);
-  a021=arg[2]? arg[2][15] : 0;
+  a021=arg[3]? arg[3][15] : 0;
   a019=(a015*a021);
   a023=cos(a004);
-  a024=arg[2]? arg[2][16] : 0;
+  a024=arg[3]? arg[3][16] : 0;
   a025=(a023*a024);
   a019=(a019+a025);
   a002=(a002+a019);
-  a025=arg[2]? arg[2][21] : 0;
-  a026=arg[2]? arg[2][17] : 0;
+  a025=arg[3]? arg[3][21] : 0;
+  a026=arg[3]? arg[3][17] : 0;
   a004=(a004+a026);
   a026=sin(a004);
   a027=(a025*a026);
   a002=(a002-a027);
-  a028=arg[2]? arg[2][13] : 0;
+  a028=arg[3]? arg[3][13] : 0;
   a002=(a002-a028);
   a028=(a001*a002);
   a029=sin(a000);
-  a030=arg[2]? arg[2][2] : 0;
+  a030=arg[3]? arg[3][2] : 0;
   a006=cos(a006);
   a031=(a003*a006);
   a030=(a030+a031);
@@ -475,7 +489,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a018=cos(a004);
   a034=(a025*a018);
   a030=(a030-a034);
-  a035=arg[2]? arg[2][12] : 0;
+  a035=arg[3]? arg[3][12] : 0;
   a030=(a030-a035);
   a035=(a029*a030);
   a028=(a028-a035);
@@ -483,13 +497,13 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a002=(a029*a002);
   a030=(a030+a002);
   a002=atan2(a028,a030);
-  a035=arg[2]? arg[2][20] : 0;
-  a036=arg[2]? arg[2][18] : 0;
+  a035=arg[3]? arg[3][20] : 0;
+  a036=arg[3]? arg[3][18] : 0;
   a037=1.;
   a038=casadi_sq(a030);
   a039=casadi_sq(a028);
   a038=(a038+a039);
-  a039=arg[2]? arg[2][19] : 0;
+  a039=arg[3]? arg[3][19] : 0;
   a040=casadi_sq(a039);
   a040=(a038-a040);
   a041=casadi_sq(a035);
@@ -519,8 +533,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a004=cos(a004);
   a002=atan2(a002,a004);
   if (res[0]!=0) res[0][2]=a002;
-  a002=arg[3]? arg[3][8] : 0;
-  a004=arg[3]? arg[3][7] : 0;
+  a002=arg[4]? arg[4][8] : 0;
+  a004=arg[4]? arg[4][7] : 0;
   a044=(a008+a012);
   a000=(a014*a044);
   a045=(a031+a032);
@@ -530,7 +544,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a000=(a002+a000);
   a046=(a022*a004);
   a047=5.0000000000000000e-01;
-  a048=arg[3]? arg[3][6] : 0;
+  a048=arg[4]? arg[4][6] : 0;
   a049=(a047*a048);
   a050=(2.*a045);
   a050=(a049*a050);
@@ -551,8 +565,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a054=(a003*a054);
   a052=(a007*a054);
   a000=(a000+a052);
-  a052=arg[3]? arg[3][5] : 0;
-  a056=arg[3]? arg[3][4] : 0;
+  a052=arg[4]? arg[4][5] : 0;
+  a056=arg[4]? arg[4][4] : 0;
   a057=(a011*a008);
   a058=(a005*a031);
   a057=(a057+a058);
@@ -560,7 +574,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a057=(a052+a057);
   a000=(a000+a057);
   a057=(a005*a056);
-  a058=arg[3]? arg[3][3] : 0;
+  a058=arg[4]? arg[4][3] : 0;
   a059=(a047*a058);
   a060=(2.*a031);
   a060=(a059*a060);
@@ -575,7 +589,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a062=(a003*a062);
   a063=(a007*a062);
   a000=(a000+a063);
-  a063=arg[3]? arg[3][2] : 0;
+  a063=arg[4]? arg[4][2] : 0;
   a000=(a000+a063);
   a063=(a015*a017);
   a064=(a023*a020);
@@ -584,7 +598,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a065=(a044+a010);
   a066=(a047*a065);
   a066=(a064-a066);
-  a067=arg[3]? arg[3][18] : 0;
+  a067=arg[4]? arg[4][18] : 0;
   a068=(a066*a067);
   a069=(a068*a066);
   a070=(a045+a033);
@@ -598,7 +612,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a075=(a074*a071);
   a069=(a069+a075);
   a075=2.5000000000000000e-01;
-  a076=arg[3]? arg[3][19] : 0;
+  a076=arg[4]? arg[4][19] : 0;
   a075=(a075*a076);
   a069=(a069+a075);
   a069=(a000+a069);
@@ -816,15 +830,15 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a137=(a136*a071);
   a135=(a135+a137);
   a135=(a135+a075);
-  a137=arg[3]? arg[3][17] : 0;
-  a138=arg[3]? arg[3][16] : 0;
+  a137=arg[4]? arg[4][17] : 0;
+  a138=arg[4]? arg[4][16] : 0;
   a139=(a026*a028);
   a140=(a018*a081);
   a139=(a139+a140);
   a139=(a138*a139);
   a139=(a137+a139);
   a140=(a018*a138);
-  a141=arg[3]? arg[3][15] : 0;
+  a141=arg[4]? arg[4][15] : 0;
   a142=(a047*a141);
   a143=(2.*a081);
   a143=(a142*a143);
@@ -845,8 +859,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a147=(a039*a147);
   a145=(a079*a147);
   a139=(a139+a145);
-  a145=arg[3]? arg[3][14] : 0;
-  a149=arg[3]? arg[3][13] : 0;
+  a145=arg[4]? arg[4][14] : 0;
+  a149=arg[4]? arg[4][13] : 0;
   a150=(a030*a038);
   a151=(a040*a080);
   a150=(a150+a151);
@@ -854,7 +868,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a150=(a145+a150);
   a139=(a139+a150);
   a150=(a040*a149);
-  a151=arg[3]? arg[3][12] : 0;
+  a151=arg[4]? arg[4][12] : 0;
   a152=(a047*a151);
   a153=(2.*a080);
   a153=(a152*a153);
@@ -869,7 +883,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a155=(a039*a155);
   a156=(a079*a155);
   a139=(a139+a156);
-  a156=arg[3]? arg[3][11] : 0;
+  a156=arg[4]? arg[4][11] : 0;
   a139=(a139+a156);
   a156=(a130*a042);
   a157=(a136*a083);
@@ -1167,9 +1181,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a075=(a177*a189);
   a052=(a052+a075);
   if (res[1]!=0) res[1][17]=a052;
-  a052=arg[1]? arg[1][2] : 0;
-  a075=arg[1]? arg[1][1] : 0;
-  a190=arg[1]? arg[1][0] : 0;
+  a052=arg[2]? arg[2][2] : 0;
+  a075=arg[2]? arg[2][1] : 0;
+  a190=arg[2]? arg[2][0] : 0;
   a191=(a075+a190);
   a192=(a052+a191);
   a193=(a023*a192);
@@ -2399,10 +2413,10 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a170=(a170+a197);
   a175=(a175+a170);
   if (res[2]!=0) res[2][17]=a175;
-  a175=arg[2]? arg[2][0] : 0;
+  a175=arg[3]? arg[3][0] : 0;
   a170=(a175*a004);
   a014=(a014*a170);
-  a170=arg[2]? arg[2][1] : 0;
+  a170=arg[3]? arg[3][1] : 0;
   a004=(a170*a004);
   a022=(a022*a004);
   a014=(a014-a022);
@@ -2421,7 +2435,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a005=(a175*a058);
   a022=(a022+a005);
   a022=(a003*a022);
-  a005=arg[3]? arg[3][1] : 0;
+  a005=arg[4]? arg[4][1] : 0;
   a004=(a175*a005);
   a022=(a022+a004);
   a007=(a007*a022);
@@ -2454,7 +2468,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a011=(a175*a151);
   a011=(a014+a011);
   a011=(a039*a011);
-  a007=arg[3]? arg[3][10] : 0;
+  a007=arg[4]? arg[4][10] : 0;
   a048=(a175*a007);
   a011=(a011+a048);
   a011=(a011*a079);
@@ -2806,9 +2820,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a070=(a070-a120);
   a010=(a010*a070);
   a116=(a116-a010);
+  a116=casadi_fabs(a116);
   a003=(a003*a009);
   a116=(a116/a003);
   if (res[9]!=0) res[9][0]=a116;
+  a086=casadi_fabs(a086);
   a039=(a039*a035);
   a086=(a086/a039);
   if (res[9]!=0) res[9][1]=a086;
@@ -2816,47 +2832,48 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int pycoop_planar_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_terms_checkout(void) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_terms_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_terms_release(int mem) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_terms_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_terms_incref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_terms_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_terms_decref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_terms_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_terms_n_in(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_terms_n_in(void) { return 5;}
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_terms_n_out(void) { return 10;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_terms_n_out(void) { return 10;}
 
-CASADI_SYMBOL_EXPORT casadi_real pycoop_terms_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real pycoop_planar_terms_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_terms_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_terms_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
-    case 1: return "dq";
-    case 2: return "kin";
-    case 3: return "theta";
+    case 1: return "qc";
+    case 2: return "dq";
+    case 3: return "kin";
+    case 4: return "theta";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_terms_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_terms_name_out(casadi_int i) {
   switch (i) {
-    case 0: return "qc";
+    case 0: return "omega";
     case 1: return "H";
     case 2: return "N";
     case 3: return "G";
@@ -2870,17 +2887,18 @@ CASADI_SYMBOL_EXPORT const char* pycoop_terms_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_terms_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_terms_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
-    case 2: return casadi_s1;
-    case 3: return casadi_s2;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_terms_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_terms_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s3;
@@ -2896,23 +2914,23 @@ CASADI_SYMBOL_EXPORT const casadi_int* pycoop_terms_sparsity_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4;
+CASADI_SYMBOL_EXPORT int pycoop_planar_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
   if (sz_res) *sz_res = 10;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+CASADI_SYMBOL_EXPORT int pycoop_planar_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 10*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* pycoop_regressor:(q[3],dq[3],dqr[3],ddqr[3],kin[22])->(W[6x20]) */
+/* pycoop_planar_regressor:(q[3],qc[3],dq[3],dqr[3],ddqr[3],kin[22])->(W[6x20]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -2931,14 +2949,14 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][3]=a00;
   if (res[0]!=0) res[0][4]=a00;
   if (res[0]!=0) res[0][5]=a00;
-  a01=arg[4]? arg[4][4] : 0;
+  a01=arg[5]? arg[5][4] : 0;
   a02=arg[0]? arg[0][0] : 0;
   a03=(a01+a02);
   a04=sin(a03);
-  a05=arg[4]? arg[4][0] : 0;
+  a05=arg[5]? arg[5][0] : 0;
   a06=(a04*a05);
   a03=cos(a03);
-  a07=arg[4]? arg[4][1] : 0;
+  a07=arg[5]? arg[5][1] : 0;
   a08=(a03*a07);
   a06=(a06-a08);
   if (res[0]!=0) res[0][6]=a06;
@@ -2947,14 +2965,14 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][9]=a00;
   if (res[0]!=0) res[0][10]=a00;
   if (res[0]!=0) res[0][11]=a00;
-  a06=arg[3]? arg[3][0] : 0;
+  a06=arg[4]? arg[4][0] : 0;
   if (res[0]!=0) res[0][12]=a06;
   if (res[0]!=0) res[0][13]=a00;
   if (res[0]!=0) res[0][14]=a00;
   if (res[0]!=0) res[0][15]=a00;
   if (res[0]!=0) res[0][16]=a00;
   if (res[0]!=0) res[0][17]=a00;
-  a08=arg[4]? arg[4][9] : 0;
+  a08=arg[5]? arg[5][9] : 0;
   a09=(a08*a03);
   a10=(a08*a09);
   a10=(a03*a10);
@@ -2964,9 +2982,9 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=(a10+a12);
   a10=(a06*a10);
   a12=5.0000000000000000e-01;
-  a13=arg[1]? arg[1][0] : 0;
+  a13=arg[2]? arg[2][0] : 0;
   a14=(a03*a13);
-  a15=arg[2]? arg[2][0] : 0;
+  a15=arg[3]? arg[3][0] : 0;
   a16=(a04*a15);
   a17=(a08*a16);
   a18=(a08*a17);
@@ -3044,12 +3062,12 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a27=(a04*a27);
   a26=(a26+a27);
   a26=(a06*a26);
-  a28=arg[3]? arg[3][1] : 0;
+  a28=arg[4]? arg[4][1] : 0;
   a33=(a33+a27);
   a27=(a28*a33);
   a26=(a26+a27);
   a27=(a18*a20);
-  a31=arg[1]? arg[1][1] : 0;
+  a31=arg[2]? arg[2][1] : 0;
   a34=(a31+a13);
   a35=(a02*a34);
   a36=(a17*a35);
@@ -3059,7 +3077,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a38=(a25*a37);
   a36=(a36+a38);
   a27=(a27-a36);
-  a36=arg[2]? arg[2][1] : 0;
+  a36=arg[3]? arg[3][1] : 0;
   a38=(a15+a36);
   a39=(a37*a38);
   a39=(a08*a39);
@@ -3152,7 +3170,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][33]=a00;
   if (res[0]!=0) res[0][34]=a00;
   if (res[0]!=0) res[0][35]=a00;
-  a39=arg[4]? arg[4][10] : 0;
+  a39=arg[5]? arg[5][10] : 0;
   a27=(a39*a02);
   a47=(a09+a27);
   a42=(a08*a47);
@@ -3324,13 +3342,13 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a42=(a42+a57);
   a19=(a28*a42);
   a10=(a10+a19);
-  a19=arg[3]? arg[3][2] : 0;
+  a19=arg[4]? arg[4][2] : 0;
   a50=(a50+a49);
   a50=(a50+a57);
   a57=(a19*a50);
   a10=(a10+a57);
   a20=(a26*a20);
-  a57=arg[1]? arg[1][2] : 0;
+  a57=arg[2]? arg[2][2] : 0;
   a54=(a57+a34);
   a53=(a51*a54);
   a61=(a17*a53);
@@ -3340,7 +3358,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a52=(a25*a61);
   a22=(a22+a52);
   a20=(a20-a22);
-  a22=arg[2]? arg[2][2] : 0;
+  a22=arg[3]? arg[3][2] : 0;
   a38=(a38+a22);
   a52=(a61*a38);
   a56=(a08*a52);
@@ -3497,21 +3515,21 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][60]=a00;
   if (res[0]!=0) res[0][61]=a00;
   if (res[0]!=0) res[0][62]=a00;
-  a50=arg[4]? arg[4][14] : 0;
+  a50=arg[5]? arg[5][14] : 0;
   a56=sin(a50);
   a50=cos(a50);
-  a20=arg[4]? arg[4][2] : 0;
+  a20=arg[5]? arg[5][2] : 0;
   a20=(a20+a09);
   a20=(a20+a27);
-  a09=arg[4]? arg[4][11] : 0;
+  a09=arg[5]? arg[5][11] : 0;
   a30=(a09*a51);
   a20=(a20+a30);
-  a29=arg[4]? arg[4][7] : 0;
+  a29=arg[5]? arg[5][7] : 0;
   a49=cos(a29);
-  a42=arg[4]? arg[4][6] : 0;
+  a42=arg[5]? arg[5][6] : 0;
   a35=(a49*a42);
   a02=sin(a29);
-  a44=arg[4]? arg[4][5] : 0;
+  a44=arg[5]? arg[5][5] : 0;
   a48=(a02*a44);
   a35=(a35-a48);
   a48=(a26*a35);
@@ -3523,23 +3541,23 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a20+a48);
   a01=(a01-a29);
   a29=cos(a01);
-  a48=arg[4]? arg[4][15] : 0;
+  a48=arg[5]? arg[5][15] : 0;
   a02=(a29*a48);
   a10=sin(a01);
-  a03=arg[4]? arg[4][16] : 0;
+  a03=arg[5]? arg[5][16] : 0;
   a04=(a10*a03);
   a02=(a02-a04);
   a20=(a20+a02);
-  a04=arg[4]? arg[4][21] : 0;
-  a62=arg[4]? arg[4][17] : 0;
+  a04=arg[5]? arg[5][21] : 0;
+  a62=arg[5]? arg[5][17] : 0;
   a01=(a01+a62);
   a62=cos(a01);
   a08=(a04*a62);
   a20=(a20-a08);
-  a24=arg[4]? arg[4][12] : 0;
+  a24=arg[5]? arg[5][12] : 0;
   a20=(a20-a24);
   a24=(a50*a20);
-  a21=arg[4]? arg[4][3] : 0;
+  a21=arg[5]? arg[5][3] : 0;
   a21=(a21+a11);
   a21=(a21+a41);
   a11=(a09*a26);
@@ -3555,12 +3573,12 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a01=sin(a01);
   a51=(a04*a01);
   a21=(a21-a51);
-  a35=arg[4]? arg[4][13] : 0;
+  a35=arg[5]? arg[5][13] : 0;
   a21=(a21-a35);
   a35=(a56*a21);
   a24=(a24+a35);
-  a35=arg[4]? arg[4][19] : 0;
-  a49=arg[4]? arg[4][20] : 0;
+  a35=arg[5]? arg[5][19] : 0;
+  a49=arg[5]? arg[5][20] : 0;
   a32=casadi_sq(a24);
   a21=(a50*a21);
   a20=(a56*a20);
@@ -3577,7 +3595,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a18=(a49*a20);
   a18=(a35+a18);
   a34=(a24*a18);
-  a43=arg[4]? arg[4][18] : 0;
+  a43=arg[5]? arg[5][18] : 0;
   a39=1.;
   a58=casadi_sq(a20);
   a39=(a39-a58);
@@ -4426,87 +4444,89 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int pycoop_planar_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_regressor_checkout(void) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_regressor_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_regressor_release(int mem) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_regressor_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_regressor_incref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_regressor_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_regressor_decref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_regressor_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_regressor_n_in(void) { return 5;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_regressor_n_in(void) { return 6;}
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_regressor_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_regressor_n_out(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_real pycoop_regressor_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real pycoop_planar_regressor_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_regressor_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_regressor_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
-    case 1: return "dq";
-    case 2: return "dqr";
-    case 3: return "ddqr";
-    case 4: return "kin";
+    case 1: return "qc";
+    case 2: return "dq";
+    case 3: return "dqr";
+    case 4: return "ddqr";
+    case 5: return "kin";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_regressor_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_regressor_name_out(casadi_int i) {
   switch (i) {
     case 0: return "W";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_regressor_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_regressor_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
     case 3: return casadi_s0;
-    case 4: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s1;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_regressor_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_regressor_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s7;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_regressor_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 5;
+CASADI_SYMBOL_EXPORT int pycoop_planar_regressor_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_regressor_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+CASADI_SYMBOL_EXPORT int pycoop_planar_regressor_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* pycoop_forward_dynamics:(q[3],dq[3],tau[6],d_t[6],d_o[3],kin[22],theta[20])->(ddq[3],f[3],F[6],qc[3],dqc[3],ddq_dtau[3x6],closure[3],health[3]) */
+/* pycoop_planar_forward_dynamics:(q[3],qc[3],dq[3],tau[6],d_t[6],d_o[3],kin[22],theta[20])->(ddq[3],f[3],F[6],omega[3],dqc[3],ddq_dtau[3x6],closure[3],health[3]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
@@ -4524,9 +4544,9 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a144, a145, a146, a147, a148, a149, a150, a151, a152, a153, a154, a155;
   casadi_real a156, a157, a158, a159, a160, a161, a162, a163, a164, a165, a166, a167;
   casadi_real a168;
-  a000=arg[6]? arg[6][8] : 0;
-  a001=arg[6]? arg[6][7] : 0;
-  a002=arg[5]? arg[5][4] : 0;
+  a000=arg[7]? arg[7][8] : 0;
+  a001=arg[7]? arg[7][7] : 0;
+  a002=arg[6]? arg[6][4] : 0;
   a003=arg[0]? arg[0][2] : 0;
   a004=arg[0]? arg[0][1] : 0;
   a005=arg[0]? arg[0][0] : 0;
@@ -4534,7 +4554,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a003=(a003+a004);
   a003=(a002+a003);
   a006=sin(a003);
-  a007=arg[5]? arg[5][10] : 0;
+  a007=arg[6]? arg[6][10] : 0;
   a004=(a002+a004);
   a008=sin(a004);
   a009=(a007*a008);
@@ -4548,7 +4568,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a010=(a000+a010);
   a013=(a011*a001);
   a014=5.0000000000000000e-01;
-  a015=arg[6]? arg[6][6] : 0;
+  a015=arg[7]? arg[7][6] : 0;
   a016=(a014*a015);
   a017=(2.*a012);
   a017=(a016*a017);
@@ -4563,27 +4583,27 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a021=(a008*a021);
   a018=(a018+a021);
   a021=(a010+a018);
-  a022=arg[6]? arg[6][5] : 0;
+  a022=arg[7]? arg[7][5] : 0;
   a021=(a021+a022);
-  a023=arg[5]? arg[5][20] : 0;
-  a024=arg[5]? arg[5][14] : 0;
+  a023=arg[6]? arg[6][20] : 0;
+  a024=arg[6]? arg[6][14] : 0;
   a025=cos(a024);
-  a026=arg[5]? arg[5][2] : 0;
-  a027=arg[5]? arg[5][9] : 0;
+  a026=arg[6]? arg[6][2] : 0;
+  a027=arg[6]? arg[6][9] : 0;
   a002=(a002+a005);
   a005=cos(a002);
   a028=(a027*a005);
   a026=(a026+a028);
   a026=(a026+a012);
-  a029=arg[5]? arg[5][11] : 0;
+  a029=arg[6]? arg[6][11] : 0;
   a030=(a029*a011);
   a026=(a026+a030);
-  a031=arg[5]? arg[5][7] : 0;
+  a031=arg[6]? arg[6][7] : 0;
   a032=cos(a031);
-  a033=arg[5]? arg[5][6] : 0;
+  a033=arg[6]? arg[6][6] : 0;
   a034=(a032*a033);
   a035=sin(a031);
-  a036=arg[5]? arg[5][5] : 0;
+  a036=arg[6]? arg[6][5] : 0;
   a037=(a035*a036);
   a034=(a034-a037);
   a037=(a006*a034);
@@ -4595,24 +4615,24 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a026=(a026+a037);
   a003=(a003-a031);
   a031=cos(a003);
-  a037=arg[5]? arg[5][15] : 0;
+  a037=arg[6]? arg[6][15] : 0;
   a035=(a031*a037);
   a038=sin(a003);
-  a039=arg[5]? arg[5][16] : 0;
+  a039=arg[6]? arg[6][16] : 0;
   a040=(a038*a039);
   a035=(a035-a040);
   a026=(a026+a035);
-  a040=arg[5]? arg[5][21] : 0;
-  a041=arg[5]? arg[5][17] : 0;
+  a040=arg[6]? arg[6][21] : 0;
+  a041=arg[6]? arg[6][17] : 0;
   a003=(a003+a041);
   a041=cos(a003);
   a042=(a040*a041);
   a043=(a026-a042);
-  a044=arg[5]? arg[5][12] : 0;
+  a044=arg[6]? arg[6][12] : 0;
   a043=(a043-a044);
   a045=(a025*a043);
   a046=sin(a024);
-  a047=arg[5]? arg[5][3] : 0;
+  a047=arg[6]? arg[6][3] : 0;
   a002=sin(a002);
   a048=(a027*a002);
   a047=(a047+a048);
@@ -4630,11 +4650,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a034=sin(a003);
   a050=(a040*a034);
   a051=(a047-a050);
-  a052=arg[5]? arg[5][13] : 0;
+  a052=arg[6]? arg[6][13] : 0;
   a051=(a051-a052);
   a053=(a046*a051);
   a045=(a045+a053);
-  a053=arg[5]? arg[5][19] : 0;
+  a053=arg[6]? arg[6][19] : 0;
   a054=casadi_sq(a045);
   a051=(a025*a051);
   a043=(a046*a043);
@@ -4651,7 +4671,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a055=(a023*a043);
   a055=(a053+a055);
   a056=(a045*a055);
-  a057=arg[5]? arg[5][18] : 0;
+  a057=arg[6]? arg[6][18] : 0;
   a058=1.;
   a059=casadi_sq(a043);
   a058=(a058-a059);
@@ -4715,15 +4735,15 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a084=(a084-a085);
   a084=(a084/a065);
   a078=(a078+a084);
-  a086=arg[6]? arg[6][17] : 0;
-  a087=arg[6]? arg[6][16] : 0;
+  a086=arg[7]? arg[7][17] : 0;
+  a087=arg[7]? arg[7][16] : 0;
   a088=(a034*a067);
   a089=(a041*a064);
   a088=(a088+a089);
   a088=(a087*a088);
   a088=(a086+a088);
   a089=(a041*a087);
-  a090=arg[6]? arg[6][15] : 0;
+  a090=arg[7]? arg[7][15] : 0;
   a091=(a014*a090);
   a092=(2.*a064);
   a092=(a091*a092);
@@ -4744,8 +4764,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a094=(a053*a094);
   a094=(a046*a094);
   a088=(a088+a094);
-  a094=arg[6]? arg[6][14] : 0;
-  a092=arg[6]? arg[6][13] : 0;
+  a094=arg[7]? arg[7][14] : 0;
+  a092=arg[7]? arg[7][13] : 0;
   a095=(a061*a066);
   a096=(a054*a063);
   a095=(a095+a096);
@@ -4753,7 +4773,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a095=(a094+a095);
   a088=(a088+a095);
   a095=(a054*a092);
-  a096=arg[6]? arg[6][12] : 0;
+  a096=arg[7]? arg[7][12] : 0;
   a097=(a014*a096);
   a098=(2.*a063);
   a098=(a097*a098);
@@ -4768,7 +4788,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a099=(a053*a099);
   a099=(a046*a099);
   a088=(a088+a099);
-  a099=arg[6]? arg[6][11] : 0;
+  a099=arg[7]? arg[7][11] : 0;
   a088=(a088+a099);
   a099=(a078*a088);
   a100=(a064/a065);
@@ -4857,13 +4877,13 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a106=(a094*a077);
   a093=(a093+a106);
   a093=(a021+a093);
-  a106=arg[6]? arg[6][18] : 0;
+  a106=arg[7]? arg[7][18] : 0;
   a111=(a076*a106);
   a112=(a111*a076);
   a113=(a082*a106);
   a114=(a113*a082);
   a112=(a112+a114);
-  a114=arg[6]? arg[6][19] : 0;
+  a114=arg[7]? arg[7][19] : 0;
   a112=(a112+a114);
   a093=(a093+a112);
   a112=(a074-a049);
@@ -4966,7 +4986,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a134=(a027*a134);
   a134=(a002*a134);
   a131=(a131+a134);
-  a134=arg[6]? arg[6][4] : 0;
+  a134=arg[7]? arg[7][4] : 0;
   a133=(a008*a048);
   a135=(a004*a028);
   a133=(a133+a135);
@@ -4974,7 +4994,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a133=(a022+a133);
   a131=(a131+a133);
   a133=(a004*a134);
-  a135=arg[6]? arg[6][3] : 0;
+  a135=arg[7]? arg[7][3] : 0;
   a136=(a014*a135);
   a028=(2.*a028);
   a028=(a136*a028);
@@ -4989,7 +5009,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a048=(a027*a048);
   a048=(a002*a048);
   a131=(a131+a048);
-  a048=arg[6]? arg[6][2] : 0;
+  a048=arg[7]? arg[7][2] : 0;
   a131=(a131+a048);
   a048=(a130+a049);
   a137=(a074-a048);
@@ -5114,13 +5134,13 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a114=(a084*a144);
   a145=(a145+a114);
   a124=(a124/a145);
-  a114=arg[2]? arg[2][0] : 0;
-  a146=arg[3]? arg[3][0] : 0;
+  a114=arg[3]? arg[3][0] : 0;
+  a146=arg[4]? arg[4][0] : 0;
   a114=(a114-a146);
-  a146=arg[5]? arg[5][0] : 0;
+  a146=arg[6]? arg[6][0] : 0;
   a103=(a146*a001);
   a103=(a006*a103);
-  a142=arg[5]? arg[5][1] : 0;
+  a142=arg[6]? arg[6][1] : 0;
   a123=(a142*a001);
   a123=(a011*a123);
   a103=(a103-a123);
@@ -5139,7 +5159,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a122=(a146*a135);
   a123=(a123+a122);
   a123=(a027*a123);
-  a122=arg[6]? arg[6][1] : 0;
+  a122=arg[7]? arg[7][1] : 0;
   a121=(a146*a122);
   a123=(a123+a121);
   a123=(a002*a123);
@@ -5152,11 +5172,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a123=(a123-a015);
   a123=(a125+a123);
   a114=(a114-a123);
-  a123=arg[1]? arg[1][0] : 0;
+  a123=arg[2]? arg[2][0] : 0;
   a015=(a005*a123);
   a122=(a123*a015);
   a122=(a027*a122);
-  a135=arg[1]? arg[1][1] : 0;
+  a135=arg[2]? arg[2][1] : 0;
   a121=(a135+a123);
   a019=(a004*a121);
   a126=(a121*a019);
@@ -5168,7 +5188,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a133=(a008*a121);
   a022=(a007*a133);
   a020=(a110+a022);
-  a018=arg[1]? arg[1][2] : 0;
+  a018=arg[2]? arg[2][2] : 0;
   a017=(a018+a121);
   a147=(a011*a017);
   a148=(a020*a147);
@@ -5301,14 +5321,14 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a159=(a160+a159);
   a156=(a156-a159);
   a114=(a114-a156);
-  a156=arg[2]? arg[2][3] : 0;
-  a159=arg[3]? arg[3][3] : 0;
+  a156=arg[3]? arg[3][3] : 0;
+  a159=arg[4]? arg[4][3] : 0;
   a156=(a156-a159);
   a159=(a146*a090);
   a005=(a146*a096);
   a005=(a159+a005);
   a005=(a053*a005);
-  a148=arg[6]? arg[6][10] : 0;
+  a148=arg[7]? arg[7][10] : 0;
   a002=(a146*a148);
   a005=(a005+a002);
   a005=(a005*a046);
@@ -5565,8 +5585,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a079=(a079+a108);
   a079=(a156-a079);
   a108=(a139*a079);
-  a155=arg[2]? arg[2][4] : 0;
-  a153=arg[3]? arg[3][4] : 0;
+  a155=arg[3]? arg[3][4] : 0;
+  a153=arg[4]? arg[4][4] : 0;
   a155=(a155-a153);
   a159=(a159+a002);
   a159=(a159-a090);
@@ -5587,8 +5607,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a094=(a155-a094);
   a004=(a143*a094);
   a108=(a108-a004);
-  a004=arg[2]? arg[2][5] : 0;
-  a163=arg[3]? arg[3][5] : 0;
+  a004=arg[3]? arg[3][5] : 0;
+  a163=arg[4]? arg[4][5] : 0;
   a004=(a004-a163);
   a002=(a002-a096);
   a004=(a004-a002);
@@ -5604,20 +5624,20 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a087=(a138*a008);
   a108=(a108+a087);
   a108=(a114+a108);
-  a087=arg[4]? arg[4][0] : 0;
+  a087=arg[5]? arg[5][0] : 0;
   a146=(a106*a146);
   a087=(a087-a146);
   a165=(a106*a165);
   a087=(a087+a165);
   a137=(a137*a087);
-  a165=arg[4]? arg[4][1] : 0;
+  a165=arg[5]? arg[5][1] : 0;
   a142=(a106*a142);
   a165=(a165-a142);
   a106=(a106*a036);
   a165=(a165+a106);
   a141=(a141*a165);
   a137=(a137+a141);
-  a141=arg[4]? arg[4][2] : 0;
+  a141=arg[5]? arg[5][2] : 0;
   a137=(a137+a141);
   a108=(a108-a137);
   a137=(a124*a108);
@@ -5625,8 +5645,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a036=(a084*a129);
   a106=(a106-a036);
   a106=(a106/a145);
-  a036=arg[2]? arg[2][1] : 0;
-  a142=arg[3]? arg[3][1] : 0;
+  a036=arg[3]? arg[3][1] : 0;
+  a142=arg[4]? arg[4][1] : 0;
   a036=(a036-a142);
   a036=(a036-a125);
   a149=(a113+a149);
@@ -5650,8 +5670,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a082=(a084*a093);
   a076=(a076-a082);
   a076=(a076/a145);
-  a082=arg[2]? arg[2][2] : 0;
-  a160=arg[3]? arg[3][2] : 0;
+  a082=arg[3]? arg[3][2] : 0;
+  a160=arg[4]? arg[4][2] : 0;
   a082=(a082-a160);
   a082=(a082-a103);
   a113=(a113-a011);
@@ -5967,9 +5987,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a075=(a075-a145);
   a049=(a049*a131);
   a075=(a075-a049);
+  a075=casadi_fabs(a075);
   a027=(a027*a007);
   a075=(a075/a027);
   if (res[7]!=0) res[7][0]=a075;
+  a065=casadi_fabs(a065);
   a053=(a053*a023);
   a065=(a065/a053);
   if (res[7]!=0) res[7][1]=a065;
@@ -5977,53 +5999,54 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_forward_dynamics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int pycoop_planar_forward_dynamics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f3(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_forward_dynamics_checkout(void) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_forward_dynamics_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_forward_dynamics_release(int mem) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_forward_dynamics_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_forward_dynamics_incref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_forward_dynamics_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_forward_dynamics_decref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_forward_dynamics_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_forward_dynamics_n_in(void) { return 7;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_forward_dynamics_n_in(void) { return 8;}
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_forward_dynamics_n_out(void) { return 8;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_forward_dynamics_n_out(void) { return 8;}
 
-CASADI_SYMBOL_EXPORT casadi_real pycoop_forward_dynamics_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real pycoop_planar_forward_dynamics_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_forward_dynamics_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_forward_dynamics_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
-    case 1: return "dq";
-    case 2: return "tau";
-    case 3: return "d_t";
-    case 4: return "d_o";
-    case 5: return "kin";
-    case 6: return "theta";
+    case 1: return "qc";
+    case 2: return "dq";
+    case 3: return "tau";
+    case 4: return "d_t";
+    case 5: return "d_o";
+    case 6: return "kin";
+    case 7: return "theta";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_forward_dynamics_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_forward_dynamics_name_out(casadi_int i) {
   switch (i) {
     case 0: return "ddq";
     case 1: return "f";
     case 2: return "F";
-    case 3: return "qc";
+    case 3: return "omega";
     case 4: return "dqc";
     case 5: return "ddq_dtau";
     case 6: return "closure";
@@ -6032,20 +6055,21 @@ CASADI_SYMBOL_EXPORT const char* pycoop_forward_dynamics_name_out(casadi_int i) 
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_forward_dynamics_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_forward_dynamics_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
-    case 2: return casadi_s4;
+    case 2: return casadi_s0;
     case 3: return casadi_s4;
-    case 4: return casadi_s0;
-    case 5: return casadi_s1;
-    case 6: return casadi_s2;
+    case 4: return casadi_s4;
+    case 5: return casadi_s0;
+    case 6: return casadi_s1;
+    case 7: return casadi_s2;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_forward_dynamics_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_forward_dynamics_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -6059,23 +6083,23 @@ CASADI_SYMBOL_EXPORT const casadi_int* pycoop_forward_dynamics_sparsity_out(casa
   }
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_forward_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 7;
+CASADI_SYMBOL_EXPORT int pycoop_planar_forward_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 8;
   if (sz_res) *sz_res = 8;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_forward_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+CASADI_SYMBOL_EXPORT int pycoop_planar_forward_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 8*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 8*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* pycoop_control_terms:(q[3],dq[3],dqr[3],ddqr[3],kin[22])->(W[6x20],T[6x3],Bt[6x3],A[3x6]) */
+/* pycoop_planar_control_terms:(q[3],qc[3],dq[3],dqr[3],ddqr[3],kin[22])->(W[6x20],T[6x3],Bt[6x3],A[3x6]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
@@ -6094,14 +6118,14 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][3]=a000;
   if (res[0]!=0) res[0][4]=a000;
   if (res[0]!=0) res[0][5]=a000;
-  a001=arg[4]? arg[4][4] : 0;
+  a001=arg[5]? arg[5][4] : 0;
   a002=arg[0]? arg[0][0] : 0;
   a003=(a001+a002);
   a004=sin(a003);
-  a005=arg[4]? arg[4][0] : 0;
+  a005=arg[5]? arg[5][0] : 0;
   a006=(a004*a005);
   a003=cos(a003);
-  a007=arg[4]? arg[4][1] : 0;
+  a007=arg[5]? arg[5][1] : 0;
   a008=(a003*a007);
   a006=(a006-a008);
   if (res[0]!=0) res[0][6]=a006;
@@ -6110,14 +6134,14 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][9]=a000;
   if (res[0]!=0) res[0][10]=a000;
   if (res[0]!=0) res[0][11]=a000;
-  a006=arg[3]? arg[3][0] : 0;
+  a006=arg[4]? arg[4][0] : 0;
   if (res[0]!=0) res[0][12]=a006;
   if (res[0]!=0) res[0][13]=a000;
   if (res[0]!=0) res[0][14]=a000;
   if (res[0]!=0) res[0][15]=a000;
   if (res[0]!=0) res[0][16]=a000;
   if (res[0]!=0) res[0][17]=a000;
-  a008=arg[4]? arg[4][9] : 0;
+  a008=arg[5]? arg[5][9] : 0;
   a009=(a008*a003);
   a010=(a008*a009);
   a010=(a003*a010);
@@ -6127,9 +6151,9 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a010=(a010+a012);
   a010=(a006*a010);
   a012=5.0000000000000000e-01;
-  a013=arg[1]? arg[1][0] : 0;
+  a013=arg[2]? arg[2][0] : 0;
   a014=(a003*a013);
-  a015=arg[2]? arg[2][0] : 0;
+  a015=arg[3]? arg[3][0] : 0;
   a016=(a004*a015);
   a017=(a008*a016);
   a018=(a008*a017);
@@ -6207,12 +6231,12 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a027=(a004*a027);
   a026=(a026+a027);
   a026=(a006*a026);
-  a028=arg[3]? arg[3][1] : 0;
+  a028=arg[4]? arg[4][1] : 0;
   a033=(a033+a027);
   a027=(a028*a033);
   a026=(a026+a027);
   a027=(a018*a020);
-  a031=arg[1]? arg[1][1] : 0;
+  a031=arg[2]? arg[2][1] : 0;
   a034=(a031+a013);
   a035=(a002*a034);
   a036=(a017*a035);
@@ -6222,7 +6246,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a038=(a025*a037);
   a036=(a036+a038);
   a027=(a027-a036);
-  a036=arg[2]? arg[2][1] : 0;
+  a036=arg[3]? arg[3][1] : 0;
   a038=(a015+a036);
   a039=(a037*a038);
   a039=(a008*a039);
@@ -6315,7 +6339,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][33]=a000;
   if (res[0]!=0) res[0][34]=a000;
   if (res[0]!=0) res[0][35]=a000;
-  a039=arg[4]? arg[4][10] : 0;
+  a039=arg[5]? arg[5][10] : 0;
   a027=(a039*a002);
   a047=(a009+a027);
   a042=(a008*a047);
@@ -6487,13 +6511,13 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a042=(a042+a057);
   a019=(a028*a042);
   a010=(a010+a019);
-  a019=arg[3]? arg[3][2] : 0;
+  a019=arg[4]? arg[4][2] : 0;
   a050=(a050+a049);
   a050=(a050+a057);
   a057=(a019*a050);
   a010=(a010+a057);
   a020=(a026*a020);
-  a057=arg[1]? arg[1][2] : 0;
+  a057=arg[2]? arg[2][2] : 0;
   a054=(a057+a034);
   a053=(a051*a054);
   a061=(a017*a053);
@@ -6503,7 +6527,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a052=(a025*a061);
   a022=(a022+a052);
   a020=(a020-a022);
-  a022=arg[2]? arg[2][2] : 0;
+  a022=arg[3]? arg[3][2] : 0;
   a038=(a038+a022);
   a052=(a061*a038);
   a056=(a008*a052);
@@ -6660,21 +6684,21 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][60]=a000;
   if (res[0]!=0) res[0][61]=a000;
   if (res[0]!=0) res[0][62]=a000;
-  a050=arg[4]? arg[4][14] : 0;
+  a050=arg[5]? arg[5][14] : 0;
   a056=sin(a050);
   a050=cos(a050);
-  a020=arg[4]? arg[4][2] : 0;
+  a020=arg[5]? arg[5][2] : 0;
   a020=(a020+a009);
   a020=(a020+a027);
-  a009=arg[4]? arg[4][11] : 0;
+  a009=arg[5]? arg[5][11] : 0;
   a030=(a009*a051);
   a020=(a020+a030);
-  a029=arg[4]? arg[4][7] : 0;
+  a029=arg[5]? arg[5][7] : 0;
   a049=cos(a029);
-  a042=arg[4]? arg[4][6] : 0;
+  a042=arg[5]? arg[5][6] : 0;
   a035=(a049*a042);
   a002=sin(a029);
-  a044=arg[4]? arg[4][5] : 0;
+  a044=arg[5]? arg[5][5] : 0;
   a048=(a002*a044);
   a035=(a035-a048);
   a048=(a026*a035);
@@ -6686,23 +6710,23 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a020=(a020+a048);
   a001=(a001-a029);
   a029=cos(a001);
-  a048=arg[4]? arg[4][15] : 0;
+  a048=arg[5]? arg[5][15] : 0;
   a002=(a029*a048);
   a010=sin(a001);
-  a003=arg[4]? arg[4][16] : 0;
+  a003=arg[5]? arg[5][16] : 0;
   a004=(a010*a003);
   a002=(a002-a004);
   a020=(a020+a002);
-  a004=arg[4]? arg[4][21] : 0;
-  a062=arg[4]? arg[4][17] : 0;
+  a004=arg[5]? arg[5][21] : 0;
+  a062=arg[5]? arg[5][17] : 0;
   a001=(a001+a062);
   a062=cos(a001);
   a008=(a004*a062);
   a020=(a020-a008);
-  a024=arg[4]? arg[4][12] : 0;
+  a024=arg[5]? arg[5][12] : 0;
   a020=(a020-a024);
   a024=(a050*a020);
-  a021=arg[4]? arg[4][3] : 0;
+  a021=arg[5]? arg[5][3] : 0;
   a021=(a021+a011);
   a021=(a021+a041);
   a011=(a009*a026);
@@ -6718,12 +6742,12 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a001=sin(a001);
   a051=(a004*a001);
   a021=(a021-a051);
-  a035=arg[4]? arg[4][13] : 0;
+  a035=arg[5]? arg[5][13] : 0;
   a021=(a021-a035);
   a035=(a056*a021);
   a024=(a024+a035);
-  a035=arg[4]? arg[4][19] : 0;
-  a049=arg[4]? arg[4][20] : 0;
+  a035=arg[5]? arg[5][19] : 0;
+  a049=arg[5]? arg[5][20] : 0;
   a032=casadi_sq(a024);
   a021=(a050*a021);
   a020=(a056*a020);
@@ -6740,7 +6764,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a018=(a049*a020);
   a018=(a035+a018);
   a034=(a024*a018);
-  a043=arg[4]? arg[4][18] : 0;
+  a043=arg[5]? arg[5][18] : 0;
   a039=1.;
   a058=casadi_sq(a020);
   a058=(a039-a058);
@@ -7707,46 +7731,47 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_control_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int pycoop_planar_control_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f4(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_control_terms_checkout(void) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_control_terms_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_control_terms_release(int mem) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_control_terms_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_control_terms_incref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_control_terms_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_control_terms_decref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_control_terms_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_control_terms_n_in(void) { return 5;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_control_terms_n_in(void) { return 6;}
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_control_terms_n_out(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_control_terms_n_out(void) { return 4;}
 
-CASADI_SYMBOL_EXPORT casadi_real pycoop_control_terms_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real pycoop_planar_control_terms_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_control_terms_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_control_terms_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
-    case 1: return "dq";
-    case 2: return "dqr";
-    case 3: return "ddqr";
-    case 4: return "kin";
+    case 1: return "qc";
+    case 2: return "dq";
+    case 3: return "dqr";
+    case 4: return "ddqr";
+    case 5: return "kin";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_control_terms_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_control_terms_name_out(casadi_int i) {
   switch (i) {
     case 0: return "W";
     case 1: return "T";
@@ -7756,18 +7781,19 @@ CASADI_SYMBOL_EXPORT const char* pycoop_control_terms_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_control_terms_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_control_terms_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
     case 3: return casadi_s0;
-    case 4: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s1;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_control_terms_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_control_terms_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s7;
     case 1: return casadi_s3;
@@ -7777,23 +7803,23 @@ CASADI_SYMBOL_EXPORT const casadi_int* pycoop_control_terms_sparsity_out(casadi_
   }
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_control_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 5;
+CASADI_SYMBOL_EXPORT int pycoop_planar_control_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_control_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+CASADI_SYMBOL_EXPORT int pycoop_planar_control_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* pycoop_object_state:(q[3],dq[3],kin[22])->(pose[3],dpose[3]) */
+/* pycoop_planar_object_state:(q[3],dq[3],kin[22])->(pose[3],dpose[3]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -8110,35 +8136,35 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_object_state(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int pycoop_planar_object_state(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f5(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_object_state_checkout(void) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_object_state_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_object_state_release(int mem) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_object_state_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_object_state_incref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_object_state_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_object_state_decref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_object_state_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_object_state_n_in(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_object_state_n_in(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_object_state_n_out(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_object_state_n_out(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_real pycoop_object_state_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real pycoop_planar_object_state_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_object_state_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_object_state_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "dq";
@@ -8147,7 +8173,7 @@ CASADI_SYMBOL_EXPORT const char* pycoop_object_state_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_object_state_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_object_state_name_out(casadi_int i) {
   switch (i) {
     case 0: return "pose";
     case 1: return "dpose";
@@ -8155,7 +8181,7 @@ CASADI_SYMBOL_EXPORT const char* pycoop_object_state_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_object_state_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_object_state_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -8164,7 +8190,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* pycoop_object_state_sparsity_in(casadi_in
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_object_state_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_object_state_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -8172,7 +8198,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* pycoop_object_state_sparsity_out(casadi_i
   }
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_object_state_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_object_state_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
@@ -8180,7 +8206,7 @@ CASADI_SYMBOL_EXPORT int pycoop_object_state_work(casadi_int *sz_arg, casadi_int
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_object_state_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_object_state_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -8188,7 +8214,7 @@ CASADI_SYMBOL_EXPORT int pycoop_object_state_work_bytes(casadi_int *sz_arg, casa
   return 0;
 }
 
-/* pycoop_energy:(q[3],dq[3],kin[22],theta[20])->(kinetic,potential) */
+/* pycoop_planar_energy:(q[3],qc[3],dq[3],kin[22],theta[20])->(kinetic,potential) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -8199,15 +8225,15 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   casadi_real a72;
   a00=5.0000000000000000e-01;
-  a01=arg[3]? arg[3][2] : 0;
+  a01=arg[4]? arg[4][2] : 0;
   a01=(a00*a01);
-  a02=arg[1]? arg[1][0] : 0;
+  a02=arg[2]? arg[2][0] : 0;
   a03=casadi_sq(a02);
   a01=(a01*a03);
-  a03=arg[3]? arg[3][3] : 0;
+  a03=arg[4]? arg[4][3] : 0;
   a04=(a00*a03);
-  a05=arg[2]? arg[2][9] : 0;
-  a06=arg[2]? arg[2][4] : 0;
+  a05=arg[3]? arg[3][9] : 0;
+  a06=arg[3]? arg[3][4] : 0;
   a07=arg[0]? arg[0][0] : 0;
   a08=(a06+a07);
   a09=sin(a08);
@@ -8220,8 +8246,8 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=casadi_sq(a12);
   a11=(a11+a13);
   a04=(a04*a11);
-  a11=arg[3]? arg[3][4] : 0;
-  a13=arg[1]? arg[1][1] : 0;
+  a11=arg[4]? arg[4][4] : 0;
+  a13=arg[2]? arg[2][1] : 0;
   a14=(a02+a13);
   a15=(a11*a14);
   a16=arg[0]? arg[0][1] : 0;
@@ -8234,15 +8260,15 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a18=(a18+a19);
   a15=(a15*a18);
   a04=(a04+a15);
-  a15=arg[3]? arg[3][5] : 0;
+  a15=arg[4]? arg[4][5] : 0;
   a15=(a00*a15);
   a18=casadi_sq(a14);
   a15=(a15*a18);
   a04=(a04+a15);
   a01=(a01+a04);
-  a04=arg[3]? arg[3][6] : 0;
+  a04=arg[4]? arg[4][6] : 0;
   a15=(a00*a04);
-  a18=arg[2]? arg[2][10] : 0;
+  a18=arg[3]? arg[3][10] : 0;
   a19=(a13+a02);
   a20=(a17*a19);
   a20=(a18*a20);
@@ -8254,8 +8280,8 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=casadi_sq(a12);
   a20=(a20+a19);
   a15=(a15*a20);
-  a20=arg[3]? arg[3][7] : 0;
-  a19=arg[1]? arg[1][2] : 0;
+  a20=arg[4]? arg[4][7] : 0;
+  a19=arg[2]? arg[2][2] : 0;
   a14=(a14+a19);
   a21=(a20*a14);
   a22=arg[0]? arg[0][2] : 0;
@@ -8268,31 +8294,31 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=(a10+a12);
   a21=(a21*a10);
   a15=(a15+a21);
-  a21=arg[3]? arg[3][8] : 0;
+  a21=arg[4]? arg[4][8] : 0;
   a21=(a00*a21);
   a14=casadi_sq(a14);
   a21=(a21*a14);
   a15=(a15+a21);
   a01=(a01+a15);
-  a15=arg[3]? arg[3][11] : 0;
+  a15=arg[4]? arg[4][11] : 0;
   a15=(a00*a15);
-  a21=arg[2]? arg[2][20] : 0;
-  a14=arg[2]? arg[2][14] : 0;
+  a21=arg[3]? arg[3][20] : 0;
+  a14=arg[3]? arg[3][14] : 0;
   a10=cos(a14);
-  a12=arg[2]? arg[2][2] : 0;
+  a12=arg[3]? arg[3][2] : 0;
   a23=(a05*a08);
   a24=(a12+a23);
   a25=(a18*a07);
   a26=(a24+a25);
-  a27=arg[2]? arg[2][11] : 0;
+  a27=arg[3]? arg[3][11] : 0;
   a28=(a27*a16);
   a29=(a26+a28);
-  a30=arg[2]? arg[2][7] : 0;
+  a30=arg[3]? arg[3][7] : 0;
   a31=cos(a30);
-  a32=arg[2]? arg[2][6] : 0;
+  a32=arg[3]? arg[3][6] : 0;
   a33=(a31*a32);
   a34=sin(a30);
-  a35=arg[2]? arg[2][5] : 0;
+  a35=arg[3]? arg[3][5] : 0;
   a36=(a34*a35);
   a33=(a33-a36);
   a36=(a22*a33);
@@ -8304,24 +8330,24 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=(a29+a36);
   a06=(a06-a30);
   a30=cos(a06);
-  a36=arg[2]? arg[2][15] : 0;
+  a36=arg[3]? arg[3][15] : 0;
   a34=(a30*a36);
   a37=sin(a06);
-  a38=arg[2]? arg[2][16] : 0;
+  a38=arg[3]? arg[3][16] : 0;
   a39=(a37*a38);
   a34=(a34-a39);
   a39=(a29+a34);
-  a40=arg[2]? arg[2][21] : 0;
-  a41=arg[2]? arg[2][17] : 0;
+  a40=arg[3]? arg[3][21] : 0;
+  a41=arg[3]? arg[3][17] : 0;
   a06=(a06+a41);
   a41=cos(a06);
   a42=(a40*a41);
   a39=(a39-a42);
-  a43=arg[2]? arg[2][12] : 0;
+  a43=arg[3]? arg[3][12] : 0;
   a39=(a39-a43);
   a44=(a10*a39);
   a14=sin(a14);
-  a45=arg[2]? arg[2][3] : 0;
+  a45=arg[3]? arg[3][3] : 0;
   a05=(a05*a09);
   a46=(a45+a05);
   a18=(a18*a17);
@@ -8339,11 +8365,11 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=sin(a06);
   a40=(a40*a06);
   a38=(a38-a40);
-  a31=arg[2]? arg[2][13] : 0;
+  a31=arg[3]? arg[3][13] : 0;
   a38=(a38-a31);
   a33=(a14*a38);
   a44=(a44+a33);
-  a33=arg[2]? arg[2][19] : 0;
+  a33=arg[3]? arg[3][19] : 0;
   a49=casadi_sq(a44);
   a38=(a10*a38);
   a39=(a14*a39);
@@ -8360,7 +8386,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a50=(a21*a39);
   a50=(a33+a50);
   a51=(a44*a50);
-  a52=arg[2]? arg[2][18] : 0;
+  a52=arg[3]? arg[3][18] : 0;
   a53=1.;
   a54=casadi_sq(a39);
   a53=(a53-a54);
@@ -8451,7 +8477,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a63=(a63+a60);
   a60=casadi_sq(a63);
   a15=(a15*a60);
-  a60=arg[3]? arg[3][12] : 0;
+  a60=arg[4]? arg[4][12] : 0;
   a32=(a00*a60);
   a64=(a14*a63);
   a64=(a33*a64);
@@ -8461,7 +8487,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a69=casadi_sq(a33);
   a68=(a68+a69);
   a32=(a32*a68);
-  a68=arg[3]? arg[3][13] : 0;
+  a68=arg[4]? arg[4][13] : 0;
   a44=(a44/a53);
   a69=(a44*a62);
   a55=(a55/a53);
@@ -8492,13 +8518,13 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a55=(a55+a71);
   a70=(a70*a55);
   a32=(a32+a70);
-  a70=arg[3]? arg[3][14] : 0;
+  a70=arg[4]? arg[4][14] : 0;
   a70=(a00*a70);
   a55=casadi_sq(a44);
   a70=(a70*a55);
   a32=(a32+a70);
   a15=(a15+a32);
-  a32=arg[3]? arg[3][15] : 0;
+  a32=arg[4]? arg[4][15] : 0;
   a70=(a00*a32);
   a55=(a39*a44);
   a55=(a21*a55);
@@ -8510,7 +8536,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=casadi_sq(a33);
   a55=(a55+a21);
   a70=(a70*a55);
-  a55=arg[3]? arg[3][16] : 0;
+  a55=arg[4]? arg[4][16] : 0;
   a59=(a59/a53);
   a62=(a59*a62);
   a21=(a38-a56);
@@ -8542,7 +8568,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a64=(a64+a33);
   a59=(a59*a64);
   a70=(a70+a59);
-  a59=arg[3]? arg[3][17] : 0;
+  a59=arg[4]? arg[4][17] : 0;
   a59=(a00*a59);
   a44=casadi_sq(a44);
   a59=(a59*a44);
@@ -8574,7 +8600,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a36=(a36-a40);
   a36=(a36*a62);
   a05=(a05+a36);
-  a36=arg[3]? arg[3][18] : 0;
+  a36=arg[4]? arg[4][18] : 0;
   a40=(a36*a05);
   a05=(a05*a40);
   a23=(a00*a23);
@@ -8616,21 +8642,21 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a02=(a02-a69);
   a62=(a00*a62);
   a02=(a02+a62);
-  a62=arg[3]? arg[3][19] : 0;
+  a62=arg[4]? arg[4][19] : 0;
   a62=(a62*a02);
   a02=(a02*a62);
   a05=(a05+a02);
   a00=(a00*a05);
   a01=(a01+a00);
   if (res[0]!=0) res[0][0]=a01;
-  a01=arg[3]? arg[3][0] : 0;
-  a00=arg[2]? arg[2][0] : 0;
+  a01=arg[4]? arg[4][0] : 0;
+  a00=arg[3]? arg[3][0] : 0;
   a12=(a00*a12);
-  a05=arg[2]? arg[2][1] : 0;
+  a05=arg[3]? arg[3][1] : 0;
   a45=(a05*a45);
   a12=(a12+a45);
   a01=(a01*a12);
-  a12=arg[3]? arg[3][1] : 0;
+  a12=arg[4]? arg[4][1] : 0;
   a08=(a00*a08);
   a09=(a05*a09);
   a08=(a08+a09);
@@ -8656,12 +8682,12 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a20*a16);
   a04=(a04+a20);
   a01=(a01+a04);
-  a04=arg[3]? arg[3][9] : 0;
+  a04=arg[4]? arg[4][9] : 0;
   a20=(a00*a43);
   a16=(a05*a31);
   a20=(a20+a16);
   a04=(a04*a20);
-  a20=arg[3]? arg[3][10] : 0;
+  a20=arg[4]? arg[4][10] : 0;
   a54=(a00*a54);
   a14=(a05*a14);
   a54=(a54+a14);
@@ -8703,45 +8729,46 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int pycoop_planar_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f6(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_energy_checkout(void) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_energy_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_energy_release(int mem) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_energy_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_energy_incref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_energy_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_energy_decref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_energy_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_energy_n_in(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_energy_n_in(void) { return 5;}
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_energy_n_out(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_energy_n_out(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_real pycoop_energy_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real pycoop_planar_energy_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_energy_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_energy_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
-    case 1: return "dq";
-    case 2: return "kin";
-    case 3: return "theta";
+    case 1: return "qc";
+    case 2: return "dq";
+    case 3: return "kin";
+    case 4: return "theta";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_energy_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_energy_name_out(casadi_int i) {
   switch (i) {
     case 0: return "kinetic";
     case 1: return "potential";
@@ -8749,17 +8776,18 @@ CASADI_SYMBOL_EXPORT const char* pycoop_energy_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_energy_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_energy_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
-    case 2: return casadi_s1;
-    case 3: return casadi_s2;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_energy_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_energy_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s8;
@@ -8767,47 +8795,47 @@ CASADI_SYMBOL_EXPORT const casadi_int* pycoop_energy_sparsity_out(casadi_int i) 
   }
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4;
+CASADI_SYMBOL_EXPORT int pycoop_planar_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+CASADI_SYMBOL_EXPORT int pycoop_planar_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* pycoop_desired:(xo[3],dxo[3],ddxo[3],kin[22])->(qd[3],dqd[3],ddqd[3],health[2]) */
+/* pycoop_planar_desired:(xo[3],dxo[3],ddxo[3],qguess[3],kin[22])->(qd[3],dqd[3],ddqd[3],health[2]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34;
-  a00=arg[3]? arg[3][4] : 0;
+  a00=arg[4]? arg[4][4] : 0;
   a01=cos(a00);
   a02=arg[0]? arg[0][1] : 0;
   a03=arg[0]? arg[0][2] : 0;
   a04=sin(a03);
-  a05=arg[3]? arg[3][5] : 0;
+  a05=arg[4]? arg[4][5] : 0;
   a06=(a04*a05);
   a07=cos(a03);
-  a08=arg[3]? arg[3][6] : 0;
+  a08=arg[4]? arg[4][6] : 0;
   a09=(a07*a08);
   a06=(a06+a09);
   a02=(a02+a06);
-  a09=arg[3]? arg[3][11] : 0;
-  a10=arg[3]? arg[3][7] : 0;
+  a09=arg[4]? arg[4][11] : 0;
+  a10=arg[4]? arg[4][7] : 0;
   a03=(a03+a10);
   a10=sin(a03);
   a10=(a09*a10);
   a02=(a02-a10);
-  a10=arg[3]? arg[3][3] : 0;
+  a10=arg[4]? arg[4][3] : 0;
   a02=(a02-a10);
   a10=(a01*a02);
   a11=sin(a00);
@@ -8819,7 +8847,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=cos(a03);
   a14=(a09*a14);
   a12=(a12-a14);
-  a14=arg[3]? arg[3][2] : 0;
+  a14=arg[4]? arg[4][2] : 0;
   a12=(a12-a14);
   a14=(a11*a12);
   a10=(a10-a14);
@@ -8827,13 +8855,13 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a11*a02);
   a01=(a01+a11);
   a11=atan2(a10,a01);
-  a02=arg[3]? arg[3][10] : 0;
-  a12=arg[3]? arg[3][8] : 0;
+  a02=arg[4]? arg[4][10] : 0;
+  a12=arg[4]? arg[4][8] : 0;
   a14=1.;
   a01=casadi_sq(a01);
   a10=casadi_sq(a10);
   a01=(a01+a10);
-  a10=arg[3]? arg[3][9] : 0;
+  a10=arg[4]? arg[4][9] : 0;
   a15=casadi_sq(a10);
   a01=(a01-a15);
   a15=casadi_sq(a02);
@@ -9001,6 +9029,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=(a19*a26);
   a27=(a27+a19);
   if (res[2]!=0) res[2][2]=a27;
+  a21=casadi_fabs(a21);
   a10=(a10*a02);
   a21=(a21/a10);
   if (res[3]!=0) res[3][0]=a21;
@@ -9008,45 +9037,46 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_desired(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int pycoop_planar_desired(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f7(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_desired_checkout(void) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_desired_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_desired_release(int mem) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_desired_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_desired_incref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_desired_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_desired_decref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_desired_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_desired_n_in(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_desired_n_in(void) { return 5;}
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_desired_n_out(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_desired_n_out(void) { return 4;}
 
-CASADI_SYMBOL_EXPORT casadi_real pycoop_desired_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real pycoop_planar_desired_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_desired_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_desired_name_in(casadi_int i) {
   switch (i) {
     case 0: return "xo";
     case 1: return "dxo";
     case 2: return "ddxo";
-    case 3: return "kin";
+    case 3: return "qguess";
+    case 4: return "kin";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_desired_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_desired_name_out(casadi_int i) {
   switch (i) {
     case 0: return "qd";
     case 1: return "dqd";
@@ -9056,17 +9086,18 @@ CASADI_SYMBOL_EXPORT const char* pycoop_desired_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_desired_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_desired_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
-    case 3: return casadi_s1;
+    case 3: return casadi_s0;
+    case 4: return casadi_s1;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_desired_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_desired_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -9076,23 +9107,23 @@ CASADI_SYMBOL_EXPORT const casadi_int* pycoop_desired_sparsity_out(casadi_int i)
   }
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_desired_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4;
+CASADI_SYMBOL_EXPORT int pycoop_planar_desired_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_desired_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+CASADI_SYMBOL_EXPORT int pycoop_planar_desired_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* pycoop_plant_rhs:(q[3],dq[3],tau[6],d_t[6],d_o[3],kin[22],theta[20])->(ddq[3]) */
+/* pycoop_planar_plant_rhs:(q[3],qc[3],dq[3],tau[6],d_t[6],d_o[3],kin[22],theta[20])->(ddq[3]) */
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
@@ -9105,9 +9136,9 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
   casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
   casadi_real a108, a109, a110, a111, a112, a113, a114;
-  a000=arg[6]? arg[6][8] : 0;
-  a001=arg[6]? arg[6][7] : 0;
-  a002=arg[5]? arg[5][4] : 0;
+  a000=arg[7]? arg[7][8] : 0;
+  a001=arg[7]? arg[7][7] : 0;
+  a002=arg[6]? arg[6][4] : 0;
   a003=arg[0]? arg[0][2] : 0;
   a004=arg[0]? arg[0][1] : 0;
   a005=arg[0]? arg[0][0] : 0;
@@ -9115,7 +9146,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a003=(a003+a004);
   a003=(a002+a003);
   a006=sin(a003);
-  a007=arg[5]? arg[5][10] : 0;
+  a007=arg[6]? arg[6][10] : 0;
   a004=(a002+a004);
   a008=sin(a004);
   a009=(a007*a008);
@@ -9129,7 +9160,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a010=(a000+a010);
   a013=(a011*a001);
   a014=5.0000000000000000e-01;
-  a015=arg[6]? arg[6][6] : 0;
+  a015=arg[7]? arg[7][6] : 0;
   a016=(a014*a015);
   a017=(2.*a012);
   a017=(a016*a017);
@@ -9144,27 +9175,27 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a021=(a008*a021);
   a018=(a018+a021);
   a021=(a010+a018);
-  a022=arg[6]? arg[6][5] : 0;
+  a022=arg[7]? arg[7][5] : 0;
   a021=(a021+a022);
-  a023=arg[5]? arg[5][20] : 0;
-  a024=arg[5]? arg[5][14] : 0;
+  a023=arg[6]? arg[6][20] : 0;
+  a024=arg[6]? arg[6][14] : 0;
   a025=cos(a024);
-  a026=arg[5]? arg[5][2] : 0;
-  a027=arg[5]? arg[5][9] : 0;
+  a026=arg[6]? arg[6][2] : 0;
+  a027=arg[6]? arg[6][9] : 0;
   a002=(a002+a005);
   a005=cos(a002);
   a028=(a027*a005);
   a026=(a026+a028);
   a026=(a026+a012);
-  a029=arg[5]? arg[5][11] : 0;
+  a029=arg[6]? arg[6][11] : 0;
   a030=(a029*a011);
   a026=(a026+a030);
-  a031=arg[5]? arg[5][7] : 0;
+  a031=arg[6]? arg[6][7] : 0;
   a032=cos(a031);
-  a033=arg[5]? arg[5][6] : 0;
+  a033=arg[6]? arg[6][6] : 0;
   a034=(a032*a033);
   a035=sin(a031);
-  a036=arg[5]? arg[5][5] : 0;
+  a036=arg[6]? arg[6][5] : 0;
   a037=(a035*a036);
   a034=(a034-a037);
   a037=(a006*a034);
@@ -9176,24 +9207,24 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a026=(a026+a037);
   a003=(a003-a031);
   a031=cos(a003);
-  a037=arg[5]? arg[5][15] : 0;
+  a037=arg[6]? arg[6][15] : 0;
   a035=(a031*a037);
   a038=sin(a003);
-  a039=arg[5]? arg[5][16] : 0;
+  a039=arg[6]? arg[6][16] : 0;
   a040=(a038*a039);
   a035=(a035-a040);
   a026=(a026+a035);
-  a040=arg[5]? arg[5][21] : 0;
-  a041=arg[5]? arg[5][17] : 0;
+  a040=arg[6]? arg[6][21] : 0;
+  a041=arg[6]? arg[6][17] : 0;
   a003=(a003+a041);
   a041=cos(a003);
   a042=(a040*a041);
   a026=(a026-a042);
-  a043=arg[5]? arg[5][12] : 0;
+  a043=arg[6]? arg[6][12] : 0;
   a026=(a026-a043);
   a043=(a025*a026);
   a024=sin(a024);
-  a044=arg[5]? arg[5][3] : 0;
+  a044=arg[6]? arg[6][3] : 0;
   a002=sin(a002);
   a045=(a027*a002);
   a044=(a044+a045);
@@ -9211,11 +9242,11 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a003=sin(a003);
   a034=(a040*a003);
   a044=(a044-a034);
-  a047=arg[5]? arg[5][13] : 0;
+  a047=arg[6]? arg[6][13] : 0;
   a044=(a044-a047);
   a047=(a024*a044);
   a043=(a043+a047);
-  a047=arg[5]? arg[5][19] : 0;
+  a047=arg[6]? arg[6][19] : 0;
   a048=casadi_sq(a043);
   a044=(a025*a044);
   a026=(a024*a026);
@@ -9232,7 +9263,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a049=(a023*a026);
   a049=(a047+a049);
   a050=(a043*a049);
-  a051=arg[5]? arg[5][18] : 0;
+  a051=arg[6]? arg[6][18] : 0;
   a052=1.;
   a053=casadi_sq(a026);
   a052=(a052-a053);
@@ -9296,15 +9327,15 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a068=(a068-a069);
   a068=(a068/a052);
   a063=(a063+a068);
-  a069=arg[6]? arg[6][17] : 0;
-  a070=arg[6]? arg[6][16] : 0;
+  a069=arg[7]? arg[7][17] : 0;
+  a070=arg[7]? arg[7][16] : 0;
   a071=(a003*a054);
   a072=(a041*a043);
   a071=(a071+a072);
   a071=(a070*a071);
   a071=(a069+a071);
   a072=(a041*a070);
-  a073=arg[6]? arg[6][15] : 0;
+  a073=arg[7]? arg[7][15] : 0;
   a074=(a014*a073);
   a075=(2.*a043);
   a075=(a074*a075);
@@ -9325,8 +9356,8 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a077=(a047*a077);
   a077=(a024*a077);
   a071=(a071+a077);
-  a077=arg[6]? arg[6][14] : 0;
-  a075=arg[6]? arg[6][13] : 0;
+  a077=arg[7]? arg[7][14] : 0;
+  a075=arg[7]? arg[7][13] : 0;
   a078=(a026*a049);
   a079=(a048*a050);
   a078=(a078+a079);
@@ -9334,7 +9365,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a078=(a077+a078);
   a071=(a071+a078);
   a078=(a048*a075);
-  a079=arg[6]? arg[6][12] : 0;
+  a079=arg[7]? arg[7][12] : 0;
   a080=(a014*a079);
   a050=(2.*a050);
   a050=(a080*a050);
@@ -9349,7 +9380,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a049=(a047*a049);
   a049=(a024*a049);
   a071=(a071+a049);
-  a049=arg[6]? arg[6][11] : 0;
+  a049=arg[7]? arg[7][11] : 0;
   a071=(a071+a049);
   a049=(a063*a071);
   a043=(a043/a052);
@@ -9438,13 +9469,13 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a025=(a077*a062);
   a076=(a076+a025);
   a021=(a021+a076);
-  a076=arg[6]? arg[6][18] : 0;
+  a076=arg[7]? arg[7][18] : 0;
   a025=(a061*a076);
   a057=(a025*a061);
   a056=(a065*a076);
   a067=(a056*a065);
   a057=(a057+a067);
-  a067=arg[6]? arg[6][19] : 0;
+  a067=arg[7]? arg[7][19] : 0;
   a057=(a057+a067);
   a021=(a021+a057);
   a057=(a060-a046);
@@ -9547,7 +9578,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a097=(a027*a097);
   a097=(a002*a097);
   a095=(a095+a097);
-  a097=arg[6]? arg[6][4] : 0;
+  a097=arg[7]? arg[7][4] : 0;
   a096=(a008*a045);
   a098=(a004*a028);
   a096=(a096+a098);
@@ -9555,7 +9586,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a096=(a022+a096);
   a095=(a095+a096);
   a096=(a004*a097);
-  a098=arg[6]? arg[6][3] : 0;
+  a098=arg[7]? arg[7][3] : 0;
   a014=(a014*a098);
   a028=(2.*a028);
   a028=(a014*a028);
@@ -9570,7 +9601,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a045=(a027*a045);
   a045=(a002*a045);
   a095=(a095+a045);
-  a045=arg[6]? arg[6][2] : 0;
+  a045=arg[7]? arg[7][2] : 0;
   a095=(a095+a045);
   a009=(a009+a046);
   a060=(a060-a009);
@@ -9695,13 +9726,13 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a067=(a000*a044);
   a030=(a030+a067);
   a090=(a090/a030);
-  a067=arg[2]? arg[2][0] : 0;
-  a046=arg[3]? arg[3][0] : 0;
+  a067=arg[3]? arg[3][0] : 0;
+  a046=arg[4]? arg[4][0] : 0;
   a067=(a067-a046);
-  a046=arg[5]? arg[5][0] : 0;
+  a046=arg[6]? arg[6][0] : 0;
   a068=(a046*a001);
   a068=(a006*a068);
-  a034=arg[5]? arg[5][1] : 0;
+  a034=arg[6]? arg[6][1] : 0;
   a035=(a034*a001);
   a035=(a011*a035);
   a068=(a068-a035);
@@ -9720,7 +9751,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a091=(a046*a098);
   a035=(a035+a091);
   a035=(a027*a035);
-  a091=arg[6]? arg[6][1] : 0;
+  a091=arg[7]? arg[7][1] : 0;
   a088=(a046*a091);
   a035=(a035+a088);
   a035=(a002*a035);
@@ -9733,11 +9764,11 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a035=(a035-a015);
   a035=(a089+a035);
   a067=(a067-a035);
-  a035=arg[1]? arg[1][0] : 0;
+  a035=arg[2]? arg[2][0] : 0;
   a015=(a005*a035);
   a091=(a035*a015);
   a091=(a027*a091);
-  a098=arg[1]? arg[1][1] : 0;
+  a098=arg[2]? arg[2][1] : 0;
   a088=(a098+a035);
   a087=(a004*a088);
   a019=(a088*a087);
@@ -9749,7 +9780,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a049=(a008*a088);
   a077=(a007*a049);
   a055=(a056+a077);
-  a096=arg[1]? arg[1][2] : 0;
+  a096=arg[2]? arg[2][2] : 0;
   a022=(a096+a088);
   a020=(a011*a022);
   a018=(a055*a020);
@@ -9882,14 +9913,14 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a107=(a108+a107);
   a104=(a104-a107);
   a067=(a067-a104);
-  a104=arg[2]? arg[2][3] : 0;
-  a107=arg[3]? arg[3][3] : 0;
+  a104=arg[3]? arg[3][3] : 0;
+  a107=arg[4]? arg[4][3] : 0;
   a104=(a104-a107);
   a107=(a046*a073);
   a005=(a046*a079);
   a005=(a107+a005);
   a005=(a047*a005);
-  a018=arg[6]? arg[6][10] : 0;
+  a018=arg[7]? arg[7][10] : 0;
   a002=(a046*a018);
   a005=(a005+a002);
   a005=(a005*a024);
@@ -10146,8 +10177,8 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(a071+a050);
   a104=(a104-a071);
   a009=(a009*a104);
-  a071=arg[2]? arg[2][4] : 0;
-  a050=arg[3]? arg[3][4] : 0;
+  a071=arg[3]? arg[3][4] : 0;
+  a050=arg[4]? arg[4][4] : 0;
   a071=(a071-a050);
   a107=(a107+a002);
   a107=(a107-a073);
@@ -10168,8 +10199,8 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(a071-a082);
   a066=(a066*a071);
   a009=(a009-a066);
-  a066=arg[2]? arg[2][5] : 0;
-  a082=arg[3]? arg[3][5] : 0;
+  a066=arg[3]? arg[3][5] : 0;
+  a082=arg[4]? arg[4][5] : 0;
   a066=(a066-a082);
   a002=(a002-a079);
   a066=(a066-a002);
@@ -10185,20 +10216,20 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a032=(a032*a066);
   a009=(a009+a032);
   a067=(a067+a009);
-  a009=arg[4]? arg[4][0] : 0;
+  a009=arg[5]? arg[5][0] : 0;
   a046=(a076*a046);
   a009=(a009-a046);
   a013=(a076*a013);
   a009=(a009+a013);
   a060=(a060*a009);
-  a013=arg[4]? arg[4][1] : 0;
+  a013=arg[5]? arg[5][1] : 0;
   a034=(a076*a034);
   a013=(a013-a034);
   a076=(a076*a036);
   a013=(a013+a076);
   a012=(a012*a013);
   a060=(a060+a012);
-  a012=arg[4]? arg[4][2] : 0;
+  a012=arg[5]? arg[5][2] : 0;
   a060=(a060+a012);
   a067=(a067-a060);
   a090=(a090*a067);
@@ -10206,8 +10237,8 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a076=(a000*a093);
   a060=(a060-a076);
   a060=(a060/a030);
-  a076=arg[2]? arg[2][1] : 0;
-  a036=arg[3]? arg[3][1] : 0;
+  a076=arg[3]? arg[3][1] : 0;
+  a036=arg[4]? arg[4][1] : 0;
   a076=(a076-a036);
   a076=(a076-a089);
   a017=(a092+a017);
@@ -10231,8 +10262,8 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a061=(a000*a021);
   a060=(a060-a061);
   a060=(a060/a030);
-  a061=arg[2]? arg[2][2] : 0;
-  a065=arg[3]? arg[3][2] : 0;
+  a061=arg[3]? arg[3][2] : 0;
+  a065=arg[4]? arg[4][2] : 0;
   a061=(a061-a065);
   a061=(a061-a068);
   a092=(a092-a011);
@@ -10284,84 +10315,86 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_plant_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int pycoop_planar_plant_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f8(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_plant_rhs_checkout(void) {
+CASADI_SYMBOL_EXPORT int pycoop_planar_plant_rhs_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_plant_rhs_release(int mem) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_plant_rhs_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_plant_rhs_incref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_plant_rhs_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void pycoop_plant_rhs_decref(void) {
+CASADI_SYMBOL_EXPORT void pycoop_planar_plant_rhs_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_plant_rhs_n_in(void) { return 7;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_plant_rhs_n_in(void) { return 8;}
 
-CASADI_SYMBOL_EXPORT casadi_int pycoop_plant_rhs_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int pycoop_planar_plant_rhs_n_out(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_real pycoop_plant_rhs_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real pycoop_planar_plant_rhs_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_plant_rhs_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_plant_rhs_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
-    case 1: return "dq";
-    case 2: return "tau";
-    case 3: return "d_t";
-    case 4: return "d_o";
-    case 5: return "kin";
-    case 6: return "theta";
+    case 1: return "qc";
+    case 2: return "dq";
+    case 3: return "tau";
+    case 4: return "d_t";
+    case 5: return "d_o";
+    case 6: return "kin";
+    case 7: return "theta";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* pycoop_plant_rhs_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* pycoop_planar_plant_rhs_name_out(casadi_int i) {
   switch (i) {
     case 0: return "ddq";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_plant_rhs_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_plant_rhs_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
-    case 2: return casadi_s4;
+    case 2: return casadi_s0;
     case 3: return casadi_s4;
-    case 4: return casadi_s0;
-    case 5: return casadi_s1;
-    case 6: return casadi_s2;
+    case 4: return casadi_s4;
+    case 5: return casadi_s0;
+    case 6: return casadi_s1;
+    case 7: return casadi_s2;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* pycoop_plant_rhs_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* pycoop_planar_plant_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_plant_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 7;
+CASADI_SYMBOL_EXPORT int pycoop_planar_plant_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 8;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int pycoop_plant_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+CASADI_SYMBOL_EXPORT int pycoop_planar_plant_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 8*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

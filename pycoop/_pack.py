@@ -1,0 +1,93 @@
+"""A validated scenario packed into the C structs of pycoop.h (the binding layer).
+
+``pack(scenario, library)`` gives a ``Packed``: the controller's and the plant's parameter
+structs, the model-sized arrays they point to (kept alive with them) and the model library.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _abi, layout
+from ._library import model_library
+from .errors import ScenarioError
+from .model import Model, start_pose
+
+__all__ = ["Packed", "pack", "initial_state"]
+
+
+@dataclass
+class Packed:
+    """C parameter structs of one scenario and the arrays their pointers reach."""
+
+    library: object
+    controller: _abi.ControllerParams
+    plant: _abi.PlantParams
+    arrays: dict = field(default_factory=dict)
+
+
+def _channels(value, count):
+    return tuple(value) if isinstance(value, tuple) else (value,) * count
+
+
+def _fill(dst, values):
+    values = list(values)
+    dst[:len(values)] = values
+
+
+def pack(scenario, library=None):
+    """``Packed`` C structs for a validated scenario (the built-in planar model by default)."""
+    library = library or model_library()
+    n, nt = int(library.manifest["n_joints"]), int(library.manifest["n_task"])
+    c, sim = scenario.sections["control"], scenario.sections["sim"]
+    tr, fd, dist, est = (scenario.sections[s] for s in ("trajectory", "desired_force", "disturbance", "estimates"))
+    period = 1.0 / c["rate"]
+    delay = int(round(c["force_delay"] / period))
+    if delay > _abi.MAX_DELAY:
+        raise ScenarioError(f"{scenario.source}: control.force_delay: at most {_abi.MAX_DELAY} control "
+                            f"periods ({_abi.MAX_DELAY * period:g} s), got {c['force_delay']!r}")
+    names = layout.theta_names(library)
+    per_entry = dict(zip(c["adapt"], c["adaptation_gain"] if isinstance(c["adaptation_gain"], tuple)
+                         else [c["adaptation_gain"]] * len(c["adapt"])))
+    arrays = {
+        "kin": layout.pack_kin(scenario, library),
+        "theta0": layout.pack_theta(scenario, est["object_mass"], est["object_inertia"], est["arm_scale"], library),
+        "adaptation_gain": np.array([per_entry.get(nm, 0.0) for nm in names]),
+        "theta": layout.pack_theta(scenario, library=library),
+    }
+    p = _abi.as_pointer
+    cp = _abi.ControllerParams()
+    cp.model = library.table
+    cp.kin, cp.theta0, cp.adaptation_gain = p(arrays["kin"]), p(arrays["theta0"]), p(arrays["adaptation_gain"])
+    _fill(cp.lambda_p, _channels(c["lambda_p"], n))
+    cp.gamma = c["gamma"]
+    _fill(cp.kp, _channels(c["kp"], nt))
+    _fill(cp.ki, _channels(c["ki"], nt))
+    cp.boundary_layer = c["boundary_layer"] if c["robust"] == "saturation" else 0.0
+    _fill(cp.arm_disturbance_bound, c["arm_disturbance_bound"])
+    _fill(cp.object_disturbance_bound, c["object_disturbance_bound"])
+    cp.period, cp.delay_periods, cp.adaptation_sign = period, delay, c["adaptation_sign"]
+    r = cp.reference
+    r.center[:], r.radius, r.period = tr["center"], tr["radius"], tr["period"]
+    r.orientation, r.orientation_amplitude = tr["orientation"], tr["orientation_amplitude"]
+    _fill(r.force_offset, fd["offset"])
+    _fill(r.force_amplitude, fd["amplitude"])
+    r.force_period = fd["period"]
+    pp = _abi.PlantParams()
+    pp.model = library.table
+    pp.kin, pp.theta = p(arrays["kin"]), p(arrays["theta"])
+    d = pp.disturbance
+    _fill(d.arm_offset, dist["arm_offset"])
+    _fill(d.arm_amplitude, dist["arm_amplitude"])
+    _fill(d.object_offset, dist["object_offset"])
+    _fill(d.object_amplitude, dist["object_amplitude"])
+    d.period = dist["period"]
+    pp.substeps, pp.max_speed, pp.max_force = sim["substeps"], sim["max_speed"], sim["max_force"]
+    return Packed(library, cp, pp, arrays)
+
+
+def initial_state(scenario, library=None):
+    """x0 = (q, q̇): arm a grasping the object at the trajectory's first point, at rest."""
+    model = Model(scenario, library=library)
+    n = model.n
+    q0 = model.desired(start_pose(scenario), np.zeros(3), np.zeros(3))[0]
+    return np.concatenate([q0, np.zeros(n)])

@@ -1,0 +1,66 @@
+"""Compile a generated model folder into its shared library at user time, and where models live.
+
+The flags are the strict ones the CMake build uses for the built-in model (C99, -Wall -Wextra
+-pedantic -Werror, -O3); the compiler is $CC or ``cc``. The library needs only the headers
+installed with pycoop (``pycoop_model.h``) and libm.
+
+Models generated at user time go to a cache folder keyed by the content hash of what they were
+generated from: ``$PYCOOP_CACHE`` if set, else ``$XDG_CACHE_HOME/pycoop`` or ``~/.cache/pycoop``,
+then ``models/<hash[:16]>-<prefix>``.
+"""
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from ._library import package_folder
+
+__all__ = ["cache_root", "cache_folder", "compile_model", "check_prefix", "STRICT_FLAGS"]
+
+STRICT_FLAGS = ("-std=c99", "-O3", "-DNDEBUG", "-fPIC", "-Wall", "-Wextra", "-pedantic", "-Werror")
+_PREFIX = re.compile(r"[a-z][a-z0-9_]{0,40}_")
+
+
+def check_prefix(prefix):
+    """Raise ValueError unless ``prefix`` is a C identifier prefix ending in '_' (lower case)."""
+    if not isinstance(prefix, str) or not _PREFIX.fullmatch(prefix):
+        raise ValueError(f"prefix: expected lower-case letters, digits and '_', starting with a letter and "
+                         f"ending with '_' (at most 42 characters), got {prefix!r}")
+
+
+def cache_root():
+    """Where user-time models are cached (see the module docstring)."""
+    env = os.environ.get("PYCOOP_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "pycoop"
+
+
+def cache_folder(digest, prefix):
+    return cache_root() / "models" / f"{digest[:16]}-{prefix.rstrip('_')}"
+
+
+def compile_model(folder):
+    """Compile ``folder``'s ``<prefix>kernels.c`` and ``<prefix>model.c`` into its library; return
+    the library's path. Raises RuntimeError with the compiler's output on failure."""
+    folder = Path(folder)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    prefix = manifest["prefix"]
+    check_prefix(prefix)
+    suffix = ".dylib" if sys.platform == "darwin" else ".so"
+    target = folder / (manifest["library"] + suffix)
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not compiler:
+        raise RuntimeError("compiling a model needs a C compiler: none found (set $CC)")
+    include = package_folder() / "include"
+    command = [compiler, *STRICT_FLAGS, "-shared", "-I", str(include), "-I", str(folder),
+               str(folder / f"{prefix}kernels.c"), str(folder / f"{prefix}model.c"), "-o", str(target) + ".tmp", "-lm"]
+    proc = subprocess.run(command, capture_output=True, text=True)
+    if proc.returncode:
+        raise RuntimeError(f"compiling {folder} failed ({' '.join(command)}):\n{proc.stderr.strip()}")
+    os.replace(str(target) + ".tmp", target)
+    return target
