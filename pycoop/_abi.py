@@ -8,12 +8,14 @@ and the field. Status codes, names and messages come from the runtime's table
 import ctypes
 import enum
 
+import numpy as np
+
 from ._library import REBUILD, runtime_path
 from .errors import LibraryMismatchError
 
 __all__ = ["MAX_DOF", "MAX_DELAY", "MODEL_ABI_VERSION", "Reference", "Disturbance", "ControllerParams",
            "Controller", "PlantParams", "Trace", "KernelEntry", "ModelTable", "runtime", "Status",
-           "status_message", "check_layout", "check_model_table", "as_pointer"]
+           "status_message", "check_layout", "check_model_table", "as_pointer", "wrap_angles", "reference_at"]
 
 #: pycoop_model.h: PYCOOP_MAX_DOF, PYCOOP_MODEL_ABI_VERSION; pycoop.h: PYCOOP_MAX_DELAY
 MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY = 6, 1, 1024
@@ -110,6 +112,8 @@ SYMBOLS = {
     "pycoop_simulate": (_i, [ctypes.POINTER(ControllerParams), ctypes.POINTER(PlantParams),
                              ctypes.POINTER(Controller), _dp, _l, _dp, _l, ctypes.POINTER(Trace),
                              ctypes.POINTER(_l)]),
+    "pycoop_reference_at": (_i, [ctypes.POINTER(Reference), _i, _d, _dp, _dp, _dp, _dp]),
+    "pycoop_wrap_angles": (_i, [_dp, _l]),
     "pycoop_bench_kernel": (_i, [_c, _i, ctypes.POINTER(_dp), _i, ctypes.POINTER(_dp), _i, _l, _dp]),
     "pycoop_bench_controller": (_i, [ctypes.POINTER(Controller), _dp, _dp, _dp, _l, _dp]),
 }
@@ -210,6 +214,23 @@ def check_model_table(library):
                                        f"{str(want[key])[:16]!r} in its manifest; regenerate it (pycoop generate)")
     if runtime().pycoop_model_check(library.table):
         raise LibraryMismatchError(f"{where}: {status_message(_state['status'].ERR_MODEL)}")
+
+
+def wrap_angles(angles):
+    """Angles wrapped to [−π, π] exactly as the C runtime does (IEEE remainder by 2π), a new array."""
+    out = np.array(angles, dtype=np.float64, order="C", copy=True)
+    runtime().pycoop_wrap_angles(as_pointer(out), out.size)
+    return out
+
+
+def reference_at(reference, n_task, t):
+    """(pose, dpose, ddpose, f_d) of a ``Reference`` struct at time t (s), from the runtime."""
+    pose, dpose, ddpose, fd = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(n_task)
+    status = runtime().pycoop_reference_at(ctypes.byref(reference), n_task, float(t), as_pointer(pose),
+                                           as_pointer(dpose), as_pointer(ddpose), as_pointer(fd))
+    if status:
+        raise ValueError(f"reference at t = {t!r}: {status_message(status)}")
+    return pose, dpose, ddpose, fd
 
 
 def as_pointer(array):

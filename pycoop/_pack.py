@@ -10,9 +10,9 @@ import numpy as np
 from . import _abi, layout
 from ._library import model_library
 from .errors import ScenarioError
-from .model import Model, start_pose
+from .model import Model
 
-__all__ = ["Packed", "pack", "initial_state"]
+__all__ = ["Packed", "pack", "reference_struct", "start_pose", "initial_state"]
 
 
 @dataclass
@@ -39,7 +39,7 @@ def pack(scenario, library=None):
     library = library or model_library()
     n, nt = int(library.manifest["n_joints"]), int(library.manifest["n_task"])
     c, sim = scenario.sections["control"], scenario.sections["sim"]
-    tr, fd, dist, est = (scenario.sections[s] for s in ("trajectory", "desired_force", "disturbance", "estimates"))
+    dist, est = scenario.sections["disturbance"], scenario.sections["estimates"]
     period = 1.0 / c["rate"]
     delay = int(round(c["force_delay"] / period))
     if delay > _abi.MAX_DELAY:
@@ -66,12 +66,7 @@ def pack(scenario, library=None):
     _fill(cp.arm_disturbance_bound, c["arm_disturbance_bound"])
     _fill(cp.object_disturbance_bound, c["object_disturbance_bound"])
     cp.period, cp.delay_periods, cp.adaptation_sign = period, delay, c["adaptation_sign"]
-    r = cp.reference
-    r.center[:], r.radius, r.period = tr["center"], tr["radius"], tr["period"]
-    r.orientation, r.orientation_amplitude = tr["orientation"], tr["orientation_amplitude"]
-    _fill(r.force_offset, fd["offset"])
-    _fill(r.force_amplitude, fd["amplitude"])
-    r.force_period = fd["period"]
+    cp.reference = reference_struct(scenario)
     pp = _abi.PlantParams()
     pp.model = library.table
     pp.kin, pp.theta = p(arrays["kin"]), p(arrays["theta"])
@@ -83,6 +78,23 @@ def pack(scenario, library=None):
     d.period = dist["period"]
     pp.substeps, pp.max_speed, pp.max_force = sim["substeps"], sim["max_speed"], sim["max_force"]
     return Packed(library, cp, pp, arrays)
+
+
+def reference_struct(scenario):
+    """The ``pycoop_reference`` of a scenario: desired object path and internal force."""
+    tr, fd = scenario.sections["trajectory"], scenario.sections["desired_force"]
+    r = _abi.Reference()
+    r.center[:], r.radius, r.period = tr["center"], tr["radius"], tr["period"]
+    r.orientation, r.orientation_amplitude = tr["orientation"], tr["orientation_amplitude"]
+    _fill(r.force_offset, fd["offset"])
+    _fill(r.force_amplitude, fd["amplitude"])
+    r.force_period = fd["period"]
+    return r
+
+
+def start_pose(scenario, n_task=3):
+    """Object pose at the trajectory's first point (t = 0), m, m, rad (the runtime's reference)."""
+    return _abi.reference_at(reference_struct(scenario), n_task, 0.0)[0]
 
 
 def initial_state(scenario, library=None):

@@ -46,7 +46,8 @@ def available():
 def start_state(scenario):
     """(q_a, q_b, object pose) of the scenario's start: arm a on the trajectory's first
     point, arm b closing the chain, the object at ``start_pose``."""
-    from .model import Model, start_pose
+    from ._pack import start_pose
+    from .model import Model
     from .scenario import load_scenario
     scenario = load_scenario(scenario)
     model = Model(scenario)

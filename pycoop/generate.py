@@ -34,6 +34,11 @@ def symbolic_package(root=None):
         import casadi  # noqa: F401
     except ImportError as exc:
         raise ImportError(f"pycoop generate needs CasADi: {CASADI_HINT} ({exc})") from exc
+    if root is None and importlib.util.find_spec("pycoop.symbolic") is None:
+        # pycoop imported from a source checkout: its symbolic/ sits beside pycoop/
+        checkout = Path(__file__).resolve().parents[1]
+        if (checkout / "symbolic" / "codegen.py").exists():
+            root = checkout
     if root is None:
         name = "pycoop.symbolic"
     else:

@@ -230,14 +230,9 @@ def _wrap(angles):
     return np.remainder(np.asarray(angles) + np.pi, 2 * np.pi) - np.pi
 
 
-def start_pose(scenario):
-    """Object pose at the trajectory's first point (t = 0), m, m, rad."""
-    tr = scenario.sections["trajectory"]
-    return np.array([tr["center"][0] - np.sqrt(2.0) * tr["radius"], tr["center"][1], tr["orientation"]])
-
-
 def check_start(scenario, model=None):
     """Raise ScenarioError if the starting grasp is unreachable or singular."""
+    from ._pack import start_pose
     model = model or Model(scenario)
     data = model.create_data()
     where = f"{scenario.source}: the starting grasp (arms[].base, arms[].grasp, arms[].links, trajectory.center)"

@@ -1,8 +1,10 @@
 """Plain-text parameter files for C programs: ``pycoop export-params SCENARIO --out FILE``.
 
-The file holds the C structs ``pycoop_controller_params`` and ``pycoop_plant_params`` of
-pycoop.h, one line per field (``controller.FIELD`` / ``plant.FIELD``, nested structs as
-``controller.reference.FIELD`` and ``plant.disturbance.FIELD``), in the header's order, then
+The file names its model (``model NAME HASH``), then holds the C structs
+``pycoop_controller_params`` and ``pycoop_plant_params`` of pycoop.h, one line per field
+(``controller.FIELD`` / ``plant.FIELD``, nested structs as ``controller.reference.FIELD`` and
+``plant.disturbance.FIELD``), in the header's order — the model-sized arrays (kin, Θ) with the
+model's lengths, the fixed per-joint/per-channel arrays whole (PYCOOP_MAX_DOF values) — then
 ``x0``: the initial state (q, q̇) of arm a. Each line is the name and its values separated by
 blanks; reals are written with ``repr`` (17 significant digits, exact round trip through
 strtod); ``#`` starts a comment line. The C reader is cbuild/examples/params_file.c; the
@@ -16,12 +18,17 @@ __all__ = ["write_params", "format_params", "read_params", "register", "run"]
 FORMAT = "pycoop-params 1"
 
 
-def _lines(struct, prefix):
+def _lines(struct, prefix, arrays):
+    """(name, values) per field; pointer fields take their values from ``arrays`` by field name."""
     for name, ctype in struct._fields_:
+        if name == "model":
+            continue
         value = getattr(struct, name)
         key = f"{prefix}.{name}"
-        if isinstance(value, ctypes.Structure):
-            yield from _lines(value, key)
+        if name in arrays and isinstance(value, ctypes._Pointer):
+            yield key, [float(v) for v in arrays[name]]
+        elif isinstance(value, ctypes.Structure):
+            yield from _lines(value, key, arrays)
         elif isinstance(value, ctypes.Array):
             yield key, [float(v) for v in value]
         elif isinstance(value, int):
@@ -36,17 +43,18 @@ def _text(values):
 
 def format_params(scenario):
     """The parameter file of ``scenario`` (a Scenario, path or built-in name) as a string."""
+    from ._pack import initial_state, pack
     from .scenario import load_scenario
-    from .simulation import build_params, initial_state
     scenario = load_scenario(scenario)
-    cp, pp = build_params(scenario)
-    x0 = initial_state(scenario)
+    packed = pack(scenario)
+    x0 = initial_state(scenario, packed.library)
     out = [f"# {FORMAT}: scenario {scenario.name!r} ({scenario.source})",
            "# one field of pycoop.h's structs per line: NAME VALUES...; x0 = (q, dq) of arm a",
-           "# written by `pycoop export-params`; read by cbuild/examples/params_file.c"]
-    for key, values in _lines(cp, "controller"):
+           "# written by `pycoop export-params`; read by cbuild/examples/params_file.c",
+           f"model {packed.library.name} {packed.library.hash}"]
+    for key, values in _lines(packed.controller, "controller", packed.arrays):
         out.append(f"{key} {_text(values)}")
-    for key, values in _lines(pp, "plant"):
+    for key, values in _lines(packed.plant, "plant", packed.arrays):
         out.append(f"{key} {_text(values)}")
     out.append(f"x0 {_text(float(v) for v in x0)}")
     return "\n".join(out) + "\n"
@@ -68,6 +76,9 @@ def read_params(path):
             continue
         if parts[0] in out:
             raise ValueError(f"{path}: field {parts[0]!r} given twice")
+        if parts[0] == "model":
+            out["model"] = parts[1:]
+            continue
         out[parts[0]] = [int(v) if parts[0].endswith(("delay_periods", "adaptation_sign", "substeps")) else float(v)
                          for v in parts[1:]]
     return out

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import pycoop
-from pycoop import _cstructs
+from pycoop import _abi
 from conftest import rel_err
 
 
@@ -58,9 +58,9 @@ def test_two_threads_are_bit_identical_to_one(run):
 
 
 def _raw_step(c, q, dq, f, nq=6, ndq=6, nf=3, ntau=6):
-    lib = _cstructs.runtime()
+    lib = _abi.runtime()
     tau = np.zeros(6)
-    p = _cstructs.as_pointer
+    p = _abi.as_pointer
     return lib.pycoop_controller_step_checked(ctypes.byref(c._c), 0.0, p(q), nq, p(dq), ndq, p(f), nf, p(tau), ntau)
 
 
@@ -68,15 +68,17 @@ def test_status_codes_through_ctypes(run):
     c = pycoop.Controller("seed")
     _, q, dq, f = _inputs(run, 0)
     q, dq, f = (np.ascontiguousarray(a, dtype=float) for a in (q, dq, f))
-    assert _raw_step(c, q, dq, f) == 0
-    assert _raw_step(c, q, dq, f, nq=5) == 6                  # PYCOOP_ERR_DIMENSION
-    assert _raw_step(c, q, dq, f, nf=6) == 6
+    Status = _abi.Status
+    assert _raw_step(c, q, dq, f) == Status.OK
+    assert _raw_step(c, q, dq, f, nq=5) == Status.ERR_DIMENSION
+    assert _raw_step(c, q, dq, f, nf=6) == Status.ERR_DIMENSION
     bad = q.copy(); bad[1] = np.nan
-    assert _raw_step(c, bad, dq, f) == 2                      # PYCOOP_ERR_NONFINITE
-    lib = _cstructs.runtime()
-    assert lib.pycoop_controller_step(None, 0.0, None, None, None, None) == 1   # PYCOOP_ERR_ARGUMENT
-    for code in range(7):
+    assert _raw_step(c, bad, dq, f) == Status.ERR_NONFINITE
+    lib = _abi.runtime()
+    assert lib.pycoop_controller_step(None, 0.0, None, None, None, None) == Status.ERR_ARGUMENT
+    for code in Status:
         assert lib.pycoop_status_message(code).decode() != "unknown status"
+    assert lib.pycoop_status_message(max(Status) + 1).decode() == "unknown status"
 
 
 def test_singular_configuration_is_a_status_not_a_crash():
@@ -84,7 +86,7 @@ def test_singular_configuration_is_a_status_not_a_crash():
     # solution, W is non-finite, and the step returns PYCOOP_ERR_SINGULAR (3)
     c = pycoop.Controller("seed")
     q = np.array([0.3, np.pi, 0.0, 0.0, 0.0, 0.0])
-    with pytest.raises(pycoop.SingularConfigurationError, match="status 3"):
+    with pytest.raises(pycoop.SingularConfigurationError, match="ERR_SINGULAR"):
         c.step(0.0, q, np.zeros(6), np.zeros(3))
 
 

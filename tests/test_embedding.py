@@ -99,15 +99,18 @@ def test_export_params_cli(tmp_path):
                               "--set", "control.force_delay=0.003"])
     assert args.run(args) == 0
     fields = params_file.read_params(out)
-    assert fields["controller.kp"] == [0.8, 0.8, 0.8]
+    # the per-channel arrays are written whole (PYCOOP_MAX_DOF); the model uses the first 3
+    assert fields["controller.kp"] == [0.8, 0.8, 0.8, 0.0, 0.0, 0.0]
     assert fields["controller.delay_periods"] == [3]
     assert len(fields["controller.kin"]) == 22 and len(fields["plant.theta"]) == 20
     assert len(fields["x0"]) == 6
+    planar = pycoop._library.model_library()
+    assert fields["model"] == [planar.name, planar.hash]
     # every field round-trips exactly
-    cp, pp = pycoop.simulation.build_params(pycoop.load_scenario("seed").with_overrides(
+    packed = pycoop._pack.pack(pycoop.load_scenario("seed").with_overrides(
         {"control.kp": 0.8, "control.force_delay": 0.003}))
-    assert fields["controller.reference.center"] == list(cp.reference.center)
-    assert fields["plant.theta"] == list(pp.theta)
+    assert fields["controller.reference.center"] == list(packed.controller.reference.center)
+    assert fields["plant.theta"] == list(packed.arrays["theta"])
 
 
 CONSUMER_CMAKE = """\
@@ -118,7 +121,7 @@ add_executable(consumer main.c "{examples}/params_file.c")
 target_include_directories(consumer PRIVATE "{examples}")
 set_target_properties(consumer PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(consumer PRIVATE -Wall -Wextra -pedantic -Werror)
-target_link_libraries(consumer PRIVATE pycoop::pycoop)
+target_link_libraries(consumer PRIVATE pycoop::pycoop pycoop::pycoop_planar)
 """
 
 # main.c: PARAMS INPUTS; INPUTS has one line per step: t, q (6), dq (6), f (3).
@@ -128,10 +131,14 @@ CONSUMER_MAIN = r"""
 #include <stdio.h>
 #include <stdlib.h>
 #include <pycoop.h>
+#include <pycoop_planar_dims.h>
 #include "params_file.h"
+
+PYCOOP_EXPORT const pycoop_model *pycoop_planar_model(void);
 
 static pycoop_controller c;
 static pycoop_params_file pf;
+static double memory[PYCOOP_PLANAR_N_KIN + 3 * PYCOOP_PLANAR_N_THETA];
 
 int main(int argc, char **argv)
 {
@@ -141,8 +148,12 @@ int main(int argc, char **argv)
     FILE *in;
     if (argc != 3) return 2;
     printf("version %s\n", pycoop_version());
-    if (pycoop_params_read(argv[1], &pf, err, sizeof err)) { fprintf(stderr, "%s\n", err); return 2; }
-    if ((status = pycoop_controller_init(&c, &pf.controller))) {
+    if (pycoop_controller_memory_size(pycoop_planar_model()) != (long)(sizeof memory / sizeof memory[0])) return 3;
+    if (pycoop_params_read(argv[1], pycoop_planar_model(), &pf, err, sizeof err)) {
+        fprintf(stderr, "%s\n", err);
+        return 2;
+    }
+    if ((status = pycoop_controller_init(&c, &pf.controller, memory, sizeof memory / sizeof memory[0]))) {
         fprintf(stderr, "init: %s\n", pycoop_status_message(status));
         return 1;
     }
@@ -167,9 +178,8 @@ int main(int argc, char **argv)
 
 def _installed_hash_matches(build):
     """The model hash compiled into the CMake build equals the Python package's."""
-    text = (ROOT / "generated" / "pycoop_model_info.c").read_text()
-    ours = pycoop._library.library().pycoop_model_hash().decode()
-    return ours in text
+    text = (ROOT / "generated" / "planar" / "pycoop_planar_model.c").read_text()
+    return pycoop._library.model_library().hash in text
 
 
 def test_find_package_consumer(installed, seed_params, tmp_path, seed_model):

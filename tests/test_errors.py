@@ -239,20 +239,22 @@ def _python(code, tmp_path):
 
 def test_library_mismatch(tmp_path):
     stdout = _python("""
-        import copy, pycoop, pycoop._library as L
-        assert "lib" not in L._cache, "library loaded by import"
-        wrong = copy.deepcopy(L.manifest())
-        wrong["source_hash"] = "0" * 64
-        L._cache["manifest"] = wrong
+        import json, shutil, sys, pathlib, pycoop, pycoop._library as L
+        # a copy of the built-in model whose manifest names another hash than its library
+        folder = pathlib.Path.cwd() / "planar"
+        shutil.copytree(L.builtin_model_folder(), folder)
+        manifest = json.loads((folder / "manifest.json").read_text())
+        manifest["source_hash"] = "0" * 64
+        (folder / "manifest.json").write_text(json.dumps(manifest))
         try:
-            pycoop.Model("seed")
+            pycoop.Model("seed", library=L.model_library(folder))
         except pycoop.LibraryMismatchError as exc:
             print("MISMATCH", exc)
         else:
             print("NO ERROR")
         """, tmp_path)
     assert stdout.startswith("MISMATCH"), stdout
-    assert "pip install ." in stdout
+    assert "source_hash" in stdout and "regenerate it (pycoop generate)" in stdout
     assert issubclass(LibraryMismatchError, RuntimeError)
 
 

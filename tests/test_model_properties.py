@@ -72,13 +72,13 @@ def test_closure_residual_and_independent_newton(seed_model, states):
 def test_plant_fast_paths_agree_with_forward_dynamics(seed_model, states):
     # plant_rhs (q̈ only, by directional derivatives) and ∂q̈/∂τ (q̈ is affine in τ) against
     # the full forward dynamics: same q̈ to 1e-12 relative, and q̈(τ + Δ) = q̈(τ) + (∂q̈/∂τ)Δ.
-    from pycoop._library import Kernel
-    rhs, fd = Kernel("plant_rhs"), Kernel("forward_dynamics")
+    data = seed_model.create_data()
+    rhs, fd = data.kernel("plant_rhs"), data.kernel("forward_dynamics")
     rng = np.random.default_rng(4)
-    kin, theta = seed_model.kin, seed_model.theta()
+    kin, theta, qc = seed_model.kin, seed_model.theta(), np.zeros(3)
     for q, dq in states:
         tau, d_t, d_o, delta = rng.normal(size=6), rng.normal(size=6), rng.normal(size=3), rng.normal(size=6)
-        full = fd(q, dq, tau, d_t, d_o, kin, theta)
-        assert rel_err(rhs(q, dq, tau, d_t, d_o, kin, theta)["ddq"], full["ddq"]) <= 1e-12
-        moved = fd(q, dq, tau + delta, d_t, d_o, kin, theta)["ddq"]
+        full = fd(q, qc, dq, tau, d_t, d_o, kin, theta)
+        assert rel_err(rhs(q, qc, dq, tau, d_t, d_o, kin, theta)["ddq"], full["ddq"]) <= 1e-12
+        moved = fd(q, qc, dq, tau + delta, d_t, d_o, kin, theta)["ddq"]
         assert rel_err(full["ddq"] + full["ddq_dtau"] @ delta, moved) <= 1e-12

@@ -9,7 +9,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_import_from_source_tree_uses_installed_library():
     code = ("import pycoop, pycoop._library as L; m = pycoop.Model('seed'); "
-            "print(pycoop.__file__); print(L.library_path()); print(m.dependent(m.desired([0, .5, 0], [0]*3, [0]*3)[0]))")
+            "print(pycoop.__file__); print(L.runtime_path()); print(m.dependent(m.desired([0, .5, 0], [0]*3, [0]*3)[0]))")
     run = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     module, library, _ = run.stdout.splitlines()

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import pycoop
-from pycoop._library import Kernel, manifest
+from pycoop._library import model_library
 from conftest import random_states, rel_err
 import reference_dynamics as ref
 
@@ -37,10 +37,13 @@ def _note(key, value):
     MEASURED[key] = max(MEASURED.get(key, 0.0), value)
 
 
+PLANAR = model_library()
+
+
 @pytest.fixture(scope="module")
 def casadi_functions():
-    from symbolic import kernels
-    return {f.name(): f for f in kernels.build()}
+    from pycoop.generate import symbolic_package
+    return {f.name(): f for f in symbolic_package().kernels.build(PLANAR.prefix)}
 
 
 def _models():
@@ -60,6 +63,9 @@ def _inputs(model, count, seed):
         pose, dpose = model.object_state(q, dq)
         yield {
             "q": q, "dq": dq, "kin": model.kin, "theta": model.theta(),
+            # the planar kernels ignore qc (Ω(q) in closed form) and qguess (closed-form IK):
+            # random values show that they are not read
+            "qc": rng.normal(0.0, 1.0, 3), "qguess": rng.normal(0.0, 1.0, 3),
             "dqr": rng.normal(0.0, 0.5, 3), "ddqr": rng.normal(0.0, 2.0, 3),
             "tau": rng.normal(0.0, 5.0, 6), "d_t": rng.normal(0.0, 1.0, 6),
             "d_o": rng.normal(0.0, 1.0, 3),
@@ -70,7 +76,7 @@ def _inputs(model, count, seed):
 
 def test_manifest_matches_casadi_signatures(casadi_functions):
     # the C side is driven by the manifest; it must describe exactly what build() gives
-    specs = manifest()["functions"]
+    specs = PLANAR.manifest["functions"]
     assert [s["name"] for s in specs] == list(casadi_functions)
     for spec in specs:
         f = casadi_functions[spec["name"]]
@@ -80,11 +86,11 @@ def test_manifest_matches_casadi_signatures(casadi_functions):
         assert [tuple(p["shape"]) for p in spec["outputs"]] == [f.size_out(i) for i in range(f.n_out())]
 
 
-@pytest.mark.parametrize("name", [f["name"] for f in manifest()["functions"]])
+@pytest.mark.parametrize("name", [f["name"] for f in PLANAR.manifest["functions"]])
 @pytest.mark.parametrize("world", ["no gravity", "gravity"])
 def test_casadi_equals_compiled_c(name, world, casadi_functions, models):
     f = casadi_functions[name]
-    kernel = Kernel(name[len("pycoop_"):])
+    kernel = PLANAR.kernel(name[len(PLANAR.prefix):])
     model = models[world]
     worst = {}
     for vals in _inputs(model, 10, seed=20 + len(name)):

@@ -164,6 +164,14 @@ PYCOOP_EXPORT int pycoop_simulate(const pycoop_controller_params *cp, const pyco
                                   pycoop_controller *workspace, double *memory, long memory_size,
                                   const double *x0, long steps, pycoop_trace *trace, long *done);
 
+/* ---- the experiment's signals and angle wrapping, for bindings (one implementation) ---- */
+/* The desired object pose, velocity, acceleration (n_pose, n_task, n_task) and internal force
+ * f_d (n_task) of reference r at time t (s); any output may be NULL. */
+PYCOOP_EXPORT int pycoop_reference_at(const pycoop_reference *r, int n_task, double t, double *pose,
+                                      double *dpose, double *ddpose, double *fd);
+/* x[i] wrapped to [−π, π] in place (IEEE remainder by 2π), as the controller compares angles. */
+PYCOOP_EXPORT int pycoop_wrap_angles(double *x, long n);
+
 /* ---- the ABI, described by the library itself (bindings check against these) ---- */
 typedef struct {
     const char *structure; /* e.g. "pycoop_controller_params" */

@@ -35,3 +35,28 @@ void pycoop_disturbance_eval(const pycoop_disturbance *d, int n_joints, int n_ta
     for (i = 0; i < n_joints; ++i) d_t[i] = d_t[i + n_joints] = d->arm_offset[i] + d->arm_amplitude[i] * s;
     for (i = 0; i < n_task; ++i) d_o[i] = d->object_offset[i] + d->object_amplitude[i] * s;
 }
+
+int pycoop_reference_at(const pycoop_reference *r, int n_task, double t, double *pose, double *dpose,
+                        double *ddpose, double *fd)
+{
+    double buf[4][PYCOOP_MAX_DOF];
+    int i;
+    if (!r || n_task < 1 || n_task > PYCOOP_MAX_DOF) return PYCOOP_ERR_ARGUMENT;
+    if (!isfinite(t) || !(r->period > 0) || !(r->force_period > 0)) return PYCOOP_ERR_ARGUMENT;
+    pycoop_reference_eval(r, n_task, t, buf[0], buf[1], buf[2], buf[3]);
+    for (i = 0; i < 3; ++i) {
+        if (pose) pose[i] = buf[0][i];
+        if (dpose) dpose[i] = buf[1][i];
+        if (ddpose) ddpose[i] = buf[2][i];
+    }
+    for (i = 0; fd && i < n_task; ++i) fd[i] = buf[3][i];
+    return PYCOOP_OK;
+}
+
+int pycoop_wrap_angles(double *x, long n)
+{
+    long i;
+    if (!x || n < 0) return PYCOOP_ERR_ARGUMENT;
+    for (i = 0; i < n; ++i) x[i] = pycoop_wrap(x[i]);
+    return PYCOOP_OK;
+}
