@@ -98,7 +98,7 @@ def _run(args):
     if args.plot:
         import matplotlib
         matplotlib.use("Agg")
-        from . import sweep_plots
+        from .sweep import plots as sweep_plots
         if len(result.grid_axes) == 2:
             path = result.out / "stability_map.png"
             sweep_plots.stability_map(result, path)

@@ -131,7 +131,8 @@ def test_stability_boundary_matches_sampled_data_prediction(boundary):
 def test_bad_axes_fail_before_any_work(tmp_path, monkeypatch):
     def no_work(*a, **k):
         raise AssertionError("a point was simulated")
-    monkeypatch.setattr(sweep_mod, "run_point", no_work)
+    from pycoop.sweep import runner
+    monkeypatch.setattr(runner, "run_point", no_work)
     cases = [
         (dict(grid={"control.kpp": (0, 1, 3)}), "control.kpp"),
         (dict(grid={"nosection.kp": (0, 1, 3)}), "nosection.kp"),
@@ -184,7 +185,7 @@ def test_a_failing_point_is_recorded_and_the_sweep_goes_on(monkeypatch, tmp_path
 def test_plots(boundary, perturbed_1, tmp_path):
     from matplotlib.figure import Figure
 
-    from pycoop import sweep_plots
+    from pycoop.sweep import plots as sweep_plots
     fig = sweep_plots.stability_map(boundary, tmp_path / "map.png")
     assert isinstance(fig, Figure) and (tmp_path / "map.png").stat().st_size > 10_000
     ax = fig.axes[0]

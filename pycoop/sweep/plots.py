@@ -35,7 +35,7 @@ def axis_label(key):
     """(scale, label) for a swept key: a unit for every key (from SCHEMA's doc otherwise)."""
     if key in _UNITS:
         return _UNITS[key]
-    from .scenario import SCHEMA
+    from ..scenario import SCHEMA
     section, _, name = key.partition(".")
     doc = SCHEMA.get(section, {}).get(name, {}).get("doc", "")
     return 1.0, f"{key} ({doc})" if doc else key
@@ -50,7 +50,7 @@ def _figure(*args, **kw):
 
 
 def _result(result):
-    from .sweep import SweepResult
+    from .result import SweepResult
     if isinstance(result, SweepResult):
         return result
     return SweepResult.load(result)
@@ -71,7 +71,7 @@ def sampled_boundary(kp, ki, period):
     z^{d+2} − z^{d+1} + (kp + ki h) z − kp (stable iff all inside the unit circle).
     """
     try:
-        from .delay import sampled_data_delay_margin
+        from ..delay import sampled_data_delay_margin
     except ImportError:  # pragma: no cover - the delay module predates or lacks it
         sampled_data_delay_margin = None
     out = []
@@ -171,7 +171,7 @@ def stability_map(result, path, x=None, y=None, color="stability", boundary=True
         kp = np.linspace(kp_axis.min(), kp_axis.max(), 400)
         dmax = sampled_boundary(kp, ki, h)
         edge = dmax + 0.5 * h  # between the last stable and the first unstable delay cell
-        from .delay import margins
+        from ..delay import margins
         cont = np.array([margins(k, ki).delay_margin for k in kp]) - h
         bx, by = (kp * sx, edge * sy) if x == "control.kp" else (edge * sx, kp * sy)
         cx, cy = (kp * sx, cont * sy) if x == "control.kp" else (cont * sx, kp * sy)

@@ -1,0 +1,119 @@
+"""The result of a sweep: its table (one row per point), the stability criterion, the summary."""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .store import read_rows
+
+__all__ = ["COLUMNS_METRICS", "WALL_TIME_COLUMNS", "FLOAT_COLUMNS", "unstable", "SweepResult", "summarize"]
+
+# per-point metric columns, in table order, after "index" and the axis columns
+COLUMNS_METRICS = (
+    "diverged", "cause", "fail_time_s",
+    "max_position_error_rad", "final_position_error_rad",
+    "max_force_error_N", "final_force_error_N",
+    "final_object_m_kg", "final_object_I_kgm2",
+    "max_closure_residual", "error",
+    "wall_time_s", "point_time_s",
+)
+WALL_TIME_COLUMNS = ("wall_time_s", "point_time_s")
+FLOAT_COLUMNS = {"fail_time_s", "max_position_error_rad", "final_position_error_rad", "max_force_error_N",
+                 "final_force_error_N", "final_object_m_kg", "final_object_I_kgm2", "max_closure_residual",
+                 "wall_time_s", "point_time_s"}
+
+
+def unstable(rows):
+    """The stability criterion used by the plots and tests, per row (numpy bool array).
+
+    A point is *unstable* when its run diverged (a bound of ``sim.max_speed`` /
+    ``sim.max_force`` was exceeded or a non-finite value appeared) or when its largest force
+    error occurs in the last simulated second (``final_force_error_N >= max_force_error_N``):
+    a stable loop's largest error is the start-up transient, an unstable one's keeps growing.
+    Rows with an error are neither (False; see ``error``).
+    """
+    out = []
+    for r in rows:
+        if r.get("error"):
+            out.append(False)
+        else:
+            out.append(bool(r["diverged"]) or bool(r["final_force_error_N"] >= r["max_force_error_N"]))
+    return np.array(out, dtype=bool)
+
+
+@dataclass
+class SweepResult:
+    """Rows (dicts, sorted by ``index``), the columns, the axes and the summary."""
+
+    rows: list
+    columns: tuple
+    axes: list
+    summary: dict
+    out: Path | None = None
+    computed: int = 0
+    skipped: int = 0
+    extra: dict = field(default_factory=dict)
+
+    def column(self, name):
+        """One column as a numpy array."""
+        return np.array([r[name] for r in self.rows])
+
+    def table(self, include_wall_time=False):
+        """Rows as tuples in column order; without the wall-time columns unless asked."""
+        cols = [c for c in self.columns if include_wall_time or c not in WALL_TIME_COLUMNS]
+        return [tuple(r[c] for c in cols) for r in self.rows]
+
+    def unstable(self):
+        """See :func:`unstable`."""
+        return unstable(self.rows)
+
+    @property
+    def grid_axes(self):
+        return [a for a in self.axes if a["kind"] == "grid"]
+
+    @property
+    def perturb_axes(self):
+        return [a for a in self.axes if a["kind"] == "perturb"]
+
+    @classmethod
+    def load(cls, path):
+        """Read a sweep directory (or its results.csv)."""
+        path = Path(path)
+        directory = path.parent if path.suffix == ".csv" else path
+        summary = json.loads((directory / "summary.json").read_text())
+        axes = summary["axes"]
+        integer_axes = {a["key"] for a in axes if a["kind"] == "grid" and all(isinstance(v, int) for v in a["values"])}
+        rows, header = read_rows(directory / "results.csv", None, integer_axes)
+        return cls([rows[i] for i in sorted(rows)], tuple(header or ()), axes, summary, directory)
+
+
+def summarize(base, axes, samples, seed, overrides, fp, total, rows, computed, skipped, elapsed, workers,
+              scheduler, status):
+    """The summary.json dict of a sweep: its set-up, point counts, times and ``status``."""
+    done = list(rows.values())
+    errors = sum(1 for r in done if r["error"])
+    ok = [r for r in done if not r["error"]]
+    diverged = sum(1 for r in ok if r["diverged"])
+    c = base.sections["control"]
+    return {
+        "status": status,
+        "scenario": base.name, "source": base.source,
+        "overrides": {k: v for k, v in overrides.items()},
+        "axes": [a.as_dict() for a in axes], "samples": int(samples), "seed": int(seed),
+        "fingerprint": fp,
+        "points": {"total": total, "finished": len(done), "computed_this_run": computed,
+                   "skipped_finished": skipped, "errors": errors, "diverged": diverged,
+                   "unstable": int(unstable(ok).sum()) if ok else 0},
+        "diverged_fraction": diverged / len(ok) if ok else None,
+        "control": {"kp": c["kp"], "ki": c["ki"], "rate": c["rate"], "force_delay": c["force_delay"]},
+        "simulated_time_s": base.sections["sim"]["duration"],
+        "total_wall_time_s": elapsed,
+        "simulation_wall_time_s": float(sum(r["wall_time_s"] for r in ok if math.isfinite(r["wall_time_s"]))),
+        "points_per_second": computed / elapsed if elapsed > 0 else None,
+        "workers": workers,
+        "scheduler": None if scheduler is None else (scheduler if isinstance(scheduler, str) else repr(scheduler)),
+    }
