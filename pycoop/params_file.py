@@ -11,7 +11,7 @@ format is documented in cbuild/examples/params_file.h and the README ("Embedding
 import ctypes
 from pathlib import Path
 
-__all__ = ["write_params", "format_params", "read_params", "register", "run"]
+__all__ = ["write_params", "format_params", "read_params"]
 
 FORMAT = "pycoop-params 1"
 
@@ -71,22 +71,3 @@ def read_params(path):
         out[parts[0]] = [int(v) if parts[0].endswith(("delay_periods", "adaptation_sign", "substeps")) else float(v)
                          for v in parts[1:]]
     return out
-
-
-def register(sub):
-    p = sub.add_parser("export-params", help="write a scenario's C parameter file (for pycoop_rt_loop)",
-                       description="Write the controller and plant parameters and the initial state of a "
-                                   "scenario as the plain-text file read by the C example loop "
-                                   "(cbuild/examples/params_file.h documents the format).")
-    from .cli_args import add_scenario_arguments
-    add_scenario_arguments(p)
-    p.add_argument("--out", required=True, help="parameter file to write")
-    p.set_defaults(run=run)
-
-
-def run(args):
-    from .cli_args import scenario_from_args
-    scenario = scenario_from_args(args)
-    path = write_params(scenario, args.out)
-    print(f"wrote {path}")
-    return 0

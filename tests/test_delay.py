@@ -23,7 +23,7 @@ import pytest
 from scipy.special import lambertw
 
 from pycoop import delay as D
-from pycoop import margins_cli
+from pycoop.cli import margins as margins_cli
 
 KP_GRID = np.linspace(0.0, 0.95, 12)
 KI_GRID = np.geomspace(0.5, 200.0, 12)
@@ -334,7 +334,7 @@ def test_cli_bad_arguments(capsys, argv, name):
 
 def test_cli_plot_and_module_entry(tmp_path):
     target = tmp_path / "margins.png"
-    proc = subprocess.run([sys.executable, "-m", "pycoop.margins_cli", "margins", "--kp", "0.5", "--ki", "10",
+    proc = subprocess.run([sys.executable, "-m", "pycoop.cli.margins", "margins", "--kp", "0.5", "--ki", "10",
                            "--delay", "0.1", "--json", "--plot", str(target)],
                           capture_output=True, text=True, cwd=tmp_path, timeout=60)
     assert proc.returncode == 0, proc.stderr

@@ -90,10 +90,8 @@ def test_install_layout(installed):
 
 
 def test_export_params_cli(tmp_path):
-    import argparse
-    parser = argparse.ArgumentParser()
-    sub = parser.add_subparsers(dest="command", required=True)
-    params_file.register(sub)
+    from pycoop.cli import build_parser
+    parser = build_parser()
     out = tmp_path / "p.params"
     args = parser.parse_args(["export-params", "seed", "--out", str(out), "--set", "control.kp=0.8",
                               "--set", "control.force_delay=0.003"])

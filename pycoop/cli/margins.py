@@ -8,7 +8,7 @@ Examples
     pycoop margins --kp 0.5 --ki 10 --delay 0.1 --period 0.001 --json
     pycoop margins --kp 0.5,0.5,0.2 --ki 10,20,10 --plot margins.png   # one value per channel
 
-Standalone: ``python -m pycoop.margins_cli margins --kp 0.5 --ki 10 --json``.
+Standalone: ``python -m pycoop.cli.margins margins --kp 0.5 --ki 10 --json``.
 """
 from __future__ import annotations
 
@@ -157,7 +157,7 @@ def run(args):
     int
         0 on success, 2 on a bad argument (message naming it on stderr).
     """
-    from . import delay as _delay
+    from .. import delay as _delay
 
     kp, ki = list(args.kp), list(args.ki)
     multi = len(kp) > 1 or len(ki) > 1
@@ -181,7 +181,7 @@ def run(args):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        from .delay_plots import bode_nyquist_figure
+        from ..delay_plots import bode_nyquist_figure
 
         b = res.channels[res.binding_channel] if multi else res
         try:

@@ -6,7 +6,7 @@ __all__ = ["register", "run", "parse_axis_args"]
 
 def parse_axis_args(items, flag):
     """``["control.kp=0.1:0.9:9"]`` → {"control.kp": "0.1:0.9:9"} (checked later by the sweep)."""
-    from .sweep import SweepAxisError
+    from ..sweep import SweepAxisError
     out = {}
     for item in items or []:
         key, sep, text = item.partition("=")
@@ -21,6 +21,7 @@ def parse_axis_args(items, flag):
 
 
 def register(sub):
+    """Add the ``sweep`` command to ``sub`` (from ``parser.add_subparsers()``)."""
     p = sub.add_parser(
         "sweep", help="run many closed-loop simulations over a grid or random perturbations",
         description="Run the closed loop over a grid of scenario values and/or random perturbations of "
@@ -53,6 +54,7 @@ def register(sub):
 
 
 def run(args):
+    """Run the sweep of ``args`` (SIGTERM unwinds like Ctrl-C, so the table is finalised); exit code."""
     import signal
     import threading
 
@@ -70,9 +72,9 @@ def run(args):
 
 
 def _run(args):
-    from .errors import ScenarioError
-    from .cli_args import parse_set
-    from .sweep import sweep
+    from ..errors import ScenarioError
+    from ..sweep import sweep
+    from .args import parse_set
     try:
         grid = parse_axis_args(args.grid, "--grid")
         perturb = parse_axis_args(args.perturb, "--perturb")
@@ -98,7 +100,7 @@ def _run(args):
     if args.plot:
         import matplotlib
         matplotlib.use("Agg")
-        from .sweep import plots as sweep_plots
+        from ..sweep import plots as sweep_plots
         if len(result.grid_axes) == 2:
             path = result.out / "stability_map.png"
             sweep_plots.stability_map(result, path)

@@ -13,7 +13,7 @@ def add_scenario_arguments(parser):
 
 def parse_set(items):
     """``["control.kp=0.8", "sim.duration=3"]`` → {"control.kp": 0.8, ...} (values as TOML)."""
-    from .errors import ScenarioError
+    from ..errors import ScenarioError
     out = {}
     for item in items or []:
         key, sep, text = item.partition("=")
@@ -29,7 +29,7 @@ def parse_set(items):
 
 def scenario_from_args(args):
     """The validated Scenario named by ``args.scenario`` with ``args.set`` applied."""
-    from .scenario import load_scenario
+    from ..scenario import load_scenario
     scenario = load_scenario(args.scenario)
     overrides = parse_set(args.set)
     return scenario.with_overrides(overrides) if overrides else scenario

@@ -1,15 +1,16 @@
-"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...]``."""
+"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...] [--no-figures]``."""
 import json
 from pathlib import Path
 
 import numpy as np
 
-from .cli_args import add_scenario_arguments, scenario_from_args
+from .args import add_scenario_arguments, scenario_from_args
 
 __all__ = ["register", "run"]
 
 
 def register(sub):
+    """Add the ``simulate`` command to ``sub`` (from ``parser.add_subparsers()``)."""
     p = sub.add_parser("simulate", help="run a closed-loop simulation and save data and figures",
                        description="Run the adaptive motion + PI internal-force controller on a scenario "
                                    "(a TOML path or a built-in name such as 'seed').")
@@ -20,8 +21,12 @@ def register(sub):
 
 
 def run(args):
-    from . import simulation
-    from .errors import SimulationDiverged
+    """Run the closed loop; write trajectory.npz, summary.json and the figures into ``args.out``.
+
+    Returns 0; raises SimulationDiverged (exit 1 from ``main``) after saving a diverged run.
+    """
+    from .. import simulation
+    from ..errors import SimulationDiverged
     scenario = scenario_from_args(args)
     sim = scenario.sections["sim"]
     print(f"simulating {scenario.name!r}: {sim['duration']:g} s at {scenario.sections['control']['rate']:g} Hz")
@@ -37,7 +42,7 @@ def run(args):
     if not args.no_figures and len(result.t) > 1:
         import matplotlib
         matplotlib.use("Agg")
-        from .figures import save_all
+        from ..figures import save_all
         for path in save_all(result, out):
             print(f"wrote {path}")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")

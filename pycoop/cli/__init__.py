@@ -1,0 +1,39 @@
+"""The pycoop command line: generate, info, simulate, margins, sweep, export-params, bench.
+
+One module per command, each with ``register(subparsers)`` (adds its parser, whose defaults
+carry ``run``) and ``run(args)`` (returns the exit code); ``args`` holds what the commands
+driven by a scenario share (SCENARIO and ``--set``). The entry point is :func:`main`
+(``pycoop = "pycoop.cli:main"``); ``python -m pycoop.cli`` runs it too.
+"""
+import argparse
+import sys
+
+__all__ = ["main", "build_parser", "DESCRIPTION"]
+
+DESCRIPTION = "The pycoop command line: generate, info, simulate, margins, sweep, export-params, bench."
+
+
+def build_parser():
+    """The ``pycoop`` parser with every command (in the order ``--help`` lists them)."""
+    from . import bench, export_params, generate, info, margins, simulate, sweep
+    parser = argparse.ArgumentParser(prog="pycoop", description=DESCRIPTION)
+    sub = parser.add_subparsers(dest="command", required=True)
+    for command in (generate, info, simulate, margins, sweep, bench, export_params):
+        command.register(sub)
+    return parser
+
+
+def main(argv=None):
+    """Run ``pycoop`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code.
+
+    A bad scenario, override or argument exits 2, a run that fails (a diverged simulation,
+    a library that does not match) exits 1; the message starts ``pycoop COMMAND: error:``.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from ..errors import LibraryMismatchError, ScenarioError, SimulationDiverged
+    try:
+        return int(args.run(args) or 0)
+    except (ScenarioError, LibraryMismatchError, SimulationDiverged, RuntimeError, ValueError) as exc:
+        print(f"pycoop {args.command}: error: {exc}", file=sys.stderr)
+        return 2 if isinstance(exc, (ScenarioError, ValueError)) else 1
