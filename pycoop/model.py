@@ -46,6 +46,11 @@ class Model:
         Θ to evaluate with (defaults to the scenario's true values, ``theta()``).
     library : ModelLibrary, optional
         The compiled model to evaluate with (default: the built-in planar model).
+
+    Raises
+    ------
+    ScenarioError
+        When the scenario's starting grasp is unreachable or singular (``check_start``).
     """
 
     def __init__(self, scenario, theta=None, library=None):
@@ -63,6 +68,7 @@ class Model:
             as_array("theta", theta, (len(self.theta_names),))
         self._theta.setflags(write=False)
         self._local = threading.local()
+        check_start(self.scenario, self)
 
     def create_data(self):
         """A new ``Data`` (working buffers) for this model."""
@@ -237,7 +243,7 @@ def start_pose(scenario):
 
 
 def check_start(scenario, model=None):
-    """Raise ScenarioError if the starting grasp is unreachable or singular."""
+    """Raise ScenarioError if the starting grasp is unreachable or singular (``Model`` calls it)."""
     model = model or Model(scenario)
     data = model.create_data()
     where = f"{scenario.source}: the starting grasp (arms[].base, arms[].grasp, arms[].links, trajectory.center)"

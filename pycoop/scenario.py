@@ -4,6 +4,10 @@ The fixed tables ``[world]``, ``[[arms]]`` (with ``[[arms.links]]``) and ``[obje
 the mechanism; ``[control]``, ``[sim]``, ``[trajectory]``, ``[desired_force]``,
 ``[disturbance]`` and ``[estimates]`` describe the experiment. Every key, its unit and
 its default is in ``SCHEMA`` (and in the README). Values are validated once, at load.
+
+Parsing is pure: it needs no compiled library or manifest. Whether the start of the
+trajectory can be grasped (reachable, not singular) is checked where a model is built
+(``pycoop.Model(scenario)``, and so ``simulate`` and the CLI), not here.
 """
 import copy
 import math
@@ -14,7 +18,7 @@ from pathlib import Path
 
 from .errors import ScenarioError
 
-__all__ = ["Scenario", "load_scenario", "builtin_scenarios", "SCHEMA"]
+__all__ = ["Scenario", "load_scenario", "builtin_scenarios", "resolve_overrides", "theta_names", "SCHEMA"]
 
 
 # kind: "vec<N>" (N reals), "gain" (a real or one per force channel), "real", "int", "str",
@@ -90,6 +94,8 @@ SCHEMA = {
     },
 }
 EXPERIMENT = ("control", "sim", "trajectory", "desired_force", "disturbance", "estimates")
+#: Θ of one link, in the generated layout's order: m (kg), m·c (kg m), I about the joint (kg m²)
+LINK_THETA = ("m", "mc", "I")
 
 
 @dataclass(frozen=True)
@@ -122,6 +128,11 @@ class Scenario:
 
     def get(self, section, key):
         return self.sections[section][key]
+
+    @property
+    def theta_names(self):
+        """Names of this mechanism's Θ (see :func:`theta_names`)."""
+        return theta_names(self.arms)
 
     def with_overrides(self, overrides):
         """A new Scenario with ``{"section.key": value}`` applied and validated."""
@@ -238,16 +249,74 @@ def _build(raw, name, source):
                       for k, l in enumerate(links_raw))
         arms.append(Arm(arm["base"], arm["grasp"], arm["elbow"], links))
     sections = {s: _table(raw.get(s, {}), s, s, source) for s in EXPERIMENT}
-    from .layout import check_adapted
     control = sections["control"]
-    check_adapted(control["adapt"], f"{source}: control.adapt")
+    _check_adapted(control["adapt"], theta_names(arms), f"{source}: control.adapt")
     if isinstance(control["adaptation_gain"], tuple) and len(control["adaptation_gain"]) != len(control["adapt"]):
         raise ScenarioError(f"{source}: control.adaptation_gain: expected one number or {len(control['adapt'])} "
                             f"(one per entry of control.adapt), got {len(control['adaptation_gain'])}")
-    scenario = Scenario(name, source, world["gravity"], tuple(arms), obj["mass"], obj["inertia"], sections)
-    from .model import check_start
-    check_start(scenario)
-    return scenario
+    return Scenario(name, source, world["gravity"], tuple(arms), obj["mass"], obj["inertia"], sections)
+
+
+def theta_names(arms):
+    """Names of Θ of a planar mechanism with these arms, in the order of the generated layout.
+
+    Parameters
+    ----------
+    arms : sequence of Arm
+        ``Scenario.arms``: arm ``a``, then ``b``.
+
+    Returns
+    -------
+    tuple of str
+        Per arm and link k = 1..n: ``<arm>.link<k>.m`` (kg), ``.mc`` (m·c, kg m) and ``.I``
+        (about the joint, kg m²); then ``object.m`` (kg) and ``object.I`` (kg m²). Derived from
+        the description alone (no manifest); the tests compare it with the manifest's
+        ``theta_names``.
+    """
+    return tuple(f"{chr(ord('a') + i)}.link{k + 1}.{key}" for i, arm in enumerate(arms)
+                 for k in range(len(arm.links)) for key in LINK_THETA) + ("object.m", "object.I")
+
+
+def _check_adapted(names, known, where):
+    """Raise ScenarioError unless ``names`` are distinct entries of ``known`` (the Θ names)."""
+    for name in names:
+        if name not in known:
+            raise ScenarioError(f"{where}: unknown parameter {name!r}; expected names from {', '.join(known)}")
+    if len(set(names)) != len(names):
+        raise ScenarioError(f"{where}: repeated names in {list(names)}")
+
+
+def resolve_overrides(overrides):
+    """Map keyword overrides to ``section.key``.
+
+    Parameters
+    ----------
+    overrides : dict
+        Keys ``control__kp`` or ``"control.kp"``, or a bare key that belongs to exactly one
+        section (``kp``, ``duration``, ``force_delay``); values as given.
+
+    Returns
+    -------
+    dict
+        {"section.key": value}, for ``Scenario.with_overrides``.
+
+    Raises
+    ------
+    ScenarioError
+        For a bare key that no section or several sections hold.
+    """
+    out = {}
+    for key, value in overrides.items():
+        if "." in key or "__" in key:
+            section, _, name = key.replace("__", ".").partition(".")
+            out[f"{section}.{name}"] = value
+            continue
+        owners = [s for s in ("world", "object") + EXPERIMENT if key in SCHEMA[s]]
+        if len(owners) != 1:
+            what = "unknown key" if not owners else f"ambiguous key (in {', '.join(owners)})"
+            raise ScenarioError(f"override {key!r}: {what}; write section__key, e.g. control__kp")
+        out[f"{owners[0]}.{key}"] = value
+    return out
 
 
 def builtin_scenarios():
@@ -259,7 +328,9 @@ def load_scenario(path_or_name):
     """Read and validate a scenario from a TOML path or a built-in name (e.g. ``"seed"``).
 
     Raises ScenarioError naming the key and the file for unknown or missing keys, wrong
-    lengths, non-positive masses or lengths, and an unreachable or singular start.
+    lengths, non-positive masses or lengths and unknown adapted parameters. Loads no
+    library: an unreachable or singular start is refused where a model is built
+    (``pycoop.Model``, ``simulate``, the CLI).
     """
     if isinstance(path_or_name, Scenario):
         return path_or_name

@@ -13,10 +13,10 @@ import numpy as np
 
 from . import _abi, layout
 from ._pack import initial_state, pack
-from .errors import ScenarioError, SimulationDiverged
-from .scenario import EXPERIMENT, SCHEMA, load_scenario
+from .errors import SimulationDiverged
+from .scenario import load_scenario, resolve_overrides
 
-__all__ = ["simulate", "SimResult", "resolve_overrides", "initial_state", "cause_of"]
+__all__ = ["simulate", "SimResult", "initial_state", "cause_of"]
 
 _CAUSES = {"ERR_ARGUMENT": "bad argument", "ERR_NONFINITE": "a non-finite value appeared",
            "ERR_SINGULAR": "a singular configuration was reached",
@@ -83,23 +83,6 @@ class SimResult:
             "final_estimates": {n: float(v) for n, v in zip(self.theta_names, self.theta_hat[-1])},
             "true_values": {n: float(v) for n, v in zip(self.theta_names, self.theta_true)},
         }
-
-
-def resolve_overrides(overrides):
-    """Map keyword overrides to ``section.key``: ``control__kp`` or ``"control.kp"``, or a bare
-    key that belongs to exactly one section (``kp``, ``duration``, ``force_delay``)."""
-    out = {}
-    for key, value in overrides.items():
-        if "." in key or "__" in key:
-            section, _, name = key.replace("__", ".").partition(".")
-            out[f"{section}.{name}"] = value
-            continue
-        owners = [s for s in ("world", "object") + EXPERIMENT if key in SCHEMA[s]]
-        if len(owners) != 1:
-            what = "unknown key" if not owners else f"ambiguous key (in {', '.join(owners)})"
-            raise ScenarioError(f"override {key!r}: {what}; write section__key, e.g. control__kp")
-        out[f"{owners[0]}.{key}"] = value
-    return out
 
 
 def _allocate(steps, library):

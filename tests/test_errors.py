@@ -77,13 +77,22 @@ CASES = {
                                 ["object.inertia", "positive"]),
     "string gravity": (lambda t: _replace_once(t, "gravity = [0.0, 0.0]", 'gravity = ["down", 0.0]'),
                        ["world.gravity"]),
+    "invalid TOML": (lambda t: _replace_once(t, "mass = 20.0", "mass = = 20.0"), ["not valid TOML"]),
+    "unknown adapted parameter": (lambda t: t + '\n[control]\nadapt = ["object.m", "object.mass"]\n',
+                                  ["control.adapt", "'object.mass'", "a.link1.m"]),
+    "repeated adapted parameter": (lambda t: t + '\n[control]\nadapt = ["object.m", "object.m"]\n',
+                                   ["control.adapt", "repeated"]),
+}
+
+# a start that cannot be grasped is refused where a model is built, not by parsing:
+# id: (edit of the seed text, fragments the message must contain besides the file)
+BAD_STARTS = {
     "unreachable grasp (bases 3 m apart)": (
         lambda t: _replace_once(_replace_once(t, BASE_A, "base  = [-1.5, 0.0, 0.0]"),
                                 BASE_B, "base  = [1.5, 0.0, 0.0]"),
         ["starting grasp", "arms[].base"]),
     "singular start (arm a at full stretch)": (_singular_start,
                                                ["starting grasp", "arm a", "singular"]),
-    "invalid TOML": (lambda t: _replace_once(t, "mass = 20.0", "mass = = 20.0"), ["not valid TOML"]),
 }
 
 
@@ -98,6 +107,73 @@ def test_bad_scenario_file(case, tmp_path):
     assert str(path) in message, f"message does not name the file: {message}"
     for fragment in fragments:
         assert fragment in message, f"{fragment!r} not in: {message}"
+
+
+def _check_message(message, path, fragments):
+    assert str(path) in message, f"message does not name the file: {message}"
+    for fragment in fragments:
+        assert fragment in message, f"{fragment!r} not in: {message}"
+
+
+@pytest.mark.parametrize("case", list(BAD_STARTS))
+def test_bad_start_is_refused_by_model_and_simulate(case, tmp_path):
+    edit, fragments = BAD_STARTS[case]
+    path = tmp_path / "bad.toml"
+    path.write_text(edit(SEED))
+    scenario = pycoop.load_scenario(path)  # parsing is pure: the description itself is well-formed
+    for build in (pycoop.Model, pycoop.simulate):
+        with pytest.raises(ScenarioError) as info:
+            build(scenario)
+        _check_message(str(info.value), path, fragments)
+    with pytest.raises(ScenarioError) as info:  # an override of a good scenario that breaks the start
+        pycoop.simulate("seed", **{"trajectory.radius": 3.0})
+    assert "starting grasp" in str(info.value) and "with overrides" in str(info.value)
+
+
+@pytest.mark.parametrize("case", list(BAD_STARTS))
+def test_bad_start_is_refused_by_the_cli(case, tmp_path, capsys):
+    from pycoop.cli import main
+    edit, fragments = BAD_STARTS[case]
+    path = tmp_path / "bad.toml"
+    path.write_text(edit(SEED))
+    for command in (["simulate", str(path), "--out", str(tmp_path / "run")],
+                    ["export-params", str(path), "--out", str(tmp_path / "p.params")]):
+        assert main(command) == 2
+        out, err = capsys.readouterr()
+        assert out == "", f"{command[0]} printed before refusing: {out}"
+        assert err.startswith(f"pycoop {command[0]}: error: "), err
+        _check_message(err, path, fragments)
+    assert not (tmp_path / "run").exists() and not (tmp_path / "p.params").exists()
+
+
+def test_theta_names_from_the_description_equal_the_manifest():
+    # the pure rule of scenario.theta_names against the layout the generator wrote
+    from pycoop import _library, scenario
+    seed = pycoop.load_scenario("seed")
+    assert scenario.theta_names(seed.arms) == tuple(_library.manifest()["theta_names"])
+    assert seed.theta_names == pycoop.Model(seed).theta_names
+
+
+def test_import_and_load_scenario_load_no_library(tmp_path):
+    # parsing is pure: neither ``import pycoop`` nor load_scenario maps libpycoop or reads the
+    # installed manifest; the control at the end shows that the probe sees the library once loaded
+    stdout = _python("""
+        import pycoop, pycoop._library as L
+
+        def mapped():
+            with open("/proc/self/maps") as maps:
+                return sorted({line.split()[-1] for line in maps if "libpycoop" in line})
+
+        after_import = mapped()
+        scenario = pycoop.load_scenario("seed")
+        scenario.with_overrides({"control.kp": 0.8, "control.adapt": ["object.m"]})
+        print(after_import, mapped(), sorted(L._cache))
+        pycoop.Model(scenario)
+        print(mapped())
+        """, tmp_path)
+    before, after = stdout.splitlines()[-2:]
+    assert before == "[] [] []", f"import pycoop / load_scenario loaded a library or the manifest: {before}"
+    assert "libpycoop" in after, f"the probe did not see the loaded library: {after}"
 
 
 def test_edited_seed_is_valid_without_the_edit(tmp_path):

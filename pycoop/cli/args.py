@@ -28,8 +28,15 @@ def parse_set(items):
 
 
 def scenario_from_args(args):
-    """The validated Scenario named by ``args.scenario`` with ``args.set`` applied."""
+    """The validated Scenario named by ``args.scenario`` with ``args.set`` applied.
+
+    Its start is checked too (by building its ``Model``), so a command refuses an unreachable
+    or singular start with a ScenarioError before it prints or writes anything.
+    """
+    from ..model import Model
     from ..scenario import load_scenario
     scenario = load_scenario(args.scenario)
     overrides = parse_set(args.set)
-    return scenario.with_overrides(overrides) if overrides else scenario
+    scenario = scenario.with_overrides(overrides) if overrides else scenario
+    Model(scenario)
+    return scenario

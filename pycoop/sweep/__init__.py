@@ -22,8 +22,8 @@ accepts: ``object.mass``, ``control.kp``, ``sim.duration`` ...).
 
 Every axis is validated before any simulation runs: unknown key, a key that is not a scalar,
 an empty or non-finite range, a relative perturbation of a zero value, and values the scenario
-rejects (``with_overrides`` and the controller set-up are tried on each axis's extreme values)
-raise :class:`SweepAxisError` (a ``ScenarioError``) naming the axis.
+rejects (``with_overrides``, the controller set-up and the start check of ``Model`` are tried
+on each axis's extreme values) raise :class:`SweepAxisError` (a ``ScenarioError``) naming the axis.
 
 Each point runs ``pycoop.simulate(..., on_diverge="flag")`` in a worker process: a local
 ``ProcessPoolExecutor`` sized to the cores by default (``workers=1``: in this process), or a

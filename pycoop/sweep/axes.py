@@ -150,8 +150,11 @@ def _perturb_axis(scenario, key, spec_value):
 def parse_axes(scenario, grid=None, perturb=None, samples=0, overrides=None):
     """Validated axes (grid axes first, then perturbations), before any work.
 
-    Raises SweepAxisError naming the axis.
+    Each axis's extreme values are tried: ``with_overrides``, the controller set-up
+    (``build_params``) and the model's start check (``Model``). Raises SweepAxisError naming
+    the axis, or ScenarioError when the scenario (with ``overrides``) cannot start.
     """
+    from ..model import Model
     from ..simulation import build_params
     grid, perturb = dict(grid or {}), dict(perturb or {})
     both = sorted(set(grid) & set(perturb))
@@ -164,6 +167,7 @@ def parse_axes(scenario, grid=None, perturb=None, samples=0, overrides=None):
     base = dict(overrides or {})
     if base:
         scenario = scenario.with_overrides(base)
+    Model(scenario)  # its start must be reachable and not singular: ScenarioError otherwise
     axes = [_grid_axis(scenario, k, v) for k, v in grid.items()]
     axes += [_perturb_axis(scenario, k, v) for k, v in perturb.items()]
     for k in base:
@@ -176,7 +180,9 @@ def parse_axes(scenario, grid=None, perturb=None, samples=0, overrides=None):
             extremes = sorted(set(extremes + [min(axis.values), max(axis.values)]))
         for value in extremes:
             try:
-                build_params(scenario.with_overrides({axis.key: value}))
+                trial = scenario.with_overrides({axis.key: value})
+                build_params(trial)
+                Model(trial)
             except (ScenarioError, ValueError) as exc:
                 raise SweepAxisError(f"{'grid axis' if axis.kind == 'grid' else 'perturbation'} "
                                      f"{axis.key!r}: the scenario rejects {value!r}: {exc}") from None
