@@ -1,7 +1,7 @@
 """Delay analysis of the internal-force PI loop (section 4 of the paper).
 
 Each internal-force channel is a scalar loop.  With the delayed control law
-(DESIGN.md item 7)
+(README, "Corrections to the paper", item 7)
 
     f_c(t) = f_d(t) + k_p e_f(t - Δt) + k_i ∫ e_f(τ - Δt) dτ,      f_c - f = α,
 
@@ -37,7 +37,7 @@ see :func:`sampled_data_polynomial`.
 
 References
 ----------
-.. [1] The paper, section 4, eqs. (30)-(33); DESIGN.md items 7 and 8.
+.. [1] The paper, section 4, eqs. (30)-(33); the README, "Corrections to the paper", items 7 and 8.
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The C controller API (issue 5): one implementation shared with simulate, independent
+"""The C controller API: one implementation shared with simulate, independent
 instances, status codes for bad input, driven through ctypes."""
 import ctypes
 import threading

@@ -1,4 +1,4 @@
-"""Issue 4: the delay analysis predicts where the simulated internal-force loop turns unstable.
+"""The delay analysis predicts where the simulated internal-force loop turns unstable.
 
 k_p = 0.5, k_i = 100 /s: the continuous margin (closed form) is Δt_max = 18.14 ms, 18 periods at
 1 kHz; the sampled-data analysis (characteristic polynomial of the loop as the controller

@@ -1,4 +1,5 @@
-"""Rung 1 of DESIGN.md's ladder: properties of the closed-chain model at random states."""
+"""Properties of the closed-chain model at random states: the first rung of the README's ladder
+("How we know it is right")."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""Closed-loop simulation (issue 3): C loop == Python loop, Lyapunov, the seed experiment,
+"""Closed-loop simulation: C loop == Python loop, Lyapunov, the seed experiment,
 the force loop's instability for k_p > 1, the CLI and the figures."""
 import json
 import subprocess

@@ -1,4 +1,4 @@
-"""Throughput of the sweep's executors against workers, and the Dask path's overhead (issue 6)."""
+"""Throughput of the sweep's executors against workers, and the Dask path's overhead."""
 import sys
 import time
 
