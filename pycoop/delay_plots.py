@@ -34,7 +34,16 @@ def _omega_range(kp, ki, omega):
     return np.geomspace(wc / 100.0, wc * 30.0, 800)
 
 
+def _inputs(kp, ki, delay, omega):
+    """Checked gains, the delay to draw (default half the margin) and the frequency grid."""
+    kp, ki = _delay._gains(kp, ki)
+    delay = _default_delay(kp, ki, delay)
+    return kp, ki, delay, _omega_range(kp, ki, omega)
+
+
 def _save(fig, path, dpi):
+    """Lay ``fig`` out, save it to ``path`` (when given) and return it."""
+    fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=dpi, bbox_inches="tight")
     return fig
@@ -129,13 +138,10 @@ def bode_figure(kp, ki, delay=None, path=None, *, omega=None, dpi=100):
     """
     import matplotlib.pyplot as plt
 
-    kp, ki = _delay._gains(kp, ki)
-    delay = _default_delay(kp, ki, delay)
-    w = _omega_range(kp, ki, omega)
+    kp, ki, delay, w = _inputs(kp, ki, delay, omega)
     fig, (ax_mag, ax_ph) = plt.subplots(2, 1, sharex=True, figsize=(6.0, 5.0))
     _draw_bode(ax_mag, ax_ph, kp, ki, delay, w)
     ax_mag.set_title(f"force loop, kp = {kp:g}, ki = {ki:g} 1/s", fontsize=9)
-    fig.tight_layout()
     return _save(fig, path, dpi)
 
 
@@ -156,12 +162,9 @@ def nyquist_figure(kp, ki, delay=None, path=None, *, omega=None, radius=3.0, dpi
     """
     import matplotlib.pyplot as plt
 
-    kp, ki = _delay._gains(kp, ki)
-    delay = _default_delay(kp, ki, delay)
-    w = _omega_range(kp, ki, omega)
+    kp, ki, delay, w = _inputs(kp, ki, delay, omega)
     fig, ax = plt.subplots(figsize=(5.0, 5.0))
     _draw_nyquist(ax, kp, ki, delay, w, radius=radius)
-    fig.tight_layout()
     return _save(fig, path, dpi)
 
 
@@ -179,9 +182,7 @@ def bode_nyquist_figure(kp, ki, delay=None, path=None, *, omega=None, dpi=100):
     """
     import matplotlib.pyplot as plt
 
-    kp, ki = _delay._gains(kp, ki)
-    delay = _default_delay(kp, ki, delay)
-    w = _omega_range(kp, ki, omega)
+    kp, ki, delay, w = _inputs(kp, ki, delay, omega)
     fig = plt.figure(figsize=(10.5, 4.8))
     gs = fig.add_gridspec(2, 2, width_ratios=[1.35, 1.0])
     ax_mag = fig.add_subplot(gs[0, 0])
@@ -190,7 +191,6 @@ def bode_nyquist_figure(kp, ki, delay=None, path=None, *, omega=None, dpi=100):
     _draw_bode(ax_mag, ax_ph, kp, ki, delay, w)
     _draw_nyquist(ax_ny, kp, ki, delay, w)
     ax_mag.set_title(f"force loop, kp = {kp:g}, ki = {ki:g} 1/s", fontsize=9)
-    fig.tight_layout()
     return _save(fig, path, dpi)
 
 
@@ -289,5 +289,4 @@ def stability_map(kp_max=1.2, kidt_max=3.0, *, n_kp=25, n_kidt=25, shade=True, s
     ax.set_ylabel(r"$k_i\,\Delta t$ [-]  ($k_i$ in 1/s, $\Delta t$ in s)")
     ax.set_title("internal-force loop: stable below the curve", fontsize=9)
     ax.legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
     return _save(fig, path, dpi)
