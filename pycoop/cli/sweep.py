@@ -72,7 +72,6 @@ def run(args):
 
 
 def _run(args):
-    from ..errors import ScenarioError
     from ..sweep import sweep
     from .args import parse_set
     try:
@@ -83,10 +82,7 @@ def _run(args):
         result = sweep(args.scenario, grid=grid, perturb=perturb, samples=args.samples, seed=args.seed,
                        out=args.out, workers=args.workers, scheduler=scheduler,
                        progress=not args.no_progress, overrides=overrides)
-    except (ScenarioError, ValueError) as exc:
-        print(f"pycoop sweep: error: {exc}", file=sys.stderr)
-        return 2
-    except (OSError, RuntimeError) as exc:  # an unreachable scheduler, a dead worker
+    except OSError as exc:  # an unreachable scheduler (a bad axis or a dead worker: main() reports it)
         print(f"pycoop sweep: error: {exc}", file=sys.stderr)
         return 1
     s = result.summary
