@@ -26,7 +26,6 @@ def benchmark(points=24, duration=12.0, repeats=3, stream=None):
     in-process run and against a 1-process pool; ``dask_overhead_per_point_ms`` = (Dask time −
     2-process pool time) / points.
     """
-    import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
     from distributed import Client, LocalCluster

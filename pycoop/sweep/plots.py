@@ -7,8 +7,6 @@ results.csv), writes ``path`` and returns the matplotlib Figure.  The Agg backen
 """
 from __future__ import annotations
 
-import math
-from pathlib import Path
 
 import numpy as np
 
