@@ -7,7 +7,6 @@ results.csv), writes ``path`` and returns the matplotlib Figure.  The Agg backen
 """
 from __future__ import annotations
 
-
 import numpy as np
 
 __all__ = ["stability_map", "error_distribution", "sampled_boundary", "axis_label"]
