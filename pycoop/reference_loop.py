@@ -7,8 +7,8 @@ import numpy as np
 
 from ._library import Kernel
 from .model import SINGULAR_TOLERANCE
-from .scenario import load_scenario, resolve_overrides
-from .simulation import _allocate, _finish, build_params, initial_state
+from .simulation import _allocate, _finish, build_params, initial_state, resolve_overrides
+from .scenario import load_scenario
 
 __all__ = ["simulate_reference"]
 

@@ -148,17 +148,18 @@ def test_bad_start_is_refused_by_the_cli(case, tmp_path, capsys):
 
 def test_theta_names_from_the_description_equal_the_manifest():
     # the pure rule of scenario.theta_names against the layout the generator wrote
-    from pycoop import _library, scenario
+    from pycoop import scenario
+    from pycoop._library import model_library
     seed = pycoop.load_scenario("seed")
-    assert scenario.theta_names(seed.arms) == tuple(_library.manifest()["theta_names"])
+    assert scenario.theta_names(seed.arms) == tuple(model_library().manifest["theta_names"])
     assert seed.theta_names == pycoop.Model(seed).theta_names
 
 
 def test_import_and_load_scenario_load_no_library(tmp_path):
-    # parsing is pure: neither ``import pycoop`` nor load_scenario maps libpycoop or reads the
-    # installed manifest; the control at the end shows that the probe sees the library once loaded
+    # parsing is pure: neither ``import pycoop`` nor load_scenario maps a libpycoop*; the control
+    # at the end shows that the probe sees the libraries once a Model is built
     stdout = _python("""
-        import pycoop, pycoop._library as L
+        import pycoop
 
         def mapped():
             with open("/proc/self/maps") as maps:
@@ -167,12 +168,12 @@ def test_import_and_load_scenario_load_no_library(tmp_path):
         after_import = mapped()
         scenario = pycoop.load_scenario("seed")
         scenario.with_overrides({"control.kp": 0.8, "control.adapt": ["object.m"]})
-        print(after_import, mapped(), sorted(L._cache))
+        print(after_import, mapped())
         pycoop.Model(scenario)
         print(mapped())
         """, tmp_path)
     before, after = stdout.splitlines()[-2:]
-    assert before == "[] [] []", f"import pycoop / load_scenario loaded a library or the manifest: {before}"
+    assert before == "[] []", f"import pycoop / load_scenario loaded a library: {before}"
     assert "libpycoop" in after, f"the probe did not see the loaded library: {after}"
 
 

@@ -151,11 +151,11 @@ def parse_axes(scenario, grid=None, perturb=None, samples=0, overrides=None):
     """Validated axes (grid axes first, then perturbations), before any work.
 
     Each axis's extreme values are tried: ``with_overrides``, the controller set-up
-    (``build_params``) and the model's start check (``Model``). Raises SweepAxisError naming
+    (``pack``) and the model's start check (``Model``). Raises SweepAxisError naming
     the axis, or ScenarioError when the scenario (with ``overrides``) cannot start.
     """
     from ..model import Model
-    from ..simulation import build_params
+    from .._pack import pack
     grid, perturb = dict(grid or {}), dict(perturb or {})
     both = sorted(set(grid) & set(perturb))
     if both:
@@ -181,7 +181,7 @@ def parse_axes(scenario, grid=None, perturb=None, samples=0, overrides=None):
         for value in extremes:
             try:
                 trial = scenario.with_overrides({axis.key: value})
-                build_params(trial)
+                pack(trial)
                 Model(trial)
             except (ScenarioError, ValueError) as exc:
                 raise SweepAxisError(f"{'grid axis' if axis.kind == 'grid' else 'perturbation'} "
