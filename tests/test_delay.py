@@ -1,7 +1,7 @@
 """Tests of pycoop.delay (section 4 of the paper), its figures and the `margins` CLI.
 
 Reference values and where they come from:
-- closed form (DESIGN.md item 8, derived in the README, "Delay margin"):
+- closed form (the README, "Corrections to the paper" item 8, derived in "Delay margin"):
   ω_g = ki/sqrt(1-kp²), PM = 90° + asin(kp), Δt_max = (π/2 + asin kp) sqrt(1-kp²)/ki;
   at kp = 0.5, ki = 10: ω_g = 20/sqrt(3) rad/s, PM = 120°, Δt_max = π sqrt(3)/30 s.
 - kp = 0: s + ki e^{-sΔt} = 0 is solved by s = W_0(-ki Δt)/Δt (Lambert W, principal
@@ -23,7 +23,7 @@ import pytest
 from scipy.special import lambertw
 
 from pycoop import delay as D
-from pycoop import margins_cli
+from pycoop.cli import margins as margins_cli
 
 KP_GRID = np.linspace(0.0, 0.95, 12)
 KI_GRID = np.geomspace(0.5, 200.0, 12)
@@ -72,7 +72,7 @@ def test_margins_match_closed_form(kp, ki):
 
 @pytest.mark.parametrize("kp", [1.0, 1.0 + 1e-9, 1.5, 3.0])
 def test_kp_at_least_one_has_zero_margin(kp):
-    # reference: DESIGN.md item 8 — every positive delay destabilises for kp >= 1
+    # reference: the README, "Corrections to the paper" item 8 — every positive delay destabilises for kp >= 1
     for method in D.METHODS:
         assert D.delay_margin(kp, 10.0, method) == 0.0
     m = D.margins(kp, 10.0, delay=1e-3)
@@ -334,7 +334,7 @@ def test_cli_bad_arguments(capsys, argv, name):
 
 def test_cli_plot_and_module_entry(tmp_path):
     target = tmp_path / "margins.png"
-    proc = subprocess.run([sys.executable, "-m", "pycoop.margins_cli", "margins", "--kp", "0.5", "--ki", "10",
+    proc = subprocess.run([sys.executable, "-m", "pycoop.cli.margins", "margins", "--kp", "0.5", "--ki", "10",
                            "--delay", "0.1", "--json", "--plot", str(target)],
                           capture_output=True, text=True, cwd=tmp_path, timeout=60)
     assert proc.returncode == 0, proc.stderr
