@@ -139,7 +139,8 @@ def check_layout(lib, structs=tuple(_C_NAMES)):
     for struct in structs:
         mirror = _mirror_layout(struct)
         theirs = {key: v for key, v in library.items() if key[0] == _C_NAMES[struct]}
-        for key in list(mirror) + [k for k in theirs if k not in mirror]:
+        keys = list(mirror) + [k for k in theirs if k not in mirror]
+        for key in sorted(keys, key=lambda k: k[1] == ""):   # fields first, then sizeof
             where = f"{key[0]}.{key[1]}" if key[1] else f"sizeof {key[0]}"
             if key not in theirs:
                 raise LibraryMismatchError(f"{where}: the Python mirror has this field, the library "

@@ -1,4 +1,5 @@
-"""``pycoop generate [--check] [--root DIR]``: write or check generated/ from symbolic/."""
+"""``pycoop generate``: write (or check) the built-in model's generated/ from symbolic/, or
+generate and compile a model library at user time (``--out``, ``--name``, ``--prefix``)."""
 import sys
 
 __all__ = ["register", "run"]
@@ -6,27 +7,56 @@ __all__ = ["register", "run"]
 
 def register(sub):
     """Add the ``generate`` command to ``sub`` (from ``parser.add_subparsers()``)."""
-    p = sub.add_parser("generate", help="regenerate generated/ from symbolic/ (needs CasADi)",
-                       description="Regenerate the C kernels in generated/ from symbolic/.")
+    p = sub.add_parser("generate", help="generate model C from symbolic/ (needs CasADi)",
+                       description="Without --out: regenerate the built-in model's C in a source checkout's "
+                                   "generated/planar from its symbolic/. With --out (or --name/--prefix): "
+                                   "generate a model under its own symbol prefix into a folder (default: the "
+                                   "cache, $PYCOOP_CACHE or ~/.cache/pycoop, keyed by the content hash) and "
+                                   "compile its shared library there.")
     p.add_argument("--check", action="store_true",
                    help="do not write; exit 1 and list the files that differ when generated/ is stale")
     p.add_argument("--root", default=None, help="source checkout (default: found from the cwd)")
+    p.add_argument("--out", default=None, help="folder for a user-time model (default: the cache)")
+    p.add_argument("--name", default=None, help="model name of a user-time model (default: planar_<hash>)")
+    p.add_argument("--prefix", default=None, help="symbol prefix of a user-time model (default: pycoop_<name>_)")
     p.set_defaults(run=run)
 
 
-def run(args):
-    """Write generated/ (exit 0), or with ``--check`` exit 1 naming the stale files."""
+def _user_model(args):
     from .. import generate
+    try:
+        folder = generate.generate_model(out=args.out, name=args.name, prefix=args.prefix,
+                                         progress=lambda text: print(text, file=sys.stderr))
+    except ValueError as exc:
+        print(f"pycoop generate: {exc}", file=sys.stderr)
+        return 2
+    except (ImportError, RuntimeError) as exc:
+        print(f"pycoop generate: {exc}", file=sys.stderr)
+        return 1
+    print(f"wrote and compiled {folder}")
+    return 0
+
+
+def run(args):
+    """Write generated/ (exit 0), or with ``--check`` exit 1 naming the stale files; with
+    ``--out``/``--name``/``--prefix`` generate and compile a user-time model (exit 0)."""
+    from .. import generate
+    if args.out is not None or args.name is not None or args.prefix is not None:
+        if args.check:
+            print("pycoop generate: --check compares the built-in generated/; it takes no --out/--name/--prefix",
+                  file=sys.stderr)
+            return 2
+        return _user_model(args)
     if args.check:
         stale = generate.check(args.root)
         if stale:
-            print("generated/ is stale; these files differ from what symbolic/ gives: "
+            print("generated/planar is stale; these files differ from what symbolic/ gives: "
                   + ", ".join(stale) + "\nrun `pycoop generate` and rebuild with `pip install .`",
                   file=sys.stderr)
             return 1
-        print("generated/ is current")
+        print("generated/planar is current")
         return 0
     for name in generate.generate(args.root):
-        print("wrote generated/" + name)
+        print("wrote generated/planar/" + name)
     print("now rebuild the library: pip install .")
     return 0
