@@ -58,7 +58,7 @@ _LINK_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Iz
 _OBJECT_FIELDS = ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 _INERTIA_ATTRS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 _TAGS = ("a", "b")
-_PHYSICAL_RTOL = 1e-9   # relative slack of the positive-semi-definite and triangle tests
+_PHYSICAL_RTOL = 1e-9   # slack of the semi-definite and triangle tests, relative to the largest moment
 
 
 def _frozen(a):
@@ -334,9 +334,7 @@ class _Reader:
 
 
 def _unphysical(inertia):
-    """Why a 3×3 inertia about the COM is not physical, or '' if it is."""
-    if np.any(np.abs(inertia - inertia.T) > _PHYSICAL_RTOL * max(np.abs(inertia).max(), 1e-300)):
-        return "not symmetric"
+    """Why a symmetric 3×3 inertia about the COM is not physical, or '' if it is."""
     moments = np.linalg.eigvalsh(inertia)
     tol = _PHYSICAL_RTOL * max(np.abs(moments).max(), 1e-300)
     if moments[0] < -tol:
