@@ -299,6 +299,8 @@ def _refused(path, match, base_link="base_link", tip_link="tool0"):
     return message
 
 
+LINK6_INERTIAL = ('<inertial>\n      <origin xyz="0.01 0 0"/>\n      <mass value="0.4"/>\n      '
+                  '<inertia ixx="0.0003" ixy="0" ixz="0" iyy="0.0002" iyz="0" izz="0.0002"/>\n    </inertial>')
 LINK5_INERTIAL = ('<inertial>\n      <mass value="0.9"/>\n      <inertia ixx="0.0011" ixy="0" ixz="0" '
                   'iyy="0.0012" iyz="0" izz="0.0013"/>\n    </inertial>')
 
@@ -357,7 +359,8 @@ def test_refuses_mimic_joint(tmp_path):
 
 
 def test_refuses_seven_or_five_moving_joints(tmp_path):
-    path = _variant(tmp_path, ('<joint name="spacer_joint" type="fixed">', '<joint name="spacer_joint" type="revolute">'))
+    path = _variant(tmp_path, ('<joint name="spacer_joint" type="fixed">',
+                               '<joint name="spacer_joint" type="revolute">'))
     _refused(path, r"7 moving joints between base_link 'base_link' and tip_link 'tool0' "
              r"\(j1, j2, j3, spacer_joint, j4, j5, j6\); expected 6 \(the task dimension\)")
     _refused(SIX_DOF, r"5 moving joints .*\(j1, j2, j3, j4, j5\); expected 6", tip_link="link5")
@@ -374,13 +377,19 @@ def test_refuses_moving_link_without_mass(tmp_path):
 
 
 def test_massless_moving_link_with_a_massive_fixed_link_is_fine(tmp_path):
-    # link6 loses its own inertial; the flange fixed to it still carries 0.2 kg
-    path = _variant(tmp_path, ('<inertial>\n      <origin xyz="0.01 0 0"/>\n      <mass value="0.4"/>', '<!-- -->\n'
-                               '    <inertial>\n      <origin xyz="0.01 0 0"/>\n      <mass value="0"/>'),
-                    ('iyy="0.0002" iyz="0" izz="0.0002"', 'iyy="0" iyz="0" izz="0"'),
-                    ('<inertia ixx="0.0003"', '<inertia ixx="0"'))
-    chain = read_chain(path, "base_link", "tool0", WHERE)
-    assert chain.links[5].mass == 0.2
+    # link6 without <inertial>: the flange fixed to it still carries its 0.2 kg (COM 0.06 m out)
+    path = _variant(tmp_path, (LINK6_INERTIAL, ""))
+    link6 = read_chain(path, "base_link", "tool0", WHERE).links[5]
+    assert link6.mass == 0.2 and link6.merged == ("flange", "tool0")
+    np.testing.assert_allclose(link6.com, [0.06, 0, 0], rtol=0, atol=1e-15)
+
+
+def test_zero_mass_frame_with_zero_inertia_is_fine(tmp_path):
+    # an explicit massless frame (as ur5_robot.urdf writes ee_link and tool0) on link6
+    path = _variant(tmp_path, ('<mass value="0.4"/>', '<mass value="0"/>'),
+                    ('<inertia ixx="0.0003" ixy="0" ixz="0" iyy="0.0002" iyz="0" izz="0.0002"/>',
+                     '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'))
+    assert read_chain(path, "base_link", "tool0", WHERE).links[5].mass == 0.2
 
 
 @pytest.mark.parametrize("edit, match", [
