@@ -13,9 +13,9 @@ Why yourdfpy
 ------------
 URDF is parsed with yourdfpy (https://github.com/clemense/yourdfpy): it is maintained, pure
 Python over lxml, gives the joints, links and inertials as plain dataclasses with numpy origins,
-and parses without touching meshes. urdfpy (unmaintained since 2019, pinned to old networkx and
-numpy) loads every mesh; Pinocchio's parser needs the compiled Pinocchio, which the numpy runtime
-does not depend on (it is the *reference* in the tests instead). yourdfpy is called as::
+and parses without touching meshes. urdfpy is unmaintained (last release 2019, pins old networkx
+and numpy); Pinocchio's parser would make the compiled Pinocchio a run-time dependency of the numpy
+runtime (it is the independent *reference* in the tests instead). yourdfpy is called as::
 
     yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False,
                        build_collision_scene_graph=False, load_meshes=False,
@@ -34,8 +34,10 @@ does an ``<inertial>`` with mass 0 and a zero inertia tensor. An ``<inertial>`` 
 complete (``<mass value>`` and all six ``<inertia>`` attributes), with mass > 0 where it carries
 inertia, and a physical inertia about its centre of mass: symmetric positive semi-definite with
 principal moments satisfying the triangle inequality. Each moving link, with the links fixed to it,
-must carry a positive mass. Links hanging off the chain behind another moving joint (a gripper's
-fingers, a second arm) are not part of the chain; their mass is not modelled.
+must carry a positive mass. So a mesh-only link is fine as a fixed frame; a mesh-only *moving*
+link with nothing massive fixed to it is refused for its missing mass (never for its mesh). The
+base link and the links fixed to it do not move and are not modelled; nor are links hanging off
+the chain behind another moving joint (a gripper's fingers, a second arm).
 """
 import io
 import math
