@@ -1,0 +1,86 @@
+"""Test geometry: two UR5s facing each other carrying a box (one place for every spatial test).
+
+Arm a's base_link at (−0.6, 0, 0), arm b's at (0.6, 0, 0) turned by π about z, so the arms face
+each other along the world x-axis. The box (0.3 × 0.2 × 0.15 m, 4 kg) is gripped at the centres
+of its two end faces, x = ∓0.15 m in the object frame, each tool0 z-axis pointing into the box.
+Nominal object pose [0.02, 0.05, 0.30, 0.10, −0.05, 0.15] (m, rad): a little off the symmetric
+pose, so that arm b's joints differ from arm a's. There both arms are far from singular:
+σ_min(J) ≈ 0.2 (both), |sin q3| > 0.7 (elbow), |sin q5| > 0.9 (wrist).
+
+The box's inertia is a solid box's (m/12 (b² + c²), …) with its principal axes turned by
+rpy (0.3, −0.2, 0.5) from the object axes, so every entry of the tensor is non-zero and a test
+exercises the full tensor.
+"""
+from __future__ import annotations
+
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "ROOT", "PYCOOP_UR5", "example_robot_data_ur5", "GRAVITY", "BASE_A", "BASE_B", "GRASP_A",
+    "GRASP_B", "OBJECT_MASS", "OBJECT_INERTIA", "OBJECT_POSE", "START_A", "START_B",
+    "make_reference", "nominal",
+]
+
+ROOT = Path(__file__).resolve().parents[1]
+PYCOOP_UR5 = ROOT / "pycoop" / "robots" / "ur5.urdf"
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+BASE_A = np.array([-0.6, 0.0, 0.0, 0.0, 0.0, 0.0])
+BASE_B = np.array([0.6, 0.0, 0.0, 0.0, 0.0, np.pi])
+GRASP_A = np.array([-0.15, 0.0, 0.0, 0.0, np.pi / 2, 0.0])
+GRASP_B = np.array([0.15, 0.0, 0.0, 0.0, np.pi / 2, np.pi])
+OBJECT_POSE = np.array([0.02, 0.05, 0.30, 0.10, -0.05, 0.15])
+#: seeds of the inverse kinematics of arm a and of the closure of arm b (the branch)
+START_A = np.array([-0.3, -1.35, 2.2, -4.0, -1.27, 1.57])
+START_B = np.array([-0.3, -1.35, 2.2, -4.0, -1.27, 1.57])
+OBJECT_MASS = 4.0
+
+
+def _box_inertia(mass, size, rpy):
+    """[ixx, iyy, izz, ixy, ixz, iyz] of a solid box whose principal axes are turned by rpy."""
+    from reference_spatial import rpy_matrix
+
+    a, b, c = size
+    principal = mass / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+    R = rpy_matrix(rpy)
+    I = R @ principal @ R.T
+    return np.array([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
+
+
+OBJECT_INERTIA = _box_inertia(OBJECT_MASS, (0.3, 0.2, 0.15), (0.3, -0.2, 0.5))
+
+
+def example_robot_data_ur5():
+    """Path of example-robot-data's ur5_robot.urdf (the PyPI package ships data only, no module).
+
+    Raises FileNotFoundError when the package is not installed.
+    """
+    rel = "cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"
+    try:
+        path = Path(metadata.distribution("example-robot-data").locate_file(rel))
+    except metadata.PackageNotFoundError:
+        raise FileNotFoundError("example-robot-data is not installed (pip install example-robot-data)") from None
+    if not path.is_file():
+        raise FileNotFoundError(f"example-robot-data is installed but {rel} is missing")
+    return path
+
+
+def make_reference(urdf=None):
+    """SpatialReference of the two UR5s and the box (``urdf`` default: example-robot-data's UR5)."""
+    from reference_spatial import SpatialReference
+
+    urdf = example_robot_data_ur5() if urdf is None else urdf
+    return SpatialReference(urdf, urdf, "base_link", "tool0", BASE_A, BASE_B, GRASP_A, GRASP_B,
+                            OBJECT_MASS, OBJECT_INERTIA, GRAVITY)
+
+
+def nominal(ref):
+    """Nominal closed configuration (q_a0, q_b0): arm a by IK to OBJECT_POSE, arm b by the closure."""
+    from reference_spatial import pose_se3
+
+    target = pose_se3(OBJECT_POSE) * ref.grasp[0]
+    q_a0 = ref.arms[0].inverse_kinematics(target, START_A)
+    return q_a0, ref.close(q_a0, START_B)
