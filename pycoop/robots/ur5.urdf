@@ -25,12 +25,13 @@
     cylinder_inertial: ixx = iyy = 0.0833333 m (3 r^2 + h^2), izz = m r^2 / 2), centred on the link
     frame except the upper arm (z = 0.28) and forearm (z = 0.25):
         base r 0.06 h 0.05; shoulder r 0.06 h 0.15; upper arm r 0.06 h 0.56; forearm r 0.06 h 0.5;
-        wrist 1 and 2 r 0.6 h 0.12; wrist 3 r 0.6 h 0.0823.
+        wrist 1, 2 and 3 r 0.6 h 0.12.
     Differences from Universal Robots' own published dynamics (kept here on purpose, so this file
     equals example-robot-data's UR5; tests/test_robot_files.py checks both statements):
-      - the wrist radius 0.6 m is a tenfold typo for 0.06 m: the three wrist inertias are about 100x
-        too large (izz = 0.219 kg m^2 for a 1.2 kg wrist); ros-industrial/universal_robot PR #426
-        (2019, "Wrist dimensions of ur5 were completely off") corrected it upstream later;
+      - the wrist radius 0.6 m is a tenfold typo for 0.06 m: the wrist inertias are 100x (izz) and
+        about 40x (ixx, iyy) too large (izz = 0.219 kg m^2 for a 1.2 kg wrist);
+        ros-industrial/universal_robot PR #426 (2019, "Wrist dimensions of ur5 were completely
+        off") corrected the wrist cylinders upstream later;
       - UR publishes a forearm mass of 2.33 kg (2.275 here) and centres of mass off the link axes
         (e.g. upper arm at 0.2125 m along the link, forearm at 0.15 m, in DH frames); ur_description
         centred each cylinder instead.
