@@ -5,7 +5,7 @@ each other along the world x-axis. The box (0.3 × 0.2 × 0.15 m, 4 kg) is gripp
 of its two end faces, x = ∓0.15 m in the object frame, each tool0 z-axis pointing into the box.
 Nominal object pose [0.02, 0.05, 0.30, 0.10, −0.05, 0.15] (m, rad): a little off the symmetric
 pose, so that arm b's joints differ from arm a's. There both arms are far from singular:
-σ_min(J) ≈ 0.2 (both), |sin q3| > 0.7 (elbow), |sin q5| > 0.9 (wrist).
+σ_min(J) = 0.237 (a) and 0.221 (b), |sin q3| ≥ 0.79 (elbow), |sin q5| ≥ 0.76 (wrist).
 
 The box's inertia is a solid box's (m/12 (b² + c²), …) with its principal axes turned by
 rpy (0.3, −0.2, 0.5) from the object axes, so every entry of the tensor is non-zero and a test

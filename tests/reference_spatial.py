@@ -41,6 +41,8 @@ __all__ = [
     "pose_se3",
     "skew",
     "grasp_map",
+    "kin_names",
+    "theta_names",
     "ArmModel",
     "Accelerations",
     "ReducedTerms",
@@ -140,7 +142,8 @@ class ArmModel:
         base_id = model.getFrameId(base_link, pin.FrameType.BODY)
         if model.frames[base_id].parentJoint != 0:
             raise ValueError(f"arm {tag}: {base_link!r} moves after locking the joints off the chain")
-        world = pose_se3(base_pose, f"arm {tag} base") * model.frames[base_id].placement.inverse()
+        self.base_pose = pose_se3(base_pose, f"arm {tag} base")
+        world = self.base_pose * model.frames[base_id].placement.inverse()
         for j in range(1, model.njoints):
             if model.parents[j] == 0:
                 model.jointPlacements[j] = world * model.jointPlacements[j]
@@ -152,6 +155,29 @@ class ArmModel:
         self.data = model.createData()
         self.base_frame = base_id
         self.tip_frame = model.getFrameId(tip_link, pin.FrameType.BODY)
+
+    # -- layout (spatial_layout.md) ------------------------------------------
+    def kin_blocks(self):
+        """[(name, pin.SE3)] of ``base``, ``joint1..n`` and ``tip`` as spatial_layout.md defines them.
+
+        base: base_link in the world; joint k: moving joint k's origin in the frame of the previous
+        moving link (base_link for k = 1), fixed joints folded in (Pinocchio's jointPlacements);
+        tip: the tip frame in moving link n's frame.
+        """
+        m = self.model
+        blocks = [("base", self.base_pose)]
+        for j in range(1, m.njoints):
+            placement = m.jointPlacements[j]
+            if m.parents[j] == 0:      # undo the world placement folded in at construction
+                placement = self.base_pose.inverse() * placement
+            blocks.append((f"joint{j}", placement))
+        blocks.append(("tip", m.frames[self.tip_frame].placement))
+        return blocks
+
+    def link_parameters(self):
+        """(n, 10) rows [m, m cx, m cy, m cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] per moving link, about the
+        link frame origin in link axes (Pinocchio's dynamic parameters; fixed links merged)."""
+        return np.array([self.model.inertias[j].toDynamicParameters() for j in range(1, self.model.njoints)])
 
     # -- kinematics -------------------------------------------------------
     def tip_pose(self, q):
@@ -226,6 +252,22 @@ class ArmModel:
             q = q + step
         raise RuntimeError(f"arm {self.tag}: inverse kinematics did not converge in {max_iter} "
                            f"iterations (last |log6 error| = {err:.3e}, tolerance {tol:.1e})")
+
+
+_POSE = ["x", "y", "z", "R00", "R01", "R02", "R10", "R11", "R12", "R20", "R21", "R22"]
+_LINK = ["m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz"]
+
+
+def kin_names(n=6):
+    """Names of :meth:`SpatialReference.kin`, in order (spatial_layout.md)."""
+    blocks = ["base"] + [f"joint{k}" for k in range(1, n + 1)] + ["tip", "grasp"]
+    return ["gravity_x", "gravity_y", "gravity_z"] + [f"{tag}.{b}.{c}" for tag in "ab" for b in blocks for c in _POSE]
+
+
+def theta_names(n=6):
+    """Names of :meth:`SpatialReference.theta`, in order (spatial_layout.md)."""
+    arms = [f"{tag}.link{k}.{c}" for tag in "ab" for k in range(1, n + 1) for c in _LINK]
+    return arms + ["object." + c for c in ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")]
 
 
 # --------------------------------------------------------------------------
@@ -319,6 +361,21 @@ class SpatialReference:
         self.inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         if not self.mass > 0 or np.linalg.eigvalsh(self.inertia).min() <= 0:
             raise ValueError("object: expected a positive mass and a positive definite inertia tensor")
+
+    # -- layout (spatial_layout.md) ------------------------------------------
+    def kin(self):
+        """The 219-vector ``kin`` of spatial_layout.md (names: :func:`kin_names`)."""
+        out = [self.gravity]
+        for arm, grasp in zip(self.arms, self.grasp):
+            for _, X in arm.kin_blocks() + [("grasp", grasp)]:
+                out += [X.translation, X.rotation.ravel()]      # R row-major
+        return np.concatenate(out)
+
+    def theta(self):
+        """The 127-vector Θ of spatial_layout.md (names: :func:`theta_names`)."""
+        I = self.inertia
+        obj = [self.mass, I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
+        return np.concatenate([self.arms[0].link_parameters().ravel(), self.arms[1].link_parameters().ravel(), obj])
 
     # -- kinematics -------------------------------------------------------
     def object_pose(self, q_a):

@@ -76,7 +76,7 @@ class ContactReference:
         ddq = pin.constraintDynamics(self.model, self.data, q, v, gen, self.constraints,
                                      self.constraint_data, self.prox)
         F = []
-        for k, arm in enumerate(self.ref.arms):
+        for k in range(2):
             lam = self.constraint_data[k].contact_force.vector
             Rtip = self.data.oMi[self.constraints[k].joint1_id].rotation @ self.constraints[k].joint1_placement.rotation
             F.append(-np.concatenate([Rtip @ lam[:3], Rtip @ lam[3:]]))

@@ -9,6 +9,8 @@ kinematics, Pinocchio's RNEA (a different algorithm from the CRBA + nonLinearEff
 uses), the object's Newton–Euler equations written out here, Pinocchio's own constrained dynamics
 (reference_spatial_contact.py), and energy bookkeeping along RK4 runs.
 """
+import xml.etree.ElementTree as ET
+
 import numpy as np
 import pytest
 
@@ -19,8 +21,10 @@ from reference_spatial import (  # noqa: E402
     ArmModel,
     SpatialReference,
     pose_se3,
+    kin_names,
     random_states,
     rpy_matrix,
+    theta_names,
 )
 from reference_spatial_contact import ContactReference  # noqa: E402
 
@@ -319,3 +323,69 @@ def test_unknown_link_and_unreachable_closure_are_refused(ref, q0):
                            dual_ur5.GRASP_A, dual_ur5.GRASP_B, 1.0, [0.01, 0.01, 0.01, 0, 0, 0], dual_ur5.GRAVITY)
     with pytest.raises(RuntimeError, match="arm b: inverse kinematics did not converge"):
         far.close(q0[0], q0[1])
+
+
+# --------------------------------------------------------------------------- kin and Θ layouts
+def _axis_rotation(axis, angle):
+    """Rodrigues: rotation by ``angle`` about the unit ``axis``."""
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def _urdf_joints(path):
+    root = ET.parse(path).getroot()
+    return [j for j in root.findall("joint") if j.get("type") != "fixed"], {
+        link.get("name"): link for link in root.findall("link")}
+
+
+def test_kin_blocks_rebuild_forward_kinematics(ref):
+    # Expected: Pinocchio's tip pose; rebuilt here as base · Π(joint_k · Rot(axis_k, q_k)) · tip from
+    # the 219-vector alone and the URDF's joint axes (spatial_layout.md).
+    kin = dict(zip(kin_names(), ref.kin()))
+    assert len(kin) == len(ref.kin()) == 219
+    joints, _ = _urdf_joints(dual_ur5.example_robot_data_ur5())
+    axes = [np.array([float(v) for v in j.find("axis").get("xyz").split()]) for j in joints]
+
+    def block(tag, name):
+        X = np.eye(4)
+        X[:3, 3] = [kin[f"{tag}.{name}.{c}"] for c in "xyz"]
+        X[:3, :3] = np.array([[kin[f"{tag}.{name}.R{i}{j}"] for j in range(3)] for i in range(3)])
+        return X
+
+    rng = np.random.default_rng(9)
+    for tag, arm in zip("ab", ref.arms):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        X = block(tag, "base")
+        for k in range(6):
+            rot = np.eye(4)
+            rot[:3, :3] = _axis_rotation(axes[k], q[k])
+            X = X @ block(tag, f"joint{k + 1}") @ rot
+        X = X @ block(tag, "tip")
+        np.testing.assert_allclose(X, arm.tip_pose(q).homogeneous, atol=1e-14)
+    np.testing.assert_allclose([kin[f"gravity_{c}"] for c in "xyz"], dual_ur5.GRAVITY)
+    np.testing.assert_allclose(block("b", "grasp"), pose_se3(dual_ur5.GRASP_B).homogeneous, atol=1e-16)
+
+
+def test_theta_is_the_urdf_inertials_about_the_link_frame(ref):
+    # Expected: the URDF's <inertial> of each moving link (zero origin rpy in this file), moved to the
+    # link frame origin: [m, m c, I_c + m(cᵀc 1 − c cᵀ)] in the order m, mcx, mcy, mcz, Ixx, Ixy, Iyy,
+    # Ixz, Iyz, Izz; then the object's mass and tensor (spatial_layout.md).
+    theta = dict(zip(theta_names(), ref.theta()))
+    assert len(theta) == 127
+    joints, links = _urdf_joints(dual_ur5.example_robot_data_ur5())
+    for tag in "ab":
+        for k, joint in enumerate(joints, start=1):
+            inertial = links[joint.find("child").get("link")].find("inertial")
+            assert inertial.find("origin").get("rpy").split() == ["0", "0", "0"]
+            m = float(inertial.find("mass").get("value"))
+            c = np.array([float(v) for v in inertial.find("origin").get("xyz").split()])
+            t = inertial.find("inertia")
+            g = {key: float(t.get(key)) for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+            Ic = np.array([[g["ixx"], g["ixy"], g["ixz"]], [g["ixy"], g["iyy"], g["iyz"]], [g["ixz"], g["iyz"], g["izz"]]])
+            I = Ic + m * (c @ c * np.eye(3) - np.outer(c, c))
+            expected = [m, *(m * c), I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
+            got = [theta[f"{tag}.link{k}.{n}"] for n in ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")]
+            np.testing.assert_allclose(got, expected, rtol=1e-14, atol=1e-15)
+    ixx, iyy, izz, ixy, ixz, iyz = dual_ur5.OBJECT_INERTIA
+    np.testing.assert_array_equal([theta["object." + n] for n in ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")],
+                                  [dual_ur5.OBJECT_MASS, ixx, ixy, iyy, ixz, iyz, izz])

@@ -125,3 +125,18 @@ def test_inertias_are_ur_descriptions_cylinders():
         np.testing.assert_allclose(got, [side, side, 0.5 * mass * r * r, 0, 0, 0], rtol=1e-9,
                                    err_msg=link.get("name"))
         assert m == mass
+
+
+def test_closed_chain_of_packaged_ur5s_equals_example_robot_datas(erd_model):
+    # Expected: the reference built on example-robot-data's URDF, same states; 1e-9 relative.
+    from reference_spatial import random_states
+
+    ref_erd = dual_ur5.make_reference()
+    ref_ours = dual_ur5.make_reference(UR5)
+    states = random_states(ref_erd, *dual_ur5.nominal(ref_erd), count=20, seed=3, sigma_min=0.1)
+    for s in states:
+        q_b = ref_ours.close(s.q_a, s.q_b)
+        assert np.max(np.abs(q_b - s.q_b)) < 1e-9
+        a = ref_ours.forward_dynamics(s.q_a, q_b, s.dq_a, s.tau, s.d_t, s.d_o)
+        b = ref_erd.forward_dynamics(s.q_a, s.q_b, s.dq_a, s.tau, s.d_t, s.d_o)
+        assert max(rel(x, y) for x, y in zip(a, b)) < 1e-9
