@@ -343,7 +343,12 @@ class SpatialReference:
     object_mass : float [kg].
     object_inertia : (6,) [ixx, iyy, izz, ixy, ixz, iyz] about the COM, object axes [kg m²].
     gravity : (3,) world axes [m/s²].
+
+    Dynamics at a state whose closure residual exceeds ``closure_tolerance`` (1e-9, m and rad)
+    are refused with a ValueError.
     """
+
+    closure_tolerance = 1e-9
 
     def __init__(self, urdf_a, urdf_b, base_link, tip_link, base_a, base_b, grasp_a, grasp_b,
                  object_mass, object_inertia, gravity):
@@ -428,6 +433,10 @@ class SpatialReference:
 
     def _setup(self, q_a, q_b, dq_a):
         q_a, q_b, dq_a = _vec("q_a", q_a, 6), _vec("q_b", q_b, 6), _vec("dq_a", dq_a, 6)
+        residual = np.linalg.norm(self.closure_residual(q_a, q_b))
+        if residual > self.closure_tolerance:
+            raise ValueError(f"q_b does not close the chain at q_a: |closure residual| = {residual:.2e} "
+                             f"> {self.closure_tolerance:.0e} (use close(q_a, seed))")
         ta = self.arms[0].terms(q_a, dq_a)
         pose_o = ta["pose"] * self.grasp[0].inverse()
         R, (ra, rb), (Da, Db) = self._grasp_geometry(pose_o)

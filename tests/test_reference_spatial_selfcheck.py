@@ -323,6 +323,8 @@ def test_unknown_link_and_unreachable_closure_are_refused(ref, q0):
                            dual_ur5.GRASP_A, dual_ur5.GRASP_B, 1.0, [0.01, 0.01, 0.01, 0, 0, 0], dual_ur5.GRAVITY)
     with pytest.raises(RuntimeError, match="arm b: inverse kinematics did not converge"):
         far.close(q0[0], q0[1])
+    with pytest.raises(ValueError, match="q_b does not close the chain"):
+        ref.forward_dynamics(q0[0], q0[1] + 1e-6, np.zeros(6), np.zeros(12))
 
 
 # --------------------------------------------------------------------------- kin and Θ layouts
