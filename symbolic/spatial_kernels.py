@@ -1,0 +1,106 @@
+"""The named CasADi functions of a spatial model (kernels_contract.md), ready for C generation.
+
+``build(description, prefix)`` returns them in the contract's order; every function has named
+inputs and outputs (so the generated header documents itself), dense outputs (column-major)
+and common subexpressions merged (``ca.cse``), as ``symbolic/kernels.py`` does for the planar
+model. The kinematic and inertial numbers are inputs (``kin``, ``theta``; names from
+``kin_names()``/``theta_names()``), so one library serves every placement of the same structure.
+
+Health outputs: [det J_a, det J_b] of the 6×6 geometric tip Jacobians (m³ for six revolute
+joints; zero at a singular arm); ``desired`` gives det J_a at q_guess.
+"""
+import casadi as ca
+
+from . import spatial_object as so
+from .spatial_chain import (N_JOINTS, TASK_DIM, Symbols, SpatialClosedChain, arm_from_vectors,
+                            kin_names, rotation_error, theta_names, validate_description)
+
+__all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES"]
+
+KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
+                "energy", "plant_rhs", "desired")
+
+
+def _function(prefix, name, inputs, outputs):
+    names_in, values_in = zip(*inputs)
+    names_out, values_out = zip(*outputs)
+    # SX graphs built by substitution and AD repeat subexpressions; merge them before codegen.
+    values_out = ca.cse([ca.densify(ca.SX(v)) for v in values_out])
+    return ca.Function(prefix + name, list(values_in), values_out, list(names_in), list(names_out))
+
+
+def _desired(description, sym):
+    """Arm a's inverse-kinematics Newton step for an object pose, and q̇_d, q̈_d at q_guess.
+
+    Target tip pose: (p_o + R_o g_a, R_o R_ga). Residual as the closure's (position error,
+    rotation_error); step = (∂residual/∂q)⁻¹ residual. J_a q̇_d = D_a ẋ_o and
+    J_a q̈_d = D_a ẍ_o + Ḋ_a ẋ_o − J̇_a q̇_d with Ḋ_a ẋ_o = (ω × (ω × r_a), 0)."""
+    joints = validate_description(description)[0]
+    position, rotation = ca.SX.sym("position", 3), ca.SX.sym("rotation", 3, 3)
+    twist, dtwist = ca.SX.sym("twist", TASK_DIM), ca.SX.sym("dtwist", TASK_DIM)
+    qguess = ca.SX.sym("qguess", N_JOINTS)
+    arm, grasp = arm_from_vectors(joints, sym.kin[3:3 + 108], sym.theta[0:60])
+    frames, tip = arm.forward_kinematics(qguess)
+    radius = rotation @ grasp.p
+    residual = ca.vertcat(tip.p - (position + radius), rotation_error(rotation @ grasp.R, tip.R))
+    step = ca.solve(ca.jacobian(residual, qguess), residual)
+    jac = arm.jacobian(qguess, frames, tip)
+    dqd = ca.solve(jac, so.grasp_matrix(radius) @ twist)
+    accel = so.grasp_matrix(radius) @ dtwist + so.grasp_acceleration(radius, twist[3:6]) \
+        - arm.jacobian_rate(qguess, dqd, dqd)
+    ddqd = ca.solve(jac, accel)
+    return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
+             ("qguess", qguess), ("kin", sym.kin)],
+            [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", ca.det(jac))])
+
+
+def build(description, prefix):
+    """All kernels of the contract for ``description``, named ``prefix + kernel``.
+
+    Parameters
+    ----------
+    description : dict
+        The spatial description (spatial_layout.md); validated here.
+    prefix : str
+        Per-model prefix of every function name (a C identifier prefix, e.g. ``"ur5x2_"``).
+
+    Returns
+    -------
+    list of casadi.Function
+        In the order of ``KERNEL_NAMES``.
+    """
+    if not isinstance(prefix, str) or not (prefix == "" or prefix.replace("_", "a").isalnum()) \
+            or prefix[:1].isdigit():
+        raise ValueError(f"prefix must be a C identifier prefix (letters, digits, _), got {prefix!r}")
+    sym = Symbols.create()
+    chain = SpatialClosedChain(description, sym)
+    n, m = N_JOINTS, TASK_DIM
+    q, qc, dq, kin, theta = (("q", sym.q), ("qc", sym.qc), ("dq", sym.dq), ("kin", sym.kin),
+                             ("theta", sym.theta))
+    tau, d_t, d_o = ca.SX.sym("tau", 2 * n), ca.SX.sym("d_t", 2 * n), ca.SX.sym("d_o", m)
+    dqr, ddqr = ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n)
+    health = ("health", chain.health())
+    terms = chain.terms()
+    w = chain.regressor(dqr, ddqr)
+    ddq, f, grasp_wrench, ddq_dtau = chain.forward_dynamics(tau, d_t, d_o)
+    kinetic, potential = chain.energies()
+    fn = lambda name, inputs, outputs: _function(prefix, name, inputs, outputs)
+    return [
+        fn("closure", [q, qc, kin],
+           [("residual", chain.closure_residual), ("step", chain.closure_step()), health]),
+        fn("terms", [q, qc, dq, kin, theta],
+           [("H", terms["H"]), ("N", terms["N"]), ("G", chain.G), ("B", chain.Bt.T), ("T", chain.T),
+            ("E", chain.E), ("Tdot", terms["Tdot"]), ("A", chain.A), health]),
+        fn("regressor", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)]),
+        fn("forward_dynamics", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
+           [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("dqc", chain.dqc), ("ddq_dtau", ddq_dtau),
+            ("closure", chain.closure_residual), health]),
+        fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
+           [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)]),
+        fn("object_state", [q, dq, kin],
+           [("position", chain.position), ("rotation", chain.rotation), ("twist", chain.twist)]),
+        fn("energy", [q, qc, dq, kin, theta], [("kinetic", kinetic), ("potential", potential)]),
+        fn("plant_rhs", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
+           [("ddq", chain.joint_accelerations(tau, d_t, d_o))]),
+        fn("desired", *_desired(description, sym)),
+    ]

@@ -1,0 +1,543 @@
+"""The spatial symbolic model (symbolic/spatial_*.py), evaluated numerically through CasADi.
+
+References:
+- per arm, Pinocchio (``pin``) on example-robot-data's UR5 URDF: frame placement, LOCAL_WORLD_ALIGNED
+  Jacobian, crba, rnea, computeGeneralizedGravity, computeJointTorqueRegressor, with the arm's
+  base pose (not identity) applied by hand;
+- the closed chain (two UR5s facing each other holding a box): the full-coordinate equations of
+  both arms (Pinocchio) and of the object (Newton–Euler written here) must hold with the
+  kernel's q̈ and F; the model's structural identities (TᵀBᵀ = 0, E = TᵀH symmetric positive
+  definite, Ė − 2TᵀN skew by central differences, WΘ = Hq̈_r + Nq̇_r + G); energy conservation
+  and power balance under RK4.
+
+The kin/Θ numbers come from Pinocchio's own parsed model (fixed joints already folded into
+jointPlacements, merged inertias), not from the production URDF parser.
+"""
+import importlib.metadata
+
+import numpy as np
+import pytest
+
+ca = pytest.importorskip("casadi")
+pin = pytest.importorskip("pinocchio")
+
+from symbolic import spatial_chain, spatial_kernels  # noqa: E402
+
+N = 6
+START = np.array([0.0, -1.2, 1.8, -2.2, -1.57, 0.0])
+GRAVITY = np.array([0.0, 0.0, -9.81])
+OBJECT = np.array([5.0, 0.05, 0.004, 0.04, -0.003, 0.002, 0.03])   # m, Ixx, Ixy, Iyy, Ixz, Iyz, Izz
+OBJECT_POSITION = np.array([0.0, 0.0, 0.45])
+_AXES = {"X": [1.0, 0.0, 0.0], "Y": [0.0, 1.0, 0.0], "Z": [0.0, 0.0, 1.0]}
+
+
+def rel_err(a, b):
+    """max |a − b| / max(|b|, tiny)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+# --------------------------------------------------------------------------- Pinocchio side
+def ur5_urdf():
+    """example-robot-data's UR5 URDF (the wheel ships data only, under cmeel.prefix/share)."""
+    dist = importlib.metadata.distribution("example-robot-data")
+    files = [f for f in dist.files or () if str(f).endswith("ur_description/urdf/ur5_robot.urdf")]
+    if not files:
+        pytest.skip("example-robot-data has no ur_description/urdf/ur5_robot.urdf")
+    return str(dist.locate_file(files[0]))
+
+
+def _vec(placement):
+    return np.concatenate([placement.translation, placement.rotation.reshape(-1)])
+
+
+def arm_description(model, tag):
+    """One arm of the description from Pinocchio's joints (RX/RY/RZ, PX/PY/PZ only)."""
+    joints = []
+    for k in range(1, model.njoints):
+        short = model.joints[k].shortname()
+        kind = {"R": "revolute", "P": "prismatic"}[short[-2]]
+        joints.append({"name": model.names[k], "type": kind, "axis": _AXES[short[-1]], "link": ""})
+    return {"tag": tag, "urdf": "ur5_robot.urdf", "joints": joints}
+
+
+def arm_kin(model, base, grasp, base_link="base_link", tip_link="tool0"):
+    """The 108 kin numbers of one arm: base, joint1..6 (joint 1 in base_link), tip, grasp."""
+    base_frame = model.frames[model.getFrameId(base_link)].placement
+    tip = model.frames[model.getFrameId(tip_link)]
+    assert tip.parentJoint == model.njoints - 1, "the tip must hang on the last joint"
+    joints = [base_frame.inverse() * model.jointPlacements[1]] + [model.jointPlacements[k]
+                                                                  for k in range(2, model.njoints)]
+    return np.concatenate([_vec(base)] + [_vec(j) for j in joints] + [_vec(tip.placement), _vec(grasp)])
+
+
+def arm_theta(model):
+    """Pinocchio's dynamic parameters of the 6 (merged) bodies."""
+    return np.concatenate([model.inertias[k].toDynamicParameters() for k in range(1, model.njoints)])
+
+
+def se3(rpy, xyz):
+    return pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.asarray(xyz, float))
+
+
+RZ_PI = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, np.pi), np.zeros(3))
+BASE_A = se3([0.05, -0.03, 0.1], [-0.6, 0.05, 0.0])
+BASE_B = RZ_PI * BASE_A                                   # arm b = arm a turned by π about world z
+GRASP_A = se3([0.0, np.pi / 2, 0.0], [-0.15, 0.0, 0.0])   # tool z pointing into the box (+x)
+GRASP_B = RZ_PI * GRASP_A                                 # the mirror grasp on the other face
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    model = pin.buildModelFromUrdf(ur5_urdf())
+    assert model.nq == N
+    return model
+
+
+@pytest.fixture(scope="module")
+def description(ur5):
+    return {"kind": "spatial", "task_dim": 6, "arms": [arm_description(ur5, "a"), arm_description(ur5, "b")]}
+
+
+def chain_kin(ur5, gravity=GRAVITY):
+    return np.concatenate([gravity, arm_kin(ur5, BASE_A, GRASP_A), arm_kin(ur5, BASE_B, GRASP_B)])
+
+
+@pytest.fixture(scope="module")
+def theta(ur5):
+    return np.concatenate([arm_theta(ur5), arm_theta(ur5), OBJECT])
+
+
+@pytest.fixture(scope="module")
+def kernels(description):
+    """The contract's kernels, built once per module, by their short names."""
+    functions = spatial_kernels.build(description, "test_")
+    return {f.name()[len("test_"):]: f for f in functions}
+
+
+def call(f, *args):
+    """Evaluate a CasADi function, outputs as numpy arrays (vectors flattened)."""
+    out = f(*args)
+    out = out if isinstance(out, (list, tuple)) else [out]
+    return [np.array(o).ravel() if min(o.shape) == 1 else np.array(o) for o in out]
+
+
+# --------------------------------------------------------------------------- one arm vs Pinocchio
+@pytest.fixture(scope="module")
+def arm_function(ur5):
+    """tip p, tip R, J, M, inverse dynamics, G, regressor, C of one SpatialArm as a CasADi function."""
+    kin, th = ca.SX.sym("kin", 108), ca.SX.sym("theta", 60)
+    q, dq, ddq, g = ca.SX.sym("q", N), ca.SX.sym("dq", N), ca.SX.sym("ddq", N), ca.SX.sym("g", 3)
+    arm, _ = spatial_chain.arm_from_vectors(arm_description(ur5, "a")["joints"], kin, th)
+    frames, tip = arm.forward_kinematics(q)
+    tau = arm.inverse_dynamics(q, dq, ddq, g)
+    return ca.Function("arm", [q, dq, ddq, g, kin, th],
+                       [tip.p, tip.R, arm.jacobian(q), arm.mass_matrix(q), tau, arm.gravity_torque(q, g),
+                        ca.jacobian(tau, th), arm.coriolis_matrix(q, dq)])
+
+
+def test_arm_matches_pinocchio(ur5, arm_function):
+    """50 random q: FK, J (LOCAL_WORLD_ALIGNED), M, C q̇ + G, G and the regressor, to 1e-10."""
+    data = ur5.createData()
+    base = se3([0.3, -0.2, 0.7], [0.1, -0.4, 0.3])
+    gravity = np.array([0.3, -0.5, -9.81])
+    model = ur5.copy()
+    model.gravity.linear = base.rotation.T @ gravity      # Pinocchio's world is base_link
+    data = model.createData()
+    kin, theta = arm_kin(model, base, pin.SE3.Identity()), arm_theta(model)
+    tip_id = model.getFrameId("tool0")
+    rot6 = np.kron(np.eye(2), base.rotation)
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        q, dq, ddq = rng.uniform(-np.pi, np.pi, N), rng.normal(0, 1, N), rng.normal(0, 1, N)
+        p, R, J, M, tau, G, Y, _ = call(arm_function, q, dq, ddq, gravity, kin, theta)
+        pin.framesForwardKinematics(model, data, q)
+        tip = base * data.oMf[tip_id]
+        assert rel_err(p, tip.translation) < 1e-10 and rel_err(R, tip.rotation) < 1e-10
+        J_ref = rot6 @ pin.computeFrameJacobian(model, data, q, tip_id, pin.LOCAL_WORLD_ALIGNED)
+        assert rel_err(J, J_ref) < 1e-10
+        M_ref = pin.crba(model, data, q)
+        assert rel_err(M, np.triu(M_ref) + np.triu(M_ref, 1).T) < 1e-10
+        assert rel_err(call(arm_function, q, dq, np.zeros(N), gravity, kin, theta)[4],
+                       pin.nonLinearEffects(model, data, q, dq)) < 1e-10
+        assert rel_err(tau, pin.rnea(model, data, q, dq, ddq)) < 1e-10
+        assert rel_err(G, pin.computeGeneralizedGravity(model, data, q)) < 1e-10
+        assert rel_err(Y, pin.computeJointTorqueRegressor(model, data, q, dq, ddq)) < 1e-10
+
+
+def test_arm_coriolis_is_skew_compatible(ur5, arm_function):
+    """Ṁ − 2C is skew (Ṁ by central differences of M along q̇) and C q̇ is Pinocchio's Coriolis."""
+    kin, theta = arm_kin(ur5, BASE_A, pin.SE3.Identity()), arm_theta(ur5)
+    data = ur5.createData()
+    rng = np.random.default_rng(2)
+    h = 1e-6
+    for _ in range(10):
+        q, dq = rng.uniform(-np.pi, np.pi, N), rng.normal(0, 1, N)
+        C = call(arm_function, q, dq, np.zeros(N), np.zeros(3), kin, theta)[7]
+        m_dot = (call(arm_function, q + h * dq, dq, dq, GRAVITY, kin, theta)[3]
+                 - call(arm_function, q - h * dq, dq, dq, GRAVITY, kin, theta)[3]) / (2 * h)
+        skew = m_dot - 2 * C
+        assert np.max(np.abs(skew + skew.T)) < 1e-7 * np.max(np.abs(m_dot))
+        model = ur5.copy()
+        model.gravity.linear[:] = 0.0
+        assert rel_err(C @ dq, pin.nonLinearEffects(model, model.createData(), q, dq)) < 1e-10
+
+
+# --------------------------------------------------------------------------- closed chain states
+def solve_closure(kernels, q, qc, kin, tol=1e-12, iterations=30):
+    """Newton on the closure kernel: qc ← qc − step until |residual| < tol."""
+    for _ in range(iterations):
+        residual, step, _ = call(kernels["closure"], q, qc, kin)
+        if np.max(np.abs(residual)) < tol:
+            return qc
+        qc = qc - step
+    raise AssertionError(f"closure Newton did not converge: residual {residual}")
+
+
+def clik(model, base, target, q, iterations=100):
+    """Pinocchio closed-loop inverse kinematics (damped least squares on log6): a seed for the
+    kernels' Newton, whose rotation residual also vanishes at half-turn errors and so needs one."""
+    data = model.createData()
+    tip_id = model.getFrameId("tool0")
+    local_target = base.inverse() * target
+    for _ in range(iterations):
+        pin.framesForwardKinematics(model, data, q)
+        err = pin.log6(data.oMf[tip_id].inverse() * local_target).vector
+        if np.linalg.norm(err) < 1e-12:
+            return q
+        J = pin.computeFrameJacobian(model, data, q, tip_id, pin.LOCAL)
+        q = q + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err)
+    raise AssertionError(f"CLIK did not converge: error {err}")
+
+
+@pytest.fixture(scope="module")
+def home(kernels, ur5):
+    """Arm a's joints holding the box at OBJECT_POSITION with R_o = 1 (CLIK from START, then the
+    `desired` kernel's Newton); by the mirror symmetry of the scene arm b's joints are the same."""
+    kin = chain_kin(ur5)
+    q = clik(ur5, BASE_A, pin.SE3(np.eye(3), OBJECT_POSITION) * GRASP_A, START.copy())
+    for _ in range(5):
+        q = q - call(kernels["desired"], OBJECT_POSITION, np.eye(3), np.zeros(6), np.zeros(6), q, kin)[0]
+    residual = call(kernels["closure"], q, q, kin)[0]
+    assert np.max(np.abs(residual)) < 1e-12, "the mirror configuration does not close"
+    return q
+
+
+@pytest.fixture(scope="module")
+def states(kernels, ur5, home):
+    """20 (q, qc, dq) with q within ±0.25 rad of home, qc by Newton, away from singular arms."""
+    kin = chain_kin(ur5)
+    rng = np.random.default_rng(3)
+    out = []
+    while len(out) < 20:
+        q = home + rng.uniform(-0.25, 0.25, N)
+        qc = solve_closure(kernels, q, home.copy(), kin)
+        health = call(kernels["closure"], q, qc, kin)[2]
+        if np.min(np.abs(health)) < 1e-3:
+            continue
+        out.append((q, qc, rng.normal(0, 0.5, N)))
+    return out
+
+
+def test_closure_residual_and_newton(kernels, ur5, home):
+    """The residual is tip_b − target and R_t vee(½(R_tᵀR_b − R_bᵀR_t)) (numpy + Pinocchio FK),
+    and Newton from a perturbed q_c reaches |residual| < 1e-12, quadratically."""
+    kin = chain_kin(ur5)
+    data = ur5.createData()
+    tip_id = ur5.getFrameId("tool0")
+    q, qc = home + 0.1, home + np.array([0.05, -0.04, 0.03, 0.02, -0.05, 0.04])
+    residual = call(kernels["closure"], q, qc, kin)[0]
+    pin.framesForwardKinematics(ur5, data, q)
+    tip_a = BASE_A * data.oMf[tip_id]
+    target = tip_a * GRASP_A.inverse() * GRASP_B
+    pin.framesForwardKinematics(ur5, data, qc)
+    tip_b = BASE_B * data.oMf[tip_id]
+    s = 0.5 * (target.rotation.T @ tip_b.rotation - tip_b.rotation.T @ target.rotation)
+    expected = np.concatenate([tip_b.translation - target.translation,
+                               target.rotation @ np.array([s[2, 1], s[0, 2], s[1, 0]])])
+    assert rel_err(residual, expected) < 1e-12
+    norms = []
+    for _ in range(8):
+        residual, step, _ = call(kernels["closure"], q, qc, kin)
+        norms.append(np.max(np.abs(residual)))
+        if norms[-1] < 1e-12:
+            break
+        qc = qc - step
+    assert norms[-1] < 1e-12, norms
+    assert len(norms) <= 6, f"Newton is not quadratic: {norms}"
+
+
+def test_structure_identities(kernels, ur5, theta, states):
+    """TᵀBᵀ = 0, E = TᵀH symmetric positive definite, TᵀAᵀ... A T = D_a⁻¹J_a (object twist)."""
+    kin = chain_kin(ur5)
+    for q, qc, dq in states:
+        H, Nn, G, B, T, E, Tdot, A, health = call(kernels["terms"], q, qc, dq, kin, theta)
+        assert np.max(np.abs(T.T @ B.T)) < 1e-12 * np.max(np.abs(T)) * np.max(np.abs(B))
+        assert rel_err(E, T.T @ H) < 1e-12
+        assert rel_err(E, E.T) < 1e-12
+        assert np.min(np.linalg.eigvalsh(0.5 * (E + E.T))) > 0
+        twist = call(kernels["object_state"], q, dq, kin)[2]
+        assert rel_err(A @ T @ dq, twist) < 1e-12
+
+
+def test_edot_minus_2_ttn_is_skew(kernels, ur5, theta, states):
+    """Ė (central difference along the motion, q_c re-closed by Newton at both ends) − 2TᵀN is
+    skew; Ṫ matches the same central difference of T."""
+    kin = chain_kin(ur5)
+    h = 1e-5
+    for q, qc, dq in states[:8]:
+        _, Nn, _, _, T, E, Tdot, _, _ = call(kernels["terms"], q, qc, dq, kin, theta)
+        ends = []
+        for sign in (1, -1):
+            qs = q + sign * h * dq
+            qcs = solve_closure(kernels, qs, qc + sign * h * (T[N:] @ dq), kin, tol=1e-14)
+            ends.append(call(kernels["terms"], qs, qcs, dq, kin, theta))
+        e_dot = (ends[0][5] - ends[1][5]) / (2 * h)
+        t_dot = (ends[0][4] - ends[1][4]) / (2 * h)
+        assert rel_err(Tdot, t_dot) < 1e-6
+        skew = e_dot - 2 * T.T @ Nn
+        assert np.max(np.abs(skew + skew.T)) < 1e-6 * np.max(np.abs(e_dot))
+
+
+def test_regressor_identity(kernels, ur5, theta, states):
+    """W Θ = H q̈_r + N q̇_r + G (the terms kernel), and control_terms agrees with terms/regressor."""
+    kin = chain_kin(ur5)
+    rng = np.random.default_rng(4)
+    for q, qc, dq in states:
+        dqr, ddqr = rng.normal(0, 0.5, N), rng.normal(0, 1, N)
+        H, Nn, G, B, T, _, _, A, _ = call(kernels["terms"], q, qc, dq, kin, theta)
+        W = call(kernels["regressor"], q, qc, dq, dqr, ddqr, kin)[0]
+        assert W.shape == (2 * N, len(theta))
+        assert rel_err(W @ theta, H @ ddqr + Nn @ dqr + G) < 1e-10
+        W2, T2, Bt2, A2 = call(kernels["control_terms"], q, qc, dq, dqr, ddqr, kin)
+        assert rel_err(W2, W) < 1e-14 and rel_err(T2, T) < 1e-14
+        assert rel_err(Bt2, B.T) < 1e-14 and rel_err(A2, A) < 1e-14
+
+
+def _pin_tip(model, data, base, q, dq, ddq):
+    """Tip pose, twist (v, ω) and classical acceleration (a, α), world axes, from Pinocchio."""
+    tip_id = model.getFrameId("tool0")
+    pin.forwardKinematics(model, data, q, dq, ddq)
+    pin.updateFramePlacements(model, data)
+    rot6 = np.kron(np.eye(2), base.rotation)
+    v = rot6 @ pin.getFrameVelocity(model, data, tip_id, pin.LOCAL_WORLD_ALIGNED).vector
+    a = rot6 @ pin.getFrameClassicalAcceleration(model, data, tip_id, pin.LOCAL_WORLD_ALIGNED).vector
+    return base * data.oMf[tip_id], v, a
+
+
+def test_forward_dynamics_satisfies_full_coordinate_equations(kernels, ur5, theta, states):
+    """With the kernel's q̈ and F, every equation of the full-coordinate system holds (which fixes
+    its solution): arm a and arm b by Pinocchio's rnea and Jacobians, arm b's acceleration from
+    the grasp constraint (Pinocchio's classical accelerations), the object by Newton–Euler; f is
+    ½R̃ᵀ(D_aᵀF_a − D_bᵀF_b) and q̇_c closes the velocity constraint. Also TᵀH q̈ identity with
+    the terms kernel and plant_rhs == forward_dynamics."""
+    kin = chain_kin(ur5)
+    model = ur5.copy()
+    rng = np.random.default_rng(5)
+    m, inertia = OBJECT[0], np.array([[OBJECT[1], OBJECT[2], OBJECT[4]], [OBJECT[2], OBJECT[3], OBJECT[5]],
+                                       [OBJECT[4], OBJECT[5], OBJECT[6]]])
+    skew = lambda r: np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+    dmat = lambda r: np.block([[np.eye(3), -skew(r)], [np.zeros((3, 3)), np.eye(3)]])
+    for q, qc, dq in states:
+        tau, d_t, d_o = rng.normal(0, 10, 2 * N), rng.normal(0, 1, 2 * N), rng.normal(0, 1, 6)
+        ddq, f, F, dqc, ddq_dtau, closure, _ = call(kernels["forward_dynamics"], q, qc, dq, tau, d_t, d_o,
+                                                     kin, theta)
+        assert rel_err(call(kernels["plant_rhs"], q, qc, dq, tau, d_t, d_o, kin, theta)[0], ddq) < 1e-12
+        assert np.max(np.abs(closure)) < 1e-12
+        F_a, F_b = F[:6], F[6:]
+        # arm a and the object's motion
+        model.gravity.linear = BASE_A.rotation.T @ GRAVITY
+        data = model.createData()
+        tip_a, v_a, acc_a = _pin_tip(model, data, BASE_A, q, dq, ddq)
+        J_a = np.kron(np.eye(2), BASE_A.rotation) @ pin.computeFrameJacobian(
+            model, data, q, model.getFrameId("tool0"), pin.LOCAL_WORLD_ALIGNED)
+        lhs_a = pin.rnea(model, data, q, dq, ddq) + J_a.T @ F_a
+        assert rel_err(lhs_a, tau[:N] - d_t[:N]) < 1e-9
+        rot_o = tip_a.rotation @ GRASP_A.rotation.T
+        r_a, r_b = rot_o @ GRASP_A.translation, rot_o @ GRASP_B.translation
+        omega, alpha = v_a[3:], acc_a[3:]
+        v_o = v_a[:3] - np.cross(omega, r_a)
+        a_o = acc_a[:3] - np.cross(alpha, r_a) - np.cross(omega, np.cross(omega, r_a))
+        inertia_w = rot_o @ inertia @ rot_o.T
+        # the object: m a − m g + d_o,f = f_a + f_b; I_w α + ω × I_w ω + d_o,m = Σ m_i + r_i × f_i
+        force = F_a[:3] + F_b[:3]
+        moment = F_a[3:] + F_b[3:] + np.cross(r_a, F_a[:3]) + np.cross(r_b, F_b[:3])
+        assert rel_err(m * a_o - m * GRAVITY + d_o[:3], force) < 1e-9
+        assert rel_err(inertia_w @ alpha + np.cross(omega, inertia_w @ omega) + d_o[3:], moment) < 1e-9
+        # arm b: velocity constraint, acceleration from the grasp constraint, its equation
+        model.gravity.linear = BASE_B.rotation.T @ GRAVITY
+        data = model.createData()
+        tip_b, v_b, acc_b0 = _pin_tip(model, data, BASE_B, qc, dqc, np.zeros(N))
+        J_b = np.kron(np.eye(2), BASE_B.rotation) @ pin.computeFrameJacobian(
+            model, data, qc, model.getFrameId("tool0"), pin.LOCAL_WORLD_ALIGNED)
+        assert rel_err(v_b, dmat(r_b) @ np.concatenate([v_o, omega])) < 1e-10
+        acc_b = np.concatenate([a_o + np.cross(alpha, r_b) + np.cross(omega, np.cross(omega, r_b)), alpha])
+        ddqc = np.linalg.solve(J_b, acc_b - acc_b0)
+        lhs_b = pin.rnea(model, data, qc, dqc, ddqc) + J_b.T @ F_b
+        assert rel_err(lhs_b, tau[N:] - d_t[N:]) < 1e-9
+        # internal wrench, object frame
+        rt = np.kron(np.eye(2), rot_o)
+        assert rel_err(f, 0.5 * rt.T @ (dmat(r_a).T @ F_a - dmat(r_b).T @ F_b)) < 1e-12
+        # the projected equation with the terms kernel, and ∂q̈/∂τ
+        H, Nn, G, _, T, E, _, A, _ = call(kernels["terms"], q, qc, dq, kin, theta)
+        residual = T.T @ (tau - d_t - A.T @ d_o - H @ ddq - Nn @ dq - G)
+        assert np.max(np.abs(residual)) < 1e-9 * np.max(np.abs(T.T @ tau))
+        assert rel_err(ddq_dtau, np.linalg.solve(E, T.T)) < 1e-10
+
+
+def test_object_state_and_desired(kernels, ur5, states):
+    """object_state is tip_a · grasp_a⁻¹ with the COM twist (Pinocchio), and `desired` inverts it:
+    its Newton reaches q from a guess 0.05 rad away; q̇_d, q̈_d equal the q̇, q̈ the object's
+    twist and its rate (Pinocchio's classical acceleration) came from."""
+    kin = chain_kin(ur5)
+    model = ur5.copy()
+    data = model.createData()
+    rng = np.random.default_rng(6)
+    for q, _, dq in states[:8]:
+        ddq = rng.normal(0, 1, N)
+        position, rotation, twist = call(kernels["object_state"], q, dq, kin)
+        tip, v, acc = _pin_tip(model, data, BASE_A, q, dq, ddq)
+        pose = tip * GRASP_A.inverse()
+        assert rel_err(position, pose.translation) < 1e-12 and rel_err(rotation, pose.rotation) < 1e-12
+        r = pose.rotation @ GRASP_A.translation
+        omega, alpha = v[3:], acc[3:]
+        assert rel_err(twist, np.concatenate([v[:3] - np.cross(omega, r), omega])) < 1e-12
+        dtwist = np.concatenate([acc[:3] - np.cross(alpha, r) - np.cross(omega, np.cross(omega, r)), alpha])
+        guess = q + rng.uniform(-0.05, 0.05, N)
+        for _ in range(10):
+            step, dqd, ddqd, health = call(kernels["desired"], position, rotation, twist, dtwist, guess, kin)
+            guess = guess - step
+        assert np.max(np.abs(guess - q)) < 1e-12
+        step, dqd, ddqd, health = call(kernels["desired"], position, rotation, twist, dtwist, guess, kin)
+        assert rel_err(dqd, dq) < 1e-10 and rel_err(ddqd, ddq) < 1e-9
+        assert abs(health[0]) > 1e-3
+
+
+def _rk4_run(kernels, kin, theta, q, qc, dq, tau, dt, steps):
+    """RK4 of (q, q̇, q_c, work) with q_c corrected by Newton every evaluation; returns the energy
+    (kinetic + potential) at every step and the accumulated work ∫ τᵀ T q̇ dt."""
+    zeros = np.zeros(2 * N), np.zeros(6)
+
+    def rhs(state):
+        q_, dq_, qc_ = state[:N], state[N:2 * N], state[2 * N:3 * N]
+        qc_ = solve_closure(kernels, q_, qc_, kin, tol=1e-13)
+        ddq, _, _, dqc, *_ = call(kernels["forward_dynamics"], q_, qc_, dq_, tau, *zeros, kin, theta)
+        power = tau[:N] @ dq_ + tau[N:] @ dqc
+        return np.concatenate([dq_, ddq, dqc, [power]])
+
+    def energy(state):
+        qc_ = solve_closure(kernels, state[:N], state[2 * N:3 * N], kin, tol=1e-13)
+        kinetic, potential = call(kernels["energy"], state[:N], qc_, state[N:2 * N], kin, theta)
+        return float(kinetic[0] + potential[0])
+
+    state = np.concatenate([q, dq, qc, [0.0]])
+    energies, work = [energy(state)], [0.0]
+    for _ in range(steps):
+        k1 = rhs(state)
+        k2 = rhs(state + 0.5 * dt * k1)
+        k3 = rhs(state + 0.5 * dt * k2)
+        k4 = rhs(state + dt * k3)
+        state = state + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        state[2 * N:3 * N] = solve_closure(kernels, state[:N], state[2 * N:3 * N], kin, tol=1e-13)
+        energies.append(energy(state))
+        work.append(state[-1])
+    return np.array(energies), np.array(work)
+
+
+def test_energy_kernel_matches_e(kernels, ur5, theta, states):
+    """kinetic = ½ q̇ᵀE q̇ (the energy kernel sums the bodies; E is the reduced inertia)."""
+    kin = chain_kin(ur5)
+    for q, qc, dq in states:
+        E = call(kernels["terms"], q, qc, dq, kin, theta)[5]
+        kinetic = call(kernels["energy"], q, qc, dq, kin, theta)[0]
+        assert rel_err(kinetic, 0.5 * dq @ E @ dq) < 1e-12
+
+
+def test_free_chain_conserves_energy(kernels, ur5, theta, states):
+    """Zero torque, no gravity, RK4 over 0.1 s: the energy drift is below 1e-9 of the energy and
+    falls by more than 10 when the step halves (RK4's h⁴: truncation, not a modelling error,
+    which would not shrink with the step)."""
+    kin = chain_kin(ur5, gravity=np.zeros(3))
+    q, qc, dq = states[0]
+    drift = []
+    for dt, steps in ((4e-3, 25), (2e-3, 50)):
+        energies, _ = _rk4_run(kernels, kin, theta, q, qc, 2 * dq, np.zeros(2 * N), dt, steps)
+        drift.append(np.max(np.abs(energies - energies[0])) / energies[0])
+    assert drift[1] < 1e-9 and drift[0] > 10 * drift[1], drift
+
+
+def test_power_balance_with_gravity(kernels, ur5, theta, states):
+    """Gravity and constant torques, RK4 over 0.1 s: E(t) − E(0) = ∫ (τ_aᵀq̇ + τ_bᵀq̇_c) dt to 1e-9
+    of the energy exchanged, with the error falling by more than 10 when the step halves."""
+    kin = chain_kin(ur5)
+    q, qc, dq = states[1]
+    tau = np.random.default_rng(7).normal(0, 5, 2 * N)
+    error = []
+    for dt, steps in ((4e-3, 25), (2e-3, 50)):
+        energies, work = _rk4_run(kernels, kin, theta, q, qc, dq, tau, dt, steps)
+        scale = max(np.max(np.abs(work)), np.max(np.abs(energies - energies[0])))
+        assert scale > 1e-2, "the run exchanged no energy: the test would not see an error"
+        error.append(np.max(np.abs(energies - energies[0] - work)) / scale)
+    assert error[1] < 1e-9 and error[0] > 10 * error[1], error
+
+
+# --------------------------------------------------------------------------- contract and refusals
+_CONTRACT = {
+    "closure": (["q", "qc", "kin"], ["residual", "step", "health"]),
+    "terms": (["q", "qc", "dq", "kin", "theta"], ["H", "N", "G", "B", "T", "E", "Tdot", "A", "health"]),
+    "regressor": (["q", "qc", "dq", "dqr", "ddqr", "kin"], ["W"]),
+    "forward_dynamics": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"],
+                         ["ddq", "f", "F", "dqc", "ddq_dtau", "closure", "health"]),
+    "control_terms": (["q", "qc", "dq", "dqr", "ddqr", "kin"], ["W", "T", "Bt", "A"]),
+    "object_state": (["q", "dq", "kin"], ["position", "rotation", "twist"]),
+    "energy": (["q", "qc", "dq", "kin", "theta"], ["kinetic", "potential"]),
+    "plant_rhs": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"], ["ddq"]),
+    "desired": (["position", "rotation", "twist", "dtwist", "qguess", "kin"], ["step", "dqd", "ddqd", "health"]),
+}
+
+
+def test_kernels_follow_the_contract(kernels):
+    """Names and order of kernels, inputs and outputs (kernels_contract.md), shapes, dense outputs."""
+    assert list(kernels) == list(_CONTRACT)
+    n, m, p, k = N, 6, 127, 219
+    shapes = {"q": (n, 1), "qc": (n, 1), "dq": (n, 1), "kin": (k, 1), "theta": (p, 1), "dqr": (n, 1),
+              "ddqr": (n, 1), "tau": (2 * n, 1), "d_t": (2 * n, 1), "d_o": (m, 1), "position": (3, 1),
+              "rotation": (3, 3), "twist": (m, 1), "dtwist": (m, 1), "qguess": (n, 1),
+              "residual": (6, 1), "step": (n, 1), "H": (2 * n, n), "N": (2 * n, n), "G": (2 * n, 1),
+              "B": (n, 2 * n), "T": (2 * n, n), "E": (n, n), "Tdot": (2 * n, n), "A": (m, 2 * n),
+              "W": (2 * n, p), "ddq": (n, 1), "f": (m, 1), "F": (2 * m, 1), "dqc": (n, 1),
+              "ddq_dtau": (n, 2 * n), "closure": (6, 1), "Bt": (2 * n, m), "kinetic": (1, 1),
+              "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1)}
+    for name, (inputs, outputs) in _CONTRACT.items():
+        f = kernels[name]
+        assert f.name_in() == inputs and f.name_out() == outputs, name
+        for i, nm in enumerate(inputs):
+            assert f.size_in(i) == shapes[nm], (name, nm)
+        for i, nm in enumerate(outputs):
+            expected = (1 if name == "desired" else 2, 1) if nm == "health" else shapes[nm]
+            assert f.size_out(i) == expected, (name, nm, f.size_out(i))
+            assert f.sparsity_out(i).is_dense(), (name, nm)
+    assert len(spatial_kernels.kin_names()) == k and len(spatial_kernels.theta_names()) == p
+    assert spatial_kernels.kin_names()[3:6] == ("a.base.x", "a.base.y", "a.base.z")
+    assert spatial_kernels.theta_names()[-7:] == tuple(f"object.{s}" for s in
+                                                       ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz"))
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda d: d["arms"][0]["joints"].append(dict(d["arms"][0]["joints"][0])), "expected 6 moving joints, got 7"),
+    (lambda d: d["arms"][1]["joints"][2].update(type="floating"), "joint 'elbow_joint': type must be"),
+    (lambda d: d["arms"][0]["joints"][0].update(axis=[0, 0, 2]), "axis must be a unit 3-vector"),
+    (lambda d: d.update(task_dim=3), "task_dim must be 6"),
+    (lambda d: d["arms"].pop(), "exactly two"),
+])
+def test_description_refusals(description, change, message):
+    import copy
+    bad = copy.deepcopy(description)
+    change(bad)
+    with pytest.raises(ValueError, match=message):
+        spatial_kernels.build(bad, "x_")
+
+
+def test_prefix_must_be_an_identifier(description):
+    with pytest.raises(ValueError, match="prefix must be a C identifier"):
+        spatial_kernels.build(description, "9-bad")
