@@ -181,11 +181,38 @@ class SpatialArm:
                 columns.append(ca.vertcat(z, ca.SX.zeros(3)))
         return ca.horzcat(*columns)
 
+    def jacobian_rate_matrix(self, q, dq, frames=None, tip=None):
+        """J̇(q, q̇) (6×n), the time derivative of ``jacobian`` along q̇, in closed form.
+
+        World link rates ω_k = ω_{k−1} + z_k q̇_k (revolute), ṗ_k = ṗ_{k−1} + ω_{k−1} × (p_k − p_{k−1})
+        (+ z_k q̇_k, prismatic), ż_k = ω_k × z_k; a revolute column differentiates to
+        (ż_k × (p_t − p_k) + z_k × (ṗ_t − ṗ_k), ż_k), a prismatic one to (ż_k, 0).
+        """
+        if frames is None:
+            frames, tip = self.forward_kinematics(q)
+        omega, velocity, previous = ca.SX.zeros(3), ca.SX.zeros(3), self.base.p
+        rates = []
+        for k, (kind, axis, frame) in enumerate(zip(self.types, self.axes, frames)):
+            z = frame.R @ ca.DM(axis)
+            velocity = velocity + _cross(omega, frame.p - previous)
+            if kind == "revolute":
+                omega = omega + z * dq[k]
+            else:
+                velocity = velocity + z * dq[k]
+            rates.append((z, _cross(omega, z), velocity))
+            previous = frame.p
+        tip_velocity = velocity + _cross(omega, tip.p - previous)
+        columns = []
+        for kind, frame, (z, z_dot, v) in zip(self.types, frames, rates):
+            if kind == "revolute":
+                columns.append(ca.vertcat(_cross(z_dot, tip.p - frame.p) + _cross(z, tip_velocity - v), z_dot))
+            else:
+                columns.append(ca.vertcat(z_dot, ca.SX.zeros(3)))
+        return ca.horzcat(*columns)
+
     def jacobian_rate(self, q, dq, w):
-        """J̇(q, q̇) w (6): the time derivative of the Jacobian along q̇, applied to w."""
-        u = ca.SX.sym("u", self.n)
-        d = ca.jtimes(self.jacobian(q) @ u, q, dq)
-        return ca.substitute(d, u, w)
+        """J̇(q, q̇) w (6)."""
+        return self.jacobian_rate_matrix(q, dq) @ w
 
     # ----------------------------------------------------------------- dynamics
     def slotine_li(self, q, dq, dqr, ddqr, gravity):

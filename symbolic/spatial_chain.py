@@ -21,7 +21,8 @@ from . import spatial_object as so
 from .spatial_arm import N_LINK_PARAMETERS, Placement, SpatialArm
 
 __all__ = ["ARMS", "N_JOINTS", "TASK_DIM", "PLACEMENT_KEYS", "kin_names", "theta_names",
-           "validate_description", "Symbols", "SpatialClosedChain", "rotation_error"]
+           "validate_description", "Symbols", "SpatialClosedChain", "rotation_error",
+           "pose_error_jacobian", "arm_from_vectors"]
 
 ARMS = ("a", "b")
 N_JOINTS = 6
@@ -116,6 +117,15 @@ def rotation_error(target, rotation):
     return target @ ca.vertcat(s[2, 1], s[0, 2], s[1, 0])
 
 
+def pose_error_jacobian(target, rotation, jac):
+    """∂(position error, rotation_error(target, R))/∂q (6×n) for a tip with Jacobian ``jac``
+    (target fixed): the position rows are J's, and with M = R_tᵀR, dR = [ω]×R,
+    d rotation_error = R_t ½(tr(M)·1 − M) R_tᵀ ω."""
+    m = target.T @ rotation
+    k = 0.5 * (ca.trace(m) * ca.SX.eye(3) - m)
+    return ca.vertcat(jac[0:3, :], target @ k @ target.T @ jac[3:6, :])
+
+
 def _arms(description, sym):
     joints = validate_description(description)
     block = 12 * len(_PARTS)
@@ -143,7 +153,7 @@ class SpatialClosedChain:
         self.qt = ca.vertcat(q, qc)
 
         # kinematics; the object pose from arm a: pose(tip_a) · grasp_a⁻¹
-        fk = (arm_a.forward_kinematics(q), arm_b.forward_kinematics(qc))
+        self._fk = fk = (arm_a.forward_kinematics(q), arm_b.forward_kinematics(qc))
         self.tips = (fk[0][1], fk[1][1])
         tip_a = self.tips[0]
         self.rotation = tip_a.R @ grasp_a.R.T
@@ -154,6 +164,7 @@ class SpatialClosedChain:
         self.closure_residual = ca.vertcat(self.tips[1].p - target_position,
                                            rotation_error(target_rotation, self.tips[1].R))
         self.jac = tuple(arm.jacobian(qi, *f) for arm, qi, f in zip(self.arms, (q, qc), fk))
+        self.closure_jacobian = pose_error_jacobian(target_rotation, self.tips[1].R, self.jac[1])
 
         # velocity maps
         self.D = tuple(so.grasp_matrix(r) for r in self.radii)
@@ -179,12 +190,14 @@ class SpatialClosedChain:
         self.E = self.Ma + self.T1.T @ self.Mb @ self.T1 + self.V.T @ self.Mo @ self.V
 
     # ------------------------------------------------------------------ rates
+    def _jdot_matrix(self, i):
+        """J̇_i (6×n) along the motion (arm b moves at q̇_c = T₁q̇)."""
+        qi, rate = ((self.sym.q, self.sym.dq), (self.sym.qc, self.dqc))[i]
+        return self.arms[i].jacobian_rate_matrix(qi, rate, *self._fk[i])
+
     def _jdot(self, i, w):
-        """J̇_i w (6) along the motion (arm b moves at q̇_c = T₁q̇)."""
-        arm, qi = self.arms[i], (self.sym.q, self.sym.qc)[i]
-        rate = self.sym.dq if i == 0 else self.dqc
-        v = ca.SX.sym("v", N_JOINTS)   # q̇_i held fixed while differentiating in q_i
-        return ca.substitute(arm.jacobian_rate(qi, v, w), v, rate)
+        """J̇_i w (6)."""
+        return self._jdot_matrix(i) @ w
 
     def _ddot(self, i, x):
         """Ḋ_i x (6) for a twist x."""
@@ -200,10 +213,7 @@ class SpatialClosedChain:
     def motion_rate_matrices(self):
         """(Ṫ₁, V̇) as n×n matrices, column j = motion_rates(e_j)."""
         n = N_JOINTS
-        jdot = []
-        for i in range(2):
-            w = ca.SX.sym("w", n)
-            jdot.append(ca.jacobian(self._jdot(i, w), w))
+        jdot = [self._jdot_matrix(i) for i in range(2)]
         ddot = [so.grasp_matrix_rate(r, self.omega) for r in self.radii]
         vdot = self.Dinv[0] @ (jdot[0] - ddot[0] @ self.V)
         t1dot = ca.solve(self.jac[1], ddot[1] @ self.V + self.D[1] @ vdot - jdot[1] @ self.T1)
@@ -281,7 +291,7 @@ class SpatialClosedChain:
 
     def closure_step(self):
         """(∂residual/∂q_c)⁻¹ residual: q_c ← q_c − step is Newton on the closure."""
-        return ca.solve(ca.jacobian(self.closure_residual, self.sym.qc), self.closure_residual)
+        return ca.solve(self.closure_jacobian, self.closure_residual)
 
     def health(self):
         """[det J_a, det J_b] (m³ for six revolute joints): zero at a singular arm."""

@@ -9,14 +9,18 @@ model. The kinematic and inertial numbers are inputs (``kin``, ``theta``; names 
 Health outputs: [det J_a, det J_b] of the 6×6 geometric tip Jacobians (m³ for six revolute
 joints; zero at a singular arm); ``desired`` gives det J_a at q_guess.
 """
+import re
+
 import casadi as ca
 
 from . import spatial_object as so
 from .spatial_chain import (N_JOINTS, TASK_DIM, Symbols, SpatialClosedChain, arm_from_vectors,
-                            kin_names, rotation_error, theta_names, validate_description)
+                            kin_names, pose_error_jacobian, rotation_error, theta_names,
+                            validate_description)
 
 __all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES"]
 
+_PREFIX = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)?")
 KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
                 "energy", "plant_rhs", "desired")
 
@@ -43,11 +47,11 @@ def _desired(description, sym):
     frames, tip = arm.forward_kinematics(qguess)
     radius = rotation @ grasp.p
     residual = ca.vertcat(tip.p - (position + radius), rotation_error(rotation @ grasp.R, tip.R))
-    step = ca.solve(ca.jacobian(residual, qguess), residual)
     jac = arm.jacobian(qguess, frames, tip)
+    step = ca.solve(pose_error_jacobian(rotation @ grasp.R, tip.R, jac), residual)
     dqd = ca.solve(jac, so.grasp_matrix(radius) @ twist)
     accel = so.grasp_matrix(radius) @ dtwist + so.grasp_acceleration(radius, twist[3:6]) \
-        - arm.jacobian_rate(qguess, dqd, dqd)
+        - arm.jacobian_rate_matrix(qguess, dqd, frames, tip) @ dqd
     ddqd = ca.solve(jac, accel)
     return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
              ("qguess", qguess), ("kin", sym.kin)],
@@ -69,8 +73,7 @@ def build(description, prefix):
     list of casadi.Function
         In the order of ``KERNEL_NAMES``.
     """
-    if not isinstance(prefix, str) or not (prefix == "" or prefix.replace("_", "a").isalnum()) \
-            or prefix[:1].isdigit():
+    if not isinstance(prefix, str) or not _PREFIX.fullmatch(prefix):
         raise ValueError(f"prefix must be a C identifier prefix (letters, digits, _), got {prefix!r}")
     sym = Symbols.create()
     chain = SpatialClosedChain(description, sym)

@@ -268,7 +268,7 @@ def test_closure_residual_and_newton(kernels, ur5, home):
 
 
 def test_structure_identities(kernels, ur5, theta, states):
-    """TᵀBᵀ = 0, E = TᵀH symmetric positive definite, TᵀAᵀ... A T = D_a⁻¹J_a (object twist)."""
+    """TᵀBᵀ = 0; E = TᵀH, symmetric positive definite; A T q̇ is the object twist (object_state)."""
     kin = chain_kin(ur5)
     for q, qc, dq in states:
         H, Nn, G, B, T, E, Tdot, A, health = call(kernels["terms"], q, qc, dq, kin, theta)
@@ -536,6 +536,18 @@ def test_description_refusals(description, change, message):
     change(bad)
     with pytest.raises(ValueError, match=message):
         spatial_kernels.build(bad, "x_")
+
+
+def test_generated_c_is_deterministic(description, kernels, tmp_path):
+    """A second build of the same description generates byte-identical C (CasADi's CodeGenerator)."""
+    texts = []
+    for k, functions in enumerate((list(kernels.values()), spatial_kernels.build(description, "test_"))):
+        gen = ca.CodeGenerator(f"model{k}.c", {"with_header": True, "casadi_int": "int"})
+        for f in functions:
+            gen.add(f)
+        gen.generate(str(tmp_path) + "/")
+        texts.append((tmp_path / f"model{k}.c").read_text().replace(f"model{k}", "model"))
+    assert texts[0] == texts[1]
 
 
 def test_prefix_must_be_an_identifier(description):
