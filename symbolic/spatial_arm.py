@@ -86,6 +86,11 @@ def _cross(a, b):
     return ca.vertcat(a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
+def _skew(r):
+    z = ca.SX(0)
+    return ca.vertcat(ca.horzcat(z, -r[2], r[1]), ca.horzcat(r[2], z, -r[0]), ca.horzcat(-r[1], r[0], z))
+
+
 def _scaled(axis, value):
     """Constant axis times an SX scalar, zero entries left structural zeros."""
     return ca.vertcat(*[ca.SX(0) if x == 0.0 else float(x) * value for x in axis])
@@ -281,10 +286,37 @@ class SpatialArm:
         return self.slotine_li(q, dq, dq, ddq, gravity)
 
     def mass_matrix(self, q):
-        """M(q) (n×n), column j by a Newton–Euler pass with q̈ = e_j and no velocity or gravity."""
-        zero = ca.DM.zeros(self.n)
-        return ca.horzcat(*[self.slotine_li(q, zero, zero, ca.DM.eye(self.n)[:, j], None)
-                            for j in range(self.n)])
+        """M(q) (n×n) by the composite-rigid-body algorithm.
+
+        Composite inertias (m, h, I about the link origin) move to the parent frame, for a child
+        at (R, p), as m' = m, h' = Rh + m p, I' = R I Rᵀ − m[p]×[p]× − [p]×[Rh]× − [Rh]×[p]×
+        (linear in the parameters, no division); then F = I^c_i S_i is carried towards the base
+        and M_ij = S_jᵀF.
+        """
+        n = self.n
+        transforms = self.link_transforms(q)
+        composite = [_Inertia(x.m, x.h, x.I) for x in self.inertias]
+        for k in reversed(range(1, n)):
+            c, x = composite[k], transforms[k]
+            h = x.R @ c.h
+            px, hx = _skew(x.p), _skew(h)
+            moved = x.R @ c.I @ x.R.T - c.m * (px @ px) - px @ hx - hx @ px
+            parent = composite[k - 1]
+            composite[k - 1] = _Inertia(parent.m + c.m, parent.h + h + c.m * x.p, parent.I + moved)
+        mass = ca.SX.zeros(n, n)
+        for i in range(n):
+            axis = ca.DM(self.axes[i])
+            zero = ca.SX.zeros(3)
+            f_lin, f_ang = composite[i].times(zero, axis) if self.types[i] == "revolute" \
+                else composite[i].times(axis, zero)
+            for j in reversed(range(i + 1)):
+                if j < i:   # wrench of link j + 1 moved to link j's frame
+                    x = transforms[j + 1]
+                    f_lin = x.R @ f_lin
+                    f_ang = x.R @ f_ang + _cross(x.p, f_lin)
+                mass[i, j] = ca.dot(ca.DM(self.axes[j]), f_ang if self.types[j] == "revolute" else f_lin)
+                mass[j, i] = mass[i, j]
+        return mass
 
     def coriolis_matrix(self, q, dq):
         """C(q, q̇) (n×n) of ``slotine_li`` (Ṁ − 2C skew), linear in the reference velocity."""
