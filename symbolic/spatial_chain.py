@@ -78,7 +78,8 @@ def validate_description(description):
             axis = [float(x) for x in joint.get("axis", ())]
             norm = sum(x * x for x in axis) ** 0.5
             if len(axis) != 3 or abs(norm - 1.0) > 1e-9:
-                raise ValueError(f"{where}, joint {name!r}: axis must be a unit 3-vector, got {joint.get('axis')!r}")
+                raise ValueError(f"{where}, joint {name!r}: axis must be a unit 3-vector, "
+                                 f"got {joint.get('axis')!r}")
             clean.append({"name": name, "type": joint["type"], "axis": axis})
         out.append(clean)
     return out
@@ -240,8 +241,8 @@ class SpatialClosedChain:
         t1dot_w, vdot_w = self.motion_rates(dqr)
         tau_a = self.arms[0].slotine_li(q, dq, dqr, ddqr, g)
         tau_b = self.arms[1].slotine_li(qc, self.dqc, self.T1 @ dqr, self.T1 @ ddqr + t1dot_w, g)
-        wrench = (self.Mo @ (self.V @ ddqr + vdot_w) + self.object.coriolis(self.rotation, self.omega, self.V @ dqr)
-                  + self.Go)
+        wrench = (self.Mo @ (self.V @ ddqr + vdot_w)
+                  + self.object.coriolis(self.rotation, self.omega, self.V @ dqr) + self.Go)
         return ca.vertcat(tau_a, tau_b) + self.A.T @ wrench
 
     def regressor(self, dqr, ddqr):

@@ -13,13 +13,26 @@ References:
 The kin/Θ numbers come from Pinocchio's own parsed model (fixed joints already folded into
 jointPlacements, merged inertias), not from the production URDF parser.
 """
+import copy
 import importlib.metadata
+import importlib.util
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 ca = pytest.importorskip("casadi")
 pin = pytest.importorskip("pinocchio")
+
+ROOT = Path(__file__).resolve().parents[1]
+if importlib.util.find_spec("symbolic") is None:
+    # symbolic/ is build-time only: where no installed copy is importable (plain `pytest` in the
+    # repository), load the source tree's package under its own name.
+    _spec = importlib.util.spec_from_file_location("symbolic", ROOT / "symbolic" / "__init__.py",
+                                                   submodule_search_locations=[str(ROOT / "symbolic")])
+    sys.modules["symbolic"] = importlib.util.module_from_spec(_spec)
+    _spec.loader.exec_module(sys.modules["symbolic"])
 
 from symbolic import spatial_chain, spatial_kernels  # noqa: E402
 
@@ -52,12 +65,17 @@ def _vec(placement):
 
 
 def arm_description(model, tag):
-    """One arm of the description from Pinocchio's joints (RX/RY/RZ, PX/PY/PZ only)."""
+    """One arm of the description from Pinocchio's joints (RX/RY/RZ, PX/PY/PZ, RevoluteUnaligned,
+    PrismaticUnaligned)."""
     joints = []
     for k in range(1, model.njoints):
         short = model.joints[k].shortname()
-        kind = {"R": "revolute", "P": "prismatic"}[short[-2]]
-        joints.append({"name": model.names[k], "type": kind, "axis": _AXES[short[-1]], "link": ""})
+        if short.endswith("Unaligned"):
+            kind = "revolute" if "Revolute" in short else "prismatic"
+            axis = [float(x) for x in model.joints[k].extract().axis]
+        else:
+            kind, axis = {"R": "revolute", "P": "prismatic"}[short[-2]], _AXES[short[-1]]
+        joints.append({"name": model.names[k], "type": kind, "axis": axis, "link": ""})
     return {"tag": tag, "urdf": "ur5_robot.urdf", "joints": joints}
 
 
@@ -95,6 +113,20 @@ def ur5():
 
 
 @pytest.fixture(scope="module")
+def ur5_variant():
+    """The UR5 with wrist_1 made prismatic (along y) and wrist_2 turning about (0, 0.6, 0.8):
+    the joint types and axes the UR5 alone does not exercise."""
+    text = open(ur5_urdf()).read()
+    text = text.replace('<joint name="wrist_1_joint" type="revolute">',
+                        '<joint name="wrist_1_joint" type="prismatic">')
+    start = text.index("<axis", text.index('<joint name="wrist_2_joint"'))
+    text = text[:start] + '<axis xyz="0 0.6 0.8"' + text[text.index("/>", start):]
+    model = pin.buildModelFromXML(text)
+    assert [model.joints[k].shortname() for k in (4, 5)] == ["JointModelPY", "JointModelRevoluteUnaligned"]
+    return model
+
+
+@pytest.fixture(scope="module")
 def description(ur5):
     return {"kind": "spatial", "task_dim": 6, "arms": [arm_description(ur5, "a"), arm_description(ur5, "b")]}
 
@@ -123,12 +155,11 @@ def call(f, *args):
 
 
 # --------------------------------------------------------------------------- one arm vs Pinocchio
-@pytest.fixture(scope="module")
-def arm_function(ur5):
+def make_arm_function(model):
     """tip p, tip R, J, M, inverse dynamics, G, regressor, C of one SpatialArm as a CasADi function."""
     kin, th = ca.SX.sym("kin", 108), ca.SX.sym("theta", 60)
     q, dq, ddq, g = ca.SX.sym("q", N), ca.SX.sym("dq", N), ca.SX.sym("ddq", N), ca.SX.sym("g", 3)
-    arm, _ = spatial_chain.arm_from_vectors(arm_description(ur5, "a")["joints"], kin, th)
+    arm, _ = spatial_chain.arm_from_vectors(arm_description(model, "a")["joints"], kin, th)
     frames, tip = arm.forward_kinematics(q)
     tau = arm.inverse_dynamics(q, dq, ddq, g)
     return ca.Function("arm", [q, dq, ddq, g, kin, th],
@@ -136,9 +167,16 @@ def arm_function(ur5):
                         ca.jacobian(tau, th), arm.coriolis_matrix(q, dq)])
 
 
-def test_arm_matches_pinocchio(ur5, arm_function):
+@pytest.fixture(scope="module")
+def arm_function(ur5):
+    return make_arm_function(ur5)
+
+
+@pytest.mark.parametrize("variant", ["ur5", "ur5 with a prismatic and an unaligned joint"])
+def test_arm_matches_pinocchio(ur5, ur5_variant, arm_function, variant):
     """50 random q: FK, J (LOCAL_WORLD_ALIGNED), M, C q̇ + G, G and the regressor, to 1e-10."""
-    data = ur5.createData()
+    if variant != "ur5":
+        ur5, arm_function = ur5_variant, make_arm_function(ur5_variant)
     base = se3([0.3, -0.2, 0.7], [0.1, -0.4, 0.3])
     gravity = np.array([0.3, -0.5, -9.81])
     model = ur5.copy()
@@ -531,7 +569,6 @@ def test_kernels_follow_the_contract(kernels):
     (lambda d: d["arms"].pop(), "exactly two"),
 ])
 def test_description_refusals(description, change, message):
-    import copy
     bad = copy.deepcopy(description)
     change(bad)
     with pytest.raises(ValueError, match=message):
