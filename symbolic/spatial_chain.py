@@ -295,5 +295,5 @@ class SpatialClosedChain:
         return ca.solve(self.closure_jacobian, self.closure_residual)
 
     def health(self):
-        """[det J_a, det J_b] (m³ for six revolute joints): zero at a singular arm."""
-        return ca.vertcat(*[ca.det(j) for j in self.jac])
+        """[|det J_a|, |det J_b|] (m³ for six revolute joints): zero at a singular arm."""
+        return ca.vertcat(*[ca.fabs(ca.det(j)) for j in self.jac])

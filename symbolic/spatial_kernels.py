@@ -6,8 +6,9 @@ and common subexpressions merged (``ca.cse``), as ``symbolic/kernels.py`` does f
 model. The kinematic and inertial numbers are inputs (``kin``, ``theta``; names from
 ``kin_names()``/``theta_names()``), so one library serves every placement of the same structure.
 
-Health outputs: [det J_a, det J_b] of the 6×6 geometric tip Jacobians (m³ for six revolute
-joints; zero at a singular arm); ``desired`` gives det J_a at q_guess.
+Health outputs: [|det J_a|, |det J_b|] of the 6×6 geometric tip Jacobians (m³ for six revolute
+joints; zero at a singular arm; the runtime calls a configuration regular where every entry is at
+least the model's singular tolerance); ``desired`` gives |det J_a| at q_guess.
 """
 import re
 
@@ -21,8 +22,10 @@ from .spatial_chain import (N_JOINTS, TASK_DIM, Symbols, SpatialClosedChain, arm
 __all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES"]
 
 _PREFIX = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)?")
+#: In the slot order of ``pycoop_model.kernels`` (cbuild/include/pycoop_model.h), as the planar
+#: symbolic/kernels.py KERNEL_NAMES: ``desired`` before ``plant_rhs``.
 KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
-                "energy", "plant_rhs", "desired")
+                "energy", "desired", "plant_rhs")
 
 
 def _function(prefix, name, inputs, outputs):
@@ -55,7 +58,7 @@ def _desired(description, sym):
     ddqd = ca.solve(jac, accel)
     return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
              ("qguess", qguess), ("kin", sym.kin)],
-            [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", ca.det(jac))])
+            [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", ca.fabs(ca.det(jac)))])
 
 
 def build(description, prefix):
@@ -103,7 +106,7 @@ def build(description, prefix):
         fn("object_state", [q, dq, kin],
            [("position", chain.position), ("rotation", chain.rotation), ("twist", chain.twist)]),
         fn("energy", [q, qc, dq, kin, theta], [("kinetic", kinetic), ("potential", potential)]),
+        fn("desired", *_desired(description, sym)),
         fn("plant_rhs", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
            [("ddq", chain.joint_accelerations(tau, d_t, d_o))]),
-        fn("desired", *_desired(description, sym)),
     ]

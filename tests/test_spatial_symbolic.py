@@ -529,14 +529,15 @@ _CONTRACT = {
     "control_terms": (["q", "qc", "dq", "dqr", "ddqr", "kin"], ["W", "T", "Bt", "A"]),
     "object_state": (["q", "dq", "kin"], ["position", "rotation", "twist"]),
     "energy": (["q", "qc", "dq", "kin", "theta"], ["kinetic", "potential"]),
-    "plant_rhs": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"], ["ddq"]),
     "desired": (["position", "rotation", "twist", "dtwist", "qguess", "kin"], ["step", "dqd", "ddqd", "health"]),
+    "plant_rhs": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"], ["ddq"]),
 }
 
 
 def test_kernels_follow_the_contract(kernels):
-    """Names and order of kernels, inputs and outputs (kernels_contract.md), shapes, dense outputs."""
-    assert list(kernels) == list(_CONTRACT)
+    """Names of kernels (in the runtime's slot order), inputs and outputs (kernels_contract.md),
+    shapes, dense outputs."""
+    assert list(kernels) == list(_CONTRACT) == list(spatial_kernels.KERNEL_NAMES)
     n, m, p, k = N, 6, 127, 219
     shapes = {"q": (n, 1), "qc": (n, 1), "dq": (n, 1), "kin": (k, 1), "theta": (p, 1), "dqr": (n, 1),
               "ddqr": (n, 1), "tau": (2 * n, 1), "d_t": (2 * n, 1), "d_o": (m, 1), "position": (3, 1),
@@ -590,3 +591,13 @@ def test_generated_c_is_deterministic(description, kernels, tmp_path):
 def test_prefix_must_be_an_identifier(description):
     with pytest.raises(ValueError, match="prefix must be a C identifier"):
         spatial_kernels.build(description, "9-bad")
+
+
+def test_health_vanishes_at_a_singular_arm(kernels, ur5, home):
+    """|det J| is 0 at the UR5's wrist singularity (q5 = 0: joints 4 and 6 aligned) and not at home."""
+    kin = chain_kin(ur5)
+    singular = home.copy()
+    singular[4] = 0.0
+    health = call(kernels["closure"], singular, home, kin)[2]
+    regular = call(kernels["closure"], home, home, kin)[2]
+    assert health[0] < 1e-14 and regular[0] > 1e-3 and regular[1] > 1e-3, (health, regular)
