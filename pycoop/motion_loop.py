@@ -431,7 +431,7 @@ def _gamma_base(gains):
     return gains.gamma if gains.gamma > 0 else 1.0
 
 
-def largest_stable_scale(loops, gains, which, *, rtol=1e-4, lo=1e-6, hi=1e6):
+def largest_stable_scale(loops, gains, which, *, rtol=1e-3, lo=1e-6, hi=1e6):
     """Largest factor on one gain for which every path point stays stable (bisection on ρ).
 
     Parameters

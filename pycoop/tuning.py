@@ -1,0 +1,175 @@
+"""Motion-loop gains derived from a mechanism and its control rate.
+
+The seed's gains (γ = 50 N m s/rad, ε = 0.005 rad/s, Λ_p = 10 /s, Γ = 10⁴) suit the seed's arms
+only: the sampled-data limit of the velocity feedback scales with the reduced inertia E
+(:mod:`pycoop.motion_loop`), which changes by orders of magnitude between mechanisms.
+:func:`recommended_gains` derives them instead, each from the analysis of
+:mod:`pycoop.motion_loop` along the desired path and at the start (both at the initial
+estimates and at the true values the scenario describes):
+
+1. **Velocity feedback** (γ and ε). In the robust term's linear region the feedback is
+   K = γTᵀT + Tᵀdiag(δd/ε)T and, with the torque held over h, a loop is stable while
+   μ_max(E⁻¹K) h + Λ_p h < 2 (module docstring of :mod:`pycoop.motion_loop`). We put K at
+   ``fraction`` = 1/3 of the exact limit (a gain margin of 3, 9.5 dB): the fastest mode then
+   has a = μ_max h ≈ 2/3, so it contracts by 1/3 per tick *without changing sign*
+   (a > 1 would alternate tick to tick, which reads as torque chatter), and the loop
+   stays stable if the true reduced inertia is up to 3× smaller than described or the
+   estimates move. Half of the budget goes to γ and half to the robust term (ε =
+   δd/(gain share)), since both act alike in the linear region and the robust term adds
+   bounded disturbance rejection outside it; with the robust term off (or δd = 0) γ
+   takes the whole budget. δd, the disturbance bound, is a property of the environment and
+   is kept.
+2. **Λ_p**: a quarter of the slowest velocity mode μ_min(E⁻¹K) — the position loop must be
+   slower than the velocity loop it rides on, or the feedback Ê Λ_p ė_p at a wrong estimate
+   Ê couples them — and at most ``fraction`` of its own sampled limit; clipped to
+   [1, 0.05/h] 1/s.
+3. **Γ**, scaled to the initial estimates: Γ_j = κ Θ̂₀,j², so every adapted entry moves at the
+   same *relative* rate. κ puts the fastest quasi-static adaptation rate along the path,
+   ν = max eig(Γ W_aᵀT K⁻¹ TᵀW_a), at ``adaptation_rate`` (0.5 /s: a 2 s time constant, six
+   of them in a 12 s run, far below μ_min) and at most ``fraction`` of the sampled Γ limit
+   (which the start, where W is driven by q̈_r = q̈_d + Λ_p q̇_d, sets).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from . import motion_loop as ml
+from .model import Model
+from .scenario import load_scenario
+
+__all__ = ["FRACTION", "ADAPTATION_RATE", "recommended_gains", "SEED_GAINS"]
+
+#: Fraction of each computed sampled-data limit the recommended gains use.
+FRACTION = 1.0 / 3.0
+#: Target of the fastest relative adaptation rate along the path, 1/s.
+ADAPTATION_RATE = 0.5
+#: The seed's hand-picked gains (``pycoop/scenarios/seed.toml`` with the defaults of issue 12's time).
+SEED_GAINS = {"control.gamma": 50.0, "control.boundary_layer": 0.005, "control.lambda_p": 10.0,
+              "control.adaptation_gain": 1.0e4}
+
+
+def _loops(sc, gains_like, estimates=("initial", "true")):
+    model = Model(sc)
+    path, start = [], []
+    for which in estimates:
+        theta_hat = None if which == "true" else ml.estimate_theta(sc, which)
+        model_hat = model if theta_hat is None else Model(sc, theta=theta_hat)
+        path += [ml.frozen_loop(sc, t, theta_hat, model, model_hat) for t in ml.path_times(sc, 24)]
+        start.append(ml.frozen_loop(sc, 0.0, theta_hat, model, model_hat, at_rest=True))
+    return path, start
+
+
+def _mu(loops, K_of):
+    """(min, max) over loops of the eigenvalues of E⁻¹K."""
+    lo, hi = math.inf, 0.0
+    for lp in loops:
+        mu = np.real(np.linalg.eigvals(np.linalg.solve(lp.E, K_of(lp))))
+        lo, hi = min(lo, float(mu.min())), max(hi, float(mu.max()))
+    return lo, hi
+
+
+def recommended_gains(scenario, overrides=None, *, fraction=FRACTION, adaptation_rate=ADAPTATION_RATE):
+    """γ, ε, Λ_p and Γ for a scenario's mechanism, rate, disturbance bounds and estimates.
+
+    Parameters
+    ----------
+    scenario : Scenario, str or path
+    overrides : dict, optional
+        ``{"section.key": value}`` applied first (e.g. a different ``control.rate``).
+    fraction : float
+        Share of each sampled-data limit to use, in (0, 1).
+    adaptation_rate : float
+        Target fastest relative adaptation rate [1/s], > 0.
+
+    Returns
+    -------
+    dict
+        ``{"control.gamma": …, "control.boundary_layer": …, "control.lambda_p": …,
+        "control.adaptation_gain": … (one per entry of control.adapt, omitted if nothing is
+        adapted), "why": {key: sentence}}``: the values are ready for
+        ``Scenario.with_overrides`` / ``simulate(overrides=…)``, ``why`` says how each came.
+    """
+    if not (0.0 < fraction < 1.0):
+        raise ValueError(f"fraction: expected a number in (0, 1), got {fraction!r}")
+    if not (adaptation_rate > 0.0 and math.isfinite(adaptation_rate)):
+        raise ValueError(f"adaptation_rate: expected a positive number of 1/s, got {adaptation_rate!r}")
+    sc = load_scenario(scenario)
+    if overrides:
+        sc = sc.with_overrides(dict(overrides))
+    g0 = ml.motion_gains(sc)
+    h = g0.period
+    c = sc.sections["control"]
+    robust = g0.robust_gain is not None and (np.any(g0.robust_gain) or np.any(g0.object_robust_gain))
+    path, start = _loops(sc, g0)
+    loops = path + start
+    why = {}
+
+    # 1. velocity feedback: unit structures, then one common scale from the exact limit
+    unit = replace(g0, gamma=1.0, robust_gain=None, object_robust_gain=np.zeros(3), adapted=(),
+                   adaptation_gain=np.zeros(0))
+    _, mu_gamma = _mu(path, lambda lp: lp.velocity_feedback(unit))
+    if robust:
+        unit_r = replace(unit, gamma=0.0, robust_gain=g0.robust_gain * c["boundary_layer"],
+                         object_robust_gain=g0.object_robust_gain * c["boundary_layer"])  # δd, ε = 1
+        _, mu_delta = _mu(path, lambda lp: lp.velocity_feedback(unit_r))
+        gamma, eps = 1.0 / (2.0 * mu_gamma * h), 2.0 * mu_delta * h  # half the tick gain a = 1 each
+    else:
+        gamma, eps = 1.0 / (mu_gamma * h), c["boundary_layer"]
+    trial = replace(g0, gamma=gamma, adapted=(), adaptation_gain=np.zeros(0),
+                    robust_gain=None if not robust else g0.robust_gain * c["boundary_layer"] / eps,
+                    object_robust_gain=np.zeros(3) if not robust else g0.object_robust_gain * c["boundary_layer"] / eps)
+    scale = ml.largest_stable_scale(loops, trial, "velocity")
+    k = fraction * scale
+    gamma, eps = gamma * k, eps / k
+    vel = trial.scaled(velocity=k)
+    share = "half" if robust else "all"
+    why["control.gamma"] = (f"{share} of the velocity feedback at {fraction:.2f} of its sampled-data limit "
+                            f"(limit {gamma / fraction:.4g} N m s/rad for this share at h = {h:g} s; "
+                            f"E's eigenvalues {min(np.linalg.eigvalsh(lp.E)[0] for lp in path):.3g} to "
+                            f"{max(np.linalg.eigvalsh(lp.E)[-1] for lp in path):.3g} kg m^2 along the path)")
+    if robust:
+        why["control.boundary_layer"] = (f"the other half: δd/ε at {fraction:.2f} of the limit with the "
+                                         f"disturbance bounds as set (δd up to "
+                                         f"{float(np.max(np.tile(g0.robust_gain, 2)) * c['boundary_layer']):.3g} N m "
+                                         "per arm joint, plus the object's)")
+    else:
+        why["control.boundary_layer"] = "unchanged: the robust term is off or its bounds are zero"
+
+    # 2. Λ_p: a quarter of the slowest velocity mode, inside its own limit
+    mu_min, _ = _mu(path, lambda lp: lp.velocity_feedback(vel))
+    lam = float(np.clip(mu_min / 4.0, 1.0, 0.05 / h))
+    lam_scale = ml.largest_stable_scale(loops, replace(vel, lambda_p=np.full(3, lam)), "lambda_p")
+    lam_note = ""
+    if lam_scale < 1.0 / fraction:
+        lam, lam_note = lam * lam_scale * fraction, f", lowered to {fraction:.2f} of its sampled-data limit"
+    vel = replace(vel, lambda_p=np.full(3, lam))
+    why["control.lambda_p"] = (f"a quarter of the slowest velocity mode μ_min(E⁻¹K) = {mu_min:.4g} /s, "
+                               f"clipped to [1, {0.05 / h:g}] /s{lam_note}")
+    out = {"control.gamma": gamma, "control.boundary_layer": eps, "control.lambda_p": lam}
+
+    # 3. Γ ∝ Θ̂₀² at a target relative rate, inside its limit
+    if g0.adapted:
+        theta0 = ml.estimate_theta(sc, "initial")[list(g0.adapted)]
+        rel = theta0 ** 2
+        nu = 0.0
+        for lp in path:
+            Mw = lp.regressor(vel.lambda_p)[:, list(g0.adapted)] * np.sqrt(rel)[None, :]
+            nu = max(nu, float(np.max(np.linalg.eigvalsh(Mw.T @ np.linalg.solve(lp.velocity_feedback(vel), Mw)))))
+        kappa = adaptation_rate / nu if nu > 0 else 1.0
+        adapt = replace(vel, adapted=g0.adapted, adaptation_gain=kappa * rel)
+        a_scale = ml.largest_stable_scale(loops, adapt, "adaptation")
+        a_note = ""
+        if a_scale < 1.0 / fraction:
+            kappa, a_note = kappa * a_scale * fraction, f"; lowered to {fraction:.2f} of its sampled-data limit"
+        names = Model(sc).theta_names
+        order = [names[i] for i in g0.adapted]
+        per_name = dict(zip(order, (float(kappa * r) for r in rel)))
+        out["control.adaptation_gain"] = [per_name[nm] for nm in c["adapt"]]
+        why["control.adaptation_gain"] = (f"Γ_j = κ Θ̂₀,j² (initial estimates {', '.join(f'{n} = {v:g}' for n, v in zip(order, theta0))}) "
+                                          f"with κ = {kappa:.3g} for a fastest relative adaptation rate of "
+                                          f"{adaptation_rate:g} /s along the path{a_note}")
+    out["why"] = why
+    return out
