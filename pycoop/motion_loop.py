@@ -62,6 +62,16 @@ What is approximated
   one from ``[estimates]`` and the true one are both analysed by default).
 - Disturbances and the internal-force loop do not enter: TᵀBᵀ = 0 decouples the force loop
   from the motion, and d is an exogenous input.
+- The start: a run begins at rest (q̇ = 0) on the path's first point while q̇_d(0) ≠ 0, so
+  the first ticks see W driven by q̈_r = q̈_d + Λ_p q̇_d, far more than on the path. That
+  state is analysed as one more point (``start=True``); it binds Γ's limit. Its excitation
+  decays within milliseconds, so Γ's limit is conservative (seed, Γ on m_o only: predicted
+  1.5e3 × 10⁴, simulated switch between 2e3 and 3e3 × 10⁴); γ's and δd/ε's limits match
+  simulation to within ±5 % (tests/test_motion_loop.py).
+- Θ̂ is held at the estimates analysed. Under disturbances an adapted estimate can wander
+  outside [initial, true] (light mechanism, Λ_p = 30 /s: the mass estimate swings from 10
+  to −0.5 to 21.7 kg and the run fails at 5.2 s although every frozen point is stable):
+  that slow drift is the adaptation's, not a sampled-data limit, and is not predicted.
 
 References
 ----------

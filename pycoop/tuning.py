@@ -51,7 +51,8 @@ SEED_GAINS = {"control.gamma": 50.0, "control.boundary_layer": 0.005, "control.l
               "control.adaptation_gain": 1.0e4}
 
 
-def _loops(sc, gains_like, estimates=("initial", "true")):
+def _loops(sc, estimates=("initial", "true")):
+    """Frozen loops along the path (24 points) and at the start, at each estimate."""
     model = Model(sc)
     path, start = [], []
     for which in estimates:
@@ -103,7 +104,7 @@ def recommended_gains(scenario, overrides=None, *, fraction=FRACTION, adaptation
     h = g0.period
     c = sc.sections["control"]
     robust = g0.robust_gain is not None and (np.any(g0.robust_gain) or np.any(g0.object_robust_gain))
-    path, start = _loops(sc, g0)
+    path, start = _loops(sc)
     loops = path + start
     why = {}
 
@@ -118,12 +119,16 @@ def recommended_gains(scenario, overrides=None, *, fraction=FRACTION, adaptation
         gamma, eps = 1.0 / (2.0 * mu_gamma * h), 2.0 * mu_delta * h  # half the tick gain a = 1 each
     else:
         gamma, eps = 1.0 / (mu_gamma * h), c["boundary_layer"]
-    trial = replace(g0, gamma=gamma, adapted=(), adaptation_gain=np.zeros(0),
-                    robust_gain=None if not robust else g0.robust_gain * c["boundary_layer"] / eps,
-                    object_robust_gain=np.zeros(3) if not robust else g0.object_robust_gain * c["boundary_layer"] / eps)
+    if robust:
+        trial = replace(g0, gamma=gamma, adapted=(), adaptation_gain=np.zeros(0),
+                        robust_gain=g0.robust_gain * c["boundary_layer"] / eps,
+                        object_robust_gain=g0.object_robust_gain * c["boundary_layer"] / eps)
+    else:
+        trial = replace(g0, gamma=gamma, adapted=(), adaptation_gain=np.zeros(0), robust_gain=None,
+                        object_robust_gain=np.zeros(3))
     scale = ml.largest_stable_scale(loops, trial, "velocity")
     k = fraction * scale
-    gamma, eps = gamma * k, eps / k
+    gamma, eps = gamma * k, (eps / k if robust else eps)
     vel = trial.scaled(velocity=k)
     share = "half" if robust else "all"
     why["control.gamma"] = (f"{share} of the velocity feedback at {fraction:.2f} of its sampled-data limit "
