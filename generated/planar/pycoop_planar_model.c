@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "9ec8612e3eaae561353b0957d1fa96e93117eaad9fd162b9f596da9ac19e3923",
+    "43c81ec2461482306e48faab4bbbba6e0a513109ee05a79fcf09dfa4a5a075d5",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06,
     KIN_NAMES, THETA_NAMES,
