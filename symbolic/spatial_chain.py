@@ -252,7 +252,8 @@ class SpatialClosedChain:
     def forward_dynamics(self, tau, d_t, d_o):
         """q̈ (n), f (6), F (12), ∂q̈/∂τ (n×2n) of the plant.
 
-        q̈ = E⁻¹Tᵀ(τ − d_t − N q̇ − G − Aᵀd_o): TᵀBᵀ = 0 removes the internal wrench. Written per
+        q̈ = E⁻¹Tᵀ(τ − d_t − N q̇ − G + Aᵀd_o): TᵀBᵀ = 0 removes the internal wrench. d_o is a
+        wrench applied to the object (SPATIAL.md: m v̇ − m g = f_a + f_b + d_o). Written per
         part (Tᵀx = x_a + T₁ᵀx_b, TᵀAᵀ = Vᵀ), with N q̇ from Newton–Euler passes at
         q̈ = 0 (arm b at q̈_c = Ṫ₁q̇). Each arm's equation then gives its grasp wrench,
         J_iᵀF_i = τ_i − d_i − M_iq̈_i − C_iq̇_i − G_i, and f = P⁺F.
@@ -279,7 +280,8 @@ class SpatialClosedChain:
         qc0, xo0 = self.motion_rates(dq)
         r_a = tau[:n] - d_t[:n] - self.arms[0].inverse_dynamics(q, dq, ca.DM.zeros(n), g)
         r_b = tau[n:] - d_t[n:] - self.arms[1].inverse_dynamics(qc, self.dqc, qc0, g)
-        wrench = self.Mo @ xo0 + self.object.coriolis(self.rotation, self.omega, self.twist) + self.Go + d_o
+        # the object's Newton–Euler at q̈ = 0, with d_o applied to it (SPATIAL.md's sign)
+        wrench = self.Mo @ xo0 + self.object.coriolis(self.rotation, self.omega, self.twist) + self.Go - d_o
         return r_a, r_b, r_a + self.T1.T @ r_b - self.V.T @ wrench
 
     def energies(self):

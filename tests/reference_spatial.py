@@ -18,15 +18,15 @@ Conventions (SPATIAL.md):
 * twists and wrenches (linear, angular) in world axes; ẋ_o = (v_COM, ω); J_i the tip frame's
   geometric Jacobian in world axes; F_i the wrench arm i applies to the object at its grasp point.
 * arm i: M_i q̈_i + C_i q̇_i + G_i + J_iᵀ F_i + d_i = τ_i;
-  object: M_o a_o + (0, ω × I_w ω) + G_o + d_o = D_aᵀ F_a + D_bᵀ F_b, G_o = (−m g, 0),
+  object: M_o a_o + (0, ω × I_w ω) + G_o = D_aᵀ F_a + D_bᵀ F_b + d_o, G_o = (−m g, 0),
   M_o = blockdiag(m 1, I_w), I_w = R_o I R_oᵀ; D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i.
-  d_o enters as in the paper's eq. 3, DESIGN.md and the planar reference (beside G_o, opposite
-  the grasp wrenches); SPATIAL.md writes "(+ d_o)" beside f_a + f_b, which would flip its sign.
+  d_o is a wrench applied to the object at its COM, as SPATIAL.md writes it ("m v̇ − m g =
+  f_a + f_b (+ d_o)"); the planar model keeps DESIGN.md's sign (d_o beside G_o).
 * internal wrench f = ½ R̃ᵀ (D_aᵀ F_a − D_bᵀ F_b), R̃ = blockdiag(R_o, R_o) (object frame, at the COM).
 * reduced form (paper eq. 16, SPATIAL.md's D⁺ = ½[D_a⁻¹, D_b⁻¹]):
   τ = H q̈ + N q̇ + G + Bᵀ f + d with H = M_t T + Aᵀ M_o D_a⁻¹ J_a, G = G_t + Aᵀ G_o,
   Aᵀ = J_tᵀ D⁺ᵀ, Bᵀ = [J_aᵀ D_a⁻ᵀ R̃; −J_bᵀ D_b⁻ᵀ R̃] (the P that makes F = D⁺ᵀ F_o + P f hold with
-  the f above), d = d_t + Aᵀ d_o, T = [1; J_b⁻¹ D_b D_a⁻¹ J_a].
+  the f above), d = d_t − Aᵀ d_o, T = [1; J_b⁻¹ D_b D_a⁻¹ J_a].
 """
 from __future__ import annotations
 
@@ -294,7 +294,7 @@ class ReducedTerms(NamedTuple):
 
     H (12, 6); Ndq (12,) the velocity-product torques N q̇ (N itself is not unique, N q̇ is);
     G (12,); Bt (12, 6) = Bᵀ; T (12, 6); Tdot_dq (12,) = Ṫ q̇ = (0, q̈_b at q̈_a = 0);
-    A (6, 12) = D⁺ J_t, so d = d_t + Aᵀ d_o; dq_b (6,); dx_o (6,) object twist.
+    A (6, 12) = D⁺ J_t, so d = d_t − Aᵀ d_o; dq_b (6,); dx_o (6,) object twist.
     """
 
     H: np.ndarray
@@ -454,7 +454,7 @@ class SpatialReference:
         Unknowns z = (q̈_a, q̈_b, a_o, F_a, F_b); equations
           M_a q̈_a + J_aᵀ F_a                 = τ_a − h_a − d_a
           M_b q̈_b + J_bᵀ F_b                 = τ_b − h_b − d_b
-          M_o a_o − D_aᵀ F_a − D_bᵀ F_b       = −c_o − G_o − d_o
+          M_o a_o − D_aᵀ F_a − D_bᵀ F_b       = −c_o − G_o + d_o
           J_i q̈_i − D_i a_o                   = Ḋ_i ẋ_o − J̇_i q̇_i      (i = a, b)
         with ẋ_o = D_a⁻¹ J_a q̇_a and q̇_b = J_b⁻¹ D_b ẋ_o (so only q̇_a is an input).
 
@@ -483,7 +483,7 @@ class SpatialReference:
         K[6:12, 6:12], K[6:12, 24:30] = tb["M"], tb["J"].T
         rhs[6:12] = tau[6:] - tb["h"] - d_t[6:]
         K[12:18, 12:18], K[12:18, 18:24], K[12:18, 24:30] = Mo, -Da.T, -Db.T
-        rhs[12:18] = -co - Go - d_o
+        rhs[12:18] = -co - Go + d_o
         K[18:24, 0:6], K[18:24, 12:18] = ta["J"], -Da
         rhs[18:24] = s["Ddot"][0] - ta["Jdot_dq"]
         K[24:30, 6:12], K[24:30, 12:18] = tb["J"], -Db
@@ -539,11 +539,11 @@ class SpatialReference:
         return float(Ta + Tb + To), float(Ua + Ub + Uo)
 
     def power(self, q_a, q_b, dq_a, tau, d_t=None, d_o=None):
-        """dE/dt [W] = q̇_aᵀ(τ_a − d_a) + q̇_bᵀ(τ_b − d_b) − ẋ_oᵀ d_o (grasp wrenches do no net work)."""
+        """dE/dt [W] = q̇_aᵀ(τ_a − d_a) + q̇_bᵀ(τ_b − d_b) + ẋ_oᵀ d_o (grasp wrenches do no net work)."""
         d_t = np.zeros(12) if d_t is None else _vec("d_t", d_t, 12)
         d_o = np.zeros(6) if d_o is None else _vec("d_o", d_o, 6)
         dq = np.concatenate([_vec("dq_a", dq_a, 6), self.dependent_rates(q_a, q_b, dq_a)])
-        return float(dq @ (_vec("tau", tau, 12) - d_t) - self.object_twist(q_a, dq_a) @ d_o)
+        return float(dq @ (_vec("tau", tau, 12) - d_t) + self.object_twist(q_a, dq_a) @ d_o)
 
     def sigma_min(self, q_a, q_b):
         """Smallest singular value of J_a and of J_b (2,) (mixed m/rad units)."""

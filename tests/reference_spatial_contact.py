@@ -70,9 +70,9 @@ class ContactReference:
         d_o = np.zeros(6) if d_o is None else np.asarray(d_o, float)
         q, v = self.configuration(q_a, q_b, dq_a)
         R = self.ref.object_pose(q_a).rotation
-        # d_o is a world wrench at the COM on the left of the object equation: the free-flyer's
-        # generalised force is minus it, in the object's axes.
-        gen = np.concatenate([np.asarray(tau, float) - d_t, -R.T @ d_o[:3], -R.T @ d_o[3:]])
+        # d_o is a world wrench applied to the object at its COM (SPATIAL.md): the free-flyer's
+        # generalised force is d_o in the object's axes.
+        gen = np.concatenate([np.asarray(tau, float) - d_t, R.T @ d_o[:3], R.T @ d_o[3:]])
         ddq = pin.constraintDynamics(self.model, self.data, q, v, gen, self.constraints,
                                      self.constraint_data, self.prox)
         F = []

@@ -153,8 +153,8 @@ def test_arm_rows_match_rnea(ref, states):
 
 
 def test_grasp_wrenches_satisfy_the_objects_newton_euler_equations(ref, states):
-    # Expected (SPATIAL.md, written out here): m v̇ − m g + d_o,f = f_a + f_b;
-    # I_w ω̇ + ω × I_w ω + d_o,m = m_a + m_b + r_a × f_a + r_b × f_b, r_i from the tip positions.
+    # Expected (SPATIAL.md, written out here): m v̇ − m g = f_a + f_b + d_o,f;
+    # I_w ω̇ + ω × I_w ω = m_a + m_b + r_a × f_a + r_b × f_b + d_o,m, r_i from the tip positions.
     m, g = dual_ur5.OBJECT_MASS, dual_ur5.GRAVITY
     ixx, iyy, izz, ixy, ixz, iyz = dual_ur5.OBJECT_INERTIA
     I_body = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
@@ -167,8 +167,8 @@ def test_grasp_wrenches_satisfy_the_objects_newton_euler_equations(ref, states):
         Fa, Fb = acc.F
         force = Fa[:3] + Fb[:3]
         moment = Fa[3:] + Fb[3:] + np.cross(r[0], Fa[:3]) + np.cross(r[1], Fb[:3])
-        assert rel(m * acc.ddx_o[:3] - m * g + s.d_o[:3], force) < 1e-12
-        assert rel(Iw @ acc.ddx_o[3:] + np.cross(w, Iw @ w) + s.d_o[3:], moment) < 1e-11
+        assert rel(m * acc.ddx_o[:3] - m * g - s.d_o[:3], force) < 1e-12
+        assert rel(Iw @ acc.ddx_o[3:] + np.cross(w, Iw @ w) - s.d_o[3:], moment) < 1e-11
 
 
 def test_internal_wrench_definition(ref, states):
@@ -215,7 +215,7 @@ def test_reduced_form_reproduces_the_kkt_solution(ref, states):
     for s in states:
         acc = ref.forward_dynamics(s.q_a, s.q_b, s.dq_a, s.tau, s.d_t, s.d_o)
         t = ref.reduced_terms(s.q_a, s.q_b, s.dq_a)
-        d = s.d_t + t.A.T @ s.d_o
+        d = s.d_t - t.A.T @ s.d_o
         full = t.H @ acc.ddq_a + t.Ndq + t.G + t.Bt @ acc.f + d
         assert rel(full, s.tau) < 1e-11
         scale = np.abs(t.T).max() * np.abs(t.Bt).max()
@@ -277,7 +277,7 @@ def test_free_chain_conserves_energy_under_rk4(ref, q0):
 
 def test_power_balance_with_torques(ref, q0):
     # Constant torques (gravity compensation at the start plus ±3 N m) and disturbances: expected
-    # E(T) − E(0) = ∫ (q̇_tᵀ(τ − d_t) − ẋ_oᵀ d_o) dt, the integral carried as an RK4 state; and,
+    # E(T) − E(0) = ∫ (q̇_tᵀ(τ − d_t) + ẋ_oᵀ d_o) dt, the integral carried as an RK4 state; and,
     # at the start, dE/dt by a central difference (h = 1e-5 s) of E along the flow equals the power.
     q_a, q_b = q0
     rng = np.random.default_rng(11)

@@ -397,11 +397,11 @@ def test_forward_dynamics_satisfies_full_coordinate_equations(kernels, ur5, thet
         v_o = v_a[:3] - np.cross(omega, r_a)
         a_o = acc_a[:3] - np.cross(alpha, r_a) - np.cross(omega, np.cross(omega, r_a))
         inertia_w = rot_o @ inertia @ rot_o.T
-        # the object: m a − m g + d_o,f = f_a + f_b; I_w α + ω × I_w ω + d_o,m = Σ m_i + r_i × f_i
+        # the object (SPATIAL.md): m a − m g = f_a + f_b + d_o,f; I_w α + ω × I_w ω = Σ m_i + r_i × f_i + d_o,m
         force = F_a[:3] + F_b[:3]
         moment = F_a[3:] + F_b[3:] + np.cross(r_a, F_a[:3]) + np.cross(r_b, F_b[:3])
-        assert rel_err(m * a_o - m * GRAVITY + d_o[:3], force) < 1e-9
-        assert rel_err(inertia_w @ alpha + np.cross(omega, inertia_w @ omega) + d_o[3:], moment) < 1e-9
+        assert rel_err(m * a_o - m * GRAVITY - d_o[:3], force) < 1e-9
+        assert rel_err(inertia_w @ alpha + np.cross(omega, inertia_w @ omega) - d_o[3:], moment) < 1e-9
         # arm b: velocity constraint, acceleration from the grasp constraint, its equation
         model.gravity.linear = BASE_B.rotation.T @ GRAVITY
         data = model.createData()
@@ -418,7 +418,7 @@ def test_forward_dynamics_satisfies_full_coordinate_equations(kernels, ur5, thet
         assert rel_err(f, 0.5 * rt.T @ (dmat(r_a).T @ F_a - dmat(r_b).T @ F_b)) < 1e-12
         # the projected equation with the terms kernel, and ∂q̈/∂τ
         H, Nn, G, _, T, E, _, A, _ = call(kernels["terms"], q, qc, dq, kin, theta)
-        residual = T.T @ (tau - d_t - A.T @ d_o - H @ ddq - Nn @ dq - G)
+        residual = T.T @ (tau - d_t + A.T @ d_o - H @ ddq - Nn @ dq - G)
         assert np.max(np.abs(residual)) < 1e-9 * np.max(np.abs(T.T @ tau))
         assert rel_err(ddq_dtau, np.linalg.solve(E, T.T)) < 1e-10
 

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "43c81ec2461482306e48faab4bbbba6e0a513109ee05a79fcf09dfa4a5a075d5",
+    "d7ccd40e7cf1e049720a24f4fac0d644022fa39293f6f5bf5d4f8e41ae02996d",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06,
     KIN_NAMES, THETA_NAMES,
