@@ -18,7 +18,7 @@ __all__ = ["MAX_DOF", "MAX_DELAY", "MODEL_ABI_VERSION", "Reference", "Disturbanc
            "status_message", "check_layout", "check_model_table", "as_pointer", "wrap_angles", "reference_at"]
 
 #: pycoop_model.h: PYCOOP_MAX_DOF, PYCOOP_MODEL_ABI_VERSION; pycoop.h: PYCOOP_MAX_DELAY
-MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY = 6, 1, 1024
+MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY, MAX_PATH = 6, 1, 1024, 16
 _d, _i, _l = ctypes.c_double, ctypes.c_int, ctypes.c_long
 _dp = ctypes.POINTER(ctypes.c_double)
 _names = ctypes.POINTER(ctypes.c_char_p)
@@ -27,7 +27,7 @@ _names = ctypes.POINTER(ctypes.c_char_p)
 class Reference(ctypes.Structure):
     _fields_ = [("center", _d * 2), ("radius", _d), ("period", _d), ("orientation", _d),
                 ("orientation_amplitude", _d), ("force_offset", _d * MAX_DOF), ("force_amplitude", _d * MAX_DOF),
-                ("force_period", _d)]
+                ("force_period", _d), ("path", _d * MAX_PATH)]
 
 
 class Disturbance(ctypes.Structure):
@@ -68,14 +68,15 @@ class KernelEntry(ctypes.Structure):
 
 #: kernel slots of pycoop_model.kernels, in order (pycoop_model.h, symbolic/kernels.py)
 KERNEL_SLOTS = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
-                "energy", "desired", "plant_rhs")
+                "energy", "desired", "plant_rhs", "path")
 
 
 class ModelTable(ctypes.Structure):
     _fields_ = [("abi_version", _i), ("name", ctypes.c_char_p), ("prefix", ctypes.c_char_p),
                 ("hash", ctypes.c_char_p), ("casadi_version", ctypes.c_char_p), ("n_joints", _i), ("n_task", _i),
                 ("n_pose", _i), ("n_kin", _i), ("n_theta", _i), ("n_health", _i), ("n_desired_health", _i),
-                ("singular_tolerance", _d), ("kin_names", _names), ("theta_names", _names),
+                ("singular_tolerance", _d), ("closure_iterative", _i), ("revolute_mask", _i), ("n_path", _i),
+                ("kin_names", _names), ("theta_names", _names),
                 ("kernels", KernelEntry * len(KERNEL_SLOTS))]
 
 
@@ -108,9 +109,10 @@ SYMBOLS = {
     "pycoop_controller_estimates": (_i, [ctypes.POINTER(Controller), _dp]),
     "pycoop_controller_errors": (_i, [ctypes.POINTER(Controller), _dp, _dp, _dp]),
     "pycoop_plant_eval": (_i, [ctypes.POINTER(PlantParams), _d, _dp, _dp, _dp, _dp, _dp, _dp, _dp]),
-    "pycoop_plant_advance": (_i, [ctypes.POINTER(PlantParams), _d, _d, _dp, _dp]),
+    "pycoop_plant_advance": (_i, [ctypes.POINTER(PlantParams), _d, _d, _dp, _dp, _dp]),
+    "pycoop_closure_solve": (_i, [_c, _dp, _dp, _dp, _dp, ctypes.POINTER(_i)]),
     "pycoop_simulate": (_i, [ctypes.POINTER(ControllerParams), ctypes.POINTER(PlantParams),
-                             ctypes.POINTER(Controller), _dp, _l, _dp, _l, ctypes.POINTER(Trace),
+                             ctypes.POINTER(Controller), _dp, _l, _dp, _dp, _l, ctypes.POINTER(Trace),
                              ctypes.POINTER(_l)]),
     "pycoop_reference_at": (_i, [ctypes.POINTER(Reference), _i, _d, _dp, _dp, _dp, _dp]),
     "pycoop_wrap_angles": (_i, [_dp, _l]),

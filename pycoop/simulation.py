@@ -167,7 +167,7 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
     start = time.perf_counter()
     status = lib.pycoop_simulate(ctypes.byref(packed.controller), ctypes.byref(packed.plant),
                                  ctypes.byref(workspace), _abi.as_pointer(memory), memory.size,
-                                 _abi.as_pointer(x0), steps, ctypes.byref(trace), ctypes.byref(done))
+                                 _abi.as_pointer(x0), None, steps, ctypes.byref(trace), ctypes.byref(done))
     wall = time.perf_counter() - start
     stop.set()
     return _finish(arrays, done.value, status, scenario, wall, on_diverge, library)

@@ -55,6 +55,11 @@ def _mark_unused(text):
     return text
 
 
+#: Kernel slots of pycoop_model.kernels (cbuild/include/pycoop_model.h), in order; a model may
+#: leave a slot empty (the planar model has no path kernel: its runtime traces the ellipse).
+SLOTS = kernels.KERNEL_NAMES + ("path",)
+
+
 def _c_strings(names):
     return ",\n".join(f'    "{n}"' for n in names)
 
@@ -63,7 +68,7 @@ def _table(name, prefix, digest, functions, dims):
     """The model library's table (pycoop_model.h): dims, names, kernel entry points."""
     by_name = {f.name()[len(prefix):]: f for f in functions}
     slots = []
-    for kernel in kernels.KERNEL_NAMES:
+    for kernel in SLOTS:
         f = by_name.get(kernel)
         if f is None:
             slots.append("    {0, 0, 0, 0, 0, 0, 0, 0}")
@@ -83,7 +88,7 @@ def _table(name, prefix, digest, functions, dims):
         f"    \"{CASADI_VERSION}\",\n"
         f"    {dims['n_joints']}, {dims['n_task']}, {dims['n_pose']}, {len(dims['kin_names'])}, "
         f"{len(dims['theta_names'])}, {dims['n_health']}, {dims['n_desired_health']}, "
-        f"{dims['singular_tolerance']!r},\n"
+        f"{dims['singular_tolerance']!r}, {dims['closure_iterative']}, {dims['revolute_mask']}, {dims['n_path']},\n"
         "    KIN_NAMES, THETA_NAMES,\n"
         "    {\n" + ",\n".join("    " + s for s in slots) + "\n    }\n"
         "};\n\n"
@@ -108,7 +113,8 @@ def planar_dims():
     """Dimensions and parameter names of the built-in planar model."""
     return {"n_joints": layout.N_JOINTS, "n_task": layout.N_TASK, "n_pose": layout.N_POSE,
             "kin_names": list(layout.KIN_NAMES), "theta_names": list(layout.THETA_NAMES),
-            "n_health": 3, "n_desired_health": 2, "singular_tolerance": layout.SINGULAR_TOLERANCE}
+            "n_health": 3, "n_desired_health": 2, "singular_tolerance": layout.SINGULAR_TOLERANCE,
+            "closure_iterative": 0, "revolute_mask": 0b111, "n_path": 0}
 
 
 def render(name=kernels.NAME, prefix=kernels.PREFIX, functions=None, dims=None, description=None):
@@ -146,9 +152,12 @@ def render(name=kernels.NAME, prefix=kernels.PREFIX, functions=None, dims=None, 
         "n_health": dims["n_health"],
         "n_desired_health": dims["n_desired_health"],
         "singular_tolerance": dims["singular_tolerance"],
+        "closure_iterative": dims["closure_iterative"],
+        "revolute_mask": dims["revolute_mask"],
+        "n_path": dims["n_path"],
         "kin_names": list(dims["kin_names"]),
         "theta_names": list(dims["theta_names"]),
-        "kernels": list(kernels.KERNEL_NAMES),
+        "kernels": [f.name()[len(prefix):] for f in functions],
         "functions": [_signature(f) for f in functions],
     }
     if description is not None:

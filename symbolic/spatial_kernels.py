@@ -15,6 +15,7 @@ import re
 import casadi as ca
 
 from . import spatial_object as so
+from .spatial_path import path_function_parts
 from .spatial_chain import (N_JOINTS, TASK_DIM, Symbols, SpatialClosedChain, arm_from_vectors,
                             kin_names, pose_error_jacobian, rotation_error, theta_names,
                             validate_description)
@@ -25,7 +26,7 @@ _PREFIX = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)?")
 #: In the slot order of ``pycoop_model.kernels`` (cbuild/include/pycoop_model.h), as the planar
 #: symbolic/kernels.py KERNEL_NAMES: ``desired`` before ``plant_rhs``.
 KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
-                "energy", "desired", "plant_rhs")
+                "energy", "desired", "plant_rhs", "path")
 
 
 def _function(prefix, name, inputs, outputs):
@@ -109,4 +110,5 @@ def build(description, prefix):
         fn("desired", *_desired(description, sym)),
         fn("plant_rhs", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
            [("ddq", chain.joint_accelerations(tau, d_t, d_o))]),
+        fn("path", *path_function_parts()),
     ]

@@ -133,8 +133,11 @@ def test_model_table_matches_its_manifest():
     assert table.singular_tolerance == m["singular_tolerance"]
     assert [table.kin_names[i].decode() for i in range(table.n_kin)] == m["kin_names"]
     assert [table.theta_names[i].decode() for i in range(table.n_theta)] == m["theta_names"]
-    assert [table.kernels[i].name.decode() for i in range(len(_abi.KERNEL_SLOTS))] == \
-        [m["prefix"] + k for k in m["kernels"]]
+    # the planar model fills every slot but the path (its runtime traces the ellipse)
+    names = [table.kernels[i].name for i in range(len(_abi.KERNEL_SLOTS))]
+    assert [n.decode() for n in names if n] == [m["prefix"] + k for k in m["kernels"]]
+    assert names[_abi.KERNEL_SLOTS.index("path")] is None and table.n_path == 0
+    assert (table.closure_iterative, table.revolute_mask) == (0, 0b111)
     assert _abi.runtime().pycoop_model_check(lib.table) == _abi.Status.OK
     assert _abi.runtime().pycoop_model_check(None) == _abi.Status.ERR_MODEL
 

@@ -531,6 +531,7 @@ _CONTRACT = {
     "energy": (["q", "qc", "dq", "kin", "theta"], ["kinetic", "potential"]),
     "desired": (["position", "rotation", "twist", "dtwist", "qguess", "kin"], ["step", "dqd", "ddqd", "health"]),
     "plant_rhs": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"], ["ddq"]),
+    "path": (["t", "path"], ["position", "rotation", "twist", "dtwist"]),
 }
 
 
@@ -546,7 +547,7 @@ def test_kernels_follow_the_contract(kernels):
               "B": (n, 2 * n), "T": (2 * n, n), "E": (n, n), "Tdot": (2 * n, n), "A": (m, 2 * n),
               "W": (2 * n, p), "ddq": (n, 1), "f": (m, 1), "F": (2 * m, 1), "dqc": (n, 1),
               "ddq_dtau": (n, 2 * n), "closure": (6, 1), "Bt": (2 * n, m), "kinetic": (1, 1),
-              "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1)}
+              "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1), "t": (1, 1), "path": (12, 1)}
     for name, (inputs, outputs) in _CONTRACT.items():
         f = kernels[name]
         assert f.name_in() == inputs and f.name_out() == outputs, name
@@ -601,3 +602,25 @@ def test_health_vanishes_at_a_singular_arm(kernels, ur5, home):
     health = call(kernels["closure"], singular, home, kin)[2]
     regular = call(kernels["closure"], home, home, kin)[2]
     assert health[0] < 1e-14 and regular[0] > 1e-3 and regular[1] > 1e-3, (health, regular)
+
+
+def test_path_is_smooth_from_rest_and_its_derivatives_are_exact(kernels):
+    """The desired SE(3) motion: at rest at t = 0 at the start pose; twist and its rate equal
+    central differences of the pose (ω from Ṙ Rᵀ); R stays a rotation."""
+    f = kernels["path"]
+    from symbolic.spatial_path import PATH_NAMES
+    p = np.array([0.1, -0.2, 0.6, 0.1, -0.3, 0.4, 0.08, 0.03, 6.0, 0.3, 0.2, 0.25])
+    assert len(PATH_NAMES) == len(p)
+    out = lambda t: [np.array(v.full()) for v in f(t, p)]
+    pos0, rot0, tw0, _ = out(0.0)
+    np.testing.assert_allclose(pos0.ravel(), p[:3], atol=1e-15)
+    np.testing.assert_allclose(tw0.ravel(), np.zeros(6), atol=1e-15)
+    h = 1e-5
+    for t in (0.7, 2.3, 5.1):
+        pos, rot, tw, dtw = out(t)
+        assert np.max(np.abs(rot.T @ rot - np.eye(3))) < 1e-14 and abs(np.linalg.det(rot) - 1) < 1e-14
+        (pp, rp, twp, _), (pm, rm, twm, _) = out(t + h), out(t - h)
+        np.testing.assert_allclose(tw[:3].ravel(), ((pp - pm) / (2 * h)).ravel(), rtol=1e-7, atol=1e-9)
+        wskew = (rp - rm) / (2 * h) @ rot.T
+        np.testing.assert_allclose(tw[3:].ravel(), [wskew[2, 1], wskew[0, 2], wskew[1, 0]], rtol=1e-7, atol=1e-9)
+        np.testing.assert_allclose(dtw.ravel(), ((twp - twm) / (2 * h)).ravel(), rtol=1e-6, atol=1e-8)

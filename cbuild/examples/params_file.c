@@ -44,6 +44,7 @@ static const field FIELDS[] = {
     CP(reference.force_offset, D, REAL),
     CP(reference.force_amplitude, D, REAL),
     CP(reference.force_period, 1, REAL),
+    CP(reference.path, PYCOOP_MAX_PATH, REAL),
     PP(kin, 0, KIN),
     PP(theta, 0, THETA),
     PP(disturbance.arm_offset, D, REAL),

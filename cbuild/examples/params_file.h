@@ -13,7 +13,7 @@
  * field has elements — the model-sized arrays kin (model->n_kin) and theta/theta0/
  * adaptation_gain (model->n_theta); the fixed arrays of pycoop.h (PYCOOP_MAX_DOF per-joint and
  * per-channel values, of which the model uses the first n_joints or n_task; reference.center
- * 2); scalars 1 — in any order; an unknown name, a repeat, a missing field or a wrong count is
+ * 2; reference.path PYCOOP_MAX_PATH); scalars 1 — in any order; an unknown name, a repeat, a missing field or a wrong count is
  * an error. Reals are read with strtod (write them with 17 significant digits to round-trip
  * exactly); delay_periods, adaptation_sign and substeps are decimal integers. The writer emits
  * the fields in pycoop.h's order:
@@ -24,7 +24,7 @@
  *     controller.arm_disturbance_bound  controller.object_disturbance_bound
  *     controller.period  controller.delay_periods  controller.adaptation_sign
  *     controller.reference.{center radius period orientation orientation_amplitude
- *                           force_offset force_amplitude force_period}
+ *                           force_offset force_amplitude force_period path}
  *     plant.kin  plant.theta
  *     plant.disturbance.{arm_offset arm_amplitude object_offset object_amplitude period}
  *     plant.substeps  plant.max_speed  plant.max_force

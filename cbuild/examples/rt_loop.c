@@ -10,8 +10,7 @@
  *   1. sleeps to its absolute deadline start + k / rate (clock_nanosleep, CLOCK_MONOTONIC,
  *      TIMER_ABSTIME);
  *   2. "measures": pycoop_plant_eval gives the internal force f(t_k^-) (the plant at x under
- *      the previous torque) and arm b's joints q_c; arm b's rates q̇_c come from the generated
- *      forward-dynamics kernel (pycoop_plant_eval does not return them);
+ *      the previous torque), arm b's joints q_c and rates q̇_c;
  *   3. steps the controller (the call timed with clock_gettime);
  *   4. advances the plant over [t_k, t_k + h] with the new torque held (pycoop_plant_advance).
  * This is the tick of pycoop_simulate, so the errors printed match `pycoop simulate`.
@@ -270,7 +269,11 @@ int main(int argc, char **argv)
             if (max_abs(e_f, nt) > ef_late) ef_late = max_abs(e_f, nt);
         }
         if (k == steps) break;
-        if ((status = pycoop_plant_advance(&pf.plant, t, h, tau, x))) { where = "pycoop_plant_advance"; break; }
+        /* q + n: arm b's joints, the carried warm start of an iterative model's closure */
+        if ((status = pycoop_plant_advance(&pf.plant, t, h, tau, x, q + n))) {
+            where = "pycoop_plant_advance";
+            break;
+        }
     }
     t_finish = now_ns();
 

@@ -33,7 +33,8 @@ typedef enum {
     PYCOOP_ERR_BOUND = 4,       /* a divergence bound (speed, force) was exceeded */
     PYCOOP_ERR_KERNEL = 5,      /* a generated kernel returned non-zero */
     PYCOOP_ERR_DIMENSION = 6,   /* an array length differs from the dimension expected */
-    PYCOOP_ERR_MODEL = 7        /* the model table is missing, of another ABI, or inconsistent */
+    PYCOOP_ERR_MODEL = 7,       /* the model table is missing, of another ABI, or inconsistent */
+    PYCOOP_ERR_NO_CONVERGENCE = 8 /* Newton on the closure (or the inverse kinematics) did not converge */
 } pycoop_status;
 
 typedef struct {
@@ -54,6 +55,7 @@ typedef struct {
     double force_offset[PYCOOP_MAX_DOF];    /* f_d = offset + amplitude sin(2πt/force_period), n_task used */
     double force_amplitude[PYCOOP_MAX_DOF];
     double force_period;                    /* s */
+    double path[PYCOOP_MAX_PATH];           /* models with a path kernel: its model->n_path parameters */
 } pycoop_reference;
 
 typedef struct {
@@ -134,13 +136,15 @@ typedef struct {
 
 /* Joint accelerations ddq (n), internal force f (n_task), wrenches F (2 n_task), arm b's joints
  * q_c (n) and rates q̇_c (n) at state x = (q, dq) (2n) under torque tau (2n) at time t
- * (disturbances from p). Any output may be NULL. */
+ * (disturbances from p). Any output may be NULL, except that an iterative model
+ * (model->closure_iterative) needs qc: in, the warm start of its closure; out, the solution. */
 PYCOOP_EXPORT int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x,
                                     const double *tau, double *ddq, double *f, double *F, double *qc,
                                     double *dqc);
-/* Advance x = (q, dq) over [t, t + h] with tau held (RK4, p->substeps steps). */
+/* Advance x = (q, dq) over [t, t + h] with tau held (RK4, p->substeps steps); qc (n) as for
+ * pycoop_plant_eval (an iterative model's carried arm-b joints, in/out; may be NULL otherwise). */
 PYCOOP_EXPORT int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h,
-                                       const double *tau, double *x);
+                                       const double *tau, double *x, double *qc);
 
 /* ---- the closed loop, whole run in one call into caller-owned arrays ---- */
 typedef struct {          /* each may be NULL; rows are ticks 0..steps (steps+1 rows) */
@@ -157,12 +161,25 @@ typedef struct {          /* each may be NULL; rows are ticks 0..steps (steps+1 
 } pycoop_trace;
 
 /* Run `steps` control periods from x0 = (q, dq) (2n) at t = 0, with the controller in
- * `workspace` (its memory as for pycoop_controller_init). cp->model and pp->model must be the
- * same. On return *done holds the number of periods completed; on a failure the status says
- * why and t[*done] when. */
+ * `workspace` (its memory as for pycoop_controller_init); qc0 (n): arm b's joints near the start,
+ * the warm start of an iterative model's closure (NULL for a closed-form model). cp->model and
+ * pp->model must be the same. On return *done holds the number of periods completed; on a
+ * failure the status says why and t[*done] when. */
 PYCOOP_EXPORT int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_params *pp,
                                   pycoop_controller *workspace, double *memory, long memory_size,
-                                  const double *x0, long steps, pycoop_trace *trace, long *done);
+                                  const double *x0, const double *qc0, long steps, pycoop_trace *trace,
+                                  long *done);
+
+/* Closure to this max |residual| (m, rad) by at most this many Newton steps. */
+#define PYCOOP_CLOSURE_TOLERANCE 1e-12
+#define PYCOOP_CLOSURE_MAX_ITERATIONS 25
+
+/* Arm b's joints qc closing the chain at arm a's q: in a closed-form model (closure_iterative =
+ * 0) qc is written; in an iterative one, qc holds the warm start and is replaced by the Newton
+ * solution (PYCOOP_ERR_NO_CONVERGENCE, qc unchanged in value after failure is not promised).
+ * residual (n_task, may be NULL): the closure residual at the result; iterations (may be NULL). */
+PYCOOP_EXPORT int pycoop_closure_solve(const pycoop_model *model, const double *kin, const double *q,
+                                       double *qc, double *residual, int *iterations);
 
 /* ---- the experiment's signals and angle wrapping, for bindings (one implementation) ---- */
 /* The desired object pose, velocity, acceleration (n_pose, n_task, n_task) and internal force

@@ -28,6 +28,9 @@ extern "C" {
  * first n_joints (or n_task) entries. It is a bound of the physics, not of a model. */
 #define PYCOOP_MAX_DOF 6
 
+/* Capacity of the path parameters of a reference (pycoop_reference.path). */
+#define PYCOOP_MAX_PATH 16
+
 typedef int (*pycoop_kernel_eval)(const double **arg, double **res, int *iw, double *w, int mem);
 
 typedef struct {
@@ -48,6 +51,7 @@ enum {
     PYCOOP_KERNEL_ENERGY,
     PYCOOP_KERNEL_DESIRED,
     PYCOOP_KERNEL_PLANT_RHS,
+    PYCOOP_KERNEL_PATH,        /* the desired object motion (models without the planar ellipse) */
     PYCOOP_N_KERNELS
 };
 
@@ -65,6 +69,10 @@ typedef struct {
     int n_health;               /* health entries of closure, terms and forward_dynamics */
     int n_desired_health;       /* health entries of desired */
     double singular_tolerance;  /* regular where every health entry is >= this */
+    int closure_iterative;      /* 0: the kernels close the chain themselves (closed form); 1: arm b's
+                                   joints qc are an input, solved by Newton on the closure kernel */
+    int revolute_mask;          /* bit i set: joint i of an arm is revolute (angles compared modulo 2π) */
+    int n_path;                 /* parameters of the path kernel (0: no path kernel) */
     const char *const *kin_names;   /* n_kin names */
     const char *const *theta_names; /* n_theta names */
     pycoop_kernel kernels[PYCOOP_N_KERNELS];

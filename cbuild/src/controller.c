@@ -47,7 +47,8 @@ static int check_params(const pycoop_controller_params *p)
     const pycoop_model *m = p->model;
     int i, n, nt, np;
     if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
-    if (m->n_pose != 3) return PYCOOP_ERR_MODEL; /* the runtime's reference is the planar ellipse */
+    if (!m->n_path && m->n_pose != 3) return PYCOOP_ERR_MODEL; /* no path kernel: the planar ellipse */
+    if (!pycoop_all_finite(p->reference.path, m->n_path)) return PYCOOP_ERR_NONFINITE;
     if (!p->kin || !p->theta0 || !p->adaptation_gain) return PYCOOP_ERR_ARGUMENT;
     n = m->n_joints, nt = m->n_task, np = m->n_theta;
     if (!pycoop_all_finite(p->kin, m->n_kin) || !pycoop_all_finite(p->theta0, np) ||
@@ -95,6 +96,49 @@ int pycoop_controller_init(pycoop_controller *c, const pycoop_controller_params 
 
 static double sat(double x) { return x > 1.0 ? 1.0 : (x < -1.0 ? -1.0 : x); }
 
+/* Arm a's desired joints q_d, q̇_d, q̈_d at time t, and f_d. The planar model traces the ellipse
+ * (experiment.c) and solves its inverse kinematics in closed form; a model with a path kernel
+ * takes the object's SE(3) motion from it and solves arm a's inverse kinematics by Newton,
+ * warm-started from `guess` (the last q_d, or the measured q at the first tick). */
+static int desired(const pycoop_controller *c, double t, const double *guess, double *q_d, double *dq_d,
+                   double *ddq_d, double *fd)
+{
+    const pycoop_controller_params *p = &c->p;
+    const pycoop_model *m = p->model;
+    double health[16];
+    int status, it, i;
+    if (!m->n_path) {
+        double pose[PYCOOP_MAX_DOF], dpose[PYCOOP_MAX_DOF], ddpose[PYCOOP_MAX_DOF];
+        const double *in[] = {pose, dpose, ddpose, guess, p->kin};
+        double *out[] = {q_d, dq_d, ddq_d, health};
+        pycoop_reference_eval(&p->reference, m->n_task, t, pose, dpose, ddpose, fd);
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 5, out, 4))) return status;
+        return pycoop_healthy(m, health, m->n_desired_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
+    }
+    {
+        double position[3], rotation[9], twist[PYCOOP_MAX_DOF], dtwist[PYCOOP_MAX_DOF], step[PYCOOP_MAX_DOF];
+        const double time[1] = {t};
+        const double *path_in[] = {time, p->reference.path};
+        double *path_out[] = {position, rotation, twist, dtwist};
+        const double *in[] = {position, rotation, twist, dtwist, q_d, p->kin};
+        double *out[] = {step, dq_d, ddq_d, health};
+        const double sf = sin(6.283185307179586476925 / p->reference.force_period * t);
+        for (i = 0; i < m->n_task; ++i) fd[i] = p->reference.force_offset[i] + p->reference.force_amplitude[i] * sf;
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_PATH, path_in, 2, path_out, 4))) return status;
+        memcpy(q_d, guess, (size_t)m->n_joints * sizeof(double));
+        for (it = 0; it <= PYCOOP_CLOSURE_MAX_ITERATIONS; ++it) {
+            double worst = 0.0;
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 6, out, 4))) return status;
+            if (!pycoop_healthy(m, health, m->n_desired_health)) return PYCOOP_ERR_SINGULAR;
+            for (i = 0; i < m->n_joints; ++i) worst = fabs(step[i]) > worst ? fabs(step[i]) : worst;
+            if (!(worst == worst)) return PYCOOP_ERR_SINGULAR;
+            if (worst <= PYCOOP_CLOSURE_TOLERANCE) return PYCOOP_OK; /* q̇_d, q̈_d are at q_d */
+            for (i = 0; i < m->n_joints; ++i) q_d[i] -= step[i];
+        }
+        return PYCOOP_ERR_NO_CONVERGENCE;
+    }
+}
+
 int pycoop_controller_step(pycoop_controller *c, double t, const double *q, const double *dq,
                            const double *f, double *tau)
 {
@@ -109,23 +153,17 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
     if (!isfinite(t) || !pycoop_all_finite(q, n2) || !pycoop_all_finite(dq, n2) || !pycoop_all_finite(f, nt))
         return PYCOOP_ERR_NONFINITE;
     {
-        double pose[PYCOOP_MAX_DOF], dpose[PYCOOP_MAX_DOF], ddpose[PYCOOP_MAX_DOF], fd[PYCOOP_MAX_DOF];
-        double ddq_d[PYCOOP_MAX_DOF], health[16], dqr[PYCOOP_MAX_DOF], ddqr[PYCOOP_MAX_DOF];
-        double s[2 * PYCOOP_MAX_DOF], eps[PYCOOP_MAX_DOF];
+        double fd[PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], dqr[PYCOOP_MAX_DOF], ddqr[PYCOOP_MAX_DOF];
+        double s[2 * PYCOOP_MAX_DOF], eps[PYCOOP_MAX_DOF], guess[PYCOOP_MAX_DOF];
         double W[n2 * np], T[n2 * n], Bt[n2 * nt], A[nt * n2];
 
-        /* desired joints of arm a from the desired object motion */
-        pycoop_reference_eval(&p->reference, nt, t, pose, dpose, ddpose, fd);
-        {
-            const double *in[] = {pose, dpose, ddpose, q, p->kin};
-            double *out[] = {c->q_d, c->dq_d, ddq_d, health};
-            if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 5, out, 4))) return status;
-            if (!pycoop_healthy(m, health, m->n_desired_health)) return PYCOOP_ERR_SINGULAR;
-        }
+        /* desired joints of arm a from the desired object motion (warm start: the last q_d) */
+        memcpy(guess, c->tick > 0 ? c->q_d : q, (size_t)n * sizeof(double));
+        if ((status = desired(c, t, guess, c->q_d, c->dq_d, ddq_d, fd))) return status;
         for (i = 0; i < n; ++i) {
-            /* q_d comes from the inverse kinematics on any 2π branch: compare angles modulo 2π,
-             * and report the desired angle nearest to the measured one */
-            c->e_p[i] = pycoop_wrap(c->q_d[i] - q[i]);
+            /* q_d of a revolute joint may come from the inverse kinematics on any 2π branch:
+             * compare angles modulo 2π, and report the desired angle nearest to the measured one */
+            c->e_p[i] = (m->revolute_mask >> i & 1) ? pycoop_wrap(c->q_d[i] - q[i]) : c->q_d[i] - q[i];
             c->q_d[i] = q[i] + c->e_p[i];
             dqr[i] = c->dq_d[i] + p->lambda_p[i] * c->e_p[i];
             ddqr[i] = ddq_d[i] + p->lambda_p[i] * (c->dq_d[i] - dq[i]);

@@ -7,8 +7,11 @@
 /* Work sizes above this are refused by pycoop_model_check (the work arrays live on the stack). */
 #define PYCOOP_KERNEL_WORK_LIMIT 65536
 
-/* Inputs of each kernel slot (symbolic/kernels.py): what the runtime passes. */
-static const int KERNEL_INPUTS[PYCOOP_N_KERNELS] = {3, 5, 6, 8, 6, 3, 5, 5, 8};
+/* Inputs of each kernel slot (symbolic/kernels.py, symbolic/spatial_kernels.py): what the runtime
+ * passes; desired takes the object pose as (x, y, φ) (3 numbers) in a closed-form model and as
+ * (position, rotation) in an iterative one; 0: the slot may be empty (path). */
+static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 6, 3, 5, 5, 8, 0},
+                                                       {3, 5, 6, 8, 6, 3, 5, 6, 8, 2}};
 
 int pycoop_model_check(const pycoop_model *m)
 {
@@ -18,11 +21,15 @@ int pycoop_model_check(const pycoop_model *m)
         m->n_pose < 1 || m->n_pose > 4 * PYCOOP_MAX_DOF || m->n_kin < 0 || m->n_theta < 1 ||
         m->n_kin > PYCOOP_KERNEL_WORK_LIMIT || m->n_theta > PYCOOP_KERNEL_WORK_LIMIT ||
         m->n_health < 0 || m->n_health > 16 || m->n_desired_health < 0 || m->n_desired_health > 16 ||
-        !(m->singular_tolerance >= 0))
+        !(m->singular_tolerance >= 0) || (m->closure_iterative != 0 && m->closure_iterative != 1) ||
+        m->n_path < 0 || m->n_path > PYCOOP_MAX_PATH || (m->n_path > 0) != (m->kernels[PYCOOP_KERNEL_PATH].eval != 0) ||
+        (m->closure_iterative && !m->n_path))
         return PYCOOP_ERR_MODEL;
     for (i = 0; i < PYCOOP_N_KERNELS; ++i) {
         const pycoop_kernel *k = &m->kernels[i];
-        if (!k->eval || k->n_in != KERNEL_INPUTS[i] || k->sz_arg < k->n_in || k->sz_res < k->n_out ||
+        const int inputs = KERNEL_INPUTS[m->closure_iterative][i];
+        if (!k->eval && i == PYCOOP_KERNEL_PATH) continue;
+        if (!k->eval || k->n_in != inputs || k->sz_arg < k->n_in || k->sz_res < k->n_out ||
             k->sz_iw < 0 || k->sz_w < 0 || k->sz_arg > 64 || k->sz_res > 64 ||
             k->sz_iw > PYCOOP_KERNEL_WORK_LIMIT || k->sz_w > PYCOOP_KERNEL_WORK_LIMIT)
             return PYCOOP_ERR_MODEL;
@@ -61,4 +68,34 @@ int pycoop_healthy(const pycoop_model *m, const double *health, int n)
     for (i = 0; i < n; ++i)
         if (!(health[i] >= m->singular_tolerance)) return 0;
     return 1;
+}
+
+int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double *q, double *qc, double *residual,
+                         int *iterations)
+{
+    double out0[PYCOOP_MAX_DOF], res[PYCOOP_MAX_DOF], health[16], zero[PYCOOP_MAX_DOF] = {0};
+    int it, i, status;
+    if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
+    if (!kin || !q || !qc) return PYCOOP_ERR_ARGUMENT;
+    if (iterations) *iterations = 0;
+    for (it = 0; it <= PYCOOP_CLOSURE_MAX_ITERATIONS; ++it) {
+        /* closed form: outputs (omega, residual, health); iterative: (residual, step, health) */
+        const double *in[] = {q, m->closure_iterative ? qc : zero, kin};
+        double *out[] = {m->closure_iterative ? res : out0, m->closure_iterative ? out0 : res, health};
+        double worst = 0.0;
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3))) return status;
+        if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
+        if (residual) memcpy(residual, res, (size_t)m->n_task * sizeof(double));
+        if (!m->closure_iterative) {
+            memcpy(qc, out0, (size_t)m->n_joints * sizeof(double));
+            return PYCOOP_OK;
+        }
+        for (i = 0; i < m->n_task; ++i) worst = fabs(res[i]) > worst ? fabs(res[i]) : worst;
+        if (!(worst == worst) || !pycoop_all_finite(out0, m->n_joints)) return PYCOOP_ERR_SINGULAR;
+        if (worst <= PYCOOP_CLOSURE_TOLERANCE) return PYCOOP_OK;
+        if (it == PYCOOP_CLOSURE_MAX_ITERATIONS) break;
+        for (i = 0; i < m->n_joints; ++i) qc[i] -= out0[i];
+        if (iterations) *iterations = it + 1;
+    }
+    return PYCOOP_ERR_NO_CONVERGENCE;
 }

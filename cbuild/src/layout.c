@@ -10,6 +10,7 @@ static const pycoop_field_layout LAYOUT[] = {
     S(pycoop_reference), F(pycoop_reference, center), F(pycoop_reference, radius),
     F(pycoop_reference, period), F(pycoop_reference, orientation), F(pycoop_reference, orientation_amplitude),
     F(pycoop_reference, force_offset), F(pycoop_reference, force_amplitude), F(pycoop_reference, force_period),
+    F(pycoop_reference, path),
 
     S(pycoop_disturbance), F(pycoop_disturbance, arm_offset), F(pycoop_disturbance, arm_amplitude),
     F(pycoop_disturbance, object_offset), F(pycoop_disturbance, object_amplitude), F(pycoop_disturbance, period),
@@ -43,7 +44,8 @@ static const pycoop_field_layout LAYOUT[] = {
     S(pycoop_model), F(pycoop_model, abi_version), F(pycoop_model, name), F(pycoop_model, prefix),
     F(pycoop_model, hash), F(pycoop_model, casadi_version), F(pycoop_model, n_joints), F(pycoop_model, n_task),
     F(pycoop_model, n_pose), F(pycoop_model, n_kin), F(pycoop_model, n_theta), F(pycoop_model, n_health),
-    F(pycoop_model, n_desired_health), F(pycoop_model, singular_tolerance), F(pycoop_model, kin_names),
+    F(pycoop_model, n_desired_health), F(pycoop_model, singular_tolerance), F(pycoop_model, closure_iterative),
+    F(pycoop_model, revolute_mask), F(pycoop_model, n_path), F(pycoop_model, kin_names),
     F(pycoop_model, theta_names), F(pycoop_model, kernels),
 };
 

@@ -1,7 +1,8 @@
 /* The plant: closed-chain forward dynamics with the true parameters and the disturbances,
- * integrated with RK4 on the independent coordinates (q, q̇). The model's closure gives
- * q_c = Ω(q) at every evaluation (in closed form for the planar model), so the chain never
- * drifts off closure. Dimensions come from the model table. */
+ * integrated with RK4 on the independent coordinates (q, q̇). Arm b's joints q_c = Ω(q) are
+ * found at every evaluation — in closed form inside the planar kernels, by Newton on the
+ * closure kernel (warm-started from the carried q_c) in an iterative model — so the chain
+ * never drifts off closure. Dimensions come from the model table. */
 #include <math.h>
 
 #include "internal.h"
@@ -14,23 +15,38 @@ static int check(const pycoop_plant_params *p)
     return PYCOOP_OK;
 }
 
+/* Solve the closure at x into qc (iterative models; qc holds the warm start) — nothing to do in a
+ * closed-form model, whose kernels compute q_c themselves. */
+static int close_chain(const pycoop_plant_params *p, const double *x, double *qc)
+{
+    if (!p->model->closure_iterative) return PYCOOP_OK;
+    if (!qc) return PYCOOP_ERR_ARGUMENT;
+    return pycoop_closure_solve(p->model, p->kin, x, qc, 0, 0);
+}
+
 static int evaluate(const pycoop_plant_params *p, double t, const double *x, const double *tau,
                     double *ddq, double *f, double *F, double *qc, double *dqc, double *ddq_dtau,
                     double *closure)
 {
     const pycoop_model *m = p->model;
-    const int n = m->n_joints, nt = m->n_task;
+    const int n = m->n_joints, nt = m->n_task, iterative = m->closure_iterative;
     double d_t[2 * PYCOOP_MAX_DOF], d_o[PYCOOP_MAX_DOF], f_buf[PYCOOP_MAX_DOF], F_buf[2 * PYCOOP_MAX_DOF];
     double qc_buf[PYCOOP_MAX_DOF], dqc_buf[PYCOOP_MAX_DOF], r_buf[PYCOOP_MAX_DOF], health[16];
     double s_buf[n * 2 * n];
-    /* qc input: the planar kernels compute q_c = Ω(q) themselves and do not read it */
-    const double *in[] = {x, 0, x + n, tau, d_t, d_o, p->kin, p->theta};
-    double *out[] = {ddq, f ? f : f_buf, F ? F : F_buf, qc ? qc : qc_buf, dqc ? dqc : dqc_buf,
-                     ddq_dtau ? ddq_dtau : s_buf, closure ? closure : r_buf, health};
+    /* outputs of the closed-form kernels: ddq f F omega dqc ddq_dtau closure health; of the
+     * iterative ones: ddq f F dqc ddq_dtau closure health (q_c is the solved input) */
+    const double *in[] = {x, iterative ? qc : 0, x + n, tau, d_t, d_o, p->kin, p->theta};
+    double *out_closed[] = {ddq, f ? f : f_buf, F ? F : F_buf, qc ? qc : qc_buf, dqc ? dqc : dqc_buf,
+                            ddq_dtau ? ddq_dtau : s_buf, closure ? closure : r_buf, health};
+    double *out_iterative[] = {ddq, f ? f : f_buf, F ? F : F_buf, dqc ? dqc : dqc_buf,
+                               ddq_dtau ? ddq_dtau : s_buf, closure ? closure : r_buf, health};
     int status;
     if (!pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)) return PYCOOP_ERR_NONFINITE;
+    if ((status = close_chain(p, x, qc))) return status;
     pycoop_disturbance_eval(&p->disturbance, n, nt, t, d_t, d_o);
-    if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out, 8))) return status;
+    status = iterative ? pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 7)
+                       : pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_closed, 8);
+    if (status) return status;
     if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
     if (!pycoop_all_finite(ddq, n)) return PYCOOP_ERR_NONFINITE;
     return PYCOOP_OK;
@@ -52,33 +68,37 @@ int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, c
     return evaluate(p, t, x, tau, ddq ? ddq : ddq_buf, f, F, qc, dqc, 0, 0);
 }
 
-/* dx = (q̇, q̈) from the q̈-only kernel (no f, F or health: the RK4 stages' fast path). */
-static int derivative(const pycoop_plant_params *p, double t, const double *x, const double *tau, double *dx)
+/* dx = (q̇, q̈) from the q̈-only kernel (no f, F or health: the RK4 stages' fast path); an
+ * iterative model first closes the chain at x from the carried qc. */
+static int derivative(const pycoop_plant_params *p, double t, const double *x, const double *tau, double *dx,
+                      double *qc)
 {
     const pycoop_model *m = p->model;
     const int n = m->n_joints;
     double d_t[2 * PYCOOP_MAX_DOF], d_o[PYCOOP_MAX_DOF];
-    const double *in[] = {x, 0, x + n, tau, d_t, d_o, p->kin, p->theta};
+    const double *in[] = {x, m->closure_iterative ? qc : 0, x + n, tau, d_t, d_o, p->kin, p->theta};
     double *out[] = {dx + n};
     int i, status;
+    if ((status = close_chain(p, x, qc))) return status;
     for (i = 0; i < n; ++i) dx[i] = x[n + i];
     pycoop_disturbance_eval(&p->disturbance, n, m->n_task, t, d_t, d_o);
     if ((status = pycoop_call(m, PYCOOP_KERNEL_PLANT_RHS, in, 8, out, 1))) return status;
     return pycoop_all_finite(dx + n, n) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
 }
 
-int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h, const double *tau, double *x)
+int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
+                         double *qc)
 {
     int status;
     if ((status = check(p))) return status;
-    if (!tau || !x) return PYCOOP_ERR_ARGUMENT;
+    if (!tau || !x || (p->model->closure_iterative && !qc)) return PYCOOP_ERR_ARGUMENT;
     if (!pycoop_all_finite(x, 2 * p->model->n_joints) || !pycoop_all_finite(tau, 2 * p->model->n_joints))
         return PYCOOP_ERR_NONFINITE;
-    return pycoop_plant_advance_from(p, t, h, tau, x, 0);
+    return pycoop_plant_advance_from(p, t, h, tau, x, 0, qc);
 }
 
 int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
-                              const double *first)
+                              const double *first, double *qc)
 {
     const int n2 = 2 * p->model->n_joints;
     double k1[2 * PYCOOP_MAX_DOF], k2[2 * PYCOOP_MAX_DOF], k3[2 * PYCOOP_MAX_DOF], k4[2 * PYCOOP_MAX_DOF];
@@ -90,15 +110,15 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
     for (step = 0; step < p->substeps; ++step, t += dt) {
         if (step == 0 && first) {
             for (i = 0; i < n2; ++i) k1[i] = first[i];
-        } else if ((status = derivative(p, t, x, tau, k1))) {
+        } else if ((status = derivative(p, t, x, tau, k1, qc))) {
             return status;
         }
         for (i = 0; i < n2; ++i) y[i] = x[i] + 0.5 * dt * k1[i];
-        if ((status = derivative(p, t + 0.5 * dt, y, tau, k2))) return status;
+        if ((status = derivative(p, t + 0.5 * dt, y, tau, k2, qc))) return status;
         for (i = 0; i < n2; ++i) y[i] = x[i] + 0.5 * dt * k2[i];
-        if ((status = derivative(p, t + 0.5 * dt, y, tau, k3))) return status;
+        if ((status = derivative(p, t + 0.5 * dt, y, tau, k3, qc))) return status;
         for (i = 0; i < n2; ++i) y[i] = x[i] + dt * k3[i];
-        if ((status = derivative(p, t + dt, y, tau, k4))) return status;
+        if ((status = derivative(p, t + dt, y, tau, k4, qc))) return status;
         for (i = 0; i < n2; ++i) x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
     return PYCOOP_OK;

@@ -20,8 +20,8 @@ static double norm_inf(const double *x, int n)
 }
 
 int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_params *pp, pycoop_controller *c,
-                    double *memory, long memory_size, const double *x0, long steps, pycoop_trace *trace,
-                    long *done)
+                    double *memory, long memory_size, const double *x0, const double *qc0, long steps,
+                    pycoop_trace *trace, long *done)
 {
     const pycoop_model *m;
     long k;
@@ -32,24 +32,29 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
     if (pycoop_model_check(cp->model)) return PYCOOP_ERR_MODEL;
     if (!pp->kin || !pp->theta || !(pp->max_speed > 0) || !(pp->max_force > 0) || pp->substeps < 1)
         return PYCOOP_ERR_ARGUMENT;
+    if (cp->model->closure_iterative && !qc0) return PYCOOP_ERR_ARGUMENT;
     if ((status = pycoop_controller_init(c, cp, memory, memory_size))) return status;
     m = cp->model;
     n = m->n_joints, nt = m->n_task;
     {
         const double h = cp->period;
         double x[2 * n], q[2 * n], dq[2 * n], f[nt], tau[2 * n], tau_old[2 * n], residual[nt];
-        double ddq[n], ddq_dtau[n * 2 * n], first[2 * n];
+        double ddq[n], ddq_dtau[n * 2 * n], first[2 * n], qc[n];
         memcpy(x, x0, sizeof x);
         memset(tau, 0, sizeof tau);
+        if (qc0) memcpy(qc, qc0, sizeof qc);
+        else memset(qc, 0, sizeof qc);
         for (k = 0; k <= steps; ++k) {
             const double t = (double)k * h;
             *done = k;
             if (trace->t) trace->t[k] = t;
-            if ((status = pycoop_plant_measure(pp, t, x, tau, f, q + n, dq + n, ddq, ddq_dtau, residual)))
+            if ((status = pycoop_plant_measure(pp, t, x, tau, f, qc, dq + n, ddq, ddq_dtau, residual)))
                 return status;
+            memcpy(q + n, qc, sizeof qc);
             memcpy(tau_old, tau, sizeof tau);
             memcpy(q, x, (size_t)n * sizeof(double));
-            for (i = n; i < 2 * n; ++i) q[i] = pycoop_wrap(q[i]);   /* arm b as reported */
+            for (i = n; i < 2 * n; ++i)     /* arm b as reported: revolute joints wrapped */
+                if (m->revolute_mask >> (i - n) & 1) q[i] = pycoop_wrap(q[i]);
             memcpy(dq, x + n, (size_t)n * sizeof(double));
             put(trace->q, k, q, 2 * n);
             put(trace->dq, k, dq, n);
@@ -71,7 +76,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
                 first[n + i] = ddq[i];
                 for (j = 0; j < 2 * n; ++j) first[n + i] += ddq_dtau[i + n * j] * (tau[j] - tau_old[j]);
             }
-            if ((status = pycoop_plant_advance_from(pp, t, h, tau, x, first))) return status;
+            if ((status = pycoop_plant_advance_from(pp, t, h, tau, x, first, qc))) return status;
             for (i = 0; i < 2 * n; ++i)
                 if (!isfinite(x[i])) return PYCOOP_ERR_NONFINITE;
         }

@@ -12,6 +12,8 @@ static const pycoop_status_info STATUSES[] = {
     {PYCOOP_ERR_KERNEL, "PYCOOP_ERR_KERNEL", "generated kernel failed"},
     {PYCOOP_ERR_DIMENSION, "PYCOOP_ERR_DIMENSION", "array length differs from the dimension expected"},
     {PYCOOP_ERR_MODEL, "PYCOOP_ERR_MODEL", "model table missing, of another ABI version, or inconsistent"},
+    {PYCOOP_ERR_NO_CONVERGENCE, "PYCOOP_ERR_NO_CONVERGENCE",
+     "Newton on the closure or the inverse kinematics did not converge"},
 };
 #define N_STATUSES ((int)(sizeof STATUSES / sizeof STATUSES[0]))
 

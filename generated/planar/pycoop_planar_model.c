@@ -51,9 +51,9 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "d7ccd40e7cf1e049720a24f4fac0d644022fa39293f6f5bf5d4f8e41ae02996d",
+    "dc5439623aa9dbdb8b9ea3e1e561e5d6c03e8e7d54db0456670c552d65cbdaf3",
     "3.8.2",
-    3, 3, 3, 22, 20, 3, 2, 1e-06,
+    3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 7, 0,
     KIN_NAMES, THETA_NAMES,
     {
         {"pycoop_planar_closure", pycoop_planar_closure, 3, 3, pycoop_planar_closure_SZ_ARG, pycoop_planar_closure_SZ_RES, pycoop_planar_closure_SZ_IW, pycoop_planar_closure_SZ_W},
@@ -64,7 +64,8 @@ static const pycoop_model MODEL = {
         {"pycoop_planar_object_state", pycoop_planar_object_state, 3, 2, pycoop_planar_object_state_SZ_ARG, pycoop_planar_object_state_SZ_RES, pycoop_planar_object_state_SZ_IW, pycoop_planar_object_state_SZ_W},
         {"pycoop_planar_energy", pycoop_planar_energy, 5, 2, pycoop_planar_energy_SZ_ARG, pycoop_planar_energy_SZ_RES, pycoop_planar_energy_SZ_IW, pycoop_planar_energy_SZ_W},
         {"pycoop_planar_desired", pycoop_planar_desired, 5, 4, pycoop_planar_desired_SZ_ARG, pycoop_planar_desired_SZ_RES, pycoop_planar_desired_SZ_IW, pycoop_planar_desired_SZ_W},
-        {"pycoop_planar_plant_rhs", pycoop_planar_plant_rhs, 8, 1, pycoop_planar_plant_rhs_SZ_ARG, pycoop_planar_plant_rhs_SZ_RES, pycoop_planar_plant_rhs_SZ_IW, pycoop_planar_plant_rhs_SZ_W}
+        {"pycoop_planar_plant_rhs", pycoop_planar_plant_rhs, 8, 1, pycoop_planar_plant_rhs_SZ_ARG, pycoop_planar_plant_rhs_SZ_RES, pycoop_planar_plant_rhs_SZ_IW, pycoop_planar_plant_rhs_SZ_W},
+        {0, 0, 0, 0, 0, 0, 0, 0}
     }
 };
 
