@@ -7,12 +7,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _abi, layout
-from ._library import model_library
+from . import _abi
 from .errors import ScenarioError
-from .model import Model
+from .model import Model, library_for, pack_kin, pack_theta
 
-__all__ = ["Packed", "pack", "reference_struct", "start_pose", "initial_state"]
+__all__ = ["Packed", "pack", "reference_struct", "spatial_reference_struct", "start_pose", "initial_state",
+           "closure_start"]
 
 
 @dataclass
@@ -35,8 +35,8 @@ def _fill(dst, values):
 
 
 def pack(scenario, library=None):
-    """``Packed`` C structs for a validated scenario (the built-in planar model by default)."""
-    library = library or model_library()
+    """``Packed`` C structs for a validated scenario (its model library by default)."""
+    library = library or library_for(scenario)
     n, nt = int(library.manifest["n_joints"]), int(library.manifest["n_task"])
     c, sim = scenario.sections["control"], scenario.sections["sim"]
     dist, est = scenario.sections["disturbance"], scenario.sections["estimates"]
@@ -45,14 +45,14 @@ def pack(scenario, library=None):
     if delay > _abi.MAX_DELAY:
         raise ScenarioError(f"{scenario.source}: control.force_delay: at most {_abi.MAX_DELAY} control "
                             f"periods ({_abi.MAX_DELAY * period:g} s), got {c['force_delay']!r}")
-    names = layout.theta_names(library)
+    names = tuple(library.manifest["theta_names"])
     per_entry = dict(zip(c["adapt"], c["adaptation_gain"] if isinstance(c["adaptation_gain"], tuple)
                          else [c["adaptation_gain"]] * len(c["adapt"])))
     arrays = {
-        "kin": layout.pack_kin(scenario, library),
-        "theta0": layout.pack_theta(scenario, est["object_mass"], est["object_inertia"], est["arm_scale"], library),
+        "kin": pack_kin(scenario, library),
+        "theta0": pack_theta(scenario, est["object_mass"], est["object_inertia"], est["arm_scale"], library),
         "adaptation_gain": np.array([per_entry.get(nm, 0.0) for nm in names]),
-        "theta": layout.pack_theta(scenario, library=library),
+        "theta": pack_theta(scenario, library=library),
     }
     p = _abi.as_pointer
     cp = _abi.ControllerParams()
@@ -66,7 +66,8 @@ def pack(scenario, library=None):
     _fill(cp.arm_disturbance_bound, c["arm_disturbance_bound"])
     _fill(cp.object_disturbance_bound, c["object_disturbance_bound"])
     cp.period, cp.delay_periods, cp.adaptation_sign = period, delay, c["adaptation_sign"]
-    cp.reference = reference_struct(scenario)
+    cp.reference = reference_struct(scenario) if scenario.kind == "planar" else \
+        spatial_reference_struct(scenario, Model(scenario, library=library))
     pp = _abi.PlantParams()
     pp.model = library.table
     pp.kin, pp.theta = p(arrays["kin"]), p(arrays["theta"])
@@ -92,14 +93,40 @@ def reference_struct(scenario):
     return r
 
 
+def spatial_reference_struct(scenario, model):
+    """The ``pycoop_reference`` of a spatial scenario: the path kernel's parameters (its start:
+    the object's pose at arm a's ``start``) and the desired internal wrench."""
+    from .spatial import path_parameters
+    fd = scenario.sections["desired_force"]
+    (position, rotation), _ = model.object_state(np.array(scenario.arms[0].start, dtype=float), np.zeros(model.n))
+    r = _abi.Reference()
+    _fill(r.path, path_parameters(scenario, position, rotation))
+    _fill(r.force_offset, fd["offset"])
+    _fill(r.force_amplitude, fd["amplitude"])
+    r.force_period = fd["period"]
+    r.period = scenario.sections["trajectory"]["period"]
+    return r
+
+
 def start_pose(scenario, n_task=3):
     """Object pose at the trajectory's first point (t = 0), m, m, rad (the runtime's reference)."""
     return _abi.reference_at(reference_struct(scenario), n_task, 0.0)[0]
 
 
 def initial_state(scenario, library=None):
-    """x0 = (q, q̇): arm a grasping the object at the trajectory's first point, at rest."""
+    """x0 = (q, q̇): arm a grasping the object at the trajectory's first point, at rest (a
+    spatial scenario: arm a at its ``start``, where its path begins)."""
     model = Model(scenario, library=library)
     n = model.n
+    if model.iterative:
+        return np.concatenate([np.array(scenario.arms[0].start, dtype=float), np.zeros(n)])
     q0 = model.desired(start_pose(scenario), np.zeros(3), np.zeros(3))[0]
     return np.concatenate([q0, np.zeros(n)])
+
+
+def closure_start(scenario, library=None):
+    """qc0: arm b's joints closing the chain at the start (spatial), or None (planar)."""
+    if scenario.kind != "spatial":
+        return None
+    model = Model(scenario, library=library)
+    return model.dependent(np.array(scenario.arms[0].start, dtype=float))

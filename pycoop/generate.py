@@ -11,7 +11,8 @@ import importlib.util
 import sys
 from pathlib import Path
 
-__all__ = ["source_tree", "symbolic_package", "generate", "check", "generate_model", "CASADI_HINT"]
+__all__ = ["source_tree", "symbolic_package", "symbolic_module", "generate", "check", "generate_model",
+           "CASADI_HINT"]
 
 CASADI_HINT = 'pip install "pycoop[generate]"'
 _SOURCE_PACKAGE = "_pycoop_symbolic_source"
@@ -34,6 +35,18 @@ def symbolic_package(root=None):
         import casadi  # noqa: F401
     except ImportError as exc:
         raise ImportError(f"pycoop generate needs CasADi: {CASADI_HINT} ({exc})") from exc
+    package = _package(root)
+    package.codegen = importlib.import_module(package.__name__ + ".codegen")
+    package.kernels = importlib.import_module(package.__name__ + ".kernels")
+    return package
+
+
+def symbolic_module(name, root=None):
+    """One module of the symbolic package that needs no CasADi (e.g. ``hashing``)."""
+    return importlib.import_module(_package(root).__name__ + "." + name)
+
+
+def _package(root):
     if root is None and importlib.util.find_spec("pycoop.symbolic") is None:
         # pycoop imported from a source checkout: its symbolic/ sits beside pycoop/
         checkout = Path(__file__).resolve().parents[1]
@@ -52,10 +65,7 @@ def symbolic_package(root=None):
             module = importlib.util.module_from_spec(spec)
             sys.modules[name] = module
             spec.loader.exec_module(module)
-    package = importlib.import_module(name)
-    package.codegen = importlib.import_module(name + ".codegen")
-    package.kernels = importlib.import_module(name + ".kernels")
-    return package
+    return importlib.import_module(name)
 
 
 def _root(root):
@@ -78,17 +88,21 @@ def check(root=None):
     return symbolic_package(root).codegen.check(root / "generated" / "planar")
 
 
-def generate_model(out=None, name=None, prefix=None, compile=True, progress=None):
-    """Generate the planar model under its own prefix into ``out`` (default: the cache folder of
-    its content hash) and compile its library there; return the folder.
+PLANAR_DESCRIPTION = {"kind": "planar", "n_joints": 3, "task_dim": 3}
 
-    ``name`` defaults to ``"planar_" + hash[:10]``, ``prefix`` to ``"pycoop_<name>_"``.
+
+def generate_model(out=None, name=None, prefix=None, description=None, compile=True, progress=None):
+    """Generate a model under its own prefix into ``out`` (default: the cache folder of its
+    content hash) and compile its library there; return the folder.
+
+    ``description`` is a spatial model's (``pycoop.spatial.description``) or None for the planar
+    model; ``name`` defaults to ``"<kind>_" + hash[:10]``, ``prefix`` to ``"pycoop_<name>_"``.
     """
     from . import build
     codegen = symbolic_package().codegen
-    description = {"kind": "planar", "n_joints": 3, "task_dim": 3}
+    description = PLANAR_DESCRIPTION if description is None else description
     digest = codegen.source_hash(description)
-    name = name or "planar_" + digest[:10]
+    name = name or f"{description['kind']}_{digest[:10]}"
     prefix = prefix or f"pycoop_{name}_"
     build.check_prefix(prefix)
     folder = Path(out) if out is not None else build.cache_folder(digest, prefix)

@@ -6,6 +6,7 @@ functions of this module take both: ``terms(model, data, q, dq)``. A Model may b
 between threads; a Data may not. ``Model``'s methods of the same names are conveniences that
 use one Data per thread.
 """
+import ctypes
 import math
 import threading
 
@@ -45,7 +46,8 @@ class Model:
     theta : array_like, optional
         Θ to evaluate with (defaults to the scenario's true values, ``theta()``).
     library : ModelLibrary, optional
-        The compiled model to evaluate with (default: the built-in planar model).
+        The compiled model to evaluate with (default: the built-in planar model for a planar
+        scenario; for a spatial one its library from the cache, generated there on first use).
 
     Raises
     ------
@@ -56,15 +58,16 @@ class Model:
     def __init__(self, scenario, theta=None, library=None):
         from .scenario import load_scenario
         self.scenario = load_scenario(scenario)
-        self.library = library or model_library()
+        self.library = library or library_for(self.scenario)
         m = self.library.manifest
         self.n, self.n_task = int(m["n_joints"]), int(m["n_task"])
         self.singular_tolerance = float(m["singular_tolerance"])
+        self.iterative = bool(m["closure_iterative"])
         self.kin_names = tuple(m["kin_names"])
         self.theta_names = tuple(m["theta_names"])
-        self.kin = layout.pack_kin(self.scenario, self.library)
+        self.kin = pack_kin(self.scenario, self.library)
         self.kin.setflags(write=False)
-        self._theta = layout.pack_theta(self.scenario, library=self.library) if theta is None else \
+        self._theta = pack_theta(self.scenario, library=self.library) if theta is None else \
             as_array("theta", theta, (len(self.theta_names),))
         self._theta.setflags(write=False)
         self._local = threading.local()
@@ -123,11 +126,14 @@ class Model:
 
 class Data:
     """Working buffers of one ``Model``: one kernel (with its input, output and work arrays)
-    per generated function, made on first use. Not thread-safe: one Data per thread."""
+    per generated function, made on first use, and — in a spatial model — ``qc``, the warm start
+    of the closure (arm b's ``start``, then the last solution). Not thread-safe: one Data per
+    thread."""
 
     def __init__(self, model):
         self.model = model
         self._kernels = {}
+        self.qc = np.array(model.scenario.arms[1].start, dtype=float) if model.iterative else np.zeros(model.n)
 
     def kernel(self, name):
         if name not in self._kernels:
@@ -141,30 +147,85 @@ def _q(model, q, dq=_NO_DQ):
     return q if dq is _NO_DQ else (q, as_array("dq", dq, (model.n,)))
 
 
+def library_for(scenario):
+    """The compiled model of a scenario: the built-in planar one, or a spatial scenario's."""
+    if scenario.kind == "spatial":
+        from .spatial import model_library_for
+        return model_library_for(scenario)
+    return model_library()
+
+
+def pack_kin(scenario, library=None):
+    """The kin vector of a scenario (planar: ``layout``; spatial: ``pycoop.spatial``)."""
+    if scenario.kind == "spatial":
+        from . import spatial
+        return spatial.pack_kin(scenario)
+    return layout.pack_kin(scenario, library)
+
+
+def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, library=None):
+    """Θ of a scenario (true values unless overridden; see ``layout`` / ``pycoop.spatial``)."""
+    if scenario.kind == "spatial":
+        from . import spatial
+        return spatial.pack_theta(scenario, object_mass, object_inertia, arm_scale)
+    return layout.pack_theta(scenario, object_mass, object_inertia, arm_scale, library)
+
+
 def _no_qc(model):
     """The qc input of the planar kernels, which compute q_c = Ω(q) in closed form themselves."""
     return np.zeros(model.n)
 
 
+def _solve_closure(model, data, q, what):
+    """Arm b's joints at arm a's q by the runtime's Newton (pycoop_closure_solve), warm-started
+    from ``data.qc``; (qc, residual). Raises SingularConfigurationError where it fails."""
+    from . import _abi
+    qc, residual, iterations = data.qc.copy(), np.zeros(model.n_task), ctypes.c_int()
+    status = _abi.runtime().pycoop_closure_solve(model.library.table, _abi.as_pointer(model.kin), _abi.as_pointer(q),
+                                                 _abi.as_pointer(qc), _abi.as_pointer(residual),
+                                                 ctypes.byref(iterations))
+    if status:
+        name = _abi.Status(status).name
+        raise SingularConfigurationError(
+            f"{what}: arm b's closure failed from the warm start {np.round(data.qc, 4).tolist()} "
+            f"({_abi.status_message(status)}, {name}); a Jacobian is singular or the grasp is out of reach")
+    data.qc = qc
+    return qc, residual
+
+
+def _qc(model, data, q, what):
+    """The qc input of the kernels: solved arm-b joints (spatial) or unread zeros (planar)."""
+    return _solve_closure(model, data, q, what)[0] if model.iterative else _no_qc(model)
+
+
 def dependent(model, data, q):
-    """q_c = Ω(q): arm b's joints (rad) closing the chain (closed-form, elbow branch)."""
-    out = data.kernel("closure")(_q(model, q), _no_qc(model), model.kin)
+    """q_c = Ω(q): arm b's joints closing the chain (rad; m for prismatic joints). Planar: the
+    closed form (elbow branch); spatial: Newton from the last solution (first: arm b's start)."""
+    q = _q(model, q)
+    if model.iterative:
+        return _solve_closure(model, data, q, "dependent(q)")[0].copy()
+    out = data.kernel("closure")(q, _no_qc(model), model.kin)
     _check_health(model, out["health"], "dependent(q)")
     return out["omega"]
 
 
 def closure_residual(model, data, q):
-    """Arm b's end-effector pose minus the grasp pose the object asks for (m, m, rad)."""
-    return data.kernel("closure")(_q(model, q), _no_qc(model), model.kin)["residual"]
+    """Arm b's end-effector pose minus the grasp pose the object asks for (m, rad), at q_c =
+    ``dependent(q)`` (spatial: position error, then rotation error, world axes)."""
+    q = _q(model, q)
+    if model.iterative:
+        return _solve_closure(model, data, q, "closure_residual(q)")[1]
+    return data.kernel("closure")(q, _no_qc(model), model.kin)["residual"]
 
 
 def terms(model, data, q, dq):
     """Closed-chain terms at (q, q̇): H, N (2n×n), G (2n), B (n_task×2n), T (2n×n), E = TᵀH,
     Tdot, A, and q_c. Raises SingularConfigurationError near a singularity."""
     q, dq = _q(model, q, dq)
-    out = data.kernel("terms")(q, _no_qc(model), dq, model.kin, model._theta)
+    qc = _qc(model, data, q, "terms(q, dq)")
+    out = data.kernel("terms")(q, qc, dq, model.kin, model._theta)
     _check_health(model, out.pop("health"), "terms(q, dq)")
-    out["qc"] = out.pop("omega")
+    out["qc"] = out.pop("omega") if "omega" in out else qc.copy()
     return out
 
 
@@ -194,10 +255,11 @@ def forward_dynamics_full(model, data, q, dq, tau, d=None, d_o=None):
     tau = as_array("tau", tau, (n2,))
     d = np.zeros(n2) if d is None else as_array("d", d, (n2,))
     d_o = np.zeros(model.n_task) if d_o is None else as_array("d_o", d_o, (model.n_task,))
-    out = data.kernel("forward_dynamics")(q, _no_qc(model), dq, tau, d, d_o, model.kin, model._theta)
+    qc = _qc(model, data, q, "forward_dynamics")
+    out = data.kernel("forward_dynamics")(q, qc, dq, tau, d, d_o, model.kin, model._theta)
     _check_health(model, out.pop("health"), "forward_dynamics")
     out["F"] = out["F"].reshape(2, model.n_task)
-    out["qc"] = _wrap(out.pop("omega"))
+    out["qc"] = _wrap(out.pop("omega")) if "omega" in out else qc.copy()
     return out
 
 
@@ -206,25 +268,32 @@ def regressor(model, data, q, dq, dqr, ddqr):
     q, dq = _q(model, q, dq)
     dqr = as_array("dqr", dqr, (model.n,))
     ddqr = as_array("ddqr", ddqr, (model.n,))
-    return data.kernel("regressor")(q, _no_qc(model), dq, dqr, ddqr, model.kin)["W"]
+    return data.kernel("regressor")(q, _qc(model, data, q, "regressor"), dq, dqr, ddqr, model.kin)["W"]
 
 
 def object_state(model, data, q, dq):
-    """Object pose (x, y, φ) and velocity from arm a's joints."""
+    """Object pose and velocity from arm a's joints: planar ((x, y, φ), its rate); spatial
+    ((position (3), rotation (3×3)), twist (v of the COM, ω; world axes))."""
     q, dq = _q(model, q, dq)
     out = data.kernel("object_state")(q, dq, model.kin)
+    if model.iterative:
+        return (out["position"], out["rotation"]), out["twist"]
     return out["pose"], out["dpose"]
 
 
 def energy(model, data, q, dq):
     """(kinetic, potential) energy of arms and object, J."""
     q, dq = _q(model, q, dq)
-    out = data.kernel("energy")(q, _no_qc(model), dq, model.kin, model._theta)
+    out = data.kernel("energy")(q, _qc(model, data, q, "energy"), dq, model.kin, model._theta)
     return float(out["kinetic"][0]), float(out["potential"][0])
 
 
 def desired(model, data, pose, dpose, ddpose):
-    """Arm a's q_d, q̇_d, q̈_d that move the object along (pose, velocity, acceleration)."""
+    """Arm a's q_d, q̇_d, q̈_d that move the object along (pose, velocity, acceleration) — the
+    planar model's closed form; a spatial model's controller solves it by Newton in C."""
+    if model.iterative:
+        raise ValueError("desired(pose, ...): the planar closed form; a spatial model's desired joints come "
+                         "from the controller (pycoop.Controller / simulate)")
     args = [as_array(nm, v, (3,)) for nm, v in (("pose", pose), ("dpose", dpose), ("ddpose", ddpose))]
     out = data.kernel("desired")(*args, _no_qc(model), model.kin)
     _check_health(model, out.pop("health"), "desired(pose)", _DESIRED_LABELS)
@@ -241,6 +310,13 @@ def check_start(scenario, model=None):
     from ._pack import start_pose
     model = model or Model(scenario)
     data = model.create_data()
+    if model.iterative:
+        where = f"{scenario.source}: the start (arms[0].start, arms[1].start, arms[].base, arms[].grasp)"
+        try:
+            _solve_closure(model, data, np.array(scenario.arms[0].start, dtype=float), "arm b (arms[1])")
+        except SingularConfigurationError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+        return
     where = f"{scenario.source}: the starting grasp (arms[].base, arms[].grasp, arms[].links, trajectory.center)"
     out = data.kernel("desired")(start_pose(scenario), np.zeros(3), np.zeros(3), _no_qc(model), model.kin)
     try:

@@ -115,47 +115,85 @@ class Arm:
 
 
 @dataclass(frozen=True)
+class UrdfArm:
+    """A spatial arm: a URDF chain placed in the world (see ``pycoop.spatial``)."""
+
+    urdf: str
+    base_link: str
+    tip_link: str
+    base: tuple
+    grasp: tuple
+    start: tuple
+
+
+@dataclass(frozen=True)
 class Scenario:
-    """A validated scenario. ``sections`` maps experiment sections to {key: value}."""
+    """A validated scenario. ``sections`` maps experiment sections to {key: value}.
+
+    ``kind`` is ``"planar"`` (arms of ``Link``s) or ``"spatial"`` (``UrdfArm``s, with their
+    URDF ``chains`` read at load; see ``pycoop.spatial``)."""
 
     name: str
     source: str
     gravity: tuple
     arms: tuple
     object_mass: float
-    object_inertia: float
+    object_inertia: object
     sections: dict = field(default_factory=dict)
+    kind: str = "planar"
+    chains: tuple = ()
+    base_dir: str = ""
 
     def get(self, section, key):
         return self.sections[section][key]
 
     @property
+    def schema(self):
+        """The schema this scenario was validated with (``SCHEMA`` or ``spatial.SPATIAL_SCHEMA``)."""
+        return _schema(self.kind)
+
+    @property
     def theta_names(self):
         """Names of this mechanism's Θ (see :func:`theta_names`)."""
+        if self.kind == "spatial":
+            from . import urdf
+            return tuple(urdf.theta_names())
         return theta_names(self.arms)
 
     def with_overrides(self, overrides):
         """A new Scenario with ``{"section.key": value}`` applied and validated."""
         raw = copy.deepcopy(self._raw())
+        schema = self.schema
         for dotted, value in overrides.items():
             section, _, key = dotted.partition(".")
             if section in ("world", "object") + EXPERIMENT:
-                if key not in SCHEMA[section]:
+                if key not in schema[section]:
                     raise ScenarioError(f"override {dotted!r}: unknown key {key!r} in [{section}]; "
-                                        f"known: {', '.join(SCHEMA[section])}")
+                                        f"known: {', '.join(schema[section])}")
                 raw.setdefault(section, {})[key] = value
             else:
                 raise ScenarioError(f"override {dotted!r}: unknown section {section!r}; expected one of "
                                     f"{', '.join(('world', 'object') + EXPERIMENT)}")
-        return _build(raw, self.name, self.source + " with overrides")
+        return _build(raw, self.name, self.source + " with overrides", self.base_dir)
 
     def _raw(self):
         raw = {"world": {"gravity": list(self.gravity)},
-               "object": {"mass": self.object_mass, "inertia": self.object_inertia},
-               "arms": [{"base": list(a.base), "grasp": list(a.grasp), "elbow": a.elbow,
-                         "links": [vars(link).copy() for link in a.links]} for a in self.arms]}
+               "object": {"mass": self.object_mass, "inertia": copy.deepcopy(self.object_inertia)}}
+        if self.kind == "spatial":
+            raw["arms"] = [{k: list(v) if isinstance(v, tuple) else v for k, v in vars(a).items()}
+                           for a in self.arms]
+        else:
+            raw["arms"] = [{"base": list(a.base), "grasp": list(a.grasp), "elbow": a.elbow,
+                            "links": [vars(link).copy() for link in a.links]} for a in self.arms]
         raw.update(copy.deepcopy(self.sections))
         return raw
+
+
+def _schema(kind):
+    if kind == "spatial":
+        from .spatial import SPATIAL_SCHEMA
+        return SPATIAL_SCHEMA
+    return SCHEMA
 
 
 def _check_value(value, spec, where):
@@ -175,12 +213,17 @@ def _check_value(value, spec, where):
         if not isinstance(value, (list, tuple)) or len(value) != size:
             fail(f"a list of {size} numbers")
         return tuple(real(v) for v in value)
-    if kind == "gain":
+    if kind.startswith("gain"):
+        size = int(kind[4:] or 3)
         if isinstance(value, (list, tuple)):
-            if len(value) != 3:
-                fail("a number or a list of 3 numbers (one per force channel)")
+            if len(value) != size:
+                fail(f"a number or a list of {size} numbers (one per channel)")
             return tuple(real(v) for v in value)
         return real(value)
+    if kind in ("path", "text"):
+        if not isinstance(value, str) or not value:
+            fail("a file path" if kind == "path" else "a name")
+        return value
     if kind == "real":
         return real(value)
     if kind == "reals":
@@ -206,8 +249,8 @@ def _check_value(value, spec, where):
     raise AssertionError(kind)
 
 
-def _table(raw, schema_name, where, source):
-    schema = SCHEMA[schema_name]
+def _table(raw, schema_name, where, source, kind="planar"):
+    schema = _schema(kind)[schema_name]
     if not isinstance(raw, dict):
         raise ScenarioError(f"{source}: [{where}] must be a table")
     unknown = sorted(set(raw) - set(schema))
@@ -224,11 +267,14 @@ def _table(raw, schema_name, where, source):
     return out
 
 
-def _build(raw, name, source):
+def _build(raw, name, source, base_dir=""):
     known = {"world", "arms", "object"} | set(EXPERIMENT)
     unknown = sorted(set(raw) - known)
     if unknown:
         raise ScenarioError(f"{source}: unknown section [{unknown[0]}]; known: {', '.join(sorted(known))}")
+    from .spatial import is_spatial
+    if is_spatial(raw):
+        return _build_spatial(raw, name, source, base_dir)
     world = _table(raw.get("world", {}), "world", "world", source)
     if "object" not in raw:
         raise ScenarioError(f"{source}: missing table [object]")
@@ -255,6 +301,36 @@ def _build(raw, name, source):
         raise ScenarioError(f"{source}: control.adaptation_gain: expected one number or {len(control['adapt'])} "
                             f"(one per entry of control.adapt), got {len(control['adaptation_gain'])}")
     return Scenario(name, source, world["gravity"], tuple(arms), obj["mass"], obj["inertia"], sections)
+
+
+def _build_spatial(raw, name, source, base_dir):
+    """A spatial Scenario (URDF arms): the mechanism tables, the URDF chains, the experiment."""
+    from . import spatial, urdf
+    table = lambda section, where: _table(raw.get(section, {}), section, where, source, "spatial")
+    world = table("world", "world")
+    if "object" not in raw:
+        raise ScenarioError(f"{source}: missing table [object]")
+    obj = table("object", "object")
+    urdf.object_theta(obj["mass"], obj["inertia"], f"{source}: object")
+    arms_raw = raw.get("arms")
+    if not isinstance(arms_raw, list) or len(arms_raw) != 2:
+        got = len(arms_raw) if isinstance(arms_raw, list) else 0
+        raise ScenarioError(f"{source}: arms: expected exactly 2 [[arms]] tables, got {got}")
+    arms = []
+    for i, arm_raw in enumerate(arms_raw):
+        if not isinstance(arm_raw, dict) or "urdf" not in arm_raw:
+            raise ScenarioError(f"{source}: arms[{i}]: expected a URDF arm (urdf, base_link, tip_link, base, "
+                                "grasp, start) like the other arm")
+        arms.append(_table(arm_raw, "arm", f"arms[{i}]", source, "spatial"))
+    placed = spatial.build_arms(arms, base_dir or ".", source)
+    sections = {s: _table(raw.get(s, {}), s, s, source, "spatial") for s in EXPERIMENT}
+    control = sections["control"]
+    _check_adapted(control["adapt"], tuple(urdf.theta_names()), f"{source}: control.adapt")
+    if isinstance(control["adaptation_gain"], tuple) and len(control["adaptation_gain"]) != len(control["adapt"]):
+        raise ScenarioError(f"{source}: control.adaptation_gain: expected one number or {len(control['adapt'])} "
+                            f"(one per entry of control.adapt), got {len(control['adaptation_gain'])}")
+    return Scenario(name, source, world["gravity"], tuple(a for a, _ in placed), obj["mass"], obj["inertia"],
+                    sections, "spatial", tuple(c for _, c in placed), str(base_dir))
 
 
 def theta_names(arms):
@@ -339,8 +415,10 @@ def load_scenario(path_or_name):
     if path.suffix != ".toml" and not path.exists() and text in builtin_scenarios():
         res = resources.files("pycoop.scenarios") / f"{text}.toml"
         source, data, name = f"<builtin {text}>", res.read_text(), text
+        base_dir = str(resources.files("pycoop.scenarios"))
     elif path.exists():
         source, data, name = str(path), path.read_text(), path.stem
+        base_dir = str(path.resolve().parent)
     else:
         raise ScenarioError(f"scenario {text!r}: no such file, and not a built-in "
                             f"({', '.join(builtin_scenarios())})")
@@ -348,4 +426,4 @@ def load_scenario(path_or_name):
         raw = tomllib.loads(data)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: not valid TOML: {exc}") from exc
-    return _build(raw, name, source)
+    return _build(raw, name, source, base_dir)

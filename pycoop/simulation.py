@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _abi, layout
-from ._pack import initial_state, pack
+from ._pack import closure_start, initial_state, pack
+from .model import pack_theta
 from .errors import SimulationDiverged
 from .scenario import load_scenario, resolve_overrides
 
@@ -100,7 +101,7 @@ def _finish(arrays, done, status, scenario, wall, on_diverge, library=None):
     if status and rows > 1 and not np.all(np.isfinite(cut["tau"][-1])):
         cut = {k: v[:-1] for k, v in cut.items()}
     result = SimResult(**cut, theta_names=layout.theta_names(library),
-                       theta_true=layout.pack_theta(scenario, library=library), scenario=scenario, wall_time=wall)
+                       theta_true=pack_theta(scenario, library=library), scenario=scenario, wall_time=wall)
     if status:
         result.diverged = True
         result.fail_time = float(arrays["t"][done])
@@ -156,6 +157,7 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
     library = packed.library
     steps = int(round(scenario.sections["sim"]["duration"] * scenario.sections["control"]["rate"]))
     x0 = np.ascontiguousarray(initial_state(scenario, library))
+    qc0 = closure_start(scenario, library)
     arrays = _allocate(steps, library)
     trace = _abi.Trace(**{k: _abi.as_pointer(v) for k, v in arrays.items()})
     workspace = _abi.Controller()
@@ -167,7 +169,8 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
     start = time.perf_counter()
     status = lib.pycoop_simulate(ctypes.byref(packed.controller), ctypes.byref(packed.plant),
                                  ctypes.byref(workspace), _abi.as_pointer(memory), memory.size,
-                                 _abi.as_pointer(x0), None, steps, ctypes.byref(trace), ctypes.byref(done))
+                                 _abi.as_pointer(x0), None if qc0 is None else _abi.as_pointer(qc0), steps,
+                                 ctypes.byref(trace), ctypes.byref(done))
     wall = time.perf_counter() - start
     stop.set()
     return _finish(arrays, done.value, status, scenario, wall, on_diverge, library)

@@ -2,7 +2,6 @@
 
 Deterministic: the same symbolic sources and CasADi version give byte-identical files.
 """
-import hashlib
 import json
 import re
 import tempfile
@@ -12,20 +11,7 @@ import casadi as ca
 
 from . import kernels, layout
 
-CASADI_VERSION = "3.8.2"
-SOURCE_DIR = Path(__file__).resolve().parent
-
-
-def source_hash(description=None):
-    """SHA-256 over the symbolic sources (sorted by name), the CasADi version and, for a model
-    generated at user time, its description (canonical JSON)."""
-    digest = hashlib.sha256(CASADI_VERSION.encode())
-    for path in sorted(SOURCE_DIR.glob("*.py")):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
-    if description is not None:
-        digest.update(json.dumps(description, sort_keys=True, separators=(",", ":")).encode())
-    return digest.hexdigest()
+from .hashing import CASADI_VERSION, source_hash  # noqa: F401 (part of codegen's interface)
 
 
 def _signature(function):
@@ -109,12 +95,31 @@ def _dims_header(prefix, dims):
     return "\n".join(lines)
 
 
+def spatial_dims(description):
+    """Dimensions and parameter names of a spatial model (symbolic/spatial_kernels.py)."""
+    from . import spatial_kernels
+    from .spatial_path import PATH_NAMES
+    mask = 0
+    for a, arm in enumerate(description["arms"]):
+        for i, joint in enumerate(arm["joints"]):
+            if joint["type"] == "revolute":
+                mask |= 1 << (a * len(arm["joints"]) + i)
+    return {"n_joints": 6, "n_task": 6, "n_pose": 12, "kin_names": list(spatial_kernels.kin_names()),
+            "theta_names": list(spatial_kernels.theta_names()), "n_health": 2, "n_desired_health": 1,
+            "singular_tolerance": SPATIAL_SINGULAR_TOLERANCE, "closure_iterative": 1, "revolute_mask": mask,
+            "n_path": len(PATH_NAMES)}
+
+
+#: |det J_i| (m³ for six revolute joints) below this is singular in a spatial model
+SPATIAL_SINGULAR_TOLERANCE = 1e-5
+
+
 def planar_dims():
     """Dimensions and parameter names of the built-in planar model."""
     return {"n_joints": layout.N_JOINTS, "n_task": layout.N_TASK, "n_pose": layout.N_POSE,
             "kin_names": list(layout.KIN_NAMES), "theta_names": list(layout.THETA_NAMES),
             "n_health": 3, "n_desired_health": 2, "singular_tolerance": layout.SINGULAR_TOLERANCE,
-            "closure_iterative": 0, "revolute_mask": 0b111, "n_path": 0}
+            "closure_iterative": 0, "revolute_mask": 0b111111, "n_path": 0}
 
 
 def render(name=kernels.NAME, prefix=kernels.PREFIX, functions=None, dims=None, description=None):
@@ -124,8 +129,15 @@ def render(name=kernels.NAME, prefix=kernels.PREFIX, functions=None, dims=None, 
     if ca.__version__ != CASADI_VERSION:
         raise RuntimeError(f"casadi=={CASADI_VERSION} is pinned (its version is written into every "
                            f"generated file); this environment has {ca.__version__}")
-    functions = kernels.build(prefix) if functions is None else functions
-    dims = planar_dims() if dims is None else dims
+    spatial = description is not None and description.get("kind") == "spatial"
+    if functions is None:
+        if spatial:
+            from . import spatial_kernels
+            functions = spatial_kernels.build(description, prefix)
+        else:
+            functions = kernels.build(prefix)
+    if dims is None:
+        dims = spatial_dims(description) if spatial else planar_dims()
     base = prefix + "kernels"
     gen = ca.CodeGenerator(base + ".c", {"with_header": True, "casadi_int": "int",
                                          "verbose": False, "mex": False})

@@ -51,9 +51,9 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "dc5439623aa9dbdb8b9ea3e1e561e5d6c03e8e7d54db0456670c552d65cbdaf3",
+    "4b0e442b87f805b73c0fbc674af7fda40aad7d69a4af86956d0db2bcd25bb6c8",
     "3.8.2",
-    3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 7, 0,
+    3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
     {
         {"pycoop_planar_closure", pycoop_planar_closure, 3, 3, pycoop_planar_closure_SZ_ARG, pycoop_planar_closure_SZ_RES, pycoop_planar_closure_SZ_IW, pycoop_planar_closure_SZ_W},

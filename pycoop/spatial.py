@@ -1,0 +1,152 @@
+"""Spatial scenarios: two 6-DOF arms from URDF chains carrying one object (SPATIAL.md).
+
+A scenario is spatial when its ``[[arms]]`` name URDF files (``urdf``, ``base_link``,
+``tip_link``, ``base``, ``grasp``, ``start``); ``[world] gravity`` then has 3 numbers and
+``[object] inertia`` 6 (``[ixx, iyy, izz, ixy, ixz, iyz]`` about the COM, object axes). The
+experiment sections have the planar keys with 6 channels per wrench and per arm, and the
+trajectory is the SE(3) path of ``symbolic/spatial_path.py`` (starting at the object's pose at
+arm a's ``start``). Parsing reads the URDF chains (``pycoop.urdf``) and loads no library.
+
+The model library of a spatial scenario is keyed by the content hash of its description (the
+joint structure; placements and inertias are kernel inputs): ``model_library_for`` finds it in
+the cache (``pycoop.build.cache_folder``) or, where CasADi is installed, generates and compiles
+it there once.
+"""
+import copy
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import urdf
+from .errors import ScenarioError
+
+__all__ = ["SPATIAL_SCHEMA", "is_spatial", "build_arms", "description", "pack_kin", "pack_theta",
+           "model_library_for", "path_parameters", "PATH_NAMES"]
+
+#: parameters of the path kernel (symbolic/spatial_path.py), in order
+PATH_NAMES = ("start_x", "start_y", "start_z", "roll", "pitch", "yaw", "radius", "height", "period",
+              "amplitude_x", "amplitude_y", "amplitude_z")
+_OBJECT_ADAPT = ["object.m", "object.Ixx", "object.Ixy", "object.Iyy", "object.Ixz", "object.Iyz", "object.Izz"]
+
+
+def _spatial_schema():
+    """The planar SCHEMA with the spatial mechanism tables and 6 channels per wrench and per arm."""
+    from .scenario import REQUIRED, SCHEMA, _k
+    six = lambda spec, default=None: dict(spec, kind="vec6", default=[0.0] * 6 if default is None else default)
+    schema = copy.deepcopy(SCHEMA)
+    schema["world"] = {"gravity": _k([0.0, 0.0, -9.81], "vec3", None, "acceleration of gravity, world axes, m/s^2")}
+    schema["arm"] = {
+        "urdf": _k(REQUIRED, "path", None, "the arm's URDF file, relative to the scenario file or absolute"),
+        "base_link": _k("base_link", "text", None, "the chain starts at this URDF link"),
+        "tip_link": _k("tool0", "text", None, "the chain ends at this URDF link (the end-effector frame)"),
+        "base": _k(REQUIRED, "vec6", None, "pose of base_link in the world: x y z (m) roll pitch yaw (rad)"),
+        "grasp": _k(REQUIRED, "vec6", None, "tip frame in the object frame: x y z (m) roll pitch yaw (rad)"),
+        "start": _k(REQUIRED, "vec6", None, "arm a: the initial joints; arm b: the seed of its closure (rad, m)"),
+    }
+    schema["object"] = {
+        "mass": _k(REQUIRED, "real", "pos", "kg"),
+        "inertia": _k(REQUIRED, "vec6", None, "ixx iyy izz ixy ixz iyz about the COM, object axes, kg m^2"),
+    }
+    control = schema["control"]
+    for key in ("kp", "ki", "lambda_p"):
+        control[key] = dict(control[key], kind="gain6")
+    control["arm_disturbance_bound"] = six(control["arm_disturbance_bound"])
+    control["object_disturbance_bound"] = six(control["object_disturbance_bound"])
+    control["adapt"] = dict(control["adapt"], default=list(_OBJECT_ADAPT))
+    schema["trajectory"] = {
+        "radius": _k(0.05, "real", "nonneg", "r of the ellipse x²/2 + y² = r² the COM leaves its start on, m"),
+        "height": _k(0.02, "real", None, "h: the curve's z excursion h sin(2s), m"),
+        "period": _k(6.0, "real", "pos", "s"),
+        "amplitude": _k([0.1, 0.1, 0.0], "vec3", None, "rotation amplitude about the object's x, y, z axes, rad"),
+    }
+    fd = schema["desired_force"]
+    fd["offset"] = six(fd["offset"])
+    fd["amplitude"] = six(fd["amplitude"])
+    for key in ("offset", "amplitude"):
+        fd[key]["doc"] = "internal wrench f_d (object frame): fx fy fz (N) mx my mz (N m)"
+    dist = schema["disturbance"]
+    for key in ("arm_offset", "arm_amplitude", "object_offset", "object_amplitude"):
+        dist[key] = six(dist[key])
+    schema["estimates"]["object_inertia"] = _k([0.1, 0.1, 0.1, 0.0, 0.0, 0.0], "vec6", None,
+                                               "initial estimate of the object's inertia (as [object] inertia), kg m^2")
+    return schema
+
+
+SPATIAL_SCHEMA = _spatial_schema()
+
+
+def is_spatial(raw):
+    """True if a raw scenario's arms name URDF files."""
+    arms = raw.get("arms") if isinstance(raw, dict) else None
+    return isinstance(arms, list) and any(isinstance(a, dict) and "urdf" in a for a in arms)
+
+
+def build_arms(arms, base_dir, source):
+    """(UrdfArm, Chain) of each arm: the URDF path resolved against ``base_dir``, the chain read."""
+    from .scenario import UrdfArm
+    out = []
+    for i, arm in enumerate(arms):
+        path = Path(arm["urdf"])
+        if not path.is_absolute():
+            path = Path(base_dir) / path
+        chain = urdf.read_chain(path, arm["base_link"], arm["tip_link"], f"{source}: arms[{i}]")
+        out.append((UrdfArm(str(path), arm["base_link"], arm["tip_link"], arm["base"], arm["grasp"], arm["start"]),
+                    chain))
+    return out
+
+
+def description(scenario):
+    """The structure of a spatial scenario's model (what its generated code depends on)."""
+    return urdf.description(scenario.chains)
+
+
+def pack_kin(scenario):
+    """kin (219): gravity, then per arm base, joint1..6, tip and grasp frames."""
+    blocks = [np.asarray(scenario.gravity, dtype=float)]
+    blocks += [urdf.arm_kin(chain, arm.base, arm.grasp) for arm, chain in zip(scenario.arms, scenario.chains)]
+    return np.concatenate(blocks)
+
+
+def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0):
+    """Θ (127): per arm and link Pinocchio's 10 dynamic parameters (× arm_scale), then the object."""
+    mass = scenario.object_mass if object_mass is None else object_mass
+    inertia = scenario.object_inertia if object_inertia is None else object_inertia
+    arms = [arm_scale * urdf.arm_theta(chain) for chain in scenario.chains]
+    return np.concatenate(arms + [urdf.object_theta(mass, inertia, f"{scenario.source}: object")])
+
+
+def _rpy(rotation):
+    """roll, pitch, yaw of R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    r = np.asarray(rotation)
+    return np.array([np.arctan2(r[2, 1], r[2, 2]), -np.arcsin(np.clip(r[2, 0], -1.0, 1.0)),
+                     np.arctan2(r[1, 0], r[0, 0])])
+
+
+def path_parameters(scenario, start_position, start_rotation):
+    """The path kernel's 12 parameters: the object's start pose, then the trajectory's keys."""
+    tr = scenario.sections["trajectory"]
+    return np.concatenate([start_position, _rpy(start_rotation),
+                           [tr["radius"], tr["height"], tr["period"]], tr["amplitude"]])
+
+
+def model_library_for(scenario, progress=None):
+    """The compiled model of a spatial scenario: from the cache, or generated and compiled there
+    (needs CasADi: ``pip install "pycoop[generate]"``), saying so on stderr."""
+    from . import build
+    from ._library import model_library
+    desc = description(scenario)
+    digest = build.description_hash(desc)
+    prefix = f"pycoop_s{digest[:10]}_"
+    folder = build.cache_folder(digest, prefix)
+    if not (folder / "manifest.json").exists():
+        from .generate import CASADI_HINT, generate_model
+        try:
+            import casadi  # noqa: F401
+        except ImportError:
+            raise ScenarioError(f"{scenario.source}: its model is not in the cache ({folder}) and generating it "
+                                f"needs CasADi: {CASADI_HINT}") from None
+        say = progress or (lambda text: print(f"pycoop: {text}", file=sys.stderr, flush=True))
+        say(f"generating the model of {scenario.source} (first use; takes about a minute)")
+        generate_model(out=folder, name=f"s{digest[:10]}", prefix=prefix, description=desc, progress=say)
+    return model_library(folder)
