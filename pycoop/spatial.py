@@ -97,8 +97,13 @@ def build_arms(arms, base_dir, source):
 
 
 def description(scenario):
-    """The structure of a spatial scenario's model (what its generated code depends on)."""
-    return urdf.description(scenario.chains)
+    """The structure of a spatial scenario's model: per arm its joints' types and axes — what the
+    generated code depends on, and so the cache key (file, joint and link names are left out:
+    two URDFs of the same structure share one library)."""
+    full = urdf.description(scenario.chains)
+    arms = [{"tag": arm["tag"], "joints": [{"type": j["type"], "axis": j["axis"]} for j in arm["joints"]]}
+            for arm in full["arms"]]
+    return {"kind": full["kind"], "task_dim": full["task_dim"], "arms": arms}
 
 
 def pack_kin(scenario):
