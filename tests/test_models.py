@@ -137,7 +137,7 @@ def test_model_table_matches_its_manifest():
     names = [table.kernels[i].name for i in range(len(_abi.KERNEL_SLOTS))]
     assert [n.decode() for n in names if n] == [m["prefix"] + k for k in m["kernels"]]
     assert names[_abi.KERNEL_SLOTS.index("path")] is None and table.n_path == 0
-    assert (table.closure_iterative, table.revolute_mask) == (0, 0b111)
+    assert (table.closure_iterative, table.revolute_mask) == (0, 0b111111)   # both arms revolute
     assert _abi.runtime().pycoop_model_check(lib.table) == _abi.Status.OK
     assert _abi.runtime().pycoop_model_check(None) == _abi.Status.ERR_MODEL
 
