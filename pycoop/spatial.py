@@ -13,6 +13,7 @@ the cache (``pycoop.build.cache_folder``) or, where CasADi is installed, generat
 it there once.
 """
 import copy
+import json
 import sys
 from pathlib import Path
 
@@ -135,16 +136,20 @@ def path_parameters(scenario, start_position, start_rotation):
                            [tr["radius"], tr["height"], tr["period"]], tr["amplitude"]])
 
 
-def model_library_for(scenario, progress=None):
+def model_library_for(scenario, progress=None, out=None, name=None, prefix=None):
     """The compiled model of a spatial scenario: from the cache, or generated and compiled there
-    (needs CasADi: ``pip install "pycoop[generate]"``), saying so on stderr."""
+    (needs CasADi: ``pip install "pycoop[generate]"``), saying so on stderr. ``out``, ``name``,
+    ``prefix``: another folder, model name and symbol prefix (default: the cache's, ``s<hash>``)."""
     from . import build
     from ._library import model_library
     desc = description(scenario)
     digest = build.description_hash(desc)
-    prefix = f"pycoop_s{digest[:10]}_"
-    folder = build.cache_folder(digest, prefix)
-    if not (folder / "manifest.json").exists():
+    name = name or f"s{digest[:10]}"
+    prefix = prefix or f"pycoop_{name}_"
+    build.check_prefix(prefix)
+    folder = Path(out) if out is not None else build.cache_folder(digest, prefix)
+    manifest = folder / "manifest.json"
+    if not manifest.exists() or json.loads(manifest.read_text()).get("source_hash") != digest:
         from .generate import CASADI_HINT, generate_model
         try:
             import casadi  # noqa: F401
@@ -153,5 +158,5 @@ def model_library_for(scenario, progress=None):
                                 f"needs CasADi: {CASADI_HINT}") from None
         say = progress or (lambda text: print(f"pycoop: {text}", file=sys.stderr, flush=True))
         say(f"generating the model of {scenario.source} (first use; takes about a minute)")
-        generate_model(out=folder, name=f"s{digest[:10]}", prefix=prefix, description=desc, progress=say)
+        generate_model(out=folder, name=name, prefix=prefix, description=desc, progress=say)
     return model_library(folder)

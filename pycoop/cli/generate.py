@@ -1,5 +1,6 @@
 """``pycoop generate``: write (or check) the built-in model's generated/ from symbolic/, or
-generate and compile a model library at user time (``--out``, ``--name``, ``--prefix``)."""
+generate and compile a model library at user time: a scenario's (``pycoop generate SCENARIO
+[--out DIR]``), or the planar model under another prefix (``--out``, ``--name``, ``--prefix``)."""
 import sys
 
 __all__ = ["register", "run"]
@@ -7,12 +8,15 @@ __all__ = ["register", "run"]
 
 def register(sub):
     """Add the ``generate`` command to ``sub`` (from ``parser.add_subparsers()``)."""
-    p = sub.add_parser("generate", help="generate model C from symbolic/ (needs CasADi)",
-                       description="Without --out: regenerate the built-in model's C in a source checkout's "
-                                   "generated/planar from its symbolic/. With --out (or --name/--prefix): "
-                                   "generate a model under its own symbol prefix into a folder (default: the "
-                                   "cache, $PYCOOP_CACHE or ~/.cache/pycoop, keyed by the content hash) and "
-                                   "compile its shared library there.")
+    p = sub.add_parser("generate", help="generate model C from symbolic/ and compile it (needs CasADi)",
+                       description="With SCENARIO (a spatial scenario file): generate its model (two URDF "
+                                   "arms and the object) and compile its library into the cache "
+                                   "($PYCOOP_CACHE or ~/.cache/pycoop, keyed by the content hash of its joint "
+                                   "structure) or --out DIR. Without SCENARIO and --out: regenerate the built-in "
+                                   "model's C in a source checkout's generated/planar from its symbolic/. With "
+                                   "--out (or --name/--prefix) and no SCENARIO: the planar model under its own "
+                                   "symbol prefix, compiled there.")
+    p.add_argument("scenario", nargs="?", default=None, help="a spatial scenario file (URDF arms)")
     p.add_argument("--check", action="store_true",
                    help="do not write; exit 1 and list the files that differ when generated/ is stale")
     p.add_argument("--root", default=None, help="source checkout (default: found from the cwd)")
@@ -37,10 +41,37 @@ def _user_model(args):
     return 0
 
 
+def _scenario_model(args):
+    import time
+    from ..errors import ScenarioError
+    from ..scenario import load_scenario
+    from .. import spatial
+    try:
+        scenario = load_scenario(args.scenario)
+        if scenario.kind != "spatial":
+            print(f"pycoop generate: {scenario.source} is planar; its model is the built-in one "
+                  "(pycoop info shows it)", file=sys.stderr)
+            return 2
+        start = time.perf_counter()
+        library = spatial.model_library_for(scenario, out=args.out, name=args.name, prefix=args.prefix)
+    except (ScenarioError, ValueError) as exc:
+        print(f"pycoop generate: {exc}", file=sys.stderr)
+        return 2
+    except (ImportError, RuntimeError) as exc:
+        print(f"pycoop generate: {exc}", file=sys.stderr)
+        return 1
+    print(f"model {library.name} ({library.prefix}) in {library.folder}: {library.path.name}, "
+          f"{sum(f['instructions'] for f in library.manifest['functions'])} CasADi instructions, "
+          f"{time.perf_counter() - start:.1f} s")
+    return 0
+
+
 def run(args):
     """Write generated/ (exit 0), or with ``--check`` exit 1 naming the stale files; with
     ``--out``/``--name``/``--prefix`` generate and compile a user-time model (exit 0)."""
     from .. import generate
+    if args.scenario is not None:
+        return _scenario_model(args)
     if args.out is not None or args.name is not None or args.prefix is not None:
         if args.check:
             print("pycoop generate: --check compares the built-in generated/; it takes no --out/--name/--prefix",
