@@ -35,7 +35,12 @@ def _fill(dst, values):
 
 
 def pack(scenario, library=None):
-    """``Packed`` C structs for a validated scenario (the built-in planar model by default)."""
+    """``Packed`` C structs for a validated scenario (the built-in planar model by default).
+
+    Gains the scenario leaves "auto" are derived first (:func:`pycoop.defaults.resolve`).
+    """
+    from .defaults import resolve
+    scenario = resolve(scenario)
     library = library or model_library()
     n, nt = int(library.manifest["n_joints"]), int(library.manifest["n_task"])
     c, sim = scenario.sections["control"], scenario.sections["sim"]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 
+from . import defaults as _defaults
 from . import delay as _delay
 from . import motion_loop as _ml
 from . import tuning as _tuning
@@ -91,7 +92,8 @@ def check(scenario, overrides=None, *, margin=MARGIN, points=24):
     Returns
     -------
     dict
-        ``scenario``, ``period_s``, ``settings`` (the motion and force gains as set),
+        ``scenario``, ``period_s``, ``settings`` (the motion and force gains as used),
+        ``derived_gains`` (``{key: {"value", "why"}}`` for the keys left "auto"),
         ``motion_loop`` (analysis, ``verdict``, ``reason``), ``force_loop`` (``delay_periods``,
         ``channels`` (one dict per channel from :meth:`DelayMargins.as_dict`),
         ``binding_channel``, ``verdict``, ``reason``), ``recommended`` ({key: value} with
@@ -103,6 +105,8 @@ def check(scenario, overrides=None, *, margin=MARGIN, points=24):
     sc = load_scenario(scenario)
     if overrides:
         sc = sc.with_overrides(dict(overrides))
+    derived = _defaults.derive(sc)
+    sc = _defaults.resolve(sc)
     c = sc.sections["control"]
     h = 1.0 / c["rate"]
     d = int(round(c["force_delay"] / h))
@@ -136,5 +140,6 @@ def check(scenario, overrides=None, *, margin=MARGIN, points=24):
                 "control.kp": kp, "control.ki": ki, "control.force_delay": c["force_delay"],
                 "control.rate": c["rate"]}
     return {"scenario": sc.name, "source": sc.source, "period_s": h, "settings": settings,
+            "derived_gains": derived.as_dict(),
             "motion_loop": m_report, "force_loop": f_report, "recommended": rec,
             "ok": m_verdict == "stable" and f_verdict == "stable"}

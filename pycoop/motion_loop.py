@@ -163,7 +163,7 @@ def _per_channel(value, n=3):
 
 
 def motion_gains(scenario):
-    """The motion gains of a (validated) scenario, as ``build_params`` hands them to C.
+    """The motion gains of a (validated) scenario, as ``pack`` hands them to C.
 
     Parameters
     ----------
@@ -173,7 +173,8 @@ def motion_gains(scenario):
     -------
     MotionGains
     """
-    sc = load_scenario(scenario)
+    from .defaults import resolve
+    sc = resolve(load_scenario(scenario))       # gains left "auto" derived (pycoop.defaults)
     c = sc.sections["control"]
     names = Model(sc).theta_names
     gains = c["adaptation_gain"]

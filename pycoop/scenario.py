@@ -18,7 +18,7 @@ from pathlib import Path
 
 from .errors import ScenarioError
 
-__all__ = ["Scenario", "load_scenario", "builtin_scenarios", "resolve_overrides", "theta_names", "SCHEMA"]
+__all__ = ["Scenario", "load_scenario", "builtin_scenarios", "resolve_overrides", "theta_names", "SCHEMA", "AUTO"]
 
 
 # kind: "vec<N>" (N reals), "gain" (a real or one per force channel), "real", "int", "str",
@@ -28,6 +28,8 @@ def _k(default, kind, check, doc):
 
 
 REQUIRED = object()
+#: The value of a gain left to ``pycoop.defaults`` (derived from the mechanism and its rate).
+AUTO = "auto"
 SCHEMA = {
     "world": {
         "gravity": _k([0.0, 0.0], "vec2", None, "acceleration of gravity in the plane, m/s^2"),
@@ -52,12 +54,13 @@ SCHEMA = {
         "kp": _k(0.5, "gain", "nonneg", "proportional internal-force gain (dimensionless)"),
         "ki": _k(20.0, "gain", "pos", "integral internal-force gain, 1/s"),
         "force_delay": _k(0.0, "real", "nonneg", "delay of the force measurement, s (rounded to periods)"),
-        "lambda_p": _k(10.0, "gain", "pos", "Λ_p: position-error weight in q̇_r, 1/s"),
-        "gamma": _k(50.0, "real", "nonneg", "γ: velocity-error gain, N m s/rad"),
-        "adaptation_gain": _k(1.0e4, "reals", "pos", "Γ on the adapted entries: one number, or one per entry of adapt"),
+        "lambda_p": _k(AUTO, "gain", "pos", "Λ_p: position-error weight in q̇_r, 1/s; auto: derived from the mechanism"),
+        "gamma": _k(AUTO, "real", "nonneg", "γ: velocity-error gain, N m s/rad; auto: derived from the mechanism"),
+        "adaptation_gain": _k(AUTO, "reals", "pos", "Γ on the adapted entries: one number, or one per entry of adapt; "
+                                                   "auto: derived from the mechanism and the estimates"),
         "adapt": _k(["object.m", "object.I"], "names", None, "entries of Θ that are adapted"),
         "robust": _k("saturation", "str", ("saturation", "off"), "robust term: δd ⊙ sat(T e_v/ε) or off"),
-        "boundary_layer": _k(0.005, "real", "pos", "ε of the saturation, rad/s"),
+        "boundary_layer": _k(AUTO, "real", "pos", "ε of the saturation, rad/s; auto: derived from the mechanism"),
         "arm_disturbance_bound": _k([2.5, 2.5, 0.0], "vec3", "nonneg", "δd per arm joint, N m"),
         "object_disturbance_bound": _k([2.5, 2.5, 0.0], "vec3", "nonneg", "δd_o on the object, N, N, N m"),
         "adaptation_sign": _k(1, "int", "sign", "+1: Θ̂' = +Γ Wᵀ T e_v (correct); -1: the paper's sign"),
@@ -81,10 +84,10 @@ SCHEMA = {
         "period": _k(6.0, "real", "pos", "s"),
     },
     "disturbance": {
-        "arm_offset": _k([2.0, 2.0, 0.0], "vec3", None, "d_a = d_b joint disturbance, N m"),
-        "arm_amplitude": _k([0.5, 0.5, 0.0], "vec3", None, "N m"),
-        "object_offset": _k([2.0, 2.0, 0.0], "vec3", None, "d_o on the object, N, N, N m"),
-        "object_amplitude": _k([0.5, 0.5, 0.0], "vec3", None, "N, N, N m"),
+        "arm_offset": _k([0.0, 0.0, 0.0], "vec3", None, "d_a = d_b joint disturbance, N m"),
+        "arm_amplitude": _k([0.0, 0.0, 0.0], "vec3", None, "N m"),
+        "object_offset": _k([0.0, 0.0, 0.0], "vec3", None, "d_o on the object, N, N, N m"),
+        "object_amplitude": _k([0.0, 0.0, 0.0], "vec3", None, "N, N, N m"),
         "period": _k(4.0, "real", "pos", "s"),
     },
     "estimates": {
@@ -147,7 +150,8 @@ class Scenario:
             else:
                 raise ScenarioError(f"override {dotted!r}: unknown section {section!r}; expected one of "
                                     f"{', '.join(('world', 'object') + EXPERIMENT)}")
-        return _build(raw, self.name, self.source + " with overrides")
+        suffix = " with overrides"
+        return _build(raw, self.name, self.source if self.source.endswith(suffix) else self.source + suffix)
 
     def _raw(self):
         raw = {"world": {"gravity": list(self.gravity)},
@@ -160,8 +164,11 @@ class Scenario:
 
 def _check_value(value, spec, where):
     kind, check = spec["kind"], spec["check"]
+    if spec["default"] is AUTO and value == AUTO:
+        return AUTO
     def fail(expected):
-        raise ScenarioError(f"{where}: expected {expected}, got {value!r}")
+        also = f" (or {AUTO!r}: derived from the mechanism)" if spec["default"] is AUTO else ""
+        raise ScenarioError(f"{where}: expected {expected}{also}, got {value!r}")
     def real(v):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             fail("a finite number")
@@ -313,8 +320,13 @@ def resolve_overrides(overrides):
             continue
         owners = [s for s in ("world", "object") + EXPERIMENT if key in SCHEMA[s]]
         if len(owners) != 1:
-            what = "unknown key" if not owners else f"ambiguous key (in {', '.join(owners)})"
-            raise ScenarioError(f"override {key!r}: {what}; write section__key, e.g. control__kp")
+            if owners:
+                raise ScenarioError(f"override {key!r}: ambiguous key (in {', '.join(owners)}); write section__key: "
+                                    + " or ".join(f"{s}__{key}" for s in owners))
+            close = [f"{s}__{k}" for s in ("world", "object") + EXPERIMENT for k in SCHEMA[s]
+                     if key in k or k in key]
+            hint = f"; did you mean {' or '.join(close)}?" if close else ""
+            raise ScenarioError(f"override {key!r}: unknown key; write section__key, e.g. control__kp{hint}")
         out[f"{owners[0]}.{key}"] = value
     return out
 

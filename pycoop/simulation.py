@@ -12,8 +12,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _abi, layout
+from . import defaults as _defaults
 from ._pack import initial_state, pack
 from .errors import SimulationDiverged
+from .units import force_channels
 from .scenario import load_scenario, resolve_overrides
 
 __all__ = ["simulate", "SimResult", "initial_state", "cause_of"]
@@ -66,10 +68,24 @@ class SimResult:
         return self.f_d - self.f
 
     def summary(self):
-        """Max and final position (rad) and force (N) errors, final estimates by name, times."""
+        """Max and final position (rad) and force errors, final estimates by name, times.
+
+        The force error is reported per channel with its unit (``max_force_error_fx_N``, …,
+        ``final_force_error_mz_Nm``: N for forces, N m for the moment; "final" is the last
+        simulated second); ``max_force_error`` / ``final_force_error`` are the largest over
+        the channels (mixed units, kept for older readers). ``control`` holds the gains the
+        run used, ``derived_gains`` those derived for keys left "auto" (with why), and a
+        diverged run has ``divergence`` (:func:`pycoop.diagnose.explain`).
+        """
         ep, ef = np.abs(self.e_p), np.abs(self.e_f)
         late = self.t >= self.t[-1] - 1.0
-        return {
+        channels = force_channels(ef.shape[1])
+        per_channel = {}
+        for j, ch in enumerate(channels):
+            per_channel[f"max_force_error_{ch.key}"] = float(ef[:, j].max())
+        for j, ch in enumerate(channels):
+            per_channel[f"final_force_error_{ch.key}"] = float(ef[late, j].max())
+        out = {
             "scenario": getattr(self.scenario, "name", None),
             "simulated_time_s": float(self.t[-1]),
             "wall_time_s": self.wall_time,
@@ -77,12 +93,25 @@ class SimResult:
             "fail_time_s": None if not self.diverged else self.fail_time,
             "max_position_error_rad": float(ep.max()),
             "final_position_error_rad": float(ep[late].max()),
+            **per_channel,
             "max_force_error": float(ef.max()),
             "final_force_error": float(ef[late].max()),
             "max_closure_residual": float(np.max(self.closure)),
             "final_estimates": {n: float(v) for n, v in zip(self.theta_names, self.theta_hat[-1])},
             "true_values": {n: float(v) for n, v in zip(self.theta_names, self.theta_true)},
         }
+        if self.scenario is not None:
+            out["control"] = _control_settings(self.scenario)
+        out["derived_gains"] = self.extra.get("derived_gains", {})
+        if self.diverged:
+            from .diagnose import explain
+            out["divergence"] = explain(self, check=False)
+        return out
+
+
+def _control_settings(scenario):
+    """The control section as the run used it (JSON-ready: tuples as lists)."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in scenario.sections["control"].items()}
 
 
 def _allocate(steps, library):
@@ -93,7 +122,7 @@ def _allocate(steps, library):
     return {k: np.full((steps + 1,) if w == 0 else (steps + 1, w), np.nan) for k, w in widths.items()}
 
 
-def _finish(arrays, done, status, scenario, wall, on_diverge, library=None):
+def _finish(arrays, done, status, scenario, wall, on_diverge, library=None, derived=None):
     rows = done + 1
     cut = {k: v[:rows] for k, v in arrays.items()}
     # the failing tick may be partly written: keep only complete rows
@@ -101,6 +130,8 @@ def _finish(arrays, done, status, scenario, wall, on_diverge, library=None):
         cut = {k: v[:-1] for k, v in cut.items()}
     result = SimResult(**cut, theta_names=layout.theta_names(library),
                        theta_true=layout.pack_theta(scenario, library=library), scenario=scenario, wall_time=wall)
+    if derived is not None and derived.values:
+        result.extra["derived_gains"] = derived.as_dict()
     if status:
         result.diverged = True
         result.fail_time = float(arrays["t"][done])
@@ -151,6 +182,8 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
     changes.update(resolve_overrides(kw))
     if changes:
         scenario = scenario.with_overrides(changes)
+    derived = _defaults.derive(scenario)
+    scenario = _defaults.resolve(scenario)
     lib = _abi.runtime()
     packed = pack(scenario)
     library = packed.library
@@ -170,4 +203,4 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
                                  _abi.as_pointer(x0), steps, ctypes.byref(trace), ctypes.byref(done))
     wall = time.perf_counter() - start
     stop.set()
-    return _finish(arrays, done.value, status, scenario, wall, on_diverge, library)
+    return _finish(arrays, done.value, status, scenario, wall, on_diverge, library, derived)

@@ -38,7 +38,7 @@ import numpy as np
 
 from . import motion_loop as ml
 from .model import Model
-from .scenario import load_scenario
+from .scenario import AUTO, load_scenario
 
 __all__ = ["FRACTION", "ADAPTATION_RATE", "recommended_gains", "SEED_GAINS"]
 
@@ -72,18 +72,36 @@ def _mu(loops, K_of):
     return lo, hi
 
 
-def recommended_gains(scenario, overrides=None, *, fraction=FRACTION, adaptation_rate=ADAPTATION_RATE):
+#: Numbers that stand in for gains left "auto" while the analysis derives them: γ and Γ are
+#: replaced, ε only enters as δd/ε·ε, Λ_p = 1 /s barely moves the velocity limit ((μ + λ)h < 2).
+_PLACEHOLDERS = {"control.gamma": 1.0, "control.boundary_layer": 1.0, "control.lambda_p": 1.0,
+                 "control.adaptation_gain": 1.0}
+
+
+def _numeric(sc):
+    """``sc`` with every gain left "auto" replaced by a placeholder (see ``_PLACEHOLDERS``)."""
+    c = sc.sections["control"]
+    auto = {k: v for k, v in _PLACEHOLDERS.items() if c[k.split(".")[1]] == AUTO}
+    return sc.with_overrides(auto) if auto else sc
+
+
+def recommended_gains(scenario, overrides=None, *, fraction=FRACTION, adaptation_rate=ADAPTATION_RATE, keep=()):
     """γ, ε, Λ_p and Γ for a scenario's mechanism, rate, disturbance bounds and estimates.
 
     Parameters
     ----------
     scenario : Scenario, str or path
+        Gains set to ``"auto"`` are fine (they are what this derives).
     overrides : dict, optional
         ``{"section.key": value}`` applied first (e.g. a different ``control.rate``).
     fraction : float
         Share of each sampled-data limit to use, in (0, 1).
     adaptation_rate : float
         Target fastest relative adaptation rate [1/s], > 0.
+    keep : iterable of str
+        Keys among ``control.gamma``, ``control.boundary_layer``, ``control.lambda_p``,
+        ``control.adaptation_gain`` whose scenario values are kept (they must be numbers):
+        the later steps build on them (Λ_p on the velocity feedback as set, Γ on both).
 
     Returns
     -------
@@ -97,9 +115,27 @@ def recommended_gains(scenario, overrides=None, *, fraction=FRACTION, adaptation
         raise ValueError(f"fraction: expected a number in (0, 1), got {fraction!r}")
     if not (adaptation_rate > 0.0 and math.isfinite(adaptation_rate)):
         raise ValueError(f"adaptation_rate: expected a positive number of 1/s, got {adaptation_rate!r}")
+    keep = set(keep)
+    unknown = keep - set(_PLACEHOLDERS)
+    if unknown:
+        raise ValueError(f"keep: expected keys among {', '.join(_PLACEHOLDERS)}, got {sorted(unknown)}")
     sc = load_scenario(scenario)
     if overrides:
         sc = sc.with_overrides(dict(overrides))
+    given = sc.sections["control"]
+    for key in keep:
+        if given[key.split(".")[1]] == AUTO:
+            raise ValueError(f"keep: {key} is 'auto' in {sc.source}; there is no value to keep")
+    if given["lambda_p"] == AUTO:
+        # Λ_p enters the velocity limit ((μ + λ)h < 2, and the start's excitation): derive once on
+        # the placeholder, then again on the Λ_p that came out
+        first = _recommend(_numeric(sc), fraction, adaptation_rate, keep)
+        sc = sc.with_overrides({"control.lambda_p": first["control.lambda_p"]})
+    return _recommend(_numeric(sc), fraction, adaptation_rate, keep)
+
+
+def _recommend(sc, fraction, adaptation_rate, keep):
+    """recommended_gains on a scenario with numbers for every gain."""
     g0 = ml.motion_gains(sc)
     h = g0.period
     c = sc.sections["control"]
@@ -107,29 +143,31 @@ def recommended_gains(scenario, overrides=None, *, fraction=FRACTION, adaptation
     path, start = _loops(sc)
     loops = path + start
     why = {}
+    bound = (None if g0.robust_gain is None else g0.robust_gain * c["boundary_layer"],
+             g0.object_robust_gain * c["boundary_layer"])                     # δd_t, δd_o [N m, N]
+
+    def feedback(gamma, eps):
+        """Velocity-feedback gains γ, δd/ε (no adaptation) on g0's Λ_p."""
+        if not robust:
+            return replace(g0, gamma=gamma, adapted=(), adaptation_gain=np.zeros(0),
+                           robust_gain=None if g0.robust_gain is None else 0.0 * g0.robust_gain,
+                           object_robust_gain=np.zeros(3))
+        return replace(g0, gamma=gamma, adapted=(), adaptation_gain=np.zeros(0),
+                       robust_gain=bound[0] / eps, object_robust_gain=bound[1] / eps)
 
     # 1. velocity feedback: unit structures, then one common scale from the exact limit
     unit = replace(g0, gamma=1.0, robust_gain=None, object_robust_gain=np.zeros(3), adapted=(),
                    adaptation_gain=np.zeros(0))
     _, mu_gamma = _mu(path, lambda lp: lp.velocity_feedback(unit))
     if robust:
-        unit_r = replace(unit, gamma=0.0, robust_gain=g0.robust_gain * c["boundary_layer"],
-                         object_robust_gain=g0.object_robust_gain * c["boundary_layer"])  # δd, ε = 1
+        unit_r = replace(unit, gamma=0.0, robust_gain=bound[0], object_robust_gain=bound[1])  # δd, ε = 1
         _, mu_delta = _mu(path, lambda lp: lp.velocity_feedback(unit_r))
         gamma, eps = 1.0 / (2.0 * mu_gamma * h), 2.0 * mu_delta * h  # half the tick gain a = 1 each
     else:
         gamma, eps = 1.0 / (mu_gamma * h), c["boundary_layer"]
-    if robust:
-        trial = replace(g0, gamma=gamma, adapted=(), adaptation_gain=np.zeros(0),
-                        robust_gain=g0.robust_gain * c["boundary_layer"] / eps,
-                        object_robust_gain=g0.object_robust_gain * c["boundary_layer"] / eps)
-    else:
-        trial = replace(g0, gamma=gamma, adapted=(), adaptation_gain=np.zeros(0), robust_gain=None,
-                        object_robust_gain=np.zeros(3))
-    scale = ml.largest_stable_scale(loops, trial, "velocity")
+    scale = ml.largest_stable_scale(loops, feedback(gamma, eps), "velocity")
     k = fraction * scale
     gamma, eps = gamma * k, (eps / k if robust else eps)
-    vel = trial.scaled(velocity=k)
     share = "half" if robust else "all"
     why["control.gamma"] = (f"{share} of the velocity feedback at {fraction:.2f} of its sampled-data limit "
                             f"(limit {gamma / fraction:.4g} N m s/rad for this share at h = {h:g} s; "
@@ -138,25 +176,39 @@ def recommended_gains(scenario, overrides=None, *, fraction=FRACTION, adaptation
     if robust:
         why["control.boundary_layer"] = (f"the other half: δd/ε at {fraction:.2f} of the limit with the "
                                          f"disturbance bounds as set (δd up to "
-                                         f"{float(np.max(np.tile(g0.robust_gain, 2)) * c['boundary_layer']):.3g} N m "
+                                         f"{float(np.max(np.tile(bound[0], 2))):.3g} N m "
                                          "per arm joint, plus the object's)")
     else:
-        why["control.boundary_layer"] = "unchanged: the robust term is off or its bounds are zero"
+        why["control.boundary_layer"] = "unused: the robust term is off or its bounds are zero"
+    if "control.gamma" in keep:
+        gamma, why["control.gamma"] = float(c["gamma"]), "as set in the scenario"
+    if "control.boundary_layer" in keep:
+        eps, why["control.boundary_layer"] = float(c["boundary_layer"]), "as set in the scenario"
+    vel = feedback(gamma, eps)
 
     # 2. Λ_p: a quarter of the slowest velocity mode, inside its own limit
     mu_min, _ = _mu(path, lambda lp: lp.velocity_feedback(vel))
-    lam = float(np.clip(mu_min / 4.0, 1.0, 0.05 / h))
-    lam_scale = ml.largest_stable_scale(loops, replace(vel, lambda_p=np.full(3, lam)), "lambda_p")
-    lam_note = ""
-    if lam_scale < 1.0 / fraction:
-        lam, lam_note = lam * lam_scale * fraction, f", lowered to {fraction:.2f} of its sampled-data limit"
-    vel = replace(vel, lambda_p=np.full(3, lam))
-    why["control.lambda_p"] = (f"a quarter of the slowest velocity mode μ_min(E⁻¹K) = {mu_min:.4g} /s, "
-                               f"clipped to [1, {0.05 / h:g}] /s{lam_note}")
-    out = {"control.gamma": gamma, "control.boundary_layer": eps, "control.lambda_p": lam}
+    if "control.lambda_p" in keep:
+        lam = c["lambda_p"]
+        why["control.lambda_p"] = "as set in the scenario"
+    else:
+        lam = float(np.clip(mu_min / 4.0, 1.0, 0.05 / h))
+        lam_scale = ml.largest_stable_scale(loops, replace(vel, lambda_p=np.full(3, lam)), "lambda_p")
+        lam_note = ""
+        if lam_scale < 1.0 / fraction:
+            lam, lam_note = lam * lam_scale * fraction, f", lowered to {fraction:.2f} of its sampled-data limit"
+        why["control.lambda_p"] = (f"a quarter of the slowest velocity mode μ_min(E⁻¹K) = {mu_min:.4g} /s, "
+                                   f"clipped to [1, {0.05 / h:g}] /s{lam_note}")
+    vel = replace(vel, lambda_p=np.asarray(lam, float) * np.ones(3))
+    out = {"control.gamma": gamma, "control.boundary_layer": eps,
+           "control.lambda_p": list(lam) if isinstance(lam, tuple) else lam}
 
     # 3. Γ ∝ Θ̂₀² at a target relative rate, inside its limit
-    if g0.adapted:
+    if g0.adapted and "control.adaptation_gain" in keep:
+        gain = c["adaptation_gain"]
+        out["control.adaptation_gain"] = list(gain) if isinstance(gain, tuple) else [float(gain)] * len(c["adapt"])
+        why["control.adaptation_gain"] = "as set in the scenario"
+    elif g0.adapted:
         theta0 = ml.estimate_theta(sc, "initial")[list(g0.adapted)]
         rel = theta0 ** 2
         nu = 0.0

@@ -22,8 +22,9 @@ def scenario(name):
 
 
 def clean(sc, duration):
-    """No disturbance, estimates at the truth: the error is the start transient only."""
-    return sc.with_overrides({
+    """No disturbance, estimates at the truth, the seed's gains (the limits below scale them):
+    the error is the start transient only."""
+    return sc.with_overrides({**tuning.SEED_GAINS,
         "disturbance.arm_offset": ZERO, "disturbance.arm_amplitude": ZERO,
         "disturbance.object_offset": ZERO, "disturbance.object_amplitude": ZERO,
         "estimates.object_mass": sc.object_mass, "estimates.object_inertia": sc.object_inertia,

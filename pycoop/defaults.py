@@ -1,0 +1,121 @@
+"""Gains a scenario leaves ``"auto"``, derived from its own mechanism and control rate.
+
+The schema's default of ``control.gamma`` (γ), ``control.boundary_layer`` (ε),
+``control.lambda_p`` (Λ_p) and ``control.adaptation_gain`` (Γ) is ``"auto"``: not a number
+that suits one mechanism (the seed's γ = 50 N m s/rad is past the sampled-data limit of light
+arms), but the value :func:`pycoop.tuning.recommended_gains` derives from the scenario's
+reduced inertia E along its path, its rate, its disturbance bounds and its initial estimates
+(each gain at a third of its sampled-data limit; see that module). Gains the scenario sets are
+kept, and the derived ones build on them.
+
+:func:`resolve` returns the scenario with numbers in place of ``"auto"``; the derivation is
+cached per scenario content, so ``pack``, ``simulate`` and the analysis resolve the same
+scenario once. ``pycoop check`` prints what was chosen and ``summary.json`` records it.
+"""
+from __future__ import annotations
+
+import copy
+import json
+from dataclasses import dataclass, replace
+
+from .scenario import AUTO, load_scenario
+
+__all__ = ["AUTO_KEYS", "DerivedGains", "auto_keys", "derive", "resolve"]
+
+#: The keys whose default is "auto".
+AUTO_KEYS = ("control.gamma", "control.boundary_layer", "control.lambda_p", "control.adaptation_gain")
+
+
+@dataclass(frozen=True)
+class DerivedGains:
+    """The gains :func:`derive` chose for a scenario's "auto" keys.
+
+    Attributes
+    ----------
+    values : dict
+        ``{"control.gamma": N m s/rad, "control.boundary_layer": rad/s, "control.lambda_p": 1/s,
+        "control.adaptation_gain": [one per entry of control.adapt]}``, only the keys left "auto".
+    why : dict
+        ``{key: sentence}``: how each came about.
+    """
+
+    values: dict
+    why: dict
+
+    def as_dict(self):
+        """``{key: {"value": …, "why": …}}`` (JSON-ready)."""
+        return {k: {"value": v, "why": self.why[k]} for k, v in self.values.items()}
+
+
+def auto_keys(scenario):
+    """The keys of ``AUTO_KEYS`` that ``scenario`` leaves "auto" (a tuple, possibly empty)."""
+    c = load_scenario(scenario).sections["control"]
+    return tuple(k for k in AUTO_KEYS if c[k.split(".")[1]] == AUTO)
+
+
+def _fingerprint(sc):
+    return json.dumps(sc._raw(), sort_keys=True, default=list)
+
+
+_CACHE = {}
+_CACHE_SIZE = 128
+
+
+def _derive(sc):
+    from . import tuning
+    auto = auto_keys(sc)
+    keep = [k for k in AUTO_KEYS if k not in auto]
+    rec = tuning.recommended_gains(sc, keep=keep)
+    why = rec.pop("why")
+    values = {k: rec[k] for k in auto if k in rec}
+    if "control.adaptation_gain" in auto and "control.adaptation_gain" not in values:
+        values["control.adaptation_gain"] = 1.0        # nothing is adapted: Γ is unused
+        why["control.adaptation_gain"] = "unused: nothing is adapted (control.adapt)"
+    return DerivedGains(values, {k: why[k] for k in values})
+
+
+def derive(scenario):
+    """The gains for the "auto" keys of ``scenario``.
+
+    Parameters
+    ----------
+    scenario : Scenario, str or path
+
+    Returns
+    -------
+    DerivedGains
+        Empty when the scenario sets every gain.
+    """
+    sc = load_scenario(scenario)
+    if not auto_keys(sc):
+        return DerivedGains({}, {})
+    key = _fingerprint(sc)
+    if key not in _CACHE:
+        if len(_CACHE) >= _CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[key] = _derive(sc)
+    return _CACHE[key]
+
+
+def resolve(scenario):
+    """``scenario`` with numbers for its "auto" gains (the same object if it has none).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or path
+
+    Returns
+    -------
+    Scenario
+        Same name and source; ``sections["control"]`` holds the derived values.
+    """
+    sc = load_scenario(scenario)
+    derived = derive(sc)
+    if not derived.values:
+        return sc
+    sections = copy.deepcopy(sc.sections)
+    control = sections["control"]
+    for key, value in derived.values.items():
+        name = key.split(".")[1]
+        control[name] = tuple(float(v) for v in value) if isinstance(value, (list, tuple)) else float(value)
+    return replace(sc, sections=sections)

@@ -1,0 +1,163 @@
+"""Why a run diverged: what came before the failure, and which keys to change.
+
+:func:`explain` reads a (diverged) :class:`~pycoop.simulation.SimResult` and looks for three
+precursors, each with the time it began:
+
+- **torque chatter**: the torque changes by more than ``CHATTER`` N m from one tick to the next
+  with alternating sign (a sampled loop past its limit flips every tick);
+- **an estimate running away**: an adapted entry of Θ̂ moves further than ``RUNAWAY`` times
+  its scale (the larger of its initial and true values) from where it began, or a mass or
+  inertia estimate turns negative;
+- **the force loop**: the internal-force error grows to ``GROWTH`` times what it was a
+  second earlier on some channel (N, or N m for a moment).
+
+The keys to change come from the two-loop check (:func:`pycoop.loop_check.check`, passed in
+or computed with few path points): the motion gains it recommends when the motion loop is
+past its limit or chatters, Γ when an estimate ran away, k_p / k_i when the force loop is
+unstable. The result is plain data; ``text`` is one paragraph for people.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .units import force_channels
+
+__all__ = ["CHATTER", "RUNAWAY", "GROWTH", "explain"]
+
+#: Tick-to-tick torque change [N m] that counts as chatter when it alternates in sign.
+CHATTER = 1.0
+#: Deviation of an adapted estimate, in units of its scale, that counts as running away.
+RUNAWAY = 5.0
+#: Growth of the force error over one second that counts as the force loop growing.
+GROWTH = 10.0
+
+_UNITS = {"m": "kg", "mc": "kg m", "I": "kg m^2"}
+
+
+def _chatter(r):
+    if len(r.t) < 4:
+        return None
+    dtau = np.diff(r.tau, axis=0)
+    flip = (dtau[1:] * dtau[:-1] < 0) & (np.abs(dtau[1:]) > CHATTER)       # (k-2) × 2n
+    rows = np.flatnonzero(np.any(flip, axis=1))
+    if rows.size < 3:
+        return None
+    k = int(rows[0]) + 2
+    amp = float(np.max(np.abs(dtau[k - 1:])))
+    return {"kind": "torque chatter", "time_s": float(r.t[k]),
+            "detail": (f"the torque alternated tick to tick by more than {CHATTER:g} N m from t = {r.t[k]:.3f} s "
+                       f"(up to {amp:.3g} N m per tick)")}
+
+
+def _runaway(r):
+    names = list(r.theta_names)
+    out = None
+    moved = np.abs(r.theta_hat - r.theta_hat[0])
+    for i, name in enumerate(names):
+        if not np.any(moved[:, i] > 0):
+            continue
+        scale = max(abs(float(r.theta_hat[0, i])), abs(float(r.theta_true[i])), 1e-12)
+        bad = (moved[:, i] > RUNAWAY * scale)
+        if not name.endswith(".mc"):
+            bad |= r.theta_hat[:, i] < 0
+        hits = np.flatnonzero(bad)
+        if hits.size and (out is None or r.t[hits[0]] < out["time_s"]):
+            unit = _UNITS.get(name.rsplit(".", 1)[1], "")
+            out = {"kind": "estimate running away", "time_s": float(r.t[hits[0]]), "name": name,
+                   "detail": (f"the estimate of {name} ran from {r.theta_hat[0, i]:.4g} to {r.theta_hat[-1, i]:.4g} "
+                              f"{unit} (true {r.theta_true[i]:.4g} {unit}), past {RUNAWAY:g}x its scale at "
+                              f"t = {r.t[hits[0]]:.3f} s")}
+    return out
+
+
+def _force_growth(r):
+    h = float(r.t[1] - r.t[0]) if len(r.t) > 1 else 0.0
+    if h <= 0 or r.t[-1] < 1.5:
+        return None
+    lag = int(round(1.0 / h))
+    ef = np.abs(r.e_f)
+    # running max over the second before each tick, from 0.5 s on (after the start transient)
+    out = None
+    for j, ch in enumerate(force_channels(ef.shape[1])):
+        past = np.maximum.accumulate(ef[:, j])
+        ratio = ef[lag:, j] / np.maximum(past[:-lag] if lag else past, 1e-9)
+        sel = np.flatnonzero((ratio > GROWTH) & (r.t[lag:] >= 1.5))
+        if sel.size:
+            k = int(sel[0]) + lag
+            if out is None or r.t[k] < out["time_s"]:
+                out = {"kind": "force loop", "time_s": float(r.t[k]), "channel": ch.name,
+                       "detail": (f"the internal-force error on {ch.name} grew past {GROWTH:g}x its earlier "
+                                  f"largest value at t = {r.t[k]:.3f} s (to {ef[-1, j]:.3g} {ch.unit} at the end)")}
+    return out
+
+
+def _keys(report, kinds):
+    """{key: recommended value} from a check report, chosen by the verdicts and the precursors."""
+    rec = {k: v for k, v in report["recommended"].items() if k != "why"}
+    motion = ("control.gamma", "control.boundary_layer", "control.lambda_p", "control.adaptation_gain")
+    keys = {}
+    if report["motion_loop"]["verdict"] != "stable" or "torque chatter" in kinds:
+        keys.update({k: rec[k] for k in motion if k in rec})
+    if "estimate running away" in kinds and "control.adaptation_gain" in rec:
+        keys["control.adaptation_gain"] = rec["control.adaptation_gain"]
+    if report["force_loop"]["verdict"] != "stable" or "force loop" in kinds:
+        keys.update({k: rec[k] for k in ("control.kp", "control.ki") if k in rec})
+    if not keys:
+        keys = {k: rec[k] for k in motion if k in rec}
+    return keys
+
+
+def _fmt(value):
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(f"{v:.4g}" for v in value) + "]"
+    return f"{value:.4g}"
+
+
+def explain(result, report=None, *, check=True):
+    """What came before a run's divergence and which keys to change.
+
+    Parameters
+    ----------
+    result : SimResult
+        Usually diverged; for a run that did not, the precursors are still looked for.
+    report : dict, optional
+        A :func:`pycoop.loop_check.check` report of the same scenario (``pycoop simulate``
+        passes the one it ran before the run).
+    check : bool
+        Without ``report``, run the check (fast mode, 6 path points, about 0.3 s) to name
+        the keys; False leaves ``keys`` empty.
+
+    Returns
+    -------
+    dict
+        ``cause``, ``fail_time_s``, ``before`` (the precursors found, earliest first: dicts
+        with ``kind``, ``time_s``, ``detail``), ``motion_loop`` / ``force_loop`` (the
+        check's verdicts, or None), ``keys`` ({key: recommended value}) and ``text``.
+    """
+    before = [p for p in (_chatter(result), _runaway(result), _force_growth(result)) if p is not None]
+    before.sort(key=lambda p: p["time_s"])
+    kinds = {p["kind"] for p in before}
+    if report is None and check and result.scenario is not None:
+        from .loop_check import check as run_check
+        try:
+            report = run_check(result.scenario, points=6)
+        except Exception as exc:         # the explanation must not hide the divergence itself
+            report = {"error": f"{type(exc).__name__}: {exc}"}
+    keys, verdicts = {}, (None, None)
+    if report is not None and "motion_loop" in report:
+        keys = _keys(report, kinds)
+        verdicts = (report["motion_loop"]["verdict"], report["force_loop"]["verdict"])
+    when = (f"at t = {result.fail_time:.4f} s" if result.diverged else "")
+    parts = [f"The run diverged {when} ({result.cause})." if result.diverged else "The run did not diverge."]
+    if before:
+        parts.append("Before that: " + "; then ".join(p["detail"] for p in before) + ".")
+    else:
+        parts.append("No torque chatter, runaway estimate or growing force error came before it.")
+    if verdicts[0] is not None:
+        parts.append(f"The check finds the motion loop {verdicts[0]} and the force loop {verdicts[1]}.")
+    if keys:
+        parts.append("Change " + ", ".join(f"{k} = {_fmt(v)}" for k, v in keys.items())
+                     + " (the values pycoop check recommends).")
+    return {"cause": result.cause, "fail_time_s": result.fail_time if result.diverged else None,
+            "before": before, "motion_loop": verdicts[0], "force_loop": verdicts[1], "keys": keys,
+            "text": " ".join(parts)}

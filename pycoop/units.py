@@ -1,0 +1,62 @@
+"""Names and units of the internal-force channels, for summaries, sweep columns and figures.
+
+The internal force f (and its error f_d − f) has forces and moments: in the plane two forces
+(N) and one moment (N m), in space three of each. Every report names the channel and its unit
+instead of one number that mixes them.
+"""
+from __future__ import annotations
+
+__all__ = ["ForceChannel", "force_channels"]
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ForceChannel:
+    """One channel of the internal force.
+
+    Attributes
+    ----------
+    name : str
+        ``"fx"``, ``"fy"``, ``"fz"``, ``"mx"``, ``"my"`` or ``"mz"`` (object frame).
+    unit : str
+        ``"N"`` or ``"N m"``.
+    label : str
+        For figures, e.g. ``"f_x (N)"``.
+    key : str
+        Suffix of summary and sweep column names, e.g. ``"fx_N"``, ``"mz_Nm"``.
+    """
+
+    name: str
+    unit: str
+
+    @property
+    def label(self):
+        return f"{self.name[0]}_{self.name[1]} ({self.unit})"
+
+    @property
+    def key(self):
+        return f"{self.name}_{self.unit.replace(' ', '')}"
+
+
+_PLANAR = (ForceChannel("fx", "N"), ForceChannel("fy", "N"), ForceChannel("mz", "N m"))
+_SPATIAL = tuple(ForceChannel(f"f{a}", "N") for a in "xyz") + tuple(ForceChannel(f"m{a}", "N m") for a in "xyz")
+
+
+def force_channels(n_task=3):
+    """The channels of a model's internal force.
+
+    Parameters
+    ----------
+    n_task : int
+        3 (planar: f_x, f_y in N and m_z in N m) or 6 (spatial: f_x, f_y, f_z, m_x, m_y, m_z).
+
+    Returns
+    -------
+    tuple of ForceChannel
+    """
+    if n_task == 3:
+        return _PLANAR
+    if n_task == 6:
+        return _SPATIAL
+    raise ValueError(f"n_task: expected 3 (planar) or 6 (spatial) force channels, got {n_task!r}")
