@@ -31,6 +31,7 @@ RUNAWAY = 5.0
 #: Growth of the force error over one second that counts as the force loop growing.
 GROWTH = 10.0
 
+_WINDOW = 20          # ticks
 _UNITS = {"m": "kg", "mc": "kg m", "I": "kg m^2"}
 
 
@@ -38,15 +39,19 @@ def _chatter(r):
     if len(r.t) < 4:
         return None
     dtau = np.diff(r.tau, axis=0)
-    flip = (dtau[1:] * dtau[:-1] < 0) & (np.abs(dtau[1:]) > CHATTER)       # (k-2) × 2n
-    rows = np.flatnonzero(np.any(flip, axis=1))
-    if rows.size < 3:
+    flip = np.any((dtau[1:] * dtau[:-1] < 0) & (np.abs(dtau[1:]) > CHATTER), axis=1).astype(float)
+    if flip.size < _WINDOW:
         return None
-    k = int(rows[0]) + 2
-    amp = float(np.max(np.abs(dtau[k - 1:])))
+    # sustained: at least half the ticks of a window flip (one start-up jump is not chatter)
+    busy = np.flatnonzero(np.convolve(flip, np.ones(_WINDOW), "valid") >= _WINDOW / 2)
+    if busy.size == 0:
+        return None
+    k = int(busy[0]) + 2
+    stop = max(k + _WINDOW, len(dtau) - _WINDOW)       # leave out the final blow-up itself
+    amp = float(np.median(np.max(np.abs(dtau[k - 1:stop]), axis=1)))
     return {"kind": "torque chatter", "time_s": float(r.t[k]),
             "detail": (f"the torque alternated tick to tick by more than {CHATTER:g} N m from t = {r.t[k]:.3f} s "
-                       f"(up to {amp:.3g} N m per tick)")}
+                       f"(median change {amp:.3g} N m per tick)")}
 
 
 def _runaway(r):
@@ -132,7 +137,8 @@ def explain(result, report=None, *, check=True):
     dict
         ``cause``, ``fail_time_s``, ``before`` (the precursors found, earliest first: dicts
         with ``kind``, ``time_s``, ``detail``), ``motion_loop`` / ``force_loop`` (the
-        check's verdicts, or None), ``keys`` ({key: recommended value}) and ``text``.
+        check's verdicts, or None), ``keys`` ({key: recommended value}), ``text`` and
+        ``advice`` (``text`` without its first sentence, the failure itself).
     """
     before = [p for p in (_chatter(result), _runaway(result), _force_growth(result)) if p is not None]
     before.sort(key=lambda p: p["time_s"])
@@ -160,4 +166,4 @@ def explain(result, report=None, *, check=True):
                      + " (the values pycoop check recommends).")
     return {"cause": result.cause, "fail_time_s": result.fail_time if result.diverged else None,
             "before": before, "motion_loop": verdicts[0], "force_loop": verdicts[1], "keys": keys,
-            "text": " ".join(parts)}
+            "text": " ".join(parts), "advice": " ".join(parts[1:])}

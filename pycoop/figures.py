@@ -1,9 +1,38 @@
-"""Figures like the paper's Figs. 3–5 from a SimResult (matplotlib, any backend)."""
+"""Figures like the paper's Figs. 3–5 from a SimResult (matplotlib, any backend).
+
+Every figure names its scenario in the title; a diverged run's figures mark the divergence
+(a red vertical line at the failure time, with its cause). Fig. 3 shows arm a's joints (the
+independent coordinates), Fig. 4 the internal-force error per channel with its unit, on a
+linear panel (the start transient) above a log-magnitude panel where the steady state is
+visible.
+"""
 from pathlib import Path
 
 import numpy as np
 
+from .units import force_channels
+
 __all__ = ["position_errors", "force_errors", "estimates", "save_all"]
+
+
+def _name(result):
+    return getattr(result.scenario, "name", None) or "unnamed scenario"
+
+
+def _title(result, what):
+    return f"{what}: scenario '{_name(result)}'" + (" (DIVERGED)" if result.diverged else "")
+
+
+def _mark_divergence(result, axes):
+    """A red line at the failure time on each axis, labelled with the cause on the first."""
+    if not result.diverged or not np.isfinite(result.fail_time):
+        return
+    for i, ax in enumerate(axes):
+        ax.axvline(result.fail_time, color="red", lw=1.5, ls="-",
+                   label=f"diverged at {result.fail_time:.3f} s" if i == 0 else None)
+    axes[0].annotate(f"diverged at t = {result.fail_time:.3f} s:\n{result.cause}", xy=(result.fail_time, 1.0),
+                     xycoords=("data", "axes fraction"), xytext=(-6, -6), textcoords="offset points",
+                     ha="right", va="top", fontsize=8, color="red")
 
 
 def _axes(title, ylabel):
@@ -17,20 +46,38 @@ def _axes(title, ylabel):
 
 
 def position_errors(result, path=None):
-    """Fig. 3: joint position errors e_p = q_d − q of arm a (independent joints), mrad."""
-    fig, ax = _axes("Position errors (Fig. 3)", "e_p (mrad)")
+    """Fig. 3: joint position errors e_p = q_d − q of arm a (the independent joints), mrad."""
+    fig, ax = _axes(_title(result, "Position errors of arm a (Fig. 3)"), "e_p = q_d − q, arm a (mrad)")
     for j in range(result.e_p.shape[1]):
-        ax.plot(result.t, 1e3 * result.e_p[:, j], label=f"joint {j + 1}")
-    ax.legend()
+        ax.plot(result.t, 1e3 * result.e_p[:, j], label=f"arm a, joint {j + 1}")
+    _mark_divergence(result, [ax])
+    ax.legend(fontsize=8)
     return _save(fig, path)
 
 
 def force_errors(result, path=None):
-    """Fig. 4: internal-force errors f_d − f in the object frame (N, N, N m)."""
-    fig, ax = _axes("Internal-force errors (Fig. 4)", "f_d − f (N; N m for m_z)")
-    for j, label in enumerate(("f_x (N)", "f_y (N)", "m_z (N m)")):
-        ax.plot(result.t, result.e_f[:, j], label=label)
-    ax.legend()
+    """Fig. 4: internal-force errors f_d − f in the object frame, per channel (N, N, N m).
+
+    Top: the errors themselves (the start transient dominates); bottom: |f_d − f| on a log
+    scale, where the steady state is visible."""
+    import matplotlib.pyplot as plt
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 5.5), dpi=100, sharex=True)
+    channels = force_channels(result.e_f.shape[1])
+    for j, ch in enumerate(channels):
+        top.plot(result.t, result.e_f[:, j], label=ch.label)
+        bottom.semilogy(result.t, np.maximum(np.abs(result.e_f[:, j]), 1e-12), label=ch.label)
+    top.set_title(_title(result, "Internal-force errors (Fig. 4)"))
+    top.set_ylabel("f_d − f (N; N m for moments)")
+    bottom.set_ylabel("|f_d − f| (N; N m), log")
+    lo = np.nanmax(np.abs(result.e_f[len(result.t) // 2:])) if len(result.t) > 2 else 1.0
+    if np.isfinite(lo) and lo > 0:
+        bottom.set_ylim(bottom=max(lo * 1e-4, 1e-12))
+    bottom.set_xlabel("time t (s)")
+    for ax in (top, bottom):
+        ax.grid(True, alpha=0.3, which="both")
+    _mark_divergence(result, [top, bottom])
+    top.legend(fontsize=8)
+    bottom.legend(fontsize=8)
     return _save(fig, path)
 
 
@@ -41,14 +88,16 @@ def estimates(result, path=None):
     its estimate cannot converge (set trajectory.orientation_amplitude to excite it)."""
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), dpi=100, sharex=True)
-    for ax, name, label in zip(axes, ("object.m", "object.I"), ("mass (kg)", "inertia (kg m²)")):
+    for ax, name, label in zip(axes, ("object.m", "object.I"), ("object mass (kg)", "object inertia (kg m²)")):
         i = list(result.theta_names).index(name)
         ax.plot(result.t, result.theta_hat[:, i], label="estimate")
         ax.axhline(result.theta_true[i], color="k", ls="--", label="true value")
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-        ax.legend()
-    axes[0].set_title("Estimated object parameters (Fig. 5)")
+    _mark_divergence(result, list(axes))
+    for ax in axes:
+        ax.legend(fontsize=8)
+    axes[0].set_title(_title(result, "Estimated object parameters (Fig. 5)"))
     axes[1].set_xlabel("time t (s)")
     return _save(fig, path)
 

@@ -125,6 +125,8 @@ def check(scenario, overrides=None, *, margin=MARGIN, points=24):
 
     rec = _tuning.recommended_gains(sc)
     why = dict(rec.pop("why"))
+    for key, value in derived.values.items():       # keys left "auto": what the run will use
+        rec[key], why[key] = value, derived.why[key]
     if f_verdict != "stable":
         kp_new, ki_new, note = _force_recommendation(kp, ki, d, h, margin)
         rec["control.kp"], rec["control.ki"] = kp_new, ki_new

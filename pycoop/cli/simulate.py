@@ -1,12 +1,36 @@
-"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...] [--no-figures]``."""
+"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...] [--no-figures] [--no-check]``.
+
+Before the run, the two-loop check (:func:`pycoop.loop_check.check`, fast: 6 path points)
+runs and, when it expects the run to fail, warns naming the keys and the values it
+recommends. ``summary.json`` records the gains used, those derived for keys left "auto",
+the check's verdicts and, for a diverged run, what came before the divergence.
+"""
 import json
+import math
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from .args import add_scenario_arguments, scenario_from_args
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "CHECK_POINTS"]
+
+#: Path points of the check before a run (``pycoop check`` uses 24; 6 give the same verdicts
+#: on the tests' mechanisms in about a fifth of the time).
+CHECK_POINTS = 6
+
+
+def _fmt(value):
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(f"{v:.4g}" for v in value) + "]"
+    return f"{value:.4g}"
+
+
+def _none(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    raise TypeError(f"not JSON serialisable: {value!r}")
 
 
 def register(sub):
@@ -17,6 +41,8 @@ def register(sub):
     add_scenario_arguments(p)
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--no-check", action="store_true",
+                   help="skip the stability check (and its warning) before the run")
     p.set_defaults(run=run)
 
 
@@ -27,8 +53,19 @@ def run(args):
     """
     from .. import simulation
     from ..errors import SimulationDiverged
+    from ..diagnose import explain
+    from ..units import force_channels
+    from .check import warning_lines
     scenario = scenario_from_args(args)
     sim = scenario.sections["sim"]
+    report = None
+    if not args.no_check:
+        from ..loop_check import check
+        report = check(scenario, points=CHECK_POINTS)
+        for key, item in report["derived_gains"].items():
+            print(f"derived {key} = {_fmt(item['value'])} ({item['why']})")
+        for line in warning_lines(report):
+            print(line, file=sys.stderr)
     print(f"simulating {scenario.name!r}: {sim['duration']:g} s at {scenario.sections['control']['rate']:g} Hz")
     result = simulation.simulate(scenario, on_diverge="flag", progress=True)
     out = Path(args.out)
@@ -38,7 +75,13 @@ def run(args):
                         theta_hat=result.theta_hat, theta_names=np.array(result.theta_names),
                         closure=result.closure)
     summary = result.summary()
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if report is not None:
+        summary["check"] = {"ok": report["ok"], "motion_loop": report["motion_loop"]["verdict"],
+                            "force_loop": report["force_loop"]["verdict"],
+                            "recommended": {k: v for k, v in report["recommended"].items() if k != "why"}}
+    if result.diverged:
+        summary["divergence"] = explain(result, report, check=report is None)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_none) + "\n")
     if not args.no_figures and len(result.t) > 1:
         import matplotlib
         matplotlib.use("Agg")
@@ -47,9 +90,14 @@ def run(args):
             print(f"wrote {path}")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
     print(f"position error: max {summary['max_position_error_rad']:.3g} rad, last second "
-          f"{summary['final_position_error_rad']:.3g} rad; force error: max {summary['max_force_error']:.3g}, "
-          f"last second {summary['final_force_error']:.3g}; wall time {1e3 * result.wall_time:.1f} ms")
+          f"{summary['final_position_error_rad']:.3g} rad; wall time {1e3 * result.wall_time:.1f} ms")
+    channels = force_channels(result.f.shape[1])
+    print("force error f_d - f: max " + ", ".join(
+        f"{ch.name} {summary['max_force_error_' + ch.key]:.3g} {ch.unit}" for ch in channels)
+        + "; last second " + ", ".join(
+        f"{ch.name} {summary['final_force_error_' + ch.key]:.3g} {ch.unit}" for ch in channels))
     if result.diverged:
         raise SimulationDiverged(f"diverged at t = {result.fail_time:.4f} s: {result.cause} "
-                                 f"(data up to then saved in {out})", result.fail_time, result.cause, result)
+                                 f"(data up to then saved in {out}). {summary['divergence']['advice']}",
+                                 result.fail_time, result.cause, result)
     return 0
