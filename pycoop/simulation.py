@@ -4,6 +4,7 @@ The whole loop runs in C (``pycoop_simulate``) into arrays owned here; see
 ``reference_loop`` for the plain-Python twin used by the tests.
 """
 import ctypes
+import math
 import sys
 import threading
 import time
@@ -18,7 +19,10 @@ from .errors import SimulationDiverged
 from .units import force_channels
 from .scenario import load_scenario, resolve_overrides
 
-__all__ = ["simulate", "SimResult", "initial_state", "cause_of"]
+__all__ = ["simulate", "SimResult", "initial_state", "cause_of", "GROWTH_FLOOR"]
+
+#: A channel's force error (N or N m) below which it is not judged for growth (numerical noise).
+GROWTH_FLOOR = 1e-6
 
 _CAUSES = {"ERR_ARGUMENT": "bad argument", "ERR_NONFINITE": "a non-finite value appeared",
            "ERR_SINGULAR": "a singular configuration was reached",
@@ -73,7 +77,10 @@ class SimResult:
         The force error is reported per channel with its unit (``max_force_error_fx_N``, …,
         ``final_force_error_mz_Nm``: N for forces, N m for the moment; "final" is the last
         simulated second); ``max_force_error`` / ``final_force_error`` are the largest over
-        the channels (mixed units, kept for older readers). ``control`` holds the gains the
+        the channels (mixed units, kept for older readers). ``force_error_growth`` is the largest
+        over the channels of max |f_d − f| over the run's second half / over its first half
+        (channels below ``GROWTH_FLOOR`` in the second half left out): below 1 the error
+        shrank, at or above 1 it grew (the sweeps' stability criterion). ``control`` holds the gains the
         run used, ``derived_gains`` those derived for keys left "auto" (with why), and a
         diverged run has ``divergence`` (:func:`pycoop.diagnose.explain`).
         """
@@ -85,6 +92,13 @@ class SimResult:
             per_channel[f"max_force_error_{ch.key}"] = float(ef[:, j].max())
         for j, ch in enumerate(channels):
             per_channel[f"final_force_error_{ch.key}"] = float(ef[late, j].max())
+        half = self.t >= 0.5 * self.t[-1]
+        growth = 0.0
+        for j in range(ef.shape[1]):
+            late_max, early_max = float(ef[half, j].max()), float(ef[~half, j].max()) if np.any(~half) else 0.0
+            if late_max > GROWTH_FLOOR:
+                growth = max(growth, late_max / early_max if early_max > 0 else math.inf)
+        per_channel["force_error_growth"] = growth
         out = {
             "scenario": getattr(self.scenario, "name", None),
             "simulated_time_s": float(self.t[-1]),

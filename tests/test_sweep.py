@@ -194,8 +194,10 @@ def test_plots(boundary, perturbed_1, tmp_path):
     fig = sweep_plots.stability_map(boundary.out / "results.csv", tmp_path / "map_err.png", color="force_error")
     assert (tmp_path / "map_err.png").exists()
     fig = sweep_plots.error_distribution(perturbed_1, tmp_path / "errors.png")
-    assert (tmp_path / "errors.png").exists() and len(fig.axes) == 4
+    # top row: position error and the force error per channel (f_x, f_y in N, m_z in N m); bottom: one per perturbation
+    assert (tmp_path / "errors.png").exists() and len(fig.axes) == 6
     assert "mrad" in fig.axes[0].get_xlabel()
+    assert [ax.get_xlabel()[-5:] for ax in fig.axes[1:4]] == ["x (N)", "y (N)", "(N m)"]
     with pytest.raises(ValueError, match="2 grid axes"):
         sweep_plots.stability_map(perturbed_1, tmp_path / "nope.png")
 

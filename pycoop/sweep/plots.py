@@ -156,7 +156,7 @@ def stability_map(result, path, x=None, y=None, color="stability", boundary=True
         norm = LogNorm(vmin=good.min(), vmax=good.max()) if good.size else None
         mesh = ax.pcolormesh(X, Y, np.ma.masked_invalid(np.where(ferr > 0, ferr, np.nan)), cmap="viridis",
                              norm=norm, edgecolors="white", linewidth=0.3)
-        fig.colorbar(mesh, ax=ax, label="final force error, max over the last second (N)")
+        fig.colorbar(mesh, ax=ax, label="final force error, max over the last second\nand the channels (N; N m for m_z)")
     else:
         raise ValueError(f"color: expected 'stability' or 'force_error', got {color!r}")
     summary = res.summary
@@ -209,14 +209,16 @@ def error_distribution(result, path, metrics=None, bins=30):
     n_div = sum(1 for r in res.rows if r["diverged"] and not r["error"])
     n_err = sum(1 for r in res.rows if r["error"])
     metrics = metrics or [("final_position_error_rad", 1e3, "final position error (mrad)"),
-                          ("final_force_error_N", 1.0, "final force error (N)")]
+                          ("final_force_error_fx_N", 1.0, "final force error f_x (N)"),
+                          ("final_force_error_fy_N", 1.0, "final force error f_y (N)"),
+                          ("final_force_error_mz_Nm", 1.0, "final moment error m_z (N m)")]
     pert = res.perturb_axes
     rows_n = 2 if pert else 1
     ncols = max(len(metrics), len(pert), 1)
     fig = _figure(figsize=(4.2 * ncols, 3.4 * rows_n), dpi=100)
     for k, (name, scale, label) in enumerate(metrics):
         ax = fig.add_subplot(rows_n, ncols, k + 1)
-        v = np.array([r[name] for r in ok], float) * scale
+        v = np.array([r.get(name, np.nan) for r in ok], float) * scale
         v = v[np.isfinite(v)]
         if v.size:
             ax.hist(v, bins=bins, color="#4a7ab5", edgecolor="white")
@@ -243,6 +245,7 @@ def error_distribution(result, path, metrics=None, bins=30):
         unit = "%" if a["center"] else axis_label(a["key"])[1]
         ax.set_xlabel(f"{a['key']} deviation ({unit}) from {a['center']:g} [{a['spec']}]")
         ax.set_ylabel("final position error (mrad)")
+    fig.suptitle(f"scenario '{res.summary.get('scenario', '')}'", fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
     return fig

@@ -8,15 +8,18 @@ from pathlib import Path
 
 import numpy as np
 
+from ..units import force_channels
 from .store import read_rows
 
-__all__ = ["COLUMNS_METRICS", "WALL_TIME_COLUMNS", "FLOAT_COLUMNS", "unstable", "SweepResult", "summarize"]
+__all__ = ["CHANNEL_COLUMNS", "COLUMNS_METRICS", "WALL_TIME_COLUMNS", "FLOAT_COLUMNS", "unstable", "SweepResult", "summarize"]
 
+#: the force error per channel with its unit (N for forces, N m for the moment; planar model)
+CHANNEL_COLUMNS = tuple(f"{w}_force_error_{ch.key}" for w in ("max", "final") for ch in force_channels(3))
 # per-point metric columns, in table order, after "index" and the axis columns
 COLUMNS_METRICS = (
     "diverged", "cause", "fail_time_s",
     "max_position_error_rad", "final_position_error_rad",
-    "max_force_error_N", "final_force_error_N",
+    "max_force_error_N", "final_force_error_N", *CHANNEL_COLUMNS, "force_error_growth",
     "final_object_m_kg", "final_object_I_kgm2",
     "max_closure_residual", "error",
     "wall_time_s", "point_time_s",
@@ -24,24 +27,32 @@ COLUMNS_METRICS = (
 WALL_TIME_COLUMNS = ("wall_time_s", "point_time_s")
 FLOAT_COLUMNS = {"fail_time_s", "max_position_error_rad", "final_position_error_rad", "max_force_error_N",
                  "final_force_error_N", "final_object_m_kg", "final_object_I_kgm2", "max_closure_residual",
-                 "wall_time_s", "point_time_s"}
+                 "wall_time_s", "point_time_s", "force_error_growth", *CHANNEL_COLUMNS}
 
 
 def unstable(rows):
     """The stability criterion used by the plots and tests, per row (numpy bool array).
 
-    A point is *unstable* when its run diverged (a bound of ``sim.max_speed`` /
-    ``sim.max_force`` was exceeded or a non-finite value appeared) or when its largest force
-    error occurs in the last simulated second (``final_force_error_N >= max_force_error_N``):
-    a stable loop's largest error is the start-up transient, an unstable one's keeps growing.
-    Rows with an error are neither (False; see ``error``).
+    Judged from the force error's growth over the run, not from its last second: a point is
+    *unstable* when its run diverged (a bound of ``sim.max_speed`` / ``sim.max_force`` was
+    exceeded or a non-finite value appeared) or when, on some channel, the largest force error
+    of the run's second half is at least that of its first half (``force_error_growth >= 1``,
+    see ``SimResult.summary``): a stable loop's error shrinks from the start-up transient, an
+    unstable one's grows. This holds for runs of any length (the last second of a 1 s run is
+    the whole run). Rows written before that column existed fall back to the last second
+    (``final_force_error_N >= max_force_error_N``). Rows with an error are neither (False).
     """
     out = []
     for r in rows:
         if r.get("error"):
             out.append(False)
+            continue
+        growth = r.get("force_error_growth", float("nan"))
+        if growth is None or (isinstance(growth, float) and math.isnan(growth)):
+            grew = bool(r["final_force_error_N"] >= r["max_force_error_N"])
         else:
-            out.append(bool(r["diverged"]) or bool(r["final_force_error_N"] >= r["max_force_error_N"]))
+            grew = bool(growth >= 1.0)
+        out.append(bool(r["diverged"]) or grew)
     return np.array(out, dtype=bool)
 
 

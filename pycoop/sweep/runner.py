@@ -10,7 +10,7 @@ import itertools
 import os
 import time
 
-from .result import COLUMNS_METRICS, FLOAT_COLUMNS
+from .result import CHANNEL_COLUMNS, COLUMNS_METRICS, FLOAT_COLUMNS
 
 __all__ = ["run_point", "run_local", "run_dask", "cores", "mp_context"]
 
@@ -53,6 +53,7 @@ def run_point(scenario, index, overrides):
                    max_position_error_rad=s["max_position_error_rad"],
                    final_position_error_rad=s["final_position_error_rad"],
                    max_force_error_N=s["max_force_error"], final_force_error_N=s["final_force_error"],
+                   **{k: s[k] for k in CHANNEL_COLUMNS}, force_error_growth=s["force_error_growth"],
                    final_object_m_kg=est.get("object.m", float("nan")),
                    final_object_I_kgm2=est.get("object.I", float("nan")),
                    max_closure_residual=s["max_closure_residual"], wall_time_s=float(result.wall_time))
