@@ -24,10 +24,10 @@ _HEALTH_LABELS = ("arm a's Jacobian", "arm b's Jacobian", "arm b's inverse kinem
 _DESIRED_LABELS = ("arm a's Jacobian", "arm a's inverse kinematics (reach)")
 
 
-def _check_health(model, health, what, labels=_HEALTH_LABELS):
+def _check_health(model, health, what, labels=_HEALTH_LABELS, unreachable="arm b cannot reach its grasp"):
     values = [float(v) for v in health]
     if not all(math.isfinite(v) for v in values):
-        raise SingularConfigurationError(f"{what}: the closure has no solution (arm b cannot reach its grasp)")
+        raise SingularConfigurationError(f"{what}: the closure has no solution ({unreachable})")
     for value, label in zip(values, labels):
         if value < model.singular_tolerance:
             raise SingularConfigurationError(
@@ -244,8 +244,34 @@ def check_start(scenario, model=None):
     where = f"{scenario.source}: the starting grasp (arms[].base, arms[].grasp, arms[].links, trajectory.center)"
     out = data.kernel("desired")(start_pose(scenario), np.zeros(3), np.zeros(3), _no_qc(model), model.kin)
     try:
-        _check_health(model, out["health"], "arm a (arms[0])", _DESIRED_LABELS)
+        _check_health(model, out["health"], "arm a (arms[0])", _DESIRED_LABELS,
+                      unreachable="arm a cannot reach its grasp")
         _check_health(model, data.kernel("closure")(_wrap(out["qd"]), _no_qc(model), model.kin)["health"],
                       "arm b (arms[1])")
     except SingularConfigurationError as exc:
-        raise ScenarioError(f"{where}: {exc}") from None
+        raise ScenarioError(f"{where}: {exc}{_reach_report(scenario)}") from None
+
+
+def _reach_report(scenario):
+    """'; arms[i] (arm x): its wrist is D m from its base, ...' for each arm out of reach, or ''.
+
+    Planar 3-link arms with the end-effector frame fixed by the grasp: the wrist (joint 3)
+    sits l3 behind the end effector, and links 1-2 reach wrists between |l1 - l2| and l1 + l2
+    from the base."""
+    from ._pack import start_pose
+    pose = np.asarray(start_pose(scenario), float)
+    if pose.size != 3 or any(len(arm.links) != 3 for arm in scenario.arms):
+        return ""
+    out = []
+    for i, arm in enumerate(scenario.arms):
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        gx, gy, ga = arm.grasp
+        ee = pose[:2] + np.array([c * gx - s * gy, s * gx + c * gy])
+        angle = pose[2] + ga
+        l1, l2, l3 = (link.length for link in arm.links)
+        wrist = ee - l3 * np.array([math.cos(angle), math.sin(angle)])
+        d = float(np.hypot(*(wrist - np.asarray(arm.base[:2], float))))
+        if not (abs(l1 - l2) <= d <= l1 + l2):
+            out.append(f"arms[{i}] (arm {chr(ord('a') + i)}) is out of reach: its wrist would be {d:.4g} m from "
+                       f"its base {list(arm.base[:2])}, links 1-2 reach {abs(l1 - l2):.4g} to {l1 + l2:.4g} m")
+    return ("; " + "; ".join(out)) if out else ""

@@ -12,7 +12,11 @@ def add_scenario_arguments(parser):
 
 
 def parse_set(items):
-    """``["control.kp=0.8", "sim.duration=3"]`` → {"control.kp": 0.8, ...} (values as TOML)."""
+    """``["control.kp=0.8", "sim.duration=3"]`` → {"control.kp": 0.8, ...} (values as TOML).
+
+    A list may be written as TOML (``world.gravity=[0,-9.81]``) or bare, comma-separated
+    (``world.gravity=0,-9.81``), as ``pycoop margins`` takes its lists.
+    """
     from ..errors import ScenarioError
     out = {}
     for item in items or []:
@@ -23,6 +27,12 @@ def parse_set(items):
             value = tomllib.loads(f"v = {text}")["v"]
         except tomllib.TOMLDecodeError:
             value = text
+            if "," in text:
+                try:
+                    value = tomllib.loads(f"v = [{text}]")["v"]
+                except tomllib.TOMLDecodeError:
+                    raise ScenarioError(f"--set {item!r}: {text!r} is not a value; write a list as "
+                                        f"{key.strip()}=[{text}] or {key.strip()}={text}") from None
         out[key.strip()] = value
     return out
 
