@@ -1,0 +1,65 @@
+"""Every C and Python snippet of README.md, extracted and run as printed.
+
+Python blocks run in one namespace (in order, as a reader pastes them) with the working
+directory in tmp_path; the C block is compiled strictly against the installed runtime and model
+library (paths from ``pycoop info --json``) with cbuild/examples/params_file.c beside it, and
+run on the seed's parameter file."""
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def blocks(language):
+    """The README's fenced blocks of ``language``, in order."""
+    return re.findall(rf"^```{language}\n(.*?)^```", README, flags=re.S | re.M)
+
+
+def test_readme_has_the_snippets_this_file_runs():
+    assert len(blocks("python")) >= 2 and len(blocks("c")) == 1
+
+
+def test_python_snippets_run(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    import matplotlib
+    matplotlib.use("Agg")
+    namespace = {}
+    for code in blocks("python"):
+        exec(compile(code, "README.md", "exec"), namespace)
+    # the API block's run and the sweep block's table
+    assert namespace["r"].summary()["final_position_error_rad"] < 1e-3
+    res = namespace["res"]
+    assert len(res.rows) == 5 * 11 and (tmp_path / "out" / "kp_delay_py" / "results.csv").exists()
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+def test_c_snippet_compiles_as_printed_and_runs(tmp_path):
+    info = json.loads(subprocess.run([sys.executable, "-m", "pycoop.cli", "info", "--json"], check=True,
+                                     capture_output=True, text=True, cwd=tmp_path).stdout)
+    (tmp_path / "main.c").write_text(blocks("c")[0])
+    for name in ("params_file.c", "params_file.h"):
+        shutil.copy(ROOT / "cbuild" / "examples" / name, tmp_path / name)
+    lib, model = Path(info["library"]).parent, Path(info["model_library"]).parent
+    subprocess.run(["cc", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "main.c", "params_file.c",
+                    f"-I{info['include_dir']}", f"-L{lib}", f"-L{model}", f"-Wl,-rpath,{lib}",
+                    f"-Wl,-rpath,{model}", "-lpycoop", "-lpycoop_planar", "-lm", "-o", "my_loop"],
+                   check=True, cwd=tmp_path)
+    subprocess.run([sys.executable, "-m", "pycoop.cli", "export-params", "seed", "--out", "seed.params"],
+                   check=True, cwd=tmp_path, capture_output=True)
+    out = subprocess.run(["./my_loop", "seed.params"], cwd=tmp_path, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    values = [float(v) for v in re.findall(r"[-+]?\d\.\d+e[-+]\d+", out.stdout)]
+    assert len(values) == 4
+    # after 1 s of the seed, the position error is below 1 mrad (README, seed experiment:
+    # 0.34 mrad over the last second of 12 s) and the force error below 1 N per channel
+    assert abs(values[0]) < 1e-3 and np.all(np.abs(values[1:]) < 1.0)
+    usage = subprocess.run(["./my_loop"], cwd=tmp_path, capture_output=True, text=True)
+    assert usage.returncode == 2 and "usage" in usage.stderr
