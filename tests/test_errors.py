@@ -78,9 +78,12 @@ CASES = {
     "string gravity": (lambda t: _replace_once(t, "gravity = [0.0, 0.0]", 'gravity = ["down", 0.0]'),
                        ["world.gravity"]),
     "invalid TOML": (lambda t: _replace_once(t, "mass = 20.0", "mass = = 20.0"), ["not valid TOML"]),
-    "unknown adapted parameter": (lambda t: t + '\n[control]\nadapt = ["object.m", "object.mass"]\n',
+    # the seed states its [control] table: edit its adapt line
+    "unknown adapted parameter": (lambda t: _replace_once(t, 'adapt = ["object.m", "object.I"]',
+                                                          'adapt = ["object.m", "object.mass"]'),
                                   ["control.adapt", "'object.mass'", "a.link1.m"]),
-    "repeated adapted parameter": (lambda t: t + '\n[control]\nadapt = ["object.m", "object.m"]\n',
+    "repeated adapted parameter": (lambda t: _replace_once(t, 'adapt = ["object.m", "object.I"]',
+                                                           'adapt = ["object.m", "object.m"]'),
                                    ["control.adapt", "repeated"]),
 }
 
