@@ -69,8 +69,10 @@ def test_sweep_table_is_bit_identical_to_before(tmp_path):
     sweep("seed", grid={"control.kp": [0.2, 0.6]}, perturb={"object.mass": "20%"}, samples=2, seed=3,
           overrides={"sim.duration": 0.3}, workers=1, out=tmp_path, progress=False)
     timing = {"wall_time_s", "point_time_s"}
-    read = lambda path: [{k: v for k, v in row.items() if k not in timing} for row in csv.DictReader(open(path))]
-    assert read(tmp_path / "results.csv") == read(DATA / "sweep_before_models.csv")
+    before = list(csv.DictReader(open(DATA / "sweep_before_models.csv")))
+    columns = [k for k in before[0] if k not in timing]        # the columns of then; later ones are added
+    read = lambda rows: [{k: row[k] for k in columns} for row in rows]
+    assert read(csv.DictReader(open(tmp_path / "results.csv"))) == read(before)
 
 
 # --------------------------------------------------------------------------- the ABI
