@@ -4,6 +4,7 @@ The whole loop runs in C (``pycoop_simulate``) into arrays owned here; see
 ``reference_loop`` for the plain-Python twin used by the tests.
 """
 import ctypes
+import math
 import sys
 import threading
 import time
@@ -12,12 +13,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _abi, layout
+from . import defaults as _defaults
 from ._pack import closure_start, initial_state, pack
 from .model import pack_theta
 from .errors import SimulationDiverged
+from .units import force_channels
 from .scenario import load_scenario, resolve_overrides
 
-__all__ = ["simulate", "SimResult", "initial_state", "cause_of"]
+__all__ = ["simulate", "SimResult", "initial_state", "cause_of", "GROWTH_FLOOR"]
+
+#: A channel's force error (N or N m) below which it is not judged for growth (numerical noise).
+GROWTH_FLOOR = 1e-6
 
 _CAUSES = {"ERR_ARGUMENT": "bad argument", "ERR_NONFINITE": "a non-finite value appeared",
            "ERR_SINGULAR": "a singular configuration was reached",
@@ -67,10 +73,34 @@ class SimResult:
         return self.f_d - self.f
 
     def summary(self):
-        """Max and final position (rad) and force (N) errors, final estimates by name, times."""
+        """Max and final position (rad) and force errors, final estimates by name, times.
+
+        The force error is reported per channel with its unit (``max_force_error_fx_N``, …,
+        ``final_force_error_mz_Nm``: N for forces, N m for the moment; "final" is the last
+        simulated second); ``max_force_error`` / ``final_force_error`` are the largest over
+        the channels (mixed units, kept for older readers). ``force_error_growth`` is the largest
+        over the channels of max |f_d − f| over the run's second half / over its first half
+        (channels below ``GROWTH_FLOOR`` in the second half left out): below 1 the error
+        shrank, at or above 1 it grew (the sweeps' stability criterion). ``control`` holds the gains the
+        run used, ``derived_gains`` those derived for keys left "auto" (with why), and a
+        diverged run has ``divergence`` (:func:`pycoop.diagnose.explain`).
+        """
         ep, ef = np.abs(self.e_p), np.abs(self.e_f)
         late = self.t >= self.t[-1] - 1.0
-        return {
+        channels = force_channels(ef.shape[1])
+        per_channel = {}
+        for j, ch in enumerate(channels):
+            per_channel[f"max_force_error_{ch.key}"] = float(ef[:, j].max())
+        for j, ch in enumerate(channels):
+            per_channel[f"final_force_error_{ch.key}"] = float(ef[late, j].max())
+        half = self.t >= 0.5 * self.t[-1]
+        growth = 0.0
+        for j in range(ef.shape[1]):
+            late_max, early_max = float(ef[half, j].max()), float(ef[~half, j].max()) if np.any(~half) else 0.0
+            if late_max > GROWTH_FLOOR:
+                growth = max(growth, late_max / early_max if early_max > 0 else math.inf)
+        per_channel["force_error_growth"] = growth
+        out = {
             "scenario": getattr(self.scenario, "name", None),
             "simulated_time_s": float(self.t[-1]),
             "wall_time_s": self.wall_time,
@@ -78,12 +108,25 @@ class SimResult:
             "fail_time_s": None if not self.diverged else self.fail_time,
             "max_position_error_rad": float(ep.max()),
             "final_position_error_rad": float(ep[late].max()),
+            **per_channel,
             "max_force_error": float(ef.max()),
             "final_force_error": float(ef[late].max()),
             "max_closure_residual": float(np.max(self.closure)),
             "final_estimates": {n: float(v) for n, v in zip(self.theta_names, self.theta_hat[-1])},
             "true_values": {n: float(v) for n, v in zip(self.theta_names, self.theta_true)},
         }
+        if self.scenario is not None:
+            out["control"] = _control_settings(self.scenario)
+        out["derived_gains"] = self.extra.get("derived_gains", {})
+        if self.diverged:
+            from .diagnose import explain
+            out["divergence"] = explain(self, check=False)
+        return out
+
+
+def _control_settings(scenario):
+    """The control section as the run used it (JSON-ready: tuples as lists)."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in scenario.sections["control"].items()}
 
 
 def _allocate(steps, library):
@@ -94,7 +137,7 @@ def _allocate(steps, library):
     return {k: np.full((steps + 1,) if w == 0 else (steps + 1, w), np.nan) for k, w in widths.items()}
 
 
-def _finish(arrays, done, status, scenario, wall, on_diverge, library=None):
+def _finish(arrays, done, status, scenario, wall, on_diverge, library=None, derived=None):
     rows = done + 1
     cut = {k: v[:rows] for k, v in arrays.items()}
     # the failing tick may be partly written: keep only complete rows
@@ -102,6 +145,8 @@ def _finish(arrays, done, status, scenario, wall, on_diverge, library=None):
         cut = {k: v[:-1] for k, v in cut.items()}
     result = SimResult(**cut, theta_names=layout.theta_names(library),
                        theta_true=pack_theta(scenario, library=library), scenario=scenario, wall_time=wall)
+    if derived is not None and derived.values:
+        result.extra["derived_gains"] = derived.as_dict()
     if status:
         result.diverged = True
         result.fail_time = float(arrays["t"][done])
@@ -152,6 +197,8 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
     changes.update(resolve_overrides(kw))
     if changes:
         scenario = scenario.with_overrides(changes)
+    derived = _defaults.derive(scenario)
+    scenario = _defaults.resolve(scenario)
     lib = _abi.runtime()
     packed = pack(scenario)
     library = packed.library
@@ -173,4 +220,4 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
                                  ctypes.byref(trace), ctypes.byref(done))
     wall = time.perf_counter() - start
     stop.set()
-    return _finish(arrays, done.value, status, scenario, wall, on_diverge, library)
+    return _finish(arrays, done.value, status, scenario, wall, on_diverge, library, derived)
