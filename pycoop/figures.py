@@ -87,11 +87,17 @@ def estimates(result, path=None):
     With the object's orientation held constant its inertia never enters the motion, so
     its estimate cannot converge (set trajectory.orientation_amplitude to excite it)."""
     import matplotlib.pyplot as plt
+    names = list(result.theta_names)
+    # planar: object.I; spatial: the inertia tensor's diagonal about the COM (object axes)
+    inertia = [n for n in ("object.I", "object.Ixx", "object.Iyy", "object.Izz") if n in names]
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), dpi=100, sharex=True)
-    for ax, name, label in zip(axes, ("object.m", "object.I"), ("object mass (kg)", "object inertia (kg m²)")):
-        i = list(result.theta_names).index(name)
-        ax.plot(result.t, result.theta_hat[:, i], label="estimate")
-        ax.axhline(result.theta_true[i], color="k", ls="--", label="true value")
+    for ax, group, label in zip(axes, (["object.m"], inertia), ("object mass (kg)", "object inertia (kg m²)")):
+        for k, name in enumerate(group):
+            i, color = names.index(name), f"C{k}"
+            tag = "" if len(group) == 1 else f" {name.split('.')[1]}"
+            ax.plot(result.t, result.theta_hat[:, i], color=color, label="estimate" + tag)
+            ax.axhline(result.theta_true[i], color="k" if len(group) == 1 else color, ls="--",
+                       label="true value" + tag)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     _mark_divergence(result, list(axes))

@@ -64,3 +64,17 @@ def test_c_controller_equals_simulate_bit_for_bit(loop):
         dq = np.concatenate([run.dq[k], np.zeros(6)])
         np.testing.assert_array_equal(c.step(run.t[k], run.q[k], dq, run.f[k]), run.tau[k], err_msg=f"tick {k}")
     np.testing.assert_array_equal(c.estimates(), run.theta_hat[600])
+
+
+def test_simulate_cli_on_a_spatial_scenario(loop, tmp_path):
+    # figures (Fig. 5 shows the inertia tensor's diagonal), summary per channel with units
+    import json
+    from pycoop.cli import main
+    path, _ = loop
+    out = tmp_path / "out"
+    assert main(["simulate", str(path), "--out", str(out), "--set", "sim.duration=0.5"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert {"final_force_error_fz_N", "final_force_error_mz_Nm"} <= set(summary)
+    assert summary["max_closure_residual"] <= 1e-10
+    for name in ("fig3_position_errors.png", "fig4_force_errors.png", "fig5_estimates.png"):
+        assert (out / name).stat().st_size > 10_000

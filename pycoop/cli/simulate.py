@@ -59,7 +59,9 @@ def run(args):
     scenario = scenario_from_args(args)
     sim = scenario.sections["sim"]
     report = None
-    if not args.no_check:
+    if scenario.kind == "spatial" and not args.no_check:
+        print("note: the two-loop check (pycoop check) is planar so far; running without it", file=sys.stderr)
+    elif not args.no_check:
         from ..loop_check import check
         report = check(scenario, points=CHECK_POINTS)
         for key, item in report["derived_gains"].items():
