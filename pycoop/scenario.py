@@ -303,11 +303,7 @@ def _build(raw, name, source, base_dir=""):
                       for k, l in enumerate(links_raw))
         arms.append(Arm(arm["base"], arm["grasp"], arm["elbow"], links))
     sections = {s: _table(raw.get(s, {}), s, s, source) for s in EXPERIMENT}
-    control = sections["control"]
-    _check_adapted(control["adapt"], theta_names(arms), f"{source}: control.adapt")
-    if isinstance(control["adaptation_gain"], tuple) and len(control["adaptation_gain"]) != len(control["adapt"]):
-        raise ScenarioError(f"{source}: control.adaptation_gain: expected one number or {len(control['adapt'])} "
-                            f"(one per entry of control.adapt), got {len(control['adaptation_gain'])}")
+    _check_control(sections["control"], theta_names(arms), source)
     return Scenario(name, source, world["gravity"], tuple(arms), obj["mass"], obj["inertia"], sections)
 
 
@@ -332,11 +328,7 @@ def _build_spatial(raw, name, source, base_dir):
         arms.append(_table(arm_raw, "arm", f"arms[{i}]", source, "spatial"))
     placed = spatial.build_arms(arms, base_dir or ".", source)
     sections = {s: _table(raw.get(s, {}), s, s, source, "spatial") for s in EXPERIMENT}
-    control = sections["control"]
-    _check_adapted(control["adapt"], tuple(urdf.theta_names()), f"{source}: control.adapt")
-    if isinstance(control["adaptation_gain"], tuple) and len(control["adaptation_gain"]) != len(control["adapt"]):
-        raise ScenarioError(f"{source}: control.adaptation_gain: expected one number or {len(control['adapt'])} "
-                            f"(one per entry of control.adapt), got {len(control['adaptation_gain'])}")
+    _check_control(sections["control"], tuple(urdf.theta_names()), source)
     return Scenario(name, source, world["gravity"], tuple(a for a, _ in placed), obj["mass"], obj["inertia"],
                     sections, "spatial", tuple(c for _, c in placed), str(base_dir))
 
@@ -359,6 +351,16 @@ def theta_names(arms):
     """
     return tuple(f"{chr(ord('a') + i)}.link{k + 1}.{key}" for i, arm in enumerate(arms)
                  for k in range(len(arm.links)) for key in LINK_THETA) + ("object.m", "object.I")
+
+
+def _check_control(control, names, source):
+    """Raise ScenarioError unless control.adapt names entries of Θ (``names``) once each and
+    control.adaptation_gain has one number or one per adapted entry."""
+    _check_adapted(control["adapt"], names, f"{source}: control.adapt")
+    gain = control["adaptation_gain"]
+    if isinstance(gain, tuple) and len(gain) != len(control["adapt"]):
+        raise ScenarioError(f"{source}: control.adaptation_gain: expected one number or {len(control['adapt'])} "
+                            f"(one per entry of control.adapt), got {len(gain)}")
 
 
 def _check_adapted(names, known, where):

@@ -16,7 +16,7 @@ from .rigid_object import PlanarObject
 
 @dataclass(frozen=True)
 class Symbols:
-    """The SX inputs shared by all generated functions."""
+    """The SX inputs shared by all generated functions (planar and spatial models alike)."""
 
     q: ca.SX
     qc: ca.SX
@@ -25,10 +25,10 @@ class Symbols:
     theta: ca.SX
 
     @classmethod
-    def create(cls):
-        n = layout.N_JOINTS
+    def create(cls, n=layout.N_JOINTS, n_kin=len(layout.KIN_NAMES), n_theta=len(layout.THETA_NAMES)):
+        """Symbols for n joints per arm, n_kin kinematic and n_theta inertial parameters."""
         return cls(ca.SX.sym("q", n), ca.SX.sym("qc", n), ca.SX.sym("dq", n),
-                   ca.SX.sym("kin", len(layout.KIN_NAMES)), ca.SX.sym("theta", len(layout.THETA_NAMES)))
+                   ca.SX.sym("kin", n_kin), ca.SX.sym("theta", n_theta))
 
 
 def _arm(sym, arm, joints=None):

@@ -13,15 +13,15 @@ solves the closure. Every formula below holds on the closure manifold.
   motion (D depends on the object's orientation: the paper's eq. 7 leaves Ḋ out):
   V̇ = D_a⁻¹(J̇_a − Ḋ_aV),  Ṫ₁ = J_b⁻¹(Ḋ_bV + D_bV̇ − J̇_bT₁).
 """
-from dataclasses import dataclass
 
 import casadi as ca
 
 from . import spatial_object as so
+from .closed_chain import Symbols
 from .spatial_arm import N_LINK_PARAMETERS, Placement, SpatialArm
 
 __all__ = ["ARMS", "N_JOINTS", "TASK_DIM", "PLACEMENT_KEYS", "kin_names", "theta_names",
-           "validate_description", "Symbols", "SpatialClosedChain", "rotation_error",
+           "validate_description", "spatial_symbols", "SpatialClosedChain", "rotation_error",
            "pose_error_jacobian", "arm_from_vectors"]
 
 ARMS = ("a", "b")
@@ -85,21 +85,9 @@ def validate_description(description):
     return out
 
 
-@dataclass(frozen=True)
-class Symbols:
-    """The SX inputs shared by all generated functions (contract names)."""
-
-    q: ca.SX
-    qc: ca.SX
-    dq: ca.SX
-    kin: ca.SX
-    theta: ca.SX
-
-    @classmethod
-    def create(cls):
-        n = N_JOINTS
-        return cls(ca.SX.sym("q", n), ca.SX.sym("qc", n), ca.SX.sym("dq", n),
-                   ca.SX.sym("kin", len(kin_names())), ca.SX.sym("theta", len(theta_names())))
+def spatial_symbols():
+    """The SX inputs of a spatial model's functions (contract names and sizes)."""
+    return Symbols.create(N_JOINTS, len(kin_names()), len(theta_names()))
 
 
 def arm_from_vectors(joints, kin_block, inertial):

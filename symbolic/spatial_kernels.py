@@ -16,7 +16,7 @@ import casadi as ca
 
 from . import spatial_object as so
 from .spatial_path import path_function_parts
-from .spatial_chain import (N_JOINTS, TASK_DIM, Symbols, SpatialClosedChain, arm_from_vectors,
+from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vectors, spatial_symbols,
                             kin_names, pose_error_jacobian, rotation_error, theta_names,
                             validate_description)
 
@@ -79,7 +79,7 @@ def build(description, prefix):
     """
     if not isinstance(prefix, str) or not _PREFIX.fullmatch(prefix):
         raise ValueError(f"prefix must be a C identifier prefix (letters, digits, _), got {prefix!r}")
-    sym = Symbols.create()
+    sym = spatial_symbols()
     chain = SpatialClosedChain(description, sym)
     n, m = N_JOINTS, TASK_DIM
     q, qc, dq, kin, theta = (("q", sym.q), ("qc", sym.qc), ("dq", sym.dq), ("kin", sym.kin),

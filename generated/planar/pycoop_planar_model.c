@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "4b0e442b87f805b73c0fbc674af7fda40aad7d69a4af86956d0db2bcd25bb6c8",
+    "997aae5caac06aa08c288027a2719c5c608a07fa1790dbcb1d3208047b4adcee",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
