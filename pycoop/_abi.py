@@ -13,12 +13,17 @@ import numpy as np
 from ._library import REBUILD, runtime_path
 from .errors import LibraryMismatchError
 
-__all__ = ["MAX_DOF", "MAX_DELAY", "MODEL_ABI_VERSION", "Reference", "Disturbance", "ControllerParams",
+__all__ = ["MAX_DOF", "MAX_DELAY", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "INT_MIN",
+           "INT_MAX", "MODEL_ABI_VERSION", "Reference", "Disturbance", "ControllerParams",
            "Controller", "PlantParams", "Trace", "KernelEntry", "ModelTable", "runtime", "Status",
-           "status_message", "check_layout", "check_model_table", "as_pointer", "wrap_angles", "reference_at"]
+           "status_message", "check_layout", "check_model_table", "params_message", "as_pointer", "wrap_angles", "reference_at"]
 
 #: pycoop_model.h: PYCOOP_MAX_DOF, PYCOOP_MODEL_ABI_VERSION; pycoop.h: PYCOOP_MAX_DELAY
 MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY = 6, 1, 1024
+#: pycoop.h: PYCOOP_MAX_SUBSTEPS, PYCOOP_MIN_PERIOD, PYCOOP_MAX_PERIOD (tests compare with the runtime's checks)
+MAX_SUBSTEPS, MIN_PERIOD, MAX_PERIOD = 1000, 1e-7, 10.0
+#: range of a C int (every int field is checked against it before packing)
+INT_MIN, INT_MAX = -2 ** 31, 2 ** 31 - 1
 _d, _i, _l = ctypes.c_double, ctypes.c_int, ctypes.c_long
 _dp = ctypes.POINTER(ctypes.c_double)
 _names = ctypes.POINTER(ctypes.c_char_p)
@@ -40,7 +45,8 @@ class ControllerParams(ctypes.Structure):
                 ("lambda_p", _d * MAX_DOF), ("gamma", _d), ("kp", _d * MAX_DOF), ("ki", _d * MAX_DOF),
                 ("boundary_layer", _d), ("arm_disturbance_bound", _d * MAX_DOF),
                 ("object_disturbance_bound", _d * MAX_DOF), ("period", _d), ("delay_periods", _i),
-                ("adaptation_sign", _i), ("reference", Reference)]
+                ("adaptation_sign", _i), ("reference", Reference), ("max_speed", _d), ("max_force", _d),
+                ("max_torque", _d * (2 * MAX_DOF))]
 
 
 class Controller(ctypes.Structure):
@@ -48,7 +54,7 @@ class Controller(ctypes.Structure):
                 ("force_integral", _d * MAX_DOF), ("f_ring", (_d * MAX_DOF) * (MAX_DELAY + 1)),
                 ("fd_ring", (_d * MAX_DOF) * (MAX_DELAY + 1)), ("q_d", _d * MAX_DOF), ("dq_d", _d * MAX_DOF),
                 ("e_p", _d * MAX_DOF), ("e_v", _d * MAX_DOF), ("f_d", _d * MAX_DOF), ("f_c", _d * MAX_DOF),
-                ("e_f", _d * MAX_DOF), ("tau", _d * (2 * MAX_DOF))]
+                ("e_f", _d * MAX_DOF), ("tau", _d * (2 * MAX_DOF)), ("saturated", _i)]
 
 
 class PlantParams(ctypes.Structure):
@@ -101,6 +107,8 @@ SYMBOLS = {
     "pycoop_layout": (ctypes.POINTER(_FieldLayout), [ctypes.POINTER(_i)]),
     "pycoop_model_check": (_i, [_c]),
     "pycoop_controller_memory_size": (_l, [_c]),
+    "pycoop_controller_params_check": (_i, [ctypes.POINTER(ControllerParams), ctypes.c_char_p, ctypes.c_size_t]),
+    "pycoop_plant_params_check": (_i, [ctypes.POINTER(PlantParams), ctypes.c_char_p, ctypes.c_size_t]),
     "pycoop_controller_init": (_i, [ctypes.POINTER(Controller), ctypes.POINTER(ControllerParams), _dp, _l]),
     "pycoop_controller_reset": (_i, [ctypes.POINTER(Controller)]),
     "pycoop_controller_step": (_i, [ctypes.POINTER(Controller), _d, _dp, _dp, _dp, _dp]),
@@ -232,6 +240,15 @@ def reference_at(reference, n_task, t):
     if status:
         raise ValueError(f"reference at t = {t!r}: {status_message(status)}")
     return pose, dpose, ddpose, fd
+
+
+def params_message(kind, params):
+    """(status, message) of ``pycoop_controller_params_check`` (kind "controller") or
+    ``pycoop_plant_params_check`` ("plant"): the field and its allowed range, "" when OK."""
+    buffer = ctypes.create_string_buffer(512)
+    check = getattr(runtime(), f"pycoop_{kind}_params_check")
+    status = check(ctypes.byref(params), buffer, len(buffer))
+    return status, buffer.value.decode("utf-8", "replace")
 
 
 def as_pointer(array):

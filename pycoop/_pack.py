@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _abi, layout
+from . import _abi, layout, limits
 from ._library import model_library
 from .errors import ScenarioError
 from .model import Model
@@ -40,11 +40,13 @@ def pack(scenario, library=None):
     n, nt = int(library.manifest["n_joints"]), int(library.manifest["n_task"])
     c, sim = scenario.sections["control"], scenario.sections["sim"]
     dist, est = scenario.sections["disturbance"], scenario.sections["estimates"]
-    period = 1.0 / c["rate"]
-    delay = int(round(c["force_delay"] / period))
-    if delay > _abi.MAX_DELAY:
+    period = _period(scenario)
+    if not c["force_delay"] / period <= _abi.MAX_DELAY:
         raise ScenarioError(f"{scenario.source}: control.force_delay: at most {_abi.MAX_DELAY} control "
                             f"periods ({_abi.MAX_DELAY * period:g} s), got {c['force_delay']!r}")
+    delay = int(round(c["force_delay"] / period))
+    substeps = limits.check_int(f"{scenario.source}: sim.substeps", sim["substeps"], 1, _abi.MAX_SUBSTEPS,
+                                " RK4 steps per control period")
     names = layout.theta_names(library)
     per_entry = dict(zip(c["adapt"], c["adaptation_gain"] if isinstance(c["adaptation_gain"], tuple)
                          else [c["adaptation_gain"]] * len(c["adapt"])))
@@ -67,6 +69,9 @@ def pack(scenario, library=None):
     _fill(cp.object_disturbance_bound, c["object_disturbance_bound"])
     cp.period, cp.delay_periods, cp.adaptation_sign = period, delay, c["adaptation_sign"]
     cp.reference = reference_struct(scenario)
+    bounds = limits.controller_limits(scenario, n)
+    cp.max_speed, cp.max_force = bounds["max_speed"], bounds["max_force"]
+    _fill(cp.max_torque, bounds["max_torque"])
     pp = _abi.PlantParams()
     pp.model = library.table
     pp.kin, pp.theta = p(arrays["kin"]), p(arrays["theta"])
@@ -76,8 +81,28 @@ def pack(scenario, library=None):
     _fill(d.object_offset, dist["object_offset"])
     _fill(d.object_amplitude, dist["object_amplitude"])
     d.period = dist["period"]
-    pp.substeps, pp.max_speed, pp.max_force = sim["substeps"], sim["max_speed"], sim["max_force"]
-    return Packed(library, cp, pp, arrays)
+    pp.substeps, pp.max_speed, pp.max_force = substeps, sim["max_speed"], sim["max_force"]
+    packed = Packed(library, cp, pp, arrays)
+    check(packed, scenario.source)
+    return packed
+
+
+def _period(scenario):
+    """1 / control.rate, s, within the runtime's [PYCOOP_MIN_PERIOD, PYCOOP_MAX_PERIOD]."""
+    rate = scenario.sections["control"]["rate"]
+    if not 1.0 / _abi.MAX_PERIOD <= rate <= 1.0 / _abi.MIN_PERIOD:
+        raise ScenarioError(f"{scenario.source}: control.rate: expected {1 / _abi.MAX_PERIOD:g} to "
+                            f"{1 / _abi.MIN_PERIOD:g} Hz, got {rate!r}")
+    return 1.0 / rate
+
+
+def check(packed, source):
+    """Refuse packed structs the runtime would refuse, with its message (the field and its range)."""
+    for kind, params in (("controller", packed.controller), ("plant", packed.plant)):
+        status, message = _abi.params_message(kind, params)
+        if status:
+            raise ScenarioError(f"{source}: {message} ({_abi.Status(status).name}; the {kind} parameters of "
+                                "pycoop.h as `pycoop export-params` writes them)")
 
 
 def reference_struct(scenario):

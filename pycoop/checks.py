@@ -1,6 +1,8 @@
 """Input checks done before any pointer reaches C: shape, dtype and finiteness."""
 import numpy as np
 
+from .limits import short_repr
+
 __all__ = ["as_array"]
 
 
@@ -16,7 +18,7 @@ def as_array(name, value, shape):
         try:
             arr = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"{name}: expected real numbers of shape {shape}, got {value!r}") from exc
+            raise ValueError(f"{name}: expected real numbers of shape {shape}, got {short_repr(value)}") from None
     if arr.shape != shape:
         column = len(shape) == 1 and arr.ndim == 2 and arr.shape in ((shape[0], 1), (1, shape[0]))
         if column:
@@ -24,5 +26,5 @@ def as_array(name, value, shape):
         else:
             raise ValueError(f"{name}: expected shape {tuple(shape)}, got {arr.shape}")
     if not np.isfinite(arr).all():
-        raise ValueError(f"{name}: expected finite values, got {arr.tolist()}")
+        raise ValueError(f"{name}: expected finite values, got {short_repr(arr.tolist())}")
     return np.ascontiguousarray(arr)

@@ -12,7 +12,10 @@ __all__ = ["Controller", "ControllerError"]
 
 
 class ControllerError(RuntimeError):
-    """A non-zero status from the C controller; ``status`` holds the code (a ``Status``)."""
+    """A non-zero status from the C controller; ``status`` holds the code (a ``Status``):
+    ``ERR_MEASUREMENT`` for a measurement beyond ``limits.speed``/``limits.force``,
+    ``ERR_OVERFLOW`` for a result that overflowed, ``ERR_NONFINITE`` for a NaN/inf input. A
+    refused step changes nothing: the next valid step works."""
 
     def __init__(self, status, message):
         super().__init__(message)
@@ -26,6 +29,16 @@ def _raise(status, what):
         if status == _abi.Status.ERR_SINGULAR:
             raise SingularConfigurationError(text)
         raise ControllerError(status, text)
+
+
+def _implausible(dq, f, params):
+    """Which measurement a PYCOOP_ERR_MEASUREMENT refused, and the limit it passed."""
+    for name, values, limit, unit in (("dq", dq, params.max_speed, " rad/s (limits.speed)"),
+                                      ("f", f, params.max_force, " (limits.force)")):
+        bad = np.flatnonzero(np.abs(values) > limit)
+        if bad.size:
+            return f" ({name}[{bad[0]}] = {values[bad[0]]:g}, beyond {limit:g}{unit})"
+    return ""
 
 
 class Controller:
@@ -49,6 +62,9 @@ class Controller:
         self._c = _abi.Controller()
         self._memory = np.zeros(self._lib.pycoop_controller_memory_size(self._packed.library.table))
         self._tau = np.zeros(2 * self.n)
+        status, message = _abi.params_message("controller", self.params)
+        if status:
+            raise ControllerError(_abi.Status(status), f"Controller: {message}")
         _raise(self._lib.pycoop_controller_init(ctypes.byref(self._c), ctypes.byref(self.params),
                                                 _abi.as_pointer(self._memory), self._memory.size), "Controller")
 
@@ -62,8 +78,25 @@ class Controller:
         p = _abi.as_pointer
         status = self._lib.pycoop_controller_step_checked(ctypes.byref(self._c), t, p(q), n2, p(dq), n2, p(f),
                                                           self.n_task, p(self._tau), n2)
-        _raise(status, f"step at t = {t:g} s")
+        what = f"step at t = {t:g} s"
+        if status == _abi.Status.ERR_MEASUREMENT:
+            what += _implausible(dq, f, self.params)
+        _raise(status, what)
         return self._tau.copy()
+
+    @property
+    def saturated(self):
+        """Joints (indices 0..2n-1, arm a then b) whose torque the last step saturated to
+        ``limits.torque`` (the force integral was held at that step)."""
+        mask = int(self._c.saturated)
+        return tuple(i for i in range(2 * self.n) if mask >> i & 1)
+
+    @property
+    def limits(self):
+        """The controller's limits: max_speed (rad/s), max_force, max_torque (2n, N m)."""
+        p = self.params
+        return {"max_speed": p.max_speed, "max_force": p.max_force,
+                "max_torque": tuple(p.max_torque[:2 * self.n])}
 
     def estimates(self):
         """Θ̂ (named by ``theta_names``)."""

@@ -17,6 +17,7 @@ from importlib import resources
 from pathlib import Path
 
 from .errors import ScenarioError
+from .limits import MAX_FILE_BYTES, MAX_NESTING, short_repr
 
 __all__ = ["Scenario", "load_scenario", "builtin_scenarios", "resolve_overrides", "theta_names", "SCHEMA"]
 
@@ -68,6 +69,14 @@ SCHEMA = {
         "max_speed": _k(100.0, "real", "pos", "divergence bound on |q̇|, rad/s"),
         "max_force": _k(1.0e5, "real", "pos", "divergence bound on |f|, N"),
     },
+    "limits": {
+        "speed": _k("auto", "limit", "pos", "controller: a measured |q̇| above this is refused, rad/s "
+                        "(auto: 2 × sim.max_speed)"),
+        "force": _k("auto", "limit", "pos", "controller: a measured |f| above this is refused, N, N m "
+                        "(auto: 2 × sim.max_force)"),
+        "torque": _k("auto", "limits", "pos", "controller: |τ| saturated to this, N m: one number, one per "
+                         "joint (both arms) or per joint of arm a then b (auto: derived, pycoop.limits)"),
+    },
     "trajectory": {
         "center": _k([0.0, 0.5], "vec2", None, "centre of the ellipse x²/2 + y² = r², m"),
         "radius": _k(0.1, "real", "nonneg", "r, m"),
@@ -93,7 +102,7 @@ SCHEMA = {
         "arm_scale": _k(1.0, "real", "pos", "initial arm parameters = true × arm_scale"),
     },
 }
-EXPERIMENT = ("control", "sim", "trajectory", "desired_force", "disturbance", "estimates")
+EXPERIMENT = ("control", "sim", "trajectory", "desired_force", "disturbance", "estimates", "limits")
 #: Θ of one link, in the generated layout's order: m (kg), m·c (kg m), I about the joint (kg m²)
 LINK_THETA = ("m", "mc", "I")
 
@@ -161,9 +170,10 @@ class Scenario:
 def _check_value(value, spec, where):
     kind, check = spec["kind"], spec["check"]
     def fail(expected):
-        raise ScenarioError(f"{where}: expected {expected}, got {value!r}")
+        raise ScenarioError(f"{where}: expected {expected}, got {short_repr(value)}")
     def real(v):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or isinstance(v, int) and abs(v) > 1e308 \
+                or not math.isfinite(v):
             fail("a finite number")
         if check == "pos" and v <= 0:
             fail("a positive number")
@@ -183,12 +193,24 @@ def _check_value(value, spec, where):
         return real(value)
     if kind == "real":
         return real(value)
+    if kind in ("limit", "limits") and value == "auto":
+        return value
+    if kind == "limit":
+        return real(value)
+    if kind == "limits":
+        if isinstance(value, (list, tuple)):
+            if not 0 < len(value) <= 2 * 6:
+                fail("'auto', a number or a list of up to 12 numbers")
+            return tuple(real(v) for v in value)
+        return real(value)
     if kind == "reals":
+        if isinstance(value, (list, tuple)) and len(value) > 1000:
+            fail("at most 1000 numbers")
         return tuple(real(v) for v in value) if isinstance(value, (list, tuple)) else real(value)
     if kind == "int":
         if isinstance(value, bool) or not isinstance(value, int) and not (
-                isinstance(value, float) and value.is_integer()):
-            fail("an integer")
+                isinstance(value, float) and value.is_integer()) or abs(value) > 2 ** 63:
+            fail("an integer (of at most 64 bits)")
         value = int(value)
         if check == "sign" and value not in (1, -1):
             fail("+1 or -1")
@@ -200,8 +222,8 @@ def _check_value(value, spec, where):
             fail(f"one of {', '.join(map(repr, check))}")
         return value
     if kind == "names":
-        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
-            fail("a list of names")
+        if not isinstance(value, (list, tuple)) or len(value) > 1000 or not all(isinstance(v, str) for v in value):
+            fail("a list of (at most 1000) names")
         return tuple(value)
     raise AssertionError(kind)
 
@@ -239,6 +261,8 @@ def _build(raw, name, source):
         raise ScenarioError(f"{source}: arms: expected exactly 2 [[arms]] tables, got {got}")
     arms = []
     for i, arm_raw in enumerate(arms_raw):
+        if not isinstance(arm_raw, dict):
+            raise ScenarioError(f"{source}: arms[{i}]: expected a table ([[arms]]), got {short_repr(arm_raw)}")
         arm_raw = dict(arm_raw)
         links_raw = arm_raw.pop("links", None)
         arm = _table(arm_raw, "arm", f"arms[{i}]", source)
@@ -339,13 +363,46 @@ def load_scenario(path_or_name):
     if path.suffix != ".toml" and not path.exists() and text in builtin_scenarios():
         res = resources.files("pycoop.scenarios") / f"{text}.toml"
         source, data, name = f"<builtin {text}>", res.read_text(), text
-    elif path.exists():
-        source, data, name = str(path), path.read_text(), path.stem
+    elif text and path.is_file():
+        source, data, name = str(path), _read_text(path), path.stem
+    elif text and path.exists():
+        raise ScenarioError(f"scenario {text!r}: not a file (a directory?); expected a TOML file or a built-in "
+                            f"({', '.join(builtin_scenarios())})")
     else:
-        raise ScenarioError(f"scenario {text!r}: no such file, and not a built-in "
+        raise ScenarioError(f"scenario {short_repr(text)}: no such file, and not a built-in "
                             f"({', '.join(builtin_scenarios())})")
     try:
         raw = tomllib.loads(data)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: not valid TOML: {exc}") from exc
+    except RecursionError:
+        raise ScenarioError(f"{source}: tables or arrays nested too deeply (at most {MAX_NESTING} levels)") from None
+    _check_nesting(raw, source)
     return _build(raw, name, source)
+
+
+def _read_text(path):
+    """The UTF-8 text of a scenario file, refused (naming the file) above MAX_FILE_BYTES or undecodable."""
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ScenarioError(f"{path}: {size} bytes, more than the {MAX_FILE_BYTES} a scenario file may have")
+    with open(path, "rb") as fh:
+        data = fh.read(MAX_FILE_BYTES + 1)
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{path}: more than the {MAX_FILE_BYTES} bytes a scenario file may have")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason}); a scenario "
+                            "is a TOML file") from None
+
+
+def _check_nesting(raw, source):
+    """ScenarioError when tables/arrays nest deeper than MAX_NESTING (iterative: no recursion)."""
+    stack = [(raw, 1)]
+    while stack:
+        value, depth = stack.pop()
+        if depth > MAX_NESTING:
+            raise ScenarioError(f"{source}: tables or arrays nested deeper than {MAX_NESTING} levels")
+        children = value.values() if isinstance(value, dict) else value if isinstance(value, list) else ()
+        stack.extend((child, depth + 1) for child in children if isinstance(child, (dict, list)))

@@ -14,6 +14,7 @@ import numpy as np
 from . import _abi, layout
 from ._pack import initial_state, pack
 from .errors import SimulationDiverged
+from .limits import tick_count
 from .scenario import load_scenario, resolve_overrides
 
 __all__ = ["simulate", "SimResult", "initial_state", "cause_of"]
@@ -94,6 +95,8 @@ def _allocate(steps, library):
 
 
 def _finish(arrays, done, status, scenario, wall, on_diverge, library=None):
+    if not np.isfinite(arrays["t"][0]):   # refused before tick 0: one row at t = 0, values NaN
+        arrays["t"][0] = 0.0
     rows = done + 1
     cut = {k: v[:rows] for k, v in arrays.items()}
     # the failing tick may be partly written: keep only complete rows
@@ -154,7 +157,7 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
     lib = _abi.runtime()
     packed = pack(scenario)
     library = packed.library
-    steps = int(round(scenario.sections["sim"]["duration"] * scenario.sections["control"]["rate"]))
+    steps = tick_count(scenario)
     x0 = np.ascontiguousarray(initial_state(scenario, library))
     arrays = _allocate(steps, library)
     trace = _abi.Trace(**{k: _abi.as_pointer(v) for k, v in arrays.items()})

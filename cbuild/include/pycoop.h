@@ -13,6 +13,8 @@
 #ifndef PYCOOP_H
 #define PYCOOP_H
 
+#include <stddef.h>
+
 #include "pycoop_model.h"
 
 #ifdef __cplusplus
@@ -33,7 +35,9 @@ typedef enum {
     PYCOOP_ERR_BOUND = 4,       /* a divergence bound (speed, force) was exceeded */
     PYCOOP_ERR_KERNEL = 5,      /* a generated kernel returned non-zero */
     PYCOOP_ERR_DIMENSION = 6,   /* an array length differs from the dimension expected */
-    PYCOOP_ERR_MODEL = 7        /* the model table is missing, of another ABI, or inconsistent */
+    PYCOOP_ERR_MODEL = 7,       /* the model table is missing, of another ABI, or inconsistent */
+    PYCOOP_ERR_OVERFLOW = 8,    /* a result overflowed (not finite) although every input was finite */
+    PYCOOP_ERR_MEASUREMENT = 9  /* a measurement beyond the controller's plausibility limits (|q̇|, |f|) */
 } pycoop_status;
 
 typedef struct {
@@ -42,7 +46,10 @@ typedef struct {
     const char *message; /* one line for users */
 } pycoop_status_info;
 
-#define PYCOOP_MAX_DELAY 1024 /* force-feedback delay, control periods */
+#define PYCOOP_MAX_DELAY 1024     /* force-feedback delay, control periods */
+#define PYCOOP_MAX_SUBSTEPS 1000  /* RK4 steps per control period (pycoop_plant_params.substeps) */
+#define PYCOOP_MIN_PERIOD 1e-7    /* control period h, s: 1e-7 <= h <= PYCOOP_MAX_PERIOD */
+#define PYCOOP_MAX_PERIOD 10.0
 
 /* ---- the experiment: desired object trajectory, desired internal force, disturbances ---- */
 typedef struct {
@@ -81,6 +88,11 @@ typedef struct {
     int delay_periods;                       /* force-feedback delay d, periods (0..PYCOOP_MAX_DELAY) */
     int adaptation_sign;                     /* +1 (correct) or -1 (the paper's eq. 22) */
     pycoop_reference reference;
+    /* plausibility limits and torque limits (README, "Faults and limits"); all > 0 */
+    double max_speed;                        /* a measured |q̇_i| above this is refused, rad/s */
+    double max_force;                        /* a measured |f_i| above this is refused (N, N m) */
+    double max_torque[2 * PYCOOP_MAX_DOF];   /* |τ_i| is saturated to this, N m (arm a then b); while
+                                              * saturated the force integral is held (anti-windup) */
 } pycoop_controller_params;
 
 typedef struct {
@@ -95,11 +107,17 @@ typedef struct {
     /* last step, for read-out */
     double q_d[PYCOOP_MAX_DOF], dq_d[PYCOOP_MAX_DOF], e_p[PYCOOP_MAX_DOF], e_v[PYCOOP_MAX_DOF];
     double f_d[PYCOOP_MAX_DOF], f_c[PYCOOP_MAX_DOF], e_f[PYCOOP_MAX_DOF], tau[2 * PYCOOP_MAX_DOF];
+    int saturated;                           /* bit i set: τ_i was saturated at the last step */
 } pycoop_controller;
 
 /* Doubles of caller memory a controller of this model needs (kin, Θ̂(0), Γ, Θ̂); < 0 if the
  * model is unusable. */
 PYCOOP_EXPORT long pycoop_controller_memory_size(const pycoop_model *model);
+/* PYCOOP_OK if the parameters are usable, else the status and, in message (size bytes, may be
+ * NULL/0), one line naming the field and the allowed range, e.g.
+ * "controller.gamma: expected >= 0, got -5". */
+PYCOOP_EXPORT int pycoop_controller_params_check(const pycoop_controller_params *p, char *message,
+                                                 size_t size);
 /* Check and copy the parameters (their arrays into `memory`), then reset. No allocation. */
 PYCOOP_EXPORT int pycoop_controller_init(pycoop_controller *c, const pycoop_controller_params *p,
                                          double *memory, long memory_size);
@@ -107,7 +125,11 @@ PYCOOP_EXPORT int pycoop_controller_init(pycoop_controller *c, const pycoop_cont
 PYCOOP_EXPORT int pycoop_controller_reset(pycoop_controller *c);
 /* One control tick at time t (s): measured joints q (2n: arm a then b, rad; arm a's are the
  * independent coordinates), rates dq (2n, rad/s), measured internal force f (n_task, object
- * frame). Writes the 2n joint torques tau (N m). */
+ * frame). Writes the 2n joint torques tau (N m). Atomic: every input is checked first (finite;
+ * |dq_i| <= max_speed and |f_i| <= max_force, else PYCOOP_ERR_MEASUREMENT), the configuration's
+ * health (both arms' Jacobians, arm b's reach) before any torque is formed (PYCOOP_ERR_SINGULAR);
+ * unless it returns PYCOOP_OK neither the controller nor tau is changed, so the next valid step
+ * works. Torques beyond max_torque are saturated (c->saturated says which). */
 PYCOOP_EXPORT int pycoop_controller_step(pycoop_controller *c, double t, const double *q,
                                          const double *dq, const double *f, double *tau);
 /* As pycoop_controller_step, with the length of every array checked first (bindings use this):
@@ -132,13 +154,19 @@ typedef struct {
     double max_force;                        /* divergence bound on |f| */
 } pycoop_plant_params;
 
+/* As pycoop_controller_params_check, for the plant: kin, Θ and the disturbance finite,
+ * 1 <= substeps <= PYCOOP_MAX_SUBSTEPS, max_speed > 0, max_force > 0. */
+PYCOOP_EXPORT int pycoop_plant_params_check(const pycoop_plant_params *p, char *message, size_t size);
 /* Joint accelerations ddq (n), internal force f (n_task), wrenches F (2 n_task), arm b's joints
  * q_c (n) and rates q̇_c (n) at state x = (q, dq) (2n) under torque tau (2n) at time t
- * (disturbances from p). Any output may be NULL. */
+ * (disturbances from p). Any output may be NULL. Every output is finite on PYCOOP_OK; a
+ * non-finite one is PYCOOP_ERR_SINGULAR where the configuration is unhealthy, else
+ * PYCOOP_ERR_OVERFLOW. */
 PYCOOP_EXPORT int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x,
                                     const double *tau, double *ddq, double *f, double *F, double *qc,
                                     double *dqc);
-/* Advance x = (q, dq) over [t, t + h] with tau held (RK4, p->substeps steps). */
+/* Advance x = (q, dq) over [t, t + h] with tau held (RK4, p->substeps steps). x is changed only
+ * on PYCOOP_OK, and is then finite. */
 PYCOOP_EXPORT int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h,
                                        const double *tau, double *x);
 

@@ -22,9 +22,21 @@ long pycoop_controller_memory_size(const pycoop_model *m)
     return (long)m->n_kin + 3L * m->n_theta;
 }
 
+/* 1 if c looks like a controller pycoop_controller_init set up (its pointers into its own
+ * memory, a tick that can index the delay line), so a step never trusts a stray struct. */
+static int initialised(const pycoop_controller *c)
+{
+    const pycoop_model *m = c->p.model;
+    long nk, np;
+    if (pycoop_model_check(m) || !c->memory || c->tick < 0) return 0;
+    nk = m->n_kin, np = m->n_theta;
+    return c->memory_size >= nk + 3 * np && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
+           c->p.adaptation_gain == c->memory + nk + np && c->theta_hat == c->memory + nk + 2 * np;
+}
+
 int pycoop_controller_reset(pycoop_controller *c)
 {
-    if (!c || !c->theta_hat || pycoop_model_check(c->p.model)) return PYCOOP_ERR_ARGUMENT;
+    if (!c || !initialised(c)) return PYCOOP_ERR_ARGUMENT;
     c->tick = 0;
     memcpy(c->theta_hat, c->p.theta0, (size_t)c->p.model->n_theta * sizeof(double));
     memset(c->force_integral, 0, sizeof c->force_integral);
@@ -38,38 +50,12 @@ int pycoop_controller_reset(pycoop_controller *c)
     memset(c->f_c, 0, sizeof c->f_c);
     memset(c->e_f, 0, sizeof c->e_f);
     memset(c->tau, 0, sizeof c->tau);
+    c->saturated = 0;
     return PYCOOP_OK;
 }
 
-/* PYCOOP_OK if the parameters are usable with their model (arrays finite, gains in range). */
-static int check_params(const pycoop_controller_params *p)
-{
-    const pycoop_model *m = p->model;
-    int i, n, nt, np;
-    if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
-    if (m->n_pose != 3) return PYCOOP_ERR_MODEL; /* the runtime's reference is the planar ellipse */
-    if (!p->kin || !p->theta0 || !p->adaptation_gain) return PYCOOP_ERR_ARGUMENT;
-    n = m->n_joints, nt = m->n_task, np = m->n_theta;
-    if (!pycoop_all_finite(p->kin, m->n_kin) || !pycoop_all_finite(p->theta0, np) ||
-        !pycoop_all_finite(p->adaptation_gain, np) || !pycoop_all_finite(p->lambda_p, n) ||
-        !pycoop_all_finite(p->kp, nt) || !pycoop_all_finite(p->ki, nt) ||
-        !pycoop_all_finite(p->arm_disturbance_bound, n) || !pycoop_all_finite(p->object_disturbance_bound, nt) ||
-        !isfinite(p->gamma) || !isfinite(p->boundary_layer) || !isfinite(p->period))
-        return PYCOOP_ERR_NONFINITE;
-    if (!(p->period > 0) || p->delay_periods < 0 || p->delay_periods > PYCOOP_MAX_DELAY || p->gamma < 0 ||
-        (p->adaptation_sign != 1 && p->adaptation_sign != -1) || !(p->reference.period > 0) ||
-        !(p->reference.force_period > 0))
-        return PYCOOP_ERR_ARGUMENT;
-    for (i = 0; i < np; ++i)
-        if (p->adaptation_gain[i] < 0) return PYCOOP_ERR_ARGUMENT;
-    for (i = 0; i < n; ++i)
-        if (!(p->lambda_p[i] > 0)) return PYCOOP_ERR_ARGUMENT;
-    for (i = 0; i < nt; ++i)
-        if (p->kp[i] < 0 || p->ki[i] < 0) return PYCOOP_ERR_ARGUMENT;
-    if (!pycoop_all_finite(&p->reference.center[0], (int)(sizeof p->reference / sizeof(double))))
-        return PYCOOP_ERR_NONFINITE;
-    return PYCOOP_OK;
-}
+/* PYCOOP_OK if the parameters are usable with their model (checks.c says which field is not). */
+static int check_params(const pycoop_controller_params *p) { return pycoop_controller_params_check(p, 0, 0); }
 
 int pycoop_controller_init(pycoop_controller *c, const pycoop_controller_params *p, double *memory,
                            long memory_size)
@@ -95,24 +81,54 @@ int pycoop_controller_init(pycoop_controller *c, const pycoop_controller_params 
 
 static double sat(double x) { return x > 1.0 ? 1.0 : (x < -1.0 ? -1.0 : x); }
 
-int pycoop_controller_step(pycoop_controller *c, double t, const double *q, const double *dq,
-                           const double *f, double *tau)
+/* Torque limits: where some |τ_i| would exceed max_torque_i, the force integral keeps its value
+ * from before this step (conditional integration: no windup while saturated) and f_c and τ drop
+ * this step's increment of it; then each τ_i is clipped to ±max_torque_i and c->saturated gets
+ * bit i for every joint clipped. Nothing changes where no limit is reached. */
+static void saturate(pycoop_controller *c, double *tau, const double *Bt, const double *integral_before)
 {
-    const pycoop_controller_params *p;
-    const pycoop_model *m;
-    int i, j, status, n, n2, nt, np;
-    if (!c || !q || !dq || !f || !tau || !c->theta_hat) return PYCOOP_ERR_ARGUMENT;
-    p = &c->p;
-    m = p->model;
-    if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
-    n = m->n_joints, n2 = 2 * m->n_joints, nt = m->n_task, np = m->n_theta;
-    if (!isfinite(t) || !pycoop_all_finite(q, n2) || !pycoop_all_finite(dq, n2) || !pycoop_all_finite(f, nt))
-        return PYCOOP_ERR_NONFINITE;
+    const pycoop_controller_params *p = &c->p;
+    const int n2 = 2 * p->model->n_joints, nt = p->model->n_task;
+    int i, j, over = 0;
+    c->saturated = 0;
+    for (i = 0; i < n2; ++i)
+        if (fabs(tau[i]) > p->max_torque[i]) over = 1;
+    if (!over) return;
+    for (j = 0; j < nt; ++j) {
+        const double increment = p->ki[j] * (c->force_integral[j] - integral_before[j]);
+        c->force_integral[j] = integral_before[j];
+        c->f_c[j] -= increment;
+        for (i = 0; i < n2; ++i) tau[i] -= Bt[i + n2 * j] * increment;
+    }
+    for (i = 0; i < n2; ++i) {
+        if (tau[i] > p->max_torque[i]) tau[i] = p->max_torque[i], c->saturated |= 1 << i;
+        else if (tau[i] < -p->max_torque[i]) tau[i] = -p->max_torque[i], c->saturated |= 1 << i;
+    }
+}
+
+/* The step proper, on inputs pycoop_controller_step has checked. It writes the controller's
+ * state as it goes; the caller restores it when this returns non-zero. */
+static int step_body(pycoop_controller *c, double t, const double *q, const double *dq, const double *f,
+                     double *tau)
+{
+    const pycoop_controller_params *p = &c->p;
+    const pycoop_model *m = p->model;
+    const int n = m->n_joints, n2 = 2 * m->n_joints, nt = m->n_task, np = m->n_theta;
+    int i, j, status;
     {
         double pose[PYCOOP_MAX_DOF], dpose[PYCOOP_MAX_DOF], ddpose[PYCOOP_MAX_DOF], fd[PYCOOP_MAX_DOF];
         double ddq_d[PYCOOP_MAX_DOF], health[16], dqr[PYCOOP_MAX_DOF], ddqr[PYCOOP_MAX_DOF];
-        double s[2 * PYCOOP_MAX_DOF], eps[PYCOOP_MAX_DOF];
+        double s[2 * PYCOOP_MAX_DOF], eps[PYCOOP_MAX_DOF], integral_before[PYCOOP_MAX_DOF];
         double W[n2 * np], T[n2 * n], Bt[n2 * nt], A[nt * n2];
+
+        /* health of the measured configuration (both Jacobians, arm b's reach), before any torque */
+        {
+            double omega[PYCOOP_MAX_DOF], residual[PYCOOP_MAX_DOF];
+            const double *in[] = {q, q + n, p->kin};
+            double *out[] = {omega, residual, health};
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3))) return status;
+            if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
+        }
 
         /* desired joints of arm a from the desired object motion */
         pycoop_reference_eval(&p->reference, nt, t, pose, dpose, ddpose, fd);
@@ -160,6 +176,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
         /* force law with the delayed measurement (ring of the last PYCOOP_MAX_DELAY + 1 samples) */
         {
             const long slot = c->tick % RING;
+            for (i = 0; i < nt; ++i) integral_before[i] = c->force_integral[i];
             for (i = 0; i < nt; ++i) { c->f_ring[slot][i] = f[i]; c->fd_ring[slot][i] = fd[i]; }
             for (i = 0; i < nt; ++i) eps[i] = 0.0;
             if (c->tick >= p->delay_periods) {
@@ -177,6 +194,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
         }
         for (i = 0; i < n2; ++i)
             for (j = 0; j < nt; ++j) tau[i] += Bt[i + n2 * j] * c->f_c[j];
+        saturate(c, tau, Bt, integral_before);
 
         /* adaptation, explicit Euler at the control rate: Θ̂ += h σ Γ Wᵀ s */
         for (j = 0; j < np; ++j) {
@@ -186,9 +204,55 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
             c->theta_hat[j] += p->period * p->adaptation_sign * p->adaptation_gain[j] * acc;
         }
     }
-    if (!pycoop_all_finite(tau, n2) || !pycoop_all_finite(c->theta_hat, np)) return PYCOOP_ERR_NONFINITE;
+    /* every input was finite: a non-finite result is an overflow */
+    if (!pycoop_all_finite(tau, n2) || !pycoop_all_finite(c->theta_hat, np) ||
+        !pycoop_all_finite(c->force_integral, nt) || !pycoop_all_finite(c->f_c, nt))
+        return PYCOOP_ERR_OVERFLOW;
     memcpy(c->tau, tau, (size_t)n2 * sizeof(double));
     c->tick += 1;
+    return PYCOOP_OK;
+}
+
+int pycoop_controller_step(pycoop_controller *c, double t, const double *q, const double *dq,
+                           const double *f, double *tau)
+{
+    const pycoop_model *m;
+    int i, status, n2, nt, np;
+    if (!c || !q || !dq || !f || !tau) return PYCOOP_ERR_ARGUMENT;
+    m = c->p.model;
+    if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
+    if (!initialised(c)) return PYCOOP_ERR_ARGUMENT;
+    n2 = 2 * m->n_joints, nt = m->n_task, np = m->n_theta;
+    if (!isfinite(t) || !pycoop_all_finite(q, n2) || !pycoop_all_finite(dq, n2) || !pycoop_all_finite(f, nt))
+        return PYCOOP_ERR_NONFINITE;
+    for (i = 0; i < n2; ++i)
+        if (fabs(dq[i]) > c->p.max_speed) return PYCOOP_ERR_MEASUREMENT;
+    for (i = 0; i < nt; ++i)
+        if (fabs(f[i]) > c->p.max_force) return PYCOOP_ERR_MEASUREMENT;
+    {
+        /* what step_body may change, restored unless it succeeds (the step is atomic) */
+        const long slot = c->tick % RING;
+        double theta_hat[np], integral[PYCOOP_MAX_DOF], f_row[PYCOOP_MAX_DOF], fd_row[PYCOOP_MAX_DOF];
+        double readout[7][PYCOOP_MAX_DOF], out[2 * PYCOOP_MAX_DOF];
+        double *const fields[7] = {c->q_d, c->dq_d, c->e_p, c->e_v, c->f_d, c->f_c, c->e_f};
+        const int saturated = c->saturated;
+        memcpy(theta_hat, c->theta_hat, sizeof theta_hat);
+        memcpy(integral, c->force_integral, sizeof integral);
+        memcpy(f_row, c->f_ring[slot], sizeof f_row);
+        memcpy(fd_row, c->fd_ring[slot], sizeof fd_row);
+        for (i = 0; i < 7; ++i) memcpy(readout[i], fields[i], sizeof readout[i]);
+        status = step_body(c, t, q, dq, f, out);
+        if (status) {
+            memcpy(c->theta_hat, theta_hat, sizeof theta_hat);
+            memcpy(c->force_integral, integral, sizeof integral);
+            memcpy(c->f_ring[slot], f_row, sizeof f_row);
+            memcpy(c->fd_ring[slot], fd_row, sizeof fd_row);
+            for (i = 0; i < 7; ++i) memcpy(fields[i], readout[i], sizeof readout[i]);
+            c->saturated = saturated;
+            return status;
+        }
+        memcpy(tau, out, (size_t)n2 * sizeof(double));
+    }
     return PYCOOP_OK;
 }
 
@@ -206,14 +270,14 @@ int pycoop_controller_step_checked(pycoop_controller *c, double t, const double 
 
 int pycoop_controller_estimates(const pycoop_controller *c, double *theta_hat)
 {
-    if (!c || !theta_hat || !c->theta_hat || pycoop_model_check(c->p.model)) return PYCOOP_ERR_ARGUMENT;
+    if (!c || !theta_hat || !initialised(c)) return PYCOOP_ERR_ARGUMENT;
     memcpy(theta_hat, c->theta_hat, (size_t)c->p.model->n_theta * sizeof(double));
     return PYCOOP_OK;
 }
 
 int pycoop_controller_errors(const pycoop_controller *c, double *e_p, double *e_v, double *e_f)
 {
-    if (!c || pycoop_model_check(c->p.model)) return PYCOOP_ERR_ARGUMENT;
+    if (!c || !initialised(c)) return PYCOOP_ERR_ARGUMENT;
     if (e_p) memcpy(e_p, c->e_p, (size_t)c->p.model->n_joints * sizeof(double));
     if (e_v) memcpy(e_v, c->e_v, (size_t)c->p.model->n_joints * sizeof(double));
     if (e_f) memcpy(e_f, c->e_f, (size_t)c->p.model->n_task * sizeof(double));

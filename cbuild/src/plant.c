@@ -3,15 +3,22 @@
  * q_c = Ω(q) at every evaluation (in closed form for the planar model), so the chain never
  * drifts off closure. Dimensions come from the model table. */
 #include <math.h>
+#include <string.h>
 
 #include "internal.h"
 
-static int check(const pycoop_plant_params *p)
+static int check(const pycoop_plant_params *p) { return pycoop_plant_params_check(p, 0, 0); }
+
+/* The status of a non-finite result at (q, q_c): singular where the configuration is unhealthy
+ * (or the closure has no solution), an overflow where it is healthy. */
+static int nonfinite_status(const pycoop_plant_params *p, const double *x)
 {
-    if (!p) return PYCOOP_ERR_ARGUMENT;
-    if (pycoop_model_check(p->model)) return PYCOOP_ERR_MODEL;
-    if (!p->kin || !p->theta) return PYCOOP_ERR_ARGUMENT;
-    return PYCOOP_OK;
+    const pycoop_model *m = p->model;
+    double omega[PYCOOP_MAX_DOF], residual[PYCOOP_MAX_DOF], health[16];
+    const double *in[] = {x, 0, p->kin};
+    double *out[] = {omega, residual, health};
+    if (pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3)) return PYCOOP_ERR_KERNEL;
+    return pycoop_healthy(m, health, m->n_health) ? PYCOOP_ERR_OVERFLOW : PYCOOP_ERR_SINGULAR;
 }
 
 static int evaluate(const pycoop_plant_params *p, double t, const double *x, const double *tau,
@@ -28,11 +35,14 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
     double *out[] = {ddq, f ? f : f_buf, F ? F : F_buf, qc ? qc : qc_buf, dqc ? dqc : dqc_buf,
                      ddq_dtau ? ddq_dtau : s_buf, closure ? closure : r_buf, health};
     int status;
-    if (!pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)) return PYCOOP_ERR_NONFINITE;
+    if (!isfinite(t) || !pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)) return PYCOOP_ERR_NONFINITE;
     pycoop_disturbance_eval(&p->disturbance, n, nt, t, d_t, d_o);
     if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out, 8))) return status;
     if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
-    if (!pycoop_all_finite(ddq, n)) return PYCOOP_ERR_NONFINITE;
+    if (!pycoop_all_finite(ddq, n) || !pycoop_all_finite(out[1], nt) || !pycoop_all_finite(out[2], 2 * nt) ||
+        !pycoop_all_finite(out[3], n) || !pycoop_all_finite(out[4], n) || !pycoop_all_finite(out[5], 2 * n * n) ||
+        !pycoop_all_finite(out[6], nt))
+        return PYCOOP_ERR_OVERFLOW; /* healthy, finite inputs */
     return PYCOOP_OK;
 }
 
@@ -64,7 +74,7 @@ static int derivative(const pycoop_plant_params *p, double t, const double *x, c
     for (i = 0; i < n; ++i) dx[i] = x[n + i];
     pycoop_disturbance_eval(&p->disturbance, n, m->n_task, t, d_t, d_o);
     if ((status = pycoop_call(m, PYCOOP_KERNEL_PLANT_RHS, in, 8, out, 1))) return status;
-    return pycoop_all_finite(dx + n, n) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
+    return pycoop_all_finite(dx + n, n) ? PYCOOP_OK : nonfinite_status(p, x);
 }
 
 int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h, const double *tau, double *x)
@@ -72,9 +82,18 @@ int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h, const
     int status;
     if ((status = check(p))) return status;
     if (!tau || !x) return PYCOOP_ERR_ARGUMENT;
-    if (!pycoop_all_finite(x, 2 * p->model->n_joints) || !pycoop_all_finite(tau, 2 * p->model->n_joints))
+    if (!isfinite(t) || !isfinite(h) || !pycoop_all_finite(x, 2 * p->model->n_joints) ||
+        !pycoop_all_finite(tau, 2 * p->model->n_joints))
         return PYCOOP_ERR_NONFINITE;
-    return pycoop_plant_advance_from(p, t, h, tau, x, 0);
+    if (!(h > 0) || h > PYCOOP_MAX_PERIOD) return PYCOOP_ERR_ARGUMENT;
+    {   /* x changes only on success */
+        double y[2 * PYCOOP_MAX_DOF];
+        const int n2 = 2 * p->model->n_joints;
+        memcpy(y, x, (size_t)n2 * sizeof(double));
+        if ((status = pycoop_plant_advance_from(p, t, h, tau, y, 0))) return status;
+        memcpy(x, y, (size_t)n2 * sizeof(double));
+    }
+    return PYCOOP_OK;
 }
 
 int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
@@ -85,7 +104,7 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
     double y[2 * PYCOOP_MAX_DOF] = {0}; /* initialised: gcc cannot see that n2 > 0 */
     int step, i, status;
     double dt;
-    if (!(h > 0) || p->substeps < 1) return PYCOOP_ERR_ARGUMENT;
+    if (!(h > 0) || p->substeps < 1 || p->substeps > PYCOOP_MAX_SUBSTEPS) return PYCOOP_ERR_ARGUMENT;
     dt = h / p->substeps;
     for (step = 0; step < p->substeps; ++step, t += dt) {
         if (step == 0 && first) {
@@ -101,5 +120,5 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
         if ((status = derivative(p, t + dt, y, tau, k4))) return status;
         for (i = 0; i < n2; ++i) x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
-    return PYCOOP_OK;
+    return pycoop_all_finite(x, n2) ? PYCOOP_OK : PYCOOP_ERR_OVERFLOW;
 }

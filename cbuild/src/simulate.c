@@ -30,8 +30,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
     *done = 0;
     if (cp->model != pp->model) return PYCOOP_ERR_ARGUMENT;
     if (pycoop_model_check(cp->model)) return PYCOOP_ERR_MODEL;
-    if (!pp->kin || !pp->theta || !(pp->max_speed > 0) || !(pp->max_force > 0) || pp->substeps < 1)
-        return PYCOOP_ERR_ARGUMENT;
+    if ((status = pycoop_plant_params_check(pp, 0, 0))) return status;
     if ((status = pycoop_controller_init(c, cp, memory, memory_size))) return status;
     m = cp->model;
     n = m->n_joints, nt = m->n_task;

@@ -12,6 +12,9 @@ static const pycoop_status_info STATUSES[] = {
     {PYCOOP_ERR_KERNEL, "PYCOOP_ERR_KERNEL", "generated kernel failed"},
     {PYCOOP_ERR_DIMENSION, "PYCOOP_ERR_DIMENSION", "array length differs from the dimension expected"},
     {PYCOOP_ERR_MODEL, "PYCOOP_ERR_MODEL", "model table missing, of another ABI version, or inconsistent"},
+    {PYCOOP_ERR_OVERFLOW, "PYCOOP_ERR_OVERFLOW", "numerical overflow: a result is not finite although the inputs are"},
+    {PYCOOP_ERR_MEASUREMENT, "PYCOOP_ERR_MEASUREMENT",
+     "implausible measurement (|dq| or |f| beyond the controller's max_speed or max_force)"},
 };
 #define N_STATUSES ((int)(sizeof STATUSES / sizeof STATUSES[0]))
 

@@ -1,0 +1,163 @@
+/* Parameter checks that say which field failed and what range it allows.
+ *
+ * Messages name the field as the parameter file does ("controller.gamma",
+ * "plant.substeps", "controller.max_torque[4]") and are one line, at most `size` bytes
+ * (truncated, always terminated). The status is that of the first failing field. */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+
+#include "internal.h"
+
+static int report(char *message, size_t size, int status, const char *fmt, ...)
+{
+    va_list ap;
+    if (message && size > 0) {
+        va_start(ap, fmt);
+        vsnprintf(message, size, fmt, ap);
+        va_end(ap);
+    }
+    return status;
+}
+
+static int ok(char *message, size_t size)
+{
+    if (message && size > 0) message[0] = '\0';
+    return PYCOOP_OK;
+}
+
+/* First non-finite entry of x[0..n-1], or -1. */
+static int first_nonfinite(const double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i)
+        if (!isfinite(x[i])) return i;
+    return -1;
+}
+
+#define FINITE_ARRAY(prefix, name, ptr, n)                                                                 \
+    do {                                                                                                   \
+        const int bad_ = first_nonfinite((ptr), (n));                                                      \
+        if (bad_ >= 0)                                                                                     \
+            return report(message, size, PYCOOP_ERR_NONFINITE, prefix "." name "[%d]: expected a finite "   \
+                          "number, got %g", bad_, (ptr)[bad_]);                                            \
+    } while (0)
+
+#define FINITE(prefix, name, value)                                                                        \
+    do {                                                                                                   \
+        if (!isfinite(value))                                                                              \
+            return report(message, size, PYCOOP_ERR_NONFINITE, prefix "." name ": expected a finite number, " \
+                          "got %g", (double)(value));                                                       \
+    } while (0)
+
+/* each entry of ptr[0..n-1] must satisfy `cond` (written in terms of v_); `range` says it */
+#define EACH(prefix, name, ptr, n, cond, range)                                                            \
+    do {                                                                                                   \
+        int i_;                                                                                            \
+        for (i_ = 0; i_ < (n); ++i_) {                                                                     \
+            const double v_ = (ptr)[i_];                                                                   \
+            if (!(cond))                                                                                   \
+                return report(message, size, PYCOOP_ERR_ARGUMENT, prefix "." name "[%d]: expected " range   \
+                              ", got %g", i_, v_);                                                         \
+        }                                                                                                  \
+    } while (0)
+
+#define ONE(prefix, name, value, cond, range)                                                              \
+    do {                                                                                                   \
+        const double v_ = (value);                                                                         \
+        if (!(cond))                                                                                       \
+            return report(message, size, PYCOOP_ERR_ARGUMENT, prefix "." name ": expected " range ", got %g", \
+                          v_);                                                                             \
+    } while (0)
+
+int pycoop_controller_params_check(const pycoop_controller_params *p, char *message, size_t size)
+{
+    const pycoop_model *m;
+    int n, nt, np;
+    if (!p) return report(message, size, PYCOOP_ERR_ARGUMENT, "controller params: null pointer");
+    m = p->model;
+    if (pycoop_model_check(m))
+        return report(message, size, PYCOOP_ERR_MODEL, "controller.model: %s",
+                      pycoop_status_message(PYCOOP_ERR_MODEL));
+    if (m->n_pose != 3) /* the runtime's reference is the planar ellipse */
+        return report(message, size, PYCOOP_ERR_MODEL, "controller.model: n_pose %d, the runtime's reference "
+                      "(the planar ellipse) needs 3", m->n_pose);
+    if (!p->kin) return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.kin: null pointer");
+    if (!p->theta0) return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.theta0: null pointer");
+    if (!p->adaptation_gain)
+        return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.adaptation_gain: null pointer");
+    n = m->n_joints, nt = m->n_task, np = m->n_theta;
+    FINITE_ARRAY("controller", "kin", p->kin, m->n_kin);
+    FINITE_ARRAY("controller", "theta0", p->theta0, np);
+    FINITE_ARRAY("controller", "adaptation_gain", p->adaptation_gain, np);
+    FINITE_ARRAY("controller", "lambda_p", p->lambda_p, n);
+    FINITE("controller", "gamma", p->gamma);
+    FINITE_ARRAY("controller", "kp", p->kp, nt);
+    FINITE_ARRAY("controller", "ki", p->ki, nt);
+    FINITE("controller", "boundary_layer", p->boundary_layer);
+    FINITE_ARRAY("controller", "arm_disturbance_bound", p->arm_disturbance_bound, n);
+    FINITE_ARRAY("controller", "object_disturbance_bound", p->object_disturbance_bound, nt);
+    FINITE("controller", "period", p->period);
+    FINITE_ARRAY("controller", "reference.center", p->reference.center, 2);
+    FINITE("controller", "reference.radius", p->reference.radius);
+    FINITE("controller", "reference.period", p->reference.period);
+    FINITE("controller", "reference.orientation", p->reference.orientation);
+    FINITE("controller", "reference.orientation_amplitude", p->reference.orientation_amplitude);
+    FINITE_ARRAY("controller", "reference.force_offset", p->reference.force_offset, nt);
+    FINITE_ARRAY("controller", "reference.force_amplitude", p->reference.force_amplitude, nt);
+    FINITE("controller", "reference.force_period", p->reference.force_period);
+    FINITE("controller", "max_speed", p->max_speed);
+    FINITE("controller", "max_force", p->max_force);
+    FINITE_ARRAY("controller", "max_torque", p->max_torque, 2 * n);
+
+    ONE("controller", "period", p->period, v_ >= PYCOOP_MIN_PERIOD && v_ <= PYCOOP_MAX_PERIOD,
+        "a period in [1e-07, 10] s");
+    if (p->delay_periods < 0 || p->delay_periods > PYCOOP_MAX_DELAY)
+        return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.delay_periods: expected 0 to %d periods, "
+                      "got %d", PYCOOP_MAX_DELAY, p->delay_periods);
+    if (p->adaptation_sign != 1 && p->adaptation_sign != -1)
+        return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.adaptation_sign: expected +1 or -1, got %d",
+                      p->adaptation_sign);
+    ONE("controller", "gamma", p->gamma, v_ >= 0, ">= 0");
+    EACH("controller", "adaptation_gain", p->adaptation_gain, np, v_ >= 0, ">= 0");
+    EACH("controller", "lambda_p", p->lambda_p, n, v_ > 0, "> 0");
+    EACH("controller", "kp", p->kp, nt, v_ >= 0, ">= 0");
+    EACH("controller", "ki", p->ki, nt, v_ >= 0, ">= 0");
+    EACH("controller", "arm_disturbance_bound", p->arm_disturbance_bound, n, v_ >= 0, ">= 0");
+    EACH("controller", "object_disturbance_bound", p->object_disturbance_bound, nt, v_ >= 0, ">= 0");
+    ONE("controller", "reference.period", p->reference.period, v_ > 0, "> 0");
+    ONE("controller", "reference.force_period", p->reference.force_period, v_ > 0, "> 0");
+    ONE("controller", "max_speed", p->max_speed, v_ > 0, "> 0");
+    ONE("controller", "max_force", p->max_force, v_ > 0, "> 0");
+    EACH("controller", "max_torque", p->max_torque, 2 * n, v_ > 0, "> 0");
+    return ok(message, size);
+}
+
+int pycoop_plant_params_check(const pycoop_plant_params *p, char *message, size_t size)
+{
+    const pycoop_model *m;
+    int n, nt;
+    if (!p) return report(message, size, PYCOOP_ERR_ARGUMENT, "plant params: null pointer");
+    m = p->model;
+    if (pycoop_model_check(m))
+        return report(message, size, PYCOOP_ERR_MODEL, "plant.model: %s", pycoop_status_message(PYCOOP_ERR_MODEL));
+    if (!p->kin) return report(message, size, PYCOOP_ERR_ARGUMENT, "plant.kin: null pointer");
+    if (!p->theta) return report(message, size, PYCOOP_ERR_ARGUMENT, "plant.theta: null pointer");
+    n = m->n_joints, nt = m->n_task;
+    FINITE_ARRAY("plant", "kin", p->kin, m->n_kin);
+    FINITE_ARRAY("plant", "theta", p->theta, m->n_theta);
+    FINITE_ARRAY("plant", "disturbance.arm_offset", p->disturbance.arm_offset, n);
+    FINITE_ARRAY("plant", "disturbance.arm_amplitude", p->disturbance.arm_amplitude, n);
+    FINITE_ARRAY("plant", "disturbance.object_offset", p->disturbance.object_offset, nt);
+    FINITE_ARRAY("plant", "disturbance.object_amplitude", p->disturbance.object_amplitude, nt);
+    FINITE("plant", "disturbance.period", p->disturbance.period);
+    FINITE("plant", "max_speed", p->max_speed);
+    FINITE("plant", "max_force", p->max_force);
+    ONE("plant", "disturbance.period", p->disturbance.period, v_ > 0, "> 0");
+    if (p->substeps < 1 || p->substeps > PYCOOP_MAX_SUBSTEPS)
+        return report(message, size, PYCOOP_ERR_ARGUMENT, "plant.substeps: expected 1 to %d RK4 steps per period, "
+                      "got %d", PYCOOP_MAX_SUBSTEPS, p->substeps);
+    ONE("plant", "max_speed", p->max_speed, v_ > 0, "> 0");
+    ONE("plant", "max_force", p->max_force, v_ > 0, "> 0");
+    return ok(message, size);
+}
