@@ -44,6 +44,9 @@ static const field FIELDS[] = {
     CP(reference.force_offset, D, REAL),
     CP(reference.force_amplitude, D, REAL),
     CP(reference.force_period, 1, REAL),
+    CP(max_speed, 1, REAL),
+    CP(max_force, 1, REAL),
+    CP(max_torque, 2 * D, REAL),
     PP(kin, 0, KIN),
     PP(theta, 0, THETA),
     PP(disturbance.arm_offset, D, REAL),
@@ -87,10 +90,29 @@ static int field_count(const field *fd, const pycoop_model *m)
     }
 }
 
+/* One line of fp into line (size bytes: at most size - 2 characters and the '\n'): 1 when read,
+ * 0 at the end of the file, -1 for a line too long, -2 for a NUL byte in it. */
+static int read_line(FILE *fp, char *line, size_t size)
+{
+    size_t len = 0;
+    int ch, nul = 0;
+    while ((ch = getc(fp)) != EOF) {
+        if (ch == '\0') nul = 1;
+        if (len + 1 >= size) return -1;
+        line[len++] = (char)ch;
+        if (ch == '\n') break;
+    }
+    line[len] = '\0';
+    if (len > size - 2 && line[len - 1] != '\n') return -1; /* the last line, too long, no newline */
+    if (nul) return -2;
+    return len > 0 ? 1 : 0;
+}
+
 static int read_file(const char *path, const pycoop_model *model, pycoop_params_file *out, char *err,
                      size_t errlen)
 {
-    char line[PYCOOP_PARAMS_LINE_MAX];
+    char line[PYCOOP_PARAMS_LINE_MAX + 1]; /* PYCOOP_PARAMS_LINE_MAX - 1 characters, '\n', NUL */
+    int got;
     int seen[N_FIELDS];
     long lineno = 0;
     int i;
@@ -110,15 +132,19 @@ static int read_file(const char *path, const pycoop_model *model, pycoop_params_
     }
     next = out->storage;
     out->controller.model = out->plant.model = model;
-    while (fgets(line, sizeof line, fp)) {
+    while ((got = read_line(fp, line, sizeof line)) != 0) {
         char *name, *cursor, *save = 0;
         const field *fd = 0;
         int k;
         ++lineno;
-        if (!strchr(line, '\n') && !feof(fp)) {
+        if (got == -1) {
             fclose(fp);
             return fail(err, errlen, "%s:%ld: line longer than %d characters", path, lineno,
                         PYCOOP_PARAMS_LINE_MAX - 1);
+        }
+        if (got == -2) {
+            fclose(fp);
+            return fail(err, errlen, "%s:%ld: a NUL byte in the line (not a text file?)", path, lineno);
         }
         name = strtok_r(line, " \t\r\n", &save);
         if (!name || name[0] == '#') continue;

@@ -25,12 +25,14 @@
  *     controller.period  controller.delay_periods  controller.adaptation_sign
  *     controller.reference.{center radius period orientation orientation_amplitude
  *                           force_offset force_amplitude force_period}
+ *     controller.max_speed  controller.max_force  controller.max_torque (2 PYCOOP_MAX_DOF)
  *     plant.kin  plant.theta
  *     plant.disturbance.{arm_offset arm_amplitude object_offset object_amplitude period}
  *     plant.substeps  plant.max_speed  plant.max_force
  *     x0
  *
- * Lines are at most PYCOOP_PARAMS_LINE_MAX - 1 characters. The reader allocates the
+ * Lines are at most PYCOOP_PARAMS_LINE_MAX - 1 characters (without the newline); a NUL byte is
+ * an error. The reader allocates the
  * model-sized arrays (pycoop_params_free releases them); it does not check the values
  * (pycoop_controller_init does).
  */

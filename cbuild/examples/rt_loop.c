@@ -15,9 +15,11 @@
  *   3. steps the controller (the call timed with clock_gettime);
  *   4. advances the plant over [t_k, t_k + h] with the new torque held (pycoop_plant_advance).
  * This is the tick of pycoop_simulate, so the errors printed match `pycoop simulate`.
- * Ticks run k = 0 .. round(duration * rate) (as many as pycoop_simulate's rows). The wall-clock
- * rate and the controller's rate 1/h are separate: when they differ the plant runs at
- * rate·h times real time (a note says so).
+ * Ticks run k = 0 .. round(duration / h) (as many as pycoop_simulate's rows): --duration is
+ * simulated seconds whatever --rate is. The wall-clock rate and the controller's rate 1/h are
+ * separate: when they differ the plant runs at rate·h times real time (a note says so).
+ * Bounds, checked before anything is allocated: 1 <= --rate <= 1e6 Hz, at most RT_MAX_TICKS
+ * ticks (duration / h).
  *
  * Real time: mlockall(MCL_CURRENT | MCL_FUTURE) and SCHED_FIFO priority 80 are tried at
  * start; when refused the loop says so in one line and runs without them. --no-sleep runs the
@@ -55,6 +57,9 @@
 PYCOOP_EXPORT const pycoop_model *pycoop_planar_model(void);
 
 #define NS_PER_S 1000000000LL
+#define RT_MAX_TICKS 10000000L /* ticks of one run: 2 latency buffers of 8 bytes each per tick */
+#define RT_MIN_RATE 1.0        /* Hz: the deadlines start + k / rate stay far below 2^63 ns */
+#define RT_MAX_RATE 1e6
 
 static pycoop_controller controller; /* static: ~100 kB, never on the stack */
 
@@ -102,8 +107,8 @@ static void usage(FILE *to)
 {
     fprintf(to, "usage: pycoop_rt_loop PARAMS [--rate HZ] [--duration S] [--no-sleep] [--no-rt]\n"
                 "  PARAMS      parameter file (pycoop export-params SCENARIO --out PARAMS)\n"
-                "  --rate HZ   loop rate, ticks per wall-clock second (default 1000)\n"
-                "  --duration S  simulated seconds (default 5)\n"
+                "  --rate HZ   loop rate, ticks per wall-clock second (default 1000; 1 to 1e6)\n"
+                "  --duration S  simulated seconds (default 5), whatever --rate is\n"
                 "  --no-sleep  run the ticks back to back, no SCHED_FIFO, no deadlines\n"
                 "  --no-rt     ask for neither mlockall nor SCHED_FIFO\n");
 }
@@ -137,7 +142,11 @@ int main(int argc, char **argv)
 
     for (i = 1; i < argc; ++i) {
         if (!strcmp(argv[i], "--rate") && i + 1 < argc) {
-            if (parse_positive(argv[++i], &rate)) { fprintf(stderr, "pycoop_rt_loop: bad --rate '%s'\n", argv[i]); return 2; }
+            if (parse_positive(argv[++i], &rate) || rate < RT_MIN_RATE || rate > RT_MAX_RATE) {
+                fprintf(stderr, "pycoop_rt_loop: bad --rate '%s': expected %g to %g Hz\n", argv[i], RT_MIN_RATE,
+                        RT_MAX_RATE);
+                return 2;
+            }
         } else if (!strcmp(argv[i], "--duration") && i + 1 < argc) {
             if (parse_positive(argv[++i], &duration)) { fprintf(stderr, "pycoop_rt_loop: bad --duration '%s'\n", argv[i]); return 2; }
         } else if (!strcmp(argv[i], "--no-sleep")) {
@@ -173,17 +182,23 @@ int main(int argc, char **argv)
         pycoop_params_free(&pf);
         return 2;
     }
-    if ((status = pycoop_controller_init(&controller, &pf.controller, memory, pycoop_controller_memory_size(model)))) {
-        printf("pycoop_controller_init: %s (status %d) at t = 0 s\n", pycoop_status_message(status), status);
+    if ((status = pycoop_controller_params_check(&pf.controller, err, sizeof err)) ||
+        (status = pycoop_controller_init(&controller, &pf.controller, memory, pycoop_controller_memory_size(model)))) {
+        printf("pycoop_controller_init: %s: %s (status %d) at t = 0 s\n", path,
+               err[0] ? err : pycoop_status_message(status), status);
         return 1;
     }
-    if (!(pf.plant.max_speed > 0) || !(pf.plant.max_force > 0) || pf.plant.substeps < 1) {
-        printf("plant params: %s (status %d) at t = 0 s\n", pycoop_status_message(PYCOOP_ERR_ARGUMENT),
-               PYCOOP_ERR_ARGUMENT);
+    if ((status = pycoop_plant_params_check(&pf.plant, err, sizeof err))) {
+        printf("plant params: %s: %s (status %d) at t = 0 s\n", path, err, status);
         return 1;
     }
     h = pf.controller.period;
-    steps = (long)floor(duration * rate + 0.5);
+    if (!(duration / h <= (double)RT_MAX_TICKS)) { /* before any cast: no float-to-integer overflow */
+        fprintf(stderr, "pycoop_rt_loop: --duration %g s is %.4g ticks of %g s, more than %ld\n", duration,
+                duration / h, h, RT_MAX_TICKS);
+        return 2;
+    }
+    steps = (long)floor(duration / h + 0.5);
     if (steps < 1) steps = 1;
     t_end = (double)steps * h;
     period_ns = (long long)floor(1e9 / rate + 0.5);
