@@ -12,6 +12,7 @@ from .axes import count_points, parse_axes, point_values
 from .progress import Progress
 from .result import COLUMNS_METRICS, SweepResult, summarize
 from .runner import cores, run_dask, run_local
+from .lock import acquire
 from .store import fingerprint, format_cell, resume, write_rows, write_summary
 
 __all__ = ["sweep"]
@@ -60,8 +61,13 @@ def sweep(scenario, grid=None, perturb=None, samples=0, seed=0, out=None, worker
     out_dir = Path(out) if out is not None else None
     csv_path = out_dir / "results.csv" if out_dir else None
     rows = {}
+    lock = acquire(out_dir) if out_dir is not None else None
     if out_dir is not None:
-        rows = resume(out_dir, columns, integer_axes, fp, total, lambda i: point_values(axes, samples, seed, i))
+        try:
+            rows = resume(out_dir, columns, integer_axes, fp, total, lambda i: point_values(axes, samples, seed, i))
+        except BaseException:
+            lock.release()
+            raise
         write_summary(out_dir, summarize(base, axes, samples, seed, overrides, fp, total, rows, 0, len(rows),
                                          time.perf_counter() - t0, workers, scheduler, status="running"))
 
@@ -103,6 +109,7 @@ def sweep(scenario, grid=None, perturb=None, samples=0, seed=0, out=None, worker
         if out_dir is not None:
             write_rows(csv_path, columns, rows)
             write_summary(out_dir, summary)
+            lock.release()
     bar.update(0, final=True)
     return SweepResult([rows[i] for i in sorted(rows)], columns, [a.as_dict() for a in axes], summary, out_dir,
                        computed=computed, skipped=skipped)
