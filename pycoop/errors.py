@@ -1,7 +1,7 @@
 """Exceptions of pycoop; each subclasses a built-in so callers may catch either."""
 
 __all__ = ["ScenarioError", "SingularConfigurationError", "LibraryMismatchError",
-           "SimulationDiverged"]
+           "SimulationDiverged", "NumericalOverflowError"]
 
 
 class ScenarioError(ValueError):
@@ -22,3 +22,8 @@ class SimulationDiverged(RuntimeError):
     def __init__(self, message, time=None, cause=None, result=None):
         super().__init__(message)
         self.time, self.cause, self.result = time, cause, result
+
+
+class NumericalOverflowError(OverflowError):
+    """A result is not finite although every input was (e.g. a torque of 1e308); the message
+    names the function and the output. The runtime's status for it is PYCOOP_ERR_OVERFLOW."""

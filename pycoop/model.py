@@ -14,7 +14,7 @@ import numpy as np
 from . import layout
 from ._library import model_library
 from .checks import as_array
-from .errors import ScenarioError, SingularConfigurationError
+from .errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
 
 __all__ = ["Model", "Data", "dependent", "closure_residual", "terms", "forward_dynamics",
            "forward_dynamics_full", "regressor", "object_state", "energy", "desired", "check_start"]
@@ -33,6 +33,22 @@ def _check_health(model, health, what, labels=_HEALTH_LABELS):
             raise SingularConfigurationError(
                 f"{what}: {label} is singular (measure {value:.3g} < {model.singular_tolerance:g}); "
                 "the closed-chain model is not defined here")
+
+
+def _finite(what, out):
+    """``out`` (a dict of kernel outputs) unchanged, or NumericalOverflowError naming the output:
+    the inputs were finite and the configuration healthy, so a non-finite result overflowed."""
+    for name, value in out.items():
+        if not np.all(np.isfinite(value)):
+            raise NumericalOverflowError(f"{what}: {name} is not finite (numerical overflow) although the "
+                                         "inputs are; use smaller inputs")
+    return out
+
+
+def _reachable(model, data, q, what):
+    """SingularConfigurationError unless the closure at arm a's q is healthy (kernels without a
+    health output of their own)."""
+    _check_health(model, data.kernel("closure")(q, _no_qc(model), model.kin)["health"], what)
 
 
 class Model:
@@ -150,12 +166,18 @@ def dependent(model, data, q):
     """q_c = Ω(q): arm b's joints (rad) closing the chain (closed-form, elbow branch)."""
     out = data.kernel("closure")(_q(model, q), _no_qc(model), model.kin)
     _check_health(model, out["health"], "dependent(q)")
-    return out["omega"]
+    return _finite("dependent(q)", {"omega": out["omega"]})["omega"]
 
 
 def closure_residual(model, data, q):
-    """Arm b's end-effector pose minus the grasp pose the object asks for (m, m, rad)."""
-    return data.kernel("closure")(_q(model, q), _no_qc(model), model.kin)["residual"]
+    """Arm b's end-effector pose minus the grasp pose the object asks for (m, m, rad).
+
+    Raises SingularConfigurationError where arm b cannot reach (the closure has no solution)."""
+    out = data.kernel("closure")(_q(model, q), _no_qc(model), model.kin)
+    if not np.all(np.isfinite(out["health"])) or not np.all(np.isfinite(out["residual"])):
+        raise SingularConfigurationError("closure_residual(q): the closure has no solution (arm b cannot reach "
+                                         "its grasp)")
+    return _finite("closure_residual(q)", {"residual": out["residual"]})["residual"]
 
 
 def terms(model, data, q, dq):
@@ -165,7 +187,7 @@ def terms(model, data, q, dq):
     out = data.kernel("terms")(q, _no_qc(model), dq, model.kin, model._theta)
     _check_health(model, out.pop("health"), "terms(q, dq)")
     out["qc"] = out.pop("omega")
-    return out
+    return _finite("terms(q, dq)", out)
 
 
 def forward_dynamics(model, data, q, dq, tau, d=None, d_o=None):
@@ -198,7 +220,7 @@ def forward_dynamics_full(model, data, q, dq, tau, d=None, d_o=None):
     _check_health(model, out.pop("health"), "forward_dynamics")
     out["F"] = out["F"].reshape(2, model.n_task)
     out["qc"] = _wrap(out.pop("omega"))
-    return out
+    return _finite("forward_dynamics", out)
 
 
 def regressor(model, data, q, dq, dqr, ddqr):
@@ -206,20 +228,23 @@ def regressor(model, data, q, dq, dqr, ddqr):
     q, dq = _q(model, q, dq)
     dqr = as_array("dqr", dqr, (model.n,))
     ddqr = as_array("ddqr", ddqr, (model.n,))
-    return data.kernel("regressor")(q, _no_qc(model), dq, dqr, ddqr, model.kin)["W"]
+    _reachable(model, data, q, "regressor")
+    return _finite("regressor", data.kernel("regressor")(q, _no_qc(model), dq, dqr, ddqr, model.kin))["W"]
 
 
 def object_state(model, data, q, dq):
     """Object pose (x, y, φ) and velocity from arm a's joints."""
     q, dq = _q(model, q, dq)
-    out = data.kernel("object_state")(q, dq, model.kin)
+    _reachable(model, data, q, "object_state")
+    out = _finite("object_state", data.kernel("object_state")(q, dq, model.kin))
     return out["pose"], out["dpose"]
 
 
 def energy(model, data, q, dq):
     """(kinetic, potential) energy of arms and object, J."""
     q, dq = _q(model, q, dq)
-    out = data.kernel("energy")(q, _no_qc(model), dq, model.kin, model._theta)
+    _reachable(model, data, q, "energy")
+    out = _finite("energy", data.kernel("energy")(q, _no_qc(model), dq, model.kin, model._theta))
     return float(out["kinetic"][0]), float(out["potential"][0])
 
 
@@ -228,6 +253,7 @@ def desired(model, data, pose, dpose, ddpose):
     args = [as_array(nm, v, (3,)) for nm, v in (("pose", pose), ("dpose", dpose), ("ddpose", ddpose))]
     out = data.kernel("desired")(*args, _no_qc(model), model.kin)
     _check_health(model, out.pop("health"), "desired(pose)", _DESIRED_LABELS)
+    _finite("desired(pose)", out)
     return _wrap(out["qd"]), out["dqd"], out["ddqd"]
 
 
