@@ -1,0 +1,76 @@
+"""pycoop_rt_loop and the params reader under hostile arguments and files (issue 14 item 8,
+issue 12: --duration is simulated seconds whatever --rate is)."""
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from pycoop.params_file import write_params
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def rt_loop(tmp_path_factory):
+    cmake = shutil.which("cmake")
+    if cmake is None:
+        pytest.skip("cmake not found")
+    build = tmp_path_factory.mktemp("rt_build")
+    for cmd in ([cmake, "-S", ROOT, "-B", build, "-DCMAKE_BUILD_TYPE=Release"],
+                [cmake, "--build", build, "--target", "pycoop_rt_loop"]):
+        proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+    return build / "cbuild" / "examples" / "pycoop_rt_loop"
+
+
+@pytest.fixture(scope="module")
+def params(tmp_path_factory):
+    return write_params("seed", tmp_path_factory.mktemp("rt_params") / "seed.params")
+
+
+def _run(*args):
+    return subprocess.run([str(a) for a in args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--duration", "1e11", "--rate", "1e11"], "bad --rate"),
+    (["--rate", "1e-11"], "bad --rate"),
+    (["--duration", "1e11"], "more than 10000000"),
+])
+def test_hostile_arguments_exit_2_before_any_cast(rt_loop, params, args, message):
+    proc = _run(rt_loop, params, "--no-sleep", *args)
+    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
+
+
+def test_duration_is_simulated_seconds_whatever_the_rate(rt_loop, params):
+    # h = 1 ms in the seed's params: 0.2 simulated seconds are 201 ticks at any loop rate
+    for rate in ("1000", "4000"):
+        proc = _run(rt_loop, params, "--no-sleep", "--no-rt", "--rate", rate, "--duration", "0.2")
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        assert "running 201 ticks" in proc.stdout and "(0.2 s simulated)" in proc.stdout
+
+
+def test_init_error_names_the_field(rt_loop, params, tmp_path):
+    bad = tmp_path / "bad.params"
+    bad.write_text("".join(("controller.gamma -5\n" if line.startswith("controller.gamma ") else line)
+                           for line in params.read_text().splitlines(keepends=True)))
+    proc = _run(rt_loop, bad, "--no-sleep", "--duration", "0.01")
+    assert proc.returncode == 1 and "controller.gamma: expected >= 0, got -5" in proc.stdout, proc.stdout
+
+
+def test_reader_accepts_a_4095_character_line_and_names_a_nul_byte(rt_loop, params, tmp_path):
+    text = params.read_text()
+    long_comment = "#" + "x" * 4094 + "\n"                 # exactly the documented 4095 characters
+    ok = tmp_path / "long.params"
+    ok.write_text(long_comment + text)
+    proc = _run(rt_loop, ok, "--no-sleep", "--duration", "0.01")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    too_long = tmp_path / "too_long.params"
+    too_long.write_text("#" + long_comment + text)
+    proc = _run(rt_loop, too_long, "--no-sleep", "--duration", "0.01")
+    assert proc.returncode == 2 and "longer than 4095 characters" in proc.stderr
+    nul = tmp_path / "nul.params"
+    nul.write_bytes(b"# a\x00b\n" + text.encode())
+    proc = _run(rt_loop, nul, "--no-sleep", "--duration", "0.01")
+    assert proc.returncode == 2 and "NUL byte" in proc.stderr, proc.stderr
