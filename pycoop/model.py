@@ -235,8 +235,10 @@ def regressor(model, data, q, dq, dqr, ddqr):
 def object_state(model, data, q, dq):
     """Object pose (x, y, φ) and velocity from arm a's joints."""
     q, dq = _q(model, q, dq)
-    _reachable(model, data, q, "object_state")
-    out = _finite("object_state", data.kernel("object_state")(q, dq, model.kin))
+    out = data.kernel("object_state")(q, dq, model.kin)   # arm a's kinematics: defined at its singularities
+    if not all(np.all(np.isfinite(v)) for v in out.values()):
+        _reachable(model, data, q, "object_state")
+    out = _finite("object_state", out)
     return out["pose"], out["dpose"]
 
 

@@ -130,8 +130,9 @@ def test_model_methods_refuse_where_arm_b_cannot_reach(seed_model, method):
     z = np.zeros(3)
     for q in (np.array([3.0, 0.0, 0.0]), SINGULAR_Q):
         args = {"regressor": (q, z, z, z), "closure_residual": (q,)}.get(method, (q, z))
-        if method == "closure_residual" and q is SINGULAR_Q:
-            continue          # reachable (barely): its residual is finite and small
+        if method in ("closure_residual", "object_state") and q is SINGULAR_Q:
+            assert np.all(np.isfinite(getattr(seed_model, method)(*args)[0]))   # defined there, and finite
+            continue
         with pytest.raises(SingularConfigurationError):
             getattr(seed_model, method)(*args)
 
