@@ -15,7 +15,7 @@ import numpy as np
 from . import layout
 from ._library import model_library
 from .checks import as_array
-from .errors import ScenarioError, SingularConfigurationError
+from .errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
 
 __all__ = ["Model", "Data", "dependent", "closure_residual", "terms", "forward_dynamics",
            "forward_dynamics_full", "regressor", "object_state", "energy", "desired", "check_start"]
@@ -34,6 +34,26 @@ def _check_health(model, health, what, labels=_HEALTH_LABELS, unreachable="arm b
             raise SingularConfigurationError(
                 f"{what}: {label} is singular (measure {value:.3g} < {model.singular_tolerance:g}); "
                 "the closed-chain model is not defined here")
+
+
+def _finite(what, out):
+    """``out`` (a dict of kernel outputs) unchanged, or NumericalOverflowError naming the output:
+    the inputs were finite and the configuration healthy, so a non-finite result overflowed."""
+    for name, value in out.items():
+        if not np.all(np.isfinite(value)):
+            raise NumericalOverflowError(f"{what}: {name} is not finite (numerical overflow) although the "
+                                         "inputs are; use smaller inputs")
+    return out
+
+
+def _qc_reachable(model, data, q, what):
+    """The qc input for kernels without a health output of their own, after checking the closure
+    at arm a's q: a spatial model's Newton solution (which checks both Jacobians), or — planar —
+    unread zeros once the closed form's health is checked. SingularConfigurationError otherwise."""
+    if model.iterative:
+        return _solve_closure(model, data, q, what)[0]
+    _check_health(model, data.kernel("closure")(q, _no_qc(model), model.kin)["health"], what)
+    return _no_qc(model)
 
 
 class Model:
@@ -206,16 +226,22 @@ def dependent(model, data, q):
         return _solve_closure(model, data, q, "dependent(q)")[0].copy()
     out = data.kernel("closure")(q, _no_qc(model), model.kin)
     _check_health(model, out["health"], "dependent(q)")
-    return out["omega"]
+    return _finite("dependent(q)", {"omega": out["omega"]})["omega"]
 
 
 def closure_residual(model, data, q):
     """Arm b's end-effector pose minus the grasp pose the object asks for (m, rad), at q_c =
-    ``dependent(q)`` (spatial: position error, then rotation error, world axes)."""
+    ``dependent(q)`` (spatial: position error, then rotation error, world axes).
+
+    Raises SingularConfigurationError where arm b cannot reach (the closure has no solution)."""
     q = _q(model, q)
     if model.iterative:
         return _solve_closure(model, data, q, "closure_residual(q)")[1]
-    return data.kernel("closure")(q, _no_qc(model), model.kin)["residual"]
+    out = data.kernel("closure")(q, _no_qc(model), model.kin)
+    if not np.all(np.isfinite(out["health"])) or not np.all(np.isfinite(out["residual"])):
+        raise SingularConfigurationError("closure_residual(q): the closure has no solution (arm b cannot reach "
+                                         "its grasp)")
+    return _finite("closure_residual(q)", {"residual": out["residual"]})["residual"]
 
 
 def terms(model, data, q, dq):
@@ -226,7 +252,7 @@ def terms(model, data, q, dq):
     out = data.kernel("terms")(q, qc, dq, model.kin, model._theta)
     _check_health(model, out.pop("health"), "terms(q, dq)")
     out["qc"] = out.pop("omega") if "omega" in out else qc.copy()
-    return out
+    return _finite("terms(q, dq)", out)
 
 
 def forward_dynamics(model, data, q, dq, tau, d=None, d_o=None):
@@ -260,7 +286,7 @@ def forward_dynamics_full(model, data, q, dq, tau, d=None, d_o=None):
     _check_health(model, out.pop("health"), "forward_dynamics")
     out["F"] = out["F"].reshape(2, model.n_task)
     out["qc"] = _wrap(out.pop("omega")) if "omega" in out else qc.copy()
-    return out
+    return _finite("forward_dynamics", out)
 
 
 def regressor(model, data, q, dq, dqr, ddqr):
@@ -268,14 +294,18 @@ def regressor(model, data, q, dq, dqr, ddqr):
     q, dq = _q(model, q, dq)
     dqr = as_array("dqr", dqr, (model.n,))
     ddqr = as_array("ddqr", ddqr, (model.n,))
-    return data.kernel("regressor")(q, _qc(model, data, q, "regressor"), dq, dqr, ddqr, model.kin)["W"]
+    qc = _qc_reachable(model, data, q, "regressor")
+    return _finite("regressor", data.kernel("regressor")(q, qc, dq, dqr, ddqr, model.kin))["W"]
 
 
 def object_state(model, data, q, dq):
     """Object pose and velocity from arm a's joints: planar ((x, y, φ), its rate); spatial
     ((position (3), rotation (3×3)), twist (v of the COM, ω; world axes))."""
     q, dq = _q(model, q, dq)
-    out = data.kernel("object_state")(q, dq, model.kin)
+    out = data.kernel("object_state")(q, dq, model.kin)   # arm a's kinematics: defined at its singularities
+    if not all(np.all(np.isfinite(v)) for v in out.values()):
+        _qc_reachable(model, data, q, "object_state")
+    out = _finite("object_state", out)
     if model.iterative:
         return (out["position"], out["rotation"]), out["twist"]
     return out["pose"], out["dpose"]
@@ -284,7 +314,8 @@ def object_state(model, data, q, dq):
 def energy(model, data, q, dq):
     """(kinetic, potential) energy of arms and object, J."""
     q, dq = _q(model, q, dq)
-    out = data.kernel("energy")(q, _qc(model, data, q, "energy"), dq, model.kin, model._theta)
+    qc = _qc_reachable(model, data, q, "energy")
+    out = _finite("energy", data.kernel("energy")(q, qc, dq, model.kin, model._theta))
     return float(out["kinetic"][0]), float(out["potential"][0])
 
 
@@ -297,6 +328,7 @@ def desired(model, data, pose, dpose, ddpose):
     args = [as_array(nm, v, (3,)) for nm, v in (("pose", pose), ("dpose", dpose), ("ddpose", ddpose))]
     out = data.kernel("desired")(*args, _no_qc(model), model.kin)
     _check_health(model, out.pop("health"), "desired(pose)", _DESIRED_LABELS)
+    _finite("desired(pose)", out)
     return _wrap(out["qd"]), out["dqd"], out["ddqd"]
 
 

@@ -18,6 +18,7 @@ from ._pack import closure_start, initial_state, pack
 from .model import pack_theta
 from .errors import SimulationDiverged
 from .units import force_channels
+from .limits import tick_count
 from .scenario import load_scenario, resolve_overrides
 
 __all__ = ["simulate", "SimResult", "initial_state", "cause_of", "GROWTH_FLOOR"]
@@ -138,6 +139,8 @@ def _allocate(steps, library):
 
 
 def _finish(arrays, done, status, scenario, wall, on_diverge, library=None, derived=None):
+    if not np.isfinite(arrays["t"][0]):   # refused before tick 0: one row at t = 0, values NaN
+        arrays["t"][0] = 0.0
     rows = done + 1
     cut = {k: v[:rows] for k, v in arrays.items()}
     # the failing tick may be partly written: keep only complete rows
@@ -202,7 +205,7 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
     lib = _abi.runtime()
     packed = pack(scenario)
     library = packed.library
-    steps = int(round(scenario.sections["sim"]["duration"] * scenario.sections["control"]["rate"]))
+    steps = tick_count(scenario)
     x0 = np.ascontiguousarray(initial_state(scenario, library))
     qc0 = closure_start(scenario, library)
     arrays = _allocate(steps, library)
