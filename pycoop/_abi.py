@@ -72,7 +72,8 @@ class KernelEntry(ctypes.Structure):
                 ("sz_arg", _i), ("sz_res", _i), ("sz_iw", _i), ("sz_w", _i)]
 
 
-#: kernel slots of pycoop_model.kernels, in order (pycoop_model.h, symbolic/kernels.py)
+#: kernel slots of pycoop_model.kernels, in order: the mirror's size; checked against the runtime's
+#: pycoop_kernel_slot_names() when it loads (and symbolic/codegen.py's SLOTS by the tests)
 KERNEL_SLOTS = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
                 "energy", "desired", "plant_rhs", "path")
 
@@ -107,6 +108,7 @@ SYMBOLS = {
     "pycoop_statuses": (ctypes.POINTER(_StatusInfo), [ctypes.POINTER(_i)]),
     "pycoop_layout": (ctypes.POINTER(_FieldLayout), [ctypes.POINTER(_i)]),
     "pycoop_model_check": (_i, [_c]),
+    "pycoop_kernel_slot_names": (_names, [ctypes.POINTER(_i)]),
     "pycoop_controller_memory_size": (_l, [_c]),
     "pycoop_controller_params_check": (_i, [ctypes.POINTER(ControllerParams), ctypes.c_char_p, ctypes.c_size_t]),
     "pycoop_plant_params_check": (_i, [ctypes.POINTER(PlantParams), ctypes.c_char_p, ctypes.c_size_t]),
@@ -187,6 +189,11 @@ def runtime():
         if version != __version__:
             raise LibraryMismatchError(f"{path} is version {version}, the package {__version__}; {REBUILD}")
         check_layout(lib)
+        count = _i()
+        slots = lib.pycoop_kernel_slot_names(ctypes.byref(count))
+        if tuple(slots[k].decode() for k in range(count.value)) != KERNEL_SLOTS:
+            raise LibraryMismatchError(f"{path}: kernel slots {[slots[k].decode() for k in range(count.value)]}, "
+                                       f"the Python mirror {list(KERNEL_SLOTS)}; {REBUILD}")
         _state["status"], _state["messages"] = _statuses(lib)
         _state["lib"] = lib
     return _state["lib"]

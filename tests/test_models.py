@@ -125,6 +125,17 @@ def test_a_mirror_missing_a_field_is_refused_naming_it():
         del _abi._C_NAMES[Short]
 
 
+def test_kernel_slots_are_one_list():
+    # the runtime's slot names (pycoop_model.h's enum), the Python mirror and the generator agree
+    lib = _abi.runtime()
+    count = ctypes.c_int()
+    names = lib.pycoop_kernel_slot_names(ctypes.byref(count))
+    assert tuple(names[k].decode() for k in range(count.value)) == _abi.KERNEL_SLOTS
+    pytest.importorskip("casadi")
+    from pycoop.generate import symbolic_package
+    assert symbolic_package().codegen.SLOTS == _abi.KERNEL_SLOTS
+
+
 def test_model_table_matches_its_manifest():
     lib = model_library()
     table = _abi.ModelTable.from_address(lib.table)

@@ -231,6 +231,8 @@ PYCOOP_EXPORT const pycoop_field_layout *pycoop_layout(int *count);
 PYCOOP_EXPORT const pycoop_status_info *pycoop_statuses(int *count);
 PYCOOP_EXPORT const char *pycoop_status_message(int status);
 PYCOOP_EXPORT const char *pycoop_version(void);
+/* The names of the kernel slots of pycoop_model.kernels, in slot order; *count entries. */
+PYCOOP_EXPORT const char *const *pycoop_kernel_slot_names(int *count);
 /* PYCOOP_OK if the runtime can use this model table, else PYCOOP_ERR_MODEL. */
 PYCOOP_EXPORT int pycoop_model_check(const pycoop_model *model);
 

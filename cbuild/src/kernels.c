@@ -13,6 +13,16 @@
 static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 6, 3, 5, 5, 8, 0},
                                                        {3, 5, 6, 8, 6, 3, 5, 6, 8, 2}};
 
+static const char *const SLOT_NAMES[PYCOOP_N_KERNELS] = {
+    "closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state", "energy", "desired",
+    "plant_rhs", "path"};
+
+const char *const *pycoop_kernel_slot_names(int *count)
+{
+    if (count) *count = PYCOOP_N_KERNELS;
+    return SLOT_NAMES;
+}
+
 int pycoop_model_check(const pycoop_model *m)
 {
     int i;
