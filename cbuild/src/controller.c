@@ -258,8 +258,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
     int i, status, n2, nt, np;
     if (!c || !q || !dq || !f || !tau) return PYCOOP_ERR_ARGUMENT;
     m = c->p.model;
-    if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
-    if (!initialised(c)) return PYCOOP_ERR_ARGUMENT;
+    if (!initialised(c)) return pycoop_model_check(m) ? PYCOOP_ERR_MODEL : PYCOOP_ERR_ARGUMENT;
     n2 = 2 * m->n_joints, nt = m->n_task, np = m->n_theta;
     if (!isfinite(t) || !pycoop_all_finite(q, n2) || !pycoop_all_finite(dq, n2) || !pycoop_all_finite(f, nt))
         return PYCOOP_ERR_NONFINITE;
