@@ -43,20 +43,26 @@ def _text(values):
 
 def format_params(scenario):
     """The parameter file of ``scenario`` (a Scenario, path or built-in name) as a string."""
-    from ._pack import initial_state, pack
+    from ._pack import closure_start, initial_state, pack
     from .scenario import load_scenario
     scenario = load_scenario(scenario)
     packed = pack(scenario)
     x0 = initial_state(scenario, packed.library)
+    qc0 = closure_start(scenario, packed.library)
+    if qc0 is None:   # the planar closure is in closed form: arm b's joints at the start
+        from .model import Model
+        qc0 = Model(scenario, library=packed.library).dependent(x0[:len(x0) // 2])
     out = [f"# {FORMAT}: scenario {scenario.name!r} ({scenario.source})",
-           "# one field of pycoop.h's structs per line: NAME VALUES...; x0 = (q, dq) of arm a",
+           "# one field of pycoop.h's structs per line: NAME VALUES...; x0 = (q, dq) of arm a, qc0 arm b's q",
            "# written by `pycoop export-params`; read by cbuild/examples/params_file.c",
-           f"model {packed.library.name} {packed.library.hash}"]
+           f"# model library: {packed.library.path}",
+           f"model {packed.library.name} {packed.library.hash} {packed.library.prefix}"]
     for key, values in _lines(packed.controller, "controller", packed.arrays):
         out.append(f"{key} {_text(values)}")
     for key, values in _lines(packed.plant, "plant", packed.arrays):
         out.append(f"{key} {_text(values)}")
     out.append(f"x0 {_text(float(v) for v in x0)}")
+    out.append(f"qc0 {_text(float(v) for v in qc0)}")
     return "\n".join(out) + "\n"
 
 

@@ -103,7 +103,8 @@ def test_export_params_cli(tmp_path):
     assert len(fields["controller.kin"]) == 22 and len(fields["plant.theta"]) == 20
     assert len(fields["x0"]) == 6
     planar = pycoop._library.model_library()
-    assert fields["model"] == [planar.name, planar.hash]
+    assert fields["model"] == [planar.name, planar.hash, planar.prefix]
+    assert len(fields["qc0"]) == 3
     # every field round-trips exactly
     packed = pycoop._pack.pack(pycoop.load_scenario("seed").with_overrides(
         {"control.kp": 0.8, "control.force_delay": 0.003}))

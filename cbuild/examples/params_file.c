@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { REAL, INT, KIN, THETA, MODEL, STATE };
+enum { REAL, INT, KIN, THETA, MODEL, STATE, JOINTS };
 
 typedef struct {
     const char *name;
@@ -59,6 +59,7 @@ static const field FIELDS[] = {
     PP(max_speed, 1, REAL),
     PP(max_force, 1, REAL),
     {"x0", offsetof(pycoop_params_file, x0), 0, STATE},
+    {"qc0", offsetof(pycoop_params_file, qc0), 0, JOINTS},
 };
 #define N_FIELDS ((int)(sizeof FIELDS / sizeof FIELDS[0]))
 
@@ -87,6 +88,7 @@ static int field_count(const field *fd, const pycoop_model *m)
     case KIN: return m->n_kin;
     case THETA: return m->n_theta;
     case STATE: return 2 * m->n_joints;
+    case JOINTS: return m->n_joints;
     default: return fd->count;
     }
 }
@@ -161,8 +163,9 @@ static int read_file(const char *path, const pycoop_model *model, pycoop_params_
         }
         if (fd->type == MODEL) {
             const char *got_name = strtok_r(0, " \t\r\n", &save), *got_hash = strtok_r(0, " \t\r\n", &save);
-            if (!got_name || !got_hash || strtok_r(0, " \t\r\n", &save) || strcmp(got_name, model->name) ||
-                strcmp(got_hash, model->hash)) {
+            const char *got_prefix = strtok_r(0, " \t\r\n", &save);
+            if (!got_name || !got_hash || !got_prefix || strtok_r(0, " \t\r\n", &save) ||
+                strcmp(got_name, model->name) || strcmp(got_hash, model->hash) || strcmp(got_prefix, model->prefix)) {
                 fclose(fp);
                 pycoop_params_free(out);
                 return fail(err, errlen, "%s:%ld: written for model '%s %.12s', this program has '%s %.12s'", path,
@@ -180,7 +183,7 @@ static int read_file(const char *path, const pycoop_model *model, pycoop_params_
             errno = 0;
             if (fd->type == KIN || fd->type == THETA) {
                 (*(double **)((char *)out + fd->offset))[k] = strtod(cursor, &end);
-            } else if (fd->type == REAL || fd->type == STATE) {
+            } else if (fd->type == REAL || fd->type == STATE || fd->type == JOINTS) {
                 double v = strtod(cursor, &end);
                 ((double *)((char *)out + fd->offset))[k] = v;
             } else {
@@ -217,4 +220,29 @@ int pycoop_params_read(const char *path, const pycoop_model *model, pycoop_param
     const int rc = read_file(path, model, out, err, errlen);
     if (rc && out) pycoop_params_free(out);
     return rc;
+}
+
+int pycoop_params_model(const char *path, char *prefix, size_t size, char *err, size_t errlen)
+{
+    char line[PYCOOP_PARAMS_LINE_MAX + 1];
+    long lineno = 0;
+    FILE *fp;
+    if (!path || !prefix || !size) return fail(err, errlen, "pycoop_params_model: null argument");
+    if (!(fp = fopen(path, "r"))) return fail(err, errlen, "%s: %s", path, strerror(errno));
+    while (fgets(line, sizeof line, fp)) {
+        char *save = 0, *name = strtok_r(line, " \t\r\n", &save);
+        ++lineno;
+        if (name && !strcmp(name, "model")) {
+            const char *tokens[3];
+            int k;
+            for (k = 0; k < 3; ++k) tokens[k] = strtok_r(0, " \t\r\n", &save);
+            fclose(fp);
+            if (!tokens[2] || strlen(tokens[2]) + 1 > size)
+                return fail(err, errlen, "%s:%ld: expected 'model NAME HASH PREFIX'", path, lineno);
+            memcpy(prefix, tokens[2], strlen(tokens[2]) + 1);
+            return 0;
+        }
+    }
+    fclose(fp);
+    return fail(err, errlen, "%s: no 'model NAME HASH PREFIX' line", path);
 }

@@ -18,7 +18,7 @@
  * exactly); delay_periods, adaptation_sign and substeps are decimal integers. The writer emits
  * the fields in pycoop.h's order:
  *
- *     model NAME HASH
+ *     model NAME HASH PREFIX
  *     controller.kin  controller.theta0  controller.adaptation_gain  controller.lambda_p
  *     controller.gamma  controller.kp  controller.ki  controller.boundary_layer
  *     controller.arm_disturbance_bound  controller.object_disturbance_bound
@@ -29,7 +29,7 @@
  *     plant.kin  plant.theta
  *     plant.disturbance.{arm_offset arm_amplitude object_offset object_amplitude period}
  *     plant.substeps  plant.max_speed  plant.max_force
- *     x0
+ *     x0  qc0
  *
  * Lines are at most PYCOOP_PARAMS_LINE_MAX - 1 characters (without the newline); a NUL byte is
  * an error. The reader allocates the
@@ -49,6 +49,7 @@ typedef struct {
     pycoop_controller_params controller; /* .model and .plant.model are the model read for */
     pycoop_plant_params plant;
     double x0[2 * PYCOOP_MAX_DOF];       /* q (n) then q̇ (n) of arm a */
+    double qc0[PYCOOP_MAX_DOF];          /* arm b's joints at the start (an iterative model's warm start) */
     double *storage;                     /* the model-sized arrays, one allocation */
 } pycoop_params_file;
 
@@ -56,6 +57,9 @@ typedef struct {
  * one-line message ("file:line: what") in err (errlen bytes, may be 0). */
 int pycoop_params_read(const char *path, const pycoop_model *model, pycoop_params_file *out, char *err,
                        size_t errlen);
+/* The symbol prefix of the model a file was written for (its `model NAME HASH PREFIX` line),
+ * so that a program can find `<prefix>model` in a model library before reading the rest. */
+int pycoop_params_model(const char *path, char *prefix, size_t size, char *err, size_t errlen);
 /* Release what pycoop_params_read allocated (safe on a zeroed or already freed struct). */
 void pycoop_params_free(pycoop_params_file *pf);
 

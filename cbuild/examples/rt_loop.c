@@ -1,10 +1,13 @@
 /* rt_loop.c — pycoop's controller in a real-time loop against the simulated C plant.
  *
- *   pycoop_rt_loop PARAMS [--rate HZ] [--duration S] [--no-sleep] [--no-rt]
+ *   pycoop_rt_loop PARAMS [--model LIBRARY] [--rate HZ] [--duration S] [--no-sleep] [--no-rt]
  *
  * PARAMS is a parameter file (format: params_file.h; write one with
  * `pycoop export-params seed --out seed.params`): the controller's and the plant's structs
- * of pycoop.h, one line per field, and x0 = (q, q̇) of arm a.
+ * of pycoop.h, one line per field, x0 = (q, q̇) of arm a and qc0, arm b's joints. The model is
+ * the built-in planar one (linked), or with --model a model library loaded at start (dlopen; its
+ * table `<prefix>model` with the prefix the params file names, e.g. a spatial model from the
+ * cache: the file's "# model library:" comment gives its path).
  *
  * Every tick k (simulated time t_k = k h, h = controller.period) the loop
  *   1. sleeps to its absolute deadline start + k / rate (clock_nanosleep, CLOCK_MONOTONIC,
@@ -47,6 +50,7 @@
 #include <sys/mman.h>
 #include <time.h>
 
+#include <dlfcn.h>
 #include <pycoop.h>
 #include <pycoop_planar_kernels.h>
 
@@ -104,8 +108,9 @@ static double max_abs(const double *x, int n)
 
 static void usage(FILE *to)
 {
-    fprintf(to, "usage: pycoop_rt_loop PARAMS [--rate HZ] [--duration S] [--no-sleep] [--no-rt]\n"
+    fprintf(to, "usage: pycoop_rt_loop PARAMS [--model LIBRARY] [--rate HZ] [--duration S] [--no-sleep] [--no-rt]\n"
                 "  PARAMS      parameter file (pycoop export-params SCENARIO --out PARAMS)\n"
+                "  --model LIBRARY  the model library the file was written for (default: the built-in planar)\n"
                 "  --rate HZ   loop rate, ticks per wall-clock second (default 1000; 1 to 1e6)\n"
                 "  --duration S  simulated seconds (default 5), whatever --rate is\n"
                 "  --no-sleep  run the ticks back to back, no SCHED_FIFO, no deadlines\n"
@@ -124,7 +129,7 @@ static int parse_positive(const char *text, double *out)
 int main(int argc, char **argv)
 {
     static pycoop_params_file pf;
-    const char *path = 0;
+    const char *path = 0, *library = 0;
     double rate = 1000.0, duration = 5.0, h;
     int no_sleep = 0, no_rt = 0, i, status = PYCOOP_OK;
     const char *where = "";
@@ -150,6 +155,8 @@ int main(int argc, char **argv)
             if (parse_positive(argv[++i], &duration)) { fprintf(stderr, "pycoop_rt_loop: bad --duration '%s'\n", argv[i]); return 2; }
         } else if (!strcmp(argv[i], "--no-sleep")) {
             no_sleep = 1;
+        } else if (!strcmp(argv[i], "--model") && i + 1 < argc) {
+            library = argv[++i];
         } else if (!strcmp(argv[i], "--no-rt")) {
             no_rt = 1;
         } else if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
@@ -166,6 +173,26 @@ int main(int argc, char **argv)
     if (!path) { usage(stderr); return 2; }
 
     /* ---- initialisation: everything allocated and checked here ---- */
+    if (library) {   /* the model library the params file was written for, its table by prefix */
+        char prefix[128], symbol[160];
+        void *handle;
+        const pycoop_model *(*table)(void);
+        if (pycoop_params_model(path, prefix, sizeof prefix, err, sizeof err)) {
+            fprintf(stderr, "pycoop_rt_loop: %s\n", err);
+            return 2;
+        }
+        if (!(handle = dlopen(library, RTLD_NOW | RTLD_LOCAL))) {
+            fprintf(stderr, "pycoop_rt_loop: --model %s: %s\n", library, dlerror());
+            return 2;
+        }
+        snprintf(symbol, sizeof symbol, "%smodel", prefix);
+        *(void **)(&table) = dlsym(handle, symbol);
+        if (!table) {
+            fprintf(stderr, "pycoop_rt_loop: --model %s: no %s (the params file's prefix)\n", library, symbol);
+            return 2;
+        }
+        model = table();
+    }
     if ((status = pycoop_model_check(model))) {
         fprintf(stderr, "pycoop_rt_loop: %s\n", pycoop_status_message(status));
         return 2;
@@ -245,6 +272,7 @@ int main(int argc, char **argv)
 
     /* ---- the loop: no allocation, no I/O ---- */
     memcpy(x, pf.x0, (size_t)(2 * n) * sizeof(double));
+    memcpy(q + n, pf.qc0, (size_t)n * sizeof(double));   /* arm b: the closure's warm start */
     memset(tau, 0, sizeof tau);
     t_begin = now_ns();
     start = t_begin + period_ns; /* first deadline one period ahead */
