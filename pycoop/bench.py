@@ -2,6 +2,9 @@
 
 Figures are medians over repeats (this machine is shared and noisy); ratios are taken
 within the same run. CasADi's own Python call is measured when CasADi is installed.
+The planar figures are the seed's; ``spatial=True`` adds, under ``"spatial"``, the two-UR5
+figures of ``pycoop.bench_spatial`` (its model is generated into the cache on first use,
+which needs CasADi and about a minute).
 """
 import ctypes
 import platform
@@ -50,8 +53,26 @@ def _machine():
     return ", ".join(p for p in parts if p)
 
 
-def run_benchmarks(repeats=7):
-    """Dict of figures (ns unless the key says ms), with what each is compared with."""
+def _casadi_importable():
+    try:
+        import casadi  # noqa: F401
+        return True
+    except ImportError:
+        return False
+
+
+def run_benchmarks(repeats=7, spatial=True):
+    """Dict of figures (ns unless the key says ms), with what each is compared with.
+
+    Parameters
+    ----------
+    repeats : int
+        Repeats per figure (the median is taken).
+    spatial : bool
+        Also measure the spatial model (two UR5s, ``pycoop.bench_spatial.spatial_benchmarks``)
+        into ``"spatial"``; where its model is not in the cache and CasADi is missing, the reason
+        goes to ``skipped["spatial"]`` instead.
+    """
     import pycoop
     from ._pack import initial_state, pack
     from .simulation import simulate
@@ -139,4 +160,13 @@ def run_benchmarks(repeats=7):
         pin = baselines.pinocchio_terms_ns(scenario, repeats=repeats)
         out["pinocchio_both_arms_terms_ns"] = pin["both_arms_ns"]
         out["pinocchio_version"] = pin["pinocchio_version"]
+    if spatial:
+        from .bench_spatial import spatial_benchmarks
+        from .errors import ScenarioError
+        try:
+            out["spatial"] = spatial_benchmarks(repeats=repeats)
+        except ScenarioError as exc:
+            if _casadi_importable():
+                raise
+            out["skipped"]["spatial"] = str(exc)  # its model is not cached and cannot be generated
     return out

@@ -1,4 +1,5 @@
-"""``pycoop bench [--json] [--repeats N]``: the speed figures, as a table or one JSON object."""
+"""``pycoop bench [--json] [--repeats N] [--no-spatial]``: the speed figures, as a table or one JSON
+object; the spatial figures (two UR5s, beside MuJoCo) under ``"spatial"``."""
 import json
 
 __all__ = ["register", "run"]
@@ -11,6 +12,8 @@ def register(sub):
                                    "with the baselines, in one run (medians).")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--repeats", type=int, default=7, help="repeats per figure (median taken), default 7")
+    p.add_argument("--no-spatial", action="store_true",
+                   help="skip the spatial figures (two UR5s; their model is generated with CasADi on first use)")
     p.set_defaults(run=run)
 
 
@@ -19,7 +22,7 @@ def run(args):
     if args.repeats < 1:
         raise ValueError(f"--repeats: expected a positive integer, got {args.repeats}")
     from ..bench import run_benchmarks
-    result = run_benchmarks(args.repeats)
+    result = run_benchmarks(args.repeats, spatial=not args.no_spatial)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -53,5 +56,48 @@ def _print_table(r):
         print(f"Pinocchio {r['pinocchio_version']} per-arm M, nle, J, J̇ for both arms from Python: "
               f"{r['pinocchio_both_arms_terms_ns']:.0f} ns (ours, H,N,G,B,T + W through Python: "
               f"{r['terms_plus_W_python_api_ns']:.0f} ns; in C {r['terms_plus_W_c_ns']:.0f} ns)")
+    if "spatial" in r:
+        _print_spatial(r["spatial"])
     for name, why in r.get("skipped", {}).items():
         print(f"skipped {name}: {why}")
+
+
+def _print_spatial(s):
+    """The figures of ``pycoop.bench_spatial.spatial_benchmarks`` as lines of text."""
+    print()
+    generated = "" if s["model_generated_s"] is None else f", generated and compiled now in {s['model_generated_s']:.0f} s"
+    print(f"spatial: two UR5s carrying a box (model {s['model']}, {s['n_theta']} parameters{generated})")
+    print(f"{'kernel':20s} {'instr':>7s} {'C loop ns':>10s}")
+    for name, row in s["kernels"].items():
+        print(f"{name:20s} {row['instructions']:7d} {row['c_loop_ns']:10.0f}")
+    print(f"terms + W: C {s['terms_plus_W_c_ns']:.0f} ns ({s['terms_plus_W_instructions']} instructions), "
+          f"Python API {s['terms_plus_W_python_api_ns']:.0f} ns")
+    print(f"forward dynamics: C {s['forward_dynamics_c_ns']:.0f} ns (q̈ only, RK4 stages: {s['plant_rhs_c_ns']:.0f} ns), "
+          f"Python API {s['forward_dynamics_python_api_ns']:.0f} ns")
+    print(f"controller step (C): p50 {s['controller_step_ns_p50']:.0f} ns, p99 {s['controller_step_ns_p99']:.0f} ns; "
+          f"plant: measurement {s['plant_measure_ns']:.0f} ns, RK4 period {s['plant_advance_ns']:.0f} ns "
+          f"(one ctypes call each, {s['ctypes_call_ns']:.0f} ns of it Python)")
+    print(f"closed-loop step (controller + RK4 plant): {s['closed_loop_step_ns']:.0f} ns per tick through "
+          f"pycoop.simulate, {s['closed_loop_step_c_loop_ns']:.0f} ns in the C loop alone; closure residual "
+          f"<= {s['closure_residual_max']:.1e}")
+    b = s["tick_budget"]
+    calls = ", ".join(f"{k} {c:.1f}x {100 * b['share'][k] / b['kernel_ns']:.0f}%" for k, c in b["calls"].items())
+    print(f"per tick: {b['instructions']:.0f} instructions, {b['kernel_ns']:.0f} ns of kernels ({calls}); "
+          f"Newton iterations per closure solve {s['closure_newton_iterations']:.2f}, per inverse kinematics "
+          f"{s['ik_newton_iterations']:.2f}")
+    mj = s.get("mujoco")
+    if mj:
+        print(f"MuJoCo {mj['version']} mj_step (C loop, same arms and object, 2 welds, nv {mj['nv']}): Euler "
+              f"{mj['euler_step_ns']:.0f} ns, RK4 {mj['rk4_step_ns']:.0f} ns; our closed-loop step is "
+              f"{s['speedup_vs_mujoco_euler']:.2f}x Euler's speed and {s['speedup_vs_mujoco_rk4']:.2f}x RK4's "
+              f"(target 1x and 3x: {'met' if s['target']['met'] else 'not met'})")
+    ff = s["free_fall"]
+    print(f"accuracy, {1e3 * ff['seconds']:.0f} ms free fall (box drops {1e3 * ff['reference_object_drop_m']:.1f} mm) "
+          f"against {ff['reference']}:")
+    for key, row in ff.items():
+        if not isinstance(row, dict):
+            continue
+        closed = (f"closure residual {row['closure_residual']:.1e}" if "closure_residual" in row else
+                  f"weld violation {1e3 * row['weld_violation_m']:.3f} mm, {1e3 * row['weld_violation_rad']:.2f} mrad")
+        print(f"  {key:18s} joints {row['joint_difference_rad']:.1e} rad, box {1e3 * row['object_position_difference_m']:.4f} mm, "
+              f"{closed}")

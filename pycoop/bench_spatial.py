@@ -1,0 +1,433 @@
+"""The spatial part of ``pycoop bench``: two UR5s carrying a box, in C, beside MuJoCo, in one run.
+
+The mechanism is the test geometry of ``tests/dual_ur5.py`` (:data:`DUAL_UR5`): two UR5s
+(``pycoop/robots/ur5.urdf``, equal to example-robot-data's) facing each other 1.2 m apart, a
+4 kg box (0.3 × 0.2 × 0.15 m, principal axes turned so that every entry of its inertia tensor is
+non-zero) gripped at its end faces, arm a at the joints that put the box at
+[0.02, 0.05, 0.30] m, rpy [0.10, −0.05, 0.15]. Its model is generated into the cache on first
+use (``pycoop.spatial.model_library_for``; CasADi needed then, about a minute).
+
+Figures (ns unless the key says otherwise; medians over repeats, ratios within the run):
+
+- kernels: each generated function timed in C (``pycoop_bench_kernel`` through the model table,
+  slot by slot) with its CasADi instruction count (manifest);
+- terms + W (``terms`` + ``regressor`` kernels) and forward dynamics (``forward_dynamics``, and
+  ``plant_rhs``, the q̈-only kernel of the RK4 stages), in C and through the Python API;
+- the controller step (``pycoop_bench_controller``, per-step samples), the plant's measurement
+  (``pycoop_plant_eval``: closure + forward dynamics) and one RK4 advance
+  (``pycoop_plant_advance``: three closure solves + three ``plant_rhs``), the latter two timed
+  from Python around one ctypes call each (ctypes' overhead, ~0.3 µs, is in them);
+- the closed-loop step (controller + RK4 plant): ``pycoop.simulate``'s wall time per tick, and
+  ``pycoop_simulate`` called once with no trace (the C loop alone);
+- where the time goes: kernel calls per tick (Newton iterations of the closure and of arm a's
+  inverse kinematics counted along the run) × instructions and × measured ns;
+- MuJoCo's ``mj_step`` on the same arms and object (``pycoop.baselines_spatial``), Euler and
+  RK4, same time step, looped in C;
+- accuracy beside speed: 50 ms of free fall (zero torque) from the start in our plant (RK4, one
+  step per period) and in MuJoCo, against our plant with 20 RK4 substeps: joint and box-position
+  differences, our closure residual and MuJoCo's weld violation.
+"""
+import ctypes
+import math
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import _abi
+
+__all__ = ["DUAL_UR5", "dual_ur5_toml", "load_dual_ur5", "spatial_benchmarks", "kernel_inputs",
+           "free_fall", "TARGET"]
+
+
+def _box_inertia(mass, size, rpy):
+    """[ixx, iyy, izz, ixy, ixz, iyz] (kg m²) of a solid box whose principal axes are turned by rpy."""
+    from .urdf import pose_matrix
+    a, b, c = size
+    rotation = pose_matrix([0.0, 0.0, 0.0, *rpy])[:3, :3]
+    i = rotation @ (mass / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])) @ rotation.T
+    return [i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
+
+
+#: The two-UR5 geometry of tests/dual_ur5.py (poses [x, y, z, roll, pitch, yaw] in m, rad).
+#: ``start_a``: arm a's joints putting the box at its nominal pose (tests/dual_ur5.nominal, by
+#: Pinocchio's inverse kinematics, to 1e-11 rad); ``start_b``: arm b's joints closing the chain
+#: there (the seed of our Newton closure).
+DUAL_UR5 = {
+    "gravity": [0.0, 0.0, -9.81],
+    "base_a": [-0.6, 0.0, 0.0, 0.0, 0.0, 0.0],
+    "base_b": [0.6, 0.0, 0.0, 0.0, 0.0, math.pi],
+    "grasp_a": [-0.15, 0.0, 0.0, 0.0, math.pi / 2, 0.0],
+    "grasp_b": [0.15, 0.0, 0.0, 0.0, math.pi / 2, math.pi],
+    "start_a": [-0.24376742707052323, -1.2641266220189369, 2.136675689274932, -4.068277539270601,
+                -1.1775480677729202, 1.691557976821256],
+    "start_b": [-0.5444166842513464, -1.395690605378845, 2.2296510930857396, -3.9105227097868185,
+                -0.8774199609289735, 1.429198256784724],
+    "object_mass": 4.0,
+    "object_inertia": _box_inertia(4.0, (0.3, 0.2, 0.15), (0.3, -0.2, 0.5)),
+}
+
+#: The loop of the bench: a 10 N squeeze, the box's mass estimated from 5 kg.
+_EXPERIMENT = """
+[desired_force]
+offset = [10.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+[estimates]
+object_mass = 5.0
+"""
+
+#: issue 10's target: our closed-loop step no slower than MuJoCo's Euler step, >= 3x faster than RK4
+TARGET = {"vs_mujoco_euler": 1.0, "vs_mujoco_rk4": 3.0}
+
+
+def dual_ur5_toml(urdf=None, extra=_EXPERIMENT):
+    """The scenario TOML (str) of :data:`DUAL_UR5`; ``urdf``: default pycoop's shipped UR5."""
+    from importlib import resources
+    urdf = Path(urdf) if urdf is not None else Path(str(resources.files("pycoop.robots") / "ur5.urdf"))
+    g = DUAL_UR5
+    vec = lambda v: "[" + ", ".join(repr(float(x)) for x in v) + "]"
+    arms = "".join(f"""
+[[arms]]
+urdf = "{urdf.resolve().as_posix()}"
+base = {vec(g[f"base_{t}"])}
+grasp = {vec(g[f"grasp_{t}"])}
+start = {vec(g[f"start_{t}"])}
+""" for t in "ab")
+    return (f"[world]\ngravity = {vec(g['gravity'])}\n{arms}\n[object]\nmass = {g['object_mass']!r}\n"
+            f"inertia = {vec(g['object_inertia'])}\n{extra}")
+
+
+def load_dual_ur5(urdf=None, extra=_EXPERIMENT):
+    """The validated Scenario of :func:`dual_ur5_toml` (named ``dual_ur5``)."""
+    from .scenario import load_scenario
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "dual_ur5.toml"
+        path.write_text(dual_ur5_toml(urdf, extra))
+        return load_scenario(path)
+
+
+def _median(samples):
+    return float(statistics.median(samples))
+
+
+def _median_ns(fn, repeats, number):
+    samples = []
+    for _ in range(repeats):
+        start = time.perf_counter_ns()
+        for _ in range(number):
+            fn()
+        samples.append((time.perf_counter_ns() - start) / number)
+    return _median(samples)
+
+
+def kernel_inputs(model, packed, t=0.1):
+    """Inputs of every generated function at the scenario's start, by input name: q (arm a's
+    start), qc (closed), rates and accelerations drawn once (seed 0, ~0.3 rad/s), torques ~1 N m,
+    the object's pose and twist there, the path kernel's parameters and ``t`` (s)."""
+    rng = np.random.default_rng(0)
+    n, nt = model.n, model.n_task
+    q = np.array(model.scenario.arms[0].start, dtype=float)
+    qc = model.dependent(q)
+    dq = rng.normal(0.0, 0.3, n)
+    (position, rotation), twist = model.object_state(q, dq)
+    return {"q": q, "qc": qc, "dq": dq, "dqr": dq + 0.01, "ddqr": rng.normal(size=n), "kin": model.kin,
+            "theta": model.theta(), "tau": rng.normal(size=2 * n), "d_t": np.zeros(2 * n), "d_o": np.zeros(nt),
+            "position": position, "rotation": rotation, "twist": twist, "dtwist": np.zeros(nt), "qguess": q,
+            "t": np.array([t]), "path": np.array(packed.controller.reference.path[:model.library.manifest["n_path"]])}
+
+
+def _bench_kernels(lib, library, values, repeats, iterations):
+    rows = {}
+    for slot, name in enumerate(library.manifest["kernels"]):
+        spec = library.functions[name]
+        kernel = library.kernel(name)
+        for buf, nm in zip(kernel._in, kernel.input_names):
+            buf[...] = values[nm]
+        samples = []
+        for _ in range(repeats):
+            ns = ctypes.c_double()
+            status = lib.pycoop_bench_kernel(library.table, slot, kernel._arg, len(kernel._in), kernel._res,
+                                             len(kernel._out), iterations, ctypes.byref(ns))
+            if status:
+                raise RuntimeError(f"pycoop_bench_kernel({name}): {_abi.status_message(status)}")
+            samples.append(ns.value)
+        rows[name] = {"instructions": int(spec["instructions"]), "c_loop_ns": _median(samples)}
+    return rows
+
+
+def _controller(lib, packed):
+    ctrl = _abi.Controller()
+    memory = np.zeros(lib.pycoop_controller_memory_size(packed.library.table))
+    status = lib.pycoop_controller_init(ctypes.byref(ctrl), ctypes.byref(packed.controller), _abi.as_pointer(memory),
+                                        memory.size)
+    if status:
+        raise RuntimeError(f"pycoop_controller_init: {_abi.status_message(status)}")
+    return ctrl, memory
+
+
+def _newton_counts(model, run, packed):
+    """Mean Newton iterations per closure solve (from the previous tick's arm-b joints to this
+    tick's) and per inverse kinematics of arm a (the controller's: from the last q_d, on the
+    path at t_k), along a run; each solve calls its kernel iterations + 1 times."""
+    lib, library = _abi.runtime(), model.library
+    n = model.n
+    closure, it = [], ctypes.c_int()
+    for k in range(len(run.t) - 1):
+        qc = np.ascontiguousarray(run.q[k, n:])
+        q = np.ascontiguousarray(run.q[k + 1, :n])
+        residual = np.zeros(model.n_task)
+        lib.pycoop_closure_solve(library.table, _abi.as_pointer(model.kin), _abi.as_pointer(q), _abi.as_pointer(qc),
+                                 _abi.as_pointer(residual), ctypes.byref(it))
+        closure.append(it.value)
+    path, desired = library.kernel("path"), library.kernel("desired")
+    params = np.array(packed.controller.reference.path[:library.manifest["n_path"]])
+    ik = []
+    for k in range(1, len(run.t)):
+        position, rotation, twist, dtwist = path(np.array([run.t[k]]), params).values()
+        guess = run.q_d[k - 1].copy()
+        for count in range(26):
+            step = desired(position, rotation, twist, dtwist, guess, model.kin)["step"]
+            if np.max(np.abs(step)) <= 1e-12:
+                break
+            guess -= step
+        ik.append(count)
+    return float(np.mean(closure)), float(np.mean(ik))
+
+
+def _tick_budget(kernels, closure_iterations, ik_iterations):
+    """Kernel calls of one closed-loop tick (simulate.c, plant.c, controller.c): the measurement
+    (closure solve + forward_dynamics), the controller (path, inverse kinematics, control_terms),
+    RK4's stages 2–4 (closure solve + plant_rhs each; stage 1 reuses the measurement)."""
+    calls = {"closure": 4 * (closure_iterations + 1), "forward_dynamics": 1, "path": 1,
+             "desired": ik_iterations + 1, "control_terms": 1, "plant_rhs": 3}
+    return {"calls": calls,
+            "instructions": float(sum(c * kernels[k]["instructions"] for k, c in calls.items())),
+            "kernel_ns": float(sum(c * kernels[k]["c_loop_ns"] for k, c in calls.items())),
+            "share": {k: c * kernels[k]["c_loop_ns"] for k, c in calls.items()}}
+
+
+def _plant_calls(lib, packed, model, run, scenario, repeats):
+    """Median ns of ``pycoop_plant_eval`` (the measurement) and ``pycoop_plant_advance`` (one RK4
+    period) at the run's states and torques, each timed around one ctypes call with its pointers
+    made beforehand; ``ctypes_call_ns``: the same call refused at once (NULL params), the Python
+    overhead inside each figure."""
+    n, nt, steps = model.n, model.n_task, len(run.t) - 1
+    h = 1.0 / scenario.sections["control"]["rate"]
+    x, qc, tau = np.zeros(2 * n), np.zeros(n), np.zeros(2 * n)
+    bufs = [np.zeros(n), np.zeros(nt), np.zeros(2 * nt), np.zeros(n)]
+    p = _abi.as_pointer
+    plant = ctypes.byref(packed.plant)
+    px, pqc, ptau, (pddq, pf, pF, pdqc) = p(x), p(qc), p(tau), [p(b) for b in bufs]
+    evaluate, advance, clock = lib.pycoop_plant_eval, lib.pycoop_plant_advance, time.perf_counter_ns
+    samples = {"measure": [], "advance": [], "call": []}
+    for _ in range(max(1, repeats // 2)):
+        for i in range(steps):
+            x[:n], x[n:], qc[...], tau[...] = run.q[i, :n], run.dq[i], run.q[i, n:], run.tau[i]
+            t = i * h
+            t1 = clock()
+            evaluate(plant, t, px, ptau, pddq, pf, pF, pqc, pdqc)
+            t2 = clock()
+            advance(plant, t, h, ptau, px, pqc)
+            t3 = clock()
+            evaluate(None, t, px, ptau, pddq, pf, pF, pqc, pdqc)
+            t4 = clock()
+            samples["measure"].append(t2 - t1)
+            samples["advance"].append(t3 - t2)
+            samples["call"].append(t4 - t3)
+    return {"plant_measure_ns": _median(samples["measure"]), "plant_advance_ns": _median(samples["advance"]),
+            "ctypes_call_ns": _median(samples["call"])}
+
+
+def _run_c_loop(lib, packed, x0, qc0, steps):
+    ctrl, memory = _controller(lib, packed)
+    trace, done = _abi.Trace(), ctypes.c_long()
+    x, qc = np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(qc0, dtype=float)
+    start = time.perf_counter_ns()
+    status = lib.pycoop_simulate(ctypes.byref(packed.controller), ctypes.byref(packed.plant), ctypes.byref(ctrl),
+                                 _abi.as_pointer(memory), memory.size, _abi.as_pointer(x), _abi.as_pointer(qc), steps,
+                                 ctypes.byref(trace), ctypes.byref(done))
+    elapsed = time.perf_counter_ns() - start
+    if status:
+        raise RuntimeError(f"pycoop_simulate (bench loop): {_abi.status_message(status)} at tick {done.value}")
+    return elapsed / steps
+
+
+def free_fall(scenario, seconds=0.05, substeps=1):
+    """Our plant under zero torque from the start for ``seconds`` (RK4, ``substeps`` per period).
+
+    Returns a dict: ``q`` (12: arm a, arm b), ``object_position`` (m), ``closure_residual``
+    (max over the ends of period of |closure residual| after arm b's Newton correction, m or rad —
+    what ``simulate`` reports per tick; the plant closes the chain at every evaluation, so this is
+    at most the Newton tolerance 1e-12), ``seconds``.
+    """
+    from ._pack import closure_start, initial_state, pack
+    from .model import Model
+    lib = _abi.runtime()
+    packed = pack(scenario)
+    packed.plant.substeps = int(substeps)
+    model = Model(scenario, library=packed.library)
+    x = np.ascontiguousarray(initial_state(scenario, packed.library))
+    qc = np.ascontiguousarray(closure_start(scenario, packed.library))
+    tau, residual, it = np.zeros(2 * model.n), np.zeros(model.n_task), ctypes.c_int()
+    h = 1.0 / scenario.sections["control"]["rate"]
+    worst = 0.0
+    for k in range(int(round(seconds / h))):
+        status = lib.pycoop_plant_advance(ctypes.byref(packed.plant), k * h, h, _abi.as_pointer(tau),
+                                          _abi.as_pointer(x), _abi.as_pointer(qc))
+        if status:
+            raise RuntimeError(f"free fall: pycoop_plant_advance: {_abi.status_message(status)}")
+        probe = qc.copy()
+        lib.pycoop_closure_solve(packed.library.table, _abi.as_pointer(model.kin), _abi.as_pointer(x),
+                                 _abi.as_pointer(probe), _abi.as_pointer(residual), ctypes.byref(it))
+        worst = max(worst, float(np.max(np.abs(residual))))
+    (position, _), _ = model.object_state(x[:model.n], x[model.n:])
+    return {"seconds": float(seconds), "q": np.concatenate([x[:model.n], qc]), "object_position": position,
+            "closure_residual": worst}
+
+
+def _accuracy(scenario, mujoco_models, seconds):
+    """Free-fall differences from our plant with 20 RK4 substeps (see the module doc); MuJoCo
+    with its default welds and with stiff ones (``_stiff``: solref time constant two steps)."""
+    from .baselines_spatial import mujoco_free_fall
+    ref = free_fall(scenario, seconds, substeps=20)
+    ours = free_fall(scenario, seconds)
+
+    def against(run):
+        return {"joint_difference_rad": float(np.max(np.abs(run["q"] - ref["q"]))),
+                "object_position_difference_m": float(np.linalg.norm(run["object_position"] - ref["object_position"]))}
+
+    out = {"seconds": float(seconds), "reference": "our plant, RK4 with 20 substeps per period",
+           "reference_object_drop_m": float(np.linalg.norm(ref["object_position"]
+                                                           - free_fall(scenario, 0.0)["object_position"])),
+           "pycoop_rk4": dict(against(ours), closure_residual=ours["closure_residual"])}
+    for key, m in mujoco_models.items():
+        mj = mujoco_free_fall(m, seconds)
+        out[f"mujoco_{key}"] = dict(against(mj), weld_violation_m=mj["weld_violation_m"],
+                                    weld_violation_rad=mj["weld_violation_rad"],
+                                    weld_violation_m_t0=mj["weld_violation_m_t0"])
+    return out
+
+
+def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000, kernel_iterations=2000,
+                       fall_seconds=0.05):
+    """The spatial figures of ``pycoop bench`` (a JSON-ready dict; see the module doc).
+
+    Parameters
+    ----------
+    scenario : Scenario or str, optional
+        A spatial scenario (default: :func:`load_dual_ur5`).
+    repeats : int
+        Repeats per figure (the median is taken).
+    duration : float
+        Seconds of closed loop per timed ``simulate`` run.
+    mujoco_steps : int
+        ``mj_step`` calls per timed MuJoCo run.
+    kernel_iterations : int
+        Calls per C timing sample of a kernel.
+    fall_seconds : float
+        Length of the free fall of the accuracy figures, s.
+    """
+    from . import baselines
+    from ._pack import closure_start, initial_state, pack
+    from .model import Model
+    from .scenario import load_scenario
+    from .simulation import simulate
+    from .spatial import model_library_for
+    repeats, mujoco_steps = int(repeats), int(mujoco_steps)
+    if repeats < 1 or mujoco_steps < 1 or not duration > 0:
+        raise ValueError(f"repeats, mujoco_steps and duration must be positive, got {repeats}, {mujoco_steps}, "
+                         f"{duration}")
+    scenario = load_dual_ur5() if scenario is None else load_scenario(scenario)
+    scenario = scenario.with_overrides({"sim.duration": float(duration)})
+    said = []
+
+    def progress(text):  # called only while the model is generated (not in the cache yet)
+        said.append(text)
+        print(f"pycoop bench: {text}", file=sys.stderr, flush=True)
+
+    t0 = time.perf_counter()
+    library = model_library_for(scenario, progress=progress)
+    generated_s = time.perf_counter() - t0 if said else None
+    model, lib = Model(scenario, library=library), _abi.runtime()
+    packed = pack(scenario, library)
+    out = {"scenario": scenario.name, "urdf": [arm.urdf for arm in scenario.arms], "model": library.name,
+           "model_folder": str(library.folder), "model_generated_s": generated_s,
+           "n_joints": model.n, "n_theta": len(model.theta_names)}
+
+    values = kernel_inputs(model, packed)
+    k = out["kernels"] = _bench_kernels(lib, library, values, repeats, kernel_iterations)
+    out["terms_plus_W_c_ns"] = k["terms"]["c_loop_ns"] + k["regressor"]["c_loop_ns"]
+    out["terms_plus_W_instructions"] = k["terms"]["instructions"] + k["regressor"]["instructions"]
+    out["forward_dynamics_c_ns"] = k["forward_dynamics"]["c_loop_ns"]
+    out["forward_dynamics_instructions"] = k["forward_dynamics"]["instructions"]
+    out["plant_rhs_c_ns"] = k["plant_rhs"]["c_loop_ns"]
+    q, dq = values["q"], values["dq"]
+    number = max(20, kernel_iterations // 20)
+    out["terms_plus_W_python_api_ns"] = _median_ns(
+        lambda: (model.terms(q, dq), model.regressor(q, dq, values["dqr"], values["ddqr"])), repeats, number)
+    out["forward_dynamics_python_api_ns"] = _median_ns(lambda: model.forward_dynamics(q, dq, values["tau"]),
+                                                       repeats, number)
+
+    # the controller step, sampled per step in C, at the start's measurement (time advancing)
+    ctrl, _memory = _controller(lib, packed)
+    x0 = np.ascontiguousarray(initial_state(scenario, library))
+    qc0 = np.ascontiguousarray(closure_start(scenario, library))
+    q_full, dq_full, f = np.concatenate([x0[:model.n], qc0]), np.zeros(2 * model.n), np.zeros(model.n_task)
+    samples = np.zeros(max(2000, 200 * repeats))
+    status = lib.pycoop_bench_controller(ctypes.byref(ctrl), _abi.as_pointer(q_full), _abi.as_pointer(dq_full),
+                                         _abi.as_pointer(f), len(samples), _abi.as_pointer(samples))
+    if status:
+        raise RuntimeError(f"pycoop_bench_controller: {_abi.status_message(status)}")
+    samples = samples[len(samples) // 10:]
+    out["controller_step_ns_p50"] = float(np.percentile(samples, 50))
+    out["controller_step_ns_p99"] = float(np.percentile(samples, 99))
+
+    # the closed loop: simulate's wall time per tick, and the C loop alone (no trace), interleaved
+    # so that both see the same load of a shared machine
+    run = simulate(scenario)  # warm up; its trace feeds the figures below
+    steps = len(run.t) - 1
+    _run_c_loop(lib, packed, x0, qc0, min(steps, 100))
+    walls, c_loop = [], []
+    for _ in range(max(3, repeats)):
+        walls.append(simulate(scenario).wall_time)
+        c_loop.append(_run_c_loop(lib, packed, x0, qc0, steps))
+    out["simulate_steps"] = steps
+    out["simulate_run_ms"] = _median(walls) * 1e3
+    out["closed_loop_step_ns"] = out["simulate_run_ms"] * 1e6 / steps
+    out["closed_loop_step_c_loop_ns"] = _median(c_loop)
+    out["closure_residual_max"] = float(np.max(run.closure))
+
+    out.update(_plant_calls(lib, packed, model, run, scenario, repeats))
+
+    closure_it, ik_it = _newton_counts(model, run, packed)
+    out["closure_newton_iterations"], out["ik_newton_iterations"] = closure_it, ik_it
+    out["tick_budget"] = _tick_budget(k, closure_it, ik_it)
+
+    missing = baselines.available()
+    out["skipped"] = {key: f"not installed ({why}); pip install .[bench]" for key, why in missing.items()
+                      if why and key == "mujoco"}
+    mujoco_models = {}
+    if not missing["mujoco"]:
+        import mujoco
+        from .baselines_spatial import mjcf_from_spatial, mujoco_spatial_model, mujoco_spatial_step_ns
+        xml = mjcf_from_spatial(scenario, model)
+        h = 1.0 / scenario.sections["control"]["rate"]
+        stiff = mjcf_from_spatial(scenario, model, weld_solref=(2 * h, 1.0))
+        mj = {"version": mujoco.__version__, "weld_solref_stiff": [2 * h, 1.0]}
+        for integrator in ("Euler", "RK4"):
+            key = integrator.lower()
+            m = mujoco_models[key] = mujoco_spatial_model(scenario, integrator, xml=xml)
+            mujoco_models[f"{key}_stiff"] = mujoco_spatial_model(scenario, integrator, xml=stiff)
+            row = mujoco_spatial_step_ns(m, mujoco_steps, repeats)
+            mj[f"{key}_step_ns"] = row["c_loop_ns"]
+            mj[f"{key}_solver_iterations"] = row["solver_iterations"]
+            mj.update(nq=row["nq"], nv=row["nv"], nefc=row["nefc"], steps=row["steps"])
+            out[f"speedup_vs_mujoco_{key}"] = row["c_loop_ns"] / out["closed_loop_step_ns"]
+        out["mujoco"] = mj
+        out["target"] = dict(TARGET, met=bool(out["speedup_vs_mujoco_euler"] >= TARGET["vs_mujoco_euler"]
+                                                and out["speedup_vs_mujoco_rk4"] >= TARGET["vs_mujoco_rk4"]))
+    out["free_fall"] = _accuracy(scenario, mujoco_models, fall_seconds)
+    return out
