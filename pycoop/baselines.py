@@ -76,9 +76,13 @@ def mjcf_from_scenario(scenario):
     ``{a,b}_link{1,2,3}``, ``object``; sites ``{a,b}_ee`` (tip of link 3) and
     ``{a,b}_grasp`` (on the object); equalities ``{a,b}_weld``; keyframe ``start``.
     qpos order: arm a's 3 joints, arm b's 3, object x, y, φ.
+    A spatial scenario (arms from URDF) gets ``pycoop.baselines_spatial.mjcf_from_spatial``.
     """
     from .scenario import load_scenario
     scenario = load_scenario(scenario)
+    if scenario.kind == "spatial":
+        from .baselines_spatial import mjcf_from_spatial
+        return mjcf_from_spatial(scenario)
     q_a, q_b, pose = start_state(scenario)
     gx, gy = scenario.gravity
     lines = [f'<mujoco model="pycoop_{scenario.name}">',

@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 __all__ = ["ARM_NAMES", "mjcf_from_spatial", "spatial_start", "mujoco_spatial_model", "reset_start",
-           "weld_violation", "mujoco_spatial_step_ns", "mujoco_free_fall"]
+           "weld_violation", "mujoco_step_sample", "mujoco_spatial_step_ns", "mujoco_free_fall"]
 
 ARM_NAMES = ("a", "b")
 
@@ -190,14 +190,24 @@ def weld_violation(m, d):
     return out
 
 
+def mujoco_step_sample(m, d, steps):
+    """ns per step of one timed run: reset ``d`` to the keyframe ``start``, then
+    ``mj_step(m, d, nstep=steps)`` with zero control (looped in C)."""
+    import mujoco
+    reset_start(m, d)
+    t0 = time.perf_counter_ns()
+    mujoco.mj_step(m, d, nstep=steps)
+    return (time.perf_counter_ns() - t0) / steps
+
+
 def mujoco_spatial_step_ns(m, steps=1000, repeats=7):
     """Median ns per ``mj_step`` of ``m`` (from :func:`mujoco_spatial_model`), looped in C.
 
-    Each repeat resets to the keyframe ``start`` and runs ``mj_step(m, d, nstep=steps)`` with zero
-    control: the chain falls under gravity, so the welds are loaded and the constraint solver
-    works as in a moving run. Returns a dict: ``c_loop_ns`` (median ns per step), ``steps``,
-    ``repeats``, ``solver_iterations`` (mean Newton iterations per step of the last repeat),
-    ``nefc`` (constraint rows at the start), ``nq``, ``nv``.
+    Each repeat is a :func:`mujoco_step_sample`: from the keyframe ``start`` with zero control the
+    chain falls under gravity, so the welds are loaded and the constraint solver works as in a
+    moving run. Returns a dict: ``c_loop_ns`` (median ns per step), ``steps``, ``repeats``,
+    ``solver_iterations`` (mean solver iterations per step over the first 200 steps), ``nefc``
+    (constraint rows at the start), ``nq``, ``nv``.
     """
     import mujoco
     steps, repeats = int(steps), int(repeats)
@@ -207,17 +217,11 @@ def mujoco_spatial_step_ns(m, steps=1000, repeats=7):
     reset_start(m, d)
     mujoco.mj_forward(m, d)
     nefc = int(d.nefc)
-    mujoco.mj_step(m, d, nstep=min(steps, 100))  # warm up
-    samples, iterations = [], []
-    for _ in range(repeats):
-        reset_start(m, d)
-        t0 = time.perf_counter_ns()
-        mujoco.mj_step(m, d, nstep=steps)
-        samples.append((time.perf_counter_ns() - t0) / steps)
-    reset_start(m, d)
-    for _ in range(min(steps, 200)):
+    iterations = []
+    for _ in range(min(steps, 200)):  # also the warm-up
         mujoco.mj_step(m, d)
         iterations.append(int(d.solver_niter[0]))
+    samples = [mujoco_step_sample(m, d, steps) for _ in range(repeats)]
     return {"c_loop_ns": float(statistics.median(samples)), "steps": steps, "repeats": repeats,
             "solver_iterations": float(np.mean(iterations)), "nefc": nefc, "nq": int(m.nq), "nv": int(m.nv)}
 

@@ -385,31 +385,10 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
     out["controller_step_ns_p50"] = float(np.percentile(samples, 50))
     out["controller_step_ns_p99"] = float(np.percentile(samples, 99))
 
-    # the closed loop: simulate's wall time per tick, and the C loop alone (no trace), interleaved
-    # so that both see the same load of a shared machine
-    run = simulate(scenario)  # warm up; its trace feeds the figures below
-    steps = len(run.t) - 1
-    _run_c_loop(lib, packed, x0, qc0, min(steps, 100))
-    walls, c_loop = [], []
-    for _ in range(max(3, repeats)):
-        walls.append(simulate(scenario).wall_time)
-        c_loop.append(_run_c_loop(lib, packed, x0, qc0, steps))
-    out["simulate_steps"] = steps
-    out["simulate_run_ms"] = _median(walls) * 1e3
-    out["closed_loop_step_ns"] = out["simulate_run_ms"] * 1e6 / steps
-    out["closed_loop_step_c_loop_ns"] = _median(c_loop)
-    out["closure_residual_max"] = float(np.max(run.closure))
-
-    out.update(_plant_calls(lib, packed, model, run, scenario, repeats))
-
-    closure_it, ik_it = _newton_counts(model, run, packed)
-    out["closure_newton_iterations"], out["ik_newton_iterations"] = closure_it, ik_it
-    out["tick_budget"] = _tick_budget(k, closure_it, ik_it)
-
     missing = baselines.available()
     out["skipped"] = {key: f"not installed ({why}); pip install .[bench]" for key, why in missing.items()
                       if why and key == "mujoco"}
-    mujoco_models = {}
+    mujoco_models, mj = {}, None
     if not missing["mujoco"]:
         import mujoco
         from .baselines_spatial import mjcf_from_spatial, mujoco_spatial_model, mujoco_spatial_step_ns
@@ -417,17 +396,44 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
         h = 1.0 / scenario.sections["control"]["rate"]
         stiff = mjcf_from_spatial(scenario, model, weld_solref=(2 * h, 1.0))
         mj = {"version": mujoco.__version__, "weld_solref_stiff": [2 * h, 1.0]}
-        for integrator in ("Euler", "RK4"):
-            key = integrator.lower()
-            m = mujoco_models[key] = mujoco_spatial_model(scenario, integrator, xml=xml)
-            mujoco_models[f"{key}_stiff"] = mujoco_spatial_model(scenario, integrator, xml=stiff)
-            row = mujoco_spatial_step_ns(m, mujoco_steps, repeats)
-            mj[f"{key}_step_ns"] = row["c_loop_ns"]
+        for key in ("euler", "rk4"):
+            m = mujoco_models[key] = mujoco_spatial_model(scenario, key, xml=xml)
+            mujoco_models[f"{key}_stiff"] = mujoco_spatial_model(scenario, key, xml=stiff)
+            row = mujoco_spatial_step_ns(m, mujoco_steps, 1)  # warm up, iterations, sizes
             mj[f"{key}_solver_iterations"] = row["solver_iterations"]
             mj.update(nq=row["nq"], nv=row["nv"], nefc=row["nefc"], steps=row["steps"])
-            out[f"speedup_vs_mujoco_{key}"] = row["c_loop_ns"] / out["closed_loop_step_ns"]
+
+    # the closed loop: simulate's wall time per tick and the C loop alone (no trace), and MuJoCo's
+    # steps, interleaved repeat by repeat so that all see the same load of a shared machine
+    from .baselines_spatial import mujoco_step_sample
+    run = simulate(scenario)  # warm up; its trace feeds the figures below
+    steps = len(run.t) - 1
+    _run_c_loop(lib, packed, x0, qc0, min(steps, 100))
+    data = {} if mj is None else {key: mujoco.MjData(mujoco_models[key]) for key in ("euler", "rk4")}
+    samples = {"wall": [], "c_loop": [], "euler": [], "rk4": []}
+    for _ in range(max(3, repeats)):
+        samples["wall"].append(simulate(scenario).wall_time)
+        samples["c_loop"].append(_run_c_loop(lib, packed, x0, qc0, steps))
+        for key, d in data.items():
+            samples[key].append(mujoco_step_sample(mujoco_models[key], d, mujoco_steps))
+    out["simulate_steps"] = steps
+    out["simulate_run_ms"] = _median(samples["wall"]) * 1e3
+    out["closed_loop_step_ns"] = out["simulate_run_ms"] * 1e6 / steps
+    out["closed_loop_step_c_loop_ns"] = _median(samples["c_loop"])
+    out["closure_residual_max"] = float(np.max(run.closure))
+    if mj is not None:
+        for key in ("euler", "rk4"):
+            mj[f"{key}_step_ns"] = _median(samples[key])
+            # median of the per-repeat ratios (paired samples)
+            out[f"speedup_vs_mujoco_{key}"] = _median([theirs / (wall * 1e9 / steps) for theirs, wall
+                                                       in zip(samples[key], samples["wall"])])
         out["mujoco"] = mj
         out["target"] = dict(TARGET, met=bool(out["speedup_vs_mujoco_euler"] >= TARGET["vs_mujoco_euler"]
                                                 and out["speedup_vs_mujoco_rk4"] >= TARGET["vs_mujoco_rk4"]))
+
+    out.update(_plant_calls(lib, packed, model, run, scenario, repeats))
+    closure_it, ik_it = _newton_counts(model, run, packed)
+    out["closure_newton_iterations"], out["ik_newton_iterations"] = closure_it, ik_it
+    out["tick_budget"] = _tick_budget(k, closure_it, ik_it)
     out["free_fall"] = _accuracy(scenario, mujoco_models, fall_seconds)
     return out

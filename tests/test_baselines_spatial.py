@@ -147,6 +147,12 @@ def test_quaternion_of_rotation_matrices():
         np.testing.assert_allclose(back, r, rtol=0, atol=1e-14)
 
 
+def test_baselines_mjcf_from_scenario_dispatches_spatial(mj):
+    from pycoop import baselines
+    scenario, model, _, _, _, _ = mj
+    assert baselines.mjcf_from_scenario(scenario) == bs.mjcf_from_spatial(scenario, model)
+
+
 def test_planar_scenario_is_refused_by_name():
     with pytest.raises(ValueError, match=r"<builtin seed>: a spatial scenario .* got a planar one"):
         bs.mjcf_from_spatial("seed")
