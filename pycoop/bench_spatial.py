@@ -203,8 +203,9 @@ def _tick_budget(kernels, closure_iterations, ik_iterations):
     RK4's stages 2–4 (closure solve + plant_rhs each; stage 1 reuses the measurement)."""
     calls = {"closure": 4 * (closure_iterations + 1), "forward_dynamics": 1, "path": 1,
              "desired": ik_iterations + 1, "control_terms": 1, "plant_rhs": 3}
-    return {"calls": calls,
-            "instructions": float(sum(c * kernels[k]["instructions"] for k, c in calls.items())),
+    by_kernel = {k: c * kernels[k]["instructions"] for k, c in calls.items()}
+    return {"calls": calls, "instructions_by_kernel": by_kernel,
+            "instructions": float(sum(by_kernel.values())),
             "kernel_ns": float(sum(c * kernels[k]["c_loop_ns"] for k, c in calls.items())),
             "share": {k: c * kernels[k]["c_loop_ns"] for k, c in calls.items()}}
 

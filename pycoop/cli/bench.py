@@ -81,8 +81,9 @@ def _print_spatial(s):
           f"pycoop.simulate, {s['closed_loop_step_c_loop_ns']:.0f} ns in the C loop alone; closure residual "
           f"<= {s['closure_residual_max']:.1e}")
     b = s["tick_budget"]
-    calls = ", ".join(f"{k} {c:.1f}x {100 * b['share'][k] / b['kernel_ns']:.0f}%" for k, c in b["calls"].items())
-    print(f"per tick: {b['instructions']:.0f} instructions, {b['kernel_ns']:.0f} ns of kernels ({calls}); "
+    calls = ", ".join(f"{k} {c:.1f}x {100 * b['instructions_by_kernel'][k] / b['instructions']:.0f}%"
+                      for k, c in b["calls"].items())
+    print(f"per tick: {b['instructions']:.0f} instructions ({calls} of them), {b['kernel_ns']:.0f} ns of kernels; "
           f"Newton iterations per closure solve {s['closure_newton_iterations']:.2f}, per inverse kinematics "
           f"{s['ik_newton_iterations']:.2f}")
     mj = s.get("mujoco")
