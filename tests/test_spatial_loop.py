@@ -78,3 +78,27 @@ def test_simulate_cli_on_a_spatial_scenario(loop, tmp_path):
     assert summary["max_closure_residual"] <= 1e-10
     for name in ("fig3_position_errors.png", "fig4_force_errors.png", "fig5_estimates.png"):
         assert (out / name).stat().st_size > 10_000
+
+
+def test_example_loop_runs_the_spatial_model_from_its_library(loop, tmp_path):
+    # export-params + pycoop_rt_loop --model: the C loop on the spatial model library reproduces
+    # simulate's errors over the last second (the same tick, the same C code)
+    import re
+    import subprocess
+    from pycoop._library import package_folder
+    from pycoop.params_file import write_params
+    path, _ = loop
+    params = write_params(str(path), tmp_path / "dual.params")
+    library = re.search(r"^# model library: (.+)$", params.read_text(), re.M).group(1)
+    exe = package_folder() / "bin" / "pycoop_rt_loop"
+    run = subprocess.run([str(exe), str(params), "--model", library, "--no-sleep", "--duration", "1.0"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stdout + run.stderr
+    ep = float(re.search(r"tracking error .*: (\S+) rad", run.stdout).group(1))
+    ef = float(re.search(r"force error .*: (\S+)", run.stdout).group(1))
+    want = pycoop.simulate(str(path), duration=1.0)
+    assert ep == pytest.approx(np.abs(want.e_p).max(), rel=1e-6)
+    assert ef == pytest.approx(np.abs(want.e_f).max(), rel=1e-6)
+    # without --model the built-in planar model is linked: the file is refused, naming both
+    refused = subprocess.run([str(exe), str(params), "--no-sleep"], capture_output=True, text=True, timeout=60)
+    assert refused.returncode == 2 and "written for model" in refused.stderr
