@@ -89,3 +89,12 @@ def _ur5():
 
 
 UR5 = _ur5()
+
+
+def test_without_casadi_a_missing_spatial_model_is_refused_saying_how(tmp_path, monkeypatch):
+    # an empty cache and no CasADi: Model refuses with the install hint (issue 10), not a traceback
+    import sys
+    monkeypatch.setenv("PYCOOP_CACHE", str(tmp_path / "empty-cache"))
+    monkeypatch.setitem(sys.modules, "casadi", None)      # `import casadi` raises ImportError
+    with pytest.raises(ScenarioError, match=r'its model is not in the cache .* needs CasADi: pip install "pycoop\[generate\]"'):
+        pycoop.Model("dual-ur5")
