@@ -98,3 +98,19 @@ def test_without_casadi_a_missing_spatial_model_is_refused_saying_how(tmp_path, 
     monkeypatch.setitem(sys.modules, "casadi", None)      # `import casadi` raises ImportError
     with pytest.raises(ScenarioError, match=r'its model is not in the cache .* needs CasADi: pip install "pycoop\[generate\]"'):
         pycoop.Model("dual-ur5")
+
+
+def test_margins_from_a_spatial_scenario_cover_its_six_channels(capsys):
+    # the delayed PI loop per channel with the scenario's gains (kp = 0.5, ki = 20 1/s), delay and
+    # rate (no library needed), against pycoop.delay.margins for the same numbers (itself checked
+    # against the closed form and simulation in tests/test_delay*.py)
+    import json
+    from pycoop import delay
+    from pycoop.cli import main
+    assert main(["margins", "--scenario", "dual-ur5", "--set", "control.force_delay=0.003", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["channels"]) == 6
+    want = delay.margins(0.5, 20.0, delay=0.003, period=0.001)
+    assert out["delay_margin"] == pytest.approx(want.delay_margin, rel=1e-12)
+    assert out["stable"] is True
+    assert main(["margins"]) == 2

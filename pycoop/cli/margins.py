@@ -7,6 +7,7 @@ Examples
     pycoop margins --kp 0.5 --ki 10
     pycoop margins --kp 0.5 --ki 10 --delay 0.1 --period 0.001 --json
     pycoop margins --kp 0.5,0.5,0.2 --ki 10,20,10 --plot margins.png   # one value per channel
+    pycoop margins --scenario dual-ur5          # a scenario's gains, delay and rate, every channel
 
 Standalone: ``python -m pycoop.cli.margins margins --kp 0.5 --ki 10 --json``.
 """
@@ -41,9 +42,14 @@ def _float(text):
 
 
 def _add_arguments(parser):
-    parser.add_argument("--kp", type=_float_list, required=True,
+    parser.add_argument("--scenario", default=None,
+                        help="take kp, ki (per force channel), the delay and the period from this scenario "
+                             "(a file or built-in name); --kp/--ki/--delay/--period override them")
+    parser.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                        help="with --scenario: override a scenario value (repeatable)")
+    parser.add_argument("--kp", type=_float_list, default=None,
                         help="proportional gain(s) [-], >= 0; comma-separated for one per channel")
-    parser.add_argument("--ki", type=_float_list, required=True,
+    parser.add_argument("--ki", type=_float_list, default=None,
                         help="integral gain(s) [1/s], > 0; comma-separated for one per channel")
     parser.add_argument("--delay", type=_float, default=None,
                         help="force-feedback delay to assess [s]: adds stable and growth_rate")
@@ -144,6 +150,23 @@ def _as_dict(res, multi):
     return out
 
 
+def _from_scenario(args):
+    """Fill kp, ki (one per force channel), delay and period from ``args.scenario`` where the
+    command line leaves them unset (parsing only: no model library is loaded)."""
+    from ..scenario import load_scenario
+    from .args import parse_set
+    scenario = load_scenario(args.scenario)
+    overrides = parse_set(getattr(args, "set", []))
+    scenario = scenario.with_overrides(overrides) if overrides else scenario
+    c = scenario.sections["control"]
+    channels = 6 if scenario.kind == "spatial" else 3
+    per_channel = lambda v: list(v) if isinstance(v, tuple) else [v] * channels
+    args.kp = args.kp if args.kp is not None else per_channel(c["kp"])
+    args.ki = args.ki if args.ki is not None else per_channel(c["ki"])
+    args.period = args.period if args.period is not None else 1.0 / c["rate"]
+    args.delay = args.delay if args.delay is not None else c["force_delay"]
+
+
 def run(args):
     """Run ``pycoop margins`` for parsed ``args``.
 
@@ -159,6 +182,16 @@ def run(args):
     """
     from .. import delay as _delay
 
+    if getattr(args, "scenario", None) is not None:
+        from ..errors import ScenarioError
+        try:
+            _from_scenario(args)
+        except ScenarioError as exc:
+            print(f"pycoop margins: error: --scenario: {exc}", file=sys.stderr)
+            return 2
+    if args.kp is None or args.ki is None:
+        print("pycoop margins: error: --kp and --ki are required (or give --scenario)", file=sys.stderr)
+        return 2
     kp, ki = list(args.kp), list(args.ki)
     multi = len(kp) > 1 or len(ki) > 1
     try:
