@@ -318,7 +318,10 @@ def _build(raw, name, source, base_dir=""):
         if not isinstance(arm_raw, dict):
             raise ScenarioError(f"{source}: arms[{i}]: expected a table ([[arms]]), got {short_repr(arm_raw)}")
         arm_raw = dict(arm_raw)
-        links_raw = arm_raw.pop("links", None)
+        if "urdf" in arm_raw:   # a planar arm written as URDF (pycoop.urdf_planar)
+            arm_raw, links_raw = _planar_urdf_arm(arm_raw, base_dir, f"{source}: arms[{i}]")
+        else:
+            links_raw = arm_raw.pop("links", None)
         arm = _table(arm_raw, "arm", f"arms[{i}]", source)
         if not isinstance(links_raw, list) or len(links_raw) != 3:
             got = len(links_raw) if isinstance(links_raw, list) else 0
@@ -329,6 +332,24 @@ def _build(raw, name, source, base_dir=""):
     sections = {s: _table(raw.get(s, {}), s, s, source) for s in EXPERIMENT}
     _check_control(sections["control"], theta_names(arms), source)
     return Scenario(name, source, world["gravity"], tuple(arms), obj["mass"], obj["inertia"], sections)
+
+
+def _planar_urdf_arm(arm_raw, base_dir, where):
+    """A planar arm given by a URDF chain (``pycoop.urdf_planar``): its table with ``links`` and
+    with joint 1's origin composed into ``base``."""
+    from .urdf_planar import planar_links
+    spec = SCHEMA["arm"]
+    path = Path(_check_value(arm_raw.pop("urdf"), {"kind": "path", "check": None, "default": None}, f"{where}.urdf"))
+    base_link = arm_raw.pop("base_link", "base_link")
+    tip_link = arm_raw.pop("tip_link", "tool0")
+    if "links" in arm_raw:
+        raise ScenarioError(f"{where}: gives both urdf and links; expected one of them")
+    if "base" not in arm_raw:
+        raise ScenarioError(f"{where}: missing key base ({spec['base']['doc']})")
+    base = _check_value(arm_raw["base"], spec["base"], f"{where}.base")
+    links, arm_raw["base"] = planar_links(path if path.is_absolute() else Path(base_dir or ".") / path,
+                                          str(base_link), str(tip_link), base, where)
+    return arm_raw, links
 
 
 def _build_spatial(raw, name, source, base_dir):

@@ -82,9 +82,13 @@ SPATIAL_SCHEMA = _spatial_schema()
 
 
 def is_spatial(raw):
-    """True if a raw scenario's arms name URDF files."""
+    """True if a raw scenario's arms name URDF files and its gravity is not planar (2 numbers:
+    planar arms written as URDF, ``pycoop.urdf_planar``)."""
     arms = raw.get("arms") if isinstance(raw, dict) else None
-    return isinstance(arms, list) and any(isinstance(a, dict) and "urdf" in a for a in arms)
+    world = raw.get("world") if isinstance(raw, dict) else None
+    gravity = world.get("gravity") if isinstance(world, dict) else None
+    planar = isinstance(gravity, (list, tuple)) and len(gravity) == 2
+    return not planar and isinstance(arms, list) and any(isinstance(a, dict) and "urdf" in a for a in arms)
 
 
 def build_arms(arms, base_dir, source):

@@ -347,7 +347,7 @@ def _unphysical(inertia):
     return ""
 
 
-def read_chain(path, base_link, tip_link, where):
+def read_chain(path, base_link, tip_link, where, moving_joints=TASK_DIM):
     """Read the serial chain from ``base_link`` to ``tip_link`` of a URDF file.
 
     Parameters
@@ -368,7 +368,7 @@ def read_chain(path, base_link, tip_link, where):
     pycoop.errors.ScenarioError
         The file is missing, unreadable or not URDF; a link is not in it; the chain does not
         connect the links; a floating, planar or mimic joint is in the chain; the chain has
-        other than ``TASK_DIM`` (6) moving joints; inertial data are missing, massless where a
+        other than ``moving_joints`` (default ``TASK_DIM``, 6) moving joints; inertial data are missing, massless where a
         mass is needed, or not physical. The message names the file, the joint or link and what
         was expected.
     """
@@ -378,10 +378,10 @@ def read_chain(path, base_link, tip_link, where):
     path_joints = reader.path_joints(base_link, tip_link)
     checked = [(joint, *reader.check_joint(joint)) for joint in path_joints]
     moving = [joint.name for joint, _, axis in checked if axis is not None]
-    if len(moving) != TASK_DIM:
+    if len(moving) != moving_joints:
         listed = f" ({', '.join(moving)})" if moving else ""
         reader.fail(f"{len(moving)} moving joints between base_link {base_link!r} and tip_link "
-                    f"{tip_link!r}{listed}; expected {TASK_DIM} (the task dimension)")
+                    f"{tip_link!r}{listed}; expected {moving_joints} (the task dimension)")
     joints, links, folded = [], [], np.eye(4)
     for joint, origin, axis in checked:
         folded = folded @ origin
