@@ -201,6 +201,8 @@ PYCOOP_EXPORT int pycoop_simulate(const pycoop_controller_params *cp, const pyco
 /* Closure to this max |residual| (m, rad) by at most this many Newton steps. */
 #define PYCOOP_CLOSURE_TOLERANCE 1e-12
 #define PYCOOP_CLOSURE_MAX_ITERATIONS 25
+/* A Newton step at most this large (rad, m) is the last one when no residual is asked for. */
+#define PYCOOP_CLOSURE_FINAL_STEP 1e-8
 
 /* Arm b's joints qc closing the chain at arm a's q: in a closed-form model (closure_iterative =
  * 0) qc is written; in an iterative one, qc holds the warm start and is replaced by the Newton

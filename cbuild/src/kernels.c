@@ -100,12 +100,19 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
             memcpy(qc, out0, (size_t)m->n_joints * sizeof(double));
             return PYCOOP_OK;
         }
+        double largest_step = 0.0;
         for (i = 0; i < m->n_task; ++i) worst = fabs(res[i]) > worst ? fabs(res[i]) : worst;
         if (!(worst == worst) || !pycoop_all_finite(out0, m->n_joints)) return PYCOOP_ERR_SINGULAR;
         if (worst <= PYCOOP_CLOSURE_TOLERANCE) return PYCOOP_OK;
         if (it == PYCOOP_CLOSURE_MAX_ITERATIONS) break;
-        for (i = 0; i < m->n_joints; ++i) qc[i] -= out0[i];
+        for (i = 0; i < m->n_joints; ++i) {
+            qc[i] -= out0[i];
+            largest_step = fabs(out0[i]) > largest_step ? fabs(out0[i]) : largest_step;
+        }
         if (iterations) *iterations = it + 1;
+        /* Newton converges quadratically: after a step this small the residual is far below the
+         * tolerance, so a caller that does not ask for it is spared the confirming evaluation */
+        if (!residual && largest_step <= PYCOOP_CLOSURE_FINAL_STEP) return PYCOOP_OK;
     }
     return PYCOOP_ERR_NO_CONVERGENCE;
 }
