@@ -1,4 +1,9 @@
-"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...] [--no-figures] [--no-check]``.
+"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...] [--no-figures] [--no-check]
+[--plant {model,mujoco}] [--substeps N]``.
+
+``--plant mujoco`` (spatial scenarios) closes the same C controller on MuJoCo's physics of the same
+arms and object instead of our own plant (:mod:`pycoop.mujoco_plant`); ``--substeps`` sets its MuJoCo
+steps per control period.
 
 Before the run, the two-loop check (:func:`pycoop.loop_check.check`, fast: 6 path points)
 runs and, when it expects the run to fail, warns naming the keys and the values it
@@ -43,7 +48,33 @@ def register(sub):
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-check", action="store_true",
                    help="skip the stability check (and its warning) before the run")
+    p.add_argument("--plant", choices=("model", "mujoco"), default="model",
+                   help="the plant the controller closes the loop on: our own closed-chain model (default) or "
+                        "MuJoCo's physics of the same arms and object, two weld constraints (spatial scenarios; "
+                        'needs pip install "pycoop[bench]")')
+    p.add_argument("--substeps", type=int, default=None,
+                   help="with --plant mujoco: MuJoCo steps per control period (default 4)")
     p.set_defaults(run=run)
+
+
+def _simulate(args, scenario):
+    """The run on the chosen plant (``args.plant``)."""
+    from .. import simulation
+    plant = getattr(args, "plant", "model")
+    substeps = getattr(args, "substeps", None)
+    if plant == "model":
+        if substeps is not None:
+            raise ValueError("--substeps: only with --plant mujoco (our plant's substeps are sim.substeps)")
+        return simulation.simulate(scenario, on_diverge="flag", progress=True)
+    if scenario.kind != "spatial":
+        raise ValueError(f"--plant mujoco: needs a spatial scenario (arms from URDF); {scenario.name!r} is "
+                         f"{scenario.kind}")
+    from ..mujoco_plant import DEFAULT_SUBSTEPS, require_mujoco, simulate_mujoco
+    try:
+        require_mujoco()
+    except ImportError as exc:
+        raise RuntimeError(f"--plant mujoco: {exc}") from None
+    return simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS if substeps is None else substeps, progress=True)
 
 
 def run(args):
@@ -51,7 +82,6 @@ def run(args):
 
     Returns 0; raises SimulationDiverged (exit 1 from ``main``) after saving a diverged run.
     """
-    from .. import simulation
     from ..errors import SimulationDiverged
     from ..diagnose import explain
     from ..units import force_channels
@@ -68,8 +98,9 @@ def run(args):
             print(f"derived {key} = {_fmt(item['value'])} ({item['why']})")
         for line in warning_lines(report):
             print(line, file=sys.stderr)
-    print(f"simulating {scenario.name!r}: {sim['duration']:g} s at {scenario.sections['control']['rate']:g} Hz")
-    result = simulation.simulate(scenario, on_diverge="flag", progress=True)
+    on = " on MuJoCo" if getattr(args, "plant", "model") == "mujoco" else ""
+    print(f"simulating {scenario.name!r}{on}: {sim['duration']:g} s at {scenario.sections['control']['rate']:g} Hz")
+    result = _simulate(args, scenario)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out / "trajectory.npz", t=result.t, q=result.q, dq=result.dq, q_d=result.q_d,
@@ -77,6 +108,10 @@ def run(args):
                         theta_hat=result.theta_hat, theta_names=np.array(result.theta_names),
                         closure=result.closure)
     summary = result.summary()
+    if "plant" in result.extra:
+        summary["plant"] = result.extra["plant"]
+        summary["max_weld_distance_m"] = float(np.max(result.extra["weld_distance_m"]))
+        summary["max_weld_angle_rad"] = float(np.max(result.extra["weld_angle_rad"]))
     if report is not None:
         summary["check"] = {"ok": report["ok"], "motion_loop": report["motion_loop"]["verdict"],
                             "force_loop": report["force_loop"]["verdict"],

@@ -1,0 +1,328 @@
+"""MuJoCo as an independent plant of the C controller (``pycoop simulate SCENARIO --plant mujoco``).
+
+The same C controller that ``pycoop.simulate`` runs (:class:`pycoop.Controller`, i.e. the
+runtime's ``pycoop_controller_step``) closes the loop on MuJoCo's physics of the same two arms and
+object: the MJCF of :func:`pycoop.baselines_spatial.mjcf_from_spatial` (one body per moving link
+with its merged inertial, the object a free body, two ``weld`` equalities at the grasps, contacts
+off), started from its keyframe ``start``. Our own plant (closed-chain dynamics, rigid grasps,
+RK4) is not used.
+
+The loop, at each control tick k (t_k = k h, h = 1 / ``control.rate``), as ``pycoop_simulate``:
+
+1. measure at the current MuJoCo state under the torque held over the last period (``mj_forward``
+   with ``qfrc_applied`` = τ_{k−1}, zero before the first tick): both arms' joints and rates
+   (``qpos``, ``qvel``; arm b's revolute joints wrapped as the runtime does) and the internal
+   wrench f (:func:`internal_wrench`);
+2. step the controller: τ_k;
+3. hold τ_k (``qfrc_applied`` on the 12 arm joints) while MuJoCo advances ``substeps`` steps of
+   h / ``substeps``.
+
+Integrator: MuJoCo's ``Euler`` (semi-implicit: velocity first, then position with the new
+velocity). The model has no joint damping, no actuators and no velocity-dependent passive force, so
+``implicitfast`` would treat nothing implicitly that Euler does not and would give the same step at a
+higher cost; RK4 is 4× the cost and MuJoCo's constraint solver (the welds) is the dominant error, not
+the integration of smooth dynamics. The welds' damping is in the constraint solver (``solref``), so
+no implicit damping is needed for stability.
+
+Internal wrench from the welds (SPATIAL.md): F_i is the wrench arm i applies to the object at its
+grasp point (the tip frame's origin), world axes. MuJoCo's arm equation is
+M q̈ + c = τ + qfrc_constraint and ours is M q̈ + c + J_iᵀ F_i = τ, and with contacts and joint limits
+off the only constraint rows touching arm i's joints are weld i's, so
+J_iᵀ F_i = −(efc_Jᵀ efc_force) over weld i's rows and arm i's dofs, with J_i the geometric Jacobian
+(``mj_jacSite``, world axes) of the site ``{a,b}_ee``: F_i = −J_i⁻ᵀ (that generalized force).
+Then D_iᵀF_i = (f_i, m_i + r_i × f_i) with r_i from the object's COM to the tip site, and
+f = ½ R̃ᵀ (D_aᵀF_a − D_bᵀF_b) in the object frame (R_o the object body's rotation).
+"""
+import math
+import sys
+import time
+
+import numpy as np
+
+__all__ = ["INTEGRATOR", "DEFAULT_SUBSTEPS", "MujocoPlant", "grasp_wrenches", "internal_wrench",
+           "object_wrench", "simulate_mujoco", "require_mujoco"]
+
+#: MuJoCo's integrator of the plant (module doc: why Euler).
+INTEGRATOR = "Euler"
+#: MuJoCo steps per control period by default (h / 4 = 0.25 ms at 1 kHz).
+DEFAULT_SUBSTEPS = 4
+
+_HINT = 'the MuJoCo plant needs mujoco: pip install "pycoop[bench]"'
+
+
+def require_mujoco():
+    """The ``mujoco`` module, or ImportError saying how to install it."""
+    try:
+        import mujoco
+    except ImportError as exc:
+        raise ImportError(_HINT) from exc
+    return mujoco
+
+
+class MujocoPlant:
+    """A compiled MuJoCo model of a spatial scenario with the name look-ups the loop needs.
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        A spatial scenario (arms from URDF).
+    substeps : int
+        MuJoCo steps per control period (timestep h / substeps).
+    weld_solref, weld_solimp : sequence of float, optional
+        The welds' ``solref`` (time constant s, damping ratio) and ``solimp`` (d0, d_width, width m,
+        midpoint, power); default MuJoCo's ((0.02, 1), (0.9, 0.95, 0.001, 0.5, 2)).
+    model : pycoop.Model, optional
+        The scenario's model (to solve the start's closure).
+    """
+
+    def __init__(self, scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_solimp=None, model=None):
+        mujoco = require_mujoco()
+        from .baselines_spatial import ARM_NAMES, _require_spatial, mjcf_from_spatial, mujoco_spatial_model
+        from .scenario import load_scenario
+        self.scenario = scenario = load_scenario(scenario)
+        _require_spatial(scenario)
+        if int(substeps) != substeps or substeps < 1:
+            raise ValueError(f"substeps: expected a positive integer, got {substeps!r}")
+        self.substeps = int(substeps)
+        self.period = 1.0 / scenario.sections["control"]["rate"]
+        xml = mjcf_from_spatial(scenario, model, weld_solref)
+        self.m = m = mujoco_spatial_model(scenario, INTEGRATOR, xml=xml, timestep=self.period / self.substeps)
+        m.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE   # efc_J dense: rows read directly
+        if weld_solimp is not None:
+            solimp = np.asarray(weld_solimp, float)
+            if solimp.shape != (5,):
+                raise ValueError(f"weld_solimp: expected 5 numbers (d0, d_width, width, midpoint, power), "
+                                 f"got {weld_solimp!r}")
+            m.eq_solimp[:] = solimp
+        self.d = mujoco.MjData(m)
+        obj = mujoco.mjtObj
+        self.n = len(scenario.chains[0].joints)
+        self.eq = [mujoco.mj_name2id(m, obj.mjOBJ_EQUALITY, f"{a}_weld") for a in ARM_NAMES]
+        self.ee = [mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{a}_ee") for a in ARM_NAMES]
+        self.grasp = [mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{a}_grasp") for a in ARM_NAMES]
+        self.dofs = [np.array([m.jnt_dofadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, f"{a}_q{k + 1}")]
+                               for k in range(self.n)]) for a in ARM_NAMES]
+        self.object = mujoco.mj_name2id(m, obj.mjOBJ_BODY, "object")
+        self.object_dofs = np.arange(m.jnt_dofadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "object")], m.nv)
+        self.revolute = np.array([j.type != "prismatic" for j in scenario.chains[1].joints])
+        self.reset()
+
+    def reset(self):
+        """Back to the keyframe ``start``, zero applied force, kinematics and forces computed."""
+        import mujoco
+        from .baselines_spatial import reset_start
+        reset_start(self.m, self.d)
+        self.d.qfrc_applied[:] = 0.0
+        mujoco.mj_forward(self.m, self.d)
+
+    def joints(self):
+        """(q, dq): both arms' joints (2n, arm a then b, rad; arm b's revolute joints wrapped to
+        [−π, π] as the runtime reports them) and rates (2n, rad/s)."""
+        from ._abi import wrap_angles
+        q = np.concatenate([self.d.qpos[self.dofs[0]], self.d.qpos[self.dofs[1]]])
+        qb = q[self.n:]
+        qb[self.revolute] = wrap_angles(qb[self.revolute])
+        dq = np.concatenate([self.d.qvel[self.dofs[0]], self.d.qvel[self.dofs[1]]])
+        return q, dq
+
+    def measure(self, tau):
+        """``mj_forward`` at the current state with τ (2n, N m) applied on the arm joints; returns
+        (q, dq, f) as the controller takes them."""
+        import mujoco
+        self.apply(tau)
+        mujoco.mj_forward(self.m, self.d)
+        q, dq = self.joints()
+        return q, dq, internal_wrench(self)
+
+    def apply(self, tau):
+        self.d.qfrc_applied[:] = 0.0
+        self.d.qfrc_applied[self.dofs[0]] = tau[:self.n]
+        self.d.qfrc_applied[self.dofs[1]] = tau[self.n:]
+
+    def advance(self, tau):
+        """Hold τ over one control period (``substeps`` MuJoCo steps)."""
+        import mujoco
+        self.apply(tau)
+        mujoco.mj_step(self.m, self.d, nstep=self.substeps)
+
+    def weld_violation(self):
+        """(max distance between the ee and grasp sites, m; max angle between them, rad) over both
+        welds, at the current kinematics."""
+        d = self.d
+        dist, angle = 0.0, 0.0
+        for i, j in zip(self.ee, self.grasp):
+            dist = max(dist, float(np.linalg.norm(d.site_xpos[i] - d.site_xpos[j])))
+            r = d.site_xmat[i].reshape(3, 3).T @ d.site_xmat[j].reshape(3, 3)
+            angle = max(angle, math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(r) - 1.0)))))
+        return dist, angle
+
+
+def _weld_rows(plant, arm):
+    import mujoco
+    d = plant.d
+    rows = np.flatnonzero((d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == plant.eq[arm]))
+    if rows.size != 6:
+        raise RuntimeError(f"weld {arm}: expected 6 active constraint rows, found {rows.size}")
+    return rows
+
+
+def _weld_generalized(plant, arm):
+    """efc_Jᵀ efc_force over weld ``arm``'s rows: the weld's generalized force on all dofs (nv)."""
+    d = plant.d
+    rows = _weld_rows(plant, arm)
+    jac = np.asarray(d.efc_J).reshape(-1, plant.m.nv)[:d.nefc] if d.efc_J.ndim == 1 else d.efc_J
+    return jac[rows].T @ d.efc_force[rows]
+
+
+def grasp_wrenches(plant):
+    """(2, 6): F_a, F_b, the wrench each arm applies to the object at its tip site, world axes
+    (fx, fy, fz, mx, my, mz; N, N m), from weld i's constraint force on arm i's joints (module doc).
+    Needs ``mj_forward`` (or a step) at the state."""
+    import mujoco
+    m, d = plant.m, plant.d
+    out = np.zeros((2, 6))
+    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    for arm in (0, 1):
+        generalized = _weld_generalized(plant, arm)[plant.dofs[arm]]
+        mujoco.mj_jacSite(m, d, jacp, jacr, plant.ee[arm])
+        jac = np.vstack([jacp, jacr])[:, plant.dofs[arm]]
+        out[arm] = -np.linalg.solve(jac.T, generalized)
+    return out
+
+
+def _at_com(plant, F):
+    """D_iᵀF_i for both arms (2, 6): each wrench moved from its tip site to the object's COM."""
+    d = plant.d
+    com = d.xipos[plant.object]
+    out = np.array(F, float)
+    for arm in (0, 1):
+        r = d.site_xpos[plant.ee[arm]] - com
+        out[arm, 3:] += np.cross(r, out[arm, :3])
+    return out
+
+
+def internal_wrench(plant, F=None):
+    """f = ½ R̃ᵀ (D_aᵀF_a − D_bᵀF_b) (6: object frame, at the COM; N, N m) from MuJoCo's welds
+    (``F``: :func:`grasp_wrenches`, computed if not given)."""
+    F = grasp_wrenches(plant) if F is None else F
+    com = _at_com(plant, F)
+    rot = plant.d.xmat[plant.object].reshape(3, 3)
+    diff = 0.5 * (com[0] - com[1])
+    return np.concatenate([rot.T @ diff[:3], rot.T @ diff[3:]])
+
+
+def object_wrench(plant):
+    """The welds' total wrench on the object at its COM, world axes (6: N, N m), from the
+    object's side of the constraint rows (free joint: linear dofs in world axes, angular in body
+    axes). Rigidly welded it equals D_aᵀF_a + D_bᵀF_b (a consistency check of :func:`grasp_wrenches`)."""
+    total = sum(_weld_generalized(plant, arm)[plant.object_dofs] for arm in (0, 1))
+    rot = plant.d.xmat[plant.object].reshape(3, 3)
+    return np.concatenate([total[:3], rot @ total[3:]])
+
+
+def _check_no_disturbance(scenario):
+    dist = scenario.sections.get("disturbance", {})
+    bad = [k for k in ("arm_offset", "arm_amplitude", "object_offset", "object_amplitude")
+           if np.any(np.asarray(dist.get(k, 0.0), float) != 0.0)]
+    if bad:
+        raise ValueError(f"{scenario.source}: the MuJoCo plant applies no disturbances; set "
+                         + ", ".join(f"disturbance.{k}" for k in bad) + " to zero (or use --plant model)")
+
+
+def simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_solimp=None, overrides=None,
+                    progress=False):
+    """Run the C controller of a spatial scenario on MuJoCo's plant (module doc).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or path
+        A spatial scenario without disturbances (the MuJoCo plant applies none).
+    substeps, weld_solref, weld_solimp : see :class:`MujocoPlant`.
+    overrides : dict of ``"section.key": value``, optional
+    progress : bool
+        Print percent done to stderr.
+
+    Returns
+    -------
+    SimResult
+        As ``pycoop.simulate``'s; ``closure`` is the larger of the welds' violations in m and rad
+        (the two are in ``extra["weld_distance_m"]``, ``extra["weld_angle_rad"]``), ``extra["plant"]``
+        describes the MuJoCo model. A refused controller step or a state beyond ``sim.max_speed`` /
+        ``sim.max_force`` ends the run with ``diverged`` set.
+    """
+    from . import defaults as _defaults
+    from . import layout
+    from .controller import Controller, ControllerError
+    from .errors import SingularConfigurationError
+    from .limits import tick_count
+    from .model import pack_theta
+    from .scenario import load_scenario
+    from .simulation import SimResult
+    require_mujoco()
+    scenario = load_scenario(scenario)
+    if overrides:
+        scenario = scenario.with_overrides(dict(overrides))
+    derived = _defaults.derive(scenario)
+    scenario = _defaults.resolve(scenario)
+    _check_no_disturbance(scenario)
+    plant = MujocoPlant(scenario, substeps, weld_solref, weld_solimp)
+    ctrl = Controller(scenario)
+    library = ctrl._packed.library
+    sim = scenario.sections["sim"]
+    steps = tick_count(scenario)
+    n, nt, p = ctrl.n, ctrl.n_task, len(ctrl.theta_names)
+    rows = {"t": (), "q": (2 * n,), "dq": (n,), "q_d": (n,), "dq_d": (n,), "f": (nt,), "f_d": (nt,),
+            "tau": (2 * n,), "theta_hat": (p,), "closure": ()}
+    arr = {k: np.full((steps + 1,) + s, np.nan) for k, s in rows.items()}
+    dist, angle = np.full(steps + 1, np.nan), np.full(steps + 1, np.nan)
+    tau = np.zeros(2 * n)
+    diverged, cause, fail = False, "", float("nan")
+    h = plant.period
+    start = time.perf_counter()
+    done = -1
+    for k in range(steps + 1):
+        t = k * h
+        q, dq, f = plant.measure(tau)
+        arr["t"][k], arr["q"][k], arr["dq"][k], arr["f"][k] = t, q, dq[:n], f
+        arr["theta_hat"][k] = ctrl.estimates()
+        dist[k], angle[k] = plant.weld_violation()
+        arr["closure"][k] = max(dist[k], angle[k])
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq)) and np.all(np.isfinite(f))):
+            diverged, cause = True, "a non-finite value appeared"
+        elif np.max(np.abs(dq)) > sim["max_speed"]:
+            diverged, cause = True, f"a divergence bound was exceeded (|q̇| > sim.max_speed = {sim['max_speed']:g})"
+        elif np.max(np.abs(f)) > sim["max_force"]:
+            diverged, cause = True, f"a divergence bound was exceeded (|f| > sim.max_force = {sim['max_force']:g})"
+        else:
+            try:
+                tau = ctrl.step(t, q, dq, f)
+            except (ControllerError, SingularConfigurationError) as exc:
+                diverged, cause = True, str(exc)
+        if diverged:
+            fail = t
+            break
+        c = ctrl._c
+        arr["q_d"][k], arr["dq_d"][k], arr["f_d"][k] = c.q_d[:n], c.dq_d[:n], c.f_d[:nt]
+        arr["tau"][k] = tau
+        done = k
+        if progress and k % 500 == 0:
+            print(f"\r  {100 * k / max(steps, 1):5.1f} %", end="", file=sys.stderr, flush=True)
+        if k < steps:
+            plant.advance(tau)
+    if progress:
+        print(file=sys.stderr)
+    wall = time.perf_counter() - start
+    keep = max(done + 1, 1)
+    cut = {k: v[:keep] for k, v in arr.items()}
+    result = SimResult(**cut, theta_names=layout.theta_names(library),
+                       theta_true=pack_theta(scenario, library=library), scenario=scenario, wall_time=wall,
+                       diverged=diverged, cause=cause, fail_time=fail)
+    m = plant.m
+    result.extra.update({
+        "weld_distance_m": dist[:keep], "weld_angle_rad": angle[:keep],
+        "plant": {"name": "mujoco", "integrator": INTEGRATOR, "timestep_s": float(m.opt.timestep),
+                  "substeps": plant.substeps, "weld_solref": [float(x) for x in m.eq_solref[plant.eq[0]]],
+                  "weld_solimp": [float(x) for x in m.eq_solimp[plant.eq[0]]]}})
+    if derived is not None and derived.values:
+        result.extra["derived_gains"] = derived.as_dict()
+    return result
