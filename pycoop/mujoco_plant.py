@@ -40,7 +40,7 @@ import time
 import numpy as np
 
 __all__ = ["INTEGRATOR", "DEFAULT_SUBSTEPS", "MujocoPlant", "grasp_wrenches", "internal_wrench",
-           "object_wrench", "simulate_mujoco", "require_mujoco"]
+           "object_wrench", "rigid_weld_forces", "simulate_mujoco", "require_mujoco"]
 
 #: MuJoCo's integrator of the plant (module doc: why Euler).
 INTEGRATOR = "Euler"
@@ -153,7 +153,8 @@ class MujocoPlant:
         for i, j in zip(self.ee, self.grasp):
             dist = max(dist, float(np.linalg.norm(d.site_xpos[i] - d.site_xpos[j])))
             r = d.site_xmat[i].reshape(3, 3).T @ d.site_xmat[j].reshape(3, 3)
-            angle = max(angle, math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(r) - 1.0)))))
+            axis = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+            angle = max(angle, math.atan2(float(np.linalg.norm(axis)), 0.5 * (np.trace(r) - 1.0)))
         return dist, angle
 
 
@@ -166,24 +167,42 @@ def _weld_rows(plant, arm):
     return rows
 
 
-def _weld_generalized(plant, arm):
-    """efc_Jᵀ efc_force over weld ``arm``'s rows: the weld's generalized force on all dofs (nv)."""
+def _efc_jacobian(plant):
     d = plant.d
+    return np.asarray(d.efc_J).reshape(-1, plant.m.nv)[:d.nefc]
+
+
+def _weld_generalized(plant, arm, efc_force=None):
+    """efc_Jᵀ efc_force over weld ``arm``'s rows: the weld's generalized force on all dofs (nv)."""
     rows = _weld_rows(plant, arm)
-    jac = np.asarray(d.efc_J).reshape(-1, plant.m.nv)[:d.nefc] if d.efc_J.ndim == 1 else d.efc_J
-    return jac[rows].T @ d.efc_force[rows]
+    force = plant.d.efc_force if efc_force is None else efc_force
+    return _efc_jacobian(plant)[rows].T @ force[rows]
 
 
-def grasp_wrenches(plant):
+def rigid_weld_forces(plant):
+    """MuJoCo's constraint forces in the rigid limit at the current state (nefc): the solution of
+    A λ = a_ref − J q̈_smooth with A = J M⁻¹ Jᵀ, i.e. the soft model's (A + R) λ = a_ref − J q̈_smooth
+    without its regulariser R (``efc_R``). Needs ``mj_forward`` at the state."""
+    import mujoco
+    m, d = plant.m, plant.d
+    jac = _efc_jacobian(plant)
+    minv_jt = np.zeros((d.nefc, m.nv))
+    mujoco.mj_solveM(m, d, minv_jt, np.ascontiguousarray(jac))
+    a = jac @ minv_jt.T
+    return np.linalg.solve(a, d.efc_aref[:d.nefc] - jac @ d.qacc_smooth)
+
+
+def grasp_wrenches(plant, efc_force=None):
     """(2, 6): F_a, F_b, the wrench each arm applies to the object at its tip site, world axes
     (fx, fy, fz, mx, my, mz; N, N m), from weld i's constraint force on arm i's joints (module doc).
-    Needs ``mj_forward`` (or a step) at the state."""
+    Needs ``mj_forward`` (or a step) at the state; ``efc_force``: constraint forces to use instead
+    of MuJoCo's (e.g. :func:`rigid_weld_forces`)."""
     import mujoco
     m, d = plant.m, plant.d
     out = np.zeros((2, 6))
     jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
     for arm in (0, 1):
-        generalized = _weld_generalized(plant, arm)[plant.dofs[arm]]
+        generalized = _weld_generalized(plant, arm, efc_force)[plant.dofs[arm]]
         mujoco.mj_jacSite(m, d, jacp, jacr, plant.ee[arm])
         jac = np.vstack([jacp, jacr])[:, plant.dofs[arm]]
         out[arm] = -np.linalg.solve(jac.T, generalized)
@@ -211,11 +230,11 @@ def internal_wrench(plant, F=None):
     return np.concatenate([rot.T @ diff[:3], rot.T @ diff[3:]])
 
 
-def object_wrench(plant):
+def object_wrench(plant, efc_force=None):
     """The welds' total wrench on the object at its COM, world axes (6: N, N m), from the
     object's side of the constraint rows (free joint: linear dofs in world axes, angular in body
     axes). Rigidly welded it equals D_aᵀF_a + D_bᵀF_b (a consistency check of :func:`grasp_wrenches`)."""
-    total = sum(_weld_generalized(plant, arm)[plant.object_dofs] for arm in (0, 1))
+    total = sum(_weld_generalized(plant, arm, efc_force)[plant.object_dofs] for arm in (0, 1))
     rot = plant.d.xmat[plant.object].reshape(3, 3)
     return np.concatenate([total[:3], rot @ total[3:]])
 
