@@ -57,23 +57,30 @@ def register(sub):
     p.set_defaults(run=run)
 
 
-def _simulate(args, scenario):
-    """The run on the chosen plant (``args.plant``)."""
-    from .. import simulation
+def _check_plant(args, scenario):
+    """Refuse ``--plant``/``--substeps`` combinations that cannot run, before any work."""
     plant = getattr(args, "plant", "model")
-    substeps = getattr(args, "substeps", None)
     if plant == "model":
-        if substeps is not None:
+        if getattr(args, "substeps", None) is not None:
             raise ValueError("--substeps: only with --plant mujoco (our plant's substeps are sim.substeps)")
-        return simulation.simulate(scenario, on_diverge="flag", progress=True)
+        return
     if scenario.kind != "spatial":
         raise ValueError(f"--plant mujoco: needs a spatial scenario (arms from URDF); {scenario.name!r} is "
                          f"{scenario.kind}")
-    from ..mujoco_plant import DEFAULT_SUBSTEPS, require_mujoco, simulate_mujoco
+    from ..mujoco_plant import require_mujoco
     try:
         require_mujoco()
     except ImportError as exc:
         raise RuntimeError(f"--plant mujoco: {exc}") from None
+
+
+def _simulate(args, scenario):
+    """The run on the chosen plant (``args.plant``; checked by :func:`_check_plant`)."""
+    from .. import simulation
+    if getattr(args, "plant", "model") == "model":
+        return simulation.simulate(scenario, on_diverge="flag", progress=True)
+    from ..mujoco_plant import DEFAULT_SUBSTEPS, simulate_mujoco
+    substeps = args.substeps
     return simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS if substeps is None else substeps, progress=True)
 
 
@@ -87,6 +94,7 @@ def run(args):
     from ..units import force_channels
     from .check import warning_lines
     scenario = scenario_from_args(args)
+    _check_plant(args, scenario)
     sim = scenario.sections["sim"]
     report = None
     if scenario.kind == "spatial" and not args.no_check:
@@ -133,6 +141,10 @@ def run(args):
         f"{ch.name} {summary['max_force_error_' + ch.key]:.3g} {ch.unit}" for ch in channels)
         + "; last second " + ", ".join(
         f"{ch.name} {summary['final_force_error_' + ch.key]:.3g} {ch.unit}" for ch in channels))
+    if "plant" in summary:
+        print(f"MuJoCo's welds open at most {1e3 * summary['max_weld_distance_m']:.3g} mm and "
+              f"{1e3 * summary['max_weld_angle_rad']:.3g} mrad ({summary['plant']['integrator']}, "
+              f"{summary['plant']['substeps']} steps of {1e3 * summary['plant']['timestep_s']:g} ms a period)")
     if result.diverged:
         raise SimulationDiverged(f"diverged at t = {result.fail_time:.4f} s: {result.cause} "
                                  f"(data up to then saved in {out}). {summary['divergence']['advice']}",
