@@ -19,7 +19,7 @@ __all__ = ["MAX_DOF", "MAX_DELAY", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "
            "status_message", "check_layout", "check_model_table", "params_message", "as_pointer", "wrap_angles", "reference_at"]
 
 #: pycoop_model.h: PYCOOP_MAX_DOF, PYCOOP_MODEL_ABI_VERSION; pycoop.h: PYCOOP_MAX_DELAY
-MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY, MAX_PATH = 6, 1, 1024, 16
+MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY, MAX_PATH = 6, 2, 1024, 16
 #: pycoop.h: PYCOOP_MAX_SUBSTEPS, PYCOOP_MIN_PERIOD, PYCOOP_MAX_PERIOD (tests compare with the runtime's checks)
 MAX_SUBSTEPS, MIN_PERIOD, MAX_PERIOD = 1000, 1e-7, 10.0
 #: range of a C int (every int field is checked against it before packing)
@@ -75,7 +75,7 @@ class KernelEntry(ctypes.Structure):
 #: kernel slots of pycoop_model.kernels, in order: the mirror's size; checked against the runtime's
 #: pycoop_kernel_slot_names() when it loads (and symbolic/codegen.py's SLOTS by the tests)
 KERNEL_SLOTS = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
-                "energy", "desired", "plant_rhs", "path")
+                "energy", "desired", "plant_rhs", "path", "frames")
 
 
 class ModelTable(ctypes.Structure):

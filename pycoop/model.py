@@ -18,7 +18,7 @@ from .checks import as_array
 from .errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
 
 __all__ = ["Model", "Data", "dependent", "closure_residual", "terms", "forward_dynamics",
-           "forward_dynamics_full", "regressor", "object_state", "energy", "desired", "check_start"]
+           "forward_dynamics_full", "regressor", "object_state", "energy", "desired", "frames", "check_start"]
 
 _NO_DQ = object()
 _HEALTH_LABELS = ("arm a's Jacobian", "arm b's Jacobian", "arm b's inverse kinematics (reach)")
@@ -142,6 +142,10 @@ class Model:
     def desired(self, pose, dpose, ddpose):
         """Arm a's q_d, q̇_d, q̈_d; see ``pycoop.model.desired``."""
         return desired(self, self._data(), pose, dpose, ddpose)
+
+    def frames(self, q, qc=None):
+        """World origins of both arms' frames (3 × 16, m); see ``pycoop.model.frames``."""
+        return frames(self, self._data(), q, qc)
 
 
 class Data:
@@ -309,6 +313,30 @@ def object_state(model, data, q, dq):
     if model.iterative:
         return (out["position"], out["rotation"]), out["twist"]
     return out["pose"], out["dpose"]
+
+
+def frames(model, data, q, qc=None):
+    """World origins (m, 3 × 2(n + 2)) of arm a's base, joint 1..n frames and tip, then arm b's,
+    from the model's own forward kinematics (the generated ``frames`` kernel of a spatial model).
+
+    Parameters
+    ----------
+    q : array_like (n,)
+        Arm a's joints (rad; m for prismatic joints).
+    qc : array_like (n,), optional
+        Arm b's joints; default: solved by the closure's Newton from ``data.qc``.
+
+    Raises
+    ------
+    ValueError
+        When the model has no frames kernel (the planar model leaves that slot empty).
+    """
+    if "frames" not in model.library.functions:
+        raise ValueError(f"model {model.library.name!r} has no frames kernel (only spatial models "
+                         "generate one); its arms cannot be drawn in 3-D")
+    q = _q(model, q)
+    qc = _qc_reachable(model, data, q, "frames") if qc is None else as_array("qc", qc, (model.n,))
+    return _finite("frames", data.kernel("frames")(q, qc, model.kin))["points"]
 
 
 def energy(model, data, q, dq):

@@ -42,8 +42,9 @@ def _mark_unused(text):
 
 
 #: Kernel slots of pycoop_model.kernels (cbuild/include/pycoop_model.h), in order; a model may
-#: leave a slot empty (the planar model has no path kernel: its runtime traces the ellipse).
-SLOTS = kernels.KERNEL_NAMES + ("path",)
+#: leave a slot empty (the planar model has no path kernel: its runtime traces the ellipse, and no
+#: frames kernel: only spatial models are drawn in 3-D).
+SLOTS = kernels.KERNEL_NAMES + ("path", "frames")
 
 
 def _c_strings(names):

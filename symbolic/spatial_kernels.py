@@ -20,13 +20,15 @@ from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vec
                             kin_names, pose_error_jacobian, rotation_error, theta_names,
                             validate_description)
 
-__all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES"]
+__all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES", "N_FRAME_POINTS"]
 
 _PREFIX = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)?")
 #: In the slot order of ``pycoop_model.kernels`` (cbuild/include/pycoop_model.h), as the planar
 #: symbolic/kernels.py KERNEL_NAMES: ``desired`` before ``plant_rhs``.
 KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
-                "energy", "desired", "plant_rhs", "path")
+                "energy", "desired", "plant_rhs", "path", "frames")
+#: Points per arm of the ``frames`` kernel: base, joint 1..6 frame origins, tip.
+N_FRAME_POINTS = 2 + N_JOINTS
 
 
 def _function(prefix, name, inputs, outputs):
@@ -60,6 +62,17 @@ def _desired(description, sym):
     return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
              ("qguess", qguess), ("kin", sym.kin)],
             [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", ca.fabs(ca.det(jac)))])
+
+
+def _frames(chain):
+    """The world origins (m) of arm a's base, joint 1..6 frames and tip, then arm b's: 3 × 16.
+
+    For drawing the arms (``pycoop.animation``): the same forward kinematics as every other
+    kernel (``SpatialArm.forward_kinematics``), so a picture cannot disagree with the model."""
+    columns = []
+    for arm, (frames, tip) in zip(chain.arms, chain._fk):
+        columns += [arm.base.p] + [f.p for f in frames] + [tip.p]
+    return ca.horzcat(*columns)
 
 
 def build(description, prefix):
@@ -111,4 +124,5 @@ def build(description, prefix):
         fn("plant_rhs", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
            [("ddq", chain.joint_accelerations(tau, d_t, d_o))]),
         fn("path", *path_function_parts()),
+        fn("frames", [q, qc, kin], [("points", _frames(chain))]),
     ]

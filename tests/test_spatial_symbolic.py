@@ -532,6 +532,7 @@ _CONTRACT = {
     "desired": (["position", "rotation", "twist", "dtwist", "qguess", "kin"], ["step", "dqd", "ddqd", "health"]),
     "plant_rhs": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"], ["ddq"]),
     "path": (["t", "path"], ["position", "rotation", "twist", "dtwist"]),
+    "frames": (["q", "qc", "kin"], ["points"]),
 }
 
 
@@ -547,7 +548,8 @@ def test_kernels_follow_the_contract(kernels):
               "B": (n, 2 * n), "T": (2 * n, n), "E": (n, n), "Tdot": (2 * n, n), "A": (m, 2 * n),
               "W": (2 * n, p), "ddq": (n, 1), "f": (m, 1), "F": (2 * m, 1), "dqc": (n, 1),
               "ddq_dtau": (n, 2 * n), "closure": (6, 1), "Bt": (2 * n, m), "kinetic": (1, 1),
-              "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1), "t": (1, 1), "path": (12, 1)}
+              "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1), "t": (1, 1), "path": (12, 1),
+              "points": (3, 2 * spatial_kernels.N_FRAME_POINTS)}
     for name, (inputs, outputs) in _CONTRACT.items():
         f = kernels[name]
         assert f.name_in() == inputs and f.name_out() == outputs, name

@@ -21,7 +21,7 @@ extern "C" {
 #endif
 
 /* Raised whenever the layout of pycoop_model or pycoop_kernel changes. */
-#define PYCOOP_MODEL_ABI_VERSION 1
+#define PYCOOP_MODEL_ABI_VERSION 2
 
 /* A non-redundant arm has at most six joints, and a wrench at most six components: arrays of
  * per-joint and per-channel values in the runtime's structs have this capacity and use the
@@ -52,6 +52,7 @@ enum {
     PYCOOP_KERNEL_DESIRED,
     PYCOOP_KERNEL_PLANT_RHS,
     PYCOOP_KERNEL_PATH,        /* the desired object motion (models without the planar ellipse) */
+    PYCOOP_KERNEL_FRAMES,      /* optional: origins of every arm's frames, for drawing (spatial models) */
     PYCOOP_N_KERNELS
 };
 

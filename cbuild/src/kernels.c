@@ -10,12 +10,12 @@
 /* Inputs of each kernel slot (symbolic/kernels.py, symbolic/spatial_kernels.py): what the runtime
  * passes; desired takes the object pose as (x, y, φ) (3 numbers) in a closed-form model and as
  * (position, rotation) in an iterative one; 0: the slot may be empty (path). */
-static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 6, 3, 5, 5, 8, 0},
-                                                       {3, 5, 6, 8, 6, 3, 5, 6, 8, 2}};
+static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 6, 3, 5, 5, 8, 0, 0},
+                                                       {3, 5, 6, 8, 6, 3, 5, 6, 8, 2, 3}};
 
 static const char *const SLOT_NAMES[PYCOOP_N_KERNELS] = {
     "closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state", "energy", "desired",
-    "plant_rhs", "path"};
+    "plant_rhs", "path", "frames"};
 
 const char *const *pycoop_kernel_slot_names(int *count)
 {
@@ -38,7 +38,7 @@ int pycoop_model_check(const pycoop_model *m)
     for (i = 0; i < PYCOOP_N_KERNELS; ++i) {
         const pycoop_kernel *k = &m->kernels[i];
         const int inputs = KERNEL_INPUTS[m->closure_iterative][i];
-        if (!k->eval && i == PYCOOP_KERNEL_PATH) continue;
+        if (!k->eval && (i == PYCOOP_KERNEL_PATH || i == PYCOOP_KERNEL_FRAMES)) continue;
         if (!k->eval || k->n_in != inputs || k->sz_arg < k->n_in || k->sz_res < k->n_out ||
             k->sz_iw < 0 || k->sz_w < 0 || k->sz_arg > 64 || k->sz_res > 64 ||
             k->sz_iw > PYCOOP_KERNEL_WORK_LIMIT || k->sz_w > PYCOOP_KERNEL_WORK_LIMIT)

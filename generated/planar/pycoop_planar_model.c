@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "997aae5caac06aa08c288027a2719c5c608a07fa1790dbcb1d3208047b4adcee",
+    "8cbf656687028eef4f05fcefde16f93c1a8a9981724dc2d5a0b581da5aa7e399",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
@@ -65,6 +65,7 @@ static const pycoop_model MODEL = {
         {"pycoop_planar_energy", pycoop_planar_energy, 5, 2, pycoop_planar_energy_SZ_ARG, pycoop_planar_energy_SZ_RES, pycoop_planar_energy_SZ_IW, pycoop_planar_energy_SZ_W},
         {"pycoop_planar_desired", pycoop_planar_desired, 5, 4, pycoop_planar_desired_SZ_ARG, pycoop_planar_desired_SZ_RES, pycoop_planar_desired_SZ_IW, pycoop_planar_desired_SZ_W},
         {"pycoop_planar_plant_rhs", pycoop_planar_plant_rhs, 8, 1, pycoop_planar_plant_rhs_SZ_ARG, pycoop_planar_plant_rhs_SZ_RES, pycoop_planar_plant_rhs_SZ_IW, pycoop_planar_plant_rhs_SZ_W},
+        {0, 0, 0, 0, 0, 0, 0, 0},
         {0, 0, 0, 0, 0, 0, 0, 0}
     }
 };

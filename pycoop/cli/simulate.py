@@ -45,7 +45,8 @@ def register(sub):
                                    "(a TOML path or a built-in name such as 'seed').")
     add_scenario_arguments(p)
     p.add_argument("--out", required=True, help="output directory (created)")
-    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--no-figures", action="store_true",
+                   help="skip the PNG figures (and a spatial run's animation.gif)")
     p.add_argument("--no-check", action="store_true",
                    help="skip the stability check (and its warning) before the run")
     p.add_argument("--plant", choices=("model", "mujoco"), default="model",
@@ -85,7 +86,8 @@ def _simulate(args, scenario):
 
 
 def run(args):
-    """Run the closed loop; write trajectory.npz, summary.json and the figures into ``args.out``.
+    """Run the closed loop; write trajectory.npz, summary.json and the figures into ``args.out``
+    (a spatial run also animation.gif, :func:`pycoop.animation.animate`).
 
     Returns 0; raises SimulationDiverged (exit 1 from ``main``) after saving a diverged run.
     """
@@ -133,6 +135,9 @@ def run(args):
         from ..figures import save_all
         for path in save_all(result, out):
             print(f"wrote {path}")
+        if scenario.kind == "spatial":
+            from ..animation import animate
+            print(f"wrote {animate(result, out / 'animation.gif')}")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
     print(f"position error: max {summary['max_position_error_rad']:.3g} rad, last second "
           f"{summary['final_position_error_rad']:.3g} rad; wall time {1e3 * result.wall_time:.1f} ms")

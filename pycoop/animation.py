@@ -1,0 +1,165 @@
+"""A 3-D animation of a spatial run: both arms, the box and its desired and actual COM paths (GIF).
+
+Every drawn position comes from the model: the arms' joint origins from the generated ``frames``
+kernel (:func:`pycoop.model.frames`), the box pose and the COM paths from ``object_state`` (the
+desired path is the object pose at the run's q_d, which the controller's inverse kinematics made
+from the path kernel). The GIF is written by matplotlib's ``PillowWriter`` (Pillow comes with
+matplotlib) and opens in any browser.
+"""
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["box_geometry", "box_edges", "sample_indices", "animate", "FRAMES", "FPS"]
+
+#: Frames of the GIF and its frame rate (1/s): the whole run in about FRAMES / FPS = 10 s.
+FRAMES, FPS = 150, 15
+
+#: The box's width and height as fractions of its length (the distance between the grasps); the
+#: built-in dual-ur5 box is 0.3 × 0.2 × 0.15 m.
+_WIDTH, _HEIGHT = 2.0 / 3.0, 0.5
+
+#: The 12 edges of a cuboid as pairs of corner indices (corner i has signs from the bits of i).
+_EDGES = [(i, i | b) for i in range(8) for b in (1, 2, 4) if not i & b]
+
+
+def box_geometry(scenario):
+    """Centre (3,, m), axes (3×3, columns) and half-extents (3,, m) of the box drawn for
+    ``scenario``, in the object frame.
+
+    The box is centred between the two grasp points; its length is their distance, along the
+    line joining them; width and height are 2/3 and 1/2 of it (dual-ur5: 0.3 × 0.2 × 0.15 m).
+
+    Raises
+    ------
+    ValueError
+        When the two grasp points coincide (no length to draw).
+    """
+    ga, gb = (np.asarray(arm.grasp[:3], dtype=float) for arm in scenario.arms)
+    length = float(np.linalg.norm(gb - ga))
+    if not length > 0:
+        raise ValueError(f"[[arms]] grasp: the two grasp points coincide at {ga.tolist()} m; "
+                         "expected them apart to draw the box between them")
+    u = (gb - ga) / length
+    helper = np.eye(3)[int(np.argmin(np.abs(u)))]
+    v = helper - u * (helper @ u)
+    v /= np.linalg.norm(v)
+    axes = np.column_stack([u, v, np.cross(u, v)])
+    return 0.5 * (ga + gb), axes, 0.5 * length * np.array([1.0, _WIDTH, _HEIGHT])
+
+
+def box_edges(position, rotation, box):
+    """The box's 12 edges in the world (12 × 2 × 3, m) at object pose (``position`` of the COM, m;
+    ``rotation``), ``box`` = ``box_geometry(scenario)``."""
+    centre, axes, half = box
+    signs = np.array([[1 if i & b else -1 for b in (1, 2, 4)] for i in range(8)], dtype=float)
+    corners = position + (centre + (signs * half) @ axes.T) @ np.asarray(rotation).T
+    return np.array([[corners[i], corners[j]] for i, j in _EDGES])
+
+
+def sample_indices(t, frames=FRAMES):
+    """Rows of ``t`` (s) nearest ``frames`` instants spread evenly over the run, first and last
+    included, without repeats."""
+    t = np.asarray(t, dtype=float)
+    if t.size == 0:
+        raise ValueError("the run has no samples to animate")
+    if not int(frames) >= 1:
+        raise ValueError(f"frames: expected at least 1, got {frames!r}")
+    wanted = np.linspace(t[0], t[-1], int(frames))
+    rows = np.clip(np.searchsorted(t, wanted), 0, t.size - 1)
+    return np.unique(rows)
+
+
+def _poses(model, data, q):
+    from .model import object_state
+    zeros = np.zeros(model.n)
+    out = [object_state(model, data, qi, zeros)[0] for qi in q]
+    return np.array([p for p, _ in out]), np.array([r for _, r in out])
+
+
+def _limits(points):
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) * 1.05
+    return [(c - half, c + half) for c in centre]
+
+
+def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
+    """Write the GIF of a spatial run ``result`` (``SimResult``) to ``path``; return ``path``.
+
+    Parameters
+    ----------
+    result : SimResult
+        A spatial run (q holds both arms' joints, rad).
+    path : str or Path
+        The GIF to write.
+    model : Model, optional
+        The run's model (default: ``Model(result.scenario)``).
+    frames : int
+        Frames, spread evenly over the run (the title gives each one's time).
+    fps : float
+        Frames per second of the GIF (1/s).
+    dpi : int
+        Resolution of the 6 × 5 inch figure (dots per inch; 80 gives 480 × 400 pixels).
+
+    Raises
+    ------
+    ValueError
+        For a planar run (drawn by the 2-D figures instead).
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import PillowWriter
+    from .model import Model, frames as frame_points
+
+    if getattr(result.scenario, "kind", None) != "spatial":
+        raise ValueError(f"animate: expected a spatial run, got a {getattr(result.scenario, 'kind', '?')} one; "
+                         "planar runs are shown by pycoop.figures")
+    model = model or Model(result.scenario)
+    data = model.create_data()
+    n = model.n
+    # a diverged run is drawn up to its last finite sample
+    count = int(np.argmin(np.all(np.isfinite(result.q), axis=1).tolist() + [False]))
+    rows = sample_indices(result.t[:count], frames)
+    dense = np.unique(np.append(np.arange(0, count, max(1, count // 600)), count - 1))
+    desired = _poses(model, data, result.q_d[dense])[0]
+    actual = _poses(model, data, result.q[dense, :n])[0]
+    positions, rotations = _poses(model, data, result.q[rows, :n])
+    arms = np.array([frame_points(model, data, result.q[k, :n], result.q[k, n:2 * n]) for k in rows])
+    box = box_geometry(result.scenario)
+    boxes = np.array([box_edges(p, r, box) for p, r in zip(positions, rotations)])
+
+    fig = plt.figure(figsize=(6.0, 5.0))
+    ax = fig.add_subplot(projection="3d")
+    every = np.concatenate([arms.transpose(0, 2, 1).reshape(-1, 3), boxes.reshape(-1, 3), desired])
+    for setter, lim in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), _limits(every)):
+        setter(*lim)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.view_init(elev=22, azim=-60)
+    ax.plot(*desired.T, "k--", lw=1.2, label="desired COM path")
+    trail, = ax.plot([], [], [], color="C2", lw=1.8, label="actual COM path")
+    per_arm = arms.shape[2] // 2
+    arm_lines = [ax.plot([], [], [], "-o", color=c, lw=3, ms=4, label=f"arm {name}")[0]
+                 for c, name in (("C0", "a"), ("C1", "b"))]
+    box_lines = [ax.plot([], [], [], color="0.25", lw=1.5)[0] for _ in range(len(_EDGES))]
+    box_lines[0].set_label("box")
+    ax.legend(loc="upper left", fontsize=8)
+    title = ax.set_title("")
+    name = getattr(result.scenario, "name", "") or "spatial run"
+    t_dense = result.t[dense]
+    writer = PillowWriter(fps=fps)
+    path = Path(path)
+    with writer.saving(fig, str(path), dpi):
+        for i, k in enumerate(rows):
+            for a, line in enumerate(arm_lines):
+                pts = arms[i][:, a * per_arm:(a + 1) * per_arm]
+                line.set_data_3d(pts[0], pts[1], pts[2])
+            for line, edge in zip(box_lines, boxes[i]):
+                line.set_data_3d(edge[:, 0], edge[:, 1], edge[:, 2])
+            seen = actual[t_dense <= result.t[k]]
+            trail.set_data_3d(seen[:, 0], seen[:, 1], seen[:, 2])
+            title.set_text(f"{name}: t = {result.t[k]:5.2f} s of {result.t[-1]:.1f} s")
+            writer.grab_frame()
+    plt.close(fig)
+    return path
