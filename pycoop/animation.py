@@ -77,10 +77,27 @@ def _poses(model, data, q):
     return np.array([p for p, _ in out]), np.array([r for _, r in out])
 
 
+def _angle(rotation):
+    """The rotation angle (rad) of a rotation matrix, from its trace."""
+    return float(np.arccos(np.clip(0.5 * (np.trace(rotation) - 1.0), -1.0, 1.0)))
+
+
 def _limits(points):
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) * 1.05
     return [(c - half, c + half) for c in centre]
+
+
+def _setup_axes(ax, points, title):
+    for setter, lim in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), _limits(points)):
+        setter(*lim)
+    ax.set_box_aspect((1, 1, 1), zoom=0.9)
+    ax.set_xlabel("x (m)", fontsize=8, labelpad=-2)
+    ax.set_ylabel("y (m)", fontsize=8, labelpad=-2)
+    ax.set_zlabel("z (m)", fontsize=8, labelpad=-2)
+    ax.tick_params(labelsize=7, pad=0)
+    ax.view_init(elev=22, azim=-60)
+    ax.set_title(title, fontsize=9, y=0.96)
 
 
 def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
@@ -99,7 +116,8 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     fps : float
         Frames per second of the GIF (1/s).
     dpi : int
-        Resolution of the 6 × 5 inch figure (dots per inch; 80 gives 480 × 400 pixels).
+        Resolution of the 9 × 4.5 inch figure (dots per inch; 80 gives 720 × 360 pixels): the
+        whole scene on the left, the desired and actual COM paths enlarged on the right.
 
     Raises
     ------
@@ -127,25 +145,29 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     box = box_geometry(result.scenario)
     boxes = np.array([box_edges(p, r, box) for p, r in zip(positions, rotations)])
 
-    fig = plt.figure(figsize=(6.0, 5.0))
-    ax = fig.add_subplot(projection="3d")
+    goals, goal_rotations = _poses(model, data, result.q_d[rows])
+    fig = plt.figure(figsize=(9.0, 4.5))
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.86, wspace=0.0)
+    scene = fig.add_subplot(1, 2, 1, projection="3d")
+    zoom = fig.add_subplot(1, 2, 2, projection="3d")
     every = np.concatenate([arms.transpose(0, 2, 1).reshape(-1, 3), boxes.reshape(-1, 3), desired])
-    for setter, lim in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), _limits(every)):
-        setter(*lim)
-    ax.set_box_aspect((1, 1, 1))
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
-    ax.view_init(elev=22, azim=-60)
-    ax.plot(*desired.T, "k--", lw=1.2, label="desired COM path")
-    trail, = ax.plot([], [], [], color="C2", lw=1.8, label="actual COM path")
+    _setup_axes(scene, every, "arms and box")
+    _setup_axes(zoom, np.concatenate([desired, actual]), "object COM (zoom)")
     per_arm = arms.shape[2] // 2
-    arm_lines = [ax.plot([], [], [], "-o", color=c, lw=3, ms=4, label=f"arm {name}")[0]
+    arm_lines = [scene.plot([], [], [], "-o", color=c, lw=3, ms=4, label=f"arm {name}")[0]
                  for c, name in (("C0", "a"), ("C1", "b"))]
-    box_lines = [ax.plot([], [], [], color="0.25", lw=1.5)[0] for _ in range(len(_EDGES))]
+    box_lines = [scene.plot([], [], [], color="0.2", lw=1.3)[0] for _ in range(len(_EDGES))]
     box_lines[0].set_label("box")
-    ax.legend(loc="upper left", fontsize=8)
-    title = ax.set_title("")
+    trails = []
+    for ax in (scene, zoom):
+        ax.plot(*desired.T, "k--", lw=1.2, label="desired COM path")
+        trails.append(ax.plot([], [], [], color="C2", lw=1.8, label="actual COM path")[0])
+    goal, = zoom.plot([], [], [], "kx", ms=8, label="desired COM now")
+    com, = zoom.plot([], [], [], "o", color="C2", ms=6, label="COM now")
+    handles = arm_lines + [box_lines[0]] + zoom.get_legend_handles_labels()[0]
+    fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.925), ncol=len(handles),
+               fontsize=7, frameon=False, handlelength=1.8, columnspacing=1.2)
+    title = fig.suptitle("", y=0.985, fontsize=11)
     name = getattr(result.scenario, "name", "") or "spatial run"
     t_dense = result.t[dense]
     writer = PillowWriter(fps=fps)
@@ -158,8 +180,14 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
             for line, edge in zip(box_lines, boxes[i]):
                 line.set_data_3d(edge[:, 0], edge[:, 1], edge[:, 2])
             seen = actual[t_dense <= result.t[k]]
-            trail.set_data_3d(seen[:, 0], seen[:, 1], seen[:, 2])
-            title.set_text(f"{name}: t = {result.t[k]:5.2f} s of {result.t[-1]:.1f} s")
+            for trail in trails:
+                trail.set_data_3d(seen[:, 0], seen[:, 1], seen[:, 2])
+            goal.set_data_3d(goals[i, :1], goals[i, 1:2], goals[i, 2:])
+            com.set_data_3d(positions[i, :1], positions[i, 1:2], positions[i, 2:])
+            error = 1e3 * float(np.linalg.norm(positions[i] - goals[i]))
+            turn = np.degrees(_angle(goal_rotations[i].T @ rotations[i]))
+            title.set_text(f"{name}: t = {result.t[k]:5.2f} s of {result.t[-1]:.1f} s; object pose error "
+                           f"{error:.3f} mm, {turn:.3f}°")
             writer.grab_frame()
     plt.close(fig)
     return path

@@ -78,12 +78,12 @@ def test_cli_writes_the_gif(dual_ur5_scenario, tmp_path):
     from PIL import Image
     from pycoop.cli import main
     out = tmp_path / "run"
-    assert main(["simulate", str(dual_ur5_scenario[0]), "--out", str(out), "--set", "sim.duration=0.3"]) == 0
+    assert main(["simulate", str(dual_ur5_scenario[0]), "--out", str(out), "--set", "sim.duration=0.05"]) == 0
     gif = out / "animation.gif"
     assert gif.stat().st_size < 5e6
     with Image.open(gif) as image:
         assert image.format == "GIF" and image.n_frames > 1
-        assert image.size == (480, 400)
+        assert image.size == (720, 360)
     skipped = tmp_path / "bare"
     assert main(["simulate", str(dual_ur5_scenario[0]), "--out", str(skipped), "--set", "sim.duration=0.05",
                  "--no-figures"]) == 0
