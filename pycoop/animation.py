@@ -83,20 +83,23 @@ def _angle(rotation):
 
 
 def _limits(points):
+    """Axis ranges around ``points`` with a common margin (m); drawn with a box aspect of their
+    lengths, so the three axes share one scale and no space is wasted on an empty cube."""
     lo, hi = points.min(axis=0), points.max(axis=0)
-    centre, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) * 1.05
-    return [(c - half, c + half) for c in centre]
+    pad = 0.06 * float(np.max(hi - lo))
+    return [(a - pad, b + pad) for a, b in zip(lo, hi)]
 
 
 def _setup_axes(ax, points, title):
-    for setter, lim in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), _limits(points)):
+    limits = _limits(points)
+    for setter, lim in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), limits):
         setter(*lim)
-    ax.set_box_aspect((1, 1, 1), zoom=0.9)
+    ax.set_box_aspect([b - a for a, b in limits], zoom=0.95)
     ax.set_xlabel("x (m)", fontsize=8, labelpad=-2)
     ax.set_ylabel("y (m)", fontsize=8, labelpad=-2)
     ax.set_zlabel("z (m)", fontsize=8, labelpad=-2)
     ax.tick_params(labelsize=7, pad=0)
-    ax.view_init(elev=22, azim=-60)
+    ax.view_init(elev=28, azim=-70)
     ax.set_title(title, fontsize=9, y=0.96)
 
 
@@ -153,6 +156,7 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     every = np.concatenate([arms.transpose(0, 2, 1).reshape(-1, 3), boxes.reshape(-1, 3), desired])
     _setup_axes(scene, every, "arms and box")
     _setup_axes(zoom, np.concatenate([desired, actual]), "object COM (zoom)")
+    zoom.computed_zorder = False   # the desired path stays visible on top of the actual one
     per_arm = arms.shape[2] // 2
     arm_lines = [scene.plot([], [], [], "-o", color=c, lw=3, ms=4, label=f"arm {name}")[0]
                  for c, name in (("C0", "a"), ("C1", "b"))]
@@ -160,11 +164,11 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     box_lines[0].set_label("box")
     trails = []
     for ax in (scene, zoom):
-        ax.plot(*desired.T, "k--", lw=1.2, label="desired COM path")
-        trails.append(ax.plot([], [], [], color="C2", lw=1.8, label="actual COM path")[0])
-    goal, = zoom.plot([], [], [], "kx", ms=8, label="desired COM now")
-    com, = zoom.plot([], [], [], "o", color="C2", ms=6, label="COM now")
-    handles = arm_lines + [box_lines[0]] + zoom.get_legend_handles_labels()[0]
+        trails.append(ax.plot([], [], [], color="C2", lw=3.0, alpha=0.7, label="actual COM path", zorder=1)[0])
+        ax.plot(*desired.T, "k--", lw=1.0, label="desired COM path", zorder=2)
+    com, = zoom.plot([], [], [], "o", color="C2", ms=7, label="COM now", zorder=3)
+    goal, = zoom.plot([], [], [], "kx", ms=8, mew=1.5, label="desired COM now", zorder=4)
+    handles = arm_lines + [box_lines[0]] + zoom.get_legend_handles_labels()[0][::-1]
     fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.925), ncol=len(handles),
                fontsize=7, frameon=False, handlelength=1.8, columnspacing=1.2)
     title = fig.suptitle("", y=0.985, fontsize=11)
