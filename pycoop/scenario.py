@@ -305,6 +305,12 @@ def _build(raw, name, source, base_dir=""):
     from .spatial import is_spatial
     if is_spatial(raw):
         return _build_spatial(raw, name, source, base_dir)
+    arms = raw.get("arms") if isinstance(raw.get("arms"), list) else []
+    inertia = raw.get("object", {}).get("inertia") if isinstance(raw.get("object"), dict) else None
+    if any(isinstance(arm, dict) and "urdf" in arm for arm in arms) and (
+            isinstance(inertia, list) or any(isinstance(arm, dict) and "start" in arm for arm in arms)):
+        raise ScenarioError(f"{source}: world.gravity: expected a list of 3 numbers for spatial URDF arms (arms[].start, "
+                            "a 6-number object.inertia); 2 numbers make the scenario planar (three-joint URDF arms)")
     world = _table(raw.get("world", {}), "world", "world", source)
     if "object" not in raw:
         raise ScenarioError(f"{source}: missing table [object]")
