@@ -210,9 +210,14 @@ def _solve_closure(model, data, q, what):
                                                  ctypes.byref(iterations))
     if status:
         name = _abi.Status(status).name
+        # which arm: the health (|det J_a|, |det J_b|) where the Newton stopped
+        health = data.kernel("closure")(q, qc if np.all(np.isfinite(qc)) else data.qc, model.kin)["health"]
+        low = [label for label, value in zip(_HEALTH_LABELS, health) if not value >= model.singular_tolerance]
+        why = f"{', '.join(low)} singular (|det J| below {model.singular_tolerance:g})" if low else \
+            "the grasp is out of arm b's reach from this branch"
         raise SingularConfigurationError(
             f"{what}: arm b's closure failed from the warm start {np.round(data.qc, 4).tolist()} "
-            f"({_abi.status_message(status)}, {name}); a Jacobian is singular or the grasp is out of reach")
+            f"({_abi.status_message(status)}, {name}): {why}")
     data.qc = qc
     return qc, residual
 

@@ -140,5 +140,5 @@ def test_singular_arm_is_refused_naming_the_closure(spatial_model):
     # arm a stretched out (elbow joint 3 at 0): its Jacobian is singular
     q = np.array(spatial_model.scenario.arms[0].start, dtype=float)
     q[2] = 0.0
-    with pytest.raises(pycoop.SingularConfigurationError, match="arm b's closure failed"):
+    with pytest.raises(pycoop.SingularConfigurationError, match="arm b's closure failed.*arm a's Jacobian.* singular"):
         spatial_model.terms(q, np.zeros(6))
