@@ -58,12 +58,18 @@ def _runaway(r):
     names = list(r.theta_names)
     out = None
     moved = np.abs(r.theta_hat - r.theta_hat[0])
+    own = np.maximum(np.abs(r.theta_hat[0]), np.abs(r.theta_true))
+    # an entry whose own values are zero (a product of inertia, an offset m c) is measured
+    # against the largest of its group: the same body, the same kind (I.., mc.., m)
+    group = [(name.rsplit(".", 1)[0], name.rsplit(".", 1)[1][:2]) for name in names]
+    signed = ("mc", "mcx", "mcy", "mcz", "Ixy", "Ixz", "Iyz")   # entries that may be negative
     for i, name in enumerate(names):
         if not np.any(moved[:, i] > 0):
             continue
-        scale = max(abs(float(r.theta_hat[0, i])), abs(float(r.theta_true[i])), 1e-12)
+        peers = max(own[j] for j in range(len(names)) if group[j] == group[i])
+        scale = max(float(own[i]), float(peers), 1e-12)
         bad = (moved[:, i] > RUNAWAY * scale)
-        if not name.endswith(".mc"):
+        if name.rsplit(".", 1)[1] not in signed:
             bad |= r.theta_hat[:, i] < 0
         hits = np.flatnonzero(bad)
         if hits.size and (out is None or r.t[hits[0]] < out["time_s"]):
