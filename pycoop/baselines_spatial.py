@@ -28,7 +28,7 @@ import numpy as np
 __all__ = ["ARM_NAMES", "mjcf_from_spatial", "spatial_start", "mujoco_spatial_model", "reset_start",
            "weld_violation", "mujoco_step_sample", "mujoco_spatial_step_ns", "mujoco_free_fall"]
 
-ARM_NAMES = ("a", "b")
+from .baselines import ARM_NAMES  # noqa: E402 (the same two arms, the same names)
 
 
 def _f(x):
@@ -177,17 +177,9 @@ def reset_start(m, d):
 
 def weld_violation(m, d):
     """Per arm (distance between ``{a,b}_ee`` and ``{a,b}_grasp``, m; angle between the two site
-    frames, rad) at d's positions (calls ``mj_kinematics``)."""
-    import mujoco
-    mujoco.mj_kinematics(m, d)
-    out = {}
-    for name in ARM_NAMES:
-        i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{name}_ee")
-        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{name}_grasp")
-        dist = float(np.linalg.norm(d.site_xpos[i] - d.site_xpos[j]))
-        r = d.site_xmat[i].reshape(3, 3).T @ d.site_xmat[j].reshape(3, 3)
-        out[name] = (dist, float(math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(r) - 1.0))))))
-    return out
+    frames, rad) at d's positions: the planar baseline's measure, the same site names."""
+    from .baselines import mujoco_weld_violation
+    return mujoco_weld_violation(m, d)
 
 
 def mujoco_step_sample(m, d, steps):

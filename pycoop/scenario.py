@@ -315,10 +315,7 @@ def _build(raw, name, source, base_dir=""):
     if "object" not in raw:
         raise ScenarioError(f"{source}: missing table [object]")
     obj = _table(raw["object"], "object", "object", source)
-    arms_raw = raw.get("arms")
-    if not isinstance(arms_raw, list) or len(arms_raw) != 2:
-        got = len(arms_raw) if isinstance(arms_raw, list) else 0
-        raise ScenarioError(f"{source}: arms: expected exactly 2 [[arms]] tables, got {got}")
+    arms_raw = _two_arms(raw, source)
     arms = []
     for i, arm_raw in enumerate(arms_raw):
         if not isinstance(arm_raw, dict):
@@ -338,6 +335,15 @@ def _build(raw, name, source, base_dir=""):
     sections = {s: _table(raw.get(s, {}), s, s, source) for s in EXPERIMENT}
     _check_control(sections["control"], theta_names(arms), source)
     return Scenario(name, source, world["gravity"], tuple(arms), obj["mass"], obj["inertia"], sections)
+
+
+def _two_arms(raw, source):
+    """The raw [[arms]] list, refused unless it has exactly two entries."""
+    arms_raw = raw.get("arms")
+    if not isinstance(arms_raw, list) or len(arms_raw) != 2:
+        got = len(arms_raw) if isinstance(arms_raw, list) else 0
+        raise ScenarioError(f"{source}: arms: expected exactly 2 [[arms]] tables, got {got}")
+    return arms_raw
 
 
 def _planar_urdf_arm(arm_raw, base_dir, where):
@@ -367,10 +373,7 @@ def _build_spatial(raw, name, source, base_dir):
         raise ScenarioError(f"{source}: missing table [object]")
     obj = table("object", "object")
     urdf.object_theta(obj["mass"], obj["inertia"], f"{source}: object")
-    arms_raw = raw.get("arms")
-    if not isinstance(arms_raw, list) or len(arms_raw) != 2:
-        got = len(arms_raw) if isinstance(arms_raw, list) else 0
-        raise ScenarioError(f"{source}: arms: expected exactly 2 [[arms]] tables, got {got}")
+    arms_raw = _two_arms(raw, source)
     arms = []
     for i, arm_raw in enumerate(arms_raw):
         if not isinstance(arm_raw, dict) or "urdf" not in arm_raw:
