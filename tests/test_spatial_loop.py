@@ -7,6 +7,8 @@ corrected adaptation law, the rest of Θ̂ exact; a 10 N squeeze. Bounds: closur
 every tick (issue 10); the position error of the last 0.5 s below 1e-4 rad and 1/50 of the first
 0.5 s's; m̂ within 1 % of 4 kg; the force error of the last 0.5 s below 0.01 N per channel.
 """
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -102,3 +104,79 @@ def test_example_loop_runs_the_spatial_model_from_its_library(loop, tmp_path):
     # without --model the built-in planar model is linked: the file is refused, naming both
     refused = subprocess.run([str(exe), str(params), "--no-sleep"], capture_output=True, text=True, timeout=60)
     assert refused.returncode == 2 and "written for model" in refused.stderr
+
+
+SPATIAL_PROGRAM = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include <pycoop.h>
+#include "params_file.h"
+
+PYCOOP_EXPORT const pycoop_model *%(prefix)smodel(void);   /* from the spatial model library */
+static pycoop_controller c;
+
+int main(int argc, char **argv)
+{
+    const pycoop_model *model = %(prefix)smodel();
+    long size = pycoop_controller_memory_size(model), k;
+    double *memory = malloc((size_t)size * sizeof(double));
+    double x[2 * PYCOOP_MAX_DOF], q[2 * PYCOOP_MAX_DOF], dq[2 * PYCOOP_MAX_DOF], f[PYCOOP_MAX_DOF];
+    double tau[2 * PYCOOP_MAX_DOF] = {0};
+    pycoop_params_file pf;
+    char err[256];
+    int i, n = model->n_joints, s;
+    if (argc != 2 || !memory || pycoop_params_read(argv[1], model, &pf, err, sizeof err)) {
+        fprintf(stderr, "%%s\n", err);
+        return 2;
+    }
+    s = pycoop_controller_init(&c, &pf.controller, memory, size);
+    for (i = 0; i < 2 * n; ++i) x[i] = pf.x0[i];
+    for (i = 0; i < n; ++i) q[n + i] = pf.qc0[i];
+    for (k = 0; s == PYCOOP_OK && k <= 200; ++k) {
+        double t = k * pf.controller.period;
+        s = pycoop_plant_eval(&pf.plant, t, x, tau, NULL, f, NULL, q + n, dq + n);
+        for (i = 0; i < n; ++i) { q[i] = x[i]; dq[i] = x[n + i]; }
+        if (s == PYCOOP_OK) s = pycoop_controller_step(&c, t, q, dq, f, tau);
+        if (s == PYCOOP_OK) printf("tau %%ld %%.17g %%.17g\n", k, tau[0], tau[11]);
+        if (s == PYCOOP_OK) s = pycoop_plant_advance(&pf.plant, t, pf.controller.period, tau, x, q + n);
+    }
+    pycoop_params_free(&pf);
+    free(memory);
+    return s == PYCOOP_OK ? 0 : 1;
+}
+"""
+
+
+def test_c_program_links_the_spatial_model_library_and_the_runtime(loop, tmp_path):
+    # a C program built against the installed headers, linked with the runtime and the spatial model
+    # library from the cache, reproduces simulate's torques to round-off (the same controller and
+    # plant; simulate's first RK4 stage reuses the measurement's q̈, this loop evaluates it again)
+    import shutil
+    import subprocess
+    from pycoop._library import package_folder, runtime_path
+    from pycoop.params_file import write_params
+    from pycoop.spatial import model_library_for
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("gcc not found")
+    path, _ = loop
+    library = model_library_for(pycoop.load_scenario(str(path)))
+    params = write_params(str(path), tmp_path / "dual.params")
+    (tmp_path / "main.c").write_text(SPATIAL_PROGRAM % {"prefix": library.prefix})
+    examples = Path(__file__).resolve().parents[1] / "cbuild" / "examples"
+    for name in ("params_file.c", "params_file.h"):
+        shutil.copy(examples / name, tmp_path)
+    libs = []
+    for lib in (runtime_path(), library.path):
+        libs += [f"-L{lib.parent}", f"-l:{lib.name}", f"-Wl,-rpath,{lib.parent}"]
+    build = subprocess.run([gcc, "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-D_POSIX_C_SOURCE=200809L",
+                            f"-I{package_folder() / 'include'}", str(tmp_path / "main.c"), str(tmp_path / "params_file.c"),
+                            "-o", str(tmp_path / "main"), *libs, "-lm"], capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr
+    run = subprocess.run([str(tmp_path / "main"), str(params)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    rows = [line.split() for line in run.stdout.splitlines() if line.startswith("tau")]
+    want = pycoop.simulate(str(path), duration=0.2)
+    got = np.array([[float(r[2]), float(r[3])] for r in rows])
+    assert got.shape == (201, 2)
+    np.testing.assert_allclose(got, want.tau[:, [0, 11]], rtol=1e-9, atol=1e-9)
