@@ -65,6 +65,22 @@ def _v(*xs):
     return " ".join(_f(x) for x in xs)
 
 
+def mjcf_header(name, timestep, gravity, compiler=""):
+    """The opening lines of our MJCF models, up to ``<worldbody>``: radians, Euler at ``timestep``
+    (s), ``gravity`` (3, m/s^2), no contacts, joints without armature, damping, springs, friction
+    or limits; ``compiler``: extra attributes of ``<compiler>``."""
+    extra = f" {compiler}" if compiler else ""
+    return [f'<mujoco model="pycoop_{name}">',
+            f'  <compiler angle="radian" autolimits="true"{extra}/>',
+            f'  <option timestep="{_f(timestep)}" gravity="{_v(*gravity)}" integrator="Euler">',
+            '    <flag contact="disable"/>',
+            '  </option>',
+            '  <default>',
+            '    <joint armature="0" damping="0" stiffness="0" frictionloss="0" limited="false"/>',
+            '  </default>',
+            '  <worldbody>']
+
+
 def _diaginertia(izz):
     return _v(0.5 * izz, 0.5 * izz, izz)
 
@@ -85,15 +101,7 @@ def mjcf_from_scenario(scenario):
         return mjcf_from_spatial(scenario)
     q_a, q_b, pose = start_state(scenario)
     gx, gy = scenario.gravity
-    lines = [f'<mujoco model="pycoop_{scenario.name}">',
-             '  <compiler angle="radian" autolimits="true"/>',
-             f'  <option timestep="{_f(TIMESTEP)}" gravity="{_v(gx, gy, 0.0)}" integrator="Euler">',
-             '    <flag contact="disable"/>',
-             '  </option>',
-             '  <default>',
-             '    <joint armature="0" damping="0" stiffness="0" frictionloss="0" limited="false"/>',
-             '  </default>',
-             '  <worldbody>']
+    lines = mjcf_header(scenario.name, TIMESTEP, (gx, gy, 0.0))
     for name, arm, q0 in zip(ARM_NAMES, scenario.arms, (q_a, q_b)):
         x, y, th = arm.base
         indent = "    "

@@ -28,15 +28,7 @@ import numpy as np
 __all__ = ["ARM_NAMES", "mjcf_from_spatial", "spatial_start", "mujoco_spatial_model", "reset_start",
            "weld_violation", "mujoco_step_sample", "mujoco_spatial_step_ns", "mujoco_free_fall"]
 
-from .baselines import ARM_NAMES  # noqa: E402 (the same two arms, the same names)
-
-
-def _f(x):
-    return repr(float(x))
-
-
-def _v(*xs):
-    return " ".join(_f(x) for x in xs)
+from .baselines import ARM_NAMES, _f, _v, mjcf_header  # noqa: E402 (the same arms, numbers, header)
 
 
 def _frame(transform):
@@ -110,15 +102,7 @@ def mjcf_from_spatial(scenario, model=None, weld_solref=None):
     scenario = load_scenario(scenario)
     q_a, q_b, position, rotation = spatial_start(scenario, model)
     rate = scenario.sections["control"]["rate"]
-    lines = [f'<mujoco model="pycoop_{scenario.name}">',
-             '  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>',
-             f'  <option timestep="{_f(1.0 / rate)}" gravity="{_v(*scenario.gravity)}" integrator="Euler">',
-             '    <flag contact="disable"/>',
-             '  </option>',
-             '  <default>',
-             '    <joint armature="0" damping="0" stiffness="0" frictionloss="0" limited="false"/>',
-             '  </default>',
-             '  <worldbody>']
+    lines = mjcf_header(scenario.name, 1.0 / rate, scenario.gravity, 'inertiafromgeom="false"')
     for name, arm, chain in zip(ARM_NAMES, scenario.arms, scenario.chains):
         lines.append(f'    <body name="{name}_base" {_frame(pose_matrix(arm.base, "base"))}>')
         indent = "      "
