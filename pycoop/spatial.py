@@ -27,7 +27,7 @@ __all__ = ["SPATIAL_SCHEMA", "is_spatial", "build_arms", "description", "pack_ki
 
 #: parameters of the path kernel (symbolic/spatial_path.py), in order
 PATH_NAMES = ("start_x", "start_y", "start_z", "roll", "pitch", "yaw", "radius", "height", "period",
-              "amplitude_x", "amplitude_y", "amplitude_z")
+              "amplitude_x", "amplitude_y", "amplitude_z", "harmonic_x", "harmonic_y", "harmonic_z")
 _OBJECT_ADAPT = ["object.m", "object.Ixx", "object.Ixy", "object.Iyy", "object.Ixz", "object.Iyz", "object.Izz"]
 
 
@@ -64,6 +64,8 @@ def _spatial_schema():
         "height": _k(0.02, "real", None, "h: the curve's z excursion h sin(2s), m"),
         "period": _k(6.0, "real", "pos", "s"),
         "amplitude": _k([0.1, 0.1, 0.0], "vec3", None, "rotation amplitude about the object's x, y, z axes, rad"),
+        "harmonics": _k([1.0, 2.0, 3.0], "vec3", "pos", "k of each axis' rotation a sin(k 2πt/period); distinct "
+                        "integers excite the whole inertia tensor and keep the motion periodic"),
     }
     fd = schema["desired_force"]
     fd["offset"] = six(fd["offset"])
@@ -138,10 +140,10 @@ def _rpy(rotation):
 
 
 def path_parameters(scenario, start_position, start_rotation):
-    """The path kernel's 12 parameters: the object's start pose, then the trajectory's keys."""
+    """The path kernel's 15 parameters: the object's start pose, then the trajectory's keys."""
     tr = scenario.sections["trajectory"]
     return np.concatenate([start_position, _rpy(start_rotation),
-                           [tr["radius"], tr["height"], tr["period"]], tr["amplitude"]])
+                           [tr["radius"], tr["height"], tr["period"]], tr["amplitude"], tr["harmonics"]])
 
 
 def model_library_for(scenario, progress=None, out=None, name=None, prefix=None):

@@ -2,14 +2,17 @@
 
 ``path(t, path) -> position (3), rotation (3×3), twist (6), dtwist (6)``, world axes, with the
 velocities and accelerations by automatic differentiation (exact; no finite differences). The
-12 path parameters (``PATH_NAMES``):
+15 path parameters (``PATH_NAMES``):
 
 - ``start_x, start_y, start_z`` (m) and ``roll, pitch, yaw`` (rad): the object's pose at t = 0;
 - ``radius`` r (m), ``height`` h (m), ``period`` P (s): the COM leaves the start along the closed
   curve d(s) = (√2 r (1 − cos s), r sin s, h sin 2s), s = 2πt/P — an ellipse x²/2 + y² = r²
   through the start, lifted into 3-D by h;
-- ``amplitude_x, amplitude_y, amplitude_z`` (rad): the object turns about its own x, y, z axes,
-  R(t) = R_0 Rz(a_z ρ sin s) Ry(a_y ρ sin s) Rx(a_x ρ sin s).
+- ``amplitude_x, amplitude_y, amplitude_z`` (rad) and ``harmonic_x, harmonic_y, harmonic_z``
+  (k, positive; integers keep the motion periodic in P): the object turns about its own x, y, z
+  axes, R(t) = R_0 Rz(a_z ρ sin k_z s) Ry(a_y ρ sin k_y s) Rx(a_x ρ sin k_x s). Distinct harmonics
+  make the body angular velocity sweep all three directions, which identifying the full inertia
+  tensor needs (with one common sin s, ω stays along one body axis and only I·n of it shows).
 
 Both are multiplied by the ramp ρ(t) = 1 − exp(−(t/τ)²), τ = P/6, so the motion starts from rest
 (zero velocity at t = 0) and is periodic once ρ ≈ 1 (ρ > 0.9999 after 3τ = P/2).
@@ -19,7 +22,7 @@ import casadi as ca
 __all__ = ["PATH_NAMES", "path_function_parts"]
 
 PATH_NAMES = ("start_x", "start_y", "start_z", "roll", "pitch", "yaw", "radius", "height", "period",
-              "amplitude_x", "amplitude_y", "amplitude_z")
+              "amplitude_x", "amplitude_y", "amplitude_z", "harmonic_x", "harmonic_y", "harmonic_z")
 
 
 def _rx(a):
@@ -45,12 +48,12 @@ def path_function_parts():
     """(inputs, outputs) of the ``path`` kernel: [(name, SX)], [(name, SX)]."""
     t, p = ca.SX.sym("t"), ca.SX.sym("path", len(PATH_NAMES))
     start, rpy = p[0:3], p[3:6]
-    radius, height, period, amplitude = p[6], p[7], p[8], p[9:12]
+    radius, height, period, amplitude, harmonic = p[6], p[7], p[8], p[9:12], p[12:15]
     s = 2 * ca.pi * t / period
     ramp = 1 - ca.exp(-(t / (period / 6)) ** 2)
     d = ca.vertcat(ca.sqrt(2) * radius * (1 - ca.cos(s)), radius * ca.sin(s), height * ca.sin(2 * s))
     position = start + ramp * d
-    angles = ramp * amplitude * ca.sin(s)
+    angles = ramp * amplitude * ca.sin(harmonic * s)
     r0 = _rz(rpy[2]) @ _ry(rpy[1]) @ _rx(rpy[0])
     rotation = r0 @ _rz(angles[2]) @ _ry(angles[1]) @ _rx(angles[0])
     dposition, drotation = ca.jacobian(position, t), ca.reshape(ca.jacobian(ca.vec(rotation), t), 3, 3)

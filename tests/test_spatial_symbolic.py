@@ -548,7 +548,7 @@ def test_kernels_follow_the_contract(kernels):
               "B": (n, 2 * n), "T": (2 * n, n), "E": (n, n), "Tdot": (2 * n, n), "A": (m, 2 * n),
               "W": (2 * n, p), "ddq": (n, 1), "f": (m, 1), "F": (2 * m, 1), "dqc": (n, 1),
               "ddq_dtau": (n, 2 * n), "closure": (6, 1), "Bt": (2 * n, m), "kinetic": (1, 1),
-              "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1), "t": (1, 1), "path": (12, 1),
+              "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1), "t": (1, 1), "path": (15, 1),
               "points": (3, 2 * spatial_kernels.N_FRAME_POINTS)}
     for name, (inputs, outputs) in _CONTRACT.items():
         f = kernels[name]
@@ -611,7 +611,7 @@ def test_path_is_smooth_from_rest_and_its_derivatives_are_exact(kernels):
     central differences of the pose (ω from Ṙ Rᵀ); R stays a rotation."""
     f = kernels["path"]
     from symbolic.spatial_path import PATH_NAMES
-    p = np.array([0.1, -0.2, 0.6, 0.1, -0.3, 0.4, 0.08, 0.03, 6.0, 0.3, 0.2, 0.25])
+    p = np.array([0.1, -0.2, 0.6, 0.1, -0.3, 0.4, 0.08, 0.03, 6.0, 0.3, 0.2, 0.25, 1.0, 2.0, 3.0])
     assert len(PATH_NAMES) == len(p)
     out = lambda t: [np.array(v.full()) for v in f(t, p)]
     pos0, rot0, tw0, _ = out(0.0)
@@ -626,3 +626,22 @@ def test_path_is_smooth_from_rest_and_its_derivatives_are_exact(kernels):
         wskew = (rp - rm) / (2 * h) @ rot.T
         np.testing.assert_allclose(tw[3:].ravel(), [wskew[2, 1], wskew[0, 2], wskew[1, 0]], rtol=1e-7, atol=1e-9)
         np.testing.assert_allclose(dtw.ravel(), ((twp - twm) / (2 * h)).ravel(), rtol=1e-6, atol=1e-8)
+
+
+def test_path_rotations_follow_their_harmonics(kernels):
+    """R(t) = R_0 Rz(a_z ρ sin k_z s) Ry(a_y ρ sin k_y s) Rx(a_x ρ sin k_x s), s = 2πt/P, ρ = 1 − exp(−(6t/P)²)
+    (symbolic/spatial_path.py), against scipy's rotations (intrinsic z-y-x composition); the COM
+    curve does not depend on the harmonics."""
+    from scipy.spatial.transform import Rotation
+    f = kernels["path"]
+    amplitude, harmonic, period = np.array([0.3, 0.2, 0.25]), np.array([1.0, 2.0, 3.0]), 4.0
+    p = np.concatenate([[0.1, -0.2, 0.6, 0.1, -0.3, 0.4, 0.08, 0.03, period], amplitude, harmonic])
+    r0 = Rotation.from_euler("ZYX", [0.4, -0.3, 0.1]).as_matrix()
+    for t in (0.3, 1.7, 3.1):
+        s, ramp = 2 * np.pi * t / period, 1 - np.exp(-(t / (period / 6)) ** 2)
+        angles = ramp * amplitude * np.sin(harmonic * s)
+        expected = r0 @ Rotation.from_euler("ZYX", angles[::-1]).as_matrix()
+        position, rotation = (np.array(v.full()) for v in f(t, p)[:2])
+        np.testing.assert_allclose(rotation, expected, atol=1e-14)
+        other = np.array(f(t, np.concatenate([p[:12], [1.0, 1.0, 1.0]]))[0].full())
+        np.testing.assert_allclose(position, other, atol=0)

@@ -1,0 +1,52 @@
+"""Issue 11's acceptance run: the built-in dual-ur5 experiment, as the README's command runs it.
+
+``pycoop simulate dual-ur5`` (12 s, no disturbance) must converge: joint error below 1e-3 rad and
+internal-force error below 1 N / 0.1 N m over the last period of the path, m̂ within 2 % and each
+diagonal inertia estimate within 10 % of the truth over that whole period, closure below 1e-10
+throughout. The truth is the scenario file's [object] (pycoop/scenarios/dual-ur5.toml); the
+estimates start 25 % (mass) and 13–29 % (inertia) off. The run shares the test session's spatial
+model (the shipped ur5.urdf has example-robot-data's joint structure, so its library is the one
+``spatial_cache`` generated).
+"""
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pycoop
+from pycoop.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def run(spatial_cache):
+    return pycoop.simulate("dual-ur5")
+
+
+def _last_period(result):
+    period = load_scenario("dual-ur5").sections["trajectory"]["period"]
+    return result.t >= result.t[-1] - period
+
+
+def test_dual_ur5_tracks_and_squeezes_over_the_last_period(run):
+    last = _last_period(run)
+    assert not run.diverged
+    assert run.t[-1] == pytest.approx(12.0)
+    assert np.max(np.abs(run.q_d[last] - run.q[last, :6])) < 1e-3
+    force_error = np.abs(run.f_d[last] - run.f[last])
+    assert np.max(force_error[:, :3]) < 1.0, "N"
+    assert np.max(force_error[:, 3:]) < 0.1, "N m"
+    assert np.max(run.closure) < 1e-10
+
+
+def test_dual_ur5_estimates_converge_to_the_box(run):
+    last = _last_period(run)
+    names = list(run.theta_names)
+    box = tomllib.loads((Path(pycoop.__file__).parent / "scenarios" / "dual-ur5.toml").read_text())["object"]
+    mass, (ixx, iyy, izz) = box["mass"], box["inertia"][:3]
+    for name, truth, tolerance in (("object.m", mass, 0.02), ("object.Ixx", ixx, 0.10),
+                                   ("object.Iyy", iyy, 0.10), ("object.Izz", izz, 0.10)):
+        column = run.theta_hat[:, names.index(name)]
+        assert abs(column[0] - truth) > tolerance * truth, f"{name} must start outside the band it is tested on"
+        error = np.max(np.abs(column[last] - truth)) / truth
+        assert error < tolerance, (name, error)
