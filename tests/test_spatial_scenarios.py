@@ -110,7 +110,7 @@ def test_margins_from_a_spatial_scenario_cover_its_six_channels(capsys):
     assert main(["margins", "--scenario", "dual-ur5", "--set", "control.force_delay=0.003", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["channels"]) == 6
-    want = delay.margins(0.5, 20.0, delay=0.003, period=0.001)
+    want = delay.margins(0.5, 20.0, delay=0.003, period=1 / 2000)   # dual-ur5 runs at 2 kHz
     assert out["delay_margin"] == pytest.approx(want.delay_margin, rel=1e-12)
     assert out["stable"] is True
     assert main(["margins"]) == 2
