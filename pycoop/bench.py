@@ -4,7 +4,8 @@ Figures are medians over repeats (this machine is shared and noisy); ratios are 
 within the same run. CasADi's own Python call is measured when CasADi is installed.
 The planar figures are the seed's; ``spatial=True`` adds, under ``"spatial"``, the two-UR5
 figures of ``pycoop.bench_spatial`` (its model is generated into the cache on first use,
-which needs CasADi and about a minute).
+which needs CasADi and about a minute). ``"work_precision"``: the error of each integrator beside
+its cost (``pycoop.work_precision.bench_section``).
 """
 import ctypes
 import platform
@@ -169,4 +170,7 @@ def run_benchmarks(repeats=7, spatial=True):
             if _casadi_importable():
                 raise
             out["skipped"]["spatial"] = str(exc)  # its model is not cached and cannot be generated
+    # work–precision (issue 13, item 2): error beside cost per simulated second, pycoop.work_precision
+    from .work_precision import bench_section
+    out["work_precision"] = bench_section(repeats, spatial="spatial" in out, mujoco=not missing["mujoco"])
     return out

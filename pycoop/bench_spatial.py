@@ -25,7 +25,8 @@ Figures (ns unless the key says otherwise; medians over repeats, ratios within t
   RK4, same time step, looped in C;
 - accuracy beside speed: 50 ms of free fall (zero torque) from the start in our plant (RK4, one
   step per period) and in MuJoCo, against our plant with 20 RK4 substeps: joint and box-position
-  differences, our closure residual and MuJoCo's weld violation.
+  differences, our closure residual and MuJoCo's weld violation (our run:
+  ``pycoop.work_precision.free_fall``, shared with the work–precision table of ``pycoop bench``).
 """
 import ctypes
 import math
@@ -38,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _abi
+from .work_precision import free_fall  # the shared free-fall run (also the work–precision table's)
 
 __all__ = ["DUAL_UR5", "dual_ur5_toml", "load_dual_ur5", "spatial_benchmarks", "kernel_inputs",
            "free_fall", "TARGET"]
@@ -254,39 +256,6 @@ def _run_c_loop(lib, packed, x0, qc0, steps):
     if status:
         raise RuntimeError(f"pycoop_simulate (bench loop): {_abi.status_message(status)} at tick {done.value}")
     return elapsed / steps
-
-
-def free_fall(scenario, seconds=0.05, substeps=1):
-    """Our plant under zero torque from the start for ``seconds`` (RK4, ``substeps`` per period).
-
-    Returns a dict: ``q`` (12: arm a, arm b), ``object_position`` (m), ``closure_residual``
-    (max over the ends of period of |closure residual| after arm b's Newton correction, m or rad —
-    what ``simulate`` reports per tick; the plant closes the chain at every evaluation, so this is
-    at most the Newton tolerance 1e-12), ``seconds``.
-    """
-    from ._pack import closure_start, initial_state, pack
-    from .model import Model
-    lib = _abi.runtime()
-    packed = pack(scenario)
-    packed.plant.substeps = int(substeps)
-    model = Model(scenario, library=packed.library)
-    x = np.ascontiguousarray(initial_state(scenario, packed.library))
-    qc = np.ascontiguousarray(closure_start(scenario, packed.library))
-    tau, residual, it = np.zeros(2 * model.n), np.zeros(model.n_task), ctypes.c_int()
-    h = 1.0 / scenario.sections["control"]["rate"]
-    worst = 0.0
-    for k in range(int(round(seconds / h))):
-        status = lib.pycoop_plant_advance(ctypes.byref(packed.plant), k * h, h, _abi.as_pointer(tau),
-                                          _abi.as_pointer(x), _abi.as_pointer(qc))
-        if status:
-            raise RuntimeError(f"free fall: pycoop_plant_advance: {_abi.status_message(status)}")
-        probe = qc.copy()
-        lib.pycoop_closure_solve(packed.library.table, _abi.as_pointer(model.kin), _abi.as_pointer(x),
-                                 _abi.as_pointer(probe), _abi.as_pointer(residual), ctypes.byref(it))
-        worst = max(worst, float(np.max(np.abs(residual))))
-    (position, _), _ = model.object_state(x[:model.n], x[model.n:])
-    return {"seconds": float(seconds), "q": np.concatenate([x[:model.n], qc]), "object_position": position,
-            "closure_residual": worst}
 
 
 def _accuracy(scenario, mujoco_models, seconds):

@@ -44,7 +44,7 @@ import numpy as np
 from . import _abi
 
 __all__ = ["Motion", "motions", "free_fall", "plant_run", "plant_cost", "weld_settings", "mujoco_model",
-           "mujoco_run", "mujoco_cost", "work_precision", "OUR_STEPS", "MUJOCO_STEPS", "MUJOCO_INTEGRATORS",
+           "mujoco_run", "mujoco_cost", "work_precision", "bench_section", "OUR_STEPS", "MUJOCO_STEPS", "MUJOCO_INTEGRATORS",
            "REFERENCE_STEP", "CHECKPOINT", "DEFAULT_WELD", "STIFF_SOLIMP"]
 
 #: our RK4 steps of the table, s
@@ -465,3 +465,16 @@ def work_precision(scenario, repeats=7, motions_=None, our_steps=OUR_STEPS, mujo
     for row, s in zip(out["rows"], samples):
         row["cost_s_per_s"] = float(statistics.median(s)) / out["motions"][row["motion"]]["seconds"]
     return out
+
+
+def bench_section(repeats=7, spatial=True, mujoco=True):
+    """The ``work_precision`` key of ``pycoop bench --json``: :func:`work_precision` of the seed
+    (``"planar"``) and, with ``spatial``, of the two UR5s of ``pycoop.bench_spatial``
+    (``"spatial"``; its model must be in the cache or CasADi installed), their rows together
+    under ``"rows"`` (each naming its ``model``)."""
+    parts = {"planar": work_precision("seed", repeats, mujoco=mujoco)}
+    if spatial:
+        from .bench_spatial import load_dual_ur5
+        parts["spatial"] = work_precision(load_dual_ur5(), repeats, mujoco=mujoco)
+    rows = [row for part in parts.values() for row in part.pop("rows")]
+    return {"rows": rows, **parts}

@@ -1,5 +1,7 @@
-"""``pycoop bench [--json] [--repeats N] [--no-spatial]``: the speed figures, as a table or one JSON
-object; the spatial figures (two UR5s, beside MuJoCo) under ``"spatial"``."""
+"""``pycoop bench [--json] [--repeats N] [--no-spatial] [--plot DIR]``: the speed figures, as a table or
+one JSON object; the spatial figures (two UR5s, beside MuJoCo) under ``"spatial"``; the work–precision
+table under ``"work_precision"`` (``--plot DIR`` also writes DIR/work_precision.png)."""
+import sys
 import json
 
 __all__ = ["register", "run"]
@@ -14,6 +16,8 @@ def register(sub):
     p.add_argument("--repeats", type=int, default=7, help="repeats per figure (median taken), default 7")
     p.add_argument("--no-spatial", action="store_true",
                    help="skip the spatial figures (two UR5s; their model is generated with CasADi on first use)")
+    p.add_argument("--plot", metavar="DIR",
+                   help="also write the work-precision plot (error against cost, log-log) to DIR/work_precision.png")
     p.set_defaults(run=run)
 
 
@@ -27,7 +31,18 @@ def run(args):
         print(json.dumps(result, indent=2))
     else:
         _print_table(result)
+    if args.plot:
+        _write_plot(result, args.plot)
     return 0
+
+
+def _write_plot(result, folder):
+    """The work–precision plot of ``result`` into ``folder`` (path said on stderr)."""
+    from ..work_precision_plot import plot_work_precision
+    if "work_precision" not in result:
+        raise ValueError(f"--plot {folder}: the benchmark returned no work_precision figures to plot")
+    path = plot_work_precision(result["work_precision"], folder)
+    print(f"pycoop bench: wrote {path}", file=sys.stderr)
 
 
 def _print_table(r):
@@ -58,6 +73,8 @@ def _print_table(r):
               f"{r['terms_plus_W_python_api_ns']:.0f} ns; in C {r['terms_plus_W_c_ns']:.0f} ns)")
     if "spatial" in r:
         _print_spatial(r["spatial"])
+    if "work_precision" in r:
+        _print_work_precision(r["work_precision"])
     for name, why in r.get("skipped", {}).items():
         print(f"skipped {name}: {why}")
 
@@ -102,3 +119,21 @@ def _print_spatial(s):
                   f"weld violation {1e3 * row['weld_violation_m']:.3f} mm, {1e3 * row['weld_violation_rad']:.2f} mrad")
         print(f"  {key:18s} joints {row['joint_difference_rad']:.1e} rad, box {1e3 * row['object_position_difference_m']:.4f} mm, "
               f"{closed}")
+
+
+def _print_work_precision(w):
+    """The ``work_precision`` section as a markdown table, with its motions and reference."""
+    print()
+    print(f"work-precision (errors: max over the run against {w['planar']['reference']}; cost: wall time "
+          "per simulated second, median)")
+    for model in ("planar", "spatial"):
+        for name, m in w.get(model, {}).get("motions", {}).items():
+            print(f"  {model} {name}: {m['seconds']:g} s, joints travel {m['joint_travel_rad']:.2f} rad, smallest "
+                  f"health {m['min_health']:.3g}, reference halving changes arm a by {m['reference_halving_rad']:.1e} rad")
+    print("| model | motion | method | dt (ms) | welds | arm a joints (rad) | closure (mm) | closure (mrad) "
+          "| cost (ms/s) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for row in w["rows"]:
+        print(f"| {row['model']} | {row['motion'].replace('_', ' ')} | {row['method']} | {row['dt_s'] * 1e3:g} | "
+              f"{row['weld']} | {row['joint_error_rad']:.1e} | {row['closure_error_m'] * 1e3:.1e} | "
+              f"{row['closure_error_rad'] * 1e3:.1e} | {row['cost_s_per_s'] * 1e3:.3g} |")
