@@ -19,7 +19,8 @@ Reference
 Errors (max over checkpoints every :data:`CHECKPOINT` s, a multiple of every step)
     ``joint_error_rad``: max |q_a − q_a,ref|; ``closure_error_m`` / ``closure_error_rad``: ours,
     the closure residual after arm b's Newton correction (position and rotation parts); MuJoCo's,
-    the welds' violation (distance and angle between each weld's two sites).
+    the welds' violation (distance and angle between each weld's two sites; the angle comes from
+    ``acos`` of the relative rotation's trace, whose round-off floor is a few 1e-8 rad).
 Cost (``cost_s_per_s``: wall seconds per simulated second, median over repeats, interleaved)
     Ours: ``pycoop_plant_advance`` over the whole run, at most :data:`pycoop._abi.MAX_SUBSTEPS`
     RK4 steps a call (one ctypes call for up to 1000 steps); the torque profile reaches the plant
@@ -44,8 +45,8 @@ import numpy as np
 from . import _abi
 
 __all__ = ["Motion", "motions", "free_fall", "plant_run", "plant_cost", "weld_settings", "mujoco_model",
-           "mujoco_run", "mujoco_cost", "work_precision", "bench_section", "OUR_STEPS", "MUJOCO_STEPS", "MUJOCO_INTEGRATORS",
-           "REFERENCE_STEP", "CHECKPOINT", "DEFAULT_WELD", "STIFF_SOLIMP"]
+           "mujoco_run", "mujoco_cost", "work_precision", "bench_section", "OUR_STEPS", "MUJOCO_STEPS",
+           "MUJOCO_INTEGRATORS", "REFERENCE_STEP", "CHECKPOINT", "DEFAULT_WELD", "STIFF_SOLIMP"]
 
 #: our RK4 steps of the table, s
 OUR_STEPS = (5e-4, 1e-3, 2e-3, 5e-3)
@@ -217,7 +218,8 @@ def plant_run(scenario, motion, step, checkpoint=CHECKPOINT):
 
     Returns a dict: ``t`` (k + 1 checkpoints, s, from 0), ``q_a`` (k + 1, n: arm a's joints),
     ``closure`` (k + 1, n_task: |closure residual| after arm b's Newton correction, m and rad),
-    ``health`` (smallest health measure of the closure kernel over the checkpoints), ``q`` (2n:
+    ``health`` (smallest health measure of the closure kernel over the checkpoints; ``start_health``
+    at the start), ``q`` (2n:
     both arms' joints at the end), ``object_position`` (m: spatial 3, planar x, y; at the end).
     """
     plant = _Plant(scenario, motion)
@@ -236,6 +238,7 @@ def plant_run(scenario, motion, step, checkpoint=CHECKPOINT):
     state = plant.model.object_state(x[:n], x[n:])
     position = state[0][0] if plant.model.iterative else state[0][:2]
     return {"t": np.array(t), "q_a": np.array(q_a), "closure": np.array(closure), "health": float(min(healths)),
+            "start_health": float(healths[0]),
             "q": np.concatenate([x[:n], closed]), "object_position": np.array(position, dtype=float)}
 
 
@@ -410,7 +413,8 @@ def work_precision(scenario, repeats=7, motions_=None, our_steps=OUR_STEPS, mujo
         ``rows`` (one per motion × method × step × weld: ``model``, ``motion``, ``method``,
         ``integrator``, ``dt_s``, ``weld``, ``joint_error_rad``, ``closure_error_m``,
         ``closure_error_rad``, ``cost_s_per_s``; MuJoCo's also ``solref``, ``solimp``), ``motions``
-        (per motion: seconds, gravity, hold, amplitude, period, ``min_health`` along the reference,
+        (per motion: seconds, gravity, hold, amplitude, period, ``min_health`` along the reference and
+        ``start_health`` at its start,
         ``reference_halving_rad``, ``joint_travel_rad``: the reference's largest |q_a − q_a(0)|),
         ``reference``, ``timing``, ``checkpoint_s``, ``repeats``, ``mujoco_version``.
     """
@@ -434,7 +438,8 @@ def work_precision(scenario, repeats=7, motions_=None, our_steps=OUR_STEPS, mujo
         out["motions"][motion.name] = {
             "seconds": motion.seconds, "gravity": None if motion.gravity is None else list(motion.gravity),
             "hold": list(motion.hold), "amplitude": list(motion.amplitude), "period": motion.period,
-            "min_health": ref["health"], "reference_halving_rad": float(np.max(np.abs(half["q_a"] - ref["q_a"]))),
+            "min_health": ref["health"], "start_health": ref["start_health"],
+            "reference_halving_rad": float(np.max(np.abs(half["q_a"] - ref["q_a"]))),
             "joint_travel_rad": float(np.max(np.abs(ref["q_a"] - ref["q_a"][0])))}
         for dt in our_steps:
             run = plant_run(scenario, motion, dt, checkpoint)

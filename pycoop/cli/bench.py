@@ -128,8 +128,9 @@ def _print_work_precision(w):
           "per simulated second, median)")
     for model in ("planar", "spatial"):
         for name, m in w.get(model, {}).get("motions", {}).items():
-            print(f"  {model} {name}: {m['seconds']:g} s, joints travel {m['joint_travel_rad']:.2f} rad, smallest "
-                  f"health {m['min_health']:.3g}, reference halving changes arm a by {m['reference_halving_rad']:.1e} rad")
+            print(f"  {model} {name}: {m['seconds']:g} s, joints travel {m['joint_travel_rad']:.2f} rad, "
+                  f"health >= {m['min_health']:.3g} (start {m['start_health']:.3g}), reference halving "
+                  f"changes arm a by {m['reference_halving_rad']:.1e} rad")
     print("| model | motion | method | dt (ms) | welds | arm a joints (rad) | closure (mm) | closure (mrad) "
           "| cost (ms/s) |")
     print("|---|---|---|---|---|---|---|---|---|")
