@@ -171,7 +171,9 @@ def mujoco_weld_violation(m, d):
         j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{name}_grasp")
         dist = float(np.linalg.norm(d.site_xpos[i] - d.site_xpos[j]))
         R = d.site_xmat[i].reshape(3, 3).T @ d.site_xmat[j].reshape(3, 3)
-        angle = float(math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(R) - 1.0)))))
+        # atan2(|vee(R − Rᵀ)|/2, (tr R − 1)/2): resolves small angles, where acos of the trace cannot
+        axis = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+        angle = float(math.atan2(np.linalg.norm(axis), 0.5 * (np.trace(R) - 1.0)))
         out[name] = (dist, angle)
     return out
 

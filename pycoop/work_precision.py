@@ -19,8 +19,8 @@ Reference
 Errors (max over checkpoints every :data:`CHECKPOINT` s, a multiple of every step)
     ``joint_error_rad``: max |q_a − q_a,ref|; ``closure_error_m`` / ``closure_error_rad``: ours,
     the closure residual after arm b's Newton correction (position and rotation parts); MuJoCo's,
-    the welds' violation (distance and angle between each weld's two sites; the angle comes from
-    ``acos`` of the relative rotation's trace, whose round-off floor is a few 1e-8 rad).
+    the welds' violation (distance and angle between each weld's two sites, the angle by atan2 of
+    the relative rotation's axis part and trace, exact down to round-off).
 Cost (``cost_s_per_s``: wall seconds per simulated second, median over repeats, interleaved)
     Ours: ``pycoop_plant_advance`` over the whole run, at most :data:`pycoop._abi.MAX_SUBSTEPS`
     RK4 steps a call (one ctypes call for up to 1000 steps); the torque profile reaches the plant
