@@ -166,6 +166,8 @@ def run_benchmarks(repeats=7, spatial=True):
         from .errors import ScenarioError
         try:
             out["spatial"] = spatial_benchmarks(repeats=repeats)
+            from .bench_experiment import experiment_benchmarks
+            out["spatial"]["experiment"] = experiment_benchmarks(repeats=min(repeats, 3))
         except ScenarioError as exc:
             if _casadi_importable():
                 raise

@@ -50,3 +50,18 @@ def test_dual_ur5_estimates_converge_to_the_box(run):
         assert abs(column[0] - truth) > tolerance * truth, f"{name} must start outside the band it is tested on"
         error = np.max(np.abs(column[last] - truth)) / truth
         assert error < tolerance, (name, error)
+
+
+def test_bench_reports_the_experiment_beside_mujocos_rollout(spatial_cache):
+    """``pycoop bench``'s "experiment" figures: the same 12 s run, and MuJoCo's rollout of the same
+    arms and box over the same 24000 steps when MuJoCo is installed (no timing asserted)."""
+    from pycoop.baselines import available
+    from pycoop.bench_experiment import experiment_benchmarks
+    out = experiment_benchmarks(repeats=1)
+    assert out["scenario"] == "dual-ur5" and out["simulated_s"] == 12.0 and out["rate_hz"] == 2000.0
+    assert out["ours_s_per_s"] == pytest.approx(out["ours_wall_s"] / 12.0, rel=1e-12)
+    if not available()["mujoco"]:
+        for key in ("euler", "rk4"):
+            assert out[f"mujoco_{key}_s_per_s"] > 0
+            assert out[f"ours_vs_mujoco_{key}"] == pytest.approx(
+                out[f"mujoco_{key}_s_per_s"] / out["ours_s_per_s"], rel=1e-12)

@@ -119,6 +119,13 @@ def _print_spatial(s):
                   f"weld violation {1e3 * row['weld_violation_m']:.3f} mm, {1e3 * row['weld_violation_rad']:.2f} mrad")
         print(f"  {key:18s} joints {row['joint_difference_rad']:.1e} rad, box {1e3 * row['object_position_difference_m']:.4f} mm, "
               f"{closed}")
+    e = s.get("experiment")
+    if e:
+        mujoco = "".join(f"; MuJoCo's rollout of the same arms and box without a controller, {key}: "
+                         f"{e[f'mujoco_{key}_s_per_s']:.3f} s/s (ours {e[f'ours_vs_mujoco_{key}']:.2f}x its speed)"
+                         for key in ("euler", "rk4") if f"mujoco_{key}_s_per_s" in e)
+        print(f"the {e['scenario']} experiment ({e['simulated_s']:g} s at {e['rate_hz']:g} Hz) through pycoop.simulate: "
+              f"{e['ours_wall_s']:.2f} s, {e['ours_s_per_s']:.3f} s per simulated second{mujoco}")
 
 
 def _print_work_precision(w):
