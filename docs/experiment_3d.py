@@ -24,18 +24,13 @@ STIFF = {"weld_solref": (0.002, 1.0), "weld_solimp": (0.9999, 0.9999, 0.001, 0.5
 
 
 def _object_pose_errors(result):
-    """Largest object position (mm) and orientation (deg) error over the last period: the
-    object's pose from arm a's joints against the pose from arm a's desired joints."""
+    """Largest object position (mm) and orientation (deg) error over the last period
+    (``pycoop.object_pose.pose_errors``: the pose at arm a's joints against the pose at q_d)."""
+    from pycoop.object_pose import pose_errors
     model = pycoop.Model(result.scenario)
-    last = np.flatnonzero(_last(result))
-    position, angle = 0.0, 0.0
-    for k in last[::20]:
-        (p, r), _ = model.object_state(result.q[k, :6], np.zeros(6))
-        (pd, rd), _ = model.object_state(result.q_d[k], np.zeros(6))
-        position = max(position, 1e3 * float(np.linalg.norm(p - pd)))
-        cos = np.clip((np.trace(rd.T @ r) - 1.0) / 2.0, -1.0, 1.0)
-        angle = max(angle, float(np.degrees(np.arccos(cos))))
-    return position, angle
+    last = np.flatnonzero(_last(result))[::20]
+    position, angle = pose_errors(model, model.create_data(), result.q[last, :6], result.q_d[last])
+    return 1e3 * float(np.max(position)), float(np.degrees(np.max(angle)))
 
 
 def _last(result):

@@ -70,18 +70,6 @@ def sample_indices(t, frames=FRAMES):
     return np.unique(rows)
 
 
-def _poses(model, data, q):
-    from .model import object_state
-    zeros = np.zeros(model.n)
-    out = [object_state(model, data, qi, zeros)[0] for qi in q]
-    return np.array([p for p, _ in out]), np.array([r for _, r in out])
-
-
-def _angle(rotation):
-    """The rotation angle (rad) of a rotation matrix, from its trace."""
-    return float(np.arccos(np.clip(0.5 * (np.trace(rotation) - 1.0), -1.0, 1.0)))
-
-
 def _limits(points):
     """Axis ranges around ``points`` with a common margin (m); drawn with a box aspect of their
     lengths, so the three axes share one scale and no space is wasted on an empty cube."""
@@ -130,6 +118,7 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     import matplotlib.pyplot as plt
     from matplotlib.animation import PillowWriter
     from .model import Model, frames as frame_points
+    from .object_pose import object_poses, rotation_angle
 
     if getattr(result.scenario, "kind", None) != "spatial":
         raise ValueError(f"animate: expected a spatial run, got a {getattr(result.scenario, 'kind', '?')} one; "
@@ -141,14 +130,14 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     count = int(np.argmin(np.all(np.isfinite(result.q), axis=1).tolist() + [False]))
     rows = sample_indices(result.t[:count], frames)
     dense = np.unique(np.append(np.arange(0, count, max(1, count // 600)), count - 1))
-    desired = _poses(model, data, result.q_d[dense])[0]
-    actual = _poses(model, data, result.q[dense, :n])[0]
-    positions, rotations = _poses(model, data, result.q[rows, :n])
+    desired = object_poses(model, data, result.q_d[dense])[0]
+    actual = object_poses(model, data, result.q[dense, :n])[0]
+    positions, rotations = object_poses(model, data, result.q[rows, :n])
     arms = np.array([frame_points(model, data, result.q[k, :n], result.q[k, n:2 * n]) for k in rows])
     box = box_geometry(result.scenario)
     boxes = np.array([box_edges(p, r, box) for p, r in zip(positions, rotations)])
 
-    goals, goal_rotations = _poses(model, data, result.q_d[rows])
+    goals, goal_rotations = object_poses(model, data, result.q_d[rows])
     fig = plt.figure(figsize=(9.0, 4.5))
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.86, wspace=0.0)
     scene = fig.add_subplot(1, 2, 1, projection="3d")
@@ -189,7 +178,7 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
             goal.set_data_3d(goals[i, :1], goals[i, 1:2], goals[i, 2:])
             com.set_data_3d(positions[i, :1], positions[i, 1:2], positions[i, 2:])
             error = 1e3 * float(np.linalg.norm(positions[i] - goals[i]))
-            turn = np.degrees(_angle(goal_rotations[i].T @ rotations[i]))
+            turn = np.degrees(rotation_angle(goal_rotations[i].T @ rotations[i]))
             title.set_text(f"{name}: t = {result.t[k]:5.2f} s of {result.t[-1]:.1f} s; object pose error "
                            f"{error:.3f} mm, {turn:.3f}°")
             writer.grab_frame()

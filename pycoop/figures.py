@@ -4,7 +4,8 @@ Every figure names its scenario in the title; a diverged run's figures mark the 
 (a red vertical line at the failure time, with its cause). Fig. 3 shows arm a's joints (the
 independent coordinates), Fig. 4 the internal-force error per channel with its unit, on a
 linear panel (the start transient) above a log-magnitude panel where the steady state is
-visible.
+visible. A spatial run adds Fig. 6: the object's pose error (mm, degrees) and the closure
+residual.
 """
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import numpy as np
 
 from .units import force_channels
 
-__all__ = ["position_errors", "force_errors", "estimates", "save_all"]
+__all__ = ["position_errors", "force_errors", "estimates", "object_pose_errors", "save_all"]
 
 
 def _name(result):
@@ -108,6 +109,34 @@ def estimates(result, path=None):
     return _save(fig, path)
 
 
+def object_pose_errors(result, path=None, model=None, samples=2000):
+    """Fig. 6 (spatial runs): the object's position error (mm) and orientation error (degrees)
+    against the desired pose, and the closure residual (log; m and rad), over the run.
+
+    The poses are ``pycoop.object_pose.pose_errors`` at ``samples`` evenly spaced ticks."""
+    import matplotlib.pyplot as plt
+    from .model import Model
+    from .object_pose import pose_errors
+    model = model or Model(result.scenario)
+    n = model.n
+    count = int(np.argmin(np.all(np.isfinite(result.q), axis=1).tolist() + [False]))
+    rows = np.unique(np.append(np.arange(0, count, max(1, count // samples)), max(count - 1, 0)))
+    position, angle = pose_errors(model, model.create_data(), result.q[rows, :n], result.q_d[rows])
+    fig, (top, middle, bottom) = plt.subplots(3, 1, figsize=(7, 6.5), dpi=100, sharex=True)
+    top.plot(result.t[rows], 1e3 * position, color="C0")
+    top.set_ylabel("object position\nerror (mm)")
+    middle.plot(result.t[rows], np.degrees(angle), color="C1")
+    middle.set_ylabel("object orientation\nerror (degrees)")
+    bottom.semilogy(result.t, np.maximum(result.closure, 1e-18), color="C2")
+    bottom.set_ylabel("closure residual\n(m, rad), log")
+    bottom.set_xlabel("time t (s)")
+    for ax in (top, middle, bottom):
+        ax.grid(True, alpha=0.3, which="both")
+    top.set_title(_title(result, "Object pose errors and closure (Fig. 6)"))
+    _mark_divergence(result, [top, middle, bottom])
+    return _save(fig, path)
+
+
 def _save(fig, path):
     if path is not None:
         fig.tight_layout()
@@ -118,10 +147,15 @@ def _save(fig, path):
 
 
 def save_all(result, out_dir):
-    """Write fig3_position_errors.png, fig4_force_errors.png, fig5_estimates.png; return paths."""
+    """Write fig3_position_errors.png, fig4_force_errors.png, fig5_estimates.png (and, for a
+    spatial run, fig6_object_pose.png); return their paths."""
     out_dir = Path(out_dir)
-    paths = [out_dir / "fig3_position_errors.png", out_dir / "fig4_force_errors.png",
-             out_dir / "fig5_estimates.png"]
-    for fn, path in zip((position_errors, force_errors, estimates), paths):
-        fn(result, path)
+    figures = [(position_errors, "fig3_position_errors.png"), (force_errors, "fig4_force_errors.png"),
+               (estimates, "fig5_estimates.png")]
+    if getattr(result.scenario, "kind", None) == "spatial":
+        figures.append((object_pose_errors, "fig6_object_pose.png"))
+    paths = []
+    for fn, name in figures:
+        fn(result, out_dir / name)
+        paths.append(out_dir / name)
     return paths

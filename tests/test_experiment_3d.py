@@ -65,3 +65,23 @@ def test_bench_reports_the_experiment_beside_mujocos_rollout(spatial_cache):
             assert out[f"mujoco_{key}_s_per_s"] > 0
             assert out[f"ours_vs_mujoco_{key}"] == pytest.approx(
                 out[f"mujoco_{key}_s_per_s"] / out["ours_s_per_s"], rel=1e-12)
+
+
+def test_fig6_and_the_object_pose_errors(run, tmp_path):
+    """save_all writes Fig. 6 for a spatial run; pose_errors: turning arm a's last joint by δ turns
+    the object rigidly about that joint's axis, so its orientation error is exactly |δ| (down to
+    δ = 1e-9 rad, where an acos of the trace would give 0 or 2e-8); dual-ur5's grasp puts that
+    axis (tool0's z) through the box's COM along its x axis, so the COM does not move."""
+    from pycoop.figures import save_all
+    from pycoop.object_pose import pose_errors
+    names = [p.name for p in save_all(run, tmp_path)]
+    assert names[-1] == "fig6_object_pose.png" and (tmp_path / names[-1]).stat().st_size > 10_000
+    model = pycoop.Model("dual-ur5")
+    data = model.create_data()
+    q = run.q[len(run.t) // 2, :6]
+    for delta in (1e-9, 1e-4, 0.3):
+        turned = q + np.array([0, 0, 0, 0, 0, delta])
+        position, angle = pose_errors(model, data, np.array([q, turned]), np.array([q, q]))
+        assert position[0] == 0.0 and angle[0] == 0.0
+        assert angle[1] == pytest.approx(delta, rel=1e-6)
+        assert position[1] < 1e-15
