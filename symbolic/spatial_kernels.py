@@ -9,6 +9,15 @@ model. The kinematic and inertial numbers are inputs (``kin``, ``theta``; names 
 Health outputs: [|det J_a|, |det J_b|] of the 6×6 geometric tip Jacobians (m³ for six revolute
 joints; zero at a singular arm; the runtime calls a configuration regular where every entry is at
 least the model's singular tolerance); ``desired`` gives |det J_a| at q_guess.
+
+What the runtime's closed loop calls per tick, and so what is shaped for it:
+
+- ``plant_rhs`` also gives q̇_c = T₁q̇, so the plant integrates arm b's joints with the state
+  within an RK4 step (the closure is an exact invariant of that ODE, dΦ/dt = 0, so RK4 keeps it
+  to its local error) instead of solving the closure at every stage;
+- ``control_terms`` gives what the adaptive law uses, not the 2n×p regressor: WΘ̂ by one
+  Slotine–Li Newton–Euler pass with Θ̂ as an input, s = T e_v, and Wᵀs = ∂(sᵀWΘ̂)/∂Θ̂ by reverse
+  AD (W Θ̂ is linear in Θ̂), plus the health of the measured configuration.
 """
 import re
 
@@ -98,10 +107,11 @@ def build(description, prefix):
     q, qc, dq, kin, theta = (("q", sym.q), ("qc", sym.qc), ("dq", sym.dq), ("kin", sym.kin),
                              ("theta", sym.theta))
     tau, d_t, d_o = ca.SX.sym("tau", 2 * n), ca.SX.sym("d_t", 2 * n), ca.SX.sym("d_o", m)
-    dqr, ddqr = ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n)
+    dqr, ddqr, e_v = ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n), ca.SX.sym("e_v", n)
     health = ("health", chain.health())
     terms = chain.terms()
     w = chain.regressor(dqr, ddqr)
+    w_theta, s_ev = chain.inverse_dynamics(dqr, ddqr), chain.T @ e_v
     ddq, f, grasp_wrench, ddq_dtau = chain.forward_dynamics(tau, d_t, d_o)
     kinetic, potential = chain.energies()
     fn = lambda name, inputs, outputs: _function(prefix, name, inputs, outputs)
@@ -115,14 +125,15 @@ def build(description, prefix):
         fn("forward_dynamics", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
            [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("dqc", chain.dqc), ("ddq_dtau", ddq_dtau),
             ("closure", chain.closure_residual), health]),
-        fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
-           [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)]),
+        fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin, theta, ("e_v", e_v)],
+           [("Wtheta", w_theta), ("s", s_ev), ("Wts", ca.gradient(ca.dot(s_ev, w_theta), sym.theta)),
+            ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A), health]),
         fn("object_state", [q, dq, kin],
            [("position", chain.position), ("rotation", chain.rotation), ("twist", chain.twist)]),
         fn("energy", [q, qc, dq, kin, theta], [("kinetic", kinetic), ("potential", potential)]),
         fn("desired", *_desired(description, sym)),
         fn("plant_rhs", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
-           [("ddq", chain.joint_accelerations(tau, d_t, d_o))]),
+           [("ddq", chain.joint_accelerations(tau, d_t, d_o)), ("dqc", chain.dqc)]),
         fn("path", *path_function_parts()),
         fn("frames", [q, qc, kin], [("points", _frames(chain))]),
     ]

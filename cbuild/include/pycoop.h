@@ -162,15 +162,18 @@ PYCOOP_EXPORT int pycoop_plant_params_check(const pycoop_plant_params *p, char *
 /* Joint accelerations ddq (n), internal force f (n_task), wrenches F (2 n_task), arm b's joints
  * q_c (n) and rates q̇_c (n) at state x = (q, dq) (2n) under torque tau (2n) at time t
  * (disturbances from p). Any output may be NULL, except that an iterative model
- * (model->closure_iterative) needs qc: in, the warm start of its closure; out, the solution.
+ * (model->closure_iterative) needs qc: in, the warm start of its closure; out, the solution (kept
+ * as it came where the closure residual there is already within PYCOOP_CLOSURE_TOLERANCE).
  * Every output is finite on PYCOOP_OK; a non-finite one is PYCOOP_ERR_SINGULAR where the
  * configuration is unhealthy, else PYCOOP_ERR_OVERFLOW. */
 PYCOOP_EXPORT int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x,
                                     const double *tau, double *ddq, double *f, double *F, double *qc,
                                     double *dqc);
-/* Advance x = (q, dq) over [t, t + h] with tau held (RK4, p->substeps steps); qc (n) as for
- * pycoop_plant_eval (an iterative model's carried arm-b joints, in/out; may be NULL otherwise).
- * x is changed only on PYCOOP_OK, and is then finite. */
+/* Advance x = (q, dq) over [t, t + h] with tau held (RK4, p->substeps steps); qc (n): an
+ * iterative model's carried arm-b joints, in/out, integrated with x (q̇_c = T₁q̇; the closure is an
+ * invariant of that ODE, kept to RK4's local error) and closed to PYCOOP_CLOSURE_TOLERANCE by the
+ * next pycoop_plant_eval; may be NULL otherwise. x and qc are changed only on PYCOOP_OK, and are
+ * then finite. */
 PYCOOP_EXPORT int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h,
                                        const double *tau, double *x, double *qc);
 

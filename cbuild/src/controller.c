@@ -7,7 +7,10 @@
  * The saturation acts on the components of s = T e_v, the joint-space velocity error, so
  * e_vᵀTᵀ(d − δd ⊙ sat(s/ε)) = Σ_j s_j (d_j − δd_j sat(s_j/ε)) ≤ 0 outside the boundary layer
  * for every |d_j| ≤ δd_j: inequality (26) holds whatever TᵀT is.
- * Dimensions come from the model table: n joints per arm, n_task force channels, p = n_theta. */
+ * Dimensions come from the model table: n joints per arm, n_task force channels, p = n_theta.
+ * A closed-form (planar) model's control_terms kernel gives W (2n×p), contracted here; an
+ * iterative (spatial) model's gives WΘ̂, s and Wᵀs directly (symbolic/spatial_kernels.py), and
+ * its inverse kinematics is warm-started from the last tick's q_d + h q̇_d + h²/2 q̈_d. */
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
@@ -19,7 +22,13 @@
 long pycoop_controller_memory_size(const pycoop_model *m)
 {
     if (pycoop_model_check(m)) return -1;
-    return (long)m->n_kin + 3L * m->n_theta;
+    return (long)m->n_kin + 3L * m->n_theta + PYCOOP_MAX_DOF;
+}
+
+/* The last tick's q̈_d (n), kept after Θ̂ in the controller's memory (the predictor's third term). */
+static double *last_ddq_d(const pycoop_controller *c)
+{
+    return c->memory + c->p.model->n_kin + 3L * c->p.model->n_theta;
 }
 
 /* 1 if c looks like a controller pycoop_controller_init set up (its pointers into its own
@@ -30,7 +39,7 @@ static int initialised(const pycoop_controller *c)
     long nk, np;
     if (pycoop_model_check(m) || !c->memory || c->tick < 0) return 0;
     nk = m->n_kin, np = m->n_theta;
-    return c->memory_size >= nk + 3 * np && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
+    return c->memory_size >= nk + 3 * np + PYCOOP_MAX_DOF && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
            c->p.adaptation_gain == c->memory + nk + np && c->theta_hat == c->memory + nk + 2 * np;
 }
 
@@ -50,6 +59,7 @@ int pycoop_controller_reset(pycoop_controller *c)
     memset(c->f_c, 0, sizeof c->f_c);
     memset(c->e_f, 0, sizeof c->e_f);
     memset(c->tau, 0, sizeof c->tau);
+    memset(last_ddq_d(c), 0, PYCOOP_MAX_DOF * sizeof(double));
     c->saturated = 0;
     return PYCOOP_OK;
 }
@@ -65,7 +75,8 @@ int pycoop_controller_init(pycoop_controller *c, const pycoop_controller_params 
     if ((status = check_params(p))) return status;
     if (memory_size < pycoop_controller_memory_size(p->model)) return PYCOOP_ERR_ARGUMENT;
     nk = p->model->n_kin, np = p->model->n_theta;
-    /* memory: kin | theta0 | adaptation_gain | theta_hat (copies, so the caller's arrays may go) */
+    /* memory: kin | theta0 | adaptation_gain | theta_hat (copies, so the caller's arrays may go) |
+     * the last q̈_d (PYCOOP_MAX_DOF) */
     memmove(memory, p->kin, (size_t)nk * sizeof(double));
     memmove(memory + nk, p->theta0, (size_t)np * sizeof(double));
     memmove(memory + nk + np, p->adaptation_gain, (size_t)np * sizeof(double));
@@ -84,7 +95,7 @@ static double sat(double x) { return x > 1.0 ? 1.0 : (x < -1.0 ? -1.0 : x); }
 /* Arm a's desired joints q_d, q̇_d, q̈_d at time t, and f_d. The planar model traces the ellipse
  * (experiment.c) and solves its inverse kinematics in closed form; a model with a path kernel
  * takes the object's SE(3) motion from it and solves arm a's inverse kinematics by Newton,
- * warm-started from `guess` (the last q_d, or the measured q at the first tick). */
+ * warm-started from `guess` (the prediction from the last tick, or the measured q at the first). */
 static int desired(const pycoop_controller *c, double t, const double *guess, double *q_d, double *dq_d,
                    double *ddq_d, double *fd)
 {
@@ -149,6 +160,19 @@ static void saturate(pycoop_controller *c, double *tau, const double *Bt, const 
     }
 }
 
+/* PYCOOP_ERR_SINGULAR where the measured configuration q (2n) is unhealthy (the closure kernel's
+ * health, its third output in both kinds of model), else PYCOOP_OK (or a kernel's failure). */
+static int measured_health(const pycoop_controller *c, const double *q)
+{
+    const pycoop_model *m = c->p.model;
+    double out0[PYCOOP_MAX_DOF], out1[PYCOOP_MAX_DOF], health[16];
+    const double *in[] = {q, q + m->n_joints, c->p.kin};
+    double *out[] = {out0, out1, health};
+    int status;
+    if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3))) return status;
+    return pycoop_healthy(m, health, m->n_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
+}
+
 /* The step proper, on inputs pycoop_controller_step has checked. It writes the controller's
  * state as it goes; the caller restores it when this returns non-zero. */
 static int step_body(pycoop_controller *c, double t, const double *q, const double *dq, const double *f,
@@ -161,21 +185,31 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
     {
         double fd[PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], health[16], dqr[PYCOOP_MAX_DOF], ddqr[PYCOOP_MAX_DOF];
         double s[2 * PYCOOP_MAX_DOF], eps[PYCOOP_MAX_DOF], integral_before[PYCOOP_MAX_DOF], guess[PYCOOP_MAX_DOF];
-        double W[n2 * np], T[n2 * n], Bt[n2 * nt], A[nt * n2];
+        const int iterative = m->closure_iterative;
+        double W[iterative ? 1 : n2 * np], Wts[iterative ? np : 1], Wtheta[2 * PYCOOP_MAX_DOF];
+        double T[n2 * n], Bt[n2 * nt], A[nt * n2];
 
         /* health of the measured configuration (both Jacobians; arm b's reach in the planar model),
-         * before any torque; health is the closure kernel's third output in both kinds of model */
-        {
-            double out0[PYCOOP_MAX_DOF], out1[PYCOOP_MAX_DOF];
-            const double *in[] = {q, q + n, p->kin};
-            double *out[] = {out0, out1, health};
-            if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3))) return status;
-            if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
-        }
+         * before any torque: from the closure kernel (its third output in both kinds of model);
+         * an iterative model's control_terms gives it, so the closure kernel runs only where the
+         * inverse kinematics fails (a singular measurement is reported first, as always) */
+        if (!iterative && (status = measured_health(c, q))) return status;
 
-        /* desired joints of arm a from the desired object motion (warm start: the last q_d) */
-        memcpy(guess, c->tick > 0 ? c->q_d : q, (size_t)n * sizeof(double));
-        if ((status = desired(c, t, guess, c->q_d, c->dq_d, ddq_d, fd))) return status;
+        /* desired joints of arm a from the desired object motion; warm start: the last q_d (an
+         * iterative model: its Taylor prediction, q_d + h q̇_d + h²/2 q̈_d, O(h³) from the solution) */
+        if (c->tick == 0) {
+            memcpy(guess, q, (size_t)n * sizeof(double));
+        } else if (iterative) {
+            const double *last = last_ddq_d(c), h = p->period;
+            for (i = 0; i < n; ++i) guess[i] = c->q_d[i] + h * c->dq_d[i] + 0.5 * h * h * last[i];
+        } else {
+            memcpy(guess, c->q_d, (size_t)n * sizeof(double));
+        }
+        if ((status = desired(c, t, guess, c->q_d, c->dq_d, ddq_d, fd))) {
+            const int singular = iterative ? measured_health(c, q) : PYCOOP_OK;
+            return singular ? singular : status;
+        }
+        memcpy(last_ddq_d(c), ddq_d, (size_t)n * sizeof(double));
         for (i = 0; i < n; ++i) {
             /* q_d of a revolute joint may come from the inverse kinematics on any 2π branch:
              * compare angles modulo 2π, and report the desired angle nearest to the measured one */
@@ -185,7 +219,12 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
             ddqr[i] = ddq_d[i] + p->lambda_p[i] * (c->dq_d[i] - dq[i]);
             c->e_v[i] = dqr[i] - dq[i];
         }
-        {
+        if (iterative) {
+            const double *in[] = {q, q + n, dq, dqr, ddqr, p->kin, c->theta_hat, c->e_v};
+            double *out[] = {Wtheta, s, Wts, T, Bt, A, health};
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_CONTROL_TERMS, in, 8, out, 7))) return status;
+            if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
+        } else {
             const double *in[] = {q, q + n, dq, dqr, ddqr, p->kin};
             double *out[] = {W, T, Bt, A};
             if ((status = pycoop_call(m, PYCOOP_KERNEL_CONTROL_TERMS, in, 6, out, 4))) return status;
@@ -195,14 +234,16 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         if (!pycoop_all_finite(T, n2 * n)) return PYCOOP_ERR_SINGULAR;
 
         /* motion law: s = T e_v; τ_m = W Θ̂ + γ s + δd ⊙ sat(s/ε) (matrices column-major) */
-        for (i = 0; i < n2; ++i) {
+        for (i = 0; i < n2 && !iterative; ++i) {
             double acc = 0.0;
             for (j = 0; j < n; ++j) acc += T[i + n2 * j] * c->e_v[j];
             s[i] = acc;
         }
         for (i = 0; i < n2; ++i) {
             double acc = p->gamma * s[i];
-            for (j = 0; j < np; ++j) acc += W[i + n2 * j] * c->theta_hat[j];
+            if (iterative) acc += Wtheta[i];
+            else
+                for (j = 0; j < np; ++j) acc += W[i + n2 * j] * c->theta_hat[j];
             if (p->boundary_layer > 0) {
                 double bound = p->arm_disturbance_bound[i % n];
                 for (j = 0; j < nt; ++j) bound += fabs(A[j + nt * i]) * p->object_disturbance_bound[j];
@@ -238,7 +279,9 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         for (j = 0; j < np; ++j) {
             double acc = 0.0;
             if (p->adaptation_gain[j] == 0.0) continue;
-            for (i = 0; i < n2; ++i) acc += W[i + n2 * j] * s[i];
+            if (iterative) acc = Wts[j];
+            else
+                for (i = 0; i < n2; ++i) acc += W[i + n2 * j] * s[i];
             c->theta_hat[j] += p->period * p->adaptation_sign * p->adaptation_gain[j] * acc;
         }
     }
@@ -270,7 +313,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
         /* what step_body may change, restored unless it succeeds (the step is atomic) */
         const long slot = c->tick % RING;
         double theta_hat[np], integral[PYCOOP_MAX_DOF], f_row[PYCOOP_MAX_DOF], fd_row[PYCOOP_MAX_DOF];
-        double readout[7][PYCOOP_MAX_DOF], out[2 * PYCOOP_MAX_DOF];
+        double readout[7][PYCOOP_MAX_DOF], out[2 * PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF];
         double *const fields[7] = {c->q_d, c->dq_d, c->e_p, c->e_v, c->f_d, c->f_c, c->e_f};
         const int saturated = c->saturated;
         memcpy(theta_hat, c->theta_hat, sizeof theta_hat);
@@ -278,6 +321,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
         memcpy(f_row, c->f_ring[slot], sizeof f_row);
         memcpy(fd_row, c->fd_ring[slot], sizeof fd_row);
         for (i = 0; i < 7; ++i) memcpy(readout[i], fields[i], sizeof readout[i]);
+        memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d);
         status = step_body(c, t, q, dq, f, out);
         if (status) {
             memcpy(c->theta_hat, theta_hat, sizeof theta_hat);
@@ -285,6 +329,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
             memcpy(c->f_ring[slot], f_row, sizeof f_row);
             memcpy(c->fd_ring[slot], fd_row, sizeof fd_row);
             for (i = 0; i < 7; ++i) memcpy(fields[i], readout[i], sizeof readout[i]);
+            memcpy(last_ddq_d(c), ddq_d, sizeof ddq_d);
             c->saturated = saturated;
             return status;
         }

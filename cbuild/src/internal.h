@@ -25,13 +25,15 @@ void pycoop_disturbance_eval(const pycoop_disturbance *d, int n_joints, int n_ta
                              double *d_o);
 
 /* The plant at state x under tau (plant.c): internal force f, q_c (in/out: the warm start of an
- * iterative model's closure, replaced by the solution), q̇_c, q̈, ∂q̈/∂τ (n×2n,
+ * iterative model's closure, replaced by the solution where it is not within the Newton tolerance), q̇_c, q̈, ∂q̈/∂τ (n×2n,
  * column-major; q̈ is affine in τ, so the next RK4 stage at a new torque costs no kernel call)
  * and the closure residual (n_task: arm b's end-effector pose minus its grasp pose). */
 int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x, const double *tau,
                          double *f, double *qc, double *dqc, double *ddq, double *ddq_dtau, double *closure);
-/* RK4 over [t, t + h]; `first` (2n, may be NULL) is the known derivative at (t, x). */
+/* RK4 over [t, t + h]; `first` (2n, may be NULL) is the known derivative at (t, x) and, in an
+ * iterative model, `first_dqc` (n, may be NULL: then neither is used) the known q̇_c there; qc
+ * (iterative models) is integrated with x (plant.c). */
 int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
-                              const double *first, double *qc);
+                              const double *first, const double *first_dqc, double *qc);
 
 #endif

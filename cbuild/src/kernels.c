@@ -9,9 +9,10 @@
 
 /* Inputs of each kernel slot (symbolic/kernels.py, symbolic/spatial_kernels.py): what the runtime
  * passes; desired takes the object pose as (x, y, φ) (3 numbers) in a closed-form model and as
- * (position, rotation) in an iterative one; 0: the slot may be empty (path). */
+ * (position, rotation) in an iterative one; an iterative model's control_terms also takes Θ̂ and
+ * e_v (it gives WΘ̂, s and Wᵀs, not W); 0: the slot may be empty (path). */
 static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 6, 3, 5, 5, 8, 0, 0},
-                                                       {3, 5, 6, 8, 6, 3, 5, 6, 8, 2, 3}};
+                                                       {3, 5, 6, 8, 8, 3, 5, 6, 8, 2, 3}};
 
 static const char *const SLOT_NAMES[PYCOOP_N_KERNELS] = {
     "closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state", "energy", "desired",

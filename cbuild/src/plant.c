@@ -1,8 +1,14 @@
 /* The plant: closed-chain forward dynamics with the true parameters and the disturbances,
- * integrated with RK4 on the independent coordinates (q, q̇). Arm b's joints q_c = Ω(q) are
- * found at every evaluation — in closed form inside the planar kernels, by Newton on the
- * closure kernel (warm-started from the carried q_c) in an iterative model — so the chain
- * never drifts off closure. Dimensions come from the model table. */
+ * integrated with RK4 on the independent coordinates (q, q̇). Arm b's joints q_c = Ω(q): in a
+ * closed-form model the kernels compute them at every evaluation. In an iterative model q_c is
+ * part of the RK4 state within a step (q̇_c = T₁q̇ from plant_rhs): the closure residual Φ is an
+ * exact invariant of that ODE (arm b's tip moves with the grasp frame it must match), so RK4
+ * keeps it to its local error, O(h⁵), and no stage solves the closure. The measurement
+ * (pycoop_plant_eval) evaluates the forward dynamics at the carried q_c and accepts it where the
+ * kernel's closure residual is within PYCOOP_CLOSURE_TOLERANCE; otherwise the carried q_c is the
+ * predictor of a Newton solve on the closure kernel, and the dynamics are evaluated again there.
+ * So every measured state closes the chain to the Newton tolerance, and the chain never drifts.
+ * Dimensions come from the model table. */
 #include <math.h>
 #include <string.h>
 
@@ -22,13 +28,12 @@ static int nonfinite_status(const pycoop_plant_params *p, const double *x, const
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_ERR_OVERFLOW : PYCOOP_ERR_SINGULAR;
 }
 
-/* Solve the closure at x into qc (iterative models; qc holds the warm start) — nothing to do in a
- * closed-form model, whose kernels compute q_c themselves. */
-static int close_chain(const pycoop_plant_params *p, const double *x, double *qc)
+static int within_tolerance(const double *residual, int n)
 {
-    if (!p->model->closure_iterative) return PYCOOP_OK;
-    if (!qc) return PYCOOP_ERR_ARGUMENT;
-    return pycoop_closure_solve(p->model, p->kin, x, qc, 0, 0);
+    int i;
+    for (i = 0; i < n; ++i)
+        if (!(fabs(residual[i]) <= PYCOOP_CLOSURE_TOLERANCE)) return 0;
+    return 1;
 }
 
 static int evaluate(const pycoop_plant_params *p, double t, const double *x, const double *tau,
@@ -49,11 +54,18 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
     double *out_iterative[] = {ddq, fo, Fo, dqco, so, ro, health};
     int status;
     if (!isfinite(t) || !pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)) return PYCOOP_ERR_NONFINITE;
-    if ((status = close_chain(p, x, qc))) return status;
+    if (iterative && !qc) return PYCOOP_ERR_ARGUMENT;
     pycoop_disturbance_eval(&p->disturbance, n, nt, t, d_t, d_o);
-    status = iterative ? pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 7)
-                       : pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_closed, 8);
-    if (status) return status;
+    if (!iterative) {
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_closed, 8))) return status;
+    } else {
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 7))) return status;
+        if (!pycoop_healthy(m, health, m->n_health) || !within_tolerance(ro, nt)) {
+            /* the carried q_c is off the closure (or here unhealthy): Newton from it, then again */
+            if ((status = pycoop_closure_solve(m, p->kin, x, qc, 0, 0))) return status;
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 7))) return status;
+        }
+    }
     if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
     if (!pycoop_all_finite(ddq, n) || !pycoop_all_finite(fo, nt) || !pycoop_all_finite(Fo, 2 * nt) ||
         !pycoop_all_finite(qco, n) || !pycoop_all_finite(dqco, n) || !pycoop_all_finite(so, 2 * n * n) ||
@@ -78,22 +90,24 @@ int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, c
     return evaluate(p, t, x, tau, ddq ? ddq : ddq_buf, f, F, qc, dqc, 0, 0);
 }
 
-/* dx = (q̇, q̈) from the q̈-only kernel (no f, F or health: the RK4 stages' fast path); an
- * iterative model first closes the chain at x from the carried qc. */
-static int derivative(const pycoop_plant_params *p, double t, const double *x, const double *tau, double *dx,
-                      double *qc)
+/* The RK4 state: z = (q, q̇) in a closed-form model, z = (q, q̇, q_c) in an iterative one. */
+static int state_size(const pycoop_model *m) { return (m->closure_iterative ? 3 : 2) * m->n_joints; }
+
+/* dz from the q̈-only kernel (no f, F or health: the RK4 stages' fast path): (q̇, q̈), and q̇_c
+ * (the kernel's second output) in an iterative model. */
+static int derivative(const pycoop_plant_params *p, double t, const double *z, const double *tau, double *dz)
 {
     const pycoop_model *m = p->model;
-    const int n = m->n_joints;
+    const int n = m->n_joints, iterative = m->closure_iterative;
     double d_t[2 * PYCOOP_MAX_DOF], d_o[PYCOOP_MAX_DOF];
-    const double *in[] = {x, m->closure_iterative ? qc : 0, x + n, tau, d_t, d_o, p->kin, p->theta};
-    double *out[] = {dx + n};
+    const double *in[] = {z, iterative ? z + 2 * n : 0, z + n, tau, d_t, d_o, p->kin, p->theta};
+    double *out[] = {dz + n, iterative ? dz + 2 * n : 0};
     int i, status;
-    if ((status = close_chain(p, x, qc))) return status;
-    for (i = 0; i < n; ++i) dx[i] = x[n + i];
+    for (i = 0; i < n; ++i) dz[i] = z[n + i];
     pycoop_disturbance_eval(&p->disturbance, n, m->n_task, t, d_t, d_o);
-    if ((status = pycoop_call(m, PYCOOP_KERNEL_PLANT_RHS, in, 8, out, 1))) return status;
-    return pycoop_all_finite(dx + n, n) ? PYCOOP_OK : nonfinite_status(p, x, qc);
+    if ((status = pycoop_call(m, PYCOOP_KERNEL_PLANT_RHS, in, 8, out, iterative ? 2 : 1))) return status;
+    return pycoop_all_finite(dz + n, state_size(m) - n) ? PYCOOP_OK
+                                                         : nonfinite_status(p, z, iterative ? z + 2 * n : 0);
 }
 
 int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
@@ -111,7 +125,7 @@ int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h, const
         const int n = p->model->n_joints, iterative = p->model->closure_iterative;
         memcpy(y, x, (size_t)(2 * n) * sizeof(double));
         if (iterative) memcpy(qy, qc, (size_t)n * sizeof(double));
-        if ((status = pycoop_plant_advance_from(p, t, h, tau, y, 0, iterative ? qy : 0))) return status;
+        if ((status = pycoop_plant_advance_from(p, t, h, tau, y, 0, 0, iterative ? qy : 0))) return status;
         memcpy(x, y, (size_t)(2 * n) * sizeof(double));
         if (iterative) memcpy(qc, qy, (size_t)n * sizeof(double));
     }
@@ -119,28 +133,35 @@ int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h, const
 }
 
 int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
-                              const double *first, double *qc)
+                              const double *first, const double *first_dqc, double *qc)
 {
-    const int n2 = 2 * p->model->n_joints;
-    double k1[2 * PYCOOP_MAX_DOF], k2[2 * PYCOOP_MAX_DOF], k3[2 * PYCOOP_MAX_DOF], k4[2 * PYCOOP_MAX_DOF];
-    double y[2 * PYCOOP_MAX_DOF] = {0}; /* initialised: gcc cannot see that n2 > 0 */
+    const pycoop_model *m = p->model;
+    const int n2 = 2 * m->n_joints, ns = state_size(m), iterative = m->closure_iterative;
+    double k1[3 * PYCOOP_MAX_DOF], k2[3 * PYCOOP_MAX_DOF], k3[3 * PYCOOP_MAX_DOF], k4[3 * PYCOOP_MAX_DOF];
+    double z[3 * PYCOOP_MAX_DOF] = {0}, y[3 * PYCOOP_MAX_DOF] = {0}; /* initialised: gcc cannot see ns > 0 */
     int step, i, status;
     double dt;
     if (!(h > 0) || p->substeps < 1 || p->substeps > PYCOOP_MAX_SUBSTEPS) return PYCOOP_ERR_ARGUMENT;
+    if (iterative && !qc) return PYCOOP_ERR_ARGUMENT;
+    memcpy(z, x, (size_t)n2 * sizeof(double));
+    if (iterative) memcpy(z + n2, qc, (size_t)(ns - n2) * sizeof(double));
     dt = h / p->substeps;
     for (step = 0; step < p->substeps; ++step, t += dt) {
-        if (step == 0 && first) {
+        if (step == 0 && first && (!iterative || first_dqc)) {
             for (i = 0; i < n2; ++i) k1[i] = first[i];
-        } else if ((status = derivative(p, t, x, tau, k1, qc))) {
+            for (i = n2; i < ns; ++i) k1[i] = first_dqc[i - n2];
+        } else if ((status = derivative(p, t, z, tau, k1))) {
             return status;
         }
-        for (i = 0; i < n2; ++i) y[i] = x[i] + 0.5 * dt * k1[i];
-        if ((status = derivative(p, t + 0.5 * dt, y, tau, k2, qc))) return status;
-        for (i = 0; i < n2; ++i) y[i] = x[i] + 0.5 * dt * k2[i];
-        if ((status = derivative(p, t + 0.5 * dt, y, tau, k3, qc))) return status;
-        for (i = 0; i < n2; ++i) y[i] = x[i] + dt * k3[i];
-        if ((status = derivative(p, t + dt, y, tau, k4, qc))) return status;
-        for (i = 0; i < n2; ++i) x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        for (i = 0; i < ns; ++i) y[i] = z[i] + 0.5 * dt * k1[i];
+        if ((status = derivative(p, t + 0.5 * dt, y, tau, k2))) return status;
+        for (i = 0; i < ns; ++i) y[i] = z[i] + 0.5 * dt * k2[i];
+        if ((status = derivative(p, t + 0.5 * dt, y, tau, k3))) return status;
+        for (i = 0; i < ns; ++i) y[i] = z[i] + dt * k3[i];
+        if ((status = derivative(p, t + dt, y, tau, k4))) return status;
+        for (i = 0; i < ns; ++i) z[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
-    return pycoop_all_finite(x, n2) ? PYCOOP_OK : PYCOOP_ERR_OVERFLOW;
+    memcpy(x, z, (size_t)n2 * sizeof(double));
+    if (iterative) memcpy(qc, z + n2, (size_t)(ns - n2) * sizeof(double));
+    return pycoop_all_finite(z, ns) ? PYCOOP_OK : PYCOOP_ERR_OVERFLOW;
 }

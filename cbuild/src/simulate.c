@@ -75,7 +75,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
                 first[n + i] = ddq[i];
                 for (j = 0; j < 2 * n; ++j) first[n + i] += ddq_dtau[i + n * j] * (tau[j] - tau_old[j]);
             }
-            if ((status = pycoop_plant_advance_from(pp, t, h, tau, x, first, qc))) return status;
+            if ((status = pycoop_plant_advance_from(pp, t, h, tau, x, first, dq + n, qc))) return status;
             for (i = 0; i < 2 * n; ++i)
                 if (!isfinite(x[i])) return PYCOOP_ERR_NONFINITE;
         }

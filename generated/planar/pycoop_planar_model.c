@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "8cbf656687028eef4f05fcefde16f93c1a8a9981724dc2d5a0b581da5aa7e399",
+    "7da61613ab9a03d61c51cb1256888891ab1117bdc65a4d1f3389ab0ba5a52fc0",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
