@@ -14,13 +14,15 @@ Figures (ns unless the key says otherwise; medians over repeats, ratios within t
 - terms + W (``terms`` + ``regressor`` kernels) and forward dynamics (``forward_dynamics``, and
   ``plant_rhs``, the q̈-only kernel of the RK4 stages), in C and through the Python API;
 - the controller step (``pycoop_bench_controller``, per-step samples), the plant's measurement
-  (``pycoop_plant_eval``: closure + forward dynamics) and one RK4 advance
-  (``pycoop_plant_advance``: three closure solves + three ``plant_rhs``), the latter two timed
-  from Python around one ctypes call each (ctypes' overhead, ~0.3 µs, is in them);
+  (``pycoop_plant_eval``: forward dynamics at the carried arm-b joints, a closure solve only
+  where they are off by more than the Newton tolerance) and one RK4 advance
+  (``pycoop_plant_advance``: three ``plant_rhs``, arm b's joints integrated with the state), the
+  latter two timed from Python around one ctypes call each (ctypes' overhead, ~0.3 µs, is in them);
 - the closed-loop step (controller + RK4 plant): ``pycoop.simulate``'s wall time per tick, and
   ``pycoop_simulate`` called once with no trace (the C loop alone);
-- where the time goes: kernel calls per tick (Newton iterations of the closure and of arm a's
-  inverse kinematics counted along the run) × instructions and × measured ns;
+- where the time goes: kernel calls per tick (Newton iterations of the measurement's closure
+  from the carried arm-b joints and of arm a's inverse kinematics from its prediction, counted
+  along the run) × instructions and × measured ns;
 - MuJoCo's ``mj_step`` on the same arms and object (``pycoop.baselines_spatial``), Euler and
   RK4, same time step, looped in C;
 - accuracy beside speed: 50 ms of free fall (zero torque) from the start in our plant (RK4, one
@@ -125,7 +127,8 @@ def _median_ns(fn, repeats, number):
 
 def kernel_inputs(model, packed, t=0.1):
     """Inputs of every generated function at the scenario's start, by input name: q (arm a's
-    start), qc (closed), rates and accelerations drawn once (seed 0, ~0.3 rad/s), torques ~1 N m,
+    start), qc (closed), rates and accelerations drawn once (seed 0, ~0.3 rad/s; e_v = q̇_r − q̇),
+    torques ~1 N m,
     the object's pose and twist there, the path kernel's parameters and ``t`` (s)."""
     rng = np.random.default_rng(0)
     n, nt = model.n, model.n_task
@@ -136,7 +139,8 @@ def kernel_inputs(model, packed, t=0.1):
     return {"q": q, "qc": qc, "dq": dq, "dqr": dq + 0.01, "ddqr": rng.normal(size=n), "kin": model.kin,
             "theta": model.theta(), "tau": rng.normal(size=2 * n), "d_t": np.zeros(2 * n), "d_o": np.zeros(nt),
             "position": position, "rotation": rotation, "twist": twist, "dtwist": np.zeros(nt), "qguess": q,
-            "t": np.array([t]), "path": np.array(packed.controller.reference.path[:model.library.manifest["n_path"]])}
+            "t": np.array([t]), "path": np.array(packed.controller.reference.path[:model.library.manifest["n_path"]]),
+            "e_v": np.full(n, 0.01)}
 
 
 def _bench_kernels(lib, library, values, repeats, iterations):
@@ -168,40 +172,58 @@ def _controller(lib, packed):
     return ctrl, memory
 
 
-def _newton_counts(model, run, packed):
-    """Mean Newton iterations per closure solve (from the previous tick's arm-b joints to this
-    tick's) and per inverse kinematics of arm a (the controller's: from the last q_d, on the
-    path at t_k), along a run; each solve calls its kernel iterations + 1 times."""
+def _newton_counts(model, run, packed, scenario):
+    """Mean Newton iterations per tick of the measurement's closure and of arm a's inverse
+    kinematics along a run, as the runtime meets them (plant.c, controller.c).
+
+    Closure: from each tick's state, torque and arm-b joints one RK4 period
+    (``pycoop_plant_advance``, arm b's joints integrated with the state), then Newton from the
+    carried joints to the tolerance (0 where they are within it: the measurement then calls no
+    closure kernel). Inverse kinematics: from the last tick's q_d + h q̇_d + h²/2 q̈_d (q̈_d from the
+    desired kernel at that q_d) on the path at t_k, Newton steps until one is at most 1e-8 (the
+    kernel gives q̇_d, q̈_d after its step, controller.c); iterations = kernel calls − 1, so 0 where
+    the prediction needs one call."""
     lib, library = _abi.runtime(), model.library
     n = model.n
+    h = 1.0 / scenario.sections["control"]["rate"]
     closure, it = [], ctypes.c_int()
     for k in range(len(run.t) - 1):
+        x = np.ascontiguousarray(np.concatenate([run.q[k, :n], run.dq[k]]))
         qc = np.ascontiguousarray(run.q[k, n:])
-        q = np.ascontiguousarray(run.q[k + 1, :n])
-        residual = np.zeros(model.n_task)
-        lib.pycoop_closure_solve(library.table, _abi.as_pointer(model.kin), _abi.as_pointer(q), _abi.as_pointer(qc),
-                                 _abi.as_pointer(residual), ctypes.byref(it))
+        tau = np.ascontiguousarray(run.tau[k])
+        status = lib.pycoop_plant_advance(ctypes.byref(packed.plant), run.t[k], h, _abi.as_pointer(tau),
+                                          _abi.as_pointer(x), _abi.as_pointer(qc))
+        if status:
+            raise RuntimeError(f"pycoop_plant_advance (bench, tick {k}): {_abi.status_message(status)}")
+        status = lib.pycoop_closure_solve(library.table, _abi.as_pointer(model.kin), _abi.as_pointer(x),
+                                          _abi.as_pointer(qc), None, ctypes.byref(it))
+        if status:
+            raise RuntimeError(f"pycoop_closure_solve (bench, tick {k}): {_abi.status_message(status)}")
         closure.append(it.value)
     path, desired = library.kernel("path"), library.kernel("desired")
     params = np.array(packed.controller.reference.path[:library.manifest["n_path"]])
     ik = []
     for k in range(1, len(run.t)):
+        last = path(np.array([run.t[k - 1]]), params)
+        ddq_d = desired(*last.values(), run.q_d[k - 1], model.kin)["ddqd"]
         position, rotation, twist, dtwist = path(np.array([run.t[k]]), params).values()
-        guess = run.q_d[k - 1].copy()
+        guess = run.q_d[k - 1] + h * run.dq_d[k - 1] + 0.5 * h * h * ddq_d
         for count in range(26):
             step = desired(position, rotation, twist, dtwist, guess, model.kin)["step"]
-            if np.max(np.abs(step)) <= 1e-12:
-                break
             guess -= step
+            if np.max(np.abs(step)) <= 1e-8:
+                break
         ik.append(count)
-    return float(np.mean(closure)), float(np.mean(ik))
+    return float(np.mean(closure)), float(np.mean(np.asarray(closure) > 0)), float(np.mean(ik))
 
 
-def _tick_budget(kernels, closure_iterations, ik_iterations):
+def _tick_budget(kernels, closure_iterations, closure_share, ik_iterations):
     """Kernel calls of one closed-loop tick (simulate.c, plant.c, controller.c): the measurement
-    (closure solve + forward_dynamics), the controller (path, inverse kinematics, control_terms),
-    RK4's stages 2–4 (closure solve + plant_rhs each; stage 1 reuses the measurement)."""
-    calls = {"closure": 4 * (closure_iterations + 1), "forward_dynamics": 1, "path": 1,
+    (forward_dynamics at the carried arm-b joints; where they are off the closure, a Newton solve
+    from them and forward_dynamics again: ``closure_share`` of the ticks), the controller (path,
+    inverse kinematics, control_terms, which also gives the measured health), RK4's stages 2–4
+    (plant_rhs each; stage 1 reuses the measurement)."""
+    calls = {"closure": closure_iterations, "forward_dynamics": 1 + closure_share, "path": 1,
              "desired": ik_iterations + 1, "control_terms": 1, "plant_rhs": 3}
     by_kernel = {k: c * kernels[k]["instructions"] for k, c in calls.items()}
     return {"calls": calls, "instructions_by_kernel": by_kernel,
@@ -261,8 +283,9 @@ def free_fall(scenario, seconds=0.05, substeps=1):
 
     Returns a dict: ``q`` (12: arm a, arm b), ``object_position`` (m), ``closure_residual``
     (max over the ends of period of |closure residual| after arm b's Newton correction, m or rad —
-    what ``simulate`` reports per tick; the plant closes the chain at every evaluation, so this is
-    at most the Newton tolerance 1e-12), ``seconds``.
+    what ``simulate`` reports per tick: at most the Newton tolerance 1e-12),
+    ``carried_closure_residual`` (the same at the arm-b joints RK4 carried, never corrected here:
+    the plant's closure invariant, kept to RK4's local error), ``seconds``.
     """
     from ._pack import closure_start, initial_state, pack
     from .model import Model
@@ -274,19 +297,21 @@ def free_fall(scenario, seconds=0.05, substeps=1):
     qc = np.ascontiguousarray(closure_start(scenario, packed.library))
     tau, residual, it = np.zeros(2 * model.n), np.zeros(model.n_task), ctypes.c_int()
     h = 1.0 / scenario.sections["control"]["rate"]
-    worst = 0.0
+    worst = carried = 0.0
+    closure = packed.library.kernel("closure")
     for k in range(int(round(seconds / h))):
         status = lib.pycoop_plant_advance(ctypes.byref(packed.plant), k * h, h, _abi.as_pointer(tau),
                                           _abi.as_pointer(x), _abi.as_pointer(qc))
         if status:
             raise RuntimeError(f"free fall: pycoop_plant_advance: {_abi.status_message(status)}")
+        carried = max(carried, float(np.max(np.abs(closure(x[:model.n], qc, model.kin)["residual"]))))
         probe = qc.copy()
         lib.pycoop_closure_solve(packed.library.table, _abi.as_pointer(model.kin), _abi.as_pointer(x),
                                  _abi.as_pointer(probe), _abi.as_pointer(residual), ctypes.byref(it))
         worst = max(worst, float(np.max(np.abs(residual))))
     (position, _), _ = model.object_state(x[:model.n], x[model.n:])
     return {"seconds": float(seconds), "q": np.concatenate([x[:model.n], qc]), "object_position": position,
-            "closure_residual": worst}
+            "closure_residual": worst, "carried_closure_residual": carried}
 
 
 def _accuracy(scenario, mujoco_models, seconds):
@@ -303,7 +328,8 @@ def _accuracy(scenario, mujoco_models, seconds):
     out = {"seconds": float(seconds), "reference": "our plant, RK4 with 20 substeps per period",
            "reference_object_drop_m": float(np.linalg.norm(ref["object_position"]
                                                            - free_fall(scenario, 0.0)["object_position"])),
-           "pycoop_rk4": dict(against(ours), closure_residual=ours["closure_residual"])}
+           "pycoop_rk4": dict(against(ours), closure_residual=ours["closure_residual"],
+                              carried_closure_residual=ours["carried_closure_residual"])}
     for key, m in mujoco_models.items():
         mj = mujoco_free_fall(m, seconds)
         out[f"mujoco_{key}"] = dict(against(mj), weld_violation_m=mj["weld_violation_m"],
@@ -428,13 +454,17 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
             # median of the per-repeat ratios (paired samples)
             out[f"speedup_vs_mujoco_{key}"] = _median([theirs / (wall * 1e9 / steps) for theirs, wall
                                                        in zip(samples[key], samples["wall"])])
+            # the same against the C loop alone (pycoop_simulate with no trace: no Python in it)
+            out[f"speedup_vs_mujoco_{key}_c_loop"] = _median([theirs / ours for theirs, ours
+                                                              in zip(samples[key], samples["c_loop"])])
         out["mujoco"] = mj
         out["target"] = dict(TARGET, met=bool(out["speedup_vs_mujoco_euler"] >= TARGET["vs_mujoco_euler"]
                                                 and out["speedup_vs_mujoco_rk4"] >= TARGET["vs_mujoco_rk4"]))
 
     out.update(_plant_calls(lib, packed, model, run, scenario, repeats))
-    closure_it, ik_it = _newton_counts(model, run, packed)
+    closure_it, closure_share, ik_it = _newton_counts(model, run, packed, scenario)
     out["closure_newton_iterations"], out["ik_newton_iterations"] = closure_it, ik_it
-    out["tick_budget"] = _tick_budget(k, closure_it, ik_it)
+    out["closure_solve_share"] = closure_share
+    out["tick_budget"] = _tick_budget(k, closure_it, closure_share, ik_it)
     out["free_fall"] = _accuracy(scenario, mujoco_models, fall_seconds)
     return out

@@ -22,7 +22,7 @@ from .spatial_arm import N_LINK_PARAMETERS, Placement, SpatialArm
 
 __all__ = ["ARMS", "N_JOINTS", "TASK_DIM", "PLACEMENT_KEYS", "kin_names", "theta_names",
            "validate_description", "spatial_symbols", "SpatialClosedChain", "rotation_error",
-           "pose_error_jacobian", "arm_from_vectors"]
+           "pose_error_jacobian", "arm_from_vectors", "spd_solve"]
 
 ARMS = ("a", "b")
 N_JOINTS = 6
@@ -113,6 +113,42 @@ def pose_error_jacobian(target, rotation, jac):
     m = target.T @ rotation
     k = 0.5 * (ca.trace(m) * ca.SX.eye(3) - m)
     return ca.vertcat(jac[0:3, :], target @ k @ target.T @ jac[3:6, :])
+
+
+def spd_solve(matrix, rhs):
+    """matrix⁻¹ rhs for a symmetric positive definite ``matrix`` (n×n SX; its lower triangle is
+    read) by Cholesky, L Lᵀ = matrix, and two triangular solves: no pivoting is needed for an SPD
+    matrix, and it takes about a third of the instructions of ``ca.solve``'s QR (n = 6: 242
+    against 664 for one right-hand side)."""
+    n = matrix.shape[0]
+    low = [[None] * n for _ in range(n)]
+    for j in range(n):
+        acc = matrix[j, j]
+        for k in range(j):
+            acc = acc - low[j][k] * low[j][k]
+        low[j][j] = ca.sqrt(acc)
+        inverse = 1 / low[j][j]
+        for i in range(j + 1, n):
+            acc = matrix[i, j]
+            for k in range(j):
+                acc = acc - low[i][k] * low[j][k]
+            low[i][j] = acc * inverse
+    columns = []
+    for c in range(rhs.shape[1]):
+        y = [None] * n
+        for i in range(n):
+            acc = rhs[i, c]
+            for k in range(i):
+                acc = acc - low[i][k] * y[k]
+            y[i] = acc / low[i][i]
+        x = [None] * n
+        for i in reversed(range(n)):
+            acc = y[i]
+            for k in range(i + 1, n):
+                acc = acc - low[k][i] * x[k]
+            x[i] = acc / low[i][i]
+        columns.append(ca.vertcat(*x))
+    return ca.horzcat(*columns)
 
 
 def _arms(description, sym):
@@ -240,7 +276,8 @@ class SpatialClosedChain:
     def forward_dynamics(self, tau, d_t, d_o):
         """q̈ (n), f (6), F (12), ∂q̈/∂τ (n×2n) of the plant.
 
-        q̈ = E⁻¹Tᵀ(τ − d_t − N q̇ − G + Aᵀd_o): TᵀBᵀ = 0 removes the internal wrench. d_o is a
+        q̈ = E⁻¹Tᵀ(τ − d_t − N q̇ − G + Aᵀd_o) (E = TᵀH is SPD: solved by Cholesky): TᵀBᵀ = 0
+        removes the internal wrench. d_o is a
         wrench applied to the object (SPATIAL.md: m v̇ − m g = f_a + f_b + d_o). Written per
         part (Tᵀx = x_a + T₁ᵀx_b, TᵀAᵀ = Vᵀ), with N q̇ from Newton–Euler passes at
         q̈ = 0 (arm b at q̈_c = Ṫ₁q̇). Each arm's equation then gives its grasp wrench,
@@ -249,7 +286,7 @@ class SpatialClosedChain:
         n = N_JOINTS
         r_a, r_b, rhs = self._reduced_rhs(tau, d_t, d_o)
         tt = ca.horzcat(ca.SX.eye(n), self.T1.T)
-        solved = ca.solve(self.E, ca.horzcat(rhs, tt))
+        solved = spd_solve(self.E, ca.horzcat(rhs, tt))
         ddq, ddq_dtau = solved[:, 0], solved[:, 1:]
         rest_a = r_a - self.Ma @ ddq
         rest_b = r_b - self.Mb @ (self.T1 @ ddq)
@@ -258,7 +295,7 @@ class SpatialClosedChain:
 
     def joint_accelerations(self, tau, d_t, d_o):
         """q̈ (n) alone (the plant's right-hand side)."""
-        return ca.solve(self.E, self._reduced_rhs(tau, d_t, d_o)[2])
+        return spd_solve(self.E, self._reduced_rhs(tau, d_t, d_o)[2])
 
     def _reduced_rhs(self, tau, d_t, d_o):
         """(r_a, r_b, Tᵀ(τ − d − N q̇ − G)) with r_i = τ_i − d_i − (arm i's Newton–Euler at q̈_r = 0,

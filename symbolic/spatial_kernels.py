@@ -8,7 +8,7 @@ model. The kinematic and inertial numbers are inputs (``kin``, ``theta``; names 
 
 Health outputs: [|det J_a|, |det J_b|] of the 6×6 geometric tip Jacobians (m³ for six revolute
 joints; zero at a singular arm; the runtime calls a configuration regular where every entry is at
-least the model's singular tolerance); ``desired`` gives |det J_a| at q_guess.
+least the model's singular tolerance); ``desired`` gives |det J_a| at q_guess − step.
 
 What the runtime's closed loop calls per tick, and so what is shaped for it:
 
@@ -49,11 +49,12 @@ def _function(prefix, name, inputs, outputs):
 
 
 def _desired(description, sym):
-    """Arm a's inverse-kinematics Newton step for an object pose, and q̇_d, q̈_d at q_guess.
+    """Arm a's inverse-kinematics Newton step at q_guess for an object pose, and q̇_d, q̈_d at the
+    Newton iterate q_guess − step (so a warm start close enough for one step needs one call).
 
     Target tip pose: (p_o + R_o g_a, R_o R_ga). Residual as the closure's (position error,
-    rotation_error); step = (∂residual/∂q)⁻¹ residual. J_a q̇_d = D_a ẋ_o and
-    J_a q̈_d = D_a ẍ_o + Ḋ_a ẋ_o − J̇_a q̇_d with Ḋ_a ẋ_o = (ω × (ω × r_a), 0)."""
+    rotation_error); step = (∂residual/∂q)⁻¹ residual. At q = q_guess − step,
+    J_a q̇_d = D_a ẋ_o and J_a q̈_d = D_a ẍ_o + Ḋ_a ẋ_o − J̇_a q̇_d with Ḋ_a ẋ_o = (ω × (ω × r_a), 0)."""
     joints = validate_description(description)[0]
     position, rotation = ca.SX.sym("position", 3), ca.SX.sym("rotation", 3, 3)
     twist, dtwist = ca.SX.sym("twist", TASK_DIM), ca.SX.sym("dtwist", TASK_DIM)
@@ -64,9 +65,12 @@ def _desired(description, sym):
     residual = ca.vertcat(tip.p - (position + radius), rotation_error(rotation @ grasp.R, tip.R))
     jac = arm.jacobian(qguess, frames, tip)
     step = ca.solve(pose_error_jacobian(rotation @ grasp.R, tip.R, jac), residual)
+    qd = qguess - step
+    frames, tip = arm.forward_kinematics(qd)
+    jac = arm.jacobian(qd, frames, tip)
     dqd = ca.solve(jac, so.grasp_matrix(radius) @ twist)
     accel = so.grasp_matrix(radius) @ dtwist + so.grasp_acceleration(radius, twist[3:6]) \
-        - arm.jacobian_rate_matrix(qguess, dqd, frames, tip) @ dqd
+        - arm.jacobian_rate_matrix(qd, dqd, frames, tip) @ dqd
     ddqd = ca.solve(jac, accel)
     return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
              ("qguess", qguess), ("kin", sym.kin)],

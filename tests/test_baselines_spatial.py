@@ -192,7 +192,10 @@ def test_spatial_bench_json_has_its_keys(spatial_cache):
                                               + library.functions["regressor"]["instructions"])
     assert r["simulate_steps"] == 20 and r["closure_residual_max"] <= 1e-10
     budget = r["tick_budget"]
-    assert budget["calls"]["plant_rhs"] == 3 and budget["calls"]["closure"] >= 4
+    # RK4 carries arm b's joints (no closure solve at its stages); the measurement solves only where
+    # they are off by more than the Newton tolerance, so well under one closure call per tick
+    assert budget["calls"]["plant_rhs"] == 3 and budget["calls"]["closure"] < 0.5
+    assert r["free_fall"]["pycoop_rk4"]["carried_closure_residual"] <= 1e-10
     assert budget["instructions"] == pytest.approx(
         sum(c * library.functions[k]["instructions"] for k, c in budget["calls"].items()), rel=1e-12)
     assert set(r["mujoco"]) >= {"version", "euler_step_ns", "rk4_step_ns", "nv", "nefc"}

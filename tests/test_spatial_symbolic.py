@@ -338,7 +338,9 @@ def test_edot_minus_2_ttn_is_skew(kernels, ur5, theta, states):
 
 
 def test_regressor_identity(kernels, ur5, theta, states):
-    """W Θ = H q̈_r + N q̇_r + G (the terms kernel), and control_terms agrees with terms/regressor."""
+    """W Θ = H q̈_r + N q̇_r + G (the terms kernel), and control_terms agrees with terms/regressor:
+    its WΘ̂ (a Newton–Euler pass with Θ̂ as an input), s = T e_v and Wᵀs (reverse AD) equal the
+    products with the regressor kernel's W, at a Θ̂ away from Θ (to round-off, 1e-12 relative)."""
     kin = chain_kin(ur5)
     rng = np.random.default_rng(4)
     for q, qc, dq in states:
@@ -347,9 +349,13 @@ def test_regressor_identity(kernels, ur5, theta, states):
         W = call(kernels["regressor"], q, qc, dq, dqr, ddqr, kin)[0]
         assert W.shape == (2 * N, len(theta))
         assert rel_err(W @ theta, H @ ddqr + Nn @ dqr + G) < 1e-10
-        W2, T2, Bt2, A2 = call(kernels["control_terms"], q, qc, dq, dqr, ddqr, kin)
-        assert rel_err(W2, W) < 1e-14 and rel_err(T2, T) < 1e-14
-        assert rel_err(Bt2, B.T) < 1e-14 and rel_err(A2, A) < 1e-14
+        theta_hat, e_v = theta * rng.uniform(0.5, 1.5, theta.size), rng.normal(0, 0.5, N)
+        w_theta, s, w_ts, T2, Bt2, A2, health = call(kernels["control_terms"], q, qc, dq, dqr, ddqr, kin,
+                                                     theta_hat, e_v)
+        assert rel_err(w_theta, W @ theta_hat) < 1e-12 and rel_err(s, T @ e_v) < 1e-12
+        assert rel_err(w_ts, W.T @ (T @ e_v)) < 1e-12
+        assert rel_err(T2, T) < 1e-14 and rel_err(Bt2, B.T) < 1e-14 and rel_err(A2, A) < 1e-14
+        assert np.array_equal(health, call(kernels["closure"], q, qc, kin)[2])
 
 
 def _pin_tip(model, data, base, q, dq, ddq):
@@ -380,7 +386,8 @@ def test_forward_dynamics_satisfies_full_coordinate_equations(kernels, ur5, thet
         tau, d_t, d_o = rng.normal(0, 10, 2 * N), rng.normal(0, 1, 2 * N), rng.normal(0, 1, 6)
         ddq, f, F, dqc, ddq_dtau, closure, _ = call(kernels["forward_dynamics"], q, qc, dq, tau, d_t, d_o,
                                                      kin, theta)
-        assert rel_err(call(kernels["plant_rhs"], q, qc, dq, tau, d_t, d_o, kin, theta)[0], ddq) < 1e-12
+        rhs_ddq, rhs_dqc = call(kernels["plant_rhs"], q, qc, dq, tau, d_t, d_o, kin, theta)
+        assert rel_err(rhs_ddq, ddq) < 1e-12 and rel_err(rhs_dqc, dqc) < 1e-12
         assert np.max(np.abs(closure)) < 1e-12
         F_a, F_b = F[:6], F[6:]
         # arm a and the object's motion
@@ -526,11 +533,12 @@ _CONTRACT = {
     "regressor": (["q", "qc", "dq", "dqr", "ddqr", "kin"], ["W"]),
     "forward_dynamics": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"],
                          ["ddq", "f", "F", "dqc", "ddq_dtau", "closure", "health"]),
-    "control_terms": (["q", "qc", "dq", "dqr", "ddqr", "kin"], ["W", "T", "Bt", "A"]),
+    "control_terms": (["q", "qc", "dq", "dqr", "ddqr", "kin", "theta", "e_v"],
+                      ["Wtheta", "s", "Wts", "T", "Bt", "A", "health"]),
     "object_state": (["q", "dq", "kin"], ["position", "rotation", "twist"]),
     "energy": (["q", "qc", "dq", "kin", "theta"], ["kinetic", "potential"]),
     "desired": (["position", "rotation", "twist", "dtwist", "qguess", "kin"], ["step", "dqd", "ddqd", "health"]),
-    "plant_rhs": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"], ["ddq"]),
+    "plant_rhs": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"], ["ddq", "dqc"]),
     "path": (["t", "path"], ["position", "rotation", "twist", "dtwist"]),
     "frames": (["q", "qc", "kin"], ["points"]),
 }
@@ -549,7 +557,8 @@ def test_kernels_follow_the_contract(kernels):
               "W": (2 * n, p), "ddq": (n, 1), "f": (m, 1), "F": (2 * m, 1), "dqc": (n, 1),
               "ddq_dtau": (n, 2 * n), "closure": (6, 1), "Bt": (2 * n, m), "kinetic": (1, 1),
               "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1), "t": (1, 1), "path": (12, 1),
-              "points": (3, 2 * spatial_kernels.N_FRAME_POINTS)}
+              "points": (3, 2 * spatial_kernels.N_FRAME_POINTS), "e_v": (n, 1), "Wtheta": (2 * n, 1),
+              "s": (2 * n, 1), "Wts": (p, 1)}
     for name, (inputs, outputs) in _CONTRACT.items():
         f = kernels[name]
         assert f.name_in() == inputs and f.name_out() == outputs, name

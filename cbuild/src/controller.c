@@ -121,6 +121,9 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
         const double sf = sin(6.283185307179586476925 / p->reference.force_period * t);
         for (i = 0; i < m->n_task; ++i) fd[i] = p->reference.force_offset[i] + p->reference.force_amplitude[i] * sf;
         if ((status = pycoop_call(m, PYCOOP_KERNEL_PATH, path_in, 2, path_out, 4))) return status;
+        /* the kernel gives the Newton step at q_d and q̇_d, q̈_d at q_d − step: Newton converges
+         * quadratically, so after a step of at most PYCOOP_CLOSURE_FINAL_STEP q_d is far inside
+         * the tolerance, and q̇_d, q̈_d are already at it (one call from a good warm start) */
         memcpy(q_d, guess, (size_t)m->n_joints * sizeof(double));
         for (it = 0; it <= PYCOOP_CLOSURE_MAX_ITERATIONS; ++it) {
             double worst = 0.0;
@@ -128,8 +131,8 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
             if (!pycoop_healthy(m, health, m->n_desired_health)) return PYCOOP_ERR_SINGULAR;
             for (i = 0; i < m->n_joints; ++i) worst = fabs(step[i]) > worst ? fabs(step[i]) : worst;
             if (!(worst == worst)) return PYCOOP_ERR_SINGULAR;
-            if (worst <= PYCOOP_CLOSURE_TOLERANCE) return PYCOOP_OK; /* q̇_d, q̈_d are at q_d */
             for (i = 0; i < m->n_joints; ++i) q_d[i] -= step[i];
+            if (worst <= PYCOOP_CLOSURE_FINAL_STEP) return PYCOOP_OK;
         }
         return PYCOOP_ERR_NO_CONVERGENCE;
     }

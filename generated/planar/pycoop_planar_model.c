@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "7da61613ab9a03d61c51cb1256888891ab1117bdc65a4d1f3389ab0ba5a52fc0",
+    "705771cb52e7aa03a13c51e9770b4e3abf501266e2db14ff5c9da483aa86d73a",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,

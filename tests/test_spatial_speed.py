@@ -1,0 +1,162 @@
+"""What the spatial closed loop's speed-ups rest on (plant.c, controller.c, spatial_kernels.py).
+
+- The plant integrates arm b's joints q_c with the RK4 state (q̇_c = T₁q̇, plant_rhs' second
+  output) instead of solving the closure at every stage. The closure residual Φ is an exact
+  invariant of that ODE (arm b's tip moves with the grasp frame it must match), so RK4 keeps it to
+  its local error: over 0.2 s of free fall, never corrected, it stays below 1e-10 (issue 10's
+  bound for a whole run), and the measurement accepts or closes it to the Newton tolerance 1e-12.
+- The controller's control_terms gives WΘ̂, s = T e_v and Wᵀs (reverse AD) instead of W: one
+  step's torque and estimate update equal the same law written with the regressor kernel's W.
+- Arm a's inverse kinematics starts from q_d + h q̇_d + h²/2 q̈_d; the desired kernel returns q̇_d,
+  q̈_d after its Newton step: the q_d of every tick solves the path's pose to 1e-12.
+- User-time models are compiled with -march=native unless PYCOOP_NATIVE=0.
+"""
+import ctypes
+
+import numpy as np
+import pytest
+
+import pycoop
+from pycoop import _abi
+from conftest import rel_err
+
+pytest.importorskip("pinocchio")
+
+EXTRA = """
+[control]
+adapt = ["object.m", "object.Ixx"]
+adaptation_gain = [200.0, 1.0]
+boundary_layer = 0.05
+object_disturbance_bound = [1.0, 1.0, 1.0, 0.1, 0.1, 0.1]
+
+[sim]
+duration = 0.3
+
+[desired_force]
+offset = [10.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+[estimates]
+object_mass = 5.0
+"""
+
+
+@pytest.fixture(scope="module")
+def scenario(spatial_cache, tmp_path_factory):
+    from conftest import write_dual_ur5
+    path, _, _, _ = write_dual_ur5(tmp_path_factory.mktemp("speed"), extra=EXTRA)
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def packed(scenario):
+    from pycoop._pack import pack
+    from pycoop.scenario import load_scenario
+    return pack(load_scenario(scenario))
+
+
+def _start(scenario, library):
+    from pycoop._pack import closure_start, initial_state
+    from pycoop.scenario import load_scenario
+    sc = load_scenario(scenario)
+    return np.ascontiguousarray(initial_state(sc, library)), np.ascontiguousarray(closure_start(sc, library))
+
+
+def _closure_residual(library, x, qc, kin):
+    return library.kernel("closure")(x[:6], qc, kin)["residual"]
+
+
+def test_rk4_keeps_the_closure_without_correction(scenario, packed):
+    # 200 periods of free fall (zero torque), arm b's joints only integrated, never solved
+    lib, library, kin = _abi.runtime(), packed.library, np.asarray(packed.plant.kin[:219])
+    x, qc = _start(scenario, library)
+    tau = np.zeros(12)
+    start_residual = np.max(np.abs(_closure_residual(library, x, qc, kin)))
+    worst, moved = 0.0, x.copy()
+    for k in range(200):
+        status = lib.pycoop_plant_advance(ctypes.byref(packed.plant), k * 1e-3, 1e-3, _abi.as_pointer(tau),
+                                          _abi.as_pointer(x), _abi.as_pointer(qc))
+        assert status == 0, _abi.status_message(status)
+        worst = max(worst, float(np.max(np.abs(_closure_residual(library, x, qc, kin)))))
+    assert np.max(np.abs(x[:6] - moved[:6])) > 0.05          # it fell: the joints moved
+    assert start_residual <= 1e-12 and worst <= 1e-10, (start_residual, worst)
+
+
+def test_measurement_closes_the_chain_from_the_carried_joints(scenario, packed):
+    lib, library, kin = _abi.runtime(), packed.library, np.asarray(packed.plant.kin[:219])
+    x, qc = _start(scenario, library)
+    tau, out = np.zeros(12), [np.zeros(6), np.zeros(6), np.zeros(12), np.zeros(6)]
+
+    def measure(qc):
+        ddq, f, F, dqc = out
+        status = lib.pycoop_plant_eval(ctypes.byref(packed.plant), 0.0, _abi.as_pointer(x), _abi.as_pointer(tau),
+                                       _abi.as_pointer(ddq), _abi.as_pointer(f), _abi.as_pointer(F),
+                                       _abi.as_pointer(qc), _abi.as_pointer(dqc))
+        assert status == 0, _abi.status_message(status)
+        return qc, ddq.copy()
+
+    closed = qc.copy()
+    kept, ddq = measure(qc.copy())
+    assert np.array_equal(kept, closed)                      # within the tolerance: kept as it came
+    solved, ddq_solved = measure(closed + 1e-6)              # 1 µrad off: Newton from it
+    assert np.max(np.abs(_closure_residual(library, x, solved, kin))) <= 1e-12
+    assert np.max(np.abs(solved - closed)) <= 1e-11 and rel_err(ddq_solved, ddq) <= 1e-9
+
+
+def test_control_terms_law_equals_the_regressor_form(scenario, packed):
+    # one controller step from rest at the start: τ and Θ̂ against the law written with W
+    # (regressor kernel), T, Bᵀ, A (terms kernel) and q_d, q̇_d, q̈_d from the path and desired kernels
+    model = pycoop.Model(scenario)
+    library, kin, cp = model.library, model.kin, packed.controller
+    x, qc = _start(scenario, library)
+    q, dq, f = np.concatenate([x[:6], qc]), np.zeros(12), np.zeros(6)
+    c = pycoop.Controller(scenario)
+    theta0 = c.estimates()
+    tau = c.step(0.0, q, dq, f)
+    path, desired = library.kernel("path"), library.kernel("desired")
+    pose = path(np.array([0.0]), np.array(cp.reference.path[:12]))
+    guess = x[:6].copy()
+    for _ in range(10):
+        out = desired(*pose.values(), guess, kin)
+        guess = guess - out["step"]
+    lam = np.array(cp.lambda_p[:6])
+    e_p = guess - x[:6]
+    dqr, ddqr = out["dqd"] + lam * e_p, out["ddqd"] + lam * out["dqd"]
+    W = library.kernel("regressor")(x[:6], qc, dq[:6], dqr, ddqr, kin)["W"]
+    terms = library.kernel("terms")(x[:6], qc, dq[:6], kin, model.theta())
+    s = terms["T"] @ dqr
+    robust = (np.array(cp.arm_disturbance_bound[:6] * 2) + np.abs(terms["A"]).T @ np.array(
+        cp.object_disturbance_bound[:6])) * np.clip(s / cp.boundary_layer, -1, 1)
+    # tick 0, no delay: ε = f_d − f = f_d, the integral h ε
+    f_c = np.array(cp.reference.force_offset[:6]) * (1 + np.array(cp.kp[:6]) + np.array(cp.ki[:6]) * cp.period)
+    want = W @ theta0 + cp.gamma * s + robust + terms["B"].T @ f_c
+    assert rel_err(tau, want) <= 1e-10
+    gain = np.array([cp.adaptation_gain[j] for j in range(len(theta0))])
+    step = cp.period * cp.adaptation_sign * gain * (W.T @ s)
+    adapted = gain != 0
+    assert adapted.sum() == 2
+    assert rel_err(c.estimates()[adapted] - theta0[adapted], step[adapted]) <= 1e-9
+    assert np.array_equal(c.estimates()[~adapted], theta0[~adapted])
+
+
+def test_inverse_kinematics_of_every_tick_solves_the_path(scenario, packed):
+    run = pycoop.simulate(scenario)
+    library, kin = packed.library, np.asarray(packed.plant.kin[:219])
+    path, desired = library.kernel("path"), library.kernel("desired")
+    params = np.array(packed.controller.reference.path[:12])
+    worst = 0.0
+    for k in range(0, len(run.t), 7):
+        pose = path(np.array([run.t[k]]), params)
+        worst = max(worst, float(np.max(np.abs(desired(*pose.values(), run.q_d[k], kin)["step"]))))
+    assert worst <= 1e-12, worst
+    assert np.max(run.closure) <= 1e-10
+
+
+def test_compile_flags(monkeypatch):
+    from pycoop import build
+    monkeypatch.delenv("PYCOOP_NATIVE", raising=False)
+    assert build.compile_flags() == build.STRICT_FLAGS + ("-march=native",)
+    monkeypatch.setenv("PYCOOP_NATIVE", "0")
+    assert build.compile_flags() == build.STRICT_FLAGS
+    monkeypatch.setenv("PYCOOP_NATIVE", "yes")
+    with pytest.raises(ValueError, match="PYCOOP_NATIVE: expected 0 .* got 'yes'"):
+        build.compile_flags()
