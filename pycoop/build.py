@@ -1,11 +1,12 @@
 """Compile a generated model folder into its shared library at user time, and where models live.
 
 The flags are the strict ones the CMake build uses for the built-in model (C99, -Wall -Wextra
--pedantic -Werror, -O3) and, since a user-time model is compiled on the machine that runs it,
-``-march=native`` (the two-UR5 closed loop runs about a quarter faster; ISO C keeps
-floating-point contraction off, so the results are the same bits). Set ``PYCOOP_NATIVE=0`` for a
-library that runs on any CPU of its architecture (a cache shared by different machines); the
-built-in planar library (CMake) is always portable. The compiler is $CC or ``cc``. The library
+-pedantic -Werror, -O3) and, for a spatial model (compiled on the machine that runs it),
+``-march=native -ffp-contract=off``: the two-UR5 closed loop runs about a fifth faster; no fused
+multiply-adds, but other instruction choices can move results in the last bits, so a planar model
+generated at user time keeps the portable flags and equals the built-in one bit for bit. Set
+``PYCOOP_NATIVE=0`` for a spatial library that runs on any CPU of its architecture (a cache
+shared by different machines); the built-in planar library (CMake) is always portable. The compiler is $CC or ``cc``. The library
 needs only the headers installed with pycoop (``pycoop_model.h``) and libm.
 
 Models generated at user time go to a cache folder keyed by the content hash of what they were
@@ -26,8 +27,8 @@ __all__ = ["cache_root", "cache_folder", "compile_model", "check_prefix", "descr
            "NATIVE_FLAGS", "compile_flags"]
 
 STRICT_FLAGS = ("-std=c99", "-O3", "-DNDEBUG", "-fPIC", "-Wall", "-Wextra", "-pedantic", "-Werror")
-#: Added to STRICT_FLAGS unless $PYCOOP_NATIVE is "0" (see the module docstring).
-NATIVE_FLAGS = ("-march=native",)
+#: Added to STRICT_FLAGS for a spatial model unless $PYCOOP_NATIVE is "0" (module docstring).
+NATIVE_FLAGS = ("-march=native", "-ffp-contract=off")
 _PREFIX = re.compile(r"[a-z][a-z0-9_]{0,40}_")
 
 
@@ -57,13 +58,13 @@ def cache_folder(digest, prefix):
     return cache_root() / "models" / f"{digest[:16]}-{prefix.rstrip('_')}"
 
 
-def compile_flags():
-    """The compiler flags of a user-time model: STRICT_FLAGS, then NATIVE_FLAGS unless
-    $PYCOOP_NATIVE is "0" (any other value than "0" or "1" is refused, naming the variable)."""
+def compile_flags(spatial=True):
+    """The compiler flags of a user-time model: STRICT_FLAGS, then for a spatial model NATIVE_FLAGS
+    unless $PYCOOP_NATIVE is "0" (any other value than "0" or "1" is refused, naming the variable)."""
     native = os.environ.get("PYCOOP_NATIVE", "1")
     if native not in ("0", "1"):
         raise ValueError(f"PYCOOP_NATIVE: expected 0 (portable) or 1 (this machine's CPU), got {native!r}")
-    return STRICT_FLAGS + (NATIVE_FLAGS if native == "1" else ())
+    return STRICT_FLAGS + (NATIVE_FLAGS if native == "1" and spatial else ())
 
 
 def compile_model(folder):
@@ -79,7 +80,8 @@ def compile_model(folder):
     if not compiler:
         raise RuntimeError("compiling a model needs a C compiler: none found (set $CC)")
     include = package_folder() / "include"
-    command = [compiler, *compile_flags(), "-shared", "-I", str(include), "-I", str(folder),
+    spatial = bool(manifest.get("closure_iterative"))
+    command = [compiler, *compile_flags(spatial), "-shared", "-I", str(include), "-I", str(folder),
                str(folder / f"{prefix}kernels.c"), str(folder / f"{prefix}model.c"), "-o", str(target) + ".tmp", "-lm"]
     proc = subprocess.run(command, capture_output=True, text=True)
     if proc.returncode:

@@ -9,7 +9,7 @@
   step's torque and estimate update equal the same law written with the regressor kernel's W.
 - Arm a's inverse kinematics starts from q_d + h q̇_d + h²/2 q̈_d; the desired kernel returns q̇_d,
   q̈_d after its Newton step: the q_d of every tick solves the path's pose to 1e-12.
-- User-time models are compiled with -march=native unless PYCOOP_NATIVE=0.
+- Spatial models are compiled with -march=native -ffp-contract=off unless PYCOOP_NATIVE=0.
 """
 import ctypes
 
@@ -154,7 +154,8 @@ def test_inverse_kinematics_of_every_tick_solves_the_path(scenario, packed):
 def test_compile_flags(monkeypatch):
     from pycoop import build
     monkeypatch.delenv("PYCOOP_NATIVE", raising=False)
-    assert build.compile_flags() == build.STRICT_FLAGS + ("-march=native",)
+    assert build.compile_flags() == build.STRICT_FLAGS + ("-march=native", "-ffp-contract=off")
+    assert build.compile_flags(spatial=False) == build.STRICT_FLAGS     # planar: the built-in's bits
     monkeypatch.setenv("PYCOOP_NATIVE", "0")
     assert build.compile_flags() == build.STRICT_FLAGS
     monkeypatch.setenv("PYCOOP_NATIVE", "yes")

@@ -112,8 +112,8 @@ typedef struct {
     int saturated;                           /* bit i set: τ_i was saturated at the last step */
 } pycoop_controller;
 
-/* Doubles of caller memory a controller of this model needs (kin, Θ̂(0), Γ, Θ̂); < 0 if the
- * model is unusable. */
+/* Doubles of caller memory a controller of this model needs (kin, Θ̂(0), Γ, Θ̂: n_kin + 3 n_theta;
+ * an iterative model's also the last q̈_d, PYCOOP_MAX_DOF more); < 0 if the model is unusable. */
 PYCOOP_EXPORT long pycoop_controller_memory_size(const pycoop_model *model);
 /* PYCOOP_OK if the parameters are usable, else the status and, in message (size bytes, may be
  * NULL/0), one line naming the field and the allowed range, e.g.

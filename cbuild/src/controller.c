@@ -22,10 +22,11 @@
 long pycoop_controller_memory_size(const pycoop_model *m)
 {
     if (pycoop_model_check(m)) return -1;
-    return (long)m->n_kin + 3L * m->n_theta + PYCOOP_MAX_DOF;
+    return (long)m->n_kin + 3L * m->n_theta + (m->closure_iterative ? PYCOOP_MAX_DOF : 0);
 }
 
-/* The last tick's q̈_d (n), kept after Θ̂ in the controller's memory (the predictor's third term). */
+/* The last tick's q̈_d (n), kept after Θ̂ in an iterative model's controller memory (the third
+ * term of its inverse kinematics' prediction); a closed-form model keeps none. */
 static double *last_ddq_d(const pycoop_controller *c)
 {
     return c->memory + c->p.model->n_kin + 3L * c->p.model->n_theta;
@@ -39,7 +40,7 @@ static int initialised(const pycoop_controller *c)
     long nk, np;
     if (pycoop_model_check(m) || !c->memory || c->tick < 0) return 0;
     nk = m->n_kin, np = m->n_theta;
-    return c->memory_size >= nk + 3 * np + PYCOOP_MAX_DOF && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
+    return c->memory_size >= nk + 3 * np + (m->closure_iterative ? PYCOOP_MAX_DOF : 0) && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
            c->p.adaptation_gain == c->memory + nk + np && c->theta_hat == c->memory + nk + 2 * np;
 }
 
@@ -59,7 +60,7 @@ int pycoop_controller_reset(pycoop_controller *c)
     memset(c->f_c, 0, sizeof c->f_c);
     memset(c->e_f, 0, sizeof c->e_f);
     memset(c->tau, 0, sizeof c->tau);
-    memset(last_ddq_d(c), 0, PYCOOP_MAX_DOF * sizeof(double));
+    if (c->p.model->closure_iterative) memset(last_ddq_d(c), 0, PYCOOP_MAX_DOF * sizeof(double));
     c->saturated = 0;
     return PYCOOP_OK;
 }
@@ -75,8 +76,8 @@ int pycoop_controller_init(pycoop_controller *c, const pycoop_controller_params 
     if ((status = check_params(p))) return status;
     if (memory_size < pycoop_controller_memory_size(p->model)) return PYCOOP_ERR_ARGUMENT;
     nk = p->model->n_kin, np = p->model->n_theta;
-    /* memory: kin | theta0 | adaptation_gain | theta_hat (copies, so the caller's arrays may go) |
-     * the last q̈_d (PYCOOP_MAX_DOF) */
+    /* memory: kin | theta0 | adaptation_gain | theta_hat (copies, so the caller's arrays may go),
+     * then in an iterative model the last q̈_d (PYCOOP_MAX_DOF) */
     memmove(memory, p->kin, (size_t)nk * sizeof(double));
     memmove(memory + nk, p->theta0, (size_t)np * sizeof(double));
     memmove(memory + nk + np, p->adaptation_gain, (size_t)np * sizeof(double));
@@ -212,7 +213,7 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
             const int singular = iterative ? measured_health(c, q) : PYCOOP_OK;
             return singular ? singular : status;
         }
-        memcpy(last_ddq_d(c), ddq_d, (size_t)n * sizeof(double));
+        if (iterative) memcpy(last_ddq_d(c), ddq_d, (size_t)n * sizeof(double));
         for (i = 0; i < n; ++i) {
             /* q_d of a revolute joint may come from the inverse kinematics on any 2π branch:
              * compare angles modulo 2π, and report the desired angle nearest to the measured one */
@@ -324,7 +325,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
         memcpy(f_row, c->f_ring[slot], sizeof f_row);
         memcpy(fd_row, c->fd_ring[slot], sizeof fd_row);
         for (i = 0; i < 7; ++i) memcpy(readout[i], fields[i], sizeof readout[i]);
-        memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d);
+        if (m->closure_iterative) memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d);
         status = step_body(c, t, q, dq, f, out);
         if (status) {
             memcpy(c->theta_hat, theta_hat, sizeof theta_hat);
@@ -332,7 +333,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
             memcpy(c->f_ring[slot], f_row, sizeof f_row);
             memcpy(c->fd_ring[slot], fd_row, sizeof fd_row);
             for (i = 0; i < 7; ++i) memcpy(fields[i], readout[i], sizeof readout[i]);
-            memcpy(last_ddq_d(c), ddq_d, sizeof ddq_d);
+            if (m->closure_iterative) memcpy(last_ddq_d(c), ddq_d, sizeof ddq_d);
             c->saturated = saturated;
             return status;
         }
