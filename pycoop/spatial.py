@@ -106,12 +106,15 @@ def build_arms(arms, base_dir, source):
 
 
 def description(scenario):
-    """The structure of a spatial scenario's model: per arm its joints' types and axes — what the
-    generated code depends on, and so the cache key (file, joint and link names are left out:
-    two URDFs of the same structure share one library)."""
+    """The structure of a spatial scenario's model: per arm its joints' types and axes and its URDF
+    chain's joint and tip placements ("origins", folded into the kernels as constants) — what the
+    generated code depends on, and so the cache key (file, joint and link names, the inertial
+    parameters, bases, grasps and gravity are left out: they are kernel inputs)."""
     full = urdf.description(scenario.chains)
-    arms = [{"tag": arm["tag"], "joints": [{"type": j["type"], "axis": j["axis"]} for j in arm["joints"]]}
-            for arm in full["arms"]]
+    zero = [0.0] * 6
+    arms = [{"tag": arm["tag"], "joints": [{"type": j["type"], "axis": j["axis"]} for j in arm["joints"]],
+             "origins": [float(v) for v in urdf.arm_kin(chain, zero, zero)[12:96]]}
+            for arm, chain in zip(full["arms"], scenario.chains)]
     return {"kind": full["kind"], "task_dim": full["task_dim"], "arms": arms}
 
 

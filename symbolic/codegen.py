@@ -51,8 +51,18 @@ def _c_strings(names):
     return ",\n".join(f'    "{n}"' for n in names)
 
 
+def _fixed_kin(dims):
+    """(declaration, table entry) of the kin values folded into the kernels (NaN: an input), or
+    no declaration and a null pointer when nothing is folded (the planar model)."""
+    fixed = dims.get("kin_fixed")
+    if fixed is None:
+        return "", "0"
+    values = ",\n".join(f"    {v!r}" if v is not None else "    NAN" for v in fixed)
+    return f"static const double KIN_FIXED[] = {{\n{values}\n}};\n", "KIN_FIXED"
+
+
 def _table(name, prefix, digest, functions, dims):
-    """The model library's table (pycoop_model.h): dims, names, kernel entry points."""
+    """The model library's table (pycoop_model.h): dims, names, kernel entry points, folded kin."""
     by_name = {f.name()[len(prefix):]: f for f in functions}
     slots = []
     for kernel in SLOTS:
@@ -63,12 +73,15 @@ def _table(name, prefix, digest, functions, dims):
         sym = f.name()
         slots.append(f"    {{\"{sym}\", {sym}, {f.n_in()}, {f.n_out()}, "
                      f"{sym}_SZ_ARG, {sym}_SZ_RES, {sym}_SZ_IW, {sym}_SZ_W}}")
+    fixed_declaration, fixed_entry = _fixed_kin(dims)
     return (
         "/* Written by pycoop generate; do not edit. The model table of pycoop_model.h. */\n"
+        + ("#include <math.h>\n" if fixed_declaration else "") +
         "#include \"pycoop_model.h\"\n"
         f"#include \"{prefix}kernels.h\"\n\n"
         f"static const char *const KIN_NAMES[] = {{\n{_c_strings(dims['kin_names'])}\n}};\n"
-        f"static const char *const THETA_NAMES[] = {{\n{_c_strings(dims['theta_names'])}\n}};\n\n"
+        f"static const char *const THETA_NAMES[] = {{\n{_c_strings(dims['theta_names'])}\n}};\n"
+        + fixed_declaration + "\n"
         "static const pycoop_model MODEL = {\n"
         f"    PYCOOP_MODEL_ABI_VERSION, \"{name}\", \"{prefix}\",\n"
         f"    \"{digest}\",\n"
@@ -77,7 +90,8 @@ def _table(name, prefix, digest, functions, dims):
         f"{len(dims['theta_names'])}, {dims['n_health']}, {dims['n_desired_health']}, "
         f"{dims['singular_tolerance']!r}, {dims['closure_iterative']}, {dims['revolute_mask']}, {dims['n_path']},\n"
         "    KIN_NAMES, THETA_NAMES,\n"
-        "    {\n" + ",\n".join("    " + s for s in slots) + "\n    }\n"
+        "    {\n" + ",\n".join("    " + s for s in slots) + "\n    },\n"
+        f"    {fixed_entry}\n"
         "};\n\n"
         f"PYCOOP_EXPORT const pycoop_model *{prefix}model(void) {{ return &MODEL; }}\n")
 
@@ -99,6 +113,7 @@ def _dims_header(prefix, dims):
 def spatial_dims(description):
     """Dimensions and parameter names of a spatial model (symbolic/spatial_kernels.py)."""
     from . import spatial_kernels
+    from .spatial_chain import kin_fixed
     from .spatial_path import PATH_NAMES
     mask = 0
     for a, arm in enumerate(description["arms"]):
@@ -108,7 +123,7 @@ def spatial_dims(description):
     return {"n_joints": 6, "n_task": 6, "n_pose": 12, "kin_names": list(spatial_kernels.kin_names()),
             "theta_names": list(spatial_kernels.theta_names()), "n_health": 2, "n_desired_health": 1,
             "singular_tolerance": SPATIAL_SINGULAR_TOLERANCE, "closure_iterative": 1, "revolute_mask": mask,
-            "n_path": len(PATH_NAMES)}
+            "n_path": len(PATH_NAMES), "kin_fixed": kin_fixed(description)}
 
 
 #: |det J_i| (m³ for six revolute joints) below this is singular in a spatial model
@@ -170,6 +185,7 @@ def render(name=kernels.NAME, prefix=kernels.PREFIX, functions=None, dims=None, 
         "n_path": dims["n_path"],
         "kin_names": list(dims["kin_names"]),
         "theta_names": list(dims["theta_names"]),
+        "kin_fixed": dims.get("kin_fixed"),
         "kernels": [f.name()[len(prefix):] for f in functions],
         "functions": [_signature(f) for f in functions],
     }

@@ -22,13 +22,16 @@ from .spatial_arm import N_LINK_PARAMETERS, Placement, SpatialArm
 
 __all__ = ["ARMS", "N_JOINTS", "TASK_DIM", "PLACEMENT_KEYS", "kin_names", "theta_names",
            "validate_description", "spatial_symbols", "SpatialClosedChain", "rotation_error",
-           "pose_error_jacobian", "arm_from_vectors", "spd_solve"]
+           "pose_error_jacobian", "arm_from_vectors", "spd_solve", "N_ORIGINS", "kin_fixed", "folded_kin"]
 
 ARMS = ("a", "b")
 N_JOINTS = 6
 TASK_DIM = 6
 PLACEMENT_KEYS = ("x", "y", "z", "R00", "R01", "R02", "R10", "R11", "R12", "R20", "R21", "R22")
 _PARTS = ("base",) + tuple(f"joint{k}" for k in range(1, N_JOINTS + 1)) + ("tip", "grasp")
+#: Values of an arm's optional "origins" in a description: joint1..6 and tip placements (12 each),
+#: its URDF chain's own geometry, folded into the kernels as constants (``folded_kin``).
+N_ORIGINS = 12 * (N_JOINTS + 1)
 _LINK_KEYS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 _OBJECT_KEYS = ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
@@ -81,8 +84,38 @@ def validate_description(description):
                 raise ValueError(f"{where}, joint {name!r}: axis must be a unit 3-vector, "
                                  f"got {joint.get('axis')!r}")
             clean.append({"name": name, "type": joint["type"], "axis": axis})
+        origins = arm.get("origins")
+        if origins is not None and (not isinstance(origins, (list, tuple)) or len(origins) != N_ORIGINS
+                                    or not all(isinstance(v, (int, float)) and abs(v) < float("inf")
+                                               for v in origins)):
+            raise ValueError(f"{where}: 'origins' must be {N_ORIGINS} finite numbers (joint1..6 and tip "
+                             f"placements, 12 each), got {origins!r:.80}")
         out.append(clean)
     return out
+
+
+def kin_fixed(description):
+    """The 219 kin values the description folds into the kernels (its arms' "origins"), None
+    where kin stays an input; None if nothing is folded."""
+    validate_description(description)
+    fixed = [None] * len(kin_names())
+    block = 12 * len(_PARTS)
+    for i, arm in enumerate(description["arms"]):
+        if arm.get("origins") is not None:
+            start = 3 + block * i + 12    # after gravity, the arms before and this arm's base
+            fixed[start:start + N_ORIGINS] = [float(v) for v in arm["origins"]]
+    return fixed if any(v is not None for v in fixed) else None
+
+
+def folded_kin(description, kin):
+    """``kin`` (SX 219) with the entries ``kin_fixed`` gives replaced by those constants: CasADi
+    then drops every product with a structural zero or one of the URDF geometry (about a third
+    of the instructions of two UR5s). The kernels keep kin as an input; the runtime refuses a kin
+    whose folded entries differ (checks.c)."""
+    fixed = kin_fixed(description)
+    if fixed is None:
+        return kin
+    return ca.vertcat(*[kin[k] if v is None else ca.SX(v) for k, v in enumerate(fixed)])
 
 
 def spatial_symbols():
@@ -151,12 +184,12 @@ def spd_solve(matrix, rhs):
     return ca.horzcat(*columns)
 
 
-def _arms(description, sym):
+def _arms(description, kin, theta):
     joints = validate_description(description)
     block = 12 * len(_PARTS)
     links = N_LINK_PARAMETERS * N_JOINTS
-    return [arm_from_vectors(joints[i], sym.kin[3 + block * i:3 + block * (i + 1)],
-                             sym.theta[links * i:links * (i + 1)]) for i in range(2)]
+    return [arm_from_vectors(joints[i], kin[3 + block * i:3 + block * (i + 1)],
+                             theta[links * i:links * (i + 1)]) for i in range(2)]
 
 
 class SpatialClosedChain:
@@ -170,9 +203,10 @@ class SpatialClosedChain:
 
     def __init__(self, description, sym):
         self.sym = sym
-        (arm_a, grasp_a), (arm_b, grasp_b) = _arms(description, sym)
+        kin = folded_kin(description, sym.kin)
+        (arm_a, grasp_a), (arm_b, grasp_b) = _arms(description, kin, sym.theta)
         self.arms, self.grasps = (arm_a, arm_b), (grasp_a, grasp_b)
-        self.gravity = sym.kin[0:3]
+        self.gravity = kin[0:3]
         self.object = so.SpatialObject(sym.theta[-so.N_OBJECT_PARAMETERS:])
         q, qc, dq = sym.q, sym.qc, sym.dq
         self.qt = ca.vertcat(q, qc)

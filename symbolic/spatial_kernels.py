@@ -4,7 +4,10 @@
 inputs and outputs (so the generated header documents itself), dense outputs (column-major)
 and common subexpressions merged (``ca.cse``), as ``symbolic/kernels.py`` does for the planar
 model. The kinematic and inertial numbers are inputs (``kin``, ``theta``; names from
-``kin_names()``/``theta_names()``), so one library serves every placement of the same structure.
+``kin_names()``/``theta_names()``), so one library serves every placement of the same structure;
+where a description gives an arm's "origins" (its URDF chain's joint and tip placements) those
+entries of kin are folded in as constants (``spatial_chain.folded_kin``) and the library serves
+every base, grasp and gravity of those chains.
 
 Health outputs: [|det J_a|, |det J_b|] of the 6×6 geometric tip Jacobians (m³ for six revolute
 joints; zero at a singular arm; the runtime calls a configuration regular where every entry is at
@@ -25,8 +28,8 @@ import casadi as ca
 
 from . import spatial_object as so
 from .spatial_path import path_function_parts
-from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vectors, spatial_symbols,
-                            kin_names, pose_error_jacobian, rotation_error, theta_names,
+from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vectors, folded_kin,
+                            spatial_symbols, kin_names, pose_error_jacobian, rotation_error, theta_names,
                             validate_description)
 
 __all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES", "N_FRAME_POINTS"]
@@ -59,7 +62,7 @@ def _desired(description, sym):
     position, rotation = ca.SX.sym("position", 3), ca.SX.sym("rotation", 3, 3)
     twist, dtwist = ca.SX.sym("twist", TASK_DIM), ca.SX.sym("dtwist", TASK_DIM)
     qguess = ca.SX.sym("qguess", N_JOINTS)
-    arm, grasp = arm_from_vectors(joints, sym.kin[3:3 + 108], sym.theta[0:60])
+    arm, grasp = arm_from_vectors(joints, folded_kin(description, sym.kin)[3:3 + 108], sym.theta[0:60])
     frames, tip = arm.forward_kinematics(qguess)
     radius = rotation @ grasp.p
     residual = ca.vertcat(tip.p - (position + radius), rotation_error(rotation @ grasp.R, tip.R))

@@ -21,7 +21,7 @@ extern "C" {
 #endif
 
 /* Raised whenever the layout of pycoop_model or pycoop_kernel changes. */
-#define PYCOOP_MODEL_ABI_VERSION 2
+#define PYCOOP_MODEL_ABI_VERSION 3
 
 /* A non-redundant arm has at most six joints, and a wrench at most six components: arrays of
  * per-joint and per-channel values in the runtime's structs have this capacity and use the
@@ -77,6 +77,9 @@ typedef struct {
     const char *const *kin_names;   /* n_kin names */
     const char *const *theta_names; /* n_theta names */
     pycoop_kernel kernels[PYCOOP_N_KERNELS];
+    const double *kin_fixed;    /* n_kin values folded into the kernels as constants (NaN: that entry
+                                   of kin is an input), or NULL: none; the runtime refuses a kin
+                                   whose folded entries differ (checks.c names the first) */
 } pycoop_model;
 
 #ifdef __cplusplus

@@ -43,6 +43,17 @@ static int first_nonfinite(const double *x, int n)
                           "number, got %g", bad_, (ptr)[bad_]);                                            \
     } while (0)
 
+/* every kin entry a model folded into its kernels (kin_fixed, pycoop_model.h) must be that value */
+#define KIN_AS_FOLDED(prefix, kin)                                                                         \
+    do {                                                                                                   \
+        int i_;                                                                                            \
+        for (i_ = 0; m->kin_fixed && i_ < m->n_kin; ++i_)                                                  \
+            if (!isnan(m->kin_fixed[i_]) && !((kin)[i_] == m->kin_fixed[i_]))                              \
+                return report(message, size, PYCOOP_ERR_ARGUMENT, prefix ".kin[%d] (%s): expected %.17g, "  \
+                              "the value model %s folded into its kernels (its URDF chain), got %.17g",      \
+                              i_, m->kin_names[i_], m->kin_fixed[i_], m->name, (kin)[i_]);                   \
+    } while (0)
+
 #define FINITE(prefix, name, value)                                                                        \
     do {                                                                                                   \
         if (!isfinite(value))                                                                              \
@@ -88,6 +99,7 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
         return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.adaptation_gain: null pointer");
     n = m->n_joints, nt = m->n_task, np = m->n_theta;
     FINITE_ARRAY("controller", "kin", p->kin, m->n_kin);
+    KIN_AS_FOLDED("controller", p->kin);
     FINITE_ARRAY("controller", "theta0", p->theta0, np);
     FINITE_ARRAY("controller", "adaptation_gain", p->adaptation_gain, np);
     FINITE_ARRAY("controller", "lambda_p", p->lambda_p, n);
@@ -146,6 +158,7 @@ int pycoop_plant_params_check(const pycoop_plant_params *p, char *message, size_
     if (!p->theta) return report(message, size, PYCOOP_ERR_ARGUMENT, "plant.theta: null pointer");
     n = m->n_joints, nt = m->n_task;
     FINITE_ARRAY("plant", "kin", p->kin, m->n_kin);
+    KIN_AS_FOLDED("plant", p->kin);
     FINITE_ARRAY("plant", "theta", p->theta, m->n_theta);
     FINITE_ARRAY("plant", "disturbance.arm_offset", p->disturbance.arm_offset, n);
     FINITE_ARRAY("plant", "disturbance.arm_amplitude", p->disturbance.arm_amplitude, n);

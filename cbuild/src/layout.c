@@ -49,7 +49,7 @@ static const pycoop_field_layout LAYOUT[] = {
     F(pycoop_model, n_pose), F(pycoop_model, n_kin), F(pycoop_model, n_theta), F(pycoop_model, n_health),
     F(pycoop_model, n_desired_health), F(pycoop_model, singular_tolerance), F(pycoop_model, closure_iterative),
     F(pycoop_model, revolute_mask), F(pycoop_model, n_path), F(pycoop_model, kin_names),
-    F(pycoop_model, theta_names), F(pycoop_model, kernels),
+    F(pycoop_model, theta_names), F(pycoop_model, kernels), F(pycoop_model, kin_fixed),
 };
 
 const pycoop_field_layout *pycoop_layout(int *count)

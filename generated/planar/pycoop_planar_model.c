@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "705771cb52e7aa03a13c51e9770b4e3abf501266e2db14ff5c9da483aa86d73a",
+    "998ea10655a404dac38ff23cff727ce3daed05943a96a61b6b77d46f82f6a303",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
@@ -67,7 +67,8 @@ static const pycoop_model MODEL = {
         {"pycoop_planar_plant_rhs", pycoop_planar_plant_rhs, 8, 1, pycoop_planar_plant_rhs_SZ_ARG, pycoop_planar_plant_rhs_SZ_RES, pycoop_planar_plant_rhs_SZ_IW, pycoop_planar_plant_rhs_SZ_W},
         {0, 0, 0, 0, 0, 0, 0, 0},
         {0, 0, 0, 0, 0, 0, 0, 0}
-    }
+    },
+    0
 };
 
 PYCOOP_EXPORT const pycoop_model *pycoop_planar_model(void) { return &MODEL; }
