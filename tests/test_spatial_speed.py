@@ -161,3 +161,27 @@ def test_compile_flags(monkeypatch):
     monkeypatch.setenv("PYCOOP_NATIVE", "yes")
     with pytest.raises(ValueError, match="PYCOOP_NATIVE: expected 0 .* got 'yes'"):
         build.compile_flags()
+
+
+@pytest.mark.parametrize("kind", ["controller", "plant"])
+def test_a_kin_unlike_the_folded_one_is_refused_naming_the_entry(packed, kind):
+    # the model folds its URDF chains' joint and tip placements (the description's "origins");
+    # a kin that moves one of them (arm b's joint 3 by 1 mm) would silently be ignored: refused
+    library = packed.library
+    names = library.manifest["kin_names"]
+    fixed = library.manifest["kin_fixed"]
+    assert sum(v is not None for v in fixed) == 2 * 84          # joint1..6 and tip, 12 values each, per arm
+    assert all(fixed[k] is None for k, nm in enumerate(names) if ".base." in nm or ".grasp." in nm or
+               nm.startswith("gravity"))
+    index = names.index("b.joint3.x")
+    params = getattr(packed, kind)
+    copy = type(params).from_buffer_copy(params)
+    kin = np.array(params.kin[:len(names)])
+    assert _abi.params_message(kind, copy) == (0, "")
+    kin[index] += 1e-3
+    copy.kin = _abi.as_pointer(kin)
+    status, message = _abi.params_message(kind, copy)
+    assert status == _abi.Status.ERR_ARGUMENT
+    assert message.startswith(f"{kind}.kin[{index}] (b.joint3.x): expected ") and "folded into its kernels" in message
+    kin[index] = fixed[index]
+    assert _abi.params_message(kind, copy) == (0, "")
