@@ -34,9 +34,6 @@ duration = 0.3
 
 [desired_force]
 offset = [10.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-
-[estimates]
-object_mass = 5.0
 """
 
 
