@@ -18,7 +18,9 @@ Reference
     run at half that step (arm a's joints): the reference's own error.
 Errors (max over checkpoints every :data:`CHECKPOINT` s, a multiple of every step)
     ``joint_error_rad``: max |q_a − q_a,ref|; ``closure_error_m`` / ``closure_error_rad``: ours,
-    the closure residual after arm b's Newton correction (position and rotation parts); MuJoCo's,
+    the larger of the closure residual at the arm-b joints the plant carried (a spatial plant
+    integrates them with the state and corrects them only where they are off by more than the
+    Newton tolerance) and after arm b's Newton correction (position and rotation parts); MuJoCo's,
     the welds' violation (distance and angle between each weld's two sites, the angle by atan2 of
     the relative rotation's axis part and trace, exact down to round-off).
 Cost (``cost_s_per_s``: wall seconds per simulated second, median over repeats, interleaved)
@@ -194,8 +196,9 @@ class _Plant:
             t, remaining = t + count * step, remaining - count
 
     def residual(self, x, qc):
-        """(|closure residual| (n_task), health, arm b's joints) at x after arm b's Newton
-        correction from qc (planar: its closed form)."""
+        """(|closure residual| (n_task), health, arm b's joints, |carried residual| (n_task)) at x:
+        after arm b's Newton correction from qc (planar: its closed form), and at the arm-b joints
+        qc the plant carried (RK4 integrates them with the state: its closure invariant)."""
         lib, model = _abi.runtime(), self.model
         probe, residual, it = qc.copy(), np.zeros(model.n_task), ctypes.c_int()
         status = lib.pycoop_closure_solve(model.library.table, _abi.as_pointer(model.kin), _abi.as_pointer(x),
@@ -203,7 +206,8 @@ class _Plant:
         if status:
             raise RuntimeError(f"work–precision: pycoop_closure_solve: {_abi.status_message(status)}")
         health = self.closure(x[:model.n], probe, model.kin)["health"]
-        return np.abs(residual), float(np.min(health)), probe
+        carried = np.abs(self.closure(x[:model.n], qc, model.kin)["residual"])
+        return np.abs(residual), float(np.min(health)), probe, carried
 
 
 def _split(residual_abs):
@@ -218,6 +222,7 @@ def plant_run(scenario, motion, step, checkpoint=CHECKPOINT):
 
     Returns a dict: ``t`` (k + 1 checkpoints, s, from 0), ``q_a`` (k + 1, n: arm a's joints),
     ``closure`` (k + 1, n_task: |closure residual| after arm b's Newton correction, m and rad),
+    ``carried_closure`` (the same at the arm-b joints the plant carried, uncorrected),
     ``health`` (smallest health measure of the closure kernel over the checkpoints; ``start_health``
     at the start), ``q`` (2n:
     both arms' joints at the end), ``object_position`` (m: spatial 3, planar x, y; at the end).
@@ -226,18 +231,20 @@ def plant_run(scenario, motion, step, checkpoint=CHECKPOINT):
     n, x, qc = plant.model.n, plant.x0.copy(), plant.qc0.copy()
     chunks = _steps("checkpoint", motion.seconds, checkpoint) if motion.seconds > 0 else 0
     _steps("step", checkpoint, step)
-    residual, health, closed = plant.residual(x, qc)
-    t, q_a, closure, healths = [0.0], [x[:n].copy()], [residual], [health]
+    residual, health, closed, carried = plant.residual(x, qc)
+    t, q_a, closure, healths, carry = [0.0], [x[:n].copy()], [residual], [health], [carried]
     for k in range(chunks):
         plant.advance(x, qc, k * checkpoint, checkpoint, step)
-        residual, health, closed = plant.residual(x, qc)
+        residual, health, closed, carried = plant.residual(x, qc)
         t.append((k + 1) * checkpoint)
         q_a.append(x[:n].copy())
         closure.append(residual)
         healths.append(health)
+        carry.append(carried)
     state = plant.model.object_state(x[:n], x[n:])
     position = state[0][0] if plant.model.iterative else state[0][:2]
-    return {"t": np.array(t), "q_a": np.array(q_a), "closure": np.array(closure), "health": float(min(healths)),
+    return {"t": np.array(t), "q_a": np.array(q_a), "closure": np.array(closure), "carried_closure": np.array(carry),
+            "health": float(min(healths)),
             "start_health": float(healths[0]),
             "q": np.concatenate([x[:n], closed]), "object_position": np.array(position, dtype=float)}
 
@@ -247,16 +254,18 @@ def free_fall(scenario, seconds=0.05, substeps=1):
     under the scenario's gravity.
 
     Returns a dict: ``q`` (2n: arm a, arm b), ``object_position`` (m), ``closure_residual``
-    (max over the ends of period of |closure residual| after arm b's Newton correction, m or rad —
-    what ``simulate`` reports per tick; the plant closes the chain at every evaluation, so this is
-    at most the Newton tolerance 1e-12), ``seconds``.
+    (max over the ends of period of |closure residual| after arm b's Newton correction, m or rad:
+    at most the Newton tolerance 1e-12), ``carried_closure_residual`` (the same at the arm-b
+    joints RK4 carried, never corrected: the plant's closure invariant, kept to RK4's local
+    error), ``seconds``.
     """
     h = 1.0 / scenario.sections["control"]["rate"]
     n = _n_joints(scenario)
     run = plant_run(scenario, Motion("free_fall", float(seconds), None, (0.0,) * (2 * n), (0.0,) * n),
                     h / int(substeps), checkpoint=h)
     return {"seconds": float(seconds), "q": run["q"], "object_position": run["object_position"],
-            "closure_residual": float(np.max(run["closure"]))}
+            "closure_residual": float(np.max(run["closure"])),
+            "carried_closure_residual": float(np.max(run["carried_closure"]))}
 
 
 def weld_settings(name, timestep):
@@ -443,7 +452,7 @@ def work_precision(scenario, repeats=7, motions_=None, our_steps=OUR_STEPS, mujo
             "joint_travel_rad": float(np.max(np.abs(ref["q_a"] - ref["q_a"][0])))}
         for dt in our_steps:
             run = plant_run(scenario, motion, dt, checkpoint)
-            position, rotation = _split(run["closure"])
+            position, rotation = _split(np.maximum(run["closure"], run["carried_closure"]))
             out["rows"].append(_row(kind, motion, "pycoop RK4", "RK4", dt, "rigid",
                                     np.max(np.abs(run["q_a"] - ref["q_a"])), np.max(position), np.max(rotation)))
             costs.append(plant_cost(scenario, motion, dt))

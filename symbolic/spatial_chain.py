@@ -22,13 +22,16 @@ from .spatial_arm import N_LINK_PARAMETERS, Placement, SpatialArm
 
 __all__ = ["ARMS", "N_JOINTS", "TASK_DIM", "PLACEMENT_KEYS", "kin_names", "theta_names",
            "validate_description", "spatial_symbols", "SpatialClosedChain", "rotation_error",
-           "pose_error_jacobian", "arm_from_vectors"]
+           "pose_error_jacobian", "arm_from_vectors", "spd_solve", "N_ORIGINS", "kin_fixed", "folded_kin"]
 
 ARMS = ("a", "b")
 N_JOINTS = 6
 TASK_DIM = 6
 PLACEMENT_KEYS = ("x", "y", "z", "R00", "R01", "R02", "R10", "R11", "R12", "R20", "R21", "R22")
 _PARTS = ("base",) + tuple(f"joint{k}" for k in range(1, N_JOINTS + 1)) + ("tip", "grasp")
+#: Values of an arm's optional "origins" in a description: joint1..6 and tip placements (12 each),
+#: its URDF chain's own geometry, folded into the kernels as constants (``folded_kin``).
+N_ORIGINS = 12 * (N_JOINTS + 1)
 _LINK_KEYS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 _OBJECT_KEYS = ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
@@ -81,8 +84,38 @@ def validate_description(description):
                 raise ValueError(f"{where}, joint {name!r}: axis must be a unit 3-vector, "
                                  f"got {joint.get('axis')!r}")
             clean.append({"name": name, "type": joint["type"], "axis": axis})
+        origins = arm.get("origins")
+        if origins is not None and (not isinstance(origins, (list, tuple)) or len(origins) != N_ORIGINS
+                                    or not all(isinstance(v, (int, float)) and abs(v) < float("inf")
+                                               for v in origins)):
+            raise ValueError(f"{where}: 'origins' must be {N_ORIGINS} finite numbers (joint1..6 and tip "
+                             f"placements, 12 each), got {origins!r:.80}")
         out.append(clean)
     return out
+
+
+def kin_fixed(description):
+    """The 219 kin values the description folds into the kernels (its arms' "origins"), None
+    where kin stays an input; None if nothing is folded."""
+    validate_description(description)
+    fixed = [None] * len(kin_names())
+    block = 12 * len(_PARTS)
+    for i, arm in enumerate(description["arms"]):
+        if arm.get("origins") is not None:
+            start = 3 + block * i + 12    # after gravity, the arms before and this arm's base
+            fixed[start:start + N_ORIGINS] = [float(v) for v in arm["origins"]]
+    return fixed if any(v is not None for v in fixed) else None
+
+
+def folded_kin(description, kin):
+    """``kin`` (SX 219) with the entries ``kin_fixed`` gives replaced by those constants: CasADi
+    then drops every product with a structural zero or one of the URDF geometry (about a third
+    of the instructions of two UR5s). The kernels keep kin as an input; the runtime refuses a kin
+    whose folded entries differ (checks.c)."""
+    fixed = kin_fixed(description)
+    if fixed is None:
+        return kin
+    return ca.vertcat(*[kin[k] if v is None else ca.SX(v) for k, v in enumerate(fixed)])
 
 
 def spatial_symbols():
@@ -115,12 +148,48 @@ def pose_error_jacobian(target, rotation, jac):
     return ca.vertcat(jac[0:3, :], target @ k @ target.T @ jac[3:6, :])
 
 
-def _arms(description, sym):
+def spd_solve(matrix, rhs):
+    """matrix⁻¹ rhs for a symmetric positive definite ``matrix`` (n×n SX; its lower triangle is
+    read) by Cholesky, L Lᵀ = matrix, and two triangular solves: no pivoting is needed for an SPD
+    matrix, and it takes about a third of the instructions of ``ca.solve``'s QR (n = 6: 242
+    against 664 for one right-hand side)."""
+    n = matrix.shape[0]
+    low = [[None] * n for _ in range(n)]
+    for j in range(n):
+        acc = matrix[j, j]
+        for k in range(j):
+            acc = acc - low[j][k] * low[j][k]
+        low[j][j] = ca.sqrt(acc)
+        inverse = 1 / low[j][j]
+        for i in range(j + 1, n):
+            acc = matrix[i, j]
+            for k in range(j):
+                acc = acc - low[i][k] * low[j][k]
+            low[i][j] = acc * inverse
+    columns = []
+    for c in range(rhs.shape[1]):
+        y = [None] * n
+        for i in range(n):
+            acc = rhs[i, c]
+            for k in range(i):
+                acc = acc - low[i][k] * y[k]
+            y[i] = acc / low[i][i]
+        x = [None] * n
+        for i in reversed(range(n)):
+            acc = y[i]
+            for k in range(i + 1, n):
+                acc = acc - low[k][i] * x[k]
+            x[i] = acc / low[i][i]
+        columns.append(ca.vertcat(*x))
+    return ca.horzcat(*columns)
+
+
+def _arms(description, kin, theta):
     joints = validate_description(description)
     block = 12 * len(_PARTS)
     links = N_LINK_PARAMETERS * N_JOINTS
-    return [arm_from_vectors(joints[i], sym.kin[3 + block * i:3 + block * (i + 1)],
-                             sym.theta[links * i:links * (i + 1)]) for i in range(2)]
+    return [arm_from_vectors(joints[i], kin[3 + block * i:3 + block * (i + 1)],
+                             theta[links * i:links * (i + 1)]) for i in range(2)]
 
 
 class SpatialClosedChain:
@@ -134,9 +203,10 @@ class SpatialClosedChain:
 
     def __init__(self, description, sym):
         self.sym = sym
-        (arm_a, grasp_a), (arm_b, grasp_b) = _arms(description, sym)
+        kin = folded_kin(description, sym.kin)
+        (arm_a, grasp_a), (arm_b, grasp_b) = _arms(description, kin, sym.theta)
         self.arms, self.grasps = (arm_a, arm_b), (grasp_a, grasp_b)
-        self.gravity = sym.kin[0:3]
+        self.gravity = kin[0:3]
         self.object = so.SpatialObject(sym.theta[-so.N_OBJECT_PARAMETERS:])
         q, qc, dq = sym.q, sym.qc, sym.dq
         self.qt = ca.vertcat(q, qc)
@@ -240,7 +310,8 @@ class SpatialClosedChain:
     def forward_dynamics(self, tau, d_t, d_o):
         """q̈ (n), f (6), F (12), ∂q̈/∂τ (n×2n) of the plant.
 
-        q̈ = E⁻¹Tᵀ(τ − d_t − N q̇ − G + Aᵀd_o): TᵀBᵀ = 0 removes the internal wrench. d_o is a
+        q̈ = E⁻¹Tᵀ(τ − d_t − N q̇ − G + Aᵀd_o) (E = TᵀH is SPD: solved by Cholesky): TᵀBᵀ = 0
+        removes the internal wrench. d_o is a
         wrench applied to the object (SPATIAL.md: m v̇ − m g = f_a + f_b + d_o). Written per
         part (Tᵀx = x_a + T₁ᵀx_b, TᵀAᵀ = Vᵀ), with N q̇ from Newton–Euler passes at
         q̈ = 0 (arm b at q̈_c = Ṫ₁q̇). Each arm's equation then gives its grasp wrench,
@@ -249,7 +320,7 @@ class SpatialClosedChain:
         n = N_JOINTS
         r_a, r_b, rhs = self._reduced_rhs(tau, d_t, d_o)
         tt = ca.horzcat(ca.SX.eye(n), self.T1.T)
-        solved = ca.solve(self.E, ca.horzcat(rhs, tt))
+        solved = spd_solve(self.E, ca.horzcat(rhs, tt))
         ddq, ddq_dtau = solved[:, 0], solved[:, 1:]
         rest_a = r_a - self.Ma @ ddq
         rest_b = r_b - self.Mb @ (self.T1 @ ddq)
@@ -258,7 +329,7 @@ class SpatialClosedChain:
 
     def joint_accelerations(self, tau, d_t, d_o):
         """q̈ (n) alone (the plant's right-hand side)."""
-        return ca.solve(self.E, self._reduced_rhs(tau, d_t, d_o)[2])
+        return spd_solve(self.E, self._reduced_rhs(tau, d_t, d_o)[2])
 
     def _reduced_rhs(self, tau, d_t, d_o):
         """(r_a, r_b, Tᵀ(τ − d − N q̇ − G)) with r_i = τ_i − d_i − (arm i's Newton–Euler at q̈_r = 0,

@@ -4,11 +4,23 @@
 inputs and outputs (so the generated header documents itself), dense outputs (column-major)
 and common subexpressions merged (``ca.cse``), as ``symbolic/kernels.py`` does for the planar
 model. The kinematic and inertial numbers are inputs (``kin``, ``theta``; names from
-``kin_names()``/``theta_names()``), so one library serves every placement of the same structure.
+``kin_names()``/``theta_names()``), so one library serves every placement of the same structure;
+where a description gives an arm's "origins" (its URDF chain's joint and tip placements) those
+entries of kin are folded in as constants (``spatial_chain.folded_kin``) and the library serves
+every base, grasp and gravity of those chains.
 
 Health outputs: [|det J_a|, |det J_b|] of the 6×6 geometric tip Jacobians (m³ for six revolute
 joints; zero at a singular arm; the runtime calls a configuration regular where every entry is at
-least the model's singular tolerance); ``desired`` gives |det J_a| at q_guess.
+least the model's singular tolerance); ``desired`` gives |det J_a| at q_guess − step.
+
+What the runtime's closed loop calls per tick, and so what is shaped for it:
+
+- ``plant_rhs`` also gives q̇_c = T₁q̇, so the plant integrates arm b's joints with the state
+  within an RK4 step (the closure is an exact invariant of that ODE, dΦ/dt = 0, so RK4 keeps it
+  to its local error) instead of solving the closure at every stage;
+- ``control_terms`` gives what the adaptive law uses, not the 2n×p regressor: WΘ̂ by one
+  Slotine–Li Newton–Euler pass with Θ̂ as an input, s = T e_v, and Wᵀs = ∂(sᵀWΘ̂)/∂Θ̂ by reverse
+  AD (W Θ̂ is linear in Θ̂), plus the health of the measured configuration.
 """
 import re
 
@@ -16,8 +28,8 @@ import casadi as ca
 
 from . import spatial_object as so
 from .spatial_path import path_function_parts
-from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vectors, spatial_symbols,
-                            kin_names, pose_error_jacobian, rotation_error, theta_names,
+from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vectors, folded_kin,
+                            spatial_symbols, kin_names, pose_error_jacobian, rotation_error, theta_names,
                             validate_description)
 
 __all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES", "N_FRAME_POINTS"]
@@ -40,24 +52,28 @@ def _function(prefix, name, inputs, outputs):
 
 
 def _desired(description, sym):
-    """Arm a's inverse-kinematics Newton step for an object pose, and q̇_d, q̈_d at q_guess.
+    """Arm a's inverse-kinematics Newton step at q_guess for an object pose, and q̇_d, q̈_d at the
+    Newton iterate q_guess − step (so a warm start close enough for one step needs one call).
 
     Target tip pose: (p_o + R_o g_a, R_o R_ga). Residual as the closure's (position error,
-    rotation_error); step = (∂residual/∂q)⁻¹ residual. J_a q̇_d = D_a ẋ_o and
-    J_a q̈_d = D_a ẍ_o + Ḋ_a ẋ_o − J̇_a q̇_d with Ḋ_a ẋ_o = (ω × (ω × r_a), 0)."""
+    rotation_error); step = (∂residual/∂q)⁻¹ residual. At q = q_guess − step,
+    J_a q̇_d = D_a ẋ_o and J_a q̈_d = D_a ẍ_o + Ḋ_a ẋ_o − J̇_a q̇_d with Ḋ_a ẋ_o = (ω × (ω × r_a), 0)."""
     joints = validate_description(description)[0]
     position, rotation = ca.SX.sym("position", 3), ca.SX.sym("rotation", 3, 3)
     twist, dtwist = ca.SX.sym("twist", TASK_DIM), ca.SX.sym("dtwist", TASK_DIM)
     qguess = ca.SX.sym("qguess", N_JOINTS)
-    arm, grasp = arm_from_vectors(joints, sym.kin[3:3 + 108], sym.theta[0:60])
+    arm, grasp = arm_from_vectors(joints, folded_kin(description, sym.kin)[3:3 + 108], sym.theta[0:60])
     frames, tip = arm.forward_kinematics(qguess)
     radius = rotation @ grasp.p
     residual = ca.vertcat(tip.p - (position + radius), rotation_error(rotation @ grasp.R, tip.R))
     jac = arm.jacobian(qguess, frames, tip)
     step = ca.solve(pose_error_jacobian(rotation @ grasp.R, tip.R, jac), residual)
+    qd = qguess - step
+    frames, tip = arm.forward_kinematics(qd)
+    jac = arm.jacobian(qd, frames, tip)
     dqd = ca.solve(jac, so.grasp_matrix(radius) @ twist)
     accel = so.grasp_matrix(radius) @ dtwist + so.grasp_acceleration(radius, twist[3:6]) \
-        - arm.jacobian_rate_matrix(qguess, dqd, frames, tip) @ dqd
+        - arm.jacobian_rate_matrix(qd, dqd, frames, tip) @ dqd
     ddqd = ca.solve(jac, accel)
     return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
              ("qguess", qguess), ("kin", sym.kin)],
@@ -98,10 +114,11 @@ def build(description, prefix):
     q, qc, dq, kin, theta = (("q", sym.q), ("qc", sym.qc), ("dq", sym.dq), ("kin", sym.kin),
                              ("theta", sym.theta))
     tau, d_t, d_o = ca.SX.sym("tau", 2 * n), ca.SX.sym("d_t", 2 * n), ca.SX.sym("d_o", m)
-    dqr, ddqr = ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n)
+    dqr, ddqr, e_v = ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n), ca.SX.sym("e_v", n)
     health = ("health", chain.health())
     terms = chain.terms()
     w = chain.regressor(dqr, ddqr)
+    w_theta, s_ev = chain.inverse_dynamics(dqr, ddqr), chain.T @ e_v
     ddq, f, grasp_wrench, ddq_dtau = chain.forward_dynamics(tau, d_t, d_o)
     kinetic, potential = chain.energies()
     fn = lambda name, inputs, outputs: _function(prefix, name, inputs, outputs)
@@ -115,14 +132,15 @@ def build(description, prefix):
         fn("forward_dynamics", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
            [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("dqc", chain.dqc), ("ddq_dtau", ddq_dtau),
             ("closure", chain.closure_residual), health]),
-        fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
-           [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)]),
+        fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin, theta, ("e_v", e_v)],
+           [("Wtheta", w_theta), ("s", s_ev), ("Wts", ca.gradient(ca.dot(s_ev, w_theta), sym.theta)),
+            ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A), health]),
         fn("object_state", [q, dq, kin],
            [("position", chain.position), ("rotation", chain.rotation), ("twist", chain.twist)]),
         fn("energy", [q, qc, dq, kin, theta], [("kinetic", kinetic), ("potential", potential)]),
         fn("desired", *_desired(description, sym)),
         fn("plant_rhs", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
-           [("ddq", chain.joint_accelerations(tau, d_t, d_o))]),
+           [("ddq", chain.joint_accelerations(tau, d_t, d_o)), ("dqc", chain.dqc)]),
         fn("path", *path_function_parts()),
         fn("frames", [q, qc, kin], [("points", _frames(chain))]),
     ]

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "c7bbf57d30e5a78a921f710e39f761a53f17027278582af057efaf86f000decc",
+    "e894173116b04359ea18820f57e8d6438c935f9908acc063fda9ecf67120a959",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
@@ -67,7 +67,8 @@ static const pycoop_model MODEL = {
         {"pycoop_planar_plant_rhs", pycoop_planar_plant_rhs, 8, 1, pycoop_planar_plant_rhs_SZ_ARG, pycoop_planar_plant_rhs_SZ_RES, pycoop_planar_plant_rhs_SZ_IW, pycoop_planar_plant_rhs_SZ_W},
         {0, 0, 0, 0, 0, 0, 0, 0},
         {0, 0, 0, 0, 0, 0, 0, 0}
-    }
+    },
+    0
 };
 
 PYCOOP_EXPORT const pycoop_model *pycoop_planar_model(void) { return &MODEL; }
