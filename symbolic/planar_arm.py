@@ -52,8 +52,46 @@ class PlanarArm:
         return ca.vertcat(p, a)
 
     def jacobian(self, q):
-        """Geometric Jacobian of the end effector, rows (vx, vy, ω)."""
-        return self.calculus.jacobian(self.end_effector(q), q)
+        """Geometric Jacobian of the end effector, rows (vx, vy, ω): column j is
+        Σ_{k≥j} l_k n_k over 1, n_k = (−sin, cos) of link k's absolute angle."""
+        links, _, _ = self._links(q)
+        moments = [self.lengths[k] * ca.vertcat(-s, c) for k, (_, c, s) in enumerate(links)]
+        columns = _suffix_sums(moments)
+        return ca.horzcat(*[ca.vertcat(col, 1) for col in columns])
+
+    def solve_jacobian(self, q, rhs):
+        """J⁻¹ rhs (rhs: 3 rows, any columns) in closed form for 3 links: in absolute link rates
+        ω̄ = S q̇ (S lower-triangular ones), J = J̄S with J̄ = [l₁n₁ l₂n₂ l₃n₃; 0 0 1], so ω̄₃ = y₃,
+        [l₁n₁ l₂n₂][ω̄₁; ω̄₂] = y_xy − l₃y₃n₃ =: r by Cramer's rule (determinant l₁l₂ sin q₂),
+        and q̇ = S⁻¹ω̄ (differences)."""
+        (_, c1, s1), (_, c2, s2), (_, c3, s3) = self._three_links(q)
+        l1, l2, l3 = self.lengths[0], self.lengths[1], self.lengths[2]
+        sin_q2 = s2 * c1 - s1 * c2
+        k1, k2 = 1 / (l1 * sin_q2), 1 / (l2 * sin_q2)
+        columns = []
+        for j in range(rhs.size2()):
+            y = rhs[:, j]
+            rx, ry = y[0] + l3 * y[2] * s3, y[1] - l3 * y[2] * c3
+            w1 = (rx * c2 + ry * s2) * k1
+            w2 = -(rx * c1 + ry * s1) * k2
+            columns.append(ca.vertcat(w1, w2 - w1, y[2] - w2))
+        return ca.horzcat(*columns)
+
+    def solve_jacobian_transpose(self, q, rhs):
+        """J⁻ᵀ rhs (rhs: 3-vector) in closed form for 3 links: J̄ᵀF = S⁻ᵀ rhs =: z gives
+        l₁n₁·F_xy = z₁, l₂n₂·F_xy = z₂ (a 2×2 solve) and F₃ = z₃ − l₃n₃·F_xy."""
+        (_, c1, s1), (_, c2, s2), (_, c3, s3) = self._three_links(q)
+        l1, l2, l3 = self.lengths[0], self.lengths[1], self.lengths[2]
+        sin_q2 = s2 * c1 - s1 * c2
+        z1, z2 = (rhs[0] - rhs[1]) / l1, (rhs[1] - rhs[2]) / l2
+        # [−s₁ c₁; −s₂ c₂] F_xy = (z₁, z₂), determinant −sin q₂
+        fx, fy = (z1 * c2 - z2 * c1) / -sin_q2, (z2 * s1 - z1 * s2) / sin_q2
+        return ca.vertcat(fx, fy, rhs[2] - l3 * (c3 * fy - s3 * fx))
+
+    def _three_links(self, q):
+        if self.n != 3:
+            raise NotImplementedError("closed-form Jacobian solves are for 3-link arms")
+        return self._links(q)[0]
 
     def energies(self, q, dq, gravity):
         """Kinetic and potential energy (J), linear in the inertial parameters."""
@@ -69,35 +107,99 @@ class PlanarArm:
             potential -= m * ca.dot(gravity, p) + mc * ca.dot(gravity, axis)
         return kinetic, potential
 
+    def _absolute(self, q):
+        """(β, γ, cos, sin) of the Lagrangian in absolute link angles α (ω̄ = S q̇):
+        M̄_ij = β_ij cos(α_i − α_j), β_ii = I_i + l_i² m_{>i}, β_ij = l_i γ_j (i < j),
+        γ_i = mc_i + l_i m_{>i} (m_{>i}: the mass of the links beyond i); the potential's
+        gradient is ḡ_i = −γ_i g·n_i. β is returned as a dict over i ≤ j."""
+        links, _, _ = self._links(q)
+        n = self.n
+        m = [self.inertial[3 * k] for k in range(n)]
+        tail = [sum(m[k + 1:], ca.SX(0)) for k in range(n)]
+        gamma = [self.inertial[3 * k + 1] + self.lengths[k] * tail[k] for k in range(n)]
+        beta = {}
+        for i in range(n):
+            beta[i, i] = self.inertial[3 * i + 2] + self.lengths[i] ** 2 * tail[i]
+            for j in range(i + 1, n):
+                beta[i, j] = self.lengths[i] * gamma[j]
+        return beta, gamma, [c for _, c, _ in links], [s for _, _, s in links]
+
+    def _pair_trig(self, c, s):
+        """cos(α_i − α_j), sin(α_i − α_j) for i < j, by the angle-difference formulas."""
+        n = self.n
+        cos = {(i, j): c[i] * c[j] + s[i] * s[j] for i in range(n) for j in range(i + 1, n)}
+        sin = {(i, j): s[i] * c[j] - c[i] * s[j] for i in range(n) for j in range(i + 1, n)}
+        return cos, sin
+
+    def mass_matrix(self, q):
+        """M = SᵀM̄S (n×n, symmetric by construction), M̄_ij = β_ij cos(α_i − α_j)."""
+        beta, _, c, s = self._absolute(q)
+        cos, _ = self._pair_trig(c, s)
+        n = self.n
+        bar = [[beta[min(i, j), max(i, j)] * (1 if i == j else cos[min(i, j), max(i, j)])
+                for j in range(n)] for i in range(n)]
+        rows = _suffix_sums([ca.horzcat(*row) for row in bar])        # SᵀM̄, row by row
+        full = ca.vertcat(*rows)
+        cols = _suffix_sums([full[:, j] for j in range(n)])           # (SᵀM̄)S, column by column
+        mass = ca.SX(n, n)
+        for i in range(n):
+            for j in range(i, n):
+                mass[i, j] = mass[j, i] = cols[j][i]
+        return mass
+
+    def christoffel(self, q, dq, w, gravity=None):
+        """C(q, q̇) w in the Christoffel form (Ṁ − 2C skew): Sᵀ[Σ_j β_ij sin(α_i − α_j) ω̄_j w̄_j]
+        with ω̄ = S q̇, w̄ = S w (the absolute-angle Christoffel symbols, which S carries over)."""
+        beta, _, c, s = self._absolute(q)
+        _, sin = self._pair_trig(c, s)
+        wq, ww = ca.cumsum(dq), ca.cumsum(w)
+        prod = [wq[j] * ww[j] for j in range(self.n)]
+        return self._apply_sin_beta(beta, sin, prod)
+
+    def coriolis(self, q, dq, gravity=None):
+        """C(q, q̇) q̇ = Sᵀc̄, c̄_i = Σ_j β_ij sin(α_i − α_j) ω̄_j² (no M, no Ṁ)."""
+        beta, _, c, s = self._absolute(q)
+        _, sin = self._pair_trig(c, s)
+        wq = ca.cumsum(dq)
+        return self._apply_sin_beta(beta, sin, [wq[j] ** 2 for j in range(self.n)])
+
+    def _apply_sin_beta(self, beta, sin, x):
+        """Sᵀ y with y_i = Σ_{j≠i} β_ij sin(α_i − α_j) x_j (sin antisymmetric)."""
+        n = self.n
+        y = []
+        for i in range(n):
+            acc = 0
+            for j in range(n):
+                if j > i:
+                    acc = acc + beta[i, j] * sin[i, j] * x[j]
+                elif j < i:
+                    acc = acc - beta[j, i] * sin[j, i] * x[j]
+            y.append(acc)
+        return ca.vertcat(*_suffix_sums(y))
+
+    def gravity(self, q, gravity):
+        """G = Sᵀḡ, ḡ_i = −γ_i g·n_i, the gradient of the potential energy."""
+        _, gamma, c, s = self._absolute(q)
+        bar = [-gamma[i] * (gravity[1] * c[i] - gravity[0] * s[i]) for i in range(self.n)]
+        return ca.vertcat(*_suffix_sums(bar))
+
     def dynamics(self, q, dq, gravity):
-        """M (n×n), C (n×n, Christoffel form: Ṁ − 2C skew) and G (n) of the arm."""
-        v = ca.SX.sym("v", self.n)  # q̇ may be an expression (arm b: q̇_c = T₁q̇)
-        kinetic, potential = self.energies(q, v, gravity)
-        mass = ca.hessian(kinetic, v)[0]
-        mass_dot = self.calculus.jtimes(mass, q, v)
-        y = self.calculus.jacobian(mass @ v, q)
-        coriolis = ca.substitute(0.5 * (mass_dot + y - y.T), v, dq)
-        grav = self.calculus.gradient(potential, q)
-        return mass, coriolis, grav
-
-    def coriolis(self, q, dq, gravity):
-        """C(q, q̇) q̇ from the kinetic energy: d/dt(∂K/∂q̇) at q̈ = 0 minus ∂K/∂q (no M, no Ṁ)."""
-        v = ca.SX.sym("v", self.n)
-        kinetic, _ = self.energies(q, v, gravity)
-        momentum = ca.gradient(kinetic, v)
-        d = self.calculus
-        return ca.substitute(d.jtimes(momentum, q, v) - d.gradient(kinetic, q), v, dq)
-
-    def christoffel(self, q, dq, w, gravity):
-        """C(q, q̇) w (Christoffel form) from the kinetic energy, without forming M or Ṁ:
-        ½[∂(M w)/∂q q̇ + ∂(M q̇)/∂q w − ∇_q(q̇ᵀM w)], with M v = ∂K/∂v."""
-        v, a, b = (ca.SX.sym(s, self.n) for s in ("v", "a", "b"))   # a ← w, b ← q̇ held fixed
-        kinetic, _ = self.energies(q, v, gravity)
-        momentum = ca.gradient(kinetic, v)
-        m_a, m_b = ca.substitute(momentum, v, a), ca.substitute(momentum, v, b)
-        d = self.calculus
-        product = 0.5 * (d.jtimes(m_a, q, b) + d.jtimes(m_b, q, a) - d.gradient(ca.dot(b, m_a), q))
-        return ca.substitute(product, ca.vertcat(a, b), ca.vertcat(w, dq))
+        """M (n×n), C (n×n, Christoffel form: Ṁ − 2C skew) and G (n) of the arm, in closed
+        form: C = SᵀC̄S with C̄_ij = β_ij sin(α_i − α_j) ω̄_j."""
+        beta, _, c, s = self._absolute(q)
+        _, sin = self._pair_trig(c, s)
+        n = self.n
+        wq = ca.cumsum(dq)
+        bar = ca.SX(n, n)
+        for i in range(n):
+            for j in range(n):
+                if j > i:
+                    bar[i, j] = beta[i, j] * sin[i, j] * wq[j]
+                elif j < i:
+                    bar[i, j] = -beta[j, i] * sin[j, i] * wq[j]
+        rows = ca.vertcat(*_suffix_sums([bar[i, :] for i in range(n)]))
+        coriolis = ca.horzcat(*_suffix_sums([rows[:, j] for j in range(n)]))
+        return self.mass_matrix(q), coriolis, self.gravity(q, gravity)
 
     def inverse_kinematics(self, pose):
         """Joint angles putting the end effector at ``pose`` (3-link closed form).
@@ -141,3 +243,12 @@ class InverseKinematics:
     reach: ca.SX
     cos: ca.SX
     sin: ca.SX
+
+
+def _suffix_sums(items):
+    """[Σ_{k≥0} x_k, Σ_{k≥1} x_k, …]: Sᵀ applied to a list (S lower-triangular ones)."""
+    out, acc = [], None
+    for x in reversed(items):
+        acc = x if acc is None else acc + x
+        out.append(acc)
+    return out[::-1]

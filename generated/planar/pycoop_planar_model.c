@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "c7bbf57d30e5a78a921f710e39f761a53f17027278582af057efaf86f000decc",
+    "4ffe80785e6300ea7853cdb228283e6c7d191bb363204aa180756d350fb01177",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
