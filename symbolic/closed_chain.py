@@ -78,7 +78,7 @@ class ClosedChain:
         self.D = tuple(rigid_object.grasp_matrix(phi, g) for g in self.grasps)
         self.Dinv = tuple(rigid_object.grasp_matrix_inverse(phi, g) for g in self.grasps)
         self.V = self.Dinv[0] @ self.jac[0]            # ẋ_o = V q̇ (= A T)
-        self.T1 = ca.solve(self.jac[1], self.D[1] @ self.V)
+        self.T1 = arm_b.solve_jacobian(qc, self.D[1] @ self.V)
         self.T = ca.vertcat(ca.SX.eye(n), self.T1)
         self.dqt = self.T @ dq
         self.Jt = ca.diagcat(*self.jac)
@@ -105,8 +105,9 @@ class ClosedChain:
         self.N = mbar @ self.Tdot + self.Ct @ self.T + self.A.T @ self.Mo @ self.Adot @ self.T
         self.G = self.A.T @ self.Go + self.Gt
         self.Bt = self.Jt.T @ self.P
-        # E = TᵀH = M_a + T₁ᵀM_bT₁ + VᵀM_oV, written per part (no 6×6 products)
-        self.E = self.Mt[:n, :n] + self.T1.T @ self.Mt[n:, n:] @ self.T1 + self.V.T @ self.Mo @ self.V
+        # E = TᵀH = M_a + T₁ᵀM_bT₁ + VᵀM_oV, written per part (no 6×6 products), symmetric
+        # by construction (the upper triangle, mirrored)
+        self.E = _symmetric(self.Mt[:n, :n], [(self.T1, self.Mt[n:, n:] @ self.T1), (self.V, self.Mo @ self.V)])
 
     def ddt(self, expr):
         """Time derivative of an expression of q_t (and arm b's cos/sin symbols) along q̇_t = T q̇."""
@@ -123,7 +124,7 @@ class ClosedChain:
         along = lambda expr, x, dx, hold, value: ca.substitute(ca.jtimes(expr, x, dx), hold, value)
         vw, t1w = self.V @ w, self.T1 @ w
         vdot_w = self.Dinv[0] @ (along(self.jac[0] @ u, q, dq, u, w) - along(self.D[0] @ e, q, dq, e, vw))
-        t1dot_w = ca.solve(self.jac[1], along(self.D[1] @ e, q, dq, e, vw) + self.D[1] @ vdot_w
+        t1dot_w = self.arms[1].solve_jacobian(qc, along(self.D[1] @ e, q, dq, e, vw) + self.D[1] @ vdot_w
                            - ca.substitute(self.arms[1].calculus.jtimes(self.jac[1] @ u, qc, dqc), u, t1w))
         return t1dot_w, vdot_w
 
@@ -159,7 +160,7 @@ class ClosedChain:
         r_a = tau[:n] - d_t[:n] - self.Gt[:n] - c_a
         r_b = tau[n:] - d_t[n:] - self.Gt[n:] - c_b - mb @ qc0
         rhs = r_a + self.T1.T @ r_b - self.V.T @ (d_o + self.Go + self.Mo @ xo0)
-        return ca.solve(self.E, rhs)
+        return ldl_solve(self.E, rhs)
 
     def forward_dynamics(self, tau, d_t, d_o):
         """q̈, internal force f and grasp wrenches F (2n: F_a then F_b) of the true plant.
@@ -173,7 +174,8 @@ class ClosedChain:
         ddqc = self.T1 @ ddq + qc0
         rest_a = tau[:n] - d_t[:n] - self.Gt[:n] - c_a - self.Mt[:n, :n] @ ddq
         rest_b = tau[n:] - d_t[n:] - self.Gt[n:] - c_b - self.Mt[n:, n:] @ ddqc
-        grasp_wrench = ca.vertcat(ca.solve(self.jac[0].T, rest_a), ca.solve(self.jac[1].T, rest_b))
+        grasp_wrench = ca.vertcat(self.arms[0].solve_jacobian_transpose(self.sym.q, rest_a),
+                                  self.arms[1].solve_jacobian_transpose(self.sym.qc, rest_b))
         f = self.Pplus @ grasp_wrench
         return ddq, f, grasp_wrench
 
@@ -196,3 +198,49 @@ class ClosedChain:
         """Replace q_c by Ω(q) in a list of expressions: the unwrapped angles (wrapping would
         cost two atan2 and two sincos) and arm b's link cosines and sines algebraically."""
         return ca.substitute(exprs, [self._closure_symbols], [self._closure_values])
+
+
+def _symmetric(base, products):
+    """base + Σ XᵀY over (X, Y) pairs, for a symmetric result: the upper triangle, mirrored."""
+    n = base.size1()
+    out = ca.SX(n, n)
+    for i in range(n):
+        for j in range(i, n):
+            value = base[i, j]
+            for x, y in products:
+                value = value + ca.dot(x[:, i], y[:, j])
+            out[i, j] = out[j, i] = value
+    return out
+
+
+def ldl_solve(e, rhs):
+    """E⁻¹ rhs for a symmetric positive-definite E by an explicit LDLᵀ factorisation (no
+    pivoting, no square roots; rhs may have several columns; the factors are built once)."""
+    n = e.size1()
+    low, u, inv_d = {}, {}, []                 # u_ij = L_ij d_j (i > j)
+    for j in range(n):
+        d = e[j, j]
+        for k in range(j):
+            d = d - u[j, k] * low[j, k]
+        inv_d.append(1 / d)
+        for i in range(j + 1, n):
+            value = e[i, j]
+            for k in range(j):
+                value = value - u[i, k] * low[j, k]
+            u[i, j], low[i, j] = value, value * inv_d[j]
+    columns = []
+    for c in range(rhs.size2()):
+        y = []
+        for i in range(n):
+            value = rhs[i, c]
+            for k in range(i):
+                value = value - low[i, k] * y[k]
+            y.append(value)
+        x = [None] * n
+        for i in reversed(range(n)):
+            value = y[i] * inv_d[i]
+            for k in range(i + 1, n):
+                value = value - low[k, i] * x[k]
+            x[i] = value
+        columns.append(ca.vertcat(*x))
+    return ca.horzcat(*columns)

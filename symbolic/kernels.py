@@ -6,7 +6,7 @@ itself; matrices are dense and column-major (CasADi's convention).
 import casadi as ca
 
 from . import frames, layout, rigid_object
-from .closed_chain import ClosedChain, Symbols, _arm
+from .closed_chain import ClosedChain, Symbols, _arm, ldl_solve
 
 #: The built-in planar model: its name, and the prefix of every generated symbol.
 NAME = "planar"
@@ -45,9 +45,9 @@ def desired_joints(sym):
     jac = arm.jacobian(sym.q)
     d = rigid_object.grasp_matrix(sym.q[0] * 0 + xo[2], grasp)
     d_dot = ca.jtimes(d, xo, dxo)
-    dqd = ca.solve(jac, d @ dxo)
+    dqd = arm.solve_jacobian(sym.q, d @ dxo)
     jdot_dq = ca.jtimes(jac, sym.q, dqd) @ dqd
-    ddqd = ca.solve(jac, d @ ddxo + d_dot @ dxo - jdot_dq)
+    ddqd = arm.solve_jacobian(sym.q, d @ ddxo + d_dot @ dxo - jdot_dq)
     out = ca.substitute([qd, dqd, ddqd], [sym.q], [qd])
     det = ca.fabs(ca.det(ca.substitute(jac, sym.q, qd))) / (arm.lengths[0] * arm.lengths[1])
     # qguess: the warm start of an iterative inverse kinematics (spatial models); the planar
@@ -86,7 +86,7 @@ def build(prefix=PREFIX):
         fn("regressor", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)], chain),
         fn("forward_dynamics", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
            [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("omega", chain.omega_unwrapped),
-            ("dqc", chain.dqt[n:]), ("ddq_dtau", ca.solve(chain.E, chain.T.T)),
+            ("dqc", chain.dqt[n:]), ("ddq_dtau", ldl_solve(chain.E, chain.T.T)),
             ("closure", chain.closure_residual_raw), ("health", _health(chain))], chain),
         fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
            [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)], chain),

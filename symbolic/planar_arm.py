@@ -84,8 +84,8 @@ class PlanarArm:
         l1, l2, l3 = self.lengths[0], self.lengths[1], self.lengths[2]
         sin_q2 = s2 * c1 - s1 * c2
         z1, z2 = (rhs[0] - rhs[1]) / l1, (rhs[1] - rhs[2]) / l2
-        # [−s₁ c₁; −s₂ c₂] F_xy = (z₁, z₂), determinant −sin q₂
-        fx, fy = (z1 * c2 - z2 * c1) / -sin_q2, (z2 * s1 - z1 * s2) / sin_q2
+        # [−s₁ c₁; −s₂ c₂] F_xy = (z₁, z₂), determinant sin q₂
+        fx, fy = (z1 * c2 - z2 * c1) / sin_q2, (z1 * s2 - z2 * s1) / sin_q2
         return ca.vertcat(fx, fy, rhs[2] - l3 * (c3 * fy - s3 * fx))
 
     def _three_links(self, q):

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "4ffe80785e6300ea7853cdb228283e6c7d191bb363204aa180756d350fb01177",
+    "9f8560baac21b5b180e8626a2cc2d5ef7b660b341747ae01827d39641cd7eb6e",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
