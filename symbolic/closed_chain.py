@@ -59,19 +59,24 @@ class ClosedChain:
 
         # object pose from arm a, and the closure q_c = Ω(q)
         self.ee = (arm_a.end_effector(q), arm_b.end_effector(qc))
-        self.pose = frames.compose(self.ee[0], frames.inverse(grasp_a))
-        target_b = frames.compose(self.pose, grasp_b)
-        ik = arm_b.inverse_kinematics(target_b)
+        # φ = α₃ − γ_a and the target angle φ + γ_b by their cosines and sines from the link's and
+        # the grasps' (angle sums: one sin/cos pair fewer per kernel)
+        self.phi_cs = frames.angle_difference(arm_a.tip_cos_sin(q), frames.cos_sin(grasp_a[2]))
+        self.pose = ca.vertcat(self.ee[0][0:2] - frames.rot(self.phi_cs) @ grasp_a[0:2],
+                               self.ee[0][2] - grasp_a[2])
+        target_b = frames.compose(self.pose, grasp_b, cs=self.phi_cs)
+        ik = arm_b.inverse_kinematics(target_b, cs=frames.angle_sum(self.phi_cs, frames.cos_sin(grasp_b[2])))
         self.omega, self.omega_unwrapped, self.reach = ik.q, ik.q_unwrapped, ik.reach
         # q_c = Ω(q) unwrapped, and arm b's cos/sin symbols by their algebraic values
         self._closure_symbols = ca.vertcat(sym.qc, arm_b.calculus.symbols)
         self._closure_values = ca.vertcat(self.omega_unwrapped, ik.cos, ik.sin)
+        self._closure_values_wrapped = ca.vertcat(self.omega, ik.cos, ik.sin)
         residual = self.ee[1] - target_b
         self.closure_residual = ca.vertcat(residual[0:2], frames.wrap(residual[2]))
         # the same without wrapping the angle: with the unwrapped Ω it is 0 up to rounding, and
         # it costs no trigonometry (the plant's per-tick closure check)
         self.closure_residual_raw = residual
-        phi = self.pose[2]
+        phi = self.phi_cs
 
         # velocity maps
         self.jac = (arm_a.jacobian(q), arm_b.jacobian(qc))
@@ -117,15 +122,14 @@ class ClosedChain:
         """(Ṫ₁w, V̇w) along the motion, for an n-vector w, from differentiating the constraint
         identities V = D_a⁻¹J_a and J_b T₁ = D_b V along q̇ (no derivative of a solve):
         V̇w = D_a⁻¹(J̇_a w − Ḋ_a V w),  Ṫ₁w = J_b⁻¹(Ḋ_b V w + D_b V̇w − J̇_b T₁w)."""
-        n = layout.N_JOINTS
         q, qc, dq = self.sym.q, self.sym.qc, self.sym.dq
-        dqc = self.dqt[n:]
-        u, e = ca.SX.sym("u", n), ca.SX.sym("e", 3)   # placeholders held fixed
+        dqc = self.dqt[layout.N_JOINTS:]
+        e = ca.SX.sym("e", 3)   # a placeholder held fixed
         along = lambda expr, x, dx, hold, value: ca.substitute(ca.jtimes(expr, x, dx), hold, value)
         vw, t1w = self.V @ w, self.T1 @ w
-        vdot_w = self.Dinv[0] @ (along(self.jac[0] @ u, q, dq, u, w) - along(self.D[0] @ e, q, dq, e, vw))
+        vdot_w = self.Dinv[0] @ (self.arms[0].jacobian_rate(q, dq, w) - along(self.D[0] @ e, q, dq, e, vw))
         t1dot_w = self.arms[1].solve_jacobian(qc, along(self.D[1] @ e, q, dq, e, vw) + self.D[1] @ vdot_w
-                           - ca.substitute(self.arms[1].calculus.jtimes(self.jac[1] @ u, qc, dqc), u, t1w))
+                                              - self.arms[1].jacobian_rate(qc, dqc, t1w))
         return t1dot_w, vdot_w
 
     def inverse_dynamics(self, dqr, ddqr):
@@ -194,10 +198,12 @@ class ClosedChain:
         pot += ca.dot(self.Go, self.pose)
         return kin, pot
 
-    def substitute_closure(self, exprs):
+    def substitute_closure(self, exprs, wrapped=False):
         """Replace q_c by Ω(q) in a list of expressions: the unwrapped angles (wrapping would
-        cost two atan2 and two sincos) and arm b's link cosines and sines algebraically."""
-        return ca.substitute(exprs, [self._closure_symbols], [self._closure_values])
+        cost an atan2 per angle), or with ``wrapped`` the wrapped ones (then the unwrapped
+        angles' two atan2 are not needed), and arm b's link cosines and sines algebraically."""
+        values = self._closure_values_wrapped if wrapped else self._closure_values
+        return ca.substitute(exprs, [self._closure_symbols], [values])
 
 
 def _symmetric(base, products):

@@ -2,15 +2,33 @@
 import casadi as ca
 
 
+def cos_sin(angle):
+    """(cos, sin) of ``angle``: an SX scalar (rad), or already its (cos, sin) pair."""
+    return angle if isinstance(angle, tuple) else (ca.cos(angle), ca.sin(angle))
+
+
+def angle_sum(first, second):
+    """(cos, sin) of the sum of two angles given as (cos, sin) pairs (no new sin/cos calls)."""
+    (c1, s1), (c2, s2) = first, second
+    return c1 * c2 - s1 * s2, s1 * c2 + c1 * s2
+
+
+def angle_difference(first, second):
+    """(cos, sin) of first − second, both given as (cos, sin) pairs."""
+    (c1, s1), (c2, s2) = first, second
+    return c1 * c2 + s1 * s2, s1 * c2 - c1 * s2
+
+
 def rot(angle):
-    """2x2 rotation matrix of ``angle`` (rad)."""
-    c, s = ca.cos(angle), ca.sin(angle)
+    """2x2 rotation matrix of ``angle`` (rad, or its (cos, sin) pair)."""
+    c, s = cos_sin(angle)
     return ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
 
 
-def compose(a, b):
-    """Pose a ∘ b: frame b given in frame a, returned in a's parent frame."""
-    p = a[0:2] + rot(a[2]) @ b[0:2]
+def compose(a, b, cs=None):
+    """Pose a ∘ b: frame b given in frame a, returned in a's parent frame (``cs``: the
+    (cos, sin) of a's angle where the caller has them)."""
+    p = a[0:2] + rot(a[2] if cs is None else cs) @ b[0:2]
     return ca.vertcat(p, a[2] + b[2])
 
 

@@ -17,12 +17,12 @@ KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_te
                 "energy", "desired", "plant_rhs")
 
 
-def _function(name, inputs, outputs, chain=None, prefix=PREFIX):
+def _function(name, inputs, outputs, chain=None, prefix=PREFIX, wrapped=False):
     names_in, values_in = zip(*inputs)
     names_out, values_out = zip(*outputs)
     values_out = list(values_out)
     if chain is not None:
-        values_out = chain.substitute_closure(values_out)
+        values_out = chain.substitute_closure(values_out, wrapped)
     # SX graphs built by substitution and AD repeat subexpressions (e.g. sin/cos of the same
     # angle built twice); common-subexpression elimination merges them before code generation.
     values_out = ca.cse([ca.densify(v) for v in values_out])
@@ -37,19 +37,24 @@ def _health(chain):
 
 
 def desired_joints(sym):
-    """Map a desired object trajectory to arm a's desired joints q_d, q̇_d, q̈_d."""
+    """Map a desired object trajectory to arm a's desired joints q_d, q̇_d, q̈_d. Arm a is built
+    on carried link cosines and sines (trig.AngleTrig), replaced by the inverse kinematics'
+    algebraic values: no sin/cos of q_d."""
     xo, dxo, ddxo = (ca.SX.sym(s, 3) for s in ("xo", "dxo", "ddxo"))
-    arm, grasp = _arm(sym, "a")
-    ik = arm.inverse_kinematics(frames.compose(xo, grasp))
+    arm, grasp = _arm(sym, "a", joints=sym.q)
+    rotation = frames.cos_sin(xo[2])
+    ik = arm.inverse_kinematics(frames.compose(xo, grasp, cs=rotation),
+                                cs=frames.angle_sum(rotation, frames.cos_sin(grasp[2])))
     qd, reach = ik.q_unwrapped, ik.reach   # the controller wraps q_d − q itself
     jac = arm.jacobian(sym.q)
-    d = rigid_object.grasp_matrix(sym.q[0] * 0 + xo[2], grasp)
+    d = rigid_object.grasp_matrix(xo[2], grasp)
     d_dot = ca.jtimes(d, xo, dxo)
     dqd = arm.solve_jacobian(sym.q, d @ dxo)
-    jdot_dq = ca.jtimes(jac, sym.q, dqd) @ dqd
-    ddqd = arm.solve_jacobian(sym.q, d @ ddxo + d_dot @ dxo - jdot_dq)
-    out = ca.substitute([qd, dqd, ddqd], [sym.q], [qd])
-    det = ca.fabs(ca.det(ca.substitute(jac, sym.q, qd))) / (arm.lengths[0] * arm.lengths[1])
+    ddqd = arm.solve_jacobian(sym.q, d @ ddxo + d_dot @ dxo - arm.jacobian_rate(sym.q, dqd, dqd))
+    at_qd = lambda exprs: ca.substitute(exprs, [ca.vertcat(sym.q, arm.calculus.symbols)],
+                                        [ca.vertcat(qd, ik.cos, ik.sin)])
+    out = at_qd([qd, dqd, ddqd])
+    det = ca.fabs(ca.det(at_qd([jac])[0])) / (arm.lengths[0] * arm.lengths[1])
     # qguess: the warm start of an iterative inverse kinematics (spatial models); the planar
     # one is in closed form and ignores it
     qguess = ca.SX.sym("qguess", layout.N_JOINTS)
@@ -78,7 +83,7 @@ def build(prefix=PREFIX):
     functions = [
         fn("closure", [q, qc, kin],
            [("omega", chain.omega), ("residual", chain.closure_residual), ("health", _health(chain))],
-           chain),
+           chain, wrapped=True),   # the residual's angle is wrapped: q_c may be wrapped too
         fn("terms", [q, qc, dq, kin, theta],
            [("omega", chain.omega), ("H", chain.H), ("N", chain.N), ("G", chain.G),
             ("B", chain.Bt.T), ("T", chain.T), ("E", chain.E), ("Tdot", chain.Tdot),

@@ -59,6 +59,16 @@ class PlanarArm:
         columns = _suffix_sums(moments)
         return ca.horzcat(*[ca.vertcat(col, 1) for col in columns])
 
+    def jacobian_rate(self, q, dq, w):
+        """J̇(q, q̇) w in closed form: with J = J̄S and ṅ_k = −ω̄_k u_k (u_k = (cos, sin) of link
+        k's absolute angle), J̇w = (−Σ_k l_k ω̄_k w̄_k u_k, 0), ω̄ = S q̇, w̄ = S w."""
+        links, _, _ = self._links(q)
+        wq, ww = ca.cumsum(dq), ca.cumsum(w)
+        acc = 0
+        for k, (_, c, s) in enumerate(links):
+            acc = acc - self.lengths[k] * (wq[k] * ww[k]) * ca.vertcat(c, s)
+        return ca.vertcat(acc, 0)
+
     def solve_jacobian(self, q, rhs):
         """J⁻¹ rhs (rhs: 3 rows, any columns) in closed form for 3 links: in absolute link rates
         ω̄ = S q̇ (S lower-triangular ones), J = J̄S with J̄ = [l₁n₁ l₂n₂ l₃n₃; 0 0 1], so ω̄₃ = y₃,
@@ -201,18 +211,24 @@ class PlanarArm:
         coriolis = ca.horzcat(*_suffix_sums([rows[:, j] for j in range(n)]))
         return self.mass_matrix(q), coriolis, self.gravity(q, gravity)
 
-    def inverse_kinematics(self, pose):
+    def tip_cos_sin(self, q):
+        """(cos, sin) of the last link's absolute angle (the end effector's), as the kinematics use."""
+        links, _, _ = self._links(q)
+        return links[-1][1], links[-1][2]
+
+    def inverse_kinematics(self, pose, cs=None):
         """Joint angles putting the end effector at ``pose`` (3-link closed form).
 
         Returns an ``InverseKinematics``: q with q1, q3 wrapped to (−π, π]; the same angles
         unwrapped; reach = 1 − cos²(q2), positive where the pose is reachable off the elbow
         singularity; and the cosines and sines of the absolute link angles, algebraically
-        (no atan2, no sin/cos of the solution).
+        (no atan2, no sin/cos of the solution). ``cs``: (cos, sin) of pose[2] where the caller
+        has them.
         """
         if self.n != 3:
             raise NotImplementedError("closed-form inverse kinematics is for 3-link arms")
         l1, l2, l3 = self.lengths[0], self.lengths[1], self.lengths[2]
-        c3, s3 = ca.cos(pose[2]), ca.sin(pose[2])
+        c3, s3 = frames.cos_sin(pose[2] if cs is None else cs)
         wrist = pose[0:2] - l3 * ca.vertcat(c3, s3)
         w = frames.rot(self.base[2]).T @ (wrist - self.base[0:2])
         ww = ca.dot(w, w)
@@ -222,13 +238,14 @@ class PlanarArm:
         q2 = ca.atan2(s2, c2)
         q1 = ca.atan2(w[1], w[0]) - ca.atan2(l2 * s2, l1 + l2 * c2)
         q3 = pose[2] - self.base[2] - q1 - q2
-        wrapped = ca.vertcat(frames.wrap(q1), q2, frames.wrap(pose[2] - self.base[2] - frames.wrap(q1) - q2))
         # cos, sin of q1 = atan2(w) − atan2(l2 s2, l1 + l2 c2), both vectors of length |w|
         k1, k2 = l1 + l2 * c2, l2 * s2
         cq1, sq1 = (w[0] * k1 + w[1] * k2) / ww, (w[1] * k1 - w[0] * k2) / ww
-        cb, sb = ca.cos(self.base[2]), ca.sin(self.base[2])
-        ca1, sa1 = cb * cq1 - sb * sq1, sb * cq1 + cb * sq1
+        ca1, sa1 = frames.angle_sum(frames.cos_sin(self.base[2]), (cq1, sq1))
         ca2, sa2 = ca1 * c2 - sa1 * s2, sa1 * c2 + ca1 * s2
+        # q1, q3 wrapped to (−π, π] from their cosines and sines (q3 = α₃ − α₂): one atan2 each
+        cq3, sq3 = frames.angle_difference((c3, s3), (ca2, sa2))
+        wrapped = ca.vertcat(ca.atan2(sq1, cq1), q2, ca.atan2(sq3, cq3))
         return InverseKinematics(wrapped, ca.vertcat(q1, q2, q3), reach,
                                  ca.vertcat(ca1, ca2, c3), ca.vertcat(sa1, sa2, s3))
 

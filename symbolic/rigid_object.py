@@ -6,6 +6,9 @@ Choices (README, "Internal force"):
 - P = [D_a⁻ᵀ R̃; −D_b⁻ᵀ R̃], R̃ = blockdiag(R(φ), 1): f is the squeeze wrench in the
   object frame, referred to its centre of mass. Arm a pushes with +f, arm b with −f;
   f = ½ R̃ᵀ (D_aᵀF_a − D_bᵀF_b).
+
+The object angle ``phi`` of every function is an SX scalar (rad) or its (cos, sin) pair
+(``frames.cos_sin``), so a caller that has the cosine and sine computes no new ones.
 """
 from dataclasses import dataclass
 

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "9f8560baac21b5b180e8626a2cc2d5ef7b660b341747ae01827d39641cd7eb6e",
+    "058283d38f438c59e0a3103261c68c7b5ffc8c97587f5cf047a1b245f52e10ac",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
