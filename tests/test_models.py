@@ -1,9 +1,12 @@
 """Many models in one process: the per-model libraries, the ABI the runtime describes, and the
-seed's results bit for bit as they were before the change.
+seed's results as they were before the change, to round-off.
 
 ``tests/data/seed_before_models.npz`` and ``tests/data/sweep_before_models.csv`` were recorded
 with the single-model library (commit 3a88623, before the model table existed): the seed's
-closed loop, a delayed run, controller steps and Model outputs; they must be reproduced exactly.
+closed loop, a delayed run, controller steps and Model outputs. They were reproduced bit for bit
+until the planar kernels' closed forms (issue 13, item 1: closed-form arm dynamics and Jacobian
+solves, an LDLᵀ solve, angle sums) changed the order of the floating-point operations; they are
+now reproduced to the round-off bounds below, each about 100× the largest difference measured.
 """
 import ctypes
 import csv
@@ -27,52 +30,87 @@ BEFORE = np.load(DATA / "seed_before_models.npz")
 TRACE = ("t", "q", "dq", "q_d", "dq_d", "f", "f_d", "tau", "theta_hat", "closure")
 
 
-# --------------------------------------------------------------------------- bit for bit
+# --------------------------------------------------------------------------- to round-off
+#: Bounds on |now − before| relative to the largest |before| of each array. Largest differences
+#: measured after the closed forms (commit of this change), relative: closed loop (12 s): joints
+#: q 1.1e-15, rates 8.0e-15, forces f 3.5e-13, torques 1.8e-13, estimates 4.6e-15; delayed run (2 s):
+#: f 7.6e-13, torques 3.3e-13; controller steps: torques 1.6e-15, estimates 2.4e-14; Model: W 1.4e-15,
+#: q̈ 1.2e-14, F 1.2e-14, q_c 2.8e-16. No growth along the run: the loop is contracting, not chaotic.
+RUN_RTOL = 1e-11        # whole closed-loop runs (q, f, τ, Θ̂ along 12 000 steps)
+EVAL_RTOL = 1e-12       # single evaluations (controller steps from the same states, Model outputs)
+#: the closure residual is round-off itself (≤ 4.4e-16 m before and now): compared absolutely
+CLOSURE_ATOL = 1e-14
+
+
+def assert_close(actual, before, rtol, what, atol=0.0):
+    """|actual − before| ≤ rtol · max|before| + atol elementwise, naming ``what`` on failure."""
+    actual, before = np.asarray(actual, dtype=float), np.asarray(before, dtype=float)
+    assert actual.shape == before.shape, f"{what}: shape {actual.shape}, expected {before.shape}"
+    bound = rtol * np.abs(before).max() + atol
+    worst = np.abs(actual - before).max()
+    assert worst <= bound, f"{what}: largest difference {worst:.3e} exceeds {bound:.3e}"
+
+
 @pytest.fixture(scope="module")
 def seed_run():
     return pycoop.simulate("seed")
 
 
 @pytest.mark.parametrize("key", TRACE)
-def test_seed_closed_loop_is_bit_identical_to_before(seed_run, key):
-    np.testing.assert_array_equal(getattr(seed_run, key), BEFORE[key])
+def test_seed_closed_loop_matches_before(seed_run, key):
+    if key in ("t", "q_d", "f_d"):         # time and the reference: unchanged, bit for bit
+        np.testing.assert_array_equal(getattr(seed_run, key), BEFORE[key])
+    elif key == "closure":
+        assert_close(seed_run.closure, BEFORE["closure"], 0.0, key, atol=CLOSURE_ATOL)
+    else:
+        assert_close(getattr(seed_run, key), BEFORE[key], RUN_RTOL, key)
 
 
-def test_delayed_run_is_bit_identical_to_before():
+def test_delayed_run_matches_before():
     run = pycoop.simulate("seed", duration=2.0, force_delay=0.003, kp=0.3)
     for key in ("q", "f", "tau", "theta_hat"):
-        np.testing.assert_array_equal(getattr(run, key), BEFORE["delayed_" + key], err_msg=key)
+        assert_close(getattr(run, key), BEFORE["delayed_" + key], RUN_RTOL, "delayed " + key)
 
 
-def test_controller_api_is_bit_identical_to_before(seed_run):
+def test_controller_api_matches_before(seed_run):
     c = Controller("seed")
     taus = [c.step(i * 1e-3, seed_run.q[i * 1000], np.concatenate([seed_run.dq[i * 1000], np.zeros(3)]),
                    seed_run.f[i * 1000]) for i in range(12)]
-    np.testing.assert_array_equal(np.array(taus), BEFORE["controller_tau"])
-    np.testing.assert_array_equal(c.estimates(), BEFORE["controller_theta"])
+    assert_close(np.array(taus), BEFORE["controller_tau"], EVAL_RTOL, "controller tau")
+    assert_close(c.estimates(), BEFORE["controller_theta"], EVAL_RTOL, "controller estimates")
 
 
-def test_model_outputs_are_bit_identical_to_before(seed_run):
+def test_model_outputs_match_before(seed_run):
     m = pycoop.Model("seed")
     qs = BEFORE["model_q"]
-    np.testing.assert_array_equal(np.array([m.dependent(q) for q in qs]), BEFORE["model_qc"])
+    assert_close(np.array([m.dependent(q) for q in qs]), BEFORE["model_qc"], EVAL_RTOL, "dependent")
     rows = [i * 500 for i in range(len(qs))]
     W = [m.regressor(q, seed_run.dq[k], seed_run.dq_d[k], seed_run.dq_d[k]) for q, k in zip(qs, rows)]
-    np.testing.assert_array_equal(np.array(W), BEFORE["model_W"])
+    assert_close(np.array(W), BEFORE["model_W"], EVAL_RTOL, "regressor")
     fd = [m.forward_dynamics(q, seed_run.dq[k], seed_run.tau[k]) for q, k in zip(qs, rows)]
-    np.testing.assert_array_equal(np.array([a for a, _ in fd]), BEFORE["model_ddq"])
-    np.testing.assert_array_equal(np.array([F for _, F in fd]), BEFORE["model_F"])
+    assert_close(np.array([a for a, _ in fd]), BEFORE["model_ddq"], EVAL_RTOL, "ddq")
+    assert_close(np.array([F for _, F in fd]), BEFORE["model_F"], EVAL_RTOL, "F")
 
 
-def test_sweep_table_is_bit_identical_to_before(tmp_path):
+def test_sweep_table_matches_before(tmp_path):
     from pycoop.sweep import sweep
     sweep("seed", grid={"control.kp": [0.2, 0.6]}, perturb={"object.mass": "20%"}, samples=2, seed=3,
           overrides={"sim.duration": 0.3}, workers=1, out=tmp_path, progress=False)
     timing = {"wall_time_s", "point_time_s"}
     before = list(csv.DictReader(open(DATA / "sweep_before_models.csv")))
+    now = list(csv.DictReader(open(tmp_path / "results.csv")))
     columns = [k for k in before[0] if k not in timing]        # the columns of then; later ones are added
-    read = lambda rows: [{k: row[k] for k in columns} for row in rows]
-    assert read(csv.DictReader(open(tmp_path / "results.csv"))) == read(before)
+    assert len(now) == len(before)
+    # measured: the estimates and force errors differ by ≤ 1.3e-15 relative; text columns are equal
+    for row, old in zip(now, before):
+        for k in columns:
+            try:
+                value, expected = float(row[k]), float(old[k])
+            except ValueError:
+                assert row[k] == old[k], f"column {k}: {row[k]!r}, expected {old[k]!r}"
+                continue
+            assert value == pytest.approx(expected, rel=EVAL_RTOL, abs=0.0, nan_ok=True), \
+                f"column {k}: {value!r}, expected {expected!r}"
 
 
 # --------------------------------------------------------------------------- the ABI
