@@ -230,20 +230,24 @@ class PlanarArm:
         l1, l2, l3 = self.lengths[0], self.lengths[1], self.lengths[2]
         c3, s3 = frames.cos_sin(pose[2] if cs is None else cs)
         wrist = pose[0:2] - l3 * ca.vertcat(c3, s3)
-        w = frames.rot(self.base[2]).T @ (wrist - self.base[0:2])
-        ww = ca.dot(w, w)
+        v = wrist - self.base[0:2]                      # the wrist from the first joint, world axes
+        ww = ca.dot(v, v)
         c2 = (ww - l1 ** 2 - l2 ** 2) / (2 * l1 * l2)
         reach = 1 - c2 ** 2
         s2 = self.elbow * ca.sqrt(reach)
-        q2 = ca.atan2(s2, c2)
-        q1 = ca.atan2(w[1], w[0]) - ca.atan2(l2 * s2, l1 + l2 * c2)
-        q3 = pose[2] - self.base[2] - q1 - q2
-        # cos, sin of q1 = atan2(w) − atan2(l2 s2, l1 + l2 c2), both vectors of length |w|
         k1, k2 = l1 + l2 * c2, l2 * s2
-        cq1, sq1 = (w[0] * k1 + w[1] * k2) / ww, (w[1] * k1 - w[0] * k2) / ww
-        ca1, sa1 = frames.angle_sum(frames.cos_sin(self.base[2]), (cq1, sq1))
+        # the unwrapped angles (only kernels that output them build these atan2)
+        w = frames.rot(self.base[2]).T @ v              # the wrist in the base frame
+        q2 = ca.atan2(s2, c2)
+        q1 = ca.atan2(w[1], w[0]) - ca.atan2(k2, k1)
+        q3 = pose[2] - self.base[2] - q1 - q2
+        # cos, sin of the absolute angle α₁ = atan2(v) − atan2(k2, k1) (v and (k1, k2) both of
+        # length |v|): no rotation into the base frame, no sin/cos of the base angle
+        inv_ww = 1 / ww
+        ca1, sa1 = (v[0] * k1 + v[1] * k2) * inv_ww, (v[1] * k1 - v[0] * k2) * inv_ww
         ca2, sa2 = ca1 * c2 - sa1 * s2, sa1 * c2 + ca1 * s2
-        # q1, q3 wrapped to (−π, π] from their cosines and sines (q3 = α₃ − α₂): one atan2 each
+        # q1 = α₁ − θ_base, q3 = α₃ − α₂ wrapped to (−π, π] from their cosines and sines
+        cq1, sq1 = frames.angle_difference((ca1, sa1), frames.cos_sin(self.base[2]))
         cq3, sq3 = frames.angle_difference((c3, s3), (ca2, sa2))
         wrapped = ca.vertcat(ca.atan2(sq1, cq1), q2, ca.atan2(sq3, cq3))
         return InverseKinematics(wrapped, ca.vertcat(q1, q2, q3), reach,

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "058283d38f438c59e0a3103261c68c7b5ffc8c97587f5cf047a1b245f52e10ac",
+    "ad7af02763c9a9aeeafc7e192e6336b9bcb36f2a37fede34338e3fc7dd89b8f4",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
