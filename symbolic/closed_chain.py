@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from . import frames, layout, rigid_object, trig
-from .planar_arm import PlanarArm
+from .planar_arm import PlanarArm, absolute_forces, relative_rates, times_s
 from .rigid_object import PlanarObject
 
 
@@ -82,8 +82,12 @@ class ClosedChain:
         self.jac = (arm_a.jacobian(q), arm_b.jacobian(qc))
         self.D = tuple(rigid_object.grasp_matrix(phi, g) for g in self.grasps)
         self.Dinv = tuple(rigid_object.grasp_matrix_inverse(phi, g) for g in self.grasps)
-        self.V = self.Dinv[0] @ self.jac[0]            # ẋ_o = V q̇ (= A T)
-        self.T1 = arm_b.solve_jacobian(qc, self.D[1] @ self.V)
+        # in arm a's absolute link rates ω̄_a = S q̇ (S lower-triangular ones): ẋ_o = Ṽω̄_a and arm b's
+        # absolute link rates T̃ω̄_a, from J̄ (J = J̄S) in closed form
+        self.Vbar = self.Dinv[0] @ arm_a.jacobian_absolute(q)
+        self.Tbar = arm_b.solve_jacobian_absolute(qc, self.D[1] @ self.Vbar)
+        self.V = times_s(self.Vbar)                    # ẋ_o = V q̇ (= A T)
+        self.T1 = relative_rates(times_s(self.Tbar))   # T₁ = S⁻¹T̃S
         self.T = ca.vertcat(ca.SX.eye(n), self.T1)
         self.dqt = self.T @ dq
         self.Jt = ca.diagcat(*self.jac)
@@ -113,6 +117,9 @@ class ClosedChain:
         # E = TᵀH = M_a + T₁ᵀM_bT₁ + VᵀM_oV, written per part (no 6×6 products), symmetric
         # by construction (the upper triangle, mirrored)
         self.E = _symmetric(self.Mt[:n, :n], [(self.T1, self.Mt[n:, n:] @ self.T1), (self.V, self.Mo @ self.V)])
+        # the same in arm a's absolute link angles, E = SᵀĒS: Ē = M̄_a + T̃ᵀM̄_bT̃ + ṼᵀM_oṼ
+        self.Mbar_a, self.Mbar_b = arm_a.mass_matrix_absolute(q), arm_b.mass_matrix_absolute(qc)
+        self.Ebar = _symmetric(self.Mbar_a, [(self.Tbar, self.Mbar_b @ self.Tbar), (self.Vbar, self.Mo @ self.Vbar)])
 
     def ddt(self, expr):
         """Time derivative of an expression of q_t (and arm b's cos/sin symbols) along q̇_t = T q̇."""
@@ -145,43 +152,58 @@ class ClosedChain:
                                 for i, (arm, qi) in enumerate(zip(self.arms, (self.sym.q, self.sym.qc)))])
         return self.Mt @ acc + coriolis + self.A.T @ self.Mo @ (self.V @ ddqr + vdot_w) + self.G
 
-    def _velocity_products(self):
-        """At q̈ = 0: ẍ_o⁰ = V̇q̇, q̈_c⁰ = Ṫ₁q̇ and the arms' Coriolis vectors C_i q̇_i; then
-        N q̇ = M_t [0; q̈_c⁰] + C_t q̇_t + AᵀM_o ẍ_o⁰ without forming N, Ȧ or M̄."""
+    def _absolute_forces(self, tau, d_t):
+        """(ā, b̄, ẍ_o⁰): each arm's equation at q̈ = 0 in its absolute link angles,
+        ā = S⁻ᵀ(τ_a − d_a) − ḡ_a − c̄_a(ω̄_a) and b̄ = S⁻ᵀ(τ_b − d_b) − ḡ_b − c̄_b(ω̄_b) − M̄_b ω̄̇_b⁰,
+        with ω̄_a = S q̇, ω̄_b = T̃ω̄_a, and the accelerations at q̈ = 0 from the constraint identities
+        (``_motion_rates``): ẍ_o⁰ = D_a⁻¹(J̄̇_a ω̄_a − Ḋ_a ẋ_o), ω̄̇_b⁰ = J̄_b⁻¹(Ḋ_b ẋ_o + D_b ẍ_o⁰ − J̄̇_b ω̄_b)."""
         n = layout.N_JOINTS
-        qc0, xo0 = self._motion_rates(self.sym.dq)
-        dqs = (self.sym.dq, self.dqt[n:])
-        coriolis = [arm.coriolis(qi, v, self.gravity)
-                    for arm, qi, v in zip(self.arms, (self.sym.q, self.sym.qc), dqs)]
-        return xo0, qc0, coriolis
+        (arm_a, arm_b), (q, qc, dq) = self.arms, (self.sym.q, self.sym.qc, self.sym.dq)
+        om_a = ca.cumsum(dq)
+        om_b = self.Tbar @ om_a
+        e = ca.SX.sym("e", 3)   # a placeholder held fixed
+        along = lambda expr, value: ca.substitute(ca.jtimes(expr, q, dq), e, value)
+        dxo = self.Vbar @ om_a
+        xo0 = self.Dinv[0] @ (arm_a.jacobian_rate_absolute(q, om_a, om_a) - along(self.D[0] @ e, dxo))
+        acc_b0 = arm_b.solve_jacobian_absolute(
+            qc, along(self.D[1] @ e, dxo) + self.D[1] @ xo0 - arm_b.jacobian_rate_absolute(qc, om_b, om_b))
+        a_bar = (absolute_forces(tau[:n] - d_t[:n]) - arm_a.gravity_absolute(q, self.gravity)
+                 - arm_a.coriolis_absolute(q, om_a))
+        b_bar = (absolute_forces(tau[n:] - d_t[n:]) - arm_b.gravity_absolute(qc, self.gravity)
+                 - arm_b.coriolis_absolute(qc, om_b) - self.Mbar_b @ acc_b0)
+        return a_bar, b_bar, xo0
+
+    def _absolute_accelerations(self, tau, d_t, d_o):
+        """(ω̄̇_a, ā, b̄): Ē ω̄̇_a = ā + T̃ᵀb̄ − Ṽᵀ(d_o + G_o + M_o ẍ_o⁰), by the explicit LDLᵀ."""
+        a_bar, b_bar, xo0 = self._absolute_forces(tau, d_t)
+        rhs = a_bar + self.Tbar.T @ b_bar - self.Vbar.T @ (d_o + self.Go + self.Mo @ xo0)
+        return ldl_solve(self.Ebar, rhs), a_bar, b_bar
 
     def joint_accelerations(self, tau, d_t, d_o):
         """q̈ of the true plant: E⁻¹Tᵀ(τ − N q̇ − G − d), d = d_t + Aᵀd_o, with TᵀBᵀ = 0
-        removing the internal force. Written per arm: Tᵀx = x_a + T₁ᵀx_b, TᵀAᵀ = Vᵀ."""
+        removing the internal force. Solved in arm a's absolute link angles, where E = SᵀĒS and
+        Tᵀx = Sᵀ(S⁻ᵀx_a + T̃ᵀS⁻ᵀx_b): q̈ = S⁻¹Ē⁻¹(ā + T̃ᵀb̄ − Ṽᵀ(d_o + G_o + M_oẍ_o⁰))."""
+        return relative_rates(self._absolute_accelerations(tau, d_t, d_o)[0])
+
+    def accelerations_per_torque(self):
+        """∂q̈/∂τ = E⁻¹Tᵀ = S⁻¹Ē⁻¹[S⁻ᵀ, T̃ᵀS⁻ᵀ] (n×2n), sharing Ē's factors with q̈."""
         n = layout.N_JOINTS
-        xo0, qc0, (c_a, c_b) = self._velocity_products()
-        mb = self.Mt[n:, n:]
-        r_a = tau[:n] - d_t[:n] - self.Gt[:n] - c_a
-        r_b = tau[n:] - d_t[n:] - self.Gt[n:] - c_b - mb @ qc0
-        rhs = r_a + self.T1.T @ r_b - self.V.T @ (d_o + self.Go + self.Mo @ xo0)
-        return ldl_solve(self.E, rhs)
+        s_inv_t = ca.horzcat(*[absolute_forces(ca.SX.eye(n)[:, j]) for j in range(n)])
+        return relative_rates(ldl_solve(self.Ebar, ca.horzcat(s_inv_t, self.Tbar.T @ s_inv_t)))
 
     def forward_dynamics(self, tau, d_t, d_o):
         """q̈, internal force f and grasp wrenches F (2n: F_a then F_b) of the true plant.
 
-        q̈ from ``joint_accelerations``; then each arm's equation gives its wrench,
-        J_iᵀF_i = τ_i − d_i − G_i − C_i q̇_i − M_i q̈_i (one n×n solve per arm), and f = P⁺F.
+        q̈ from ``joint_accelerations``; then each arm's equation gives its wrench, in absolute
+        link angles J̄_iᵀF_i = S⁻ᵀ(τ_i − d_i − G_i − C_i q̇_i − M_i q̈_i): ā − M̄_aω̄̇_a for arm a,
+        b̄ − M̄_bT̃ω̄̇_a for arm b (one closed-form solve per arm), and f = P⁺F.
         """
-        n = layout.N_JOINTS
-        ddq = self.joint_accelerations(tau, d_t, d_o)
-        xo0, qc0, (c_a, c_b) = self._velocity_products()
-        ddqc = self.T1 @ ddq + qc0
-        rest_a = tau[:n] - d_t[:n] - self.Gt[:n] - c_a - self.Mt[:n, :n] @ ddq
-        rest_b = tau[n:] - d_t[n:] - self.Gt[n:] - c_b - self.Mt[n:, n:] @ ddqc
-        grasp_wrench = ca.vertcat(self.arms[0].solve_jacobian_transpose(self.sym.q, rest_a),
-                                  self.arms[1].solve_jacobian_transpose(self.sym.qc, rest_b))
+        acc, a_bar, b_bar = self._absolute_accelerations(tau, d_t, d_o)
+        grasp_wrench = ca.vertcat(
+            self.arms[0].solve_jacobian_transpose_absolute(self.sym.q, a_bar - self.Mbar_a @ acc),
+            self.arms[1].solve_jacobian_transpose_absolute(self.sym.qc, b_bar - self.Mbar_b @ (self.Tbar @ acc)))
         f = self.Pplus @ grasp_wrench
-        return ddq, f, grasp_wrench
+        return relative_rates(acc), f, grasp_wrench
 
     def regressor(self, dqr, ddqr):
         """W with W Θ = H q̈_r + N q̇_r + G (linear in Θ = theta)."""

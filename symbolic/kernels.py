@@ -6,7 +6,7 @@ itself; matrices are dense and column-major (CasADi's convention).
 import casadi as ca
 
 from . import frames, layout, rigid_object
-from .closed_chain import ClosedChain, Symbols, _arm, ldl_solve
+from .closed_chain import ClosedChain, Symbols, _arm
 
 #: The built-in planar model: its name, and the prefix of every generated symbol.
 NAME = "planar"
@@ -91,7 +91,7 @@ def build(prefix=PREFIX):
         fn("regressor", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)], chain),
         fn("forward_dynamics", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
            [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("omega", chain.omega_unwrapped),
-            ("dqc", chain.dqt[n:]), ("ddq_dtau", ldl_solve(chain.E, chain.T.T)),
+            ("dqc", chain.dqt[n:]), ("ddq_dtau", chain.accelerations_per_torque()),
             ("closure", chain.closure_residual_raw), ("health", _health(chain))], chain),
         fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
            [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)], chain),

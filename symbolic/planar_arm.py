@@ -59,44 +59,61 @@ class PlanarArm:
         columns = _suffix_sums(moments)
         return ca.horzcat(*[ca.vertcat(col, 1) for col in columns])
 
-    def jacobian_rate(self, q, dq, w):
-        """J̇(q, q̇) w in closed form: with J = J̄S and ṅ_k = −ω̄_k u_k (u_k = (cos, sin) of link
-        k's absolute angle), J̇w = (−Σ_k l_k ω̄_k w̄_k u_k, 0), ω̄ = S q̇, w̄ = S w."""
+    def jacobian_rate_absolute(self, q, omega, wbar):
+        """J̄̇ w̄ = (−Σ_k l_k ω̄_k w̄_k u_k, 0) for absolute link rates ω̄ (ṅ_k = −ω̄_k u_k, u_k the
+        (cos, sin) of link k's absolute angle)."""
         links, _, _ = self._links(q)
-        wq, ww = ca.cumsum(dq), ca.cumsum(w)
         acc = 0
         for k, (_, c, s) in enumerate(links):
-            acc = acc - self.lengths[k] * (wq[k] * ww[k]) * ca.vertcat(c, s)
+            acc = acc - self.lengths[k] * (omega[k] * wbar[k]) * ca.vertcat(c, s)
         return ca.vertcat(acc, 0)
 
-    def solve_jacobian(self, q, rhs):
-        """J⁻¹ rhs (rhs: 3 rows, any columns) in closed form for 3 links: in absolute link rates
-        ω̄ = S q̇ (S lower-triangular ones), J = J̄S with J̄ = [l₁n₁ l₂n₂ l₃n₃; 0 0 1], so ω̄₃ = y₃,
-        [l₁n₁ l₂n₂][ω̄₁; ω̄₂] = y_xy − l₃y₃n₃ =: r by Cramer's rule (determinant l₁l₂ sin q₂),
-        and q̇ = S⁻¹ω̄ (differences)."""
+    def jacobian_rate(self, q, dq, w):
+        """J̇(q, q̇) w in closed form: J = J̄S, so J̇w = J̄̇ (S w) with ω̄ = S q̇."""
+        return self.jacobian_rate_absolute(q, ca.cumsum(dq), ca.cumsum(w))
+
+    def jacobian_absolute(self, q):
+        """J̄ with J = J̄S (ω̄ = S q̇ the absolute link rates): column k is (l_k n_k, δ_kn)."""
+        links, _, _ = self._links(q)
+        jac = ca.SX(3, self.n)
+        for k, (_, c, s) in enumerate(links):
+            jac[0, k], jac[1, k] = -self.lengths[k] * s, self.lengths[k] * c
+        jac[2, self.n - 1] = 1
+        return jac
+
+    def solve_jacobian_absolute(self, q, rhs):
+        """J̄⁻¹ rhs (rhs: 3 rows, any columns), the absolute link rates, in closed form for 3
+        links: ω̄₃ = y₃ and [l₁n₁ l₂n₂][ω̄₁; ω̄₂] = y_xy − l₃y₃n₃ =: r by Cramer's rule
+        (determinant l₁l₂ sin q₂)."""
         (_, c1, s1), (_, c2, s2), (_, c3, s3) = self._three_links(q)
         l1, l2, l3 = self.lengths[0], self.lengths[1], self.lengths[2]
-        sin_q2 = s2 * c1 - s1 * c2
-        k1, k2 = 1 / (l1 * sin_q2), 1 / (l2 * sin_q2)
+        inv_sin_q2 = 1 / (s2 * c1 - s1 * c2)
+        k1, k2 = inv_sin_q2 / l1, inv_sin_q2 / l2
         columns = []
         for j in range(rhs.size2()):
             y = rhs[:, j]
             rx, ry = y[0] + l3 * y[2] * s3, y[1] - l3 * y[2] * c3
-            w1 = (rx * c2 + ry * s2) * k1
-            w2 = -(rx * c1 + ry * s1) * k2
-            columns.append(ca.vertcat(w1, w2 - w1, y[2] - w2))
+            columns.append(ca.vertcat((rx * c2 + ry * s2) * k1, -(rx * c1 + ry * s1) * k2, y[2]))
         return ca.horzcat(*columns)
 
-    def solve_jacobian_transpose(self, q, rhs):
-        """J⁻ᵀ rhs (rhs: 3-vector) in closed form for 3 links: J̄ᵀF = S⁻ᵀ rhs =: z gives
+    def solve_jacobian(self, q, rhs):
+        """J⁻¹ rhs = S⁻¹J̄⁻¹ rhs (``solve_jacobian_absolute``, then differences)."""
+        return relative_rates(self.solve_jacobian_absolute(q, rhs))
+
+    def solve_jacobian_transpose_absolute(self, q, z):
+        """F with J̄ᵀF = z (z: 3-vector, absolute generalised forces) in closed form for 3 links:
         l₁n₁·F_xy = z₁, l₂n₂·F_xy = z₂ (a 2×2 solve) and F₃ = z₃ − l₃n₃·F_xy."""
         (_, c1, s1), (_, c2, s2), (_, c3, s3) = self._three_links(q)
         l1, l2, l3 = self.lengths[0], self.lengths[1], self.lengths[2]
-        sin_q2 = s2 * c1 - s1 * c2
-        z1, z2 = (rhs[0] - rhs[1]) / l1, (rhs[1] - rhs[2]) / l2
+        inv_sin_q2 = 1 / (s2 * c1 - s1 * c2)
+        z1, z2 = z[0] / l1, z[1] / l2
         # [−s₁ c₁; −s₂ c₂] F_xy = (z₁, z₂), determinant sin q₂
-        fx, fy = (z1 * c2 - z2 * c1) / sin_q2, (z1 * s2 - z2 * s1) / sin_q2
-        return ca.vertcat(fx, fy, rhs[2] - l3 * (c3 * fy - s3 * fx))
+        fx, fy = (z1 * c2 - z2 * c1) * inv_sin_q2, (z1 * s2 - z2 * s1) * inv_sin_q2
+        return ca.vertcat(fx, fy, z[2] - l3 * (c3 * fy - s3 * fx))
+
+    def solve_jacobian_transpose(self, q, rhs):
+        """J⁻ᵀ rhs (rhs: 3-vector): J̄ᵀF = S⁻ᵀ rhs (``solve_jacobian_transpose_absolute``)."""
+        return self.solve_jacobian_transpose_absolute(q, absolute_forces(rhs))
 
     def _three_links(self, q):
         if self.n != 3:
@@ -141,14 +158,24 @@ class PlanarArm:
         sin = {(i, j): s[i] * c[j] - c[i] * s[j] for i in range(n) for j in range(i + 1, n)}
         return cos, sin
 
-    def mass_matrix(self, q):
-        """M = SᵀM̄S (n×n, symmetric by construction), M̄_ij = β_ij cos(α_i − α_j)."""
+    def mass_matrix_absolute(self, q):
+        """M̄ (n×n, symmetric by construction), M̄_ij = β_ij cos(α_i − α_j): the kinetic
+        energy is ½ ω̄ᵀM̄ω̄ in the absolute link rates ω̄ = S q̇."""
         beta, _, c, s = self._absolute(q)
         cos, _ = self._pair_trig(c, s)
         n = self.n
-        bar = [[beta[min(i, j), max(i, j)] * (1 if i == j else cos[min(i, j), max(i, j)])
-                for j in range(n)] for i in range(n)]
-        rows = _suffix_sums([ca.horzcat(*row) for row in bar])        # SᵀM̄, row by row
+        bar = ca.SX(n, n)
+        for i in range(n):
+            bar[i, i] = beta[i, i]
+            for j in range(i + 1, n):
+                bar[i, j] = bar[j, i] = beta[i, j] * cos[i, j]
+        return bar
+
+    def mass_matrix(self, q):
+        """M = SᵀM̄S (n×n, symmetric by construction), M̄_ij = β_ij cos(α_i − α_j)."""
+        n = self.n
+        bar = self.mass_matrix_absolute(q)
+        rows = _suffix_sums([bar[i, :] for i in range(n)])             # SᵀM̄, row by row
         full = ca.vertcat(*rows)
         cols = _suffix_sums([full[:, j] for j in range(n)])           # (SᵀM̄)S, column by column
         mass = ca.SX(n, n)
@@ -166,15 +193,18 @@ class PlanarArm:
         prod = [wq[j] * ww[j] for j in range(self.n)]
         return self._apply_sin_beta(beta, sin, prod)
 
-    def coriolis(self, q, dq, gravity=None):
-        """C(q, q̇) q̇ = Sᵀc̄, c̄_i = Σ_j β_ij sin(α_i − α_j) ω̄_j² (no M, no Ṁ)."""
+    def coriolis_absolute(self, q, omega):
+        """c̄ with Cq̇ = Sᵀc̄: c̄_i = Σ_j β_ij sin(α_i − α_j) ω̄_j², ω̄ the absolute link rates."""
         beta, _, c, s = self._absolute(q)
         _, sin = self._pair_trig(c, s)
-        wq = ca.cumsum(dq)
-        return self._apply_sin_beta(beta, sin, [wq[j] ** 2 for j in range(self.n)])
+        return self._sin_beta(beta, sin, [omega[j] ** 2 for j in range(self.n)])
 
     def _apply_sin_beta(self, beta, sin, x):
         """Sᵀ y with y_i = Σ_{j≠i} β_ij sin(α_i − α_j) x_j (sin antisymmetric)."""
+        return ca.vertcat(*_suffix_sums(ca.vertsplit(self._sin_beta(beta, sin, x))))
+
+    def _sin_beta(self, beta, sin, x):
+        """y_i = Σ_{j≠i} β_ij sin(α_i − α_j) x_j (sin antisymmetric)."""
         n = self.n
         y = []
         for i in range(n):
@@ -185,13 +215,16 @@ class PlanarArm:
                 elif j < i:
                     acc = acc - beta[j, i] * sin[j, i] * x[j]
             y.append(acc)
-        return ca.vertcat(*_suffix_sums(y))
+        return ca.vertcat(*y)
+
+    def gravity_absolute(self, q, gravity):
+        """ḡ with G = Sᵀḡ: ḡ_i = −γ_i g·n_i, the potential's gradient in the absolute angles."""
+        _, gamma, c, s = self._absolute(q)
+        return ca.vertcat(*[-gamma[i] * (gravity[1] * c[i] - gravity[0] * s[i]) for i in range(self.n)])
 
     def gravity(self, q, gravity):
         """G = Sᵀḡ, ḡ_i = −γ_i g·n_i, the gradient of the potential energy."""
-        _, gamma, c, s = self._absolute(q)
-        bar = [-gamma[i] * (gravity[1] * c[i] - gravity[0] * s[i]) for i in range(self.n)]
-        return ca.vertcat(*_suffix_sums(bar))
+        return ca.vertcat(*_suffix_sums(ca.vertsplit(self.gravity_absolute(q, gravity))))
 
     def dynamics(self, q, dq, gravity):
         """M (n×n), C (n×n, Christoffel form: Ṁ − 2C skew) and G (n) of the arm, in closed
@@ -273,3 +306,22 @@ def _suffix_sums(items):
         acc = x if acc is None else acc + x
         out.append(acc)
     return out[::-1]
+
+
+def absolute_forces(tau):
+    """S⁻ᵀτ: generalised forces of the relative joints as forces of the absolute link angles
+    (τ_k − τ_{k+1}, the last one as is)."""
+    n = tau.numel()
+    return ca.vertcat(*[tau[k] - tau[k + 1] for k in range(n - 1)], tau[n - 1])
+
+
+def relative_rates(omega):
+    """S⁻¹ω̄ row by row: relative joint rates (or accelerations) from absolute link ones
+    (ω̄₁, ω̄₂ − ω̄₁, …); ``omega`` may have several columns."""
+    rows = [omega[k, :] for k in range(omega.size1())]
+    return ca.vertcat(rows[0], *[rows[k] - rows[k - 1] for k in range(1, len(rows))])
+
+
+def times_s(matrix):
+    """M S (S lower-triangular ones): column j of the result is Σ_{k≥j} M[:, k]."""
+    return ca.horzcat(*_suffix_sums([matrix[:, j] for j in range(matrix.size2())]))

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "ad7af02763c9a9aeeafc7e192e6336b9bcb36f2a37fede34338e3fc7dd89b8f4",
+    "fd20ab26d573324e777bedba801d418e9175250460018525c937d4737e549aa2",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
