@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from . import frames, layout, rigid_object, trig
-from .planar_arm import PlanarArm, absolute_forces, relative_rates, times_s
+from .planar_arm import PlanarArm, absolute_forces, relative_rates, suffix_sums, times_s
 from .rigid_object import PlanarObject
 
 
@@ -94,7 +94,9 @@ class ClosedChain:
         self.Dplus = rigid_object.generalized_inverse(phi, self.grasps)
         self.P = rigid_object.internal_basis(phi, self.grasps)
         self.Pplus = rigid_object.internal_projector(phi, self.grasps)
-        self.A = self.Dplus @ self.Jt
+        # A = D⁺J_t = ½[D_a⁻¹J_a, D_b⁻¹J_b] = ½[V, Ū_bS], Ū_b = D_b⁻¹J̄_b
+        self.Ubar_b = self.Dinv[1] @ arm_b.jacobian_absolute(qc)
+        self.A = 0.5 * ca.horzcat(self.V, times_s(self.Ubar_b))
         self.Tdot = self.ddt(self.T)
         self.Adot = self.ddt(self.A)
         self.dpose = self.A @ self.dqt
@@ -113,7 +115,9 @@ class ClosedChain:
         self.H = mbar @ self.T
         self.N = mbar @ self.Tdot + self.Ct @ self.T + self.A.T @ self.Mo @ self.Adot @ self.T
         self.G = self.A.T @ self.Go + self.Gt
-        self.Bt = self.Jt.T @ self.P
+        # Bᵀ = J_tᵀP = [(D_a⁻¹J_a)ᵀR̃; −(D_b⁻¹J_b)ᵀR̃] (P's columns: rigid_object.internal_basis)
+        rotation = rigid_object.object_rotation(phi)
+        self.Bt = ca.vertcat(self.V.T @ rotation, -times_s(self.Ubar_b).T @ rotation)
         # E = TᵀH = M_a + T₁ᵀM_bT₁ + VᵀM_oV, written per part (no 6×6 products), symmetric
         # by construction (the upper triangle, mirrored)
         self.E = _symmetric(self.Mt[:n, :n], [(self.T1, self.Mt[n:, n:] @ self.T1), (self.V, self.Mo @ self.V)])
@@ -125,48 +129,49 @@ class ClosedChain:
         """Time derivative of an expression of q_t (and arm b's cos/sin symbols) along q̇_t = T q̇."""
         return self.arms[1].calculus.jtimes(expr, self.qt, self.dqt)
 
-    def _motion_rates(self, w):
-        """(Ṫ₁w, V̇w) along the motion, for an n-vector w, from differentiating the constraint
-        identities V = D_a⁻¹J_a and J_b T₁ = D_b V along q̇ (no derivative of a solve):
-        V̇w = D_a⁻¹(J̇_a w − Ḋ_a V w),  Ṫ₁w = J_b⁻¹(Ḋ_b V w + D_b V̇w − J̇_b T₁w)."""
-        q, qc, dq = self.sym.q, self.sym.qc, self.sym.dq
-        dqc = self.dqt[layout.N_JOINTS:]
+    def _absolute_rates(self, w_bar):
+        """(V̇w, SṪ₁w) along the motion for a rate w of arm a's joints given as w̄ = S w, from
+        differentiating the constraint identities V = D_a⁻¹J_a and J_bT₁ = D_bV along q̇ (no
+        derivative of a solve), with J = J̄S and arm b's absolute rates ω̄_b = T̃ω̄_a:
+        V̇w = D_a⁻¹(J̄̇_a w̄ − Ḋ_a Ṽw̄),  SṪ₁w = J̄_b⁻¹(Ḋ_b Ṽw̄ + D_b V̇w − J̄̇_b T̃w̄)."""
+        (arm_a, arm_b), (q, qc, dq) = self.arms, (self.sym.q, self.sym.qc, self.sym.dq)
+        om_a = ca.cumsum(dq)
         e = ca.SX.sym("e", 3)   # a placeholder held fixed
-        along = lambda expr, x, dx, hold, value: ca.substitute(ca.jtimes(expr, x, dx), hold, value)
-        vw, t1w = self.V @ w, self.T1 @ w
-        vdot_w = self.Dinv[0] @ (self.arms[0].jacobian_rate(q, dq, w) - along(self.D[0] @ e, q, dq, e, vw))
-        t1dot_w = self.arms[1].solve_jacobian(qc, along(self.D[1] @ e, q, dq, e, vw) + self.D[1] @ vdot_w
-                                              - self.arms[1].jacobian_rate(qc, dqc, t1w))
-        return t1dot_w, vdot_w
+        along = lambda expr, value: ca.substitute(ca.jtimes(expr, q, dq), e, value)
+        vw = self.Vbar @ w_bar
+        vdot_w = self.Dinv[0] @ (arm_a.jacobian_rate_absolute(q, om_a, w_bar) - along(self.D[0] @ e, vw))
+        t1dot_w = arm_b.solve_jacobian_absolute(
+            qc, along(self.D[1] @ e, vw) + self.D[1] @ vdot_w
+            - arm_b.jacobian_rate_absolute(qc, self.Tbar @ om_a, self.Tbar @ w_bar))
+        return vdot_w, t1dot_w
 
     def inverse_dynamics(self, dqr, ddqr):
         """H q̈_r + N q̇_r + G without forming H, N (2n×n), A's derivative or M̄:
-        M_t(T q̈_r + Ṫ q̇_r) + C_t(q̇_t) T q̇_r + AᵀM_o(V q̈_r + V̇ q̇_r) + G,
-        using AT = V (so ȦT + AṪ = V̇) and each arm's Christoffel product."""
-        n = layout.N_JOINTS
-        t1dot_w, vdot_w = self._motion_rates(dqr)
-        acc = ca.vertcat(ddqr, self.T1 @ ddqr + t1dot_w)
-        vel = ca.vertcat(dqr, self.T1 @ dqr)
-        coriolis = ca.vertcat(*[arm.christoffel(qi, self.dqt[i * n:(i + 1) * n], vel[i * n:(i + 1) * n],
-                                                self.gravity)
-                                for i, (arm, qi) in enumerate(zip(self.arms, (self.sym.q, self.sym.qc)))])
-        return self.Mt @ acc + coriolis + self.A.T @ self.Mo @ (self.V @ ddqr + vdot_w) + self.G
+        M_t(T q̈_r + Ṫ q̇_r) + C_t(q̇_t) T q̇_r + AᵀM_o(V q̈_r + V̇ q̇_r) + G, using AT = V (so
+        ȦT + AṪ = V̇) and each arm's Christoffel product; per arm in its absolute link angles,
+        Sᵀ[M̄_i ā_i + C̄_i w̄_i + ḡ_i + ½Ū_iᵀ(M_o ẍ_o + G_o)] with Ū_i = D_i⁻¹J̄_i (Aᵀ = ½[J_aᵀD_a⁻ᵀ; J_bᵀD_b⁻ᵀ])."""
+        (arm_a, arm_b), (q, qc) = self.arms, (self.sym.q, self.sym.qc)
+        om_a = ca.cumsum(self.sym.dq)
+        w_a, acc_a = ca.cumsum(dqr), ca.cumsum(ddqr)
+        vdot_w, t1dot_w = self._absolute_rates(w_a)
+        w_b, acc_b = self.Tbar @ w_a, self.Tbar @ acc_a + t1dot_w
+        wrench = self.Mo @ (self.Vbar @ acc_a + vdot_w) + self.Go
+        y_a = (self.Mbar_a @ acc_a + arm_a.christoffel_absolute(q, om_a, w_a)
+               + arm_a.gravity_absolute(q, self.gravity) + 0.5 * (self.Vbar.T @ wrench))
+        y_b = (self.Mbar_b @ acc_b + arm_b.christoffel_absolute(qc, self.Tbar @ om_a, w_b)
+               + arm_b.gravity_absolute(qc, self.gravity) + 0.5 * (self.Ubar_b.T @ wrench))
+        return ca.vertcat(suffix_sums(y_a), suffix_sums(y_b))
 
     def _absolute_forces(self, tau, d_t):
         """(ā, b̄, ẍ_o⁰): each arm's equation at q̈ = 0 in its absolute link angles,
         ā = S⁻ᵀ(τ_a − d_a) − ḡ_a − c̄_a(ω̄_a) and b̄ = S⁻ᵀ(τ_b − d_b) − ḡ_b − c̄_b(ω̄_b) − M̄_b ω̄̇_b⁰,
         with ω̄_a = S q̇, ω̄_b = T̃ω̄_a, and the accelerations at q̈ = 0 from the constraint identities
-        (``_motion_rates``): ẍ_o⁰ = D_a⁻¹(J̄̇_a ω̄_a − Ḋ_a ẋ_o), ω̄̇_b⁰ = J̄_b⁻¹(Ḋ_b ẋ_o + D_b ẍ_o⁰ − J̄̇_b ω̄_b)."""
+        (``_absolute_rates``): ẍ_o⁰ = D_a⁻¹(J̄̇_a ω̄_a − Ḋ_a ẋ_o), ω̄̇_b⁰ = J̄_b⁻¹(Ḋ_b ẋ_o + D_b ẍ_o⁰ − J̄̇_b ω̄_b)."""
         n = layout.N_JOINTS
         (arm_a, arm_b), (q, qc, dq) = self.arms, (self.sym.q, self.sym.qc, self.sym.dq)
         om_a = ca.cumsum(dq)
         om_b = self.Tbar @ om_a
-        e = ca.SX.sym("e", 3)   # a placeholder held fixed
-        along = lambda expr, value: ca.substitute(ca.jtimes(expr, q, dq), e, value)
-        dxo = self.Vbar @ om_a
-        xo0 = self.Dinv[0] @ (arm_a.jacobian_rate_absolute(q, om_a, om_a) - along(self.D[0] @ e, dxo))
-        acc_b0 = arm_b.solve_jacobian_absolute(
-            qc, along(self.D[1] @ e, dxo) + self.D[1] @ xo0 - arm_b.jacobian_rate_absolute(qc, om_b, om_b))
+        xo0, acc_b0 = self._absolute_rates(om_a)
         a_bar = (absolute_forces(tau[:n] - d_t[:n]) - arm_a.gravity_absolute(q, self.gravity)
                  - arm_a.coriolis_absolute(q, om_a))
         b_bar = (absolute_forces(tau[n:] - d_t[n:]) - arm_b.gravity_absolute(qc, self.gravity)

@@ -184,6 +184,13 @@ class PlanarArm:
                 mass[i, j] = mass[j, i] = cols[j][i]
         return mass
 
+    def christoffel_absolute(self, q, omega, wbar):
+        """C̄(ω̄) w̄ = [Σ_j β_ij sin(α_i − α_j) ω̄_j w̄_j], the Christoffel product in absolute link
+        rates (C w = Sᵀ C̄(S q̇) S w)."""
+        beta, _, c, s = self._absolute(q)
+        _, sin = self._pair_trig(c, s)
+        return self._sin_beta(beta, sin, [omega[j] * wbar[j] for j in range(self.n)])
+
     def christoffel(self, q, dq, w, gravity=None):
         """C(q, q̇) w in the Christoffel form (Ṁ − 2C skew): Sᵀ[Σ_j β_ij sin(α_i − α_j) ω̄_j w̄_j]
         with ω̄ = S q̇, w̄ = S w (the absolute-angle Christoffel symbols, which S carries over)."""
@@ -201,7 +208,7 @@ class PlanarArm:
 
     def _apply_sin_beta(self, beta, sin, x):
         """Sᵀ y with y_i = Σ_{j≠i} β_ij sin(α_i − α_j) x_j (sin antisymmetric)."""
-        return ca.vertcat(*_suffix_sums(ca.vertsplit(self._sin_beta(beta, sin, x))))
+        return suffix_sums(self._sin_beta(beta, sin, x))
 
     def _sin_beta(self, beta, sin, x):
         """y_i = Σ_{j≠i} β_ij sin(α_i − α_j) x_j (sin antisymmetric)."""
@@ -224,7 +231,7 @@ class PlanarArm:
 
     def gravity(self, q, gravity):
         """G = Sᵀḡ, ḡ_i = −γ_i g·n_i, the gradient of the potential energy."""
-        return ca.vertcat(*_suffix_sums(ca.vertsplit(self.gravity_absolute(q, gravity))))
+        return suffix_sums(self.gravity_absolute(q, gravity))
 
     def dynamics(self, q, dq, gravity):
         """M (n×n), C (n×n, Christoffel form: Ṁ − 2C skew) and G (n) of the arm, in closed
@@ -325,3 +332,8 @@ def relative_rates(omega):
 def times_s(matrix):
     """M S (S lower-triangular ones): column j of the result is Σ_{k≥j} M[:, k]."""
     return ca.horzcat(*_suffix_sums([matrix[:, j] for j in range(matrix.size2())]))
+
+
+def suffix_sums(vector):
+    """Sᵀx for a column vector x: (Σ_{k≥0} x_k, Σ_{k≥1} x_k, …)."""
+    return ca.vertcat(*_suffix_sums(ca.vertsplit(vector)))
