@@ -135,14 +135,12 @@ class ClosedChain:
         derivative of a solve), with J = J̄S and arm b's absolute rates ω̄_b = T̃ω̄_a:
         V̇w = D_a⁻¹(J̄̇_a w̄ − Ḋ_a Ṽw̄),  SṪ₁w = J̄_b⁻¹(Ḋ_b Ṽw̄ + D_b V̇w − J̄̇_b T̃w̄)."""
         (arm_a, arm_b), (q, qc, dq) = self.arms, (self.sym.q, self.sym.qc, self.sym.dq)
-        om_a = ca.cumsum(dq)
-        e = ca.SX.sym("e", 3)   # a placeholder held fixed
-        along = lambda expr, value: ca.substitute(ca.jtimes(expr, q, dq), e, value)
+        om_a = ca.cumsum(dq)                   # φ = α₃ − γ_a turns at ω̄_a3
+        d_rate = lambda i, x: rigid_object.grasp_matrix_rate_product(self.phi_cs, self.grasps[i], om_a[-1], x)
         vw = self.Vbar @ w_bar
-        vdot_w = self.Dinv[0] @ (arm_a.jacobian_rate_absolute(q, om_a, w_bar) - along(self.D[0] @ e, vw))
+        vdot_w = self.Dinv[0] @ (arm_a.jacobian_rate_absolute(q, om_a, w_bar) - d_rate(0, vw))
         t1dot_w = arm_b.solve_jacobian_absolute(
-            qc, along(self.D[1] @ e, vw) + self.D[1] @ vdot_w
-            - arm_b.jacobian_rate_absolute(qc, self.Tbar @ om_a, self.Tbar @ w_bar))
+            qc, d_rate(1, vw) + self.D[1] @ vdot_w - arm_b.jacobian_rate_absolute(qc, self.Tbar @ om_a, self.Tbar @ w_bar))
         return vdot_w, t1dot_w
 
     def inverse_dynamics(self, dqr, ddqr):

@@ -31,8 +31,9 @@ def _function(name, inputs, outputs, chain=None, prefix=PREFIX, wrapped=False):
 
 def _health(chain):
     """[|det J_a|/(l1 l2), |det J_b|/(l1 l2), 1 − cos²q2 of arm b's inverse kinematics]: the
-    configuration is regular where every entry is at least ``layout.SINGULAR_TOLERANCE``."""
-    dets = [ca.fabs(ca.det(j)) / (arm.lengths[0] * arm.lengths[1]) for j, arm in zip(chain.jac, chain.arms)]
+    configuration is regular where every entry is at least ``layout.SINGULAR_TOLERANCE``.
+    |det J|/(l1 l2) = |sin q2| (``PlanarArm.sin_q2``, shared with the Jacobian solves)."""
+    dets = [ca.fabs(arm.sin_q2(qi)) for arm, qi in zip(chain.arms, (chain.sym.q, chain.sym.qc))]
     return ca.vertcat(*dets, chain.reach)
 
 
@@ -46,15 +47,14 @@ def desired_joints(sym):
     ik = arm.inverse_kinematics(frames.compose(xo, grasp, cs=rotation),
                                 cs=frames.angle_sum(rotation, frames.cos_sin(grasp[2])))
     qd, reach = ik.q_unwrapped, ik.reach   # the controller wraps q_d − q itself
-    jac = arm.jacobian(sym.q)
-    d = rigid_object.grasp_matrix(xo[2], grasp)
-    d_dot = ca.jtimes(d, xo, dxo)
+    d = rigid_object.grasp_matrix(rotation, grasp)
+    d_dot_dxo = rigid_object.grasp_matrix_rate_product(rotation, grasp, dxo[2], dxo)
     dqd = arm.solve_jacobian(sym.q, d @ dxo)
-    ddqd = arm.solve_jacobian(sym.q, d @ ddxo + d_dot @ dxo - arm.jacobian_rate(sym.q, dqd, dqd))
+    ddqd = arm.solve_jacobian(sym.q, d @ ddxo + d_dot_dxo - arm.jacobian_rate(sym.q, dqd, dqd))
     at_qd = lambda exprs: ca.substitute(exprs, [ca.vertcat(sym.q, arm.calculus.symbols)],
                                         [ca.vertcat(qd, ik.cos, ik.sin)])
     out = at_qd([qd, dqd, ddqd])
-    det = ca.fabs(ca.det(at_qd([jac])[0])) / (arm.lengths[0] * arm.lengths[1])
+    det = ca.fabs(at_qd([arm.sin_q2(sym.q)])[0])   # |det J|/(l1 l2) at q_d
     # qguess: the warm start of an iterative inverse kinematics (spatial models); the planar
     # one is in closed form and ignores it
     qguess = ca.SX.sym("qguess", layout.N_JOINTS)

@@ -87,7 +87,7 @@ class PlanarArm:
         (determinant l₁l₂ sin q₂)."""
         (_, c1, s1), (_, c2, s2), (_, c3, s3) = self._three_links(q)
         l1, l2, l3 = self.lengths[0], self.lengths[1], self.lengths[2]
-        inv_sin_q2 = 1 / (s2 * c1 - s1 * c2)
+        inv_sin_q2 = 1 / self.sin_q2(q)
         k1, k2 = inv_sin_q2 / l1, inv_sin_q2 / l2
         columns = []
         for j in range(rhs.size2()):
@@ -105,7 +105,7 @@ class PlanarArm:
         l₁n₁·F_xy = z₁, l₂n₂·F_xy = z₂ (a 2×2 solve) and F₃ = z₃ − l₃n₃·F_xy."""
         (_, c1, s1), (_, c2, s2), (_, c3, s3) = self._three_links(q)
         l1, l2, l3 = self.lengths[0], self.lengths[1], self.lengths[2]
-        inv_sin_q2 = 1 / (s2 * c1 - s1 * c2)
+        inv_sin_q2 = 1 / self.sin_q2(q)
         z1, z2 = z[0] / l1, z[1] / l2
         # [−s₁ c₁; −s₂ c₂] F_xy = (z₁, z₂), determinant sin q₂
         fx, fy = (z1 * c2 - z2 * c1) * inv_sin_q2, (z1 * s2 - z2 * s1) * inv_sin_q2
@@ -114,6 +114,11 @@ class PlanarArm:
     def solve_jacobian_transpose(self, q, rhs):
         """J⁻ᵀ rhs (rhs: 3-vector): J̄ᵀF = S⁻ᵀ rhs (``solve_jacobian_transpose_absolute``)."""
         return self.solve_jacobian_transpose_absolute(q, absolute_forces(rhs))
+
+    def sin_q2(self, q):
+        """sin q₂ = sin(α₂ − α₁) from the links' cosines and sines; det J = det J̄ = l₁l₂ sin q₂."""
+        (_, c1, s1), (_, c2, s2), _ = self._three_links(q)
+        return s2 * c1 - s1 * c2
 
     def _three_links(self, q):
         if self.n != 3:

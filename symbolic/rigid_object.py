@@ -43,6 +43,13 @@ def grasp_matrix(phi, grasp):
     return d
 
 
+def grasp_matrix_rate_product(phi, grasp, omega, x):
+    """Ḋ_i x for the object turning at ω = φ̇ (rad/s): d/dt of the column ω × r is −ω r, so
+    Ḋ_i x = (−ω x₃ r, 0) with r = R(φ) grasp_xy (no differentiation)."""
+    r = frames.rot(phi) @ grasp[0:2]
+    return ca.vertcat(-(omega * x[2]) * r, 0)
+
+
 def grasp_matrix_inverse(phi, grasp):
     """D_i⁻¹ in closed form."""
     r = frames.rot(phi) @ grasp[0:2]

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "7116d644ab5191087a619d6201a073225c6a3f7ac524d57d3cedc0a37b8eb8ce",
+    "cd13fd9083d8cf1ebf208a49a3984fc49b9714de58892f0681827e46aa266a16",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
