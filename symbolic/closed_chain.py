@@ -13,6 +13,8 @@ from . import frames, layout, rigid_object, trig
 from .planar_arm import PlanarArm, absolute_forces, relative_rates, suffix_sums, times_s
 from .rigid_object import PlanarObject
 
+__all__ = ["Symbols", "ClosedChain", "ldl_solve"]
+
 
 @dataclass(frozen=True)
 class Symbols:

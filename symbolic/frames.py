@@ -39,8 +39,9 @@ def inverse(a):
 
 
 def wrap(angle):
-    """Angle wrapped to (-π, π] (rad)."""
-    return ca.atan2(ca.sin(angle), ca.cos(angle))
+    """Angle wrapped to (-π, π] (rad): angle − 2π⌈(angle − π)/2π⌉, no trigonometry; an angle
+    already in (−π, π] comes back unchanged (atan2(sin, cos) would round it)."""
+    return angle - 2 * ca.pi * ca.ceil((angle - ca.pi) / (2 * ca.pi))
 
 
 def cross2(r):

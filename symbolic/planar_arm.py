@@ -2,12 +2,21 @@
 
 Inertial parameters enter linearly, as the regressor needs: per link ``m`` (kg),
 ``mc`` = m·com (kg m) and ``I`` = inertia about the joint (kg m²).
+
+The dynamics are in closed form, not by differentiating the energies: in the absolute link
+angles α_k (rates ω̄ = S q̇, S lower-triangular ones) the kinetic energy is ½ω̄ᵀM̄ω̄ with
+M̄_ij = β_ij cos(α_i − α_j), so M = SᵀM̄S, C w = SᵀC̄(ω̄) S w with C̄_ij = β_ij sin(α_i − α_j) ω̄_j,
+and G = Sᵀḡ (``_absolute``); the Jacobian is J = J̄S with J̄'s columns l_k n_k, solved by
+Cramer's rule. ``energies`` stays the definition (tests/test_planar_speed.py checks the closed
+forms against its automatic derivatives).
 """
 from dataclasses import dataclass
 
 import casadi as ca
 
 from . import frames, trig
+
+__all__ = ["PlanarArm", "InverseKinematics", "absolute_forces", "relative_rates", "suffix_sums", "times_s"]
 
 
 @dataclass(frozen=True)

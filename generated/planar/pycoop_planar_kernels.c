@@ -258,10 +258,14 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a02=(a02-a07);
   a02=(a02+a18);
   a06=(a06-a02);
-  a02=sin(a06);
-  a06=cos(a06);
-  a02=atan2(a02,a06);
-  if (res[1]!=0) res[1][2]=a02;
+  a02=6.2831853071795862e+00;
+  a18=3.1415926535897931e+00;
+  a18=(a06-a18);
+  a18=(a18/a02);
+  a18=ceil(a18);
+  a02=(a02*a18);
+  a06=(a06-a02);
+  if (res[1]!=0) res[1][2]=a06;
   a08=(a08*a04);
   a05=(a05*a03);
   a08=(a08-a05);

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "cd13fd9083d8cf1ebf208a49a3984fc49b9714de58892f0681827e46aa266a16",
+    "b5d1c11fb47cd6c1799921c1215cc9c766e1941f66167a14270129a525260887",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
