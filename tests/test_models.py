@@ -6,7 +6,7 @@ with the single-model library (commit 3a88623, before the model table existed): 
 closed loop, a delayed run, controller steps and Model outputs. They were reproduced bit for bit
 until the planar kernels' closed forms (issue 13, item 1: closed-form arm dynamics and Jacobian
 solves, an LDLᵀ solve, angle sums) changed the order of the floating-point operations; they are
-now reproduced to the round-off bounds below, each about 100× the largest difference measured.
+now reproduced to the round-off bounds below, at least 10× the largest difference measured.
 """
 import ctypes
 import csv
@@ -32,10 +32,11 @@ TRACE = ("t", "q", "dq", "q_d", "dq_d", "f", "f_d", "tau", "theta_hat", "closure
 
 # --------------------------------------------------------------------------- to round-off
 #: Bounds on |now − before| relative to the largest |before| of each array. Largest differences
-#: measured after the closed forms (commit of this change), relative: closed loop (12 s): joints
-#: q 1.1e-15, rates 8.0e-15, forces f 3.5e-13, torques 1.8e-13, estimates 4.6e-15; delayed run (2 s):
-#: f 7.6e-13, torques 3.3e-13; controller steps: torques 1.6e-15, estimates 2.4e-14; Model: W 1.4e-15,
-#: q̈ 1.2e-14, F 1.2e-14, q_c 2.8e-16. No growth along the run: the loop is contracting, not chaotic.
+#: measured after the closed forms (branch planar-speed), relative: closed loop (12 s): joints q
+#: 1.1e-15, rates 8.6e-15, forces f 3.5e-13, torques 1.8e-13, estimates 1.1e-14; delayed run (2 s):
+#: f 7.5e-13, torques 3.3e-13, estimates 6.7e-15; controller steps: torques 1.1e-15, estimates
+#: 7.6e-14; Model: W 2.8e-15, q̈ 9.5e-15, F 1.5e-14, q_c 2.8e-16; sweep table ≤ 6.3e-16. The bounds
+#: are at least 10× those; no growth along the run (the loop contracts, it is not chaotic).
 RUN_RTOL = 1e-11        # whole closed-loop runs (q, f, τ, Θ̂ along 12 000 steps)
 EVAL_RTOL = 1e-12       # single evaluations (controller steps from the same states, Model outputs)
 #: the closure residual is round-off itself (≤ 4.4e-16 m before and now): compared absolutely
@@ -101,7 +102,7 @@ def test_sweep_table_matches_before(tmp_path):
     now = list(csv.DictReader(open(tmp_path / "results.csv")))
     columns = [k for k in before[0] if k not in timing]        # the columns of then; later ones are added
     assert len(now) == len(before)
-    # measured: the estimates and force errors differ by ≤ 1.3e-15 relative; text columns are equal
+    # measured: the estimates and force errors differ by ≤ 6.3e-16 relative; text columns are equal
     for row, old in zip(now, before):
         for k in columns:
             try:

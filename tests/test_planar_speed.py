@@ -23,19 +23,19 @@ GENERATED = ROOT / "generated" / "planar"
 
 #: CasADi instructions of the kernels of one closed-loop tick (the controller's closure health,
 #: desired and control_terms; the measurement's forward_dynamics; three q̈-only RK4 stages).
-#: BEFORE: main at 180b690; BUDGET: the closed forms' counts (closure 188, desired 195,
-#: control_terms 722, forward_dynamics 894, plant_rhs 563; 3688 a tick) with about 5 % headroom.
+#: BEFORE: main at 180b690; BUDGET: the closed forms' counts (closure 174, desired 171,
+#: control_terms 702, forward_dynamics 850, plant_rhs 543; 3526 a tick) with about 5 % headroom.
 TICK_CALLS = {"closure": 1, "desired": 1, "control_terms": 1, "forward_dynamics": 1, "plant_rhs": 3}
 BEFORE = {"closure": 200, "desired": 217, "control_terms": 1617, "forward_dynamics": 1452, "plant_rhs": 1176}
-BUDGET = {"closure": 197, "desired": 205, "control_terms": 760, "forward_dynamics": 940, "plant_rhs": 590}
-TICK_BUDGET = 3880
+BUDGET = {"closure": 183, "desired": 180, "control_terms": 737, "forward_dynamics": 893, "plant_rhs": 570}
+TICK_BUDGET = 3700
 
 #: libm calls in each tick kernel's generated C, (sin, cos, atan2): one sin/cos pair per angle
 #: (arm a's three links, the grasps' and arm b's base angles where needed), atan2 only where a
 #: kernel outputs angles. Before (180b690): plant_rhs (7, 7, 0), forward_dynamics (7, 7, 3),
 #: control_terms (7, 7, 0), closure (10, 10, 6), desired (6, 6, 3).
 TRIG = {"plant_rhs": (5, 5, 0), "forward_dynamics": (6, 6, 3), "control_terms": (5, 5, 0),
-        "closure": (7, 7, 4), "desired": (3, 3, 3)}
+        "closure": (6, 6, 3), "desired": (3, 3, 3)}
 
 
 def _manifest():
@@ -52,7 +52,7 @@ def test_tick_kernels_stay_within_their_op_budgets():
     tick = sum(TICK_CALLS[k] * counts[k] for k in TICK_CALLS)
     before = sum(TICK_CALLS[k] * BEFORE[k] for k in TICK_CALLS)
     assert tick <= TICK_BUDGET, f"a tick's kernels: {tick} instructions, budget {TICK_BUDGET}"
-    assert tick <= 0.6 * before, f"a tick's kernels: {tick} instructions against {before} before"
+    assert tick <= 0.55 * before, f"a tick's kernels: {tick} instructions against {before} before"
 
 
 def _kernel_bodies():
