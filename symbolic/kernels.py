@@ -17,12 +17,12 @@ KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_te
                 "energy", "desired", "plant_rhs")
 
 
-def _function(name, inputs, outputs, chain=None, prefix=PREFIX):
+def _function(name, inputs, outputs, chain=None, prefix=PREFIX, wrapped=False):
     names_in, values_in = zip(*inputs)
     names_out, values_out = zip(*outputs)
     values_out = list(values_out)
     if chain is not None:
-        values_out = chain.substitute_closure(values_out)
+        values_out = chain.substitute_closure(values_out, wrapped)
     # SX graphs built by substitution and AD repeat subexpressions (e.g. sin/cos of the same
     # angle built twice); common-subexpression elimination merges them before code generation.
     values_out = ca.cse([ca.densify(v) for v in values_out])
@@ -31,25 +31,30 @@ def _function(name, inputs, outputs, chain=None, prefix=PREFIX):
 
 def _health(chain):
     """[|det J_a|/(l1 l2), |det J_b|/(l1 l2), 1 − cos²q2 of arm b's inverse kinematics]: the
-    configuration is regular where every entry is at least ``layout.SINGULAR_TOLERANCE``."""
-    dets = [ca.fabs(ca.det(j)) / (arm.lengths[0] * arm.lengths[1]) for j, arm in zip(chain.jac, chain.arms)]
+    configuration is regular where every entry is at least ``layout.SINGULAR_TOLERANCE``.
+    |det J|/(l1 l2) = |sin q2| (``PlanarArm.sin_q2``, shared with the Jacobian solves)."""
+    dets = [ca.fabs(arm.sin_q2(qi)) for arm, qi in zip(chain.arms, (chain.sym.q, chain.sym.qc))]
     return ca.vertcat(*dets, chain.reach)
 
 
 def desired_joints(sym):
-    """Map a desired object trajectory to arm a's desired joints q_d, q̇_d, q̈_d."""
+    """Map a desired object trajectory to arm a's desired joints q_d, q̇_d, q̈_d. Arm a is built
+    on carried link cosines and sines (trig.AngleTrig), replaced by the inverse kinematics'
+    algebraic values: no sin/cos of q_d."""
     xo, dxo, ddxo = (ca.SX.sym(s, 3) for s in ("xo", "dxo", "ddxo"))
-    arm, grasp = _arm(sym, "a")
-    ik = arm.inverse_kinematics(frames.compose(xo, grasp))
+    arm, grasp = _arm(sym, "a", joints=sym.q)
+    rotation = frames.cos_sin(xo[2])
+    ik = arm.inverse_kinematics(frames.compose(xo, grasp, cs=rotation),
+                                cs=frames.angle_sum(rotation, frames.cos_sin(grasp[2])))
     qd, reach = ik.q_unwrapped, ik.reach   # the controller wraps q_d − q itself
-    jac = arm.jacobian(sym.q)
-    d = rigid_object.grasp_matrix(sym.q[0] * 0 + xo[2], grasp)
-    d_dot = ca.jtimes(d, xo, dxo)
-    dqd = ca.solve(jac, d @ dxo)
-    jdot_dq = ca.jtimes(jac, sym.q, dqd) @ dqd
-    ddqd = ca.solve(jac, d @ ddxo + d_dot @ dxo - jdot_dq)
-    out = ca.substitute([qd, dqd, ddqd], [sym.q], [qd])
-    det = ca.fabs(ca.det(ca.substitute(jac, sym.q, qd))) / (arm.lengths[0] * arm.lengths[1])
+    d = rigid_object.grasp_matrix(rotation, grasp)
+    d_dot_dxo = rigid_object.grasp_matrix_rate_product(rotation, grasp, dxo[2], dxo)
+    dqd = arm.solve_jacobian(sym.q, d @ dxo)
+    ddqd = arm.solve_jacobian(sym.q, d @ ddxo + d_dot_dxo - arm.jacobian_rate(sym.q, dqd, dqd))
+    at_qd = lambda exprs: ca.substitute(exprs, [ca.vertcat(sym.q, arm.calculus.symbols)],
+                                        [ca.vertcat(qd, ik.cos, ik.sin)])
+    out = at_qd([qd, dqd, ddqd])
+    det = ca.fabs(at_qd([arm.sin_q2(sym.q)])[0])   # |det J|/(l1 l2) at q_d
     # qguess: the warm start of an iterative inverse kinematics (spatial models); the planar
     # one is in closed form and ignores it
     qguess = ca.SX.sym("qguess", layout.N_JOINTS)
@@ -78,7 +83,7 @@ def build(prefix=PREFIX):
     functions = [
         fn("closure", [q, qc, kin],
            [("omega", chain.omega), ("residual", chain.closure_residual), ("health", _health(chain))],
-           chain),
+           chain, wrapped=True),   # the residual's angle is wrapped: q_c may be wrapped too
         fn("terms", [q, qc, dq, kin, theta],
            [("omega", chain.omega), ("H", chain.H), ("N", chain.N), ("G", chain.G),
             ("B", chain.Bt.T), ("T", chain.T), ("E", chain.E), ("Tdot", chain.Tdot),
@@ -86,7 +91,7 @@ def build(prefix=PREFIX):
         fn("regressor", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)], chain),
         fn("forward_dynamics", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
            [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("omega", chain.omega_unwrapped),
-            ("dqc", chain.dqt[n:]), ("ddq_dtau", ca.solve(chain.E, chain.T.T)),
+            ("dqc", chain.dqt[n:]), ("ddq_dtau", chain.accelerations_per_torque()),
             ("closure", chain.closure_residual_raw), ("health", _health(chain))], chain),
         fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
            [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)], chain),

@@ -6,6 +6,9 @@ Choices (README, "Internal force"):
 - P = [D_a⁻ᵀ R̃; −D_b⁻ᵀ R̃], R̃ = blockdiag(R(φ), 1): f is the squeeze wrench in the
   object frame, referred to its centre of mass. Arm a pushes with +f, arm b with −f;
   f = ½ R̃ᵀ (D_aᵀF_a − D_bᵀF_b).
+
+The object angle ``phi`` of every function is an SX scalar (rad) or its (cos, sin) pair
+(``frames.cos_sin``), so a caller that has the cosine and sine computes no new ones.
 """
 from dataclasses import dataclass
 
@@ -38,6 +41,13 @@ def grasp_matrix(phi, grasp):
     d = ca.SX.eye(3)
     d[0:2, 2] = frames.cross2(r)
     return d
+
+
+def grasp_matrix_rate_product(phi, grasp, omega, x):
+    """Ḋ_i x for the object turning at ω = φ̇ (rad/s): d/dt of the column ω × r is −ω r, so
+    Ḋ_i x = (−ω x₃ r, 0) with r = R(φ) grasp_xy (no differentiation)."""
+    r = frames.rot(phi) @ grasp[0:2]
+    return ca.vertcat(-(omega * x[2]) * r, 0)
 
 
 def grasp_matrix_inverse(phi, grasp):
