@@ -69,4 +69,20 @@ else()
     ${CMAKE_CURRENT_BINARY_DIR}/pycoopConfigVersion.cmake
     DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pycoop)
 endif()
+# The CPython binding of the kernels (cbuild/python): built into the wheel, where
+# pycoop/_library.py uses it in place of ctypes when it imports. It calls kernels through a
+# model table's function pointers and links neither the runtime nor a model library, so the C
+# libraries above stay usable without Python. Outside the wheel: -DPYCOOP_PYTHON_BINDING=ON.
+option(PYCOOP_PYTHON_BINDING "Build the CPython binding pycoop._binding" ${SKBUILD})
+if(PYCOOP_PYTHON_BINDING)
+  find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module NumPy)
+  python_add_library(pycoop_binding MODULE WITH_SOABI cbuild/python/pycoop_binding.c)
+  set_target_properties(pycoop_binding PROPERTIES OUTPUT_NAME _binding)
+  target_include_directories(pycoop_binding PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cbuild/include)
+  target_link_libraries(pycoop_binding PRIVATE Python::NumPy)
+  target_compile_options(pycoop_binding PRIVATE -Wall -Wextra -Werror)
+  if(SKBUILD)
+    install(TARGETS pycoop_binding LIBRARY DESTINATION pycoop)
+  endif()
+endif()
 add_subdirectory(cbuild/examples)

@@ -6,6 +6,12 @@ it exports ``<prefix>model()``, the table of pycoop_model.h, and sits in a folde
 ``manifest.json`` (names, shapes, layouts, hash). Several model libraries load in one process.
 The generated kernels all share CasADi's ABI ``int f(const double **arg, double **res,
 int *iw, double *w, int mem)``; their names, inputs and shapes come from the manifest.
+
+A kernel is called through the CPython binding ``pycoop._binding`` (built with the wheel from
+cbuild/python) when it imports: it calls through the model table's function pointers, uses
+inputs in place and checks health and finiteness in C (about 1 µs a call where ctypes takes
+3–6 µs); without it, through ctypes, with the same results bit for bit. Many states go to C in
+one call through the runtime's ``pycoop_kernel_eval_batch`` (``Kernel.batch``).
 """
 import ctypes
 import json
@@ -19,7 +25,8 @@ import numpy as np
 from .errors import LibraryMismatchError
 
 __all__ = ["runtime_path", "package_folder", "builtin_model_folder", "ModelLibrary", "model_library",
-           "Kernel", "REBUILD"]
+           "Kernel", "REBUILD", "binding", "use_binding", "VERDICT_OK", "VERDICT_UNHEALTHY", "VERDICT_NONFINITE",
+           "VERDICT_INPUT"]
 
 _HERE = Path(__file__).resolve().parent
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
@@ -28,6 +35,36 @@ REBUILD = "rebuild it with `pip install .` from the source tree"
 _SUFFIXES = (".so", ".dylib", ".dll")
 _lock = threading.Lock()
 _cache = {}
+#: verdicts of ``Kernel.checked``: healthy and finite; a health entry below the tolerance (or not
+#: finite); healthy but another output not finite; an input not usable as is (its index follows)
+VERDICT_OK, VERDICT_UNHEALTHY, VERDICT_NONFINITE, VERDICT_INPUT = 0, 1, 2, 3
+_binding_state = {"enabled": True}
+
+
+def binding():
+    """The CPython binding module ``pycoop._binding``, or None where it is not built (or is
+    switched off by ``use_binding(False)`` or $PYCOOP_NO_BINDING=1): kernels then go through ctypes."""
+    if not _binding_state["enabled"] or os.environ.get("PYCOOP_NO_BINDING") == "1":
+        return None
+    if "module" not in _binding_state:
+        try:
+            from . import _binding as module
+        except ImportError:
+            module = None
+        from ._abi import MODEL_ABI_VERSION
+        if module is not None and module.MODEL_ABI_VERSION != MODEL_ABI_VERSION:
+            raise LibraryMismatchError(f"{module.__file__}: built for model ABI {module.MODEL_ABI_VERSION}; "
+                                       f"{REBUILD}")
+        _binding_state["module"] = module
+    return _binding_state["module"]
+
+
+def use_binding(enabled):
+    """Switch the CPython binding on or off for kernels made from now on (``Kernel``); returns
+    the previous setting. Off, kernels are called through ctypes (the benchmark compares both)."""
+    previous = _binding_state["enabled"]
+    _binding_state["enabled"] = bool(enabled)
+    return previous
 
 
 def package_folder():
@@ -135,8 +172,10 @@ def model_library(folder=None):
 class Kernel:
     """One generated function of a model library with its own input, output and work buffers.
 
-    ``kernel(*inputs)`` copies the (already checked) inputs into the buffers, calls C and
-    returns copies of the outputs shaped as in the manifest (column-major, like CasADi).
+    ``kernel(*inputs)`` calls C on the (already checked) inputs and returns new arrays of the
+    outputs shaped as in the manifest (vectors 1-D, matrices C-ordered). ``checked(inputs)``
+    also judges the result (health, finiteness; see the ``VERDICT_`` constants) and refuses an
+    input it cannot use as is; ``batch(inputs, k)`` evaluates k states in one C call.
     Not thread-safe: a kernel belongs to one ``Data``.
     """
 
@@ -144,9 +183,16 @@ class Kernel:
         spec = library.functions.get(name)
         if spec is None:
             raise KeyError(f"model {library.name!r} has no generated function {library.prefix}{name}")
+        from ._abi import KERNEL_SLOTS
         self.name = name
+        self.slot = KERNEL_SLOTS.index(name)
+        self.table = library.table
         self.input_names = [p["name"] for p in spec["inputs"]]
         self.output_names = [p["name"] for p in spec["outputs"]]
+        self.input_shapes = [tuple(p["shape"]) for p in spec["inputs"]]
+        self.output_shapes = [tuple(p["shape"]) for p in spec["outputs"]]
+        self._health = self.output_names.index("health") if "health" in self.output_names else -1
+        self._tolerance = float(library.manifest["singular_tolerance"])
         self._fn = getattr(library.cdll, spec["name"])
         self._in = [np.zeros(_buffer_shape(p["shape"]), order="F") for p in spec["inputs"]]
         self._out = [np.zeros(_buffer_shape(p["shape"]), order="F") for p in spec["outputs"]]
@@ -160,8 +206,20 @@ class Kernel:
             *[a.ctypes.data_as(_DOUBLE_P) for a in self._out])
         self._iw_p = self._iw.ctypes.data_as(_INT_P)
         self._w_p = self._w.ctypes.data_as(_DOUBLE_P)
+        module = binding()
+        self._fast = None if module is None else module.Kernel(
+            self.table, self.slot, tuple(self.input_shapes), tuple(self.output_shapes), tuple(self.output_names),
+            self._health, self._tolerance)
+        self.via = "ctypes" if self._fast is None else "binding"
 
     def __call__(self, *inputs):
+        if self._fast is not None:
+            out = self._fast.call(inputs)
+            if type(out) is dict:
+                return out
+        return self._ctypes_call(inputs)
+
+    def _ctypes_call(self, inputs):
         for buf, value in zip(self._in, inputs):
             buf[...] = value
         status = self._fn(self._arg, self._res, self._iw_p, self._w_p, 0)
@@ -169,3 +227,64 @@ class Kernel:
             raise RuntimeError(f"{self.name} returned status {status}")
         return {name: out.copy(order="C") if out.ndim > 1 else out.copy()
                 for name, out in zip(self.output_names, self._out)}
+
+    def checked(self, inputs):
+        """(verdict, outputs) at ``inputs`` (a tuple in the manifest's order): ``VERDICT_OK``,
+        ``VERDICT_UNHEALTHY`` or ``VERDICT_NONFINITE`` with the outputs (dict), or
+        ``(VERDICT_INPUT, i)`` where input i is not a finite float64 array of its size (the
+        caller converts it, or raises naming it)."""
+        if self._fast is not None:
+            return self._fast.checked(inputs)
+        for i, (value, shape) in enumerate(zip(inputs, self.input_shapes)):
+            if not (type(value) is np.ndarray and value.dtype == np.float64 and value.shape == _buffer_shape(shape)
+                    and np.isfinite(value).all()):
+                return VERDICT_INPUT, i
+        out = self._ctypes_call(inputs)
+        return self._verdict(out), out
+
+    def _verdict(self, out):
+        if self._health >= 0:
+            health = out[self.output_names[self._health]]
+            if not (np.all(health >= self._tolerance) and np.all(np.isfinite(health))):
+                return VERDICT_UNHEALTHY
+        others = (v for name, v in out.items() if name != "health")
+        return VERDICT_OK if all(np.isfinite(v).all() for v in others) else VERDICT_NONFINITE
+
+    def batch(self, inputs, k):
+        """The outputs (dict) at k states in one C call (``pycoop_kernel_eval_batch``).
+
+        Parameters
+        ----------
+        inputs : sequence of ndarray
+            In the manifest's order, each C-contiguous float64 (already checked): of shape
+            (k, size) for one value per state, or (size,) for one value shared by every state
+            (kin, Θ).
+        k : int
+            States, >= 0.
+
+        Returns
+        -------
+        dict
+            Each output with a leading dimension k: (k, rows) for vectors, (k, rows, cols)
+            (C-ordered) for matrices; equal bit for bit to k single calls.
+        """
+        from . import _abi
+        k = int(k)
+        pointers, strides = [], []
+        for name, value, (rows, cols) in zip(self.input_names, inputs, self.input_shapes):
+            size = rows * cols
+            if not (value.flags.c_contiguous and value.dtype == np.float64 and
+                    (value.shape == (size,) or value.shape == (k, size))):
+                raise ValueError(f"{self.name} input {name}: expected a C-contiguous float64 array of shape "
+                                 f"({size},) or ({k}, {size}), got {value.dtype} {value.shape}")
+            pointers.append(value.ctypes.data_as(_DOUBLE_P))
+            strides.append(size if value.ndim == 2 else 0)
+        outputs = [np.empty((k, cols, rows)) for rows, cols in self.output_shapes]
+        status = _abi.runtime().pycoop_kernel_eval_batch(
+            self.table, self.slot, k, (_DOUBLE_P * len(pointers))(*pointers), (ctypes.c_long * len(strides))(*strides),
+            (_DOUBLE_P * len(outputs))(*[o.ctypes.data_as(_DOUBLE_P) for o in outputs]),
+            (ctypes.c_long * len(outputs))(*[o[0].size if k else 0 for o in outputs]))
+        if status:
+            raise RuntimeError(f"{self.name} at {k} states: {_abi.status_message(status)} (status {status})")
+        return {name: o[:, 0, :] if o.shape[1] == 1 else np.ascontiguousarray(o.transpose(0, 2, 1))
+                for name, o in zip(self.output_names, outputs)}

@@ -211,6 +211,24 @@ PYCOOP_EXPORT int pycoop_simulate(const pycoop_controller_params *cp, const pyco
 PYCOOP_EXPORT int pycoop_closure_solve(const pycoop_model *model, const double *kin, const double *q,
                                        double *qc, double *residual, int *iterations);
 
+/* ---- many states in one call ---- */
+/* Kernel `slot` of model m at k states with one work buffer: input i of state j is read at
+ * in[i] + j * in_stride[i] and output i written at out[i] + j * out_stride[i] (strides in doubles;
+ * a stride of 0 gives every state the same input, e.g. kin and Θ). in and in_stride have
+ * m->kernels[slot].n_in entries, out and out_stride n_out; out[i] may be NULL (not wanted).
+ * Outputs are dense column-major, as in one call; the caller sizes the strides (>= the output's
+ * size, > 0 for a wanted output when k > 1). PYCOOP_ERR_MODEL for an unusable table,
+ * PYCOOP_ERR_ARGUMENT for an empty slot, k outside 0..2^40, a null array or input, a negative
+ * stride; PYCOOP_ERR_KERNEL if a kernel call fails (the states before it are written). */
+PYCOOP_EXPORT int pycoop_kernel_eval_batch(const pycoop_model *m, int slot, long k, const double *const *in,
+                                           const long *in_stride, double *const *out, const long *out_stride);
+/* pycoop_closure_solve at k states q (k × n, state-major): state j is warm-started from the
+ * solution of state j − 1, the first from warm (n), as k calls in a row would be; qc (k × n) the
+ * solutions, residual (k × n_task, may be NULL) their residuals, *done (may be NULL) the states
+ * solved. On a failure the status is that of state *done, and the states before it are written. */
+PYCOOP_EXPORT int pycoop_closure_solve_batch(const pycoop_model *m, const double *kin, long k, const double *q,
+                                             const double *warm, double *qc, double *residual, long *done);
+
 /* ---- the experiment's signals and angle wrapping, for bindings (one implementation) ---- */
 /* The desired object pose, velocity, acceleration (n_pose, n_task, n_task) and internal force
  * f_d (n_task) of reference r at time t (s); any output may be NULL. */

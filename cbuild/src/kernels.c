@@ -116,3 +116,60 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
     }
     return PYCOOP_ERR_NO_CONVERGENCE;
 }
+
+/* ---- many states in one call (pycoop.h: pycoop_kernel_eval_batch, pycoop_closure_solve_batch) ---- */
+
+/* Bound on the states of one batched call: far beyond any use, small enough that k times a stride
+ * never overflows a long on any platform we build for. */
+#define PYCOOP_BATCH_MAX_STATES (1L << 40)
+
+int pycoop_kernel_eval_batch(const pycoop_model *m, int slot, long k, const double *const *in,
+                             const long *in_stride, double *const *out, const long *out_stride)
+{
+    const pycoop_kernel *kern;
+    const double *arg[64];
+    double *res[64];
+    long j;
+    int i;
+    if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
+    if (slot < 0 || slot >= PYCOOP_N_KERNELS || !m->kernels[slot].eval) return PYCOOP_ERR_ARGUMENT;
+    if (k < 0 || k > PYCOOP_BATCH_MAX_STATES || !in || !in_stride || !out || !out_stride)
+        return PYCOOP_ERR_ARGUMENT;
+    kern = &m->kernels[slot];
+    for (i = 0; i < kern->n_in; ++i)
+        if (!in[i] || in_stride[i] < 0) return PYCOOP_ERR_ARGUMENT;
+    for (i = 0; i < kern->n_out; ++i)
+        if (out_stride[i] < 0 || (out[i] && k > 1 && out_stride[i] == 0)) return PYCOOP_ERR_ARGUMENT;
+    {
+        /* one work buffer for every state: the kernels write their work before reading it */
+        int iw[kern->sz_iw > 0 ? kern->sz_iw : 1];
+        double w[kern->sz_w > 0 ? kern->sz_w : 1];
+        for (i = 0; i < kern->sz_arg; ++i) arg[i] = 0;
+        for (i = 0; i < kern->sz_res; ++i) res[i] = 0;
+        for (j = 0; j < k; ++j) {
+            for (i = 0; i < kern->n_in; ++i) arg[i] = in[i] + j * in_stride[i];
+            for (i = 0; i < kern->n_out; ++i) res[i] = out[i] ? out[i] + j * out_stride[i] : 0;
+            if (kern->eval(arg, res, iw, w, 0)) return PYCOOP_ERR_KERNEL;
+        }
+    }
+    return PYCOOP_OK;
+}
+
+int pycoop_closure_solve_batch(const pycoop_model *m, const double *kin, long k, const double *q,
+                               const double *warm, double *qc, double *residual, long *done)
+{
+    long j;
+    int status;
+    if (done) *done = 0;
+    if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
+    if (!kin || !q || !warm || !qc || k < 0 || k > PYCOOP_BATCH_MAX_STATES) return PYCOOP_ERR_ARGUMENT;
+    for (j = 0; j < k; ++j) {
+        const long n = m->n_joints;
+        double *x = qc + j * n;
+        memcpy(x, j ? x - n : warm, (size_t)n * sizeof(double));
+        status = pycoop_closure_solve(m, kin, q + j * n, x, residual ? residual + j * m->n_task : 0, 0);
+        if (status) return status;
+        if (done) *done = j + 1;
+    }
+    return PYCOOP_OK;
+}
