@@ -73,8 +73,8 @@ endif()
 # pycoop/_library.py uses it in place of ctypes when it imports. It calls kernels through a
 # model table's function pointers and links neither the runtime nor a model library, so the C
 # libraries above stay usable without Python. Outside the wheel: -DPYCOOP_PYTHON_BINDING=ON.
-option(PYCOOP_PYTHON_BINDING "Build the CPython binding pycoop._binding" ${SKBUILD})
-if(PYCOOP_PYTHON_BINDING)
+option(PYCOOP_PYTHON_BINDING "Build the CPython binding pycoop._binding (always in the wheel)" OFF)
+if(SKBUILD OR PYCOOP_PYTHON_BINDING)
   find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module NumPy)
   python_add_library(pycoop_binding MODULE WITH_SOABI cbuild/python/pycoop_binding.c)
   set_target_properties(pycoop_binding PROPERTIES OUTPUT_NAME _binding)

@@ -47,16 +47,29 @@ def binding():
     if not _binding_state["enabled"] or os.environ.get("PYCOOP_NO_BINDING") == "1":
         return None
     if "module" not in _binding_state:
-        try:
-            from . import _binding as module
-        except ImportError:
-            module = None
+        module = _import_binding()
         from ._abi import MODEL_ABI_VERSION
         if module is not None and module.MODEL_ABI_VERSION != MODEL_ABI_VERSION:
             raise LibraryMismatchError(f"{module.__file__}: built for model ABI {module.MODEL_ABI_VERSION}; "
                                        f"{REBUILD}")
         _binding_state["module"] = module
     return _binding_state["module"]
+
+
+def _import_binding():
+    """``pycoop._binding`` from the folder of the compiled libraries (``package_folder``: this
+    package, or the installed copy when pycoop is imported from a source checkout), or None."""
+    import importlib.machinery
+    import importlib.util
+    folder = package_folder()
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        path = folder / ("_binding" + suffix)
+        if path.exists():
+            spec = importlib.util.spec_from_file_location(__package__ + "._binding", path)
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+            return module
+    return None
 
 
 def use_binding(enabled):

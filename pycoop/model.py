@@ -5,6 +5,14 @@ names, kin and Θ) and a ``Data`` holds the working buffers (``model.create_data
 functions of this module take both: ``terms(model, data, q, dq)``. A Model may be shared
 between threads; a Data may not. ``Model``'s methods of the same names are conveniences that
 use one Data per thread.
+
+Many states in one call: every kernel function also takes its state arguments with a leading
+batch dimension — ``regressor(model, data, Q, DQ, DQR, DDQR)`` with arrays of shape (k, n)
+returns W of shape (k, 2n, p) — and evaluates the k states in one C call per kernel
+(``pycoop_kernel_eval_batch``), with results equal bit for bit to k single calls on the same
+Data (a spatial model's closure is solved state after state, each warm-started from the one
+before, as k calls would). A 2-D q is a batch, except the column (n, 1), which stays one state.
+Errors name the first failing state (``..., state 17: ...``).
 """
 import ctypes
 import math
@@ -13,7 +21,7 @@ import threading
 import numpy as np
 
 from . import layout
-from ._library import model_library
+from ._library import VERDICT_INPUT, VERDICT_NONFINITE, VERDICT_UNHEALTHY, model_library
 from .checks import as_array
 from .errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
 
@@ -52,7 +60,7 @@ def _qc_reachable(model, data, q, what):
     unread zeros once the closed form's health is checked. SingularConfigurationError otherwise."""
     if model.iterative:
         return _solve_closure(model, data, q, what)[0]
-    _check_health(model, data.kernel("closure")(q, _no_qc(model), model.kin)["health"], what)
+    _evaluate(model, data, "closure", what, (q, _no_qc(model), model.kin), ("q", None, None), finite=False)
     return _no_qc(model)
 
 
@@ -90,6 +98,9 @@ class Model:
         self._theta = pack_theta(self.scenario, library=self.library) if theta is None else \
             as_array("theta", theta, (len(self.theta_names),))
         self._theta.setflags(write=False)
+        self._zeros = {size: np.zeros(size) for size in {self.n, 2 * self.n, self.n_task}}
+        for zeros in self._zeros.values():
+            zeros.setflags(write=False)
         self._local = threading.local()
         check_start(self.scenario, self)
 
@@ -197,7 +208,34 @@ def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, l
 
 def _no_qc(model):
     """The qc input of the planar kernels, which compute q_c = Ω(q) in closed form themselves."""
-    return np.zeros(model.n)
+    return model._zeros[model.n]
+
+
+def _evaluate(model, data, name, what, inputs, names, labels=_HEALTH_LABELS,
+              unreachable="arm b cannot reach its grasp", finite=True):
+    """The outputs (dict) of kernel ``name`` at one state, judged: health checked (raising
+    SingularConfigurationError with ``labels``), then — if ``finite`` — every other output
+    finite (NumericalOverflowError).
+
+    ``inputs`` are in the kernel's order; ``names`` names the user's arguments among them (None
+    for the model's own: qc, kin, Θ). They go to C as they are when they are finite float64
+    arrays of the right size (the binding checks that in C); otherwise each is converted and
+    checked by ``as_array``, which raises naming it and the shape expected."""
+    kernel = data.kernel(name)
+    verdict, out = kernel.checked(inputs)
+    if verdict == VERDICT_INPUT:
+        names = tuple(names) + (None,) * (len(inputs) - len(names))
+        inputs = tuple(value if nm is None else as_array(nm, value, (shape[0],))
+                       for nm, value, shape in zip(names, inputs, kernel.input_shapes))
+        verdict, out = kernel.checked(inputs)
+        if verdict == VERDICT_INPUT:
+            raise ValueError(f"{what}: input {kernel.input_names[out]} is not usable (expected "
+                             f"{kernel.input_shapes[out][0]} finite real numbers)")
+    if verdict == VERDICT_UNHEALTHY:
+        _check_health(model, out["health"], what, labels, unreachable)
+    if verdict == VERDICT_NONFINITE and finite:
+        _finite(what, {key: value for key, value in out.items() if key != "health"})
+    return out
 
 
 def _solve_closure(model, data, q, what):
@@ -229,7 +267,10 @@ def _qc(model, data, q, what):
 
 def dependent(model, data, q):
     """q_c = Ω(q): arm b's joints closing the chain (rad; m for prismatic joints). Planar: the
-    closed form (elbow branch); spatial: Newton from the last solution (first: arm b's start)."""
+    closed form (elbow branch); spatial: Newton from the last solution (first: arm b's start).
+    With q of shape (k, n): (k, n)."""
+    if _batched(model, q):
+        return _dependent_batch(model, data, q)
     q = _q(model, q)
     if model.iterative:
         return _solve_closure(model, data, q, "dependent(q)")[0].copy()
@@ -242,7 +283,10 @@ def closure_residual(model, data, q):
     """Arm b's end-effector pose minus the grasp pose the object asks for (m, rad), at q_c =
     ``dependent(q)`` (spatial: position error, then rotation error, world axes).
 
-    Raises SingularConfigurationError where arm b cannot reach (the closure has no solution)."""
+    Raises SingularConfigurationError where arm b cannot reach (the closure has no solution).
+    With q of shape (k, n): (k, n_task)."""
+    if _batched(model, q):
+        return _closure_residual_batch(model, data, q)
     q = _q(model, q)
     if model.iterative:
         return _solve_closure(model, data, q, "closure_residual(q)")[1]
@@ -255,13 +299,18 @@ def closure_residual(model, data, q):
 
 def terms(model, data, q, dq):
     """Closed-chain terms at (q, q̇): H, N (2n×n), G (2n), B (n_task×2n), T (2n×n), E = TᵀH,
-    Tdot, A, and q_c. Raises SingularConfigurationError near a singularity."""
-    q, dq = _q(model, q, dq)
+    Tdot, A, and q_c. Raises SingularConfigurationError near a singularity.
+
+    With q, dq of shape (k, n): each output with a leading dimension k (module docstring)."""
+    if _batched(model, q):
+        return _terms_batch(model, data, q, dq)
+    if model.iterative:
+        q, dq = _q(model, q, dq)
     qc = _qc(model, data, q, "terms(q, dq)")
-    out = data.kernel("terms")(q, qc, dq, model.kin, model._theta)
-    _check_health(model, out.pop("health"), "terms(q, dq)")
+    out = _evaluate(model, data, "terms", "terms(q, dq)", (q, qc, dq, model.kin, model._theta), ("q", None, "dq"))
+    del out["health"]
     out["qc"] = out.pop("omega") if "omega" in out else qc.copy()
-    return _finite("terms(q, dq)", out)
+    return out
 
 
 def forward_dynamics(model, data, q, dq, tau, d=None, d_o=None):
@@ -284,32 +333,44 @@ def forward_dynamics(model, data, q, dq, tau, d=None, d_o=None):
 
 
 def forward_dynamics_full(model, data, q, dq, tau, d=None, d_o=None):
-    """As ``forward_dynamics`` but returns a dict with ddq, f (internal force), F, qc."""
-    q, dq = _q(model, q, dq)
-    n2 = 2 * model.n
-    tau = as_array("tau", tau, (n2,))
-    d = np.zeros(n2) if d is None else as_array("d", d, (n2,))
-    d_o = np.zeros(model.n_task) if d_o is None else as_array("d_o", d_o, (model.n_task,))
+    """As ``forward_dynamics`` but returns a dict with ddq, f (internal force), F, qc.
+
+    With q, dq of shape (k, n), tau (and d, d_o where given) of shape (k, 2n) and (k, n_task):
+    each output with a leading dimension k (module docstring)."""
+    if _batched(model, q):
+        return _forward_dynamics_batch(model, data, q, dq, tau, d, d_o)
+    d = model._zeros[2 * model.n] if d is None else d
+    d_o = model._zeros[model.n_task] if d_o is None else d_o
+    if model.iterative:
+        q, dq = _q(model, q, dq)
     qc = _qc(model, data, q, "forward_dynamics")
-    out = data.kernel("forward_dynamics")(q, qc, dq, tau, d, d_o, model.kin, model._theta)
-    _check_health(model, out.pop("health"), "forward_dynamics")
+    out = _evaluate(model, data, "forward_dynamics", "forward_dynamics",
+                    (q, qc, dq, tau, d, d_o, model.kin, model._theta), ("q", None, "dq", "tau", "d", "d_o"))
+    del out["health"]
     out["F"] = out["F"].reshape(2, model.n_task)
     out["qc"] = _wrap(out.pop("omega")) if "omega" in out else qc.copy()
-    return _finite("forward_dynamics", out)
+    return out
 
 
 def regressor(model, data, q, dq, dqr, ddqr):
-    """W (2n×p) with W Θ = H q̈_r + N q̇_r + G; columns named by ``theta_names``."""
-    q, dq = _q(model, q, dq)
-    dqr = as_array("dqr", dqr, (model.n,))
-    ddqr = as_array("ddqr", ddqr, (model.n,))
+    """W (2n×p) with W Θ = H q̈_r + N q̇_r + G; columns named by ``theta_names``.
+
+    With every argument of shape (k, n): W of shape (k, 2n, p) (module docstring)."""
+    if _batched(model, q):
+        return _regressor_batch(model, data, q, dq, dqr, ddqr)
+    if model.iterative:
+        q = _q(model, q)
     qc = _qc_reachable(model, data, q, "regressor")
-    return _finite("regressor", data.kernel("regressor")(q, qc, dq, dqr, ddqr, model.kin))["W"]
+    return _evaluate(model, data, "regressor", "regressor", (q, qc, dq, dqr, ddqr, model.kin),
+                     ("q", None, "dq", "dqr", "ddqr"))["W"]
 
 
 def object_state(model, data, q, dq):
     """Object pose and velocity from arm a's joints: planar ((x, y, φ), its rate); spatial
-    ((position (3), rotation (3×3)), twist (v of the COM, ω; world axes))."""
+    ((position (3), rotation (3×3)), twist (v of the COM, ω; world axes)); with q, dq of shape
+    (k, n), each with a leading dimension k."""
+    if _batched(model, q):
+        return _object_state_batch(model, data, q, dq)
     q, dq = _q(model, q, dq)
     out = data.kernel("object_state")(q, dq, model.kin)   # arm a's kinematics: defined at its singularities
     if not all(np.all(np.isfinite(v)) for v in out.values()):
@@ -331,6 +392,8 @@ def frames(model, data, q, qc=None):
     qc : array_like (n,), optional
         Arm b's joints; default: solved by the closure's Newton from ``data.qc``.
 
+    With q (and qc) of shape (k, n): (k, 3, 2(n + 2)).
+
     Raises
     ------
     ValueError
@@ -339,29 +402,197 @@ def frames(model, data, q, qc=None):
     if "frames" not in model.library.functions:
         raise ValueError(f"model {model.library.name!r} has no frames kernel (only spatial models "
                          "generate one); its arms cannot be drawn in 3-D")
+    if _batched(model, q):
+        return _frames_batch(model, data, q, qc)
     q = _q(model, q)
     qc = _qc_reachable(model, data, q, "frames") if qc is None else as_array("qc", qc, (model.n,))
     return _finite("frames", data.kernel("frames")(q, qc, model.kin))["points"]
 
 
 def energy(model, data, q, dq):
-    """(kinetic, potential) energy of arms and object, J."""
-    q, dq = _q(model, q, dq)
+    """(kinetic, potential) energy of arms and object, J; with q, dq of shape (k, n), two arrays
+    of shape (k,)."""
+    if _batched(model, q):
+        return _energy_batch(model, data, q, dq)
+    if model.iterative:
+        q = _q(model, q)
     qc = _qc_reachable(model, data, q, "energy")
-    out = _finite("energy", data.kernel("energy")(q, qc, dq, model.kin, model._theta))
+    out = _evaluate(model, data, "energy", "energy", (q, qc, dq, model.kin, model._theta), ("q", None, "dq"))
     return float(out["kinetic"][0]), float(out["potential"][0])
 
 
 def desired(model, data, pose, dpose, ddpose):
     """Arm a's q_d, q̇_d, q̈_d that move the object along (pose, velocity, acceleration) — the
-    planar model's closed form; a spatial model's controller solves it by Newton in C."""
+    planar model's closed form; a spatial model's controller solves it by Newton in C. With
+    pose, dpose, ddpose of shape (k, 3): each of shape (k, n)."""
     if model.iterative:
         raise ValueError("desired(pose, ...): the planar closed form; a spatial model's desired joints come "
                          "from the controller (pycoop.Controller / simulate)")
+    if _batched(model, pose, 3):
+        return _desired_batch(model, data, pose, dpose, ddpose)
     args = [as_array(nm, v, (3,)) for nm, v in (("pose", pose), ("dpose", dpose), ("ddpose", ddpose))]
     out = data.kernel("desired")(*args, _no_qc(model), model.kin)
     _check_health(model, out.pop("health"), "desired(pose)", _DESIRED_LABELS)
     _finite("desired(pose)", out)
+    return _wrap(out["qd"]), out["dqd"], out["ddqd"]
+
+
+# ---- many states in one call: the batched forms of the functions above ----
+
+def _batched(model, q, size=None):
+    """Whether ``q`` holds many states: 2-D, other than the column (size, 1) (size: default n)."""
+    try:
+        shape = q.shape if type(q) is np.ndarray else np.shape(q)
+    except ValueError:   # ragged: as_array refuses it, naming the argument
+        return False
+    return len(shape) == 2 and shape != ((size or model.n), 1)
+
+
+def _states(k, *args):
+    """Each (name, value, size) as a checked (k, size) float64 array; k from the first if None."""
+    if k is None:
+        name, value, size = args[0]
+        k = np.shape(value)[0]
+    return [as_array(name, value, (k, size)) for name, value, size in args]
+
+
+def _batch_qc(model, data, q, what, reachable):
+    """The qc input of a batched kernel: a spatial model's Newton solutions (k, n) state after
+    state; planar, the unread zeros (n,) shared by every state, after checking the closed form's
+    health at every state where ``reachable`` (kernels without a health output of their own)."""
+    if model.iterative:
+        return _solve_closure_batch(model, data, q, what)[0]
+    if reachable:
+        out = data.kernel("closure").batch((q, _no_qc(model), model.kin), len(q))
+        _check_health_batch(model, out["health"], what)
+    return _no_qc(model)
+
+
+def _solve_closure_batch(model, data, q, what):
+    """``_solve_closure`` at every row of q in one C call (``pycoop_closure_solve_batch``): state j
+    warm-started from state j − 1, the first from ``data.qc``; (qc (k, n), residual (k, n_task))."""
+    from . import _abi
+    k = len(q)
+    qc, residual, done = np.empty((k, model.n)), np.empty((k, model.n_task)), ctypes.c_long()
+    status = _abi.runtime().pycoop_closure_solve_batch(
+        model.library.table, _abi.as_pointer(model.kin), k, _abi.as_pointer(q), _abi.as_pointer(data.qc),
+        _abi.as_pointer(qc), _abi.as_pointer(residual), ctypes.byref(done))
+    j = done.value
+    if j:
+        data.qc = qc[j - 1].copy()
+    if status:
+        _solve_closure(model, data, q[j], f"{what}, state {j}")   # fails the same way, saying why
+        raise SingularConfigurationError(f"{what}, state {j}: arm b's closure failed "
+                                         f"({_abi.status_message(status)})")
+    return qc, residual
+
+
+def _check_health_batch(model, health, what, labels=_HEALTH_LABELS, unreachable="arm b cannot reach its grasp"):
+    """``_check_health`` of every row of health (k, m), raising for the first bad state."""
+    bad = ~np.all((health >= model.singular_tolerance) & np.isfinite(health), axis=1)
+    if bad.any():
+        j = int(np.argmax(bad))
+        _check_health(model, health[j], f"{what}, state {j}", labels, unreachable)
+
+
+def _rows_finite(value):
+    """(k,) bools: whether every entry of each state's value is finite."""
+    return np.isfinite(value).all(axis=tuple(range(1, value.ndim)))
+
+
+def _finite_batch(what, out):
+    """``_finite`` of batched outputs, naming the first state with a non-finite value."""
+    for name, value in out.items():
+        bad = ~_rows_finite(value)
+        if bad.any():
+            j = int(np.argmax(bad))
+            _finite(f"{what}, state {j}", {name: value[j]})
+    return out
+
+
+def _terms_batch(model, data, q, dq):
+    q, dq = _states(None, ("q", q, model.n), ("dq", dq, model.n))
+    qc = _batch_qc(model, data, q, "terms(q, dq)", reachable=False)
+    out = data.kernel("terms").batch((q, qc, dq, model.kin, model._theta), len(q))
+    _check_health_batch(model, out.pop("health"), "terms(q, dq)")
+    out["qc"] = out.pop("omega") if "omega" in out else qc.copy()
+    return _finite_batch("terms(q, dq)", out)
+
+
+def _forward_dynamics_batch(model, data, q, dq, tau, d, d_o):
+    n2 = 2 * model.n
+    q, dq, tau = _states(None, ("q", q, model.n), ("dq", dq, model.n), ("tau", tau, n2))
+    d = model._zeros[n2] if d is None else _states(len(q), ("d", d, n2))[0]
+    d_o = model._zeros[model.n_task] if d_o is None else _states(len(q), ("d_o", d_o, model.n_task))[0]
+    qc = _batch_qc(model, data, q, "forward_dynamics", reachable=False)
+    out = data.kernel("forward_dynamics").batch((q, qc, dq, tau, d, d_o, model.kin, model._theta), len(q))
+    _check_health_batch(model, out.pop("health"), "forward_dynamics")
+    out["F"] = out["F"].reshape(len(q), 2, model.n_task)
+    out["qc"] = _wrap(out.pop("omega")) if "omega" in out else qc.copy()
+    return _finite_batch("forward_dynamics", out)
+
+
+def _regressor_batch(model, data, q, dq, dqr, ddqr):
+    q, dq, dqr, ddqr = _states(None, *((nm, v, model.n) for nm, v in
+                                       (("q", q), ("dq", dq), ("dqr", dqr), ("ddqr", ddqr))))
+    qc = _batch_qc(model, data, q, "regressor", reachable=True)
+    out = data.kernel("regressor").batch((q, qc, dq, dqr, ddqr, model.kin), len(q))
+    return _finite_batch("regressor", out)["W"]
+
+
+def _energy_batch(model, data, q, dq):
+    q, dq = _states(None, ("q", q, model.n), ("dq", dq, model.n))
+    qc = _batch_qc(model, data, q, "energy", reachable=True)
+    out = _finite_batch("energy", data.kernel("energy").batch((q, qc, dq, model.kin, model._theta), len(q)))
+    return out["kinetic"][:, 0].copy(), out["potential"][:, 0].copy()
+
+
+def _dependent_batch(model, data, q):
+    (q,) = _states(None, ("q", q, model.n))
+    if model.iterative:
+        return _solve_closure_batch(model, data, q, "dependent(q)")[0]
+    out = data.kernel("closure").batch((q, _no_qc(model), model.kin), len(q))
+    _check_health_batch(model, out["health"], "dependent(q)")
+    return _finite_batch("dependent(q)", {"omega": out["omega"]})["omega"]
+
+
+def _closure_residual_batch(model, data, q):
+    (q,) = _states(None, ("q", q, model.n))
+    if model.iterative:
+        return _solve_closure_batch(model, data, q, "closure_residual(q)")[1]
+    out = data.kernel("closure").batch((q, _no_qc(model), model.kin), len(q))
+    bad = ~(np.isfinite(out["health"]).all(axis=1) & np.isfinite(out["residual"]).all(axis=1))
+    if bad.any():
+        raise SingularConfigurationError(f"closure_residual(q), state {int(np.argmax(bad))}: the closure has no "
+                                         "solution (arm b cannot reach its grasp)")
+    return out["residual"]
+
+
+def _object_state_batch(model, data, q, dq):
+    q, dq = _states(None, ("q", q, model.n), ("dq", dq, model.n))
+    out = data.kernel("object_state").batch((q, dq, model.kin), len(q))
+    bad = ~np.all([_rows_finite(v) for v in out.values()], axis=0)
+    if bad.any():   # arm a's kinematics are defined everywhere: say whether the chain is singular there
+        j = int(np.argmax(bad))
+        _qc_reachable(model, data, q[j], f"object_state, state {j}")
+    out = _finite_batch("object_state", out)
+    if model.iterative:
+        return (out["position"], out["rotation"]), out["twist"]
+    return out["pose"], out["dpose"]
+
+
+def _frames_batch(model, data, q, qc):
+    (q,) = _states(None, ("q", q, model.n))
+    qc = _batch_qc(model, data, q, "frames", reachable=True) if qc is None else \
+        _states(len(q), ("qc", qc, model.n))[0]
+    return _finite_batch("frames", data.kernel("frames").batch((q, qc, model.kin), len(q)))["points"]
+
+
+def _desired_batch(model, data, pose, dpose, ddpose):
+    args = _states(None, ("pose", pose, 3), ("dpose", dpose, 3), ("ddpose", ddpose, 3))
+    out = data.kernel("desired").batch((*args, _no_qc(model), model.kin), len(args[0]))
+    _check_health_batch(model, out.pop("health"), "desired(pose)", _DESIRED_LABELS)
+    _finite_batch("desired(pose)", out)
     return _wrap(out["qd"]), out["dqd"], out["ddqd"]
 
 
