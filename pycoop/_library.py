@@ -224,6 +224,8 @@ class Kernel:
             self.table, self.slot, tuple(self.input_shapes), tuple(self.output_shapes), tuple(self.output_names),
             self._health, self._tolerance)
         self.via = "ctypes" if self._fast is None else "binding"
+        if self._fast is not None:
+            self.checked = self._fast.checked   # the same contract, one Python frame fewer
 
     def __call__(self, *inputs):
         if self._fast is not None:
@@ -241,19 +243,26 @@ class Kernel:
         return {name: out.copy(order="C") if out.ndim > 1 else out.copy()
                 for name, out in zip(self.output_names, self._out)}
 
-    def checked(self, inputs):
-        """(verdict, outputs) at ``inputs`` (a tuple in the manifest's order): ``VERDICT_OK``,
-        ``VERDICT_UNHEALTHY`` or ``VERDICT_NONFINITE`` with the outputs (dict), or
-        ``(VERDICT_INPUT, i)`` where input i is not a finite float64 array of its size (the
-        caller converts it, or raises naming it)."""
+    def checked(self, inputs, outputs=True):
+        """(verdict, outputs) at ``inputs`` (a tuple in the manifest's order).
+
+        ``VERDICT_OK`` with the outputs (dict) but the health output (None where ``outputs`` is
+        false: the caller only asks whether the state is healthy), ``VERDICT_UNHEALTHY`` or
+        ``VERDICT_NONFINITE`` with every output, or ``(VERDICT_INPUT, i)`` where input i is not a
+        finite float64 array of its size (the caller converts it, or raises naming it)."""
         if self._fast is not None:
-            return self._fast.checked(inputs)
+            return self._fast.checked(inputs, outputs)
         for i, (value, shape) in enumerate(zip(inputs, self.input_shapes)):
             if not (type(value) is np.ndarray and value.dtype == np.float64 and value.shape == _buffer_shape(shape)
                     and np.isfinite(value).all()):
                 return VERDICT_INPUT, i
         out = self._ctypes_call(inputs)
-        return self._verdict(out), out
+        verdict = self._verdict(out)
+        if verdict == VERDICT_OK:
+            if not outputs:
+                return verdict, None
+            out.pop("health", None)
+        return verdict, out
 
     def _verdict(self, out):
         if self._health >= 0:
@@ -278,8 +287,9 @@ class Kernel:
         Returns
         -------
         dict
-            Each output with a leading dimension k: (k, rows) for vectors, (k, rows, cols)
-            (C-ordered) for matrices; equal bit for bit to k single calls.
+            Each output with a leading dimension k: (k, rows) for vectors, (k, rows, cols) for
+            matrices — a transposed view of each state's column-major block as the kernel wrote
+            it (no copy); equal bit for bit to k single calls.
         """
         from . import _abi
         k = int(k)
@@ -299,5 +309,5 @@ class Kernel:
             (ctypes.c_long * len(outputs))(*[o[0].size if k else 0 for o in outputs]))
         if status:
             raise RuntimeError(f"{self.name} at {k} states: {_abi.status_message(status)} (status {status})")
-        return {name: o[:, 0, :] if o.shape[1] == 1 else np.ascontiguousarray(o.transpose(0, 2, 1))
+        return {name: o[:, 0, :] if o.shape[1] == 1 else o.transpose(0, 2, 1)
                 for name, o in zip(self.output_names, outputs)}

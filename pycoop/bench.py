@@ -13,8 +13,9 @@ import time
 import numpy as np
 
 from . import _abi
+from .model import regressor, terms
 
-__all__ = ["run_benchmarks"]
+__all__ = ["run_benchmarks", "binding_and_batch", "binding_and_batch_lines", "BATCH_STATES"]
 
 _dp = ctypes.POINTER(ctypes.c_double)
 
@@ -160,6 +161,7 @@ def run_benchmarks(repeats=7, spatial=True):
         pin = baselines.pinocchio_terms_ns(scenario, repeats=repeats)
         out["pinocchio_both_arms_terms_ns"] = pin["both_arms_ns"]
         out["pinocchio_version"] = pin["pinocchio_version"]
+    out.update(binding_and_batch(model, values, out, repeats))
     if spatial:
         from .bench_spatial import spatial_benchmarks
         from .errors import ScenarioError
@@ -170,3 +172,105 @@ def run_benchmarks(repeats=7, spatial=True):
                 raise
             out["skipped"]["spatial"] = str(exc)  # its model is not cached and cannot be generated
     return out
+
+
+# ---- one call from Python and many states in one call (issue 13, items 3 and 4) ----
+
+#: states of the batched figures (issue 13: measured at k = 10^4)
+BATCH_STATES = 10_000
+
+
+def _kernels_via(library, binding):
+    """{name: Kernel} of every kernel of ``library``, made with the CPython binding on or off."""
+    from ._library import use_binding
+    previous = use_binding(binding)
+    try:
+        return {name: library.kernel(name) for name in library.manifest["kernels"]}
+    finally:
+        use_binding(previous)
+
+
+def binding_and_batch(model, values, out, repeats=7, k=BATCH_STATES):
+    """The figures of issue 13 items 3 and 4, measured in the same run as ``out`` (whose
+    ``kernels[name]["c_loop_ns"]`` and Pinocchio figure they are compared with).
+
+    Returns a dict with
+      ``binding``: ``module`` (the extension's file, or None where it is not built), and
+      ``per_call_ns`` {kernel: {"binding", "ctypes"}}: one ``Kernel`` call from Python through
+      the CPython binding and through ctypes (what every call took before the binding);
+      ``terms_plus_W_api_ns`` {"binding", "ctypes"}: ``model.terms`` + ``model.regressor`` at one
+      state (``Model``'s checks included) with the kernels called either way; and, where Pinocchio
+      ran, ``terms_plus_W_api_vs_pinocchio`` (ours / Pinocchio's both arms, < 1: ours faster);
+      ``batch``: ``states`` (k), and per kernel ``c_loop_ns`` (the C loop's ns per call),
+      ``batch_ns_per_state`` (``Kernel.batch``: one ``pycoop_kernel_eval_batch`` call, output
+      arrays included, divided by k) and ``ratio`` (batch / C loop, target <= 1.5); for terms and
+      regressor also ``api_ns_per_state`` (the public batched call with every check),
+      ``api_c_loop_ns`` (the C loops of the kernels that call evaluates: the planar regressor
+      checks the closure's health first) and ``api_ratio`` (their ratio).
+    """
+    from ._library import binding
+    library = model.library
+    module = binding()
+    fast, slow = _kernels_via(library, True), _kernels_via(library, False)
+    per_call = {}
+    for name in library.manifest["kernels"]:
+        inputs = [values[n] for n in fast[name].input_names]
+        per_call[name] = {"binding": _median_ns(lambda: fast[name](*inputs), repeats) if module else None,
+                          "ctypes": _median_ns(lambda: slow[name](*inputs), repeats)}
+    q, dq, dqr, ddqr = values["q"], values["dq"], values["dqr"], values["ddqr"]
+    api = {}
+    for via, on in (("binding", True), ("ctypes", False)):
+        data = model.create_data()
+        data._kernels.update(_kernels_via(library, on))
+        api[via] = _median_ns(lambda: (terms(model, data, q, dq), regressor(model, data, q, dq, dqr, ddqr)),
+                              repeats) if on is False or module else None
+    result = {"binding": {"module": getattr(module, "__file__", None), "per_call_ns": per_call,
+                          "terms_plus_W_api_ns": api}}
+    if out.get("pinocchio_both_arms_terms_ns") and api["binding"]:
+        result["binding"]["terms_plus_W_api_vs_pinocchio"] = api["binding"] / out["pinocchio_both_arms_terms_ns"]
+
+    batch = {"states": k, "kernels": {}}
+    tiled = {name: np.ascontiguousarray(np.broadcast_to(v, (k, v.size))) for name, v in values.items()
+             if name not in ("kin", "theta")}
+    for name in library.manifest["kernels"]:
+        kernel = fast[name]
+        inputs = [values[n] if n in ("kin", "theta") else tiled[n] for n in kernel.input_names]
+        per_state = _median_ns(lambda: kernel.batch(inputs, k), repeats, 1) / k
+        c_loop = out["kernels"][name]["c_loop_ns"]
+        batch["kernels"][name] = {"c_loop_ns": c_loop, "batch_ns_per_state": per_state, "ratio": per_state / c_loop}
+    Q, DQ, DQR, DDQR = (tiled[n] for n in ("q", "dq", "dqr", "ddqr"))
+    data = model.create_data()
+    c_loop = {name: row["c_loop_ns"] for name, row in batch["kernels"].items()}
+    for name, call, evaluated in (
+            ("terms", lambda: terms(model, data, Q, DQ), ("terms",)),
+            ("regressor", lambda: regressor(model, data, Q, DQ, DQR, DDQR), ("closure", "regressor"))):
+        row = batch["kernels"][name]
+        row["api_ns_per_state"] = _median_ns(call, repeats, 1) / k
+        row["api_c_loop_ns"] = sum(c_loop[e] for e in evaluated)
+        row["api_ratio"] = row["api_ns_per_state"] / row["api_c_loop_ns"]
+    result["batch"] = batch
+    return result
+
+
+def binding_and_batch_lines(r):
+    """Lines of text for ``pycoop bench``'s table from the figures of ``binding_and_batch``."""
+    b, lines = r["binding"], []
+    lines.append(f"one kernel call from Python, binding ({'built' if b['module'] else 'not built'}) / ctypes, ns:")
+    lines.append("  " + ", ".join(f"{name} {_ns(row['binding'])} / {row['ctypes']:.0f}"
+                                  for name, row in b["per_call_ns"].items()))
+    api = b["terms_plus_W_api_ns"]
+    vs = b.get("terms_plus_W_api_vs_pinocchio")
+    lines.append(f"H,N,G,B,T + W through Model: {_ns(api['binding'])} ns with the binding, {api['ctypes']:.0f} ns "
+                 f"through ctypes" + ("" if vs is None else f"; {vs:.2f}x Pinocchio's both-arm terms"))
+    batch = r["batch"]
+    lines.append(f"batched, {batch['states']} states in one call, ns per state (C loop per call; ratio):")
+    for name, row in batch["kernels"].items():
+        api_part = (f"; public API {row['api_ns_per_state']:.0f} (C loops {row['api_c_loop_ns']:.0f}; "
+                    f"{row['api_ratio']:.2f}x)") if "api_ns_per_state" in row else ""
+        lines.append(f"  {name:18s} {row['batch_ns_per_state']:7.0f} (C loop {row['c_loop_ns']:.0f}; "
+                     f"{row['ratio']:.2f}x){api_part}")
+    return lines
+
+
+def _ns(value):
+    return "-" if value is None else f"{value:.0f}"

@@ -21,7 +21,7 @@ import threading
 import numpy as np
 
 from . import layout
-from ._library import VERDICT_INPUT, VERDICT_NONFINITE, VERDICT_UNHEALTHY, model_library
+from ._library import VERDICT_INPUT, VERDICT_NONFINITE, VERDICT_OK, VERDICT_UNHEALTHY, model_library
 from .checks import as_array
 from .errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
 
@@ -60,7 +60,8 @@ def _qc_reachable(model, data, q, what):
     unread zeros once the closed form's health is checked. SingularConfigurationError otherwise."""
     if model.iterative:
         return _solve_closure(model, data, q, what)[0]
-    _evaluate(model, data, "closure", what, (q, _no_qc(model), model.kin), ("q", None, None), finite=False)
+    _evaluate(model, data, "closure", what, (q, _no_qc(model), model.kin), ("q", None, None), finite=False,
+              outputs=False)
     return _no_qc(model)
 
 
@@ -171,9 +172,10 @@ class Data:
         self.qc = np.array(model.scenario.arms[1].start, dtype=float) if model.iterative else np.zeros(model.n)
 
     def kernel(self, name):
-        if name not in self._kernels:
-            self._kernels[name] = self.model.library.kernel(name)
-        return self._kernels[name]
+        kernel = self._kernels.get(name)
+        if kernel is None:
+            kernel = self._kernels[name] = self.model.library.kernel(name)
+        return kernel
 
 
 def _q(model, q, dq=_NO_DQ):
@@ -212,22 +214,24 @@ def _no_qc(model):
 
 
 def _evaluate(model, data, name, what, inputs, names, labels=_HEALTH_LABELS,
-              unreachable="arm b cannot reach its grasp", finite=True):
-    """The outputs (dict) of kernel ``name`` at one state, judged: health checked (raising
-    SingularConfigurationError with ``labels``), then — if ``finite`` — every other output
-    finite (NumericalOverflowError).
+              unreachable="arm b cannot reach its grasp", finite=True, outputs=True):
+    """The outputs (dict, without health; None where not ``outputs``) of kernel ``name`` at one
+    state, judged: health checked (raising SingularConfigurationError with ``labels``), then — if
+    ``finite`` — every other output finite (NumericalOverflowError).
 
     ``inputs`` are in the kernel's order; ``names`` names the user's arguments among them (None
     for the model's own: qc, kin, Θ). They go to C as they are when they are finite float64
     arrays of the right size (the binding checks that in C); otherwise each is converted and
     checked by ``as_array``, which raises naming it and the shape expected."""
     kernel = data.kernel(name)
-    verdict, out = kernel.checked(inputs)
+    verdict, out = kernel.checked(inputs, outputs)
+    if verdict == VERDICT_OK:   # the common case, kept short: this is the per-call overhead
+        return out
     if verdict == VERDICT_INPUT:
         names = tuple(names) + (None,) * (len(inputs) - len(names))
         inputs = tuple(value if nm is None else as_array(nm, value, (shape[0],))
                        for nm, value, shape in zip(names, inputs, kernel.input_shapes))
-        verdict, out = kernel.checked(inputs)
+        verdict, out = kernel.checked(inputs, outputs)
         if verdict == VERDICT_INPUT:
             raise ValueError(f"{what}: input {kernel.input_names[out]} is not usable (expected "
                              f"{kernel.input_shapes[out][0]} finite real numbers)")
@@ -235,6 +239,10 @@ def _evaluate(model, data, name, what, inputs, names, labels=_HEALTH_LABELS,
         _check_health(model, out["health"], what, labels, unreachable)
     if verdict == VERDICT_NONFINITE and finite:
         _finite(what, {key: value for key, value in out.items() if key != "health"})
+    if verdict != VERDICT_OK:
+        out.pop("health", None)
+        if not outputs:
+            return None
     return out
 
 
@@ -302,13 +310,17 @@ def terms(model, data, q, dq):
     Tdot, A, and q_c. Raises SingularConfigurationError near a singularity.
 
     With q, dq of shape (k, n): each output with a leading dimension k (module docstring)."""
+    if not model.iterative and type(q) is np.ndarray and q.ndim == 1:   # one planar state: the short path
+        verdict, out = data.kernel("terms").checked((q, model._zeros[model.n], dq, model.kin, model._theta))
+        if verdict == VERDICT_OK:
+            out["qc"] = out.pop("omega")
+            return out
     if _batched(model, q):
         return _terms_batch(model, data, q, dq)
     if model.iterative:
         q, dq = _q(model, q, dq)
     qc = _qc(model, data, q, "terms(q, dq)")
     out = _evaluate(model, data, "terms", "terms(q, dq)", (q, qc, dq, model.kin, model._theta), ("q", None, "dq"))
-    del out["health"]
     out["qc"] = out.pop("omega") if "omega" in out else qc.copy()
     return out
 
@@ -346,7 +358,6 @@ def forward_dynamics_full(model, data, q, dq, tau, d=None, d_o=None):
     qc = _qc(model, data, q, "forward_dynamics")
     out = _evaluate(model, data, "forward_dynamics", "forward_dynamics",
                     (q, qc, dq, tau, d, d_o, model.kin, model._theta), ("q", None, "dq", "tau", "d", "d_o"))
-    del out["health"]
     out["F"] = out["F"].reshape(2, model.n_task)
     out["qc"] = _wrap(out.pop("omega")) if "omega" in out else qc.copy()
     return out
@@ -356,6 +367,12 @@ def regressor(model, data, q, dq, dqr, ddqr):
     """W (2n×p) with W Θ = H q̈_r + N q̇_r + G; columns named by ``theta_names``.
 
     With every argument of shape (k, n): W of shape (k, 2n, p) (module docstring)."""
+    if not model.iterative and type(q) is np.ndarray and q.ndim == 1:   # one planar state: the short path
+        zeros, kin = model._zeros[model.n], model.kin
+        if data.kernel("closure").checked((q, zeros, kin), False)[0] == VERDICT_OK:
+            verdict, out = data.kernel("regressor").checked((q, zeros, dq, dqr, ddqr, kin))
+            if verdict == VERDICT_OK:
+                return out["W"]
     if _batched(model, q):
         return _regressor_batch(model, data, q, dq, dqr, ddqr)
     if model.iterative:
@@ -489,6 +506,8 @@ def _solve_closure_batch(model, data, q, what):
 
 def _check_health_batch(model, health, what, labels=_HEALTH_LABELS, unreachable="arm b cannot reach its grasp"):
     """``_check_health`` of every row of health (k, m), raising for the first bad state."""
+    if (health >= model.singular_tolerance).all() and np.isfinite(health).all():
+        return
     bad = ~np.all((health >= model.singular_tolerance) & np.isfinite(health), axis=1)
     if bad.any():
         j = int(np.argmax(bad))
@@ -503,6 +522,8 @@ def _rows_finite(value):
 def _finite_batch(what, out):
     """``_finite`` of batched outputs, naming the first state with a non-finite value."""
     for name, value in out.items():
+        if np.isfinite(value).all():   # the common case, in the array's own memory order
+            continue
         bad = ~_rows_finite(value)
         if bad.any():
             j = int(np.argmax(bad))

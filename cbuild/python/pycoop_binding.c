@@ -183,12 +183,14 @@ static PyObject *output(KernelObject *self, int i)
     return arr;
 }
 
-static PyObject *outputs(KernelObject *self)
+/* The outputs as a dict of new arrays, the health output left out where skip_health. */
+static PyObject *outputs(KernelObject *self, int skip_health)
 {
     PyObject *out = PyDict_New();
     int i;
     if (!out) return NULL;
     for (i = 0; i < self->n_out; ++i) {
+        if (skip_health && i == self->health) continue;
         PyObject *arr = output(self, i);
         if (!arr || PyDict_SetItem(out, PyTuple_GET_ITEM(self->names, i), arr)) {
             Py_XDECREF(arr);
@@ -225,27 +227,37 @@ static PyObject *kernel_call_method(KernelObject *self, PyObject *inputs)
     const int status = evaluate(self, inputs);
     if (status == -1) return NULL;
     if (status != KERNEL_DONE) return PyLong_FromLong(status);
-    return outputs(self);
+    return outputs(self, 0);
 }
 
-/* checked(inputs) -> (verdict, dict) with verdict 0 (healthy, finite), 1 (unhealthy) or 2 (an
- * output not finite), or (3, index) for an input that cannot be used as is. */
-static PyObject *kernel_checked_method(KernelObject *self, PyObject *inputs)
+/* checked(inputs, outputs=True) -> (verdict, dict) with verdict 0 (healthy, finite), 1
+ * (unhealthy) or 2 (an output not finite), or (3, index) for an input that cannot be used as is.
+ * On verdict 0 the dict leaves the health output out, and is None where outputs is false. */
+static PyObject *kernel_checked_method(KernelObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    const int status = evaluate(self, inputs);
+    int status, judged, wanted = 1;
     PyObject *out;
+    if (nargs < 1 || nargs > 2) {
+        PyErr_SetString(PyExc_TypeError, "checked(inputs, outputs=True): one or two arguments");
+        return NULL;
+    }
+    if (nargs == 2 && (wanted = PyObject_IsTrue(args[1])) < 0) return NULL;
+    status = evaluate(self, args[0]);
     if (status == -1) return NULL;
     if (status != KERNEL_DONE) return Py_BuildValue("(li)", 3L, status);
-    if (!(out = outputs(self))) return NULL;
-    return Py_BuildValue("(lN)", verdict(self), out);
+    judged = (int)verdict(self);
+    if (judged == 0 && !wanted) return Py_BuildValue("(iO)", 0, Py_None);
+    if (!(out = outputs(self, judged == 0))) return NULL;
+    return Py_BuildValue("(iN)", judged, out);
 }
 
 static PyMethodDef kernel_methods[] = {
     {"call", (PyCFunction)kernel_call_method, METH_O,
      "call(inputs) -> dict of outputs, or the index of the first input not usable as is."},
-    {"checked", (PyCFunction)kernel_checked_method, METH_O,
-     "checked(inputs) -> (verdict, dict): 0 healthy and finite, 1 unhealthy, 2 an output not finite; "
-     "(3, index) for an input not usable as is."},
+    {"checked", (PyCFunction)(void (*)(void))kernel_checked_method, METH_FASTCALL,
+     "checked(inputs, outputs=True) -> (verdict, dict): 0 healthy and finite (the dict without the health "
+     "output; None where outputs is false), 1 unhealthy, 2 an output not finite; (3, index) for an input "
+     "not usable as is."},
     {NULL, NULL, 0, NULL}};
 
 static PyTypeObject KernelType = {
