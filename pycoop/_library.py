@@ -254,7 +254,7 @@ class Kernel:
             return self._fast.checked(inputs, outputs)
         for i, (value, shape) in enumerate(zip(inputs, self.input_shapes)):
             if not (type(value) is np.ndarray and value.dtype == np.float64 and value.shape == _buffer_shape(shape)
-                    and np.isfinite(value).all()):
+                    and (shape[1] == 1 or value.flags.f_contiguous) and np.isfinite(value).all()):
                 return VERDICT_INPUT, i
         out = self._ctypes_call(inputs)
         verdict = self._verdict(out)

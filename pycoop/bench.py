@@ -201,9 +201,10 @@ def binding_and_batch(model, values, out, repeats=7, k=BATCH_STATES):
       ``terms_plus_W_api_ns`` {"binding", "ctypes"}: ``model.terms`` + ``model.regressor`` at one
       state (``Model``'s checks included) with the kernels called either way; and, where Pinocchio
       ran, ``terms_plus_W_api_vs_pinocchio`` (ours / Pinocchio's both arms, < 1: ours faster);
-      ``batch``: ``states`` (k), and per kernel ``c_loop_ns`` (the C loop's ns per call),
-      ``batch_ns_per_state`` (``Kernel.batch``: one ``pycoop_kernel_eval_batch`` call, output
-      arrays included, divided by k) and ``ratio`` (batch / C loop, target <= 1.5); for terms and
+      ``batch``: ``states`` (k), and per kernel ``c_loop_ns`` (the C loop's ns per call, k calls
+      timed beside each batched sample), ``batch_ns_per_state`` (``Kernel.batch``: one
+      ``pycoop_kernel_eval_batch`` call, output arrays included, divided by k) and ``ratio`` (the
+      median of the paired batch / C loop ratios, target <= 1.5); for terms and
       regressor also ``api_ns_per_state`` (the public batched call with every check),
       ``api_c_loop_ns`` (the C loops of the kernels that call evaluates: the planar regressor
       checks the closure's health first) and ``api_ratio`` (their ratio).
@@ -235,21 +236,40 @@ def binding_and_batch(model, values, out, repeats=7, k=BATCH_STATES):
     for name in library.manifest["kernels"]:
         kernel = fast[name]
         inputs = [values[n] if n in ("kin", "theta") else tiled[n] for n in kernel.input_names]
-        per_state = _median_ns(lambda: kernel.batch(inputs, k), repeats, 1) / k
-        c_loop = out["kernels"][name]["c_loop_ns"]
-        batch["kernels"][name] = {"c_loop_ns": c_loop, "batch_ns_per_state": per_state, "ratio": per_state / c_loop}
+        batch["kernels"][name] = _paired(lambda: kernel.batch(inputs, k), [slow[name]], values, k, repeats)
     Q, DQ, DQR, DDQR = (tiled[n] for n in ("q", "dq", "dqr", "ddqr"))
     data = model.create_data()
-    c_loop = {name: row["c_loop_ns"] for name, row in batch["kernels"].items()}
     for name, call, evaluated in (
             ("terms", lambda: terms(model, data, Q, DQ), ("terms",)),
             ("regressor", lambda: regressor(model, data, Q, DQ, DQR, DDQR), ("closure", "regressor"))):
-        row = batch["kernels"][name]
-        row["api_ns_per_state"] = _median_ns(call, repeats, 1) / k
-        row["api_c_loop_ns"] = sum(c_loop[e] for e in evaluated)
-        row["api_ratio"] = row["api_ns_per_state"] / row["api_c_loop_ns"]
+        api = _paired(call, [slow[e] for e in evaluated], values, k, repeats)
+        batch["kernels"][name].update({"api_ns_per_state": api["batch_ns_per_state"], "api_c_loop_ns": api["c_loop_ns"],
+                                       "api_ratio": api["ratio"]})
     result["batch"] = batch
     return result
+
+
+def _paired(batched, loops, values, k, repeats):
+    """{"c_loop_ns", "batch_ns_per_state", "ratio"}: ``batched()`` (k states) timed per state,
+    interleaved with the C loops of the kernels ``loops`` (k calls each, summed), so that both
+    sides of each ratio see the same load; medians, and the median of the paired ratios."""
+    lib, pairs = _abi.runtime(), []
+    for kernel in loops:
+        for buf, name in zip(kernel._in, kernel.input_names):
+            buf[...] = values[name]
+    for _ in range(repeats):
+        c_loop = 0.0
+        for kernel in loops:
+            ns = ctypes.c_double()
+            lib.pycoop_bench_kernel(kernel.table, kernel.slot, kernel._arg, len(kernel._in), kernel._res,
+                                    len(kernel._out), k, ctypes.byref(ns))
+            c_loop += ns.value
+        start = time.perf_counter()
+        batched()
+        pairs.append((c_loop, (time.perf_counter() - start) / k * 1e9))
+    c_loop, per_state = (float(np.median([p[i] for p in pairs])) for i in (0, 1))
+    return {"c_loop_ns": c_loop, "batch_ns_per_state": per_state,
+            "ratio": float(np.median([b / c for c, b in pairs]))}
 
 
 def binding_and_batch_lines(r):

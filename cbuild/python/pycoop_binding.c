@@ -4,8 +4,8 @@
  * (pycoop_model.h) and a slot; it owns CasADi's work arrays and a column-major scratch for every
  * output, and calls the kernel through the table's function pointer, so one extension serves the
  * built-in model and every model compiled at user time. Inputs are used in place when they are
- * exactly what the kernel takes (float64 ndarrays, aligned and C-contiguous, of the expected size as
- * (n,), (n, 1) or (1, n), every value finite); anything else is refused by returning the index of
+ * exactly what the kernel takes (aligned float64 ndarrays, every value finite: vectors C-contiguous
+ * as (n,), (n, 1) or (1, n), matrices column-major); anything else is refused by returning the index of
  * the input, so that Python converts it or raises its own message (pycoop.checks.as_array). Outputs
  * are new C-ordered arrays, vectors 1-D, exactly as the ctypes path returns them.
  *
@@ -28,7 +28,7 @@ typedef struct {
     const pycoop_kernel *kernel;
     int n_in, n_out, health;       /* health: index of the health output, -1 if none */
     double tolerance;              /* healthy where every health entry is >= this */
-    npy_intp in_size[MAX_ARGS];
+    npy_intp in_rows[MAX_ARGS], in_cols[MAX_ARGS];
     npy_intp out_rows[MAX_ARGS], out_cols[MAX_ARGS];
     PyObject *names;               /* tuple of output names (str) */
     int *iw;
@@ -65,17 +65,21 @@ static int kernel_init(KernelObject *self, PyObject *args, PyObject *kwds)
     int slot, health, i;
     double tolerance;
     PyObject *ins, *outs, *names;
-    npy_intp total = 0, rows, cols;
+    npy_intp total = 0;
     const pycoop_model *m;
     (void)kwds;
     if (!PyArg_ParseTuple(args, "KiO!O!O!id", &address, &slot, &PyTuple_Type, &ins, &PyTuple_Type, &outs,
                           &PyTuple_Type, &names, &health, &tolerance))
         return -1;
     m = (const pycoop_model *)(size_t)address;
-    if (!m || m->abi_version != PYCOOP_MODEL_ABI_VERSION || slot < 0 || slot >= PYCOOP_N_KERNELS ||
+    if (!m) {
+        PyErr_SetString(PyExc_ValueError, "model table: expected the address of a model table, got 0 (NULL)");
+        return -1;
+    }
+    if (m->abi_version != PYCOOP_MODEL_ABI_VERSION || slot < 0 || slot >= PYCOOP_N_KERNELS ||
         !m->kernels[slot].eval) {
-        PyErr_Format(PyExc_ValueError, "model table %llx, slot %d: expected a table of model ABI %d with a "
-                     "kernel in that slot", address, slot, PYCOOP_MODEL_ABI_VERSION);
+        PyErr_Format(PyExc_ValueError, "model table %p, slot %d: expected a table of model ABI %d with a "
+                     "kernel in that slot", (const void *)m, slot, PYCOOP_MODEL_ABI_VERSION);
         return -1;
     }
     self->kernel = &m->kernels[slot];
@@ -89,8 +93,7 @@ static int kernel_init(KernelObject *self, PyObject *args, PyObject *kwds)
         return -1;
     }
     for (i = 0; i < self->n_in; ++i) {
-        if (shape_pair(PyTuple_GET_ITEM(ins, i), &rows, &cols)) return -1;
-        self->in_size[i] = rows * cols;
+        if (shape_pair(PyTuple_GET_ITEM(ins, i), &self->in_rows[i], &self->in_cols[i])) return -1;
     }
     for (i = 0; i < self->n_out; ++i) {
         if (shape_pair(PyTuple_GET_ITEM(outs, i), &self->out_rows[i], &self->out_cols[i])) return -1;
@@ -113,20 +116,27 @@ static int kernel_init(KernelObject *self, PyObject *args, PyObject *kwds)
     return 0;
 }
 
-/* The data of input i if it can be used in place, else NULL. */
-static const double *usable(PyObject *obj, npy_intp size)
+/* The data of an input of rows x cols if it can be used in place, else NULL: a vector as (n,),
+ * (n, 1) or (1, n), C-contiguous; a matrix as (rows, cols), Fortran-contiguous (column-major). */
+static const double *usable(PyObject *obj, npy_intp rows, npy_intp cols)
 {
     PyArrayObject *a;
     npy_intp n;
+    const npy_intp size = rows * cols;
     const double *x;
     int nd;
     if (!PyArray_CheckExact(obj)) return NULL;
     a = (PyArrayObject *)obj;
     nd = PyArray_NDIM(a);
-    if (PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a) ||
-        PyArray_ISBYTESWAPPED(a) || PyArray_SIZE(a) != size)
+    if (PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISALIGNED(a) || PyArray_ISBYTESWAPPED(a) ||
+        PyArray_SIZE(a) != size)
         return NULL;
-    if (nd == 2 ? (PyArray_DIM(a, 0) != 1 && PyArray_DIM(a, 1) != 1) : nd != 1) return NULL;
+    if (cols == 1) {
+        if (!PyArray_IS_C_CONTIGUOUS(a) || (nd == 2 ? (PyArray_DIM(a, 0) != 1 && PyArray_DIM(a, 1) != 1) : nd != 1))
+            return NULL;
+    } else if (nd != 2 || PyArray_DIM(a, 0) != rows || !PyArray_IS_F_CONTIGUOUS(a)) {
+        return NULL;
+    }
     x = (const double *)PyArray_DATA(a);
     for (n = 0; n < size; ++n)
         if (!isfinite(x[n])) return NULL;
@@ -153,7 +163,7 @@ static int evaluate(KernelObject *self, PyObject *inputs)
         return -1;
     }
     for (i = 0; i < self->n_in; ++i)
-        if (!(arg[i] = usable(PyTuple_GET_ITEM(inputs, i), self->in_size[i]))) return i;
+        if (!(arg[i] = usable(PyTuple_GET_ITEM(inputs, i), self->in_rows[i], self->in_cols[i]))) return i;
     for (i = self->n_in; i < self->kernel->sz_arg; ++i) arg[i] = 0;
     for (i = 0; i < self->n_out; ++i) res[i] = self->scratch + self->scratch_offset[i];
     for (i = self->n_out; i < self->kernel->sz_res; ++i) res[i] = 0;
