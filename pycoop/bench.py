@@ -13,9 +13,9 @@ import time
 import numpy as np
 
 from . import _abi
-from .model import regressor, terms
 
-__all__ = ["run_benchmarks", "binding_and_batch", "binding_and_batch_lines", "BATCH_STATES"]
+__all__ = ["run_benchmarks", "binding_and_batch", "spatial_binding_and_batch", "binding_and_batch_lines",
+           "BATCH_STATES"]
 
 _dp = ctypes.POINTER(ctypes.c_double)
 
@@ -171,6 +171,8 @@ def run_benchmarks(repeats=7, spatial=True):
             if _casadi_importable():
                 raise
             out["skipped"]["spatial"] = str(exc)  # its model is not cached and cannot be generated
+    if "spatial" in out:
+        out["spatial"].update(spatial_binding_and_batch(repeats))
     return out
 
 
@@ -190,28 +192,34 @@ def _kernels_via(library, binding):
         use_binding(previous)
 
 
-def binding_and_batch(model, values, out, repeats=7, k=BATCH_STATES):
-    """The figures of issue 13 items 3 and 4, measured in the same run as ``out`` (whose
-    ``kernels[name]["c_loop_ns"]`` and Pinocchio figure they are compared with).
+def binding_and_batch(model, values, out, repeats=7, k=BATCH_STATES, kernels=None):
+    """The figures of issue 13 items 3 and 4 for ``model`` at the inputs ``values`` (by input
+    name), measured in the same run as ``out`` (whose Pinocchio figure they are compared with).
 
     Returns a dict with
       ``binding``: ``module`` (the extension's file, or None where it is not built), and
       ``per_call_ns`` {kernel: {"binding", "ctypes"}}: one ``Kernel`` call from Python through
       the CPython binding and through ctypes (what every call took before the binding);
-      ``terms_plus_W_api_ns`` {"binding", "ctypes"}: ``model.terms`` + ``model.regressor`` at one
-      state (``Model``'s checks included) with the kernels called either way; and, where Pinocchio
-      ran, ``terms_plus_W_api_vs_pinocchio`` (ours / Pinocchio's both arms, < 1: ours faster);
+      ``terms_plus_W_api_ns`` {"binding", "ctypes"}: ``terms`` + ``regressor`` of
+      ``pycoop.model`` at one state (every check included) with the kernels called either way;
+      and, where Pinocchio ran, ``terms_plus_W_api_vs_pinocchio`` (ours / Pinocchio's both arms,
+      below 1: ours faster);
       ``batch``: ``states`` (k), and per kernel ``c_loop_ns`` (the C loop's ns per call, k calls
       timed beside each batched sample), ``batch_ns_per_state`` (``Kernel.batch``: one
       ``pycoop_kernel_eval_batch`` call, output arrays included, divided by k) and ``ratio`` (the
-      median of the paired batch / C loop ratios, target <= 1.5); for terms and
-      regressor also ``api_ns_per_state`` (the public batched call with every check),
-      ``api_c_loop_ns`` (the C loops of the kernels that call evaluates: the planar regressor
-      checks the closure's health first) and ``api_ratio`` (their ratio).
+      median of the paired batch / C loop ratios, target <= 1.5); for terms and regressor also
+      ``api_ns_per_state`` (the public batched call with every check, divided by k),
+      ``api_single_ns`` (the same public call at one state), ``api_c_loop_ns`` (the C loops of
+      the kernels the call evaluates: the planar regressor checks the closure's health first;
+      a spatial model's Newton closure is not in it) and ``api_ratio`` (median paired ratio).
+
+    ``kernels``: the kernels to batch (default: all of the model's).
     """
     from ._library import binding
+    from .model import regressor, terms
     library = model.library
     module = binding()
+    names = list(kernels or library.manifest["kernels"])
     fast, slow = _kernels_via(library, True), _kernels_via(library, False)
     per_call = {}
     for name in library.manifest["kernels"]:
@@ -231,22 +239,40 @@ def binding_and_batch(model, values, out, repeats=7, k=BATCH_STATES):
         result["binding"]["terms_plus_W_api_vs_pinocchio"] = api["binding"] / out["pinocchio_both_arms_terms_ns"]
 
     batch = {"states": k, "kernels": {}}
-    tiled = {name: np.ascontiguousarray(np.broadcast_to(v, (k, v.size))) for name, v in values.items()
-             if name not in ("kin", "theta")}
-    for name in library.manifest["kernels"]:
+    # each state's inputs as the kernels read them: column-major (a rotation matrix input)
+    tiled = {name: np.ascontiguousarray(np.broadcast_to(np.ravel(v, order="F"), (k, np.size(v))))
+             for name, v in values.items() if name not in ("kin", "theta")}
+    for name in names:
         kernel = fast[name]
         inputs = [values[n] if n in ("kin", "theta") else tiled[n] for n in kernel.input_names]
         batch["kernels"][name] = _paired(lambda: kernel.batch(inputs, k), [slow[name]], values, k, repeats)
     Q, DQ, DQR, DDQR = (tiled[n] for n in ("q", "dq", "dqr", "ddqr"))
     data = model.create_data()
-    for name, call, evaluated in (
-            ("terms", lambda: terms(model, data, Q, DQ), ("terms",)),
-            ("regressor", lambda: regressor(model, data, Q, DQ, DQR, DDQR), ("closure", "regressor"))):
-        api = _paired(call, [slow[e] for e in evaluated], values, k, repeats)
-        batch["kernels"][name].update({"api_ns_per_state": api["batch_ns_per_state"], "api_c_loop_ns": api["c_loop_ns"],
-                                       "api_ratio": api["ratio"]})
+    evaluated = {"terms": ("terms",), "regressor": ("regressor",) if model.iterative else ("closure", "regressor")}
+    for name, call, single in (
+            ("terms", lambda: terms(model, data, Q, DQ), lambda: terms(model, data, q, dq)),
+            ("regressor", lambda: regressor(model, data, Q, DQ, DQR, DDQR),
+             lambda: regressor(model, data, q, dq, dqr, ddqr))):
+        api = _paired(call, [slow[e] for e in evaluated[name]], values, k, repeats)
+        batch["kernels"].setdefault(name, {}).update({
+            "api_ns_per_state": api["batch_ns_per_state"], "api_single_ns": _median_ns(single, repeats, 20),
+            "api_c_loop_ns": api["c_loop_ns"], "api_ratio": api["ratio"]})
     result["batch"] = batch
     return result
+
+
+def spatial_binding_and_batch(repeats=7, k=BATCH_STATES):
+    """``binding_and_batch`` for the two UR5s of ``pycoop.bench_spatial`` (its model from the
+    cache), batching terms, regressor, forward dynamics and the q̈-only kernel (no Pinocchio
+    ratio: the Pinocchio figure of the run is the planar arms')."""
+    import pycoop
+    from ._pack import pack
+    from .bench_spatial import kernel_inputs, load_dual_ur5
+    scenario = load_dual_ur5()
+    model = pycoop.Model(scenario)
+    values = kernel_inputs(model, pack(scenario, model.library))
+    return binding_and_batch(model, values, {}, repeats, k,
+                             kernels=("terms", "regressor", "forward_dynamics", "plant_rhs"))
 
 
 def _paired(batched, loops, values, k, repeats):
@@ -286,9 +312,11 @@ def binding_and_batch_lines(r):
     lines.append(f"batched, {batch['states']} states in one call, ns per state (C loop per call; ratio):")
     for name, row in batch["kernels"].items():
         api_part = (f"; public API {row['api_ns_per_state']:.0f} (C loops {row['api_c_loop_ns']:.0f}; "
-                    f"{row['api_ratio']:.2f}x)") if "api_ns_per_state" in row else ""
-        lines.append(f"  {name:18s} {row['batch_ns_per_state']:7.0f} (C loop {row['c_loop_ns']:.0f}; "
-                     f"{row['ratio']:.2f}x){api_part}")
+                    f"{row['api_ratio']:.2f}x; one state through the API {row['api_single_ns']:.0f})") \
+            if "api_ns_per_state" in row else ""
+        kernel_part = f"{row['batch_ns_per_state']:7.0f} (C loop {row['c_loop_ns']:.0f}; {row['ratio']:.2f}x)" \
+            if "batch_ns_per_state" in row else "   (kernel not batched alone)"
+        lines.append(f"  {name:18s} {kernel_part}{api_part}")
     return lines
 
 

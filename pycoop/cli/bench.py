@@ -56,11 +56,13 @@ def _print_table(r):
         print(f"Pinocchio {r['pinocchio_version']} per-arm M, nle, J, J̇ for both arms from Python: "
               f"{r['pinocchio_both_arms_terms_ns']:.0f} ns (ours, H,N,G,B,T + W through Python: "
               f"{r['terms_plus_W_python_api_ns']:.0f} ns; in C {r['terms_plus_W_c_ns']:.0f} ns)")
+    from ..bench import binding_and_batch_lines
     if "batch" in r:
-        from ..bench import binding_and_batch_lines
         print("\n".join(binding_and_batch_lines(r)))
     if "spatial" in r:
         _print_spatial(r["spatial"])
+        if "batch" in r["spatial"]:
+            print("spatial (two UR5s):\n" + "\n".join(binding_and_batch_lines(r["spatial"])))
     for name, why in r.get("skipped", {}).items():
         print(f"skipped {name}: {why}")
 
