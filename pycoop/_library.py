@@ -25,8 +25,8 @@ import numpy as np
 from .errors import LibraryMismatchError
 
 __all__ = ["runtime_path", "package_folder", "builtin_model_folder", "ModelLibrary", "model_library",
-           "Kernel", "REBUILD", "binding", "use_binding", "VERDICT_OK", "VERDICT_UNHEALTHY", "VERDICT_NONFINITE",
-           "VERDICT_INPUT"]
+           "Kernel", "REBUILD", "binding", "use_binding", "closure_solver", "VERDICT_OK", "VERDICT_UNHEALTHY",
+           "VERDICT_NONFINITE", "VERDICT_INPUT"]
 
 _HERE = Path(__file__).resolve().parent
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
@@ -70,6 +70,21 @@ def _import_binding():
             spec.loader.exec_module(module)
             return module
     return None
+
+
+def closure_solver():
+    """``f(table, kin, q, qc, residual) -> (status, iterations)``: the runtime's
+    ``pycoop_closure_solve`` called through the binding (its address taken from the loaded
+    runtime), or None without the binding (callers then use ctypes)."""
+    module = binding()
+    if module is None:
+        return None
+    if "closure_solve" not in _binding_state:
+        import functools
+        from ._abi import runtime
+        address = ctypes.cast(runtime().pycoop_closure_solve, ctypes.c_void_p).value
+        _binding_state["closure_solve"] = functools.partial(module.closure_solve, address)
+    return _binding_state["closure_solve"]
 
 
 def use_binding(enabled):

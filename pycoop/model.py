@@ -20,7 +20,7 @@ import threading
 
 import numpy as np
 
-from . import layout
+from . import _library, layout
 from ._library import VERDICT_INPUT, VERDICT_NONFINITE, VERDICT_OK, VERDICT_UNHEALTHY, model_library
 from .checks import as_array
 from .errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
@@ -250,10 +250,14 @@ def _solve_closure(model, data, q, what):
     """Arm b's joints at arm a's q by the runtime's Newton (pycoop_closure_solve), warm-started
     from ``data.qc``; (qc, residual). Raises SingularConfigurationError where it fails."""
     from . import _abi
-    qc, residual, iterations = data.qc.copy(), np.zeros(model.n_task), ctypes.c_int()
-    status = _abi.runtime().pycoop_closure_solve(model.library.table, _abi.as_pointer(model.kin), _abi.as_pointer(q),
-                                                 _abi.as_pointer(qc), _abi.as_pointer(residual),
-                                                 ctypes.byref(iterations))
+    qc, residual = data.qc.copy(), np.zeros(model.n_task)
+    solve = _library.closure_solver()
+    if solve is not None:   # the same runtime function, called from C (a fraction of ctypes' cost)
+        status = solve(model.library.table, model.kin, q, qc, residual)[0]
+    else:
+        p = _abi.as_pointer
+        status = _abi.runtime().pycoop_closure_solve(model.library.table, p(model.kin), p(q), p(qc), p(residual),
+                                                     ctypes.byref(ctypes.c_int()))
     if status:
         name = _abi.Status(status).name
         # which arm: the health (|det J_a|, |det J_b|) where the Newton stopped

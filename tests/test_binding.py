@@ -154,3 +154,22 @@ def test_c_libraries_do_not_need_python(seed_model):
     for path in (runtime_path(), seed_model.library.path):
         needed = subprocess.run(["readelf", "-d", str(path)], capture_output=True, text=True, check=True).stdout
         assert "python" not in needed.lower(), path
+
+
+def test_closure_solve_through_the_binding_equals_ctypes(spatial_model):
+    # the runtime's pycoop_closure_solve called from the binding and through ctypes: same solution
+    from pycoop.model import _solve_closure
+    q = np.array(spatial_model.scenario.arms[0].start, dtype=float) + 0.05
+    solved = []
+    for via in (True, False):
+        previous = _library.use_binding(via)
+        try:
+            assert (_library.closure_solver() is not None) == via
+            data = spatial_model.create_data()
+            solved.append(_solve_closure(spatial_model, data, q, "test"))
+        finally:
+            _library.use_binding(previous)
+    assert np.array_equal(solved[0][0], solved[1][0]) and np.array_equal(solved[0][1], solved[1][1])
+    solve = _library.closure_solver()
+    with pytest.raises(ValueError, match=r"closure_solve: qc: expected a writable C-contiguous float64 array of 6"):
+        solve(spatial_model.library.table, spatial_model.kin, q, np.zeros(5), np.zeros(6))

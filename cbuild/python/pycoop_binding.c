@@ -283,10 +283,64 @@ static PyTypeObject KernelType = {
     .tp_new = PyType_GenericNew,
 };
 
+/* ---- the runtime's closure solve, called through its address (the binding links no library) ---- */
+typedef int (*closure_solve_fn)(const pycoop_model *m, const double *kin, const double *q, double *qc,
+                                double *residual, int *iterations);
+
+/* A float64 C-contiguous aligned array of `size` values (writable if asked), else NULL with
+ * ValueError naming it. */
+static double *vector(PyObject *obj, const char *name, npy_intp size, int writable)
+{
+    PyArrayObject *a = (PyArrayObject *)obj;
+    if (!PyArray_Check(obj) || PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_IS_C_CONTIGUOUS(a) ||
+        !PyArray_ISALIGNED(a) || PyArray_ISBYTESWAPPED(a) || PyArray_SIZE(a) != size ||
+        (writable && !PyArray_ISWRITEABLE(a))) {
+        PyErr_Format(PyExc_ValueError, "closure_solve: %s: expected a%s C-contiguous float64 array of %zd values",
+                     name, writable ? " writable" : "", (Py_ssize_t)size);
+        return NULL;
+    }
+    return (double *)PyArray_DATA(a);
+}
+
+/* closure_solve(function, table, kin, q, qc, residual) -> (status, iterations): the runtime's
+ * pycoop_closure_solve at the address `function`, on arrays the caller has checked (q finite). */
+static PyObject *closure_solve(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    unsigned long long fn, address;
+    const pycoop_model *m;
+    const double *kin, *q;
+    double *qc, *residual;
+    int iterations = 0, status;
+    (void)module;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "closure_solve(function, table, kin, q, qc, residual): six arguments");
+        return NULL;
+    }
+    fn = PyLong_AsUnsignedLongLong(args[0]);
+    address = PyLong_AsUnsignedLongLong(args[1]);
+    if (PyErr_Occurred()) return NULL;
+    m = (const pycoop_model *)(size_t)address;
+    if (!fn || !m || m->abi_version != PYCOOP_MODEL_ABI_VERSION) {
+        PyErr_SetString(PyExc_ValueError, "closure_solve: expected the runtime's function and a model table");
+        return NULL;
+    }
+    if (!(kin = vector(args[2], "kin", m->n_kin, 0)) || !(q = vector(args[3], "q", m->n_joints, 0)) ||
+        !(qc = vector(args[4], "qc", m->n_joints, 1)) || !(residual = vector(args[5], "residual", m->n_task, 1)))
+        return NULL;
+    status = ((closure_solve_fn)(size_t)fn)(m, kin, q, qc, residual, &iterations);
+    return Py_BuildValue("(ii)", status, iterations);
+}
+
+static PyMethodDef module_methods[] = {
+    {"closure_solve", (PyCFunction)(void (*)(void))closure_solve, METH_FASTCALL,
+     "closure_solve(function, table, kin, q, qc, residual) -> (status, iterations): the runtime's "
+     "pycoop_closure_solve (at address `function`) on float64 arrays; qc is the warm start, then the solution."},
+    {NULL, NULL, 0, NULL}};
+
 static struct PyModuleDef binding_module = {
     PyModuleDef_HEAD_INIT, "_binding",
-    "pycoop's CPython binding of generated kernels (through a model table's function pointers).", -1, NULL,
-    NULL, NULL, NULL, NULL};
+    "pycoop's CPython binding of generated kernels (through a model table's function pointers).", -1,
+    module_methods, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__binding(void)
 {
