@@ -4,7 +4,8 @@ Figures are medians over repeats (this machine is shared and noisy); ratios are 
 within the same run. CasADi's own Python call is measured when CasADi is installed.
 The planar figures are the seed's; ``spatial=True`` adds, under ``"spatial"``, the two-UR5
 figures of ``pycoop.bench_spatial`` (its model is generated into the cache on first use,
-which needs CasADi and about a minute).
+which needs CasADi and about a minute). ``"work_precision"``: the error of each integrator beside
+its cost (``pycoop.work_precision.bench_section``).
 """
 import ctypes
 import platform
@@ -167,12 +168,17 @@ def run_benchmarks(repeats=7, spatial=True):
         from .errors import ScenarioError
         try:
             out["spatial"] = spatial_benchmarks(repeats=repeats)
+            from .bench_experiment import experiment_benchmarks
+            out["spatial"]["experiment"] = experiment_benchmarks(repeats=min(repeats, 3))
         except ScenarioError as exc:
             if _casadi_importable():
                 raise
             out["skipped"]["spatial"] = str(exc)  # its model is not cached and cannot be generated
     if "spatial" in out:
         out["spatial"].update(spatial_binding_and_batch(repeats))
+    # work–precision (issue 13, item 2): error beside cost per simulated second, pycoop.work_precision
+    from .work_precision import bench_section
+    out["work_precision"] = bench_section(repeats, spatial="spatial" in out, mujoco=not missing["mujoco"])
     return out
 
 
