@@ -208,8 +208,9 @@ def binding_and_batch(model, values, out, repeats=7, k=BATCH_STATES, kernels=Non
       the CPython binding and through ctypes (what every call took before the binding);
       ``terms_plus_W_api_ns`` {"binding", "ctypes"}: ``terms`` + ``regressor`` of
       ``pycoop.model`` at one state (every check included) with the kernels called either way;
-      and, where Pinocchio ran, ``terms_plus_W_api_vs_pinocchio`` (ours / Pinocchio's both arms,
-      below 1: ours faster);
+      and, where Pinocchio ran, ``terms_plus_W_api_vs_pinocchio``: ours with the binding and
+      Pinocchio's per-arm terms of both arms timed alternately, ``ours_ns``, ``pinocchio_ns`` and
+      ``ratio`` (the median of the paired ratios, below 1: ours faster);
       ``batch``: ``states`` (k), and per kernel ``c_loop_ns`` (the C loop's ns per call, k calls
       timed beside each batched sample), ``batch_ns_per_state`` (``Kernel.batch``: one
       ``pycoop_kernel_eval_batch`` call, output arrays included, divided by k) and ``ratio`` (the
@@ -233,16 +234,16 @@ def binding_and_batch(model, values, out, repeats=7, k=BATCH_STATES, kernels=Non
         per_call[name] = {"binding": _median_ns(lambda: fast[name](*inputs), repeats) if module else None,
                           "ctypes": _median_ns(lambda: slow[name](*inputs), repeats)}
     q, dq, dqr, ddqr = values["q"], values["dq"], values["dqr"], values["ddqr"]
-    api = {}
+    api, calls = {}, {}
     for via, on in (("binding", True), ("ctypes", False)):
         data = model.create_data()
         data._kernels.update(_kernels_via(library, on))
-        api[via] = _median_ns(lambda: (terms(model, data, q, dq), regressor(model, data, q, dq, dqr, ddqr)),
-                              repeats) if on is False or module else None
+        calls[via] = (lambda d: lambda: (terms(model, d, q, dq), regressor(model, d, q, dq, dqr, ddqr)))(data)
+        api[via] = _median_ns(calls[via], repeats) if on is False or module else None
     result = {"binding": {"module": getattr(module, "__file__", None), "per_call_ns": per_call,
                           "terms_plus_W_api_ns": api}}
     if out.get("pinocchio_both_arms_terms_ns") and api["binding"]:
-        result["binding"]["terms_plus_W_api_vs_pinocchio"] = api["binding"] / out["pinocchio_both_arms_terms_ns"]
+        result["binding"]["terms_plus_W_api_vs_pinocchio"] = _paired_with_pinocchio(model, calls["binding"], repeats)
 
     batch = {"states": k, "kernels": {}}
     # each state's inputs as the kernels read them: column-major (a rotation matrix input)
@@ -267,6 +268,20 @@ def binding_and_batch(model, values, out, repeats=7, k=BATCH_STATES, kernels=Non
     return result
 
 
+def _paired_with_pinocchio(model, ours, repeats):
+    """{"ours_ns", "pinocchio_ns", "ratio"}: ``ours()`` and Pinocchio's both-arm terms
+    (``baselines.pinocchio_terms_ns``) timed alternately, one sample each per round; medians and
+    the median of the paired ratios (below 1: ours faster)."""
+    from . import baselines
+    pairs = []
+    for _ in range(repeats):
+        mine = _median_ns(ours, 1, 1000)
+        theirs = baselines.pinocchio_terms_ns(model.scenario, repeats=1, number=1000, check_gravity=None)
+        pairs.append((mine, theirs["both_arms_ns"]))
+    return {"ours_ns": float(np.median([a for a, _ in pairs])), "pinocchio_ns": float(np.median([b for _, b in pairs])),
+            "ratio": float(np.median([a / b for a, b in pairs]))}
+
+
 def spatial_binding_and_batch(repeats=7, k=BATCH_STATES):
     """``binding_and_batch`` for the two UR5s of ``pycoop.bench_spatial`` (its model from the
     cache), batching terms, regressor, forward dynamics and the q̈-only kernel (no Pinocchio
@@ -289,6 +304,7 @@ def _paired(batched, loops, values, k, repeats):
     for kernel in loops:
         for buf, name in zip(kernel._in, kernel.input_names):
             buf[...] = values[name]
+    batched()   # warm-up: the first large allocations of a size fault their pages in
     for _ in range(repeats):
         c_loop = 0.0
         for kernel in loops:
@@ -313,7 +329,9 @@ def binding_and_batch_lines(r):
     api = b["terms_plus_W_api_ns"]
     vs = b.get("terms_plus_W_api_vs_pinocchio")
     lines.append(f"H,N,G,B,T + W through Model: {_ns(api['binding'])} ns with the binding, {api['ctypes']:.0f} ns "
-                 f"through ctypes" + ("" if vs is None else f"; {vs:.2f}x Pinocchio's both-arm terms"))
+                 f"through ctypes" + ("" if vs is None else
+                                      f"; timed alternately with Pinocchio's both-arm terms: {vs['ours_ns']:.0f} vs "
+                                      f"{vs['pinocchio_ns']:.0f} ns, {vs['ratio']:.2f}x"))
     batch = r["batch"]
     lines.append(f"batched, {batch['states']} states in one call, ns per state (C loop per call; ratio):")
     for name, row in batch["kernels"].items():
