@@ -96,6 +96,11 @@ def test_spatial_batches_equal_the_loop_bit_for_bit(spatial_model):
     loop_data, batch_data = spatial_model.create_data(), spatial_model.create_data()
     looped = _stack([M.frames(spatial_model, loop_data, q) for q in states["q"]])
     _assert_identical(M.frames(spatial_model, batch_data, states["q"]), looped, "frames")
+    qc = M.dependent(spatial_model, spatial_model.create_data(), states["q"])   # arm b's joints given
+    looped = _stack([M.frames(spatial_model, loop_data, q, c) for q, c in zip(states["q"], qc)])
+    _assert_identical(M.frames(spatial_model, batch_data, states["q"], qc), looped, "frames with qc")
+    with pytest.raises(ValueError, match=r"^qc: expected shape \(20, 6\), got \(19, 6\)"):
+        M.frames(spatial_model, batch_data, states["q"], qc[1:])
 
 
 def test_batch_shapes(seed_model):
