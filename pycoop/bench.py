@@ -148,6 +148,12 @@ def run_benchmarks(repeats=7, spatial=True):
     from . import baselines
     missing = baselines.available()
     out["skipped"] = {k: f"not installed ({v}); pip install .[bench]" for k, v in missing.items() if v}
+    from . import bench_instructions
+    if bench_instructions.available() is None:   # machine instructions per tick (callgrind), beside the ns
+        out["closed_loop_instructions_per_tick"] = bench_instructions.instructions_per_tick("seed", 0.5)[
+            "instructions_per_tick"]
+    else:
+        out["skipped"]["instructions"] = bench_instructions.available()
     out["mujoco_euler_step_ns"] = out["mujoco_rk4_step_ns"] = None
     if not missing["mujoco"]:
         for integrator in ("Euler", "RK4"):

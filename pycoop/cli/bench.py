@@ -58,7 +58,9 @@ def _print_table(r):
           + (f", CasADi {r['terms_plus_W_casadi_ns']:.0f} ns" if "terms_plus_W_casadi_ns" in r else ""))
     print(f"controller step (C): p50 {r['controller_step_ns_p50']:.0f} ns, p99 {r['controller_step_ns_p99']:.0f} ns, "
           f"p99.9 {r['controller_step_ns_p999']:.0f} ns")
-    print(f"closed-loop step (controller + RK4 plant, C): {r['closed_loop_step_ns']:.0f} ns; seed run (12 s at 1 kHz) "
+    instructions = r.get("closed_loop_instructions_per_tick")
+    per_tick = f" ({instructions:.0f} instructions, callgrind)" if instructions else ""
+    print(f"closed-loop step (controller + RK4 plant, C): {r['closed_loop_step_ns']:.0f} ns{per_tick}; seed run (12 s at 1 kHz) "
           f"through pycoop.simulate: {r['seed_run_ms']:.1f} ms")
     print(f"Python reference loop: {r['python_reference_step_ns']:.0f} ns per step, "
           f"{r['speedup_c_loop_vs_python_loop']:.0f}x slower than the C loop")
