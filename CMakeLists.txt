@@ -9,6 +9,10 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 set(PYCOOP_STRICT -Wall -Wextra -pedantic -Werror)
+# Code generation, not semantics: libm's errno is never read, so sqrt inlines and pure libm calls
+# merge; the generated kernels' helpers (casadi_sq, casadi_fabs) are not static, and in a shared
+# library only -fno-semantic-interposition lets the compiler inline them.
+set(PYCOOP_CODEGEN -fno-math-errno -fno-semantic-interposition)
 
 # The hand-written runtime (cbuild/): controller, plant, simulation loop; generic in the
 # dimensions, it reaches a model's kernels through the model's table (pycoop_model.h).
@@ -18,7 +22,7 @@ add_library(pycoop::pycoop ALIAS pycoop)
 target_include_directories(pycoop PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cbuild/include>
   $<INSTALL_INTERFACE:include/pycoop>)
-target_compile_options(pycoop PRIVATE ${PYCOOP_STRICT})
+target_compile_options(pycoop PRIVATE ${PYCOOP_STRICT} ${PYCOOP_CODEGEN})
 target_link_libraries(pycoop PRIVATE m)
 
 # The built-in planar model (generated/planar, written by `pycoop generate` only): its kernels
@@ -31,7 +35,7 @@ target_include_directories(pycoop_planar PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cbuild/include>
   $<BUILD_INTERFACE:${PYCOOP_PLANAR_DIR}>
   $<INSTALL_INTERFACE:include/pycoop>)
-target_compile_options(pycoop_planar PRIVATE ${PYCOOP_STRICT})
+target_compile_options(pycoop_planar PRIVATE ${PYCOOP_STRICT} ${PYCOOP_CODEGEN})
 target_link_libraries(pycoop_planar PRIVATE m)
 if(NOT SKBUILD)
   # versioned libraries for system installs; the Python wheel carries plain .so files

@@ -1,7 +1,8 @@
 """Compile a generated model folder into its shared library at user time, and where models live.
 
 The flags are the strict ones the CMake build uses for the built-in model (C99, -Wall -Wextra
--pedantic -Werror, -O3) and, for a spatial model (compiled on the machine that runs it),
+-pedantic -Werror, -O3, and -fno-math-errno -fno-semantic-interposition, which change code
+generation, not results: sqrt inlined, CasADi's non-static helpers inlined in the shared library) and, for a spatial model (compiled on the machine that runs it),
 ``-march=native -ffp-contract=off``: the two-UR5 closed loop runs about a fifth faster; no fused
 multiply-adds, but other instruction choices can move results in the last bits, so a planar model
 generated at user time keeps the portable flags and equals the built-in one bit for bit. Set
@@ -26,7 +27,8 @@ from ._library import package_folder
 __all__ = ["cache_root", "cache_folder", "compile_model", "check_prefix", "description_hash", "STRICT_FLAGS",
            "NATIVE_FLAGS", "compile_flags"]
 
-STRICT_FLAGS = ("-std=c99", "-O3", "-DNDEBUG", "-fPIC", "-Wall", "-Wextra", "-pedantic", "-Werror")
+STRICT_FLAGS = ("-std=c99", "-O3", "-DNDEBUG", "-fPIC", "-Wall", "-Wextra", "-pedantic", "-Werror",
+                "-fno-math-errno", "-fno-semantic-interposition")
 #: Added to STRICT_FLAGS for a spatial model unless $PYCOOP_NATIVE is "0" (module docstring).
 NATIVE_FLAGS = ("-march=native", "-ffp-contract=off")
 _PREFIX = re.compile(r"[a-z][a-z0-9_]{0,40}_")
