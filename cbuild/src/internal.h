@@ -4,16 +4,46 @@
 
 #include "pycoop.h"
 
+/* pycoop_call where the caller's arrays are shorter than the kernel's argument or result arrays:
+ * copied into arrays of the kernel's sizes, padded with null pointers. */
+int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in, int n_in, double *const *out,
+                       int n_out);
+
 /* Call kernel `slot` of model m with n_in inputs and n_out outputs (NULL outputs are skipped);
- * its work arrays live on the stack, sized by the kernel's own work sizes. */
-int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_in, double *const *out,
-                int n_out);
+ * its work arrays live on the stack, sized by the kernel's own work sizes. Where the caller gives
+ * every argument and result slot the kernel has (every planar call of a tick), its own arrays are
+ * passed as they are: a generated kernel reads arg[] and res[] and writes through them only. */
+static inline int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_in,
+                              double *const *out, int n_out)
+{
+    const pycoop_kernel *k = &m->kernels[slot];
+    if (n_in == k->sz_arg && n_out == k->sz_res) {
+        int iw[k->sz_iw > 0 ? k->sz_iw : 1];
+        double w[k->sz_w > 0 ? k->sz_w : 1];
+        return k->eval((const double **)in, (double **)out, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
+    }
+    return pycoop_call_padded(m, slot, in, n_in, out, n_out);
+}
 
-/* x wrapped to [−π, π] (IEEE remainder by 2π). */
-double pycoop_wrap(double x);
+#include <math.h>
 
-/* 1 if all n values are finite. */
-int pycoop_all_finite(const double *x, int n);
+/* x wrapped to [−π, π] (IEEE remainder by 2π). Where |x| ≤ π (the double nearest π, half of the
+ * double 2π exactly) x/2π ≤ 1/2 rounds to 0 (ties to even), so remainder returns x itself: the
+ * libm call is needed only outside, and the result is the same bits either way. */
+static inline double pycoop_wrap(double x)
+{
+    return fabs(x) <= 3.141592653589793115997963 ? x : remainder(x, 6.283185307179586476925);
+}
+
+/* 1 if all n values are finite: x·0 is ±0 for a finite x and NaN for ±inf or NaN, and a NaN
+ * stays NaN through the sum, so the sum is 0 exactly when every value is finite (one branch). */
+static inline int pycoop_all_finite(const double *x, int n)
+{
+    double acc = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) acc += x[i] * 0.0;
+    return acc == 0.0;
+}
 
 /* 1 if every one of the n health measures is at least the model's singular tolerance (NaN is not). */
 int pycoop_healthy(const pycoop_model *m, const double *health, int n);

@@ -48,8 +48,8 @@ int pycoop_model_check(const pycoop_model *m)
     return PYCOOP_OK;
 }
 
-int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_in, double *const *out,
-                int n_out)
+int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in, int n_in, double *const *out,
+                       int n_out)
 {
     const pycoop_kernel *k = &m->kernels[slot];
     const double *arg[64];
@@ -61,16 +61,6 @@ int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_
     for (i = 0; i < k->sz_arg; ++i) arg[i] = i < n_in ? in[i] : 0;
     for (i = 0; i < k->sz_res; ++i) res[i] = i < n_out ? out[i] : 0;
     return k->eval(arg, res, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
-}
-
-double pycoop_wrap(double x) { return remainder(x, 6.283185307179586476925); }
-
-int pycoop_all_finite(const double *x, int n)
-{
-    int i;
-    for (i = 0; i < n; ++i)
-        if (!isfinite(x[i])) return 0;
-    return 1;
 }
 
 int pycoop_healthy(const pycoop_model *m, const double *health, int n)
