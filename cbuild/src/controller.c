@@ -177,10 +177,12 @@ static int measured_health(const pycoop_controller *c, const double *q)
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
 }
 
-/* The step proper, on inputs pycoop_controller_step has checked. It writes the controller's
- * state as it goes; the caller restores it when this returns non-zero. */
+/* The step proper, on inputs pycoop_controller_step has checked; health_known: the caller has
+ * found the measured configuration healthy by the very numbers measured_health would compute
+ * (pycoop_controller_step_measured). It writes the controller's state as it goes; the caller
+ * restores it when this returns non-zero. */
 static int step_body(pycoop_controller *c, double t, const double *q, const double *dq, const double *f,
-                     double *tau)
+                     double *tau, int health_known)
 {
     const pycoop_controller_params *p = &c->p;
     const pycoop_model *m = p->model;
@@ -197,7 +199,7 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
          * before any torque: from the closure kernel (its third output in both kinds of model);
          * an iterative model's control_terms gives it, so the closure kernel runs only where the
          * inverse kinematics fails (a singular measurement is reported first, as always) */
-        if (!iterative && (status = measured_health(c, q))) return status;
+        if (!iterative && !health_known && (status = measured_health(c, q))) return status;
 
         /* desired joints of arm a from the desired object motion; warm start: the last q_d (an
          * iterative model: its Taylor prediction, q_d + h q̇_d + h²/2 q̈_d, O(h³) from the solution) */
@@ -301,6 +303,12 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
 int pycoop_controller_step(pycoop_controller *c, double t, const double *q, const double *dq,
                            const double *f, double *tau)
 {
+    return pycoop_controller_step_measured(c, t, q, dq, f, tau, 0);
+}
+
+int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
+                                    const double *f, double *tau, int health_known)
+{
     const pycoop_model *m;
     int i, status, n2, nt, np;
     if (!c || !q || !dq || !f || !tau) return PYCOOP_ERR_ARGUMENT;
@@ -326,7 +334,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
         memcpy(fd_row, c->fd_ring[slot], sizeof fd_row);
         for (i = 0; i < 7; ++i) memcpy(readout[i], fields[i], sizeof readout[i]);
         if (m->closure_iterative) memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d);
-        status = step_body(c, t, q, dq, f, out);
+        status = step_body(c, t, q, dq, f, out, health_known && !m->closure_iterative);
         if (status) {
             memcpy(c->theta_hat, theta_hat, sizeof theta_hat);
             memcpy(c->force_integral, integral, sizeof integral);
