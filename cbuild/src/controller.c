@@ -33,12 +33,14 @@ static double *last_ddq_d(const pycoop_controller *c)
 }
 
 /* 1 if c looks like a controller pycoop_controller_init set up (its pointers into its own
- * memory, a tick that can index the delay line), so a step never trusts a stray struct. */
+ * memory, a tick that can index the delay line), so a step never trusts a stray struct. Its model
+ * passed pycoop_model_check when the controller was initialised (a model table is constant), so
+ * each step checks only what it indexes by: the ABI version and the dimensions. */
 static int initialised(const pycoop_controller *c)
 {
     const pycoop_model *m = c->p.model;
     long nk, np;
-    if (pycoop_model_check(m) || !c->memory || c->tick < 0) return 0;
+    if (!pycoop_model_dimensions_ok(m) || !c->memory || c->tick < 0) return 0;
     nk = m->n_kin, np = m->n_theta;
     return c->memory_size >= nk + 3 * np + (m->closure_iterative ? PYCOOP_MAX_DOF : 0) && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
            c->p.adaptation_gain == c->memory + nk + np && c->theta_hat == c->memory + nk + 2 * np;
@@ -313,7 +315,7 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
     int i, status, n2, nt, np;
     if (!c || !q || !dq || !f || !tau) return PYCOOP_ERR_ARGUMENT;
     m = c->p.model;
-    if (!initialised(c)) return pycoop_model_check(m) ? PYCOOP_ERR_MODEL : PYCOOP_ERR_ARGUMENT;
+    if (!initialised(c)) return pycoop_model_dimensions_ok(m) ? PYCOOP_ERR_ARGUMENT : PYCOOP_ERR_MODEL;
     n2 = 2 * m->n_joints, nt = m->n_task, np = m->n_theta;
     if (!isfinite(t) || !pycoop_all_finite(q, n2) || !pycoop_all_finite(dq, n2) || !pycoop_all_finite(f, nt))
         return PYCOOP_ERR_NONFINITE;

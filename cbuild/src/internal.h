@@ -2,7 +2,13 @@
 #ifndef PYCOOP_INTERNAL_H
 #define PYCOOP_INTERNAL_H
 
+#include <math.h>
+
 #include "pycoop.h"
+
+/* Work sizes (and n_kin, n_theta) above this are refused by pycoop_model_check (the work arrays
+ * live on the stack). */
+#define PYCOOP_KERNEL_WORK_LIMIT 65536
 
 /* pycoop_call where the caller's arrays are shorter than the kernel's argument or result arrays:
  * copied into arrays of the kernel's sizes, padded with null pointers. */
@@ -25,8 +31,6 @@ static inline int pycoop_call(const pycoop_model *m, int slot, const double *con
     return pycoop_call_padded(m, slot, in, n_in, out, n_out);
 }
 
-#include <math.h>
-
 /* x wrapped to [−π, π] (IEEE remainder by 2π). Where |x| ≤ π (the double nearest π, half of the
  * double 2π exactly) x/2π ≤ 1/2 rounds to 0 (ties to even), so remainder returns x itself: the
  * libm call is needed only outside, and the result is the same bits either way. */
@@ -43,6 +47,16 @@ static inline int pycoop_all_finite(const double *x, int n)
     int i;
     for (i = 0; i < n; ++i) acc += x[i] * 0.0;
     return acc == 0.0;
+}
+
+/* 1 if m is a model table of this ABI with dimensions within the runtime's bounds: the part of
+ * pycoop_model_check a step relies on where the whole check ran when its params were checked. */
+static inline int pycoop_model_dimensions_ok(const pycoop_model *m)
+{
+    return m && m->abi_version == PYCOOP_MODEL_ABI_VERSION && m->n_joints >= 1 && m->n_joints <= PYCOOP_MAX_DOF &&
+           m->n_task >= 1 && m->n_task <= PYCOOP_MAX_DOF && m->n_kin >= 0 && m->n_kin <= PYCOOP_KERNEL_WORK_LIMIT &&
+           m->n_theta >= 1 && m->n_theta <= PYCOOP_KERNEL_WORK_LIMIT && m->n_health >= 0 && m->n_health <= 16 &&
+           m->n_desired_health >= 0 && m->n_desired_health <= 16;
 }
 
 /* 1 if every one of the n health measures is at least the model's singular tolerance (NaN is not). */

@@ -4,9 +4,6 @@
 
 #include "internal.h"
 
-/* Work sizes above this are refused by pycoop_model_check (the work arrays live on the stack). */
-#define PYCOOP_KERNEL_WORK_LIMIT 65536
-
 /* Inputs of each kernel slot (symbolic/kernels.py, symbolic/spatial_kernels.py): what the runtime
  * passes; desired takes the object pose as (x, y, φ) (3 numbers) in a closed-form model and as
  * (position, rotation) in an iterative one; an iterative model's control_terms also takes Θ̂ and

@@ -93,18 +93,23 @@ int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, c
 /* The RK4 state: z = (q, q̇) in a closed-form model, z = (q, q̇, q_c) in an iterative one. */
 static int state_size(const pycoop_model *m) { return (m->closure_iterative ? 3 : 2) * m->n_joints; }
 
-/* dz from the q̈-only kernel (no f, F or health: the RK4 stages' fast path): (q̇, q̈), and q̇_c
- * (the kernel's second output) in an iterative model. */
-static int derivative(const pycoop_plant_params *p, double t, const double *z, const double *tau, double *dz)
+/* The disturbances at one time: d_t (2n) and d_o (n_task). */
+typedef struct {
+    double t[2 * PYCOOP_MAX_DOF], o[PYCOOP_MAX_DOF];
+} disturbance_at;
+
+/* dz from the q̈-only kernel (no f, F or health: the RK4 stages' fast path) under the
+ * disturbances d (evaluated by the caller: RK4's two midpoint stages share them): (q̇, q̈), and
+ * q̇_c (the kernel's second output) in an iterative model. */
+static int derivative(const pycoop_plant_params *p, const disturbance_at *d, const double *z, const double *tau,
+                      double *dz)
 {
     const pycoop_model *m = p->model;
     const int n = m->n_joints, iterative = m->closure_iterative;
-    double d_t[2 * PYCOOP_MAX_DOF], d_o[PYCOOP_MAX_DOF];
-    const double *in[] = {z, iterative ? z + 2 * n : 0, z + n, tau, d_t, d_o, p->kin, p->theta};
+    const double *in[] = {z, iterative ? z + 2 * n : 0, z + n, tau, d->t, d->o, p->kin, p->theta};
     double *out[] = {dz + n, iterative ? dz + 2 * n : 0};
     int i, status;
     for (i = 0; i < n; ++i) dz[i] = z[n + i];
-    pycoop_disturbance_eval(&p->disturbance, n, m->n_task, t, d_t, d_o);
     if ((status = pycoop_call(m, PYCOOP_KERNEL_PLANT_RHS, in, 8, out, iterative ? 2 : 1))) return status;
     return pycoop_all_finite(dz + n, state_size(m) - n) ? PYCOOP_OK
                                                          : nonfinite_status(p, z, iterative ? z + 2 * n : 0);
@@ -141,24 +146,31 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
     double z[3 * PYCOOP_MAX_DOF] = {0}, y[3 * PYCOOP_MAX_DOF] = {0}; /* initialised: gcc cannot see ns > 0 */
     int step, i, status;
     double dt;
+    disturbance_at d_start, d_mid, d_end;
     if (!(h > 0) || p->substeps < 1 || p->substeps > PYCOOP_MAX_SUBSTEPS) return PYCOOP_ERR_ARGUMENT;
     if (iterative && !qc) return PYCOOP_ERR_ARGUMENT;
     memcpy(z, x, (size_t)n2 * sizeof(double));
     if (iterative) memcpy(z + n2, qc, (size_t)(ns - n2) * sizeof(double));
     dt = h / p->substeps;
     for (step = 0; step < p->substeps; ++step, t += dt) {
+        const int n = m->n_joints, nt = m->n_task;
         if (step == 0 && first && (!iterative || first_dqc)) {
             for (i = 0; i < n2; ++i) k1[i] = first[i];
             for (i = n2; i < ns; ++i) k1[i] = first_dqc[i - n2];
-        } else if ((status = derivative(p, t, z, tau, k1))) {
-            return status;
+        } else {
+            /* at a later step t is the last step's t + dt, where its k4 had the disturbances */
+            if (step == 0) pycoop_disturbance_eval(&p->disturbance, n, nt, t, d_start.t, d_start.o);
+            else d_start = d_end;
+            if ((status = derivative(p, &d_start, z, tau, k1))) return status;
         }
+        pycoop_disturbance_eval(&p->disturbance, n, nt, t + 0.5 * dt, d_mid.t, d_mid.o);
         for (i = 0; i < ns; ++i) y[i] = z[i] + 0.5 * dt * k1[i];
-        if ((status = derivative(p, t + 0.5 * dt, y, tau, k2))) return status;
+        if ((status = derivative(p, &d_mid, y, tau, k2))) return status;
         for (i = 0; i < ns; ++i) y[i] = z[i] + 0.5 * dt * k2[i];
-        if ((status = derivative(p, t + 0.5 * dt, y, tau, k3))) return status;
+        if ((status = derivative(p, &d_mid, y, tau, k3))) return status;
+        pycoop_disturbance_eval(&p->disturbance, n, nt, t + dt, d_end.t, d_end.o);
         for (i = 0; i < ns; ++i) y[i] = z[i] + dt * k3[i];
-        if ((status = derivative(p, t + dt, y, tau, k4))) return status;
+        if ((status = derivative(p, &d_end, y, tau, k4))) return status;
         for (i = 0; i < ns; ++i) z[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
     memcpy(x, z, (size_t)n2 * sizeof(double));
