@@ -122,3 +122,28 @@ def test_wrap_is_the_ieee_remainder_bit_for_bit():
 
 def test_wrap_keeps_nan():
     assert np.isnan(_abi.wrap_angles([np.nan])[0])
+
+
+# --------------------------------------------------------------------------- constant disturbances
+@pytest.mark.parametrize("offsets", [(2.0, 2.0, 0.0), (0.0, 0.0, 0.0), (-0.0, 1.5, -0.0)])
+def test_a_disturbance_without_amplitude_is_its_offset_bit_for_bit(planar, offsets):
+    # reference: the forward_dynamics kernel called from Python with d_t = (offset, offset) and
+    # d_o = offset; the plant (pycoop_plant_eval) evaluates offset + 0·sin(2πt/T) -- the sin
+    # skipped where that is the offset exactly, kept where an offset is −0 (−0 + 0 = +0)
+    import ctypes
+    from pycoop._pack import initial_state, pack
+    packed = pack(planar.scenario)
+    d = packed.plant.disturbance
+    for i, value in enumerate(offsets):
+        d.arm_offset[i], d.arm_amplitude[i], d.object_offset[i], d.object_amplitude[i] = value, 0.0, value, -0.0
+    x = np.ascontiguousarray(initial_state(planar.scenario))
+    tau = np.linspace(-3.0, 4.0, 6)
+    d_t = np.array(offsets * 2) + 0.0 * np.sin(2 * np.pi / d.period * 0.37)   # the formula, as C rounds it
+    d_o = np.array(offsets) + -0.0 * np.sin(2 * np.pi / d.period * 0.37)
+    expected = planar.forward_dynamics_full(x[:3], x[3:], tau, d_t, d_o)
+    ddq, f = np.zeros(3), np.zeros(3)
+    status = _abi.runtime().pycoop_plant_eval(ctypes.byref(packed.plant), 0.37, _abi.as_pointer(x),
+                                              _abi.as_pointer(tau), _abi.as_pointer(ddq), _abi.as_pointer(f),
+                                              None, None, None)
+    assert status == _abi.Status.OK
+    assert ddq.tobytes() == expected["ddq"].tobytes() and f.tobytes() == expected["f"].tobytes()

@@ -27,11 +27,27 @@ void pycoop_reference_eval(const pycoop_reference *r, int n_task, double t, doub
     for (i = 0; i < n_task; ++i) fd[i] = r->force_offset[i] + r->force_amplitude[i] * sf;
 }
 
+/* 1 if offset + amplitude·s is offset, bit for bit, for every finite s: amplitude ±0 makes the
+ * product ±0, and offset + ±0 is offset unless offset is −0 (−0 + +0 is +0). */
+static int constant_channel(double offset, double amplitude)
+{
+    return amplitude == 0.0 && !(offset == 0.0 && signbit(offset));
+}
+
 void pycoop_disturbance_eval(const pycoop_disturbance *d, int n_joints, int n_task, double t, double *d_t,
                              double *d_o)
 {
-    const double s = sin(TWO_PI / d->period * t);
-    int i;
+    const double phase = TWO_PI / d->period * t;
+    double s;
+    int i, constant = isfinite(phase);   /* then s = sin(phase) is finite */
+    for (i = 0; i < n_joints && constant; ++i) constant = constant_channel(d->arm_offset[i], d->arm_amplitude[i]);
+    for (i = 0; i < n_task && constant; ++i) constant = constant_channel(d->object_offset[i], d->object_amplitude[i]);
+    if (constant) {   /* no disturbance, or constant ones (a scenario without [disturbance]): no sin */
+        for (i = 0; i < n_joints; ++i) d_t[i] = d_t[i + n_joints] = d->arm_offset[i];
+        for (i = 0; i < n_task; ++i) d_o[i] = d->object_offset[i];
+        return;
+    }
+    s = sin(phase);
     for (i = 0; i < n_joints; ++i) d_t[i] = d_t[i + n_joints] = d->arm_offset[i] + d->arm_amplitude[i] * s;
     for (i = 0; i < n_task; ++i) d_o[i] = d->object_offset[i] + d->object_amplitude[i] * s;
 }
