@@ -33,12 +33,14 @@ static double *last_ddq_d(const pycoop_controller *c)
 }
 
 /* 1 if c looks like a controller pycoop_controller_init set up (its pointers into its own
- * memory, a tick that can index the delay line), so a step never trusts a stray struct. */
+ * memory, a tick that can index the delay line), so a step never trusts a stray struct. Its model
+ * passed pycoop_model_check when the controller was initialised (a model table is constant), so
+ * each step checks only what it indexes by: the ABI version and the dimensions. */
 static int initialised(const pycoop_controller *c)
 {
     const pycoop_model *m = c->p.model;
     long nk, np;
-    if (pycoop_model_check(m) || !c->memory || c->tick < 0) return 0;
+    if (!pycoop_model_dimensions_ok(m) || !c->memory || c->tick < 0) return 0;
     nk = m->n_kin, np = m->n_theta;
     return c->memory_size >= nk + 3 * np + (m->closure_iterative ? PYCOOP_MAX_DOF : 0) && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
            c->p.adaptation_gain == c->memory + nk + np && c->theta_hat == c->memory + nk + 2 * np;
@@ -177,10 +179,12 @@ static int measured_health(const pycoop_controller *c, const double *q)
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
 }
 
-/* The step proper, on inputs pycoop_controller_step has checked. It writes the controller's
- * state as it goes; the caller restores it when this returns non-zero. */
+/* The step proper, on inputs pycoop_controller_step has checked; health_known: the caller has
+ * found the measured configuration healthy by the very numbers measured_health would compute
+ * (pycoop_controller_step_measured). It writes the controller's state as it goes; the caller
+ * restores it when this returns non-zero. */
 static int step_body(pycoop_controller *c, double t, const double *q, const double *dq, const double *f,
-                     double *tau)
+                     double *tau, int health_known)
 {
     const pycoop_controller_params *p = &c->p;
     const pycoop_model *m = p->model;
@@ -197,7 +201,7 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
          * before any torque: from the closure kernel (its third output in both kinds of model);
          * an iterative model's control_terms gives it, so the closure kernel runs only where the
          * inverse kinematics fails (a singular measurement is reported first, as always) */
-        if (!iterative && (status = measured_health(c, q))) return status;
+        if (!iterative && !health_known && (status = measured_health(c, q))) return status;
 
         /* desired joints of arm a from the desired object motion; warm start: the last q_d (an
          * iterative model: its Taylor prediction, q_d + h q̇_d + h²/2 q̈_d, O(h³) from the solution) */
@@ -301,11 +305,17 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
 int pycoop_controller_step(pycoop_controller *c, double t, const double *q, const double *dq,
                            const double *f, double *tau)
 {
+    return pycoop_controller_step_measured(c, t, q, dq, f, tau, 0);
+}
+
+int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
+                                    const double *f, double *tau, int health_known)
+{
     const pycoop_model *m;
     int i, status, n2, nt, np;
     if (!c || !q || !dq || !f || !tau) return PYCOOP_ERR_ARGUMENT;
     m = c->p.model;
-    if (!initialised(c)) return pycoop_model_check(m) ? PYCOOP_ERR_MODEL : PYCOOP_ERR_ARGUMENT;
+    if (!initialised(c)) return pycoop_model_dimensions_ok(m) ? PYCOOP_ERR_ARGUMENT : PYCOOP_ERR_MODEL;
     n2 = 2 * m->n_joints, nt = m->n_task, np = m->n_theta;
     if (!isfinite(t) || !pycoop_all_finite(q, n2) || !pycoop_all_finite(dq, n2) || !pycoop_all_finite(f, nt))
         return PYCOOP_ERR_NONFINITE;
@@ -326,7 +336,7 @@ int pycoop_controller_step(pycoop_controller *c, double t, const double *q, cons
         memcpy(fd_row, c->fd_ring[slot], sizeof fd_row);
         for (i = 0; i < 7; ++i) memcpy(readout[i], fields[i], sizeof readout[i]);
         if (m->closure_iterative) memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d);
-        status = step_body(c, t, q, dq, f, out);
+        status = step_body(c, t, q, dq, f, out, health_known && !m->closure_iterative);
         if (status) {
             memcpy(c->theta_hat, theta_hat, sizeof theta_hat);
             memcpy(c->force_integral, integral, sizeof integral);

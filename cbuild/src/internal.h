@@ -2,18 +2,62 @@
 #ifndef PYCOOP_INTERNAL_H
 #define PYCOOP_INTERNAL_H
 
+#include <math.h>
+
 #include "pycoop.h"
 
+/* Work sizes (and n_kin, n_theta) above this are refused by pycoop_model_check (the work arrays
+ * live on the stack). */
+#define PYCOOP_KERNEL_WORK_LIMIT 65536
+
+/* pycoop_call where the caller's arrays are shorter than the kernel's argument or result arrays:
+ * copied into arrays of the kernel's sizes, padded with null pointers. */
+int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in, int n_in, double *const *out,
+                       int n_out);
+
 /* Call kernel `slot` of model m with n_in inputs and n_out outputs (NULL outputs are skipped);
- * its work arrays live on the stack, sized by the kernel's own work sizes. */
-int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_in, double *const *out,
-                int n_out);
+ * its work arrays live on the stack, sized by the kernel's own work sizes. Where the caller gives
+ * every argument and result slot the kernel has (every planar call of a tick), its own arrays are
+ * passed as they are: a generated kernel reads arg[] and res[] and writes through them only. */
+static inline int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_in,
+                              double *const *out, int n_out)
+{
+    const pycoop_kernel *k = &m->kernels[slot];
+    if (n_in == k->sz_arg && n_out == k->sz_res) {
+        int iw[k->sz_iw > 0 ? k->sz_iw : 1];
+        double w[k->sz_w > 0 ? k->sz_w : 1];
+        return k->eval((const double **)in, (double **)out, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
+    }
+    return pycoop_call_padded(m, slot, in, n_in, out, n_out);
+}
 
-/* x wrapped to [−π, π] (IEEE remainder by 2π). */
-double pycoop_wrap(double x);
+/* x wrapped to [−π, π] (IEEE remainder by 2π). Where |x| ≤ π (the double nearest π, half of the
+ * double 2π exactly) x/2π ≤ 1/2 rounds to 0 (ties to even), so remainder returns x itself: the
+ * libm call is needed only outside, and the result is the same bits either way. */
+static inline double pycoop_wrap(double x)
+{
+    return fabs(x) <= 3.141592653589793115997963 ? x : remainder(x, 6.283185307179586476925);
+}
 
-/* 1 if all n values are finite. */
-int pycoop_all_finite(const double *x, int n);
+/* 1 if all n values are finite: x·0 is ±0 for a finite x and NaN for ±inf or NaN, and a NaN
+ * stays NaN through the sum, so the sum is 0 exactly when every value is finite (one branch). */
+static inline int pycoop_all_finite(const double *x, int n)
+{
+    double acc = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) acc += x[i] * 0.0;
+    return acc == 0.0;
+}
+
+/* 1 if m is a model table of this ABI with dimensions within the runtime's bounds: the part of
+ * pycoop_model_check a step relies on where the whole check ran when its params were checked. */
+static inline int pycoop_model_dimensions_ok(const pycoop_model *m)
+{
+    return m && m->abi_version == PYCOOP_MODEL_ABI_VERSION && m->n_joints >= 1 && m->n_joints <= PYCOOP_MAX_DOF &&
+           m->n_task >= 1 && m->n_task <= PYCOOP_MAX_DOF && m->n_kin >= 0 && m->n_kin <= PYCOOP_KERNEL_WORK_LIMIT &&
+           m->n_theta >= 1 && m->n_theta <= PYCOOP_KERNEL_WORK_LIMIT && m->n_health >= 0 && m->n_health <= 16 &&
+           m->n_desired_health >= 0 && m->n_desired_health <= 16;
+}
 
 /* 1 if every one of the n health measures is at least the model's singular tolerance (NaN is not). */
 int pycoop_healthy(const pycoop_model *m, const double *health, int n);
@@ -35,5 +79,14 @@ int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x
  * (iterative models) is integrated with x (plant.c). */
 int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
                               const double *first, const double *first_dqc, double *qc);
+
+/* pycoop_controller_step; health_known (closed-form models only, ignored in an iterative one):
+ * the caller has found the measured q healthy with the numbers the closure kernel would give the
+ * step -- pycoop_simulate, whose measurement's forward_dynamics health at the same arm-a joints
+ * and the same kin is the closure kernel's health, term by term the same operations
+ * (symbolic/kernels.py: _health(chain) in both; tests/test_runtime_overhead.py) -- so the step
+ * spares that kernel call. */
+int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
+                                    const double *f, double *tau, int health_known);
 
 #endif

@@ -4,9 +4,6 @@
 
 #include "internal.h"
 
-/* Work sizes above this are refused by pycoop_model_check (the work arrays live on the stack). */
-#define PYCOOP_KERNEL_WORK_LIMIT 65536
-
 /* Inputs of each kernel slot (symbolic/kernels.py, symbolic/spatial_kernels.py): what the runtime
  * passes; desired takes the object pose as (x, y, φ) (3 numbers) in a closed-form model and as
  * (position, rotation) in an iterative one; an iterative model's control_terms also takes Θ̂ and
@@ -48,8 +45,8 @@ int pycoop_model_check(const pycoop_model *m)
     return PYCOOP_OK;
 }
 
-int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_in, double *const *out,
-                int n_out)
+int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in, int n_in, double *const *out,
+                       int n_out)
 {
     const pycoop_kernel *k = &m->kernels[slot];
     const double *arg[64];
@@ -61,16 +58,6 @@ int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_
     for (i = 0; i < k->sz_arg; ++i) arg[i] = i < n_in ? in[i] : 0;
     for (i = 0; i < k->sz_res; ++i) res[i] = i < n_out ? out[i] : 0;
     return k->eval(arg, res, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
-}
-
-double pycoop_wrap(double x) { return remainder(x, 6.283185307179586476925); }
-
-int pycoop_all_finite(const double *x, int n)
-{
-    int i;
-    for (i = 0; i < n; ++i)
-        if (!isfinite(x[i])) return 0;
-    return 1;
 }
 
 int pycoop_healthy(const pycoop_model *m, const double *health, int n)
