@@ -2,7 +2,7 @@
 
 Time on a shared machine is noisy; an instruction count is not. A child Python runs
 ``pycoop.simulate(scenario, duration=D)`` under ``valgrind --tool=callgrind`` collecting only inside
-the three calls of a tick (``pycoop_controller_step``, ``pycoop_plant_measure``,
+the three calls of a tick (``pycoop_controller_step_measured``: the controller step that ``pycoop_controller_step`` also runs, ``pycoop_plant_measure``,
 ``pycoop_plant_advance_from``: every kernel and libm call inside them; not the loop's trace writes);
 the total over ``D × rate`` ticks is the figure. A spatial model compiled with ``-march=native``
 may use instructions valgrind cannot run (AVX-512): run it with ``PYCOOP_NATIVE=0`` in a separate
@@ -21,7 +21,7 @@ from pathlib import Path
 __all__ = ["instructions_per_tick", "available", "TICK_FUNCTIONS"]
 
 #: The runtime's calls that make up one closed-loop tick of ``pycoop_simulate``.
-TICK_FUNCTIONS = ("pycoop_controller_step", "pycoop_plant_measure", "pycoop_plant_advance_from")
+TICK_FUNCTIONS = ("pycoop_controller_step_measured", "pycoop_plant_measure", "pycoop_plant_advance_from")
 
 _TOTALS = re.compile(r"^(?:summary|totals):\s*(\d+)", re.M)
 

@@ -1,7 +1,8 @@
 """Instructions per closed-loop tick by callgrind (pycoop.bench_instructions).
 
 Reference: callgrind's inclusive counts of the three tick functions over a 2 s seed run, read by
-hand from callgrind_annotate during the speed work: 19.0k-19.6k per tick. The count is exact and
+hand from callgrind_annotate during the speed work: 19.6k per tick before the runtime's overhead
+work, 15.6k after. The count is exact and
 repeatable (no timing), so the test holds it to a band around that and to run-length independence.
 Skipped where valgrind is not installed (the bench then reports why)."""
 import pytest
