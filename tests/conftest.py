@@ -30,6 +30,15 @@ def random_states(model, count, seed=0, speed=0.4):
     return states
 
 
+def rk4_step(rhs, x, dt):
+    """One classical RK4 step of dx/dt = rhs(x) (autonomous), for the tests' reference integrations."""
+    k1 = rhs(x)
+    k2 = rhs(x + 0.5 * dt * k1)
+    k3 = rhs(x + 0.5 * dt * k2)
+    k4 = rhs(x + dt * k3)
+    return x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def rel_err(a, b):
     """max |a − b| / max(|b|, tiny): a norm-wise relative error."""
     a, b = np.asarray(a, float), np.asarray(b, float)

@@ -2,7 +2,7 @@
 import numpy as np
 
 import pycoop
-from conftest import random_states
+from conftest import random_states, rk4_step
 
 
 def _rk4(model, q, dq, h, steps, tau):
@@ -11,8 +11,7 @@ def _rk4(model, q, dq, h, steps, tau):
         return np.concatenate([x[3:], ddq])
     x = np.concatenate([q, dq])
     for _ in range(steps):
-        k1 = f(x); k2 = f(x + 0.5 * h * k1); k3 = f(x + 0.5 * h * k2); k4 = f(x + h * k3)
-        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(f, x, h)
     return x
 
 

@@ -9,6 +9,8 @@ gravity [0, -9.81]; nominal object pose (0, 0.45, 0).
 import numpy as np
 import pytest
 
+from conftest import rk4_step
+
 from reference_dynamics import (
     arm_fk,
     arm_terms,
@@ -344,11 +346,7 @@ def _rk4_energy_drift(s, dt, n):
     z6, z3 = np.zeros(6), np.zeros(3)
     E0 = _E(s)
     for _ in range(n):
-        k1 = _rhs(s, z6, z6, z3)
-        k2 = _rhs(s + 0.5 * dt * k1, z6, z6, z3)
-        k3 = _rhs(s + 0.5 * dt * k2, z6, z6, z3)
-        k4 = _rhs(s + dt * k3, z6, z6, z3)
-        s = s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        s = rk4_step(lambda x: _rhs(x, z6, z6, z3), s, dt)
     return _E(s) - E0, s
 
 

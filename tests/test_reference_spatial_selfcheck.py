@@ -17,6 +17,7 @@ import pytest
 pin = pytest.importorskip("pinocchio")
 
 import dual_ur5  # noqa: E402
+from conftest import rel_err, rk4_step  # noqa: E402
 from reference_spatial import (  # noqa: E402
     ArmModel,
     SpatialReference,
@@ -29,10 +30,7 @@ from reference_spatial import (  # noqa: E402
 from reference_spatial_contact import ContactReference  # noqa: E402
 
 
-def rel(a, b):
-    """max |a − b| / max |b|."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+rel = rel_err   # max |a − b| / max |b| (tests/conftest.py)
 
 
 @pytest.fixture(scope="module")
@@ -251,11 +249,7 @@ def _rk4(ref, q_a, q_b, dq_a, tau, d_t, d_o, dt, steps):
 
     x = np.concatenate([q_a, dq_a, [0.0]])
     for _ in range(steps):
-        k1 = rhs(x)
-        k2 = rhs(x + 0.5 * dt * k1)
-        k3 = rhs(x + 0.5 * dt * k2)
-        k4 = rhs(x + dt * k3)
-        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(rhs, x, dt)
     q_a = x[:6]
     return q_a, ref.close(q_a, last[0]), x[6:12], x[12]
 

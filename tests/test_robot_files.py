@@ -17,15 +17,14 @@ import pytest
 pin = pytest.importorskip("pinocchio")
 
 import dual_ur5  # noqa: E402
+from conftest import rel_err  # noqa: E402
 
 UR5 = dual_ur5.PYCOOP_UR5
 JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
           "wrist_3_joint"]
 
 
-def rel(a, b):
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+rel = rel_err   # max |a − b| / max |b| (tests/conftest.py)
 
 
 @pytest.fixture(scope="module")

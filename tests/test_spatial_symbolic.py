@@ -34,6 +34,7 @@ if importlib.util.find_spec("symbolic") is None:
     sys.modules["symbolic"] = importlib.util.module_from_spec(_spec)
     _spec.loader.exec_module(sys.modules["symbolic"])
 
+from conftest import rk4_step  # noqa: E402
 from symbolic import spatial_chain, spatial_kernels  # noqa: E402
 
 N = 6
@@ -478,11 +479,7 @@ def _rk4_run(kernels, kin, theta, q, qc, dq, tau, dt, steps):
     state = np.concatenate([q, dq, qc, [0.0]])
     energies, work = [energy(state)], [0.0]
     for _ in range(steps):
-        k1 = rhs(state)
-        k2 = rhs(state + 0.5 * dt * k1)
-        k3 = rhs(state + 0.5 * dt * k2)
-        k4 = rhs(state + dt * k3)
-        state = state + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        state = rk4_step(rhs, state, dt)
         state[2 * N:3 * N] = solve_closure(kernels, state[:N], state[2 * N:3 * N], kin, tol=1e-13)
         energies.append(energy(state))
         work.append(state[-1])
