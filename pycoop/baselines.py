@@ -24,8 +24,8 @@ import time
 
 import numpy as np
 
-__all__ = ["available", "mjcf_from_scenario", "start_state", "mujoco_step_ns",
-           "mujoco_weld_violation", "pinocchio_arm_models", "pinocchio_terms_ns", "ARM_NAMES"]
+__all__ = ["available", "mjcf_from_scenario", "start_state", "mujoco_step_ns", "mujoco_step_sample",
+           "reset_start", "mujoco_weld_violation", "pinocchio_arm_models", "pinocchio_terms_ns", "ARM_NAMES"]
 
 ARM_NAMES = ("a", "b")
 TIMESTEP = 1e-3
@@ -154,9 +154,20 @@ def _mujoco_model(scenario, integrator="Euler"):
     return m
 
 
-def _reset_start(m, d):
+def reset_start(m, d):
+    """Reset ``d`` to the keyframe ``start`` (planar and spatial MJCF both define it)."""
     import mujoco
     mujoco.mj_resetDataKeyframe(m, d, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "start"))
+
+
+def mujoco_step_sample(m, d, steps):
+    """ns per step of one timed run: reset ``d`` to the keyframe ``start``, then
+    ``mj_step(m, d, nstep=steps)`` with zero control (looped in C)."""
+    import mujoco
+    reset_start(m, d)
+    t0 = time.perf_counter_ns()
+    mujoco.mj_step(m, d, nstep=steps)
+    return (time.perf_counter_ns() - t0) / steps
 
 
 def mujoco_weld_violation(m, d):
@@ -222,7 +233,7 @@ def mujoco_step_ns(scenario, integrator="Euler", steps=2000, repeats=7, check_se
     if steps < 1 or repeats < 1:
         raise ValueError("steps and repeats must be positive")
 
-    _reset_start(m, d)
+    reset_start(m, d)
     v0 = mujoco_weld_violation(m, d)
     mujoco.mj_forward(m, d)
     nefc = int(d.nefc)
@@ -237,17 +248,17 @@ def mujoco_step_ns(scenario, integrator="Euler", steps=2000, repeats=7, check_se
 
     results = {}
     for key, run in (("python_loop_ns", python_loop), ("c_loop_ns", c_loop)):
-        _reset_start(m, d)
+        reset_start(m, d)
         mujoco.mj_step(m, d, nstep=min(steps, 100))  # warm up
         samples = []
         for _ in range(repeats):
-            _reset_start(m, d)
+            reset_start(m, d)
             t0 = time.perf_counter_ns()
             run()
             samples.append((time.perf_counter_ns() - t0) / steps)
         results[key] = float(statistics.median(samples))
 
-    _reset_start(m, d)
+    reset_start(m, d)
     mujoco.mj_step(m, d, nstep=int(round(check_seconds / m.opt.timestep)))
     v1 = mujoco_weld_violation(m, d)
     vg = moving_ns = None
@@ -258,7 +269,7 @@ def mujoco_step_ns(scenario, integrator="Euler", steps=2000, repeats=7, check_se
         nstep = int(round(check_seconds / mg.opt.timestep))
         samples = []
         for _ in range(repeats):
-            _reset_start(mg, dg)
+            reset_start(mg, dg)
             t0 = time.perf_counter_ns()
             mujoco.mj_step(mg, dg, nstep=nstep)
             samples.append((time.perf_counter_ns() - t0) / nstep)

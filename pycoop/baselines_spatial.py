@@ -21,7 +21,6 @@ The MuJoCo model (:func:`mjcf_from_spatial`)
 """
 import math
 import statistics
-import time
 
 import numpy as np
 
@@ -29,6 +28,7 @@ __all__ = ["ARM_NAMES", "mjcf_from_spatial", "spatial_start", "mujoco_spatial_mo
            "weld_violation", "mujoco_step_sample", "mujoco_spatial_step_ns", "mujoco_free_fall"]
 
 from .baselines import ARM_NAMES, _f, _v, mjcf_header  # noqa: E402 (the same arms, numbers, header)
+from .baselines import mujoco_step_sample, reset_start  # noqa: E402,F401 (shared with the planar baseline)
 
 
 def _frame(transform):
@@ -153,27 +153,11 @@ def mujoco_spatial_model(scenario, integrator="Euler", model=None, xml=None, tim
     return m
 
 
-def reset_start(m, d):
-    """Reset ``d`` to the keyframe ``start``."""
-    import mujoco
-    mujoco.mj_resetDataKeyframe(m, d, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "start"))
-
-
 def weld_violation(m, d):
     """Per arm (distance between ``{a,b}_ee`` and ``{a,b}_grasp``, m; angle between the two site
     frames, rad) at d's positions: the planar baseline's measure, the same site names."""
     from .baselines import mujoco_weld_violation
     return mujoco_weld_violation(m, d)
-
-
-def mujoco_step_sample(m, d, steps):
-    """ns per step of one timed run: reset ``d`` to the keyframe ``start``, then
-    ``mj_step(m, d, nstep=steps)`` with zero control (looped in C)."""
-    import mujoco
-    reset_start(m, d)
-    t0 = time.perf_counter_ns()
-    mujoco.mj_step(m, d, nstep=steps)
-    return (time.perf_counter_ns() - t0) / steps
 
 
 def mujoco_spatial_step_ns(m, steps=1000, repeats=7):

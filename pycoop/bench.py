@@ -1,7 +1,8 @@
 """``pycoop bench``: where the time goes, measured in one run against named baselines.
 
 Figures are medians over repeats (this machine is shared and noisy); ratios are taken
-within the same run. CasADi's own Python call is measured when CasADi is installed.
+within the same run, and the closed loop's against MuJoCo's step are medians of paired samples
+(:func:`closed_loop_against_mujoco`). CasADi's own Python call is measured when CasADi is installed.
 The planar figures are the seed's; ``spatial=True`` adds, under ``"spatial"``, the two-UR5
 figures of ``pycoop.bench_spatial`` (its model is generated into the cache on first use,
 which needs CasADi and about a minute). ``"work_precision"``: the error of each integrator beside
@@ -15,8 +16,8 @@ import numpy as np
 
 from . import _abi
 
-__all__ = ["run_benchmarks", "binding_and_batch", "spatial_binding_and_batch", "binding_and_batch_lines",
-           "BATCH_STATES"]
+__all__ = ["run_benchmarks", "closed_loop_against_mujoco", "binding_and_batch", "spatial_binding_and_batch",
+           "binding_and_batch_lines", "BATCH_STATES"]
 
 _dp = ctypes.POINTER(ctypes.c_double)
 
@@ -134,15 +135,10 @@ def run_benchmarks(repeats=7, spatial=True):
     out["controller_step_ns_p50"] = float(np.percentile(samples, 50))
     out["controller_step_ns_p99"] = float(np.percentile(samples, 99))
     out["controller_step_ns_p999"] = float(np.percentile(samples, 99.9))
-    runs = [simulate("seed") for _ in range(max(3, repeats // 2))]
-    steps = len(runs[0].t) - 1
-    seed_ms = float(np.median([r.wall_time for r in runs]) * 1e3)
-    out["seed_run_ms"] = seed_ms
-    out["closed_loop_step_ns"] = seed_ms * 1e6 / steps
+    simulate("seed")  # warm up
     from .reference_loop import simulate_reference
     ref = simulate_reference("seed", duration=0.5)
     out["python_reference_step_ns"] = ref.wall_time * 1e9 / (len(ref.t) - 1)
-    out["speedup_c_loop_vs_python_loop"] = out["python_reference_step_ns"] / out["closed_loop_step_ns"]
     # baselines (optional extras): MuJoCo's step of the equivalent welded model, Pinocchio's
     # per-arm terms from Python
     from . import baselines
@@ -159,11 +155,11 @@ def run_benchmarks(repeats=7, spatial=True):
         for integrator in ("Euler", "RK4"):
             mj = baselines.mujoco_step_ns(scenario, integrator=integrator, repeats=repeats)
             key = integrator.lower()
-            out[f"mujoco_{key}_step_ns"] = mj["c_loop_ns"]
             out[f"mujoco_{key}_step_ns_moving"] = mj["c_loop_ns_gravity"]
             out[f"mujoco_{key}_python_loop_ns"] = mj["python_loop_ns"]
-            out[f"speedup_vs_mujoco_{key}"] = mj["c_loop_ns"] / out["closed_loop_step_ns"]
         out["mujoco_version"] = mj["mujoco_version"]
+    out.update(closed_loop_against_mujoco(scenario, repeats, mujoco=not missing["mujoco"]))
+    out["speedup_c_loop_vs_python_loop"] = out["python_reference_step_ns"] / out["closed_loop_step_ns"]
     if not missing["pinocchio"]:
         pin = baselines.pinocchio_terms_ns(scenario, repeats=repeats)
         out["pinocchio_both_arms_terms_ns"] = pin["both_arms_ns"]
@@ -192,6 +188,43 @@ def run_benchmarks(repeats=7, spatial=True):
 
 #: states of the batched figures (issue 13: measured at k = 10^4)
 BATCH_STATES = 10_000
+
+
+def closed_loop_against_mujoco(scenario, repeats=7, mujoco=True):
+    """The seed's closed-loop tick beside MuJoCo's ``mj_step``, timed interleaved (paired samples).
+
+    Each repeat times one ``simulate(scenario)`` run (wall time per tick) and then, on the same
+    machine load, ``steps`` MuJoCo steps of the equivalent welded model with Euler and with RK4
+    (:func:`pycoop.baselines.mujoco_step_sample`: from the start keyframe, zero control, looped
+    in C). A shared machine's load drifts between figures measured one after another; a paired
+    ratio does not see it. Returns ``seed_run_ms``, ``closed_loop_step_ns`` (medians), and with
+    ``mujoco``: ``mujoco_{euler,rk4}_step_ns`` (medians) and ``speedup_vs_mujoco_{euler,rk4}``
+    (medians of the per-repeat ratios).
+    """
+    from . import baselines
+    from .simulation import simulate
+    samples = {"wall": [], "euler": [], "rk4": []}
+    models = {}
+    if mujoco:
+        import mujoco as mj
+        for key in ("euler", "rk4"):
+            m = baselines._mujoco_model(scenario, "RK4" if key == "rk4" else "Euler")
+            models[key] = (m, mj.MjData(m))
+            baselines.mujoco_step_sample(*models[key], 100)  # warm up
+    steps = None
+    for _ in range(max(3, repeats)):
+        run = simulate(scenario)
+        steps = len(run.t) - 1
+        samples["wall"].append(run.wall_time * 1e9 / steps)
+        for key, (m, d) in models.items():
+            samples[key].append(baselines.mujoco_step_sample(m, d, 2000))
+    ours = float(np.median(samples["wall"]))
+    out = {"seed_run_ms": ours * steps * 1e-6, "closed_loop_step_ns": ours}
+    for key in models:
+        out[f"mujoco_{key}_step_ns"] = float(np.median(samples[key]))
+        out[f"speedup_vs_mujoco_{key}"] = float(np.median([theirs / mine for theirs, mine
+                                                           in zip(samples[key], samples["wall"])]))
+    return out
 
 
 def _kernels_via(library, binding):
