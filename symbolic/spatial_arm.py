@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-__all__ = ["Placement", "Frame", "SpatialArm", "axis_rotation", "N_LINK_PARAMETERS"]
+__all__ = ["Placement", "Frame", "SpatialArm", "ArmMotion", "axis_rotation", "symmetric_bilinear",
+           "N_LINK_PARAMETERS"]
 
 N_LINK_PARAMETERS = 10
 
@@ -86,6 +87,26 @@ def _cross(a, b):
     return ca.vertcat(a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
+def _motion_cross(v, u):
+    """Spatial motion cross product v × u for (linear, angular) pairs."""
+    (v_lin, v_ang), (u_lin, u_ang) = v, u
+    return _cross(v_ang, u_lin) + _cross(v_lin, u_ang), _cross(v_ang, u_ang)
+
+
+def _bilinear(x, y):
+    """∂(xᵀI y)/∂Π (10) for the spatial inertia I of parameters Π = (m, h, Ixx, Ixy, Iyy, Ixz,
+    Iyz, Izz) and motion vectors x, y (linear, angular): m x_l·y_l, h (x_l × y_a + y_l × x_a),
+    then the inertia tensor's bilinear form in x_a, y_a."""
+    (xl, xa), (yl, ya) = x, y
+    return ca.vertcat(ca.dot(xl, yl), _cross(xl, ya) + _cross(yl, xa), symmetric_bilinear(xa, ya))
+
+
+def symmetric_bilinear(x, y):
+    """∂(xᵀI y)/∂(Ixx, Ixy, Iyy, Ixz, Iyz, Izz) for a symmetric 3×3 I (6)."""
+    return ca.vertcat(x[0] * y[0], x[0] * y[1] + x[1] * y[0], x[1] * y[1], x[0] * y[2] + x[2] * y[0],
+                      x[1] * y[2] + x[2] * y[1], x[2] * y[2])
+
+
 def _skew(r):
     z = ca.SX(0)
     return ca.vertcat(ca.horzcat(z, -r[2], r[1]), ca.horzcat(r[2], z, -r[0]), ca.horzcat(-r[1], r[0], z))
@@ -94,6 +115,19 @@ def _skew(r):
 def _scaled(axis, value):
     """Constant axis times an SX scalar, zero entries left structural zeros."""
     return ca.vertcat(*[ca.SX(0) if x == 0.0 else float(x) * value for x in axis])
+
+
+@dataclass(frozen=True)
+class ArmMotion:
+    """Per-link motion of a Newton–Euler forward pass (link axes, (linear, angular) pairs):
+    ``transforms`` (``link_transforms``), twists ``v``, reference twists ``u`` (``u`` is ``v``
+    where ``same``) and reference accelerations ``a`` (gravity included as −g)."""
+
+    transforms: list
+    v: list
+    u: list
+    a: list
+    same: bool
 
 
 @dataclass(frozen=True)
@@ -220,54 +254,109 @@ class SpatialArm:
         return self.jacobian_rate_matrix(q, dq) @ w
 
     # ----------------------------------------------------------------- dynamics
-    def slotine_li(self, q, dq, dqr, ddqr, gravity):
-        """M(q) q̈_r + C(q, q̇) q̇_r + G(q) (n), one Newton–Euler pass with two velocities.
+    def forward_pass(self, q, dq, dqr=None, ddqr=None, gravity=None):
+        """The forward half of a Newton–Euler pass: per-link twists, reference twists and
+        reference accelerations (``ArmMotion``).
 
-        Per link, with the body Jacobian J_i (twist v_i = J_i q̇, reference twist u_i = J_i q̇_r)
-        and the reference acceleration a_i = J_i q̈_r + J̇_i q̇_r (gravity as a base acceleration
-        −g), the link wrench is  f_i = I_i a_i + B(v_i) u_i,  B(v) = v×* I + I v×.
-        B is skew, so Ṁ − 2C = Σ (J̇ᵀIJ − JᵀIJ̇) − 2 JᵀBJ is skew; B(v) v = v×* I v, so
-        q̇_r = q̇ gives inverse dynamics. J̇_i q̇_r follows a_i = X a_λ + S q̈_r + u_i × S q̇.
+        Per link, with the body Jacobian J_i: v_i = J_i q̇, u_i = J_i q̇_r, a_i = J_i q̈_r + J̇_i q̇_r
+        with gravity as a base acceleration −g; J̇_i q̇_r follows a_i = X a_λ + S q̈_r + u_i × S q̇.
+        ``dqr`` None: u is v (plain inverse dynamics, ``ArmMotion.same``); ``ddqr`` None: q̈_r = 0.
 
         Parameters
         ----------
-        q, dq, dqr, ddqr : SX (n,)  rad or m, and their rates
+        q, dq : SX (n,)  rad or m, and their rates
+        dqr, ddqr : SX (n,) or None  reference velocity and acceleration
         gravity : SX (3,) or None  acceleration of gravity in world axes (m/s²); None for 0
         """
-        n = self.n
         zero = ca.SX.zeros(3)
         v_lin, v_ang = zero, zero
         u_lin, u_ang = zero, zero
         a_lin = zero if gravity is None else -(self.base.R.T @ gravity)
         a_ang = zero
+        same = dqr is None
         transforms = self.link_transforms(q)
-        wrenches = []
+        vs, us, accs = [], [], []
         for k, (kind, axis, x) in enumerate(zip(self.types, self.axes, transforms)):
             rt = x.R.T
             # motion transform parent -> child: ν' = Rᵀ(ν + ω × p), ω' = Rᵀω
             v_lin, v_ang = rt @ (v_lin + _cross(v_ang, x.p)), rt @ v_ang
-            u_lin, u_ang = rt @ (u_lin + _cross(u_ang, x.p)), rt @ u_ang
+            if not same:
+                u_lin, u_ang = rt @ (u_lin + _cross(u_ang, x.p)), rt @ u_ang
             a_lin, a_ang = rt @ (a_lin + _cross(a_ang, x.p)), rt @ a_ang
-            s_dq, s_dqr, s_ddqr = (_scaled(axis, value[k]) for value in (dq, dqr, ddqr))
+            s_dq = _scaled(axis, dq[k])
+            s_dqr = s_dq if same else _scaled(axis, dqr[k])
+            s_ddqr = zero if ddqr is None else _scaled(axis, ddqr[k])
             if kind == "revolute":   # S = (0, axis)
-                v_ang, u_ang = v_ang + s_dq, u_ang + s_dqr
+                v_ang = v_ang + s_dq
+                u_lin, u_ang = (v_lin, v_ang) if same else (u_lin, u_ang + s_dqr)
                 # u × S q̇ with S q̇ = (0, s): (u_lin × s, u_ang × s)
                 a_lin = a_lin + _cross(u_lin, s_dq)
                 a_ang = a_ang + s_ddqr + _cross(u_ang, s_dq)
             else:                    # S = (axis, 0)
-                v_lin, u_lin = v_lin + s_dq, u_lin + s_dqr
+                v_lin = v_lin + s_dq
+                u_lin, u_ang = (v_lin, v_ang) if same else (u_lin + s_dqr, u_ang)
                 # u × S q̇ with S q̇ = (s, 0): (u_ang × s, 0)
                 a_lin = a_lin + s_ddqr + _cross(u_ang, s_dq)
-            inertia = self.inertias[k]
+            vs.append((v_lin, v_ang))
+            us.append((u_lin, u_ang))
+            accs.append((a_lin, a_ang))
+        return ArmMotion(transforms, vs, us, accs, same)
+
+    def add_joint_accelerations(self, motion, ddq):
+        """``motion`` with J_i q̈ added to every reference acceleration (the forward pass is
+        linear in q̈_r): a pass at q̈_r = 0 gives the tip's J̇q̇_r first, from which q̈_r follows."""
+        zero = ca.SX.zeros(3)
+        b_lin, b_ang = zero, zero
+        accs = []
+        for k, (kind, axis, x, (a_lin, a_ang)) in enumerate(zip(self.types, self.axes, motion.transforms,
+                                                                motion.a)):
+            rt = x.R.T
+            b_lin, b_ang = rt @ (b_lin + _cross(b_ang, x.p)), rt @ b_ang
+            if kind == "revolute":
+                b_ang = b_ang + _scaled(axis, ddq[k])
+            else:
+                b_lin = b_lin + _scaled(axis, ddq[k])
+            accs.append((a_lin + b_lin, a_ang + b_ang))
+        return ArmMotion(motion.transforms, motion.v, motion.u, accs, motion.same)
+
+    def tip_motion(self, motion, frames, gravity=None):
+        """(J q̇_r, J q̈_r + J̇ q̇_r) (6 each, world axes) of the tip, J the geometric tip Jacobian
+        (``jacobian``) and J̇ its rate along q̇, from the last link of a forward pass.
+
+        J = R̃B with B the tip frame's body Jacobian and R̃ = blockdiag(R, R) its world rotation,
+        so J̇q̇_r + Jq̈_r = R̃(a + ω_b × u) blockwise (Ṙ = R[ω_b]×). ``gravity`` the pass's (m/s²,
+        world): its base acceleration −g is taken out again."""
+        r6, p = frames[-1].R, self.tip.p
+        (_, v_ang), (u_lin, u_ang), (a_lin, a_ang) = motion.v[-1], motion.u[-1], motion.a[-1]
+        omega = r6 @ v_ang
+        twist_lin, twist_ang = r6 @ (u_lin + _cross(u_ang, p)), r6 @ u_ang
+        acc_lin = r6 @ (a_lin + _cross(a_ang, p)) + _cross(omega, twist_lin)
+        acc_ang = r6 @ a_ang + _cross(omega, twist_ang)
+        if gravity is not None:
+            acc_lin = acc_lin + gravity
+        return ca.vertcat(twist_lin, twist_ang), ca.vertcat(acc_lin, acc_ang)
+
+    def _wrenches(self, motion):
+        """Link wrenches f_i = I_i a_i + B(v_i) u_i, B(v) u = v ×* (I u) + I (v × u); for
+        u = v the last term is v × v = 0 and left out."""
+        wrenches = []
+        for inertia, (v_lin, v_ang), (u_lin, u_ang), (a_lin, a_ang) in zip(self.inertias, motion.v, motion.u,
+                                                                          motion.a):
             f_lin, f_ang = inertia.times(a_lin, a_ang)
-            # B(v) u = v ×* (I u) + I (v × u)
             iu_lin, iu_ang = inertia.times(u_lin, u_ang)
-            vu_lin = _cross(v_ang, u_lin) + _cross(v_lin, u_ang)
-            vu_ang = _cross(v_ang, u_ang)
-            ivu_lin, ivu_ang = inertia.times(vu_lin, vu_ang)
-            f_lin = f_lin + _cross(v_ang, iu_lin) + ivu_lin
-            f_ang = f_ang + _cross(v_ang, iu_ang) + _cross(v_lin, iu_lin) + ivu_ang
+            f_lin = f_lin + _cross(v_ang, iu_lin)
+            f_ang = f_ang + _cross(v_ang, iu_ang) + _cross(v_lin, iu_lin)
+            if not motion.same:
+                ivu_lin, ivu_ang = inertia.times(*_motion_cross((v_lin, v_ang), (u_lin, u_ang)))
+                f_lin, f_ang = f_lin + ivu_lin, f_ang + ivu_ang
             wrenches.append((f_lin, f_ang))
+        return wrenches
+
+    def torques(self, motion):
+        """Joint torques (n) of a forward pass: the backward half, τ_k = S_kᵀ(f_k + children)."""
+        n = self.n
+        zero = ca.SX.zeros(3)
+        wrenches = self._wrenches(motion)
         tau = [None] * n
         child_lin, child_ang = zero, zero
         for k in reversed(range(n)):
@@ -276,10 +365,49 @@ class SpatialArm:
             axis = ca.DM(self.axes[k])
             tau[k] = ca.dot(axis, f_ang if self.types[k] == "revolute" else f_lin)
             # force transform child -> parent: f' = R f, n' = R n + p × (R f)
-            x = transforms[k]
+            x = motion.transforms[k]
             child_lin = x.R @ f_lin
             child_ang = x.R @ f_ang + _cross(x.p, child_lin)
         return ca.vertcat(*tau)
+
+    def torque_regressor_transpose(self, motion, s):
+        """Yᵀs (10n) for the torques τ = YΠ of ``torques(motion)``, Π this arm's parameters,
+        without Y: sᵀτ = Σ σ_iᵀf_i with σ_i = J_i s (a forward pass of s), and
+        σᵀf = φ(σ, a + v × u) − φ(v × σ, u), φ(x, y) = xᵀI y linear in the 10 parameters
+        (σᵀ(v ×* w) = −(v × σ)ᵀw)."""
+        zero = ca.SX.zeros(3)
+        s_lin, s_ang = zero, zero
+        out = []
+        for k, (kind, axis, x) in enumerate(zip(self.types, self.axes, motion.transforms)):
+            rt = x.R.T
+            s_lin, s_ang = rt @ (s_lin + _cross(s_ang, x.p)), rt @ s_ang
+            if kind == "revolute":
+                s_ang = s_ang + _scaled(axis, s[k])
+            else:
+                s_lin = s_lin + _scaled(axis, s[k])
+            v, u, (a_lin, a_ang) = motion.v[k], motion.u[k], motion.a[k]
+            if not motion.same:
+                vu_lin, vu_ang = _motion_cross(v, u)
+                a_lin, a_ang = a_lin + vu_lin, a_ang + vu_ang
+            vs_lin, vs_ang = _motion_cross(v, (s_lin, s_ang))
+            out.append(_bilinear((s_lin, s_ang), (a_lin, a_ang)) - _bilinear((vs_lin, vs_ang), u))
+        return ca.vertcat(*out)
+
+    def slotine_li(self, q, dq, dqr, ddqr, gravity):
+        """M(q) q̈_r + C(q, q̇) q̇_r + G(q) (n), one Newton–Euler pass with two velocities.
+
+        Per link, with the body Jacobian J_i (twist v_i = J_i q̇, reference twist u_i = J_i q̇_r)
+        and the reference acceleration a_i = J_i q̈_r + J̇_i q̇_r (gravity as a base acceleration
+        −g), the link wrench is  f_i = I_i a_i + B(v_i) u_i,  B(v) = v×* I + I v×.
+        B is skew, so Ṁ − 2C = Σ (J̇ᵀIJ − JᵀIJ̇) − 2 JᵀBJ is skew; B(v) v = v×* I v, so
+        q̇_r = q̇ gives inverse dynamics (``dqr is dq``: one velocity pass).
+
+        Parameters
+        ----------
+        q, dq, dqr, ddqr : SX (n,)  rad or m, and their rates
+        gravity : SX (3,) or None  acceleration of gravity in world axes (m/s²); None for 0
+        """
+        return self.torques(self.forward_pass(q, dq, None if dqr is dq else dqr, ddqr, gravity))
 
     def inverse_dynamics(self, q, dq, ddq, gravity):
         """τ = M q̈ + C q̇ + G (n)."""

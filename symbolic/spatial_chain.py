@@ -19,6 +19,7 @@ import casadi as ca
 from . import spatial_object as so
 from .closed_chain import Symbols
 from .spatial_arm import N_LINK_PARAMETERS, Placement, SpatialArm
+from .spatial_linalg import QR, Cholesky, spd_solve
 
 __all__ = ["ARMS", "N_JOINTS", "TASK_DIM", "PLACEMENT_KEYS", "kin_names", "theta_names",
            "validate_description", "spatial_symbols", "SpatialClosedChain", "rotation_error",
@@ -148,42 +149,6 @@ def pose_error_jacobian(target, rotation, jac):
     return ca.vertcat(jac[0:3, :], target @ k @ target.T @ jac[3:6, :])
 
 
-def spd_solve(matrix, rhs):
-    """matrix⁻¹ rhs for a symmetric positive definite ``matrix`` (n×n SX; its lower triangle is
-    read) by Cholesky, L Lᵀ = matrix, and two triangular solves: no pivoting is needed for an SPD
-    matrix, and it takes about a third of the instructions of ``ca.solve``'s QR (n = 6: 242
-    against 664 for one right-hand side)."""
-    n = matrix.shape[0]
-    low = [[None] * n for _ in range(n)]
-    for j in range(n):
-        acc = matrix[j, j]
-        for k in range(j):
-            acc = acc - low[j][k] * low[j][k]
-        low[j][j] = ca.sqrt(acc)
-        inverse = 1 / low[j][j]
-        for i in range(j + 1, n):
-            acc = matrix[i, j]
-            for k in range(j):
-                acc = acc - low[i][k] * low[j][k]
-            low[i][j] = acc * inverse
-    columns = []
-    for c in range(rhs.shape[1]):
-        y = [None] * n
-        for i in range(n):
-            acc = rhs[i, c]
-            for k in range(i):
-                acc = acc - low[i][k] * y[k]
-            y[i] = acc / low[i][i]
-        x = [None] * n
-        for i in reversed(range(n)):
-            acc = y[i]
-            for k in range(i + 1, n):
-                acc = acc - low[k][i] * x[k]
-            x[i] = acc / low[i][i]
-        columns.append(ca.vertcat(*x))
-    return ca.horzcat(*columns)
-
-
 def _arms(description, kin, theta):
     joints = validate_description(description)
     block = 12 * len(_PARTS)
@@ -229,7 +194,8 @@ class SpatialClosedChain:
         self.D = tuple(so.grasp_matrix(r) for r in self.radii)
         self.Dinv = tuple(so.grasp_matrix_inverse(r) for r in self.radii)
         self.V = self.Dinv[0] @ self.jac[0]                 # ẋ_o = V q̇
-        self.T1 = ca.solve(self.jac[1], self.D[1] @ self.V)
+        self.qr_b = QR(self.jac[1])                         # J_b, factored once for every solve
+        self.T1 = self.qr_b.solve(self.D[1] @ self.V)
         self.T = ca.vertcat(ca.SX.eye(N_JOINTS), self.T1)
         self.dqc = self.T1 @ dq
         self.twist = self.V @ dq
@@ -266,7 +232,7 @@ class SpatialClosedChain:
         """(Ṫ₁w, V̇w) for an n-vector w (module docstring), with no derivative of a solve."""
         vw, t1w = self.V @ w, self.T1 @ w
         vdot_w = self.Dinv[0] @ (self._jdot(0, w) - self._ddot(0, vw))
-        t1dot_w = ca.solve(self.jac[1], self._ddot(1, vw) + self.D[1] @ vdot_w - self._jdot(1, t1w))
+        t1dot_w = self.qr_b.solve(self._ddot(1, vw) + self.D[1] @ vdot_w - self._jdot(1, t1w))
         return t1dot_w, vdot_w
 
     def motion_rate_matrices(self):
@@ -275,7 +241,7 @@ class SpatialClosedChain:
         jdot = [self._jdot_matrix(i) for i in range(2)]
         ddot = [so.grasp_matrix_rate(r, self.omega) for r in self.radii]
         vdot = self.Dinv[0] @ (jdot[0] - ddot[0] @ self.V)
-        t1dot = ca.solve(self.jac[1], ddot[1] @ self.V + self.D[1] @ vdot - jdot[1] @ self.T1)
+        t1dot = self.qr_b.solve(ddot[1] @ self.V + self.D[1] @ vdot - jdot[1] @ self.T1)
         return t1dot, vdot
 
     # ------------------------------------------------------------------ model terms
@@ -291,57 +257,113 @@ class SpatialClosedChain:
         tdot = ca.vertcat(ca.SX.zeros(n, n), t1dot)
         return {"H": h, "N": nn, "Tdot": tdot}
 
-    def inverse_dynamics(self, dqr, ddqr):
+    def _grasp_bias(self, i, x):
+        """Ḋ_i x (6) for a twist x = (v, w): (w × ṙ_i, 0), ṙ_i = ω × r_i."""
+        return ca.vertcat(ca.cross(x[3:6], ca.cross(self.omega, self.radii[i])), ca.SX.zeros(3))
+
+    def reference_motion(self, dqr, ddqr):
+        """The Newton–Euler passes of the reference motion (q̇_r, q̈_r) without J̇ matrices.
+
+        Arm a's pass gives its tip's J_a q̇_r and J_a q̈_r + J̇_a q̇_r, hence the object's
+        ẋ_r = Vq̇_r = D_a⁻¹J_aq̇_r and ẍ_r = Vq̈_r + V̇q̇_r = D_a⁻¹(J_aq̈_r + J̇_aq̇_r − Ḋ_aẋ_r); arm b's
+        pass at q̈_r = 0 (velocity q̇_c, reference T₁q̇_r) gives J̇_bT₁q̇_r, then
+        q̈_rb = T₁q̈_r + Ṫ₁q̇_r = J_b⁻¹(D_bẍ_r + Ḋ_bẋ_r − J̇_bT₁q̇_r) is added to its accelerations.
+
+        Returns
+        -------
+        dict
+            ``motions`` (the two arms' ``ArmMotion``), ``twist`` ẋ_r and ``acceleration`` ẍ_r (6).
+        """
+        g = self.gravity
+        arm_a, arm_b = self.arms
+        motion_a = arm_a.forward_pass(self.sym.q, self.sym.dq, dqr, ddqr, g)
+        twist_a, acc_a = arm_a.tip_motion(motion_a, self._fk[0][0], g)
+        twist = self.Dinv[0] @ twist_a
+        acc = self.Dinv[0] @ (acc_a - self._grasp_bias(0, twist))
+        motion_b = arm_b.forward_pass(self.sym.qc, self.dqc, self.qr_b.solve(self.D[1] @ twist), None, g)
+        _, acc_b = arm_b.tip_motion(motion_b, self._fk[1][0], g)
+        ddqr_b = self.qr_b.solve(self.D[1] @ acc + self._grasp_bias(1, twist) - acc_b)
+        return {"motions": (motion_a, arm_b.add_joint_accelerations(motion_b, ddqr_b)), "twist": twist,
+                "acceleration": acc}
+
+    def inverse_dynamics(self, dqr, ddqr, reference=None):
         """H q̈_r + N q̇_r + G (2n) without forming H or N: one Slotine–Li Newton–Euler pass per
-        arm (reference velocity Tq̇_r, reference acceleration Tq̈_r + Ṫq̇_r) plus
-        Aᵀ(M_o(Vq̈_r + V̇q̇_r) + C_o(ω) V q̇_r + G_o)."""
-        q, qc, dq, g = self.sym.q, self.sym.qc, self.sym.dq, self.gravity
-        t1dot_w, vdot_w = self.motion_rates(dqr)
-        tau_a = self.arms[0].slotine_li(q, dq, dqr, ddqr, g)
-        tau_b = self.arms[1].slotine_li(qc, self.dqc, self.T1 @ dqr, self.T1 @ ddqr + t1dot_w, g)
-        wrench = (self.Mo @ (self.V @ ddqr + vdot_w)
-                  + self.object.coriolis(self.rotation, self.omega, self.V @ dqr) + self.Go)
-        return ca.vertcat(tau_a, tau_b) + self.A.T @ wrench
+        arm (``reference_motion``) plus Aᵀ(M_o ẍ_r + C_o(ω) ẋ_r + G_o)."""
+        ref = reference or self.reference_motion(dqr, ddqr)
+        taus = [arm.torques(m) for arm, m in zip(self.arms, ref["motions"])]
+        wrench = (self.Mo @ ref["acceleration"] + self.object.coriolis(self.rotation, self.omega, ref["twist"])
+                  + self.Go)
+        return ca.vertcat(*taus) + self.A.T @ wrench
+
+    def regressor_transpose(self, dqr, ddqr, e_v, reference=None):
+        """Wᵀs (p) for s = T e_v, W the regressor of ``inverse_dynamics``, without W: per arm
+        ``torque_regressor_transpose`` with s_a = e_v, s_b = T₁e_v, and the object's with its
+        twist A s = V e_v (A T = V)."""
+        ref = reference or self.reference_motion(dqr, ddqr)
+        (motion_a, motion_b), (arm_a, arm_b) = ref["motions"], self.arms
+        obj = self.object.regressor_transpose(self.rotation, self.omega, self.V @ e_v, ref["acceleration"],
+                                              ref["twist"], self.gravity)
+        return ca.vertcat(arm_a.torque_regressor_transpose(motion_a, e_v),
+                          arm_b.torque_regressor_transpose(motion_b, self.T1 @ e_v), obj)
 
     def regressor(self, dqr, ddqr):
         """W (2n×p) with W Θ = H q̈_r + N q̇_r + G (the dynamics are linear in Θ)."""
         return ca.jacobian(self.inverse_dynamics(dqr, ddqr), self.sym.theta)
 
+    def _free_motion(self):
+        """The passes at q̈ = 0 and the bias accelerations (cached): q̈_c = T₁q̈ + c_b,
+        ẍ_o = Vq̈ + c_o, with c_o = D_a⁻¹(J̇_aq̇ − Ḋ_aẋ_o) and c_b = J_b⁻¹(D_bc_o + Ḋ_bẋ_o − J̇_bq̇_c),
+        J̇q̇ from each arm's pass (no J̇ matrix); h_i = arm i's inverse dynamics at q̈_i = 0."""
+        if getattr(self, "_free", None) is None:
+            g = self.gravity
+            arm_a, arm_b = self.arms
+            motion_a = arm_a.forward_pass(self.sym.q, self.sym.dq, gravity=g)
+            motion_b = arm_b.forward_pass(self.sym.qc, self.dqc, gravity=g)
+            acc_a = arm_a.tip_motion(motion_a, self._fk[0][0], g)[1]
+            acc_b = arm_b.tip_motion(motion_b, self._fk[1][0], g)[1]
+            c_o = self.Dinv[0] @ (acc_a - self._grasp_bias(0, self.twist))
+            c_b = self.qr_b.solve(self.D[1] @ c_o + self._grasp_bias(1, self.twist) - acc_b)
+            self._free = {"h": (arm_a.torques(motion_a), arm_b.torques(motion_b)), "c_o": c_o, "c_b": c_b}
+        return self._free
+
     def forward_dynamics(self, tau, d_t, d_o):
         """q̈ (n), f (6), F (12), ∂q̈/∂τ (n×2n) of the plant.
 
-        q̈ = E⁻¹Tᵀ(τ − d_t − N q̇ − G + Aᵀd_o) (E = TᵀH is SPD: solved by Cholesky): TᵀBᵀ = 0
-        removes the internal wrench. d_o is a
-        wrench applied to the object (SPATIAL.md: m v̇ − m g = f_a + f_b + d_o). Written per
-        part (Tᵀx = x_a + T₁ᵀx_b, TᵀAᵀ = Vᵀ), with N q̇ from Newton–Euler passes at
-        q̈ = 0 (arm b at q̈_c = Ṫ₁q̇). Each arm's equation then gives its grasp wrench,
-        J_iᵀF_i = τ_i − d_i − M_iq̈_i − C_iq̇_i − G_i, and f = P⁺F.
+        q̈ = E⁻¹Tᵀ(τ − d_t − N q̇ − G + Aᵀd_o) (E = TᵀH is SPD: Cholesky, its inverse kept for
+        ∂q̈/∂τ = E⁻¹Tᵀ): TᵀBᵀ = 0 removes the internal wrench. d_o is a wrench applied to the
+        object (SPATIAL.md: m v̇ − m g = f_a + f_b + d_o). Arm b's equation gives its grasp
+        wrench, J_bᵀF_b = τ_b − d_b − M_bq̈_c − h_b (J_b's QR reused), the object's gives arm a's,
+        D_aᵀF_a = M_oẍ_o + C_oẋ_o + G_o − d_o − D_bᵀF_b (D_a⁻ᵀ in closed form), and
+        f = P⁺F = ½R̃ᵀ(D_aᵀF_a − D_bᵀF_b).
         """
         n = N_JOINTS
-        r_a, r_b, rhs = self._reduced_rhs(tau, d_t, d_o)
-        tt = ca.horzcat(ca.SX.eye(n), self.T1.T)
-        solved = spd_solve(self.E, ca.horzcat(rhs, tt))
-        ddq, ddq_dtau = solved[:, 0], solved[:, 1:]
-        rest_a = r_a - self.Ma @ ddq
-        rest_b = r_b - self.Mb @ (self.T1 @ ddq)
-        grasp_wrench = ca.vertcat(ca.solve(self.jac[0].T, rest_a), ca.solve(self.jac[1].T, rest_b))
-        return ddq, self.Pplus @ grasp_wrench, grasp_wrench, ddq_dtau
+        parts = self._reduced_rhs(tau, d_t, d_o)
+        inverse = Cholesky(self.E).inverse()
+        ddq = inverse @ parts["rhs"]
+        ddq_dtau = ca.horzcat(inverse, inverse @ self.T1.T)
+        wrench_b = self.qr_b.solve_transpose(parts["r_b"] - self.Mb @ (self.T1 @ ddq))
+        load = self.Mo @ (self.V @ ddq) + parts["w"]
+        moved_b = self.D[1].T @ wrench_b
+        wrench_a = self.Dinv[0].T @ (load - moved_b)
+        rt = so.object_rotation(self.rotation)
+        internal = 0.5 * (rt.T @ (load - 2 * moved_b))
+        return ddq[:n], internal, ca.vertcat(wrench_a, wrench_b), ddq_dtau
 
     def joint_accelerations(self, tau, d_t, d_o):
         """q̈ (n) alone (the plant's right-hand side)."""
-        return spd_solve(self.E, self._reduced_rhs(tau, d_t, d_o)[2])
+        return Cholesky(self.E).solve(self._reduced_rhs(tau, d_t, d_o)["rhs"])
 
     def _reduced_rhs(self, tau, d_t, d_o):
-        """(r_a, r_b, Tᵀ(τ − d − N q̇ − G)) with r_i = τ_i − d_i − (arm i's Newton–Euler at q̈_r = 0,
-        arm b at q̈_c = Ṫ₁q̇)."""
+        """r_a = τ_a − d_a − h_a, r_b = τ_b − d_b − h_b − M_bc_b, the object's w = M_oc_o + C_oẋ_o +
+        G_o − d_o (its Newton–Euler at q̈ = 0, d_o applied with SPATIAL.md's sign) and
+        rhs = Tᵀ(τ − d − N q̇ − G) = r_a + T₁ᵀr_b − Vᵀw."""
         n = N_JOINTS
-        q, qc, dq, g = self.sym.q, self.sym.qc, self.sym.dq, self.gravity
-        qc0, xo0 = self.motion_rates(dq)
-        r_a = tau[:n] - d_t[:n] - self.arms[0].inverse_dynamics(q, dq, ca.DM.zeros(n), g)
-        r_b = tau[n:] - d_t[n:] - self.arms[1].inverse_dynamics(qc, self.dqc, qc0, g)
-        # the object's Newton–Euler at q̈ = 0, with d_o applied to it (SPATIAL.md's sign)
-        wrench = self.Mo @ xo0 + self.object.coriolis(self.rotation, self.omega, self.twist) + self.Go - d_o
-        return r_a, r_b, r_a + self.T1.T @ r_b - self.V.T @ wrench
+        free = self._free_motion()
+        r_a = tau[:n] - d_t[:n] - free["h"][0]
+        r_b = tau[n:] - d_t[n:] - free["h"][1] - self.Mb @ free["c_b"]
+        w = (self.Mo @ free["c_o"] + self.object.coriolis(self.rotation, self.omega, self.twist) + self.Go
+             - d_o)
+        return {"r_b": r_b, "w": w, "rhs": r_a + self.T1.T @ r_b - self.V.T @ w}
 
     def energies(self):
         """Kinetic and potential energy of both arms and the object (J)."""
@@ -356,5 +378,6 @@ class SpatialClosedChain:
         return ca.solve(self.closure_jacobian, self.closure_residual)
 
     def health(self):
-        """[|det J_a|, |det J_b|] (m³ for six revolute joints): zero at a singular arm."""
-        return ca.vertcat(*[ca.fabs(ca.det(j)) for j in self.jac])
+        """[|det J_a|, |det J_b|] (m³ for six revolute joints): zero at a singular arm (J_b's
+        from its QR, Π r_kk)."""
+        return ca.vertcat(ca.fabs(ca.det(self.jac[0])), self.qr_b.abs_det())

@@ -118,7 +118,9 @@ def build(description, prefix):
     health = ("health", chain.health())
     terms = chain.terms()
     w = chain.regressor(dqr, ddqr)
-    w_theta, s_ev = chain.inverse_dynamics(dqr, ddqr), chain.T @ e_v
+    reference = chain.reference_motion(dqr, ddqr)
+    w_theta, s_ev = chain.inverse_dynamics(dqr, ddqr, reference), chain.T @ e_v
+    w_ts = chain.regressor_transpose(dqr, ddqr, e_v, reference)
     ddq, f, grasp_wrench, ddq_dtau = chain.forward_dynamics(tau, d_t, d_o)
     kinetic, potential = chain.energies()
     fn = lambda name, inputs, outputs: _function(prefix, name, inputs, outputs)
@@ -133,7 +135,7 @@ def build(description, prefix):
            [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("dqc", chain.dqc), ("ddq_dtau", ddq_dtau),
             ("closure", chain.closure_residual), health]),
         fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin, theta, ("e_v", e_v)],
-           [("Wtheta", w_theta), ("s", s_ev), ("Wts", ca.gradient(ca.dot(s_ev, w_theta), sym.theta)),
+           [("Wtheta", w_theta), ("s", s_ev), ("Wts", w_ts),
             ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A), health]),
         fn("object_state", [q, dq, kin],
            [("position", chain.position), ("rotation", chain.rotation), ("twist", chain.twist)]),

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from .spatial_arm import symmetric_bilinear
+
 __all__ = ["SpatialObject", "skew", "grasp_matrix", "grasp_matrix_inverse", "grasp_matrix_rate",
            "grasp_acceleration", "generalized_inverse", "internal_basis", "internal_projector",
            "object_rotation", "N_OBJECT_PARAMETERS"]
@@ -122,6 +124,22 @@ class SpatialObject:
     def coriolis(self, rotation, omega, w):
         """C_o(ω) w (6) for a twist w = (w_v, w_ω), without forming C_o."""
         return ca.vertcat(ca.SX.zeros(3), ca.cross(omega, self.world_inertia(rotation) @ w[3:6]))
+
+    def regressor_transpose(self, rotation, omega, sigma, acceleration, twist, gravity):
+        """∂(σᵀw)/∂(m, Ixx, Ixy, Iyy, Ixz, Iyz, Izz) (7) of the wrench w = M_oẍ + C_o(ω)ẋ + G_o
+        (linear in them) for a twist σ, without the regressor: m σ_v·(ẍ_v − g), and with
+        xᵀI_wy = (R_oᵀx)ᵀI(R_oᵀy), σ_ωᵀ(ω × I_wẋ_ω) = −(ω × σ_ω)ᵀI_wẋ_ω.
+
+        Parameters
+        ----------
+        rotation : SX 3×3  R_o;  omega : SX 3  ω (rad/s, world)
+        sigma, acceleration, twist : SX 6  σ, ẍ (m/s², rad/s²) and ẋ (m/s, rad/s), world axes
+        gravity : SX 3  (m/s², world)
+        """
+        rt = rotation.T
+        spin = symmetric_bilinear(rt @ sigma[3:6], rt @ acceleration[3:6]) \
+            - symmetric_bilinear(rt @ ca.cross(omega, sigma[3:6]), rt @ twist[3:6])
+        return ca.vertcat(ca.dot(sigma[0:3], acceleration[0:3] - gravity), spin)
 
     def gravity(self, gravity):
         """G_o = (−m g, 0), the left-hand side of M_o ẍ_o + C_o ẋ_o + G_o = D_aᵀF_a + D_bᵀF_b."""
