@@ -93,6 +93,14 @@ def _motion_cross(v, u):
     return _cross(v_ang, u_lin) + _cross(v_lin, u_ang), _cross(v_ang, u_ang)
 
 
+def _shifted(motion, v, u, a):
+    """a + v × u of one link (a where u is v)."""
+    if motion.same:
+        return a
+    vu_lin, vu_ang = _motion_cross(v, u)
+    return a[0] + vu_lin, a[1] + vu_ang
+
+
 def _bilinear(x, y):
     """∂(xᵀI y)/∂Π (10) for the spatial inertia I of parameters Π = (m, h, Ixx, Ixy, Iyy, Ixz,
     Iyz, Izz) and motion vectors x, y (linear, angular): m x_l·y_l, h (x_l × y_a + y_l × x_a),
@@ -337,18 +345,14 @@ class SpatialArm:
         return ca.vertcat(twist_lin, twist_ang), ca.vertcat(acc_lin, acc_ang)
 
     def _wrenches(self, motion):
-        """Link wrenches f_i = I_i a_i + B(v_i) u_i, B(v) u = v ×* (I u) + I (v × u); for
-        u = v the last term is v × v = 0 and left out."""
+        """Link wrenches f_i = I_i a_i + B(v_i) u_i, B(v) u = v ×* (I u) + I (v × u), as
+        I (a + v × u) + v ×* (I u): two inertia products; for u = v, v × v = 0 is left out."""
         wrenches = []
-        for inertia, (v_lin, v_ang), (u_lin, u_ang), (a_lin, a_ang) in zip(self.inertias, motion.v, motion.u,
-                                                                          motion.a):
-            f_lin, f_ang = inertia.times(a_lin, a_ang)
-            iu_lin, iu_ang = inertia.times(u_lin, u_ang)
-            f_lin = f_lin + _cross(v_ang, iu_lin)
-            f_ang = f_ang + _cross(v_ang, iu_ang) + _cross(v_lin, iu_lin)
-            if not motion.same:
-                ivu_lin, ivu_ang = inertia.times(*_motion_cross((v_lin, v_ang), (u_lin, u_ang)))
-                f_lin, f_ang = f_lin + ivu_lin, f_ang + ivu_ang
+        for inertia, v, u, a in zip(self.inertias, motion.v, motion.u, motion.a):
+            f_lin, f_ang = inertia.times(*_shifted(motion, v, u, a))
+            iu_lin, iu_ang = inertia.times(*u)
+            f_lin = f_lin + _cross(v[1], iu_lin)
+            f_ang = f_ang + _cross(v[1], iu_ang) + _cross(v[0], iu_lin)
             wrenches.append((f_lin, f_ang))
         return wrenches
 
@@ -385,12 +389,9 @@ class SpatialArm:
                 s_ang = s_ang + _scaled(axis, s[k])
             else:
                 s_lin = s_lin + _scaled(axis, s[k])
-            v, u, (a_lin, a_ang) = motion.v[k], motion.u[k], motion.a[k]
-            if not motion.same:
-                vu_lin, vu_ang = _motion_cross(v, u)
-                a_lin, a_ang = a_lin + vu_lin, a_ang + vu_ang
-            vs_lin, vs_ang = _motion_cross(v, (s_lin, s_ang))
-            out.append(_bilinear((s_lin, s_ang), (a_lin, a_ang)) - _bilinear((vs_lin, vs_ang), u))
+            v, u = motion.v[k], motion.u[k]
+            shifted = _shifted(motion, v, u, motion.a[k])
+            out.append(_bilinear((s_lin, s_ang), shifted) - _bilinear(_motion_cross(v, (s_lin, s_ang)), u))
         return ca.vertcat(*out)
 
     def slotine_li(self, q, dq, dqr, ddqr, gravity):

@@ -204,7 +204,8 @@ class SpatialClosedChain:
         self.A = so.generalized_inverse(self.radii) @ self.Jt
         self.P = so.internal_basis(self.rotation, self.radii)
         self.Pplus = so.internal_projector(self.rotation, self.radii)
-        self.Bt = self.Jt.T @ self.P
+        # Bᵀ = J_tᵀP = [V; −D_b⁻¹J_b]ᵀR̃ (P's blocks D_i⁻ᵀR̃, V = D_a⁻¹J_a): no 12×12 product
+        self.Bt = ca.vertcat(self.V.T, -(self.Dinv[1] @ self.jac[1]).T) @ so.object_rotation(self.rotation)
 
         # the parts' dynamics
         self.Ma, self.Mb = arm_a.mass_matrix(q), arm_b.mass_matrix(qc)

@@ -27,6 +27,7 @@ import re
 import casadi as ca
 
 from . import spatial_object as so
+from .spatial_linalg import QR
 from .spatial_path import path_function_parts
 from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vectors, folded_kin,
                             spatial_symbols, kin_names, pose_error_jacobian, rotation_error, theta_names,
@@ -67,17 +68,18 @@ def _desired(description, sym):
     radius = rotation @ grasp.p
     residual = ca.vertcat(tip.p - (position + radius), rotation_error(rotation @ grasp.R, tip.R))
     jac = arm.jacobian(qguess, frames, tip)
-    step = ca.solve(pose_error_jacobian(rotation @ grasp.R, tip.R, jac), residual)
+    step = QR(pose_error_jacobian(rotation @ grasp.R, tip.R, jac)).solve(residual)
     qd = qguess - step
     frames, tip = arm.forward_kinematics(qd)
-    jac = arm.jacobian(qd, frames, tip)
-    dqd = ca.solve(jac, so.grasp_matrix(radius) @ twist)
-    accel = so.grasp_matrix(radius) @ dtwist + so.grasp_acceleration(radius, twist[3:6]) \
-        - arm.jacobian_rate_matrix(qd, dqd, frames, tip) @ dqd
-    ddqd = ca.solve(jac, accel)
+    jac = QR(arm.jacobian(qd, frames, tip))
+    dqd = jac.solve(so.grasp_matrix(radius) @ twist)
+    # J̇_a q̇_d from a kinematic forward pass at q̈ = 0 (no J̇ matrix)
+    jdot_dq = arm.tip_motion(arm.forward_pass(qd, dqd), frames)[1]
+    accel = so.grasp_matrix(radius) @ dtwist + so.grasp_acceleration(radius, twist[3:6]) - jdot_dq
+    ddqd = jac.solve(accel)
     return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
              ("qguess", qguess), ("kin", sym.kin)],
-            [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", ca.fabs(ca.det(jac)))])
+            [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", jac.abs_det())])
 
 
 def _frames(chain):
