@@ -3,7 +3,8 @@
 ``ca.solve`` refactors its matrix at every call (a modified Gram–Schmidt QR, with a division per
 entry of Q and per back-substituted unknown); the spatial kernels solve with the same J_b and
 the same E several times per kernel (T₁, its rate term, the grasp wrenches, ∂q̈/∂τ), so they
-factor once here and keep the reciprocals of the pivots:
+factor once here and keep the reciprocals of the pivots (one division per pivot, the rest
+multiplications; ``_reciprocal_root``):
 
 - ``QR``: modified Gram–Schmidt (the algorithm of ``ca.solve``; no pivoting, which a symbolic
   expression cannot branch on; stable for a square nonsingular matrix) with solves by A and Aᵀ
@@ -14,6 +15,14 @@ factor once here and keep the reciprocals of the pivots:
 import casadi as ca
 
 __all__ = ["QR", "Cholesky", "spd_solve"]
+
+
+def _reciprocal_root(square):
+    """(1/√x, √x) with one division and one square root: CasADi rewrites y·(1/z) as y/z, so a
+    kept 1/z would come back as a division per use; √(1/x) is not recognised as one, and
+    √x = x·√(1/x) (within a few ulp of ``sqrt``)."""
+    inverse = ca.sqrt(1 / square)
+    return inverse, square * inverse
 
 
 def _columns(matrix):
@@ -36,8 +45,7 @@ class QR:
         self.n, self.q, self.diag, self.inv = n, [], [], []
         self.upper = [[None] * n for _ in range(n)]
         for k in range(n):
-            norm = ca.sqrt(ca.dot(work[k], work[k]))
-            inverse = 1 / norm
+            inverse, norm = _reciprocal_root(ca.dot(work[k], work[k]))
             qk = work[k] * inverse
             self.q.append(qk)
             self.diag.append(norm)
@@ -96,8 +104,7 @@ class Cholesky:
             acc = matrix[j, j]
             for k in range(j):
                 acc = acc - low[j][k] * low[j][k]
-            low[j][j] = ca.sqrt(acc)
-            inv[j] = 1 / low[j][j]
+            inv[j], low[j][j] = _reciprocal_root(acc)
             for i in range(j + 1, n):
                 acc = matrix[i, j]
                 for k in range(j):
