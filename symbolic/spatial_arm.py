@@ -215,15 +215,19 @@ class SpatialArm:
         tip = world.compose(self.tip)
         return frames, Frame(tip.p, tip.R)
 
-    def jacobian(self, q, frames=None, tip=None):
-        """Geometric Jacobian (6×n) of the tip frame origin, rows (v, ω) in world axes."""
+    def jacobian(self, q, frames=None, tip=None, point=None):
+        """Geometric Jacobian (6×n) of the tip frame origin, rows (v, ω) in world axes; with
+        ``point`` (SX 3, world, m), of that point moving with the last link instead (the tip's
+        Jacobian moved by D⁻¹ = [[1, [r]×], [0, 1]], r = point − tip: one cross product a column
+        instead of two)."""
         if frames is None:
             frames, tip = self.forward_kinematics(q)
+        point = tip.p if point is None else point
         columns = []
         for kind, axis, frame in zip(self.types, self.axes, frames):
             z = frame.R @ ca.DM(axis)
             if kind == "revolute":
-                columns.append(ca.vertcat(_cross(z, tip.p - frame.p), z))
+                columns.append(ca.vertcat(_cross(z, point - frame.p), z))
             else:
                 columns.append(ca.vertcat(z, ca.SX.zeros(3)))
         return ca.horzcat(*columns)

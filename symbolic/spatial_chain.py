@@ -193,15 +193,18 @@ class SpatialClosedChain:
         # velocity maps
         self.D = tuple(so.grasp_matrix(r) for r in self.radii)
         self.Dinv = tuple(so.grasp_matrix_inverse(r) for r in self.radii)
-        self.V = self.Dinv[0] @ self.jac[0]                 # ẋ_o = V q̇
+        # ẋ_o = V q̇, V = D_a⁻¹J_a: arm a's Jacobian of the object's centre (det V = det J_a);
+        # D_bV, its Jacobian of grasp b's point p_o + r_b
+        self.V = arm_a.jacobian(q, *fk[0], point=self.position)
+        grasp_b_jacobian = arm_a.jacobian(q, *fk[0], point=self.position + self.radii[1])
         self.qr_b = QR(self.jac[1])                         # J_b, factored once for every solve
-        self.T1 = self.qr_b.solve(self.D[1] @ self.V)
+        self.T1 = self.qr_b.solve(grasp_b_jacobian)
         self.T = ca.vertcat(ca.SX.eye(N_JOINTS), self.T1)
         self.dqc = self.T1 @ dq
         self.twist = self.V @ dq
         self.omega = self.twist[3:6]
         self.Jt = ca.diagcat(*self.jac)
-        self.A = so.generalized_inverse(self.radii) @ self.Jt
+        self.A = 0.5 * ca.horzcat(self.V, self.Dinv[1] @ self.jac[1])     # D⁺J_t, D⁺ = ½[D_a⁻¹, D_b⁻¹]
         self.P = so.internal_basis(self.rotation, self.radii)
         self.Pplus = so.internal_projector(self.rotation, self.radii)
         # Bᵀ = J_tᵀP = [V; −D_b⁻¹J_b]ᵀR̃ (P's blocks D_i⁻ᵀR̃, V = D_a⁻¹J_a): no 12×12 product
@@ -213,7 +216,9 @@ class SpatialClosedChain:
         self.Go = self.object.gravity(self.gravity)
         self.Gt = ca.vertcat(arm_a.gravity_torque(q, self.gravity), arm_b.gravity_torque(qc, self.gravity))
         self.G = self.A.T @ self.Go + self.Gt
-        self.E = self.Ma + self.T1.T @ self.Mb @ self.T1 + self.V.T @ self.Mo @ self.V
+        # M_bT₁ and M_oV are kept: E's products, reused by H and by the grasp wrenches
+        self.MbT1, self.MoV = self.Mb @ self.T1, self.Mo @ self.V
+        self.E = self.Ma + self.T1.T @ self.MbT1 + self.V.T @ self.MoV
 
     # ------------------------------------------------------------------ rates
     def _jdot_matrix(self, i):
@@ -253,7 +258,7 @@ class SpatialClosedChain:
         ca_, cb = self.arms[0].coriolis_matrix(self.sym.q, self.sym.dq), \
             self.arms[1].coriolis_matrix(self.sym.qc, self.dqc)
         co = self.object.coriolis_matrix(self.rotation, self.omega)
-        h = ca.vertcat(self.Ma, self.Mb @ self.T1) + self.A.T @ (self.Mo @ self.V)
+        h = ca.vertcat(self.Ma, self.MbT1) + self.A.T @ self.MoV
         nn = ca.vertcat(ca_, self.Mb @ t1dot + cb @ self.T1) + self.A.T @ (self.Mo @ vdot + co @ self.V)
         tdot = ca.vertcat(ca.SX.zeros(n, n), t1dot)
         return {"H": h, "N": nn, "Tdot": tdot}
@@ -281,7 +286,7 @@ class SpatialClosedChain:
         twist_a, acc_a = arm_a.tip_motion(motion_a, self._fk[0][0], g)
         twist = self.Dinv[0] @ twist_a
         acc = self.Dinv[0] @ (acc_a - self._grasp_bias(0, twist))
-        motion_b = arm_b.forward_pass(self.sym.qc, self.dqc, self.qr_b.solve(self.D[1] @ twist), None, g)
+        motion_b = arm_b.forward_pass(self.sym.qc, self.dqc, self.T1 @ dqr, None, g)
         _, acc_b = arm_b.tip_motion(motion_b, self._fk[1][0], g)
         ddqr_b = self.qr_b.solve(self.D[1] @ acc + self._grasp_bias(1, twist) - acc_b)
         return {"motions": (motion_a, arm_b.add_joint_accelerations(motion_b, ddqr_b)), "twist": twist,
@@ -342,8 +347,8 @@ class SpatialClosedChain:
         inverse = Cholesky(self.E).inverse()
         ddq = inverse @ parts["rhs"]
         ddq_dtau = ca.horzcat(inverse, inverse @ self.T1.T)
-        wrench_b = self.qr_b.solve_transpose(parts["r_b"] - self.Mb @ (self.T1 @ ddq))
-        load = self.Mo @ (self.V @ ddq) + parts["w"]
+        wrench_b = self.qr_b.solve_transpose(parts["r_b"] - self.MbT1 @ ddq)
+        load = self.MoV @ ddq + parts["w"]
         moved_b = self.D[1].T @ wrench_b
         wrench_a = self.Dinv[0].T @ (load - moved_b)
         rt = so.object_rotation(self.rotation)
@@ -379,6 +384,6 @@ class SpatialClosedChain:
         return ca.solve(self.closure_jacobian, self.closure_residual)
 
     def health(self):
-        """[|det J_a|, |det J_b|] (m³ for six revolute joints): zero at a singular arm (J_b's
-        from its QR, Π r_kk)."""
-        return ca.vertcat(ca.fabs(ca.det(self.jac[0])), self.qr_b.abs_det())
+        """[|det J_a|, |det J_b|] (m³ for six revolute joints): zero at a singular arm (J_a's as
+        |det V|, det D_a = 1; J_b's from its QR, Π r_kk)."""
+        return ca.vertcat(ca.fabs(ca.det(self.V)), self.qr_b.abs_det())
