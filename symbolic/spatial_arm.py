@@ -423,8 +423,9 @@ class SpatialArm:
 
         Composite inertias (m, h, I about the link origin) move to the parent frame, for a child
         at (R, p), as m' = m, h' = Rh + m p, I' = R I Rᵀ − m[p]×[p]× − [p]×[Rh]× − [Rh]×[p]×
-        (linear in the parameters, no division); then F = I^c_i S_i is carried towards the base
-        and M_ij = S_jᵀF.
+        (linear in the parameters, no division; with [a]×[b]× = b aᵀ − (a·b)·1 the last two are
+        2(p·h)·1 − p hᵀ − h pᵀ, and only the six distinct entries of the symmetric I' are
+        formed); then F = I^c_i S_i is carried towards the base and M_ij = S_jᵀF.
         """
         n = self.n
         transforms = self.link_transforms(q)
@@ -432,8 +433,14 @@ class SpatialArm:
         for k in reversed(range(1, n)):
             c, x = composite[k], transforms[k]
             h = x.R @ c.h
-            px, hx = _skew(x.p), _skew(h)
-            moved = x.R @ c.I @ x.R.T - c.m * (px @ px) - px @ hx - hx @ px
+            px = _skew(x.p)
+            rotated = x.R @ c.I
+            moved = ca.SX(3, 3)
+            for i in range(3):
+                for j in range(i + 1):
+                    entry = ca.dot(rotated[i, :].T, x.R[j, :].T) - x.p[i] * h[j] - h[i] * x.p[j]
+                    moved[i, j] = moved[j, i] = entry
+            moved = moved - c.m * (px @ px) + 2 * ca.dot(x.p, h) * ca.SX.eye(3)
             parent = composite[k - 1]
             composite[k - 1] = _Inertia(parent.m + c.m, parent.h + h + c.m * x.p, parent.I + moved)
         mass = ca.SX.zeros(n, n)
