@@ -316,7 +316,7 @@ class SpatialClosedChain:
         """W (2n×p) with W Θ = H q̈_r + N q̇_r + G (the dynamics are linear in Θ)."""
         return ca.jacobian(self.inverse_dynamics(dqr, ddqr), self.sym.theta)
 
-    def _free_motion(self):
+    def free_motion(self):
         """The passes at q̈ = 0 and the bias accelerations (cached): q̈_c = T₁q̈ + c_b,
         ẍ_o = Vq̈ + c_o, with c_o = D_a⁻¹(J̇_aq̇ − Ḋ_aẋ_o) and c_b = J_b⁻¹(D_bc_o + Ḋ_bẋ_o − J̇_bq̇_c),
         J̇q̇ from each arm's pass (no J̇ matrix); h_i = arm i's inverse dynamics at q̈_i = 0."""
@@ -364,7 +364,7 @@ class SpatialClosedChain:
         G_o − d_o (its Newton–Euler at q̈ = 0, d_o applied with SPATIAL.md's sign) and
         rhs = Tᵀ(τ − d − N q̇ − G) = r_a + T₁ᵀr_b − Vᵀw."""
         n = N_JOINTS
-        free = self._free_motion()
+        free = self.free_motion()
         r_a = tau[:n] - d_t[:n] - free["h"][0]
         r_b = tau[n:] - d_t[n:] - free["h"][1] - self.Mb @ free["c_b"]
         w = (self.Mo @ free["c_o"] + self.object.coriolis(self.rotation, self.omega, self.twist) + self.Go

@@ -340,7 +340,8 @@ def test_edot_minus_2_ttn_is_skew(kernels, ur5, theta, states):
 
 def test_regressor_identity(kernels, ur5, theta, states):
     """W Θ = H q̈_r + N q̇_r + G (the terms kernel), and control_terms agrees with terms/regressor:
-    its WΘ̂ (a Newton–Euler pass with Θ̂ as an input), s = T e_v and Wᵀs (reverse AD) equal the
+    its WΘ̂ (a Newton–Euler pass with Θ̂ as an input), s = T e_v and Wᵀs (the passes' hand-built
+    adjoint, ``torque_regressor_transpose``) equal the
     products with the regressor kernel's W, at a Θ̂ away from Θ (to round-off, 1e-12 relative)."""
     kin = chain_kin(ur5)
     rng = np.random.default_rng(4)
@@ -429,6 +430,58 @@ def test_forward_dynamics_satisfies_full_coordinate_equations(kernels, ur5, thet
         residual = T.T @ (tau - d_t + A.T @ d_o - H @ ddq - Nn @ dq - G)
         assert np.max(np.abs(residual)) < 1e-9 * np.max(np.abs(T.T @ tau))
         assert rel_err(ddq_dtau, np.linalg.solve(E, T.T)) < 1e-10
+
+
+# --------------------------------------------------------------------------- the tick's forms vs the ones they replaced
+def test_factorisations_equal_numpy():
+    """spatial_linalg's QR (A⁻¹b, A⁻ᵀb, |det A|) and Cholesky (A⁻¹b, A⁻¹), factored once with
+    the pivots' reciprocals, equal numpy's dense solve, det and inv on random 6×6 matrices
+    (cond ≲ 1e3) to 1e-12 relative."""
+    from symbolic.spatial_linalg import QR, Cholesky
+    a, s, b = ca.SX.sym("a", N, N), ca.SX.sym("s", N, N), ca.SX.sym("b", N, 2)
+    qr, chol = QR(a), Cholesky(s)
+    f = ca.Function("f", [a, s, b], [qr.solve(b), qr.solve_transpose(b[:, 0]), qr.abs_det(), chol.solve(b),
+                                     chol.inverse()])
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        am, bm = rng.normal(size=(N, N)), rng.normal(size=(N, 2))
+        if np.linalg.cond(am) > 1e3:
+            continue
+        sm = am @ am.T + 0.1 * np.eye(N)
+        x, xt, det, y, inv = call(f, am, np.tril(sm), bm)      # Cholesky reads the lower triangle only
+        assert rel_err(x, np.linalg.solve(am, bm)) < 1e-12
+        assert rel_err(xt, np.linalg.solve(am.T, bm[:, 0])) < 1e-12
+        assert abs(det - abs(np.linalg.det(am))) < 1e-12 * abs(np.linalg.det(am))
+        assert rel_err(y, np.linalg.solve(sm, bm)) < 1e-12
+        assert rel_err(inv, np.linalg.inv(sm)) < 1e-12 and np.array_equal(inv, inv.T)
+
+
+def test_pass_forms_equal_the_jacobian_rate_forms(description, ur5, theta, states):
+    """The tick kernels' bias accelerations come from the Newton–Euler passes; the terms kernel
+    keeps the J̇-matrix forms (``motion_rates``). They agree: ẍ_o = Vq̈ + c_o with c_o = V̇q̇ and
+    q̈_c = T₁q̈ + c_b with c_b = Ṫ₁q̇; the reference motion's ẋ_r = Vq̇_r, ẍ_r = Vq̈_r + V̇q̇_r; a
+    tip's J q̈ + J̇ q̇ (``tip_motion``) is ``jacobian``·q̈ + ``jacobian_rate_matrix``·q̇; the health
+    (|det V| and J_b's QR) is numpy's |det J_a|, |det J_b|; all to 1e-12 relative."""
+    sym = spatial_chain.spatial_symbols()
+    chain = spatial_chain.SpatialClosedChain(description, sym)
+    dqr, ddqr = ca.SX.sym("dqr", N), ca.SX.sym("ddqr", N)
+    free, ref = chain.free_motion(), chain.reference_motion(dqr, ddqr)
+    t1dot_dq, vdot_dq = chain.motion_rates(sym.dq)
+    vdot_dqr = chain.motion_rates(dqr)[1]
+    arm, (frames, tip) = chain.arms[0], chain._fk[0]
+    tip_acc = arm.tip_motion(arm.forward_pass(sym.q, sym.dq, None, ddqr), frames)[1]
+    old_tip_acc = arm.jacobian(sym.q, frames, tip) @ ddqr + arm.jacobian_rate_matrix(sym.q, sym.dq, frames, tip) @ sym.dq
+    f = ca.Function("f", [sym.q, sym.qc, sym.dq, dqr, ddqr, sym.kin, sym.theta],
+                    [free["c_o"], vdot_dq, free["c_b"], t1dot_dq, ref["twist"], chain.V @ dqr, ref["acceleration"],
+                     chain.V @ ddqr + vdot_dqr, tip_acc, old_tip_acc, chain.health(), chain.jac[0], chain.jac[1]])
+    kin = chain_kin(ur5)
+    rng = np.random.default_rng(12)
+    for q, qc, dq in states:
+        out = call(f, q, qc, dq, rng.normal(0, 0.5, N), rng.normal(0, 1, N), kin, theta)
+        for new, old in zip(out[0:10:2], out[1:10:2]):
+            assert rel_err(new, old) < 1e-12
+        health, j_a, j_b = out[10:]
+        assert rel_err(health, np.abs([np.linalg.det(j_a), np.linalg.det(j_b)])) < 1e-12
 
 
 def test_object_state_and_desired(kernels, ur5, states):
