@@ -12,6 +12,12 @@ solves the closure. Every formula below holds on the closure manifold.
 - Ṫ₁ and V̇ come from differentiating the identities D_aV = J_a and J_bT₁ = D_bV along the
   motion (D depends on the object's orientation: the paper's eq. 7 leaves Ḋ out):
   V̇ = D_a⁻¹(J̇_a − Ḋ_aV),  Ṫ₁ = J_b⁻¹(Ḋ_bV + D_bV̇ − J̇_bT₁).
+
+The closed-loop tick's kernels (forward dynamics, the plant's q̈, WΘ̂ and Wᵀs) never form an
+Ṫ₁, V̇, J̇ or regressor matrix: the J̇w they need are the tips' accelerations of Newton–Euler
+passes (``SpatialArm.tip_motion``), J_b is factored once (``spatial_linalg.QR``) for T₁, the
+bias accelerations and F_b, and F_a comes from the object's equation (D_a⁻ᵀ in closed form).
+The terms kernel keeps the matrix forms; tests hold the two to each other.
 """
 
 import casadi as ca
@@ -19,11 +25,11 @@ import casadi as ca
 from . import spatial_object as so
 from .closed_chain import Symbols
 from .spatial_arm import N_LINK_PARAMETERS, Placement, SpatialArm
-from .spatial_linalg import QR, Cholesky, spd_solve
+from .spatial_linalg import QR, Cholesky
 
 __all__ = ["ARMS", "N_JOINTS", "TASK_DIM", "PLACEMENT_KEYS", "kin_names", "theta_names",
            "validate_description", "spatial_symbols", "SpatialClosedChain", "rotation_error",
-           "pose_error_jacobian", "arm_from_vectors", "spd_solve", "N_ORIGINS", "kin_fixed", "folded_kin"]
+           "pose_error_jacobian", "arm_from_vectors", "N_ORIGINS", "kin_fixed", "folded_kin"]
 
 ARMS = ("a", "b")
 N_JOINTS = 6

@@ -19,8 +19,10 @@ What the runtime's closed loop calls per tick, and so what is shaped for it:
   within an RK4 step (the closure is an exact invariant of that ODE, dΦ/dt = 0, so RK4 keeps it
   to its local error) instead of solving the closure at every stage;
 - ``control_terms`` gives what the adaptive law uses, not the 2n×p regressor: WΘ̂ by one
-  Slotine–Li Newton–Euler pass with Θ̂ as an input, s = T e_v, and Wᵀs = ∂(sᵀWΘ̂)/∂Θ̂ by reverse
-  AD (W Θ̂ is linear in Θ̂), plus the health of the measured configuration.
+  Slotine–Li Newton–Euler pass with Θ̂ as an input, s = T e_v, and Wᵀs = ∂(sᵀWΘ̂)/∂Θ̂ by the
+  passes' hand-built adjoint (``SpatialArm.torque_regressor_transpose``: 2 bilinear forms a link,
+  about two thirds of the instructions of CasADi's reverse mode), plus the health of the
+  measured configuration.
 """
 import re
 

@@ -5,8 +5,12 @@
   invariant of that ODE (arm b's tip moves with the grasp frame it must match), so RK4 keeps it to
   its local error: over 0.2 s of free fall, never corrected, it stays below 1e-10 (issue 10's
   bound for a whole run), and the measurement accepts or closes it to the Newton tolerance 1e-12.
-- The controller's control_terms gives WΘ̂, s = T e_v and Wᵀs (reverse AD) instead of W: one
-  step's torque and estimate update equal the same law written with the regressor kernel's W.
+- The controller's control_terms gives WΘ̂, s = T e_v and Wᵀs (the Newton–Euler passes'
+  hand-built adjoint) instead of W: one step's torque and estimate update equal the same law
+  written with the regressor kernel's W.
+- The tick's kernels stay within their CasADi instruction budgets (the manifest's counts,
+  deterministic: no timing): J_b factored once, the J̇w terms from the passes, no regressor or
+  rate matrix formed (symbolic/spatial_chain.py), about a sixth fewer than before.
 - Arm a's inverse kinematics starts from q_d + h q̇_d + h²/2 q̈_d; the desired kernel returns q̇_d,
   q̈_d after its Newton step: the q_d of every tick solves the path's pose to 1e-12.
 - Spatial models are compiled with -march=native -ffp-contract=off unless PYCOOP_NATIVE=0.
@@ -60,6 +64,29 @@ def _start(scenario, library):
 
 def _closure_residual(library, x, qc, kin):
     return library.kernel("closure")(x[:6], qc, kin)["residual"]
+
+
+#: CasADi instructions of one closed-loop tick's kernels (pycoop.bench_spatial's tick budget: the
+#: measurement's forward_dynamics, the controller's path, desired and control_terms, three
+#: q̈-only RK4 stages; the closure kernel only when the carried q_c drifts), for the two UR5s of
+#: this module (their URDF origins folded). BEFORE: main at 12ae693 (44 768 a tick); BUDGET: the
+#: counts of the forms in symbolic/spatial_chain.py (plant_rhs 6425, forward_dynamics 7654,
+#: control_terms 7588, desired 2424, path 593; 37 534 a tick) with about 5 % headroom.
+TICK_CALLS = {"plant_rhs": 3, "forward_dynamics": 1, "control_terms": 1, "desired": 1, "path": 1}
+BEFORE = {"plant_rhs": 7312, "forward_dynamics": 10013, "control_terms": 9621, "desired": 2605, "path": 593}
+BUDGET = {"plant_rhs": 6750, "forward_dynamics": 8050, "control_terms": 7970, "desired": 2550, "path": 623}
+TICK_BUDGET = 39400
+
+
+def test_tick_kernels_stay_within_their_op_budgets(packed):
+    functions = packed.library.functions
+    counts = {k: int(functions[k]["instructions"]) for k in TICK_CALLS}
+    for name, count in counts.items():
+        assert count <= BUDGET[name], f"{name}: {count} CasADi instructions, budget {BUDGET[name]}"
+    tick = sum(TICK_CALLS[k] * counts[k] for k in TICK_CALLS)
+    before = sum(TICK_CALLS[k] * BEFORE[k] for k in TICK_CALLS)
+    assert tick <= TICK_BUDGET, f"a tick's kernels: {tick} instructions, budget {TICK_BUDGET}"
+    assert tick <= 0.88 * before, f"a tick's kernels: {tick} instructions against {before} before"
 
 
 def test_rk4_keeps_the_closure_without_correction(scenario, packed):
