@@ -25,11 +25,11 @@ import casadi as ca
 from . import spatial_object as so
 from .closed_chain import Symbols
 from .spatial_arm import N_LINK_PARAMETERS, Placement, SpatialArm
-from .spatial_linalg import QR, Cholesky
+from .spatial_linalg import QR, Cholesky, solve3
 
 __all__ = ["ARMS", "N_JOINTS", "TASK_DIM", "PLACEMENT_KEYS", "kin_names", "theta_names",
            "validate_description", "spatial_symbols", "SpatialClosedChain", "rotation_error",
-           "pose_error_jacobian", "arm_from_vectors", "N_ORIGINS", "kin_fixed", "folded_kin"]
+           "pose_error_jacobian", "pose_error_step", "arm_from_vectors", "N_ORIGINS", "kin_fixed", "folded_kin"]
 
 ARMS = ("a", "b")
 N_JOINTS = 6
@@ -128,6 +128,17 @@ def folded_kin(description, kin):
 def spatial_symbols():
     """The SX inputs of a spatial model's functions (contract names and sizes)."""
     return Symbols.create(N_JOINTS, len(kin_names()), len(theta_names()))
+
+
+def pose_error_step(target, rotation, factored_jac, residual):
+    """(∂residual/∂q)⁻¹ residual for the pose error (position error, ``rotation_error``) of a
+    tip with Jacobian J, without factoring ∂residual/∂q = diag(1, R_tSR_tᵀ)J
+    (``pose_error_jacobian``, S = ½(tr(M)·1 − M), M = R_tᵀR): J⁻¹(e_p, R_tS⁻¹R_tᵀe_r), with J's
+    factorisation (``spatial_linalg.QR``) reused and S⁻¹ by ``spatial_linalg.solve3``."""
+    m = target.T @ rotation
+    half = 0.5 * (ca.trace(m) * ca.SX.eye(3) - m)
+    moved = target @ solve3(half, target.T @ residual[3:6])
+    return factored_jac.solve(ca.vertcat(residual[0:3], moved))
 
 
 def arm_from_vectors(joints, kin_block, inertial):
@@ -387,7 +398,7 @@ class SpatialClosedChain:
 
     def closure_step(self):
         """(∂residual/∂q_c)⁻¹ residual: q_c ← q_c − step is Newton on the closure."""
-        return ca.solve(self.closure_jacobian, self.closure_residual)
+        return pose_error_step(self.rotation @ self.grasps[1].R, self.tips[1].R, self.qr_b, self.closure_residual)
 
     def health(self):
         """[|det J_a|, |det J_b|] (m³ for six revolute joints): zero at a singular arm (J_a's as

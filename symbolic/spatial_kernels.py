@@ -32,7 +32,7 @@ from . import spatial_object as so
 from .spatial_linalg import QR
 from .spatial_path import path_function_parts
 from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vectors, folded_kin,
-                            spatial_symbols, kin_names, pose_error_jacobian, rotation_error, theta_names,
+                            spatial_symbols, kin_names, pose_error_step, rotation_error, theta_names,
                             validate_description)
 
 __all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES", "N_FRAME_POINTS"]
@@ -59,7 +59,7 @@ def _desired(description, sym):
     Newton iterate q_guess − step (so a warm start close enough for one step needs one call).
 
     Target tip pose: (p_o + R_o g_a, R_o R_ga). Residual as the closure's (position error,
-    rotation_error); step = (∂residual/∂q)⁻¹ residual. At q = q_guess − step,
+    rotation_error); step = (∂residual/∂q)⁻¹ residual (``pose_error_step``). At q = q_guess − step,
     J_a q̇_d = D_a ẋ_o and J_a q̈_d = D_a ẍ_o + Ḋ_a ẋ_o − J̇_a q̇_d with Ḋ_a ẋ_o = (ω × (ω × r_a), 0)."""
     joints = validate_description(description)[0]
     position, rotation = ca.SX.sym("position", 3), ca.SX.sym("rotation", 3, 3)
@@ -69,8 +69,7 @@ def _desired(description, sym):
     frames, tip = arm.forward_kinematics(qguess)
     radius = rotation @ grasp.p
     residual = ca.vertcat(tip.p - (position + radius), rotation_error(rotation @ grasp.R, tip.R))
-    jac = arm.jacobian(qguess, frames, tip)
-    step = QR(pose_error_jacobian(rotation @ grasp.R, tip.R, jac)).solve(residual)
+    step = pose_error_step(rotation @ grasp.R, tip.R, QR(arm.jacobian(qguess, frames, tip)), residual)
     qd = qguess - step
     frames, tip = arm.forward_kinematics(qd)
     jac = QR(arm.jacobian(qd, frames, tip))

@@ -14,7 +14,7 @@ multiplications; ``_reciprocal_root``):
 """
 import casadi as ca
 
-__all__ = ["QR", "Cholesky", "spd_solve"]
+__all__ = ["QR", "Cholesky", "spd_solve", "solve3"]
 
 
 def _reciprocal_root(square):
@@ -159,3 +159,12 @@ def spd_solve(matrix, rhs):
     """matrix⁻¹ rhs for a symmetric positive definite ``matrix`` (n×n SX; its lower triangle is
     read) by Cholesky, L Lᵀ = matrix, and two triangular solves."""
     return Cholesky(matrix).solve(rhs)
+
+
+def solve3(matrix, rhs):
+    """matrix⁻¹ rhs for a nonsingular 3×3 ``matrix`` (SX) by Cramer's rule in cross products:
+    with rows s_i, matrix⁻¹ = [s₁ × s₂, s₂ × s₀, s₀ × s₁] / (s₀·(s₁ × s₂)), one division."""
+    rows = [matrix[i, :].T for i in range(3)]
+    columns = [ca.cross(rows[1], rows[2]), ca.cross(rows[2], rows[0]), ca.cross(rows[0], rows[1])]
+    inverse_det = 1 / ca.dot(rows[0], columns[0])
+    return (columns[0] * rhs[0] + columns[1] * rhs[1] + columns[2] * rhs[2]) * inverse_det
