@@ -156,6 +156,16 @@ class _Inertia:
         """I·(ν, ω) = (m ν − h × ω, I ω + h × ν)."""
         return self.m * lin - _cross(self.h, ang), self.I @ ang + _cross(self.h, lin)
 
+    def bias_wrench(self, v, a):
+        """I a + v ×* (I v) for a twist v = (v_l, ω) and acceleration a = (a_l, a_ω), with the
+        origin's classical acceleration c = a_l + ω × v_l: (m c − h × a_ω − ω × (h × ω),
+        Ī a_ω + h × c + ω × Ī ω)."""
+        (v_lin, omega), (a_lin, a_ang) = v, a
+        classical = a_lin + _cross(omega, v_lin)
+        f_lin = self.m * classical - _cross(self.h, a_ang) - _cross(omega, _cross(self.h, omega))
+        f_ang = self.I @ a_ang + _cross(self.h, classical) + _cross(omega, self.I @ omega)
+        return f_lin, f_ang
+
 
 class SpatialArm:
     """Symbolic model of one arm.
@@ -350,9 +360,14 @@ class SpatialArm:
 
     def _wrenches(self, motion):
         """Link wrenches f_i = I_i a_i + B(v_i) u_i, B(v) u = v ×* (I u) + I (v × u), as
-        I (a + v × u) + v ×* (I u): two inertia products; for u = v, v × v = 0 is left out."""
+        I (a + v × u) + v ×* (I u): two inertia products. For u = v (inverse dynamics) written
+        with the classical acceleration c = a_l + ω × v_l of the origin (m v_l × v_l = 0 and the
+        Jacobi identity): f = (m c − h × a_ω − ω × (h × ω), Ī a_ω + h × c + ω × Ī ω)."""
         wrenches = []
         for inertia, v, u, a in zip(self.inertias, motion.v, motion.u, motion.a):
+            if motion.same:
+                wrenches.append(inertia.bias_wrench(v, a))
+                continue
             f_lin, f_ang = inertia.times(*_shifted(motion, v, u, a))
             iu_lin, iu_ang = inertia.times(*u)
             f_lin = f_lin + _cross(v[1], iu_lin)
