@@ -10,7 +10,7 @@
   written with the regressor kernel's W.
 - The tick's kernels stay within their CasADi instruction budgets (the manifest's counts,
   deterministic: no timing): J_b factored once, the J̇w terms from the passes, no regressor or
-  rate matrix formed (symbolic/spatial_chain.py), about a sixth fewer than before.
+  rate matrix formed (symbolic/spatial_chain.py), about a sixth fewer than before (main at 12ae693).
 - Arm a's inverse kinematics starts from q_d + h q̇_d + h²/2 q̈_d; the desired kernel returns q̇_d,
   q̈_d after its Newton step: the q_d of every tick solves the path's pose to 1e-12.
 - Spatial models are compiled with -march=native -ffp-contract=off unless PYCOOP_NATIVE=0.
@@ -70,12 +70,12 @@ def _closure_residual(library, x, qc, kin):
 #: measurement's forward_dynamics, the controller's path, desired and control_terms, three
 #: q̈-only RK4 stages; the closure kernel only when the carried q_c drifts), for the two UR5s of
 #: this module (their URDF origins folded). BEFORE: main at 12ae693 (44 768 a tick); BUDGET: the
-#: counts of the forms in symbolic/spatial_chain.py (plant_rhs 6425, forward_dynamics 7654,
-#: control_terms 7588, desired 2424, path 593; 37 534 a tick) with about 5 % headroom.
+#: counts of the forms in symbolic/spatial_chain.py (plant_rhs 6249, forward_dynamics 7478,
+#: control_terms 7588, desired 2351, path 593; 36 757 a tick) with about 5 % headroom.
 TICK_CALLS = {"plant_rhs": 3, "forward_dynamics": 1, "control_terms": 1, "desired": 1, "path": 1}
 BEFORE = {"plant_rhs": 7312, "forward_dynamics": 10013, "control_terms": 9621, "desired": 2605, "path": 593}
-BUDGET = {"plant_rhs": 6750, "forward_dynamics": 8050, "control_terms": 7970, "desired": 2550, "path": 623}
-TICK_BUDGET = 39400
+BUDGET = {"plant_rhs": 6560, "forward_dynamics": 7850, "control_terms": 7970, "desired": 2470, "path": 623}
+TICK_BUDGET = 38600
 
 
 def test_tick_kernels_stay_within_their_op_budgets(packed):
@@ -86,7 +86,7 @@ def test_tick_kernels_stay_within_their_op_budgets(packed):
     tick = sum(TICK_CALLS[k] * counts[k] for k in TICK_CALLS)
     before = sum(TICK_CALLS[k] * BEFORE[k] for k in TICK_CALLS)
     assert tick <= TICK_BUDGET, f"a tick's kernels: {tick} instructions, budget {TICK_BUDGET}"
-    assert tick <= 0.88 * before, f"a tick's kernels: {tick} instructions against {before} before"
+    assert tick <= 0.86 * before, f"a tick's kernels: {tick} instructions against {before} before"
 
 
 def test_rk4_keeps_the_closure_without_correction(scenario, packed):

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "a5959a348f64142b589026c88acf4899e02970fece1c46f43a5c6d6e51b616f3",
+    "e3e7af01656dd35f9640e4d4c84490ed3cb84678f18622caacd09ffd3f9d102c",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
