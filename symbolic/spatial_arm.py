@@ -327,19 +327,25 @@ class SpatialArm:
     def add_joint_accelerations(self, motion, ddq):
         """``motion`` with J_i q̈ added to every reference acceleration (the forward pass is
         linear in q̈_r): a pass at q̈_r = 0 gives the tip's J̇q̇_r first, from which q̈_r follows."""
-        zero = ca.SX.zeros(3)
-        b_lin, b_ang = zero, zero
-        accs = []
-        for k, (kind, axis, x, (a_lin, a_ang)) in enumerate(zip(self.types, self.axes, motion.transforms,
-                                                                motion.a)):
-            rt = x.R.T
-            b_lin, b_ang = rt @ (b_lin + _cross(b_ang, x.p)), rt @ b_ang
-            if kind == "revolute":
-                b_ang = b_ang + _scaled(axis, ddq[k])
-            else:
-                b_lin = b_lin + _scaled(axis, ddq[k])
-            accs.append((a_lin + b_lin, a_ang + b_ang))
+        accs = [(a_lin + b_lin, a_ang + b_ang) for (a_lin, a_ang), (b_lin, b_ang)
+                in zip(motion.a, self._link_motions(motion.transforms, ddq))]
         return ArmMotion(motion.transforms, motion.v, motion.u, accs, motion.same)
+
+    def _link_motions(self, transforms, x):
+        """J_i x (link axes, (linear, angular)) of every link for a joint-space vector x: the
+        velocity recursion X ν_λ + S x_i without the rest of a forward pass."""
+        zero = ca.SX.zeros(3)
+        lin, ang = zero, zero
+        out = []
+        for k, (kind, axis, t) in enumerate(zip(self.types, self.axes, transforms)):
+            rt = t.R.T
+            lin, ang = rt @ (lin + _cross(ang, t.p)), rt @ ang
+            if kind == "revolute":
+                ang = ang + _scaled(axis, x[k])
+            else:
+                lin = lin + _scaled(axis, x[k])
+            out.append((lin, ang))
+        return out
 
     def tip_motion(self, motion, frames, gravity=None):
         """(J q̇_r, J q̈_r + J̇ q̇_r) (6 each, world axes) of the tip, J the geometric tip Jacobian
@@ -398,19 +404,9 @@ class SpatialArm:
         without Y: sᵀτ = Σ σ_iᵀf_i with σ_i = J_i s (a forward pass of s), and
         σᵀf = φ(σ, a + v × u) − φ(v × σ, u), φ(x, y) = xᵀI y linear in the 10 parameters
         (σᵀ(v ×* w) = −(v × σ)ᵀw)."""
-        zero = ca.SX.zeros(3)
-        s_lin, s_ang = zero, zero
         out = []
-        for k, (kind, axis, x) in enumerate(zip(self.types, self.axes, motion.transforms)):
-            rt = x.R.T
-            s_lin, s_ang = rt @ (s_lin + _cross(s_ang, x.p)), rt @ s_ang
-            if kind == "revolute":
-                s_ang = s_ang + _scaled(axis, s[k])
-            else:
-                s_lin = s_lin + _scaled(axis, s[k])
-            v, u = motion.v[k], motion.u[k]
-            shifted = _shifted(motion, v, u, motion.a[k])
-            out.append(_bilinear((s_lin, s_ang), shifted) - _bilinear(_motion_cross(v, (s_lin, s_ang)), u))
+        for sigma, v, u, a in zip(self._link_motions(motion.transforms, s), motion.v, motion.u, motion.a):
+            out.append(_bilinear(sigma, _shifted(motion, v, u, a)) - _bilinear(_motion_cross(v, sigma), u))
         return ca.vertcat(*out)
 
     def slotine_li(self, q, dq, dqr, ddqr, gravity):
@@ -487,18 +483,10 @@ class SpatialArm:
         """Kinetic and potential energy (J), linear in the inertial parameters.
 
         Kinetic ½ Σ v_iᵀ I_i v_i of the link twists; potential −Σ gᵀ(m_i p_i + R_i h_i)."""
-        zero = ca.SX.zeros(3)
-        v_lin, v_ang = zero, zero
         kinetic, potential = 0, 0
         world = self.base
-        for k, (kind, axis, x) in enumerate(zip(self.types, self.axes, self.link_transforms(q))):
-            rt = x.R.T
-            v_lin, v_ang = rt @ (v_lin + _cross(v_ang, x.p)), rt @ v_ang
-            if kind == "revolute":
-                v_ang = v_ang + _scaled(axis, dq[k])
-            else:
-                v_lin = v_lin + _scaled(axis, dq[k])
-            inertia = self.inertias[k]
+        transforms = self.link_transforms(q)
+        for inertia, x, (v_lin, v_ang) in zip(self.inertias, transforms, self._link_motions(transforms, dq)):
             h_lin, h_ang = inertia.times(v_lin, v_ang)
             kinetic += 0.5 * (ca.dot(v_lin, h_lin) + ca.dot(v_ang, h_ang))
             world = world.compose(x)

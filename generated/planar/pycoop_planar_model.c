@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "e3e7af01656dd35f9640e4d4c84490ed3cb84678f18622caacd09ffd3f9d102c",
+    "e4816888b8315e614875f73bdbcb190cb9c7c753e64892bdbc2dfec3c9b56495",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
