@@ -19,17 +19,20 @@ What the runtime's closed loop calls per tick, and so what is shaped for it:
   within an RK4 step (the closure is an exact invariant of that ODE, dΦ/dt = 0, so RK4 keeps it
   to its local error) instead of solving the closure at every stage;
 - ``control_terms`` gives what the adaptive law uses, not the 2n×p regressor: WΘ̂ by one
-  Slotine–Li Newton–Euler pass with Θ̂ as an input, s = T e_v, and Wᵀs = ∂(sᵀWΘ̂)/∂Θ̂ by reverse
-  AD (W Θ̂ is linear in Θ̂), plus the health of the measured configuration.
+  Slotine–Li Newton–Euler pass with Θ̂ as an input, s = T e_v, and Wᵀs = ∂(sᵀWΘ̂)/∂Θ̂ by the
+  passes' hand-built adjoint (``SpatialArm.torque_regressor_transpose``: 2 bilinear forms a link,
+  about two thirds of the instructions of CasADi's reverse mode), plus the health of the
+  measured configuration.
 """
 import re
 
 import casadi as ca
 
 from . import spatial_object as so
+from .spatial_linalg import QR
 from .spatial_path import path_function_parts
 from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vectors, folded_kin,
-                            spatial_symbols, kin_names, pose_error_jacobian, rotation_error, theta_names,
+                            spatial_symbols, kin_names, pose_error_step, rotation_error, theta_names,
                             validate_description)
 
 __all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES", "N_FRAME_POINTS"]
@@ -56,7 +59,7 @@ def _desired(description, sym):
     Newton iterate q_guess − step (so a warm start close enough for one step needs one call).
 
     Target tip pose: (p_o + R_o g_a, R_o R_ga). Residual as the closure's (position error,
-    rotation_error); step = (∂residual/∂q)⁻¹ residual. At q = q_guess − step,
+    rotation_error); step = (∂residual/∂q)⁻¹ residual (``pose_error_step``). At q = q_guess − step,
     J_a q̇_d = D_a ẋ_o and J_a q̈_d = D_a ẍ_o + Ḋ_a ẋ_o − J̇_a q̇_d with Ḋ_a ẋ_o = (ω × (ω × r_a), 0)."""
     joints = validate_description(description)[0]
     position, rotation = ca.SX.sym("position", 3), ca.SX.sym("rotation", 3, 3)
@@ -66,18 +69,18 @@ def _desired(description, sym):
     frames, tip = arm.forward_kinematics(qguess)
     radius = rotation @ grasp.p
     residual = ca.vertcat(tip.p - (position + radius), rotation_error(rotation @ grasp.R, tip.R))
-    jac = arm.jacobian(qguess, frames, tip)
-    step = ca.solve(pose_error_jacobian(rotation @ grasp.R, tip.R, jac), residual)
+    step = pose_error_step(rotation @ grasp.R, tip.R, QR(arm.jacobian(qguess, frames, tip)), residual)
     qd = qguess - step
     frames, tip = arm.forward_kinematics(qd)
-    jac = arm.jacobian(qd, frames, tip)
-    dqd = ca.solve(jac, so.grasp_matrix(radius) @ twist)
-    accel = so.grasp_matrix(radius) @ dtwist + so.grasp_acceleration(radius, twist[3:6]) \
-        - arm.jacobian_rate_matrix(qd, dqd, frames, tip) @ dqd
-    ddqd = ca.solve(jac, accel)
+    jac = QR(arm.jacobian(qd, frames, tip))
+    dqd = jac.solve(so.grasp_matrix(radius) @ twist)
+    # J̇_a q̇_d from a kinematic forward pass at q̈ = 0 (no J̇ matrix)
+    jdot_dq = arm.tip_motion(arm.forward_pass(qd, dqd), frames)[1]
+    accel = so.grasp_matrix(radius) @ dtwist + so.grasp_acceleration(radius, twist[3:6]) - jdot_dq
+    ddqd = jac.solve(accel)
     return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
              ("qguess", qguess), ("kin", sym.kin)],
-            [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", ca.fabs(ca.det(jac)))])
+            [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", jac.abs_det())])
 
 
 def _frames(chain):
@@ -118,7 +121,9 @@ def build(description, prefix):
     health = ("health", chain.health())
     terms = chain.terms()
     w = chain.regressor(dqr, ddqr)
-    w_theta, s_ev = chain.inverse_dynamics(dqr, ddqr), chain.T @ e_v
+    reference = chain.reference_motion(dqr, ddqr)
+    w_theta, s_ev = chain.inverse_dynamics(dqr, ddqr, reference), chain.T @ e_v
+    w_ts = chain.regressor_transpose(dqr, ddqr, e_v, reference)
     ddq, f, grasp_wrench, ddq_dtau = chain.forward_dynamics(tau, d_t, d_o)
     kinetic, potential = chain.energies()
     fn = lambda name, inputs, outputs: _function(prefix, name, inputs, outputs)
@@ -133,7 +138,7 @@ def build(description, prefix):
            [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("dqc", chain.dqc), ("ddq_dtau", ddq_dtau),
             ("closure", chain.closure_residual), health]),
         fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin, theta, ("e_v", e_v)],
-           [("Wtheta", w_theta), ("s", s_ev), ("Wts", ca.gradient(ca.dot(s_ev, w_theta), sym.theta)),
+           [("Wtheta", w_theta), ("s", s_ev), ("Wts", w_ts),
             ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A), health]),
         fn("object_state", [q, dq, kin],
            [("position", chain.position), ("rotation", chain.rotation), ("twist", chain.twist)]),
