@@ -3,8 +3,11 @@
 The flags are the strict ones the CMake build uses for the built-in model (C99, -Wall -Wextra
 -pedantic -Werror, -O3, and -fno-math-errno -fno-semantic-interposition, which change code
 generation, not results: sqrt inlined, CasADi's non-static helpers inlined in the shared library) and, for a spatial model (compiled on the machine that runs it),
-``-march=native -ffp-contract=off``: the two-UR5 closed loop runs about a fifth faster; no fused
-multiply-adds, but other instruction choices can move results in the last bits, so a planar model
+``-march=native -ffp-contract=fast``: the CPU's own instructions (the two-UR5 closed loop about a
+fifth faster) and fused multiply-adds, a · b + c rounded once (about a tenth faster again). Both
+move results in the last bits only (the 12 s dual-ur5 run with and without fused multiply-adds:
+q 7e-15, τ 2e-14 relative); the C controller still equals ``simulate`` bit for bit, one library
+serving both. A planar model
 generated at user time keeps the portable flags and equals the built-in one bit for bit. Set
 ``PYCOOP_NATIVE=0`` for a spatial library that runs on any CPU of its architecture (a cache
 shared by different machines); the built-in planar library (CMake) is always portable. The compiler is $CC or ``cc``. The library
@@ -30,7 +33,7 @@ __all__ = ["cache_root", "cache_folder", "compile_model", "check_prefix", "descr
 STRICT_FLAGS = ("-std=c99", "-O3", "-DNDEBUG", "-fPIC", "-Wall", "-Wextra", "-pedantic", "-Werror",
                 "-fno-math-errno", "-fno-semantic-interposition")
 #: Added to STRICT_FLAGS for a spatial model unless $PYCOOP_NATIVE is "0" (module docstring).
-NATIVE_FLAGS = ("-march=native", "-ffp-contract=off")
+NATIVE_FLAGS = ("-march=native", "-ffp-contract=fast")
 _PREFIX = re.compile(r"[a-z][a-z0-9_]{0,40}_")
 
 

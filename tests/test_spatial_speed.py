@@ -127,12 +127,14 @@ def test_measurement_closes_the_chain_from_the_carried_joints(scenario, packed):
 
 
 def test_control_terms_law_equals_the_regressor_form(scenario, packed):
-    # one controller step from rest at the start: τ and Θ̂ against the law written with W
+    # one controller step at the start, arm a moving (so that s = T e_v is far from round-off and
+    # the adaptation step is a number to compare): τ and Θ̂ against the law written with W
     # (regressor kernel), T, Bᵀ, A (terms kernel) and q_d, q̇_d, q̈_d from the path and desired kernels
     model = pycoop.Model(scenario)
     library, kin, cp = model.library, model.kin, packed.controller
     x, qc = _start(scenario, library)
     q, dq, f = np.concatenate([x[:6], qc]), np.zeros(12), np.zeros(6)
+    dq[:6] = [0.05, -0.04, 0.03, -0.02, 0.06, -0.01]   # rad/s; arm b's rates are not read
     c = pycoop.Controller(scenario)
     theta0 = c.estimates()
     tau = c.step(0.0, q, dq, f)
@@ -144,10 +146,10 @@ def test_control_terms_law_equals_the_regressor_form(scenario, packed):
         guess = guess - out["step"]
     lam = np.array(cp.lambda_p[:6])
     e_p = guess - x[:6]
-    dqr, ddqr = out["dqd"] + lam * e_p, out["ddqd"] + lam * out["dqd"]
+    dqr, ddqr = out["dqd"] + lam * e_p, out["ddqd"] + lam * (out["dqd"] - dq[:6])
     W = library.kernel("regressor")(x[:6], qc, dq[:6], dqr, ddqr, kin)["W"]
     terms = library.kernel("terms")(x[:6], qc, dq[:6], kin, model.theta())
-    s = terms["T"] @ dqr
+    s = terms["T"] @ (dqr - dq[:6])
     robust = (np.array(cp.arm_disturbance_bound[:6] * 2) + np.abs(terms["A"]).T @ np.array(
         cp.object_disturbance_bound[:6])) * np.clip(s / cp.boundary_layer, -1, 1)
     # tick 0, no delay: ε = f_d − f = f_d, the integral h ε
@@ -158,6 +160,7 @@ def test_control_terms_law_equals_the_regressor_form(scenario, packed):
     step = cp.period * cp.adaptation_sign * gain * (W.T @ s)
     adapted = gain != 0
     assert adapted.sum() == 2
+    assert np.all(np.abs(step[adapted]) > 1e-9 * np.abs(theta0[adapted]))   # a step far above round-off
     assert rel_err(c.estimates()[adapted] - theta0[adapted], step[adapted]) <= 1e-9
     assert np.array_equal(c.estimates()[~adapted], theta0[~adapted])
 
@@ -178,7 +181,7 @@ def test_inverse_kinematics_of_every_tick_solves_the_path(scenario, packed):
 def test_compile_flags(monkeypatch):
     from pycoop import build
     monkeypatch.delenv("PYCOOP_NATIVE", raising=False)
-    assert build.compile_flags() == build.STRICT_FLAGS + ("-march=native", "-ffp-contract=off")
+    assert build.compile_flags() == build.STRICT_FLAGS + ("-march=native", "-ffp-contract=fast")
     assert build.compile_flags(spatial=False) == build.STRICT_FLAGS     # planar: the built-in's bits
     monkeypatch.setenv("PYCOOP_NATIVE", "0")
     assert build.compile_flags() == build.STRICT_FLAGS
