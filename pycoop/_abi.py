@@ -19,7 +19,7 @@ __all__ = ["MAX_DOF", "MAX_DELAY", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "
            "status_message", "check_layout", "check_model_table", "params_message", "as_pointer", "wrap_angles", "reference_at"]
 
 #: pycoop_model.h: PYCOOP_MAX_DOF, PYCOOP_MODEL_ABI_VERSION; pycoop.h: PYCOOP_MAX_DELAY
-MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY, MAX_PATH = 6, 3, 1024, 16
+MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY, MAX_PATH = 6, 4, 1024, 16
 #: pycoop.h: PYCOOP_MAX_SUBSTEPS, PYCOOP_MIN_PERIOD, PYCOOP_MAX_PERIOD (tests compare with the runtime's checks)
 MAX_SUBSTEPS, MIN_PERIOD, MAX_PERIOD = 1000, 1e-7, 10.0
 #: range of a C int (every int field is checked against it before packing)

@@ -1,5 +1,9 @@
 """The closed loop in plain Python on the same generated kernels: the tests' reference for
-the C loop (``pycoop_simulate``), and a readable statement of what it does. Slow."""
+the C loop (``pycoop_simulate``), and a readable statement of what it does. Slow.
+
+The controller's terms come from the regressor kernel (W, 2n × p) and the terms kernel (T, Bᵀ, A),
+contracted with numpy: independent of the ``control_terms`` kernel the C controller calls (which
+gives WΘ̂, s = T e_v and Wᵀs itself), so the comparison checks that kernel too."""
 import time
 
 import numpy as np
@@ -30,7 +34,7 @@ def simulate_reference(scenario, overrides=None, **kw):
     n, nt = int(library.manifest["n_joints"]), int(library.manifest["n_task"])
     tol = float(library.manifest["singular_tolerance"])
     kin, theta = packed.arrays["kin"], packed.arrays["theta"]
-    k_desired, k_terms = library.kernel("desired"), library.kernel("control_terms")
+    k_desired, k_terms, k_regressor = library.kernel("desired"), library.kernel("terms"), library.kernel("regressor")
     k_fd, k_closure = library.kernel("forward_dynamics"), library.kernel("closure")
     no_qc = np.zeros(n)   # the planar kernels compute q_c themselves
     h, d = cp.period, cp.delay_periods
@@ -80,9 +84,10 @@ def simulate_reference(scenario, overrides=None, **kw):
             dqr = des["dqd"] + lam * e_p
             ddqr = des["ddqd"] + lam * (des["dqd"] - dq)
             e_v = dqr - dq
-            terms = k_terms(q, no_qc, dq, dqr, ddqr, kin)
+            terms = k_terms(q, no_qc, dq, kin, theta)   # T, B = (Bᵀ)ᵀ and A depend on q only
+            w = k_regressor(q, no_qc, dq, dqr, ddqr, kin)["W"]
             s = terms["T"] @ e_v
-            tau = terms["W"] @ theta_hat + cp.gamma * s
+            tau = w @ theta_hat + cp.gamma * s
             if cp.boundary_layer > 0:
                 bound = np.tile(dt_bound, 2) + np.abs(terms["A"]).T @ do_bound
                 tau = tau + bound * np.clip(s / cp.boundary_layer, -1.0, 1.0)
@@ -92,8 +97,8 @@ def simulate_reference(scenario, overrides=None, **kw):
                 eps = fd_hist[k - d] - f_hist[k - d]
                 integral = integral + h * eps
             f_c = fd + kp * eps + ki * integral
-            tau = tau + terms["Bt"] @ f_c
-            theta_hat = theta_hat + h * cp.adaptation_sign * gain * (terms["W"].T @ s)
+            tau = tau + terms["B"].T @ f_c
+            theta_hat = theta_hat + h * cp.adaptation_sign * gain * (w.T @ s)
             arrays["q_d"][k], arrays["dq_d"][k], arrays["f_d"][k], arrays["tau"][k] = q + e_p, des["dqd"], fd, tau
             if k == steps:
                 break

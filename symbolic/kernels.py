@@ -62,6 +62,22 @@ def desired_joints(sym):
         [("qd", out[0]), ("dqd", out[1]), ("ddqd", out[2]), ("health", ca.vertcat(det, reach))]
 
 
+def control_terms(chain, dqr, ddqr):
+    """(inputs, outputs) of the controller's kernel, in the spatial model's form
+    (symbolic/spatial_kernels.py): WΘ̂ (Θ̂ is the ``theta`` input), s = T e_v, Wᵀs, T, Bᵀ, A and
+    the measured configuration's health (``_health``, as forward_dynamics gives it). The planar W
+    (2n × p) has 42 structural non-zeros of 120, so the products with W in CasADi use its
+    sparsity (790 instructions; the inverse dynamics with Θ̂ and reverse AD for Wᵀs, the spatial
+    way, take 827), and the runtime does no dense W loop."""
+    sym = chain.sym
+    e_v = ca.SX.sym("e_v", layout.N_JOINTS)
+    w, s_ev = chain.regressor(dqr, ddqr), chain.T @ e_v
+    return ([("q", sym.q), ("qc", sym.qc), ("dq", sym.dq), ("dqr", dqr), ("ddqr", ddqr), ("kin", sym.kin),
+             ("theta", sym.theta), ("e_v", e_v)],
+            [("Wtheta", w @ sym.theta), ("s", s_ev), ("Wts", w.T @ s_ev), ("T", chain.T), ("Bt", chain.Bt),
+             ("A", chain.A), ("health", _health(chain))])
+
+
 def build(prefix=PREFIX):
     """All generated functions, in the order of ``KERNEL_NAMES``.
 
@@ -93,8 +109,7 @@ def build(prefix=PREFIX):
            [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("omega", chain.omega_unwrapped),
             ("dqc", chain.dqt[n:]), ("ddq_dtau", chain.accelerations_per_torque()),
             ("closure", chain.closure_residual_raw), ("health", _health(chain))], chain),
-        fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin],
-           [("W", w), ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A)], chain),
+        fn("control_terms", *control_terms(chain, dqr, ddqr), chain),
         fn("object_state", [q, dq, kin],
            [("pose", chain.pose), ("dpose", chain.dpose)], chain),
         fn("energy", [q, qc, dq, kin, theta],

@@ -42,7 +42,8 @@ def _assert_same(a, b, where):
 
 
 def test_binding_equals_ctypes_bit_for_bit_planar(seed_model):
-    values = _seed_inputs(seed_model)
+    # control_terms takes e_v (the controller's velocity error, rad/s) since model ABI 4
+    values = {"e_v": np.array([0.02, -0.01, 0.03]), **_seed_inputs(seed_model)}
     fast, slow = _kernel_pairs(seed_model.library)
     rng = np.random.default_rng(2)
     for name in fast:

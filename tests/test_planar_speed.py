@@ -21,14 +21,17 @@ from conftest import rel_err
 ROOT = Path(__file__).resolve().parents[1]
 GENERATED = ROOT / "generated" / "planar"
 
-#: CasADi instructions of the kernels of one closed-loop tick (the controller's closure health,
-#: desired and control_terms; the measurement's forward_dynamics; three q̈-only RK4 stages).
-#: BEFORE: main at 180b690; BUDGET: the closed forms' counts (closure 174, desired 171,
-#: control_terms 702, forward_dynamics 850, plant_rhs 543; 3526 a tick) with about 5 % headroom.
-TICK_CALLS = {"closure": 1, "desired": 1, "control_terms": 1, "forward_dynamics": 1, "plant_rhs": 3}
+#: CasADi instructions of the kernels of one closed-loop tick (the controller's desired and
+#: control_terms, which also gives the measured health, so the closure kernel runs only where the
+#: inverse kinematics fails; the measurement's forward_dynamics; three q̈-only RK4 stages).
+#: BEFORE: main at 180b690 (control_terms then gave the 6 × 20 W, contracted by the runtime);
+#: BUDGET: the counts of the spatial-form control_terms (WΘ̂, s = T e_v, Wᵀs, T, Bᵀ, A, health:
+#: 790; the dense W alone was 702 plus 2 × 120 multiply-adds in C) and the closed forms' (closure
+#: 174, desired 171, forward_dynamics 850, plant_rhs 543; 3440 a tick) with about 5 % headroom.
+TICK_CALLS = {"desired": 1, "control_terms": 1, "forward_dynamics": 1, "plant_rhs": 3}
 BEFORE = {"closure": 200, "desired": 217, "control_terms": 1617, "forward_dynamics": 1452, "plant_rhs": 1176}
-BUDGET = {"closure": 183, "desired": 180, "control_terms": 737, "forward_dynamics": 893, "plant_rhs": 570}
-TICK_BUDGET = 3700
+BUDGET = {"closure": 183, "desired": 180, "control_terms": 830, "forward_dynamics": 893, "plant_rhs": 570}
+TICK_BUDGET = 3600
 
 #: libm calls in each tick kernel's generated C, (sin, cos, atan2): one sin/cos pair per angle
 #: (arm a's three links, the grasps' and arm b's base angles where needed), atan2 only where a
@@ -45,7 +48,7 @@ def _manifest():
 def test_tick_kernels_stay_within_their_op_budgets():
     functions = {f["name"]: f["instructions"] for f in _manifest()["functions"]}
     prefix = _manifest()["prefix"]
-    counts = {k: functions[prefix + k] for k in TICK_CALLS}
+    counts = {k: functions[prefix + k] for k in BUDGET}
     for name, count in counts.items():
         assert count <= BUDGET[name], f"{name}: {count} CasADi instructions, budget {BUDGET[name]}"
         assert count < BEFORE[name], f"{name}: {count} instructions, not below {BEFORE[name]} of before"

@@ -20,8 +20,9 @@ extern "C" {
 #  define PYCOOP_EXPORT __attribute__((visibility("default")))
 #endif
 
-/* Raised whenever the layout of pycoop_model or pycoop_kernel changes. */
-#define PYCOOP_MODEL_ABI_VERSION 3
+/* Raised whenever the layout of pycoop_model or pycoop_kernel, or what a kernel slot takes and
+ * gives, changes (4: the closed-form control_terms takes Θ̂ and e_v and gives WΘ̂, s, Wᵀs). */
+#define PYCOOP_MODEL_ABI_VERSION 4
 
 /* A non-redundant arm has at most six joints, and a wrench at most six components: arrays of
  * per-joint and per-channel values in the runtime's structs have this capacity and use the

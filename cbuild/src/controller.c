@@ -8,9 +8,10 @@
  * e_vᵀTᵀ(d − δd ⊙ sat(s/ε)) = Σ_j s_j (d_j − δd_j sat(s_j/ε)) ≤ 0 outside the boundary layer
  * for every |d_j| ≤ δd_j: inequality (26) holds whatever TᵀT is.
  * Dimensions come from the model table: n joints per arm, n_task force channels, p = n_theta.
- * A closed-form (planar) model's control_terms kernel gives W (2n×p), contracted here; an
- * iterative (spatial) model's gives WΘ̂, s and Wᵀs directly (symbolic/spatial_kernels.py), and
- * its inverse kinematics is warm-started from the last tick's q_d + h q̇_d + h²/2 q̈_d. */
+ * Every model's control_terms kernel gives WΘ̂, s, Wᵀs (never the 2n×p W), T, Bᵀ, A and the
+ * health of the measured configuration (symbolic/kernels.py, symbolic/spatial_kernels.py); what
+ * differs is the inverse kinematics of `desired`: in closed form (planar), or by Newton
+ * warm-started from the last tick's q_d + h q̇_d + h²/2 q̈_d (iterative models). */
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
@@ -179,12 +180,10 @@ static int measured_health(const pycoop_controller *c, const double *q)
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
 }
 
-/* The step proper, on inputs pycoop_controller_step has checked; health_known: the caller has
- * found the measured configuration healthy by the very numbers measured_health would compute
- * (pycoop_controller_step_measured). It writes the controller's state as it goes; the caller
- * restores it when this returns non-zero. */
+/* The step proper, on inputs pycoop_controller_step has checked. It writes the controller's
+ * state as it goes; the caller restores it when this returns non-zero. */
 static int step_body(pycoop_controller *c, double t, const double *q, const double *dq, const double *f,
-                     double *tau, int health_known)
+                     double *tau)
 {
     const pycoop_controller_params *p = &c->p;
     const pycoop_model *m = p->model;
@@ -194,14 +193,7 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         double fd[PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], health[16], dqr[PYCOOP_MAX_DOF], ddqr[PYCOOP_MAX_DOF];
         double s[2 * PYCOOP_MAX_DOF], eps[PYCOOP_MAX_DOF], integral_before[PYCOOP_MAX_DOF], guess[PYCOOP_MAX_DOF];
         const int iterative = m->closure_iterative;
-        double W[iterative ? 1 : n2 * np], Wts[iterative ? np : 1], Wtheta[2 * PYCOOP_MAX_DOF];
-        double T[n2 * n], Bt[n2 * nt], A[nt * n2];
-
-        /* health of the measured configuration (both Jacobians; arm b's reach in the planar model),
-         * before any torque: from the closure kernel (its third output in both kinds of model);
-         * an iterative model's control_terms gives it, so the closure kernel runs only where the
-         * inverse kinematics fails (a singular measurement is reported first, as always) */
-        if (!iterative && !health_known && (status = measured_health(c, q))) return status;
+        double Wts[np], Wtheta[2 * PYCOOP_MAX_DOF], T[n2 * n], Bt[n2 * nt], A[nt * n2];
 
         /* desired joints of arm a from the desired object motion; warm start: the last q_d (an
          * iterative model: its Taylor prediction, q_d + h q̇_d + h²/2 q̈_d, O(h³) from the solution) */
@@ -214,7 +206,10 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
             memcpy(guess, c->q_d, (size_t)n * sizeof(double));
         }
         if ((status = desired(c, t, guess, c->q_d, c->dq_d, ddq_d, fd))) {
-            const int singular = iterative ? measured_health(c, q) : PYCOOP_OK;
+            /* the health of the measured configuration (both Jacobians; arm b's reach in the
+             * planar model) comes from control_terms; where the inverse kinematics fails first,
+             * the closure kernel gives it, so a singular measurement is reported first, as always */
+            const int singular = measured_health(c, q);
             return singular ? singular : status;
         }
         if (iterative) memcpy(last_ddq_d(c), ddq_d, (size_t)n * sizeof(double));
@@ -227,31 +222,19 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
             ddqr[i] = ddq_d[i] + p->lambda_p[i] * (c->dq_d[i] - dq[i]);
             c->e_v[i] = dqr[i] - dq[i];
         }
-        if (iterative) {
+        {
             const double *in[] = {q, q + n, dq, dqr, ddqr, p->kin, c->theta_hat, c->e_v};
             double *out[] = {Wtheta, s, Wts, T, Bt, A, health};
             if ((status = pycoop_call(m, PYCOOP_KERNEL_CONTROL_TERMS, in, 8, out, 7))) return status;
             if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
-        } else {
-            const double *in[] = {q, q + n, dq, dqr, ddqr, p->kin};
-            double *out[] = {W, T, Bt, A};
-            if ((status = pycoop_call(m, PYCOOP_KERNEL_CONTROL_TERMS, in, 6, out, 4))) return status;
         }
-        /* T holds J_b⁻¹ and the closure: non-finite there means singular. A non-finite W (built
-         * from the same closure) would reach tau, which is checked below. */
+        /* T holds J_b⁻¹ and the closure: non-finite there means singular. A non-finite WΘ̂ or Wᵀs
+         * (built from the same closure) would reach tau or Θ̂, which are checked below. */
         if (!pycoop_all_finite(T, n2 * n)) return PYCOOP_ERR_SINGULAR;
 
-        /* motion law: s = T e_v; τ_m = W Θ̂ + γ s + δd ⊙ sat(s/ε) (matrices column-major) */
-        for (i = 0; i < n2 && !iterative; ++i) {
-            double acc = 0.0;
-            for (j = 0; j < n; ++j) acc += T[i + n2 * j] * c->e_v[j];
-            s[i] = acc;
-        }
+        /* motion law: τ_m = W Θ̂ + γ s + δd ⊙ sat(s/ε), s = T e_v (matrices column-major) */
         for (i = 0; i < n2; ++i) {
-            double acc = p->gamma * s[i];
-            if (iterative) acc += Wtheta[i];
-            else
-                for (j = 0; j < np; ++j) acc += W[i + n2 * j] * c->theta_hat[j];
+            double acc = p->gamma * s[i] + Wtheta[i];
             if (p->boundary_layer > 0) {
                 double bound = p->arm_disturbance_bound[i % n];
                 for (j = 0; j < nt; ++j) bound += fabs(A[j + nt * i]) * p->object_disturbance_bound[j];
@@ -284,14 +267,9 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         saturate(c, tau, Bt, integral_before);
 
         /* adaptation, explicit Euler at the control rate: Θ̂ += h σ Γ Wᵀ s */
-        for (j = 0; j < np; ++j) {
-            double acc = 0.0;
-            if (p->adaptation_gain[j] == 0.0) continue;
-            if (iterative) acc = Wts[j];
-            else
-                for (i = 0; i < n2; ++i) acc += W[i + n2 * j] * s[i];
-            c->theta_hat[j] += p->period * p->adaptation_sign * p->adaptation_gain[j] * acc;
-        }
+        for (j = 0; j < np; ++j)
+            if (p->adaptation_gain[j] != 0.0)
+                c->theta_hat[j] += p->period * p->adaptation_sign * p->adaptation_gain[j] * Wts[j];
     }
     /* every input was finite: a non-finite result is an overflow */
     if (!pycoop_all_finite(tau, n2) || !pycoop_all_finite(c->theta_hat, np) ||
@@ -305,11 +283,11 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
 int pycoop_controller_step(pycoop_controller *c, double t, const double *q, const double *dq,
                            const double *f, double *tau)
 {
-    return pycoop_controller_step_measured(c, t, q, dq, f, tau, 0);
+    return pycoop_controller_step_measured(c, t, q, dq, f, tau);
 }
 
 int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
-                                    const double *f, double *tau, int health_known)
+                                    const double *f, double *tau)
 {
     const pycoop_model *m;
     int i, status, n2, nt, np;
@@ -336,7 +314,7 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
         memcpy(fd_row, c->fd_ring[slot], sizeof fd_row);
         for (i = 0; i < 7; ++i) memcpy(readout[i], fields[i], sizeof readout[i]);
         if (m->closure_iterative) memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d);
-        status = step_body(c, t, q, dq, f, out, health_known && !m->closure_iterative);
+        status = step_body(c, t, q, dq, f, out);
         if (status) {
             memcpy(c->theta_hat, theta_hat, sizeof theta_hat);
             memcpy(c->force_integral, integral, sizeof integral);

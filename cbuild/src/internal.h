@@ -80,13 +80,9 @@ int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x
 int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
                               const double *first, const double *first_dqc, double *qc);
 
-/* pycoop_controller_step; health_known (closed-form models only, ignored in an iterative one):
- * the caller has found the measured q healthy with the numbers the closure kernel would give the
- * step -- pycoop_simulate, whose measurement's forward_dynamics health at the same arm-a joints
- * and the same kin is the closure kernel's health, term by term the same operations
- * (symbolic/kernels.py: _health(chain) in both; tests/test_runtime_overhead.py) -- so the step
- * spares that kernel call. */
+/* pycoop_controller_step without its handle checks' wrapper: the step that pycoop_controller_step
+ * and pycoop_simulate run (pycoop.bench_instructions counts a tick's controller by this name). */
 int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
-                                    const double *f, double *tau, int health_known);
+                                    const double *f, double *tau);
 
 #endif

@@ -4,12 +4,18 @@
 
 #include "internal.h"
 
-/* Inputs of each kernel slot (symbolic/kernels.py, symbolic/spatial_kernels.py): what the runtime
- * passes; desired takes the object pose as (x, y, φ) (3 numbers) in a closed-form model and as
- * (position, rotation) in an iterative one; an iterative model's control_terms also takes Θ̂ and
- * e_v (it gives WΘ̂, s and Wᵀs, not W); 0: the slot may be empty (path). */
-static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 6, 3, 5, 5, 8, 0, 0},
+/* Inputs and outputs of each kernel slot (symbolic/kernels.py, symbolic/spatial_kernels.py), in
+ * a closed-form model [0] and an iterative one [1]: what the runtime passes and reads. desired
+ * takes the object pose as (x, y, φ) (3 numbers) in a closed-form model and as (position,
+ * rotation) in an iterative one; the closed-form kernels also output q_c = Ω(q) where the
+ * iterative ones take it; plant_rhs of an iterative model also gives q̇_c; control_terms takes Θ̂
+ * and e_v and gives WΘ̂, s, Wᵀs, T, Bᵀ, A and health in both. A kernel has exactly its slot's
+ * inputs and at least its outputs (the runtime reads outputs by position; later ones it never
+ * reads are harmless). 0: the slot may be empty (path, frames), checked only where it is not. */
+static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 8, 3, 5, 5, 8, 0, 0},
                                                        {3, 5, 6, 8, 8, 3, 5, 6, 8, 2, 3}};
+static const int KERNEL_OUTPUTS[2][PYCOOP_N_KERNELS] = {{3, 10, 1, 8, 7, 2, 2, 4, 1, 0, 0},
+                                                        {3, 9, 1, 7, 7, 3, 2, 4, 2, 4, 1}};
 
 static const char *const SLOT_NAMES[PYCOOP_N_KERNELS] = {
     "closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state", "energy", "desired",
@@ -35,9 +41,10 @@ int pycoop_model_check(const pycoop_model *m)
         return PYCOOP_ERR_MODEL;
     for (i = 0; i < PYCOOP_N_KERNELS; ++i) {
         const pycoop_kernel *k = &m->kernels[i];
-        const int inputs = KERNEL_INPUTS[m->closure_iterative][i];
+        const int inputs = KERNEL_INPUTS[m->closure_iterative][i], outputs = KERNEL_OUTPUTS[m->closure_iterative][i];
         if (!k->eval && (i == PYCOOP_KERNEL_PATH || i == PYCOOP_KERNEL_FRAMES)) continue;
-        if (!k->eval || k->n_in != inputs || k->sz_arg < k->n_in || k->sz_res < k->n_out ||
+        if (!k->eval || k->n_in != inputs || k->n_out < outputs || k->sz_arg < k->n_in ||
+            k->sz_res < k->n_out ||
             k->sz_iw < 0 || k->sz_w < 0 || k->sz_arg > 64 || k->sz_res > 64 ||
             k->sz_iw > PYCOOP_KERNEL_WORK_LIMIT || k->sz_w > PYCOOP_KERNEL_WORK_LIMIT)
             return PYCOOP_ERR_MODEL;

@@ -36,11 +36,6 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
     m = cp->model;
     n = m->n_joints, nt = m->n_task;
     {
-        /* a closed-form model's measurement has checked the health of the joints the controller
-         * gets (arm a's as measured; arm b's the kernels ignore) with the controller's own kin:
-         * the controller need not evaluate it again (pycoop_controller_step_measured) */
-        const int health_known = !m->closure_iterative &&
-                                 !memcmp(c->p.kin, pp->kin, (size_t)m->n_kin * sizeof(double));
         const double h = cp->period;
         double x[2 * n], q[2 * n], dq[2 * n], f[nt], tau[2 * n], tau_old[2 * n], residual[nt];
         double ddq[n], ddq_dtau[n * 2 * n], first[2 * n], qc[n];
@@ -67,7 +62,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
             if (trace->closure) trace->closure[k] = norm_inf(residual, nt);
             if (norm_inf(x + n, n) > pp->max_speed || norm_inf(dq + n, n) > pp->max_speed) return PYCOOP_ERR_BOUND;
             if (norm_inf(f, nt) > pp->max_force) return PYCOOP_ERR_BOUND;
-            if ((status = pycoop_controller_step_measured(c, t, q, dq, f, tau, health_known))) return status;
+            if ((status = pycoop_controller_step_measured(c, t, q, dq, f, tau))) return status;
             put(trace->q_d, k, c->q_d, n);
             put(trace->dq_d, k, c->dq_d, n);
             put(trace->f_d, k, c->f_d, nt);

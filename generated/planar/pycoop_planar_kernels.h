@@ -103,8 +103,8 @@ const casadi_int* pycoop_planar_control_terms_sparsity_in(casadi_int i);
 const casadi_int* pycoop_planar_control_terms_sparsity_out(casadi_int i);
 int pycoop_planar_control_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int pycoop_planar_control_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define pycoop_planar_control_terms_SZ_ARG 6
-#define pycoop_planar_control_terms_SZ_RES 4
+#define pycoop_planar_control_terms_SZ_ARG 8
+#define pycoop_planar_control_terms_SZ_RES 7
 #define pycoop_planar_control_terms_SZ_IW 0
 #define pycoop_planar_control_terms_SZ_W 0
 int pycoop_planar_object_state(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "2e324aff7ab0aa4725a3bbf761c787f320e33b1cae6534b6842a42bab4cc88b8",
+    "d4dfbaffc3014eb5b3d4b7c1702e79ef00555664e7b84a6c3f6ecb1c0abbe513",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
@@ -60,7 +60,7 @@ static const pycoop_model MODEL = {
         {"pycoop_planar_terms", pycoop_planar_terms, 5, 10, pycoop_planar_terms_SZ_ARG, pycoop_planar_terms_SZ_RES, pycoop_planar_terms_SZ_IW, pycoop_planar_terms_SZ_W},
         {"pycoop_planar_regressor", pycoop_planar_regressor, 6, 1, pycoop_planar_regressor_SZ_ARG, pycoop_planar_regressor_SZ_RES, pycoop_planar_regressor_SZ_IW, pycoop_planar_regressor_SZ_W},
         {"pycoop_planar_forward_dynamics", pycoop_planar_forward_dynamics, 8, 8, pycoop_planar_forward_dynamics_SZ_ARG, pycoop_planar_forward_dynamics_SZ_RES, pycoop_planar_forward_dynamics_SZ_IW, pycoop_planar_forward_dynamics_SZ_W},
-        {"pycoop_planar_control_terms", pycoop_planar_control_terms, 6, 4, pycoop_planar_control_terms_SZ_ARG, pycoop_planar_control_terms_SZ_RES, pycoop_planar_control_terms_SZ_IW, pycoop_planar_control_terms_SZ_W},
+        {"pycoop_planar_control_terms", pycoop_planar_control_terms, 8, 7, pycoop_planar_control_terms_SZ_ARG, pycoop_planar_control_terms_SZ_RES, pycoop_planar_control_terms_SZ_IW, pycoop_planar_control_terms_SZ_W},
         {"pycoop_planar_object_state", pycoop_planar_object_state, 3, 2, pycoop_planar_object_state_SZ_ARG, pycoop_planar_object_state_SZ_RES, pycoop_planar_object_state_SZ_IW, pycoop_planar_object_state_SZ_W},
         {"pycoop_planar_energy", pycoop_planar_energy, 5, 2, pycoop_planar_energy_SZ_ARG, pycoop_planar_energy_SZ_RES, pycoop_planar_energy_SZ_IW, pycoop_planar_energy_SZ_W},
         {"pycoop_planar_desired", pycoop_planar_desired, 5, 4, pycoop_planar_desired_SZ_ARG, pycoop_planar_desired_SZ_RES, pycoop_planar_desired_SZ_IW, pycoop_planar_desired_SZ_W},
