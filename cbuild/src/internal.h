@@ -62,6 +62,11 @@ static inline int pycoop_model_dimensions_ok(const pycoop_model *m)
 /* 1 if every one of the n health measures is at least the model's singular tolerance (NaN is not). */
 int pycoop_healthy(const pycoop_model *m, const double *health, int n);
 
+/* The disturbances at one time: d_t (2n: the same n per arm) and d_o (n_task). */
+typedef struct {
+    double t[2 * PYCOOP_MAX_DOF], o[PYCOOP_MAX_DOF];
+} pycoop_disturbance_at;
+
 /* Reference and disturbance signals at time t (n_task channels, n_joints joints). */
 void pycoop_reference_eval(const pycoop_reference *r, int n_task, double t, double *pose, double *dpose,
                            double *ddpose, double *fd);
@@ -71,14 +76,18 @@ void pycoop_disturbance_eval(const pycoop_disturbance *d, int n_joints, int n_ta
 /* The plant at state x under tau (plant.c): internal force f, q_c (in/out: the warm start of an
  * iterative model's closure, replaced by the solution where it is not within the Newton tolerance), q̇_c, q̈, ∂q̈/∂τ (n×2n,
  * column-major; q̈ is affine in τ, so the next RK4 stage at a new torque costs no kernel call)
- * and the closure residual (n_task: arm b's end-effector pose minus its grasp pose). */
+ * and the closure residual (n_task: arm b's end-effector pose minus its grasp pose). `known`
+ * (may be NULL: then they are evaluated at t) holds the disturbances at t. */
 int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x, const double *tau,
-                         double *f, double *qc, double *dqc, double *ddq, double *ddq_dtau, double *closure);
+                         const pycoop_disturbance_at *known, double *f, double *qc, double *dqc, double *ddq,
+                         double *ddq_dtau, double *closure);
 /* RK4 over [t, t + h]; `first` (2n, may be NULL) is the known derivative at (t, x) and, in an
  * iterative model, `first_dqc` (n, may be NULL: then neither is used) the known q̇_c there; qc
- * (iterative models) is integrated with x (plant.c). */
+ * (iterative models) is integrated with x; `end` (may be NULL) receives the disturbances of the
+ * last stage, at the end of the step as RK4 reaches it (t + h up to the rounding of the substeps'
+ * sum), for the next measurement (plant.c). */
 int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
-                              const double *first, const double *first_dqc, double *qc);
+                              const double *first, const double *first_dqc, double *qc, pycoop_disturbance_at *end);
 
 /* pycoop_controller_step without its handle checks' wrapper: the step that pycoop_controller_step
  * and pycoop_simulate run (pycoop.bench_instructions counts a tick's controller by this name). */

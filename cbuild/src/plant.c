@@ -37,25 +37,27 @@ static int within_tolerance(const double *residual, int n)
 }
 
 static int evaluate(const pycoop_plant_params *p, double t, const double *x, const double *tau,
-                    double *ddq, double *f, double *F, double *qc, double *dqc, double *ddq_dtau,
-                    double *closure)
+                    const pycoop_disturbance_at *known, double *ddq, double *f, double *F, double *qc,
+                    double *dqc, double *ddq_dtau, double *closure)
 {
     const pycoop_model *m = p->model;
     const int n = m->n_joints, nt = m->n_task, iterative = m->closure_iterative;
-    double d_t[2 * PYCOOP_MAX_DOF], d_o[PYCOOP_MAX_DOF], f_buf[PYCOOP_MAX_DOF], F_buf[2 * PYCOOP_MAX_DOF];
+    pycoop_disturbance_at d_now;
+    const pycoop_disturbance_at *d = known ? known : &d_now;
+    double f_buf[PYCOOP_MAX_DOF], F_buf[2 * PYCOOP_MAX_DOF];
     double qc_buf[PYCOOP_MAX_DOF], dqc_buf[PYCOOP_MAX_DOF], r_buf[PYCOOP_MAX_DOF], health[16];
     double s_buf[n * 2 * n];
     double *fo = f ? f : f_buf, *Fo = F ? F : F_buf, *qco = qc ? qc : qc_buf, *dqco = dqc ? dqc : dqc_buf;
     double *so = ddq_dtau ? ddq_dtau : s_buf, *ro = closure ? closure : r_buf;
     /* outputs of the closed-form kernels: ddq f F omega dqc ddq_dtau closure health; of the
      * iterative ones: ddq f F dqc ddq_dtau closure health (q_c is the solved input) */
-    const double *in[] = {x, iterative ? qc : 0, x + n, tau, d_t, d_o, p->kin, p->theta};
+    const double *in[] = {x, iterative ? qc : 0, x + n, tau, d->t, d->o, p->kin, p->theta};
     double *out_closed[] = {ddq, fo, Fo, qco, dqco, so, ro, health};
     double *out_iterative[] = {ddq, fo, Fo, dqco, so, ro, health};
     int status;
     if (!isfinite(t) || !pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)) return PYCOOP_ERR_NONFINITE;
     if (iterative && !qc) return PYCOOP_ERR_ARGUMENT;
-    pycoop_disturbance_eval(&p->disturbance, n, nt, t, d_t, d_o);
+    if (!known) pycoop_disturbance_eval(&p->disturbance, n, nt, t, d_now.t, d_now.o);
     if (!iterative) {
         if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_closed, 8))) return status;
     } else {
@@ -75,9 +77,10 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
 }
 
 int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x, const double *tau,
-                         double *f, double *qc, double *dqc, double *ddq, double *ddq_dtau, double *closure)
+                         const pycoop_disturbance_at *known, double *f, double *qc, double *dqc, double *ddq,
+                         double *ddq_dtau, double *closure)
 {
-    return evaluate(p, t, x, tau, ddq, f, 0, qc, dqc, ddq_dtau, closure);
+    return evaluate(p, t, x, tau, known, ddq, f, 0, qc, dqc, ddq_dtau, closure);
 }
 
 int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, const double *tau,
@@ -87,21 +90,16 @@ int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, c
     int status;
     if ((status = check(p))) return status;
     if (!x || !tau) return PYCOOP_ERR_ARGUMENT;
-    return evaluate(p, t, x, tau, ddq ? ddq : ddq_buf, f, F, qc, dqc, 0, 0);
+    return evaluate(p, t, x, tau, 0, ddq ? ddq : ddq_buf, f, F, qc, dqc, 0, 0);
 }
 
 /* The RK4 state: z = (q, q̇) in a closed-form model, z = (q, q̇, q_c) in an iterative one. */
 static int state_size(const pycoop_model *m) { return (m->closure_iterative ? 3 : 2) * m->n_joints; }
 
-/* The disturbances at one time: d_t (2n) and d_o (n_task). */
-typedef struct {
-    double t[2 * PYCOOP_MAX_DOF], o[PYCOOP_MAX_DOF];
-} disturbance_at;
-
 /* dz from the q̈-only kernel (no f, F or health: the RK4 stages' fast path) under the
  * disturbances d (evaluated by the caller: RK4's two midpoint stages share them): (q̇, q̈), and
  * q̇_c (the kernel's second output) in an iterative model. */
-static int derivative(const pycoop_plant_params *p, const disturbance_at *d, const double *z, const double *tau,
+static int derivative(const pycoop_plant_params *p, const pycoop_disturbance_at *d, const double *z, const double *tau,
                       double *dz)
 {
     const pycoop_model *m = p->model;
@@ -130,7 +128,7 @@ int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h, const
         const int n = p->model->n_joints, iterative = p->model->closure_iterative;
         memcpy(y, x, (size_t)(2 * n) * sizeof(double));
         if (iterative) memcpy(qy, qc, (size_t)n * sizeof(double));
-        if ((status = pycoop_plant_advance_from(p, t, h, tau, y, 0, 0, iterative ? qy : 0))) return status;
+        if ((status = pycoop_plant_advance_from(p, t, h, tau, y, 0, 0, iterative ? qy : 0, 0))) return status;
         memcpy(x, y, (size_t)(2 * n) * sizeof(double));
         if (iterative) memcpy(qc, qy, (size_t)n * sizeof(double));
     }
@@ -138,7 +136,7 @@ int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h, const
 }
 
 int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
-                              const double *first, const double *first_dqc, double *qc)
+                              const double *first, const double *first_dqc, double *qc, pycoop_disturbance_at *end)
 {
     const pycoop_model *m = p->model;
     const int n2 = 2 * m->n_joints, ns = state_size(m), iterative = m->closure_iterative;
@@ -146,7 +144,7 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
     double z[3 * PYCOOP_MAX_DOF] = {0}, y[3 * PYCOOP_MAX_DOF] = {0}; /* initialised: gcc cannot see ns > 0 */
     int step, i, status;
     double dt;
-    disturbance_at d_start, d_mid, d_end;
+    pycoop_disturbance_at d_start, d_mid, d_end;
     if (!(h > 0) || p->substeps < 1 || p->substeps > PYCOOP_MAX_SUBSTEPS) return PYCOOP_ERR_ARGUMENT;
     if (iterative && !qc) return PYCOOP_ERR_ARGUMENT;
     memcpy(z, x, (size_t)n2 * sizeof(double));
@@ -175,5 +173,6 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
     }
     memcpy(x, z, (size_t)n2 * sizeof(double));
     if (iterative) memcpy(qc, z + n2, (size_t)(ns - n2) * sizeof(double));
+    if (end) *end = d_end;
     return pycoop_all_finite(z, ns) ? PYCOOP_OK : PYCOOP_ERR_OVERFLOW;
 }

@@ -39,6 +39,9 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
         const double h = cp->period;
         double x[2 * n], q[2 * n], dq[2 * n], f[nt], tau[2 * n], tau_old[2 * n], residual[nt];
         double ddq[n], ddq_dtau[n * 2 * n], first[2 * n], qc[n];
+        /* the disturbances at t_k: from the last RK4 stage of the step before (round-off from
+         * evaluating them at k h), none before the first measurement */
+        pycoop_disturbance_at d_next;
         memcpy(x, x0, sizeof x);
         memset(tau, 0, sizeof tau);
         if (qc0) memcpy(qc, qc0, sizeof qc);
@@ -47,7 +50,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
             const double t = (double)k * h;
             *done = k;
             if (trace->t) trace->t[k] = t;
-            if ((status = pycoop_plant_measure(pp, t, x, tau, f, qc, dq + n, ddq, ddq_dtau, residual)))
+            if ((status = pycoop_plant_measure(pp, t, x, tau, k ? &d_next : 0, f, qc, dq + n, ddq, ddq_dtau, residual)))
                 return status;
             memcpy(q + n, qc, sizeof qc);
             memcpy(tau_old, tau, sizeof tau);
@@ -75,9 +78,8 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
                 first[n + i] = ddq[i];
                 for (j = 0; j < 2 * n; ++j) first[n + i] += ddq_dtau[i + n * j] * (tau[j] - tau_old[j]);
             }
-            if ((status = pycoop_plant_advance_from(pp, t, h, tau, x, first, dq + n, qc))) return status;
-            for (i = 0; i < 2 * n; ++i)
-                if (!isfinite(x[i])) return PYCOOP_ERR_NONFINITE;
+            /* a non-finite state is refused there (PYCOOP_ERR_OVERFLOW: every input was finite) */
+            if ((status = pycoop_plant_advance_from(pp, t, h, tau, x, first, dq + n, qc, &d_next))) return status;
         }
     }
     *done = steps;
