@@ -41,6 +41,57 @@ def _mark_unused(text):
     return text
 
 
+# CasADi's ABI lets a caller pass NULL for an input (read as zeros), and its generated bodies test
+# the pointer at every element they read: two instructions each, and branches that keep gcc from
+# merging the sin and cos of one angle into one sincos. For a function whose body reads its inputs
+# only element by element, the exported entry point decides once (a NULL input points to zeros)
+# and the body reads plainly: about 3 % fewer instructions a planar closed-loop tick. The ABI is
+# unchanged; a body of any other form is left as CasADi wrote it. (Hoisting the outputs' NULL
+# tests the same way, to a scratch sink, measured slower: the body's stores then go through a
+# pointer array gcc reloads.)
+_BODY = re.compile(r"static int (casadi_f\d+)\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
+                   r"casadi_real\* w, int mem\) \{\n(.*?)\n\}\n", re.S)
+_ENTRY = re.compile(r"(CASADI_SYMBOL_EXPORT int (\w+)\(const casadi_real\*\* arg, casadi_real\*\* res, "
+                    r"casadi_int\* iw, casadi_real\* w, int mem\)\{\n)  return (casadi_f\d+)\(arg, res, iw, w, mem\);\n\}")
+_READ = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+_ZEROS = "casadi_zeros_in"
+
+
+def _reads_element_wise(body):
+    """True if the body uses arg only in CasADi's element-wise, null-tested reads."""
+    return not re.search(r"\barg\b", _READ.sub("", body).replace("(void)arg;", ""))
+
+
+def _hoist_null_checks(text, functions):
+    """The generated C with the input NULL tests of every element-wise function at its entry point."""
+    by_name = {f.name(): f for f in functions}
+    entries = {m.group(3): by_name[m.group(2)] for m in _ENTRY.finditer(text) if m.group(2) in by_name}
+    hoisted = {name for name, body in _BODY.findall(text)
+               if name in entries and entries[name].n_in() > 0 and _reads_element_wise(body)}
+    if not hoisted:
+        return text
+
+    def body(m):
+        if m.group(1) not in hoisted:
+            return m.group(0)
+        return m.group(0).replace(m.group(2), _READ.sub(r"arg[\1][\2]", m.group(2)))
+
+    def entry(m):
+        if m.group(3) not in hoisted or entries[m.group(3)] is not by_name.get(m.group(2)):
+            return m.group(0)
+        n_in = entries[m.group(3)].n_in()
+        return (f"{m.group(1)}  const casadi_real *in[{n_in}];\n  int i;\n"
+                f"  for (i = 0; i < {n_in}; ++i) in[i] = arg[i] ? arg[i] : {_ZEROS};\n"
+                f"  return {m.group(3)}(in, res, iw, w, mem);\n}}")
+
+    zeros = max(entries[name].nnz_in(i) for name in hoisted for i in range(entries[name].n_in()))
+    text = _ENTRY.sub(entry, _BODY.sub(body, text))
+    first = _BODY.search(text).start()
+    declaration = (f"/* pycoop generate: what a NULL input reads */\n"
+                   f"static const casadi_real {_ZEROS}[{max(zeros, 1)}] = {{0}};\n\n")
+    return text[:first] + declaration + text[first:]
+
+
 #: Kernel slots of pycoop_model.kernels (cbuild/include/pycoop_model.h), in order; a model may
 #: leave a slot empty (the planar model has no path kernel: its runtime traces the ellipse, and no
 #: frames kernel: only spatial models are drawn in 3-D).
@@ -165,7 +216,7 @@ def render(name=kernels.NAME, prefix=kernels.PREFIX, functions=None, dims=None, 
         gen.generate(tmp + "/")
         for fname in (base + ".c", base + ".h"):
             files[fname] = Path(tmp, fname).read_text()
-    files[base + ".c"] = _mark_unused(files[base + ".c"])
+    files[base + ".c"] = _hoist_null_checks(_mark_unused(files[base + ".c"]), functions)
     digest = source_hash(description)
     manifest = {
         "generator": "pycoop generate",

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "d4dfbaffc3014eb5b3d4b7c1702e79ef00555664e7b84a6c3f6ecb1c0abbe513",
+    "d0f2ae83bf628655a12e3a13bae8b954182ffdbf38d6e9271af97c3b1a49518e",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
