@@ -189,6 +189,7 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
     const pycoop_model *m = p->model;
     const int n = m->n_joints, n2 = 2 * m->n_joints, nt = m->n_task, np = m->n_theta;
     int i, j, status;
+    double adapted = 0.0;
     {
         double fd[PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], health[16], dqr[PYCOOP_MAX_DOF], ddqr[PYCOOP_MAX_DOF];
         double s[2 * PYCOOP_MAX_DOF], eps[PYCOOP_MAX_DOF], integral_before[PYCOOP_MAX_DOF], guess[PYCOOP_MAX_DOF];
@@ -266,14 +267,18 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
             for (j = 0; j < nt; ++j) tau[i] += Bt[i + n2 * j] * c->f_c[j];
         saturate(c, tau, Bt, integral_before);
 
-        /* adaptation, explicit Euler at the control rate: Θ̂ += h σ Γ Wᵀ s */
+        /* adaptation, explicit Euler at the control rate: Θ̂ += h σ Γ Wᵀ s; `adapted` sums Θ̂_j·0
+         * over the entries that change (pycoop_all_finite's test, fused: the others are as the
+         * last step left them, finite) */
         for (j = 0; j < np; ++j)
-            if (p->adaptation_gain[j] != 0.0)
+            if (p->adaptation_gain[j] != 0.0) {
                 c->theta_hat[j] += p->period * p->adaptation_sign * p->adaptation_gain[j] * Wts[j];
+                adapted += c->theta_hat[j] * 0.0;
+            }
     }
     /* every input was finite: a non-finite result is an overflow */
-    if (!pycoop_all_finite(tau, n2) || !pycoop_all_finite(c->theta_hat, np) ||
-        !pycoop_all_finite(c->force_integral, nt) || !pycoop_all_finite(c->f_c, nt))
+    if (!pycoop_all_finite(tau, n2) || adapted != 0.0 || !pycoop_all_finite(c->force_integral, nt) ||
+        !pycoop_all_finite(c->f_c, nt))
         return PYCOOP_ERR_OVERFLOW;
     memcpy(c->tau, tau, (size_t)n2 * sizeof(double));
     c->tick += 1;
@@ -283,11 +288,11 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
 int pycoop_controller_step(pycoop_controller *c, double t, const double *q, const double *dq,
                            const double *f, double *tau)
 {
-    return pycoop_controller_step_measured(c, t, q, dq, f, tau);
+    return pycoop_controller_step_measured(c, t, q, dq, f, tau, 0);
 }
 
 int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
-                                    const double *f, double *tau)
+                                    const double *f, double *tau, int finite)
 {
     const pycoop_model *m;
     int i, status, n2, nt, np;
@@ -295,7 +300,8 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
     m = c->p.model;
     if (!initialised(c)) return pycoop_model_dimensions_ok(m) ? PYCOOP_ERR_ARGUMENT : PYCOOP_ERR_MODEL;
     n2 = 2 * m->n_joints, nt = m->n_task, np = m->n_theta;
-    if (!isfinite(t) || !pycoop_all_finite(q, n2) || !pycoop_all_finite(dq, n2) || !pycoop_all_finite(f, nt))
+    if (!finite && (!isfinite(t) || !pycoop_all_finite(q, n2) || !pycoop_all_finite(dq, n2) ||
+                    !pycoop_all_finite(f, nt)))
         return PYCOOP_ERR_NONFINITE;
     for (i = 0; i < n2; ++i)
         if (fabs(dq[i]) > c->p.max_speed) return PYCOOP_ERR_MEASUREMENT;

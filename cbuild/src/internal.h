@@ -60,7 +60,13 @@ static inline int pycoop_model_dimensions_ok(const pycoop_model *m)
 }
 
 /* 1 if every one of the n health measures is at least the model's singular tolerance (NaN is not). */
-int pycoop_healthy(const pycoop_model *m, const double *health, int n);
+static inline int pycoop_healthy(const pycoop_model *m, const double *health, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i)
+        if (!(health[i] >= m->singular_tolerance)) return 0;
+    return 1;
+}
 
 /* The disturbances at one time: d_t (2n: the same n per arm) and d_o (n_task). */
 typedef struct {
@@ -73,7 +79,8 @@ void pycoop_reference_eval(const pycoop_reference *r, int n_task, double t, doub
 void pycoop_disturbance_eval(const pycoop_disturbance *d, int n_joints, int n_task, double t, double *d_t,
                              double *d_o);
 
-/* The plant at state x under tau (plant.c): internal force f, q_c (in/out: the warm start of an
+/* The plant at state x under tau, both known finite, t too (plant.c; pycoop_simulate: x from a step
+ * that refused a non-finite state, tau from the controller, which refuses a non-finite torque): internal force f, q_c (in/out: the warm start of an
  * iterative model's closure, replaced by the solution where it is not within the Newton tolerance), q̇_c, q̈, ∂q̈/∂τ (n×2n,
  * column-major; q̈ is affine in τ, so the next RK4 stage at a new torque costs no kernel call)
  * and the closure residual (n_task: arm b's end-effector pose minus its grasp pose). `known`
@@ -89,9 +96,11 @@ int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x
 int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
                               const double *first, const double *first_dqc, double *qc, pycoop_disturbance_at *end);
 
-/* pycoop_controller_step without its handle checks' wrapper: the step that pycoop_controller_step
- * and pycoop_simulate run (pycoop.bench_instructions counts a tick's controller by this name). */
+/* pycoop_controller_step (pycoop.bench_instructions counts a tick's controller by this name);
+ * finite: the caller knows t, q, dq and f finite -- pycoop_simulate, whose measurement refuses a
+ * non-finite state, q_c, q̇_c or f -- so the step spares that check (the plausibility bounds on
+ * q̇ and f are the controller's own and stay). */
 int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
-                                    const double *f, double *tau);
+                                    const double *f, double *tau, int finite);
 
 #endif

@@ -67,14 +67,6 @@ int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in,
     return k->eval(arg, res, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
 }
 
-int pycoop_healthy(const pycoop_model *m, const double *health, int n)
-{
-    int i;
-    for (i = 0; i < n; ++i)
-        if (!(health[i] >= m->singular_tolerance)) return 0;
-    return 1;
-}
-
 int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double *q, double *qc, double *residual,
                          int *iterations)
 {

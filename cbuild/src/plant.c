@@ -36,7 +36,9 @@ static int within_tolerance(const double *residual, int n)
     return 1;
 }
 
-static int evaluate(const pycoop_plant_params *p, double t, const double *x, const double *tau,
+/* The plant's evaluation at (t, x) under tau; finite: the caller knows t, x and tau finite. The
+ * results asked for (F, ddq_dtau and closure may be NULL) are checked finite, an overflow where not. */
+static int evaluate(const pycoop_plant_params *p, double t, const double *x, const double *tau, int finite,
                     const pycoop_disturbance_at *known, double *ddq, double *f, double *F, double *qc,
                     double *dqc, double *ddq_dtau, double *closure)
 {
@@ -55,7 +57,8 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
     double *out_closed[] = {ddq, fo, Fo, qco, dqco, so, ro, health};
     double *out_iterative[] = {ddq, fo, Fo, dqco, so, ro, health};
     int status;
-    if (!isfinite(t) || !pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)) return PYCOOP_ERR_NONFINITE;
+    if (!finite && (!isfinite(t) || !pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)))
+        return PYCOOP_ERR_NONFINITE;
     if (iterative && !qc) return PYCOOP_ERR_ARGUMENT;
     if (!known) pycoop_disturbance_eval(&p->disturbance, n, nt, t, d_now.t, d_now.o);
     if (!iterative) {
@@ -69,9 +72,9 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
         }
     }
     if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
-    if (!pycoop_all_finite(ddq, n) || !pycoop_all_finite(fo, nt) || !pycoop_all_finite(Fo, 2 * nt) ||
-        !pycoop_all_finite(qco, n) || !pycoop_all_finite(dqco, n) || !pycoop_all_finite(so, 2 * n * n) ||
-        !pycoop_all_finite(ro, nt))
+    if (!pycoop_all_finite(ddq, n) || !pycoop_all_finite(fo, nt) || (F && !pycoop_all_finite(F, 2 * nt)) ||
+        !pycoop_all_finite(qco, n) || !pycoop_all_finite(dqco, n) ||
+        (ddq_dtau && !pycoop_all_finite(ddq_dtau, 2 * n * n)) || (closure && !pycoop_all_finite(closure, nt)))
         return PYCOOP_ERR_OVERFLOW; /* healthy, finite inputs */
     return PYCOOP_OK;
 }
@@ -80,7 +83,7 @@ int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x
                          const pycoop_disturbance_at *known, double *f, double *qc, double *dqc, double *ddq,
                          double *ddq_dtau, double *closure)
 {
-    return evaluate(p, t, x, tau, known, ddq, f, 0, qc, dqc, ddq_dtau, closure);
+    return evaluate(p, t, x, tau, 1, known, ddq, f, 0, qc, dqc, ddq_dtau, closure);
 }
 
 int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, const double *tau,
@@ -90,7 +93,7 @@ int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, c
     int status;
     if ((status = check(p))) return status;
     if (!x || !tau) return PYCOOP_ERR_ARGUMENT;
-    return evaluate(p, t, x, tau, 0, ddq ? ddq : ddq_buf, f, F, qc, dqc, 0, 0);
+    return evaluate(p, t, x, tau, 0, 0, ddq ? ddq : ddq_buf, f, F, qc, dqc, 0, 0);
 }
 
 /* The RK4 state: z = (q, q̇) in a closed-form model, z = (q, q̇, q_c) in an iterative one. */

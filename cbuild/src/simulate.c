@@ -35,6 +35,8 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
     if ((status = pycoop_controller_init(c, cp, memory, memory_size))) return status;
     m = cp->model;
     n = m->n_joints, nt = m->n_task;
+    /* the measurement takes its state as finite: checked here once, then kept by every step */
+    if (!pycoop_all_finite(x0, 2 * n)) return PYCOOP_ERR_NONFINITE;
     {
         const double h = cp->period;
         double x[2 * n], q[2 * n], dq[2 * n], f[nt], tau[2 * n], tau_old[2 * n], residual[nt];
@@ -65,7 +67,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
             if (trace->closure) trace->closure[k] = norm_inf(residual, nt);
             if (norm_inf(x + n, n) > pp->max_speed || norm_inf(dq + n, n) > pp->max_speed) return PYCOOP_ERR_BOUND;
             if (norm_inf(f, nt) > pp->max_force) return PYCOOP_ERR_BOUND;
-            if ((status = pycoop_controller_step_measured(c, t, q, dq, f, tau))) return status;
+            if ((status = pycoop_controller_step_measured(c, t, q, dq, f, tau, 1))) return status;
             put(trace->q_d, k, c->q_d, n);
             put(trace->dq_d, k, c->dq_d, n);
             put(trace->f_d, k, c->f_d, nt);
