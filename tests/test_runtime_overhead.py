@@ -5,10 +5,11 @@
   definition of finite, through the controller step's refusal (PYCOOP_ERR_NONFINITE);
 - ``pycoop_wrap`` skips libm inside [−π, π]: bit for bit Python's ``math.remainder`` (the IEEE
   remainder, C's ``remainder``) by 2π, signed zeros included, at the edges and at random;
-- ``pycoop_simulate`` no longer calls the planar closure kernel for the controller's health
-  check: the measurement's forward_dynamics health (checked by the plant) is the same numbers
-  -- reference: the closure kernel itself, compared byte for byte at random and near-singular
-  configurations, and the seed run stepped through the public ``pycoop_controller_step``;
+- the controller takes the measured configuration's health from its control_terms kernel (the
+  closure kernel runs only where the inverse kinematics fails), and the plant from its
+  forward_dynamics: the same numbers as the closure kernel's -- reference: the closure kernel
+  itself, compared byte for byte at random and near-singular configurations; and the seed run
+  stepped through the public ``pycoop_controller_step`` gives the loop's torques bit for bit;
 - a disturbance with zero amplitudes is its offset, exactly (no sin call).
 """
 import math
@@ -47,27 +48,31 @@ def _configurations(n):
     return np.ascontiguousarray(np.vstack([q, edges]))
 
 
-def test_the_measurements_health_is_the_closure_kernels_bit_for_bit(planar, seed_run):
+def test_the_measured_health_is_the_closure_kernels_bit_for_bit(planar, seed_run):
     data = planar.create_data()
     q = np.ascontiguousarray(np.vstack([_configurations(20000), seed_run.q[:, :3]]))
     k = len(q)
     zeros = lambda size: np.zeros(size)
+    dq = np.ascontiguousarray(seed_run.dq[:1].repeat(k, 0)[:, :3])
     closure = data.kernel("closure").batch([q, zeros(3), planar.kin], k)["health"]
-    fd = data.kernel("forward_dynamics").batch(
-        [q, zeros(3), np.ascontiguousarray(seed_run.dq[:1].repeat(k, 0)[:, :3]), zeros(6), zeros(6), zeros(3),
-         planar.kin, planar.theta()], k)["health"]
-    assert closure.shape == fd.shape == (k, 3)
-    differ = np.flatnonzero((closure.view(np.uint64) != fd.view(np.uint64)).any(axis=1))
-    assert differ.size == 0, f"{differ.size} configurations differ, first q = {q[differ[0]]}: " \
-                             f"closure {closure[differ[0]]}, forward_dynamics {fd[differ[0]]}"
+    others = {
+        "forward_dynamics": data.kernel("forward_dynamics").batch(
+            [q, zeros(3), dq, zeros(6), zeros(6), zeros(3), planar.kin, planar.theta()], k)["health"],
+        "control_terms": data.kernel("control_terms").batch(
+            [q, zeros(3), dq, dq, zeros(3), planar.kin, planar.theta(), dq], k)["health"]}
+    for name, health in others.items():
+        assert closure.shape == health.shape == (k, 3)
+        differ = np.flatnonzero((closure.view(np.uint64) != health.view(np.uint64)).any(axis=1))
+        assert differ.size == 0, f"{differ.size} configurations differ, first q = {q[differ[0]]}: " \
+                                 f"closure {closure[differ[0]]}, {name} {health[differ[0]]}"
     # the edges reach both verdicts, so the comparison covers the decision itself
     healthy = (closure >= planar.singular_tolerance).all(axis=1)
     assert healthy.any() and not healthy.all()
 
 
 def test_the_closed_loop_equals_the_public_step_bit_for_bit(planar, seed_run):
-    # pycoop_simulate steps its controller without the closure kernel; the public step (which
-    # calls it) at the run's own measurements gives the same torques. The loop gives its
+    # pycoop_simulate steps its controller without checking the measurement's finiteness again;
+    # the public step (which checks it) at the run's own measurements gives the same torques. The loop gives its
     # controller q as traced (arm b wrapped) and q̇ = (q̇_a, q̇_c): q̇_c from the measurement's
     # forward_dynamics at the traced state (it depends on neither τ nor the disturbances)
     c = Controller("seed")
