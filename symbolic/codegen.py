@@ -52,7 +52,8 @@ def _mark_unused(text):
 _BODY = re.compile(r"static int (casadi_f\d+)\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
                    r"casadi_real\* w, int mem\) \{\n(.*?)\n\}\n", re.S)
 _ENTRY = re.compile(r"(CASADI_SYMBOL_EXPORT int (\w+)\(const casadi_real\*\* arg, casadi_real\*\* res, "
-                    r"casadi_int\* iw, casadi_real\* w, int mem\)\{\n)  return (casadi_f\d+)\(arg, res, iw, w, mem\);\n\}")
+                    r"casadi_int\* iw, casadi_real\* w, int mem\)\{\n)"
+                    r"  return (casadi_f\d+)\(arg, res, iw, w, mem\);\n\}")
 _READ = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
 _ZEROS = "casadi_zeros_in"
 

@@ -62,7 +62,9 @@ def _kernel_bodies():
     """{kernel: the C body of its casadi_fN} from the generated kernels file."""
     text = (GENERATED / "pycoop_planar_kernels.c").read_text(encoding="utf-8")
     bodies = dict(re.findall(r"static int (casadi_f\d+)\(const casadi_real\*\* arg.*?\{(.*?)\n\}", text, re.S))
-    wrappers = re.findall(r"int pycoop_planar_(\w+)\(const casadi_real\*\* arg[^{]*\{[^}]*?return (casadi_f\d+)\(", text)
+    # an entry point may set up its inputs before it calls the body (symbolic/codegen.py)
+    wrappers = re.findall(r"int pycoop_planar_(\w+)\(const casadi_real\*\* arg[^{]*\{[^}]*?return (casadi_f\d+)\(",
+                          text)
     return {name: bodies[f] for name, f in wrappers}
 
 

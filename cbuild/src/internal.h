@@ -19,9 +19,10 @@ int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in,
                        int n_out);
 
 /* Call kernel `slot` of model m with n_in inputs and n_out outputs (NULL outputs are skipped);
- * its work arrays live on the stack: fixed arrays where its work sizes are small, else sized by them. Where the caller gives
- * every argument and result slot the kernel has (every planar call of a tick), its own arrays are
- * passed as they are: a generated kernel reads arg[] and res[] and writes through them only. */
+ * its work arrays live on the stack: fixed arrays where its work sizes are small, else sized by
+ * them. Where the caller gives every argument and result slot the kernel has (every planar call
+ * of a tick), its own arrays are passed as they are: a generated kernel reads arg[] and res[] and
+ * writes through them only. */
 static inline int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_in,
                               double *const *out, int n_out)
 {
@@ -89,9 +90,10 @@ void pycoop_reference_eval(const pycoop_reference *r, int n_task, double t, doub
 void pycoop_disturbance_eval(const pycoop_disturbance *d, int n_joints, int n_task, double t, double *d_t,
                              double *d_o);
 
-/* The plant at state x under tau, both known finite, t too (plant.c; pycoop_simulate: x from a step
- * that refused a non-finite state, tau from the controller, which refuses a non-finite torque): internal force f, q_c (in/out: the warm start of an
- * iterative model's closure, replaced by the solution where it is not within the Newton tolerance), q̇_c, q̈, ∂q̈/∂τ (n×2n,
+/* The plant at state x under tau (plant.c), t, x and tau known finite (pycoop_simulate: x from a
+ * step that refused a non-finite state, tau from the controller, which refuses a non-finite
+ * torque): internal force f, q_c (in/out: the warm start of an iterative model's closure, replaced
+ * by the solution where it is not within the Newton tolerance), q̇_c, q̈, ∂q̈/∂τ (n×2n,
  * column-major; q̈ is affine in τ, so the next RK4 stage at a new torque costs no kernel call)
  * and the closure residual (n_task: arm b's end-effector pose minus its grasp pose). `known`
  * (may be NULL: then they are evaluated at t) holds the disturbances at t. */

@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "d0f2ae83bf628655a12e3a13bae8b954182ffdbf38d6e9271af97c3b1a49518e",
+    "c6a9aeec12f1b2d5e9bf4d0a5c3fc66240d5a74309ce3e2e82b60bb7f5a33ad8",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
