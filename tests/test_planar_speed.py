@@ -1,9 +1,11 @@
 """The planar kernels' closed forms (issue 13, item 1): fewer operations, the same quantities.
 
-Two kinds of check:
+Three kinds of check:
 - op-count regressions from ``generated/planar/manifest.json`` and the generated C (both
   deterministic: no timing): the closed-loop tick's kernels stay below their budgets, far below the
   counts before the closed forms (main at 180b690), and their libm calls do not come back;
+- the controller's control_terms kernel (the spatial form: WΘ̂, s = T e_v, Wᵀs, T, Bᵀ, A,
+  health) equals the law written with the regressor and terms kernels, to 1e-13 relative;
 - the closed forms of ``symbolic/planar_arm.py`` (mass matrix, Christoffel product, gravity,
   Jacobian, J̇w, Jacobian solves) and ``closed_chain.ldl_solve`` equal what they replaced: CasADi's
   automatic differentiation of the arm's Lagrangian (``PlanarArm.energies``), ``ca.jacobian`` and
@@ -16,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import rel_err
+from conftest import random_states, rel_err
 
 ROOT = Path(__file__).resolve().parents[1]
 GENERATED = ROOT / "generated" / "planar"
@@ -73,6 +75,25 @@ def test_tick_kernels_call_libm_once_per_angle(kernel):
     body = _kernel_bodies()[kernel]
     found = tuple(len(re.findall(rf"\b{fn}\(", body)) for fn in ("sin", "cos", "atan2"))
     assert found == TRIG[kernel], f"{kernel}: (sin, cos, atan2) calls {found}, expected {TRIG[kernel]}"
+
+
+def test_control_terms_equal_the_regressor_form(seed_model):
+    # reference: W from the regressor kernel, T, Bᵀ, A and health from the terms kernel,
+    # contracted with numpy (pycoop/reference_loop.py writes the law the same way); control_terms
+    # forms WΘ̂ and Wᵀs with W's sparsity in CasADi, so only the summation order differs
+    data = seed_model.create_data()
+    control, regressor, terms = (data.kernel(k) for k in ("control_terms", "regressor", "terms"))
+    rng = np.random.default_rng(17)
+    theta = seed_model.theta() * rng.uniform(0.5, 1.5, seed_model.theta().size)
+    for q, dq in random_states(seed_model, 20, seed=5):
+        dqr, ddqr, e_v, qc = rng.normal(0, 0.5, 3), rng.normal(0, 2.0, 3), rng.normal(0, 0.3, 3), np.zeros(3)
+        got = control(q, qc, dq, dqr, ddqr, seed_model.kin, theta, e_v)
+        w = regressor(q, qc, dq, dqr, ddqr, seed_model.kin)["W"]
+        ref = terms(q, qc, dq, seed_model.kin, seed_model.theta())
+        s = ref["T"] @ e_v
+        for name, want in (("Wtheta", w @ theta), ("s", s), ("Wts", w.T @ s), ("T", ref["T"]),
+                           ("Bt", ref["B"].T), ("A", ref["A"]), ("health", ref["health"])):
+            assert rel_err(got[name], want) < 1e-13, f"{name}: relative difference {rel_err(got[name], want):.2e}"
 
 
 # --------------------------------------------------------------------------- closed forms = AD

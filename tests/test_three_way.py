@@ -13,7 +13,7 @@ State provenance: every (q, q̇) comes from ``conftest.random_states``, i.e. the
 placed uniformly within ±0.12 m, ±0.3 rad of the seed ellipse's centre (0, 0.5, 0),
 arm a's q by the model's inverse kinematics (``desired``), q̇ ~ N(0, 0.4) rad/s, and
 every state is at least 0.2 from the singular measures (|sin q2| of both arms).
-The other inputs (q̇_r, q̈_r, τ, d_t, d_o, ẍ_o) are Gaussian from a seeded generator.
+The other inputs (q̇_r, q̈_r, τ, d_t, d_o, e_v, ẍ_o) are Gaussian from a seeded generator.
 """
 import numpy as np
 import pytest
@@ -68,7 +68,7 @@ def _inputs(model, count, seed):
             "qc": rng.normal(0.0, 1.0, 3), "qguess": rng.normal(0.0, 1.0, 3),
             "dqr": rng.normal(0.0, 0.5, 3), "ddqr": rng.normal(0.0, 2.0, 3),
             "tau": rng.normal(0.0, 5.0, 6), "d_t": rng.normal(0.0, 1.0, 6),
-            "d_o": rng.normal(0.0, 1.0, 3),
+            "d_o": rng.normal(0.0, 1.0, 3), "e_v": rng.normal(0.0, 0.5, 3),
             # desired(): the object pose/velocity of the state, a random acceleration
             "xo": pose, "dxo": dpose, "ddxo": rng.normal(0.0, 0.5, 3),
         }
