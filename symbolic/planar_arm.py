@@ -290,10 +290,12 @@ class PlanarArm:
         reach = 1 - c2 ** 2
         s2 = self.elbow * ca.sqrt(reach)
         k1, k2 = l1 + l2 * c2, l2 * s2
-        # the unwrapped angles (only kernels that output them build these atan2)
-        w = frames.rot(self.base[2]).T @ v              # the wrist in the base frame
+        # the unwrapped angles (only kernels that output them build these atan2): q1 = α₁ − θ_base
+        # with α₁ = atan2(v) − atan2(k2, k1), the base angle subtracted after the atan2 rather
+        # than the wrist rotated into the base frame first (no sin/cos of a constant angle; the
+        # same bits where θ_base = 0, and q1 may lie θ_base beyond (−2π, 2π): it is unwrapped)
         q2 = ca.atan2(s2, c2)
-        q1 = ca.atan2(w[1], w[0]) - ca.atan2(k2, k1)
+        q1 = ca.atan2(v[1], v[0]) - self.base[2] - ca.atan2(k2, k1)
         q3 = pose[2] - self.base[2] - q1 - q2
         # cos, sin of the absolute angle α₁ = atan2(v) − atan2(k2, k1) (v and (k1, k2) both of
         # length |v|): no rotation into the base frame, no sin/cos of the base angle

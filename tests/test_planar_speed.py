@@ -29,18 +29,19 @@ GENERATED = ROOT / "generated" / "planar"
 #: BEFORE: main at 180b690 (control_terms then gave the 6 × 20 W, contracted by the runtime);
 #: BUDGET: the counts of the spatial-form control_terms (WΘ̂, s = T e_v, Wᵀs, T, Bᵀ, A, health:
 #: 790; the dense W alone was 702 plus 2 × 120 multiply-adds in C) and the closed forms' (closure
-#: 174, desired 171, forward_dynamics 850, plant_rhs 543; 3440 a tick) with about 5 % headroom.
+#: 174, desired 164, forward_dynamics 843, plant_rhs 543; 3426 a tick) with about 5 % headroom.
 TICK_CALLS = {"desired": 1, "control_terms": 1, "forward_dynamics": 1, "plant_rhs": 3}
 BEFORE = {"closure": 200, "desired": 217, "control_terms": 1617, "forward_dynamics": 1452, "plant_rhs": 1176}
-BUDGET = {"closure": 183, "desired": 180, "control_terms": 830, "forward_dynamics": 893, "plant_rhs": 570}
+BUDGET = {"closure": 183, "desired": 172, "control_terms": 830, "forward_dynamics": 885, "plant_rhs": 570}
 TICK_BUDGET = 3600
 
 #: libm calls in each tick kernel's generated C, (sin, cos, atan2): one sin/cos pair per angle
-#: (arm a's three links, the grasps' and arm b's base angles where needed), atan2 only where a
-#: kernel outputs angles. Before (180b690): plant_rhs (7, 7, 0), forward_dynamics (7, 7, 3),
-#: control_terms (7, 7, 0), closure (10, 10, 6), desired (6, 6, 3).
-TRIG = {"plant_rhs": (5, 5, 0), "forward_dynamics": (6, 6, 3), "control_terms": (5, 5, 0),
-        "closure": (6, 6, 3), "desired": (3, 3, 3)}
+#: (arm a's three links, the grasps' angles, arm b's base angle in the closure's wrapped angles;
+#: the unwrapped ones subtract a base angle after their atan2), atan2 only where a kernel outputs
+#: angles. Before (180b690): plant_rhs (7, 7, 0), forward_dynamics (7, 7, 3), control_terms
+#: (7, 7, 0), closure (10, 10, 6), desired (6, 6, 3).
+TRIG = {"plant_rhs": (5, 5, 0), "forward_dynamics": (5, 5, 3), "control_terms": (5, 5, 0),
+        "closure": (6, 6, 3), "desired": (2, 2, 3)}
 
 
 def _manifest():

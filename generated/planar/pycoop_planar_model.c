@@ -51,7 +51,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "c6a9aeec12f1b2d5e9bf4d0a5c3fc66240d5a74309ce3e2e82b60bb7f5a33ad8",
+    "f1ce9ec5e098692a914c9020ba0eda3d2a00020f7807bae0f342e0829c992364",
     "3.8.2",
     3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
