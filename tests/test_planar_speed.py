@@ -1,9 +1,11 @@
 """The planar kernels' closed forms (issue 13, item 1): fewer operations, the same quantities.
 
-Two kinds of check:
+Three kinds of check:
 - op-count regressions from ``generated/planar/manifest.json`` and the generated C (both
   deterministic: no timing): the closed-loop tick's kernels stay below their budgets, far below the
   counts before the closed forms (main at 180b690), and their libm calls do not come back;
+- the controller's control_terms kernel (the spatial form: WΘ̂, s = T e_v, Wᵀs, T, Bᵀ, A,
+  health) equals the law written with the regressor and terms kernels, to 1e-13 relative;
 - the closed forms of ``symbolic/planar_arm.py`` (mass matrix, Christoffel product, gravity,
   Jacobian, J̇w, Jacobian solves) and ``closed_chain.ldl_solve`` equal what they replaced: CasADi's
   automatic differentiation of the arm's Lagrangian (``PlanarArm.energies``), ``ca.jacobian`` and
@@ -16,26 +18,30 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import rel_err
+from conftest import random_states, rel_err
 
 ROOT = Path(__file__).resolve().parents[1]
 GENERATED = ROOT / "generated" / "planar"
 
-#: CasADi instructions of the kernels of one closed-loop tick (the controller's closure health,
-#: desired and control_terms; the measurement's forward_dynamics; three q̈-only RK4 stages).
-#: BEFORE: main at 180b690; BUDGET: the closed forms' counts (closure 174, desired 171,
-#: control_terms 702, forward_dynamics 850, plant_rhs 543; 3526 a tick) with about 5 % headroom.
-TICK_CALLS = {"closure": 1, "desired": 1, "control_terms": 1, "forward_dynamics": 1, "plant_rhs": 3}
+#: CasADi instructions of the kernels of one closed-loop tick (the controller's desired and
+#: control_terms, which also gives the measured health, so the closure kernel runs only where the
+#: inverse kinematics fails; the measurement's forward_dynamics; three q̈-only RK4 stages).
+#: BEFORE: main at 180b690 (control_terms then gave the 6 × 20 W, contracted by the runtime);
+#: BUDGET: the counts of the spatial-form control_terms (WΘ̂, s = T e_v, Wᵀs, T, Bᵀ, A, health:
+#: 790; the dense W alone was 702 plus 2 × 120 multiply-adds in C) and the closed forms' (closure
+#: 174, desired 164, forward_dynamics 843, plant_rhs 543; 3426 a tick) with about 5 % headroom.
+TICK_CALLS = {"desired": 1, "control_terms": 1, "forward_dynamics": 1, "plant_rhs": 3}
 BEFORE = {"closure": 200, "desired": 217, "control_terms": 1617, "forward_dynamics": 1452, "plant_rhs": 1176}
-BUDGET = {"closure": 183, "desired": 180, "control_terms": 737, "forward_dynamics": 893, "plant_rhs": 570}
-TICK_BUDGET = 3700
+BUDGET = {"closure": 183, "desired": 172, "control_terms": 830, "forward_dynamics": 885, "plant_rhs": 570}
+TICK_BUDGET = 3600
 
 #: libm calls in each tick kernel's generated C, (sin, cos, atan2): one sin/cos pair per angle
-#: (arm a's three links, the grasps' and arm b's base angles where needed), atan2 only where a
-#: kernel outputs angles. Before (180b690): plant_rhs (7, 7, 0), forward_dynamics (7, 7, 3),
-#: control_terms (7, 7, 0), closure (10, 10, 6), desired (6, 6, 3).
-TRIG = {"plant_rhs": (5, 5, 0), "forward_dynamics": (6, 6, 3), "control_terms": (5, 5, 0),
-        "closure": (6, 6, 3), "desired": (3, 3, 3)}
+#: (arm a's three links, the grasps' angles, arm b's base angle in the closure's wrapped angles;
+#: the unwrapped ones subtract a base angle after their atan2), atan2 only where a kernel outputs
+#: angles. Before (180b690): plant_rhs (7, 7, 0), forward_dynamics (7, 7, 3), control_terms
+#: (7, 7, 0), closure (10, 10, 6), desired (6, 6, 3).
+TRIG = {"plant_rhs": (5, 5, 0), "forward_dynamics": (5, 5, 3), "control_terms": (5, 5, 0),
+        "closure": (6, 6, 3), "desired": (2, 2, 3)}
 
 
 def _manifest():
@@ -45,7 +51,7 @@ def _manifest():
 def test_tick_kernels_stay_within_their_op_budgets():
     functions = {f["name"]: f["instructions"] for f in _manifest()["functions"]}
     prefix = _manifest()["prefix"]
-    counts = {k: functions[prefix + k] for k in TICK_CALLS}
+    counts = {k: functions[prefix + k] for k in BUDGET}
     for name, count in counts.items():
         assert count <= BUDGET[name], f"{name}: {count} CasADi instructions, budget {BUDGET[name]}"
         assert count < BEFORE[name], f"{name}: {count} instructions, not below {BEFORE[name]} of before"
@@ -59,7 +65,9 @@ def _kernel_bodies():
     """{kernel: the C body of its casadi_fN} from the generated kernels file."""
     text = (GENERATED / "pycoop_planar_kernels.c").read_text(encoding="utf-8")
     bodies = dict(re.findall(r"static int (casadi_f\d+)\(const casadi_real\*\* arg.*?\{(.*?)\n\}", text, re.S))
-    wrappers = re.findall(r"int pycoop_planar_(\w+)\(const casadi_real\*\* arg[^{]*\{\s*return (casadi_f\d+)\(", text)
+    # an entry point may set up its inputs before it calls the body (symbolic/codegen.py)
+    wrappers = re.findall(r"int pycoop_planar_(\w+)\(const casadi_real\*\* arg[^{]*\{[^}]*?return (casadi_f\d+)\(",
+                          text)
     return {name: bodies[f] for name, f in wrappers}
 
 
@@ -68,6 +76,25 @@ def test_tick_kernels_call_libm_once_per_angle(kernel):
     body = _kernel_bodies()[kernel]
     found = tuple(len(re.findall(rf"\b{fn}\(", body)) for fn in ("sin", "cos", "atan2"))
     assert found == TRIG[kernel], f"{kernel}: (sin, cos, atan2) calls {found}, expected {TRIG[kernel]}"
+
+
+def test_control_terms_equal_the_regressor_form(seed_model):
+    # reference: W from the regressor kernel, T, Bᵀ, A and health from the terms kernel,
+    # contracted with numpy (pycoop/reference_loop.py writes the law the same way); control_terms
+    # forms WΘ̂ and Wᵀs with W's sparsity in CasADi, so only the summation order differs
+    data = seed_model.create_data()
+    control, regressor, terms = (data.kernel(k) for k in ("control_terms", "regressor", "terms"))
+    rng = np.random.default_rng(17)
+    theta = seed_model.theta() * rng.uniform(0.5, 1.5, seed_model.theta().size)
+    for q, dq in random_states(seed_model, 20, seed=5):
+        dqr, ddqr, e_v, qc = rng.normal(0, 0.5, 3), rng.normal(0, 2.0, 3), rng.normal(0, 0.3, 3), np.zeros(3)
+        got = control(q, qc, dq, dqr, ddqr, seed_model.kin, theta, e_v)
+        w = regressor(q, qc, dq, dqr, ddqr, seed_model.kin)["W"]
+        ref = terms(q, qc, dq, seed_model.kin, seed_model.theta())
+        s = ref["T"] @ e_v
+        for name, want in (("Wtheta", w @ theta), ("s", s), ("Wts", w.T @ s), ("T", ref["T"]),
+                           ("Bt", ref["B"].T), ("A", ref["A"]), ("health", ref["health"])):
+            assert rel_err(got[name], want) < 1e-13, f"{name}: relative difference {rel_err(got[name], want):.2e}"
 
 
 # --------------------------------------------------------------------------- closed forms = AD

@@ -10,23 +10,34 @@
  * live on the stack). */
 #define PYCOOP_KERNEL_WORK_LIMIT 65536
 
+/* Work sizes up to this are served by pycoop_call from fixed stack arrays. */
+#define PYCOOP_SMALL_WORK 32
+
 /* pycoop_call where the caller's arrays are shorter than the kernel's argument or result arrays:
  * copied into arrays of the kernel's sizes, padded with null pointers. */
 int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in, int n_in, double *const *out,
                        int n_out);
 
 /* Call kernel `slot` of model m with n_in inputs and n_out outputs (NULL outputs are skipped);
- * its work arrays live on the stack, sized by the kernel's own work sizes. Where the caller gives
- * every argument and result slot the kernel has (every planar call of a tick), its own arrays are
- * passed as they are: a generated kernel reads arg[] and res[] and writes through them only. */
+ * its work arrays live on the stack: fixed arrays where its work sizes are small, else sized by
+ * them. Where the caller gives every argument and result slot the kernel has (every planar call
+ * of a tick), its own arrays are passed as they are: a generated kernel reads arg[] and res[] and
+ * writes through them only. */
 static inline int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_in,
                               double *const *out, int n_out)
 {
     const pycoop_kernel *k = &m->kernels[slot];
     if (n_in == k->sz_arg && n_out == k->sz_res) {
-        int iw[k->sz_iw > 0 ? k->sz_iw : 1];
-        double w[k->sz_w > 0 ? k->sz_w : 1];
-        return k->eval((const double **)in, (double **)out, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
+        if (k->sz_iw <= PYCOOP_SMALL_WORK && k->sz_w <= PYCOOP_SMALL_WORK) {
+            /* fixed arrays: no stack arithmetic for the work sizes (every planar kernel has none) */
+            int iw[PYCOOP_SMALL_WORK];
+            double w[PYCOOP_SMALL_WORK];
+            return k->eval((const double **)in, (double **)out, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
+        } else {
+            int iw[k->sz_iw > 0 ? k->sz_iw : 1];
+            double w[k->sz_w > 0 ? k->sz_w : 1];
+            return k->eval((const double **)in, (double **)out, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
+        }
     }
     return pycoop_call_padded(m, slot, in, n_in, out, n_out);
 }
@@ -60,7 +71,18 @@ static inline int pycoop_model_dimensions_ok(const pycoop_model *m)
 }
 
 /* 1 if every one of the n health measures is at least the model's singular tolerance (NaN is not). */
-int pycoop_healthy(const pycoop_model *m, const double *health, int n);
+static inline int pycoop_healthy(const pycoop_model *m, const double *health, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i)
+        if (!(health[i] >= m->singular_tolerance)) return 0;
+    return 1;
+}
+
+/* The disturbances at one time: d_t (2n: the same n per arm) and d_o (n_task). */
+typedef struct {
+    double t[2 * PYCOOP_MAX_DOF], o[PYCOOP_MAX_DOF];
+} pycoop_disturbance_at;
 
 /* Reference and disturbance signals at time t (n_task channels, n_joints joints). */
 void pycoop_reference_eval(const pycoop_reference *r, int n_task, double t, double *pose, double *dpose,
@@ -68,25 +90,29 @@ void pycoop_reference_eval(const pycoop_reference *r, int n_task, double t, doub
 void pycoop_disturbance_eval(const pycoop_disturbance *d, int n_joints, int n_task, double t, double *d_t,
                              double *d_o);
 
-/* The plant at state x under tau (plant.c): internal force f, q_c (in/out: the warm start of an
- * iterative model's closure, replaced by the solution where it is not within the Newton tolerance), q̇_c, q̈, ∂q̈/∂τ (n×2n,
+/* The plant at state x under tau (plant.c), t, x and tau known finite (pycoop_simulate: x from a
+ * step that refused a non-finite state, tau from the controller, which refuses a non-finite
+ * torque): internal force f, q_c (in/out: the warm start of an iterative model's closure, replaced
+ * by the solution where it is not within the Newton tolerance), q̇_c, q̈, ∂q̈/∂τ (n×2n,
  * column-major; q̈ is affine in τ, so the next RK4 stage at a new torque costs no kernel call)
- * and the closure residual (n_task: arm b's end-effector pose minus its grasp pose). */
+ * and the closure residual (n_task: arm b's end-effector pose minus its grasp pose). `known`
+ * (may be NULL: then they are evaluated at t) holds the disturbances at t. */
 int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x, const double *tau,
-                         double *f, double *qc, double *dqc, double *ddq, double *ddq_dtau, double *closure);
+                         const pycoop_disturbance_at *known, double *f, double *qc, double *dqc, double *ddq,
+                         double *ddq_dtau, double *closure);
 /* RK4 over [t, t + h]; `first` (2n, may be NULL) is the known derivative at (t, x) and, in an
  * iterative model, `first_dqc` (n, may be NULL: then neither is used) the known q̇_c there; qc
- * (iterative models) is integrated with x (plant.c). */
+ * (iterative models) is integrated with x; `end` (may be NULL) receives the disturbances of the
+ * last stage, at the end of the step as RK4 reaches it (t + h up to the rounding of the substeps'
+ * sum), for the next measurement (plant.c). */
 int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, const double *tau, double *x,
-                              const double *first, const double *first_dqc, double *qc);
+                              const double *first, const double *first_dqc, double *qc, pycoop_disturbance_at *end);
 
-/* pycoop_controller_step; health_known (closed-form models only, ignored in an iterative one):
- * the caller has found the measured q healthy with the numbers the closure kernel would give the
- * step -- pycoop_simulate, whose measurement's forward_dynamics health at the same arm-a joints
- * and the same kin is the closure kernel's health, term by term the same operations
- * (symbolic/kernels.py: _health(chain) in both; tests/test_runtime_overhead.py) -- so the step
- * spares that kernel call. */
+/* pycoop_controller_step (pycoop.bench_instructions counts a tick's controller by this name);
+ * finite: the caller knows t, q, dq and f finite -- pycoop_simulate, whose measurement refuses a
+ * non-finite state, q_c, q̇_c or f -- so the step spares that check (the plausibility bounds on
+ * q̇ and f are the controller's own and stay). */
 int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
-                                    const double *f, double *tau, int health_known);
+                                    const double *f, double *tau, int finite);
 
 #endif

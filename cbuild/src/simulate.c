@@ -35,15 +35,15 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
     if ((status = pycoop_controller_init(c, cp, memory, memory_size))) return status;
     m = cp->model;
     n = m->n_joints, nt = m->n_task;
+    /* the measurement takes its state as finite: checked here once, then kept by every step */
+    if (!pycoop_all_finite(x0, 2 * n)) return PYCOOP_ERR_NONFINITE;
     {
-        /* a closed-form model's measurement has checked the health of the joints the controller
-         * gets (arm a's as measured; arm b's the kernels ignore) with the controller's own kin:
-         * the controller need not evaluate it again (pycoop_controller_step_measured) */
-        const int health_known = !m->closure_iterative &&
-                                 !memcmp(c->p.kin, pp->kin, (size_t)m->n_kin * sizeof(double));
         const double h = cp->period;
         double x[2 * n], q[2 * n], dq[2 * n], f[nt], tau[2 * n], tau_old[2 * n], residual[nt];
         double ddq[n], ddq_dtau[n * 2 * n], first[2 * n], qc[n];
+        /* the disturbances at t_k: from the last RK4 stage of the step before (round-off from
+         * evaluating them at k h), none before the first measurement */
+        pycoop_disturbance_at d_next;
         memcpy(x, x0, sizeof x);
         memset(tau, 0, sizeof tau);
         if (qc0) memcpy(qc, qc0, sizeof qc);
@@ -52,7 +52,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
             const double t = (double)k * h;
             *done = k;
             if (trace->t) trace->t[k] = t;
-            if ((status = pycoop_plant_measure(pp, t, x, tau, f, qc, dq + n, ddq, ddq_dtau, residual)))
+            if ((status = pycoop_plant_measure(pp, t, x, tau, k ? &d_next : 0, f, qc, dq + n, ddq, ddq_dtau, residual)))
                 return status;
             memcpy(q + n, qc, sizeof qc);
             memcpy(tau_old, tau, sizeof tau);
@@ -67,7 +67,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
             if (trace->closure) trace->closure[k] = norm_inf(residual, nt);
             if (norm_inf(x + n, n) > pp->max_speed || norm_inf(dq + n, n) > pp->max_speed) return PYCOOP_ERR_BOUND;
             if (norm_inf(f, nt) > pp->max_force) return PYCOOP_ERR_BOUND;
-            if ((status = pycoop_controller_step_measured(c, t, q, dq, f, tau, health_known))) return status;
+            if ((status = pycoop_controller_step_measured(c, t, q, dq, f, tau, 1))) return status;
             put(trace->q_d, k, c->q_d, n);
             put(trace->dq_d, k, c->dq_d, n);
             put(trace->f_d, k, c->f_d, nt);
@@ -80,9 +80,8 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
                 first[n + i] = ddq[i];
                 for (j = 0; j < 2 * n; ++j) first[n + i] += ddq_dtau[i + n * j] * (tau[j] - tau_old[j]);
             }
-            if ((status = pycoop_plant_advance_from(pp, t, h, tau, x, first, dq + n, qc))) return status;
-            for (i = 0; i < 2 * n; ++i)
-                if (!isfinite(x[i])) return PYCOOP_ERR_NONFINITE;
+            /* a non-finite state is refused there (PYCOOP_ERR_OVERFLOW: every input was finite) */
+            if ((status = pycoop_plant_advance_from(pp, t, h, tau, x, first, dq + n, qc, &d_next))) return status;
         }
     }
     *done = steps;
