@@ -39,7 +39,7 @@ def _seed_inputs(model):
     values = {"q": q, "dq": dq, "dqr": dq + 0.01, "ddqr": rng.normal(size=3), "kin": model.kin,
               "theta": model.theta(), "tau": rng.normal(size=6), "d_t": np.zeros(6), "d_o": np.zeros(3),
               "xo": np.array([0.0, 0.5, 0.0]), "dxo": np.array([0.1, 0.0, 0.0]), "ddxo": np.zeros(3),
-              "qc": np.zeros(3), "qguess": np.zeros(3)}
+              "qc": np.zeros(3), "qguess": np.zeros(3), "e_v": np.array([0.01, -0.02, 0.005])}  # e_v: rad/s
     return values
 
 
