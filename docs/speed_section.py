@@ -1,13 +1,16 @@
 """The README's speed tables, rendered from ONE ``pycoop bench --json`` run.
 
     pycoop bench --json --plot docs/figures > docs/bench.json
-    python docs/speed_section.py docs/bench.json
+    python docs/speed_section.py docs/bench.json [--readme README.md]
 
-prints markdown (the tables of "Speed" and "Speed, spatial"); the prose around them in the README
-quotes the same run. Every number comes from the JSON; nothing is typed in.
+prints markdown (the tables of "Speed" and "Speed, spatial"); with ``--readme`` it writes them into
+that file instead, each table replacing the one with the same header row in its "## Speed" section.
+The prose around them in the README quotes the same run. Every number comes from the JSON; nothing
+is typed in.
 """
 import json
 import sys
+from pathlib import Path
 
 
 def _us(ns):
@@ -92,12 +95,54 @@ def _work_precision(w):
                f"{row['closure_error_rad'] * 1e3:.1e} | {row['cost_s_per_s'] * 1e3:.3g} |")
 
 
+def _tables(r):
+    """The tables of one run, each a list of lines (header row first)."""
+    out = [list(_planar(r))]
+    if "spatial" in r:
+        out.append(list(_spatial(r["spatial"])))
+    if "work_precision" in r:
+        out.append(list(_work_precision(r["work_precision"])))
+    tables = []
+    for lines in out:   # a generator may yield several tables separated by blank lines
+        block = []
+        for line in lines + [""]:
+            if line.startswith("|"):
+                block.append(line)
+            elif block:
+                tables.append(block)
+                block = []
+    return tables
+
+
+def write_readme(r, path):
+    """Replace, in the "## Speed" section of ``path``, every table whose header row matches one
+    of the run's tables. Raises ValueError naming a table the section does not have."""
+    text = Path(path).read_text(encoding="utf-8")
+    start = text.index("\n## Speed")
+    end = text.index("\n## ", start + 1)
+    section = text[start:end]
+    for table in _tables(r):
+        lines = section.split("\n")
+        try:
+            at = lines.index(table[0])
+        except ValueError:
+            raise ValueError(f"{path}: no table with the header {table[0]!r} in its Speed section") from None
+        stop = at
+        while stop < len(lines) and lines[stop].startswith("|"):
+            stop += 1
+        section = "\n".join(lines[:at] + table + lines[stop:])
+    Path(path).write_text(text[:start] + section + text[end:], encoding="utf-8")
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 1:
+    if len(argv) not in (1, 3) or (len(argv) == 3 and argv[1] != "--readme"):
         print(__doc__, file=sys.stderr)
         return 2
     r = json.loads(open(argv[0]).read())
+    if len(argv) == 3:
+        write_readme(r, argv[2])
+        return 0
     print(f"{r['machine']}, {r['date']}\n")
     print("\n".join(_planar(r)))
     if "spatial" in r:
