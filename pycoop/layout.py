@@ -21,13 +21,19 @@ def theta_names(library=None):
 
 
 def pack_kin(scenario, library=None):
-    """kin vector (gravity, then per arm base, grasp, elbow, lengths)."""
+    """kin vector (gravity, then per arm base, grasp, elbow, lengths).
+
+    The scenario's grasp is [x, y, angle] (m, m, rad); kin carries the grasp offset and the
+    angle's cosine and sine (``<arm>.grasp_cos``, ``<arm>.grasp_sin``), which the runtime
+    requires to be a unit vector to 1e-12.
+    """
     values = {"gravity_x": scenario.gravity[0], "gravity_y": scenario.gravity[1]}
     for tag, arm in zip("ab", scenario.arms):
         for key, v in zip(("base_x", "base_y", "base_theta"), arm.base):
             values[f"{tag}.{key}"] = v
-        for key, v in zip(("grasp_x", "grasp_y", "grasp_angle"), arm.grasp):
-            values[f"{tag}.{key}"] = v
+        gx, gy, angle = arm.grasp
+        values.update({f"{tag}.grasp_x": gx, f"{tag}.grasp_y": gy,
+                       f"{tag}.grasp_cos": np.cos(angle), f"{tag}.grasp_sin": np.sin(angle)})
         values[f"{tag}.elbow"] = arm.elbow
         for k, link in enumerate(arm.links):
             values[f"{tag}.length{k + 1}"] = link.length

@@ -13,7 +13,7 @@ from . import frames, layout, rigid_object, trig
 from .planar_arm import PlanarArm, absolute_forces, relative_rates, suffix_sums, times_s
 from .rigid_object import PlanarObject
 
-__all__ = ["Symbols", "ClosedChain", "ldl_solve"]
+__all__ = ["Symbols", "ClosedChain", "grasp_cos_sin", "ldl_solve"]
 
 
 @dataclass(frozen=True)
@@ -34,8 +34,10 @@ class Symbols:
 
 
 def _arm(sym, arm, joints=None):
-    """(PlanarArm, grasp pose) of arm ``arm`` ("a" or "b") from kin and theta. Given its joint
-    symbols, the arm's link cosines/sines are carried as symbols (trig.AngleTrig)."""
+    """(PlanarArm, grasp) of arm ``arm`` ("a" or "b") from kin and theta; the grasp is the SX
+    4-vector (x, y, cos γ, sin γ) (m, m, 1, 1: kin carries the grasp orientation by its cosine
+    and sine, ``grasp_cos_sin``). Given its joint symbols, the arm's link cosines/sines are
+    carried as symbols (trig.AngleTrig)."""
     k = lambda key: sym.kin[layout.index(layout.KIN_NAMES, f"{arm}.{key}")]
     n = layout.N_JOINTS
     start = layout.index(layout.THETA_NAMES, f"{arm}.link1.m")
@@ -43,7 +45,12 @@ def _arm(sym, arm, joints=None):
     calculus = trig.PLAIN if joints is None else trig.AngleTrig(base[2] + ca.cumsum(joints), arm)
     return (PlanarArm(base=base, lengths=ca.vertcat(*[k(f"length{i + 1}") for i in range(n)]),
                       inertial=sym.theta[start:start + 3 * n], elbow=k("elbow"), calculus=calculus),
-            ca.vertcat(k("grasp_x"), k("grasp_y"), k("grasp_angle")))
+            ca.vertcat(k("grasp_x"), k("grasp_y"), k("grasp_cos"), k("grasp_sin")))
+
+
+def grasp_cos_sin(grasp):
+    """(cos γ, sin γ) of a grasp from ``_arm``: its orientation, as kin carries it."""
+    return grasp[2], grasp[3]
 
 
 class ClosedChain:
@@ -62,12 +69,16 @@ class ClosedChain:
         # object pose from arm a, and the closure q_c = Ω(q)
         self.ee = (arm_a.end_effector(q), arm_b.end_effector(qc))
         # φ = α₃ − γ_a and the target angle φ + γ_b by their cosines and sines from the link's and
-        # the grasps' (angle sums: one sin/cos pair fewer per kernel)
-        self.phi_cs = frames.angle_difference(arm_a.tip_cos_sin(q), frames.cos_sin(grasp_a[2]))
+        # the grasps' (kin's; angle sums: no sin/cos of a grasp angle). The angles themselves
+        # (only kernels that output angles build them): γ_a = atan2(sin γ_a, cos γ_a) and the
+        # target α₃ + (γ_b − γ_a), the difference by one atan2 of its cosine and sine
+        cs_a, cs_b = grasp_cos_sin(grasp_a), grasp_cos_sin(grasp_b)
+        self.phi_cs = frames.angle_difference(arm_a.tip_cos_sin(q), cs_a)
         self.pose = ca.vertcat(self.ee[0][0:2] - frames.rot(self.phi_cs) @ grasp_a[0:2],
-                               self.ee[0][2] - grasp_a[2])
-        target_b = frames.compose(self.pose, grasp_b, cs=self.phi_cs)
-        ik = arm_b.inverse_kinematics(target_b, cs=frames.angle_sum(self.phi_cs, frames.cos_sin(grasp_b[2])))
+                               self.ee[0][2] - frames.angle_of(cs_a))
+        target_b = frames.compose(self.pose, grasp_b, cs=self.phi_cs,
+                                  angle=self.ee[0][2] + frames.angle_of(frames.angle_difference(cs_b, cs_a)))
+        ik = arm_b.inverse_kinematics(target_b, cs=frames.angle_sum(self.phi_cs, cs_b))
         self.omega, self.omega_unwrapped, self.reach = ik.q, ik.q_unwrapped, ik.reach
         # q_c = Ω(q) unwrapped, and arm b's cos/sin symbols by their algebraic values
         self._closure_symbols = ca.vertcat(sym.qc, arm_b.calculus.symbols)

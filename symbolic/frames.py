@@ -19,17 +19,25 @@ def angle_difference(first, second):
     return c1 * c2 + s1 * s2, s1 * c2 - c1 * s2
 
 
+def angle_of(cs):
+    """The angle (rad, in (−π, π]) of a (cos, sin) pair: one atan2, for the kernels that output
+    angles (the others use the pair)."""
+    c, s = cs
+    return ca.atan2(s, c)
+
+
 def rot(angle):
     """2x2 rotation matrix of ``angle`` (rad, or its (cos, sin) pair)."""
     c, s = cos_sin(angle)
     return ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
 
 
-def compose(a, b, cs=None):
+def compose(a, b, cs=None, angle=None):
     """Pose a ∘ b: frame b given in frame a, returned in a's parent frame (``cs``: the
-    (cos, sin) of a's angle where the caller has them)."""
+    (cos, sin) of a's angle where the caller has them; ``angle``: the result's angle where the
+    caller has it, e.g. when b carries its orientation as a (cos, sin) pair, not b[2])."""
     p = a[0:2] + rot(a[2] if cs is None else cs) @ b[0:2]
-    return ca.vertcat(p, a[2] + b[2])
+    return ca.vertcat(p, a[2] + b[2] if angle is None else angle)
 
 
 def inverse(a):

@@ -6,7 +6,7 @@ itself; matrices are dense and column-major (CasADi's convention).
 import casadi as ca
 
 from . import frames, layout, rigid_object
-from .closed_chain import ClosedChain, Symbols, _arm
+from .closed_chain import ClosedChain, Symbols, _arm, grasp_cos_sin
 
 #: The built-in planar model: its name, and the prefix of every generated symbol.
 NAME = "planar"
@@ -44,8 +44,9 @@ def desired_joints(sym):
     xo, dxo, ddxo = (ca.SX.sym(s, 3) for s in ("xo", "dxo", "ddxo"))
     arm, grasp = _arm(sym, "a", joints=sym.q)
     rotation = frames.cos_sin(xo[2])
-    ik = arm.inverse_kinematics(frames.compose(xo, grasp, cs=rotation),
-                                cs=frames.angle_sum(rotation, frames.cos_sin(grasp[2])))
+    grasp_cs = grasp_cos_sin(grasp)        # kin's: no sin/cos of the grasp angle
+    ik = arm.inverse_kinematics(frames.compose(xo, grasp, cs=rotation, angle=xo[2] + frames.angle_of(grasp_cs)),
+                                cs=frames.angle_sum(rotation, grasp_cs))
     qd, reach = ik.q_unwrapped, ik.reach   # the controller wraps q_d − q itself
     d = rigid_object.grasp_matrix(rotation, grasp)
     d_dot_dxo = rigid_object.grasp_matrix_rate_product(rotation, grasp, dxo[2], dxo)

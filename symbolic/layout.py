@@ -13,7 +13,11 @@ N_POSE = 3            # object pose coordinates (x, y, φ)
 #: (|det J_i|/(l1 l2) of either arm, 1 − cos²q2 of arm b's inverse kinematics); written into
 #: the manifest and the model table, the one source of the value
 SINGULAR_TOLERANCE = 1e-6
-ARM_KIN = ("base_x", "base_y", "base_theta", "grasp_x", "grasp_y", "grasp_angle", "elbow",
+#: per arm: the base pose (m, m, rad), the grasp frame in the object frame as its offset (m) and
+#: its orientation's cosine and sine (a unit vector: the runtime refuses c² + s² more than 1e-12
+#: from 1; constants of a run, so no kernel takes sin/cos of a grasp angle), the elbow branch
+#: (±1) and the link lengths (m)
+ARM_KIN = ("base_x", "base_y", "base_theta", "grasp_x", "grasp_y", "grasp_cos", "grasp_sin", "elbow",
            "length1", "length2", "length3")
 LINK_THETA = ("m", "mc", "I")
 

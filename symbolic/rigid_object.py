@@ -8,7 +8,9 @@ Choices (README, "Internal force"):
   f = ½ R̃ᵀ (D_aᵀF_a − D_bᵀF_b).
 
 The object angle ``phi`` of every function is an SX scalar (rad) or its (cos, sin) pair
-(``frames.cos_sin``), so a caller that has the cosine and sine computes no new ones.
+(``frames.cos_sin``), so a caller that has the cosine and sine computes no new ones. A
+``grasp`` is the SX vector whose first two entries are the grasp offset in the object frame
+(m); only they enter here (``closed_chain._arm``: (x, y, cos γ, sin γ)).
 """
 from dataclasses import dataclass
 

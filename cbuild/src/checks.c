@@ -6,6 +6,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "internal.h"
 
@@ -54,6 +55,40 @@ static int first_nonfinite(const double *x, int n)
                               i_, m->kin_names[i_], m->kin_fixed[i_], m->name, (kin)[i_]);                   \
     } while (0)
 
+/* |c^2 + s^2 - 1| allowed of a grasp's (cos, sin) in kin: cos/sin of one angle in doubles are
+ * within a few 1e-16 of the unit circle */
+#define PYCOOP_UNIT_TOLERANCE 1e-12
+
+/* A kin entry named "<arm>.grasp_cos" followed by "<arm>.grasp_sin" (the planar layout, symbolic/layout.py)
+ * carries a grasp orientation as its cosine and sine: 1 if entry i starts such a pair. */
+static int grasp_cos_sin_at(const pycoop_model *m, int i)
+{
+    const char *cos_name = m->kin_names[i], *sin_name, *dot = cos_name;
+    size_t arm;
+    while (*dot && *dot != '.') ++dot;
+    if (*dot != '.' || dot[1] != 'g' || strcmp(dot + 1, "grasp_cos") || i + 1 >= m->n_kin) return 0;
+    arm = (size_t)(dot - cos_name) + 1;
+    sin_name = m->kin_names[i + 1];
+    return !strncmp(sin_name, cos_name, arm) && !strcmp(sin_name + arm, "grasp_sin");
+}
+
+/* every grasp (cos, sin) pair of kin (grasp_cos_sin_at) must be a unit vector to 1e-12 */
+#define KIN_GRASPS_UNIT(prefix, kin)                                                                       \
+    do {                                                                                                   \
+        int i_;                                                                                            \
+        for (i_ = 0; i_ + 1 < m->n_kin; ++i_)                                                              \
+            if (grasp_cos_sin_at(m, i_)) {                                                                 \
+                const double c_ = (kin)[i_], s_ = (kin)[i_ + 1], e_ = c_ * c_ + s_ * s_ - 1.0;             \
+                if (!(fabs(e_) <= PYCOOP_UNIT_TOLERANCE))                                                  \
+                    return report(message, size, PYCOOP_ERR_ARGUMENT, prefix ".kin[%d], kin[%d] (%s, %s): "  \
+                                  "expected the cosine and sine of the grasp angle, a unit vector "          \
+                                  "(|c^2 + s^2 - 1| <= %g), got (%.17g, %.17g), c^2 + s^2 - 1 = %.3g",     \
+                                  i_, i_ + 1, m->kin_names[i_], m->kin_names[i_ + 1], PYCOOP_UNIT_TOLERANCE, \
+                                  c_, s_, e_);                                                             \
+                ++i_;                                                                                      \
+            }                                                                                              \
+    } while (0)
+
 #define FINITE(prefix, name, value)                                                                        \
     do {                                                                                                   \
         if (!isfinite(value))                                                                              \
@@ -100,6 +135,7 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     n = m->n_joints, nt = m->n_task, np = m->n_theta;
     FINITE_ARRAY("controller", "kin", p->kin, m->n_kin);
     KIN_AS_FOLDED("controller", p->kin);
+    KIN_GRASPS_UNIT("controller", p->kin);
     FINITE_ARRAY("controller", "theta0", p->theta0, np);
     FINITE_ARRAY("controller", "adaptation_gain", p->adaptation_gain, np);
     FINITE_ARRAY("controller", "lambda_p", p->lambda_p, n);
@@ -159,6 +195,7 @@ int pycoop_plant_params_check(const pycoop_plant_params *p, char *message, size_
     n = m->n_joints, nt = m->n_task;
     FINITE_ARRAY("plant", "kin", p->kin, m->n_kin);
     KIN_AS_FOLDED("plant", p->kin);
+    KIN_GRASPS_UNIT("plant", p->kin);
     FINITE_ARRAY("plant", "theta", p->theta, m->n_theta);
     FINITE_ARRAY("plant", "disturbance.arm_offset", p->disturbance.arm_offset, n);
     FINITE_ARRAY("plant", "disturbance.arm_amplitude", p->disturbance.arm_amplitude, n);

@@ -10,7 +10,8 @@ static const char *const KIN_NAMES[] = {
     "a.base_theta",
     "a.grasp_x",
     "a.grasp_y",
-    "a.grasp_angle",
+    "a.grasp_cos",
+    "a.grasp_sin",
     "a.elbow",
     "a.length1",
     "a.length2",
@@ -20,7 +21,8 @@ static const char *const KIN_NAMES[] = {
     "b.base_theta",
     "b.grasp_x",
     "b.grasp_y",
-    "b.grasp_angle",
+    "b.grasp_cos",
+    "b.grasp_sin",
     "b.elbow",
     "b.length1",
     "b.length2",
@@ -51,9 +53,9 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "25faf0d895bdcb8526daee7a1b992262a8b579766d627d93bfdf8705e6f4afaf",
+    "c90105e54bfbdf8f48e4be3fa54157a1135b4d6304e5f4dd50ee93c05f7e4cad",
     "3.8.2",
-    3, 3, 3, 22, 20, 3, 2, 1e-06, 0, 63, 0,
+    3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
     {
         {"pycoop_planar_closure", pycoop_planar_closure, 3, 3, pycoop_planar_closure_SZ_ARG, pycoop_planar_closure_SZ_RES, pycoop_planar_closure_SZ_IW, pycoop_planar_closure_SZ_W},
