@@ -17,8 +17,9 @@ Conventions (the README's "Conventions"):
 * Link k: length ``l``, mass ``m``, centre of mass ``c`` metres from its joint
   along the link x-axis, inertia ``I_c`` about its centre of mass.
 * End-effector frame at the tip of the last link, x-axis along it.
-* ``kin`` (22) = [gx, gy, arm a (10), arm b (10)], each arm
-  [base_x, base_y, base_theta, grasp_x, grasp_y, grasp_angle, elbow, l1, l2, l3].
+* ``kin`` (24) = [gx, gy, arm a (11), arm b (11)], each arm
+  [base_x, base_y, base_theta, grasp_x, grasp_y, cos(grasp_angle), sin(grasp_angle),
+  elbow, l1, l2, l3]; :func:`unpack_kin` returns the grasp as [x, y, angle].
 * ``theta`` (20) = arm a then arm b, links 1..3: [m, m c, I_c + m c^2],
   then the object [m_o, I_o].
 * ``F_i = (fx, fy, mz)`` is the wrench arm i applies to the object at its
@@ -117,20 +118,31 @@ def links_from_theta(lengths, theta_arm):
 
 
 def unpack_kin(kin):
-    """Split the 22-vector ``kin``.
+    """Split the 24-vector ``kin``.
 
     Returns (g (2,), arms) where arms is a list of two dicts with keys
-    'base' (3,), 'grasp' (3,), 'elbow' (float), 'lengths' (3,).
+    'base' (3,), 'grasp' (3,) = [x, y, angle] (the angle from kin's cosine and
+    sine by arctan2), 'elbow' (float), 'lengths' (3,).
+
+    Raises
+    ------
+    ValueError
+        if kin is not 24 long, or a grasp's (cos, sin) is off the unit circle
+        by more than 1e-12 in c^2 + s^2 - 1.
     """
     kin = np.asarray(kin, dtype=float)
-    if kin.shape != (22,):
-        raise ValueError("kin must have length 22")
+    if kin.shape != (24,):
+        raise ValueError(f"kin must have length 24, got shape {kin.shape}")
     g = kin[0:2].copy()
     arms = []
     for i in range(2):
-        k = kin[2 + 10 * i: 12 + 10 * i]
-        arms.append(dict(base=k[0:3].copy(), grasp=k[3:6].copy(),
-                         elbow=float(k[6]), lengths=k[7:10].copy()))
+        k = kin[2 + 11 * i: 13 + 11 * i]
+        c, s = k[5], k[6]
+        if not abs(c * c + s * s - 1.0) <= 1e-12:
+            raise ValueError(f"kin[{7 + 11 * i}:{9 + 11 * i}]: arm {i}'s grasp (cos, sin) = ({c}, {s}) "
+                             "is not a unit vector")
+        arms.append(dict(base=k[0:3].copy(), grasp=np.array([k[3], k[4], np.arctan2(s, c)]),
+                         elbow=float(k[7]), lengths=k[8:11].copy()))
     return g, arms
 
 
@@ -414,7 +426,7 @@ def forward_dynamics(q_a, dq_a, q_b, dq_b, tau, d_t, d_o, kin, theta):
     q_a, dq_a, q_b, dq_b : (3,) joint angles [rad] and rates [rad/s]
     tau, d_t : (6,) joint torques / joint disturbances [N m], arm a then b
     d_o : (3,) object disturbance (fx, fy, mz) [N, N, N m]
-    kin : (22,), theta : (20,) -- see the module docstring.
+    kin : (24,), theta : (20,) -- see the module docstring.
 
     Returns
     -------

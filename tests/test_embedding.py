@@ -100,7 +100,7 @@ def test_export_params_cli(tmp_path):
     # the per-channel arrays are written whole (PYCOOP_MAX_DOF); the model uses the first 3
     assert fields["controller.kp"] == [0.8, 0.8, 0.8, 0.0, 0.0, 0.0]
     assert fields["controller.delay_periods"] == [3]
-    assert len(fields["controller.kin"]) == 22 and len(fields["plant.theta"]) == 20
+    assert len(fields["controller.kin"]) == 24 and len(fields["plant.theta"]) == 20   # symbolic/layout.py
     assert len(fields["x0"]) == 6
     planar = pycoop._library.model_library()
     assert fields["model"] == [planar.name, planar.hash, planar.prefix]

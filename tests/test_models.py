@@ -181,7 +181,7 @@ def test_model_table_matches_its_manifest():
     m = lib.manifest
     assert (table.name.decode(), table.prefix.decode(), table.hash.decode()) == (m["name"], m["prefix"],
                                                                                 m["source_hash"])
-    assert (table.n_joints, table.n_task, table.n_kin, table.n_theta) == (3, 3, 22, 20)
+    assert (table.n_joints, table.n_task, table.n_kin, table.n_theta) == (3, 3, 24, 20)
     assert table.singular_tolerance == m["singular_tolerance"]
     assert [table.kin_names[i].decode() for i in range(table.n_kin)] == m["kin_names"]
     assert [table.theta_names[i].decode() for i in range(table.n_theta)] == m["theta_names"]
@@ -258,9 +258,10 @@ int main(void)
         out[0] = qc; out[1] = residual; out[2] = health;
         if (pycoop_model_check(models[i]) != PYCOOP_OK) return 10 + i;
         {
-            /* kin: the seed's bases and grasps, links of 0.4, 0.35, 0.1 m, elbow +1 */
-            double kin[22] = {0, 0, -0.5, 0, 0, -0.15, 0, 0, 1, 0.4, 0.35, 0.1,
-                              0.5, 0, 3.141592653589793, 0.15, 0, 3.141592653589793, -1, 0.4, 0.35, 0.1};
+            /* kin: the seed's bases, grasps at angles 0 and pi as (cos, sin) (the test's numpy
+               values, written exactly), links of 0.4, 0.35, 0.1 m, elbow +1 */
+            double kin[24] = {0, 0, -0.5, 0, 0, -0.15, 0, 1, 0, 1, 0.4, 0.35, 0.1,
+                              0.5, 0, 3.141592653589793, 0.15, 0, -1, 1.2246467991473532e-16, -1, 0.4, 0.35, 0.1};
             int iw[1];
             double w[1];
             in[2] = kin;
@@ -297,8 +298,9 @@ def test_two_model_libraries_in_one_c_program(user_model, tmp_path):
     assert [line[:3] for line in lines] == [["planar", "pycoop_planar_", "0"],
                                             ["planar_user", "pycoop_planar_user_", "0"]]
     assert lines[0][3:] == lines[1][3:]
-    kin = np.array([0, 0, -0.5, 0, 0, -0.15, 0, 0, 1, 0.4, 0.35, 0.1,
-                    0.5, 0, np.pi, 0.15, 0, np.pi, -1, 0.4, 0.35, 0.1])
+    kin = np.array([0, 0, -0.5, 0, 0, -0.15, 0, 1, 0, 1, 0.4, 0.35, 0.1,
+                    0.5, 0, np.pi, 0.15, 0, np.cos(np.pi), np.sin(np.pi), -1, 0.4, 0.35, 0.1])
+    assert (np.cos(np.pi), np.sin(np.pi)) == (-1.0, 1.2246467991473532e-16)   # the C program's kin
     want = builtin.kernel("closure")(np.array([2.3, -1.7, -0.6]), np.zeros(3), kin)["omega"]
     np.testing.assert_array_equal([float(v) for v in lines[0][3:]], want)
 

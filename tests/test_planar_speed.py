@@ -3,7 +3,8 @@
 Three kinds of check:
 - op-count regressions from ``generated/planar/manifest.json`` and the generated C (both
   deterministic: no timing): the closed-loop tick's kernels stay below their budgets, far below the
-  counts before the closed forms (main at 180b690), and their libm calls do not come back;
+  counts before the closed forms (main at 180b690), and their libm calls do not come back (kin
+  carries the grasps' orientations as cos/sin, so no kernel takes sin/cos of a grasp angle);
 - the controller's control_terms kernel (the spatial form: WΘ̂, s = T e_v, Wᵀs, T, Bᵀ, A,
   health) equals the law written with the regressor and terms kernels, to 1e-13 relative;
 - the closed forms of ``symbolic/planar_arm.py`` (mass matrix, Christoffel product, gravity,
@@ -30,18 +31,23 @@ GENERATED = ROOT / "generated" / "planar"
 #: BUDGET: the counts of the spatial-form control_terms (WΘ̂, s = T e_v, Wᵀs, T, Bᵀ, A, health:
 #: 790; the dense W alone was 702 plus 2 × 120 multiply-adds in C) and the closed forms' (closure
 #: 174, desired 164, forward_dynamics 843, plant_rhs 543; 3426 a tick) with about 5 % headroom.
+#: With the grasps' cos/sin in kin (c5aa002 → grasp-trig): closure 178, desired 164, control_terms
+#: 788, forward_dynamics 847, plant_rhs 541, 3422 a tick (the ops stay; the libm calls go, TRIG).
 TICK_CALLS = {"desired": 1, "control_terms": 1, "forward_dynamics": 1, "plant_rhs": 3}
 BEFORE = {"closure": 200, "desired": 217, "control_terms": 1617, "forward_dynamics": 1452, "plant_rhs": 1176}
 BUDGET = {"closure": 183, "desired": 172, "control_terms": 830, "forward_dynamics": 885, "plant_rhs": 570}
 TICK_BUDGET = 3600
 
 #: libm calls in each tick kernel's generated C, (sin, cos, atan2): one sin/cos pair per angle
-#: (arm a's three links, the grasps' angles, arm b's base angle in the closure's wrapped angles;
-#: the unwrapped ones subtract a base angle after their atan2), atan2 only where a kernel outputs
-#: angles. Before (180b690): plant_rhs (7, 7, 0), forward_dynamics (7, 7, 3), control_terms
-#: (7, 7, 0), closure (10, 10, 6), desired (6, 6, 3).
-TRIG = {"plant_rhs": (5, 5, 0), "forward_dynamics": (5, 5, 3), "control_terms": (5, 5, 0),
-        "closure": (6, 6, 3), "desired": (2, 2, 3)}
+#: (arm a's three links, arm b's base angle in the closure's wrapped angles; the grasps'
+#: orientations come from kin as cos/sin; the unwrapped angles subtract a base angle after their
+#: atan2), atan2 only where a kernel outputs angles: the IK's three, and one more for a grasp angle
+#: (desired: γ_a; forward_dynamics and closure: γ_b − γ_a, from the pairs). Before (180b690):
+#: plant_rhs (7, 7, 0), forward_dynamics (7, 7, 3), control_terms (7, 7, 0), closure (10, 10, 6),
+#: desired (6, 6, 3); before grasp-trig (c5aa002), with sin/cos of both grasp angles: plant_rhs
+#: (5, 5, 0), forward_dynamics (5, 5, 3), control_terms (5, 5, 0), closure (6, 6, 3), desired (2, 2, 3).
+TRIG = {"plant_rhs": (3, 3, 0), "forward_dynamics": (3, 3, 4), "control_terms": (3, 3, 0),
+        "closure": (4, 4, 4), "desired": (1, 1, 4)}
 
 
 def _manifest():

@@ -37,10 +37,11 @@ MASSES = np.array([1.5, 1.5, 1.0])
 
 
 def make_params():
-    kin = np.zeros(22)
+    # per arm: base (x, y, θ), grasp (x, y, cos γ, sin γ), elbow, lengths; arm b's grasp γ = π
+    kin = np.zeros(24)
     kin[0:2] = [0.0, -G0]
-    kin[2:12] = [-0.5, 0.0, 0.0, -0.15, 0.0, 0.0, 1.0, *LENGTHS]
-    kin[12:22] = [0.5, 0.0, np.pi, 0.15, 0.0, np.pi, -1.0, *LENGTHS]
+    kin[2:13] = [-0.5, 0.0, 0.0, -0.15, 0.0, 1.0, 0.0, 1.0, *LENGTHS]
+    kin[13:24] = [0.5, 0.0, np.pi, 0.15, 0.0, np.cos(np.pi), np.sin(np.pi), -1.0, *LENGTHS]
     c = LENGTHS / 2
     Ic = MASSES * LENGTHS**2 / 12
     arm = np.column_stack([MASSES, MASSES * c, Ic + MASSES * c**2]).ravel()
@@ -90,6 +91,17 @@ def test_wrap_angle_half_open():
     assert wrap_angle(np.pi) == pytest.approx(np.pi, abs=1e-15)
     assert wrap_angle(-np.pi) == pytest.approx(np.pi, abs=1e-15)
     assert wrap_angle(3 * np.pi / 2) == pytest.approx(-np.pi / 2, abs=1e-15)
+
+
+def test_unpack_kin_reads_the_grasp_angle_from_its_cos_sin():
+    # make_params writes arm a's grasp as γ = 0 and arm b's as (cos π, sin π)
+    _, arms = unpack_kin(KIN)
+    assert arms[0]["grasp"].tolist() == [-0.15, 0.0, 0.0]
+    assert arms[1]["grasp"].tolist() == [0.15, 0.0, np.pi]
+    bad = KIN.copy()
+    bad[13 + 5] = 0.5                      # arm b's grasp_cos: (0.5, sin π) is off the unit circle
+    with pytest.raises(ValueError, match=r"kin\[18:20\]: arm 1's grasp"):
+        unpack_kin(bad)
 
 
 def test_links_from_theta_roundtrip():
