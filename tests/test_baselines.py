@@ -164,3 +164,35 @@ def test_pinocchio_terms_ns_reports(seed):
         assert math.isfinite(v) and v > 0
     assert set(r["per_call_ns"]) == {"crba", "nle", "jacobians"}
     assert r["check_max_abs"] is not None and r["check_max_abs"] < 1e-10
+
+
+def test_closed_loop_speedups_are_medians_of_paired_ratios(monkeypatch):
+    # pycoop.bench.closed_loop_against_mujoco: each repeat times our run, then MuJoCo's steps, and
+    # the speedup is the median of the per-repeat ratios, not the ratio of the medians. Scripted
+    # ns per tick where the two differ: ours 1, 2, 4 and MuJoCo's Euler 3, 8, 4 give the ratios
+    # 3, 4, 1 (median 3), while median(theirs) / median(ours) = 4 / 2 = 2.
+    pytest.importorskip("mujoco")
+    from pycoop import bench
+
+    class Run:
+        def __init__(self, ns):
+            self.t = np.zeros(1001)                 # 1000 ticks
+            self.wall_time = ns * 1000 * 1e-9
+
+    ours = iter([1.0, 2.0, 4.0])
+    theirs = {"euler": iter([3.0, 8.0, 4.0]), "rk4": iter([10.0, 30.0, 20.0])}
+    monkeypatch.setattr("pycoop.simulation.simulate", lambda scenario: Run(next(ours, 1.0)))
+
+    def sample(m, d, steps):
+        if steps == 100:                            # the warm-up
+            return 0.0
+        key = "rk4" if m.opt.integrator == __import__("mujoco").mjtIntegrator.mjINT_RK4 else "euler"
+        return next(theirs[key])
+
+    monkeypatch.setattr(baselines, "mujoco_step_sample", sample)
+    out = bench.closed_loop_against_mujoco(pycoop.load_scenario("seed"), repeats=3)
+    assert out["closed_loop_step_ns"] == pytest.approx(2.0)
+    assert out["mujoco_euler_step_ns"] == pytest.approx(4.0)
+    assert out["speedup_vs_mujoco_euler"] == pytest.approx(3.0)           # median of 3, 4, 1
+    assert out["speedup_vs_mujoco_rk4"] == pytest.approx(10.0)            # median of 10, 15, 5
+    assert out["seed_run_ms"] == pytest.approx(2.0 * 1000 * 1e-6)
