@@ -86,12 +86,22 @@ class ChainJoint:
         link for the first joint), fixed joints in between folded in; translation in m.
     link : str
         The child link (moving link) of the joint.
+    lower, upper : float
+        Position limits from the URDF's ``<limit>`` [rad or m]; −inf / +inf for a continuous
+        joint or where the URDF gives none.
+    velocity, effort : float
+        |q̇| and |τ| limits from ``<limit velocity effort>`` [rad/s or m/s, N m or N]; +inf where
+        the URDF gives none (or gives 0, which URDF readers take as "not given").
     """
     name: str
     type: str
     axis: np.ndarray
     origin: np.ndarray
     link: str
+    lower: float = -math.inf
+    upper: float = math.inf
+    velocity: float = math.inf
+    effort: float = math.inf
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,6 +168,13 @@ class Chain:
     def link_names(self):
         """Names of the moving links, base to tip."""
         return tuple(link.name for link in self.links)
+
+    def joint_limits(self):
+        """The URDF limits of the moving joints, base to tip: a dict of four (n,) arrays,
+        ``lower``, ``upper`` [rad or m], ``velocity`` [rad/s or m/s], ``effort`` [N m or N]
+        (±inf where the URDF gives none)."""
+        return {key: np.array([getattr(j, key) for j in self.joints], dtype=float)
+                for key in ("lower", "upper", "velocity", "effort")}
 
 
 class _Reader:
@@ -264,6 +281,31 @@ class _Reader:
         if not (math.isfinite(norm) and norm > 1e-12):
             self.fail(f"joint {joint.name!r} has axis {joint.axis}; expected 3 finite numbers, not all zero")
         return origin, axis / norm
+
+    def limits(self, joint):
+        """(lower, upper, velocity, effort) of a moving joint (see ``ChainJoint``)."""
+        limit = joint.limit
+        lower, upper, velocity, effort = -math.inf, math.inf, math.inf, math.inf
+        if limit is not None:
+            def value(name, attr):
+                v = getattr(limit, attr, None)
+                if v is None:
+                    return None
+                v = float(v)
+                if not math.isfinite(v):
+                    self.fail(f"joint {joint.name!r} has <limit {name}={v}>; expected a finite number")
+                return v
+            lo, up = value("lower", "lower"), value("upper", "upper")
+            vel, eff = value("velocity", "velocity"), value("effort", "effort")
+            if joint.type != "continuous" and lo is not None and up is not None and (lo, up) != (0.0, 0.0):
+                if lo > up:
+                    self.fail(f"joint {joint.name!r} has <limit lower={lo:g} upper={up:g}>; expected lower <= upper")
+                lower, upper = lo, up
+            if vel is not None and vel > 0:
+                velocity = vel
+            if eff is not None and eff > 0:
+                effort = eff
+        return lower, upper, velocity, effort
 
     def origin(self, joint):
         origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=np.float64)
@@ -387,8 +429,10 @@ def read_chain(path, base_link, tip_link, where, moving_joints=TASK_DIM):
         folded = folded @ origin
         if axis is None:
             continue
+        lower, upper, velocity, effort = reader.limits(joint)
         joints.append(ChainJoint(name=joint.name, type=_MOVING[joint.type], axis=_frozen(axis),
-                                 origin=_frozen(folded), link=joint.child))
+                                 origin=_frozen(folded), link=joint.child, lower=lower, upper=upper,
+                                 velocity=velocity, effort=effort))
         links.append(reader.merged_link(joint.child, joint.name))
         folded = np.eye(4)
     return Chain(urdf=reader.path, base_link=base_link, tip_link=tip_link, joints=tuple(joints),

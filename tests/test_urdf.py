@@ -430,3 +430,37 @@ def test_refuses_a_urdf_that_is_not_a_tree(tmp_path):
              r"link 'link5' is the child of two joints, 'j5' and 'finger_joint'; expected a tree")
     _refused(_variant(tmp_path, ('<parent link="link5"/><child link="link6"/>', '<child link="link6"/>')),
              r"not a valid URDF .*expected every <link> and <joint> with a name")
+
+
+@pytest.mark.parametrize("name", UR)
+def test_joint_limits_equal_pinocchios(name):
+    """Reference: Pinocchio's URDF parser (lowerPositionLimit, upperPositionLimit,
+    velocityLimit, effortLimit), which shares no code with yourdfpy."""
+    path = _erd_urdf(name)
+    pin, model = _pin_model(path)
+    limits = read_chain(path, "base_link", "tool0", WHERE).joint_limits()
+    chain = read_chain(path, "base_link", "tool0", WHERE)
+    for k, joint in enumerate(chain.joints):
+        i = model.getJointId(joint.name)
+        iq, iv = model.idx_qs[i], model.idx_vs[i]
+        assert limits["lower"][k] == pytest.approx(model.lowerPositionLimit[iq], abs=1e-12)
+        assert limits["upper"][k] == pytest.approx(model.upperPositionLimit[iq], abs=1e-12)
+        assert limits["velocity"][k] == pytest.approx(model.velocityLimit[iv], abs=1e-12)
+        assert limits["effort"][k] == pytest.approx(model.effortLimit[iv], abs=1e-12)
+
+
+def test_joint_limits_absent_or_continuous_are_infinite(tmp_path):
+    """Reference: the fixture's own <limit> elements (j1 revolute ±3 rad, 100 N m, 3 rad/s; j2
+    continuous: no position limit; j3 prismatic ±0.1 m)."""
+    limits = read_chain(SIX_DOF, "base_link", "tool0", WHERE).joint_limits()
+    assert (limits["lower"][0], limits["upper"][0], limits["effort"][0], limits["velocity"][0]) == (-3, 3, 100, 3)
+    assert limits["lower"][1] == -np.inf and limits["upper"][1] == np.inf
+    assert (limits["lower"][2], limits["upper"][2]) == (-0.1, 0.1)
+    no_limit = tmp_path / "no_limit.urdf"
+    no_limit.write_text(SIX_DOF.read_text().replace('<limit lower="-3" upper="3" effort="100" velocity="3"/>', ""))
+    first = read_chain(no_limit, "base_link", "tool0", WHERE).joint_limits()
+    assert [first[k][0] for k in ("lower", "upper", "velocity", "effort")] == [-np.inf, np.inf, np.inf, np.inf]
+    crossed = tmp_path / "crossed.urdf"
+    crossed.write_text(SIX_DOF.read_text().replace('lower="-3" upper="3" effort="100"', 'lower="1" upper="-1" effort="100"'))
+    with pytest.raises(ScenarioError, match=r"j1.*lower=1 upper=-1.*expected lower <= upper"):
+        read_chain(crossed, "base_link", "tool0", WHERE)
