@@ -81,11 +81,17 @@ inertia = {vec(dual_ur5.OBJECT_INERTIA)}
 
 @pytest.fixture(scope="session")
 def spatial_cache(tmp_path_factory):
-    """One model cache for the session ($PYCOOP_CACHE): the two-UR5 model is generated once."""
+    """One model cache for the session ($PYCOOP_CACHE): the two-UR5 model is generated once.
+
+    ``PYCOOP_TEST_CACHE=DIR`` keeps that cache in DIR across sessions (a developer's repeated
+    runs skip generation; CI leaves it unset and generates every model afresh)."""
     import os
     pytest.importorskip("casadi")
     pytest.importorskip("pinocchio")
-    folder = tmp_path_factory.mktemp("pycoop-cache")
+    keep = os.environ.get("PYCOOP_TEST_CACHE")
+    if keep:
+        Path(keep).mkdir(parents=True, exist_ok=True)
+    folder = Path(keep) if keep else tmp_path_factory.mktemp("pycoop-cache")
     old = os.environ.get("PYCOOP_CACHE")
     os.environ["PYCOOP_CACHE"] = str(folder)
     yield folder
