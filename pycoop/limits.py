@@ -9,8 +9,8 @@ Two kinds of numbers live here:
   |f_i| above it is refused, N / N m) and ``limits.torque`` (|τ_i| is saturated to it, N m,
   with the force integral held while saturated);
 * **bounds on counts and sizes**, checked before anything is allocated or looped over:
-  ticks of a run, scenario file size, TOML nesting depth, and the length of a value echoed in
-  an error message.
+  ticks of a run, points of a sweep, scenario and URDF file sizes, TOML nesting depth and dotted
+  key length, and the length of a value echoed in an error message.
 
 See the README, "Faults and limits".
 """
@@ -18,7 +18,8 @@ import math
 
 from .errors import ScenarioError
 
-__all__ = ["MAX_TICKS", "MAX_FILE_BYTES", "MAX_NESTING", "MAX_ECHO", "SPEED_FACTOR", "FORCE_FACTOR",
+__all__ = ["MAX_TICKS", "MAX_FILE_BYTES", "MAX_NESTING", "MAX_ECHO", "MAX_SWEEP_POINTS", "MAX_KEY_PARTS",
+           "MAX_URDF_BYTES", "SPEED_FACTOR", "FORCE_FACTOR",
            "TORQUE_FACTOR", "TORQUE_ACCELERATION", "derived_limits", "controller_limits", "tick_count",
            "check_int", "short_repr"]
 
@@ -30,6 +31,12 @@ MAX_FILE_BYTES = 1 << 20
 MAX_NESTING = 32
 #: characters of a value's repr shown in an error message
 MAX_ECHO = 80
+#: most points of one sweep (grid sizes × samples): the finished rows stay in memory (a few kB each)
+MAX_SWEEP_POINTS = 1_000_000
+#: most parts of one dotted TOML key (``a.b.c``), checked before the file is parsed
+MAX_KEY_PARTS = MAX_NESTING
+#: largest URDF file read, bytes (example-robot-data's largest, tiago_dual.urdf, has 0.21 MB)
+MAX_URDF_BYTES = 4 << 20
 #: auto limits: max_speed = SPEED_FACTOR × sim.max_speed, max_force = FORCE_FACTOR × sim.max_force
 #: (a measurement the divergence bound would stop a simulation at is still accepted)
 SPEED_FACTOR = FORCE_FACTOR = 2.0

@@ -11,13 +11,14 @@ trajectory can be grasped (reachable, not singular) is checked where a model is 
 """
 import copy
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 from .errors import ScenarioError
-from .limits import MAX_FILE_BYTES, MAX_NESTING, short_repr
+from .limits import MAX_FILE_BYTES, MAX_KEY_PARTS, MAX_NESTING, short_repr
 
 __all__ = ["Scenario", "load_scenario", "builtin_scenarios", "resolve_overrides", "theta_names", "SCHEMA", "AUTO"]
 
@@ -494,6 +495,7 @@ def load_scenario(path_or_name):
     else:
         raise ScenarioError(f"scenario {short_repr(text)}: no such file, and not a built-in "
                             f"({', '.join(builtin_scenarios())})")
+    _check_key_parts(data, source)
     try:
         raw = tomllib.loads(data)
     except tomllib.TOMLDecodeError as exc:
@@ -518,6 +520,25 @@ def _read_text(path):
     except UnicodeDecodeError as exc:
         raise ScenarioError(f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason}); a scenario "
                             "is a TOML file") from None
+
+
+# one part of a TOML key: bare, a basic string (escapes allowed) or a literal string; a dotted
+# key is parts joined by '.' (possessive matches and a start at a part's first character keep the
+# scan linear in the text)
+_KEY_PART = r"""(?:[A-Za-z0-9_-]++|"(?:[^"\\\n]|\\.)*+"|'[^'\n]*+')"""
+_DOTTED_KEY = re.compile(rf"(?<![A-Za-z0-9_-]){_KEY_PART}(?:[ \t]*+\.[ \t]*+{_KEY_PART})++")
+
+
+def _check_key_parts(text, source):
+    """ScenarioError when a dotted key has more than MAX_KEY_PARTS parts, found in the text
+    before it is parsed (the TOML parser takes time quadratic in a key's parts)."""
+    for match in _DOTTED_KEY.finditer(text):
+        if match.group().count(".") >= MAX_KEY_PARTS:
+            parts = len(re.findall(_KEY_PART, match.group()))
+            if parts > MAX_KEY_PARTS:
+                line = text.count("\n", 0, match.start()) + 1
+                raise ScenarioError(f"{source}:{line}: a dotted key of {parts} parts, more than the "
+                                    f"{MAX_KEY_PARTS} a scenario may have (it starts {match.group()[:40]!r})")
 
 
 def _check_nesting(raw, source):

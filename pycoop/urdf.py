@@ -47,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ScenarioError
+from .limits import MAX_URDF_BYTES
 
 __all__ = ["Chain", "ChainJoint", "ChainLink", "TASK_DIM", "read_chain", "description", "arm_kin",
            "arm_theta", "object_theta", "pose_matrix", "kin_names", "theta_names"]
@@ -202,9 +203,13 @@ class _Reader:
         if not self.path.is_file():
             self.fail("no such file; expected a URDF file (relative to the scenario file, or absolute)")
         try:
-            return self.path.read_bytes()
+            with open(self.path, "rb") as fh:
+                data = fh.read(MAX_URDF_BYTES + 1)
         except OSError as exc:
             self.fail(f"cannot be read ({exc.strerror or exc})")
+        if len(data) > MAX_URDF_BYTES:
+            self.fail(f"more than the {MAX_URDF_BYTES} bytes a URDF file may have")
+        return data
 
     def _strict_xml(self, data):
         from lxml import etree

@@ -197,7 +197,7 @@ static int read_file(const char *path, const pycoop_model *model, pycoop_params_
                             k + 1, cursor, fd->type == INT ? "an integer" : "a number");
             }
         }
-        if (k != field_count(fd, model)) {
+        if (cursor || k != field_count(fd, model)) { /* cursor: a value beyond the field's count */
             fclose(fp);
             pycoop_params_free(out);
             return fail(err, errlen, "%s:%ld: field '%s' needs %d value%s, got %s%d", path, lineno, name,

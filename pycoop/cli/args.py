@@ -18,22 +18,30 @@ def parse_set(items):
     (``world.gravity=0,-9.81``), as ``pycoop margins`` takes its lists.
     """
     from ..errors import ScenarioError
+    from ..limits import short_repr
     out = {}
     for item in items or []:
         key, sep, text = item.partition("=")
         if not sep or "." not in key:
-            raise ScenarioError(f"--set {item!r}: expected section.key=value, e.g. control.kp=0.8")
+            raise ScenarioError(f"--set {short_repr(item)}: expected section.key=value, e.g. control.kp=0.8")
+        key = key.strip()
         try:
-            value = tomllib.loads(f"v = {text}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = text
-            if "," in text:
-                try:
-                    value = tomllib.loads(f"v = [{text}]")["v"]
-                except tomllib.TOMLDecodeError:
-                    raise ScenarioError(f"--set {item!r}: {text!r} is not a value; write a list as "
-                                        f"{key.strip()}=[{text}] or {key.strip()}={text}") from None
-        out[key.strip()] = value
+            try:
+                value = tomllib.loads(f"v = {text}")["v"]
+            except tomllib.TOMLDecodeError:
+                value = text
+                if "," in text:
+                    try:
+                        value = tomllib.loads(f"v = [{text}]")["v"]
+                    except tomllib.TOMLDecodeError:
+                        raise ScenarioError(f"--set {short_repr(item)}: {short_repr(text)} is not a value; write a "
+                                            f"list as {key}=[{text}] or {key}={text}") from None
+        except ValueError as exc:
+            if isinstance(exc, ScenarioError):
+                raise
+            # the TOML reader's own limits (e.g. an integer of more than 4300 digits)
+            raise ScenarioError(f"--set {key}: the value {short_repr(text)} cannot be read ({exc})") from None
+        out[key] = value
     return out
 
 

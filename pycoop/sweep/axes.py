@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ScenarioError
+from ..limits import MAX_SWEEP_POINTS
 
 __all__ = ["SweepAxisError", "Axis", "parse_axes", "point_values", "count_points"]
 
@@ -97,6 +98,9 @@ def _grid_axis(scenario, key, spec_value):
         if isinstance(raw, bool) or not math.isfinite(count) or not count.is_integer():
             raise SweepAxisError(f"grid axis {key!r}: count must be a whole number, got {raw!r}")
         count = int(count)
+        if count > MAX_SWEEP_POINTS:
+            raise SweepAxisError(f"grid axis {key!r}: {count} values, more than the {MAX_SWEEP_POINTS} points a "
+                                 f"sweep may have")
         if count < 1:
             raise SweepAxisError(f"grid axis {key!r}: empty range (count = {count}); expected count >= 1")
         if count == 1 and start != stop:
@@ -173,6 +177,12 @@ def parse_axes(scenario, grid=None, perturb=None, samples=0, overrides=None):
     for k in base:
         if k in grid or k in perturb:
             raise SweepAxisError(f"axis {k!r}: also given as a fixed override")
+    total = count_points(axes, samples)
+    if total > MAX_SWEEP_POINTS:
+        sizes = " × ".join([str(len(a.values)) for a in axes if a.kind == "grid"] +
+                           ([f"{samples} samples"] if perturb else []))
+        raise SweepAxisError(f"sweep: {sizes} = {total} points, more than the {MAX_SWEEP_POINTS} a sweep may "
+                             f"have; split it into several sweeps")
     for axis in axes:
         extremes = ([axis.values[0], axis.values[-1]] if not axis.integer else list(axis.values)) \
             if axis.kind == "grid" else [axis.low, axis.high]

@@ -3,6 +3,7 @@ write the table and summary as they finish (see :mod:`pycoop.sweep` for the whol
 from __future__ import annotations
 
 import csv
+import itertools
 import time
 from pathlib import Path
 
@@ -72,18 +73,19 @@ def sweep(scenario, grid=None, perturb=None, samples=0, seed=0, out=None, worker
                                          time.perf_counter() - t0, workers, scheduler, status="running"))
 
     skipped = len(rows)
-    todo = [(i, point_values(axes, samples, seed, i)) for i in range(total) if i not in rows]
+    # the points to run, made one at a time as the executors take them
+    todo = ((i, point_values(axes, samples, seed, i)) for i in range(total) if i not in rows)
+    n_todo = total - skipped
     if max_points is not None:
-        todo = todo[:max_points]
+        todo, n_todo = itertools.islice(todo, max_points), min(n_todo, max_points)
     bar = Progress(total, skipped, progress)
     fh = open(csv_path, "a", newline="") if csv_path else None
     writer = csv.writer(fh) if fh else None
     computed = 0
-    values_of = dict(todo)
 
     def on_done(index, metrics):
         nonlocal computed
-        row = {"index": index, **values_of[index], **metrics}
+        row = {"index": index, **point_values(axes, samples, seed, index), **metrics}
         rows[index] = row
         computed += 1
         if writer is not None:
@@ -97,7 +99,7 @@ def sweep(scenario, grid=None, perturb=None, samples=0, seed=0, out=None, worker
         if isinstance(scheduler, Executor):
             run_local(base, todo, None, on_done, executor=scheduler)
         elif scheduler is None:
-            run_local(base, todo, min(n_workers, max(1, len(todo))), on_done)
+            run_local(base, todo, min(n_workers, max(1, n_todo)), on_done)
         else:
             run_dask(base, todo, scheduler, n_workers, on_done)
     finally:

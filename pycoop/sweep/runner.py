@@ -15,6 +15,7 @@ from .result import CHANNEL_COLUMNS, COLUMNS_METRICS, FLOAT_COLUMNS
 __all__ = ["run_point", "run_local", "run_dask", "cores", "mp_context"]
 
 _MAX_IN_FLIGHT_PER_WORKER = 4
+_PARENT_POLL = 0.25  # s between a worker's checks that its sweep still runs
 _DASK_IN_FLIGHT_PER_WORKER = 16  # more latency to hide than a local pipe
 
 
@@ -71,6 +72,28 @@ def cores():
         return os.cpu_count() or 1
 
 
+def _exit_with_parent(parent):
+    """Worker initializer: a thread ends the worker within ``_PARENT_POLL`` s of its sweep
+    process ``parent`` (pid) dying, or of the worker's own parent changing (a killed sweep's
+    workers would otherwise wait on their queue for ever)."""
+    import threading
+    ppid = os.getppid()
+
+    def watch():
+        while True:
+            time.sleep(_PARENT_POLL)
+            try:
+                os.kill(parent, 0)
+            except ProcessLookupError:
+                os._exit(1)
+            except PermissionError:  # pragma: no cover - a pid reused by another user
+                os._exit(1)
+            if os.getppid() != ppid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="pycoop-sweep-parent", daemon=True).start()
+
+
 def _drive(submit, todo, in_flight, on_done):
     """Keep ``in_flight`` futures of ``submit(index, overrides)`` running until ``todo`` is done."""
     from concurrent.futures import FIRST_COMPLETED, wait
@@ -104,7 +127,8 @@ def run_local(scenario, todo, workers, on_done, executor=None):
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
     try:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp_context()) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp_context(), initializer=_exit_with_parent,
+                                 initargs=(os.getpid(),)) as pool:
             _drive(lambda i, ov: pool.submit(run_point, scenario, i, ov), todo,
                    workers * _MAX_IN_FLIGHT_PER_WORKER, on_done)
     except BrokenProcessPool as exc:
