@@ -14,8 +14,10 @@ inputs in place and checks health and finiteness in C (about 1 µs a call where 
 one call through the runtime's ``pycoop_kernel_eval_batch`` (``Kernel.batch``).
 """
 import ctypes
+import hashlib
 import json
 import os
+import re
 import sys
 import threading
 from pathlib import Path
@@ -24,7 +26,8 @@ import numpy as np
 
 from .errors import LibraryMismatchError
 
-__all__ = ["runtime_path", "package_folder", "builtin_model_folder", "ModelLibrary", "model_library",
+__all__ = ["runtime_path", "package_folder", "builtin_model_folder", "ModelLibrary", "model_library", "read_manifest", "check_prefix",
+           "library_digest", "check_library_file",
            "Kernel", "REBUILD", "binding", "use_binding", "closure_solver", "VERDICT_OK", "VERDICT_UNHEALTHY",
            "VERDICT_NONFINITE", "VERDICT_INPUT"]
 
@@ -149,6 +152,123 @@ def _buffer_shape(shape):
     return (rows,) if cols == 1 else (rows, cols)
 
 
+_PREFIX = re.compile(r"[a-z][a-z0-9_]{0,40}_")
+
+
+def check_prefix(prefix):
+    """Raise ValueError unless ``prefix`` is a C identifier prefix ending in '_' (lower case)."""
+    if not isinstance(prefix, str) or not _PREFIX.fullmatch(prefix):
+        raise ValueError(f"prefix: expected lower-case letters, digits and '_', starting with a letter and "
+                         f"ending with '_' (at most 42 characters), got {prefix!r}")
+
+
+#: keys of a model manifest this module reads, and their JSON types
+_MANIFEST_KEYS = {"name": str, "prefix": str, "source_hash": str, "library": str, "n_joints": int, "n_task": int,
+                  "singular_tolerance": (int, float), "kin_names": list, "theta_names": list, "functions": list}
+
+
+def read_manifest(path):
+    """A model folder's ``manifest.json`` as a dict, refused (LibraryMismatchError naming the
+    file and the key) unless it is a JSON object with the keys a library is loaded by: its
+    ``library`` named ``lib<prefix>`` and each function with its inputs and outputs (name, [rows,
+    cols])."""
+    path = Path(path)
+
+    def fail(what):
+        raise LibraryMismatchError(f"{path}: {what}; regenerate the model (pycoop generate), or {REBUILD}")
+
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        fail(f"no readable model manifest ({exc})")
+    try:
+        m = json.loads(text)
+    except ValueError as exc:
+        fail(f"not valid JSON ({exc})")
+    if not isinstance(m, dict):
+        fail(f"expected a JSON object (the model manifest), got a JSON {type(m).__name__}")
+    for key, kind in _MANIFEST_KEYS.items():
+        if key not in m:
+            fail(f"no key {key!r}")
+        if not isinstance(m[key], kind) or isinstance(m[key], bool):
+            fail(f"key {key!r}: expected {getattr(kind, '__name__', 'a number')}, got {str(m[key])[:40]!r}")
+    try:
+        check_prefix(m["prefix"])
+    except ValueError as exc:
+        fail(str(exc))
+    if m["library"] != "lib" + m["prefix"].rstrip("_"):
+        fail(f"key 'library': expected 'lib' and the prefix without its last '_', got {m['library'][:60]!r}")
+    for i, spec in enumerate(m["functions"]):
+        where = f"functions[{i}]"
+        if not (isinstance(spec, dict) and isinstance(spec.get("name"), str) and spec["name"].startswith(m["prefix"])):
+            fail(f"{where}: expected an object whose 'name' starts with the prefix {m['prefix']!r}")
+        for kind in ("inputs", "outputs"):
+            ports = spec.get(kind)
+            if not isinstance(ports, list) or not all(
+                    isinstance(port, dict) and isinstance(port.get("name"), str) and isinstance(port.get("shape"), list)
+                    and len(port["shape"]) == 2 and all(type(n) is int and n >= 0 for n in port["shape"])
+                    for port in ports):
+                fail(f"{where} ({spec['name']}) {kind}: expected a list of {{name, shape: [rows, cols]}}")
+    return m
+
+
+def library_digest(path):
+    """(size in bytes, SHA-256 hex) of a file, read in blocks."""
+    digest = hashlib.sha256()
+    size = 0
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+            size += len(block)
+    return size, digest.hexdigest()
+
+
+def check_library_file(manifest, path):
+    """Refuse (LibraryMismatchError naming the file) a library whose size or SHA-256 differs from
+    what its manifest records (``library_size``, ``library_sha256``: written when it was compiled
+    at user time; the built-in models, compiled by the package's build, record none). Checked
+    before the library is loaded: a truncated library would crash the process when mapped."""
+    want_size, want_sha = manifest.get("library_size"), manifest.get("library_sha256")
+    if want_size is None and want_sha is None:
+        return
+    size, sha = library_digest(path)
+    if size != want_size:
+        raise LibraryMismatchError(f"{path}: {size} bytes, its manifest records {want_size} (truncated or "
+                                   f"replaced); regenerate the model (pycoop generate)")
+    if sha != want_sha:
+        raise LibraryMismatchError(f"{path}: SHA-256 {sha[:16]}..., its manifest records {str(want_sha)[:16]}... "
+                                   f"(the file was changed); regenerate the model (pycoop generate)")
+
+
+def _check_ports(library, spec):
+    """Refuse a manifest function whose inputs or outputs (count, names, shapes) differ from the
+    compiled kernel's own (CasADi's ``<f>_n_in``, ``<f>_name_in``, ``<f>_sparsity_in`` and the
+    same for outputs): the shapes size the buffers the kernel writes into. Every pycoop kernel
+    port is dense (CasADi's compact sparsity [rows, cols, 1])."""
+    sym = spec["name"]
+    for kind in ("in", "out"):
+        ports = spec[kind + "puts"]
+        count = getattr(library.cdll, f"{sym}_n_{kind}")
+        count.restype, count.argtypes = ctypes.c_int, []
+        name_of = getattr(library.cdll, f"{sym}_name_{kind}")
+        name_of.restype, name_of.argtypes = ctypes.c_char_p, [ctypes.c_int]
+        sparsity = getattr(library.cdll, f"{sym}_sparsity_{kind}")
+        sparsity.restype, sparsity.argtypes = _INT_P, [ctypes.c_int]
+        where = f"{library.folder / 'manifest.json'}: {sym}"
+        if count() != len(ports):
+            raise LibraryMismatchError(f"{where}: {len(ports)} {kind}puts in the manifest, {count()} in "
+                                       f"{library.path}; regenerate the model (pycoop generate)")
+        for i, port in enumerate(ports):
+            sp = sparsity(i)
+            name = (name_of(i) or b"").decode("utf-8", "replace")
+            got, dense = ([sp[0], sp[1]], sp[2] == 1) if sp else (None, False)
+            if name != port["name"] or got != port["shape"] or not dense:
+                raise LibraryMismatchError(
+                    f"{where} {kind}put {i}: {port['name']!r} of shape {port['shape']} in the manifest, "
+                    f"{name!r} of shape {got}{'' if dense else ' (not dense)'} in {library.path}; "
+                    f"regenerate the model (pycoop generate)")
+
+
 class ModelLibrary:
     """One loaded model library: its manifest, its ctypes handle and the address of its table.
 
@@ -158,27 +278,32 @@ class ModelLibrary:
 
     def __init__(self, folder):
         self.folder = Path(folder).resolve()
-        path = self.folder / "manifest.json"
-        try:
-            self.manifest = json.loads(path.read_text())
-        except (OSError, ValueError) as exc:
-            raise LibraryMismatchError(f"{path}: no readable model manifest ({exc}); {REBUILD}") from None
-        m = self.manifest
+        self.manifest = m = read_manifest(self.folder / "manifest.json")
         self.name, self.prefix, self.hash = m["name"], m["prefix"], m["source_hash"]
         self.path = _shared_library(self.folder, m["library"])
-        self.cdll = ctypes.CDLL(str(self.path))
-        table = getattr(self.cdll, self.prefix + "model")
+        check_library_file(m, self.path)
+        try:
+            self.cdll = ctypes.CDLL(str(self.path))
+            table = getattr(self.cdll, self.prefix + "model")
+        except (OSError, AttributeError) as exc:
+            raise LibraryMismatchError(f"{self.path}: not a loadable model library ({exc}); regenerate the model "
+                                       f"(pycoop generate), or {REBUILD}") from None
         table.restype, table.argtypes = ctypes.c_void_p, []
         self.table = table()
         from . import _abi
         _abi.check_model_table(self)
         self.functions = {f["name"][len(self.prefix):]: f for f in m["functions"]}
         for spec in m["functions"]:
-            sym = getattr(self.cdll, spec["name"])
+            try:
+                sym = getattr(self.cdll, spec["name"])
+                work = getattr(self.cdll, spec["name"] + "_work")
+            except AttributeError:
+                raise LibraryMismatchError(f"{self.folder / 'manifest.json'}: function {spec['name']!r} is not in "
+                                           f"{self.path}; regenerate the model (pycoop generate)") from None
             sym.restype = ctypes.c_int
             sym.argtypes = [ctypes.POINTER(_DOUBLE_P), ctypes.POINTER(_DOUBLE_P), _INT_P, _DOUBLE_P, ctypes.c_int]
-            work = getattr(self.cdll, spec["name"] + "_work")
             work.restype, work.argtypes = ctypes.c_int, [_INT_P] * 4
+            _check_ports(self, spec)
 
     def kernel(self, name):
         """A ``Kernel`` (own buffers) for the generated function ``<prefix><name>``."""

@@ -19,13 +19,12 @@ then ``models/<hash[:16]>-<prefix>``.
 """
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
-from ._library import package_folder
+from ._library import check_prefix, library_digest, package_folder, read_manifest
 
 __all__ = ["cache_root", "cache_folder", "compile_model", "check_prefix", "description_hash", "STRICT_FLAGS",
            "NATIVE_FLAGS", "compile_flags"]
@@ -34,14 +33,6 @@ STRICT_FLAGS = ("-std=c99", "-O3", "-DNDEBUG", "-fPIC", "-Wall", "-Wextra", "-pe
                 "-fno-math-errno", "-fno-semantic-interposition")
 #: Added to STRICT_FLAGS for a spatial model unless $PYCOOP_NATIVE is "0" (module docstring).
 NATIVE_FLAGS = ("-march=native", "-ffp-contract=fast")
-_PREFIX = re.compile(r"[a-z][a-z0-9_]{0,40}_")
-
-
-def check_prefix(prefix):
-    """Raise ValueError unless ``prefix`` is a C identifier prefix ending in '_' (lower case)."""
-    if not isinstance(prefix, str) or not _PREFIX.fullmatch(prefix):
-        raise ValueError(f"prefix: expected lower-case letters, digits and '_', starting with a letter and "
-                         f"ending with '_' (at most 42 characters), got {prefix!r}")
 
 
 def cache_root():
@@ -73,12 +64,14 @@ def compile_flags(spatial=True):
 
 
 def compile_model(folder):
-    """Compile ``folder``'s ``<prefix>kernels.c`` and ``<prefix>model.c`` into its library; return
-    the library's path. Raises RuntimeError with the compiler's output on failure."""
+    """Compile ``folder``'s ``<prefix>kernels.c`` and ``<prefix>model.c`` into its library and
+    record the library's size and SHA-256 in its manifest (``library_size``, ``library_sha256``,
+    checked before every load); return the library's path. Raises RuntimeError with the
+    compiler's output on failure."""
     folder = Path(folder)
-    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest_path = folder / "manifest.json"
+    manifest = read_manifest(manifest_path)
     prefix = manifest["prefix"]
-    check_prefix(prefix)
     suffix = ".dylib" if sys.platform == "darwin" else ".so"
     target = folder / (manifest["library"] + suffix)
     compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
@@ -92,4 +85,8 @@ def compile_model(folder):
     if proc.returncode:
         raise RuntimeError(f"compiling {folder} failed ({' '.join(command)}):\n{proc.stderr.strip()}")
     os.replace(str(target) + ".tmp", target)
+    manifest["library_size"], manifest["library_sha256"] = library_digest(target)
+    scratch = manifest_path.with_name(manifest_path.name + ".tmp")
+    scratch.write_text(json.dumps(manifest, indent=2) + "\n")
+    os.replace(scratch, manifest_path)
     return target

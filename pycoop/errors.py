@@ -1,6 +1,6 @@
 """Exceptions of pycoop; each subclasses a built-in so callers may catch either."""
 
-__all__ = ["ScenarioError", "SingularConfigurationError", "LibraryMismatchError",
+__all__ = ["ScenarioError", "SingularConfigurationError", "LibraryMismatchError", "ModelCacheError",
            "SimulationDiverged", "NumericalOverflowError"]
 
 
@@ -14,6 +14,10 @@ class SingularConfigurationError(ValueError):
 
 class LibraryMismatchError(RuntimeError):
     """The compiled library does not match this package's manifest."""
+
+
+class ModelCacheError(RuntimeError):
+    """A model folder cannot be written, locked or replaced; the message names the folder."""
 
 
 class SimulationDiverged(RuntimeError):

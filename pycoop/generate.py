@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 __all__ = ["source_tree", "symbolic_package", "symbolic_module", "generate", "check", "generate_model",
-           "CASADI_HINT"]
+           "write_model", "CASADI_HINT"]
 
 CASADI_HINT = 'pip install "pycoop[generate]"'
 _SOURCE_PACKAGE = "_pycoop_symbolic_source"
@@ -91,26 +91,44 @@ def check(root=None):
 PLANAR_DESCRIPTION = {"kind": "planar", "n_joints": 3, "task_dim": 3}
 
 
-def generate_model(out=None, name=None, prefix=None, description=None, compile=True, progress=None):
-    """Generate a model under its own prefix into ``out`` (default: the cache folder of its
-    content hash) and compile its library there; return the folder.
-
-    ``description`` is a spatial model's (``pycoop.spatial.description``) or None for the planar
-    model; ``name`` defaults to ``"<kind>_" + hash[:10]``, ``prefix`` to ``"pycoop_<name>_"``.
-    """
+def _names(description, name, prefix):
+    """(description, digest, name, prefix) of a user-time model, defaults filled in, the prefix checked."""
     from . import build
-    codegen = symbolic_package().codegen
     description = PLANAR_DESCRIPTION if description is None else description
-    digest = codegen.source_hash(description)
+    digest = build.description_hash(description)
     name = name or f"{description['kind']}_{digest[:10]}"
     prefix = prefix or f"pycoop_{name}_"
     build.check_prefix(prefix)
+    return description, digest, name, prefix
+
+
+def generate_model(out=None, name=None, prefix=None, description=None, compile=True, progress=None):
+    """Generate a model under its own prefix into ``out`` (default: the cache folder of its
+    content hash) and compile its library there; return the folder (absolute).
+
+    ``description`` is a spatial model's (``pycoop.spatial.description``) or None for the planar
+    model; ``name`` defaults to ``"<kind>_" + hash[:10]``, ``prefix`` to ``"pycoop_<name>_"``.
+    The folder is written whole or not at all, one process at a time (``pycoop.model_cache``).
+    """
+    from . import build, model_cache
+    description, digest, name, prefix = _names(description, name, prefix)
     folder = Path(out) if out is not None else build.cache_folder(digest, prefix)
+    return model_cache.build(folder, lambda tmp: write_model(tmp, name, prefix, description, compile, progress,
+                                                              shown=folder), say=progress)
+
+
+def write_model(folder, name, prefix, description, compile=True, progress=None, shown=None):
+    """Write a model's files into ``folder`` as it is and compile its library there (no lock:
+    ``pycoop.model_cache.build`` calls this on its temporary folder; ``shown``: the folder named
+    in progress messages)."""
+    from . import build
+    shown = shown or folder
+    codegen = symbolic_package().codegen
     if progress:
-        progress(f"generating model {name!r} (prefix {prefix}) into {folder}")
+        progress(f"generating model {name!r} (prefix {prefix}) into {shown}")
     codegen.write(folder, name=name, prefix=prefix, description=description)
     if compile:
         if progress:
-            progress(f"compiling {folder / ('lib' + prefix.rstrip('_'))}")
+            progress(f"compiling {Path(shown) / ('lib' + prefix.rstrip('_'))}")
         build.compile_model(folder)
     return folder

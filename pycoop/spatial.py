@@ -13,7 +13,6 @@ the cache (``pycoop.build.cache_folder``) or, where CasADi is installed, generat
 it there once.
 """
 import copy
-import json
 import sys
 from pathlib import Path
 
@@ -151,25 +150,27 @@ def path_parameters(scenario, start_position, start_rotation):
 
 def model_library_for(scenario, progress=None, out=None, name=None, prefix=None):
     """The compiled model of a spatial scenario: from the cache, or generated and compiled there
-    (needs CasADi: ``pip install "pycoop[generate]"``), saying so on stderr. ``out``, ``name``,
-    ``prefix``: another folder, model name and symbol prefix (default: the cache's, ``s<hash>``)."""
-    from . import build
-    from ._library import model_library
+    (needs CasADi: ``pip install "pycoop[generate]"``), saying so on stderr; a cached folder that
+    is incomplete, damaged or does not load is rebuilt (``pycoop.model_cache``). ``out``,
+    ``name``, ``prefix``: another folder, model name and symbol prefix (default: the cache's,
+    ``s<hash>``)."""
+    from . import build, model_cache
     desc = description(scenario)
     digest = build.description_hash(desc)
     name = name or f"s{digest[:10]}"
     prefix = prefix or f"pycoop_{name}_"
     build.check_prefix(prefix)
     folder = Path(out) if out is not None else build.cache_folder(digest, prefix)
-    manifest = folder / "manifest.json"
-    if not manifest.exists() or json.loads(manifest.read_text()).get("source_hash") != digest:
-        from .generate import CASADI_HINT, generate_model
+    say = progress or (lambda text: print(f"pycoop: {text}", file=sys.stderr, flush=True))
+
+    def write(tmp):
+        from .generate import CASADI_HINT, write_model
         try:
             import casadi  # noqa: F401
         except ImportError:
             raise ScenarioError(f"{scenario.source}: its model is not in the cache ({folder}) and generating it "
                                 f"needs CasADi: {CASADI_HINT}") from None
-        say = progress or (lambda text: print(f"pycoop: {text}", file=sys.stderr, flush=True))
         say(f"generating the model of {scenario.source} (first use; takes about a minute)")
-        generate_model(out=folder, name=name, prefix=prefix, description=desc, progress=say)
-    return model_library(folder)
+        write_model(tmp, name, prefix, desc, progress=say, shown=folder)
+
+    return model_cache.cached_library(folder, digest, write, say)
