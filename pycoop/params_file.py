@@ -1,6 +1,7 @@
 """Plain-text parameter files for C programs: ``pycoop export-params SCENARIO --out FILE``.
 
-The file names its model (``model NAME HASH``), then holds the C structs
+The file names its model (``model NAME HASH PREFIX``) and the size and SHA-256 of its library
+(``library BYTES SHA256``: ``pycoop_rt_loop --model`` checks them before loading it), then holds the C structs
 ``pycoop_controller_params`` and ``pycoop_plant_params`` of pycoop.h, one line per field
 (``controller.FIELD`` / ``plant.FIELD``, nested structs as ``controller.reference.FIELD`` and
 ``plant.disturbance.FIELD``), in the header's order — the model-sized arrays (kin, Θ) with the
@@ -43,6 +44,7 @@ def _text(values):
 
 def format_params(scenario):
     """The parameter file of ``scenario`` (a Scenario, path or built-in name) as a string."""
+    from ._library import library_digest
     from ._pack import closure_start, initial_state, pack
     from .scenario import load_scenario
     scenario = load_scenario(scenario)
@@ -56,7 +58,8 @@ def format_params(scenario):
            "# one field of pycoop.h's structs per line: NAME VALUES...; x0 = (q, dq) of arm a, qc0 arm b's q",
            "# written by `pycoop export-params`; read by cbuild/examples/params_file.c",
            f"# model library: {packed.library.path}",
-           f"model {packed.library.name} {packed.library.hash} {packed.library.prefix}"]
+           f"model {packed.library.name} {packed.library.hash} {packed.library.prefix}",
+           "library {} {}".format(*library_digest(packed.library.path))]
     for key, values in _lines(packed.controller, "controller", packed.arrays):
         out.append(f"{key} {_text(values)}")
     for key, values in _lines(packed.plant, "plant", packed.arrays):
@@ -82,8 +85,8 @@ def read_params(path):
             continue
         if parts[0] in out:
             raise ValueError(f"{path}: field {parts[0]!r} given twice")
-        if parts[0] == "model":
-            out["model"] = parts[1:]
+        if parts[0] in ("model", "library"):
+            out[parts[0]] = parts[1:]
             continue
         out[parts[0]] = [int(v) if parts[0].endswith(("delay_periods", "adaptation_sign", "substeps")) else float(v)
                          for v in parts[1:]]

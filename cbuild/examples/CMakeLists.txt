@@ -1,6 +1,6 @@
-# The example real-time loop, pycoop_rt_loop (rt_loop.c + the params-file reader).
+# The example real-time loop, pycoop_rt_loop (rt_loop.c + the params-file reader + SHA-256).
 # Included from the top-level CMakeLists.txt with add_subdirectory(cbuild/examples).
-add_executable(pycoop_rt_loop rt_loop.c params_file.c)
+add_executable(pycoop_rt_loop rt_loop.c params_file.c sha256.c)
 target_link_libraries(pycoop_rt_loop PRIVATE pycoop pycoop_planar m ${CMAKE_DL_LIBS})
 set_target_properties(pycoop_rt_loop PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(pycoop_rt_loop PRIVATE -Wall -Wextra -pedantic -Werror)

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { REAL, INT, KIN, THETA, MODEL, STATE, JOINTS };
+enum { REAL, INT, KIN, THETA, MODEL, LIBRARY, STATE, JOINTS };
 
 typedef struct {
     const char *name;
@@ -23,6 +23,7 @@ typedef struct {
 
 static const field FIELDS[] = {
     {"model", 0, 2, MODEL},
+    {"library", 0, 2, LIBRARY},
     CP(kin, 0, KIN),
     CP(theta0, 0, THETA),
     CP(adaptation_gain, 0, THETA),
@@ -111,6 +112,22 @@ static int read_line(FILE *fp, char *line, size_t size)
     return len > 0 ? 1 : 0;
 }
 
+/* The rest of a `library BYTES SHA256` line (after its name, strtok_r state *save): 0 and the
+ * values when it holds a positive size and 64 lower-case hex digits, nothing more; else -1. */
+static int library_line(char **save, long *size, char sha[65])
+{
+    const char *bytes = strtok_r(0, " \t\r\n", save), *hex = strtok_r(0, " \t\r\n", save);
+    char *end;
+    if (!bytes || !hex || strtok_r(0, " \t\r\n", save) || strlen(hex) != 64 ||
+        strspn(hex, "0123456789abcdef") != 64)
+        return -1;
+    errno = 0;
+    *size = strtol(bytes, &end, 10);
+    if (errno || end == bytes || *end || *size <= 0) return -1;
+    memcpy(sha, hex, 65);
+    return 0;
+}
+
 static int read_file(const char *path, const pycoop_model *model, pycoop_params_file *out, char *err,
                      size_t errlen)
 {
@@ -173,6 +190,16 @@ static int read_file(const char *path, const pycoop_model *model, pycoop_params_
             }
             continue;
         }
+        if (fd->type == LIBRARY) {
+            long size;
+            char sha[65];
+            if (library_line(&save, &size, sha)) {
+                fclose(fp);
+                return fail(err, errlen, "%s:%ld: expected 'library BYTES SHA256' (the model library's size and "
+                            "SHA-256, 64 hex digits)", path, lineno);
+            }
+            continue;
+        }
         if (fd->type == KIN || fd->type == THETA) {
             *(double **)((char *)out + fd->offset) = next;
             next += field_count(fd, model);
@@ -222,27 +249,51 @@ int pycoop_params_read(const char *path, const pycoop_model *model, pycoop_param
     return rc;
 }
 
+/* The tokens after NAME on the first line whose first token is NAME (strtok_r into line), or -1. */
+static int find_line(FILE *fp, const char *name, char *line, size_t size, char **save, long *lineno)
+{
+    while (fgets(line, (int)size, fp)) {
+        const char *first = strtok_r(line, " \t\r\n", save);
+        ++*lineno;
+        if (first && !strcmp(first, name)) return 0;
+    }
+    return -1;
+}
+
 int pycoop_params_model(const char *path, char *prefix, size_t size, char *err, size_t errlen)
 {
-    char line[PYCOOP_PARAMS_LINE_MAX + 1];
+    char line[PYCOOP_PARAMS_LINE_MAX + 1], *save = 0;
+    const char *tokens[3];
     long lineno = 0;
+    int k;
     FILE *fp;
     if (!path || !prefix || !size) return fail(err, errlen, "pycoop_params_model: null argument");
     if (!(fp = fopen(path, "r"))) return fail(err, errlen, "%s: %s", path, strerror(errno));
-    while (fgets(line, sizeof line, fp)) {
-        char *save = 0, *name = strtok_r(line, " \t\r\n", &save);
-        ++lineno;
-        if (name && !strcmp(name, "model")) {
-            const char *tokens[3];
-            int k;
-            for (k = 0; k < 3; ++k) tokens[k] = strtok_r(0, " \t\r\n", &save);
-            fclose(fp);
-            if (!tokens[2] || strlen(tokens[2]) + 1 > size)
-                return fail(err, errlen, "%s:%ld: expected 'model NAME HASH PREFIX'", path, lineno);
-            memcpy(prefix, tokens[2], strlen(tokens[2]) + 1);
-            return 0;
-        }
+    if (find_line(fp, "model", line, sizeof line, &save, &lineno)) {
+        fclose(fp);
+        return fail(err, errlen, "%s: no 'model NAME HASH PREFIX' line", path);
     }
     fclose(fp);
-    return fail(err, errlen, "%s: no 'model NAME HASH PREFIX' line", path);
+    for (k = 0; k < 3; ++k) tokens[k] = strtok_r(0, " \t\r\n", &save);
+    if (!tokens[2] || strlen(tokens[2]) + 1 > size)
+        return fail(err, errlen, "%s:%ld: expected 'model NAME HASH PREFIX'", path, lineno);
+    memcpy(prefix, tokens[2], strlen(tokens[2]) + 1);
+    return 0;
+}
+
+int pycoop_params_library(const char *path, long *bytes, char sha256[65], char *err, size_t errlen)
+{
+    char line[PYCOOP_PARAMS_LINE_MAX + 1], *save = 0;
+    long lineno = 0;
+    int rc;
+    FILE *fp;
+    if (!path || !bytes || !sha256) return fail(err, errlen, "pycoop_params_library: null argument");
+    if (!(fp = fopen(path, "r"))) return fail(err, errlen, "%s: %s", path, strerror(errno));
+    rc = find_line(fp, "library", line, sizeof line, &save, &lineno);
+    fclose(fp);
+    if (rc) return fail(err, errlen, "%s: no 'library BYTES SHA256' line (written by pycoop export-params)", path);
+    if (library_line(&save, bytes, sha256))
+        return fail(err, errlen, "%s:%ld: expected 'library BYTES SHA256' (the model library's size and "
+                    "SHA-256, 64 hex digits)", path, lineno);
+    return 0;
 }

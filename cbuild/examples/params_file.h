@@ -8,7 +8,9 @@
  * NAME is the path of a field of pycoop.h's structs: `controller.FIELD` for
  * pycoop_controller_params (nested: `controller.reference.FIELD`), `plant.FIELD` for
  * pycoop_plant_params (nested: `plant.disturbance.FIELD`), `model` (the model's name and hash,
- * checked against the model the program links), and `x0` for the initial state (q then q̇ of
+ * checked against the model the program links), `library` (the size in bytes and SHA-256 of the
+ * model library the file was written for, which a program checks before it loads that library:
+ * pycoop_params_library), and `x0` for the initial state (q then q̇ of
  * arm a, 2n numbers). Every field must appear exactly once, with exactly as many values as the
  * field has elements — the model-sized arrays kin (model->n_kin) and theta/theta0/
  * adaptation_gain (model->n_theta); the fixed arrays of pycoop.h (PYCOOP_MAX_DOF per-joint and
@@ -19,6 +21,7 @@
  * the fields in pycoop.h's order:
  *
  *     model NAME HASH PREFIX
+ *     library BYTES SHA256
  *     controller.kin  controller.theta0  controller.adaptation_gain  controller.lambda_p
  *     controller.gamma  controller.kp  controller.ki  controller.boundary_layer
  *     controller.arm_disturbance_bound  controller.object_disturbance_bound
@@ -60,6 +63,9 @@ int pycoop_params_read(const char *path, const pycoop_model *model, pycoop_param
 /* The symbol prefix of the model a file was written for (its `model NAME HASH PREFIX` line),
  * so that a program can find `<prefix>model` in a model library before reading the rest. */
 int pycoop_params_model(const char *path, char *prefix, size_t size, char *err, size_t errlen);
+/* The size (bytes) and SHA-256 (64 lower-case hex digits) of the model library a file was written
+ * for (its `library BYTES SHA256` line): check them before loading the library. */
+int pycoop_params_library(const char *path, long *bytes, char sha256[65], char *err, size_t errlen);
 /* Release what pycoop_params_read allocated (safe on a zeroed or already freed struct). */
 void pycoop_params_free(pycoop_params_file *pf);
 

@@ -7,7 +7,8 @@
  * of pycoop.h, one line per field, x0 = (q, q̇) of arm a and qc0, arm b's joints. The model is
  * the built-in planar one (linked), or with --model a model library loaded at start (dlopen; its
  * table `<prefix>model` with the prefix the params file names, e.g. a spatial model from the
- * cache: the file's "# model library:" comment gives its path).
+ * cache: the file's "# model library:" comment gives its path), refused unless its size and
+ * SHA-256 are those the file's `library` line records.
  *
  * Every tick k (simulated time t_k = k h, h = controller.period) the loop
  *   1. sleeps to its absolute deadline start + k / rate (clock_nanosleep, CLOCK_MONOTONIC,
@@ -55,6 +56,7 @@
 #include <pycoop_planar_kernels.h>
 
 #include "params_file.h"
+#include "sha256.h"
 
 /* The model this loop runs: the built-in planar model, linked as libpycoop_planar. */
 PYCOOP_EXPORT const pycoop_model *pycoop_planar_model(void);
@@ -177,8 +179,22 @@ int main(int argc, char **argv)
         char prefix[128], symbol[160];
         void *handle;
         const pycoop_model *(*table)(void);
-        if (pycoop_params_model(path, prefix, sizeof prefix, err, sizeof err)) {
+        char want_sha[65], got_sha[65];
+        long want_size, got_size;
+        if (pycoop_params_model(path, prefix, sizeof prefix, err, sizeof err) ||
+            pycoop_params_library(path, &want_size, want_sha, err, sizeof err)) {
             fprintf(stderr, "pycoop_rt_loop: %s\n", err);
+            return 2;
+        }
+        /* the library the file was written for, byte for byte, before it is mapped */
+        if (pycoop_sha256_file(library, &got_size, got_sha)) {
+            fprintf(stderr, "pycoop_rt_loop: --model %s: %s\n", library, strerror(errno));
+            return 2;
+        }
+        if (got_size != want_size || strcmp(got_sha, want_sha)) {
+            fprintf(stderr, "pycoop_rt_loop: --model %s: %ld bytes, SHA-256 %.16s...; %s was written for a library "
+                    "of %ld bytes, SHA-256 %.16s... (a truncated or another library: regenerate the model, or "
+                    "export the params file again)\n", library, got_size, got_sha, path, want_size, want_sha);
             return 2;
         }
         if (!(handle = dlopen(library, RTLD_NOW | RTLD_LOCAL))) {
