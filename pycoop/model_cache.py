@@ -32,7 +32,7 @@ def problem(folder, digest=None):
     from ._library import _shared_library, check_library_file, read_manifest
     folder = Path(folder)
     if not folder.is_dir():
-        return f"{folder} does not exist"
+        return "not built yet"
     try:
         manifest = read_manifest(folder / "manifest.json")
         if digest is not None and manifest["source_hash"] != digest:
