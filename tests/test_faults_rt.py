@@ -74,3 +74,66 @@ def test_reader_accepts_a_4095_character_line_and_names_a_nul_byte(rt_loop, para
     nul.write_bytes(b"# a\x00b\n" + text.encode())
     proc = _run(rt_loop, nul, "--no-sleep", "--duration", "0.01")
     assert proc.returncode == 2 and "NUL byte" in proc.stderr, proc.stderr
+
+
+# --------------------------------------------------------------------------- issue 20, items 8 and 14
+def _library_of(params):
+    """The model library a params file was written for (its '# model library:' comment)."""
+    line = next(t for t in params.read_text().splitlines() if t.startswith("# model library: "))
+    return Path(line.split(": ", 1)[1])
+
+
+def test_params_file_records_the_library_size_and_sha256(params):
+    import hashlib
+    data = _library_of(params).read_bytes()
+    line = next(t for t in params.read_text().splitlines() if t.startswith("library "))
+    # reference: hashlib over the file's bytes, read here
+    assert line.split() == ["library", str(len(data)), hashlib.sha256(data).hexdigest()]
+
+
+@pytest.mark.parametrize("damage", ["none", "truncated", "emptied", "one bit"])
+def test_model_library_is_checked_before_it_is_loaded(rt_loop, params, tmp_path, damage):
+    """--model with a truncated library killed the loop with SIGBUS: its size and SHA-256 are
+    checked against the params file's 'library' line first (and an intact copy runs)."""
+    library = tmp_path / _library_of(params).name
+    shutil.copyfile(_library_of(params), library)
+    data = library.read_bytes()
+    if damage == "truncated":
+        library.write_bytes(data[:len(data) // 2])
+    elif damage == "emptied":
+        library.write_bytes(b"")
+    elif damage == "one bit":
+        library.write_bytes(data[:100] + bytes([data[100] ^ 1]) + data[101:])
+    proc = _run(rt_loop, params, "--model", library, "--no-sleep", "--duration", "0.01")
+    if damage == "none":
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        return
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert f"--model {library}: {len(library.read_bytes())} bytes, SHA-256" in proc.stderr, proc.stderr
+    assert f"was written for a library of {len(data)} bytes" in proc.stderr
+
+
+@pytest.mark.parametrize("line, message", [
+    ("library 12 abc", "expected 'library BYTES SHA256'"),
+    ("library 12 " + "0" * 64 + " extra", "expected 'library BYTES SHA256'"),
+    (None, "field 'library' is missing"),
+])
+def test_malformed_library_line_is_refused(rt_loop, params, tmp_path, line, message):
+    bad = tmp_path / "bad.params"
+    lines = [t for t in params.read_text().splitlines() if not t.startswith("library ")]
+    bad.write_text("\n".join(lines + ([line] if line else [])) + "\n")
+    proc = _run(rt_loop, bad, "--no-sleep", "--duration", "0.01")
+    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
+
+
+@pytest.mark.parametrize("field, extra", [("controller.period", "0.0005 0.25 garbage"),
+                                          ("controller.kp", " ".join(["1.0"] * 7)),
+                                          ("x0", " ".join(["0.1"] * 7))])
+def test_extra_values_on_a_line_are_refused(rt_loop, params, tmp_path, field, extra):
+    """A field with more values than it has elements was read up to its count and ran."""
+    bad = tmp_path / "extra.params"
+    bad.write_text("".join((f"{field} {extra}\n" if t.split(" ", 1)[0] == field else t)
+                           for t in params.read_text().splitlines(keepends=True)))
+    proc = _run(rt_loop, bad, "--no-sleep", "--duration", "0.01")
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert f"field '{field}' needs" in proc.stderr and "got more than" in proc.stderr, proc.stderr
