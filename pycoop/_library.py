@@ -26,10 +26,9 @@ import numpy as np
 
 from .errors import LibraryMismatchError
 
-__all__ = ["runtime_path", "package_folder", "builtin_model_folder", "ModelLibrary", "model_library", "read_manifest", "check_prefix",
-           "library_digest", "check_library_file",
-           "Kernel", "REBUILD", "binding", "use_binding", "closure_solver", "VERDICT_OK", "VERDICT_UNHEALTHY",
-           "VERDICT_NONFINITE", "VERDICT_INPUT"]
+__all__ = ["runtime_path", "package_folder", "builtin_model_folder", "ModelLibrary", "model_library",
+           "shared_library", "read_manifest", "check_prefix", "library_digest", "check_library_file", "Kernel", "REBUILD", "binding",
+           "use_binding", "closure_solver", "VERDICT_OK", "VERDICT_UNHEALTHY", "VERDICT_NONFINITE", "VERDICT_INPUT"]
 
 _HERE = Path(__file__).resolve().parent
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
@@ -127,7 +126,9 @@ def package_folder():
     return folder
 
 
-def _shared_library(folder, stem):
+def shared_library(folder, stem):
+    """The compiled library ``stem`` (``.so``, ``.dylib`` or ``.dll``) in ``folder``, or a
+    LibraryMismatchError naming both."""
     for suffix in _SUFFIXES:
         path = Path(folder) / (stem + suffix)
         if path.exists():
@@ -138,7 +139,7 @@ def _shared_library(folder, stem):
 def runtime_path():
     """Path of the runtime library: $PYCOOP_LIBRARY, or the compiled copy (``package_folder``)."""
     env = os.environ.get("PYCOOP_LIBRARY")
-    return Path(env) if env else _shared_library(package_folder(), "libpycoop")
+    return Path(env) if env else shared_library(package_folder(), "libpycoop")
 
 
 def builtin_model_folder(name="planar"):
@@ -231,7 +232,11 @@ def check_library_file(manifest, path):
     want_size, want_sha = manifest.get("library_size"), manifest.get("library_sha256")
     if want_size is None and want_sha is None:
         return
-    size, sha = library_digest(path)
+    try:
+        size, sha = library_digest(path)
+    except OSError as exc:
+        raise LibraryMismatchError(f"{path}: cannot be read ({exc.strerror or exc}); regenerate the model "
+                                   f"(pycoop generate)") from None
     if size != want_size:
         raise LibraryMismatchError(f"{path}: {size} bytes, its manifest records {want_size} (truncated or "
                                    f"replaced); regenerate the model (pycoop generate)")
@@ -280,7 +285,7 @@ class ModelLibrary:
         self.folder = Path(folder).resolve()
         self.manifest = m = read_manifest(self.folder / "manifest.json")
         self.name, self.prefix, self.hash = m["name"], m["prefix"], m["source_hash"]
-        self.path = _shared_library(self.folder, m["library"])
+        self.path = shared_library(self.folder, m["library"])
         check_library_file(m, self.path)
         try:
             self.cdll = ctypes.CDLL(str(self.path))

@@ -13,10 +13,13 @@ when it is missing, incomplete or does not load; ``build(folder, write)`` (re)bu
   library is compiled and recorded: the folder is never seen half-written, and a build killed at
   any point leaves only a temporary folder, which the next build removes.
 """
+import glob
 import os
 import shutil
 from pathlib import Path
 
+from ._library import check_library_file, model_library, read_manifest, shared_library
+from .build import cache_root
 from .errors import LibraryMismatchError, ModelCacheError
 from .filelock import LockFile
 
@@ -29,7 +32,6 @@ BUILD_WAIT = 1800.0
 
 def problem(folder, digest=None):
     """Why ``folder`` is not a complete model folder (a sentence), or None when it is."""
-    from ._library import _shared_library, check_library_file, read_manifest
     folder = Path(folder)
     if not folder.is_dir():
         return "not built yet"
@@ -39,7 +41,7 @@ def problem(folder, digest=None):
             return f"{folder / 'manifest.json'}: generated from other sources (hash {manifest['source_hash'][:12]})"
         if "library_sha256" not in manifest:
             return f"{folder / 'manifest.json'}: records no compiled library (size and SHA-256)"
-        check_library_file(manifest, _shared_library(folder, manifest["library"]))
+        check_library_file(manifest, shared_library(folder, manifest["library"]))
     except LibraryMismatchError as exc:
         return str(exc)
     return None
@@ -64,7 +66,7 @@ def _lock(folder, say):
         return lock.acquire(BUILD_WAIT, on_wait=lambda pid: say and say(
             f"waiting for process {pid}, which is building {folder}"))
     except TimeoutError as exc:
-        raise ModelCacheError(f"model folder {folder}: {exc}; remove that process or wait for it") from None
+        raise ModelCacheError(f"model folder {folder}: {exc}; stop that process or try again later") from None
     except OSError as exc:
         raise ModelCacheError(f"model folder {folder}: cannot lock {lock.path} ({exc.strerror or exc})") from None
 
@@ -80,9 +82,12 @@ def _remove(path):
 
 
 def _check_replaceable(folder):
-    """Refuse to replace a folder of something else (a user's ``--out`` that is not a model)."""
+    """Refuse to replace something that is not a model folder (a user's ``--out`` of other files;
+    in the cache's own folder anything is replaced)."""
     if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
         raise ModelCacheError(f"model folder {folder}: exists and is not a folder; give another path")
+    if folder.parent.resolve() == (cache_root() / "models").resolve():
+        return
     if folder.is_dir() and any(folder.iterdir()) and not (folder / "manifest.json").exists():
         raise ModelCacheError(f"model folder {folder}: a folder of other files (no manifest.json); a model "
                               f"folder is replaced whole, give a new or empty folder")
@@ -100,10 +105,9 @@ def build(folder, write, say=None):
 def _build_locked(folder, write):
     _check_replaceable(folder)
     parent = folder.parent
-    for leftover in parent.glob(f".{folder.name}.tmp-*"):  # killed builds' (the lock is ours)
-        _remove(leftover)
-    for leftover in parent.glob(f".{folder.name}.old-*"):
-        _remove(leftover)
+    for kind in ("tmp", "old"):   # left by killed builds (the lock is this process's now)
+        for leftover in parent.glob(f".{glob.escape(folder.name)}.{kind}-*"):
+            _remove(leftover)
     tmp = parent / f".{folder.name}.tmp-{os.getpid()}"
     try:
         tmp.mkdir()
@@ -126,7 +130,6 @@ def cached_library(folder, digest, write, say=None):
     """The ModelLibrary of ``folder``, built first (``build(folder, write)``) when it is not
     complete for the content hash ``digest`` or does not load; ``say(text)`` reports a build
     or a wait. A fresh build that does not load raises its LibraryMismatchError."""
-    from ._library import model_library
     folder = Path(folder).absolute()
     if problem(folder, digest) is None:
         library, _ = _load(folder)
@@ -146,7 +149,6 @@ def cached_library(folder, digest, write, say=None):
 
 def _load(folder):
     """(ModelLibrary, None), or (None, why it does not load)."""
-    from ._library import model_library
     try:
         return model_library(folder), None
     except LibraryMismatchError as exc:
