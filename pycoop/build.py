@@ -15,7 +15,8 @@ needs only the headers installed with pycoop (``pycoop_model.h``) and libm.
 
 Models generated at user time go to a cache folder keyed by the content hash of what they were
 generated from: ``$PYCOOP_CACHE`` if set, else ``$XDG_CACHE_HOME/pycoop`` or ``~/.cache/pycoop``,
-then ``models/<hash[:16]>-<prefix>``.
+then ``models/<hash[:16]>-<prefix>`` (built whole under a lock and checked before it loads:
+``pycoop.model_cache``).
 """
 import json
 import os
