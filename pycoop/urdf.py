@@ -203,11 +203,12 @@ class _Reader:
         if not self.path.is_file():
             self.fail("no such file; expected a URDF file (relative to the scenario file, or absolute)")
         try:
-            with open(self.path, "rb") as fh:
-                data = fh.read(MAX_URDF_BYTES + 1)
+            if self.path.stat().st_size > MAX_URDF_BYTES:   # before it is read (a regular file)
+                self.fail(f"more than the {MAX_URDF_BYTES} bytes a URDF file may have")
+            data = self.path.read_bytes()
         except OSError as exc:
             self.fail(f"cannot be read ({exc.strerror or exc})")
-        if len(data) > MAX_URDF_BYTES:
+        if len(data) > MAX_URDF_BYTES:   # it grew meanwhile
             self.fail(f"more than the {MAX_URDF_BYTES} bytes a URDF file may have")
         return data
 
