@@ -23,13 +23,17 @@ accepts: ``object.mass``, ``control.kp``, ``sim.duration`` ...).
 Every axis is validated before any simulation runs: unknown key, a key that is not a scalar,
 an empty or non-finite range, a relative perturbation of a zero value, and values the scenario
 rejects (``with_overrides``, the controller set-up and the start check of ``Model`` are tried
-on each axis's extreme values) raise :class:`SweepAxisError` (a ``ScenarioError``) naming the axis.
+on each axis's extreme values) raise :class:`SweepAxisError` (a ``ScenarioError``) naming the axis,
+and so does a sweep of more than ``pycoop.limits.MAX_SWEEP_POINTS`` points; the points are made
+one at a time as the executors take them.
 
 Each point runs ``pycoop.simulate(..., on_diverge="flag")`` in a worker process: a local
 ``ProcessPoolExecutor`` sized to the cores by default (``workers=1``: in this process), or a
 Dask distributed cluster with ``scheduler="tcp://host:8786"`` / ``scheduler="local"`` (a
 ``LocalCluster`` on this machine) / a ``distributed.Client``.  A point whose simulation raises
-(e.g. a singular start) is recorded with ``error`` set and does not stop the sweep.
+(e.g. a singular start) is recorded with ``error`` set and does not stop the sweep.  A local
+worker exits within a quarter of a second of its sweep process dying (a killed sweep leaves no
+worker running).
 
 With ``out=DIR``: ``DIR/results.csv`` (one row per point, appended as points finish and
 rewritten sorted by ``index`` at the end) and ``DIR/summary.json``.  Re-running the same
