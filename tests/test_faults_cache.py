@@ -277,7 +277,7 @@ def test_malformed_manifest_is_refused_naming_the_file(planar_model, tmp_path, t
         build.compile_model(folder)
 
 
-def test_manifest_library_name_must_be_the_prefix_s(planar_model, tmp_path):
+def test_manifest_library_is_named_by_the_prefix(planar_model, tmp_path):
     folder = _copy(planar_model, tmp_path / "model")
     _edit_manifest(folder, lambda m: m.update(library="../../elsewhere/libx"))
     with pytest.raises(LibraryMismatchError, match="key 'library': expected 'lib' and the prefix"):
@@ -302,7 +302,7 @@ def _read_only_cache(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("cache", ["/dev/null", "a file", "read-only"])
-def test_unusable_cache_is_refused_naming_it(tmp_path, monkeypatch, capsys, cache):
+def test_unusable_cache_is_refused_naming_it(tmp_path, monkeypatch, cache):
     if cache == "a file":
         cache = tmp_path / "file"
         cache.write_text("not a folder")

@@ -137,3 +137,46 @@ def test_extra_values_on_a_line_are_refused(rt_loop, params, tmp_path, field, ex
     proc = _run(rt_loop, bad, "--no-sleep", "--duration", "0.01")
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert f"field '{field}' needs" in proc.stderr and "got more than" in proc.stderr, proc.stderr
+
+
+SHA256_MAIN = r"""
+#include <stdio.h>
+#include "sha256.h"
+int main(int argc, char **argv)
+{
+    long n;
+    char hex[65];
+    int i;
+    for (i = 1; i < argc; ++i) {
+        if (pycoop_sha256_file(argv[i], &n, hex)) return 1;
+        printf("%s %ld\n", hex, n);
+    }
+    return 0;
+}
+"""
+
+
+def test_c_sha256_equals_hashlib_at_every_padding_case(tmp_path):
+    """cbuild/examples/sha256.c against Python's hashlib (the reference) on sizes around the
+    64-byte block and its 56-byte padding boundary, compiled with the strict flags."""
+    import hashlib
+    import numpy as np
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    (tmp_path / "main.c").write_text(SHA256_MAIN)
+    exe = tmp_path / "sha256"
+    examples = ROOT / "cbuild" / "examples"
+    proc = _run(cc, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", f"-I{examples}", tmp_path / "main.c",
+                examples / "sha256.c", "-o", exe)
+    assert proc.returncode == 0, proc.stderr
+    rng = np.random.default_rng(5)
+    files = []
+    for size in (0, 1, 55, 56, 57, 63, 64, 65, 119, 120, 128, 100_000):
+        path = tmp_path / f"data{size}"
+        path.write_bytes(rng.integers(0, 256, size, dtype=np.uint8).tobytes())
+        files.append(path)
+    proc = _run(exe, *files)
+    assert proc.returncode == 0, proc.stderr
+    got = [line.split() for line in proc.stdout.splitlines()]
+    assert got == [[hashlib.sha256(p.read_bytes()).hexdigest(), str(p.stat().st_size)] for p in files]
