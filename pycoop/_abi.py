@@ -121,6 +121,7 @@ SYMBOLS = {
     "pycoop_plant_eval": (_i, [ctypes.POINTER(PlantParams), _d, _dp, _dp, _dp, _dp, _dp, _dp, _dp]),
     "pycoop_plant_advance": (_i, [ctypes.POINTER(PlantParams), _d, _d, _dp, _dp, _dp]),
     "pycoop_closure_solve": (_i, [_c, _dp, _dp, _dp, _dp, ctypes.POINTER(_i)]),
+    "pycoop_closure_follow": (_i, [_c, _dp, _dp, _dp, _dp, ctypes.POINTER(_i)]),
     "pycoop_simulate": (_i, [ctypes.POINTER(ControllerParams), ctypes.POINTER(PlantParams),
                              ctypes.POINTER(Controller), _dp, _l, _dp, _dp, _l, ctypes.POINTER(Trace),
                              ctypes.POINTER(_l)]),

@@ -72,19 +72,20 @@ def _import_binding():
     return None
 
 
-def closure_solver():
+def closure_solver(name="pycoop_closure_solve"):
     """``f(table, kin, q, qc, residual) -> (status, iterations)``: the runtime's
-    ``pycoop_closure_solve`` called through the binding (its address taken from the loaded
-    runtime), or None without the binding (callers then use ctypes)."""
+    ``pycoop_closure_solve`` (or ``name``: ``pycoop_closure_follow``, of the same signature)
+    called through the binding (its address taken from the loaded runtime), or None without the
+    binding (callers then use ctypes)."""
     module = binding()
     if module is None:
         return None
-    if "closure_solve" not in _binding_state:
+    if name not in _binding_state:
         import functools
         from ._abi import runtime
-        address = ctypes.cast(runtime().pycoop_closure_solve, ctypes.c_void_p).value
-        _binding_state["closure_solve"] = functools.partial(module.closure_solve, address)
-    return _binding_state["closure_solve"]
+        address = ctypes.cast(getattr(runtime(), name), ctypes.c_void_p).value
+        _binding_state[name] = functools.partial(module.closure_solve, address)
+    return _binding_state[name]
 
 
 def use_binding(enabled):

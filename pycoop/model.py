@@ -163,13 +163,16 @@ class Model:
 class Data:
     """Working buffers of one ``Model``: one kernel (with its input, output and work arrays)
     per generated function, made on first use, and — in a spatial model — ``qc``, the warm start
-    of the closure (arm b's ``start``, then the last solution). Not thread-safe: one Data per
+    of the closure (arm b's ``start``, then the last solution; ``start_qc``, the start, is the
+    retry where Newton fails from ``qc``). Not thread-safe: one Data per
     thread."""
 
     def __init__(self, model):
         self.model = model
         self._kernels = {}
         self.qc = np.array(model.scenario.arms[1].start, dtype=float) if model.iterative else np.zeros(model.n)
+        self.start_qc = self.qc.copy()
+        self.start_qc.setflags(write=False)
 
     def kernel(self, name):
         kernel = self._kernels.get(name)
@@ -246,18 +249,32 @@ def _evaluate(model, data, name, what, inputs, names, labels=_HEALTH_LABELS,
     return out
 
 
-def _solve_closure(model, data, q, what):
-    """Arm b's joints at arm a's q by the runtime's Newton (pycoop_closure_solve), warm-started
-    from ``data.qc``; (qc, residual). Raises SingularConfigurationError where it fails."""
+def _newton(model, q, warm, name):
+    """(status, qc, residual) of the runtime's Newton on the closure at arm a's q from the warm
+    start ``warm`` (not changed): ``name`` pycoop_closure_follow or pycoop_closure_solve."""
     from . import _abi
-    qc, residual = data.qc.copy(), np.zeros(model.n_task)
-    solve = _library.closure_solver()
+    qc, residual = warm.copy(), np.zeros(model.n_task)
+    solve = _library.closure_solver(name)
     if solve is not None:   # the same runtime function, called from C (a fraction of ctypes' cost)
         status = solve(model.library.table, model.kin, q, qc, residual)[0]
     else:
         p = _abi.as_pointer
-        status = _abi.runtime().pycoop_closure_solve(model.library.table, p(model.kin), p(q), p(qc), p(residual),
-                                                     ctypes.byref(ctypes.c_int()))
+        status = getattr(_abi.runtime(), name)(model.library.table, p(model.kin), p(q), p(qc), p(residual),
+                                               ctypes.byref(ctypes.c_int()))
+    return status, qc, residual
+
+
+def _solve_closure(model, data, q, what):
+    """Arm b's joints at arm a's q: the runtime's Newton following the branch of the last solution
+    ``data.qc`` (pycoop_closure_follow: refused where it would jump farther than
+    PYCOOP_CLOSURE_MAX_CORRECTION) and, where that fails, Newton from arm b's ``start``
+    (pycoop_closure_solve). So a call near the last one continues its branch, and any other
+    answers as on a fresh Model. (qc, residual); SingularConfigurationError where both fail."""
+    from . import _abi
+    status, qc, residual = _newton(model, q, data.qc, "pycoop_closure_follow")
+    start = data.start_qc
+    if status:
+        status, qc, residual = _newton(model, q, start, "pycoop_closure_solve")
     if status:
         name = _abi.Status(status).name
         # which arm: the health (|det J_a|, |det J_b|) where the Newton stopped
@@ -265,8 +282,9 @@ def _solve_closure(model, data, q, what):
         low = [label for label, value in zip(_HEALTH_LABELS, health) if not value >= model.singular_tolerance]
         why = f"{', '.join(low)} singular (|det J| below {model.singular_tolerance:g})" if low else \
             "the grasp is out of arm b's reach from this branch"
+        tried = "" if np.array_equal(data.qc, start) else f" and from arm b's start {np.round(start, 4).tolist()}"
         raise SingularConfigurationError(
-            f"{what}: arm b's closure failed from the warm start {np.round(data.qc, 4).tolist()} "
+            f"{what}: arm b's closure failed from the warm start {np.round(data.qc, 4).tolist()}{tried} "
             f"({_abi.status_message(status)}, {name}): {why}")
     data.qc = qc
     return qc, residual
@@ -490,21 +508,26 @@ def _batch_qc(model, data, q, what, reachable):
 
 
 def _solve_closure_batch(model, data, q, what):
-    """``_solve_closure`` at every row of q in one C call (``pycoop_closure_solve_batch``): state j
-    warm-started from state j − 1, the first from ``data.qc``; (qc (k, n), residual (k, n_task))."""
+    """``_solve_closure`` at every row of q in one C call (``pycoop_closure_solve_batch``, which
+    follows: state j warm-started from state j − 1, the first from ``data.qc``); (qc (k, n),
+    residual (k, n_task)). A state where it fails is solved as one call would
+    (``_solve_closure``: from arm b's start, or raising), and the batch goes on from it."""
     from . import _abi
     k = len(q)
     qc, residual, done = np.empty((k, model.n)), np.empty((k, model.n_task)), ctypes.c_long()
-    status = _abi.runtime().pycoop_closure_solve_batch(
-        model.library.table, _abi.as_pointer(model.kin), k, _abi.as_pointer(q), _abi.as_pointer(data.qc),
-        _abi.as_pointer(qc), _abi.as_pointer(residual), ctypes.byref(done))
-    j = done.value
-    if j:
-        data.qc = qc[j - 1].copy()
-    if status:
-        _solve_closure(model, data, q[j], f"{what}, state {j}")   # fails the same way, saying why
-        raise SingularConfigurationError(f"{what}, state {j}: arm b's closure failed "
-                                         f"({_abi.status_message(status)})")
+    first = 0
+    while first < k:
+        status = _abi.runtime().pycoop_closure_solve_batch(
+            model.library.table, _abi.as_pointer(model.kin), k - first, _abi.as_pointer(q[first:]),
+            _abi.as_pointer(data.qc), _abi.as_pointer(qc[first:]), _abi.as_pointer(residual[first:]),
+            ctypes.byref(done))
+        j = first + done.value
+        if j > first:
+            data.qc = qc[j - 1].copy()
+        if not status:
+            break
+        qc[j], residual[j] = _solve_closure(model, data, q[j], f"{what}, state {j}")
+        first = j + 1
     return qc, residual
 
 

@@ -38,7 +38,8 @@ typedef enum {
     PYCOOP_ERR_MODEL = 7,       /* the model table is missing, of another ABI, or inconsistent */
     PYCOOP_ERR_OVERFLOW = 8,    /* a result overflowed (not finite) although every input was finite */
     PYCOOP_ERR_MEASUREMENT = 9, /* a measurement beyond the controller's plausibility limits (|q̇|, |f|) */
-    PYCOOP_ERR_NO_CONVERGENCE = 10 /* Newton on the closure (or the inverse kinematics) did not converge */
+    PYCOOP_ERR_NO_CONVERGENCE = 10, /* Newton on the closure (or the inverse kinematics) did not converge */
+    PYCOOP_ERR_BRANCH = 11      /* the closure left the branch of arm b it follows (pycoop_closure_follow) */
 } pycoop_status;
 
 typedef struct {
@@ -64,6 +65,14 @@ typedef struct {
     double force_period;                    /* s */
     double path[PYCOOP_MAX_PATH];           /* models with a path kernel: its model->n_path parameters */
 } pycoop_reference;
+
+/* The parameters of the path kernel (pycoop_reference.path) where a model has PYCOOP_PATH_SIZE of
+ * them (symbolic/spatial_path.py, PATH_NAMES): start_x, _y, _z (m), roll, pitch, yaw (rad), radius
+ * (m, >= 0), height (m), period (s, > 0), amplitude_x, _y, _z (rad), harmonic_x, _y, _z (> 0). */
+#define PYCOOP_PATH_SIZE 15
+#define PYCOOP_PATH_RADIUS 6
+#define PYCOOP_PATH_PERIOD 8
+#define PYCOOP_PATH_HARMONIC 12   /* the first of three */
 
 typedef struct {
     double arm_offset[PYCOOP_MAX_DOF];    /* d_a = d_b = offset + amplitude sin(2πt/period), N m; n_joints used */
@@ -163,7 +172,9 @@ PYCOOP_EXPORT int pycoop_plant_params_check(const pycoop_plant_params *p, char *
  * q_c (n) and rates q̇_c (n) at state x = (q, dq) (2n) under torque tau (2n) at time t
  * (disturbances from p). Any output may be NULL, except that an iterative model
  * (model->closure_iterative) needs qc: in, the warm start of its closure; out, the solution (kept
- * as it came where the closure residual there is already within PYCOOP_CLOSURE_TOLERANCE).
+ * as it came where the closure residual there is already within PYCOOP_CLOSURE_TOLERANCE);
+ * unchanged unless PYCOOP_OK. A solution more than PYCOOP_CLOSURE_MAX_CORRECTION from the warm
+ * start (another branch of arm b) is PYCOOP_ERR_BRANCH.
  * Every output is finite on PYCOOP_OK; a non-finite one is PYCOOP_ERR_SINGULAR where the
  * configuration is unhealthy, else PYCOOP_ERR_OVERFLOW. */
 PYCOOP_EXPORT int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x,
@@ -206,6 +217,11 @@ PYCOOP_EXPORT int pycoop_simulate(const pycoop_controller_params *cp, const pyco
 #define PYCOOP_CLOSURE_MAX_ITERATIONS 25
 /* A Newton step at most this large (rad, m) is the last one when no residual is asked for. */
 #define PYCOOP_CLOSURE_FINAL_STEP 1e-8
+/* pycoop_closure_follow (the plant's closure: pycoop_plant_eval, pycoop_simulate) refuses with
+ * PYCOOP_ERR_BRANCH a solution farther than this from its warm start in some joint of arm b (rad,
+ * revolute joints modulo 2π; m): another branch of arm b's inverse kinematics, not the one
+ * followed. A carried q_c is off by RK4's local error only, and a tick moves a joint by |q̇| h. */
+#define PYCOOP_CLOSURE_MAX_CORRECTION 0.25
 
 /* Arm b's joints qc closing the chain at arm a's q: in a closed-form model (closure_iterative =
  * 0) qc is written; in an iterative one, qc holds the warm start and is replaced by the Newton
@@ -213,6 +229,11 @@ PYCOOP_EXPORT int pycoop_simulate(const pycoop_controller_params *cp, const pyco
  * residual (n_task, may be NULL): the closure residual at the result; iterations (may be NULL). */
 PYCOOP_EXPORT int pycoop_closure_solve(const pycoop_model *model, const double *kin, const double *q,
                                        double *qc, double *residual, int *iterations);
+/* As pycoop_closure_solve, following the branch of arm b that the warm start qc is on: an
+ * iterative model's solution farther than PYCOOP_CLOSURE_MAX_CORRECTION from qc in some joint is
+ * refused with PYCOOP_ERR_BRANCH; qc is changed only on PYCOOP_OK. */
+PYCOOP_EXPORT int pycoop_closure_follow(const pycoop_model *model, const double *kin, const double *q,
+                                        double *qc, double *residual, int *iterations);
 
 /* ---- many states in one call ---- */
 /* Kernel `slot` of model m at k states with one work buffer: input i of state j is read at
@@ -225,7 +246,7 @@ PYCOOP_EXPORT int pycoop_closure_solve(const pycoop_model *model, const double *
  * stride; PYCOOP_ERR_KERNEL if a kernel call fails (the states before it are written). */
 PYCOOP_EXPORT int pycoop_kernel_eval_batch(const pycoop_model *m, int slot, long k, const double *const *in,
                                            const long *in_stride, double *const *out, const long *out_stride);
-/* pycoop_closure_solve at k states q (k × n, state-major): state j is warm-started from the
+/* pycoop_closure_follow at k states q (k × n, state-major): state j is warm-started from the
  * solution of state j − 1, the first from warm (n), as k calls in a row would be; qc (k × n) the
  * solutions, residual (k × n_task, may be NULL) their residuals, *done (may be NULL) the states
  * solved. On a failure the status is that of state *done, and the states before it are written. */

@@ -89,6 +89,79 @@ static int grasp_cos_sin_at(const pycoop_model *m, int i)
             }                                                                                              \
     } while (0)
 
+/* A kin entry named "<part>.R00" followed by "<part>.R01" ... "<part>.R22" (the spatial layout,
+ * symbolic/spatial_chain.py: a placement's rotation, row-major) starts a 3×3 rotation matrix:
+ * 1 if entry i does. */
+static int rotation_at(const pycoop_model *m, int i)
+{
+    static const char *const keys[9] = {"R00", "R01", "R02", "R10", "R11", "R12", "R20", "R21", "R22"};
+    const char *name = m->kin_names[i];
+    size_t len = strlen(name), part;
+    int k;
+    if (i + 9 > m->n_kin || len < 4 || strcmp(name + len - 4, ".R00")) return 0;
+    part = len - 3;   /* "<part>." */
+    for (k = 1; k < 9; ++k) {
+        const char *other = m->kin_names[i + k];
+        if (strncmp(other, name, part) || strcmp(other + part, keys[k])) return 0;
+    }
+    return 1;
+}
+
+/* max |RᵀR − I| over the entries of the row-major 3×3 R */
+static double orthonormality_error(const double *r)
+{
+    double worst = 0.0;
+    int i, j, k;
+    for (i = 0; i < 3; ++i)
+        for (j = 0; j < 3; ++j) {
+            double dot = 0.0;
+            for (k = 0; k < 3; ++k) dot += r[3 * k + i] * r[3 * k + j];
+            dot -= i == j ? 1.0 : 0.0;
+            if (!(fabs(dot) <= worst)) worst = fabs(dot);
+        }
+    return worst;
+}
+
+static double det3(const double *r)
+{
+    return r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
+           r[2] * (r[3] * r[7] - r[4] * r[6]);
+}
+
+/* every rotation of kin (rotation_at) must be orthonormal to 1e-12 with determinant +1 */
+#define KIN_ROTATIONS(prefix, kin)                                                                         \
+    do {                                                                                                   \
+        int i_;                                                                                            \
+        for (i_ = 0; i_ + 9 <= m->n_kin; ++i_)                                                             \
+            if (rotation_at(m, i_)) {                                                                      \
+                const double e_ = orthonormality_error((kin) + i_), d_ = det3((kin) + i_);                 \
+                if (!(e_ <= PYCOOP_UNIT_TOLERANCE) || !(d_ > 0))                                           \
+                    return report(message, size, PYCOOP_ERR_ARGUMENT, prefix ".kin[%d..%d] (%s..R22): "     \
+                                  "expected a rotation matrix, row-major (max |R^T R - I| <= %g, det +1), "  \
+                                  "got max |R^T R - I| = %.3g, det %.3g", i_, i_ + 8, m->kin_names[i_],      \
+                                  PYCOOP_UNIT_TOLERANCE, e_, d_);                                          \
+                i_ += 8;                                                                                   \
+            }                                                                                              \
+    } while (0)
+
+/* 1 if Θ entry i is a mass: its name is "m" or ends in ".m" (symbolic/layout.py, spatial_chain.py) */
+static int mass_at(const pycoop_model *m, int i)
+{
+    const char *name = m->theta_names[i];
+    const size_t len = strlen(name);
+    return !strcmp(name, "m") || (len >= 2 && !strcmp(name + len - 2, ".m"));
+}
+
+/* every mass of a Θ (mass_at) must be >= 0 */
+#define THETA_MASSES(prefix, name, theta)                                                                  \
+    do {                                                                                                   \
+        int i_;                                                                                            \
+        for (i_ = 0; i_ < m->n_theta; ++i_)                                                                \
+            if (mass_at(m, i_) && !((theta)[i_] >= 0))                                                     \
+                return report(message, size, PYCOOP_ERR_ARGUMENT, prefix "." name "[%d] (%s): expected a "  \
+                              "mass >= 0 kg, got %g", i_, m->theta_names[i_], (theta)[i_]);                \
+    } while (0)
+
 #define FINITE(prefix, name, value)                                                                        \
     do {                                                                                                   \
         if (!isfinite(value))                                                                              \
@@ -119,7 +192,7 @@ static int grasp_cos_sin_at(const pycoop_model *m, int i)
 int pycoop_controller_params_check(const pycoop_controller_params *p, char *message, size_t size)
 {
     const pycoop_model *m;
-    int n, nt, np;
+    int n, nt, np, i;
     if (!p) return report(message, size, PYCOOP_ERR_ARGUMENT, "controller params: null pointer");
     m = p->model;
     if (pycoop_model_check(m))
@@ -136,7 +209,9 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     FINITE_ARRAY("controller", "kin", p->kin, m->n_kin);
     KIN_AS_FOLDED("controller", p->kin);
     KIN_GRASPS_UNIT("controller", p->kin);
+    KIN_ROTATIONS("controller", p->kin);
     FINITE_ARRAY("controller", "theta0", p->theta0, np);
+    THETA_MASSES("controller", "theta0", p->theta0);
     FINITE_ARRAY("controller", "adaptation_gain", p->adaptation_gain, np);
     FINITE_ARRAY("controller", "lambda_p", p->lambda_p, n);
     FINITE("controller", "gamma", p->gamma);
@@ -176,6 +251,16 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     EACH("controller", "object_disturbance_bound", p->object_disturbance_bound, nt, v_ >= 0, ">= 0");
     ONE("controller", "reference.period", p->reference.period, v_ > 0, "> 0");
     ONE("controller", "reference.force_period", p->reference.force_period, v_ > 0, "> 0");
+    if (m->n_path == PYCOOP_PATH_SIZE) {
+        ONE("controller", "reference.path[6] (radius)", p->reference.path[PYCOOP_PATH_RADIUS], v_ >= 0, ">= 0 m");
+        ONE("controller", "reference.path[8] (period)", p->reference.path[PYCOOP_PATH_PERIOD], v_ > 0, "> 0 s");
+        for (i = 0; i < 3; ++i) {
+            const double k = p->reference.path[PYCOOP_PATH_HARMONIC + i];
+            if (!(k > 0))
+                return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.reference.path[%d] (harmonic_%c): "
+                              "expected > 0, got %g", PYCOOP_PATH_HARMONIC + i, "xyz"[i], k);
+        }
+    }
     ONE("controller", "max_speed", p->max_speed, v_ > 0, "> 0");
     ONE("controller", "max_force", p->max_force, v_ > 0, "> 0");
     EACH("controller", "max_torque", p->max_torque, 2 * n, v_ > 0, "> 0");
@@ -196,7 +281,9 @@ int pycoop_plant_params_check(const pycoop_plant_params *p, char *message, size_
     FINITE_ARRAY("plant", "kin", p->kin, m->n_kin);
     KIN_AS_FOLDED("plant", p->kin);
     KIN_GRASPS_UNIT("plant", p->kin);
+    KIN_ROTATIONS("plant", p->kin);
     FINITE_ARRAY("plant", "theta", p->theta, m->n_theta);
+    THETA_MASSES("plant", "theta", p->theta);
     FINITE_ARRAY("plant", "disturbance.arm_offset", p->disturbance.arm_offset, n);
     FINITE_ARRAY("plant", "disturbance.arm_amplitude", p->disturbance.arm_amplitude, n);
     FINITE_ARRAY("plant", "disturbance.object_offset", p->disturbance.object_offset, nt);

@@ -104,6 +104,32 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
     return PYCOOP_ERR_NO_CONVERGENCE;
 }
 
+/* 1 if some joint of arm b moved from `from` to `to` by more than PYCOOP_CLOSURE_MAX_CORRECTION
+ * (revolute joints compared modulo 2π). */
+static int branch_jump(const pycoop_model *m, const double *from, const double *to)
+{
+    int i;
+    for (i = 0; i < m->n_joints; ++i) {
+        const double step = to[i] - from[i];
+        if (!(fabs(m->revolute_mask >> i & 1 ? pycoop_wrap(step) : step) <= PYCOOP_CLOSURE_MAX_CORRECTION)) return 1;
+    }
+    return 0;
+}
+
+int pycoop_closure_follow(const pycoop_model *m, const double *kin, const double *q, double *qc, double *residual,
+                          int *iterations)
+{
+    double solved[PYCOOP_MAX_DOF];
+    int status;
+    if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
+    if (!kin || !q || !qc) return PYCOOP_ERR_ARGUMENT;
+    memcpy(solved, qc, (size_t)m->n_joints * sizeof(double));
+    if ((status = pycoop_closure_solve(m, kin, q, solved, residual, iterations))) return status;
+    if (m->closure_iterative && branch_jump(m, qc, solved)) return PYCOOP_ERR_BRANCH;
+    memcpy(qc, solved, (size_t)m->n_joints * sizeof(double));
+    return PYCOOP_OK;
+}
+
 /* ---- many states in one call (pycoop.h: pycoop_kernel_eval_batch, pycoop_closure_solve_batch) ---- */
 
 /* Bound on the states of one batched call: far beyond any use, small enough that k times a stride
@@ -154,7 +180,7 @@ int pycoop_closure_solve_batch(const pycoop_model *m, const double *kin, long k,
         const long n = m->n_joints;
         double *x = qc + j * n;
         memcpy(x, j ? x - n : warm, (size_t)n * sizeof(double));
-        status = pycoop_closure_solve(m, kin, q + j * n, x, residual ? residual + j * m->n_task : 0, 0);
+        status = pycoop_closure_follow(m, kin, q + j * n, x, residual ? residual + j * m->n_task : 0, 0);
         if (status) return status;
         if (done) *done = j + 1;
     }

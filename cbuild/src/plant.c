@@ -51,6 +51,7 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
     double s_buf[n * 2 * n];
     double *fo = f ? f : f_buf, *Fo = F ? F : F_buf, *qco = qc ? qc : qc_buf, *dqco = dqc ? dqc : dqc_buf;
     double *so = ddq_dtau ? ddq_dtau : s_buf, *ro = closure ? closure : r_buf;
+    double solved[PYCOOP_MAX_DOF];
     /* outputs of the closed-form kernels: ddq f F omega dqc ddq_dtau closure health; of the
      * iterative ones: ddq f F dqc ddq_dtau closure health (q_c is the solved input) */
     const double *in[] = {x, iterative ? qc : 0, x + n, tau, d->t, d->o, p->kin, p->theta};
@@ -66,9 +67,13 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
     } else {
         if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 7))) return status;
         if (!pycoop_healthy(m, health, m->n_health) || !within_tolerance(ro, nt)) {
-            /* the carried q_c is off the closure (or here unhealthy): Newton from it, then again */
-            if ((status = pycoop_closure_solve(m, p->kin, x, qc, 0, 0))) return status;
+            /* the carried q_c is off the closure (or here unhealthy): Newton from it into a copy
+             * (q_c changes only on success), refused where it left q_c's branch, then again */
+            memcpy(solved, qc, (size_t)n * sizeof(double));
+            if ((status = pycoop_closure_follow(m, p->kin, x, solved, 0, 0))) return status;
+            in[1] = solved;
             if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 7))) return status;
+            qco = solved;
         }
     }
     if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
@@ -76,6 +81,7 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
         !pycoop_all_finite(qco, n) || !pycoop_all_finite(dqco, n) ||
         (ddq_dtau && !pycoop_all_finite(ddq_dtau, 2 * n * n)) || (closure && !pycoop_all_finite(closure, nt)))
         return PYCOOP_ERR_OVERFLOW; /* healthy, finite inputs */
+    if (iterative && qco == solved) memcpy(qc, solved, (size_t)n * sizeof(double));
     return PYCOOP_OK;
 }
 

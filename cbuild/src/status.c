@@ -17,6 +17,8 @@ static const pycoop_status_info STATUSES[] = {
      "implausible measurement (|dq| or |f| beyond the controller's max_speed or max_force)"},
     {PYCOOP_ERR_NO_CONVERGENCE, "PYCOOP_ERR_NO_CONVERGENCE",
      "Newton on the closure or the inverse kinematics did not converge"},
+    {PYCOOP_ERR_BRANCH, "PYCOOP_ERR_BRANCH",
+     "the closure jumped from its warm start to another branch of arm b's inverse kinematics"},
 };
 #define N_STATUSES ((int)(sizeof STATUSES / sizeof STATUSES[0]))
 
