@@ -10,6 +10,7 @@ limits"; cbuild/fuzz/run.sh for libFuzzer).
   (default 400 per test).
 """
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -71,6 +72,44 @@ def test_c_fuzz_target_ci_run(tmp_path):
     counts = dict(zip(run.stdout.split()[::2], run.stdout.split()[1::2]))
     assert int(counts["calls"]) > 10000       # about 5.6 calls per input
     assert "steps ok 0" not in run.stdout     # the valid path is reached, not only refusals
+
+
+def test_c_spatial_fuzz_driver_ci_run(tmp_path, spatial_cache):
+    """cbuild/fuzz/fuzz_spatial.c on the dual-ur5 model, ASan + UBSan where the compiler has them:
+    100,000 runtime calls (about 20 s of CPU with the build) under its oracles (refusals change
+    nothing; accepted steps finite and limited; a fuzzed controller equal to a fresh one until it
+    accepts a hostile input, and back on its branch after; the plant's closure on its branch or
+    refused). Classes q (hostile joint positions the controller accepts, issue 20 items 1-3) and r
+    (a far warm start closing arm b with its tip turned by π) are left unjudged: known open faults."""
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("clang")
+    if cc is None:
+        pytest.skip("no C compiler")
+    from pycoop.params_file import read_params, write_params
+    params = write_params("dual-ur5", tmp_path / "dual-ur5.params")
+    prefix = read_params(params)["model"][2]
+    library = next(line.split(": ", 1)[1] for line in params.read_text().splitlines()
+                   if line.startswith("# model library: "))
+    models = Path(library).parent
+    exe = tmp_path / "fuzz_spatial"
+    inc = [f"-I{ROOT / 'cbuild/include'}", f"-I{ROOT / 'cbuild/examples'}", f"-I{models}"]
+    sources = [ROOT / "cbuild" / "fuzz" / "fuzz_spatial.c", *sorted((ROOT / "cbuild" / "src").glob("*.c")),
+               ROOT / "cbuild" / "examples" / "params_file.c", models / f"{prefix}model.c",
+               models / f"{prefix}kernels.c"]       # -O0: the generated kernels compile in seconds
+    base = [cc, "-std=c99", "-O0", f"-DPYCOOP_FUZZ_MODEL={prefix}model", *inc, *map(str, sources), "-o", str(exe),
+            "-lm"]
+    build = subprocess.run(base[:1] + ["-fsanitize=address,undefined", "-fno-sanitize-recover=all"] + base[1:],
+                           capture_output=True, text=True)
+    if build.returncode:   # no sanitizer runtime: the oracles still run
+        build = subprocess.run(base, capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr[-3000:]
+    run = subprocess.run([str(exe), str(params), "100000", "3", "qr"], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "failures 0" in run.stdout, run.stdout
+    number = lambda label: int(re.search(label + r" (\d+)", run.stdout).group(1))
+    assert number("calls") >= 100000
+    # every part is reached: accepted and refused steps, judged recoveries, branch refusals, advances
+    for label in ("steps ok", "steps ok \\d+, refused", "recovered", "branch", "advances ok", "params refused"):
+        assert number(label) > 0, (label, run.stdout)
 
 
 @pytest.fixture(scope="module")
