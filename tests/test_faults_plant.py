@@ -59,7 +59,7 @@ def test_a_negative_mass_is_refused_naming_it(packed, kind, array, name):
     status, message = _message(kind, packed)
     assert status == _abi.Status.ERR_ARGUMENT
     assert message == f"{kind}.{array}[{i}] ({name}): expected a mass >= 0 kg, got -0.5"
-    packed.arrays[array][i] = 0.0          # zero is a mass (a massless link; the object's 0 is the scenario's to refuse)
+    packed.arrays[array][i] = 0.0          # zero is a mass (a massless link); the scenario refuses an object's 0
     assert _message(kind, packed) == (0, "")
 
 

@@ -270,7 +270,8 @@ static void controller_episode(void)
     if (accepted[0]) {   /* recovered: back on the fresh controller's IK branch; torques close after q glitches */
         const int torque_judged = strspn(accepted, "qn") == strlen(accepted);
         double ea[PYCOOP_MAX_DOF], eb[PYCOOP_MAX_DOF];
-        CHECK(pycoop_controller_errors(&a, ea, 0, 0) == PYCOOP_OK && pycoop_controller_errors(&b, eb, 0, 0) == PYCOOP_OK);
+        CHECK(pycoop_controller_errors(&a, ea, 0, 0) == PYCOOP_OK);
+        CHECK(pycoop_controller_errors(&b, eb, 0, 0) == PYCOOP_OK);
         calls += 2;
         for (i = 0; i < n; ++i) {
             if (!(fabs(ea[i] - eb[i]) <= 1e-6))
@@ -508,8 +509,14 @@ static void setup(const char *path)
         memcpy(good_q[k], x, (size_t)n * sizeof(double)), memcpy(good_q[k] + n, qc, (size_t)n * sizeof(double));
         memcpy(good_dq[k], x + n, (size_t)n * sizeof(double)), memcpy(good_dq[k] + n, dqc, (size_t)n * sizeof(double));
         memcpy(good_x[k], x, sizeof x), memcpy(good_qc[k], qc, sizeof qc);
-        if (!status) where = "pycoop_controller_step", status = pycoop_controller_step(&c, t, good_q[k], good_dq[k], good_f[k], tau);
-        if (!status) where = "pycoop_plant_advance", status = pycoop_plant_advance(&base.plant, t, h, tau, x, qc);
+        if (!status) {
+            where = "pycoop_controller_step";
+            status = pycoop_controller_step(&c, t, good_q[k], good_dq[k], good_f[k], tau);
+        }
+        if (!status) {
+            where = "pycoop_plant_advance";
+            status = pycoop_plant_advance(&base.plant, t, h, tau, x, qc);
+        }
         if (status) {
             fprintf(stderr, "fuzz_spatial: the good loop failed at tick %d in %s: %s\n", k, where,
                     pycoop_status_message(status));
