@@ -24,7 +24,9 @@
  *       - an accepted step's τ is finite with |τ_i| <= max_torque_i, Θ̂ and the errors finite;
  *       - while A has accepted no hostile input it equals B (every field, its memory, τ);
  *       - an accepted hostile input is A's step of that tick (B takes the good one); after one of
- *         a class not in SKIP, RECOVERY good ticks: A steps whenever B does, its e_p ends within
+ *         a class not in SKIP, RECOVERY good ticks: A steps whenever B does (except that a good
+ *         step at a time not after an accepted hostile one's may be refused: time runs forward;
+ *         "held", and then A changes nothing), its e_p ends within
  *         1e-6 rad of B's (back on the same IK branch), and where only joint positions were
  *         hostile its τ within TORQUE_TOL × max_torque_i of B's (a plausible but wrong rate,
  *         force or time moves Θ̂ and the force integral legitimately).
@@ -70,7 +72,7 @@ static int n, nt;
 static double good_t[TICKS], good_q[TICKS][2 * PYCOOP_MAX_DOF], good_dq[TICKS][2 * PYCOOP_MAX_DOF];
 static double good_f[TICKS][PYCOOP_MAX_DOF], good_x[TICKS][2 * PYCOOP_MAX_DOF], good_qc[TICKS][PYCOOP_MAX_DOF];
 static double good_tau_before[TICKS][2 * PYCOOP_MAX_DOF];
-static unsigned long long calls, episodes, steps_ok, steps_refused, hostile_accepted, skipped, recovered;
+static unsigned long long calls, episodes, steps_ok, steps_refused, hostile_accepted, skipped, recovered, held;
 static unsigned long long evals_ok, evals_refused, branch_refusals, advances_ok, advances_refused, params_refused;
 static const char *skip = "";
 static uint64_t state;
@@ -164,7 +166,8 @@ static void check_accepted(const pycoop_controller *c, const double *tau)
 }
 
 /* one hostile step on A at tick k; returns the classes of an accepted hostile input ("" if refused) */
-static const char *hostile_step(pycoop_controller *a, double *memory, long size, int k, char *classes)
+static const char *hostile_step(pycoop_controller *a, double *memory, long size, int k, char *classes,
+                                double *t_used)
 {
     static pycoop_controller saved;
     static double saved_memory[MEMORY];
@@ -207,6 +210,7 @@ static const char *hostile_step(pycoop_controller *a, double *memory, long size,
     }
     ++steps_ok, ++hostile_accepted;
     check_accepted(a, tau);
+    *t_used = t;
     i = 0;
     if (mutated_q) classes[i++] = 'q';
     if (mutated_v) classes[i++] = 'v';
@@ -226,6 +230,7 @@ static void controller_episode(void)
     const double hostile_rate = uniform(0.05, 0.5);
     double tau_a[2 * PYCOOP_MAX_DOF], tau_b[2 * PYCOOP_MAX_DOF];
     char accepted[8] = "", classes[8];
+    double ahead = -INFINITY;   /* the latest time of an accepted hostile step */
     int k, i, s;
     CHECK(size > 0 && size <= MEMORY);
     CHECK(pycoop_controller_init(&a, &base.controller, ma, size) == PYCOOP_OK); ++calls;
@@ -240,8 +245,10 @@ static void controller_episode(void)
             const int count = 1 + (int)pick(3);
             int h;
             for (h = 0; h < count && !took_hostile; ++h) {
-                hostile_step(&a, ma, size, k, classes);
+                double t_used = 0.0;
+                hostile_step(&a, ma, size, k, classes, &t_used);
                 if (!classes[0]) continue;
+                if (t_used > ahead) ahead = t_used;
                 for (i = 0; classes[i]; ++i)
                     if (strchr(skip, classes[i])) {
                         ++skipped;      /* a known class: the episode ends unjudged */
@@ -252,7 +259,20 @@ static void controller_episode(void)
             }
         }
         if (took_hostile) continue;
-        s = step(&a, good_t[k], good_q[k], good_dq[k], good_f[k], tau_a);
+        if (good_t[k] <= ahead) {   /* time must run forward: A may refuse, changing nothing */
+            static pycoop_controller saved;
+            static double saved_memory[MEMORY];
+            saved = a;
+            memcpy(saved_memory, ma, (size_t)size * sizeof(double));
+            s = step(&a, good_t[k], good_q[k], good_dq[k], good_f[k], tau_a);
+            CHECK(known_status(s));
+            if (s != PYCOOP_OK) {
+                ++steps_refused, ++held;
+                CHECK(!memcmp(&saved, &a, sizeof a) && !memcmp(saved_memory, ma, (size_t)size * sizeof(double)));
+                continue;
+            }
+        } else
+            s = step(&a, good_t[k], good_q[k], good_dq[k], good_f[k], tau_a);
         CHECK(known_status(s));
         if (!accepted[0]) {   /* every hostile input refused so far: A is B */
             CHECK(s == PYCOOP_OK);
@@ -261,8 +281,9 @@ static void controller_episode(void)
             continue;
         }
         if (s != PYCOOP_OK)
-            fprintf(stderr, "fuzz_spatial: after an accepted hostile input (classes %s) a good step at tick %d is "
-                    "refused: %s\n", accepted, k, pycoop_status_message(s));
+            fprintf(stderr, "fuzz_spatial: after an accepted hostile input (classes %s; latest hostile time %.17g s) "
+                    "a good step at tick %d (t = %.17g s) is refused: %s\n", accepted, ahead, k, good_t[k],
+                    pycoop_status_message(s));
         CHECK(s == PYCOOP_OK);    /* one bad tick must never break the next */
         ++steps_ok;
         check_accepted(&a, tau_a);
@@ -548,8 +569,8 @@ int main(int argc, char **argv)
     }
     pycoop_params_free(&base);
     printf("calls %llu episodes %llu failures 0 (steps ok %llu, refused %llu; hostile accepted %llu, of them "
-           "skipped %llu, recovered %llu; evals ok %llu, refused %llu, of them branch %llu; advances ok %llu, "
+           "skipped %llu, recovered %llu, held %llu; evals ok %llu, refused %llu, of them branch %llu; advances ok %llu, "
            "refused %llu; params refused %llu)\n", calls, episodes, steps_ok, steps_refused, hostile_accepted, skipped,
-           recovered, evals_ok, evals_refused, branch_refusals, advances_ok, advances_refused, params_refused);
+           recovered, held, evals_ok, evals_refused, branch_refusals, advances_ok, advances_refused, params_refused);
     return 0;
 }
