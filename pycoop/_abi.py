@@ -13,7 +13,8 @@ import numpy as np
 from ._library import REBUILD, runtime_path
 from .errors import LibraryMismatchError
 
-__all__ = ["MAX_DOF", "MAX_DELAY", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "INT_MIN",
+__all__ = ["MAX_DOF", "MAX_DELAY", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "MAX_TICK_GAP", "START_TOLERANCE",
+           "MIN_PSEUDO_INERTIA", "INT_MIN",
            "INT_MAX", "MODEL_ABI_VERSION", "Reference", "Disturbance", "ControllerParams",
            "Controller", "PlantParams", "Trace", "KernelEntry", "ModelTable", "runtime", "Status",
            "status_message", "check_layout", "check_model_table", "params_message", "as_pointer", "wrap_angles", "reference_at"]
@@ -22,6 +23,8 @@ __all__ = ["MAX_DOF", "MAX_DELAY", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "
 MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY, MAX_PATH = 6, 4, 1024, 16
 #: pycoop.h: PYCOOP_MAX_SUBSTEPS, PYCOOP_MIN_PERIOD, PYCOOP_MAX_PERIOD (tests compare with the runtime's checks)
 MAX_SUBSTEPS, MIN_PERIOD, MAX_PERIOD = 1000, 1e-7, 10.0
+#: pycoop.h: PYCOOP_MAX_TICK_GAP (periods), PYCOOP_START_TOLERANCE (rad), PYCOOP_MIN_PSEUDO_INERTIA (SI)
+MAX_TICK_GAP, START_TOLERANCE, MIN_PSEUDO_INERTIA = 10, 0.5, 1e-9
 #: range of a C int (every int field is checked against it before packing)
 INT_MIN, INT_MAX = -2 ** 31, 2 ** 31 - 1
 _d, _i, _l = ctypes.c_double, ctypes.c_int, ctypes.c_long
@@ -46,7 +49,8 @@ class ControllerParams(ctypes.Structure):
                 ("boundary_layer", _d), ("arm_disturbance_bound", _d * MAX_DOF),
                 ("object_disturbance_bound", _d * MAX_DOF), ("period", _d), ("delay_periods", _i),
                 ("adaptation_sign", _i), ("reference", Reference), ("max_speed", _d), ("max_force", _d),
-                ("max_torque", _d * (2 * MAX_DOF))]
+                ("max_torque", _d * (2 * MAX_DOF)), ("max_position", _d * (2 * MAX_DOF)), ("max_closure", _d),
+                ("q_start", _d * MAX_DOF)]
 
 
 class Controller(ctypes.Structure):
@@ -54,7 +58,8 @@ class Controller(ctypes.Structure):
                 ("force_integral", _d * MAX_DOF), ("f_ring", (_d * MAX_DOF) * (MAX_DELAY + 1)),
                 ("fd_ring", (_d * MAX_DOF) * (MAX_DELAY + 1)), ("q_d", _d * MAX_DOF), ("dq_d", _d * MAX_DOF),
                 ("e_p", _d * MAX_DOF), ("e_v", _d * MAX_DOF), ("f_d", _d * MAX_DOF), ("f_c", _d * MAX_DOF),
-                ("e_f", _d * MAX_DOF), ("tau", _d * (2 * MAX_DOF)), ("saturated", _i)]
+                ("e_f", _d * MAX_DOF), ("tau", _d * (2 * MAX_DOF)), ("saturated", _i), ("t", _d),
+                ("projected", _i)]
 
 
 class PlantParams(ctypes.Structure):

@@ -76,8 +76,10 @@ def pack(scenario, library=None):
     cp.reference = reference_struct(scenario) if scenario.kind == "planar" else \
         spatial_reference_struct(scenario, Model(scenario, library=library))
     bounds = limits.controller_limits(scenario, n)
-    cp.max_speed, cp.max_force = bounds["max_speed"], bounds["max_force"]
+    cp.max_speed, cp.max_force, cp.max_closure = bounds["max_speed"], bounds["max_force"], bounds["max_closure"]
     _fill(cp.max_torque, bounds["max_torque"])
+    _fill(cp.max_position, bounds["max_position"])
+    _fill(cp.q_start, initial_state(scenario, library)[:n])
     pp = _abi.PlantParams()
     pp.model = library.table
     pp.kin, pp.theta = p(arrays["kin"]), p(arrays["theta"])

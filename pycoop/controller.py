@@ -13,7 +13,8 @@ __all__ = ["Controller", "ControllerError"]
 
 class ControllerError(RuntimeError):
     """A non-zero status from the C controller; ``status`` holds the code (a ``Status``):
-    ``ERR_MEASUREMENT`` for a measurement beyond ``limits.speed``/``limits.force``,
+    ``ERR_MEASUREMENT`` for a measurement beyond ``limits.speed``/``force``/``position``/``closure``
+    or a time that does not advance by one step (at most ``_abi.MAX_TICK_GAP`` periods),
     ``ERR_OVERFLOW`` for a result that overflowed, ``ERR_NONFINITE`` for a NaN/inf input. A
     refused step changes nothing: the next valid step works."""
 
@@ -31,14 +32,23 @@ def _raise(status, what):
         raise ControllerError(status, text)
 
 
-def _implausible(dq, f, params):
-    """Which measurement a PYCOOP_ERR_MEASUREMENT refused, and the limit it passed."""
-    for name, values, limit, unit in (("dq", dq, params.max_speed, " rad/s (limits.speed)"),
-                                      ("f", f, params.max_force, " (limits.force)")):
+def _implausible(t, q, dq, f, c):
+    """Which measurement a PYCOOP_ERR_MEASUREMENT refused, and the limit it passed (the checks of
+    pycoop_controller_step, in its order)."""
+    params = c.p
+    for name, values, limit, unit in (
+            ("dq", dq, np.full(dq.size, params.max_speed), " rad/s (limits.speed)"),
+            ("f", f, np.full(f.size, params.max_force), " (limits.force)"),
+            ("q", q, np.ctypeslib.as_array(params.max_position)[:q.size], " rad or m (limits.position)")):
         bad = np.flatnonzero(np.abs(values) > limit)
         if bad.size:
-            return f" ({name}[{bad[0]}] = {values[bad[0]]:g}, beyond {limit:g}{unit})"
-    return ""
+            return f" ({name}[{bad[0]}] = {values[bad[0]]:g}, beyond {limit[bad[0]]:g}{unit})"
+    if c.tick > 0:
+        gap = _abi.MAX_TICK_GAP * params.period
+        if not (c.t < t <= c.t + gap):
+            return (f" (t = {t!r} s: expected after the last step's t = {c.t!r} s by at most {_abi.MAX_TICK_GAP} "
+                    f"control periods, {gap:g} s)")
+    return f" (arm b's joints q[{q.size // 2}:] off the closure by more than {params.max_closure:g} (limits.closure))"
 
 
 class Controller:
@@ -80,7 +90,7 @@ class Controller:
                                                           self.n_task, p(self._tau), n2)
         what = f"step at t = {t:g} s"
         if status == _abi.Status.ERR_MEASUREMENT:
-            what += _implausible(dq, f, self.params)
+            what += _implausible(t, q, dq, f, self._c)
         _raise(status, what)
         return self._tau.copy()
 
@@ -92,11 +102,21 @@ class Controller:
         return tuple(i for i in range(2 * self.n) if mask >> i & 1)
 
     @property
+    def projected(self):
+        """Bodies (indices in Θ's order: arm a's links, arm b's, the object) whose estimates the
+        last step projected back to physical consistency (``pycoop_controller.projected``; bodies
+        from the 31st share index 30)."""
+        mask = int(self._c.projected)
+        return tuple(k for k in range(31) if mask >> k & 1)
+
+    @property
     def limits(self):
-        """The controller's limits: max_speed (rad/s), max_force, max_torque (2n, N m)."""
+        """The controller's limits: max_speed (rad/s), max_force, max_torque (2n, N m),
+        max_position (2n, rad or m), max_closure (m and rad)."""
         p = self.params
         return {"max_speed": p.max_speed, "max_force": p.max_force,
-                "max_torque": tuple(p.max_torque[:2 * self.n])}
+                "max_torque": tuple(p.max_torque[:2 * self.n]), "max_position": tuple(p.max_position[:2 * self.n]),
+                "max_closure": p.max_closure}
 
     def estimates(self):
         """Θ̂ (named by ``theta_names``)."""

@@ -3,11 +3,14 @@
 Two kinds of numbers live here:
 
 * the controller's **plausibility and torque limits** (the ``[limits]`` section of a scenario,
-  packed into ``pycoop_controller_params.max_speed``, ``max_force``, ``max_torque``; ``"auto"``
-  derives them from the scenario, wide enough never to act on a run that works):
-  ``limits.speed`` (a measured |q̇_i| above it is refused, rad/s), ``limits.force`` (a measured
-  |f_i| above it is refused, N / N m) and ``limits.torque`` (|τ_i| is saturated to it, N m,
-  with the force integral held while saturated);
+  packed into ``pycoop_controller_params.max_speed``, ``max_force``, ``max_torque``,
+  ``max_position``, ``max_closure``; ``"auto"`` derives them from the scenario: from the URDF's
+  joint limits where it gives them, physical bounds the robot cannot pass, else wide enough never
+  to act on a run that works): ``limits.speed`` (a measured |q̇_i| above it is refused, rad/s),
+  ``limits.force`` (a measured |f_i| above it is refused, N / N m), ``limits.torque`` (|τ_i| is
+  saturated to it, N m, with the force integral held while saturated), ``limits.position`` (a
+  measured |q_i| above it is refused, rad or m) and ``limits.closure`` (spatial: arm b's measured
+  joints farther than this off the closure are refused, m and rad);
 * **bounds on counts and sizes**, checked before anything is allocated or looped over:
   ticks of a run, scenario file size, TOML nesting depth, and the length of a value echoed in
   an error message.
@@ -19,8 +22,8 @@ import math
 from .errors import ScenarioError
 
 __all__ = ["MAX_TICKS", "MAX_FILE_BYTES", "MAX_NESTING", "MAX_ECHO", "SPEED_FACTOR", "FORCE_FACTOR",
-           "TORQUE_FACTOR", "TORQUE_ACCELERATION", "derived_limits", "controller_limits", "tick_count",
-           "check_int", "short_repr"]
+           "TORQUE_FACTOR", "TORQUE_ACCELERATION", "URDF_SPEED_FACTOR", "POSITION_MARGIN", "POSITION_BOUND",
+           "CLOSURE_BOUND", "derived_limits", "controller_limits", "tick_count", "check_int", "short_repr"]
 
 #: most control ticks of one run (duration × rate): the trace of 5e6 ticks is about 1.5 GB
 MAX_TICKS = 5_000_000
@@ -36,6 +39,18 @@ SPEED_FACTOR = FORCE_FACTOR = 2.0
 #: auto torque limit: TORQUE_FACTOR × the torque that holds the load beyond the joint at
 #: |g| + TORQUE_ACCELERATION m/s² and sim.max_force on the joint's full lever (``derived_limits``)
 TORQUE_FACTOR, TORQUE_ACCELERATION = 2.0, 10.0
+#: auto speed limit where the URDF gives every joint's velocity limit: URDF_SPEED_FACTOR × the
+#: largest of them (a joint measured faster than its motor can turn it is a bad reading)
+URDF_SPEED_FACTOR = 1.5
+#: auto position limit of a joint with a finite URDF range [lower, upper]: max(|lower|, |upper|) +
+#: POSITION_MARGIN (rad or m); symmetric, so that a reading wrapped to [−π, π] stays inside it
+POSITION_MARGIN = 0.1
+#: auto position limit of a joint without a finite range (planar arms, continuous joints), rad or m:
+#: 16 turns, and a bound under which wrapping an angle loses less than 3e-14 rad
+POSITION_BOUND = 100.0
+#: auto closure limit (spatial): arm b's measured joints this far off the closure (max |residual|,
+#: m and rad) cannot be holding the object the model describes
+CLOSURE_BOUND = 0.01
 
 
 def short_repr(value, limit=MAX_ECHO):
@@ -61,9 +76,9 @@ def _max_abs(values):
 
 
 def derived_limits(scenario, n_joints=3):
-    """The ``"auto"`` limits of a scenario: consistent with its divergence bounds ``sim.max_speed``
-    and ``sim.max_force``, so that they never act before a simulation would stop anyway (on a
-    robot, set ``limits.torque`` to the actuators' limits).
+    """The ``"auto"`` limits of a scenario: the URDF's joint limits where its arms' URDFs give them
+    (velocity, effort, position), else consistent with its divergence bounds ``sim.max_speed``
+    and ``sim.max_force``, so that they never act before a simulation would stop anyway.
 
     Parameters
     ----------
@@ -74,13 +89,17 @@ def derived_limits(scenario, n_joints=3):
     Returns
     -------
     dict
-        ``max_speed`` (rad/s) = SPEED_FACTOR × sim.max_speed; ``max_force`` = FORCE_FACTOR ×
-        sim.max_force; ``max_torque`` (2n values, N m, arm a then b): for joint j of an arm,
-        TORQUE_FACTOR × [L_j (M_j (|g| + TORQUE_ACCELERATION) + F) + F + δd_j + |d_j|], with
-        L_j the lever (links j..n and the grasp offset, m), M_j the links beyond j and the
-        object (kg), F = sim.max_force (the largest force and moment a run may reach), δd_j and
-        |d_j| the arm's disturbance bound and largest disturbance (N m). For the seed, about
-        1e3 to 1e4 times the largest torque its run uses.
+        ``max_speed`` (rad/s): URDF_SPEED_FACTOR × the largest URDF velocity limit where every
+        joint of both arms has one, else SPEED_FACTOR × sim.max_speed; ``max_force`` =
+        FORCE_FACTOR × sim.max_force; ``max_torque`` (2n values, N m, arm a then b): the joint's
+        URDF effort limit where it has one, else, for joint j of an arm, TORQUE_FACTOR ×
+        [L_j (M_j (|g| + TORQUE_ACCELERATION) + F) + F + δd_j + |d_j|], with L_j the lever
+        (links j..n and the grasp offset, m), M_j the links beyond j and the object (kg), F =
+        sim.max_force (the largest force and moment a run may reach), δd_j and |d_j| the arm's
+        disturbance bound and largest disturbance (N m) (for the seed, about 1e3 to 1e4 times the
+        largest torque its run uses); ``max_position`` (2n values): max(|lower|, |upper|) +
+        POSITION_MARGIN of a joint with a finite URDF range, else POSITION_BOUND;
+        ``max_closure`` = CLOSURE_BOUND.
     """
     sim, c, dist = scenario.sections["sim"], scenario.sections["control"], scenario.sections["disturbance"]
     g = math.hypot(*scenario.gravity)
@@ -103,8 +122,21 @@ def derived_limits(scenario, n_joints=3):
             load = sum(masses[j:]) + scenario.object_mass
             arm_terms = abs(c["arm_disturbance_bound"][j]) + abs(dist["arm_offset"][j]) + abs(dist["arm_amplitude"][j])
             torques.append(TORQUE_FACTOR * (lever * (load * (g + TORQUE_ACCELERATION) + force) + force + arm_terms))
-    return {"max_speed": SPEED_FACTOR * sim["max_speed"], "max_force": FORCE_FACTOR * sim["max_force"],
-            "max_torque": tuple(torques)}
+    urdf = [chain.joint_limits() for chain in scenario.chains[:2]] if scenario.kind == "spatial" else []
+    position = [POSITION_BOUND] * (2 * n_joints)
+    speed = SPEED_FACTOR * sim["max_speed"]
+    if urdf:
+        velocity = [float(v) for lim in urdf for v in lim["velocity"][:n_joints]]
+        effort = [float(v) for lim in urdf for v in lim["effort"][:n_joints]]
+        ranges = [(float(lo), float(hi)) for lim in urdf for lo, hi in zip(lim["lower"][:n_joints],
+                                                                           lim["upper"][:n_joints])]
+        if all(math.isfinite(v) and v > 0 for v in velocity):
+            speed = URDF_SPEED_FACTOR * max(velocity)
+        torques = [e if math.isfinite(e) and e > 0 else t for e, t in zip(effort, torques)]
+        position = [max(abs(lo), abs(hi)) + POSITION_MARGIN if math.isfinite(lo) and math.isfinite(hi)
+                    else POSITION_BOUND for lo, hi in ranges]
+    return {"max_speed": speed, "max_force": FORCE_FACTOR * sim["max_force"], "max_torque": tuple(torques),
+            "max_position": tuple(position), "max_closure": CLOSURE_BOUND}
 
 
 def controller_limits(scenario, n_joints=3):
@@ -113,28 +145,30 @@ def controller_limits(scenario, n_joints=3):
     Returns
     -------
     dict
-        ``max_speed`` (rad/s), ``max_force``, ``max_torque`` (2n values, N m).
+        ``max_speed`` (rad/s), ``max_force``, ``max_torque`` (2n values, N m), ``max_position``
+        (2n values, rad or m), ``max_closure`` (m and rad).
 
     Raises
     ------
     ScenarioError
-        For a ``max_torque`` list of neither n nor 2n values.
+        For a ``max_torque`` or ``max_position`` list of neither n nor 2n values.
     """
     given = scenario.sections.get("limits", {})
     auto = derived_limits(scenario, n_joints)
     out = {}
-    for key in ("max_speed", "max_force", "max_torque"):
+    for key in ("max_speed", "max_force", "max_torque", "max_position", "max_closure"):
         value = given.get(key.replace("max_", ""), "auto")
         out[key] = auto[key] if value == "auto" else value
-    torque = out["max_torque"]
-    if not isinstance(torque, tuple):
-        torque = (float(torque),) * (2 * n_joints)
-    elif len(torque) == n_joints:
-        torque = tuple(torque) * 2
-    elif len(torque) != 2 * n_joints:
-        raise ScenarioError(f"{scenario.source}: limits.torque: expected one number, {n_joints} (per joint, "
-                            f"both arms) or {2 * n_joints} (arm a then b), got {len(torque)}")
-    out["max_torque"] = tuple(float(v) for v in torque)
+    for key in ("max_torque", "max_position"):
+        values = out[key]
+        if not isinstance(values, tuple):
+            values = (float(values),) * (2 * n_joints)
+        elif len(values) == n_joints:
+            values = tuple(values) * 2
+        elif len(values) != 2 * n_joints:
+            raise ScenarioError(f"{scenario.source}: limits.{key[4:]}: expected one number, {n_joints} (per "
+                                f"joint, both arms) or {2 * n_joints} (arm a then b), got {len(values)}")
+        out[key] = tuple(float(v) for v in values)
     return out
 
 

@@ -74,11 +74,17 @@ SCHEMA = {
     },
     "limits": {
         "speed": _k("auto", "limit", "pos", "controller: a measured |q̇| above this is refused, rad/s "
-                        "(auto: 2 × sim.max_speed)"),
+                        "(auto: 1.5 × the URDF's velocity limits, else 2 × sim.max_speed)"),
         "force": _k("auto", "limit", "pos", "controller: a measured |f| above this is refused, N, N m "
                         "(auto: 2 × sim.max_force)"),
         "torque": _k("auto", "limits", "pos", "controller: |τ| saturated to this, N m: one number, one per "
-                         "joint (both arms) or per joint of arm a then b (auto: derived, pycoop.limits)"),
+                         "joint (both arms) or per joint of arm a then b (auto: the URDF's effort limits, "
+                         "else derived, pycoop.limits)"),
+        "position": _k("auto", "limits", "pos", "controller: a measured |q| above this is refused, rad (m): one "
+                           "number, one per joint (both arms) or per joint of arm a then b (auto: the URDF's "
+                           "range + 0.1, else 100)"),
+        "closure": _k("auto", "limit", "pos", "controller (spatial): arm b's measured joints farther off the "
+                          "closure are refused, max |residual| in m and rad (auto: 0.01)"),
     },
     "trajectory": {
         "center": _k([0.0, 0.5], "vec2", None, "centre of the ellipse x²/2 + y² = r², m"),

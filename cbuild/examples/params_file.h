@@ -26,6 +26,7 @@
  *     controller.reference.{center radius period orientation orientation_amplitude
  *                           force_offset force_amplitude force_period path}
  *     controller.max_speed  controller.max_force  controller.max_torque (2 PYCOOP_MAX_DOF)
+ *     controller.max_position (2 PYCOOP_MAX_DOF)  controller.max_closure  controller.q_start
  *     plant.kin  plant.theta
  *     plant.disturbance.{arm_offset arm_amplitude object_offset object_amplitude period}
  *     plant.substeps  plant.max_speed  plant.max_force

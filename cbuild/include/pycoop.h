@@ -37,7 +37,8 @@ typedef enum {
     PYCOOP_ERR_DIMENSION = 6,   /* an array length differs from the dimension expected */
     PYCOOP_ERR_MODEL = 7,       /* the model table is missing, of another ABI, or inconsistent */
     PYCOOP_ERR_OVERFLOW = 8,    /* a result overflowed (not finite) although every input was finite */
-    PYCOOP_ERR_MEASUREMENT = 9, /* a measurement beyond the controller's plausibility limits (|q̇|, |f|) */
+    PYCOOP_ERR_MEASUREMENT = 9, /* a measurement beyond the controller's plausibility limits (|q|, |q̇|, |f|,
+                                 * arm b off the closure, time not advancing by one step) */
     PYCOOP_ERR_NO_CONVERGENCE = 10 /* Newton on the closure (or the inverse kinematics) did not converge */
 } pycoop_status;
 
@@ -51,6 +52,13 @@ typedef struct {
 #define PYCOOP_MAX_SUBSTEPS 1000  /* RK4 steps per control period (pycoop_plant_params.substeps) */
 #define PYCOOP_MIN_PERIOD 1e-7    /* control period h, s: 1e-7 <= h <= PYCOOP_MAX_PERIOD */
 #define PYCOOP_MAX_PERIOD 10.0
+/* A step's time t must exceed the last step's, by at most this many control periods. */
+#define PYCOOP_MAX_TICK_GAP 10
+/* An iterative model's first inverse-kinematics solution farther than this from q_start (max over
+ * joints, angles modulo 2π; rad, m) is taken for another branch and refused. */
+#define PYCOOP_START_TOLERANCE 0.5
+/* Least eigenvalue of an adapted body's pseudo-inertia (SI units: kg, kg m, kg m²). */
+#define PYCOOP_MIN_PSEUDO_INERTIA 1e-9
 
 /* ---- the experiment: desired object trajectory, desired internal force, disturbances ---- */
 typedef struct {
@@ -95,6 +103,13 @@ typedef struct {
     double max_force;                        /* a measured |f_i| above this is refused (N, N m) */
     double max_torque[2 * PYCOOP_MAX_DOF];   /* |τ_i| is saturated to this, N m (arm a then b); while
                                               * saturated the force integral is held (anti-windup) */
+    double max_position[2 * PYCOOP_MAX_DOF]; /* a measured |q_i| above this is refused, rad (m for a
+                                              * prismatic joint), arm a then b */
+    double max_closure;                      /* iterative models: measured arm b off the closure by more
+                                              * than this (max |residual|, m and rad) is refused */
+    double q_start[PYCOOP_MAX_DOF];          /* arm a's joints at the start: the first warm start of an
+                                              * iterative model's inverse kinematics, rad (unused by a
+                                              * closed-form model) */
 } pycoop_controller_params;
 
 typedef struct {
@@ -110,10 +125,15 @@ typedef struct {
     double q_d[PYCOOP_MAX_DOF], dq_d[PYCOOP_MAX_DOF], e_p[PYCOOP_MAX_DOF], e_v[PYCOOP_MAX_DOF];
     double f_d[PYCOOP_MAX_DOF], f_c[PYCOOP_MAX_DOF], e_f[PYCOOP_MAX_DOF], tau[2 * PYCOOP_MAX_DOF];
     int saturated;                           /* bit i set: τ_i was saturated at the last step */
+    double t;                                /* time of the last step, s (read when tick > 0) */
+    int projected;                           /* bit k set (k <= 30; later bodies share bit 30): the last
+                                              * step projected body k's estimates (bodies in Θ's order)
+                                              * back to physical consistency */
 } pycoop_controller;
 
 /* Doubles of caller memory a controller of this model needs (kin, Θ̂(0), Γ, Θ̂: n_kin + 3 n_theta;
- * an iterative model's also the last q̈_d, PYCOOP_MAX_DOF more); < 0 if the model is unusable. */
+ * an iterative model's also the last q̈_d and inverse-kinematics solution, 2 PYCOOP_MAX_DOF more);
+ * < 0 if the model is unusable. */
 PYCOOP_EXPORT long pycoop_controller_memory_size(const pycoop_model *model);
 /* PYCOOP_OK if the parameters are usable, else the status and, in message (size bytes, may be
  * NULL/0), one line naming the field and the allowed range, e.g.
@@ -128,10 +148,18 @@ PYCOOP_EXPORT int pycoop_controller_reset(pycoop_controller *c);
 /* One control tick at time t (s): measured joints q (2n: arm a then b, rad; arm a's are the
  * independent coordinates), rates dq (2n, rad/s), measured internal force f (n_task, object
  * frame). Writes the 2n joint torques tau (N m). Atomic: every input is checked first (finite;
- * |dq_i| <= max_speed and |f_i| <= max_force, else PYCOOP_ERR_MEASUREMENT), the configuration's
- * health (both arms' Jacobians, arm b's reach) before any torque is formed (PYCOOP_ERR_SINGULAR);
- * unless it returns PYCOOP_OK neither the controller nor tau is changed, so the next valid step
- * works. Torques beyond max_torque are saturated (c->saturated says which). */
+ * else PYCOOP_ERR_MEASUREMENT unless |q_i| <= max_position_i, |dq_i| <= max_speed, |f_i| <=
+ * max_force, t after the last step's t by at most PYCOOP_MAX_TICK_GAP periods and, in an
+ * iterative model, arm b's q within max_closure of the closure), the configuration's health
+ * (both arms' Jacobians, arm b's reach) before any torque is formed (PYCOOP_ERR_SINGULAR); an
+ * iterative model's first step starts its inverse kinematics at q_start and refuses a solution
+ * beyond PYCOOP_START_TOLERANCE of it (PYCOOP_ERR_NO_CONVERGENCE). Unless it returns PYCOOP_OK
+ * neither the controller nor tau is changed, so the next valid step works. Torques beyond
+ * max_torque are saturated (c->saturated says which); Θ̂ is kept physically consistent: each
+ * body's pseudo-inertia [[Σ, m c], [m cᵀ, m]] (Σ = ∫ r rᵀ dm, the planar analogue [[I, m c],
+ * [m c, m]]) keeps its eigenvalues >= PYCOOP_MIN_PSEUDO_INERTIA, by projection where an
+ * adapted body's leaves that set (c->projected says which; the projection may move that body's
+ * entries that are not adapted). */
 PYCOOP_EXPORT int pycoop_controller_step(pycoop_controller *c, double t, const double *q,
                                          const double *dq, const double *f, double *tau);
 /* As pycoop_controller_step, with the length of every array checked first (bindings use this):

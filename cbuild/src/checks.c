@@ -179,6 +179,11 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     ONE("controller", "max_speed", p->max_speed, v_ > 0, "> 0");
     ONE("controller", "max_force", p->max_force, v_ > 0, "> 0");
     EACH("controller", "max_torque", p->max_torque, 2 * n, v_ > 0, "> 0");
+    FINITE_ARRAY("controller", "max_position", p->max_position, 2 * n);
+    FINITE("controller", "max_closure", p->max_closure);
+    FINITE_ARRAY("controller", "q_start", p->q_start, n);
+    EACH("controller", "max_position", p->max_position, 2 * n, v_ > 0, "> 0");
+    ONE("controller", "max_closure", p->max_closure, v_ > 0, "> 0");
     return ok(message, size);
 }
 

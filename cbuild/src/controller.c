@@ -11,7 +11,8 @@
  * Every model's control_terms kernel gives WΘ̂, s, Wᵀs (never the 2n×p W), T, Bᵀ, A and the
  * health of the measured configuration (symbolic/kernels.py, symbolic/spatial_kernels.py); what
  * differs is the inverse kinematics of `desired`: in closed form (planar), or by Newton
- * warm-started from the last tick's q_d + h q̇_d + h²/2 q̈_d (iterative models). */
+ * warm-started from the last tick's solution (angles wrapped) + h q̇_d + h²/2 q̈_d, the first tick
+ * from q_start (iterative models). */
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
@@ -20,10 +21,13 @@
 
 #define RING (PYCOOP_MAX_DELAY + 1)
 
+/* Doubles of memory after kin, Θ̂(0), Γ and Θ̂: an iterative model's last q̈_d and last solution. */
+static long iterative_memory(const pycoop_model *m) { return m->closure_iterative ? 2L * PYCOOP_MAX_DOF : 0; }
+
 long pycoop_controller_memory_size(const pycoop_model *m)
 {
     if (pycoop_model_check(m)) return -1;
-    return (long)m->n_kin + 3L * m->n_theta + (m->closure_iterative ? PYCOOP_MAX_DOF : 0);
+    return (long)m->n_kin + 3L * m->n_theta + iterative_memory(m);
 }
 
 /* The last tick's q̈_d (n), kept after Θ̂ in an iterative model's controller memory (the third
@@ -32,6 +36,11 @@ static double *last_ddq_d(const pycoop_controller *c)
 {
     return c->memory + c->p.model->n_kin + 3L * c->p.model->n_theta;
 }
+
+/* The last tick's inverse-kinematics solution (n; revolute angles wrapped to [−π, π]), after
+ * the last q̈_d: the base of the next warm start, kept apart from the measurement-relative
+ * read-out c->q_d so that no measured branch reaches the next tick. */
+static double *last_solution(const pycoop_controller *c) { return last_ddq_d(c) + PYCOOP_MAX_DOF; }
 
 /* 1 if c looks like a controller pycoop_controller_init set up (its pointers into its own
  * memory, a tick that can index the delay line), so a step never trusts a stray struct. Its model
@@ -43,7 +52,7 @@ static int initialised(const pycoop_controller *c)
     long nk, np;
     if (!pycoop_model_dimensions_ok(m) || !c->memory || c->tick < 0) return 0;
     nk = m->n_kin, np = m->n_theta;
-    return c->memory_size >= nk + 3 * np + (m->closure_iterative ? PYCOOP_MAX_DOF : 0) && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
+    return c->memory_size >= nk + 3 * np + iterative_memory(m) && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
            c->p.adaptation_gain == c->memory + nk + np && c->theta_hat == c->memory + nk + 2 * np;
 }
 
@@ -63,8 +72,10 @@ int pycoop_controller_reset(pycoop_controller *c)
     memset(c->f_c, 0, sizeof c->f_c);
     memset(c->e_f, 0, sizeof c->e_f);
     memset(c->tau, 0, sizeof c->tau);
-    if (c->p.model->closure_iterative) memset(last_ddq_d(c), 0, PYCOOP_MAX_DOF * sizeof(double));
+    if (c->p.model->closure_iterative) memset(last_ddq_d(c), 0, 2 * PYCOOP_MAX_DOF * sizeof(double));
     c->saturated = 0;
+    c->t = 0.0;
+    c->projected = 0;
     return PYCOOP_OK;
 }
 
@@ -80,7 +91,7 @@ int pycoop_controller_init(pycoop_controller *c, const pycoop_controller_params 
     if (memory_size < pycoop_controller_memory_size(p->model)) return PYCOOP_ERR_ARGUMENT;
     nk = p->model->n_kin, np = p->model->n_theta;
     /* memory: kin | theta0 | adaptation_gain | theta_hat (copies, so the caller's arrays may go),
-     * then in an iterative model the last q̈_d (PYCOOP_MAX_DOF) */
+     * then in an iterative model the last q̈_d and solution (PYCOOP_MAX_DOF each) */
     memmove(memory, p->kin, (size_t)nk * sizeof(double));
     memmove(memory + nk, p->theta0, (size_t)np * sizeof(double));
     memmove(memory + nk + np, p->adaptation_gain, (size_t)np * sizeof(double));
@@ -99,7 +110,7 @@ static double sat(double x) { return x > 1.0 ? 1.0 : (x < -1.0 ? -1.0 : x); }
 /* Arm a's desired joints q_d, q̇_d, q̈_d at time t, and f_d. The planar model traces the ellipse
  * (experiment.c) and solves its inverse kinematics in closed form; a model with a path kernel
  * takes the object's SE(3) motion from it and solves arm a's inverse kinematics by Newton,
- * warm-started from `guess` (the prediction from the last tick, or the measured q at the first). */
+ * warm-started from `guess` (the prediction from the last tick, or q_start at the first). */
 static int desired(const pycoop_controller *c, double t, const double *guess, double *q_d, double *dq_d,
                    double *ddq_d, double *fd)
 {
@@ -168,16 +179,46 @@ static void saturate(pycoop_controller *c, double *tau, const double *Bt, const 
 }
 
 /* PYCOOP_ERR_SINGULAR where the measured configuration q (2n) is unhealthy (the closure kernel's
- * health, its third output in both kinds of model), else PYCOOP_OK (or a kernel's failure). */
-static int measured_health(const pycoop_controller *c, const double *q)
+ * health, its third output in both kinds of model), else PYCOOP_OK (or a kernel's failure).
+ * residual (n_task, may be NULL): the closure residual there (an iterative model's second
+ * output; a closed-form model's first output is arm b's joints, not a residual). */
+static int measured_health(const pycoop_controller *c, const double *q, double *residual)
 {
     const pycoop_model *m = c->p.model;
     double out0[PYCOOP_MAX_DOF], out1[PYCOOP_MAX_DOF], health[16];
     const double *in[] = {q, q + m->n_joints, c->p.kin};
     double *out[] = {out0, out1, health};
     int status;
+    if (m->closure_iterative) out[0] = residual ? residual : out0, out[1] = 0;
     if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3))) return status;
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
+}
+
+/* Arm b's measured joints on the closure (iterative models, which take them as they come; a
+ * closed-form model computes arm b's joints from arm a's): PYCOOP_ERR_MEASUREMENT where some
+ * |residual| exceeds max_closure, PYCOOP_ERR_SINGULAR where the configuration is unhealthy. */
+static int measured_closure(const pycoop_controller *c, const double *q)
+{
+    const pycoop_model *m = c->p.model;
+    double residual[PYCOOP_MAX_DOF];
+    int i, status;
+    if (!m->closure_iterative) return PYCOOP_OK;
+    if ((status = measured_health(c, q, residual))) return status;
+    for (i = 0; i < m->n_task; ++i)
+        if (!(fabs(residual[i]) <= c->p.max_closure)) return PYCOOP_ERR_MEASUREMENT;
+    return PYCOOP_OK;
+}
+
+/* max over joints of |a_i − b_i| (revolute joints modulo 2π) */
+static double joint_distance(const pycoop_model *m, const double *a, const double *b)
+{
+    double worst = 0.0;
+    int i;
+    for (i = 0; i < m->n_joints; ++i) {
+        const double d = fabs((m->revolute_mask >> i & 1) ? pycoop_wrap(a[i] - b[i]) : a[i] - b[i]);
+        worst = d > worst ? d : worst;
+    }
+    return worst;
 }
 
 /* The step proper, on inputs pycoop_controller_step has checked. It writes the controller's
@@ -199,10 +240,10 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         /* desired joints of arm a from the desired object motion; warm start: the last q_d (an
          * iterative model: its Taylor prediction, q_d + h q̇_d + h²/2 q̈_d, O(h³) from the solution) */
         if (c->tick == 0) {
-            memcpy(guess, q, (size_t)n * sizeof(double));
+            memcpy(guess, iterative ? p->q_start : q, (size_t)n * sizeof(double));
         } else if (iterative) {
-            const double *last = last_ddq_d(c), h = p->period;
-            for (i = 0; i < n; ++i) guess[i] = c->q_d[i] + h * c->dq_d[i] + 0.5 * h * h * last[i];
+            const double *last = last_ddq_d(c), *base = last_solution(c), h = p->period;
+            for (i = 0; i < n; ++i) guess[i] = base[i] + h * c->dq_d[i] + 0.5 * h * h * last[i];
         } else {
             memcpy(guess, c->q_d, (size_t)n * sizeof(double));
         }
@@ -210,10 +251,17 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
             /* the health of the measured configuration (both Jacobians; arm b's reach in the
              * planar model) comes from control_terms; where the inverse kinematics fails first,
              * the closure kernel gives it, so a singular measurement is reported first, as always */
-            const int singular = measured_health(c, q);
+            const int singular = measured_health(c, q, 0);
             return singular ? singular : status;
         }
-        if (iterative) memcpy(last_ddq_d(c), ddq_d, (size_t)n * sizeof(double));
+        if (iterative) {
+            /* the first solution must be on the start's branch */
+            if (c->tick == 0 && !(joint_distance(m, c->q_d, p->q_start) <= PYCOOP_START_TOLERANCE))
+                return PYCOOP_ERR_NO_CONVERGENCE;
+            memcpy(last_ddq_d(c), ddq_d, (size_t)n * sizeof(double));
+            for (i = 0; i < n; ++i)
+                last_solution(c)[i] = (m->revolute_mask >> i & 1) ? pycoop_wrap(c->q_d[i]) : c->q_d[i];
+        }
         for (i = 0; i < n; ++i) {
             /* q_d of a revolute joint may come from the inverse kinematics on any 2π branch:
              * compare angles modulo 2π, and report the desired angle nearest to the measured one */
@@ -280,7 +328,10 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
     if (!pycoop_all_finite(tau, n2) || adapted != 0.0 || !pycoop_all_finite(c->force_integral, nt) ||
         !pycoop_all_finite(c->f_c, nt))
         return PYCOOP_ERR_OVERFLOW;
+    c->projected = pycoop_project_estimates(m, p->adaptation_gain, c->theta_hat);
+    if (c->projected && !pycoop_all_finite(c->theta_hat, np)) return PYCOOP_ERR_OVERFLOW;
     memcpy(c->tau, tau, (size_t)n2 * sizeof(double));
+    c->t = t;
     c->tick += 1;
     return PYCOOP_OK;
 }
@@ -307,19 +358,23 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
         if (fabs(dq[i]) > c->p.max_speed) return PYCOOP_ERR_MEASUREMENT;
     for (i = 0; i < nt; ++i)
         if (fabs(f[i]) > c->p.max_force) return PYCOOP_ERR_MEASUREMENT;
+    for (i = 0; i < n2; ++i)
+        if (fabs(q[i]) > c->p.max_position[i]) return PYCOOP_ERR_MEASUREMENT;
+    if (c->tick > 0 && !(t > c->t && t - c->t <= PYCOOP_MAX_TICK_GAP * c->p.period)) return PYCOOP_ERR_MEASUREMENT;
+    if ((status = measured_closure(c, q))) return status;
     {
         /* what step_body may change, restored unless it succeeds (the step is atomic) */
         const long slot = c->tick % RING;
         double theta_hat[np], integral[PYCOOP_MAX_DOF], f_row[PYCOOP_MAX_DOF], fd_row[PYCOOP_MAX_DOF];
-        double readout[7][PYCOOP_MAX_DOF], out[2 * PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF];
+        double readout[7][PYCOOP_MAX_DOF], out[2 * PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], solution[PYCOOP_MAX_DOF];
         double *const fields[7] = {c->q_d, c->dq_d, c->e_p, c->e_v, c->f_d, c->f_c, c->e_f};
-        const int saturated = c->saturated;
+        const int saturated = c->saturated, projected = c->projected;
         memcpy(theta_hat, c->theta_hat, sizeof theta_hat);
         memcpy(integral, c->force_integral, sizeof integral);
         memcpy(f_row, c->f_ring[slot], sizeof f_row);
         memcpy(fd_row, c->fd_ring[slot], sizeof fd_row);
         for (i = 0; i < 7; ++i) memcpy(readout[i], fields[i], sizeof readout[i]);
-        if (m->closure_iterative) memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d);
+        if (m->closure_iterative) memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d), memcpy(solution, last_solution(c), sizeof solution);
         status = step_body(c, t, q, dq, f, out);
         if (status) {
             memcpy(c->theta_hat, theta_hat, sizeof theta_hat);
@@ -327,8 +382,8 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
             memcpy(c->f_ring[slot], f_row, sizeof f_row);
             memcpy(c->fd_ring[slot], fd_row, sizeof fd_row);
             for (i = 0; i < 7; ++i) memcpy(fields[i], readout[i], sizeof readout[i]);
-            if (m->closure_iterative) memcpy(last_ddq_d(c), ddq_d, sizeof ddq_d);
-            c->saturated = saturated;
+            if (m->closure_iterative) memcpy(last_ddq_d(c), ddq_d, sizeof ddq_d), memcpy(last_solution(c), solution, sizeof solution);
+            c->saturated = saturated, c->projected = projected;
             return status;
         }
         memcpy(tau, out, (size_t)n2 * sizeof(double));

@@ -115,4 +115,8 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
 int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
                                     const double *f, double *tau, int finite);
 
+/* Θ̂ (model->n_theta) with each body that has an entry with gain != 0 kept physically
+ * consistent (consistency.c); returns the bits of the bodies projected (pycoop_controller.projected). */
+int pycoop_project_estimates(const pycoop_model *m, const double *gain, double *theta);
+
 #endif

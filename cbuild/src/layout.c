@@ -23,14 +23,15 @@ static const pycoop_field_layout LAYOUT[] = {
     F(pycoop_controller_params, period), F(pycoop_controller_params, delay_periods),
     F(pycoop_controller_params, adaptation_sign), F(pycoop_controller_params, reference),
     F(pycoop_controller_params, max_speed), F(pycoop_controller_params, max_force),
-    F(pycoop_controller_params, max_torque),
+    F(pycoop_controller_params, max_torque), F(pycoop_controller_params, max_position),
+    F(pycoop_controller_params, max_closure), F(pycoop_controller_params, q_start),
 
     S(pycoop_controller), F(pycoop_controller, p), F(pycoop_controller, tick), F(pycoop_controller, theta_hat),
     F(pycoop_controller, memory), F(pycoop_controller, memory_size), F(pycoop_controller, force_integral),
     F(pycoop_controller, f_ring), F(pycoop_controller, fd_ring), F(pycoop_controller, q_d),
     F(pycoop_controller, dq_d), F(pycoop_controller, e_p), F(pycoop_controller, e_v), F(pycoop_controller, f_d),
     F(pycoop_controller, f_c), F(pycoop_controller, e_f), F(pycoop_controller, tau),
-    F(pycoop_controller, saturated),
+    F(pycoop_controller, saturated), F(pycoop_controller, t), F(pycoop_controller, projected),
 
     S(pycoop_plant_params), F(pycoop_plant_params, model), F(pycoop_plant_params, kin),
     F(pycoop_plant_params, theta), F(pycoop_plant_params, disturbance), F(pycoop_plant_params, substeps),

@@ -14,9 +14,11 @@ static const pycoop_status_info STATUSES[] = {
     {PYCOOP_ERR_MODEL, "PYCOOP_ERR_MODEL", "model table missing, of another ABI version, or inconsistent"},
     {PYCOOP_ERR_OVERFLOW, "PYCOOP_ERR_OVERFLOW", "numerical overflow: a result is not finite although the inputs are"},
     {PYCOOP_ERR_MEASUREMENT, "PYCOOP_ERR_MEASUREMENT",
-     "implausible measurement (|dq| or |f| beyond the controller's max_speed or max_force)"},
+     "implausible measurement (|q|, |dq| or |f| beyond the controller's max_position, max_speed or max_force, "
+     "arm b beyond max_closure off the closure, or a time not after the last step's by at most "
+     "PYCOOP_MAX_TICK_GAP periods)"},
     {PYCOOP_ERR_NO_CONVERGENCE, "PYCOOP_ERR_NO_CONVERGENCE",
-     "Newton on the closure or the inverse kinematics did not converge"},
+     "Newton on the closure or the inverse kinematics did not converge (or, at the first step, not near q_start)"},
 };
 #define N_STATUSES ((int)(sizeof STATUSES / sizeof STATUSES[0]))
 
