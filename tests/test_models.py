@@ -78,7 +78,14 @@ def test_controller_api_matches_before(seed_run):
     taus = [c.step(i * 1e-3, seed_run.q[i * 1000], np.concatenate([seed_run.dq[i * 1000], np.zeros(3)]),
                    seed_run.f[i * 1000]) for i in range(12)]
     assert_close(np.array(taus), BEFORE["controller_tau"], EVAL_RTOL, "controller tau")
-    assert_close(c.estimates(), BEFORE["controller_theta"], EVAL_RTOL, "controller estimates")
+    # these twelve samples, 1 s apart at ticks 1 ms apart, drive the mass estimate below zero at the
+    # last step (before: m̂ = -0.27 kg); the projection keeps it at the pseudo-inertia floor and
+    # leaves every other entry as before
+    expected = BEFORE["controller_theta"].copy()
+    mass = c.theta_names.index("object.m")
+    assert expected[mass] < 0 and c.projected == (6,)       # bodies: three links per arm, then the object
+    expected[mass] = _abi.MIN_PSEUDO_INERTIA
+    assert_close(c.estimates(), expected, EVAL_RTOL, "controller estimates")
 
 
 def test_model_outputs_match_before(seed_run):
@@ -229,10 +236,10 @@ def test_two_model_libraries_in_one_process(user_model, seed_run):
     # the whole closed loop on the user model, through the same runtime
     run_a = Controller("seed")
     run_b = Controller("seed", library=user_model)
-    for k in range(0, 2000, 250):
+    for i, k in enumerate(range(0, 2000, 250)):      # samples 0.25 s apart, at consecutive ticks
         qf, dqf = seed_run.q[k], np.concatenate([seed_run.dq[k], np.zeros(3)])
-        np.testing.assert_array_equal(run_a.step(k * 1e-3, qf, dqf, seed_run.f[k]),
-                                      run_b.step(k * 1e-3, qf, dqf, seed_run.f[k]))
+        np.testing.assert_array_equal(run_a.step(i * 1e-3, qf, dqf, seed_run.f[k]),
+                                      run_b.step(i * 1e-3, qf, dqf, seed_run.f[k]))
 
 
 TWO_MODELS_C = r"""

@@ -57,7 +57,8 @@ typedef struct {
 /* An iterative model's first inverse-kinematics solution farther than this from q_start (max over
  * joints, angles modulo 2π; rad, m) is taken for another branch and refused. */
 #define PYCOOP_START_TOLERANCE 0.5
-/* Least eigenvalue of an adapted body's pseudo-inertia (SI units: kg, kg m, kg m²). */
+/* Least eigenvalue of an adapted body's pseudo-inertia after a projection (SI units: kg, kg m,
+ * kg m²); half of it is the least one that needs none. */
 #define PYCOOP_MIN_PSEUDO_INERTIA 1e-9
 
 /* ---- the experiment: desired object trajectory, desired internal force, disturbances ---- */
@@ -155,11 +156,11 @@ PYCOOP_EXPORT int pycoop_controller_reset(pycoop_controller *c);
  * iterative model's first step starts its inverse kinematics at q_start and refuses a solution
  * beyond PYCOOP_START_TOLERANCE of it (PYCOOP_ERR_NO_CONVERGENCE). Unless it returns PYCOOP_OK
  * neither the controller nor tau is changed, so the next valid step works. Torques beyond
- * max_torque are saturated (c->saturated says which); Θ̂ is kept physically consistent: each
- * body's pseudo-inertia [[Σ, m c], [m cᵀ, m]] (Σ = ∫ r rᵀ dm, the planar analogue [[I, m c],
- * [m c, m]]) keeps its eigenvalues >= PYCOOP_MIN_PSEUDO_INERTIA, by projection where an
- * adapted body's leaves that set (c->projected says which; the projection may move that body's
- * entries that are not adapted). */
+ * max_torque are saturated (c->saturated says which); Θ̂ is kept physically consistent: where
+ * an adapted body's pseudo-inertia [[Σ, m c], [m cᵀ, m]] (Σ = ∫ r rᵀ dm; planar [[I, m c],
+ * [m c, m]]) has an eigenvalue below PYCOOP_MIN_PSEUDO_INERTIA / 2, the body is projected to
+ * eigenvalues >= PYCOOP_MIN_PSEUDO_INERTIA (c->projected says which; the projection may move
+ * that body's entries that are not adapted). */
 PYCOOP_EXPORT int pycoop_controller_step(pycoop_controller *c, double t, const double *q,
                                          const double *dq, const double *f, double *tau);
 /* As pycoop_controller_step, with the length of every array checked first (bindings use this):

@@ -10,8 +10,8 @@
  *   planar object (m, I):                            P = [[I, 0], [0, m]].
  * P ⪰ 0 holds the mass positive and the principal moments to the triangle inequalities
  * (Σ ⪰ 0 ⇔ I_k + I_l ≥ I_j about the centre of mass). Where an adapted body's P has an eigenvalue
- * below PYCOOP_MIN_PSEUDO_INERTIA, those eigenvalues are raised to it: the nearest such P in the
- * Frobenius norm. Bodies are found by name (symbolic/layout.py): an entry named "<body>.m"
+ * below PYCOOP_MIN_PSEUDO_INERTIA / 2, those below PYCOOP_MIN_PSEUDO_INERTIA are raised to it: the
+ * nearest such P in the Frobenius norm. Bodies are found by name (symbolic/layout.py): an entry named "<body>.m"
  * starts one, and its length (10, 7, 3 or 2 entries) says which kind it is. */
 #include <math.h>
 #include <string.h>
@@ -111,7 +111,9 @@ static int project_body(double *x, int count)
         P[0][0] = x[count - 1], P[1][1] = x[0];
         if (h) P[0][1] = P[1][0] = x[1];
     }
-    if (at_least(P, d, floor)) return 0;
+    /* half the floor: a body the last step projected (to the floor, up to round-off) passes until
+     * the adaptation moves it out again */
+    if (at_least(P, d, 0.5 * floor)) return 0;
     raise_eigenvalues(P, d, floor);
     if (spatial) {
         double *I = x + (h ? 4 : 1);
