@@ -75,7 +75,11 @@ def pack(scenario, library=None):
     cp.period, cp.delay_periods, cp.adaptation_sign = period, delay, c["adaptation_sign"]
     cp.reference = reference_struct(scenario) if scenario.kind == "planar" else \
         spatial_reference_struct(scenario, Model(scenario, library=library))
-    bounds = limits.controller_limits(scenario, n)
+    speed_need = None
+    if scenario.kind == "spatial" and not limits.urdf_speeds_known(scenario):   # then: from the desired path
+        from .desired_path import sample_path
+        speed_need = limits.path_speed(sample_path(Model(scenario, library=library), limits.path_times(scenario)))
+    bounds = limits.controller_limits(scenario, n, speed_need)
     cp.max_speed, cp.max_force, cp.max_closure = bounds["max_speed"], bounds["max_force"], bounds["max_closure"]
     _fill(cp.max_torque, bounds["max_torque"])
     _fill(cp.max_position, bounds["max_position"])

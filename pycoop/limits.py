@@ -19,11 +19,14 @@ See the README, "Faults and limits".
 """
 import math
 
+import numpy as np
+
 from .errors import ScenarioError
 
 __all__ = ["MAX_TICKS", "MAX_FILE_BYTES", "MAX_NESTING", "MAX_ECHO", "SPEED_FACTOR", "FORCE_FACTOR",
            "TORQUE_FACTOR", "TORQUE_ACCELERATION", "URDF_SPEED_FACTOR", "POSITION_MARGIN", "POSITION_BOUND",
-           "CLOSURE_BOUND", "derived_limits", "controller_limits", "tick_count", "check_int", "short_repr"]
+           "CLOSURE_BOUND", "PATH_FACTOR", "path_times", "path_speed", "urdf_speeds_known", "force_need",
+           "derived_limits", "controller_limits", "tick_count", "check_int", "short_repr"]
 
 #: most control ticks of one run (duration × rate): the trace of 5e6 ticks is about 1.5 GB
 MAX_TICKS = 5_000_000
@@ -42,6 +45,9 @@ TORQUE_FACTOR, TORQUE_ACCELERATION = 2.0, 10.0
 #: auto speed limit where the URDF gives every joint's velocity limit: URDF_SPEED_FACTOR × the
 #: largest of them (a joint measured faster than its motor can turn it is a bad reading)
 URDF_SPEED_FACTOR = 1.5
+#: spatial auto limits where the URDF gives no velocity limit, and of the force (which no URDF
+#: bounds): PATH_FACTOR × what the desired path needs (``path_speed``, ``force_need``)
+PATH_FACTOR = 10.0
 #: auto position limit of a joint with a finite URDF range [lower, upper]: max(|lower|, |upper|) +
 #: POSITION_MARGIN (rad or m); symmetric, so that a reading wrapped to [−π, π] stays inside it
 POSITION_MARGIN = 0.1
@@ -75,7 +81,46 @@ def _max_abs(values):
     return max((abs(float(v)) for v in values), default=0.0)
 
 
-def derived_limits(scenario, n_joints=3):
+def path_times(scenario):
+    """Times (s) that sample one period of a spatial scenario's path every 5 ms at most, for
+    :func:`path_speed`."""
+    period = scenario.sections["trajectory"]["period"]
+    return np.linspace(0.0, period, 1 + int(np.ceil(period / 0.005)))
+
+
+def path_speed(samples):
+    """The largest joint speed (rad/s or m/s) of either arm along a spatial path: arm a's |q̇_d|
+    and arm b's, by central differences of its joints closing the chain.
+
+    Parameters
+    ----------
+    samples : pycoop.desired_path.PathSamples
+        The desired motion at :func:`path_times`.
+    """
+    rate_b = np.gradient(samples.q_b, samples.t, axis=0)
+    return float(max(np.abs(samples.dq_a).max(), np.abs(rate_b).max()))
+
+
+def urdf_speeds_known(scenario):
+    """True where every joint of a spatial scenario's two arms has a URDF velocity limit."""
+    return all(math.isfinite(v) and v > 0 for chain in scenario.chains[:2] for v in chain.joint_limits()["velocity"])
+
+
+def force_need(scenario):
+    """The internal wrench (N, N m) a spatial scenario's path needs: max_k |f_d,k| (offset +
+    amplitude) + (m_o (|g| + TORQUE_ACCELERATION) + max δd_o + max |d_o|) × max(1 m, r), with r
+    the largest grasp distance from the object's centre (m): the squeeze asked for plus the
+    object's load and disturbance, as a force and as a moment about a grasp."""
+    fd = scenario.sections["desired_force"]
+    c, dist = scenario.sections["control"], scenario.sections["disturbance"]
+    lever = max([1.0] + [math.sqrt(sum(float(v) ** 2 for v in arm.grasp[:3])) for arm in scenario.arms])
+    load = scenario.object_mass * (math.hypot(*scenario.gravity) + TORQUE_ACCELERATION) + \
+        _max_abs(c["object_disturbance_bound"]) + _max_abs(dist["object_offset"]) + _max_abs(dist["object_amplitude"])
+    wrench = max(abs(float(o)) + abs(float(a)) for o, a in zip(fd["offset"], fd["amplitude"]))
+    return wrench + load * lever
+
+
+def derived_limits(scenario, n_joints=3, speed_need=None):
     """The ``"auto"`` limits of a scenario: the URDF's joint limits where its arms' URDFs give them
     (velocity, effort, position), else consistent with its divergence bounds ``sim.max_speed``
     and ``sim.max_force``, so that they never act before a simulation would stop anyway.
@@ -85,13 +130,17 @@ def derived_limits(scenario, n_joints=3):
     scenario : Scenario
     n_joints : int
         Joints per arm.
+    speed_need : float, optional
+        A spatial scenario's :func:`path_speed`, rad/s (needed where ``urdf_speeds_known`` is not).
 
     Returns
     -------
     dict
         ``max_speed`` (rad/s): URDF_SPEED_FACTOR × the largest URDF velocity limit where every
-        joint of both arms has one, else SPEED_FACTOR × sim.max_speed; ``max_force`` =
-        FORCE_FACTOR × sim.max_force; ``max_torque`` (2n values, N m, arm a then b): the joint's
+        joint of both arms has one, else (spatial) PATH_FACTOR × ``speed_need``, else (planar)
+        SPEED_FACTOR × sim.max_speed; ``max_force``: (spatial) PATH_FACTOR × ``force_need``,
+        (planar) FORCE_FACTOR × sim.max_force;
+        ``max_torque`` (2n values, N m, arm a then b): the joint's
         URDF effort limit where it has one, else, for joint j of an arm, TORQUE_FACTOR ×
         [L_j (M_j (|g| + TORQUE_ACCELERATION) + F) + F + δd_j + |d_j|], with L_j the lever
         (links j..n and the grasp offset, m), M_j the links beyond j and the object (kg), F =
@@ -122,24 +171,29 @@ def derived_limits(scenario, n_joints=3):
             load = sum(masses[j:]) + scenario.object_mass
             arm_terms = abs(c["arm_disturbance_bound"][j]) + abs(dist["arm_offset"][j]) + abs(dist["arm_amplitude"][j])
             torques.append(TORQUE_FACTOR * (lever * (load * (g + TORQUE_ACCELERATION) + force) + force + arm_terms))
-    urdf = [chain.joint_limits() for chain in scenario.chains[:2]] if scenario.kind == "spatial" else []
     position = [POSITION_BOUND] * (2 * n_joints)
-    speed = SPEED_FACTOR * sim["max_speed"]
-    if urdf:
+    speed, force = SPEED_FACTOR * sim["max_speed"], FORCE_FACTOR * sim["max_force"]
+    if scenario.kind == "spatial":
+        urdf = [chain.joint_limits() for chain in scenario.chains[:2]]
         velocity = [float(v) for lim in urdf for v in lim["velocity"][:n_joints]]
         effort = [float(v) for lim in urdf for v in lim["effort"][:n_joints]]
         ranges = [(float(lo), float(hi)) for lim in urdf for lo, hi in zip(lim["lower"][:n_joints],
                                                                            lim["upper"][:n_joints])]
-        if all(math.isfinite(v) and v > 0 for v in velocity):
+        if urdf_speeds_known(scenario):
             speed = URDF_SPEED_FACTOR * max(velocity)
+        elif speed_need is None:
+            raise ValueError("derived_limits: a URDF without velocity limits needs speed_need (path_speed)")
+        else:
+            speed = PATH_FACTOR * speed_need
+        force = PATH_FACTOR * force_need(scenario)
         torques = [e if math.isfinite(e) and e > 0 else t for e, t in zip(effort, torques)]
         position = [max(abs(lo), abs(hi)) + POSITION_MARGIN if math.isfinite(lo) and math.isfinite(hi)
                     else POSITION_BOUND for lo, hi in ranges]
-    return {"max_speed": speed, "max_force": FORCE_FACTOR * sim["max_force"], "max_torque": tuple(torques),
+    return {"max_speed": speed, "max_force": force, "max_torque": tuple(torques),
             "max_position": tuple(position), "max_closure": CLOSURE_BOUND}
 
 
-def controller_limits(scenario, n_joints=3):
+def controller_limits(scenario, n_joints=3, speed_need=None):
     """The limits the controller runs with: the scenario's ``[limits]``, ``"auto"`` entries derived.
 
     Returns
@@ -154,7 +208,7 @@ def controller_limits(scenario, n_joints=3):
         For a ``max_torque`` or ``max_position`` list of neither n nor 2n values.
     """
     given = scenario.sections.get("limits", {})
-    auto = derived_limits(scenario, n_joints)
+    auto = derived_limits(scenario, n_joints, speed_need)
     out = {}
     for key in ("max_speed", "max_force", "max_torque", "max_position", "max_closure"):
         value = given.get(key.replace("max_", ""), "auto")

@@ -74,9 +74,10 @@ SCHEMA = {
     },
     "limits": {
         "speed": _k("auto", "limit", "pos", "controller: a measured |q̇| above this is refused, rad/s "
-                        "(auto: 1.5 × the URDF's velocity limits, else 2 × sim.max_speed)"),
+                        "(auto: 1.5 × the URDF's velocity limits, else 10 × the path's (spatial) or 2 × "
+                        "sim.max_speed (planar))"),
         "force": _k("auto", "limit", "pos", "controller: a measured |f| above this is refused, N, N m "
-                        "(auto: 2 × sim.max_force)"),
+                        "(auto: 10 × what the path needs (spatial), 2 × sim.max_force (planar))"),
         "torque": _k("auto", "limits", "pos", "controller: |τ| saturated to this, N m: one number, one per "
                          "joint (both arms) or per joint of arm a then b (auto: the URDF's effort limits, "
                          "else derived, pycoop.limits)"),

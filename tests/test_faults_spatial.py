@@ -337,3 +337,25 @@ def test_the_new_fields_are_in_the_params_file(scenario, tmp_path):
     assert values["controller.max_closure"] == [c.limits["max_closure"]]
     np.testing.assert_array_equal(values["controller.q_start"][:6], scenario.arms[0].start)
     assert ctypes.sizeof(_abi.ControllerParams) > 0
+
+
+def test_without_urdf_velocity_limits_the_speed_limit_is_a_multiple_of_the_paths(scenario, run, monkeypatch):
+    # the URDF's velocity limits taken away: max_speed = PATH_FACTOR × the largest joint speed of
+    # the desired path; reference: the closed-loop run follows the path to 1e-2 rad, so its
+    # largest measured arm-a speed is the path's to a few per cent
+    from pycoop.urdf import Chain
+    given = Chain.joint_limits
+    monkeypatch.setattr(Chain, "joint_limits", lambda self: dict(given(self), velocity=np.full(6, np.inf)))
+    assert not limits.urdf_speeds_known(scenario)
+    speed = Controller(scenario).limits["max_speed"] / limits.PATH_FACTOR
+    assert speed == pytest.approx(np.abs(pycoop.simulate(scenario, duration=6.0).dq).max(), rel=0.05)
+
+
+def test_the_force_limit_is_a_multiple_of_what_the_path_needs(scenario):
+    # by hand from the scenario (tests/dual_ur5.py: 4 kg, |g| = 9.81, grasps 0.15 m from the centre,
+    # so the lever is 1 m; its f_d and object disturbances are zero)
+    fd = scenario.sections["desired_force"]
+    wrench = max(abs(o) + abs(a) for o, a in zip(fd["offset"], fd["amplitude"]))
+    bound = max(scenario.sections["control"]["object_disturbance_bound"])
+    want = limits.PATH_FACTOR * (wrench + 4.0 * (9.81 + limits.TORQUE_ACCELERATION) + bound)
+    assert Controller(scenario).limits["max_force"] == pytest.approx(want, rel=1e-12)   # was 2e5 N
