@@ -55,8 +55,10 @@ POSITION_MARGIN = 0.1
 #: 16 turns, and a bound under which wrapping an angle loses less than 3e-14 rad
 POSITION_BOUND = 100.0
 #: auto closure limit (spatial): arm b's measured joints this far off the closure (max |residual|,
-#: m and rad) cannot be holding the object the model describes
-CLOSURE_BOUND = 0.01
+#: m and rad: 10 cm, 5.7°) cannot be holding the object the model describes; compliant grasps
+#: open less (MuJoCo's default soft welds, tests/test_mujoco_plant.py: residuals up to 8 mm and
+#: 56 mrad, both welds' openings and their lever together)
+CLOSURE_BOUND = 0.1
 
 
 def short_repr(value, limit=MAX_ECHO):

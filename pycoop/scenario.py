@@ -85,7 +85,7 @@ SCHEMA = {
                            "number, one per joint (both arms) or per joint of arm a then b (auto: the URDF's "
                            "range + 0.1, else 100)"),
         "closure": _k("auto", "limit", "pos", "controller (spatial): arm b's measured joints farther off the "
-                          "closure are refused, max |residual| in m and rad (auto: 0.01)"),
+                          "closure are refused, max |residual| in m and rad (auto: 0.1)"),
     },
     "trajectory": {
         "center": _k([0.0, 0.5], "vec2", None, "centre of the ellipse x²/2 + y² = r², m"),

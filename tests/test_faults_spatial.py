@@ -158,7 +158,7 @@ def test_arm_b_off_the_closure_is_refused(scenario, run, dual_ur5_scenario):
     # within the joints' ranges and off the closure: the closure check itself; Pinocchio's
     # residual (position m, rotation rad) says how far the reading is from closing the chain
     limit = c.limits["max_closure"]
-    for offset, accepted in ((1e-4, True), (0.05, False)):
+    for offset, accepted in ((1e-4, True), (0.4, False)):
         bad = q.copy()
         bad[6:] += offset
         residual = np.abs(ref.closure_residual(bad[:6], bad[6:])).max()

@@ -189,7 +189,10 @@ static int measured_health(const pycoop_controller *c, const double *q, double *
     const double *in[] = {q, q + m->n_joints, c->p.kin};
     double *out[] = {out0, out1, health};
     int status;
-    if (m->closure_iterative) out[0] = residual ? residual : out0, out[1] = 0;
+    if (m->closure_iterative) { /* outputs residual, Newton step (not wanted), health */
+        out[0] = residual ? residual : out0;
+        out[1] = 0;
+    }
     if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3))) return status;
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
 }
@@ -374,7 +377,10 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
         memcpy(f_row, c->f_ring[slot], sizeof f_row);
         memcpy(fd_row, c->fd_ring[slot], sizeof fd_row);
         for (i = 0; i < 7; ++i) memcpy(readout[i], fields[i], sizeof readout[i]);
-        if (m->closure_iterative) memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d), memcpy(solution, last_solution(c), sizeof solution);
+        if (m->closure_iterative) {
+            memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d);
+            memcpy(solution, last_solution(c), sizeof solution);
+        }
         status = step_body(c, t, q, dq, f, out);
         if (status) {
             memcpy(c->theta_hat, theta_hat, sizeof theta_hat);
@@ -382,8 +388,12 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
             memcpy(c->f_ring[slot], f_row, sizeof f_row);
             memcpy(c->fd_ring[slot], fd_row, sizeof fd_row);
             for (i = 0; i < 7; ++i) memcpy(fields[i], readout[i], sizeof readout[i]);
-            if (m->closure_iterative) memcpy(last_ddq_d(c), ddq_d, sizeof ddq_d), memcpy(last_solution(c), solution, sizeof solution);
-            c->saturated = saturated, c->projected = projected;
+            if (m->closure_iterative) {
+                memcpy(last_ddq_d(c), ddq_d, sizeof ddq_d);
+                memcpy(last_solution(c), solution, sizeof solution);
+            }
+            c->saturated = saturated;
+            c->projected = projected;
             return status;
         }
         memcpy(tau, out, (size_t)n2 * sizeof(double));
