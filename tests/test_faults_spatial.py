@@ -118,7 +118,8 @@ def test_a_first_reading_off_the_closure_is_refused(scenario, run):
 def test_a_glitch_in_the_first_reading_does_not_move_the_desired_branch(scenario, run):
     # with the closure check relaxed, the glitch is accepted; the inverse kinematics starts at the
     # scenario's start, not at the reading, so from tick 1 the position error is a fresh
-    # controller's (before: max |e_p| 2.28 rad, fresh 1.2e-3 rad)
+    # controller's (before, measured on these readings: max |e_p| 2.28 rad over ticks 1-199 and
+    # torques to 1.5e4 N m; a fresh controller 1.08e-2 rad)
     relaxed = scenario.with_overrides({"limits.closure": 10.0})
     c, fresh = Controller(relaxed), Controller(relaxed)
     t, q, dq, f = reading(run, 0)
@@ -359,3 +360,19 @@ def test_the_force_limit_is_a_multiple_of_what_the_path_needs(scenario):
     bound = max(scenario.sections["control"]["object_disturbance_bound"])
     want = limits.PATH_FACTOR * (wrench + 4.0 * (9.81 + limits.TORQUE_ACCELERATION) + bound)
     assert Controller(scenario).limits["max_force"] == pytest.approx(want, rel=1e-12)   # was 2e5 N
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("max_position", (3, -1.0), "controller.max_position[3]: expected > 0, got -1"),
+    ("max_position", (11, float("nan")), "controller.max_position[11]: expected a finite number, got nan"),
+    ("max_closure", 0.0, "controller.max_closure: expected > 0, got 0"),
+    ("q_start", (2, float("inf")), "controller.q_start[2]: expected a finite number, got inf"),
+])
+def test_the_new_params_are_checked_naming_the_field(scenario, field, value, message):
+    from pycoop._pack import pack
+    params = pack(scenario).controller
+    if isinstance(value, tuple):
+        getattr(params, field)[value[0]] = value[1]
+    else:
+        setattr(params, field, value)
+    assert _abi.params_message("controller", params)[1] == message
