@@ -376,3 +376,44 @@ def test_the_new_params_are_checked_naming_the_field(scenario, field, value, mes
     else:
         setattr(params, field, value)
     assert _abi.params_message("controller", params)[1] == message
+
+
+def link_pseudo_inertia(body):
+    """[[Σ, h], [hᵀ, m]] of a link: (m, h = m c, Ixx, Ixy, Iyy, Ixz, Iyz, Izz about its frame's origin)."""
+    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = body
+    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    P = np.zeros((4, 4))
+    P[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    P[:3, 3] = P[3, :3] = hx, hy, hz
+    P[3, 3] = m
+    return P
+
+
+def test_the_projection_of_an_adapted_link(scenario, run):
+    # arm a's last link adapted, its estimate set to a centre of mass 1 m away from a 0.1 kg link
+    # whose inertia about the link origin is far too small for it (Σ ⪰ h hᵀ/m fails); reference:
+    # numpy's eigen-decomposition of the 4×4 pseudo-inertia, mapped back as consistency.c does
+    names = Controller(scenario).theta_names
+    link = [nm for nm in names if nm.startswith("a.link6.")]
+    adapted = scenario.with_overrides({"control.adapt": link, "control.adaptation_gain": 1.0})
+    start = names.index("a.link6.m")
+    c, plain = Controller(adapted), Controller(adapted)
+    for ctl in (c, plain):
+        ctl.step(*reading(run, 0))
+    bad = np.array([0.1, 0.1, 0.0, 0.0, 1e-3, 0.0, 1e-3, 0.0, 0.0, 1e-3])
+    np.ctypeslib.as_array(c._c.theta_hat, shape=(len(names),))[start:start + 10] = bad
+    before = plain.estimates()
+    c.step(*reading(run, 1))
+    plain.step(*reading(run, 1))
+    assert plain.projected == () and c.projected == (5,)
+    unprojected = bad + (plain.estimates() - before)[start:start + 10]
+    w, V = np.linalg.eigh(link_pseudo_inertia(unprojected))
+    assert w.min() < 0
+    P = V @ np.diag(np.maximum(w, _abi.MIN_PSEUDO_INERTIA)) @ V.T
+    sigma = P[:3, :3]
+    inertia = np.trace(sigma) * np.eye(3) - sigma
+    want = [P[3, 3], *P[:3, 3], inertia[0, 0], inertia[0, 1], inertia[1, 1], inertia[0, 2], inertia[1, 2],
+            inertia[2, 2]]
+    np.testing.assert_allclose(c.estimates()[start:start + 10], want, rtol=1e-12, atol=1e-14)
+    assert np.linalg.eigvalsh(link_pseudo_inertia(c.estimates()[start:start + 10])).min() >= \
+        0.999 * _abi.MIN_PSEUDO_INERTIA
