@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import pycoop
+from pycoop import _abi
 from pycoop.reference_loop import simulate_reference
 from conftest import rel_err
 
@@ -64,16 +65,21 @@ def test_lyapunov_function_does_not_increase():
 
 
 def test_paper_sign_makes_estimates_run_away():
-    # eq. 22's sign (adaptation_sign = −1) feeds the error back positively: V grows and the
-    # mass estimate leaves [0, 40] kg within 6 s, while the corrected sign converges toward 20 kg.
+    # eq. 22's sign (adaptation_sign = −1) feeds the error back positively: the mass estimate runs
+    # from 10 kg away from the true 20 kg, down past zero, while the corrected sign converges toward
+    # 20 kg. Below zero the controller's projection holds it at the physical floor (the pseudo-
+    # inertia's least eigenvalue, 1e-9 kg); without the projection it ran on to large negative
+    # values and V grew.
     over = dict(NO_DISTURBANCE, **{"control.robust": "off"})
     good = pycoop.simulate("seed", overrides=over, duration=6.0)
     bad = pycoop.simulate("seed", overrides=over, duration=6.0, adaptation_sign=-1, on_diverge="flag")
     m = list(good.theta_names).index("object.m")
     assert abs(good.theta_hat[-1, m] - 20.0) < 1.0
-    assert bad.diverged or not (0.0 < bad.theta_hat[-1, m] < 40.0)
+    assert not bad.diverged and bad.theta_hat[0, m] == 10.0
+    floor = bad.t >= 0.5      # measured: at the floor from 0.074 s on
+    np.testing.assert_allclose(bad.theta_hat[floor, m], _abi.MIN_PSEUDO_INERTIA, rtol=1e-6)
     v = _lyapunov(bad, _gains(bad))
-    assert v[-1] > v[0]
+    assert v[-1] > 10 * _lyapunov(good, _gains(good))[-1]     # the corrected sign ends far lower
 
 
 def test_seed_experiment_converges(seed_run):
