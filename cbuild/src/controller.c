@@ -241,7 +241,8 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         double Wts[np], Wtheta[2 * PYCOOP_MAX_DOF], T[n2 * n], Bt[n2 * nt], A[nt * n2];
 
         /* desired joints of arm a from the desired object motion; warm start: the last q_d (an
-         * iterative model: its Taylor prediction, q_d + h q̇_d + h²/2 q̈_d, O(h³) from the solution) */
+         * iterative model: q_start at the first tick, then the Taylor prediction from the last
+         * solution, q_d + h q̇_d + h²/2 q̈_d, O(h³) from the new one) */
         if (c->tick == 0) {
             memcpy(guess, iterative ? p->q_start : q, (size_t)n * sizeof(double));
         } else if (iterative) {
