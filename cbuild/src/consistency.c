@@ -32,6 +32,10 @@ static int at_least(double P[DIM][DIM], int d, double floor)
 {
     double L[DIM][DIM];
     int i, j, k;
+    if (d == 2) { /* the planar bodies, every tick of the planar controller: no square root */
+        const double a = P[0][0] - floor, c = P[1][1] - floor;
+        return a > 0.0 && c > 0.0 && a * c > P[0][1] * P[0][1];
+    }
     for (j = 0; j < d; ++j) {
         double pivot = P[j][j] - floor;
         for (k = 0; k < j; ++k) pivot -= L[j][k] * L[j][k];
