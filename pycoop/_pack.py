@@ -76,7 +76,8 @@ def pack(scenario, library=None):
     cp.reference = reference_struct(scenario) if scenario.kind == "planar" else \
         spatial_reference_struct(scenario, Model(scenario, library=library))
     speed_need = None
-    if scenario.kind == "spatial" and not limits.urdf_speeds_known(scenario):   # then: from the desired path
+    auto_speed = scenario.sections.get("limits", {}).get("speed", "auto") == "auto"
+    if scenario.kind == "spatial" and auto_speed and not limits.urdf_speeds_known(scenario):   # from the path
         from .desired_path import sample_path
         speed_need = limits.path_speed(sample_path(Model(scenario, library=library), limits.path_times(scenario)))
     bounds = limits.controller_limits(scenario, n, speed_need)

@@ -36,7 +36,7 @@ MAX_FILE_BYTES = 1 << 20
 MAX_NESTING = 32
 #: characters of a value's repr shown in an error message
 MAX_ECHO = 80
-#: auto limits: max_speed = SPEED_FACTOR × sim.max_speed, max_force = FORCE_FACTOR × sim.max_force
+#: planar auto limits: max_speed = SPEED_FACTOR × sim.max_speed, max_force = FORCE_FACTOR × sim.max_force
 #: (a measurement the divergence bound would stop a simulation at is still accepted)
 SPEED_FACTOR = FORCE_FACTOR = 2.0
 #: auto torque limit: TORQUE_FACTOR × the torque that holds the load beyond the joint at
@@ -124,8 +124,9 @@ def force_need(scenario):
 
 def derived_limits(scenario, n_joints=3, speed_need=None):
     """The ``"auto"`` limits of a scenario: the URDF's joint limits where its arms' URDFs give them
-    (velocity, effort, position), else consistent with its divergence bounds ``sim.max_speed``
-    and ``sim.max_force``, so that they never act before a simulation would stop anyway.
+    (velocity, effort, position), else a multiple of what the desired path needs (spatial) or
+    consistent with the divergence bounds ``sim.max_speed`` and ``sim.max_force`` (planar), so
+    that they never act on a run that works.
 
     Parameters
     ----------
@@ -133,14 +134,15 @@ def derived_limits(scenario, n_joints=3, speed_need=None):
     n_joints : int
         Joints per arm.
     speed_need : float, optional
-        A spatial scenario's :func:`path_speed`, rad/s (needed where ``urdf_speeds_known`` is not).
+        A spatial scenario's :func:`path_speed`, rad/s (needed where ``urdf_speeds_known`` is not
+        and ``limits.speed`` is "auto").
 
     Returns
     -------
     dict
         ``max_speed`` (rad/s): URDF_SPEED_FACTOR × the largest URDF velocity limit where every
-        joint of both arms has one, else (spatial) PATH_FACTOR × ``speed_need``, else (planar)
-        SPEED_FACTOR × sim.max_speed; ``max_force``: (spatial) PATH_FACTOR × ``force_need``,
+        joint of both arms has one, else (spatial) PATH_FACTOR × ``speed_need`` (NaN without it),
+        else (planar) SPEED_FACTOR × sim.max_speed; ``max_force``: (spatial) PATH_FACTOR × ``force_need``,
         (planar) FORCE_FACTOR × sim.max_force;
         ``max_torque`` (2n values, N m, arm a then b): the joint's
         URDF effort limit where it has one, else, for joint j of an arm, TORQUE_FACTOR ×
@@ -183,10 +185,8 @@ def derived_limits(scenario, n_joints=3, speed_need=None):
                                                                            lim["upper"][:n_joints])]
         if urdf_speeds_known(scenario):
             speed = URDF_SPEED_FACTOR * max(velocity)
-        elif speed_need is None:
-            raise ValueError("derived_limits: a URDF without velocity limits needs speed_need (path_speed)")
-        else:
-            speed = PATH_FACTOR * speed_need
+        else:   # NaN: not derived without speed_need (then limits.speed must be given)
+            speed = math.nan if speed_need is None else PATH_FACTOR * speed_need
         force = PATH_FACTOR * force_need(scenario)
         torques = [e if math.isfinite(e) and e > 0 else t for e, t in zip(effort, torques)]
         position = [max(abs(lo), abs(hi)) + POSITION_MARGIN if math.isfinite(lo) and math.isfinite(hi)
@@ -208,6 +208,9 @@ def controller_limits(scenario, n_joints=3, speed_need=None):
     ------
     ScenarioError
         For a ``max_torque`` or ``max_position`` list of neither n nor 2n values.
+    ValueError
+        For an auto ``limits.speed`` that needs ``speed_need`` (a URDF without velocity limits)
+        without it.
     """
     given = scenario.sections.get("limits", {})
     auto = derived_limits(scenario, n_joints, speed_need)
@@ -215,6 +218,9 @@ def controller_limits(scenario, n_joints=3, speed_need=None):
     for key in ("max_speed", "max_force", "max_torque", "max_position", "max_closure"):
         value = given.get(key.replace("max_", ""), "auto")
         out[key] = auto[key] if value == "auto" else value
+    if math.isnan(out["max_speed"]):
+        raise ValueError("controller_limits: an auto limits.speed of a URDF without velocity limits needs "
+                         "speed_need (path_speed)")
     for key in ("max_torque", "max_position"):
         values = out[key]
         if not isinstance(values, tuple):

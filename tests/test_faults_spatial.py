@@ -350,6 +350,10 @@ def test_without_urdf_velocity_limits_the_speed_limit_is_a_multiple_of_the_paths
     assert not limits.urdf_speeds_known(scenario)
     speed = Controller(scenario).limits["max_speed"] / limits.PATH_FACTOR
     assert speed == pytest.approx(np.abs(pycoop.simulate(scenario, duration=6.0).dq).max(), rel=0.05)
+    # a set limits.speed needs no path; an auto one is not derived without it
+    assert Controller(scenario.with_overrides({"limits.speed": 2.5})).limits["max_speed"] == 2.5
+    with pytest.raises(ValueError, match="speed_need"):
+        limits.controller_limits(scenario, 6)
 
 
 def test_the_force_limit_is_a_multiple_of_what_the_path_needs(scenario):
