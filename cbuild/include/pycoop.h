@@ -53,7 +53,8 @@ typedef struct {
 #define PYCOOP_MAX_SUBSTEPS 1000  /* RK4 steps per control period (pycoop_plant_params.substeps) */
 #define PYCOOP_MIN_PERIOD 1e-7    /* control period h, s: 1e-7 <= h <= PYCOOP_MAX_PERIOD */
 #define PYCOOP_MAX_PERIOD 10.0
-/* A step's time t must exceed the last step's, by at most this many control periods. */
+/* A step's time t (the path's time, from 0) must exceed the last step's by at most this many control
+ * periods; the first step's must lie in [0, this many periods]. */
 #define PYCOOP_MAX_TICK_GAP 10
 /* An iterative model's first inverse-kinematics solution farther than this from q_start (max over
  * joints, angles modulo 2π; rad, m) is taken for another branch and refused. */

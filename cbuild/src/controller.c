@@ -364,7 +364,11 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
         if (fabs(f[i]) > c->p.max_force) return PYCOOP_ERR_MEASUREMENT;
     for (i = 0; i < n2; ++i)
         if (fabs(q[i]) > c->p.max_position[i]) return PYCOOP_ERR_MEASUREMENT;
-    if (c->tick > 0 && !(t > c->t && t - c->t <= PYCOOP_MAX_TICK_GAP * c->p.period)) return PYCOOP_ERR_MEASUREMENT;
+    /* the controller's time is the path's: the first step at 0 <= t <= the gap, each later one after the
+     * last accepted step by at most the gap (a first time far off would refuse every later tick) */
+    if (c->tick == 0 ? !(t >= 0.0 && t <= PYCOOP_MAX_TICK_GAP * c->p.period)
+                     : !(t > c->t && t - c->t <= PYCOOP_MAX_TICK_GAP * c->p.period))
+        return PYCOOP_ERR_MEASUREMENT;
     if ((status = measured_closure(c, q))) return status;
     {
         /* what step_body may change, restored unless it succeeds (the step is atomic) */
