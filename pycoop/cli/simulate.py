@@ -49,6 +49,9 @@ def register(sub):
                    help="skip the PNG figures (and a spatial run's animation.gif)")
     p.add_argument("--no-check", action="store_true",
                    help="skip the stability check (and its warning) before the run")
+    p.add_argument("--allow-infeasible", action="store_true",
+                   help="run a spatial path the feasibility check refuses (out of reach or near a singularity), "
+                        "with a warning")
     p.add_argument("--plant", choices=("model", "mujoco"), default="model",
                    help="the plant the controller closes the loop on: our own closed-chain model (default) or "
                         "MuJoCo's physics of the same arms and object, two weld constraints (spatial scenarios; "
@@ -75,6 +78,22 @@ def _check_plant(args, scenario):
         raise RuntimeError(f"--plant mujoco: {exc}") from None
 
 
+def _feasibility_first(args, scenario):
+    """A spatial scenario's feasibility report (:func:`pycoop.feasibility.feasibility`), its
+    problems printed as warnings; a ScenarioError when the arms cannot follow the path, unless
+    ``--allow-infeasible``. None for a planar scenario."""
+    if scenario.kind != "spatial":
+        return None
+    from ..errors import ScenarioError
+    from ..feasibility import feasibility
+    report = feasibility(scenario)
+    if not report.followable and not args.allow_infeasible:
+        raise ScenarioError("\n".join(report.lines()) + "\n(--allow-infeasible runs it anyway)")
+    for line in report.lines()[1:]:
+        print(f"warning: {line}", file=sys.stderr)
+    return report
+
+
 def _simulate(args, scenario):
     """The run on the chosen plant (``args.plant``; checked by :func:`_check_plant`)."""
     from .. import simulation
@@ -97,6 +116,7 @@ def run(args):
     from .check import warning_lines
     scenario = scenario_from_args(args)
     _check_plant(args, scenario)
+    feasible = _feasibility_first(args, scenario)
     sim = scenario.sections["sim"]
     report = None
     if scenario.kind == "spatial" and not args.no_check:
@@ -126,6 +146,8 @@ def run(args):
         summary["check"] = {"ok": report["ok"], "motion_loop": report["motion_loop"]["verdict"],
                             "force_loop": report["force_loop"]["verdict"],
                             "recommended": {k: v for k, v in report["recommended"].items() if k != "why"}}
+    if feasible is not None:
+        summary["feasibility"] = feasible.as_dict()
     if result.diverged:
         summary["divergence"] = explain(result, report, check=report is None)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_none) + "\n")

@@ -1,0 +1,282 @@
+"""Whether a spatial scenario's desired motion can be followed at all, checked before a run.
+
+Along the whole desired path (:func:`pycoop.desired_path.sample_path`, from t = 0 to the end of
+``sim.duration``), at every sample:
+
+- arm a's inverse kinematics and arm b's closure are solved on the branch followed from the
+  arms' ``start`` (a failure names the time and the arm);
+- each arm's smallest singular value σ_min of its geometric tip Jacobian (linear rows in m/rad,
+  angular rows in rad/rad) is at least :data:`SIGMA_MARGIN`;
+- every joint lies within its URDF position limits, and where the URDF gives them its speed
+  within the velocity limit and the torque the path needs within the effort limit.
+
+The torque the path needs is the closed chain's inverse dynamics with the desired internal
+wrench, τ = H q̈_d + N q̇_d + G + Bᵀ f_d (the model's ``terms`` at the desired state; f_d from the
+runtime's reference): the torque of a controller that tracks exactly, with no disturbance.
+
+:func:`feasibility` returns a :class:`FeasibilityReport`: ``ok`` when nothing fails; its
+``problems`` say what fails, where (time, arm, joint), by how much and which keys to change.
+Its ``verdict``: "infeasible" where the path leaves reach or comes nearer a singularity than the
+margin (the closed loop cannot follow it: Newton fails, or the torques spike), "over limits" where
+the arms can follow it but some joint exceeds a URDF limit (our plant enforces none, so a run
+still means something; a real arm could not do it), else "feasible".
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["SIGMA_MARGIN", "SAMPLE_STEP", "Problem", "FeasibilityReport", "feasibility", "jacobians"]
+
+#: Smallest σ_min(J_i) (m/rad for the linear rows) a path may reach. Near a singularity the joint
+#: rates grow as 1/σ_min and the internal-force error of the closed loop faster: along the
+#: two-UR5 path (dual-ur5, period 2.5 s, radii 0.05 to 0.08 m) the largest error after the first
+#: 2 s is 0.027 N at σ_min(J_b) 0.075, 0.076 N at 0.047, 0.14 N at 0.034, 1.2 N at 0.011 and 37 N at
+#: 0.0027 (radius 0.08: arm b's wrist 0.042 rad from singular). 0.04 is where that error crosses 1 %
+#: of the 10 N squeeze; for a UR5 it keeps the wrist about 0.2 rad away from singular.
+SIGMA_MARGIN = 0.04
+#: Time between the samples checked [s] (the path itself is followed in steps of at most 5 ms).
+SAMPLE_STEP = 0.01
+
+_ARM = ("a", "b")
+#: problems that make a path impossible to follow (the others exceed a URDF limit)
+_FATAL = ("reach", "singular")
+#: keys that move the path or the arms' posture along it
+_PATH_KEYS = ("trajectory.radius", "trajectory.height", "trajectory.amplitude")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One way the path is infeasible, at its worst sample.
+
+    Attributes
+    ----------
+    kind : str
+        "reach" (inverse kinematics or closure fails), "singular" (σ_min below the margin),
+        "position", "velocity" or "effort" (a URDF limit exceeded).
+    t : float
+        Time [s] of the worst (or first failing) sample.
+    arm : str
+        "a" or "b".
+    joint : int or None
+        Joint index from the base (0-based), where one joint is at fault.
+    value, limit : float
+        The value reached and the bound it breaks (σ_min, rad or m, rad/s, N m).
+    first : float
+        The first time [s] the bound is broken.
+    keys : tuple of str
+        Scenario keys to change.
+    message : str
+    """
+
+    kind: str
+    t: float
+    arm: str
+    joint: int | None
+    value: float
+    limit: float
+    first: float
+    keys: tuple
+    message: str
+
+    def as_dict(self):
+        return {"kind": self.kind, "t_s": self.t, "first_s": self.first, "arm": self.arm, "joint": self.joint,
+                "value": self.value, "limit": self.limit, "keys": list(self.keys), "message": self.message}
+
+
+@dataclass(frozen=True)
+class FeasibilityReport:
+    """The verdict on a scenario's desired path (``ok``), what fails, and the closest approaches.
+
+    ``sigma_min`` maps each arm ("a", "b") to (σ_min, t [s]) at its smallest along the path;
+    ``usage`` maps "position", "velocity", "effort" to the largest fraction of a URDF limit any
+    joint reaches (position: of the distance from the range's middle to its end; NaN where no
+    joint has that limit); ``t_end`` is the last time checked [s] (the path up to its first
+    failure where it fails)."""
+
+    source: str
+    ok: bool
+    problems: tuple
+    sigma_min: dict
+    usage: dict
+    t_end: float
+    margin: float
+    samples: int = 0
+    notes: tuple = field(default=())
+
+    @property
+    def verdict(self):
+        if any(p.kind in _FATAL for p in self.problems):
+            return "infeasible"
+        return "over limits" if self.problems else "feasible"
+
+    @property
+    def followable(self):
+        """Whether the arms can follow the path (no reach or singularity problem)."""
+        return self.verdict != "infeasible"
+
+    def lines(self):
+        """Human-readable lines: the verdict, then one per problem."""
+        head = (f"{self.source}: the desired path is {self.verdict} up to t = {self.t_end:.4g} s "
+                f"({self.samples} samples): σ_min(J_a) {self.sigma_min['a'][0]:.3g} at t = "
+                f"{self.sigma_min['a'][1]:.4g} s, σ_min(J_b) {self.sigma_min['b'][0]:.3g} at t = "
+                f"{self.sigma_min['b'][1]:.4g} s (margin {self.margin:g})") if self.samples else \
+            f"{self.source}: the desired path is {self.verdict}"
+        return [head] + [p.message for p in self.problems] + list(self.notes)
+
+    def as_dict(self):
+        """JSON-ready: verdict, problems, closest approaches."""
+        return {"verdict": self.verdict, "ok": self.ok, "followable": self.followable, "t_end_s": self.t_end,
+                "samples": self.samples, "sigma_margin": self.margin,
+                "sigma_min": {arm: {"value": v, "t_s": t} for arm, (v, t) in self.sigma_min.items()},
+                "limit_usage": dict(self.usage), "problems": [p.as_dict() for p in self.problems],
+                "notes": list(self.notes)}
+
+
+def _skew(r):
+    """[r]× of each row of r (k, 3): (k, 3, 3)."""
+    z = np.zeros(len(r))
+    return np.stack([np.stack([z, -r[:, 2], r[:, 1]], -1), np.stack([r[:, 2], z, -r[:, 0]], -1),
+                     np.stack([-r[:, 1], r[:, 0], z], -1)], 1)
+
+
+def jacobians(model, A, rotation):
+    """Each arm's geometric tip Jacobian J_i (k, 6, n), world axes, from the model's A = D⁺J_t
+    (k, 6, 2n; D⁺ = ½[D_a⁻¹, D_b⁻¹]) and the object's rotation (k, 3, 3): J_i = D_i (2 A_i) with
+    D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i (SPATIAL.md, grasp maps)."""
+    n = model.n
+    out = []
+    for i, arm in enumerate(model.scenario.arms):
+        r = rotation @ np.asarray(arm.grasp[:3], dtype=float)
+        block = 2.0 * A[:, :, i * n:(i + 1) * n]
+        jac = block.copy()
+        jac[:, :3] -= _skew(r) @ block[:, 3:]
+        out.append(jac)
+    return out
+
+
+def _joint_name(chain, j):
+    return chain.joints[j].name if j < len(chain.joints) else str(j)
+
+
+_UNITS = {"position": ("rad", "m"), "velocity": ("rad/s", "m/s"), "effort": ("N m", "N")}
+
+
+def _limit_problems(scenario, t, values, arm, kind, bound_low, bound_high, keys):
+    """The worst violation of [bound_low, bound_high] per joint of one arm, as Problems."""
+    i = _ARM.index(arm)
+    chain = scenario.chains[i]
+    out = []
+    for j in range(values.shape[1]):
+        low, high = bound_low[j], bound_high[j]
+        over = np.maximum(values[:, j] - high, low - values[:, j])
+        bad = over > 0
+        if not bad.any():
+            continue
+        worst = int(np.argmax(over))
+        first = float(t[int(np.argmax(bad))])
+        value = float(values[worst, j])
+        limit = float(high if value > high else low)
+        what = {"position": "position", "velocity": "speed", "effort": "torque"}[kind]
+        unit = _UNITS[kind][chain.joints[j].type == "prismatic"]
+        out.append(Problem(kind, float(t[worst]), arm, j, value, limit, first, keys,
+                           f"{scenario.source}: arms[{i}] (arm {arm}) joint {j} ({_joint_name(chain, j)!r}): its "
+                           f"{what} reaches {value:.4g} {unit} at t = {t[worst]:.4g} s, beyond its URDF limit "
+                           f"{limit:.4g} {unit} (first at t = {first:.4g} s); change {', '.join(keys)}"))
+    return out
+
+
+def _usage(values, low, high):
+    """Largest fraction of the limit any joint reaches (NaN where no joint has one)."""
+    middle, half = 0.5 * (low + high), 0.5 * (high - low)
+    finite = np.isfinite(half) & (half > 0)
+    if not finite.any():
+        return float("nan")
+    return float(np.max(np.abs(values[:, finite] - middle[finite]) / half[finite]))
+
+
+def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, duration=None):
+    """Check a spatial scenario's desired path before a run (module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A spatial scenario (its ``[trajectory]``, ``[desired_force]``, arms and ``sim.duration``).
+    model : pycoop.Model, optional
+        Its model (built if not given).
+    margin : float
+        Smallest σ_min of each arm's tip Jacobian allowed (m/rad; default :data:`SIGMA_MARGIN`).
+    step : float
+        Time between checked samples [s].
+    duration : float, optional
+        How long a path to check [s] (default: ``sim.duration``).
+
+    Returns
+    -------
+    FeasibilityReport
+    """
+    from . import _abi, _pack
+    from .desired_path import PathFailure, sample_path
+    from .model import Model
+    if scenario.kind != "spatial":
+        raise ValueError(f"{scenario.source}: feasibility: a spatial scenario (a planar scenario's start is "
+                         "checked by its model, and its path by pycoop check)")
+    if not (isinstance(margin, (int, float)) and margin >= 0):
+        raise ValueError(f"margin: expected a non-negative σ_min (m/rad), got {margin!r}")
+    if not (isinstance(step, (int, float)) and step > 0):
+        raise ValueError(f"step: expected a positive number of seconds, got {step!r}")
+    model = model or Model(scenario)
+    duration = float(scenario.sections["sim"]["duration"] if duration is None else duration)
+    count = max(2, int(np.ceil(duration / step)) + 1)
+    times = np.linspace(0.0, duration, count)
+    problems = []
+    try:
+        path = sample_path(model, times)
+    except PathFailure as exc:
+        i = _ARM.index(exc.arm)
+        keys = _PATH_KEYS + (f"arms[{i}].base", f"arms[{i}].start")
+        problems.append(Problem("reach", exc.t, exc.arm, None, float("nan"), float("nan"), exc.t, keys,
+                                f"{exc}; change {', '.join(keys)}"))
+        times = times[times < exc.t]
+        if times.size == 0:
+            return FeasibilityReport(scenario.source, False, tuple(problems), {"a": (float("nan"), 0.0),
+                                     "b": (float("nan"), 0.0)}, {}, 0.0, margin)
+        path = sample_path(model, times)
+    t, k, n = path.t, len(path.t), model.n
+    terms = model.create_data().kernel("terms").batch((path.q_a, path.q_b, path.dq_a, model.kin, model.theta()), k)
+    jac = jacobians(model, terms["A"], path.rotation)
+    reference = _pack.spatial_reference_struct(scenario, model)
+    f_d = np.array([_abi.reference_at(reference, model.n_task, ti)[3] for ti in t])
+    tau = (np.einsum("kij,kj->ki", terms["H"], path.ddq_a) + np.einsum("kij,kj->ki", terms["N"], path.dq_a)
+           + terms["G"] + np.einsum("kji,kj->ki", terms["B"], f_d))
+    dq_all = np.einsum("kij,kj->ki", terms["T"], path.dq_a)
+    q_all = np.concatenate([path.q_a, path.q_b], axis=1)
+    sigma, usage = {}, {"position": [], "velocity": [], "effort": []}
+    for i, arm in enumerate(_ARM):
+        s = np.linalg.svd(jac[i], compute_uv=False)[:, -1]
+        worst = int(np.argmin(s))
+        sigma[arm] = (float(s[worst]), float(t[worst]))
+        low = s < margin
+        if low.any():
+            keys = _PATH_KEYS + (f"arms[{i}].base", f"arms[{i}].start")
+            first = float(t[int(np.argmax(low))])
+            problems.append(Problem("singular", float(t[worst]), arm, None, float(s[worst]), margin, first, keys,
+                                    f"{scenario.source}: arms[{i}] (arm {arm}) passes near a singularity: σ_min(J_{arm}) "
+                                    f"{s[worst]:.3g} at t = {t[worst]:.4g} s, below the margin {margin:g} (first at "
+                                    f"t = {first:.4g} s); change {', '.join(keys)}"))
+        limits = scenario.chains[i].joint_limits()
+        cols = slice(i * n, (i + 1) * n)
+        for kind, values, low_b, high_b, keys in (
+                ("position", q_all[:, cols], limits["lower"], limits["upper"],
+                 (f"arms[{i}].start", f"arms[{i}].base") + _PATH_KEYS),
+                ("velocity", dq_all[:, cols], -limits["velocity"], limits["velocity"],
+                 ("trajectory.period",) + _PATH_KEYS),
+                ("effort", tau[:, cols], -limits["effort"], limits["effort"],
+                 ("trajectory.period", "object.mass", "desired_force.offset", "desired_force.amplitude",
+                  f"arms[{i}].base"))):
+            problems += _limit_problems(scenario, t, values, arm, kind, low_b, high_b, keys)
+            usage[kind].append(_usage(values, low_b, high_b))
+    usage = {kind: float(np.nanmax(v)) if np.isfinite(v).any() else float("nan") for kind, v in usage.items()}
+    t_end = float(t[-1]) if not problems or problems[0].kind != "reach" else problems[0].t
+    return FeasibilityReport(scenario.source, not problems, tuple(problems), sigma, usage, t_end, margin, k)
