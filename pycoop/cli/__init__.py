@@ -27,13 +27,13 @@ def main(argv=None):
     """Run ``pycoop`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code.
 
     A bad scenario, override or argument exits 2, a run that fails (a diverged simulation,
-    a library that does not match) exits 1; the message starts ``pycoop COMMAND: error:``.
+    a library that does not match, a file that cannot be written) exits 1; the message starts ``pycoop COMMAND: error:``.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
     from ..errors import LibraryMismatchError, ScenarioError, SimulationDiverged
     try:
         return int(args.run(args) or 0)
-    except (ScenarioError, LibraryMismatchError, SimulationDiverged, RuntimeError, ValueError) as exc:
+    except (ScenarioError, LibraryMismatchError, SimulationDiverged, RuntimeError, ValueError, OSError) as exc:
         print(f"pycoop {args.command}: error: {exc}", file=sys.stderr)
         return 2 if isinstance(exc, (ScenarioError, ValueError)) else 1

@@ -1,7 +1,10 @@
-"""Arguments the scenario-driven commands share: SCENARIO and --set section.key=value."""
+"""Arguments the scenario-driven commands share: SCENARIO and --set section.key=value; and the
+checks of an ``--out`` folder or file, made before any work."""
+import tempfile
 import tomllib
+from pathlib import Path
 
-__all__ = ["add_scenario_arguments", "parse_set", "scenario_from_args"]
+__all__ = ["add_scenario_arguments", "parse_set", "scenario_from_args", "output_folder", "output_file"]
 
 
 def add_scenario_arguments(parser):
@@ -50,3 +53,42 @@ def scenario_from_args(args):
     scenario = scenario.with_overrides(overrides) if overrides else scenario
     Model(scenario)
     return scenario
+
+
+def _probe(folder, option, path):
+    """Raise ValueError unless a file can be created in ``folder`` (a real write: permissions,
+    read-only mounts and /proc all refuse it there)."""
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".pycoop-probe-"):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{option} {path}: cannot write in {folder} ({exc.strerror or exc})") from None
+
+
+def output_folder(path, option="--out"):
+    """The folder ``path`` for a command's output, checked now, before any work: a folder, or a
+    path under the nearest existing folder, where a file can be written (the command creates it
+    with its parents when it writes); ValueError naming ``option`` otherwise."""
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{option} {path}: is a file; expected a folder (created if missing)")
+    existing = folder
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ValueError(f"{option} {path}: {existing} is a file, so the folder cannot be created under it")
+    _probe(existing, option, path)
+    return folder
+
+
+def output_file(path, option="--out"):
+    """The file ``path`` for a command's output, checked now, before any work: not a folder, in
+    an existing folder that can be written; ValueError naming ``option`` otherwise."""
+    file = Path(path)
+    if file.is_dir():
+        raise ValueError(f"{option} {path}: is a folder; expected a file name")
+    if not file.parent.is_dir():
+        what = "is not a folder" if file.parent.exists() else "does not exist"
+        raise ValueError(f"{option} {path}: its folder {file.parent} {what}")
+    _probe(file.parent, option, path)
+    return file

@@ -1,5 +1,5 @@
 """``pycoop export-params SCENARIO --out FILE [--set section.key=value ...]``: the C parameter file."""
-from .args import add_scenario_arguments, scenario_from_args
+from .args import add_scenario_arguments, output_file, scenario_from_args
 
 __all__ = ["register", "run"]
 
@@ -18,6 +18,7 @@ def register(sub):
 def run(args):
     """Write the parameter file of the scenario (``pycoop.params_file``) to ``args.out``; returns 0."""
     from ..params_file import write_params
-    path = write_params(scenario_from_args(args), args.out)
+    out = output_file(args.out)
+    path = write_params(scenario_from_args(args), out)
     print(f"wrote {path}")
     return 0

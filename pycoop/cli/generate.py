@@ -3,6 +3,8 @@ generate and compile a model library at user time: a scenario's (``pycoop genera
 [--out DIR]``), or the planar model under another prefix (``--out``, ``--name``, ``--prefix``)."""
 import sys
 
+from .args import output_folder
+
 __all__ = ["register", "run"]
 
 
@@ -29,6 +31,8 @@ def register(sub):
 def _user_model(args):
     from .. import generate
     try:
+        if args.out is not None:
+            output_folder(args.out)
         folder = generate.generate_model(out=args.out, name=args.name, prefix=args.prefix,
                                          progress=lambda text: print(text, file=sys.stderr))
     except ValueError as exc:
@@ -52,6 +56,8 @@ def _scenario_model(args):
             print(f"pycoop generate: {scenario.source} is planar; its model is the built-in one "
                   "(pycoop info shows it)", file=sys.stderr)
             return 2
+        if args.out is not None:
+            output_folder(args.out)
         start = time.perf_counter()
         library = spatial.model_library_for(scenario, out=args.out, name=args.name, prefix=args.prefix)
     except (ScenarioError, ValueError) as exc:

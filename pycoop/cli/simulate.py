@@ -13,11 +13,10 @@ the check's verdicts and, for a diverged run, what came before the divergence.
 import json
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from .args import add_scenario_arguments, scenario_from_args
+from .args import add_scenario_arguments, output_folder, scenario_from_args
 
 __all__ = ["register", "run", "CHECK_POINTS"]
 
@@ -114,6 +113,7 @@ def run(args):
     from ..diagnose import explain
     from ..units import force_channels
     from .check import warning_lines
+    out = output_folder(args.out)
     scenario = scenario_from_args(args)
     _check_plant(args, scenario)
     feasible = _feasibility_first(args, scenario)
@@ -131,7 +131,6 @@ def run(args):
     on = " on MuJoCo" if getattr(args, "plant", "model") == "mujoco" else ""
     print(f"simulating {scenario.name!r}{on}: {sim['duration']:g} s at {scenario.sections['control']['rate']:g} Hz")
     result = _simulate(args, scenario)
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out / "trajectory.npz", t=result.t, q=result.q, dq=result.dq, q_d=result.q_d,
                         dq_d=result.dq_d, e_p=result.e_p, f=result.f, f_d=result.f_d, tau=result.tau,
