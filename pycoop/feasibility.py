@@ -27,7 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["SIGMA_MARGIN", "SAMPLE_STEP", "Problem", "FeasibilityReport", "feasibility", "jacobians"]
+__all__ = ["SIGMA_MARGIN", "SAMPLE_STEP", "Problem", "FeasibilityReport", "feasibility", "jacobians",
+           "path_dynamics"]
 
 #: Smallest σ_min(J_i) (m/rad for the linear rows) a path may reach. Near a singularity the joint
 #: rates grow as 1/σ_min and the internal-force error of the closed loop faster: along the
@@ -156,6 +157,22 @@ def jacobians(model, A, rotation):
     return out
 
 
+def path_dynamics(model, path):
+    """What the desired motion ``path`` (:class:`pycoop.desired_path.PathSamples`) asks of both
+    arms: a dict of ``jacobians`` (J_a, J_b, each (k, 6, n)), ``dq`` (k, 2n) both arms' joint
+    rates (q̇ = T q̇_d) and ``tau`` (k, 2n) [N m] the inverse dynamics with the desired internal
+    wrench, τ = H q̈_d + N q̇_d + G + Bᵀ f_d (f_d from the runtime's reference at each time)."""
+    from . import _abi, _pack
+    k = len(path.t)
+    terms = model.create_data().kernel("terms").batch((path.q_a, path.q_b, path.dq_a, model.kin, model.theta()), k)
+    reference = _pack.spatial_reference_struct(model.scenario, model)
+    f_d = np.array([_abi.reference_at(reference, model.n_task, ti)[3] for ti in path.t])
+    tau = (np.einsum("kij,kj->ki", terms["H"], path.ddq_a) + np.einsum("kij,kj->ki", terms["N"], path.dq_a)
+           + terms["G"] + np.einsum("kji,kj->ki", terms["B"], f_d))
+    return {"jacobians": jacobians(model, terms["A"], path.rotation), "tau": tau,
+            "dq": np.einsum("kij,kj->ki", terms["T"], path.dq_a), "f_d": f_d}
+
+
 def _joint_name(chain, j):
     return chain.joints[j].name if j < len(chain.joints) else str(j)
 
@@ -216,7 +233,6 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
     -------
     FeasibilityReport
     """
-    from . import _abi, _pack
     from .desired_path import PathFailure, sample_path
     from .model import Model
     if scenario.kind != "spatial":
@@ -244,13 +260,8 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
                                      "b": (float("nan"), 0.0)}, {}, 0.0, margin)
         path = sample_path(model, times)
     t, k, n = path.t, len(path.t), model.n
-    terms = model.create_data().kernel("terms").batch((path.q_a, path.q_b, path.dq_a, model.kin, model.theta()), k)
-    jac = jacobians(model, terms["A"], path.rotation)
-    reference = _pack.spatial_reference_struct(scenario, model)
-    f_d = np.array([_abi.reference_at(reference, model.n_task, ti)[3] for ti in t])
-    tau = (np.einsum("kij,kj->ki", terms["H"], path.ddq_a) + np.einsum("kij,kj->ki", terms["N"], path.dq_a)
-           + terms["G"] + np.einsum("kji,kj->ki", terms["B"], f_d))
-    dq_all = np.einsum("kij,kj->ki", terms["T"], path.dq_a)
+    along = path_dynamics(model, path)
+    jac, tau, dq_all = along["jacobians"], along["tau"], along["dq"]
     q_all = np.concatenate([path.q_a, path.q_b], axis=1)
     sigma, usage = {}, {"position": [], "velocity": [], "effort": []}
     for i, arm in enumerate(_ARM):
