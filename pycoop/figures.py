@@ -83,16 +83,22 @@ def force_errors(result, path=None):
 
 
 def estimates(result, path=None):
-    """Fig. 5: estimated mass (kg) and inertia (kg m²) of the object against the true values.
+    """Fig. 5: estimated mass (kg) and inertia (kg m²) of the object against the true values
+    (a spatial object: the tensor's diagonal, then its products of inertia, about the COM in
+    object axes).
 
     With the object's orientation held constant its inertia never enters the motion, so
     its estimate cannot converge (set trajectory.orientation_amplitude to excite it)."""
     import matplotlib.pyplot as plt
     names = list(result.theta_names)
-    # planar: object.I; spatial: the inertia tensor's diagonal about the COM (object axes)
-    inertia = [n for n in ("object.I", "object.Ixx", "object.Iyy", "object.Izz") if n in names]
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5), dpi=100, sharex=True)
-    for ax, group, label in zip(axes, (["object.m"], inertia), ("object mass (kg)", "object inertia (kg m²)")):
+    groups = [(["object.m"], "object mass (kg)")]
+    for group, label in ((("object.I", "object.Ixx", "object.Iyy", "object.Izz"), "object inertia (kg m²)"),
+                         (("object.Ixy", "object.Ixz", "object.Iyz"), "products of inertia (kg m²)")):
+        present = [n for n in group if n in names]
+        if present:
+            groups.append((present, label))
+    fig, axes = plt.subplots(len(groups), 1, figsize=(7, 2.5 * len(groups)), dpi=100, sharex=True)
+    for ax, (group, label) in zip(axes, groups):
         for k, name in enumerate(group):
             i, color = names.index(name), f"C{k}"
             tag = "" if len(group) == 1 else f" {name.split('.')[1]}"
@@ -105,7 +111,7 @@ def estimates(result, path=None):
     for ax in axes:
         ax.legend(fontsize=8)
     axes[0].set_title(_title(result, "Estimated object parameters (Fig. 5)"))
-    axes[1].set_xlabel("time t (s)")
+    axes[-1].set_xlabel("time t (s)")
     return _save(fig, path)
 
 

@@ -63,7 +63,8 @@ def _spatial_schema():
         "radius": _k(0.05, "real", "nonneg", "r of the ellipse x²/2 + y² = r² the COM leaves its start on, m"),
         "height": _k(0.02, "real", None, "h: the curve's z excursion h sin(2s), m"),
         "period": _k(6.0, "real", "pos", "s"),
-        "amplitude": _k([0.1, 0.1, 0.0], "vec3", None, "rotation amplitude about the object's x, y, z axes, rad"),
+        "amplitude": _k([0.15, 0.15, 0.15], "vec3", None, "rotation amplitude about the object's x, y, z axes, rad "
+                        "(about all three, so that every entry of the inertia tensor shows in the motion)"),
         "harmonics": _k([1.0, 2.0, 3.0], "vec3", "pos", "k of each axis' rotation a sin(k 2πt/period); distinct "
                         "integers excite the whole inertia tensor and keep the motion periodic"),
     }

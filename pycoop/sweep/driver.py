@@ -10,7 +10,7 @@ import numpy as np
 
 from .axes import count_points, parse_axes, point_values
 from .progress import Progress
-from .result import COLUMNS_METRICS, SweepResult, summarize
+from .result import SweepResult, metric_columns, summarize
 from .runner import cores, run_dask, run_local
 from .lock import acquire
 from .store import fingerprint, format_cell, resume, write_rows, write_summary
@@ -54,7 +54,7 @@ def sweep(scenario, grid=None, perturb=None, samples=0, seed=0, out=None, worker
         raise ValueError(f"workers: expected a whole number >= 1, got {workers!r}")
     total = count_points(axes, samples)
     keys = [a.key for a in axes]
-    columns = ("index", *keys, *COLUMNS_METRICS)
+    columns = ("index", *keys, *metric_columns(base))
     integer_axes = {a.key for a in axes if a.integer}
     fp = fingerprint(base, axes, samples, seed, overrides)
 

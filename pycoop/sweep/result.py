@@ -11,23 +11,40 @@ import numpy as np
 from ..units import force_channels
 from .store import read_rows
 
-__all__ = ["CHANNEL_COLUMNS", "COLUMNS_METRICS", "WALL_TIME_COLUMNS", "FLOAT_COLUMNS", "unstable", "SweepResult", "summarize"]
+__all__ = ["CHANNEL_COLUMNS", "SPATIAL_CHANNEL_COLUMNS", "SPATIAL_INERTIA_COLUMNS", "COLUMNS_METRICS",
+           "SPATIAL_COLUMNS_METRICS", "metric_columns", "WALL_TIME_COLUMNS", "FLOAT_COLUMNS", "unstable", "SweepResult",
+           "summarize"]
 
 #: the force error per channel with its unit (N for forces, N m for the moment; planar model)
 CHANNEL_COLUMNS = tuple(f"{w}_force_error_{ch.key}" for w in ("max", "final") for ch in force_channels(3))
-# per-point metric columns, in table order, after "index" and the axis columns
-COLUMNS_METRICS = (
-    "diverged", "cause", "fail_time_s",
-    "max_position_error_rad", "final_position_error_rad",
-    "max_force_error_N", "final_force_error_N", *CHANNEL_COLUMNS, "force_error_growth",
-    "final_object_m_kg", "final_object_I_kgm2",
-    "max_closure_residual", "error",
-    "wall_time_s", "point_time_s",
-)
+#: a spatial model's: six channels (fx, fy, fz in N; mx, my, mz in N m)
+SPATIAL_CHANNEL_COLUMNS = tuple(f"{w}_force_error_{ch.key}" for w in ("max", "final") for ch in force_channels(6))
+#: the final estimates of a spatial object's inertia tensor, one column per entry (kg m², COM, object axes)
+SPATIAL_INERTIA_COLUMNS = {f"final_object_{e}_kgm2": f"object.{e}" for e in ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")}
+
+
+def _metrics(channels, estimates):
+    return ("diverged", "cause", "fail_time_s",
+            "max_position_error_rad", "final_position_error_rad",
+            "max_force_error_N", "final_force_error_N", *channels, "force_error_growth",
+            "final_object_m_kg", *estimates,
+            "max_closure_residual", "error",
+            "wall_time_s", "point_time_s")
+
+
+# per-point metric columns, in table order, after "index" and the axis columns (planar)
+COLUMNS_METRICS = _metrics(CHANNEL_COLUMNS, ("final_object_I_kgm2",))
+#: a spatial sweep's
+SPATIAL_COLUMNS_METRICS = _metrics(SPATIAL_CHANNEL_COLUMNS, tuple(SPATIAL_INERTIA_COLUMNS))
 WALL_TIME_COLUMNS = ("wall_time_s", "point_time_s")
-FLOAT_COLUMNS = {"fail_time_s", "max_position_error_rad", "final_position_error_rad", "max_force_error_N",
-                 "final_force_error_N", "final_object_m_kg", "final_object_I_kgm2", "max_closure_residual",
-                 "wall_time_s", "point_time_s", "force_error_growth", *CHANNEL_COLUMNS}
+_TEXT_COLUMNS = {"diverged", "cause", "error"}
+FLOAT_COLUMNS = {c for c in COLUMNS_METRICS + SPATIAL_COLUMNS_METRICS if c not in _TEXT_COLUMNS}
+
+
+def metric_columns(scenario):
+    """The metric columns of a sweep over ``scenario`` (planar: ``COLUMNS_METRICS``; spatial: six
+    force channels and the six inertia entries, ``SPATIAL_COLUMNS_METRICS``)."""
+    return SPATIAL_COLUMNS_METRICS if scenario.kind == "spatial" else COLUMNS_METRICS
 
 
 def unstable(rows):

@@ -10,7 +10,8 @@ import itertools
 import os
 import time
 
-from .result import CHANNEL_COLUMNS, COLUMNS_METRICS, FLOAT_COLUMNS
+from .result import (CHANNEL_COLUMNS, FLOAT_COLUMNS, SPATIAL_CHANNEL_COLUMNS, SPATIAL_INERTIA_COLUMNS,
+                     metric_columns)
 
 __all__ = ["run_point", "run_local", "run_dask", "cores", "mp_context"]
 
@@ -18,9 +19,9 @@ _MAX_IN_FLIGHT_PER_WORKER = 4
 _DASK_IN_FLIGHT_PER_WORKER = 16  # more latency to hide than a local pipe
 
 
-def _nan_row():
-    """A row of the metric columns before a run: NaN for the reals, empty for the texts."""
-    return {k: (float("nan") if k in FLOAT_COLUMNS else "") for k in COLUMNS_METRICS}
+def _nan_row(columns):
+    """A row of the metric ``columns`` before a run: NaN for the reals, empty for the texts."""
+    return {k: (float("nan") if k in FLOAT_COLUMNS else "") for k in columns}
 
 
 def run_point(scenario, index, overrides):
@@ -38,24 +39,29 @@ def run_point(scenario, index, overrides):
     Returns
     -------
     (int, dict)
-        ``index`` and the point's metric columns (``COLUMNS_METRICS``).
+        ``index`` and the point's metric columns (``result.metric_columns(scenario)``).
     """
     from ..simulation import simulate  # looked up per call (tests replace it)
     start = time.perf_counter()
-    row = _nan_row()
+    columns = metric_columns(scenario)
+    row = _nan_row(columns)
     row["diverged"] = False
     try:
         result = simulate(scenario.with_overrides(overrides) if overrides else scenario, on_diverge="flag")
         s = result.summary()
         est = s["final_estimates"]
+        spatial = scenario.kind == "spatial"
+        channels = SPATIAL_CHANNEL_COLUMNS if spatial else CHANNEL_COLUMNS
+        inertia = SPATIAL_INERTIA_COLUMNS if spatial else {"final_object_I_kgm2": "object.I"}
         row.update(diverged=bool(result.diverged), cause=result.cause,
                    fail_time_s=float(result.fail_time) if result.diverged else float("nan"),
                    max_position_error_rad=s["max_position_error_rad"],
                    final_position_error_rad=s["final_position_error_rad"],
                    max_force_error_N=s["max_force_error"], final_force_error_N=s["final_force_error"],
-                   **{k: s[k] for k in CHANNEL_COLUMNS}, force_error_growth=s["force_error_growth"],
+                   **{k: s[k] for k in channels},
+                   force_error_growth=s["force_error_growth"],
                    final_object_m_kg=est.get("object.m", float("nan")),
-                   final_object_I_kgm2=est.get("object.I", float("nan")),
+                   **{column: est.get(name, float("nan")) for column, name in inertia.items()},
                    max_closure_residual=s["max_closure_residual"], wall_time_s=float(result.wall_time))
     except Exception as exc:  # recorded, the sweep goes on
         row["error"] = f"{type(exc).__name__}: {exc}".replace("\n", " ")
