@@ -142,13 +142,13 @@ def _skew(r):
                      np.stack([-r[:, 1], r[:, 0], z], -1)], 1)
 
 
-def jacobians(model, A, rotation):
+def jacobians(scenario, A, rotation):
     """Each arm's geometric tip Jacobian J_i (k, 6, n), world axes, from the model's A = D⁺J_t
     (k, 6, 2n; D⁺ = ½[D_a⁻¹, D_b⁻¹]) and the object's rotation (k, 3, 3): J_i = D_i (2 A_i) with
-    D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i (SPATIAL.md, grasp maps)."""
-    n = model.n
+    D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i (SPATIAL.md, grasp maps; g_i: ``scenario``'s grasps)."""
+    n = A.shape[2] // 2
     out = []
-    for i, arm in enumerate(model.scenario.arms):
+    for i, arm in enumerate(scenario.arms):
         r = rotation @ np.asarray(arm.grasp[:3], dtype=float)
         block = 2.0 * A[:, :, i * n:(i + 1) * n]
         jac = block.copy()
@@ -169,7 +169,7 @@ def path_dynamics(model, path):
     f_d = np.array([_abi.reference_at(reference, model.n_task, ti)[3] for ti in path.t])
     tau = (np.einsum("kij,kj->ki", terms["H"], path.ddq_a) + np.einsum("kij,kj->ki", terms["N"], path.dq_a)
            + terms["G"] + np.einsum("kji,kj->ki", terms["B"], f_d))
-    return {"jacobians": jacobians(model, terms["A"], path.rotation), "tau": tau,
+    return {"jacobians": jacobians(model.scenario, terms["A"], path.rotation), "tau": tau,
             "dq": np.einsum("kij,kj->ki", terms["T"], path.dq_a), "f_d": f_d}
 
 

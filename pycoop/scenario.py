@@ -155,6 +155,10 @@ class Scenario:
     kind: str = "planar"
     chains: tuple = ()
     base_dir: str = ""
+    #: spatial: ``[object] start`` as given ("auto" unless set) and the arms whose ``start`` was
+    #: "auto" (their ``start`` above is the one ``pycoop.placement`` chose)
+    object_start: object = AUTO
+    auto_starts: tuple = ()
 
     def get(self, section, key):
         return self.sections[section][key]
@@ -196,6 +200,10 @@ class Scenario:
         if self.kind == "spatial":
             raw["arms"] = [{k: list(v) if isinstance(v, tuple) else v for k, v in vars(a).items()}
                            for a in self.arms]
+            for i in self.auto_starts:
+                raw["arms"][i]["start"] = AUTO
+            if self.object_start != AUTO:
+                raw["object"]["start"] = list(self.object_start)
         else:
             raw["arms"] = [{"base": list(a.base), "grasp": list(a.grasp), "elbow": a.elbow,
                             "links": [vars(link).copy() for link in a.links]} for a in self.arms]
@@ -383,8 +391,12 @@ def _build_spatial(raw, name, source, base_dir):
     placed = spatial.build_arms(arms, base_dir or ".", source)
     sections = {s: _table(raw.get(s, {}), s, s, source, "spatial") for s in EXPERIMENT}
     _check_control(sections["control"], tuple(urdf.theta_names()), source)
-    return Scenario(name, source, world["gravity"], tuple(a for a, _ in placed), obj["mass"], obj["inertia"],
-                    sections, "spatial", tuple(c for _, c in placed), str(base_dir))
+    scenario = Scenario(name, source, world["gravity"], tuple(a for a, _ in placed), obj["mass"], obj["inertia"],
+                        sections, "spatial", tuple(c for _, c in placed), str(base_dir), obj["start"])
+    if obj["start"] != AUTO or any(a.start == AUTO for a in scenario.arms):
+        from .placement import with_chosen_starts
+        scenario = with_chosen_starts(scenario)
+    return scenario
 
 
 def theta_names(arms):

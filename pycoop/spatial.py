@@ -33,7 +33,7 @@ _OBJECT_ADAPT = ["object.m", "object.Ixx", "object.Ixy", "object.Iyy", "object.I
 
 def _spatial_schema():
     """The planar SCHEMA with the spatial mechanism tables and 6 channels per wrench and per arm."""
-    from .scenario import REQUIRED, SCHEMA, _k
+    from .scenario import AUTO, REQUIRED, SCHEMA, _k
     six = lambda spec, default=None: dict(spec, kind="vec6", default=[0.0] * 6 if default is None else default)
     schema = copy.deepcopy(SCHEMA)
     schema["world"] = {"gravity": _k([0.0, 0.0, -9.81], "vec3", None, "acceleration of gravity, world axes, m/s^2")}
@@ -43,11 +43,14 @@ def _spatial_schema():
         "tip_link": _k("tool0", "text", None, "the chain ends at this URDF link (the end-effector frame)"),
         "base": _k(REQUIRED, "vec6", None, "pose of base_link in the world: x y z (m) roll pitch yaw (rad)"),
         "grasp": _k(REQUIRED, "vec6", None, "tip frame in the object frame: x y z (m) roll pitch yaw (rad)"),
-        "start": _k(REQUIRED, "vec6", None, "arm a: the initial joints; arm b: the seed of its closure (rad, m)"),
+        "start": _k(AUTO, "vec6", None, "arm a: the initial joints; arm b: the seed of its closure (rad, m); "
+                    "auto: chosen by inverse kinematics at object.start (pycoop.placement)"),
     }
     schema["object"] = {
         "mass": _k(REQUIRED, "real", "pos", "kg"),
         "inertia": _k(REQUIRED, "vec6", None, "ixx iyy izz ixy ixz iyz about the COM, object axes, kg m^2"),
+        "start": _k(AUTO, "vec6", None, "the object's pose at t = 0, x y z (m) roll pitch yaw (rad), from which "
+                    "both arms' starts are chosen; auto: the pose at arms[0].start"),
     }
     control = schema["control"]
     # the motion-loop analysis that derives "auto" gains (pycoop.tuning) is planar so far: a
@@ -136,7 +139,7 @@ def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0):
     return np.concatenate(arms + [urdf.object_theta(mass, inertia, f"{scenario.source}: object")])
 
 
-def _rpy(rotation):
+def rpy(rotation):
     """roll, pitch, yaw of R = Rz(yaw) Ry(pitch) Rx(roll)."""
     r = np.asarray(rotation)
     return np.array([np.arctan2(r[2, 1], r[2, 2]), -np.arcsin(np.clip(r[2, 0], -1.0, 1.0)),
@@ -146,7 +149,7 @@ def _rpy(rotation):
 def path_parameters(scenario, start_position, start_rotation):
     """The path kernel's 15 parameters: the object's start pose, then the trajectory's keys."""
     tr = scenario.sections["trajectory"]
-    return np.concatenate([start_position, _rpy(start_rotation),
+    return np.concatenate([start_position, rpy(start_rotation),
                            [tr["radius"], tr["height"], tr["period"]], tr["amplitude"], tr["harmonics"]])
 
 

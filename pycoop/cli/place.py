@@ -1,0 +1,38 @@
+"""``pycoop place SCENARIO [--set section.key=value ...]``: both arms' starts chosen for you.
+
+At the object's pose (``[object] start``, or the pose arm a's own ``start`` holds), each arm's
+joints by inverse kinematics from many seeds, within the URDF limits, the pair farthest from a
+singularity (:func:`pycoop.placement.place`); printed as TOML lines to paste into the scenario.
+"""
+from .args import add_scenario_arguments, parse_set
+
+__all__ = ["register", "run"]
+
+
+def register(sub):
+    """Add the ``place`` command to ``sub`` (from ``parser.add_subparsers()``)."""
+    p = sub.add_parser("place", help="choose both arms' start postures (spatial scenarios) and print them as TOML",
+                       description="Choose arm a's start and arm b's seed by inverse kinematics at the object's "
+                                   "pose ([object] start = [x, y, z, roll, pitch, yaw], or the pose arms[0].start "
+                                   "holds) and print them as TOML lines to paste into the [[arms]] tables.")
+    add_scenario_arguments(p)
+    p.set_defaults(run=run)
+
+
+def run(args):
+    """Print the chosen starts (exit 0); a scenario whose object pose cannot be held exits 2."""
+    from ..placement import place
+    from ..scenario import AUTO, load_scenario
+    scenario = load_scenario(args.scenario)
+    overrides = parse_set(args.set)
+    scenario = scenario.with_overrides(overrides) if overrides else scenario
+    if scenario.kind != "spatial":
+        raise ValueError(f"{scenario.source} is planar: its arms' joints follow from trajectory.center in closed "
+                         "form; place chooses the starts of spatial (URDF) arms")
+    if scenario.object_start != AUTO:
+        chosen = place(scenario)
+    else:
+        held = place(scenario, q_a=scenario.arms[0].start)     # the object pose arm a's start holds
+        chosen = place(scenario, held.object_pose)
+    print("\n".join(chosen.toml_lines()))
+    return 0
