@@ -206,11 +206,11 @@ def _limit_problems(scenario, t, values, arm, kind, bound_low, bound_high, keys)
 
 def _usage(values, low, high):
     """Largest fraction of the limit any joint reaches (NaN where no joint has one)."""
-    middle, half = 0.5 * (low + high), 0.5 * (high - low)
-    finite = np.isfinite(half) & (half > 0)
+    finite = np.isfinite(low) & np.isfinite(high) & (high > low)
     if not finite.any():
         return float("nan")
-    return float(np.max(np.abs(values[:, finite] - middle[finite]) / half[finite]))
+    middle, half = 0.5 * (low[finite] + high[finite]), 0.5 * (high[finite] - low[finite])
+    return float(np.max(np.abs(values[:, finite] - middle) / half))
 
 
 def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, duration=None):

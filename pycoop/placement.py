@@ -5,7 +5,12 @@ each arm's tip must sit at pose(object) · grasp_i. :func:`place` solves that by
 seeds spread over the joint ranges — arm a with the model's ``desired`` kernel (its inverse-
 kinematics step), arm b with the ``closure`` kernel (the closure's step at arm a's joints), the
 kernels every run uses — keeps the solutions within the URDF position limits, and picks the pair
-whose smaller σ_min(J_a), σ_min(J_b) is largest (the branch farthest from a singularity).
+farthest from a singularity: the pair whose smaller σ_min(J_a), σ_min(J_b) at the start is
+largest, unless the desired path from there over one trajectory period fails the feasibility
+check (:func:`pycoop.feasibility.feasibility`); then the next, up to :data:`PATH_CANDIDATES`
+pairs, and of those the one whose path can be followed, then stays within the URDF limits, then
+keeps the larger smallest σ_min along it. Placements are remembered in this process (a
+sweep re-validates its scenario at every point).
 
 Before any solve it refuses what cannot work, naming the key: grasps that coincide, bases on top
 of each other, a grasp farther from its arm's base than the chain can reach (by how much).
@@ -18,8 +23,10 @@ import numpy as np
 
 from .errors import ScenarioError
 
-__all__ = ["SEEDS", "GRASP_CLEARANCE", "BASE_CLEARANCE", "Placement", "place", "reach_bound", "with_chosen_starts"]
+__all__ = ["PATH_CANDIDATES", "SEEDS", "GRASP_CLEARANCE", "BASE_CLEARANCE", "Placement", "place", "reach_bound", "with_chosen_starts"]
 
+#: Pairs (best at the start) whose paths are compared
+PATH_CANDIDATES = 4
 #: Seeds of each arm's Newton (deterministic: spread over the joint ranges, from a fixed generator)
 SEEDS = 48
 #: Grasp points closer than this [m] coincide: two tips cannot hold the object at one point
@@ -101,7 +108,8 @@ def _seeds(chain, count, rng):
 
 
 def _newton(step_of, q):
-    """q after Newton with steps ``step_of(q)`` (each at most _MAX_STEP), or None if it fails."""
+    """q after Newton with steps ``step_of(q)`` (each at most _MAX_STEP), or None if it fails or
+    ends at a root that is not regular (:func:`_regular`)."""
     for _ in range(_ITERATIONS):
         step = step_of(q)
         if not np.all(np.isfinite(step)):
@@ -109,8 +117,22 @@ def _newton(step_of, q):
         size = float(np.max(np.abs(step)))
         q = q - (step if size <= _MAX_STEP else step * (_MAX_STEP / size))
         if size <= _TOLERANCE:
-            return q
+            return q if _regular(step_of, q) else None
     return None
+
+
+def _regular(step_of, q, delta=1e-6):
+    """Whether Newton's step undoes a small move of each joint (step(q + δe_k) = δe_k to first
+    order): true at a regular root. The pose error's rotation part, vee(½(R_tᵀR − RᵀR_t)), is also
+    zero where the tip is turned by π from its target; its Jacobian is singular there, and this
+    test refuses those false roots."""
+    for k in range(len(q)):
+        move = np.zeros(len(q))
+        move[k] = delta
+        step = step_of(q + move)
+        if not (np.all(np.isfinite(step)) and np.max(np.abs(step - move)) <= 1e-3 * delta):
+            return False
+    return True
 
 
 def _within_limits(chain, q):
@@ -214,9 +236,44 @@ def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
         raise ScenarioError(f"{src}: arms[1] (arm b) cannot take its grasp at the object pose {list(object_pose)}: "
                             f"{what} from {seeds} seeds at any of arm a's {len(within_a)} postures; change "
                             "object.start, arms[1].base or arms[1].grasp")
-    best = max(pairs, key=lambda p: p[0])
+    pairs.sort(key=lambda p: -p[0])
+    scored = []
+    for pair in pairs[:PATH_CANDIDATES]:
+        scored.append((_path_score(scenario, library, pair[2], pair[3]), pair))
+        if scored[-1][0][1]:   # feasible from here: the best start that is
+            break
+    best = max(scored, key=lambda item: item[0])[1]
     return Placement(best[2], best[3], best[1], object_pose, len(pairs))
 
+
+def _path_score(scenario, library, q_a, q_b):
+    """(followable, within limits, smallest σ_min along the path) of one trajectory period from
+    these starts: larger is better."""
+    from dataclasses import replace
+    from .feasibility import feasibility
+    from .model import Model
+    arms = tuple(replace(arm, start=tuple(float(v) for v in q)) for arm, q in zip(scenario.arms, (q_a, q_b)))
+    candidate = replace(scenario, arms=arms)
+    try:
+        report = feasibility(candidate, Model(candidate, library=library),
+                             duration=scenario.sections["trajectory"]["period"])
+    except ScenarioError:
+        return (False, False, 0.0)
+    return (report.followable, report.ok, min(v for v, _ in report.sigma_min.values()))
+
+
+
+_CHOSEN = {}
+
+
+def _remembered(scenario, **where):
+    """:func:`place` of ``scenario`` at ``where``, once per mechanism, path and pose in a process."""
+    from . import spatial
+    key = (tuple(spatial.pack_kin(scenario)), tuple(str(c.urdf) for c in scenario.chains),
+           tuple(scenario.sections["trajectory"].values()), tuple(where.get("q_a") or ()), scenario.object_start)
+    if key not in _CHOSEN:
+        _CHOSEN[key] = place(scenario, **where)
+    return _CHOSEN[key]
 
 
 def with_chosen_starts(scenario):
@@ -230,12 +287,12 @@ def with_chosen_starts(scenario):
         if given:
             raise ScenarioError(f"{src}: object.start chooses both arms' starts; remove {' and '.join(given)} "
                                 '(or set it to "auto")')
-        chosen = place(scenario)
+        chosen = _remembered(scenario)
     elif starts[0] == AUTO:
         raise ScenarioError(f'{src}: arms[0].start = "auto" needs the object\'s pose: [object] start = '
                             "[x, y, z, roll, pitch, yaw] (m, rad), or arms[0].start = [6 joint values]")
     else:
-        chosen = place(scenario, q_a=starts[0])
+        chosen = _remembered(scenario, q_a=starts[0])
     auto = tuple(i for i, start in enumerate(starts) if start == AUTO)
     values = (chosen.q_a, chosen.q_b)
     arms = tuple(replace(arm, start=tuple(float(v) for v in values[i])) if i in auto else arm
