@@ -213,7 +213,7 @@ def _usage(values, low, high):
     return float(np.max(np.abs(values[:, finite] - middle) / half))
 
 
-def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, duration=None):
+def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, duration=None, max_step=0.005):
     """Check a spatial scenario's desired path before a run (module docstring).
 
     Parameters
@@ -228,6 +228,8 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
         Time between checked samples [s].
     duration : float, optional
         How long a path to check [s] (default: ``sim.duration``).
+    max_step : float
+        Largest step [s] the branch is followed in (:func:`pycoop.desired_path.sample_path`).
 
     Returns
     -------
@@ -248,7 +250,7 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
     times = np.linspace(0.0, duration, count)
     problems = []
     try:
-        path = sample_path(model, times)
+        path = sample_path(model, times, max_step)
     except PathFailure as exc:
         i = _ARM.index(exc.arm)
         keys = _PATH_KEYS + (f"arms[{i}].base", f"arms[{i}].start")
@@ -258,7 +260,7 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
         if times.size == 0:
             return FeasibilityReport(scenario.source, False, tuple(problems), {"a": (float("nan"), 0.0),
                                      "b": (float("nan"), 0.0)}, {}, 0.0, margin)
-        path = sample_path(model, times)
+        path = sample_path(model, times, max_step)
     t, k, n = path.t, len(path.t), model.n
     along = path_dynamics(model, path)
     jac, tau, dq_all = along["jacobians"], along["tau"], along["dq"]

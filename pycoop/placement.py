@@ -23,10 +23,11 @@ import numpy as np
 
 from .errors import ScenarioError
 
-__all__ = ["PATH_CANDIDATES", "SEEDS", "GRASP_CLEARANCE", "BASE_CLEARANCE", "Placement", "place", "reach_bound", "with_chosen_starts"]
+__all__ = ["PATH_CANDIDATES", "SEEDS", "GRASP_CLEARANCE", "BASE_CLEARANCE", "Placement", "place", "placement_of",
+           "reach_bound", "with_chosen_starts"]
 
-#: Pairs (best at the start) whose paths are compared
-PATH_CANDIDATES = 4
+#: Pairs (best at the start) whose paths are compared, followed in steps of PATH_STEP [s]
+PATH_CANDIDATES, PATH_STEP = 3, 0.02
 #: Seeds of each arm's Newton (deterministic: spread over the joint ranges, from a fixed generator)
 SEEDS = 48
 #: Grasp points closer than this [m] coincide: two tips cannot hold the object at one point
@@ -53,7 +54,7 @@ class Placement:
 
     def toml_lines(self):
         """The chosen starts as TOML lines to paste into each ``[[arms]]`` table."""
-        fmt = lambda q: "[" + ", ".join(f"{v:.6f}" for v in q) + "]"
+        fmt = lambda q: "[" + ", ".join(f"{round(float(v), 6) + 0.0:.6f}" for v in q) + "]"
         return [f"# object at {fmt(self.object_pose)}: σ_min(J_a) {self.sigma[0]:.3g}, σ_min(J_b) "
                 f"{self.sigma[1]:.3g} (the best of {self.candidates} pairs within the joint limits)",
                 "# in arms[0]'s [[arms]] table (arm a):", f"start = {fmt(self.q_a)}",
@@ -255,8 +256,8 @@ def _path_score(scenario, library, q_a, q_b):
     arms = tuple(replace(arm, start=tuple(float(v) for v in q)) for arm, q in zip(scenario.arms, (q_a, q_b)))
     candidate = replace(scenario, arms=arms)
     try:
-        report = feasibility(candidate, Model(candidate, library=library),
-                             duration=scenario.sections["trajectory"]["period"])
+        report = feasibility(candidate, Model(candidate, library=library), step=PATH_STEP,
+                             duration=scenario.sections["trajectory"]["period"], max_step=PATH_STEP)
     except ScenarioError:
         return (False, False, 0.0)
     return (report.followable, report.ok, min(v for v, _ in report.sigma_min.values()))
@@ -266,7 +267,7 @@ def _path_score(scenario, library, q_a, q_b):
 _CHOSEN = {}
 
 
-def _remembered(scenario, **where):
+def placement_of(scenario, **where):
     """:func:`place` of ``scenario`` at ``where``, once per mechanism, path and pose in a process."""
     from . import spatial
     key = (tuple(spatial.pack_kin(scenario)), tuple(str(c.urdf) for c in scenario.chains),
@@ -287,12 +288,12 @@ def with_chosen_starts(scenario):
         if given:
             raise ScenarioError(f"{src}: object.start chooses both arms' starts; remove {' and '.join(given)} "
                                 '(or set it to "auto")')
-        chosen = _remembered(scenario)
+        chosen = placement_of(scenario)
     elif starts[0] == AUTO:
         raise ScenarioError(f'{src}: arms[0].start = "auto" needs the object\'s pose: [object] start = '
                             "[x, y, z, roll, pitch, yaw] (m, rad), or arms[0].start = [6 joint values]")
     else:
-        chosen = _remembered(scenario, q_a=starts[0])
+        chosen = placement_of(scenario, q_a=starts[0])
     auto = tuple(i for i, start in enumerate(starts) if start == AUTO)
     values = (chosen.q_a, chosen.q_b)
     arms = tuple(replace(arm, start=tuple(float(v) for v in values[i])) if i in auto else arm

@@ -4,6 +4,8 @@ At the object's pose (``[object] start``, or the pose arm a's own ``start`` hold
 joints by inverse kinematics from many seeds, within the URDF limits, the pair farthest from a
 singularity (:func:`pycoop.placement.place`); printed as TOML lines to paste into the scenario.
 """
+from dataclasses import replace
+
 from .args import add_scenario_arguments, parse_set
 
 __all__ = ["register", "run"]
@@ -21,7 +23,7 @@ def register(sub):
 
 def run(args):
     """Print the chosen starts (exit 0); a scenario whose object pose cannot be held exits 2."""
-    from ..placement import place
+    from ..placement import placement_of
     from ..scenario import AUTO, load_scenario
     scenario = load_scenario(args.scenario)
     overrides = parse_set(args.set)
@@ -29,10 +31,9 @@ def run(args):
     if scenario.kind != "spatial":
         raise ValueError(f"{scenario.source} is planar: its arms' joints follow from trajectory.center in closed "
                          "form; place chooses the starts of spatial (URDF) arms")
-    if scenario.object_start != AUTO:
-        chosen = place(scenario)
-    else:
-        held = place(scenario, q_a=scenario.arms[0].start)     # the object pose arm a's start holds
-        chosen = place(scenario, held.object_pose)
+    if scenario.object_start == AUTO:   # at the object pose arm a's start holds
+        held = placement_of(scenario, q_a=scenario.arms[0].start)
+        scenario = replace(scenario, object_start=held.object_pose)
+    chosen = placement_of(scenario)
     print("\n".join(chosen.toml_lines()))
     return 0
