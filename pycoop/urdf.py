@@ -199,8 +199,11 @@ class _Reader:
         raise ScenarioError(f"{self.where}: URDF {self.path}: {what}")
 
     def _read(self):
+        if self.path.is_dir():
+            self.fail("is a folder, not a file; expected a URDF file (relative to the scenario file, or absolute)")
         if not self.path.is_file():
-            self.fail("no such file; expected a URDF file (relative to the scenario file, or absolute)")
+            what = "not a regular file" if self.path.exists() else "no such file"
+            self.fail(f"{what}; expected a URDF file (relative to the scenario file, or absolute)")
         try:
             return self.path.read_bytes()
         except OSError as exc:

@@ -57,9 +57,38 @@ def test_c_snippet_compiles_as_printed_and_runs(tmp_path):
     out = subprocess.run(["./my_loop", "seed.params"], cwd=tmp_path, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     values = [float(v) for v in re.findall(r"[-+]?\d\.\d+e[-+]\d+", out.stdout)]
-    assert len(values) == 4
+    assert len(values) == 4   # e_p, then f_x, f_y, m_z
     # after 1 s of the seed, the position error is below 1 mrad (README, seed experiment:
     # 0.34 mrad over the last second of 12 s) and the force error below 1 N per channel
     assert abs(values[0]) < 1e-3 and np.all(np.abs(values[1:]) < 1.0)
     usage = subprocess.run(["./my_loop"], cwd=tmp_path, capture_output=True, text=True)
     assert usage.returncode == 2 and "usage" in usage.stderr
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+def test_c_snippet_runs_a_spatial_model_as_printed(spatial_cache, tmp_path):
+    """The same program, compiled as the README's second command line says, on dual-ur5's library:
+    it runs its 1001 ticks (0.5 s at 2 kHz) and prints the errors simulate gives at the same tick
+    (the same C controller and plant; printed to 4 digits)."""
+    import pycoop
+    from pycoop.params_file import write_params
+    info = json.loads(subprocess.run([sys.executable, "-m", "pycoop.cli", "info", "--json"], check=True,
+                                     capture_output=True, text=True, cwd=tmp_path).stdout)
+    (tmp_path / "main.c").write_text(blocks("c")[0])
+    for name in ("params_file.c", "params_file.h"):
+        shutil.copy(ROOT / "cbuild" / "examples" / name, tmp_path / name)
+    params = write_params(pycoop.load_scenario("dual-ur5"), tmp_path / "dual.params").read_text()
+    library = re.search(r"^# model library: (.+)$", params, re.M).group(1)
+    prefix = re.search(r"^model \S+ \S+ (\S+)$", params, re.M).group(1)
+    lib = Path(info["library"]).parent
+    subprocess.run(["cc", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "main.c", "params_file.c",
+                    f"-DMODEL={prefix}model", f"-I{info['include_dir']}", f"-L{lib}", f"-Wl,-rpath,{lib}",
+                    f"-Wl,-rpath,{Path(library).parent}", library, "-lpycoop", "-lm", "-o", "my_spatial_loop"],
+                   check=True, cwd=tmp_path)
+    out = subprocess.run(["./my_spatial_loop", "dual.params"], cwd=tmp_path, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    values = [float(v) for v in re.findall(r"[-+]?\d\.\d+e[-+]\d+", out.stdout)]
+    assert len(values) == 7   # e_p, then f_x, f_y, f_z, m_x, m_y, m_z
+    run = pycoop.simulate("dual-ur5", duration=0.5)
+    want = [run.e_p[1000, 0], *run.e_f[1000]]
+    np.testing.assert_allclose(values, want, rtol=2e-3, atol=1e-12)

@@ -101,9 +101,11 @@ def test_example_loop_runs_the_spatial_model_from_its_library(loop, tmp_path):
     want = pycoop.simulate(str(path), duration=1.0)
     assert ep == pytest.approx(np.abs(want.e_p).max(), rel=1e-6)
     assert ef == pytest.approx(np.abs(want.e_f).max(), rel=1e-6)
-    # without --model the built-in planar model is linked: the file is refused, naming both
+    # without --model the built-in planar model is linked: the file is refused, naming both, and
+    # the message says to pass --model
     refused = subprocess.run([str(exe), str(params), "--no-sleep"], capture_output=True, text=True, timeout=60)
     assert refused.returncode == 2 and "written for model" in refused.stderr
+    assert "pass --model LIBRARY" in refused.stderr and library.split("/")[-1].split(".")[0][3:] in refused.stderr
 
 
 SPATIAL_PROGRAM = r"""

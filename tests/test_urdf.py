@@ -307,7 +307,7 @@ LINK5_INERTIAL = ('<inertial>\n      <mass value="0.9"/>\n      <inertia ixx="0.
 
 def test_refuses_missing_file(tmp_path):
     _refused(tmp_path / "nope.urdf", r"nope\.urdf: no such file; expected a URDF file")
-    _refused(tmp_path, r"no such file")                                  # a directory
+    _refused(tmp_path, r"is a folder, not a file; expected a URDF file")  # a directory
 
 
 def test_refuses_unreadable_file(tmp_path, monkeypatch):

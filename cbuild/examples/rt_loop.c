@@ -199,7 +199,13 @@ int main(int argc, char **argv)
     }
     n = model->n_joints, nt = model->n_task;
     if (pycoop_params_read(path, model, &pf, err, sizeof err)) {
+        char prefix[128], ignored[256];
         fprintf(stderr, "pycoop_rt_loop: %s\n", err);
+        if (!library && !pycoop_params_model(path, prefix, sizeof prefix, ignored, sizeof ignored) &&
+            strcmp(prefix, model->prefix))
+            fprintf(stderr, "pycoop_rt_loop: %s was written for the model library with prefix %s, not the built-in "
+                            "planar model: pass --model LIBRARY (the file's \"# model library:\" line gives its path)\n",
+                    path, prefix);
         return 2;
     }
     memory = malloc((size_t)pycoop_controller_memory_size(model) * sizeof(double));
