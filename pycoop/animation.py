@@ -3,8 +3,10 @@
 Every drawn position comes from the model: the arms' joint origins from the generated ``frames``
 kernel (:func:`pycoop.model.frames`), the box pose and the COM paths from ``object_state`` (the
 desired path is the object pose at the run's q_d, which the controller's inverse kinematics made
-from the path kernel). The GIF is written by matplotlib's ``PillowWriter`` (Pillow comes with
-matplotlib) and opens in any browser.
+from the path kernel). The axes, ticks, legend and desired paths are drawn once; each frame
+restores that background and draws only what moves (the arms, the box, the actual path, the
+markers and the title), and the frames share one palette: a 12 s run takes a few seconds, not
+half a minute. The GIF is written by Pillow (it comes with matplotlib) and opens in any browser.
 """
 from pathlib import Path
 
@@ -116,7 +118,8 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
         For a planar run (drawn by the 2-D figures instead).
     """
     import matplotlib.pyplot as plt
-    from matplotlib.animation import PillowWriter
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
     from .model import Model, frames as frame_points
     from .object_pose import object_poses, rotation_angle
 
@@ -145,16 +148,15 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     every = np.concatenate([arms.transpose(0, 2, 1).reshape(-1, 3), boxes.reshape(-1, 3), desired])
     _setup_axes(scene, every, "arms and box")
     _setup_axes(zoom, np.concatenate([desired, actual]), "object COM (zoom)")
-    zoom.computed_zorder = False   # the desired path stays visible on top of the actual one
     per_arm = arms.shape[2] // 2
     arm_lines = [scene.plot([], [], [], "-o", color=c, lw=3, ms=4, label=f"arm {name}")[0]
                  for c, name in (("C0", "a"), ("C1", "b"))]
     box_lines = [scene.plot([], [], [], color="0.2", lw=1.3)[0] for _ in range(len(_EDGES))]
     box_lines[0].set_label("box")
-    trails = []
+    trails, paths = [], []
     for ax in (scene, zoom):
         trails.append(ax.plot([], [], [], color="C2", lw=3.0, alpha=0.7, label="actual COM path", zorder=1)[0])
-        ax.plot(*desired.T, "k--", lw=1.0, label="desired COM path", zorder=2)
+        paths.append(ax.plot(*desired.T, "k--", lw=1.0, label="desired COM path", zorder=2)[0])
     com, = zoom.plot([], [], [], "o", color="C2", ms=7, label="COM now", zorder=3)
     goal, = zoom.plot([], [], [], "kx", ms=8, mew=1.5, label="desired COM now", zorder=4)
     handles = arm_lines + [box_lines[0]] + zoom.get_legend_handles_labels()[0][::-1]
@@ -163,24 +165,46 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     title = fig.suptitle("", y=0.985, fontsize=11)
     name = getattr(result.scenario, "name", "") or "spatial run"
     t_dense = result.t[dense]
-    writer = PillowWriter(fps=fps)
+
+    def show(i):
+        """Move the artists to frame i."""
+        k = rows[i]
+        for a, line in enumerate(arm_lines):
+            pts = arms[i][:, a * per_arm:(a + 1) * per_arm]
+            line.set_data_3d(pts[0], pts[1], pts[2])
+        for line, edge in zip(box_lines, boxes[i]):
+            line.set_data_3d(edge[:, 0], edge[:, 1], edge[:, 2])
+        seen = actual[t_dense <= result.t[k]]
+        for trail in trails:
+            trail.set_data_3d(seen[:, 0], seen[:, 1], seen[:, 2])
+        goal.set_data_3d(goals[i, :1], goals[i, 1:2], goals[i, 2:])
+        com.set_data_3d(positions[i, :1], positions[i, 1:2], positions[i, 2:])
+        error = 1e3 * float(np.linalg.norm(positions[i] - goals[i]))
+        turn = np.degrees(rotation_angle(goal_rotations[i].T @ rotations[i]))
+        title.set_text(f"{name}: t = {result.t[k]:5.2f} s of {result.t[-1]:.1f} s; object pose error "
+                       f"{error:.3f} mm, {turn:.3f}°")
+
+    moving = arm_lines + box_lines + trails + paths + [com, goal]   # drawn in this order: desired path over the trail
+    for artist in moving + [title]:
+        artist.set_animated(True)   # left out of the background
+    fig.set_dpi(dpi)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+
+    def render(i):
+        show(i)
+        canvas.restore_region(background)
+        for artist in moving:
+            artist.axes.draw_artist(artist)
+        fig.draw_artist(title)
+        return Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0,
+                                1).convert("RGB")
+
+    palette = render(len(rows) - 1).quantize(colors=255)   # the last frame holds every colour drawn
+    images = [render(i).quantize(palette=palette, dither=Image.Dither.NONE) for i in range(len(rows))]
     path = Path(path)
-    with writer.saving(fig, str(path), dpi):
-        for i, k in enumerate(rows):
-            for a, line in enumerate(arm_lines):
-                pts = arms[i][:, a * per_arm:(a + 1) * per_arm]
-                line.set_data_3d(pts[0], pts[1], pts[2])
-            for line, edge in zip(box_lines, boxes[i]):
-                line.set_data_3d(edge[:, 0], edge[:, 1], edge[:, 2])
-            seen = actual[t_dense <= result.t[k]]
-            for trail in trails:
-                trail.set_data_3d(seen[:, 0], seen[:, 1], seen[:, 2])
-            goal.set_data_3d(goals[i, :1], goals[i, 1:2], goals[i, 2:])
-            com.set_data_3d(positions[i, :1], positions[i, 1:2], positions[i, 2:])
-            error = 1e3 * float(np.linalg.norm(positions[i] - goals[i]))
-            turn = np.degrees(rotation_angle(goal_rotations[i].T @ rotations[i]))
-            title.set_text(f"{name}: t = {result.t[k]:5.2f} s of {result.t[-1]:.1f} s; object pose error "
-                           f"{error:.3f} mm, {turn:.3f}°")
-            writer.grab_frame()
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps),
+                   loop=0)
     plt.close(fig)
     return path

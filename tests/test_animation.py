@@ -88,3 +88,7 @@ def test_cli_writes_the_gif(dual_ur5_scenario, tmp_path):
     assert main(["simulate", str(dual_ur5_scenario[0]), "--out", str(skipped), "--set", "sim.duration=0.05",
                  "--no-figures"]) == 0
     assert not (skipped / "animation.gif").exists()
+    alone = tmp_path / "no_gif"
+    assert main(["simulate", str(dual_ur5_scenario[0]), "--out", str(alone), "--set", "sim.duration=0.05",
+                 "--no-animation"]) == 0
+    assert (alone / "fig5_estimates.png").exists() and not (alone / "animation.gif").exists()

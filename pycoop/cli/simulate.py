@@ -1,9 +1,13 @@
-"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...] [--no-figures] [--no-check]
-[--plant {model,mujoco}] [--substeps N]``.
+"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...] [--no-figures] [--no-animation]
+[--no-check] [--allow-infeasible] [--plant {model,mujoco}] [--substeps N]``.
 
 ``--plant mujoco`` (spatial scenarios) closes the same C controller on MuJoCo's physics of the same
 arms and object instead of our own plant (:mod:`pycoop.mujoco_plant`); ``--substeps`` sets its MuJoCo
 steps per control period.
+
+Before a spatial run, the feasibility check (:func:`pycoop.feasibility.feasibility`) refuses a
+path the arms cannot follow (out of reach, or nearer a singularity than its margin) unless
+``--allow-infeasible``, and warns of URDF limits the path exceeds.
 
 Before the run, the two-loop check (:func:`pycoop.loop_check.check`, fast: 6 path points)
 runs and, when it expects the run to fail, warns naming the keys and the values it
@@ -46,6 +50,7 @@ def register(sub):
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-figures", action="store_true",
                    help="skip the PNG figures (and a spatial run's animation.gif)")
+    p.add_argument("--no-animation", action="store_true", help="skip a spatial run's animation.gif alone")
     p.add_argument("--no-check", action="store_true",
                    help="skip the stability check (and its warning) before the run")
     p.add_argument("--allow-infeasible", action="store_true",
@@ -156,7 +161,7 @@ def run(args):
         from ..figures import save_all
         for path in save_all(result, out):
             print(f"wrote {path}")
-        if scenario.kind == "spatial":
+        if scenario.kind == "spatial" and not args.no_animation:
             from ..animation import animate
             print(f"wrote {animate(result, out / 'animation.gif')}")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
