@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ScenarioError
+from .feasibility import jacobians, regular_root
 
 __all__ = ["PATH_CANDIDATES", "SEEDS", "GRASP_CLEARANCE", "BASE_CLEARANCE", "Placement", "place", "placement_of",
            "reach_bound", "with_chosen_starts"]
@@ -110,7 +111,7 @@ def _seeds(chain, count, rng):
 
 def _newton(step_of, q):
     """q after Newton with steps ``step_of(q)`` (each at most _MAX_STEP), or None if it fails or
-    ends at a root that is not regular (:func:`_regular`)."""
+    ends at a root that is not regular (:func:`pycoop.feasibility.regular_root`)."""
     for _ in range(_ITERATIONS):
         step = step_of(q)
         if not np.all(np.isfinite(step)):
@@ -118,22 +119,8 @@ def _newton(step_of, q):
         size = float(np.max(np.abs(step)))
         q = q - (step if size <= _MAX_STEP else step * (_MAX_STEP / size))
         if size <= _TOLERANCE:
-            return q if _regular(step_of, q) else None
+            return q if regular_root(step_of, q) else None
     return None
-
-
-def _regular(step_of, q, delta=1e-6):
-    """Whether Newton's step undoes a small move of each joint (step(q + δe_k) = δe_k to first
-    order): true at a regular root. The pose error's rotation part, vee(½(R_tᵀR − RᵀR_t)), is also
-    zero where the tip is turned by π from its target; its Jacobian is singular there, and this
-    test refuses those false roots."""
-    for k in range(len(q)):
-        move = np.zeros(len(q))
-        move[k] = delta
-        step = step_of(q + move)
-        if not (np.all(np.isfinite(step)) and np.max(np.abs(step - move)) <= 1e-3 * delta):
-            return False
-    return True
 
 
 def _within_limits(chain, q):
@@ -189,7 +176,6 @@ def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
         joint limits, naming the arm and the keys to change.
     """
     from . import spatial
-    from .feasibility import jacobians
     from .urdf import pose_matrix
     if scenario.kind != "spatial":
         raise ValueError(f"{scenario.source}: place: a spatial scenario (a planar one's start follows from "
