@@ -300,8 +300,8 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
             keys = _PATH_KEYS + (f"arms[{i}].base", f"arms[{i}].start")
             first = float(t[int(np.argmax(low))])
             problems.append(Problem("singular", float(t[worst]), arm, None, float(s[worst]), margin, first, keys,
-                                    f"{scenario.source}: arms[{i}] (arm {arm}) passes near a singularity: σ_min(J_{arm}) "
-                                    f"{s[worst]:.3g} at t = {t[worst]:.4g} s, below the margin {margin:g} (first at "
+                                    f"{scenario.source}: arms[{i}] (arm {arm}) passes near a singularity: "
+                                    f"σ_min(J_{arm}) {s[worst]:.3g} at t = {t[worst]:.4g} s, below the margin {margin:g} (first at "
                                     f"t = {first:.4g} s); change {', '.join(keys)}"))
         limits = scenario.chains[i].joint_limits()
         cols = slice(i * n, (i + 1) * n)

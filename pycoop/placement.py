@@ -33,7 +33,7 @@ PATH_CANDIDATES, PATH_STEP = 3, 0.02
 SEEDS = 48
 #: Grasp points closer than this [m] coincide: two tips cannot hold the object at one point
 GRASP_CLEARANCE = 0.01
-#: Bases closer than this [m] overlap (a UR3's base is 0.128 m across, a UR10's 0.19 m)
+#: Bases closer than this [m] overlap (about the width of a small arm's base)
 BASE_CLEARANCE = 0.1
 #: Newton on a pose converged at this |step| [rad, m]; at most this many iterations, steps of
 #: at most MAX_STEP rad (a damped start from a far seed)
@@ -57,7 +57,7 @@ class Placement:
         """The chosen starts as TOML lines to paste into each ``[[arms]]`` table."""
         fmt = lambda q: "[" + ", ".join(f"{round(float(v), 6) + 0.0:.6f}" for v in q) + "]"
         return [f"# object at {fmt(self.object_pose)}: σ_min(J_a) {self.sigma[0]:.3g}, σ_min(J_b) "
-                f"{self.sigma[1]:.3g} (the best of {self.candidates} pairs within the joint limits)",
+                f"{self.sigma[1]:.3g} at the start (chosen of {self.candidates} pairs within the joint limits)",
                 "# in arms[0]'s [[arms]] table (arm a):", f"start = {fmt(self.q_a)}",
                 "# in arms[1]'s [[arms]] table (arm b):", f"start = {fmt(self.q_b)}"]
 
@@ -87,7 +87,8 @@ def _refuse_impossible(scenario, object_pose):
     g = [np.asarray(arm.grasp[:3], float) for arm in scenario.arms]
     if np.linalg.norm(g[0] - g[1]) < GRASP_CLEARANCE:
         raise ScenarioError(f"{src}: arms[0].grasp and arms[1].grasp coincide ({np.linalg.norm(g[0] - g[1]):.3g} m "
-                            f"apart, less than {GRASP_CLEARANCE:g} m): the two tips cannot hold the object at one point")
+                            f"apart, less than {GRASP_CLEARANCE:g} m): the two tips cannot hold the object at one "
+                            "point")
     bases = [pose_matrix(arm.base, f"arms[{i}].base") for i, arm in enumerate(scenario.arms)]
     gap = float(np.linalg.norm(bases[0][:3, 3] - bases[1][:3, 3]))
     if gap < BASE_CLEARANCE:

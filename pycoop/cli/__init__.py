@@ -28,7 +28,8 @@ def main(argv=None):
     """Run ``pycoop`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code.
 
     A bad scenario, override or argument exits 2, a run that fails (a diverged simulation,
-    a library that does not match, a file that cannot be written) exits 1; the message starts ``pycoop COMMAND: error:``.
+    a library that does not match, a file that cannot be written) exits 1; the message starts
+    ``pycoop COMMAND: error:``.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
