@@ -117,3 +117,22 @@ def test_impossible_placements_are_refused_naming_the_key(spatial_cache, tmp_pat
     both = _scenario_file(tmp_path, drop_starts=False)
     with pytest.raises(ScenarioError, match=r"object.start chooses both arms' starts; remove arms\[0\].start"):
         pycoop.load_scenario(str(both))
+
+
+def test_a_ur10_pair_is_placed_with_its_tips_on_the_grasps(spatial_cache, tmp_path):
+    """Arms the placement was not tuned on (example-robot-data's UR10, the library of
+    test_spatial_other_arms): the chosen tips hold the object at POSE (Pinocchio)."""
+    import dual_ur5
+    from conftest import write_dual_ur5
+    urdf = dual_ur5.example_robot_data_ur5().parent / "ur10_robot.urdf"
+    path, ref, _, _ = write_dual_ur5(tmp_path, urdf=str(urdf))
+    text = "\n".join(line for line in path.read_text().splitlines() if not line.startswith("start = "))
+    path.write_text(text.replace("[object]\n", f"[object]\nstart = {POSE}\n"))
+    placed = pycoop.load_scenario(str(path))
+    target = pose_se3(np.array(POSE))
+    for i, arm in enumerate(placed.arms):
+        got, want = ref.arms[i].tip_pose(np.array(arm.start)), target * ref.grasp[i]
+        np.testing.assert_allclose(got.translation, want.translation, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(got.rotation, want.rotation, rtol=0, atol=1e-10)
+    # far from singular (the UR5s of this geometry keep σ_min 0.22; a UR10 is larger)
+    assert min(ref.sigma_min(np.array(placed.arms[0].start), np.array(placed.arms[1].start))) > 0.1

@@ -58,7 +58,7 @@ def test_a_file_with_only_the_mechanism_is_valid(tmp_path):
     (lambda t: t.replace("inertia = [0.05, 0.04, 0.03, 0.0, 0.0, 0.0]", "inertia = [0.01, 0.01, 0.05, 0, 0, 0]"),
      r"object: inertia .* is not physical"),
     (lambda t: t.replace("start = [-0.24, -1.26, 2.14, -4.07, -1.18, 1.69]\n", "", 1),
-     r"missing key arms\[0\]\.start"),
+     r'arms\[0\]\.start = "auto" needs the object\'s pose: \[object\] start'),
     (lambda t: t.replace('urdf = "{u}"'.format(u=UR5), 'urdf = "nowhere.urdf"', 1),
      r"arms\[0\]: URDF .*nowhere\.urdf"),
     (lambda t: t.replace("[[arms]]\nurdf", "[[arms]]\ntip_link = \"wrist_9\"\nurdf", 1),
