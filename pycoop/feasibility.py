@@ -71,6 +71,8 @@ class Problem:
     keys : tuple of str
         Scenario keys to change.
     message : str
+    joint_name, unit : str
+        The URDF joint's name and the unit of ``value`` (limit problems; else "").
     """
 
     kind: str
@@ -82,10 +84,13 @@ class Problem:
     first: float
     keys: tuple
     message: str
+    joint_name: str = ""
+    unit: str = ""
 
     def as_dict(self):
         return {"kind": self.kind, "t_s": self.t, "first_s": self.first, "arm": self.arm, "joint": self.joint,
-                "value": self.value, "limit": self.limit, "keys": list(self.keys), "message": self.message}
+                "joint_name": self.joint_name, "value": self.value, "limit": self.limit, "unit": self.unit,
+                "keys": list(self.keys), "message": self.message}
 
 
 @dataclass(frozen=True)
@@ -120,13 +125,19 @@ class FeasibilityReport:
         return self.verdict != "infeasible"
 
     def lines(self):
-        """Human-readable lines: the verdict, then one per problem."""
+        """Human-readable lines: the verdict, then one per problem (the joints of one arm over one
+        kind of URDF limit in one line)."""
         head = (f"{self.source}: the desired path is {self.verdict} up to t = {self.t_end:.4g} s "
                 f"({self.samples} samples): σ_min(J_a) {self.sigma_min['a'][0]:.3g} at t = "
                 f"{self.sigma_min['a'][1]:.4g} s, σ_min(J_b) {self.sigma_min['b'][0]:.3g} at t = "
                 f"{self.sigma_min['b'][1]:.4g} s (margin {self.margin:g})") if self.samples else \
             f"{self.source}: the desired path is {self.verdict}"
-        return [head] + [p.message for p in self.problems] + list(self.notes)
+        out, groups = [head], {}
+        for p in self.problems:
+            groups.setdefault((p.arm, p.kind) if p.kind in _WHAT else id(p), []).append(p)
+        for group in groups.values():
+            out.append(group[0].message if len(group) == 1 else _joined(self.source, group))
+        return out + list(self.notes)
 
     def as_dict(self):
         """JSON-ready: verdict, problems, closest approaches."""
@@ -194,6 +205,17 @@ def _joint_name(chain, j):
 
 
 _UNITS = {"position": ("rad", "m"), "velocity": ("rad/s", "m/s"), "effort": ("N m", "N")}
+_WHAT = {"position": "position", "velocity": "speed", "effort": "torque"}
+
+
+def _joined(source, group):
+    """One line for the limit problems of one arm and kind (several joints)."""
+    p0 = group[0]
+    i = _ARM.index(p0.arm)
+    joints = "; ".join(f"joint {p.joint} ({p.joint_name!r}) {p.value:.4g} {p.unit} at t = {p.t:.4g} s, limit "
+                       f"{p.limit:.4g}" for p in group)
+    return (f"{source}: arms[{i}] (arm {p0.arm}): the {_WHAT[p0.kind]} of {len(group)} joints goes beyond their URDF "
+            f"limits: {joints} (first at t = {min(p.first for p in group):.4g} s); change {', '.join(p0.keys)}")
 
 
 def _limit_problems(scenario, t, values, arm, kind, bound_low, bound_high, keys):
@@ -211,12 +233,11 @@ def _limit_problems(scenario, t, values, arm, kind, bound_low, bound_high, keys)
         first = float(t[int(np.argmax(bad))])
         value = float(values[worst, j])
         limit = float(high if value > high else low)
-        what = {"position": "position", "velocity": "speed", "effort": "torque"}[kind]
-        unit = _UNITS[kind][chain.joints[j].type == "prismatic"]
+        unit, name = _UNITS[kind][chain.joints[j].type == "prismatic"], _joint_name(chain, j)
         out.append(Problem(kind, float(t[worst]), arm, j, value, limit, first, keys,
-                           f"{scenario.source}: arms[{i}] (arm {arm}) joint {j} ({_joint_name(chain, j)!r}): its "
-                           f"{what} reaches {value:.4g} {unit} at t = {t[worst]:.4g} s, beyond its URDF limit "
-                           f"{limit:.4g} {unit} (first at t = {first:.4g} s); change {', '.join(keys)}"))
+                           f"{scenario.source}: arms[{i}] (arm {arm}) joint {j} ({name!r}): its {_WHAT[kind]} "
+                           f"reaches {value:.4g} {unit} at t = {t[worst]:.4g} s, beyond its URDF limit "
+                           f"{limit:.4g} {unit} (first at t = {first:.4g} s); change {', '.join(keys)}", name, unit))
     return out
 
 

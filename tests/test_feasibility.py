@@ -85,6 +85,10 @@ def test_a_path_near_arm_bs_wrist_singularity_is_refused(spatial_cache):
     assert singular[0].value < SIGMA_MARGIN / 5
     assert "arms[1]" in singular[0].message and "trajectory.radius" in singular[0].message
     assert re.search(r"at t = \d", singular[0].message)
+    # the lines join the joints of one arm over one limit: one line each, naming every joint
+    speed = [p for p in report.problems if p.kind == "velocity" and p.arm == "b"]
+    (line,) = [l for l in report.lines() if "the speed of" in l]
+    assert f"the speed of {len(speed)} joints" in line and all(p.joint_name in line for p in speed)
 
 
 def test_a_path_out_of_reach_names_time_and_arm(spatial_cache):
