@@ -214,8 +214,8 @@ def _joined(source, group):
     i = _ARM.index(p0.arm)
     joints = "; ".join(f"joint {p.joint} ({p.joint_name!r}) {p.value:.4g} {p.unit} at t = {p.t:.4g} s, limit "
                        f"{p.limit:.4g}" for p in group)
-    return (f"{source}: arms[{i}] (arm {p0.arm}): the {_WHAT[p0.kind]} of {len(group)} joints goes beyond their URDF "
-            f"limits: {joints} (first at t = {min(p.first for p in group):.4g} s); change {', '.join(p0.keys)}")
+    return (f"{source}: arms[{i}] (arm {p0.arm}): the {_WHAT[p0.kind]} of {len(group)} joints goes beyond their "
+            f"URDF limits: {joints} (first at t = {min(p.first for p in group):.4g} s); change {', '.join(p0.keys)}")
 
 
 def _limit_problems(scenario, t, values, arm, kind, bound_low, bound_high, keys):
