@@ -322,8 +322,8 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
             first = float(t[int(np.argmax(low))])
             problems.append(Problem("singular", float(t[worst]), arm, None, float(s[worst]), margin, first, keys,
                                     f"{scenario.source}: arms[{i}] (arm {arm}) passes near a singularity: "
-                                    f"σ_min(J_{arm}) {s[worst]:.3g} at t = {t[worst]:.4g} s, below the margin {margin:g} (first at "
-                                    f"t = {first:.4g} s); change {', '.join(keys)}"))
+                                    f"σ_min(J_{arm}) {s[worst]:.3g} at t = {t[worst]:.4g} s, below the margin "
+                                    f"{margin:g} (first at t = {first:.4g} s); change {', '.join(keys)}"))
         limits = scenario.chains[i].joint_limits()
         cols = slice(i * n, (i + 1) * n)
         for kind, values, low_b, high_b, keys in (
