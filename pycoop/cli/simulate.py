@@ -1,9 +1,13 @@
-"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...] [--no-figures] [--no-check]
-[--plant {model,mujoco}] [--substeps N]``.
+"""``pycoop simulate SCENARIO --out DIR [--set section.key=value ...] [--no-figures] [--no-animation]
+[--no-check] [--allow-infeasible] [--plant {model,mujoco}] [--substeps N]``.
 
 ``--plant mujoco`` (spatial scenarios) closes the same C controller on MuJoCo's physics of the same
 arms and object instead of our own plant (:mod:`pycoop.mujoco_plant`); ``--substeps`` sets its MuJoCo
 steps per control period.
+
+Before a spatial run, the feasibility check (:func:`pycoop.feasibility.feasibility`) refuses a
+path the arms cannot follow (out of reach, or nearer a singularity than its margin) unless
+``--allow-infeasible``, and warns of URDF limits the path exceeds.
 
 Before the run, the two-loop check (:func:`pycoop.loop_check.check`, fast: 6 path points)
 runs and, when it expects the run to fail, warns naming the keys and the values it
@@ -13,11 +17,10 @@ the check's verdicts and, for a diverged run, what came before the divergence.
 import json
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from .args import add_scenario_arguments, scenario_from_args
+from .args import add_scenario_arguments, output_folder, scenario_from_args
 
 __all__ = ["register", "run", "CHECK_POINTS"]
 
@@ -47,8 +50,12 @@ def register(sub):
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-figures", action="store_true",
                    help="skip the PNG figures (and a spatial run's animation.gif)")
+    p.add_argument("--no-animation", action="store_true", help="skip a spatial run's animation.gif alone")
     p.add_argument("--no-check", action="store_true",
                    help="skip the stability check (and its warning) before the run")
+    p.add_argument("--allow-infeasible", action="store_true",
+                   help="run a spatial path the feasibility check refuses (out of reach or near a singularity), "
+                        "with a warning")
     p.add_argument("--plant", choices=("model", "mujoco"), default="model",
                    help="the plant the controller closes the loop on: our own closed-chain model (default) or "
                         "MuJoCo's physics of the same arms and object, two weld constraints (spatial scenarios; "
@@ -75,6 +82,22 @@ def _check_plant(args, scenario):
         raise RuntimeError(f"--plant mujoco: {exc}") from None
 
 
+def _feasibility_first(args, scenario):
+    """A spatial scenario's feasibility report (:func:`pycoop.feasibility.feasibility`), its
+    problems printed as warnings; a ScenarioError when the arms cannot follow the path, unless
+    ``--allow-infeasible``. None for a planar scenario."""
+    if scenario.kind != "spatial":
+        return None
+    from ..errors import ScenarioError
+    from ..feasibility import feasibility
+    report = feasibility(scenario)
+    if not report.followable and not args.allow_infeasible:
+        raise ScenarioError("\n".join(report.lines()) + "\n(--allow-infeasible runs it anyway)")
+    for line in report.lines()[1:]:
+        print(f"warning: {line}", file=sys.stderr)
+    return report
+
+
 def _simulate(args, scenario):
     """The run on the chosen plant (``args.plant``; checked by :func:`_check_plant`)."""
     from .. import simulation
@@ -95,8 +118,10 @@ def run(args):
     from ..diagnose import explain
     from ..units import force_channels
     from .check import warning_lines
+    out = output_folder(args.out)
     scenario = scenario_from_args(args)
     _check_plant(args, scenario)
+    feasible = _feasibility_first(args, scenario)
     sim = scenario.sections["sim"]
     report = None
     if scenario.kind == "spatial" and not args.no_check:
@@ -111,7 +136,6 @@ def run(args):
     on = " on MuJoCo" if getattr(args, "plant", "model") == "mujoco" else ""
     print(f"simulating {scenario.name!r}{on}: {sim['duration']:g} s at {scenario.sections['control']['rate']:g} Hz")
     result = _simulate(args, scenario)
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out / "trajectory.npz", t=result.t, q=result.q, dq=result.dq, q_d=result.q_d,
                         dq_d=result.dq_d, e_p=result.e_p, f=result.f, f_d=result.f_d, tau=result.tau,
@@ -126,6 +150,8 @@ def run(args):
         summary["check"] = {"ok": report["ok"], "motion_loop": report["motion_loop"]["verdict"],
                             "force_loop": report["force_loop"]["verdict"],
                             "recommended": {k: v for k, v in report["recommended"].items() if k != "why"}}
+    if feasible is not None:
+        summary["feasibility"] = feasible.as_dict()
     if result.diverged:
         summary["divergence"] = explain(result, report, check=report is None)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_none) + "\n")
@@ -135,7 +161,7 @@ def run(args):
         from ..figures import save_all
         for path in save_all(result, out):
             print(f"wrote {path}")
-        if scenario.kind == "spatial":
+        if scenario.kind == "spatial" and not args.no_animation:
             from ..animation import animate
             print(f"wrote {animate(result, out / 'animation.gif')}")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
