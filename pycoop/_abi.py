@@ -14,7 +14,7 @@ from ._library import REBUILD, runtime_path
 from .errors import LibraryMismatchError
 
 __all__ = ["MAX_DOF", "MAX_DELAY", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "MAX_TICK_GAP", "START_TOLERANCE",
-           "MIN_PSEUDO_INERTIA", "INT_MIN",
+           "MIN_PSEUDO_INERTIA", "MIN_ALIGNMENT", "INT_MIN",
            "INT_MAX", "MODEL_ABI_VERSION", "Reference", "Disturbance", "ControllerParams",
            "Controller", "PlantParams", "Trace", "KernelEntry", "ModelTable", "runtime", "Status",
            "status_message", "check_layout", "check_model_table", "params_message", "as_pointer", "wrap_angles", "reference_at"]
@@ -25,6 +25,8 @@ MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY, MAX_PATH = 6, 4, 1024, 16
 MAX_SUBSTEPS, MIN_PERIOD, MAX_PERIOD = 1000, 1e-7, 10.0
 #: pycoop.h: PYCOOP_MAX_TICK_GAP (periods), PYCOOP_START_TOLERANCE (rad), PYCOOP_MIN_PSEUDO_INERTIA (SI)
 MAX_TICK_GAP, START_TOLERANCE, MIN_PSEUDO_INERTIA = 10, 0.5, 1e-9
+#: pycoop.h: PYCOOP_MIN_ALIGNMENT, the least cos θ of a solved tip's turn from its target
+MIN_ALIGNMENT = 0.0
 #: range of a C int (every int field is checked against it before packing)
 INT_MIN, INT_MAX = -2 ** 31, 2 ** 31 - 1
 _d, _i, _l = ctypes.c_double, ctypes.c_int, ctypes.c_long

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _abi
 from . import model as _model
 from .errors import ScenarioError, SingularConfigurationError
 
@@ -85,7 +86,8 @@ def _times(times):
 
 
 def _solve_ik(model, path_out, guess, desired):
-    """Arm a's (q_d, q̇_d, q̈_d, health) by Newton from ``guess``, or None if it does not converge."""
+    """Arm a's (q_d, q̇_d, q̈_d, health, alignment) by Newton from ``guess``, or None if it does not
+    converge; alignment: cos θ of arm a's tip's turn from its target (``_abi.MIN_ALIGNMENT``)."""
     q = guess.copy()
     for _ in range(MAX_ITERATIONS):
         out = desired(*path_out, q, model.kin)
@@ -94,7 +96,7 @@ def _solve_ik(model, path_out, guess, desired):
             return None
         q = q - step
         if np.max(np.abs(step)) <= STEP_TOLERANCE:
-            return q, out["dqd"], out["ddqd"], out["health"]
+            return q, out["dqd"], out["ddqd"], out["health"], float(out["alignment"][0])
     return None
 
 
@@ -155,7 +157,11 @@ def sample_path(model, times, max_step=0.005):
             raise PathFailure(f"{source}: the desired path at t = {t:.4g} s: arm a's inverse kinematics did not "
                               f"converge from {np.round(guess, 4).tolist()} (the object pose leaves arm a's reach, "
                               "or passes a singularity)", t, "a", "inverse kinematics")
-        q, dq, ddq, health = solved
+        q, dq, ddq, health, alignment = solved
+        if not alignment > _abi.MIN_ALIGNMENT:
+            raise PathFailure(f"{source}: the desired path at t = {t:.4g} s: arm a's tip is turned by 180° from its "
+                              f"desired pose (cos θ = {alignment:.3g}): another root of the inverse kinematics, "
+                              f"reached from {np.round(guess, 4).tolist()}", t, "a", "half turn")
         low = float(health[0]) < model.singular_tolerance
         if low or not np.all(np.isfinite(health)):
             raise PathFailure(f"{source}: the desired path at t = {t:.4g} s: arm a's Jacobian is singular "

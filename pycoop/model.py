@@ -280,8 +280,12 @@ def _solve_closure(model, data, q, what):
         # which arm: the health (|det J_a|, |det J_b|) where the Newton stopped
         health = data.kernel("closure")(q, qc if np.all(np.isfinite(qc)) else data.qc, model.kin)["health"]
         low = [label for label, value in zip(_HEALTH_LABELS, health) if not value >= model.singular_tolerance]
-        why = f"{', '.join(low)} singular (|det J| below {model.singular_tolerance:g})" if low else \
-            "the grasp is out of arm b's reach from this branch"
+        if status == _abi.Status.ERR_HALF_TURN:
+            why = "arm b's tip is turned by 180° from its grasp: another root of the closure"
+        elif low:
+            why = f"{', '.join(low)} singular (|det J| below {model.singular_tolerance:g})"
+        else:
+            why = "the grasp is out of arm b's reach from this branch"
         tried = "" if np.array_equal(data.qc, start) else f" and from arm b's start {np.round(start, 4).tolist()}"
         raise SingularConfigurationError(
             f"{what}: arm b's closure failed from the warm start {np.round(data.qc, 4).tolist()}{tried} "

@@ -29,7 +29,7 @@ from .spatial_linalg import QR, Cholesky, solve3
 
 __all__ = ["ARMS", "N_JOINTS", "TASK_DIM", "PLACEMENT_KEYS", "kin_names", "theta_names",
            "validate_description", "spatial_symbols", "SpatialClosedChain", "rotation_error",
-           "pose_error_jacobian", "pose_error_step", "arm_from_vectors", "N_ORIGINS", "kin_fixed", "folded_kin"]
+           "pose_error_jacobian", "pose_error_step", "rotation_alignment", "arm_from_vectors", "N_ORIGINS", "kin_fixed", "folded_kin"]
 
 ARMS = ("a", "b")
 N_JOINTS = 6
@@ -157,6 +157,13 @@ def rotation_error(target, rotation):
     return target @ ca.vertcat(s[2, 1], s[0, 2], s[1, 0])
 
 
+def rotation_alignment(target, rotation):
+    """cos θ = (tr(R_tᵀR) − 1)/2 of the angle θ from the target to R: 1 at R = R_t, −1 at a half
+    turn. ``rotation_error`` (|·| = sin θ) vanishes at both, so a zero residual is the wanted
+    root only where this is positive."""
+    return 0.5 * (ca.trace(target.T @ rotation) - 1)
+
+
 def pose_error_jacobian(target, rotation, jac):
     """∂(position error, rotation_error(target, R))/∂q (6×n) for a tip with Jacobian ``jac``
     (target fixed): the position rows are J's, and with M = R_tᵀR, dR = [ω]×R,
@@ -206,6 +213,7 @@ class SpatialClosedChain:
                                            rotation_error(target_rotation, self.tips[1].R))
         self.jac = tuple(arm.jacobian(qi, *f) for arm, qi, f in zip(self.arms, (q, qc), fk))
         self.closure_jacobian = pose_error_jacobian(target_rotation, self.tips[1].R, self.jac[1])
+        self.closure_alignment = rotation_alignment(target_rotation, self.tips[1].R)
 
         # velocity maps
         self.D = tuple(so.grasp_matrix(r) for r in self.radii)

@@ -13,6 +13,11 @@ Health outputs: [|det J_a|, |det J_b|] of the 6×6 geometric tip Jacobians (m³ 
 joints; zero at a singular arm; the runtime calls a configuration regular where every entry is at
 least the model's singular tolerance); ``desired`` gives |det J_a| at q_guess − step.
 
+Alignment outputs (``closure``, ``forward_dynamics``: arm b's tip; ``desired``: arm a's at
+q_guess): cos θ of the tip's rotation from its target (``spatial_chain.rotation_alignment``).
+The rotation residual vanishes at θ = 0 and at θ = π, so the runtime accepts a solved pose
+only where this is positive.
+
 What the runtime's closed loop calls per tick, and so what is shaped for it:
 
 - ``plant_rhs`` also gives q̇_c = T₁q̇, so the plant integrates arm b's joints with the state
@@ -32,7 +37,8 @@ from . import spatial_object as so
 from .spatial_linalg import QR
 from .spatial_path import path_function_parts
 from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vectors, folded_kin,
-                            spatial_symbols, kin_names, pose_error_step, rotation_error, theta_names,
+                            spatial_symbols, kin_names, pose_error_step, rotation_alignment, rotation_error,
+                            theta_names,
                             validate_description)
 
 __all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES", "N_FRAME_POINTS"]
@@ -68,8 +74,10 @@ def _desired(description, sym):
     arm, grasp = arm_from_vectors(joints, folded_kin(description, sym.kin)[3:3 + 108], sym.theta[0:60])
     frames, tip = arm.forward_kinematics(qguess)
     radius = rotation @ grasp.p
-    residual = ca.vertcat(tip.p - (position + radius), rotation_error(rotation @ grasp.R, tip.R))
-    step = pose_error_step(rotation @ grasp.R, tip.R, QR(arm.jacobian(qguess, frames, tip)), residual)
+    target = rotation @ grasp.R
+    residual = ca.vertcat(tip.p - (position + radius), rotation_error(target, tip.R))
+    step = pose_error_step(target, tip.R, QR(arm.jacobian(qguess, frames, tip)), residual)
+    alignment = rotation_alignment(target, tip.R)
     qd = qguess - step
     frames, tip = arm.forward_kinematics(qd)
     jac = QR(arm.jacobian(qd, frames, tip))
@@ -80,7 +88,7 @@ def _desired(description, sym):
     ddqd = jac.solve(accel)
     return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
              ("qguess", qguess), ("kin", sym.kin)],
-            [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", jac.abs_det())])
+            [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", jac.abs_det()), ("alignment", alignment)])
 
 
 def _frames(chain):
@@ -129,14 +137,15 @@ def build(description, prefix):
     fn = lambda name, inputs, outputs: _function(prefix, name, inputs, outputs)
     return [
         fn("closure", [q, qc, kin],
-           [("residual", chain.closure_residual), ("step", chain.closure_step()), health]),
+           [("residual", chain.closure_residual), ("step", chain.closure_step()), health,
+            ("alignment", chain.closure_alignment)]),
         fn("terms", [q, qc, dq, kin, theta],
            [("H", terms["H"]), ("N", terms["N"]), ("G", chain.G), ("B", chain.Bt.T), ("T", chain.T),
             ("E", chain.E), ("Tdot", terms["Tdot"]), ("A", chain.A), health]),
         fn("regressor", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)]),
         fn("forward_dynamics", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
            [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("dqc", chain.dqc), ("ddq_dtau", ddq_dtau),
-            ("closure", chain.closure_residual), health]),
+            ("closure", chain.closure_residual), health, ("alignment", chain.closure_alignment)]),
         fn("control_terms", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin, theta, ("e_v", e_v)],
            [("Wtheta", w_theta), ("s", s_ev), ("Wts", w_ts),
             ("T", chain.T), ("Bt", chain.Bt), ("A", chain.A), health]),

@@ -578,16 +578,16 @@ def test_power_balance_with_gravity(kernels, ur5, theta, states):
 
 # --------------------------------------------------------------------------- contract and refusals
 _CONTRACT = {
-    "closure": (["q", "qc", "kin"], ["residual", "step", "health"]),
+    "closure": (["q", "qc", "kin"], ["residual", "step", "health", "alignment"]),
     "terms": (["q", "qc", "dq", "kin", "theta"], ["H", "N", "G", "B", "T", "E", "Tdot", "A", "health"]),
     "regressor": (["q", "qc", "dq", "dqr", "ddqr", "kin"], ["W"]),
     "forward_dynamics": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"],
-                         ["ddq", "f", "F", "dqc", "ddq_dtau", "closure", "health"]),
+                         ["ddq", "f", "F", "dqc", "ddq_dtau", "closure", "health", "alignment"]),
     "control_terms": (["q", "qc", "dq", "dqr", "ddqr", "kin", "theta", "e_v"],
                       ["Wtheta", "s", "Wts", "T", "Bt", "A", "health"]),
     "object_state": (["q", "dq", "kin"], ["position", "rotation", "twist"]),
     "energy": (["q", "qc", "dq", "kin", "theta"], ["kinetic", "potential"]),
-    "desired": (["position", "rotation", "twist", "dtwist", "qguess", "kin"], ["step", "dqd", "ddqd", "health"]),
+    "desired": (["position", "rotation", "twist", "dtwist", "qguess", "kin"], ["step", "dqd", "ddqd", "health", "alignment"]),
     "plant_rhs": (["q", "qc", "dq", "tau", "d_t", "d_o", "kin", "theta"], ["ddq", "dqc"]),
     "path": (["t", "path"], ["position", "rotation", "twist", "dtwist"]),
     "frames": (["q", "qc", "kin"], ["points"]),
@@ -608,7 +608,7 @@ def test_kernels_follow_the_contract(kernels):
               "ddq_dtau": (n, 2 * n), "closure": (6, 1), "Bt": (2 * n, m), "kinetic": (1, 1),
               "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1), "t": (1, 1), "path": (15, 1),
               "points": (3, 2 * spatial_kernels.N_FRAME_POINTS), "e_v": (n, 1), "Wtheta": (2 * n, 1),
-              "s": (2 * n, 1), "Wts": (p, 1)}
+              "s": (2 * n, 1), "Wts": (p, 1), "alignment": (1, 1)}
     for name, (inputs, outputs) in _CONTRACT.items():
         f = kernels[name]
         assert f.name_in() == inputs and f.name_out() == outputs, name

@@ -40,7 +40,9 @@ typedef enum {
     PYCOOP_ERR_MEASUREMENT = 9, /* a measurement beyond the controller's plausibility limits (|q|, |q̇|, |f|,
                                  * arm b off the closure, time not advancing by one step) */
     PYCOOP_ERR_NO_CONVERGENCE = 10, /* Newton on the closure (or the inverse kinematics) did not converge */
-    PYCOOP_ERR_BRANCH = 11      /* the closure left the branch of arm b it follows (pycoop_closure_follow) */
+    PYCOOP_ERR_BRANCH = 11,     /* the closure left the branch of arm b it follows (pycoop_closure_follow) */
+    PYCOOP_ERR_HALF_TURN = 12   /* a solved tip pose is turned by 180° from its target: another root of the
+                                 * closure (arm b) or of the inverse kinematics (arm a) */
 } pycoop_status;
 
 typedef struct {
@@ -204,7 +206,8 @@ PYCOOP_EXPORT int pycoop_plant_params_check(const pycoop_plant_params *p, char *
  * (model->closure_iterative) needs qc: in, the warm start of its closure; out, the solution (kept
  * as it came where the closure residual there is already within PYCOOP_CLOSURE_TOLERANCE);
  * unchanged unless PYCOOP_OK. A solution more than PYCOOP_CLOSURE_MAX_CORRECTION from the warm
- * start (another branch of arm b) is PYCOOP_ERR_BRANCH.
+ * start (another branch of arm b) is PYCOOP_ERR_BRANCH; q_c on the closure with arm b's tip
+ * turned by 180° from its grasp (another root) is PYCOOP_ERR_HALF_TURN.
  * Every output is finite on PYCOOP_OK; a non-finite one is PYCOOP_ERR_SINGULAR where the
  * configuration is unhealthy, else PYCOOP_ERR_OVERFLOW. */
 PYCOOP_EXPORT int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x,
@@ -252,10 +255,16 @@ PYCOOP_EXPORT int pycoop_simulate(const pycoop_controller_params *cp, const pyco
  * revolute joints modulo 2π; m): another branch of arm b's inverse kinematics, not the one
  * followed. A carried q_c is off by RK4's local error only, and a tick moves a joint by |q̇| h. */
 #define PYCOOP_CLOSURE_MAX_CORRECTION 0.25
+/* The rotation residual of a tip pose (closure, inverse kinematics) is zero where the tip is
+ * turned by 0 and by π from its target. A pose whose kernel's alignment output, cos θ of that
+ * turn, is not above this is refused with PYCOOP_ERR_HALF_TURN: a solution has cos θ near 1,
+ * the false root near −1. */
+#define PYCOOP_MIN_ALIGNMENT 0.0
 
 /* Arm b's joints qc closing the chain at arm a's q: in a closed-form model (closure_iterative =
  * 0) qc is written; in an iterative one, qc holds the warm start and is replaced by the Newton
- * solution (PYCOOP_ERR_NO_CONVERGENCE, qc unchanged in value after failure is not promised).
+ * solution (PYCOOP_ERR_NO_CONVERGENCE, qc unchanged in value after failure is not promised;
+ * PYCOOP_ERR_HALF_TURN where Newton converged with arm b's tip turned by 180° from its grasp).
  * residual (n_task, may be NULL): the closure residual at the result; iterations (may be NULL). */
 PYCOOP_EXPORT int pycoop_closure_solve(const pycoop_model *model, const double *kin, const double *q,
                                        double *qc, double *residual, int *iterations);

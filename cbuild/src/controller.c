@@ -132,7 +132,8 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
         const double *path_in[] = {time, p->reference.path};
         double *path_out[] = {position, rotation, twist, dtwist};
         const double *in[] = {position, rotation, twist, dtwist, q_d, p->kin};
-        double *out[] = {step, dq_d, ddq_d, health};
+        double alignment = 1.0;
+        double *out[] = {step, dq_d, ddq_d, health, &alignment};
         const double sf = sin(6.283185307179586476925 / p->reference.force_period * t);
         for (i = 0; i < m->n_task; ++i) fd[i] = p->reference.force_offset[i] + p->reference.force_amplitude[i] * sf;
         if ((status = pycoop_call(m, PYCOOP_KERNEL_PATH, path_in, 2, path_out, 4))) return status;
@@ -142,12 +143,14 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
         memcpy(q_d, guess, (size_t)m->n_joints * sizeof(double));
         for (it = 0; it <= PYCOOP_CLOSURE_MAX_ITERATIONS; ++it) {
             double worst = 0.0;
-            if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 6, out, 4))) return status;
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 6, out, 5))) return status;
             if (!pycoop_healthy(m, health, m->n_desired_health)) return PYCOOP_ERR_SINGULAR;
             for (i = 0; i < m->n_joints; ++i) worst = fabs(step[i]) > worst ? fabs(step[i]) : worst;
             if (!(worst == worst)) return PYCOOP_ERR_SINGULAR;
             for (i = 0; i < m->n_joints; ++i) q_d[i] -= step[i];
-            if (worst <= PYCOOP_CLOSURE_FINAL_STEP) return PYCOOP_OK;
+            /* converged: on the wanted root unless arm a's tip is turned by π from its target */
+            if (worst <= PYCOOP_CLOSURE_FINAL_STEP)
+                return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
         }
         return PYCOOP_ERR_NO_CONVERGENCE;
     }
@@ -180,36 +183,39 @@ static void saturate(pycoop_controller *c, double *tau, const double *Bt, const 
 
 /* PYCOOP_ERR_SINGULAR where the measured configuration q (2n) is unhealthy (the closure kernel's
  * health, its third output in both kinds of model), else PYCOOP_OK (or a kernel's failure).
- * residual (n_task, may be NULL): the closure residual there (an iterative model's second
- * output; a closed-form model's first output is arm b's joints, not a residual). */
-static int measured_health(const pycoop_controller *c, const double *q, double *residual)
+ * residual (n_task, may be NULL): the closure residual there (an iterative model's first
+ * output; a closed-form model's first output is arm b's joints, not a residual); alignment
+ * (may be NULL): an iterative model's fourth output, 1 in a closed-form model. */
+static int measured_health(const pycoop_controller *c, const double *q, double *residual, double *alignment)
 {
     const pycoop_model *m = c->p.model;
-    double out0[PYCOOP_MAX_DOF], out1[PYCOOP_MAX_DOF], health[16];
+    double out0[PYCOOP_MAX_DOF], out1[PYCOOP_MAX_DOF], health[16], cosine = 1.0;
     const double *in[] = {q, q + m->n_joints, c->p.kin};
-    double *out[] = {out0, out1, health};
+    double *out[] = {out0, out1, health, &cosine};
     int status;
-    if (m->closure_iterative) { /* outputs residual, Newton step (not wanted), health */
+    if (m->closure_iterative) { /* outputs residual, Newton step (not wanted), health, alignment */
         out[0] = residual ? residual : out0;
         out[1] = 0;
     }
-    if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3))) return status;
+    if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3 + m->closure_iterative))) return status;
+    if (alignment) *alignment = cosine;
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
 }
 
 /* Arm b's measured joints on the closure (iterative models, which take them as they come; a
  * closed-form model computes arm b's joints from arm a's): PYCOOP_ERR_MEASUREMENT where some
- * |residual| exceeds max_closure, PYCOOP_ERR_SINGULAR where the configuration is unhealthy. */
+ * |residual| exceeds max_closure, PYCOOP_ERR_SINGULAR where the configuration is unhealthy,
+ * PYCOOP_ERR_HALF_TURN where arm b's tip is turned by about π from its grasp. */
 static int measured_closure(const pycoop_controller *c, const double *q)
 {
     const pycoop_model *m = c->p.model;
-    double residual[PYCOOP_MAX_DOF];
+    double residual[PYCOOP_MAX_DOF], alignment;
     int i, status;
     if (!m->closure_iterative) return PYCOOP_OK;
-    if ((status = measured_health(c, q, residual))) return status;
+    if ((status = measured_health(c, q, residual, &alignment))) return status;
     for (i = 0; i < m->n_task; ++i)
         if (!(fabs(residual[i]) <= c->p.max_closure)) return PYCOOP_ERR_MEASUREMENT;
-    return PYCOOP_OK;
+    return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
 }
 
 /* max over joints of |a_i − b_i| (revolute joints modulo 2π) */
@@ -255,7 +261,7 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
             /* the health of the measured configuration (both Jacobians; arm b's reach in the
              * planar model) comes from control_terms; where the inverse kinematics fails first,
              * the closure kernel gives it, so a singular measurement is reported first, as always */
-            const int singular = measured_health(c, q, 0);
+            const int singular = measured_health(c, q, 0, 0);
             return singular ? singular : status;
         }
         if (iterative) {

@@ -8,14 +8,15 @@
  * a closed-form model [0] and an iterative one [1]: what the runtime passes and reads. desired
  * takes the object pose as (x, y, φ) (3 numbers) in a closed-form model and as (position,
  * rotation) in an iterative one; the closed-form kernels also output q_c = Ω(q) where the
- * iterative ones take it; plant_rhs of an iterative model also gives q̇_c; control_terms takes Θ̂
+ * iterative ones take it; the iterative closure, forward_dynamics and desired also give the
+ * alignment (PYCOOP_MIN_ALIGNMENT); plant_rhs of an iterative model also gives q̇_c; control_terms takes Θ̂
  * and e_v and gives WΘ̂, s, Wᵀs, T, Bᵀ, A and health in both. A kernel has exactly its slot's
  * inputs and at least its outputs (the runtime reads outputs by position; later ones it never
  * reads are harmless). 0: the slot may be empty (path, frames), checked only where it is not. */
 static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 8, 3, 5, 5, 8, 0, 0},
                                                        {3, 5, 6, 8, 8, 3, 5, 6, 8, 2, 3}};
 static const int KERNEL_OUTPUTS[2][PYCOOP_N_KERNELS] = {{3, 10, 1, 8, 7, 2, 2, 4, 1, 0, 0},
-                                                        {3, 9, 1, 7, 7, 3, 2, 4, 2, 4, 1}};
+                                                        {4, 9, 1, 8, 7, 3, 2, 5, 2, 4, 1}};
 
 static const char *const SLOT_NAMES[PYCOOP_N_KERNELS] = {
     "closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state", "energy", "desired",
@@ -70,17 +71,18 @@ int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in,
 int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double *q, double *qc, double *residual,
                          int *iterations)
 {
-    double out0[PYCOOP_MAX_DOF], res[PYCOOP_MAX_DOF], health[16], zero[PYCOOP_MAX_DOF] = {0};
+    double out0[PYCOOP_MAX_DOF], res[PYCOOP_MAX_DOF], health[16], zero[PYCOOP_MAX_DOF] = {0}, alignment = 1.0;
     int it, i, status;
     if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
     if (!kin || !q || !qc) return PYCOOP_ERR_ARGUMENT;
     if (iterations) *iterations = 0;
     for (it = 0; it <= PYCOOP_CLOSURE_MAX_ITERATIONS; ++it) {
-        /* closed form: outputs (omega, residual, health); iterative: (residual, step, health) */
+        /* closed form: outputs (omega, residual, health); iterative: (residual, step, health,
+         * alignment) */
         const double *in[] = {q, m->closure_iterative ? qc : zero, kin};
-        double *out[] = {m->closure_iterative ? res : out0, m->closure_iterative ? out0 : res, health};
+        double *out[] = {m->closure_iterative ? res : out0, m->closure_iterative ? out0 : res, health, &alignment};
         double worst = 0.0;
-        if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3))) return status;
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3 + m->closure_iterative))) return status;
         if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
         if (residual) memcpy(residual, res, (size_t)m->n_task * sizeof(double));
         if (!m->closure_iterative) {
@@ -90,7 +92,7 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
         double largest_step = 0.0;
         for (i = 0; i < m->n_task; ++i) worst = fabs(res[i]) > worst ? fabs(res[i]) : worst;
         if (!(worst == worst) || !pycoop_all_finite(out0, m->n_joints)) return PYCOOP_ERR_SINGULAR;
-        if (worst <= PYCOOP_CLOSURE_TOLERANCE) return PYCOOP_OK;
+        if (worst <= PYCOOP_CLOSURE_TOLERANCE) return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
         if (it == PYCOOP_CLOSURE_MAX_ITERATIONS) break;
         for (i = 0; i < m->n_joints; ++i) {
             qc[i] -= out0[i];
@@ -98,8 +100,10 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
         }
         if (iterations) *iterations = it + 1;
         /* Newton converges quadratically: after a step this small the residual is far below the
-         * tolerance, so a caller that does not ask for it is spared the confirming evaluation */
-        if (!residual && largest_step <= PYCOOP_CLOSURE_FINAL_STEP) return PYCOOP_OK;
+         * tolerance, so a caller that does not ask for it is spared the confirming evaluation
+         * (the alignment, from just before that step, moves by no more than the step) */
+        if (!residual && largest_step <= PYCOOP_CLOSURE_FINAL_STEP)
+            return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
     }
     return PYCOOP_ERR_NO_CONVERGENCE;
 }

@@ -51,12 +51,12 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
     double s_buf[n * 2 * n];
     double *fo = f ? f : f_buf, *Fo = F ? F : F_buf, *qco = qc ? qc : qc_buf, *dqco = dqc ? dqc : dqc_buf;
     double *so = ddq_dtau ? ddq_dtau : s_buf, *ro = closure ? closure : r_buf;
-    double solved[PYCOOP_MAX_DOF];
+    double solved[PYCOOP_MAX_DOF], alignment = 1.0;
     /* outputs of the closed-form kernels: ddq f F omega dqc ddq_dtau closure health; of the
-     * iterative ones: ddq f F dqc ddq_dtau closure health (q_c is the solved input) */
+     * iterative ones: ddq f F dqc ddq_dtau closure health alignment (q_c is the solved input) */
     const double *in[] = {x, iterative ? qc : 0, x + n, tau, d->t, d->o, p->kin, p->theta};
     double *out_closed[] = {ddq, fo, Fo, qco, dqco, so, ro, health};
-    double *out_iterative[] = {ddq, fo, Fo, dqco, so, ro, health};
+    double *out_iterative[] = {ddq, fo, Fo, dqco, so, ro, health, &alignment};
     int status;
     if (!finite && (!isfinite(t) || !pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)))
         return PYCOOP_ERR_NONFINITE;
@@ -65,18 +65,20 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
     if (!iterative) {
         if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_closed, 8))) return status;
     } else {
-        if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 7))) return status;
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 8))) return status;
         if (!pycoop_healthy(m, health, m->n_health) || !within_tolerance(ro, nt)) {
             /* the carried q_c is off the closure (or here unhealthy): Newton from it into a copy
              * (q_c changes only on success), refused where it left q_c's branch, then again */
             memcpy(solved, qc, (size_t)n * sizeof(double));
             if ((status = pycoop_closure_follow(m, p->kin, x, solved, 0, 0))) return status;
             in[1] = solved;
-            if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 7))) return status;
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 8))) return status;
             qco = solved;
         }
     }
     if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
+    /* a q_c on the closure with arm b's tip turned by π from its grasp is another root of it */
+    if (!(alignment > PYCOOP_MIN_ALIGNMENT)) return PYCOOP_ERR_HALF_TURN;
     if (!pycoop_all_finite(ddq, n) || !pycoop_all_finite(fo, nt) || (F && !pycoop_all_finite(F, 2 * nt)) ||
         !pycoop_all_finite(qco, n) || !pycoop_all_finite(dqco, n) ||
         (ddq_dtau && !pycoop_all_finite(ddq_dtau, 2 * n * n)) || (closure && !pycoop_all_finite(closure, nt)))

@@ -21,6 +21,9 @@ static const pycoop_status_info STATUSES[] = {
      "Newton on the closure or the inverse kinematics did not converge (or, at the first step, not near q_start)"},
     {PYCOOP_ERR_BRANCH, "PYCOOP_ERR_BRANCH",
      "the closure jumped from its warm start to another branch of arm b's inverse kinematics"},
+    {PYCOOP_ERR_HALF_TURN, "PYCOOP_ERR_HALF_TURN",
+     "a tip is turned by 180° from its target (arm b's from its grasp: another root of the closure; "
+     "arm a's from its desired pose: another root of the inverse kinematics)"},
 };
 #define N_STATUSES ((int)(sizeof STATUSES / sizeof STATUSES[0]))
 

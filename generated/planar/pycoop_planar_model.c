@@ -53,7 +53,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "c90105e54bfbdf8f48e4be3fa54157a1135b4d6304e5f4dd50ee93c05f7e4cad",
+    "0acbb2e84346324a841d16eae85108352e5a2a92e08f1ca930b5de1317c1b6fc",
     "3.8.2",
     3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
