@@ -86,18 +86,19 @@ def _times(times):
 
 
 def _solve_ik(model, path_out, guess, desired):
-    """Arm a's (q_d, q̇_d, q̈_d, health, alignment) by Newton from ``guess``, or None if it does not
-    converge; alignment: cos θ of arm a's tip's turn from its target (``_abi.MIN_ALIGNMENT``)."""
-    q = guess.copy()
+    """(solution, alignment): arm a's (q_d, q̇_d, q̈_d, health) by Newton from ``guess``, or None
+    if it does not converge; alignment: cos θ of arm a's tip's turn from its target at the last
+    iterate (``_abi.MIN_ALIGNMENT``)."""
+    q, alignment = guess.copy(), np.nan
     for _ in range(MAX_ITERATIONS):
         out = desired(*path_out, q, model.kin)
-        step = out["step"]
+        step, alignment = out["step"], float(out["alignment"][0])
         if not np.all(np.isfinite(step)):
-            return None
+            return None, alignment
         q = q - step
         if np.max(np.abs(step)) <= STEP_TOLERANCE:
-            return q, out["dqd"], out["ddqd"], out["health"], float(out["alignment"][0])
-    return None
+            return (q, out["dqd"], out["ddqd"], out["health"]), alignment
+    return None, alignment
 
 
 def sample_path(model, times, max_step=0.005):
@@ -152,16 +153,17 @@ def sample_path(model, times, max_step=0.005):
         guess = q + h * dq + 0.5 * h * h * ddq
         out = path(np.array([t]), params)
         parts = (out["position"], out["rotation"], out["twist"], out["dtwist"])
-        solved = _solve_ik(model, parts, guess, desired)
+        solved, alignment = _solve_ik(model, parts, guess, desired)
+        if alignment <= _abi.MIN_ALIGNMENT:
+            # converged there, or stuck by it: near a half turn the residual's Jacobian is singular
+            raise PathFailure(f"{source}: the desired path at t = {t:.4g} s: arm a's tip is turned by 180° from its "
+                              f"desired pose (cos θ = {alignment:.3g}): another root of the inverse kinematics, "
+                              f"reached from {np.round(guess, 4).tolist()}", t, "a", "half turn")
         if solved is None:
             raise PathFailure(f"{source}: the desired path at t = {t:.4g} s: arm a's inverse kinematics did not "
                               f"converge from {np.round(guess, 4).tolist()} (the object pose leaves arm a's reach, "
                               "or passes a singularity)", t, "a", "inverse kinematics")
-        q, dq, ddq, health, alignment = solved
-        if not alignment > _abi.MIN_ALIGNMENT:
-            raise PathFailure(f"{source}: the desired path at t = {t:.4g} s: arm a's tip is turned by 180° from its "
-                              f"desired pose (cos θ = {alignment:.3g}): another root of the inverse kinematics, "
-                              f"reached from {np.round(guess, 4).tolist()}", t, "a", "half turn")
+        q, dq, ddq, health = solved
         low = float(health[0]) < model.singular_tolerance
         if low or not np.all(np.isfinite(health)):
             raise PathFailure(f"{source}: the desired path at t = {t:.4g} s: arm a's Jacobian is singular "

@@ -258,7 +258,8 @@ PYCOOP_EXPORT int pycoop_simulate(const pycoop_controller_params *cp, const pyco
 /* The rotation residual of a tip pose (closure, inverse kinematics) is zero where the tip is
  * turned by 0 and by π from its target. A pose whose kernel's alignment output, cos θ of that
  * turn, is not above this is refused with PYCOOP_ERR_HALF_TURN: a solution has cos θ near 1,
- * the false root near −1. */
+ * the false root near −1. Newton that does not converge and stops at such a pose is
+ * PYCOOP_ERR_HALF_TURN too (near a half turn the residual's Jacobian is singular). */
 #define PYCOOP_MIN_ALIGNMENT 0.0
 
 /* Arm b's joints qc closing the chain at arm a's q: in a closed-form model (closure_iterative =

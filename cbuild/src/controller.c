@@ -152,7 +152,8 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
             if (worst <= PYCOOP_CLOSURE_FINAL_STEP)
                 return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
         }
-        return PYCOOP_ERR_NO_CONVERGENCE;
+        /* near a half turn the residual's Jacobian is singular and Newton cannot settle */
+        return alignment <= PYCOOP_MIN_ALIGNMENT ? PYCOOP_ERR_HALF_TURN : PYCOOP_ERR_NO_CONVERGENCE;
     }
 }
 

@@ -105,7 +105,9 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
         if (!residual && largest_step <= PYCOOP_CLOSURE_FINAL_STEP)
             return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
     }
-    return PYCOOP_ERR_NO_CONVERGENCE;
+    /* stopped with the tip turned by more than the least alignment allows: near a half turn,
+     * where the rotation residual's Jacobian is singular and Newton cannot settle */
+    return alignment <= PYCOOP_MIN_ALIGNMENT ? PYCOOP_ERR_HALF_TURN : PYCOOP_ERR_NO_CONVERGENCE;
 }
 
 /* 1 if some joint of arm b moved from `from` to `to` by more than PYCOOP_CLOSURE_MAX_CORRECTION
