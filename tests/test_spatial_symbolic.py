@@ -226,7 +226,7 @@ def test_arm_coriolis_is_skew_compatible(ur5, arm_function):
 def solve_closure(kernels, q, qc, kin, tol=1e-12, iterations=30):
     """Newton on the closure kernel: qc ← qc − step until |residual| < tol."""
     for _ in range(iterations):
-        residual, step, _ = call(kernels["closure"], q, qc, kin)
+        residual, step, _, _ = call(kernels["closure"], q, qc, kin)
         if np.max(np.abs(residual)) < tol:
             return qc
         qc = qc - step
@@ -285,7 +285,7 @@ def test_closure_residual_and_newton(kernels, ur5, home):
     data = ur5.createData()
     tip_id = ur5.getFrameId("tool0")
     q, qc = home + 0.1, home + np.array([0.05, -0.04, 0.03, 0.02, -0.05, 0.04])
-    residual = call(kernels["closure"], q, qc, kin)[0]
+    residual, _, _, alignment = call(kernels["closure"], q, qc, kin)
     pin.framesForwardKinematics(ur5, data, q)
     tip_a = BASE_A * data.oMf[tip_id]
     target = tip_a * GRASP_A.inverse() * GRASP_B
@@ -295,9 +295,12 @@ def test_closure_residual_and_newton(kernels, ur5, home):
     expected = np.concatenate([tip_b.translation - target.translation,
                                target.rotation @ np.array([s[2, 1], s[0, 2], s[1, 0]])])
     assert rel_err(residual, expected) < 1e-12
+    # the alignment: cos θ of tip b's turn from its target, θ from Pinocchio's log3
+    angle = np.linalg.norm(pin.log3(target.rotation.T @ tip_b.rotation))
+    assert abs(float(np.ravel(alignment)[0]) - np.cos(angle)) < 1e-12 and angle > 0.01
     norms = []
     for _ in range(8):
-        residual, step, _ = call(kernels["closure"], q, qc, kin)
+        residual, step, _, _ = call(kernels["closure"], q, qc, kin)
         norms.append(np.max(np.abs(residual)))
         if norms[-1] < 1e-12:
             break
@@ -386,7 +389,7 @@ def test_forward_dynamics_satisfies_full_coordinate_equations(kernels, ur5, thet
     dmat = lambda r: np.block([[np.eye(3), -skew(r)], [np.zeros((3, 3)), np.eye(3)]])
     for q, qc, dq in states:
         tau, d_t, d_o = rng.normal(0, 10, 2 * N), rng.normal(0, 1, 2 * N), rng.normal(0, 1, 6)
-        ddq, f, F, dqc, ddq_dtau, closure, _ = call(kernels["forward_dynamics"], q, qc, dq, tau, d_t, d_o,
+        ddq, f, F, dqc, ddq_dtau, closure, _, _ = call(kernels["forward_dynamics"], q, qc, dq, tau, d_t, d_o,
                                                      kin, theta)
         rhs_ddq, rhs_dqc = call(kernels["plant_rhs"], q, qc, dq, tau, d_t, d_o, kin, theta)
         assert rel_err(rhs_ddq, ddq) < 1e-12 and rel_err(rhs_dqc, dqc) < 1e-12
@@ -504,10 +507,10 @@ def test_object_state_and_desired(kernels, ur5, states):
         dtwist = np.concatenate([acc[:3] - np.cross(alpha, r) - np.cross(omega, np.cross(omega, r)), alpha])
         guess = q + rng.uniform(-0.05, 0.05, N)
         for _ in range(10):
-            step, dqd, ddqd, health = call(kernels["desired"], position, rotation, twist, dtwist, guess, kin)
+            step, dqd, ddqd, health, _ = call(kernels["desired"], position, rotation, twist, dtwist, guess, kin)
             guess = guess - step
         assert np.max(np.abs(guess - q)) < 1e-12
-        step, dqd, ddqd, health = call(kernels["desired"], position, rotation, twist, dtwist, guess, kin)
+        step, dqd, ddqd, health, _ = call(kernels["desired"], position, rotation, twist, dtwist, guess, kin)
         assert rel_err(dqd, dq) < 1e-10 and rel_err(ddqd, ddq) < 1e-9
         assert abs(health[0]) > 1e-3
 
