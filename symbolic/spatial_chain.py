@@ -29,7 +29,8 @@ from .spatial_linalg import QR, Cholesky, solve3
 
 __all__ = ["ARMS", "N_JOINTS", "TASK_DIM", "PLACEMENT_KEYS", "kin_names", "theta_names",
            "validate_description", "spatial_symbols", "SpatialClosedChain", "rotation_error",
-           "pose_error_jacobian", "pose_error_step", "rotation_alignment", "arm_from_vectors", "N_ORIGINS", "kin_fixed", "folded_kin"]
+           "pose_error_jacobian", "pose_error_step", "rotation_alignment", "arm_from_vectors", "N_ORIGINS",
+           "kin_fixed", "folded_kin"]
 
 ARMS = ("a", "b")
 N_JOINTS = 6

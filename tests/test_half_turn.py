@@ -42,7 +42,8 @@ def _turned(pose, axis):
 
 def _turn_angle(a, b):
     """(rotation angle of aᵀb by Pinocchio's log3 [rad], distance of the origins [m])."""
-    return float(np.linalg.norm(pin.log3(a.rotation.T @ b.rotation))), float(np.linalg.norm(a.translation - b.translation))
+    angle = float(np.linalg.norm(pin.log3(a.rotation.T @ b.rotation)))
+    return angle, float(np.linalg.norm(a.translation - b.translation))
 
 
 @pytest.fixture(scope="module", params=sorted(AXES))
@@ -156,7 +157,8 @@ def test_plant_eval_refuses_a_half_turned_arm_b(scenario, dual_ur5_scenario, fal
     x = np.concatenate([q_a0, np.zeros(6)])
     p = _abi.as_pointer
     for qc0, want in ((q_b0, _abi.Status.OK), (false_b, HALF_TURN), (false_b + 1e-3, HALF_TURN)):
-        qc, f, ddq, F, dqc, tau = np.array(qc0, float), np.zeros(6), np.zeros(6), np.zeros(12), np.zeros(6), np.zeros(12)
+        qc, tau = np.array(qc0, float), np.zeros(12)
+        f, ddq, F, dqc = np.zeros(6), np.zeros(6), np.zeros(12), np.zeros(6)
         status = _abi.runtime().pycoop_plant_eval(ctypes.byref(packed.plant), 0.0, p(x), p(tau), p(ddq), p(f), p(F),
                                                   p(qc), p(dqc))
         assert status == want, _abi.Status(status).name

@@ -166,7 +166,9 @@ PYCOOP_EXPORT int pycoop_controller_reset(pycoop_controller *c);
  * iterative model, arm b's q within max_closure of the closure), the configuration's health
  * (both arms' Jacobians, arm b's reach) before any torque is formed (PYCOOP_ERR_SINGULAR); an
  * iterative model's first step starts its inverse kinematics at q_start and refuses a solution
- * beyond PYCOOP_START_TOLERANCE of it (PYCOOP_ERR_NO_CONVERGENCE). Unless it returns PYCOOP_OK
+ * beyond PYCOOP_START_TOLERANCE of it (PYCOOP_ERR_NO_CONVERGENCE); a measured arm b, or an
+ * inverse-kinematics solution of arm a, with the tip turned by 180° from its target is
+ * PYCOOP_ERR_HALF_TURN (PYCOOP_MIN_ALIGNMENT). Unless it returns PYCOOP_OK
  * neither the controller nor tau is changed, so the next valid step works. Torques beyond
  * max_torque are saturated (c->saturated says which); Θ̂ is kept physically consistent: where
  * an adapted body's pseudo-inertia [[Σ, m c], [m cᵀ, m]] (Σ = ∫ r rᵀ dm; planar [[I, m c],

@@ -92,7 +92,8 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
         double largest_step = 0.0;
         for (i = 0; i < m->n_task; ++i) worst = fabs(res[i]) > worst ? fabs(res[i]) : worst;
         if (!(worst == worst) || !pycoop_all_finite(out0, m->n_joints)) return PYCOOP_ERR_SINGULAR;
-        if (worst <= PYCOOP_CLOSURE_TOLERANCE) return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
+        if (worst <= PYCOOP_CLOSURE_TOLERANCE)
+            return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
         if (it == PYCOOP_CLOSURE_MAX_ITERATIONS) break;
         for (i = 0; i < m->n_joints; ++i) {
             qc[i] -= out0[i];

@@ -53,7 +53,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "0acbb2e84346324a841d16eae85108352e5a2a92e08f1ca930b5de1317c1b6fc",
+    "80cfe2a6e045abe9791f108b5236a07f7c096d7ac1df6bdbc4fb008b87689e90",
     "3.8.2",
     3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
