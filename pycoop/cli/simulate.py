@@ -93,6 +93,7 @@ def run(args):
     """
     from ..errors import SimulationDiverged
     from ..diagnose import explain
+    from ..scenario_file import write_scenario
     from ..units import force_channels
     from .check import warning_lines
     scenario = scenario_from_args(args)
@@ -129,6 +130,7 @@ def run(args):
     if result.diverged:
         summary["divergence"] = explain(result, report, check=report is None)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_none) + "\n")
+    write_scenario(scenario, out / "scenario.toml")
     if not args.no_figures and len(result.t) > 1:
         import matplotlib
         matplotlib.use("Agg")
