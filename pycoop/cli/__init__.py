@@ -1,4 +1,4 @@
-"""The pycoop command line: generate, info, check, simulate, margins, sweep, export-params, bench.
+"""The pycoop command line: generate, info, check, simulate, view, margins, sweep, export-params, bench.
 
 One module per command, each with ``register(subparsers)`` (adds its parser, whose defaults
 carry ``run``) and ``run(args)`` (returns the exit code); ``args`` holds what the commands
@@ -10,15 +10,15 @@ import sys
 
 __all__ = ["main", "build_parser", "DESCRIPTION"]
 
-DESCRIPTION = "The pycoop command line: generate, info, check, simulate, margins, sweep, export-params, bench."
+DESCRIPTION = "The pycoop command line: generate, info, check, simulate, view, margins, sweep, export-params, bench."
 
 
 def build_parser():
     """The ``pycoop`` parser with every command (in the order ``--help`` lists them)."""
-    from . import bench, check, export_params, generate, info, margins, simulate, sweep
+    from . import bench, check, export_params, generate, info, margins, simulate, sweep, view
     parser = argparse.ArgumentParser(prog="pycoop", description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", required=True)
-    for command in (generate, info, check, simulate, margins, sweep, bench, export_params):
+    for command in (generate, info, check, simulate, view, margins, sweep, bench, export_params):
         command.register(sub)
     return parser
 

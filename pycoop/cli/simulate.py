@@ -1,5 +1,10 @@
 """``pycoop simulate SCENARIO --out DIR [--set section.key=value ...] [--no-figures] [--no-check]
-[--plant {model,mujoco}] [--substeps N]``.
+[--plant {model,mujoco}] [--substeps N] [--replay FILE] [--view [--port P] [--no-browser]]``.
+
+The run folder gets ``scenario.toml`` too, the scenario as run (overrides applied), which
+``pycoop view`` reads. ``--replay FILE`` writes the self-contained 3-D replay (``.html`` or
+``.viser``; a relative FILE is inside ``--out``); ``--view`` serves the viewer after the run
+until interrupted (both need ``pip install "pycoop[view]"``).
 
 ``--plant mujoco`` (spatial scenarios) closes the same C controller on MuJoCo's physics of the same
 arms and object instead of our own plant (:mod:`pycoop.mujoco_plant`); ``--substeps`` sets its MuJoCo
@@ -18,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from .args import add_scenario_arguments, scenario_from_args
+from .view import add_view_arguments, require_viewer, serve_until_interrupted
 
 __all__ = ["register", "run", "CHECK_POINTS"]
 
@@ -55,6 +61,10 @@ def register(sub):
                         'needs pip install "pycoop[bench]")')
     p.add_argument("--substeps", type=int, default=None,
                    help="with --plant mujoco: MuJoCo steps per control period (default 4)")
+    p.add_argument("--replay", metavar="FILE", default=None,
+                   help="also write the self-contained 3-D replay (FILE.html or FILE.viser; relative to --out)")
+    p.add_argument("--view", action="store_true", help="serve the 3-D viewer of the run when it is done")
+    add_view_arguments(p)
     p.set_defaults(run=run)
 
 
@@ -98,6 +108,11 @@ def run(args):
     from .check import warning_lines
     scenario = scenario_from_args(args)
     _check_plant(args, scenario)
+    replay, view = getattr(args, "replay", None), getattr(args, "view", False)
+    if replay is not None or view:
+        viewer = require_viewer()   # before the run: say at once which extra is missing
+        if replay is not None:
+            viewer.check_save_path(replay, "--replay")
     sim = scenario.sections["sim"]
     report = None
     if scenario.kind == "spatial" and not args.no_check:
@@ -152,8 +167,12 @@ def run(args):
         print(f"MuJoCo's welds open at most {1e3 * summary['max_weld_distance_m']:.3g} mm and "
               f"{1e3 * summary['max_weld_angle_rad']:.3g} mrad ({summary['plant']['integrator']}, "
               f"{summary['plant']['substeps']} steps of {1e3 * summary['plant']['timestep_s']:g} ms a period)")
+    if replay is not None:
+        print(f"wrote {viewer.save(out, out / replay)}")
     if result.diverged:
         raise SimulationDiverged(f"diverged at t = {result.fail_time:.4f} s: {result.cause} "
                                  f"(data up to then saved in {out}). {summary['divergence']['advice']}",
                                  result.fail_time, result.cause, result)
+    if view:
+        return serve_until_interrupted(out, args.port, not args.no_browser)
     return 0

@@ -1,0 +1,304 @@
+"""The browser replay of a run, built on viser (``pip install "pycoop[view]"``).
+
+:class:`Replay` draws the :class:`pycoop.replay.Frames` of a run in a viser scene: both arms (their
+URDF meshes where the URDF has visual geometry, ``package://`` names resolved against the URDF's
+own folder tree; stick figures through the joint origins otherwise, and for planar arms, which lie
+in the plane z = 0), the object as its box with the desired pose as a wire box, the world and base
+frames, gravity, the desired (black) and actual (green) COM paths, the grasp wrenches and the
+internal wrench as arrows, and a time slider with play and speed; beside the scene, each arm's
+joint errors and the force errors plotted up to the shown time. :func:`serve` runs it on loopback
+until interrupted; :func:`save` writes the self-contained replay (one HTML file with viser's web
+client and the recorded scene inlined, or viser's ``.viser`` recording).
+
+This module imports viser at import time; ``import pycoop`` never imports it.
+"""
+import threading
+import time
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import viser
+from viser import transforms as tf
+
+from .replay import load_run, scene_frames
+
+__all__ = ["Replay", "serve", "save", "check_save_path", "SPEEDS", "ARROW_LENGTH", "SAVE_SUFFIXES"]
+
+#: Playback speeds offered (simulated seconds per wall second).
+SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x")
+#: Length of the largest force (and moment) arrow of the run, m.
+ARROW_LENGTH = 0.25
+#: File types :func:`save` writes.
+SAVE_SUFFIXES = (".html", ".viser")
+_ARM_COLOURS = ((31, 119, 180), (255, 127, 14))
+_FORCE, _MOMENT, _DESIRED = (214, 39, 40), (148, 103, 189), (90, 90, 90)
+_FPS = 30.0
+
+
+def _wxyz(rotation):
+    return tf.SO3.from_matrix(np.asarray(rotation)).wxyz
+
+
+def _polyline(points):
+    """Line segments (m − 1, 2, 3) through ``points`` (m, 3)."""
+    return np.stack([points[:-1], points[1:]], axis=1)
+
+
+def _load_urdf(path):
+    """yourdfpy's URDF of ``path`` with its meshes, ``package://`` names looked up in the folders
+    above the file; None when it has no visual geometry (or its meshes cannot be read)."""
+    import yourdfpy
+    robot = yourdfpy.URDF.load(str(path), filename_handler=partial(yourdfpy.filename_handler_magic,
+                                                                   dir=str(Path(path).parent)))
+    scene = robot.scene
+    return robot if scene is not None and len(scene.geometry) > 0 else None
+
+
+class Replay:
+    """A run drawn in the viser ``server``'s scene, at frame :attr:`index` of ``frames``.
+
+    Parameters
+    ----------
+    server : viser.ViserServer
+    frames : pycoop.replay.Frames
+    scenario : pycoop.scenario.Scenario
+        The run's scenario (its URDF files give the meshes).
+    plots : bool
+        Add the error plots and the playback controls (a saved replay has its own timeline).
+    """
+
+    def __init__(self, server, frames, scenario, plots=True):
+        self.server, self.frames, self.index = server, frames, 0
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        scene = server.scene
+        g = frames.gravity
+        scene.set_up_direction(tuple(-g / np.linalg.norm(g)) if np.linalg.norm(g) > 0 else "+z")
+        self._static(scene)
+        self._urdfs, self._sticks = [], []
+        for i, tag in enumerate("ab"):
+            self._add_arm(scene, scenario, i, tag)
+        half = frames.box[2]
+        colour = (120, 170, 120)
+        self._box = scene.add_box("/object/box", colour, tuple(2 * half), opacity=0.85)
+        self._goal = scene.add_box("/object/desired", (0, 0, 0), tuple(2 * half), wireframe=True)
+        self._com = scene.add_icosphere("/object/com", 0.012, (40, 160, 40))
+        scale_f = ARROW_LENGTH / max(float(np.max(np.linalg.norm(frames.wrenches[..., :3], axis=-1))), 1e-12)
+        moments = np.concatenate([frames.wrenches[..., 3:].reshape(-1, 3), frames.internal[:, 3:]])
+        scale_m = ARROW_LENGTH / max(float(np.max(np.linalg.norm(moments, axis=-1))), 1e-12)
+        self._scales = scale_f, scale_m
+        zero = np.zeros((2, 2, 3))
+        self._arrows = {
+            "grasp_force": scene.add_arrows("/wrenches/grasp_forces", zero, _FORCE, shaft_radius=0.006,
+                                            head_radius=0.014, head_length=0.03),
+            "grasp_moment": scene.add_arrows("/wrenches/grasp_moments", zero, _MOMENT, shaft_radius=0.005,
+                                             head_radius=0.012, head_length=0.025),
+            "internal": scene.add_arrows("/wrenches/internal", zero,
+                                         np.array([(20, 120, 20), _DESIRED], dtype=np.uint8),
+                                         shaft_radius=0.006, head_radius=0.014, head_length=0.03),
+        }
+        self._gui = self._controls(server, frames, scale_f, scale_m) if plots else None
+        self.show(0)
+
+    # -- the scene that does not move -------------------------------------------------------------
+    def _static(self, scene):
+        f = self.frames
+        scene.add_frame("/world", axes_length=0.2, axes_radius=0.006)
+        scene.add_label("/world/label", "world", position=(0.0, 0.0, -0.03))
+        for i, (tag, base) in enumerate(zip("ab", f.bases)):
+            scene.add_frame(f"/bases/{tag}", axes_length=0.15, axes_radius=0.005, wxyz=_wxyz(base[:3, :3]),
+                            position=base[:3, 3])
+            scene.add_label(f"/bases/{tag}/label", f"arm {tag} base", position=(0.0, 0.0, -0.04))
+        g = f.gravity
+        size = float(np.linalg.norm(g))
+        everything = np.concatenate([f.points.reshape(-1, 3), f.desired_path])
+        top = everything.min(axis=0) if size == 0 else everything[np.argmin(everything @ g)]
+        anchor = np.array([everything[:, 0].min() - 0.15, everything[:, 1].mean(), top[2]]) if size > 0 else top
+        if size > 0:
+            scene.add_arrows("/gravity", np.array([[anchor, anchor + 0.2 * g / size]]), (30, 30, 30),
+                             shaft_radius=0.006, head_radius=0.016, head_length=0.04)
+        scene.add_label("/gravity/label" if size > 0 else "/gravity_label",
+                        f"gravity {size:.3g} m/s²" if size > 0 else "no gravity", position=anchor)
+        scene.add_line_segments("/paths/desired", _polyline(f.desired_path), (0, 0, 0), thickness=0.002)
+        scene.add_line_segments("/paths/actual", _polyline(f.actual_path), (40, 160, 40), thickness=0.004)
+        lo, hi = everything.min(axis=0), everything.max(axis=0)
+        centre = 0.5 * (lo + hi)
+        span = float(np.max(hi - lo)) or 1.0
+        self.server.initial_camera.look_at = tuple(centre)
+        up = -g / size if size > 0 else np.array([0.0, 0.0, 1.0])
+        side = np.array([0.3, -1.0, 0.0]) if f.kind == "spatial" else np.array([0.0, 0.0, 1.0])
+        self.server.initial_camera.position = tuple(centre + 0.8 * span * (side + 0.45 * up))
+
+    def _add_arm(self, scene, scenario, i, tag):
+        colour = _ARM_COLOURS[i]
+        robot = _load_urdf(scenario.arms[i].urdf) if scenario.kind == "spatial" else None
+        if robot is None:
+            self._urdfs.append(None)
+            self._sticks.append(scene.add_line_segments(f"/arms/{tag}", _polyline(self.frames.points[i, 0]),
+                                                        colour, thickness=0.03 if scenario.kind == "spatial"
+                                                        else 0.02))
+            return
+        from viser.extras import ViserUrdf
+        chain = scenario.chains[i]
+        root = f"/arms/{tag}"
+        # the URDF's root link sits where base_link's pose puts it (fixed joints in between)
+        robot.update_cfg(np.zeros(len(robot.actuated_joint_names)))
+        root_in_base = np.linalg.inv(robot.get_transform(chain.base_link, robot.base_link))
+        placement = self.frames.bases[i] @ root_in_base
+        scene.add_frame(root, show_axes=False, wxyz=_wxyz(placement[:3, :3]), position=placement[:3, 3])
+        viewer = ViserUrdf(self.server, robot, root_node_name=root)
+        names = list(robot.actuated_joint_names)
+        columns = [names.index(joint.name) for joint in chain.joints]
+        self._urdfs.append((viewer, len(names), columns))
+        self._sticks.append(None)
+
+    def _controls(self, server, f, scale_f, scale_m):
+        gui = server.gui
+        duration = float(f.t[-1] - f.t[0])
+        gui.add_markdown(f"**{f.name}** ({f.kind}), {duration:.3g} s\n\n"
+                         f"arrows: force 1 N = {1e3 * scale_f:.3g} mm (red, at the grasps; internal f green, "
+                         f"f_d grey, at the COM), moment 1 N m = {1e3 * scale_m:.3g} mm (purple)\n\n"
+                         "paths: desired COM black, actual green; desired pose: wire box")
+        step = duration / max(len(f.t) - 1, 1) or 1.0
+        slider = gui.add_slider("time (s)", float(f.t[0]), float(f.t[-1]) if duration > 0 else float(f.t[0]) + 1.0,
+                                step, float(f.t[0]))
+        play = gui.add_checkbox("play", False)
+        speed = gui.add_dropdown("speed", SPEEDS, initial_value="1x")
+
+        @slider.on_update
+        def _(_event):
+            self.show(int(np.argmin(np.abs(f.t - slider.value))))
+
+        plots = []
+        with gui.add_folder("errors"):
+            palette = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
+            for name, curves, labels in (
+                    ("arm a: q_d − q (rad)", f.joint_errors[0], [f"q{j + 1}" for j in range(f.joint_errors.shape[2])]),
+                    ("arm b: q_d − q (rad)", f.joint_errors[1], [f"q{j + 1}" for j in range(f.joint_errors.shape[2])]),
+                    ("force error f_d − f", f.force_errors, list(f.force_labels))):
+                series = [viser.uplot.Series(label="t (s)")] + [
+                    viser.uplot.Series(label=label, stroke=palette[j % len(palette)], width=1.5)
+                    for j, label in enumerate(labels)]
+                data = (f.path_t,) + tuple(curves.T)
+                plots.append((gui.add_uplot(data[:1] + tuple(c[:1] for c in data[1:]), tuple(series),
+                                            title=name, aspect=1.6), data))
+        return {"slider": slider, "play": play, "speed": speed, "plots": plots}
+
+    # -- one frame ----------------------------------------------------------------------------------
+    def show(self, index):
+        """Draw frame ``index`` (0 … len(frames.t) − 1)."""
+        f = self.frames
+        index = int(np.clip(index, 0, len(f.t) - 1))
+        with self._lock:
+            self.index = index
+            for i, (urdf, stick) in enumerate(zip(self._urdfs, self._sticks)):
+                if urdf is not None:
+                    viewer, size, columns = urdf
+                    cfg = np.zeros(size)
+                    cfg[columns] = f.joints[i, index]
+                    viewer.update_cfg(cfg)
+                else:
+                    stick.points = _polyline(f.points[i, index])
+            centre, axes, _ = f.box
+            for handle, p, r in ((self._box, f.position, f.rotation), (self._goal, f.desired_position,
+                                                                         f.desired_rotation)):
+                handle.position = p[index] + r[index] @ centre
+                handle.wxyz = _wxyz(r[index] @ axes)
+            self._com.position = f.position[index]
+            scale_f, scale_m = self._scales
+            tails = f.grasps[:, index]
+            self._arrows["grasp_force"].points = np.stack([tails, tails + scale_f * f.wrenches[:, index, :3]], axis=1)
+            self._arrows["grasp_moment"].points = np.stack([tails, tails + scale_m * f.wrenches[:, index, 3:]], axis=1)
+            com = f.position[index]
+            self._arrows["internal"].points = np.stack([
+                [com, com + scale_f * f.internal[index, :3]],
+                [com, com + scale_f * f.internal_desired[index, :3]]])
+            if self._gui is not None:
+                shown = f.path_t <= f.t[index]
+                shown[0] = True
+                for handle, data in self._gui["plots"]:
+                    handle.data = tuple(column[shown] for column in data)
+
+    # -- playback ------------------------------------------------------------------------------------
+    def start(self):
+        """Run the play/speed controls in a background thread (stopped by :meth:`stop`)."""
+        thread = threading.Thread(target=self._play, name="pycoop-replay", daemon=True)
+        thread.start()
+        return thread
+
+    def _play(self):
+        gui, f = self._gui, self.frames
+        while not self._stop.wait(1.0 / _FPS):
+            if gui is None or not gui["play"].value:
+                continue
+            now = gui["slider"].value + float(gui["speed"].value.rstrip("x")) / _FPS
+            gui["slider"].value = float(f.t[0]) if now > f.t[-1] else now
+
+    def stop(self):
+        """Stop the playback thread and the server."""
+        self._stop.set()
+        self.server.stop()
+
+    def record(self):
+        """The scene played through every frame at the run's pace, as viser's serializer (its
+        ``as_html()`` / ``serialize()`` give the file); the scene is left at the last frame."""
+        serializer = self.server.get_scene_serializer()
+        f = self.frames
+        for k in range(len(f.t)):
+            if k:
+                serializer.insert_sleep(float(f.t[k] - f.t[k - 1]))
+            self.show(k)
+        return serializer
+
+
+def _replay(run_dir, scenario, port, plots):
+    run = load_run(run_dir, scenario)
+    frames = scene_frames(run)
+    server = viser.ViserServer(host="127.0.0.1", port=port, label=f"pycoop: {run.name}", verbose=False)
+    try:
+        return Replay(server, frames, run.scenario, plots=plots)
+    except BaseException:
+        server.stop()
+        raise
+
+
+def serve(run_dir, port=8080, scenario=None):
+    """Start the viewer of the run folder ``run_dir`` on ``http://127.0.0.1:PORT/`` (``port`` 0: any
+    free port; a taken one: the next free) with playback running; return the :class:`Replay`
+    (``replay.server.get_port()`` is the port; :meth:`Replay.stop` ends it)."""
+    replay = _replay(run_dir, scenario, port, plots=True)
+    replay.start()
+    return replay
+
+
+def check_save_path(path, what="--save"):
+    """``path`` as a Path when it names a file type :func:`save` writes; ValueError naming ``what``
+    otherwise."""
+    path = Path(path)
+    if path.suffix.lower() not in SAVE_SUFFIXES:
+        raise ValueError(f"{what} {str(path)!r}: expected a file name ending {' or '.join(SAVE_SUFFIXES)} "
+                         "(a self-contained web page, or viser's recording)")
+    return path
+
+
+def save(run_dir, path, scenario=None):
+    """Write the self-contained replay of ``run_dir`` to ``path``: ``.html`` (opens in a browser
+    from the file, no server, no pycoop) or ``.viser`` (viser's recording); returns the path.
+
+    Raises
+    ------
+    ValueError
+        For another suffix.
+    """
+    path = check_save_path(path)
+    replay = _replay(run_dir, scenario, 0, plots=False)
+    try:
+        serializer = replay.record()
+        if path.suffix.lower() == ".html":
+            path.write_text(serializer.as_html(), encoding="utf-8")
+        else:
+            path.write_bytes(serializer.serialize())
+    finally:
+        replay.stop()
+    return path
