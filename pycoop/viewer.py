@@ -23,7 +23,8 @@ from viser import transforms as tf
 
 from .replay import load_run, scene_frames
 
-__all__ = ["Replay", "serve", "save", "check_save_path", "SPEEDS", "ARROW_LENGTH", "SAVE_SUFFIXES"]
+__all__ = ["Replay", "serve", "save", "check_save_path", "root_placement", "load_urdf", "SPEEDS", "ARROW_LENGTH",
+           "SAVE_SUFFIXES"]
 
 #: Playback speeds offered (simulated seconds per wall second).
 SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x")
@@ -45,7 +46,7 @@ def _polyline(points):
     return np.stack([points[:-1], points[1:]], axis=1)
 
 
-def _load_urdf(path):
+def load_urdf(path):
     """yourdfpy's URDF of ``path`` with its meshes, ``package://`` names looked up in the folders
     above the file; None when it has no visual geometry (or its meshes cannot be read)."""
     import yourdfpy
@@ -53,6 +54,13 @@ def _load_urdf(path):
                                                                    dir=str(Path(path).parent)))
     scene = robot.scene
     return robot if scene is not None and len(scene.geometry) > 0 else None
+
+
+def root_placement(robot, base_link, base):
+    """The world pose (4×4) of ``robot``'s (a yourdfpy URDF) root link when its ``base_link`` sits
+    at ``base`` (4×4): the fixed joints between the two folded in."""
+    robot.update_cfg(np.zeros(len(robot.actuated_joint_names)))
+    return base @ np.linalg.inv(robot.get_transform(base_link, robot.base_link))
 
 
 class Replay:
@@ -128,11 +136,11 @@ class Replay:
         self.server.initial_camera.look_at = tuple(centre)
         up = -g / size if size > 0 else np.array([0.0, 0.0, 1.0])
         side = np.array([0.3, -1.0, 0.0]) if f.kind == "spatial" else np.array([0.0, 0.0, 1.0])
-        self.server.initial_camera.position = tuple(centre + 0.8 * span * (side + 0.45 * up))
+        self.server.initial_camera.position = tuple(centre + 1.0 * span * (side + 0.45 * up))
 
     def _add_arm(self, scene, scenario, i, tag):
         colour = _ARM_COLOURS[i]
-        robot = _load_urdf(scenario.arms[i].urdf) if scenario.kind == "spatial" else None
+        robot = load_urdf(scenario.arms[i].urdf) if scenario.kind == "spatial" else None
         if robot is None:
             self._urdfs.append(None)
             self._sticks.append(scene.add_line_segments(f"/arms/{tag}", _polyline(self.frames.points[i, 0]),
@@ -142,10 +150,7 @@ class Replay:
         from viser.extras import ViserUrdf
         chain = scenario.chains[i]
         root = f"/arms/{tag}"
-        # the URDF's root link sits where base_link's pose puts it (fixed joints in between)
-        robot.update_cfg(np.zeros(len(robot.actuated_joint_names)))
-        root_in_base = np.linalg.inv(robot.get_transform(chain.base_link, robot.base_link))
-        placement = self.frames.bases[i] @ root_in_base
+        placement = root_placement(robot, chain.base_link, self.frames.bases[i])
         scene.add_frame(root, show_axes=False, wxyz=_wxyz(placement[:3, :3]), position=placement[:3, 3])
         viewer = ViserUrdf(self.server, robot, root_node_name=root)
         names = list(robot.actuated_joint_names)
@@ -181,8 +186,8 @@ class Replay:
                     viser.uplot.Series(label=label, stroke=palette[j % len(palette)], width=1.5)
                     for j, label in enumerate(labels)]
                 data = (f.path_t,) + tuple(curves.T)
-                plots.append((gui.add_uplot(data[:1] + tuple(c[:1] for c in data[1:]), tuple(series),
-                                            title=name, aspect=1.6), data))
+                plots.append((gui.add_uplot(tuple(c[:1] for c in data), tuple(series), title=name, aspect=1.6,
+                                            scales={"x": {"time": False}}), data))
         return {"slider": slider, "play": play, "speed": speed, "plots": plots}
 
     # -- one frame ----------------------------------------------------------------------------------
