@@ -37,6 +37,11 @@ _FORCE, _MOMENT, _DESIRED = (214, 39, 40), (148, 103, 189), (90, 90, 90)
 _FPS = 30.0
 
 
+def _tag(i):
+    """The letter of arm ``i`` (a, b, …) in node names and labels."""
+    return chr(ord("a") + i)
+
+
 def _wxyz(rotation):
     return tf.SO3.from_matrix(np.asarray(rotation)).wxyz
 
@@ -85,11 +90,11 @@ class Replay:
         scene.set_up_direction(tuple(-g / np.linalg.norm(g)) if np.linalg.norm(g) > 0 else "+z")
         self._static(scene)
         self._urdfs, self._sticks = [], []
-        for i, tag in enumerate("ab"):
-            self._add_arm(scene, scenario, i, tag)
+        for i in range(len(frames.bases)):
+            self._add_arm(scene, scenario, i, _tag(i))
         half = frames.box[2]
         colour = (120, 170, 120)
-        self._box = scene.add_box("/object/box", colour, tuple(2 * half), opacity=0.85)
+        self._box = scene.add_box("/object/box", colour, tuple(2 * half), opacity=0.5)
         self._goal = scene.add_box("/object/desired", (0, 0, 0), tuple(2 * half), wireframe=True)
         self._com = scene.add_icosphere("/object/com", 0.012, (40, 160, 40))
         scale_f = ARROW_LENGTH / max(float(np.max(np.linalg.norm(frames.wrenches[..., :3], axis=-1))), 1e-12)
@@ -114,7 +119,8 @@ class Replay:
         f = self.frames
         scene.add_frame("/world", axes_length=0.2, axes_radius=0.006)
         scene.add_label("/world/label", "world", position=(0.0, 0.0, -0.03))
-        for i, (tag, base) in enumerate(zip("ab", f.bases)):
+        for i, base in enumerate(f.bases):
+            tag = _tag(i)
             scene.add_frame(f"/bases/{tag}", axes_length=0.15, axes_radius=0.005, wxyz=_wxyz(base[:3, :3]),
                             position=base[:3, 3])
             scene.add_label(f"/bases/{tag}/label", f"arm {tag} base", position=(0.0, 0.0, -0.04))
@@ -139,7 +145,7 @@ class Replay:
         self.server.initial_camera.position = tuple(centre + 1.0 * span * (side + 0.45 * up))
 
     def _add_arm(self, scene, scenario, i, tag):
-        colour = _ARM_COLOURS[i]
+        colour = _ARM_COLOURS[i % len(_ARM_COLOURS)]
         robot = load_urdf(scenario.arms[i].urdf) if scenario.kind == "spatial" else None
         if robot is None:
             self._urdfs.append(None)
@@ -178,10 +184,10 @@ class Replay:
         plots = []
         with gui.add_folder("errors"):
             palette = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
+            joints = [f"q{j + 1}" for j in range(f.joint_errors.shape[2])]
             for name, curves, labels in (
-                    ("arm a: q_d − q (rad)", f.joint_errors[0], [f"q{j + 1}" for j in range(f.joint_errors.shape[2])]),
-                    ("arm b: q_d − q (rad)", f.joint_errors[1], [f"q{j + 1}" for j in range(f.joint_errors.shape[2])]),
-                    ("force error f_d − f", f.force_errors, list(f.force_labels))):
+                    [(f"arm {_tag(i)}: q_d − q (rad)", errors, joints) for i, errors in enumerate(f.joint_errors)]
+                    + [("force error f_d − f", f.force_errors, list(f.force_labels))]):
                 series = [viser.uplot.Series(label="t (s)")] + [
                     viser.uplot.Series(label=label, stroke=palette[j % len(palette)], width=1.5)
                     for j, label in enumerate(labels)]
