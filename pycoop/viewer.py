@@ -127,8 +127,12 @@ class Replay:
         g = f.gravity
         size = float(np.linalg.norm(g))
         everything = np.concatenate([f.points.reshape(-1, 3), f.desired_path])
-        top = everything.min(axis=0) if size == 0 else everything[np.argmin(everything @ g)]
-        anchor = np.array([everything[:, 0].min() - 0.15, everything[:, 1].mean(), top[2]]) if size > 0 else top
+        lo, hi = everything.min(axis=0), everything.max(axis=0)
+        up = -g / size if size > 0 else np.array([0.0, 0.0, 1.0])
+        # the arrow starts beside the scene (−x of it), level with its highest point against gravity
+        beside = np.array([lo[0] - 0.15, 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])])
+        anchor = beside + (float(np.max(everything @ up)) - beside @ up) * up if size > 0 else \
+            np.array([lo[0], hi[1] + 0.1, lo[2]])
         if size > 0:
             scene.add_arrows("/gravity", np.array([[anchor, anchor + 0.2 * g / size]]), (30, 30, 30),
                              shaft_radius=0.006, head_radius=0.016, head_length=0.04)
@@ -136,11 +140,9 @@ class Replay:
                         f"gravity {size:.3g} m/s²" if size > 0 else "no gravity", position=anchor)
         scene.add_line_segments("/paths/desired", _polyline(f.desired_path), (0, 0, 0), thickness=0.002)
         scene.add_line_segments("/paths/actual", _polyline(f.actual_path), (40, 160, 40), thickness=0.004)
-        lo, hi = everything.min(axis=0), everything.max(axis=0)
         centre = 0.5 * (lo + hi)
         span = float(np.max(hi - lo)) or 1.0
         self.server.initial_camera.look_at = tuple(centre)
-        up = -g / size if size > 0 else np.array([0.0, 0.0, 1.0])
         side = np.array([0.3, -1.0, 0.0]) if f.kind == "spatial" else np.array([0.0, 0.0, 1.0])
         self.server.initial_camera.position = tuple(centre + 1.0 * span * (side + 0.45 * up))
 
