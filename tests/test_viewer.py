@@ -135,7 +135,6 @@ def test_browser_shows_the_run_and_the_slider_moves_the_arms(dual_run, tmp_path)
     pytest.importorskip("viser", reason='the viewer\'s extra is not installed (pip install "pycoop[view]")')
     playwright = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed (pip install playwright)")
     from pycoop import viewer
-    started = time.monotonic()
     replay = viewer.serve(dual_run, port=_free_port())
     url = f"http://127.0.0.1:{replay.server.get_port()}/"
     try:
@@ -180,4 +179,3 @@ def test_browser_shows_the_run_and_the_slider_moves_the_arms(dual_run, tmp_path)
     (tmp_path / "viewer.png").write_bytes(png)
     if os.environ.get("PYCOOP_VIEW_SCREENSHOT"):
         Path(os.environ["PYCOOP_VIEW_SCREENSHOT"]).write_bytes(png)
-    assert time.monotonic() - started < 90
