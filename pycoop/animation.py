@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["box_geometry", "box_edges", "sample_indices", "animate", "FRAMES", "FPS"]
+__all__ = ["box_geometry", "box_edges", "sample_indices", "draw_bases_and_gravity", "animate", "FRAMES", "FPS"]
 
 #: Frames of the GIF and its frame rate (1/s): the whole run in about FRAMES / FPS = 10 s.
 FRAMES, FPS = 150, 15
@@ -91,6 +91,28 @@ def _setup_axes(ax, points, title):
     ax.set_title(title, fontsize=9, y=0.96)
 
 
+def draw_bases_and_gravity(ax, scenario, points, length=0.1):
+    """Draw on the 3-D axes ``ax`` each arm's base frame (x red, y green, z blue, ``length`` m) and,
+    where ``scenario.gravity`` is not zero, gravity as a black arrow of 1.5 ``length`` from the top
+    corner of ``points`` (n × 3, m) with its magnitude; so a wall-mounted pair is told from a
+    floor-mounted one. Returns the arrow's (start, vector) in m, or None without gravity."""
+    from .urdf import pose_matrix
+    for arm in scenario.arms:
+        pose = pose_matrix(arm.base)
+        for axis, colour in zip(pose[:3, :3].T, ("r", "g", "b")):
+            ax.quiver(*pose[:3, 3], *(length * axis), color=colour, lw=1.5, arrow_length_ratio=0.0)
+    g = np.asarray(scenario.gravity, dtype=float)
+    size = float(np.linalg.norm(g))
+    if not size > 0:
+        return None
+    lo, up = points.min(axis=0), -g / size
+    start = lo + (float(np.max(points @ up)) - lo @ up) * up   # level with the scene's highest point
+    vector = 1.5 * length * g / size
+    ax.quiver(*start, *vector, color="k", lw=1.5, arrow_length_ratio=0.3)
+    ax.text(*start, f"  g {size:.3g} m/s²", fontsize=7)
+    return start, vector
+
+
 def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     """Write the GIF of a spatial run ``result`` (``SimResult``) to ``path``; return ``path``.
 
@@ -144,6 +166,7 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     zoom = fig.add_subplot(1, 2, 2, projection="3d")
     every = np.concatenate([arms.transpose(0, 2, 1).reshape(-1, 3), boxes.reshape(-1, 3), desired])
     _setup_axes(scene, every, "arms and box")
+    draw_bases_and_gravity(scene, result.scenario, every)
     _setup_axes(zoom, np.concatenate([desired, actual]), "object COM (zoom)")
     zoom.computed_zorder = False   # the desired path stays visible on top of the actual one
     per_arm = arms.shape[2] // 2

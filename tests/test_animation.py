@@ -88,3 +88,25 @@ def test_cli_writes_the_gif(dual_ur5_scenario, tmp_path):
     assert main(["simulate", str(dual_ur5_scenario[0]), "--out", str(skipped), "--set", "sim.duration=0.05",
                  "--no-figures"]) == 0
     assert not (skipped / "animation.gif").exists()
+
+
+def test_bases_and_gravity_are_drawn():
+    """Three axis lines per base and one gravity arrow along [world] gravity (dual-ur5: −z), 1.5 ×
+    0.1 m long, from the level of the points' highest point (z = 0.4 m here) at their lowest x, y."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from types import SimpleNamespace
+    from pycoop.scenario import load_scenario
+    scenario = load_scenario("dual-ur5")
+    points = np.array([[-0.6, -0.2, 0.0], [0.6, 0.2, 0.4]])
+    ax = plt.figure().add_subplot(projection="3d")
+    start, vector = animation.draw_bases_and_gravity(ax, scenario, points, length=0.1)
+    np.testing.assert_allclose(start, [-0.6, -0.2, 0.4], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(vector, [0.0, 0.0, -0.15], rtol=0, atol=1e-15)
+    assert len(ax.collections) == 3 * 2 + 1              # three axis lines per base, one arrow
+    ax = plt.figure().add_subplot(projection="3d")
+    assert animation.draw_bases_and_gravity(ax, SimpleNamespace(arms=scenario.arms, gravity=(0.0, 0.0, 0.0)),
+                                            points) is None
+    assert len(ax.collections) == 3 * 2
+    plt.close("all")
