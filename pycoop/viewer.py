@@ -13,7 +13,6 @@ client and the recorded scene inlined, or viser's ``.viser`` recording).
 This module imports viser at import time; ``import pycoop`` never imports it.
 """
 import threading
-import time
 from functools import partial
 from pathlib import Path
 

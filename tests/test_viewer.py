@@ -133,7 +133,8 @@ def test_browser_shows_the_run_and_the_slider_moves_the_arms(dual_run, tmp_path)
     if CHROMIUM is None:
         pytest.skip("Chromium is not installed (apt-get install chromium)")
     pytest.importorskip("viser", reason='the viewer\'s extra is not installed (pip install "pycoop[view]")')
-    playwright = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed (pip install playwright)")
+    playwright = pytest.importorskip("playwright.sync_api",
+                                     reason="Playwright is not installed (pip install playwright)")
     from pycoop import viewer
     replay = viewer.serve(dual_run, port=_free_port())
     url = f"http://127.0.0.1:{replay.server.get_port()}/"
@@ -179,3 +180,30 @@ def test_browser_shows_the_run_and_the_slider_moves_the_arms(dual_run, tmp_path)
     (tmp_path / "viewer.png").write_bytes(png)
     if os.environ.get("PYCOOP_VIEW_SCREENSHOT"):
         Path(os.environ["PYCOOP_VIEW_SCREENSHOT"]).write_bytes(png)
+
+
+def test_play_advances_the_shown_frame(tmp_path):
+    """With play on, the playback thread moves the slider, and the slider the scene (no browser)."""
+    pytest.importorskip("viser")
+    from pycoop import viewer
+    out = tmp_path / "seed"
+    assert main(["simulate", "seed", "--out", str(out), "--set", "sim.duration=2", "--no-figures", "--no-check"]) == 0
+    replay = viewer.serve(out, port=_free_port())
+    try:
+        gui = replay._gui
+        assert replay.index == 0 and gui["slider"].value == 0.0
+        gui["speed"].value = "4x"
+        gui["play"].value = True
+        deadline = time.monotonic() + 10
+        while replay.index < 20 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert replay.index >= 20, "playing did not move the replay"
+        gui["play"].value = False
+        time.sleep(0.3)
+        held = replay.index
+        time.sleep(0.5)
+        assert replay.index == held                        # paused
+        gui["slider"].value = 1.0
+        assert abs(replay.frames.t[replay.index] - 1.0) <= 0.5 * (replay.frames.t[1] - replay.frames.t[0]) + 1e-12
+    finally:
+        replay.stop()
