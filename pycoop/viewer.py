@@ -96,9 +96,9 @@ class Replay:
         self._box = scene.add_box("/object/box", colour, tuple(2 * half), opacity=0.5)
         self._goal = scene.add_box("/object/desired", (0, 0, 0), tuple(2 * half), wireframe=True)
         self._com = scene.add_icosphere("/object/com", 0.012, (40, 160, 40))
-        scale_f = ARROW_LENGTH / max(float(np.max(np.linalg.norm(frames.wrenches[..., :3], axis=-1))), 1e-12)
-        moments = np.concatenate([frames.wrenches[..., 3:].reshape(-1, 3), frames.internal[:, 3:]])
-        scale_m = ARROW_LENGTH / max(float(np.max(np.linalg.norm(moments, axis=-1))), 1e-12)
+        every = np.concatenate([frames.wrenches.reshape(-1, 6), frames.internal, frames.internal_desired])
+        scale_f, scale_m = (ARROW_LENGTH / max(float(np.max(np.linalg.norm(every[:, part], axis=1))), 1e-12)
+                            for part in (slice(0, 3), slice(3, 6)))
         self._scales = scale_f, scale_m
         zero = np.zeros((2, 2, 3))
         self._arrows = {
@@ -109,6 +109,9 @@ class Replay:
             "internal": scene.add_arrows("/wrenches/internal", zero,
                                          np.array([(20, 120, 20), _DESIRED], dtype=np.uint8),
                                          shaft_radius=0.006, head_radius=0.014, head_length=0.03),
+            "internal_moment": scene.add_arrows("/wrenches/internal_moments", zero,
+                                                np.array([_MOMENT, _DESIRED], dtype=np.uint8),
+                                                shaft_radius=0.004, head_radius=0.010, head_length=0.02),
         }
         self._gui = self._controls(server, frames, scale_f, scale_m) if plots else None
         self.show(0)
@@ -169,8 +172,9 @@ class Replay:
         gui = server.gui
         duration = float(f.t[-1] - f.t[0])
         gui.add_markdown(f"**{f.name}** ({f.kind}), {duration:.3g} s\n\n"
-                         f"arrows: force 1 N = {1e3 * scale_f:.3g} mm (red, at the grasps; internal f green, "
-                         f"f_d grey, at the COM), moment 1 N m = {1e3 * scale_m:.3g} mm (purple)\n\n"
+                         f"arrows: force 1 N = {1e3 * scale_f:.3g} mm, moment 1 N m = {1e3 * scale_m:.3g} mm; at the "
+                         "grasps each arm's force (red) and moment (purple) on the object; at the COM the "
+                         "internal force f (green) and moment (purple), f_d grey\n\n"
                          "paths: desired COM black, actual green; desired pose: wire box")
         step = duration / max(len(f.t) - 1, 1) or 1.0
         slider = gui.add_slider("time (s)", float(f.t[0]), float(f.t[-1]) if duration > 0 else float(f.t[0]) + 1.0,
@@ -223,9 +227,9 @@ class Replay:
             self._arrows["grasp_force"].points = np.stack([tails, tails + scale_f * f.wrenches[:, index, :3]], axis=1)
             self._arrows["grasp_moment"].points = np.stack([tails, tails + scale_m * f.wrenches[:, index, 3:]], axis=1)
             com = f.position[index]
-            self._arrows["internal"].points = np.stack([
-                [com, com + scale_f * f.internal[index, :3]],
-                [com, com + scale_f * f.internal_desired[index, :3]]])
+            for key, part, scale in (("internal", slice(0, 3), scale_f), ("internal_moment", slice(3, 6), scale_m)):
+                self._arrows[key].points = np.stack([[com, com + scale * f.internal[index, part]],
+                                                     [com, com + scale * f.internal_desired[index, part]]])
             if self._gui is not None:
                 shown = f.path_t <= f.t[index]
                 shown[0] = True
