@@ -207,3 +207,23 @@ def test_play_advances_the_shown_frame(tmp_path):
         assert abs(replay.frames.t[replay.index] - 1.0) <= 0.5 * (replay.frames.t[1] - replay.frames.t[0]) + 1e-12
     finally:
         replay.stop()
+
+
+def test_simulate_view_serves_until_interrupted(tmp_path, monkeypatch, capsys):
+    """simulate --view serves the run on loopback, and Ctrl-C (here raised at once) ends it with 0."""
+    pytest.importorskip("viser")
+    from types import SimpleNamespace
+    from pycoop.cli import view
+
+    def interrupted(_seconds):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(view, "time", SimpleNamespace(sleep=interrupted))
+    opened = []
+    monkeypatch.setattr(view.webbrowser, "open", opened.append)
+    assert main(["simulate", "seed", "--out", str(tmp_path / "seed"), "--set", "sim.duration=0.3", "--no-figures",
+                 "--no-check", "--view", "--no-browser", "--port", "0"]) == 0
+    assert "at http://127.0.0.1:" in capsys.readouterr().out
+    assert opened == []
+    assert main(["view", str(tmp_path / "seed"), "--port", "0"]) == 0
+    assert len(opened) == 1 and opened[0].startswith("http://127.0.0.1:")
