@@ -68,8 +68,16 @@ def test_simulate_writes_a_self_contained_planar_replay(tmp_path):
     assert main(["simulate", "seed", "--out", str(out), "--set", "sim.duration=0.3", "--no-figures",
                  "--no-check", "--replay", "replay.html"]) == 0
     page = (out / "replay.html").read_text()
-    assert page.count("window.__VISER_EMBED_DATA__=") == 1 and "<script" in page
-    assert "http://" not in page.split("window.__VISER_EMBED_DATA__=")[1][:200]
+    assert page.count('window.__VISER_EMBED_DATA__="') == 1
+    # the recording inlined in the page (viser's format: sizes, zstd, msgpack) spans the whole run
+    import base64
+    import msgspec
+    import zstandard
+    blob = base64.b64decode(page.split('window.__VISER_EMBED_DATA__="')[1].split('"')[0])
+    inner = zstandard.ZstdDecompressor().decompress(blob[8:], max_output_size=int.from_bytes(blob[:8], "little"))
+    meta = msgspec.msgpack.decode(inner[8:8 + int.from_bytes(inner[:8], "little")])
+    assert meta["durationSeconds"] == pytest.approx(0.3, abs=1e-9)
+    assert len(meta["messages"]) > 200                     # the scene, then every frame's updates
     assert main(["view", str(out), "--save", str(tmp_path / "seed.viser")]) == 0
     assert (tmp_path / "seed.viser").stat().st_size > 1000
 
