@@ -30,6 +30,7 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 @pytest.fixture(scope="module")
 def dual_run(spatial_cache, tmp_path_factory):
     """A 0.5 s run of the two example-robot-data UR5s (meshes), written by the CLI."""
+    pytest.importorskip("viser", reason='the viewer\'s extra is not installed (pip install "pycoop[view]")')
     folder = tmp_path_factory.mktemp("dual_run")
     path = write_dual_ur5(folder, extra="[sim]\nduration = 0.5\n")[0]
     out = folder / "run"
