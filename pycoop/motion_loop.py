@@ -36,7 +36,9 @@ The zero-order hold is exact: expm([[A_c, B_c], [0, 0]] h) = [[Φ, Γ_h], [0, I]
 Directions of Θ̃ that the frozen W does not excite (the null space of TᵀW_a Γ^½, e.g. the
 object's inertia when its orientation is held) are constant and decoupled: they are removed
 (in the coordinates ξ = Γ^-½ Θ̃, on an orthonormal basis of the range of (TᵀW_a Γ^½)ᵀ), and
-counted in ``unexcited_directions``. The loop is stable at a path point when the spectral
+counted in ``unexcited_directions``. So are directions excited so weakly that they would move
+the eigenvalue 1 by less than round-off (a rate h σ² / ‖K‖ < 1e-12 per tick, σ their singular
+value: a time constant of years), which would otherwise read as ρ = 1 + 1e-16. The loop is stable at a path point when the spectral
 radius ρ of the resulting (2n + r)-square map is below 1.
 
 Closed form (check): with Λ_p = λ I, TᵀN = 0 and no adaptation, the map decouples along the
@@ -99,6 +101,7 @@ __all__ = [
     "estimate_theta",
     "path_times",
     "path_state",
+    "path_states",
     "frozen_loop",
     "frozen_path",
     "tick_map",
@@ -109,6 +112,8 @@ __all__ = [
 ]
 
 _RANK_TOL = 1e-9
+#: per-tick adaptation rate h σ² / ‖K‖ below which an excited direction counts as unexcited
+_NEUTRAL_RATE = 1e-12
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,7 +163,7 @@ class MotionGains:
         )
 
 
-def _per_channel(value, n=3):
+def _per_channel(value, n):
     return np.asarray(value, dtype=float) if isinstance(value, tuple) else np.full(n, float(value))
 
 
@@ -176,7 +181,8 @@ def motion_gains(scenario):
     from .defaults import resolve
     sc = resolve(load_scenario(scenario))       # gains left "auto" derived (pycoop.defaults)
     c = sc.sections["control"]
-    names = Model(sc).theta_names
+    model = Model(sc)
+    names = model.theta_names
     gains = c["adaptation_gain"]
     gains = gains if isinstance(gains, tuple) else (gains,) * len(c["adapt"])
     per_entry = dict(zip(c["adapt"], gains))
@@ -186,10 +192,10 @@ def motion_gains(scenario):
     return MotionGains(
         period=1.0 / c["rate"],
         gamma=float(c["gamma"]),
-        lambda_p=_per_channel(c["lambda_p"]),
+        lambda_p=_per_channel(c["lambda_p"], model.n),
         robust_gain=np.asarray(c["arm_disturbance_bound"], float) / eps if robust else None,
         object_robust_gain=(np.asarray(c["object_disturbance_bound"], float) / eps if robust
-                            else np.zeros(3)),
+                            else np.zeros(model.n_task)),
         adapted=adapted,
         adaptation_gain=np.array([per_entry[names[i]] for i in adapted], dtype=float),
         adaptation_sign=int(c["adaptation_sign"]),
@@ -198,6 +204,9 @@ def motion_gains(scenario):
 
 def estimate_theta(scenario, which="initial"):
     """Θ̂ to analyse with: the initial estimate of ``[estimates]`` or the true Θ.
+
+    The initial estimate is the Θ̂₀ the controller starts from (``pycoop.model.pack_theta``
+    with the object's estimated mass and inertia and the arms' ``arm_scale``).
 
     Parameters
     ----------
@@ -209,23 +218,15 @@ def estimate_theta(scenario, which="initial"):
     numpy.ndarray
         Θ (p,), named by ``Model.theta_names``.
     """
+    from .model import pack_theta
     sc = load_scenario(scenario)
-    model = Model(sc)
-    theta = model.theta()
-    if which == "true":
-        return theta
-    if which != "initial":
+    if which not in ("initial", "true"):
         raise ValueError(f"which: expected 'initial' or 'true', got {which!r}")
+    model = Model(sc)
+    if which == "true":
+        return model.theta()
     est = sc.sections["estimates"]
-    out = theta.copy()
-    for i, name in enumerate(model.theta_names):
-        if name == "object.m":
-            out[i] = est["object_mass"]
-        elif name == "object.I":
-            out[i] = est["object_inertia"]
-        else:
-            out[i] = est["arm_scale"] * theta[i]
-    return out
+    return pack_theta(sc, est["object_mass"], est["object_inertia"], est["arm_scale"], model.library)
 
 
 def path_times(scenario, points=24):
@@ -234,6 +235,51 @@ def path_times(scenario, points=24):
     if isinstance(points, bool) or not isinstance(points, int) or points < 1:
         raise ValueError(f"points: expected a positive integer, got {points!r}")
     return np.arange(points) * (sc.sections["trajectory"]["period"] / points)
+
+
+def path_states(scenario, times, model=None):
+    """The desired joints at each of ``times`` as the C controller forms them.
+
+    Planar: the closed-form inverse kinematics of the ellipse (``Model.desired``). Spatial:
+    :func:`pycoop.desired_path.sample_path` (arm a's Newton along the SE(3) path, arm b's
+    closure followed from its ``start``), walked once through the sorted times.
+
+    Parameters
+    ----------
+    scenario : Scenario, str or path
+    times : array_like
+        Times [s], >= 0, any order.
+    model : Model, optional
+        A Model of ``scenario`` to reuse.
+
+    Returns
+    -------
+    list of (q_d, dq_d, ddq_d, q_b)
+        Arm a's q_d [rad], q̇_d [rad/s], q̈_d [rad/s²] (each (n,)) and arm b's joints closing
+        the chain there (spatial; None for a planar model, whose kernels close it themselves).
+    """
+    sc = load_scenario(scenario)
+    model = model or Model(sc)
+    times = _times(times)
+    if model.iterative:
+        from .desired_path import sample_path
+        order = np.argsort(times, kind="stable")
+        samples = sample_path(model, times[order])
+        out = [None] * len(times)
+        for k, i in enumerate(order):
+            out[i] = (samples.q_a[k], samples.dq_a[k], samples.ddq_a[k], samples.q_b[k])
+        return out
+    tr = sc.sections["trajectory"]
+    w = 2.0 * math.pi / tr["period"]
+    a, b, e = math.sqrt(2.0) * tr["radius"], tr["radius"], tr["orientation_amplitude"]
+    out = []
+    for t in times:
+        c, s = math.cos(w * t), math.sin(w * t)
+        pose = [tr["center"][0] - a * c, tr["center"][1] + b * s, tr["orientation"] + e * s]
+        dpose = [a * w * s, b * w * c, e * w * c]
+        ddpose = [a * w * w * c, -b * w * w * s, -e * w * w * s]
+        out.append(model.desired(pose, dpose, ddpose) + (None,))
+    return out
 
 
 def path_state(scenario, t, model=None):
@@ -251,15 +297,7 @@ def path_state(scenario, t, model=None):
     -------
     (q_d, dq_d, ddq_d) : three (n,) arrays, rad, rad/s, rad/s²
     """
-    sc = load_scenario(scenario)
-    tr = sc.sections["trajectory"]
-    w = 2.0 * math.pi / tr["period"]
-    c, s = math.cos(w * t), math.sin(w * t)
-    a, b, e = math.sqrt(2.0) * tr["radius"], tr["radius"], tr["orientation_amplitude"]
-    pose = [tr["center"][0] - a * c, tr["center"][1] + b * s, tr["orientation"] + e * s]
-    dpose = [a * w * s, b * w * c, e * w * c]
-    ddpose = [a * w * w * c, -b * w * w * s, -e * w * w * s]
-    return (model or Model(sc)).desired(pose, dpose, ddpose)
+    return path_states(scenario, [t], model)[0][:3]
 
 
 @dataclass(frozen=True, eq=False)
@@ -330,7 +368,7 @@ class FrozenLoop:
         return K
 
 
-def frozen_loop(scenario, t, theta_hat=None, model=None, model_hat=None, at_rest=False):
+def frozen_loop(scenario, t, theta_hat=None, model=None, model_hat=None, at_rest=False, state=None):
     """Freeze the motion loop's coefficients at time ``t`` of the desired path.
 
     Parameters
@@ -346,37 +384,57 @@ def frozen_loop(scenario, t, theta_hat=None, model=None, model_hat=None, at_rest
         The controller's estimate Θ̂ (default: the true Θ).
     model, model_hat : Model, optional
         Models at Θ and at Θ̂ to reuse.
+    state : tuple, optional
+        (q_d, q̇_d, q̈_d, q_b) at ``t`` from :func:`path_states`, to reuse.
 
     Returns
     -------
     FrozenLoop
     """
+    from . import model as _model
     sc = load_scenario(scenario)
     model = model or Model(sc)
     if model_hat is None:
         model_hat = model if theta_hat is None else Model(sc, theta=theta_hat)
-    qd, dqd, ddqd = path_state(sc, t, model)
+    qd, dqd, ddqd, qb = state if state is not None else path_states(sc, [t], model)[0]
     dq = np.zeros_like(dqd) if at_rest else dqd
-    tr = model.terms(qd, dq)
-    th = tr if model_hat is model else model_hat.terms(qd, dq)
+
+    def data_of(m):
+        data = m.create_data()
+        if qb is not None:               # spatial: arm b's closure on the branch the path follows
+            data.qc = np.array(qb, dtype=float)
+        return data
+
+    data = data_of(model)
+    tr = _model.terms(model, data, qd, dq)
+    th = tr if model_hat is model else _model.terms(model_hat, data_of(model_hat), qd, dq)
     T = tr["T"]
-    W = model.regressor(qd, dq, dqd, ddqd)
+    W = _model.regressor(model, data, qd, dq, dqd, ddqd)
     zero = np.zeros_like(dqd)
-    base = model.regressor(qd, dq, zero, zero)
-    W_lambda = np.array([T.T @ (model.regressor(qd, dq, zero, np.eye(len(dq))[j] * (dqd[j] - dq[j])) - base)
-                         for j in range(len(dq))])
+    base = _model.regressor(model, data, qd, dq, zero, zero)
+    W_lambda = np.array([T.T @ (_model.regressor(model, data, qd, dq, zero, np.eye(len(dq))[j] * (dqd[j] - dq[j]))
+                                - base) for j in range(len(dq))])
     return FrozenLoop(t=float(t), E=tr["E"], TN=T.T @ tr["N"], E_hat=th["E"], TN_hat=T.T @ th["N"],
                       TT=T.T @ T, T=T, absA=np.abs(tr["A"]), TW=T.T @ W, TW_lambda=W_lambda,
                       at_rest=bool(at_rest))
 
 
-def frozen_path(scenario, points=24, theta_hat=None, times=None):
-    """:func:`frozen_loop` at each of ``times`` [s] (default: :func:`path_times`, ``points`` of them)."""
+def frozen_path(scenario, points=24, theta_hat=None, times=None, *, model=None, model_hat=None, start=False):
+    """:func:`frozen_loop` at each of ``times`` [s] (default: :func:`path_times`, ``points`` of them).
+
+    ``model``, ``model_hat``: Models at Θ and Θ̂ to reuse; ``start``: also the run's first tick
+    (``at_rest=True`` at t = 0), appended last.
+    """
     sc = load_scenario(scenario)
-    model = Model(sc)
-    model_hat = model if theta_hat is None else Model(sc, theta=theta_hat)
+    model = model or Model(sc)
+    if model_hat is None:
+        model_hat = model if theta_hat is None else Model(sc, theta=theta_hat)
     times = path_times(sc, points) if times is None else _times(times)
-    return [frozen_loop(sc, t, theta_hat, model, model_hat) for t in times]
+    states = path_states(sc, np.concatenate([times, [0.0]]) if start else times, model)
+    loops = [frozen_loop(sc, t, theta_hat, model, model_hat, state=st) for t, st in zip(times, states)]
+    if start:
+        loops.append(frozen_loop(sc, 0.0, theta_hat, model, model_hat, at_rest=True, state=states[-1]))
+    return loops
 
 
 def _times(times):
@@ -414,7 +472,8 @@ def tick_map(loop, gains):
         return closed, 0, 0
     Mw = loop.regressor(gains.lambda_p)[:, list(gains.adapted)] * np.sqrt(gains.adaptation_gain)[None, :]
     U, sv, Vt = np.linalg.svd(Mw, full_matrices=True)
-    r = int(np.sum(sv > _RANK_TOL * max(1.0, sv[0] if sv.size else 0.0)))
+    r = int(np.sum((sv > _RANK_TOL * max(1.0, sv[0] if sv.size else 0.0))
+                   & (h * sv ** 2 > _NEUTRAL_RATE * np.linalg.norm(K, 2))))
     if r == 0:
         return closed, 0, len(gains.adapted)
     basis = Vt[:r].T                      # orthonormal basis of range(Mwᵀ)
@@ -612,9 +671,9 @@ def analyse(scenario, overrides=None, *, points=24, times=None, estimates=("init
     for which in estimates:
         theta_hat = None if which == "true" else estimate_theta(sc, which)
         model_hat = model if theta_hat is None else Model(sc, theta=theta_hat)
-        paths.append([frozen_loop(sc, t, theta_hat, model, model_hat) for t in times])
-        if start:
-            starts.append(frozen_loop(sc, 0.0, theta_hat, model, model_hat, at_rest=True))
+        loops = frozen_path(sc, theta_hat=theta_hat, times=times, model=model, model_hat=model_hat, start=start)
+        paths.append(loops[:len(times)])
+        starts += loops[len(times):]
     rho = np.max([[spectral_radius(lp, gains) for lp in path] for path in paths], axis=0)
     rho_start = max((spectral_radius(lp, gains) for lp in starts), default=None)
     flat = [lp for path in paths for lp in path] + starts

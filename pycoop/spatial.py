@@ -50,10 +50,6 @@ def _spatial_schema():
         "inertia": _k(REQUIRED, "vec6", None, "ixx iyy izz ixy ixz iyz about the COM, object axes, kg m^2"),
     }
     control = schema["control"]
-    # the motion-loop analysis that derives "auto" gains (pycoop.tuning) is planar so far: a
-    # spatial scenario gets fixed defaults, sized for UR5-class arms at 1 kHz
-    for key, value in (("gamma", 20.0), ("lambda_p", 10.0), ("boundary_layer", 0.05), ("adaptation_gain", 100.0)):
-        control[key] = dict(control[key], default=value, doc=control[key]["doc"].split("; auto")[0])
     for key in ("kp", "ki", "lambda_p"):
         control[key] = dict(control[key], kind="gain6")
     control["arm_disturbance_bound"] = six(control["arm_disturbance_bound"])

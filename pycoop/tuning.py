@@ -58,8 +58,9 @@ def _loops(sc, estimates=("initial", "true")):
     for which in estimates:
         theta_hat = None if which == "true" else ml.estimate_theta(sc, which)
         model_hat = model if theta_hat is None else Model(sc, theta=theta_hat)
-        path += [ml.frozen_loop(sc, t, theta_hat, model, model_hat) for t in ml.path_times(sc, 24)]
-        start.append(ml.frozen_loop(sc, 0.0, theta_hat, model, model_hat, at_rest=True))
+        loops = ml.frozen_path(sc, 24, theta_hat, model=model, model_hat=model_hat, start=True)
+        path += loops[:-1]
+        start.append(loops[-1])
     return path, start
 
 
@@ -138,6 +139,7 @@ def _recommend(sc, fraction, adaptation_rate, keep):
     """recommended_gains on a scenario with numbers for every gain."""
     g0 = ml.motion_gains(sc)
     h = g0.period
+    n, n_task = g0.lambda_p.size, g0.object_robust_gain.size
     c = sc.sections["control"]
     robust = g0.robust_gain is not None and (np.any(g0.robust_gain) or np.any(g0.object_robust_gain))
     path, start = _loops(sc)
@@ -151,12 +153,12 @@ def _recommend(sc, fraction, adaptation_rate, keep):
         if not robust:
             return replace(g0, gamma=gamma, adapted=(), adaptation_gain=np.zeros(0),
                            robust_gain=None if g0.robust_gain is None else 0.0 * g0.robust_gain,
-                           object_robust_gain=np.zeros(3))
+                           object_robust_gain=np.zeros(n_task))
         return replace(g0, gamma=gamma, adapted=(), adaptation_gain=np.zeros(0),
                        robust_gain=bound[0] / eps, object_robust_gain=bound[1] / eps)
 
     # 1. velocity feedback: unit structures, then one common scale from the exact limit
-    unit = replace(g0, gamma=1.0, robust_gain=None, object_robust_gain=np.zeros(3), adapted=(),
+    unit = replace(g0, gamma=1.0, robust_gain=None, object_robust_gain=np.zeros(n_task), adapted=(),
                    adaptation_gain=np.zeros(0))
     _, mu_gamma = _mu(path, lambda lp: lp.velocity_feedback(unit))
     if robust:
@@ -193,13 +195,13 @@ def _recommend(sc, fraction, adaptation_rate, keep):
         why["control.lambda_p"] = "as set in the scenario"
     else:
         lam = float(np.clip(mu_min / 4.0, 1.0, 0.05 / h))
-        lam_scale = ml.largest_stable_scale(loops, replace(vel, lambda_p=np.full(3, lam)), "lambda_p")
+        lam_scale = ml.largest_stable_scale(loops, replace(vel, lambda_p=np.full(n, lam)), "lambda_p")
         lam_note = ""
         if lam_scale < 1.0 / fraction:
             lam, lam_note = lam * lam_scale * fraction, f", lowered to {fraction:.2f} of its sampled-data limit"
         why["control.lambda_p"] = (f"a quarter of the slowest velocity mode μ_min(E⁻¹K) = {mu_min:.4g} /s, "
                                    f"clipped to [1, {0.05 / h:g}] /s{lam_note}")
-    vel = replace(vel, lambda_p=np.asarray(lam, float) * np.ones(3))
+    vel = replace(vel, lambda_p=np.asarray(lam, float) * np.ones(n))
     out = {"control.gamma": gamma, "control.boundary_layer": eps,
            "control.lambda_p": list(lam) if isinstance(lam, tuple) else lam}
 
