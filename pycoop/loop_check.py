@@ -125,8 +125,11 @@ def check(scenario, overrides=None, *, margin=MARGIN, points=24):
 
     rec = _tuning.recommended_gains(sc)
     why = dict(rec.pop("why"))
-    for key, value in derived.values.items():       # keys left "auto": what the run will use
-        rec[key], why[key] = value, derived.why[key]
+    if m_verdict != "unstable":
+        # keys left "auto": what the run will use (built on the gains the scenario sets); past
+        # the limit, those are no advice, and the gains derived from scratch stay
+        for key, value in derived.values.items():
+            rec[key], why[key] = value, derived.why[key]
     if f_verdict != "stable":
         kp_new, ki_new, note = _force_recommendation(kp, ki, d, h, margin)
         rec["control.kp"], rec["control.ki"] = kp_new, ki_new

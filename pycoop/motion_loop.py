@@ -419,18 +419,21 @@ def frozen_loop(scenario, t, theta_hat=None, model=None, model_hat=None, at_rest
                       at_rest=bool(at_rest))
 
 
-def frozen_path(scenario, points=24, theta_hat=None, times=None, *, model=None, model_hat=None, start=False):
+def frozen_path(scenario, points=24, theta_hat=None, times=None, *, model=None, model_hat=None, start=False,
+                states=None):
     """:func:`frozen_loop` at each of ``times`` [s] (default: :func:`path_times`, ``points`` of them).
 
     ``model``, ``model_hat``: Models at Θ and Θ̂ to reuse; ``start``: also the run's first tick
-    (``at_rest=True`` at t = 0), appended last.
+    (``at_rest=True`` at t = 0), appended last; ``states``: :func:`path_states` at those times
+    (and at 0 last, with ``start``), to reuse.
     """
     sc = load_scenario(scenario)
     model = model or Model(sc)
     if model_hat is None:
         model_hat = model if theta_hat is None else Model(sc, theta=theta_hat)
     times = path_times(sc, points) if times is None else _times(times)
-    states = path_states(sc, np.concatenate([times, [0.0]]) if start else times, model)
+    if states is None:
+        states = path_states(sc, np.concatenate([times, [0.0]]) if start else times, model)
     loops = [frozen_loop(sc, t, theta_hat, model, model_hat, state=st) for t, st in zip(times, states)]
     if start:
         loops.append(frozen_loop(sc, 0.0, theta_hat, model, model_hat, at_rest=True, state=states[-1]))
@@ -668,10 +671,12 @@ def analyse(scenario, overrides=None, *, points=24, times=None, estimates=("init
     times = path_times(sc, points) if times is None else _times(times)
     model = Model(sc)
     paths, starts = [], []
+    states = path_states(sc, np.concatenate([times, [0.0]]) if start else times, model)
     for which in estimates:
         theta_hat = None if which == "true" else estimate_theta(sc, which)
         model_hat = model if theta_hat is None else Model(sc, theta=theta_hat)
-        loops = frozen_path(sc, theta_hat=theta_hat, times=times, model=model, model_hat=model_hat, start=start)
+        loops = frozen_path(sc, theta_hat=theta_hat, times=times, model=model, model_hat=model_hat, start=start,
+                            states=states)
         paths.append(loops[:len(times)])
         starts += loops[len(times):]
     rho = np.max([[spectral_radius(lp, gains) for lp in path] for path in paths], axis=0)

@@ -24,7 +24,8 @@ estimates and at the true values the scenario describes):
    Ê couples them — and at most ``fraction`` of its own sampled limit; clipped to
    [1, 0.05/h] 1/s.
 3. **Γ**, scaled to the initial estimates: Γ_j = κ Θ̂₀,j², so every adapted entry moves at the
-   same *relative* rate. κ puts the fastest quasi-static adaptation rate along the path,
+   same *relative* rate (an entry estimated as 0, such as a product of inertia, takes the scale
+   of its body's other entries of the same kind, :func:`entry_scales`). κ puts the fastest quasi-static adaptation rate along the path,
    ν = max eig(Γ W_aᵀT K⁻¹ TᵀW_a), at ``adaptation_rate`` (0.5 /s: a 2 s time constant, six
    of them in a 12 s run, far below μ_min) and at most ``fraction`` of the sampled Γ limit
    (which the start, where W is driven by q̈_r = q̈_d + Λ_p q̇_d, sets).
@@ -40,7 +41,7 @@ from . import motion_loop as ml
 from .model import Model
 from .scenario import AUTO, load_scenario
 
-__all__ = ["FRACTION", "ADAPTATION_RATE", "recommended_gains", "SEED_GAINS"]
+__all__ = ["FRACTION", "ADAPTATION_RATE", "recommended_gains", "entry_scales", "SEED_GAINS"]
 
 #: Fraction of each computed sampled-data limit the recommended gains use.
 FRACTION = 1.0 / 3.0
@@ -55,10 +56,13 @@ def _loops(sc, estimates=("initial", "true")):
     """Frozen loops along the path (24 points) and at the start, at each estimate."""
     model = Model(sc)
     path, start = [], []
+    times = ml.path_times(sc, 24)
+    states = ml.path_states(sc, np.concatenate([times, [0.0]]), model)
     for which in estimates:
         theta_hat = None if which == "true" else ml.estimate_theta(sc, which)
         model_hat = model if theta_hat is None else Model(sc, theta=theta_hat)
-        loops = ml.frozen_path(sc, 24, theta_hat, model=model, model_hat=model_hat, start=True)
+        loops = ml.frozen_path(sc, theta_hat=theta_hat, times=times, model=model, model_hat=model_hat, start=True,
+                               states=states)
         path += loops[:-1]
         start.append(loops[-1])
     return path, start
@@ -135,6 +139,43 @@ def recommended_gains(scenario, overrides=None, *, fraction=FRACTION, adaptation
     return _recommend(_numeric(sc), fraction, adaptation_rate, keep)
 
 
+def _kind(name):
+    """(body, kind) of a Θ entry's name: kind "m" (mass), "mc" (first moment) or "I" (inertia)."""
+    body, entry = name.rsplit(".", 1)
+    return body, ("mc" if entry.startswith("mc") else "I" if entry.startswith("I") else entry)
+
+
+def entry_scales(names, initial, true):
+    """The scale of each Θ entry: |initial| where non-zero, else the largest |initial| of the
+    entries of the same body and kind (a product of inertia estimated as 0 is measured against
+    the moments of inertia beside it), else |true|, else 1.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The entries' names (``Model.theta_names``).
+    initial, true : array_like
+        Their initial estimates and true values.
+
+    Returns
+    -------
+    numpy.ndarray
+        Positive scales, in the entries' units.
+    """
+    initial, true = np.abs(np.asarray(initial, float)), np.abs(np.asarray(true, float))
+    kinds = [_kind(nm) for nm in names]
+    out = []
+    for i, kind in enumerate(kinds):
+        peers = max(initial[j] for j in range(len(names)) if kinds[j] == kind)
+        out.append(next((v for v in (initial[i], peers, true[i]) if v > 0.0), 1.0))
+    return np.array(out)
+
+
+#: Why a gain is not lowered to a fraction of its limit: there is no stable value to take a fraction of.
+_PAST_LIMIT = ("; not lowered to a fraction of its sampled-data limit, since no value is stable: the "
+               "velocity feedback as set (control.gamma, control.boundary_layer) is past its own limit")
+
+
 def _recommend(sc, fraction, adaptation_rate, keep):
     """recommended_gains on a scenario with numbers for every gain."""
     g0 = ml.motion_gains(sc)
@@ -197,7 +238,9 @@ def _recommend(sc, fraction, adaptation_rate, keep):
         lam = float(np.clip(mu_min / 4.0, 1.0, 0.05 / h))
         lam_scale = ml.largest_stable_scale(loops, replace(vel, lambda_p=np.full(n, lam)), "lambda_p")
         lam_note = ""
-        if lam_scale < 1.0 / fraction:
+        if lam_scale == 0.0:
+            lam_note = _PAST_LIMIT
+        elif lam_scale < 1.0 / fraction:
             lam, lam_note = lam * lam_scale * fraction, f", lowered to {fraction:.2f} of its sampled-data limit"
         why["control.lambda_p"] = (f"a quarter of the slowest velocity mode μ_min(E⁻¹K) = {mu_min:.4g} /s, "
                                    f"clipped to [1, {0.05 / h:g}] /s{lam_note}")
@@ -211,8 +254,10 @@ def _recommend(sc, fraction, adaptation_rate, keep):
         out["control.adaptation_gain"] = list(gain) if isinstance(gain, tuple) else [float(gain)] * len(c["adapt"])
         why["control.adaptation_gain"] = "as set in the scenario"
     elif g0.adapted:
+        names = Model(sc).theta_names
         theta0 = ml.estimate_theta(sc, "initial")[list(g0.adapted)]
-        rel = theta0 ** 2
+        true0 = ml.estimate_theta(sc, "true")[list(g0.adapted)]
+        rel = entry_scales([names[i] for i in g0.adapted], theta0, true0) ** 2
         nu = 0.0
         for lp in path:
             Mw = lp.regressor(vel.lambda_p)[:, list(g0.adapted)] * np.sqrt(rel)[None, :]
@@ -221,13 +266,14 @@ def _recommend(sc, fraction, adaptation_rate, keep):
         adapt = replace(vel, adapted=g0.adapted, adaptation_gain=kappa * rel)
         a_scale = ml.largest_stable_scale(loops, adapt, "adaptation")
         a_note = ""
-        if a_scale < 1.0 / fraction:
+        if a_scale == 0.0:
+            a_note = _PAST_LIMIT
+        elif a_scale < 1.0 / fraction:
             kappa, a_note = kappa * a_scale * fraction, f"; lowered to {fraction:.2f} of its sampled-data limit"
-        names = Model(sc).theta_names
         order = [names[i] for i in g0.adapted]
         per_name = dict(zip(order, (float(kappa * r) for r in rel)))
         out["control.adaptation_gain"] = [per_name[nm] for nm in c["adapt"]]
-        why["control.adaptation_gain"] = (f"Γ_j = κ Θ̂₀,j² (initial estimates {', '.join(f'{n} = {v:g}' for n, v in zip(order, theta0))}) "
+        why["control.adaptation_gain"] = (f"Γ_j = κ s_j², s_j = |Θ̂₀,j| or, where that is 0, the largest of its body and kind (initial estimates {', '.join(f'{n} = {v:g}' for n, v in zip(order, theta0))}) "
                                           f"with κ = {kappa:.3g} for a fastest relative adaptation rate of "
                                           f"{adaptation_rate:g} /s along the path{a_note}")
     out["why"] = why
