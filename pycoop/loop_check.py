@@ -23,6 +23,7 @@ from . import defaults as _defaults
 from . import delay as _delay
 from . import motion_loop as _ml
 from . import tuning as _tuning
+from .model import Model
 from .scenario import load_scenario
 
 __all__ = ["MARGIN", "check", "motion_verdict", "force_verdict"]
@@ -116,8 +117,9 @@ def check(scenario, overrides=None, *, margin=MARGIN, points=24):
     m_report = motion.as_dict()
     m_report.update(verdict=m_verdict, reason=m_reason)
 
-    kp = list(c["kp"]) if isinstance(c["kp"], tuple) else [c["kp"]] * 3
-    ki = list(c["ki"]) if isinstance(c["ki"], tuple) else [c["ki"]] * 3
+    n_channels = Model(sc).n_task
+    kp = list(c["kp"]) if isinstance(c["kp"], tuple) else [c["kp"]] * n_channels
+    ki = list(c["ki"]) if isinstance(c["ki"], tuple) else [c["ki"]] * n_channels
     channels = _delay.margins_per_channel(kp, ki, delay=d * h, period=h)
     f_verdict, f_reason = force_verdict(channels, d, margin)
     f_report = {"delay_periods": d, "delay_s": d * h, "channels": [ch.as_dict() for ch in channels.channels],

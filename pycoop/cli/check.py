@@ -98,12 +98,7 @@ def run(args):
     from ..loop_check import check
     if args.points < 1:
         raise ValueError(f"--points: expected a positive integer, got {args.points}")
-    scenario = scenario_from_args(args)
-    if scenario.kind == "spatial":
-        import sys
-        print(f"pycoop check: {scenario.source} is spatial; the motion-loop analysis is planar so far. The force "
-              f"loop's margins of its 6 channels: pycoop margins --scenario {args.scenario}", file=sys.stderr)
-        return 2
+    scenario = scenario_from_args(args)         # refuses bad input before any model is generated
     report = check(scenario, points=args.points)
     if args.json:
         print(json.dumps(report, default=_json_default))

@@ -99,9 +99,7 @@ def run(args):
     _check_plant(args, scenario)
     sim = scenario.sections["sim"]
     report = None
-    if scenario.kind == "spatial" and not args.no_check:
-        print("note: the two-loop check (pycoop check) is planar so far; running without it", file=sys.stderr)
-    elif not args.no_check:
+    if not args.no_check:
         from ..loop_check import check
         report = check(scenario, points=CHECK_POINTS)
         for key, item in report["derived_gains"].items():
