@@ -12,15 +12,20 @@ precursors, each with the time it began:
   second earlier on some channel (N, or N m for a moment).
 
 The keys to change come from the two-loop check (:func:`pycoop.loop_check.check`, passed in
-or computed with few path points): the motion gains it recommends when the motion loop is
-past its limit or chatters, Γ when an estimate ran away, k_p / k_i when the force loop is
+or computed with few path points), with the values it recommends: when the motion loop is
+past its limit, the gain that is past it, in the order the gains build on each other (γ and ε
+first: past the velocity feedback's limit no Λ_p or Γ is stable, and an estimate that runs
+away is a consequence, so Γ is not named); the motion gains when the torque chatters; Γ when
+an estimate ran away in a loop the check finds stable; k_p / k_i when the force loop is
 unstable. The result is plain data; ``text`` is one paragraph for people.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .units import force_channels
+from .units import force_channels, theta_kind, theta_unit
 
 __all__ = ["CHATTER", "RUNAWAY", "GROWTH", "explain"]
 
@@ -32,7 +37,11 @@ RUNAWAY = 5.0
 GROWTH = 10.0
 
 _WINDOW = 20          # ticks
-_UNITS = {"m": "kg", "mc": "kg m", "I": "kg m^2"}
+
+
+def _with_unit(unit):
+    """" unit" after a number, or nothing for an entry without one."""
+    return f" {unit}" if unit else ""
 
 
 def _chatter(r):
@@ -61,7 +70,7 @@ def _runaway(r):
     own = np.maximum(np.abs(r.theta_hat[0]), np.abs(r.theta_true))
     # an entry whose own values are zero (a product of inertia, an offset m c) is measured
     # against the largest of its group: the same body, the same kind (I.., mc.., m)
-    group = [(name.rsplit(".", 1)[0], name.rsplit(".", 1)[1][:2]) for name in names]
+    group = [theta_kind(name) for name in names]
     signed = ("mc", "mcx", "mcy", "mcz", "Ixy", "Ixz", "Iyz")   # entries that may be negative
     for i, name in enumerate(names):
         if not np.any(moved[:, i] > 0):
@@ -73,10 +82,10 @@ def _runaway(r):
             bad |= r.theta_hat[:, i] < 0
         hits = np.flatnonzero(bad)
         if hits.size and (out is None or r.t[hits[0]] < out["time_s"]):
-            unit = _UNITS.get(name.rsplit(".", 1)[1], "")
+            unit = _with_unit(theta_unit(name))
             out = {"kind": "estimate running away", "time_s": float(r.t[hits[0]]), "name": name,
-                   "detail": (f"the estimate of {name} ran from {r.theta_hat[0, i]:.4g} to {r.theta_hat[-1, i]:.4g} "
-                              f"{unit} (true {r.theta_true[i]:.4g} {unit}), past {RUNAWAY:g}x its scale at "
+                   "detail": (f"the estimate of {name} ran from {r.theta_hat[0, i]:.4g} to {r.theta_hat[-1, i]:.4g}"
+                              f"{unit} (true {r.theta_true[i]:.4g}{unit}), past {RUNAWAY:g}x its scale at "
                               f"t = {r.t[hits[0]]:.3f} s")}
     return out
 
@@ -102,20 +111,56 @@ def _force_growth(r):
     return out
 
 
+_VELOCITY = ("control.gamma", "control.boundary_layer")
+_MOTION = _VELOCITY + ("control.lambda_p", "control.adaptation_gain")
+
+
+def _binding(report):
+    """The motion keys that are past their sampled-data limit in a check report, by the order
+    the gains build on each other (γ + δd/ε first: past it, no Λ_p or Γ is stable)."""
+    m = report["motion_loop"]
+    if m["verdict"] != "unstable":
+        return ()
+    scale = {k: math.inf if m[k] is None else m[k] for k in ("velocity_scale", "lambda_p_scale", "adaptation_scale")}
+    if scale["velocity_scale"] < 1.0:
+        return _VELOCITY
+    if scale["lambda_p_scale"] < 1.0:
+        return ("control.lambda_p",)
+    if scale["adaptation_scale"] < 1.0:
+        return ("control.adaptation_gain",)
+    return _MOTION
+
+
 def _keys(report, kinds):
     """{key: recommended value} from a check report, chosen by the verdicts and the precursors."""
     rec = {k: v for k, v in report["recommended"].items() if k != "why"}
-    motion = ("control.gamma", "control.boundary_layer", "control.lambda_p", "control.adaptation_gain")
-    keys = {}
-    if report["motion_loop"]["verdict"] != "stable" or "torque chatter" in kinds:
-        keys.update({k: rec[k] for k in motion if k in rec})
-    if "estimate running away" in kinds and "control.adaptation_gain" in rec:
+    binding = _binding(report)
+    keys = {k: rec[k] for k in binding if k in rec}
+    if not binding and "torque chatter" in kinds:
+        keys.update({k: rec[k] for k in _MOTION if k in rec})
+    if "estimate running away" in kinds and "control.adaptation_gain" in rec and binding in ((), _MOTION):
         keys["control.adaptation_gain"] = rec["control.adaptation_gain"]
     if report["force_loop"]["verdict"] != "stable" or "force loop" in kinds:
         keys.update({k: rec[k] for k in ("control.kp", "control.ki") if k in rec})
     if not keys:
-        keys = {k: rec[k] for k in motion if k in rec}
+        keys = {k: rec[k] for k in _MOTION if k in rec}
     return keys
+
+
+def _limit_sentence(report):
+    """Which gain is past its sampled-data limit, with the values of the check; "" if none."""
+    m, binding = report["motion_loop"], _binding(report)
+    if binding == _VELOCITY:
+        return (f"The velocity feedback γ + δd/ε = {m['velocity_gain']:.4g} N m s/rad is past its sampled-data "
+                f"limit of {m['velocity_gain_limit']:.4g} N m s/rad at this rate (x{m['velocity_scale']:.3g}); "
+                "an estimate or a force that runs away after it is its consequence, not its cause.")
+    if binding == ("control.lambda_p",):
+        return (f"control.lambda_p is past its sampled-data limit (it may be at most x{m['lambda_p_scale']:.3g} "
+                "what it is).")
+    if binding == ("control.adaptation_gain",):
+        return (f"control.adaptation_gain is past its sampled-data limit (it may be at most "
+                f"x{m['adaptation_scale']:.3g} what it is).")
+    return ""
 
 
 def _fmt(value):
@@ -167,6 +212,9 @@ def explain(result, report=None, *, check=True):
         parts.append("No torque chatter, runaway estimate or growing force error came before it.")
     if verdicts[0] is not None:
         parts.append(f"The check finds the motion loop {verdicts[0]} and the force loop {verdicts[1]}.")
+        limit = _limit_sentence(report)
+        if limit:
+            parts.append(limit)
     if keys:
         parts.append("Change " + ", ".join(f"{k} = {_fmt(v)}" for k, v in keys.items())
                      + " (the values pycoop check recommends).")

@@ -40,6 +40,7 @@ import numpy as np
 from . import motion_loop as ml
 from .model import Model
 from .scenario import AUTO, load_scenario
+from .units import theta_kind
 
 __all__ = ["FRACTION", "ADAPTATION_RATE", "recommended_gains", "entry_scales", "SEED_GAINS"]
 
@@ -139,12 +140,6 @@ def recommended_gains(scenario, overrides=None, *, fraction=FRACTION, adaptation
     return _recommend(_numeric(sc), fraction, adaptation_rate, keep)
 
 
-def _kind(name):
-    """(body, kind) of a Θ entry's name: kind "m" (mass), "mc" (first moment) or "I" (inertia)."""
-    body, entry = name.rsplit(".", 1)
-    return body, ("mc" if entry.startswith("mc") else "I" if entry.startswith("I") else entry)
-
-
 def entry_scales(names, initial, true):
     """The scale of each Θ entry: |initial| where non-zero, else the largest |initial| of the
     entries of the same body and kind (a product of inertia estimated as 0 is measured against
@@ -163,7 +158,7 @@ def entry_scales(names, initial, true):
         Positive scales, in the entries' units.
     """
     initial, true = np.abs(np.asarray(initial, float)), np.abs(np.asarray(true, float))
-    kinds = [_kind(nm) for nm in names]
+    kinds = [theta_kind(nm) for nm in names]
     out = []
     for i, kind in enumerate(kinds):
         peers = max(initial[j] for j in range(len(names)) if kinds[j] == kind)

@@ -1,4 +1,4 @@
-"""Names and units of the internal-force channels, for summaries, sweep columns and figures.
+"""Names and units of the internal-force channels and of the entries of Θ, for reports.
 
 The internal force f (and its error f_d − f) has forces and moments: in the plane two forces
 (N) and one moment (N m), in space three of each. Every report names the channel and its unit
@@ -6,7 +6,7 @@ instead of one number that mixes them.
 """
 from __future__ import annotations
 
-__all__ = ["ForceChannel", "force_channels"]
+__all__ = ["ForceChannel", "force_channels", "theta_kind", "theta_unit"]
 
 from dataclasses import dataclass
 
@@ -60,3 +60,20 @@ def force_channels(n_task=3):
     if n_task == 6:
         return _SPATIAL
     raise ValueError(f"n_task: expected 3 (planar) or 6 (spatial) force channels, got {n_task!r}")
+
+
+_THETA_UNITS = {"m": "kg", "mc": "kg m", "I": "kg m^2"}
+
+
+def theta_kind(name):
+    """(body, kind) of an entry of Θ by its name (``Model.theta_names``): kind ``"m"`` (a mass),
+    ``"mc"`` (a first moment m·c, planar ``mc`` or spatial ``mcx`` …) or ``"I"`` (an inertia
+    entry, planar ``I`` or spatial ``Ixx``, ``Ixy`` …); e.g. ``("object", "I")`` for
+    ``"object.Ixy"``."""
+    body, entry = name.rsplit(".", 1)
+    return body, ("mc" if entry.startswith("mc") else "I" if entry.startswith("I") else entry)
+
+
+def theta_unit(name):
+    """The unit of an entry of Θ by its name: ``"kg"``, ``"kg m"``, ``"kg m^2"`` (``""`` if unknown)."""
+    return _THETA_UNITS.get(theta_kind(name)[1], "")

@@ -137,7 +137,10 @@ def test_divergence_names_the_runaway_estimate():
     kinds = [p["kind"] for p in e["before"]]
     assert "estimate running away" in kinds and "torque chatter" in kinds
     assert any(p.get("name") == "object.I" for p in e["before"])
-    assert "control.adaptation_gain" in e["keys"] and e["motion_loop"] == "unstable"
+    # the cause is γ + δd/ε past its sampled-data limit (issue 19 item 4): the keys are those,
+    # not Γ, whose lowering changes nothing while the velocity feedback is past its limit
+    assert e["motion_loop"] == "unstable" and set(e["keys"]) == {"control.gamma", "control.boundary_layer"}
+    assert "past its sampled-data limit" in e["text"]
     assert [p["time_s"] for p in e["before"]] == sorted(p["time_s"] for p in e["before"])
 
 

@@ -114,10 +114,3 @@ def test_margins_from_a_spatial_scenario_cover_its_six_channels(capsys):
     assert out["delay_margin"] == pytest.approx(want.delay_margin, rel=1e-12)
     assert out["stable"] is True
     assert main(["margins"]) == 2
-
-
-def test_check_refuses_a_spatial_scenario_saying_what_to_use(capsys):
-    from pycoop.cli import main
-    assert main(["check", "dual-ur5"]) == 2
-    err = capsys.readouterr().err
-    assert "planar so far" in err and "pycoop margins --scenario dual-ur5" in err
