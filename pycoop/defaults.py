@@ -1,7 +1,8 @@
 """Gains a scenario leaves ``"auto"``, derived from its own mechanism and control rate.
 
 The schema's default of ``control.gamma`` (γ), ``control.boundary_layer`` (ε),
-``control.lambda_p`` (Λ_p) and ``control.adaptation_gain`` (Γ) is ``"auto"``: not a number
+``control.lambda_p`` (Λ_p) and ``control.adaptation_gain`` (Γ) is ``"auto"`` (and, in a spatial
+scenario, that of the force PI's ``control.kp`` and ``control.ki``, :func:`pycoop.tuning.force_gains`): not a number
 that suits one mechanism (the seed's γ = 50 N m s/rad is past the sampled-data limit of light
 arms), but the value :func:`pycoop.tuning.recommended_gains` derives from the scenario's
 reduced inertia E along its path, its rate, its disturbance bounds and its initial estimates
@@ -20,10 +21,15 @@ from dataclasses import dataclass, replace
 
 from .scenario import AUTO, load_scenario
 
-__all__ = ["AUTO_KEYS", "DerivedGains", "auto_keys", "derive", "resolve"]
+__all__ = ["AUTO_KEYS", "MOTION_KEYS", "FORCE_KEYS", "DerivedGains", "auto_keys", "derive", "resolve",
+           "resolve_force"]
 
-#: The keys whose default is "auto".
-AUTO_KEYS = ("control.gamma", "control.boundary_layer", "control.lambda_p", "control.adaptation_gain")
+#: The motion gains whose default is "auto" (pycoop.tuning.recommended_gains).
+MOTION_KEYS = ("control.gamma", "control.boundary_layer", "control.lambda_p", "control.adaptation_gain")
+#: The force PI's gains, "auto" by default in a spatial scenario (pycoop.tuning.force_gains).
+FORCE_KEYS = ("control.kp", "control.ki")
+#: Every key that may be "auto".
+AUTO_KEYS = MOTION_KEYS + FORCE_KEYS
 
 
 @dataclass(frozen=True)
@@ -64,13 +70,18 @@ _CACHE_SIZE = 128
 def _derive(sc):
     from . import tuning
     auto = auto_keys(sc)
-    keep = [k for k in AUTO_KEYS if k not in auto]
-    rec = tuning.recommended_gains(sc, keep=keep)
-    why = rec.pop("why")
-    values = {k: rec[k] for k in auto if k in rec}
-    if "control.adaptation_gain" in auto and "control.adaptation_gain" not in values:
-        values["control.adaptation_gain"] = 1.0        # nothing is adapted: Γ is unused
-        why["control.adaptation_gain"] = "unused: nothing is adapted (control.adapt)"
+    values, why = {}, {}
+    if any(k in MOTION_KEYS for k in auto):
+        rec = tuning.recommended_gains(sc, keep=[k for k in MOTION_KEYS if k not in auto])
+        why.update(rec.pop("why"))
+        values.update({k: rec[k] for k in auto if k in rec and k in MOTION_KEYS})
+        if "control.adaptation_gain" in auto and "control.adaptation_gain" not in values:
+            values["control.adaptation_gain"] = 1.0        # nothing is adapted: Γ is unused
+            why["control.adaptation_gain"] = "unused: nothing is adapted (control.adapt)"
+    if any(k in FORCE_KEYS for k in auto):
+        rec = tuning.force_gains(sc, keep=[k for k in FORCE_KEYS if k not in auto])
+        why.update(rec.pop("why"))
+        values.update({k: rec[k] for k in auto if k in FORCE_KEYS})
     return DerivedGains(values, {k: why[k] for k in values})
 
 
@@ -95,6 +106,18 @@ def derive(scenario):
             _CACHE.pop(next(iter(_CACHE)))
         _CACHE[key] = _derive(sc)
     return _CACHE[key]
+
+
+def resolve_force(scenario):
+    """``scenario`` with numbers for its "auto" force PI gains only (no model is loaded: they
+    depend on the rate and the force delay alone); the same object if it has none."""
+    sc = load_scenario(scenario)
+    auto = [k for k in auto_keys(sc) if k in FORCE_KEYS]
+    if not auto:
+        return sc
+    from . import tuning
+    rec = tuning.force_gains(sc, keep=[k for k in FORCE_KEYS if k not in auto])
+    return sc.with_overrides({k: rec[k] for k in auto})
 
 
 def resolve(scenario):

@@ -33,7 +33,7 @@ _OBJECT_ADAPT = ["object.m", "object.Ixx", "object.Ixy", "object.Iyy", "object.I
 
 def _spatial_schema():
     """The planar SCHEMA with the spatial mechanism tables and 6 channels per wrench and per arm."""
-    from .scenario import REQUIRED, SCHEMA, _k
+    from .scenario import AUTO, REQUIRED, SCHEMA, _k
     six = lambda spec, default=None: dict(spec, kind="vec6", default=[0.0] * 6 if default is None else default)
     schema = copy.deepcopy(SCHEMA)
     schema["world"] = {"gravity": _k([0.0, 0.0, -9.81], "vec3", None, "acceleration of gravity, world axes, m/s^2")}
@@ -52,6 +52,10 @@ def _spatial_schema():
     control = schema["control"]
     for key in ("kp", "ki", "lambda_p"):
         control[key] = dict(control[key], kind="gain6")
+    # the force PI from the rate and the force delay (pycoop.tuning.force_gains), as the motion gains
+    control["kp"] = dict(control["kp"], default=AUTO, doc=control["kp"]["doc"] + "; auto: half its limit 1")
+    control["ki"] = dict(control["ki"], default=AUTO, doc=control["ki"]["doc"] + "; auto: a third of its "
+                         "sampled-data limit at the rate and force delay")
     control["arm_disturbance_bound"] = six(control["arm_disturbance_bound"])
     control["object_disturbance_bound"] = six(control["object_disturbance_bound"])
     control["adapt"] = dict(control["adapt"], default=list(_OBJECT_ADAPT))

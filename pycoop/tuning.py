@@ -29,6 +29,12 @@ estimates and at the true values the scenario describes):
    ν = max eig(Γ W_aᵀT K⁻¹ TᵀW_a), at ``adaptation_rate`` (0.5 /s: a 2 s time constant, six
    of them in a 12 s run, far below μ_min) and at most ``fraction`` of the sampled Γ limit
    (which the start, where W is driven by q̈_r = q̈_d + Λ_p q̇_d, sets).
+
+The force PI (:func:`force_gains`) takes k_p = ``FORCE_KP`` = 0.5, half its limit (condition 33
+of the paper: for k_p >= 1 the delayed loop is unstable at any delay), and k_i at ``fraction``
+of the largest k_i for which the sampled loop (the scenario's period, its ``force_delay`` in
+whole periods) is stable (:func:`pycoop.delay.sampled_data_stable`). TᵀBᵀ = 0 keeps this loop
+apart from the motion, so it needs the rate and the delay only, no model.
 """
 from __future__ import annotations
 
@@ -42,12 +48,14 @@ from .model import Model
 from .scenario import AUTO, load_scenario
 from .units import theta_kind
 
-__all__ = ["FRACTION", "ADAPTATION_RATE", "recommended_gains", "entry_scales", "SEED_GAINS"]
+__all__ = ["FRACTION", "ADAPTATION_RATE", "FORCE_KP", "recommended_gains", "force_gains", "entry_scales", "SEED_GAINS"]
 
 #: Fraction of each computed sampled-data limit the recommended gains use.
 FRACTION = 1.0 / 3.0
 #: Target of the fastest relative adaptation rate along the path, 1/s.
 ADAPTATION_RATE = 0.5
+#: k_p of the force PI: half its limit 1 (condition 33: the delayed loop is unstable for k_p >= 1).
+FORCE_KP = 0.5
 #: The seed's hand-picked gains (``pycoop/scenarios/seed.toml`` with the defaults of issue 12's time).
 SEED_GAINS = {"control.gamma": 50.0, "control.boundary_layer": 0.005, "control.lambda_p": 10.0,
               "control.adaptation_gain": 1.0e4}
@@ -273,3 +281,59 @@ def _recommend(sc, fraction, adaptation_rate, keep):
                                           f"{adaptation_rate:g} /s along the path{a_note}")
     out["why"] = why
     return out
+
+
+def force_gains(scenario, overrides=None, *, fraction=FRACTION, keep=()):
+    """k_p and k_i of the force PI for a scenario's rate and force delay (module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or path
+    overrides : dict, optional
+        ``{"section.key": value}`` applied first.
+    fraction : float
+        Share of the sampled k_i limit to use, in (0, 1).
+    keep : iterable of str
+        ``control.kp`` to keep the scenario's k_p (one number for every channel; k_i then
+        builds on it), ``control.ki`` to keep its k_i.
+
+    Returns
+    -------
+    dict
+        ``{"control.kp": …, "control.ki": … [1/s], "why": {key: sentence}}`` (one number each,
+        for every channel).
+    """
+    from . import delay
+    if not (0.0 < fraction < 1.0):
+        raise ValueError(f"fraction: expected a number in (0, 1), got {fraction!r}")
+    sc = load_scenario(scenario)
+    if overrides:
+        sc = sc.with_overrides(dict(overrides))
+    c = sc.sections["control"]
+    h = 1.0 / c["rate"]
+    d = int(round(c["force_delay"] / h))
+    keep = set(keep)
+    why = {}
+    if "control.kp" in keep:
+        kp = c["kp"]
+        if isinstance(kp, tuple):
+            raise ValueError(f"keep: control.kp of {sc.source} has one value per channel; the derived k_i "
+                             "needs one k_p")
+        why["control.kp"] = "as set in the scenario"
+    else:
+        kp = FORCE_KP
+        why["control.kp"] = (f"{FORCE_KP:g}, half its limit 1 (the delayed PI loop is unstable for k_p >= 1 "
+                             "at any delay)")
+    if "control.ki" in keep:
+        return {"control.kp": float(kp), "control.ki": c["ki"], "why": {**why, "control.ki": "as set in the scenario"}}
+    # stable needs σ = k_p + k_i h/2 < 1 (pycoop.delay); bisect below that bound
+    lo, hi = 0.0, 2.0 * (1.0 - kp) / h
+    if hi <= 0.0:
+        raise ValueError(f"control.kp: {kp:g} in {sc.source} leaves no stable k_i (k_p must be below 1)")
+    while hi - lo > 1e-4 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if delay.sampled_data_stable(kp, mid, h, d) else (lo, mid)
+    ki = fraction * lo
+    why["control.ki"] = (f"{fraction:.2f} of its sampled-data limit {lo:.4g} 1/s at k_p = {kp:g}, h = {h:g} s and "
+                         f"a force delay of {d} periods")
+    return {"control.kp": float(kp), "control.ki": ki, "why": why}

@@ -43,7 +43,7 @@ def test_mechanisms_run_to_the_end_with_default_settings(name, disturbed):
     # nothing but the mechanism (and, disturbed, the seed's disturbance, which the files state):
     # every gain is "auto"
     sc = scenario(name)
-    assert set(defaults.auto_keys(sc)) == set(defaults.AUTO_KEYS)
+    assert set(defaults.auto_keys(sc)) == set(defaults.MOTION_KEYS)
     r = pycoop.simulate(sc, on_diverge="flag", overrides=None if disturbed else NO_DISTURBANCE)
     assert not r.diverged and r.t[-1] == pytest.approx(12.0)
     s = r.summary()
@@ -56,7 +56,7 @@ def test_mechanisms_run_to_the_end_with_default_settings(name, disturbed):
     assert np.max(np.abs(r.e_f[late])) < 0.1 * np.max(np.abs(r.e_f[early]))
     assert all(s[f"final_force_error_{k}"] < 1.0 for k in CHANNEL_KEYS)             # < 1 N, 1 N m
     assert chatter(r, 11.0) < 0.05                                                    # N m per tick
-    assert set(s["derived_gains"]) == set(defaults.AUTO_KEYS)
+    assert set(s["derived_gains"]) == set(defaults.MOTION_KEYS)
     assert s["control"]["gamma"] == s["derived_gains"]["control.gamma"]["value"]
 
 

@@ -158,7 +158,8 @@ def _from_scenario(args):
     scenario = load_scenario(args.scenario)
     overrides = parse_set(getattr(args, "set", []))
     scenario = scenario.with_overrides(overrides) if overrides else scenario
-    c = scenario.sections["control"]
+    from ..defaults import resolve_force
+    c = resolve_force(scenario).sections["control"]     # a spatial k_p, k_i left "auto": derived
     channels = 6 if scenario.kind == "spatial" else 3
     per_channel = lambda v: list(v) if isinstance(v, tuple) else [v] * channels
     args.kp = args.kp if args.kp is not None else per_channel(c["kp"])

@@ -109,7 +109,8 @@ def summarize(base, axes, samples, seed, overrides, fp, total, rows, computed, s
     errors = sum(1 for r in done if r["error"])
     ok = [r for r in done if not r["error"]]
     diverged = sum(1 for r in ok if r["diverged"])
-    c = base.sections["control"]
+    from ..defaults import resolve_force
+    c = resolve_force(base).sections["control"]          # k_p, k_i as the runs use them
     return {
         "status": status,
         "scenario": base.name, "source": base.source,
