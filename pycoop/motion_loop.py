@@ -5,9 +5,14 @@ the adaptive motion loop as ``cbuild/src/controller.c`` and ``simulate.c`` run i
 controller ticks at t_k = k h, its torque is held over [t_k, t_k+1] and the plant evolves
 continuously in between.
 
+One analysis serves planar (n = 3) and spatial (n = 6) models: everything below is written in
+n, the model's terms and regressor come from its kernels, and only the desired path differs
+(:func:`path_states`: the planar closed form, or a spatial model's SE(3) path sampled as the C
+controller follows it, with arm b's closure on the branch it follows from its ``start``).
+
 Derivation
 ----------
-Plant (independent coordinates q, n = 3; TᵀBᵀ = 0 removes the internal force):
+Plant (independent coordinates q ∈ ℝⁿ; TᵀBᵀ = 0 removes the internal force):
 
     E q̈ + TᵀN q̇ + TᵀG = Tᵀ(τ − d),            E = TᵀH.
 
@@ -69,7 +74,8 @@ What is approximated
   state is analysed as one more point (``start=True``); it binds Γ's limit. Its excitation
   decays within milliseconds, so Γ's limit is conservative (seed, Γ on m_o only: predicted
   1.5e3 × 10⁴, simulated switch between 2e3 and 3e3 × 10⁴); γ's and δd/ε's limits match
-  simulation to within ±5 % (tests/test_motion_loop.py).
+  simulation to within ±5 % (tests/test_motion_loop.py; spatial pairs of different arms:
+  stable at 0.95× the γ limit, diverging or chattering at 1.05×, tests/test_spatial_tuning.py).
 - Θ̂ is held at the estimates analysed. Under disturbances an adapted estimate can wander
   outside [initial, true] (light mechanism, Λ_p = 30 /s: the mass estimate swings from 10
   to −0.5 to 21.7 kg and the run fails at 5.2 s although every frozen point is stable):

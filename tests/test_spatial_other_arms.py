@@ -14,6 +14,10 @@ pytest.importorskip("pinocchio")
 from reference_spatial import random_states  # noqa: E402
 
 
+FIXED_GAINS = {"control.gamma": 20.0, "control.lambda_p": 10.0, "control.boundary_layer": 0.05,
+               "control.adaptation_gain": 100.0, "control.kp": 0.5, "control.ki": 20.0}
+
+
 @pytest.fixture(scope="module")
 def ur10(spatial_cache, tmp_path_factory):
     import dual_ur5
@@ -45,6 +49,8 @@ def test_ur10_pair_regressor_identity_and_closed_loop(ur10):
         t = pycoop.model.terms(model, data, s.q_a, s.dq_a)
         w = pycoop.model.regressor(model, data, s.q_a, s.dq_a, dqr, ddqr)
         assert rel_err(w @ model.theta(), t["H"] @ ddqr + t["N"] @ dqr + t["G"]) <= 1e-9
-    run = pycoop.simulate(str(path), duration=1.0)
+    # the closed loop of this model under test, with the fixed gains spatial scenarios had before
+    # they became "auto" (tests/test_spatial_tuning.py tests the derived ones)
+    run = pycoop.simulate(str(path), duration=1.0, overrides=FIXED_GAINS)
     assert not run.diverged and np.max(run.closure) < 1e-10
     assert np.max(np.abs(run.e_p[-100:])) < 1e-3

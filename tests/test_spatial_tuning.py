@@ -1,7 +1,8 @@
 """Issue 19: the motion-loop analysis, the "auto" gains and the check on spatial mechanisms.
 
 Three pairs of different arms from example-robot-data (tests/arm_pairs.py: a UR10 facing a
-Kinova Jaco2, a Unitree Z1 beside a UR3, a UR5 facing a UR10), every gain left "auto". The
+Kinova Jaco2, a Unitree Z1 beside a UR3, a UR5 facing a UR10), every gain left "auto" (the
+motion gains and the force PI): they run 12 s without diverging, errors shrinking. The
 predicted γ limit (pycoop.motion_loop, the same analysis as the planar one) is confirmed by
 simulation: at 0.95× the limit a 1 s run is stable and quiet, at 1.05× it diverges or its
 torque chatters. Each pair's model is generated once per session (about a minute each).
@@ -82,6 +83,25 @@ def test_auto_gains_sit_at_a_third_of_their_limits_and_say_why(pairs, name):
     assert a.lambda_p_scale > 1.0 / tuning.FRACTION and a.adaptation_scale > 1.0 / tuning.FRACTION
 
 
+@pytest.mark.parametrize("name", list(arm_pairs.PAIRS))
+def test_pairs_run_12_s_with_every_gain_auto(pairs, name):
+    # every gain "auto" (motion and force PI); the object's estimates 25 % heavy (dual-ur5's
+    # 5 kg for 4), since the schema's default estimate (10 kg) is 2.5x to 10x these boxes
+    sc = pycoop.load_scenario(str(pairs[name]))
+    est = {"estimates.object_mass": 1.25 * sc.object_mass,
+           "estimates.object_inertia": [1.25 * v for v in sc.object_inertia]}
+    r = pycoop.simulate(sc, on_diverge="flag", overrides=est)
+    assert not r.diverged and r.t[-1] == pytest.approx(12.0)
+    error = np.max(np.abs(r.e_p), axis=1)
+    # measured: 0.046 -> 0.0009 rad (UR10 + Kinova), 0.023 -> 0.0009, 0.049 -> 0.0009
+    assert np.max(error[r.t >= 11.0]) < 0.1 * np.max(error[r.t < 1.0])
+    assert np.max(r.closure) <= 1e-10
+    squeeze = float(np.max(np.abs(sc.sections["desired_force"]["offset"])))
+    final = np.max(np.abs(r.e_f[r.t >= 11.0]), axis=0)
+    assert np.all(final < 0.01 * squeeze), final          # measured at most 2e-4 N (N m) of a 10 N squeeze
+    assert chatter(r, 11.0) < 0.1                         # N m per tick; measured at most 0.05
+
+
 def test_check_works_on_spatial_scenarios(pairs, capsys):
     path = str(pairs["z1_ur3"])
     assert main(["check", path, "--points", "6", "--json"]) == 0
@@ -95,6 +115,18 @@ def test_check_works_on_spatial_scenarios(pairs, capsys):
     assert "motion loop: UNSTABLE" in text and "verdict: NOT OK" in text
     recommended = float(text.split("--set control.gamma=")[1].split()[0])
     assert recommended < limit
+
+
+def test_simulate_runs_the_check_first_and_records_the_derived_gains(pairs, tmp_path, capsys):
+    assert main(["simulate", str(pairs["ur10_kinova"]), "--out", str(tmp_path), "--no-figures",
+                 "--set", "sim.duration=0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "derived control.gamma = " in out and "derived control.ki = " in out
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["check"]["ok"] and s["check"]["motion_loop"] == "stable"
+    assert set(s["derived_gains"]) == set(defaults.AUTO_KEYS)
+    assert all(item["why"] for item in s["derived_gains"].values())
+    assert s["control"]["gamma"] == s["derived_gains"]["control.gamma"]["value"]
 
 
 def test_check_refuses_bad_spatial_input_before_any_generation(tmp_path, monkeypatch, capsys):
