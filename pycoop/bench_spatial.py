@@ -74,8 +74,17 @@ DUAL_UR5 = {
     "object_inertia": _box_inertia(4.0, (0.3, 0.2, 0.15), (0.3, -0.2, 0.5)),
 }
 
-#: The loop of the bench: a 10 N squeeze, the box's mass estimated from 5 kg.
+#: The loop of the bench: a 10 N squeeze, the box's mass estimated from 5 kg, fixed gains (those
+#: spatial scenarios had before "auto", so that the bench runs the same loop across versions).
 _EXPERIMENT = """
+[control]
+gamma = 20.0
+lambda_p = 10.0
+boundary_layer = 0.05
+adaptation_gain = 100.0
+kp = 0.5
+ki = 20.0
+
 [desired_force]
 offset = [10.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 

@@ -56,13 +56,15 @@ class ArmSpec:
 
 @dataclass(frozen=True)
 class Pair:
-    """Two arms, the box (kg, [a, b, c] m) and the object's nominal pose (m, rad)."""
+    """Two arms, the box (kg, [a, b, c] m), the object's nominal pose (m, rad) and the squeeze: the
+    internal wrench f_d that presses the grasps together (object frame; N, N m)."""
 
     name: str
     arms: tuple
     mass: float
     size: tuple
     pose: tuple
+    squeeze: tuple = (10.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     def inertia(self):
         """[ixx, iyy, izz, ixy, ixz, iyz] of the solid box about its COM, kg m²."""
@@ -86,7 +88,7 @@ PAIRS = {
                  (0.0, 0.3, 0.0, 0.0, 0.0, 0.0), (0.0, 0.1, 0.0, -_HALF_PI, 0.0, 0.0)),
          ArmSpec("ur_description/urdf/ur3_robot.urdf", "base_link", "tool0",
                  (0.12, -0.25, 0.0, 0.0, 0.0, 0.0), (0.0, -0.1, 0.0, _HALF_PI, 0.0, 0.0))),
-        1.0, (0.15, 0.2, 0.1), (0.32, 0.0, 0.25, 0.0, 0.0, 0.0)),
+        1.0, (0.15, 0.2, 0.1), (0.32, 0.0, 0.25, 0.0, 0.0, 0.0), (0.0, -10.0, 0.0, 0.0, 0.0, 0.0)),
     "ur5_ur10": Pair(
         "ur5_ur10",
         (ArmSpec("ur_description/urdf/ur5_robot.urdf", "base_link", "tool0",
@@ -213,7 +215,8 @@ harmonics = [1.0, 2.0, 3.0]
 
 
 def write_pair(folder, name, extra="", starts=None):
-    """Write ``folder/NAME.toml`` for pair ``name`` with every gain "auto"; returns its path."""
+    """Write ``folder/NAME.toml`` for pair ``name`` with every gain "auto" and its squeeze as the
+    desired internal force; returns its path."""
     pair = PAIRS[name]
     starts = starts or STARTS.get(name) or [s for s, _ in start_postures(pair)]
     vec = lambda v: "[" + ", ".join(repr(round(float(x), 6)) for x in v) + "]"
@@ -223,7 +226,8 @@ def write_pair(folder, name, extra="", starts=None):
         text += (f'\n[[arms]]\nurdf = "{(robots / spec.urdf).as_posix()}"\nbase_link = "{spec.base_link}"\n'
                  f'tip_link = "{spec.tip_link}"\nbase = {vec(spec.base)}\ngrasp = {vec(spec.grasp)}\n'
                  f"start = {vec(np.round(start, 4))}\n")
-    text += f"\n[object]\nmass = {pair.mass!r}\ninertia = {vec(pair.inertia())}\n{extra}"
+    text += (f"\n[object]\nmass = {pair.mass!r}\ninertia = {vec(pair.inertia())}\n"
+             f"\n[desired_force]\noffset = {vec(pair.squeeze)}\n{extra}")
     path = Path(folder) / f"{name}.toml"
     path.write_text(text)
     return path

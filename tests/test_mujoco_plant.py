@@ -19,7 +19,7 @@ from pycoop.mujoco_plant import (MujocoPlant, _at_com, grasp_wrenches, internal_
 
 #: The closed-loop run's experiment (as tests/test_spatial_loop.py: m̂ from 5 kg, a 10 N squeeze).
 RUN = {"sim.duration": 1.5, "control.gamma": 20.0, "control.lambda_p": 10.0, "control.boundary_layer": 0.05,
-       "control.adapt": ["object.m"], "control.adaptation_gain": 200.0,
+       "control.adapt": ["object.m"], "control.adaptation_gain": 200.0, "control.kp": 0.5, "control.ki": 20.0,
        "desired_force.offset": [10.0, 0.0, 0.0, 0.0, 0.0, 0.0], "estimates.object_mass": 5.0}
 
 

@@ -19,6 +19,8 @@ pytest.importorskip("pinocchio")
 
 EXTRA = """
 [control]
+kp = 0.5
+ki = 20.0
 gamma = 20.0
 lambda_p = 10.0
 boundary_layer = 0.05

@@ -28,6 +28,10 @@ pytest.importorskip("pinocchio")
 
 EXTRA = """
 [control]
+gamma = 20.0
+lambda_p = 10.0
+kp = 0.5
+ki = 20.0
 adapt = ["object.m", "object.Ixx"]
 adaptation_gain = [200.0, 1.0]
 boundary_layer = 0.05

@@ -93,12 +93,13 @@ def test_pairs_run_12_s_with_every_gain_auto(pairs, name):
     r = pycoop.simulate(sc, on_diverge="flag", overrides=est)
     assert not r.diverged and r.t[-1] == pytest.approx(12.0)
     error = np.max(np.abs(r.e_p), axis=1)
-    # measured: 0.046 -> 0.0009 rad (UR10 + Kinova), 0.023 -> 0.0009, 0.049 -> 0.0009
+    # measured: 0.042 -> 0.0008 rad (UR10 + Kinova), 0.017 -> 0.0009, 0.045 -> 0.0009
     assert np.max(error[r.t >= 11.0]) < 0.1 * np.max(error[r.t < 1.0])
     assert np.max(r.closure) <= 1e-10
-    squeeze = float(np.max(np.abs(sc.sections["desired_force"]["offset"])))
+    squeeze = float(np.max(np.abs(sc.sections["desired_force"]["offset"])))       # 10 N
+    assert squeeze == 10.0
     final = np.max(np.abs(r.e_f[r.t >= 11.0]), axis=0)
-    assert np.all(final < 0.01 * squeeze), final          # measured at most 2e-4 N (N m) of a 10 N squeeze
+    assert np.all(final < 0.01 * squeeze), final          # measured at most 4e-4 N (N m)
     assert chatter(r, 11.0) < 0.1                         # N m per tick; measured at most 0.05
 
 
