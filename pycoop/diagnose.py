@@ -144,7 +144,8 @@ def _keys(report, kinds):
         keys.update({k: rec[k] for k in ("control.kp", "control.ki") if k in rec})
     if not keys:
         keys = {k: rec[k] for k in _MOTION if k in rec}
-    return keys
+    settings = report.get("settings", {})
+    return {k: v for k, v in keys.items() if settings.get(k) != v}     # only what changes
 
 
 def _limit_sentence(report):

@@ -43,8 +43,9 @@ object's inertia when its orientation is held) are constant and decoupled: they 
 (in the coordinates ξ = Γ^-½ Θ̃, on an orthonormal basis of the range of (TᵀW_a Γ^½)ᵀ), and
 counted in ``unexcited_directions``. So are directions excited so weakly that they would move
 the eigenvalue 1 by less than round-off (a rate h σ² / ‖K‖ < 1e-12 per tick, σ their singular
-value: a time constant of years), which would otherwise read as ρ = 1 + 1e-16. The loop is stable at a path point when the spectral
-radius ρ of the resulting (2n + r)-square map is below 1.
+value: a time constant of years), which would otherwise read as ρ = 1 + 1e-16. The loop is
+stable at a path point when the spectral radius ρ of the resulting (2n + r)-square map is
+below 1.
 
 Closed form (check): with Λ_p = λ I, TᵀN = 0 and no adaptation, the map decouples along the
 generalised eigenvectors of (K, E) into scalar loops with a = μ h (μ an eigenvalue of E⁻¹K)

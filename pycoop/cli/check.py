@@ -3,7 +3,9 @@
 Both loops' sampled-data margins (:func:`pycoop.loop_check.check`): the motion loop's spectral
 radius and largest stable γ + δd/ε, Λ_p and Γ at the scenario's rate, the force loop's delay
 margins, a verdict per loop, the gains derived for keys left "auto" and the settings it
-recommends. Exit 0 when every loop is stable with margin, 1 when one is not, 2 on bad input.
+recommends. Planar and spatial scenarios alike (a spatial one has 6 force channels; its model is
+generated on first use, after the file has been read and validated, so bad input is refused
+first). Exit 0 when every loop is stable with margin, 1 when one is not, 2 on bad input.
 """
 from __future__ import annotations
 
