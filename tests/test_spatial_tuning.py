@@ -35,6 +35,23 @@ def pairs(spatial_cache, tmp_path_factory):
     return out
 
 
+@pytest.mark.parametrize("name", list(arm_pairs.PAIRS))
+def test_start_postures_hold_the_box_at_its_pose(name):
+    # the stored starts (rounded to 1e-4 rad) against Pinocchio's forward kinematics: each tip at
+    # pose · grasp within the rounding, within the URDF limits, away from a singularity
+    import pinocchio as pin
+    from reference_spatial import pose_se3
+    pair = arm_pairs.PAIRS[name]
+    for spec, start in zip(pair.arms, arm_pairs.STARTS[name]):
+        chain = arm_pairs._Chain(spec)
+        q = chain.config(start)
+        err = pin.log6(chain.tip_pose(q).actInv(pose_se3(pair.pose) * pose_se3(spec.grasp))).vector
+        assert np.max(np.abs(err)) < 1e-3, (spec.urdf, err)
+        # (a continuous joint's range is taken as [-π, π]; the starts are rounded to 1e-4 rad)
+        assert all(lo - 1e-4 <= a <= hi + 1e-4 for a, (lo, hi) in zip(start, chain.limits))
+        assert chain.sigma_min(q) > 0.1
+
+
 def chatter(r, start):
     """Largest tick-to-tick torque change after ``start`` s, N m."""
     return float(np.max(np.abs(np.diff(r.tau, axis=0))[r.t[1:] >= start]))
