@@ -89,6 +89,7 @@ def warning_lines(report):
         keys = [k for k in keys if k in ("control.kp", "control.ki")]
     if report["force_loop"]["verdict"] == "stable":
         keys = [k for k in keys if k not in ("control.kp", "control.ki")]
+    keys = [k for k in keys if report["settings"].get(k) != rec[k]]      # only what changes
     if keys:
         out.append("warning: pycoop check recommends " + " ".join(f"--set {k}={_fmt(rec[k]).replace(' ', '')}"
                                                                 for k in keys))
