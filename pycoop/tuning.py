@@ -330,9 +330,15 @@ def force_gains(scenario, overrides=None, *, fraction=FRACTION, keep=()):
     lo, hi = 0.0, 2.0 * (1.0 - kp) / h
     if hi <= 0.0:
         raise ValueError(f"control.kp: {kp:g} in {sc.source} leaves no stable k_i (k_p must be below 1)")
+    def stable(ki):
+        """The sampled loop's characteristic roots inside the unit circle (its closed loop's poles)."""
+        return bool(np.max(np.abs(np.roots(delay.sampled_data_polynomial(kp, ki, h, d)))) < 1.0)
+
     while hi - lo > 1e-4 * hi:
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if delay.sampled_data_stable(kp, mid, h, d) else (lo, mid)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    if not delay.sampled_data_stable(kp, lo, h, d):      # the same verdict from python-control's poles
+        raise RuntimeError(f"force_gains: k_i = {lo:g} 1/s is not stable by the closed loop's poles")
     ki = fraction * lo
     why["control.ki"] = (f"{fraction:.2f} of its sampled-data limit {lo:.4g} 1/s at k_p = {kp:g}, h = {h:g} s and "
                          f"a force delay of {d} periods")

@@ -120,6 +120,25 @@ def test_pairs_run_12_s_with_every_gain_auto(pairs, name):
     assert chatter(r, 11.0) < 0.1                         # N m per tick; measured at most 0.05
 
 
+def test_force_pi_auto_is_a_third_of_the_sampled_limit():
+    # no model needed: the rate and the force delay. References: with no delay the sampled loop
+    # is stable while σ = k_p + k_i h/2 < 1 (pycoop.delay, _sampled_crossover), so the limit is
+    # 2(1 − k_p)/h; with a delay of d periods the continuous closed form (README "Delay margin")
+    # puts it at (π/2 + asin k_p) √(1 − k_p²) / ((d + 1) h), which the sampled limit nears
+    import math
+    from pycoop import delay
+    h, kp = 1e-3, tuning.FORCE_KP
+    rec = tuning.force_gains("seed", {"control.force_delay": 0.0})
+    assert rec["control.kp"] == kp
+    assert rec["control.ki"] == pytest.approx(tuning.FRACTION * 2.0 * (1.0 - kp) / h, rel=2e-4)
+    rec = tuning.force_gains("seed", {"control.force_delay": 0.005})
+    continuous = (0.5 * math.pi + math.asin(kp)) * math.sqrt(1.0 - kp * kp) / (6 * h)
+    assert rec["control.ki"] == pytest.approx(tuning.FRACTION * continuous, rel=0.05)   # measured 3 %
+    limit = rec["control.ki"] / tuning.FRACTION
+    assert delay.sampled_data_stable(kp, 0.999 * limit, h, 5) and not delay.sampled_data_stable(kp, 1.001 * limit, h, 5)
+    assert "0.33 of its sampled-data limit" in rec["why"]["control.ki"]
+
+
 def test_check_works_on_spatial_scenarios(pairs, capsys):
     path = str(pairs["z1_ur3"])
     assert main(["check", path, "--points", "6", "--json"]) == 0
