@@ -52,12 +52,12 @@ def _spatial_schema():
                     "both arms' starts are chosen; auto: the pose at arms[0].start"),
     }
     control = schema["control"]
-    # the motion-loop analysis that derives "auto" gains (pycoop.tuning) is planar so far: a
-    # spatial scenario gets fixed defaults, sized for UR5-class arms at 1 kHz
-    for key, value in (("gamma", 20.0), ("lambda_p", 10.0), ("boundary_layer", 0.05), ("adaptation_gain", 100.0)):
-        control[key] = dict(control[key], default=value, doc=control[key]["doc"].split("; auto")[0])
     for key in ("kp", "ki", "lambda_p"):
         control[key] = dict(control[key], kind="gain6")
+    # the force PI from the rate and the force delay (pycoop.tuning.force_gains), as the motion gains
+    control["kp"] = dict(control["kp"], default=AUTO, doc=control["kp"]["doc"] + "; auto: half its limit 1")
+    control["ki"] = dict(control["ki"], default=AUTO, doc=control["ki"]["doc"] + "; auto: a third of its "
+                         "sampled-data limit at the rate and force delay")
     control["arm_disturbance_bound"] = six(control["arm_disturbance_bound"])
     control["object_disturbance_bound"] = six(control["object_disturbance_bound"])
     control["adapt"] = dict(control["adapt"], default=list(_OBJECT_ADAPT))

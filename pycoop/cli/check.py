@@ -3,7 +3,9 @@
 Both loops' sampled-data margins (:func:`pycoop.loop_check.check`): the motion loop's spectral
 radius and largest stable γ + δd/ε, Λ_p and Γ at the scenario's rate, the force loop's delay
 margins, a verdict per loop, the gains derived for keys left "auto" and the settings it
-recommends. Exit 0 when every loop is stable with margin, 1 when one is not, 2 on bad input.
+recommends. Planar and spatial scenarios alike (a spatial one has 6 force channels; its model is
+generated on first use, after the file has been read and validated, so bad input is refused
+first). Exit 0 when every loop is stable with margin, 1 when one is not, 2 on bad input.
 """
 from __future__ import annotations
 
@@ -87,6 +89,7 @@ def warning_lines(report):
         keys = [k for k in keys if k in ("control.kp", "control.ki")]
     if report["force_loop"]["verdict"] == "stable":
         keys = [k for k in keys if k not in ("control.kp", "control.ki")]
+    keys = [k for k in keys if report["settings"].get(k) != rec[k]]      # only what changes
     if keys:
         out.append("warning: pycoop check recommends " + " ".join(f"--set {k}={_fmt(rec[k]).replace(' ', '')}"
                                                                 for k in keys))
@@ -98,12 +101,7 @@ def run(args):
     from ..loop_check import check
     if args.points < 1:
         raise ValueError(f"--points: expected a positive integer, got {args.points}")
-    scenario = scenario_from_args(args)
-    if scenario.kind == "spatial":
-        import sys
-        print(f"pycoop check: {scenario.source} is spatial; the motion-loop analysis is planar so far. The force "
-              f"loop's margins of its 6 channels: pycoop margins --scenario {args.scenario}", file=sys.stderr)
-        return 2
+    scenario = scenario_from_args(args)         # refuses bad input before any model is generated
     report = check(scenario, points=args.points)
     if args.json:
         print(json.dumps(report, default=_json_default))
