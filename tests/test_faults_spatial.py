@@ -342,14 +342,16 @@ def test_the_new_fields_are_in_the_params_file(scenario, tmp_path):
 
 def test_without_urdf_velocity_limits_the_speed_limit_is_a_multiple_of_the_paths(scenario, run, monkeypatch):
     # the URDF's velocity limits taken away: max_speed = PATH_FACTOR × the largest joint speed of
-    # the desired path; reference: the closed-loop run follows the path to 1e-2 rad, so its
-    # largest measured arm-a speed is the path's to a few per cent
+    # the desired path (either arm); reference: the closed-loop run follows the path to 1e-2 rad,
+    # so its largest joint speed (arm a measured, arm b's by differences) is the path's to a few per cent
     from pycoop.urdf import Chain
     given = Chain.joint_limits
     monkeypatch.setattr(Chain, "joint_limits", lambda self: dict(given(self), velocity=np.full(6, np.inf)))
     assert not limits.urdf_speeds_known(scenario)
     speed = Controller(scenario).limits["max_speed"] / limits.PATH_FACTOR
-    assert speed == pytest.approx(np.abs(pycoop.simulate(scenario, duration=6.0).dq).max(), rel=0.05)
+    run6 = pycoop.simulate(scenario, duration=6.0)
+    rate_b = np.gradient(run6.q[:, 6:], run6.t, axis=0)
+    assert speed == pytest.approx(max(np.abs(run6.dq).max(), np.abs(rate_b).max()), rel=0.05)
     # a set limits.speed needs no path; an auto one is not derived without it
     assert Controller(scenario.with_overrides({"limits.speed": 2.5})).limits["max_speed"] == 2.5
     with pytest.raises(ValueError, match="speed_need"):
