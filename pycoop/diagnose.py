@@ -9,7 +9,13 @@ precursors, each with the time it began:
   its scale (the larger of its initial and true values) from where it began, or a mass or
   inertia estimate turns negative;
 - **the force loop**: the internal-force error grows to ``GROWTH`` times what it was a
-  second earlier on some channel (N, or N m for a moment).
+  second earlier on some channel (N, or N m for a moment);
+- **the arms off their path**: arm a's position error passes ``TRACKING`` rad on a joint (the
+  arms sag or lift: a poor initial estimate under a soft Λ_p), named with the initial
+  estimates where they are off the true values by more than ``ESTIMATE_OFF`` times;
+- **a measurement at its limit**, when the controller refused one (an implausible
+  measurement): the joint speed, force, position or closure residual nearest its limit
+  (``[limits]``) over the last ``_WINDOW`` ticks, named by arm, joint and key.
 
 The keys to change come from the two-loop check (:func:`pycoop.loop_check.check`, passed in
 or computed with few path points), with the values it recommends: when the motion loop is
@@ -27,7 +33,7 @@ import numpy as np
 
 from .units import force_channels, theta_kind, theta_unit
 
-__all__ = ["CHATTER", "RUNAWAY", "GROWTH", "explain"]
+__all__ = ["CHATTER", "RUNAWAY", "GROWTH", "TRACKING", "ESTIMATE_OFF", "explain"]
 
 #: Tick-to-tick torque change [N m] that counts as chatter when it alternates in sign.
 CHATTER = 1.0
@@ -36,7 +42,13 @@ RUNAWAY = 5.0
 #: Growth of the force error over one second that counts as the force loop growing.
 GROWTH = 10.0
 
+#: Arm a's position error [rad, m] that counts as the arms leaving their path.
+TRACKING = 0.1
+#: Ratio of an initial estimate to the true value (either way) that counts as far off.
+ESTIMATE_OFF = 2.0
+
 _WINDOW = 20          # ticks
+_IMPLAUSIBLE = "implausible measurement"
 
 
 def _with_unit(unit):
@@ -109,6 +121,73 @@ def _force_growth(r):
                        "detail": (f"the internal-force error on {ch.name} grew past {GROWTH:g}x its earlier "
                                   f"largest value at t = {r.t[k]:.3f} s (to {ef[-1, j]:.3g} {ch.unit} at the end)")}
     return out
+
+
+def _joint_name(scenario, arm, k):
+    chains = getattr(scenario, "chains", None)
+    return f"joint {k + 1} ({chains[arm].joints[k].name!r})" if chains else f"joint {k + 1}"
+
+
+def _off_path(r):
+    e = np.abs(r.e_p)
+    hits = np.flatnonzero(np.max(e, axis=1) > TRACKING)
+    if hits.size == 0:
+        return None
+    k = int(hits[0])
+    j = int(np.argmax(e.max(axis=0)))
+    where = _joint_name(r.scenario, 0, j) if r.scenario is not None else f"joint {j + 1}"
+    detail = (f"arm a's position error passed {TRACKING:g} rad at t = {r.t[k]:.3f} s (at most {e[:, j].max():.3g} rad, "
+              f"on its {where})")
+    off = []
+    if r.scenario is not None:
+        est = r.scenario.sections["estimates"]
+        true_m = r.scenario.object_mass
+        if not 1 / ESTIMATE_OFF <= est["object_mass"] / true_m <= ESTIMATE_OFF:
+            off.append(f"estimates.object_mass = {est['object_mass']:.4g} kg against [object] mass {true_m:.4g} kg")
+    if off:
+        detail += "; the initial estimate is far off: " + ", ".join(off)
+    return {"kind": "off the path", "time_s": float(r.t[k]), "estimates_off": bool(off), "detail": detail}
+
+
+def _limit_ratios(r, limits):
+    """(ratio to its limit, what, key) of each measured channel over the last ticks."""
+    tail = slice(max(len(r.t) - _WINDOW, 0), len(r.t))
+    n = r.dq.shape[1]
+    rates = [np.abs(r.dq[tail])]
+    if len(r.t) > 2:
+        rates.append(np.abs(np.gradient(r.q[:, n:], r.t, axis=0)[tail]))
+    out = []
+    for arm, rate in enumerate(rates):
+        j = int(np.argmax(rate.max(axis=0)))
+        value = float(rate[:, j].max())
+        out.append((value / limits["max_speed"], f"arm {'ab'[arm]}'s {_joint_name(r.scenario, arm, j)} at "
+                    f"{value:.4g} rad/s against limits.speed {limits['max_speed']:.4g} rad/s", "limits.speed"))
+    position = np.abs(r.q[tail]) / np.asarray(limits["max_position"])[None, :]
+    i = int(np.argmax(position.max(axis=0)))
+    out.append((float(position[:, i].max()), f"arm {'ab'[i // n]}'s {_joint_name(r.scenario, i // n, i % n)} at "
+                f"{np.abs(r.q[tail, i]).max():.4g} against limits.position {limits['max_position'][i]:.4g}",
+                "limits.position"))
+    force = float(np.abs(r.f[tail]).max())
+    out.append((force / limits["max_force"], f"the measured internal force at {force:.4g} against limits.force "
+                f"{limits['max_force']:.4g}", "limits.force"))
+    if "max_closure" in limits and r.closure.size:
+        value = float(np.max(r.closure[tail]))
+        out.append((value / limits["max_closure"], f"arm b's closure residual at {value:.3g} against limits.closure "
+                    f"{limits['max_closure']:.3g}", "limits.closure"))
+    return out
+
+
+def _at_limit(r):
+    if not r.diverged or not r.cause.startswith(_IMPLAUSIBLE) or r.scenario is None or len(r.t) < 2:
+        return None
+    from .controller import Controller
+    try:
+        limits = Controller(r.scenario).limits
+    except Exception:            # the explanation must not hide the divergence itself
+        return None
+    ratio, what, key = max(_limit_ratios(r, limits), key=lambda item: item[0])
+    return {"kind": "measurement at its limit", "time_s": float(r.t[-1]), "key": key,
+            "detail": f"the measurement nearest its limit before the refusal was {what} ({100 * ratio:.3g} %)"}
 
 
 _VELOCITY = ("control.gamma", "control.boundary_layer")
@@ -192,7 +271,8 @@ def explain(result, report=None, *, check=True):
         check's verdicts, or None), ``keys`` ({key: recommended value}), ``text`` and
         ``advice`` (``text`` without its first sentence, the failure itself).
     """
-    before = [p for p in (_chatter(result), _runaway(result), _force_growth(result)) if p is not None]
+    before = [p for p in (_chatter(result), _runaway(result), _force_growth(result), _off_path(result),
+                          _at_limit(result)) if p is not None]
     before.sort(key=lambda p: p["time_s"])
     kinds = {p["kind"] for p in before}
     if report is None and check and result.scenario is not None:
@@ -210,7 +290,8 @@ def explain(result, report=None, *, check=True):
     if before:
         parts.append("Before that: " + "; then ".join(p["detail"] for p in before) + ".")
     else:
-        parts.append("No torque chatter, runaway estimate or growing force error came before it.")
+        parts.append("No torque chatter, runaway estimate, growing force error or large position error came "
+                     "before it.")
     if verdicts[0] is not None:
         parts.append(f"The check finds the motion loop {verdicts[0]} and the force loop {verdicts[1]}.")
         limit = _limit_sentence(report)
@@ -219,6 +300,10 @@ def explain(result, report=None, *, check=True):
     if keys:
         parts.append("Change " + ", ".join(f"{k} = {_fmt(v)}" for k, v in keys.items())
                      + " (the values pycoop check recommends).")
+    off = next((p for p in before if p["kind"] == "off the path"), None)
+    if off is not None and off["estimates_off"]:
+        parts.append("Set [estimates] object_mass and object_inertia near the object's own values (the arms "
+                     "left their path under a poor initial estimate before the adaptation caught up).")
     return {"cause": result.cause, "fail_time_s": result.fail_time if result.diverged else None,
             "before": before, "motion_loop": verdicts[0], "force_loop": verdicts[1], "keys": keys,
             "text": " ".join(parts), "advice": " ".join(parts[1:])}

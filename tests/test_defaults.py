@@ -227,3 +227,41 @@ def test_short_sweep_is_not_all_unstable():
     assert list(res.unstable()) == [False, False, True]
     assert all(r["force_error_growth"] < 0.1 for r in res.rows[:2])
     assert all(math.isfinite(r["final_force_error_fx_N"]) for r in res.rows)
+
+
+def _fake_run(scenario, n_ticks=40, cause="", dq_last=None):
+    """A SimResult-like record of a seed-sized run (n = 3) at rest, for the diagnosis' precursors."""
+    from types import SimpleNamespace
+    k = n_ticks
+    dq = np.zeros((k, 3))
+    if dq_last is not None:
+        dq[-1] = dq_last
+    return SimpleNamespace(t=np.arange(k) * 1e-3, e_p=np.zeros((k, 3)), q=np.zeros((k, 6)), dq=dq,
+                           f=np.zeros((k, 3)), closure=np.zeros(k), tau=np.zeros((k, 6)),
+                           theta_hat=np.zeros((k, 1)), theta_true=np.zeros(1), theta_names=("object.m",),
+                           e_f=np.zeros((k, 3)), diverged=bool(cause), cause=cause,
+                           fail_time=(k - 1) * 1e-3, scenario=scenario)
+
+
+def test_divergence_names_the_arms_off_their_path_and_a_far_initial_estimate():
+    """Reference: the record itself (arm a's joint 2 off by 0.5 rad from tick 10; an estimate 5x
+    the seed's object mass)."""
+    sc = pycoop.load_scenario("seed")
+    heavy = sc.with_overrides({"estimates.object_mass": 5.0 * sc.object_mass})
+    run = _fake_run(heavy)
+    run.e_p[10:, 1] = 0.5
+    out = diagnose.explain(run, check=False)
+    (off,) = [p for p in out["before"] if p["kind"] == "off the path"]
+    assert off["time_s"] == pytest.approx(0.010) and "joint 2" in off["detail"]
+    assert "estimates.object_mass" in off["detail"] and "[estimates] object_mass" in out["text"]
+    assert not [p for p in diagnose.explain(_fake_run(sc), check=False)["before"] if p["kind"] == "off the path"]
+
+
+def test_a_refused_measurement_names_the_channel_nearest_its_limit():
+    """Reference: the controller's own limits (pycoop.Controller(seed).limits); arm a's joint 3
+    measured at 99 % of limits.speed on the last tick."""
+    sc = pycoop.load_scenario("seed")
+    speed = pycoop.Controller(sc).limits["max_speed"]
+    run = _fake_run(sc, cause="implausible measurement (...)", dq_last=[0.0, 0.0, 0.99 * speed])
+    (at,) = [p for p in diagnose.explain(run, check=False)["before"] if p["kind"] == "measurement at its limit"]
+    assert at["key"] == "limits.speed" and "arm a's joint 3" in at["detail"] and "(99 %)" in at["detail"]
