@@ -167,6 +167,9 @@ class Scenario:
     #: "auto" (their ``start`` above is the one ``pycoop.placement`` chose)
     object_start: object = AUTO
     auto_starts: tuple = ()
+    #: spatial: the ``[estimates]`` keys given as "auto" (their value in ``sections`` is the
+    #: one ``pycoop.spatial.resolve_estimates`` derived from ``[object]``)
+    auto_estimates: tuple = ()
 
     def get(self, section, key):
         return self.sections[section][key]
@@ -216,6 +219,8 @@ class Scenario:
             raw["arms"] = [{"base": list(a.base), "grasp": list(a.grasp), "elbow": a.elbow,
                             "links": [vars(link).copy() for link in a.links]} for a in self.arms]
         raw.update(copy.deepcopy(self.sections))
+        for key in self.auto_estimates:
+            raw["estimates"][key] = AUTO
         return raw
 
 
@@ -398,9 +403,12 @@ def _build_spatial(raw, name, source, base_dir):
         arms.append(_table(arm_raw, "arm", f"arms[{i}]", source, "spatial"))
     placed = spatial.build_arms(arms, base_dir or ".", source)
     sections = {s: _table(raw.get(s, {}), s, s, source, "spatial") for s in EXPERIMENT}
+    auto_estimates = tuple(k for k, v in sections["estimates"].items() if v == AUTO)
+    sections["estimates"] = spatial.resolve_estimates(sections["estimates"], obj["mass"], obj["inertia"])
     _check_control(sections["control"], tuple(urdf.theta_names()), source)
     scenario = Scenario(name, source, world["gravity"], tuple(a for a, _ in placed), obj["mass"], obj["inertia"],
-                        sections, "spatial", tuple(c for _, c in placed), str(base_dir), obj["start"])
+                        sections, "spatial", tuple(c for _, c in placed), str(base_dir), obj["start"],
+                        auto_estimates=auto_estimates)
     if obj["start"] != AUTO or any(a.start == AUTO for a in scenario.arms):
         from .placement import with_chosen_starts
         scenario = with_chosen_starts(scenario)

@@ -22,11 +22,13 @@ from . import urdf
 from .errors import ScenarioError
 
 __all__ = ["SPATIAL_SCHEMA", "is_spatial", "build_arms", "description", "pack_kin", "pack_theta",
-           "model_library_for", "path_parameters", "PATH_NAMES"]
+           "model_library_for", "path_parameters", "PATH_NAMES", "ESTIMATE_FACTOR", "resolve_estimates"]
 
 #: parameters of the path kernel (symbolic/spatial_path.py), in order
 PATH_NAMES = ("start_x", "start_y", "start_z", "roll", "pitch", "yaw", "radius", "height", "period",
               "amplitude_x", "amplitude_y", "amplitude_z", "harmonic_x", "harmonic_y", "harmonic_z")
+#: an "auto" initial estimate of the object's mass and inertia: this × the object's own
+ESTIMATE_FACTOR = 1.25
 _OBJECT_ADAPT = ["object.m", "object.Ixx", "object.Ixy", "object.Iyy", "object.Ixz", "object.Iyz", "object.Izz"]
 
 
@@ -78,9 +80,25 @@ def _spatial_schema():
     dist = schema["disturbance"]
     for key in ("arm_offset", "arm_amplitude", "object_offset", "object_amplitude"):
         dist[key] = six(dist[key])
-    schema["estimates"]["object_inertia"] = _k([0.1, 0.1, 0.1, 0.0, 0.0, 0.0], "vec6", None,
-                                               "initial estimate of the object's inertia (as [object] inertia), kg m^2")
+    schema["estimates"]["object_mass"] = _k(AUTO, "real", "pos", "initial estimate of the object's mass, kg; auto: "
+                                            f"{ESTIMATE_FACTOR:g} × [object] mass")
+    schema["estimates"]["object_inertia"] = _k(AUTO, "vec6", None,
+                                               "initial estimate of the object's inertia (as [object] inertia), kg m^2; "
+                                               f"auto: {ESTIMATE_FACTOR:g} × [object] inertia")
     return schema
+
+
+def resolve_estimates(estimates, mass, inertia):
+    """``[estimates]`` with an "auto" object mass or inertia replaced by ESTIMATE_FACTOR × the
+    object's own (a start off by a known amount, which the adaptation visibly corrects, and close
+    enough that the arms stay on their path while it does; set your best estimate for a robot)."""
+    from .scenario import AUTO
+    out = dict(estimates)
+    if out["object_mass"] == AUTO:
+        out["object_mass"] = ESTIMATE_FACTOR * float(mass)
+    if out["object_inertia"] == AUTO:
+        out["object_inertia"] = tuple(ESTIMATE_FACTOR * float(v) for v in inertia)
+    return out
 
 
 SPATIAL_SCHEMA = _spatial_schema()
