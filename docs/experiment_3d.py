@@ -1,4 +1,4 @@
-"""The figures of the README's "The 3-D experiment" section, from one run of this script.
+"""The figures and tables of docs/experiment-3d.md, from one run of this script.
 
     python docs/experiment_3d.py [--quick]
 

@@ -1,12 +1,12 @@
-"""The README's speed tables, rendered from ONE ``pycoop bench --json`` run.
+"""The speed tables of the manual (docs/speed.md), rendered from ONE ``pycoop bench --json`` run.
 
     pycoop bench --json --plot docs/figures > docs/bench.json
-    python docs/speed_section.py docs/bench.json [--readme README.md]
+    python docs/speed_section.py docs/bench.json [--readme docs/speed.md]
 
-prints markdown (the tables of "Speed" and "Speed, spatial"); with ``--readme`` it writes them into
-that file instead, each table replacing the one with the same header row in its "## Speed" section.
-The prose around them in the README quotes the same run. Every number comes from the JSON; nothing
-is typed in.
+prints markdown (the planar, spatial and work-precision tables); with ``--readme`` it writes them
+into that page instead, each table replacing the one with the same header row (in the page's
+"## Speed" section where it has one, as a README would, else anywhere in the page). The prose
+around them quotes the same run. Every number comes from the JSON; nothing is typed in.
 """
 import json
 import sys
@@ -115,11 +115,16 @@ def _tables(r):
 
 
 def write_readme(r, path):
-    """Replace, in the "## Speed" section of ``path``, every table whose header row matches one
-    of the run's tables. Raises ValueError naming a table the section does not have."""
+    """Replace, in the "## Speed" section of ``path`` (the whole page if it has none), every table
+    whose header row matches one of the run's tables. Raises ValueError naming a table the section
+    does not have."""
     text = Path(path).read_text(encoding="utf-8")
-    start = text.index("\n## Speed")
-    end = text.index("\n## ", start + 1)
+    if "\n## Speed" in text:
+        start = text.index("\n## Speed")
+        end = text.find("\n## ", start + 1)
+        end = len(text) if end < 0 else end
+    else:
+        start, end = 0, len(text)
     section = text[start:end]
     for table in _tables(r):
         lines = section.split("\n")

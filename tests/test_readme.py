@@ -1,9 +1,11 @@
-"""Every C and Python snippet of README.md, extracted and run as printed.
+"""Every C and Python snippet of README.md and of the manual's pages that carry them, extracted
+and run as printed.
 
-Python blocks run in one namespace (in order, as a reader pastes them) with the working
-directory in tmp_path; the C block is compiled strictly against the installed runtime and model
-library (paths from ``pycoop info --json``) with cbuild/examples/params_file.c beside it, and
-run on the seed's parameter file."""
+Python blocks run in one namespace (in order: the README's, then the pages' in the order of
+``PAGES``, as a reader pastes them) with the working directory in tmp_path; the C block (in
+docs/embedding.md) is compiled strictly against the installed runtime and model library (paths
+from ``pycoop info --json``) with cbuild/examples/params_file.c beside it, and run on the seed's
+parameter file."""
 import json
 import re
 import shutil
@@ -15,16 +17,21 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-README = (ROOT / "README.md").read_text()
+#: the files whose snippets run, in reading order
+PAGES = ("README.md", "docs/python-api.md", "docs/sweeps.md", "docs/embedding.md")
 
 
-def blocks(language):
-    """The README's fenced blocks of ``language``, in order."""
-    return re.findall(rf"^```{language}\n(.*?)^```", README, flags=re.S | re.M)
+def blocks(language, pages=PAGES):
+    """The fenced blocks of ``language`` in ``pages``, in order."""
+    return [block for page in pages
+            for block in re.findall(rf"^```{language}\n(.*?)^```", (ROOT / page).read_text(encoding="utf-8"),
+                                    flags=re.S | re.M)]
 
 
-def test_readme_has_the_snippets_this_file_runs():
-    assert len(blocks("python")) >= 2 and len(blocks("c")) == 1
+def test_pages_have_the_snippets_this_file_runs():
+    assert len(blocks("python", ["README.md"])) == 1
+    assert len(blocks("python", ["docs/python-api.md"])) == 1 and len(blocks("python", ["docs/sweeps.md"])) == 1
+    assert len(blocks("c")) == 1 and len(blocks("c", ["docs/embedding.md"])) == 1
 
 
 def test_python_snippets_run(tmp_path, monkeypatch):
@@ -32,9 +39,11 @@ def test_python_snippets_run(tmp_path, monkeypatch):
     import matplotlib
     matplotlib.use("Agg")
     namespace = {}
-    for code in blocks("python"):
-        exec(compile(code, "README.md", "exec"), namespace)
-    # the API block's run and the sweep block's table
+    for page in PAGES:
+        for code in blocks("python", [page]):
+            exec(compile(code, page, "exec"), namespace)
+    # the README's run (kp = 0.8), the API page's run and the sweep page's table
+    assert namespace["run"].summary()["final_position_error_rad"] < 1e-3
     assert namespace["r"].summary()["final_position_error_rad"] < 1e-3
     res = namespace["res"]
     assert len(res.rows) == 5 * 11 and (tmp_path / "out" / "kp_delay_py" / "results.csv").exists()
@@ -58,7 +67,7 @@ def test_c_snippet_compiles_as_printed_and_runs(tmp_path):
     assert out.returncode == 0, out.stderr
     values = [float(v) for v in re.findall(r"[-+]?\d\.\d+e[-+]\d+", out.stdout)]
     assert len(values) == 4
-    # after 1 s of the seed, the position error is below 1 mrad (README, seed experiment:
+    # after 1 s of the seed, the position error is below 1 mrad (docs/seed-experiment.md:
     # 0.34 mrad over the last second of 12 s) and the force error below 1 N per channel
     assert abs(values[0]) < 1e-3 and np.all(np.abs(values[1:]) < 1.0)
     usage = subprocess.run(["./my_loop"], cwd=tmp_path, capture_output=True, text=True)
