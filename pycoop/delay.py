@@ -1,7 +1,7 @@
 """Delay analysis of the internal-force PI loop (section 4 of the paper).
 
 Each internal-force channel is a scalar loop.  With the delayed control law
-(README, "Corrections to the paper", item 7)
+(docs/corrections.md, item 7)
 
     f_c(t) = f_d(t) + k_p e_f(t - Δt) + k_i ∫ e_f(τ - Δt) dτ,      f_c - f = α,
 
@@ -14,7 +14,7 @@ and the characteristic equation is the quasi-polynomial
 
     s + (k_p s + k_i) e^{-s Δt} = 0.
 
-Closed form (derived in the README ("Delay margin")): for ``0 <= kp < 1``
+Closed form (derived in docs/delay.md): for ``0 <= kp < 1``
 
     |G1(jω)| = 1   at   ω_g = k_i / sqrt(1 - k_p²)               [rad/s]
     ∠G1(jω_g) = -90° + atan(k_p ω_g / k_i) = -90° + asin(k_p)
@@ -37,7 +37,7 @@ see :func:`sampled_data_polynomial`.
 
 References
 ----------
-.. [1] The paper, section 4, eqs. (30)-(33); the README, "Corrections to the paper", items 7 and 8.
+.. [1] The paper, section 4, eqs. (30)-(33); docs/corrections.md, items 7 and 8.
 """
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ Two kinds of numbers live here:
   ticks of a run, scenario file size, TOML nesting depth, and the length of a value echoed in
   an error message.
 
-See the README, "Faults and limits".
+See docs/faults.md.
 """
 import math
 

@@ -75,7 +75,7 @@ What is approximated
 
 References
 ----------
-.. [1] The paper, section 3 (motion controller, eqs. 17-27); README "Corrections" 5 and 6.
+.. [1] The paper, section 3 (motion controller, eqs. 17-27); docs/corrections.md, items 5 and 6.
 .. [2] E. I. Jury, *Theory and Application of the z-Transform Method*, 1964 (the stability
        test used in the closed form).
 """

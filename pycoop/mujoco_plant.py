@@ -24,7 +24,7 @@ higher cost; RK4 is 4× the cost and MuJoCo's constraint solver (the welds) is t
 the integration of smooth dynamics. The welds' damping is in the constraint solver (``solref``), so
 no implicit damping is needed for stability.
 
-Internal wrench from the welds (SPATIAL.md): F_i is the wrench arm i applies to the object at its
+Internal wrench from the welds (docs/conventions.md): F_i is the wrench arm i applies to the object at its
 grasp point (the tip frame's origin), world axes. MuJoCo's arm equation is
 M q̈ + c = τ + qfrc_constraint and ours is M q̈ + c + J_iᵀ F_i = τ, and with contacts and joint limits
 off the only constraint rows touching arm i's joints are weld i's, so

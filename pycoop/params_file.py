@@ -8,7 +8,7 @@ model's lengths, the fixed per-joint/per-channel arrays whole (PYCOOP_MAX_DOF va
 ``x0``: the initial state (q, q̇) of arm a. Each line is the name and its values separated by
 blanks; reals are written with ``repr`` (17 significant digits, exact round trip through
 strtod); ``#`` starts a comment line. The C reader is cbuild/examples/params_file.c; the
-format is documented in cbuild/examples/params_file.h and the README ("Embedding").
+format is documented in cbuild/examples/params_file.h and docs/embedding.md ("The parameter file").
 """
 import ctypes
 from pathlib import Path

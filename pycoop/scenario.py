@@ -3,7 +3,7 @@
 The fixed tables ``[world]``, ``[[arms]]`` (with ``[[arms.links]]``) and ``[object]`` describe
 the mechanism; ``[control]``, ``[sim]``, ``[trajectory]``, ``[desired_force]``,
 ``[disturbance]`` and ``[estimates]`` describe the experiment. Every key, its unit and
-its default is in ``SCHEMA`` (and in the README). Values are validated once, at load.
+its default is in ``SCHEMA`` (and in docs/scenarios.md). Values are validated once, at load.
 
 Parsing is pure: it needs no compiled library or manifest. Whether the start of the
 trajectory can be grasped (reachable, not singular) is checked where a model is built

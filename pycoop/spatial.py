@@ -1,4 +1,4 @@
-"""Spatial scenarios: two 6-DOF arms from URDF chains carrying one object (SPATIAL.md).
+"""Spatial scenarios: two 6-DOF arms from URDF chains carrying one object (docs/spatial.md).
 
 A scenario is spatial when its ``[[arms]]`` name URDF files (``urdf``, ``base_link``,
 ``tip_link``, ``base``, ``grasp``, ``start``); ``[world] gravity`` then has 3 numbers and

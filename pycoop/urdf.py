@@ -5,7 +5,7 @@
 every fixed joint between them folded in), the tip frame in the last moving link's frame, and per
 moving link its inertial parameters with every link attached to it by fixed joints merged in
 (Pinocchio's dynamic parameters). ``description``, ``arm_kin``, ``arm_theta``, ``object_theta``,
-``kin_names`` and ``theta_names`` lay these out as fixed by ``spatial_layout.md`` (the contract
+``kin_names`` and ``theta_names`` lay these out as fixed by ``docs/model-layout.md`` (the contract
 with ``symbolic/``); ``pose_matrix`` turns a scenario pose ``[x, y, z, roll, pitch, yaw]`` into a
 4×4 transform with URDF's fixed-axis convention R = Rz(yaw) Ry(pitch) Rx(roll).
 
@@ -440,7 +440,7 @@ def read_chain(path, base_link, tip_link, where, moving_joints=TASK_DIM):
 
 
 def description(chains):
-    """The structure of the spatial model (spatial_layout.md), JSON-serialisable.
+    """The structure of the spatial model (docs/model-layout.md), JSON-serialisable.
 
     Parameters
     ----------
@@ -563,7 +563,7 @@ def object_theta(mass, inertia, where="object"):
 
 
 def kin_names():
-    """Names of the 219 kin entries, in order (spatial_layout.md)."""
+    """Names of the 219 kin entries, in order (docs/model-layout.md)."""
     names = ["gravity_x", "gravity_y", "gravity_z"]
     frames = ["base", *(f"joint{k}" for k in range(1, TASK_DIM + 1)), "tip", "grasp"]
     for tag in _TAGS:
@@ -572,7 +572,7 @@ def kin_names():
 
 
 def theta_names():
-    """Names of the 127 Θ entries, in order (spatial_layout.md)."""
+    """Names of the 127 Θ entries, in order (docs/model-layout.md)."""
     names = [f"{tag}.link{k}.{field}" for tag in _TAGS for k in range(1, TASK_DIM + 1)
              for field in _LINK_FIELDS]
     return names + [f"object.{field}" for field in _OBJECT_FIELDS]

@@ -3,7 +3,7 @@
 A planar scenario (``[world] gravity`` of 2 numbers) may name each arm's URDF chain instead of
 its ``[[arms.links]]``: ``urdf``, ``base_link``, ``tip_link`` (defaults ``base_link``, ``tool0``),
 ``base = [x, y, θ]`` (the pose of base_link in the plane), ``grasp = [x, y, angle]`` and
-``elbow``. The chain must be what DESIGN.md's planar arm is: three revolute joints about +z;
+``elbow``. The chain must be what docs/conventions.md's planar arm is: three revolute joints about +z;
 joint k+1 (and the tip frame) at ``(l_k, 0, 0)`` in link k's frame, without rotation; each link's
 centre of mass on its x-axis (any height z). Then link k has length l_k, mass m_k, ``com`` = c_x
 and ``inertia`` = I_zz about the centre of mass, and the scenario is the planar model's, so its

@@ -2,7 +2,7 @@
 
 Everything is built on the full joint vector q_t = (q, q_c) as symbols and differentiated
 in time along q̇_t = T q̇; ``substitute_closure`` then replaces q_c by Ω(q).
-Corrections to the paper (README, "Corrections"): ẋ = J_t q̇_t (eq. 5); G = AᵀG_o + G_t
+Corrections to the paper (docs/corrections.md): ẋ = J_t q̇_t (eq. 5); G = AᵀG_o + G_t
 (eq. 16); Ȧ includes the derivative of D⁺, which depends on φ (eq. 7).
 """
 from dataclasses import dataclass

@@ -1,6 +1,6 @@
 """The planar rigid object: Newton–Euler terms, grasp matrices D_i, D⁺ and P.
 
-Choices (README, "Internal force"):
+Choices (docs/conventions.md, internal wrench):
 - D⁺ = ½ [D_a⁻¹, D_b⁻¹]: each arm carries half of the object's wrench (a left
   inverse of D, not the Moore–Penrose one, which would mix units of m and rad).
 - P = [D_a⁻ᵀ R̃; −D_b⁻ᵀ R̃], R̃ = blockdiag(R(φ), 1): f is the squeeze wrench in the

@@ -4,7 +4,7 @@ Forward kinematics, the tip Jacobian and recursive Newton–Euler dynamics with 
 parameters as symbols. Everything is recursive over the links, so the expressions grow like
 the number of joints n (no expanded Lagrangian, no symbolic mass matrix differentiated in q).
 
-Conventions (SPATIAL.md):
+Conventions (docs/conventions.md, Spatial):
 - every link frame is the frame of its (moving) joint; joint k's placement (``Placement``) is
   its origin in the frame of moving link k − 1 (base_link for k = 1), with fixed joints folded in;
 - spatial vectors are (linear, angular); a link's twist is (velocity of its frame origin, ω) in

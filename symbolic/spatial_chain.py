@@ -44,19 +44,19 @@ _OBJECT_KEYS = ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
 
 def kin_names():
-    """The 219 kin names of spatial_layout.md, in order."""
+    """The 219 kin names of docs/model-layout.md, in order."""
     return ("gravity_x", "gravity_y", "gravity_z") + tuple(
         f"{tag}.{part}.{key}" for tag in ARMS for part in _PARTS for key in PLACEMENT_KEYS)
 
 
 def theta_names():
-    """The 127 Θ names of spatial_layout.md, in order."""
+    """The 127 Θ names of docs/model-layout.md, in order."""
     return tuple(f"{tag}.link{k}.{key}" for tag in ARMS for k in range(1, N_JOINTS + 1)
                  for key in _LINK_KEYS) + tuple(f"object.{key}" for key in _OBJECT_KEYS)
 
 
 def validate_description(description):
-    """Check a spatial description (spatial_layout.md) and return its two joint lists.
+    """Check a spatial description (docs/model-layout.md) and return its two joint lists.
 
     Raises
     ------
@@ -179,7 +179,7 @@ class SpatialClosedChain:
 
     Parameters
     ----------
-    description : dict  the spatial description (spatial_layout.md)
+    description : dict  the spatial description (docs/model-layout.md)
     sym : Symbols
     """
 
@@ -354,7 +354,7 @@ class SpatialClosedChain:
 
         q̈ = E⁻¹Tᵀ(τ − d_t − N q̇ − G + Aᵀd_o) (E = TᵀH is SPD: Cholesky, its inverse kept for
         ∂q̈/∂τ = E⁻¹Tᵀ): TᵀBᵀ = 0 removes the internal wrench. d_o is a wrench applied to the
-        object (SPATIAL.md: m v̇ − m g = f_a + f_b + d_o). Arm b's equation gives its grasp
+        object (docs/conventions.md: m v̇ − m g = f_a + f_b + d_o). Arm b's equation gives its grasp
         wrench, J_bᵀF_b = τ_b − d_b − M_bq̈_c − h_b (J_b's QR reused), the object's gives arm a's,
         D_aᵀF_a = M_oẍ_o + C_oẋ_o + G_o − d_o − D_bᵀF_b (D_a⁻ᵀ in closed form), and
         f = P⁺F = ½R̃ᵀ(D_aᵀF_a − D_bᵀF_b).
@@ -378,7 +378,7 @@ class SpatialClosedChain:
 
     def _reduced_rhs(self, tau, d_t, d_o):
         """r_a = τ_a − d_a − h_a, r_b = τ_b − d_b − h_b − M_bc_b, the object's w = M_oc_o + C_oẋ_o +
-        G_o − d_o (its Newton–Euler at q̈ = 0, d_o applied with SPATIAL.md's sign) and
+        G_o − d_o (its Newton–Euler at q̈ = 0, d_o applied with docs/conventions.md's sign) and
         rhs = Tᵀ(τ − d − N q̇ − G) = r_a + T₁ᵀr_b − Vᵀw."""
         n = N_JOINTS
         free = self.free_motion()

@@ -1,4 +1,4 @@
-"""The named CasADi functions of a spatial model (kernels_contract.md), ready for C generation.
+"""The named CasADi functions of a spatial model (docs/kernels.md), ready for C generation.
 
 ``build(description, prefix)`` returns them in the contract's order; every function has named
 inputs and outputs (so the generated header documents itself), dense outputs (column-major)
@@ -100,7 +100,7 @@ def build(description, prefix):
     Parameters
     ----------
     description : dict
-        The spatial description (spatial_layout.md); validated here.
+        The spatial description (docs/model-layout.md); validated here.
     prefix : str
         Per-model prefix of every function name (a C identifier prefix, e.g. ``"ur5x2_"``).
 

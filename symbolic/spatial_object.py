@@ -1,6 +1,6 @@
 """The spatial rigid object: Newton–Euler terms, grasp maps D_i, D⁺, P and P⁺ on CasADi SX.
 
-Conventions (SPATIAL.md): the object's twist is ẋ_o = (v, ω), v the velocity of its centre of
+Conventions (docs/conventions.md): the object's twist is ẋ_o = (v, ω), v the velocity of its centre of
 mass, world axes; r_i = R_o g_i is the world vector from the COM to grasp i. The grasp maps
 D_i = [[I, −[r_i]×], [0, I]] give the grasp frame's twist ẋ_i = D_i ẋ_o, and D_iᵀF_i is the
 wrench F_i moved to the COM.

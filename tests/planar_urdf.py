@@ -1,7 +1,7 @@
 """A planar n-link arm written as URDF: revolute joints about z, links along x.
 
 So that tests can check that a planar mechanism described as URDF gives the planar model's
-numbers. The URDF follows DESIGN.md's planar conventions: joint 1 sits at the base_link origin
+numbers. The URDF follows docs/conventions.md's planar conventions: joint 1 sits at the base_link origin
 (the planar ``base`` is base_link's pose, [x, y, θ] ↔ [x, y, 0, 0, 0, θ]); link k's frame is at
 joint k with x along the link; its centre of mass is ``com`` metres along x; ``inertia`` is about
 the centre of mass and about z. The end-effector frame ``tool0`` sits at the tip of the last link,

@@ -10,7 +10,7 @@ project's symbolic model and exists so tests can check that model.
 Units: metres, radians, kilograms, seconds; forces in N, moments/torques in
 N m, inertias in kg m^2, energies in J.
 
-Conventions (the README's "Conventions"):
+Conventions (docs/conventions.md, Planar):
 
 * Arm ``base = [bx, by, btheta]`` is the pose of joint 1; joint angles are
   relative; absolute angle of link k is ``btheta + q1 + ... + qk``.

@@ -1,6 +1,6 @@
 """Independent full-coordinate reference for the spatial two-arm closed chain (Pinocchio).
 
-Written against /work/shared/SPATIAL.md only; it shares no derivation with ``symbolic/``. Each arm
+Written against docs/conventions.md only; it shares no derivation with ``symbolic/``. Each arm
 is Pinocchio's model of its URDF (``pin.buildModelFromUrdf``), placed in the world at its base
 pose; its mass matrix comes from CRBA, its velocity and gravity torques from RNEA
 (``nonLinearEffects``), its tip Jacobian from ``computeFrameJacobian`` (LOCAL_WORLD_ALIGNED) and
@@ -10,7 +10,7 @@ constraints, and arm b's joints come from Newton on the SE(3) closure error.
 
 Units: metres, radians, kilograms, seconds; N, N m, kg m², J, W.
 
-Conventions (SPATIAL.md):
+Conventions (docs/conventions.md, Spatial):
 
 * poses ``[x, y, z, roll, pitch, yaw]``, R = Rz(yaw) Ry(pitch) Rx(roll); ``base`` is base_link in
   the world, ``grasp`` the tip frame in the object frame; the object frame sits at the COM, its
@@ -20,10 +20,10 @@ Conventions (SPATIAL.md):
 * arm i: M_i q̈_i + C_i q̇_i + G_i + J_iᵀ F_i + d_i = τ_i;
   object: M_o a_o + (0, ω × I_w ω) + G_o = D_aᵀ F_a + D_bᵀ F_b + d_o, G_o = (−m g, 0),
   M_o = blockdiag(m 1, I_w), I_w = R_o I R_oᵀ; D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i.
-  d_o is a wrench applied to the object at its COM, as SPATIAL.md writes it ("m v̇ − m g =
-  f_a + f_b (+ d_o)"); the planar model keeps DESIGN.md's sign (d_o beside G_o).
+  d_o is a wrench applied to the object at its COM, as docs/conventions.md writes it ("m v̇ − m g =
+  f_a + f_b (+ d_o)"); the planar model keeps the paper's sign (d_o beside G_o).
 * internal wrench f = ½ R̃ᵀ (D_aᵀ F_a − D_bᵀ F_b), R̃ = blockdiag(R_o, R_o) (object frame, at the COM).
-* reduced form (paper eq. 16, SPATIAL.md's D⁺ = ½[D_a⁻¹, D_b⁻¹]):
+* reduced form (paper eq. 16, docs/conventions.md's D⁺ = ½[D_a⁻¹, D_b⁻¹]):
   τ = H q̈ + N q̇ + G + Bᵀ f + d with H = M_t T + Aᵀ M_o D_a⁻¹ J_a, G = G_t + Aᵀ G_o,
   Aᵀ = J_tᵀ D⁺ᵀ, Bᵀ = [J_aᵀ D_a⁻ᵀ R̃; −J_bᵀ D_b⁻ᵀ R̃] (the P that makes F = D⁺ᵀ F_o + P f hold with
   the f above), d = d_t − Aᵀ d_o, T = [1; J_b⁻¹ D_b D_a⁻¹ J_a].
@@ -156,9 +156,9 @@ class ArmModel:
         self.base_frame = base_id
         self.tip_frame = model.getFrameId(tip_link, pin.FrameType.BODY)
 
-    # -- layout (spatial_layout.md) ------------------------------------------
+    # -- layout (docs/model-layout.md) ----------------------------------------
     def kin_blocks(self):
-        """[(name, pin.SE3)] of ``base``, ``joint1..n`` and ``tip`` as spatial_layout.md defines them.
+        """[(name, pin.SE3)] of ``base``, ``joint1..n`` and ``tip`` as docs/model-layout.md defines them.
 
         base: base_link in the world; joint k: moving joint k's origin in the frame of the previous
         moving link (base_link for k = 1), fixed joints folded in (Pinocchio's jointPlacements);
@@ -259,13 +259,13 @@ _LINK = ["m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz"]
 
 
 def kin_names(n=6):
-    """Names of :meth:`SpatialReference.kin`, in order (spatial_layout.md)."""
+    """Names of :meth:`SpatialReference.kin`, in order (docs/model-layout.md)."""
     blocks = ["base"] + [f"joint{k}" for k in range(1, n + 1)] + ["tip", "grasp"]
     return ["gravity_x", "gravity_y", "gravity_z"] + [f"{tag}.{b}.{c}" for tag in "ab" for b in blocks for c in _POSE]
 
 
 def theta_names(n=6):
-    """Names of :meth:`SpatialReference.theta`, in order (spatial_layout.md)."""
+    """Names of :meth:`SpatialReference.theta`, in order (docs/model-layout.md)."""
     arms = [f"{tag}.link{k}.{c}" for tag in "ab" for k in range(1, n + 1) for c in _LINK]
     return arms + ["object." + c for c in ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")]
 
@@ -367,9 +367,9 @@ class SpatialReference:
         if not self.mass > 0 or np.linalg.eigvalsh(self.inertia).min() <= 0:
             raise ValueError("object: expected a positive mass and a positive definite inertia tensor")
 
-    # -- layout (spatial_layout.md) ------------------------------------------
+    # -- layout (docs/model-layout.md) ----------------------------------------
     def kin(self):
-        """The 219-vector ``kin`` of spatial_layout.md (names: :func:`kin_names`)."""
+        """The 219-vector ``kin`` of docs/model-layout.md (names: :func:`kin_names`)."""
         out = [self.gravity]
         for arm, grasp in zip(self.arms, self.grasp):
             for _, X in arm.kin_blocks() + [("grasp", grasp)]:
@@ -377,7 +377,7 @@ class SpatialReference:
         return np.concatenate(out)
 
     def theta(self):
-        """The 127-vector Θ of spatial_layout.md (names: :func:`theta_names`)."""
+        """The 127-vector Θ of docs/model-layout.md (names: :func:`theta_names`)."""
         I = self.inertia
         obj = [self.mass, I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
         return np.concatenate([self.arms[0].link_parameters().ravel(), self.arms[1].link_parameters().ravel(), obj])

@@ -70,7 +70,7 @@ class ContactReference:
         d_o = np.zeros(6) if d_o is None else np.asarray(d_o, float)
         q, v = self.configuration(q_a, q_b, dq_a)
         R = self.ref.object_pose(q_a).rotation
-        # d_o is a world wrench applied to the object at its COM (SPATIAL.md): the free-flyer's
+        # d_o is a world wrench applied to the object at its COM (docs/conventions.md): the free-flyer's
         # generalised force is d_o in the object's axes.
         gen = np.concatenate([np.asarray(tau, float) - d_t, R.T @ d_o[:3], R.T @ d_o[3:]])
         ddq = pin.constraintDynamics(self.model, self.data, q, v, gen, self.constraints,

@@ -1,7 +1,7 @@
 """Tests of pycoop.delay (section 4 of the paper), its figures and the `margins` CLI.
 
 Reference values and where they come from:
-- closed form (the README, "Corrections to the paper" item 8, derived in "Delay margin"):
+- closed form (docs/corrections.md, item 8, derived in docs/delay.md):
   ω_g = ki/sqrt(1-kp²), PM = 90° + asin(kp), Δt_max = (π/2 + asin kp) sqrt(1-kp²)/ki;
   at kp = 0.5, ki = 10: ω_g = 20/sqrt(3) rad/s, PM = 120°, Δt_max = π sqrt(3)/30 s.
 - kp = 0: s + ki e^{-sΔt} = 0 is solved by s = W_0(-ki Δt)/Δt (Lambert W, principal
@@ -72,7 +72,7 @@ def test_margins_match_closed_form(kp, ki):
 
 @pytest.mark.parametrize("kp", [1.0, 1.0 + 1e-9, 1.5, 3.0])
 def test_kp_at_least_one_has_zero_margin(kp):
-    # reference: the README, "Corrections to the paper" item 8 — every positive delay destabilises for kp >= 1
+    # reference: docs/corrections.md, item 8 — every positive delay destabilises for kp >= 1
     for method in D.METHODS:
         assert D.delay_margin(kp, 10.0, method) == 0.0
     m = D.margins(kp, 10.0, delay=1e-3)

@@ -1,4 +1,4 @@
-"""Randomised tests of every public entry point, CI-sized (the long runs: README, "Faults and
+"""Randomised tests of every public entry point, CI-sized (the long runs: docs/faults.md, "Faults and
 limits"; cbuild/fuzz/run.sh for libFuzzer).
 
 * C: cbuild/fuzz/fuzz_pycoop.c built with its own driver (-DPYCOOP_FUZZ_STANDALONE) and
@@ -157,6 +157,6 @@ def test_scenario_overrides_are_validated_or_refused():
 
 
 def test_report_python_calls():
-    """Prints the Python calls the randomised tests above made (for the README's figures)."""
+    """Prints the Python calls the randomised tests above made (for docs/faults.md's figures)."""
     print(f"python calls: {CALLS['n']}", file=sys.stderr)
     assert CALLS["n"] > 0

@@ -1,4 +1,4 @@
-"""Properties of the closed-chain model at random states: the first rung of the README's ladder
+"""Properties of the closed-chain model at random states: the first rung of docs/verification.md's ladder
 ("How we know it is right")."""
 import numpy as np
 import pytest

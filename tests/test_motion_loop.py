@@ -205,7 +205,7 @@ def test_check_reports_both_loops_and_recommends_settings_that_pass():
 
 
 def test_check_force_loop_uses_the_delay_analysis():
-    # k_p = 1.2: unstable for any delay (README, Corrections 8); k_i = 100 /s with
+    # k_p = 1.2: unstable for any delay (docs/corrections.md, item 8); k_i = 100 /s with
     # force_delay 17 ms is the delay test's sampled margin d_max = 17 (tests/test_delay_simulation.py)
     report = loop_check.check("seed", {"control.kp": 1.2}, points=4)
     assert report["force_loop"]["verdict"] == "unstable" and not report["ok"]

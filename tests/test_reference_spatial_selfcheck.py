@@ -151,7 +151,7 @@ def test_arm_rows_match_rnea(ref, states):
 
 
 def test_grasp_wrenches_satisfy_the_objects_newton_euler_equations(ref, states):
-    # Expected (SPATIAL.md, written out here): m v̇ − m g = f_a + f_b + d_o,f;
+    # Expected (docs/conventions.md, written out here): m v̇ − m g = f_a + f_b + d_o,f;
     # I_w ω̇ + ω × I_w ω = m_a + m_b + r_a × f_a + r_b × f_b + d_o,m, r_i from the tip positions.
     m, g = dual_ur5.OBJECT_MASS, dual_ur5.GRAVITY
     ixx, iyy, izz, ixy, ixz, iyz = dual_ur5.OBJECT_INERTIA
@@ -170,7 +170,7 @@ def test_grasp_wrenches_satisfy_the_objects_newton_euler_equations(ref, states):
 
 
 def test_internal_wrench_definition(ref, states):
-    # Expected: SPATIAL.md's f = ½ R̃ᵀ (D_aᵀ F_a − D_bᵀ F_b), with D_iᵀ F_i = (f_i, m_i + r_i × f_i).
+    # Expected: docs/conventions.md's f = ½ R̃ᵀ (D_aᵀ F_a − D_bᵀ F_b), with D_iᵀ F_i = (f_i, m_i + r_i × f_i).
     for s in states[:10]:
         acc = ref.forward_dynamics(s.q_a, s.q_b, s.dq_a, s.tau, s.d_t, s.d_o)
         pose_o = ref.object_pose(s.q_a)
@@ -336,7 +336,7 @@ def _urdf_joints(path):
 
 def test_kin_blocks_rebuild_forward_kinematics(ref):
     # Expected: Pinocchio's tip pose; rebuilt here as base · Π(joint_k · Rot(axis_k, q_k)) · tip from
-    # the 219-vector alone and the URDF's joint axes (spatial_layout.md).
+    # the 219-vector alone and the URDF's joint axes (docs/model-layout.md).
     kin = dict(zip(kin_names(), ref.kin()))
     assert len(kin) == len(ref.kin()) == 219
     joints, _ = _urdf_joints(dual_ur5.example_robot_data_ur5())
@@ -365,7 +365,7 @@ def test_kin_blocks_rebuild_forward_kinematics(ref):
 def test_theta_is_the_urdf_inertials_about_the_link_frame(ref):
     # Expected: the URDF's <inertial> of each moving link (zero origin rpy in this file), moved to the
     # link frame origin: [m, m c, I_c + m(cᵀc 1 − c cᵀ)] in the order m, mcx, mcy, mcz, Ixx, Ixy, Iyy,
-    # Ixz, Iyz, Izz; then the object's mass and tensor (spatial_layout.md).
+    # Ixz, Iyz, Izz; then the object's mass and tensor (docs/model-layout.md).
     theta = dict(zip(theta_names(), ref.theta()))
     assert len(theta) == 127
     joints, links = _urdf_joints(dual_ur5.example_robot_data_ur5())

@@ -77,7 +77,7 @@ def test_paper_sign_makes_estimates_run_away():
 
 
 def test_seed_experiment_converges(seed_run):
-    # bounds measured on this model (README, "The seed experiment"): last-second position
+    # bounds measured on this model (docs/seed-experiment.md): last-second position
     # error 0.34 mrad, force error 0.03 N; we assert with a margin of about 2×.
     s = seed_run.summary()
     assert not seed_run.diverged

@@ -406,7 +406,7 @@ def test_forward_dynamics_satisfies_full_coordinate_equations(kernels, ur5, thet
         v_o = v_a[:3] - np.cross(omega, r_a)
         a_o = acc_a[:3] - np.cross(alpha, r_a) - np.cross(omega, np.cross(omega, r_a))
         inertia_w = rot_o @ inertia @ rot_o.T
-        # the object (SPATIAL.md): m a − m g = f_a + f_b + d_o,f; I_w α + ω × I_w ω = Σ m_i + r_i × f_i + d_o,m
+        # the object (docs/conventions.md): m a − m g = f_a + f_b + d_o,f; I_w α + ω × I_w ω = Σ m_i + r_i × f_i + d_o,m
         force = F_a[:3] + F_b[:3]
         moment = F_a[3:] + F_b[3:] + np.cross(r_a, F_a[:3]) + np.cross(r_b, F_b[:3])
         assert rel_err(m * a_o - m * GRAVITY - d_o[:3], force) < 1e-9
@@ -595,7 +595,7 @@ _CONTRACT = {
 
 
 def test_kernels_follow_the_contract(kernels):
-    """Names of kernels (in the runtime's slot order), inputs and outputs (kernels_contract.md),
+    """Names of kernels (in the runtime's slot order), inputs and outputs (docs/kernels.md),
     shapes, dense outputs."""
     assert list(kernels) == list(_CONTRACT) == list(spatial_kernels.KERNEL_NAMES)
     n, m, p, k = N, 6, 127, 219

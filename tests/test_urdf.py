@@ -2,7 +2,7 @@
 
 References: Pinocchio's ``buildModelFromUrdf`` (its urdfdom-based parser merges fixed links into
 their moving parent the same way) for joint placements, axes, link inertias and the tip frame;
-``pinocchio.rpy.rpyToMatrix`` for the pose convention; spatial_layout.md for the name lists.
+``pinocchio.rpy.rpyToMatrix`` for the pose convention; docs/model-layout.md for the name lists.
 """
 import builtins
 import importlib.metadata
@@ -194,7 +194,7 @@ def test_chain_is_frozen():
         chain.joints[0].origin[0, 3] = 1.0
 
 
-# --- layout (spatial_layout.md) ---------------------------------------------------------------
+# --- layout (docs/model-layout.md) ----------------------------------------------------------
 
 def test_kin_names_follow_the_layout():
     names = kin_names()

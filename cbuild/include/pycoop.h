@@ -90,7 +90,7 @@ typedef struct {
     int delay_periods;                       /* force-feedback delay d, periods (0..PYCOOP_MAX_DELAY) */
     int adaptation_sign;                     /* +1 (correct) or -1 (the paper's eq. 22) */
     pycoop_reference reference;
-    /* plausibility limits and torque limits (README, "Faults and limits"); all > 0 */
+    /* plausibility limits and torque limits (docs/faults.md); all > 0 */
     double max_speed;                        /* a measured |q̇_i| above this is refused, rad/s */
     double max_force;                        /* a measured |f_i| above this is refused (N, N m) */
     double max_torque[2 * PYCOOP_MAX_DOF];   /* |τ_i| is saturated to this, N m (arm a then b); while

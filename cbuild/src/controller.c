@@ -1,4 +1,4 @@
-/* The paper's controller, corrected (README, "Corrections"):
+/* The paper's controller, corrected (docs/corrections.md):
  *   e_p = q_d − q, q̇_r = q̇_d + Λ_p e_p, q̈_r = q̈_d + Λ_p ė_p, e_v = q̇_r − q̇, s = T e_v;
  *   τ_m = W Θ̂ + γ s + δd ⊙ sat(s/ε),  δd = δd_t + |Aᵀ| δd_o;
  *   Θ̂ ← Θ̂ + h Γ Wᵀ s (adaptation_sign = +1; the paper's eq. 22 has −1);

@@ -1,7 +1,7 @@
 /* The experiment's signals: the desired object trajectory and internal force, the
  * disturbances. The ellipse x²/2 + y² = r² is traced as x = cx − √2 r cos(ωt),
- * y = cy + r sin(ωt), ω = 2π/period: the paper's period on the ellipse it names (README,
- * "Corrections to the paper"). This is the planar experiment (object pose x, y, φ). */
+ * y = cy + r sin(ωt), ω = 2π/period: the paper's period on the ellipse it names (docs/
+ * corrections.md, item 9). This is the planar experiment (object pose x, y, φ). */
 #include <math.h>
 
 #include "internal.h"

@@ -53,7 +53,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "c90105e54bfbdf8f48e4be3fa54157a1135b4d6304e5f4dd50ee93c05f7e4cad",
+    "3384c9b545c8433601621fd0a3d996dc1a4eb0e80f02e4681c77513bf3dc8833",
     "3.8.2",
     3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
