@@ -15,7 +15,7 @@ Two kinds of numbers live here:
   ticks of a run, points of a sweep, scenario and URDF file sizes, TOML nesting depth and dotted
   key length, and the length of a value echoed in an error message.
 
-See the README, "Faults and limits".
+See docs/faults.md.
 """
 import math
 

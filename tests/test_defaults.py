@@ -43,7 +43,7 @@ def test_mechanisms_run_to_the_end_with_default_settings(name, disturbed):
     # nothing but the mechanism (and, disturbed, the seed's disturbance, which the files state):
     # every gain is "auto"
     sc = scenario(name)
-    assert set(defaults.auto_keys(sc)) == set(defaults.AUTO_KEYS)
+    assert set(defaults.auto_keys(sc)) == set(defaults.MOTION_KEYS)
     r = pycoop.simulate(sc, on_diverge="flag", overrides=None if disturbed else NO_DISTURBANCE)
     assert not r.diverged and r.t[-1] == pytest.approx(12.0)
     s = r.summary()
@@ -56,7 +56,7 @@ def test_mechanisms_run_to_the_end_with_default_settings(name, disturbed):
     assert np.max(np.abs(r.e_f[late])) < 0.1 * np.max(np.abs(r.e_f[early]))
     assert all(s[f"final_force_error_{k}"] < 1.0 for k in CHANNEL_KEYS)             # < 1 N, 1 N m
     assert chatter(r, 11.0) < 0.05                                                    # N m per tick
-    assert set(s["derived_gains"]) == set(defaults.AUTO_KEYS)
+    assert set(s["derived_gains"]) == set(defaults.MOTION_KEYS)
     assert s["control"]["gamma"] == s["derived_gains"]["control.gamma"]["value"]
 
 
@@ -137,7 +137,10 @@ def test_divergence_names_the_runaway_estimate():
     kinds = [p["kind"] for p in e["before"]]
     assert "estimate running away" in kinds and "torque chatter" in kinds
     assert any(p.get("name") == "object.I" for p in e["before"])
-    assert "control.adaptation_gain" in e["keys"] and e["motion_loop"] == "unstable"
+    # the cause is γ + δd/ε past its sampled-data limit (issue 19 item 4): the keys are those,
+    # not Γ, whose lowering changes nothing while the velocity feedback is past its limit
+    assert e["motion_loop"] == "unstable" and set(e["keys"]) == {"control.gamma", "control.boundary_layer"}
+    assert "past its sampled-data limit" in e["text"]
     assert [p["time_s"] for p in e["before"]] == sorted(p["time_s"] for p in e["before"])
 
 
@@ -217,10 +220,48 @@ def test_override_messages():
 def test_short_sweep_is_not_all_unstable():
     # 1 s runs: the old criterion (largest error in the last second) called every point unstable;
     # growth over the run tells the start transient (38 N at t = 0) from a growing error. k_p = 1.2 is
-    # unstable for any delay (README, Corrections 8); 0.3 and 0.6 are stable at 1 ms.
+    # unstable for any delay (docs/corrections.md, item 8); 0.3 and 0.6 are stable at 1 ms.
     from pycoop.sweep import sweep
     res = sweep("seed", grid={"control.kp": [0.3, 0.6, 1.2]}, workers=1, progress=False,
                 overrides={"sim.duration": 1.0, "control.force_delay": 0.001, "sim.max_force": 1000.0})
     assert list(res.unstable()) == [False, False, True]
     assert all(r["force_error_growth"] < 0.1 for r in res.rows[:2])
     assert all(math.isfinite(r["final_force_error_fx_N"]) for r in res.rows)
+
+
+def _fake_run(scenario, n_ticks=40, cause="", dq_last=None):
+    """A SimResult-like record of a seed-sized run (n = 3) at rest, for the diagnosis' precursors."""
+    from types import SimpleNamespace
+    k = n_ticks
+    dq = np.zeros((k, 3))
+    if dq_last is not None:
+        dq[-1] = dq_last
+    return SimpleNamespace(t=np.arange(k) * 1e-3, e_p=np.zeros((k, 3)), q=np.zeros((k, 6)), dq=dq,
+                           f=np.zeros((k, 3)), closure=np.zeros(k), tau=np.zeros((k, 6)),
+                           theta_hat=np.zeros((k, 1)), theta_true=np.zeros(1), theta_names=("object.m",),
+                           e_f=np.zeros((k, 3)), diverged=bool(cause), cause=cause,
+                           fail_time=(k - 1) * 1e-3, scenario=scenario)
+
+
+def test_divergence_names_the_arms_off_their_path_and_a_far_initial_estimate():
+    """Reference: the record itself (arm a's joint 2 off by 0.5 rad from tick 10; an estimate 5x
+    the seed's object mass)."""
+    sc = pycoop.load_scenario("seed")
+    heavy = sc.with_overrides({"estimates.object_mass": 5.0 * sc.object_mass})
+    run = _fake_run(heavy)
+    run.e_p[10:, 1] = 0.5
+    out = diagnose.explain(run, check=False)
+    (off,) = [p for p in out["before"] if p["kind"] == "off the path"]
+    assert off["time_s"] == pytest.approx(0.010) and "joint 2" in off["detail"]
+    assert "estimates.object_mass" in off["detail"] and "[estimates] object_mass" in out["text"]
+    assert not [p for p in diagnose.explain(_fake_run(sc), check=False)["before"] if p["kind"] == "off the path"]
+
+
+def test_a_refused_measurement_names_the_channel_nearest_its_limit():
+    """Reference: the controller's own limits (pycoop.Controller(seed).limits); arm a's joint 3
+    measured at 99 % of limits.speed on the last tick."""
+    sc = pycoop.load_scenario("seed")
+    speed = pycoop.Controller(sc).limits["max_speed"]
+    run = _fake_run(sc, cause="implausible measurement (...)", dq_last=[0.0, 0.0, 0.99 * speed])
+    (at,) = [p for p in diagnose.explain(run, check=False)["before"] if p["kind"] == "measurement at its limit"]
+    assert at["key"] == "limits.speed" and "arm a's joint 3" in at["detail"] and "(99 %)" in at["detail"]
