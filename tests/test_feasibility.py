@@ -167,18 +167,19 @@ def test_a_start_with_arm_bs_tip_turned_by_pi_is_refused(spatial_cache):
     """Arm b's seed at a false root of the pose error (found by damped Newton on the closure kernel
     from the random seed [1.897, 2.661, -1.469, 0.245, -0.36, 2.708], then refined): its tip is
     turned by π from the grasp (Pinocchio's log6 of the closure error has an angle of π); the
-    model's closure accepts it, feasibility refuses it."""
+    model refuses such a start (check_start: PYCOOP_ERR_HALF_TURN), and so does feasibility."""
     import dataclasses
+    from pycoop.errors import ScenarioError
     shipped = pycoop.load_scenario("dual-ur5")
     flipped = dataclasses.replace(shipped.arms[1], start=(
         3.240653804498405, 4.222642107118162, -1.8052967982106756, 0.6132464415645231, -1.5028455649466672,
         0.921709394107199))
     sc = dataclasses.replace(shipped, arms=(shipped.arms[0], flipped)).with_overrides({"sim.duration": 0.5})
-    model = pycoop.Model(sc)
-    q_b = model.dependent(sc.arms[0].start)
-    angle = np.linalg.norm(make_reference(PYCOOP_UR5).closure_residual(np.array(sc.arms[0].start), q_b)[3:])
-    assert angle == pytest.approx(np.pi, abs=1e-4)
-    report = feasibility(sc, model)
-    assert [p.kind for p in report.problems][:1] == ["branch"] and not report.followable
-    assert "arms[1].start" in report.problems[0].message
+    error = make_reference(PYCOOP_UR5).closure_residual(np.array(sc.arms[0].start), np.array(flipped.start))
+    assert np.linalg.norm(error[:3]) <= 1e-6 and np.linalg.norm(error[3:]) == pytest.approx(np.pi, abs=1e-4)
+    for build in (pycoop.Model, feasibility):
+        with pytest.raises(ScenarioError, match="arm b's tip is turned by 180° from its grasp: another root of the "
+                                                "closure") as err:
+            build(sc)
+        assert "arms[1].start" in str(err.value)
     assert feasibility(shipped.with_overrides({"sim.duration": 0.5})).followable   # the shipped branch is fine
