@@ -288,7 +288,8 @@ def explain(result, report=None, *, check=True):
     when = (f"at t = {result.fail_time:.4f} s" if result.diverged else "")
     parts = [f"The run diverged {when} ({result.cause})." if result.diverged else "The run did not diverge."]
     if before:
-        parts.append("Before that: " + "; then ".join(p["detail"] for p in before) + ".")
+        parts.append(("Before that: " if result.diverged else "It finished, but: ")
+                     + "; then ".join(p["detail"] for p in before) + ".")
     else:
         parts.append("No torque chatter, runaway estimate, growing force error or large position error came "
                      "before it.")

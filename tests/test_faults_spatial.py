@@ -133,7 +133,8 @@ def test_a_glitch_in_the_first_reading_does_not_move_the_desired_branch(scenario
         fresh.step(*reading(run, k))
         np.testing.assert_allclose(c.errors()[0], fresh.errors()[0], rtol=0, atol=1e-9, err_msg=f"tick {k}")
         worst = max(worst, np.abs(c.errors()[0]).max())
-    assert worst < 0.02, worst       # the run's own tracking error (1.1e-2 rad at most), not a branch
+    # the run's own tracking error (its controller saw the same readings), far from a branch (2.28 rad)
+    assert worst <= 1.001 * np.abs(run.e_p[1:TICKS]).max() + 1e-9 and worst < 0.1, worst
 
 
 def test_a_first_solution_far_from_the_start_is_refused(scenario, run):

@@ -201,8 +201,10 @@ def test_a_spatial_divergence_names_the_gain_past_its_limit(pairs):
     off = {"sim.duration": DURATION}
     limit = ml.analyse(defaults.resolve(sc), points=6).gamma_limit
     r = pycoop.simulate(sc, on_diverge="flag", overrides={**off, "control.gamma": 2.0 * limit})
-    assert r.diverged
     e = diagnose.explain(r)
+    # the torque saturates at the URDF's effort limits, so past its limit the loop chatters at
+    # them (about 100 N m from tick to tick here) or diverges
+    assert r.diverged or any(p["kind"] == "torque chatter" for p in e["before"])
     assert e["motion_loop"] == "unstable"
     assert "control.gamma" in e["keys"] and e["keys"]["control.gamma"] < limit
     assert "control.adaptation_gain" not in e["keys"]
