@@ -168,13 +168,16 @@ def _finish(arrays, done, status, scenario, wall, on_diverge, library=None, deri
 
 def _report_progress(times, stop):
     """Print percent done to stderr while the C loop fills ``times`` (NaN until written)."""
-    start = time.perf_counter()
+    start, shown = time.perf_counter(), False
     while not stop.wait(0.5):
         frac = np.count_nonzero(np.isfinite(times)) / len(times)
         elapsed = time.perf_counter() - start
         if frac > 0:
             print(f"\r  {100 * frac:5.1f} % after {elapsed:.1f} s, about {elapsed * (1 / frac - 1):.1f} s left",
                   end="", file=sys.stderr, flush=True)
+            shown = True
+    if shown:                  # end the progress line, so what follows starts on its own
+        print(file=sys.stderr, flush=True)
 
 
 def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw):
