@@ -212,7 +212,7 @@ def _joined(source, group):
     """One line for the limit problems of one arm and kind (several joints)."""
     p0 = group[0]
     i = _ARM.index(p0.arm)
-    joints = "; ".join(f"joint {p.joint} ({p.joint_name!r}) {p.value:.4g} {p.unit} at t = {p.t:.4g} s, limit "
+    joints = "; ".join(f"joint {p.joint + 1} ({p.joint_name!r}) {p.value:.4g} {p.unit} at t = {p.t:.4g} s, limit "
                        f"{p.limit:.4g}" for p in group)
     return (f"{source}: arms[{i}] (arm {p0.arm}): the {_WHAT[p0.kind]} of {len(group)} joints goes beyond their "
             f"URDF limits: {joints} (first at t = {min(p.first for p in group):.4g} s); change {', '.join(p0.keys)}")
@@ -235,7 +235,7 @@ def _limit_problems(scenario, t, values, arm, kind, bound_low, bound_high, keys)
         limit = float(high if value > high else low)
         unit, name = _UNITS[kind][chain.joints[j].type == "prismatic"], _joint_name(chain, j)
         out.append(Problem(kind, float(t[worst]), arm, j, value, limit, first, keys,
-                           f"{scenario.source}: arms[{i}] (arm {arm}) joint {j} ({name!r}): its {_WHAT[kind]} "
+                           f"{scenario.source}: arms[{i}] (arm {arm}) joint {j + 1} ({name!r}): its {_WHAT[kind]} "
                            f"reaches {value:.4g} {unit} at t = {t[worst]:.4g} s, beyond its URDF limit "
                            f"{limit:.4g} {unit} (first at t = {first:.4g} s); change {', '.join(keys)}", name, unit))
     return out
