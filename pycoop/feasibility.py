@@ -158,7 +158,7 @@ def _skew(r):
 def jacobians(scenario, A, rotation):
     """Each arm's geometric tip Jacobian J_i (k, 6, n), world axes, from the model's A = D⁺J_t
     (k, 6, 2n; D⁺ = ½[D_a⁻¹, D_b⁻¹]) and the object's rotation (k, 3, 3): J_i = D_i (2 A_i) with
-    D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i (SPATIAL.md, grasp maps; g_i: ``scenario``'s grasps)."""
+    D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i (docs/conventions.md, grasp maps; g_i: ``scenario``'s grasps)."""
     n = A.shape[2] // 2
     out = []
     for i, arm in enumerate(scenario.arms):
