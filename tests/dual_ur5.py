@@ -13,7 +13,6 @@ exercises the full tensor.
 """
 from __future__ import annotations
 
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -58,13 +57,10 @@ def example_robot_data_ur5():
 
     Raises FileNotFoundError when the package is not installed.
     """
-    rel = "cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"
-    try:
-        path = Path(metadata.distribution("example-robot-data").locate_file(rel))
-    except metadata.PackageNotFoundError:
-        raise FileNotFoundError("example-robot-data is not installed (pip install example-robot-data)") from None
+    from arm_pairs import robots_folder
+    path = robots_folder() / "ur_description" / "urdf" / "ur5_robot.urdf"
     if not path.is_file():
-        raise FileNotFoundError(f"example-robot-data is installed but {rel} is missing")
+        raise FileNotFoundError(f"example-robot-data is installed but {path} is missing")
     return path
 
 

@@ -33,6 +33,7 @@
 
 #include <pycoop.h>
 
+#include "fuzz_oracle.h"
 #include "params_file.h"
 
 PYCOOP_EXPORT const pycoop_model *pycoop_planar_model(void);
@@ -92,23 +93,6 @@ static double mutate(input *in, double v)
     case 8: return NAN;
     default: return v * 1e3;
     }
-}
-
-static int known_status(int s)
-{
-    int count, i;
-    const pycoop_status_info *t = pycoop_statuses(&count);
-    for (i = 0; i < count; ++i)
-        if (t[i].code == s) return 1;
-    return 0;
-}
-
-static int finite(const double *x, int n)
-{
-    int i;
-    for (i = 0; i < n; ++i)
-        if (!isfinite(x[i])) return 0;
-    return 1;
 }
 
 static void check_message(const char *msg, size_t size)

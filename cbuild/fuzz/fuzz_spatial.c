@@ -54,6 +54,7 @@
 
 #include <pycoop.h>
 
+#include "fuzz_oracle.h"
 #include "params_file.h"
 
 #ifndef PYCOOP_FUZZ_MODEL
@@ -112,23 +113,6 @@ static double mutate(double v)
     case 7: return v + uniform(-1e-3, 1e-3);
     default: return v + (pick(2) ? 1.0 : -1.0) * uniform(0.5, 2.0);   /* a glitch */
     }
-}
-
-static int finite(const double *x, int k)
-{
-    int i;
-    for (i = 0; i < k; ++i)
-        if (!isfinite(x[i])) return 0;
-    return 1;
-}
-
-static int known_status(int s)
-{
-    int count, i;
-    const pycoop_status_info *t = pycoop_statuses(&count);
-    for (i = 0; i < count; ++i)
-        if (t[i].code == s) return 1;
-    return 0;
 }
 
 static double wrap(double x) { return remainder(x, 6.283185307179586476925); }
