@@ -4,8 +4,8 @@ Along the whole desired path (:func:`pycoop.desired_path.sample_path`, from t = 
 ``sim.duration``), at every sample:
 
 - arm a's inverse kinematics and arm b's closure are solved on the branch followed from the
-  arms' ``start`` (a failure names the time and the arm), and arm b's start closes the chain
-  with its tip at its grasp, not turned by π from it (:func:`regular_root`);
+  arms' ``start`` (a failure names the time and the arm; a root with a tip turned by π from
+  its target is refused by the runtime itself, ``PYCOOP_ERR_HALF_TURN``);
 - each arm's smallest singular value σ_min of its geometric tip Jacobian (linear rows in m/rad,
   angular rows in rad/rad) is at least :data:`SIGMA_MARGIN`;
 - every joint lies within its URDF position limits, and where the URDF gives them its speed
@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["SIGMA_MARGIN", "SAMPLE_STEP", "Problem", "FeasibilityReport", "feasibility", "jacobians",
-           "path_dynamics", "regular_root"]
+           "path_dynamics"]
 
 #: Smallest σ_min(J_i) (m/rad for the linear rows) a path may reach. Near a singularity the joint
 #: rates grow as 1/σ_min and the internal-force error of the closed loop faster: along the
@@ -43,7 +43,7 @@ SAMPLE_STEP = 0.01
 
 _ARM = ("a", "b")
 #: problems that make a path impossible to follow (the others exceed a URDF limit)
-_FATAL = ("reach", "singular", "branch")
+_FATAL = ("reach", "singular")
 #: keys that move the path or the arms' posture along it
 _PATH_KEYS = ("trajectory.radius", "trajectory.height", "trajectory.amplitude")
 
@@ -55,8 +55,7 @@ class Problem:
     Attributes
     ----------
     kind : str
-        "reach" (inverse kinematics or closure fails), "branch" (arm b's start closes the pose
-        error with its tip turned by π), "singular" (σ_min below the margin),
+        "reach" (inverse kinematics or closure fails), "singular" (σ_min below the margin),
         "position", "velocity" or "effort" (a URDF limit exceeded).
     t : float
         Time [s] of the worst (or first failing) sample.
@@ -186,20 +185,6 @@ def path_dynamics(model, path):
             "dq": np.einsum("kij,kj->ki", terms["T"], path.dq_a), "f_d": f_d}
 
 
-def regular_root(step_of, q, delta=1e-6):
-    """Whether ``q`` is a regular root of a Newton iteration with steps ``step_of(q)``: the step
-    undoes a small move of each joint (step(q + δe_k) = δe_k to first order). The pose error's
-    rotation part, vee(½(R_tᵀR − RᵀR_t)), is also zero where the tip is turned by π from its
-    target; its Jacobian is singular there, and this test refuses such false roots."""
-    for k in range(len(q)):
-        move = np.zeros(len(q))
-        move[k] = delta
-        step = step_of(q + move)
-        if not (np.all(np.isfinite(step)) and np.max(np.abs(step - move)) <= 1e-3 * delta):
-            return False
-    return True
-
-
 def _joint_name(chain, j):
     return chain.joints[j].name if j < len(chain.joints) else str(j)
 
@@ -273,7 +258,7 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
     FeasibilityReport
     """
     from .desired_path import PathFailure, sample_path
-    from .model import Model, dependent
+    from .model import Model
     if scenario.kind != "spatial":
         raise ValueError(f"{scenario.source}: feasibility: a spatial scenario (a planar scenario's start is "
                          "checked by its model, and its path by pycoop check)")
@@ -286,15 +271,6 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
     count = max(2, int(np.ceil(duration / step)) + 1)
     times = np.linspace(0.0, duration, count)
     problems = []
-    q_a0 = np.array(scenario.arms[0].start, dtype=float)
-    data = model.create_data()   # its closure warm-started from arms[1].start
-    q_b0, closure = dependent(model, data, q_a0), data.kernel("closure")
-    if not regular_root(lambda qc: closure(q_a0, qc, model.kin)["step"], q_b0):
-        problems.append(Problem("branch", 0.0, "b", None, float("nan"), float("nan"), 0.0, ("arms[1].start",),
-                                f"{scenario.source}: arms[1] (arm b): its start {np.round(q_b0, 4).tolist()} "
-                                "closes the chain with its tip turned by π from its grasp (the rotation error "
-                                "vanishes there, but the grasp does not hold); change arms[1].start (pycoop place "
-                                "chooses one)"))
     try:
         path = sample_path(model, times, max_step)
     except PathFailure as exc:

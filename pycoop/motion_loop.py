@@ -367,7 +367,6 @@ class FrozenLoop:
         """K = γTᵀT + Tᵀ diag(δd/ε) T [N m s/rad] (the robust term in its linear region)."""
         K = gains.gamma * self.TT
         if gains.robust_gain is not None:
-            n = self.E.shape[0]
             dd = np.tile(gains.robust_gain, 2) + self.absA.T @ gains.object_robust_gain
             K = K + self.T.T @ (dd[:, None] * self.T)
         elif np.any(gains.object_robust_gain):

@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ScenarioError
-from .feasibility import jacobians, regular_root
+from ._abi import MIN_ALIGNMENT
+from .feasibility import jacobians
 
 __all__ = ["PATH_CANDIDATES", "SEEDS", "GRASP_CLEARANCE", "BASE_CLEARANCE", "Placement", "place", "placement_of",
            "reach_bound", "with_chosen_starts"]
@@ -110,17 +111,20 @@ def _seeds(chain, count, rng):
     return low + (high - low) * rng.random((count, len(low)))
 
 
-def _newton(step_of, q):
-    """q after Newton with steps ``step_of(q)`` (each at most _MAX_STEP), or None if it fails or
-    ends at a root that is not regular (:func:`pycoop.feasibility.regular_root`)."""
+def _newton(solve, q):
+    """q after Newton with ``solve(q)`` the kernel's outputs at q (its ``step``, each applied at most
+    _MAX_STEP long), or None if it fails or ends at a tip turned by a half turn from its target
+    (the kernel's ``alignment`` at or below the runtime's ``MIN_ALIGNMENT``: another root of the
+    same pose error, docs/conventions.md)."""
     for _ in range(_ITERATIONS):
-        step = step_of(q)
+        out = solve(q)
+        step = out["step"]
         if not np.all(np.isfinite(step)):
             return None
         size = float(np.max(np.abs(step)))
         q = q - (step if size <= _MAX_STEP else step * (_MAX_STEP / size))
         if size <= _TOLERANCE:
-            return q if regular_root(step_of, q) else None
+            return q if float(solve(q)["alignment"][0]) > MIN_ALIGNMENT else None
     return None
 
 
@@ -198,7 +202,7 @@ def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
     rng = np.random.default_rng(0)
     src, chains = scenario.source, scenario.chains
     if q_a is None:
-        arm_a = _distinct(q for q in (_newton(lambda q: desired(position, rotation, zero, zero, q, kin)["step"], seed)
+        arm_a = _distinct(q for q in (_newton(lambda q: desired(position, rotation, zero, zero, q, kin), seed)
                                       for seed in _seeds(chains[0], seeds, rng)) if q is not None)
         within_a = _distinct(q for q in (_within_limits(chains[0], q) for q in arm_a) if q is not None)
     else:
@@ -211,7 +215,7 @@ def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
     seeds_b = _seeds(chains[1], seeds, rng)
     pairs, found_b = [], 0
     for qa in within_a:
-        arm_b = _distinct(q for q in (_newton(lambda qc: closure(qa, qc, kin)["step"], seed) for seed in seeds_b)
+        arm_b = _distinct(q for q in (_newton(lambda qc: closure(qa, qc, kin), seed) for seed in seeds_b)
                           if q is not None)
         found_b += len(arm_b)
         for q_b in _distinct(q for q in (_within_limits(chains[1], q) for q in arm_b) if q is not None):

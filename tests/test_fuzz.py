@@ -79,8 +79,8 @@ def test_c_spatial_fuzz_driver_ci_run(tmp_path, spatial_cache):
     100,000 runtime calls (about 20 s of CPU with the build) under its oracles (refusals change
     nothing; accepted steps finite and limited; a fuzzed controller equal to a fresh one until it
     accepts a hostile input, and back on its branch after; the plant's closure on its branch or
-    refused). Classes q (hostile joint positions the controller accepts, issue 20 items 1-3) and r
-    (a far warm start closing arm b with its tip turned by π) are left unjudged: known open faults."""
+    refused). Every fault class is judged (none skipped: the joint-position checks and the half-turn
+    refusal closed the classes q and r)."""
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("clang")
     if cc is None:
         pytest.skip("no C compiler")
@@ -102,7 +102,7 @@ def test_c_spatial_fuzz_driver_ci_run(tmp_path, spatial_cache):
     if build.returncode:   # no sanitizer runtime: the oracles still run
         build = subprocess.run(base, capture_output=True, text=True)
     assert build.returncode == 0, build.stderr[-3000:]
-    run = subprocess.run([str(exe), str(params), "100000", "3", "qr"], capture_output=True, text=True, timeout=300)
+    run = subprocess.run([str(exe), str(params), "100000", "3", ""], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-3000:]
     assert "failures 0" in run.stdout, run.stdout
     number = lambda label: int(re.search(label + r" (\d+)", run.stdout).group(1))

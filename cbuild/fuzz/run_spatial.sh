@@ -2,7 +2,7 @@
 # Build and run the spatial random driver (cbuild/fuzz/fuzz_spatial.c) with ASan + UBSan on the
 # built-in dual-ur5 scenario's model library (generated into the cache on first use).
 #
-#   cbuild/fuzz/run_spatial.sh [CALLS] [SEED] [SKIP]     default 10000000 calls, seed 1, skip "qr"
+#   cbuild/fuzz/run_spatial.sh [CALLS] [SEED] [SKIP]     default 10000000 calls, seed 1, skip ""
 #
 # Needs a C compiler with the sanitizers (gcc or clang) and pycoop importable (`pycoop
 # export-params dual-ur5` writes the parameters, and names the model library whose generated C
@@ -14,7 +14,7 @@ out=$root/build/fuzz
 mkdir -p "$out"
 calls=${1:-10000000}
 seed=${2:-1}
-skip=${3-qr}
+skip=${3-}
 params=$out/dual-ur5.params
 python3 -m pycoop.cli export-params dual-ur5 --out "$params" >/dev/null
 library=$(sed -n 's/^# model library: //p' "$params")
