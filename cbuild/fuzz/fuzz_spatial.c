@@ -65,9 +65,10 @@ PYCOOP_EXPORT const pycoop_model *PYCOOP_FUZZ_MODEL(void);
 #define TICKS 600            /* the good closed loop's length, ticks */
 #define RECOVERY 40          /* good ticks after the last hostile one */
 /* of max_torque_i: a recovered A's torque agrees with B's. A joint-position reading inside every
- * limit (arm b up to limits.closure off the closure) is accepted and moves Θ̂ by one adaptation
- * step; seed 11 of the 1e7-call run measured 1.05 % after such a reading, hence 2 %. */
-#define TORQUE_TOL 0.02
+ * limit (arm b up to limits.closure off the closure) is accepted, and its adaptation step stays in
+ * Θ̂: seed 11 of a 1e7-call run measured 1.05 % and 2.04 % of max_torque_i after such readings
+ * (where a reading used to poison Θ̂ the torque reached 600 × max_torque_i), hence 5 %. */
+#define TORQUE_TOL 0.05
 #define MEMORY 2048
 
 static pycoop_params_file base;
