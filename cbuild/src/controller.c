@@ -206,14 +206,17 @@ static int measured_health(const pycoop_controller *c, const double *q, double *
 /* Arm b's measured joints on the closure (iterative models, which take them as they come; a
  * closed-form model computes arm b's joints from arm a's): PYCOOP_ERR_MEASUREMENT where some
  * |residual| exceeds max_closure, PYCOOP_ERR_SINGULAR where the configuration is unhealthy,
- * PYCOOP_ERR_HALF_TURN where arm b's tip is turned by about π from its grasp. */
-static int measured_closure(const pycoop_controller *c, const double *q)
+ * PYCOOP_ERR_HALF_TURN where arm b's tip is turned by about π from its grasp. `known`: the
+ * residual at q where the caller has it from a measurement that has refused an unhealthy
+ * configuration and a half turn already (pycoop_simulate's plant), else NULL. */
+static int measured_closure(const pycoop_controller *c, const double *q, const double *known)
 {
     const pycoop_model *m = c->p.model;
-    double residual[PYCOOP_MAX_DOF], alignment;
+    double solved[PYCOOP_MAX_DOF], alignment = 1.0;
+    const double *residual = known ? known : solved;
     int i, status;
     if (!m->closure_iterative) return PYCOOP_OK;
-    if ((status = measured_health(c, q, residual, &alignment))) return status;
+    if (!known && (status = measured_health(c, q, solved, &alignment))) return status;
     for (i = 0; i < m->n_task; ++i)
         if (!(fabs(residual[i]) <= c->p.max_closure)) return PYCOOP_ERR_MEASUREMENT;
     return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
@@ -350,11 +353,11 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
 int pycoop_controller_step(pycoop_controller *c, double t, const double *q, const double *dq,
                            const double *f, double *tau)
 {
-    return pycoop_controller_step_measured(c, t, q, dq, f, tau, 0);
+    return pycoop_controller_step_measured(c, t, q, dq, f, tau, 0, 0);
 }
 
 int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
-                                    const double *f, double *tau, int finite)
+                                    const double *f, double *tau, int finite, const double *closure)
 {
     const pycoop_model *m;
     int i, status, n2, nt, np;
@@ -376,7 +379,7 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
     if (c->tick == 0 ? !(t >= 0.0 && t <= PYCOOP_MAX_TICK_GAP * c->p.period)
                      : !(t > c->t && t - c->t <= PYCOOP_MAX_TICK_GAP * c->p.period))
         return PYCOOP_ERR_MEASUREMENT;
-    if ((status = measured_closure(c, q))) return status;
+    if ((status = measured_closure(c, q, closure))) return status;
     {
         /* what step_body may change, restored unless it succeeds (the step is atomic) */
         const long slot = c->tick % RING;

@@ -111,9 +111,11 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
 /* pycoop_controller_step (pycoop.bench_instructions counts a tick's controller by this name);
  * finite: the caller knows t, q, dq and f finite -- pycoop_simulate, whose measurement refuses a
  * non-finite state, q_c, q̇_c or f -- so the step spares that check (the plausibility bounds on
- * q̇ and f are the controller's own and stay). */
+ * q̇ and f are the controller's own and stay). closure (n_task, or NULL): the closure residual
+ * at q from that measurement, which has also refused an unhealthy configuration and a half
+ * turn, so the step compares it with max_closure instead of evaluating the closure kernel. */
 int pycoop_controller_step_measured(pycoop_controller *c, double t, const double *q, const double *dq,
-                                    const double *f, double *tau, int finite);
+                                    const double *f, double *tau, int finite, const double *closure);
 
 /* Θ̂ (model->n_theta) with each body that has an entry with gain != 0 kept physically
  * consistent (consistency.c); returns the bits of the bodies projected (pycoop_controller.projected). */

@@ -67,7 +67,7 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
             if (trace->closure) trace->closure[k] = norm_inf(residual, nt);
             if (norm_inf(x + n, n) > pp->max_speed || norm_inf(dq + n, n) > pp->max_speed) return PYCOOP_ERR_BOUND;
             if (norm_inf(f, nt) > pp->max_force) return PYCOOP_ERR_BOUND;
-            if ((status = pycoop_controller_step_measured(c, t, q, dq, f, tau, 1))) return status;
+            if ((status = pycoop_controller_step_measured(c, t, q, dq, f, tau, 1, residual))) return status;
             put(trace->q_d, k, c->q_d, n);
             put(trace->dq_d, k, c->dq_d, n);
             put(trace->f_d, k, c->f_d, nt);
