@@ -78,8 +78,9 @@ def pack(scenario, library=None):
     speed_need = None
     auto_speed = scenario.sections.get("limits", {}).get("speed", "auto") == "auto"
     if scenario.kind == "spatial" and auto_speed and not limits.urdf_speeds_known(scenario):   # from the path
-        from .desired_path import sample_path
-        speed_need = limits.path_speed(sample_path(Model(scenario, library=library), limits.path_times(scenario)))
+        from .desired_path import joint_rates, sample_path
+        model = Model(scenario, library=library)
+        speed_need = limits.path_speed(joint_rates(model, sample_path(model, limits.path_times(scenario))))
     bounds = limits.controller_limits(scenario, n, speed_need)
     cp.max_speed, cp.max_force, cp.max_closure = bounds["max_speed"], bounds["max_force"], bounds["max_closure"]
     _fill(cp.max_torque, bounds["max_torque"])

@@ -21,7 +21,7 @@ from . import _abi
 from . import model as _model
 from .errors import ScenarioError, SingularConfigurationError
 
-__all__ = ["PathSamples", "PathFailure", "path_parameters_of", "sample_path"]
+__all__ = ["PathSamples", "PathFailure", "path_parameters_of", "sample_path", "joint_rates"]
 
 #: Newton iterations of the inverse kinematics at one time before it is called failed
 MAX_ITERATIONS = 30
@@ -181,3 +181,13 @@ def sample_path(model, times, max_step=0.005):
             next_t = next(wanted, None)
             k += 1
     return PathSamples(t=t_out, **{key: np.array(value) for key, value in rows.items()})
+
+
+def joint_rates(model, path, terms=None):
+    """Both arms' joint rates along ``path`` (:class:`PathSamples`), q̇ = T q̇_d (k, 2n) [rad/s or
+    m/s]: arm b's follow from arm a's through the closure's T. ``terms``: the ``terms`` kernel's
+    batch at the path's states, where the caller has it."""
+    if terms is None:
+        terms = model.create_data().kernel("terms").batch((path.q_a, path.q_b, path.dq_a, model.kin, model.theta()),
+                                                          len(path.t))
+    return np.einsum("kij,kj->ki", terms["T"], path.dq_a)

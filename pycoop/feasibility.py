@@ -175,6 +175,7 @@ def path_dynamics(model, path):
     rates (q̇ = T q̇_d) and ``tau`` (k, 2n) [N m] the inverse dynamics with the desired internal
     wrench, τ = H q̈_d + N q̇_d + G + Bᵀ f_d (f_d from the runtime's reference at each time)."""
     from . import _abi, _pack
+    from .desired_path import joint_rates
     k = len(path.t)
     terms = model.create_data().kernel("terms").batch((path.q_a, path.q_b, path.dq_a, model.kin, model.theta()), k)
     reference = _pack.spatial_reference_struct(model.scenario, model)
@@ -182,7 +183,7 @@ def path_dynamics(model, path):
     tau = (np.einsum("kij,kj->ki", terms["H"], path.ddq_a) + np.einsum("kij,kj->ki", terms["N"], path.dq_a)
            + terms["G"] + np.einsum("kji,kj->ki", terms["B"], f_d))
     return {"jacobians": jacobians(model.scenario, terms["A"], path.rotation), "tau": tau,
-            "dq": np.einsum("kij,kj->ki", terms["T"], path.dq_a), "f_d": f_d}
+            "dq": joint_rates(model, path, terms), "f_d": f_d}
 
 
 def _joint_name(chain, j):

@@ -97,17 +97,10 @@ def path_times(scenario):
     return np.linspace(0.0, period, 1 + int(np.ceil(period / 0.005)))
 
 
-def path_speed(samples):
-    """The largest joint speed (rad/s or m/s) of either arm along a spatial path: arm a's |q̇_d|
-    and arm b's, by central differences of its joints closing the chain.
-
-    Parameters
-    ----------
-    samples : pycoop.desired_path.PathSamples
-        The desired motion at :func:`path_times`.
-    """
-    rate_b = np.gradient(samples.q_b, samples.t, axis=0)
-    return float(max(np.abs(samples.dq_a).max(), np.abs(rate_b).max()))
+def path_speed(rates):
+    """The largest joint speed (rad/s or m/s) of either arm along a spatial path, from both arms'
+    joint rates at :func:`path_times` (:func:`pycoop.desired_path.joint_rates`, (k, 2n))."""
+    return float(np.max(np.abs(rates)))
 
 
 def urdf_speeds_known(scenario):

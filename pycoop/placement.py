@@ -123,8 +123,8 @@ def _newton(solve, q):
             return None
         size = float(np.max(np.abs(step)))
         q = q - (step if size <= _MAX_STEP else step * (_MAX_STEP / size))
-        if size <= _TOLERANCE:
-            return q if float(solve(q)["alignment"][0]) > MIN_ALIGNMENT else None
+        if size <= _TOLERANCE:   # the alignment at the point before this last step, ≤ _TOLERANCE away
+            return q if float(out["alignment"][0]) > MIN_ALIGNMENT else None
     return None
 
 
