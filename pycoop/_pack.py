@@ -7,12 +7,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _abi, limits
+from . import _abi, limits, mechanisms
 from .errors import ScenarioError
+from .mechanisms.base import fill
 from .model import Model, library_for, pack_kin, pack_theta
 
-__all__ = ["Packed", "pack", "reference_struct", "spatial_reference_struct", "start_pose", "initial_state",
-           "closure_start"]
+__all__ = ["Packed", "pack", "start_pose", "initial_state", "closure_start"]
 
 
 @dataclass
@@ -27,11 +27,6 @@ class Packed:
 
 def _channels(value, count):
     return tuple(value) if isinstance(value, tuple) else (value,) * count
-
-
-def _fill(dst, values):
-    values = list(values)
-    dst[:len(values)] = values
 
 
 def pack(scenario, library=None):
@@ -65,35 +60,35 @@ def pack(scenario, library=None):
     cp = _abi.ControllerParams()
     cp.model = library.table
     cp.kin, cp.theta0, cp.adaptation_gain = p(arrays["kin"]), p(arrays["theta0"]), p(arrays["adaptation_gain"])
-    _fill(cp.lambda_p, _channels(c["lambda_p"], n))
+    fill(cp.lambda_p, _channels(c["lambda_p"], n))
     cp.gamma = c["gamma"]
-    _fill(cp.kp, _channels(c["kp"], nt))
-    _fill(cp.ki, _channels(c["ki"], nt))
+    fill(cp.kp, _channels(c["kp"], nt))
+    fill(cp.ki, _channels(c["ki"], nt))
     cp.boundary_layer = c["boundary_layer"] if c["robust"] == "saturation" else 0.0
-    _fill(cp.arm_disturbance_bound, c["arm_disturbance_bound"])
-    _fill(cp.object_disturbance_bound, c["object_disturbance_bound"])
+    fill(cp.arm_disturbance_bound, c["arm_disturbance_bound"])
+    fill(cp.object_disturbance_bound, c["object_disturbance_bound"])
     cp.period, cp.delay_periods, cp.adaptation_sign = period, delay, c["adaptation_sign"]
-    cp.reference = reference_struct(scenario) if scenario.kind == "planar" else \
-        spatial_reference_struct(scenario, Model(scenario, library=library))
+    mech = mechanisms.of(scenario)
+    model = Model(scenario, library=library)
+    cp.reference = mech.reference_struct(scenario, model)
     speed_need = None
     auto_speed = scenario.sections.get("limits", {}).get("speed", "auto") == "auto"
-    if scenario.kind == "spatial" and auto_speed and not limits.urdf_speeds_known(scenario):   # from the path
+    if mech.has("urdf_arms") and auto_speed and not limits.urdf_speeds_known(scenario):   # from the path
         from .desired_path import joint_rates, sample_path
-        model = Model(scenario, library=library)
         speed_need = limits.path_speed(joint_rates(model, sample_path(model, limits.path_times(scenario))))
     bounds = limits.controller_limits(scenario, n, speed_need)
     cp.max_speed, cp.max_force, cp.max_closure = bounds["max_speed"], bounds["max_force"], bounds["max_closure"]
-    _fill(cp.max_torque, bounds["max_torque"])
-    _fill(cp.max_position, bounds["max_position"])
-    _fill(cp.q_start, initial_state(scenario, library)[:n])
+    fill(cp.max_torque, bounds["max_torque"])
+    fill(cp.max_position, bounds["max_position"])
+    fill(cp.q_start, mech.start_q(scenario, model))
     pp = _abi.PlantParams()
     pp.model = library.table
     pp.kin, pp.theta = p(arrays["kin"]), p(arrays["theta"])
     d = pp.disturbance
-    _fill(d.arm_offset, dist["arm_offset"])
-    _fill(d.arm_amplitude, dist["arm_amplitude"])
-    _fill(d.object_offset, dist["object_offset"])
-    _fill(d.object_amplitude, dist["object_amplitude"])
+    fill(d.arm_offset, dist["arm_offset"])
+    fill(d.arm_amplitude, dist["arm_amplitude"])
+    fill(d.object_offset, dist["object_offset"])
+    fill(d.object_amplitude, dist["object_amplitude"])
     d.period = dist["period"]
     pp.substeps, pp.max_speed, pp.max_force = substeps, sim["max_speed"], sim["max_force"]
     packed = Packed(library, cp, pp, arrays)
@@ -119,52 +114,20 @@ def check(packed, source):
                                 "pycoop.h as `pycoop export-params` writes them)")
 
 
-def reference_struct(scenario):
-    """The ``pycoop_reference`` of a scenario: desired object path and internal force."""
-    tr, fd = scenario.sections["trajectory"], scenario.sections["desired_force"]
-    r = _abi.Reference()
-    r.center[:], r.radius, r.period = tr["center"], tr["radius"], tr["period"]
-    r.orientation, r.orientation_amplitude = tr["orientation"], tr["orientation_amplitude"]
-    _fill(r.force_offset, fd["offset"])
-    _fill(r.force_amplitude, fd["amplitude"])
-    r.force_period = fd["period"]
-    return r
-
-
-def spatial_reference_struct(scenario, model):
-    """The ``pycoop_reference`` of a spatial scenario: the path kernel's parameters (its start:
-    the object's pose at arm a's ``start``) and the desired internal wrench."""
-    from .spatial import path_parameters
-    fd = scenario.sections["desired_force"]
-    (position, rotation), _ = model.object_state(np.array(scenario.arms[0].start, dtype=float), np.zeros(model.n))
-    r = _abi.Reference()
-    _fill(r.path, path_parameters(scenario, position, rotation))
-    _fill(r.force_offset, fd["offset"])
-    _fill(r.force_amplitude, fd["amplitude"])
-    r.force_period = fd["period"]
-    r.period = scenario.sections["trajectory"]["period"]
-    return r
-
-
 def start_pose(scenario, n_task=3):
-    """Object pose at the trajectory's first point (t = 0), m, m, rad (the runtime's reference)."""
-    return _abi.reference_at(reference_struct(scenario), n_task, 0.0)[0]
+    """Object pose at the trajectory's first point (t = 0), m, m, rad (a closed-form kind's)."""
+    return mechanisms.of(scenario).start_pose(scenario)
 
 
 def initial_state(scenario, library=None):
     """x0 = (q, q̇): arm a grasping the object at the trajectory's first point, at rest (a
     spatial scenario: arm a at its ``start``, where its path begins)."""
     model = Model(scenario, library=library)
-    n = model.n
-    if model.iterative:
-        return np.concatenate([np.array(scenario.arms[0].start, dtype=float), np.zeros(n)])
-    q0 = model.desired(start_pose(scenario), np.zeros(3), np.zeros(3))[0]
-    return np.concatenate([q0, np.zeros(n)])
+    return np.concatenate([model.mechanism.start_q(scenario, model), np.zeros(model.n)])
 
 
 def closure_start(scenario, library=None):
-    """qc0: arm b's joints closing the chain at the start (spatial), or None (planar)."""
-    if scenario.kind != "spatial":
-        return None
+    """qc0: arm b's joints closing the chain at the start (spatial), or None where the kernels
+    close it themselves (planar)."""
     model = Model(scenario, library=library)
-    return model.dependent(np.array(scenario.arms[0].start, dtype=float))
+    return model.mechanism.closure_start(scenario, model)

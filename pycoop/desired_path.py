@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _abi
+from . import _abi, mechanisms
 from . import model as _model
 from .errors import ScenarioError, SingularConfigurationError
 
@@ -70,7 +70,7 @@ class PathSamples:
 def path_parameters_of(model):
     """The path kernel's parameters of ``model``'s scenario (the controller's reference: its
     start is the object's pose at arm a's ``start``)."""
-    from .spatial import path_parameters
+    from .mechanisms.spatial import path_parameters
     sc = model.scenario
     start = np.array(sc.arms[0].start, dtype=float)
     (position, rotation), _ = _model.object_state(model, model.create_data(), start, np.zeros(model.n))
@@ -124,9 +124,7 @@ def sample_path(model, times, max_step=0.005):
         At the first time where arm a's inverse kinematics or arm b's closure fails or is
         singular (the model's tolerance on |det J|), naming the time and the arm.
     """
-    if not model.iterative:
-        raise ValueError("sample_path: a spatial model (a planar model's desired joints come in closed "
-                         "form: pycoop.motion_loop.path_state)")
+    mechanisms.require(model, "sampled_path", "sample_path")
     t_out = _times(times)
     if not (isinstance(max_step, (int, float)) and max_step > 0):
         raise ValueError(f"max_step: expected a positive number of seconds, got {max_step!r}")

@@ -31,7 +31,8 @@ import math
 
 import numpy as np
 
-from .units import force_channels, theta_kind, theta_unit
+from .mechanisms import force_channels
+from .units import theta_kind, theta_unit
 
 __all__ = ["CHATTER", "RUNAWAY", "GROWTH", "TRACKING", "ESTIMATE_OFF", "explain"]
 

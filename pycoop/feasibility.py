@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import mechanisms
+
 __all__ = ["SIGMA_MARGIN", "SAMPLE_STEP", "Problem", "FeasibilityReport", "feasibility", "jacobians",
            "path_dynamics"]
 
@@ -178,7 +180,7 @@ def path_dynamics(model, path):
     from .desired_path import joint_rates
     k = len(path.t)
     terms = model.create_data().kernel("terms").batch((path.q_a, path.q_b, path.dq_a, model.kin, model.theta()), k)
-    reference = _pack.spatial_reference_struct(model.scenario, model)
+    reference = model.mechanism.reference_struct(model.scenario, model)
     f_d = np.array([_abi.reference_at(reference, model.n_task, ti)[3] for ti in path.t])
     tau = (np.einsum("kij,kj->ki", terms["H"], path.ddq_a) + np.einsum("kij,kj->ki", terms["N"], path.dq_a)
            + terms["G"] + np.einsum("kji,kj->ki", terms["B"], f_d))
@@ -260,9 +262,7 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
     """
     from .desired_path import PathFailure, sample_path
     from .model import Model
-    if scenario.kind != "spatial":
-        raise ValueError(f"{scenario.source}: feasibility: a spatial scenario (a planar scenario's start is "
-                         "checked by its model, and its path by pycoop check)")
+    mechanisms.require(scenario, "sampled_path", "feasibility")
     if not (isinstance(margin, (int, float)) and margin >= 0):
         raise ValueError(f"margin: expected a non-negative σ_min (m/rad), got {margin!r}")
     if not (isinstance(step, (int, float)) and step > 0):

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .units import force_channels
+from .mechanisms import force_channels
 
 __all__ = ["position_errors", "force_errors", "estimates", "object_pose_errors", "save_all"]
 

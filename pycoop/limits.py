@@ -158,18 +158,8 @@ def derived_limits(scenario, n_joints=3, speed_need=None):
     g = math.hypot(*scenario.gravity)
     force = sim["max_force"]
     torques = []
-    for i, arm in enumerate(scenario.arms):
-        if scenario.kind == "spatial":
-            # levers: the distances from joint to joint (and to the tip frame) of the URDF chain
-            chain = scenario.chains[i]
-            frames = [j.origin for j in chain.joints[1:]] + [chain.tip]
-            lengths = [math.sqrt(sum(float(v) ** 2 for v in frame[:3, 3])) for frame in frames]
-            masses = [float(link.mass) for link in chain.links]
-            grasp = math.sqrt(sum(float(v) ** 2 for v in arm.grasp[:3]))
-        else:
-            lengths = [float(link.length) for link in arm.links]
-            masses = [float(link.mass) for link in arm.links]
-            grasp = math.hypot(arm.grasp[0], arm.grasp[1])
+    for i in range(len(scenario.arms)):
+        lengths, masses, grasp = scenario.mechanism.levers(scenario, i)
         for j in range(n_joints):
             lever = sum(lengths[j:]) + grasp
             load = sum(masses[j:]) + scenario.object_mass
@@ -177,7 +167,7 @@ def derived_limits(scenario, n_joints=3, speed_need=None):
             torques.append(TORQUE_FACTOR * (lever * (load * (g + TORQUE_ACCELERATION) + force) + force + arm_terms))
     position = [POSITION_BOUND] * (2 * n_joints)
     speed, force = SPEED_FACTOR * sim["max_speed"], FORCE_FACTOR * sim["max_force"]
-    if scenario.kind == "spatial":
+    if scenario.mechanism.has("urdf_arms"):
         urdf = [chain.joint_limits() for chain in scenario.chains[:2]]
         velocity = [float(v) for lim in urdf for v in lim["velocity"][:n_joints]]
         effort = [float(v) for lim in urdf for v in lim["effort"][:n_joints]]

@@ -20,10 +20,11 @@ import threading
 
 import numpy as np
 
-from . import _library, layout
-from ._library import VERDICT_INPUT, VERDICT_NONFINITE, VERDICT_OK, VERDICT_UNHEALTHY, model_library
+from . import _abi, _library, mechanisms
+from ._library import VERDICT_INPUT, VERDICT_NONFINITE, VERDICT_OK, VERDICT_UNHEALTHY
 from .checks import as_array
 from .errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
+from .scenario import load_scenario
 
 __all__ = ["Model", "Data", "dependent", "closure_residual", "terms", "forward_dynamics",
            "forward_dynamics_full", "regressor", "object_state", "energy", "desired", "frames", "check_start"]
@@ -54,17 +55,6 @@ def _finite(what, out):
     return out
 
 
-def _qc_reachable(model, data, q, what):
-    """The qc input for kernels without a health output of their own, after checking the closure
-    at arm a's q: a spatial model's Newton solution (which checks both Jacobians), or — planar —
-    unread zeros once the closed form's health is checked. SingularConfigurationError otherwise."""
-    if model.iterative:
-        return _solve_closure(model, data, q, what)[0]
-    _evaluate(model, data, "closure", what, (q, _no_qc(model), model.kin), ("q", None, None), finite=False,
-              outputs=False)
-    return _no_qc(model)
-
-
 class Model:
     """Closed-chain model of two arms (``n`` joints each) and one object (``n_task``-D wrenches).
 
@@ -85,13 +75,16 @@ class Model:
     """
 
     def __init__(self, scenario, theta=None, library=None):
-        from .scenario import load_scenario
         self.scenario = load_scenario(scenario)
+        self.mechanism = mechanisms.of(self.scenario)
         self.library = library or library_for(self.scenario)
         m = self.library.manifest
         self.n, self.n_task = int(m["n_joints"]), int(m["n_task"])
         self.singular_tolerance = float(m["singular_tolerance"])
+        #: whether the library's kernels take arm b's joints from the runtime's Newton (its manifest)
         self.iterative = bool(m["closure_iterative"])
+        #: how arm b's joints are found: the kernels' closed form or Newton from a warm start
+        self.closure = NEWTON if self.mechanism.has("newton_closure") else CLOSED_FORM
         self.kin_names = tuple(m["kin_names"])
         self.theta_names = tuple(m["theta_names"])
         self.kin = pack_kin(self.scenario, self.library)
@@ -170,7 +163,7 @@ class Data:
     def __init__(self, model):
         self.model = model
         self._kernels = {}
-        self.qc = np.array(model.scenario.arms[1].start, dtype=float) if model.iterative else np.zeros(model.n)
+        self.qc = model.mechanism.warm_start(model.scenario, model.n)
         self.start_qc = self.qc.copy()
         self.start_qc.setflags(write=False)
 
@@ -188,27 +181,19 @@ def _q(model, q, dq=_NO_DQ):
 
 
 def library_for(scenario):
-    """The compiled model of a scenario: the built-in planar one, or a spatial scenario's."""
-    if scenario.kind == "spatial":
-        from .spatial import model_library_for
-        return model_library_for(scenario)
-    return model_library()
+    """The compiled model of a scenario (its kind's: the built-in planar one, or a spatial
+    scenario's from the cache)."""
+    return mechanisms.of(scenario).library_for(scenario)
 
 
 def pack_kin(scenario, library=None):
-    """The kin vector of a scenario (planar: ``layout``; spatial: ``pycoop.spatial``)."""
-    if scenario.kind == "spatial":
-        from . import spatial
-        return spatial.pack_kin(scenario)
-    return layout.pack_kin(scenario, library)
+    """The kin vector of a scenario (its kind's ``pack_kin``)."""
+    return mechanisms.of(scenario).pack_kin(scenario, library)
 
 
 def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, library=None):
-    """Θ of a scenario (true values unless overridden; see ``layout`` / ``pycoop.spatial``)."""
-    if scenario.kind == "spatial":
-        from . import spatial
-        return spatial.pack_theta(scenario, object_mass, object_inertia, arm_scale)
-    return layout.pack_theta(scenario, object_mass, object_inertia, arm_scale, library)
+    """Θ of a scenario (true values unless overridden; its kind's ``pack_theta``)."""
+    return mechanisms.of(scenario).pack_theta(scenario, object_mass, object_inertia, arm_scale, library)
 
 
 def _no_qc(model):
@@ -252,7 +237,6 @@ def _evaluate(model, data, name, what, inputs, names, labels=_HEALTH_LABELS,
 def _newton(model, q, warm, name):
     """(status, qc, residual) of the runtime's Newton on the closure at arm a's q from the warm
     start ``warm`` (not changed): ``name`` pycoop_closure_follow or pycoop_closure_solve."""
-    from . import _abi
     qc, residual = warm.copy(), np.zeros(model.n_task)
     solve = _library.closure_solver(name)
     if solve is not None:   # the same runtime function, called from C (a fraction of ctypes' cost)
@@ -270,7 +254,6 @@ def _solve_closure(model, data, q, what):
     PYCOOP_CLOSURE_MAX_CORRECTION) and, where that fails, Newton from arm b's ``start``
     (pycoop_closure_solve). So a call near the last one continues its branch, and any other
     answers as on a fresh Model. (qc, residual); SingularConfigurationError where both fail."""
-    from . import _abi
     status, qc, residual = _newton(model, q, data.qc, "pycoop_closure_follow")
     start = data.start_qc
     if status:
@@ -294,23 +277,14 @@ def _solve_closure(model, data, q, what):
     return qc, residual
 
 
-def _qc(model, data, q, what):
-    """The qc input of the kernels: solved arm-b joints (spatial) or unread zeros (planar)."""
-    return _solve_closure(model, data, q, what)[0] if model.iterative else _no_qc(model)
-
-
 def dependent(model, data, q):
     """q_c = Ω(q): arm b's joints closing the chain (rad; m for prismatic joints). Planar: the
     closed form (elbow branch); spatial: Newton from the last solution (first: arm b's start).
     With q of shape (k, n): (k, n)."""
     if _batched(model, q):
-        return _dependent_batch(model, data, q)
-    q = _q(model, q)
-    if model.iterative:
-        return _solve_closure(model, data, q, "dependent(q)")[0].copy()
-    out = data.kernel("closure")(q, _no_qc(model), model.kin)
-    _check_health(model, out["health"], "dependent(q)")
-    return _finite("dependent(q)", {"omega": out["omega"]})["omega"]
+        (q,) = _states(None, ("q", q, model.n))
+        return model.closure.dependent_batch(model, data, q)
+    return model.closure.dependent(model, data, _q(model, q))
 
 
 def closure_residual(model, data, q):
@@ -320,15 +294,9 @@ def closure_residual(model, data, q):
     Raises SingularConfigurationError where arm b cannot reach (the closure has no solution).
     With q of shape (k, n): (k, n_task)."""
     if _batched(model, q):
-        return _closure_residual_batch(model, data, q)
-    q = _q(model, q)
-    if model.iterative:
-        return _solve_closure(model, data, q, "closure_residual(q)")[1]
-    out = data.kernel("closure")(q, _no_qc(model), model.kin)
-    if not np.all(np.isfinite(out["health"])) or not np.all(np.isfinite(out["residual"])):
-        raise SingularConfigurationError("closure_residual(q): the closure has no solution (arm b cannot reach "
-                                         "its grasp)")
-    return _finite("closure_residual(q)", {"residual": out["residual"]})["residual"]
+        (q,) = _states(None, ("q", q, model.n))
+        return model.closure.residual_batch(model, data, q)
+    return model.closure.residual(model, data, _q(model, q))
 
 
 def terms(model, data, q, dq):
@@ -336,16 +304,15 @@ def terms(model, data, q, dq):
     Tdot, A, and q_c. Raises SingularConfigurationError near a singularity.
 
     With q, dq of shape (k, n): each output with a leading dimension k (module docstring)."""
-    if not model.iterative and type(q) is np.ndarray and q.ndim == 1:   # one planar state: the short path
+    if model.closure.kernels_close and type(q) is np.ndarray and q.ndim == 1:   # one state: the short path
         verdict, out = data.kernel("terms").checked((q, model._zeros[model.n], dq, model.kin, model._theta))
         if verdict == VERDICT_OK:
             out["qc"] = out.pop("omega")
             return out
     if _batched(model, q):
         return _terms_batch(model, data, q, dq)
-    if model.iterative:
-        q, dq = _q(model, q, dq)
-    qc = _qc(model, data, q, "terms(q, dq)")
+    q, dq = model.closure.state(model, q, dq)
+    qc = model.closure.qc(model, data, q, "terms(q, dq)")
     out = _evaluate(model, data, "terms", "terms(q, dq)", (q, qc, dq, model.kin, model._theta), ("q", None, "dq"))
     out["qc"] = out.pop("omega") if "omega" in out else qc.copy()
     return out
@@ -379,9 +346,8 @@ def forward_dynamics_full(model, data, q, dq, tau, d=None, d_o=None):
         return _forward_dynamics_batch(model, data, q, dq, tau, d, d_o)
     d = model._zeros[2 * model.n] if d is None else d
     d_o = model._zeros[model.n_task] if d_o is None else d_o
-    if model.iterative:
-        q, dq = _q(model, q, dq)
-    qc = _qc(model, data, q, "forward_dynamics")
+    q, dq = model.closure.state(model, q, dq)
+    qc = model.closure.qc(model, data, q, "forward_dynamics")
     out = _evaluate(model, data, "forward_dynamics", "forward_dynamics",
                     (q, qc, dq, tau, d, d_o, model.kin, model._theta), ("q", None, "dq", "tau", "d", "d_o"))
     out["F"] = out["F"].reshape(2, model.n_task)
@@ -393,7 +359,7 @@ def regressor(model, data, q, dq, dqr, ddqr):
     """W (2n×p) with W Θ = H q̈_r + N q̇_r + G; columns named by ``theta_names``.
 
     With every argument of shape (k, n): W of shape (k, 2n, p) (module docstring)."""
-    if not model.iterative and type(q) is np.ndarray and q.ndim == 1:   # one planar state: the short path
+    if model.closure.kernels_close and type(q) is np.ndarray and q.ndim == 1:   # one state: the short path
         zeros, kin = model._zeros[model.n], model.kin
         if data.kernel("closure").checked((q, zeros, kin), False)[0] == VERDICT_OK:
             verdict, out = data.kernel("regressor").checked((q, zeros, dq, dqr, ddqr, kin))
@@ -401,9 +367,8 @@ def regressor(model, data, q, dq, dqr, ddqr):
                 return out["W"]
     if _batched(model, q):
         return _regressor_batch(model, data, q, dq, dqr, ddqr)
-    if model.iterative:
-        q = _q(model, q)
-    qc = _qc_reachable(model, data, q, "regressor")
+    q = model.closure.state(model, q)
+    qc = model.closure.qc_reachable(model, data, q, "regressor")
     return _evaluate(model, data, "regressor", "regressor", (q, qc, dq, dqr, ddqr, model.kin),
                      ("q", None, "dq", "dqr", "ddqr"))["W"]
 
@@ -417,11 +382,8 @@ def object_state(model, data, q, dq):
     q, dq = _q(model, q, dq)
     out = data.kernel("object_state")(q, dq, model.kin)   # arm a's kinematics: defined at its singularities
     if not all(np.all(np.isfinite(v)) for v in out.values()):
-        _qc_reachable(model, data, q, "object_state")
-    out = _finite("object_state", out)
-    if model.iterative:
-        return (out["position"], out["rotation"]), out["twist"]
-    return out["pose"], out["dpose"]
+        model.closure.qc_reachable(model, data, q, "object_state")
+    return model.mechanism.object_state(_finite("object_state", out))
 
 
 def frames(model, data, q, qc=None):
@@ -448,7 +410,7 @@ def frames(model, data, q, qc=None):
     if _batched(model, q):
         return _frames_batch(model, data, q, qc)
     q = _q(model, q)
-    qc = _qc_reachable(model, data, q, "frames") if qc is None else as_array("qc", qc, (model.n,))
+    qc = model.closure.qc_reachable(model, data, q, "frames") if qc is None else as_array("qc", qc, (model.n,))
     return _finite("frames", data.kernel("frames")(q, qc, model.kin))["points"]
 
 
@@ -457,9 +419,8 @@ def energy(model, data, q, dq):
     of shape (k,)."""
     if _batched(model, q):
         return _energy_batch(model, data, q, dq)
-    if model.iterative:
-        q = _q(model, q)
-    qc = _qc_reachable(model, data, q, "energy")
+    q = model.closure.state(model, q)
+    qc = model.closure.qc_reachable(model, data, q, "energy")
     out = _evaluate(model, data, "energy", "energy", (q, qc, dq, model.kin, model._theta), ("q", None, "dq"))
     return float(out["kinetic"][0]), float(out["potential"][0])
 
@@ -468,9 +429,7 @@ def desired(model, data, pose, dpose, ddpose):
     """Arm a's q_d, q̇_d, q̈_d that move the object along (pose, velocity, acceleration) — the
     planar model's closed form; a spatial model's controller solves it by Newton in C. With
     pose, dpose, ddpose of shape (k, 3): each of shape (k, n)."""
-    if model.iterative:
-        raise ValueError("desired(pose, ...): the planar closed form; a spatial model's desired joints come "
-                         "from the controller (pycoop.Controller / simulate)")
+    mechanisms.require(model, "closed_form_desired", "desired(pose, ...)")
     if _batched(model, pose, 3):
         return _desired_batch(model, data, pose, dpose, ddpose)
     args = [as_array(nm, v, (3,)) for nm, v in (("pose", pose), ("dpose", dpose), ("ddpose", ddpose))]
@@ -499,24 +458,11 @@ def _states(k, *args):
     return [as_array(name, value, (k, size)) for name, value, size in args]
 
 
-def _batch_qc(model, data, q, what, reachable):
-    """The qc input of a batched kernel: a spatial model's Newton solutions (k, n) state after
-    state; planar, the unread zeros (n,) shared by every state, after checking the closed form's
-    health at every state where ``reachable`` (kernels without a health output of their own)."""
-    if model.iterative:
-        return _solve_closure_batch(model, data, q, what)[0]
-    if reachable:
-        out = data.kernel("closure").batch((q, _no_qc(model), model.kin), len(q))
-        _check_health_batch(model, out["health"], what)
-    return _no_qc(model)
-
-
 def _solve_closure_batch(model, data, q, what):
     """``_solve_closure`` at every row of q in one C call (``pycoop_closure_solve_batch``, which
     follows: state j warm-started from state j − 1, the first from ``data.qc``); (qc (k, n),
     residual (k, n_task)). A state where it fails is solved as one call would
     (``_solve_closure``: from arm b's start, or raising), and the batch goes on from it."""
-    from . import _abi
     k = len(q)
     qc, residual, done = np.empty((k, model.n)), np.empty((k, model.n_task)), ctypes.c_long()
     first = 0
@@ -564,7 +510,7 @@ def _finite_batch(what, out):
 
 def _terms_batch(model, data, q, dq):
     q, dq = _states(None, ("q", q, model.n), ("dq", dq, model.n))
-    qc = _batch_qc(model, data, q, "terms(q, dq)", reachable=False)
+    qc = model.closure.qc_batch(model, data, q, "terms(q, dq)", reachable=False)
     out = data.kernel("terms").batch((q, qc, dq, model.kin, model._theta), len(q))
     _check_health_batch(model, out.pop("health"), "terms(q, dq)")
     out["qc"] = out.pop("omega") if "omega" in out else qc.copy()
@@ -576,7 +522,7 @@ def _forward_dynamics_batch(model, data, q, dq, tau, d, d_o):
     q, dq, tau = _states(None, ("q", q, model.n), ("dq", dq, model.n), ("tau", tau, n2))
     d = model._zeros[n2] if d is None else _states(len(q), ("d", d, n2))[0]
     d_o = model._zeros[model.n_task] if d_o is None else _states(len(q), ("d_o", d_o, model.n_task))[0]
-    qc = _batch_qc(model, data, q, "forward_dynamics", reachable=False)
+    qc = model.closure.qc_batch(model, data, q, "forward_dynamics", reachable=False)
     out = data.kernel("forward_dynamics").batch((q, qc, dq, tau, d, d_o, model.kin, model._theta), len(q))
     _check_health_batch(model, out.pop("health"), "forward_dynamics")
     out["F"] = out["F"].reshape(len(q), 2, model.n_task)
@@ -587,37 +533,16 @@ def _forward_dynamics_batch(model, data, q, dq, tau, d, d_o):
 def _regressor_batch(model, data, q, dq, dqr, ddqr):
     q, dq, dqr, ddqr = _states(None, *((nm, v, model.n) for nm, v in
                                        (("q", q), ("dq", dq), ("dqr", dqr), ("ddqr", ddqr))))
-    qc = _batch_qc(model, data, q, "regressor", reachable=True)
+    qc = model.closure.qc_batch(model, data, q, "regressor", reachable=True)
     out = data.kernel("regressor").batch((q, qc, dq, dqr, ddqr, model.kin), len(q))
     return _finite_batch("regressor", out)["W"]
 
 
 def _energy_batch(model, data, q, dq):
     q, dq = _states(None, ("q", q, model.n), ("dq", dq, model.n))
-    qc = _batch_qc(model, data, q, "energy", reachable=True)
+    qc = model.closure.qc_batch(model, data, q, "energy", reachable=True)
     out = _finite_batch("energy", data.kernel("energy").batch((q, qc, dq, model.kin, model._theta), len(q)))
     return out["kinetic"][:, 0].copy(), out["potential"][:, 0].copy()
-
-
-def _dependent_batch(model, data, q):
-    (q,) = _states(None, ("q", q, model.n))
-    if model.iterative:
-        return _solve_closure_batch(model, data, q, "dependent(q)")[0]
-    out = data.kernel("closure").batch((q, _no_qc(model), model.kin), len(q))
-    _check_health_batch(model, out["health"], "dependent(q)")
-    return _finite_batch("dependent(q)", {"omega": out["omega"]})["omega"]
-
-
-def _closure_residual_batch(model, data, q):
-    (q,) = _states(None, ("q", q, model.n))
-    if model.iterative:
-        return _solve_closure_batch(model, data, q, "closure_residual(q)")[1]
-    out = data.kernel("closure").batch((q, _no_qc(model), model.kin), len(q))
-    bad = ~(np.isfinite(out["health"]).all(axis=1) & np.isfinite(out["residual"]).all(axis=1))
-    if bad.any():
-        raise SingularConfigurationError(f"closure_residual(q), state {int(np.argmax(bad))}: the closure has no "
-                                         "solution (arm b cannot reach its grasp)")
-    return out["residual"]
 
 
 def _object_state_batch(model, data, q, dq):
@@ -626,16 +551,13 @@ def _object_state_batch(model, data, q, dq):
     bad = ~np.all([_rows_finite(v) for v in out.values()], axis=0)
     if bad.any():   # arm a's kinematics are defined everywhere: say whether the chain is singular there
         j = int(np.argmax(bad))
-        _qc_reachable(model, data, q[j], f"object_state, state {j}")
-    out = _finite_batch("object_state", out)
-    if model.iterative:
-        return (out["position"], out["rotation"]), out["twist"]
-    return out["pose"], out["dpose"]
+        model.closure.qc_reachable(model, data, q[j], f"object_state, state {j}")
+    return model.mechanism.object_state(_finite_batch("object_state", out))
 
 
 def _frames_batch(model, data, q, qc):
     (q,) = _states(None, ("q", q, model.n))
-    qc = _batch_qc(model, data, q, "frames", reachable=True) if qc is None else \
+    qc = model.closure.qc_batch(model, data, q, "frames", reachable=True) if qc is None else \
         _states(len(q), ("qc", qc, model.n))[0]
     return _finite_batch("frames", data.kernel("frames").batch((q, qc, model.kin), len(q)))["points"]
 
@@ -655,47 +577,122 @@ def _wrap(angles):
 
 def check_start(scenario, model=None):
     """Raise ScenarioError if the starting grasp is unreachable or singular (``Model`` calls it)."""
-    from ._pack import start_pose
     model = model or Model(scenario)
-    data = model.create_data()
-    if model.iterative:
+    model.closure.check_start(model, scenario)
+
+
+# ---- how arm b's joints are found: the two closure strategies a kind's capabilities choose ----
+
+class ClosedFormClosure:
+    """The kernels close the chain themselves (q_c = Ω(q) in closed form, the elbow branch):
+    their qc input is unread zeros, and a kernel's health output judges the configuration."""
+
+    #: the kernels compute q_c themselves (so one state may skip the closure kernel)
+    kernels_close = True
+
+    def state(self, model, q, dq=_NO_DQ):
+        """The state as given: the kernel binding checks it in C (and names a bad argument)."""
+        return q if dq is _NO_DQ else (q, dq)
+
+    def qc(self, model, data, q, what):
+        return _no_qc(model)
+
+    def qc_reachable(self, model, data, q, what):
+        """The qc input for kernels without a health output of their own, once the closed form's
+        health at q is checked (SingularConfigurationError otherwise)."""
+        _evaluate(model, data, "closure", what, (q, _no_qc(model), model.kin), ("q", None, None), finite=False,
+                  outputs=False)
+        return _no_qc(model)
+
+    def qc_batch(self, model, data, q, what, reachable):
+        """The unread zeros (n,) shared by every state, after checking the closed form's health at
+        every state where ``reachable``."""
+        if reachable:
+            out = data.kernel("closure").batch((q, _no_qc(model), model.kin), len(q))
+            _check_health_batch(model, out["health"], what)
+        return _no_qc(model)
+
+    def dependent(self, model, data, q):
+        out = data.kernel("closure")(q, _no_qc(model), model.kin)
+        _check_health(model, out["health"], "dependent(q)")
+        return _finite("dependent(q)", {"omega": out["omega"]})["omega"]
+
+    def dependent_batch(self, model, data, q):
+        out = data.kernel("closure").batch((q, _no_qc(model), model.kin), len(q))
+        _check_health_batch(model, out["health"], "dependent(q)")
+        return _finite_batch("dependent(q)", {"omega": out["omega"]})["omega"]
+
+    def residual(self, model, data, q):
+        out = data.kernel("closure")(q, _no_qc(model), model.kin)
+        if not np.all(np.isfinite(out["health"])) or not np.all(np.isfinite(out["residual"])):
+            raise SingularConfigurationError("closure_residual(q): the closure has no solution (arm b cannot reach "
+                                             "its grasp)")
+        return _finite("closure_residual(q)", {"residual": out["residual"]})["residual"]
+
+    def residual_batch(self, model, data, q):
+        out = data.kernel("closure").batch((q, _no_qc(model), model.kin), len(q))
+        bad = ~(np.isfinite(out["health"]).all(axis=1) & np.isfinite(out["residual"]).all(axis=1))
+        if bad.any():
+            raise SingularConfigurationError(f"closure_residual(q), state {int(np.argmax(bad))}: the closure has no "
+                                             "solution (arm b cannot reach its grasp)")
+        return out["residual"]
+
+    def check_start(self, model, scenario):
+        """Arm a's closed-form inverse kinematics at the path's start, then arm b's closure there."""
+        data = model.create_data()
+        where = f"{scenario.source}: the starting grasp (arms[].base, arms[].grasp, arms[].links, trajectory.center)"
+        out = data.kernel("desired")(model.mechanism.start_pose(scenario), np.zeros(3), np.zeros(3), _no_qc(model),
+                                     model.kin)
+        try:
+            _check_health(model, out["health"], "arm a (arms[0])", _DESIRED_LABELS,
+                          unreachable="arm a cannot reach its grasp")
+            _check_health(model, data.kernel("closure")(_wrap(out["qd"]), _no_qc(model), model.kin)["health"],
+                          "arm b (arms[1])")
+        except SingularConfigurationError as exc:
+            raise ScenarioError(f"{where}: {exc}{model.mechanism.reach_report(scenario)}") from None
+
+
+class NewtonClosure:
+    """The kernels take arm b's joints as an input: the runtime's Newton finds them from a warm
+    start (``Data.qc``, the last solution; ``Data.start_qc`` where that fails)."""
+
+    kernels_close = False
+
+    def state(self, model, q, dq=_NO_DQ):
+        """The state checked here: Newton reads q before any kernel does."""
+        return _q(model, q, dq)
+
+    def qc(self, model, data, q, what):
+        return _solve_closure(model, data, q, what)[0]
+
+    def qc_reachable(self, model, data, q, what):
+        """Newton's solution at q (which checks both Jacobians)."""
+        return _solve_closure(model, data, q, what)[0]
+
+    def qc_batch(self, model, data, q, what, reachable):
+        """Newton's solutions (k, n), state after state."""
+        return _solve_closure_batch(model, data, q, what)[0]
+
+    def dependent(self, model, data, q):
+        return _solve_closure(model, data, q, "dependent(q)")[0].copy()
+
+    def dependent_batch(self, model, data, q):
+        return _solve_closure_batch(model, data, q, "dependent(q)")[0]
+
+    def residual(self, model, data, q):
+        return _solve_closure(model, data, q, "closure_residual(q)")[1]
+
+    def residual_batch(self, model, data, q):
+        return _solve_closure_batch(model, data, q, "closure_residual(q)")[1]
+
+    def check_start(self, model, scenario):
+        """Arm b's closure from its start at arm a's start."""
         where = f"{scenario.source}: the start (arms[0].start, arms[1].start, arms[].base, arms[].grasp)"
         try:
-            _solve_closure(model, data, np.array(scenario.arms[0].start, dtype=float), "arm b (arms[1])")
+            _solve_closure(model, model.create_data(), np.array(scenario.arms[0].start, dtype=float),
+                           "arm b (arms[1])")
         except SingularConfigurationError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
-        return
-    where = f"{scenario.source}: the starting grasp (arms[].base, arms[].grasp, arms[].links, trajectory.center)"
-    out = data.kernel("desired")(start_pose(scenario), np.zeros(3), np.zeros(3), _no_qc(model), model.kin)
-    try:
-        _check_health(model, out["health"], "arm a (arms[0])", _DESIRED_LABELS,
-                      unreachable="arm a cannot reach its grasp")
-        _check_health(model, data.kernel("closure")(_wrap(out["qd"]), _no_qc(model), model.kin)["health"],
-                      "arm b (arms[1])")
-    except SingularConfigurationError as exc:
-        raise ScenarioError(f"{where}: {exc}{_reach_report(scenario)}") from None
 
 
-def _reach_report(scenario):
-    """'; arms[i] (arm x): its wrist is D m from its base, ...' for each arm out of reach, or ''.
-
-    Planar 3-link arms with the end-effector frame fixed by the grasp: the wrist (joint 3)
-    sits l3 behind the end effector, and links 1-2 reach wrists between |l1 - l2| and l1 + l2
-    from the base."""
-    from ._pack import start_pose
-    pose = np.asarray(start_pose(scenario), float)
-    if pose.size != 3 or any(len(arm.links) != 3 for arm in scenario.arms):
-        return ""
-    out = []
-    for i, arm in enumerate(scenario.arms):
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        gx, gy, ga = arm.grasp
-        ee = pose[:2] + np.array([c * gx - s * gy, s * gx + c * gy])
-        angle = pose[2] + ga
-        l1, l2, l3 = (link.length for link in arm.links)
-        wrist = ee - l3 * np.array([math.cos(angle), math.sin(angle)])
-        d = float(np.hypot(*(wrist - np.asarray(arm.base[:2], float))))
-        if not (abs(l1 - l2) <= d <= l1 + l2):
-            out.append(f"arms[{i}] (arm {chr(ord('a') + i)}) is out of reach: its wrist would be {d:.4g} m from "
-                       f"its base {list(arm.base[:2])}, links 1-2 reach {abs(l1 - l2):.4g} to {l1 + l2:.4g} m")
-    return ("; " + "; ".join(out)) if out else ""
+CLOSED_FORM, NEWTON = ClosedFormClosure(), NewtonClosure()

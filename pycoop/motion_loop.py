@@ -268,24 +268,14 @@ def path_states(scenario, times, model=None):
     sc = load_scenario(scenario)
     model = model or Model(sc)
     times = _times(times)
-    if model.iterative:
-        from .desired_path import sample_path
-        order = np.argsort(times, kind="stable")
-        samples = sample_path(model, times[order])
-        out = [None] * len(times)
-        for k, i in enumerate(order):
-            out[i] = (samples.q_a[k], samples.dq_a[k], samples.ddq_a[k], samples.q_b[k])
-        return out
-    tr = sc.sections["trajectory"]
-    w = 2.0 * math.pi / tr["period"]
-    a, b, e = math.sqrt(2.0) * tr["radius"], tr["radius"], tr["orientation_amplitude"]
-    out = []
-    for t in times:
-        c, s = math.cos(w * t), math.sin(w * t)
-        pose = [tr["center"][0] - a * c, tr["center"][1] + b * s, tr["orientation"] + e * s]
-        dpose = [a * w * s, b * w * c, e * w * c]
-        ddpose = [a * w * w * c, -b * w * w * s, -e * w * w * s]
-        out.append(model.desired(pose, dpose, ddpose) + (None,))
+    if model.mechanism.has("closed_form_desired"):
+        return [model.desired(*model.mechanism.desired_pose(sc, t)) + (None,) for t in times]
+    from .desired_path import sample_path
+    order = np.argsort(times, kind="stable")
+    samples = sample_path(model, times[order])
+    out = [None] * len(times)
+    for k, i in enumerate(order):
+        out[i] = (samples.q_a[k], samples.dq_a[k], samples.ddq_a[k], samples.q_b[k])
     return out
 
 

@@ -270,7 +270,6 @@ def simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_
         ``sim.max_force`` ends the run with ``diverged`` set.
     """
     from . import defaults as _defaults
-    from . import layout
     from .controller import Controller, ControllerError
     from .errors import SingularConfigurationError
     from .limits import tick_count
@@ -333,7 +332,7 @@ def simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_
     wall = time.perf_counter() - start
     keep = max(done + 1, 1)
     cut = {k: v[:keep] for k, v in arr.items()}
-    result = SimResult(**cut, theta_names=layout.theta_names(library),
+    result = SimResult(**cut, theta_names=tuple(library.manifest["theta_names"]),
                        theta_true=pack_theta(scenario, library=library), scenario=scenario, wall_time=wall,
                        diverged=diverged, cause=cause, fail_time=fail)
     m = plant.m

@@ -17,13 +17,18 @@ of each other, a grasp farther from its arm's base than the chain can reach (by 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .errors import ScenarioError
+from . import mechanisms
 from ._abi import MIN_ALIGNMENT
-from .feasibility import jacobians
+from .errors import ScenarioError
+from .feasibility import feasibility, jacobians
+from .mechanisms.spatial import rpy
+from .model import Model, library_for, pack_kin, pack_theta
+from .schema import AUTO
+from .urdf import pose_matrix
 
 __all__ = ["PATH_CANDIDATES", "SEEDS", "GRASP_CLEARANCE", "BASE_CLEARANCE", "Placement", "place", "placement_of",
            "reach_bound", "with_chosen_starts"]
@@ -76,14 +81,12 @@ def reach_bound(chain):
 
 def _targets(scenario, object_pose):
     """Each arm's tip pose (4×4, world) at the object pose: pose(object) · grasp_i."""
-    from .urdf import pose_matrix
     obj = pose_matrix(object_pose, "object.start")
     return [obj @ pose_matrix(arm.grasp, f"arms[{i}].grasp") for i, arm in enumerate(scenario.arms)]
 
 
 def _refuse_impossible(scenario, object_pose):
     """ScenarioError for coinciding grasps, overlapping bases or a grasp out of reach."""
-    from .urdf import pose_matrix
     src = scenario.source
     g = [np.asarray(arm.grasp[:3], float) for arm in scenario.arms]
     if np.linalg.norm(g[0] - g[1]) < GRASP_CLEARANCE:
@@ -180,18 +183,14 @@ def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
         Coinciding grasps, overlapping bases, a grasp out of reach, or no solution within the
         joint limits, naming the arm and the keys to change.
     """
-    from . import spatial
-    from .urdf import pose_matrix
-    if scenario.kind != "spatial":
-        raise ValueError(f"{scenario.source}: place: a spatial scenario (a planar one's start follows from "
-                         "trajectory.center in closed form)")
-    library = library or spatial.model_library_for(scenario)
-    kin, theta = spatial.pack_kin(scenario), spatial.pack_theta(scenario)
+    mechanisms.require(scenario, "placement", "place")
+    library = library or library_for(scenario)
+    kin, theta = pack_kin(scenario, library), pack_theta(scenario, library=library)
     desired, closure, terms = (library.kernel(name) for name in ("desired", "closure", "terms"))
     if q_a is not None:
         q_a = np.array(q_a, dtype=float)
         held = library.kernel("object_state")(q_a, np.zeros(len(q_a)), kin)
-        object_pose = (*held["position"], *spatial.rpy(held["rotation"]))
+        object_pose = (*held["position"], *rpy(held["rotation"]))
     elif object_pose is None:
         object_pose = scenario.object_start
     object_pose = tuple(float(v) for v in object_pose)
@@ -241,9 +240,6 @@ def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
 def _path_score(scenario, library, q_a, q_b):
     """(followable, within limits, smallest σ_min along the path) of one trajectory period from
     these starts: larger is better."""
-    from dataclasses import replace
-    from .feasibility import feasibility
-    from .model import Model
     arms = tuple(replace(arm, start=tuple(float(v) for v in q)) for arm, q in zip(scenario.arms, (q_a, q_b)))
     candidate = replace(scenario, arms=arms)
     try:
@@ -260,8 +256,7 @@ _CHOSEN = {}
 
 def placement_of(scenario, **where):
     """:func:`place` of ``scenario`` at ``where``, once per mechanism, path and pose in a process."""
-    from . import spatial
-    key = (tuple(spatial.pack_kin(scenario)), tuple(str(c.urdf) for c in scenario.chains),
+    key = (tuple(pack_kin(scenario)), tuple(str(c.urdf) for c in scenario.chains),
            tuple(scenario.sections["trajectory"].values()), tuple(where.get("q_a") or ()), scenario.object_start)
     if key not in _CHOSEN:
         _CHOSEN[key] = place(scenario, **where)
@@ -271,8 +266,6 @@ def placement_of(scenario, **where):
 def with_chosen_starts(scenario):
     """``scenario`` with each arm's "auto" ``start`` chosen by :func:`place`: at ``[object] start``
     (both arms "auto"), or at the object pose arm a's own ``start`` holds (arm b "auto")."""
-    from dataclasses import replace
-    from .scenario import AUTO
     starts, src = [arm.start for arm in scenario.arms], scenario.source
     if scenario.object_start != AUTO:
         given = [f"arms[{i}].start" for i, start in enumerate(starts) if start != AUTO]

@@ -26,7 +26,7 @@ def simulate_reference(scenario, overrides=None, **kw):
     """Same arguments and result as ``simulate(..., on_diverge="flag")``, in Python."""
     scenario = load_scenario(scenario)
     changes = dict(overrides or {})
-    changes.update(resolve_overrides(kw))
+    changes.update(resolve_overrides(kw, scenario.schema))
     if changes:
         scenario = scenario.with_overrides(changes)
     packed = pack(scenario)

@@ -17,7 +17,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-__all__ = ["Run", "Frames", "load_run", "scene_frames", "planar_points", "REQUIRED_FILES", "PLOT_SAMPLES"]
+__all__ = ["Run", "Frames", "load_run", "scene_frames", "REQUIRED_FILES", "PLOT_SAMPLES"]
 
 #: The files :func:`load_run` reads from a run folder.
 REQUIRED_FILES = ("trajectory.npz", "summary.json", "scenario.toml")
@@ -118,7 +118,7 @@ def load_run(folder, scenario=None):
 
 
 def _check_shapes(run):
-    n = len(run.scenario.arms[0].start) if run.scenario.kind == "spatial" else len(run.scenario.arms[0].links)
+    n = run.scenario.mechanism.joints(run.scenario)
     k = run.data["t"].shape[0] if run.data["t"].ndim == 1 else -1
     where = run.folder / "trajectory.npz"
     if k < 1:
@@ -130,31 +130,9 @@ def _check_shapes(run):
                              f"scenario's two arms of {n} joints (is scenario.toml this run's?)")
 
 
-def planar_points(arm, q):
-    """Base, joint origins and tip (k, n + 1, 3; z = 0) of a planar ``arm`` (``scenario.Arm``) at
-    joints ``q`` (k, n; relative angles, rad): link i runs ``length`` along the angle base θ + q_1 + … + q_i."""
-    q = np.atleast_2d(np.asarray(q, dtype=float))
-    lengths = np.array([link.length for link in arm.links])
-    angles = arm.base[2] + np.cumsum(q, axis=1)
-    steps = lengths * np.stack([np.cos(angles), np.sin(angles)], axis=-1).transpose(2, 0, 1)
-    xy = np.concatenate([np.zeros((2, q.shape[0], 1)), np.cumsum(steps, axis=2)], axis=2)
-    xy += np.asarray(arm.base[:2], dtype=float)[:, None, None]
-    return np.concatenate([xy, np.zeros((1,) + xy.shape[1:])]).transpose(1, 2, 0)
-
-
-def _rot_z(phi):
-    c, s = np.cos(phi), np.sin(phi)
-    out = np.zeros(np.shape(phi) + (3, 3))
-    out[..., 0, 0], out[..., 0, 1], out[..., 1, 0], out[..., 1, 1], out[..., 2, 2] = c, -s, s, c, 1.0
-    return out
-
-
 def _poses(model, q):
     """(positions (k, 3), rotations (k, 3, 3)) of the object at arm a's joints q (k × n)."""
-    pose = model.object_state(q, np.zeros_like(q))[0]
-    if model.scenario.kind == "spatial":
-        return pose
-    return np.column_stack([pose[:, :2], np.zeros(len(pose))]), _rot_z(pose[:, 2])
+    return model.mechanism.object_poses_3d(model.object_state(q, np.zeros_like(q))[0])
 
 
 def _wrench_world(rotation, wrench):
@@ -179,7 +157,7 @@ def scene_frames(run, frames=200, model=None):
     it (first and last included); a diverged run up to its last finite sample."""
     from .animation import box_geometry
     from .model import Model
-    from .units import force_channels
+    from .mechanisms import force_channels
     from .urdf import pose_matrix
     scenario, d = run.scenario, run.data
     model = model or Model(scenario)
@@ -192,20 +170,9 @@ def scene_frames(run, frames=200, model=None):
     q_a, q_b = d["q"][rows, :n], d["q"][rows, n:2 * n]
     position, rotation = _poses(model, q_a)
     desired_position, desired_rotation = _poses(model, d["q_d"][rows])
-    spatial = scenario.kind == "spatial"
-    if spatial:
-        pts = model.frames(q_a, q_b)                               # (k, 3, 2(n + 2))
-        per_arm = pts.shape[2] // 2
-        points = np.stack([pts[:, :, :per_arm], pts[:, :, per_arm:]]).transpose(0, 1, 3, 2)
-        bases = np.array([pose_matrix(arm.base) for arm in scenario.arms])
-        gravity = np.asarray(scenario.gravity, dtype=float)
-        grasp_local = [np.asarray(arm.grasp[:3], dtype=float) for arm in scenario.arms]
-    else:
-        points = np.stack([planar_points(arm, q) for arm, q in zip(scenario.arms, (q_a, q_b))])
-        bases = np.array([pose_matrix([arm.base[0], arm.base[1], 0.0, 0.0, 0.0, arm.base[2]])
-                          for arm in scenario.arms])
-        gravity = np.append(np.asarray(scenario.gravity, dtype=float), 0.0)
-        grasp_local = [np.array([arm.grasp[0], arm.grasp[1], 0.0]) for arm in scenario.arms]
+    points = model.mechanism.arm_points(scenario, model, q_a, q_b)
+    base_poses, gravity, grasp_local = model.mechanism.scene(scenario)
+    bases = np.array([pose_matrix(pose) for pose in base_poses])
     grasps = np.stack([position + np.einsum("kij,j->ki", rotation, g) for g in grasp_local])
     wrench = model.forward_dynamics_full(q_a, d["dq"][rows], d["tau"][rows])["F"]   # (k, 2, channels)
     identity = np.broadcast_to(np.eye(3), (len(rows), 3, 3))

@@ -12,12 +12,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _abi, layout
+from . import _abi
 from . import defaults as _defaults
 from ._pack import closure_start, initial_state, pack
 from .model import pack_theta
 from .errors import SimulationDiverged
-from .units import force_channels
+from .mechanisms import force_channels
 from .limits import tick_count
 from .scenario import load_scenario, resolve_overrides
 
@@ -146,7 +146,7 @@ def _finish(arrays, done, status, scenario, wall, on_diverge, library=None, deri
     # the failing tick may be partly written: keep only complete rows
     if status and rows > 1 and not np.all(np.isfinite(cut["tau"][-1])):
         cut = {k: v[:-1] for k, v in cut.items()}
-    result = SimResult(**cut, theta_names=layout.theta_names(library),
+    result = SimResult(**cut, theta_names=tuple(library.manifest["theta_names"]),
                        theta_true=pack_theta(scenario, library=library), scenario=scenario, wall_time=wall)
     if derived is not None and derived.values:
         result.extra["derived_gains"] = derived.as_dict()
@@ -200,7 +200,7 @@ def simulate(scenario, on_diverge="raise", overrides=None, progress=False, **kw)
         raise ValueError(f"on_diverge: expected 'raise' or 'flag', got {on_diverge!r}")
     scenario = load_scenario(scenario)
     changes = dict(overrides or {})
-    changes.update(resolve_overrides(kw))
+    changes.update(resolve_overrides(kw, scenario.schema))
     if changes:
         scenario = scenario.with_overrides(changes)
     derived = _defaults.derive(scenario)

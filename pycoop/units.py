@@ -6,7 +6,7 @@ instead of one number that mixes them.
 """
 from __future__ import annotations
 
-__all__ = ["ForceChannel", "force_channels", "theta_kind", "theta_unit"]
+__all__ = ["ForceChannel", "theta_kind", "theta_unit"]
 
 from dataclasses import dataclass
 
@@ -37,29 +37,6 @@ class ForceChannel:
     @property
     def key(self):
         return f"{self.name}_{self.unit.replace(' ', '')}"
-
-
-_PLANAR = (ForceChannel("fx", "N"), ForceChannel("fy", "N"), ForceChannel("mz", "N m"))
-_SPATIAL = tuple(ForceChannel(f"f{a}", "N") for a in "xyz") + tuple(ForceChannel(f"m{a}", "N m") for a in "xyz")
-
-
-def force_channels(n_task=3):
-    """The channels of a model's internal force.
-
-    Parameters
-    ----------
-    n_task : int
-        3 (planar: f_x, f_y in N and m_z in N m) or 6 (spatial: f_x, f_y, f_z, m_x, m_y, m_z).
-
-    Returns
-    -------
-    tuple of ForceChannel
-    """
-    if n_task == 3:
-        return _PLANAR
-    if n_task == 6:
-        return _SPATIAL
-    raise ValueError(f"n_task: expected 3 (planar) or 6 (spatial) force channels, got {n_task!r}")
 
 
 _THETA_UNITS = {"m": "kg", "mc": "kg m", "I": "kg m^2"}

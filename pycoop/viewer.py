@@ -87,7 +87,7 @@ class Replay:
         scene = server.scene
         g = frames.gravity
         scene.set_up_direction(tuple(-g / np.linalg.norm(g)) if np.linalg.norm(g) > 0 else "+z")
-        self._static(scene)
+        self._static(scene, scenario)
         self._urdfs, self._sticks = [], []
         for i in range(len(frames.bases)):
             self._add_arm(scene, scenario, i, _tag(i))
@@ -117,7 +117,7 @@ class Replay:
         self.show(0)
 
     # -- the scene that does not move -------------------------------------------------------------
-    def _static(self, scene):
+    def _static(self, scene, scenario):
         f = self.frames
         scene.add_frame("/world", axes_length=0.2, axes_radius=0.006)
         scene.add_label("/world/label", "world", position=(0.0, 0.0, -0.03))
@@ -145,16 +145,16 @@ class Replay:
         centre = 0.5 * (lo + hi)
         span = float(np.max(hi - lo)) or 1.0
         self.server.initial_camera.look_at = tuple(centre)
-        side = np.array([0.3, -1.0, 0.0]) if f.kind == "spatial" else np.array([0.0, 0.0, 1.0])
+        side = np.array([0.3, -1.0, 0.0]) if scenario.mechanism.has("frames_3d") else np.array([0.0, 0.0, 1.0])
         self.server.initial_camera.position = tuple(centre + 1.0 * span * (side + 0.45 * up))
 
     def _add_arm(self, scene, scenario, i, tag):
         colour = _ARM_COLOURS[i % len(_ARM_COLOURS)]
-        robot = load_urdf(scenario.arms[i].urdf) if scenario.kind == "spatial" else None
+        robot = load_urdf(scenario.arms[i].urdf) if scenario.mechanism.has("urdf_arms") else None
         if robot is None:
             self._urdfs.append(None)
             self._sticks.append(scene.add_line_segments(f"/arms/{tag}", _polyline(self.frames.points[i, 0]),
-                                                        colour, thickness=0.03 if scenario.kind == "spatial"
+                                                        colour, thickness=0.03 if scenario.mechanism.has("frames_3d")
                                                         else 0.02))
             return
         from viser.extras import ViserUrdf

@@ -107,7 +107,7 @@ def test_round_off_of_a_rotation_is_accepted(packed):
     (6, -0.05, "controller.reference.path[6] (radius): expected >= 0 m, got -0.05"),
 ])
 def test_a_bad_path_parameter_is_refused_naming_it(packed, index, value, message):
-    from pycoop.spatial import PATH_NAMES
+    from pycoop.mechanisms.spatial import PATH_NAMES
     assert packed.controller.reference.path[index] > 0               # the scenario's own is valid
     assert message.split("(")[1].split(")")[0] == PATH_NAMES[index]  # the layout the message names
     packed.controller.reference.path[index] = value
@@ -117,7 +117,7 @@ def test_a_bad_path_parameter_is_refused_naming_it(packed, index, value, message
 def test_the_path_layout_of_the_header_is_the_path_kernels():
     """pycoop.h's PYCOOP_PATH_* indices name the entries of symbolic/spatial_path.py's PATH_NAMES."""
     from pathlib import Path
-    from pycoop.spatial import PATH_NAMES
+    from pycoop.mechanisms.spatial import PATH_NAMES
     header = (Path(__file__).resolve().parents[1] / "cbuild" / "include" / "pycoop.h").read_text()
     defines = dict(line.split()[1:3] for line in header.splitlines() if line.startswith("#define PYCOOP_PATH_"))
     assert int(defines["PYCOOP_PATH_SIZE"]) == len(PATH_NAMES)

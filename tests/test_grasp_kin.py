@@ -1,6 +1,6 @@
 """The planar kin carries each grasp's orientation as (cos γ, sin γ), not the angle γ.
 
-- ``pycoop.layout.pack_kin`` writes numpy's cos/sin of the scenario's grasp angle (the
+- ``pycoop.mechanisms.planar.pack_kin`` writes numpy's cos/sin of the scenario's grasp angle (the
   scenario keeps grasp = [x, y, angle]); the seed's are γ_a = 0 and γ_b = π.
 - With grasp angles that are neither 0 nor π (γ_a = 0.3, γ_b = π − 0.2 rad, the seed otherwise),
   the kernels that take the pair and those that form the angles from it (object_state's φ,
@@ -20,7 +20,7 @@ import pytest
 import pycoop
 from pycoop import _abi
 from pycoop._pack import pack
-from pycoop.layout import kin_names, pack_kin
+from pycoop.mechanisms.planar import kin_names, pack_kin
 from conftest import random_states, rel_err
 import reference_dynamics as ref
 

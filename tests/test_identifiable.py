@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import pycoop
-from pycoop.spatial import SPATIAL_SCHEMA
+from pycoop.mechanisms.spatial import SCHEMA as SPATIAL_SCHEMA
 
 matplotlib.use("Agg")
 

@@ -159,7 +159,7 @@ def test_c_program_links_the_spatial_model_library_and_the_runtime(loop, tmp_pat
     import subprocess
     from pycoop._library import package_folder, runtime_path
     from pycoop.params_file import write_params
-    from pycoop.spatial import model_library_for
+    from pycoop.mechanisms.spatial import model_library_for
     gcc = shutil.which("gcc")
     if gcc is None:
         pytest.skip("gcc not found")

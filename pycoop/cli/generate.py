@@ -49,17 +49,16 @@ def _scenario_model(args):
     import time
     from ..errors import ScenarioError
     from ..scenario import load_scenario
-    from .. import spatial
     try:
         scenario = load_scenario(args.scenario)
-        if scenario.kind != "spatial":
-            print(f"pycoop generate: {scenario.source} is planar; its model is the built-in one "
+        if not scenario.mechanism.has("generated_model"):
+            print(f"pycoop generate: {scenario.source} is {scenario.kind}; its model is the built-in one "
                   "(pycoop info shows it)", file=sys.stderr)
             return 2
         if args.out is not None:
             output_folder(args.out)
         start = time.perf_counter()
-        library = spatial.model_library_for(scenario, out=args.out, name=args.name, prefix=args.prefix)
+        library = scenario.mechanism.library_for(scenario, out=args.out, name=args.name, prefix=args.prefix)
     except (ScenarioError, ValueError) as exc:
         print(f"pycoop generate: {exc}", file=sys.stderr)
         return 2

@@ -160,7 +160,7 @@ def _from_scenario(args):
     scenario = scenario.with_overrides(overrides) if overrides else scenario
     from ..defaults import resolve_force
     c = resolve_force(scenario).sections["control"]     # a spatial k_p, k_i left "auto": derived
-    channels = 6 if scenario.kind == "spatial" else 3
+    channels = len(scenario.mechanism.channels)
     per_channel = lambda v: list(v) if isinstance(v, tuple) else [v] * channels
     args.kp = args.kp if args.kp is not None else per_channel(c["kp"])
     args.ki = args.ki if args.ki is not None else per_channel(c["ki"])

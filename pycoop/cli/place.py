@@ -6,6 +6,7 @@ singularity (:func:`pycoop.placement.place`); printed as TOML lines to paste int
 """
 from dataclasses import replace
 
+from .. import mechanisms
 from .args import add_scenario_arguments, parse_set
 
 __all__ = ["register", "run"]
@@ -28,9 +29,7 @@ def run(args):
     scenario = load_scenario(args.scenario)
     overrides = parse_set(args.set)
     scenario = scenario.with_overrides(overrides) if overrides else scenario
-    if scenario.kind != "spatial":
-        raise ValueError(f"{scenario.source} is planar: its arms' joints follow from trajectory.center in closed "
-                         "form; place chooses the starts of spatial (URDF) arms")
+    mechanisms.require(scenario, "placement", "pycoop place")
     if scenario.object_start == AUTO:   # at the object pose arm a's start holds
         held = placement_of(scenario, q_a=scenario.arms[0].start)
         scenario = replace(scenario, object_start=held.object_pose)

@@ -26,6 +26,7 @@ import sys
 
 import numpy as np
 
+from .. import mechanisms
 from .args import add_scenario_arguments, output_folder, scenario_from_args
 from .view import add_view_arguments, require_viewer, serve_until_interrupted
 
@@ -83,9 +84,7 @@ def _check_plant(args, scenario):
         if getattr(args, "substeps", None) is not None:
             raise ValueError("--substeps: only with --plant mujoco (our plant's substeps are sim.substeps)")
         return
-    if scenario.kind != "spatial":
-        raise ValueError(f"--plant mujoco: needs a spatial scenario (arms from URDF); {scenario.name!r} is "
-                         f"{scenario.kind}")
+    mechanisms.require(scenario, "mujoco_plant", "--plant mujoco")
     from ..mujoco_plant import require_mujoco
     try:
         require_mujoco()
@@ -96,8 +95,8 @@ def _check_plant(args, scenario):
 def _feasibility_first(args, scenario):
     """A spatial scenario's feasibility report (:func:`pycoop.feasibility.feasibility`), its
     problems printed as warnings; a ScenarioError when the arms cannot follow the path, unless
-    ``--allow-infeasible``. None for a planar scenario."""
-    if scenario.kind != "spatial":
+    ``--allow-infeasible``. None for a kind whose path is not sampled (planar: checked by its model)."""
+    if not scenario.mechanism.has("sampled_path"):
         return None
     from ..errors import ScenarioError
     from ..feasibility import feasibility
@@ -128,7 +127,7 @@ def run(args):
     from ..errors import SimulationDiverged
     from ..diagnose import explain
     from ..scenario_file import write_scenario
-    from ..units import force_channels
+    from ..mechanisms import force_channels
     from .check import warning_lines
     out = output_folder(args.out)
     scenario = scenario_from_args(args)
@@ -177,7 +176,7 @@ def run(args):
         from ..figures import save_all
         for path in save_all(result, out):
             print(f"wrote {path}")
-        if scenario.kind == "spatial" and not args.no_animation:
+        if scenario.mechanism.has("frames_3d") and not args.no_animation:
             from ..animation import animate
             print(f"wrote {animate(result, out / 'animation.gif')}")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")

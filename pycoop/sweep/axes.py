@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..limits import MAX_SWEEP_POINTS
+from ..schema import EXPERIMENT, MECHANISM_SECTIONS
 
 __all__ = ["SweepAxisError", "Axis", "parse_axes", "point_values", "count_points"]
 
@@ -45,18 +46,18 @@ class Axis:
 
 
 def _scalar_spec(scenario, key, what):
-    from ..scenario import EXPERIMENT, SCHEMA
     section, dot, name = key.partition(".")
     if not dot or not name:
         raise SweepAxisError(f"{what} {key!r}: expected a scenario key section.key, e.g. control.kp")
-    sections = ("world", "object") + EXPERIMENT
+    sections = MECHANISM_SECTIONS + EXPERIMENT
     if section not in sections:
         raise SweepAxisError(f"{what} {key!r}: unknown section {section!r}; expected one of {', '.join(sections)}")
-    if name not in SCHEMA[section]:
+    schema = scenario.schema
+    if name not in schema[section]:
         raise SweepAxisError(f"{what} {key!r}: unknown key {name!r} in [{section}]; "
-                             f"known: {', '.join(SCHEMA[section])}")
-    spec = SCHEMA[section][name]
-    if spec["kind"] not in ("real", "gain", "int", "reals"):
+                             f"known: {', '.join(schema[section])}")
+    spec = schema[section][name]
+    if spec["kind"] not in ("real", "int", "reals") and not spec["kind"].startswith("gain"):
         raise SweepAxisError(f"{what} {key!r}: a {spec['kind']} value cannot be swept (only scalar keys)")
     return spec
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import mechanisms
+
 __all__ = ["stability_map", "error_distribution", "sampled_boundary", "axis_label"]
 
 # display scale and unit for the keys people sweep; others fall back to the schema's doc
@@ -32,9 +34,9 @@ def axis_label(key):
     """(scale, label) for a swept key: a unit for every key (from SCHEMA's doc otherwise)."""
     if key in _UNITS:
         return _UNITS[key]
-    from ..scenario import SCHEMA
     section, _, name = key.partition(".")
-    doc = SCHEMA.get(section, {}).get(name, {}).get("doc", "")
+    doc = next((kind.schema[section][name]["doc"] for kind in mechanisms.KINDS.values()
+                if name in kind.schema.get(section, {})), "")
     return 1.0, f"{key} ({doc})" if doc else key
 
 

@@ -8,19 +8,32 @@ from pathlib import Path
 
 import numpy as np
 
-from ..units import force_channels
+from .. import mechanisms
+from ..mechanisms import planar, spatial
 from .store import read_rows
 
-__all__ = ["CHANNEL_COLUMNS", "SPATIAL_CHANNEL_COLUMNS", "SPATIAL_INERTIA_COLUMNS", "COLUMNS_METRICS",
+__all__ = ["channel_columns", "inertia_columns", "CHANNEL_COLUMNS", "SPATIAL_CHANNEL_COLUMNS", "SPATIAL_INERTIA_COLUMNS", "COLUMNS_METRICS",
            "SPATIAL_COLUMNS_METRICS", "metric_columns", "WALL_TIME_COLUMNS", "FLOAT_COLUMNS", "unstable", "SweepResult",
            "summarize"]
 
+
+
+def channel_columns(kind):
+    """The force error columns of a kind's channels, with their units (e.g. ``max_force_error_fx_N``)."""
+    return tuple(f"{w}_force_error_{ch.key}" for w in ("max", "final") for ch in kind.channels)
+
+
+def inertia_columns(kind):
+    """{column: Θ name} of the final estimates of a kind's object inertia (kg m²), one per entry."""
+    return {f"final_object_{e}_kgm2": f"object.{e}" for e in kind.object_inertia_entries}
+
+
 #: the force error per channel with its unit (N for forces, N m for the moment; planar model)
-CHANNEL_COLUMNS = tuple(f"{w}_force_error_{ch.key}" for w in ("max", "final") for ch in force_channels(3))
+CHANNEL_COLUMNS = channel_columns(planar.KIND)
 #: a spatial model's: six channels (fx, fy, fz in N; mx, my, mz in N m)
-SPATIAL_CHANNEL_COLUMNS = tuple(f"{w}_force_error_{ch.key}" for w in ("max", "final") for ch in force_channels(6))
+SPATIAL_CHANNEL_COLUMNS = channel_columns(spatial.KIND)
 #: the final estimates of a spatial object's inertia tensor, one column per entry (kg m², COM, object axes)
-SPATIAL_INERTIA_COLUMNS = {f"final_object_{e}_kgm2": f"object.{e}" for e in ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")}
+SPATIAL_INERTIA_COLUMNS = inertia_columns(spatial.KIND)
 
 
 def _metrics(channels, estimates):
@@ -32,19 +45,23 @@ def _metrics(channels, estimates):
             "wall_time_s", "point_time_s")
 
 
+def _kind_metrics(kind):
+    return _metrics(channel_columns(kind), tuple(inertia_columns(kind)))
+
+
 # per-point metric columns, in table order, after "index" and the axis columns (planar)
-COLUMNS_METRICS = _metrics(CHANNEL_COLUMNS, ("final_object_I_kgm2",))
+COLUMNS_METRICS = _kind_metrics(planar.KIND)
 #: a spatial sweep's
-SPATIAL_COLUMNS_METRICS = _metrics(SPATIAL_CHANNEL_COLUMNS, tuple(SPATIAL_INERTIA_COLUMNS))
+SPATIAL_COLUMNS_METRICS = _kind_metrics(spatial.KIND)
 WALL_TIME_COLUMNS = ("wall_time_s", "point_time_s")
 _TEXT_COLUMNS = {"diverged", "cause", "error"}
-FLOAT_COLUMNS = {c for c in COLUMNS_METRICS + SPATIAL_COLUMNS_METRICS if c not in _TEXT_COLUMNS}
+FLOAT_COLUMNS = {c for kind in mechanisms.KINDS.values() for c in _kind_metrics(kind) if c not in _TEXT_COLUMNS}
 
 
 def metric_columns(scenario):
-    """The metric columns of a sweep over ``scenario`` (planar: ``COLUMNS_METRICS``; spatial: six
-    force channels and the six inertia entries, ``SPATIAL_COLUMNS_METRICS``)."""
-    return SPATIAL_COLUMNS_METRICS if scenario.kind == "spatial" else COLUMNS_METRICS
+    """The metric columns of a sweep over ``scenario``: its kind's channels and object inertia
+    entries (planar: ``COLUMNS_METRICS``; spatial: ``SPATIAL_COLUMNS_METRICS``)."""
+    return _kind_metrics(mechanisms.of(scenario))
 
 
 def unstable(rows):

@@ -10,8 +10,8 @@ import itertools
 import os
 import time
 
-from .result import (CHANNEL_COLUMNS, FLOAT_COLUMNS, SPATIAL_CHANNEL_COLUMNS, SPATIAL_INERTIA_COLUMNS,
-                     metric_columns)
+from .. import mechanisms
+from .result import FLOAT_COLUMNS, channel_columns, inertia_columns, metric_columns
 
 __all__ = ["run_point", "run_local", "run_dask", "cores", "mp_context"]
 
@@ -51,9 +51,8 @@ def run_point(scenario, index, overrides):
         result = simulate(scenario.with_overrides(overrides) if overrides else scenario, on_diverge="flag")
         s = result.summary()
         est = s["final_estimates"]
-        spatial = scenario.kind == "spatial"
-        channels = SPATIAL_CHANNEL_COLUMNS if spatial else CHANNEL_COLUMNS
-        inertia = SPATIAL_INERTIA_COLUMNS if spatial else {"final_object_I_kgm2": "object.I"}
+        kind = mechanisms.of(scenario)
+        channels, inertia = channel_columns(kind), inertia_columns(kind)
         row.update(diverged=bool(result.diverged), cause=result.cause,
                    fail_time_s=float(result.fail_time) if result.diverged else float("nan"),
                    max_position_error_rad=s["max_position_error_rad"],

@@ -1,8 +1,8 @@
-"""Spatial scenarios: two 6-DOF arms from URDF chains carrying one object (docs/spatial.md).
+"""The spatial kind: two 6-DOF arms from URDF chains carrying one object (docs/spatial.md).
 
 A scenario is spatial when its ``[[arms]]`` name URDF files (``urdf``, ``base_link``,
-``tip_link``, ``base``, ``grasp``, ``start``); ``[world] gravity`` then has 3 numbers and
-``[object] inertia`` 6 (``[ixx, iyy, izz, ixy, ixz, iyz]`` about the COM, object axes). The
+``tip_link``, ``base``, ``grasp``, ``start``) and its ``[world] gravity`` has 3 numbers;
+``[object] inertia`` has 6 (``[ixx, iyy, izz, ixy, ixz, iyz]`` about the COM, object axes). The
 experiment sections have the planar keys with 6 channels per wrench and per arm, and the
 trajectory is the SE(3) path of ``symbolic/spatial_path.py`` (starting at the object's pose at
 arm a's ``start``). Parsing reads the URDF chains (``pycoop.urdf``) and loads no library.
@@ -10,19 +10,26 @@ arm a's ``start``). Parsing reads the URDF chains (``pycoop.urdf``) and loads no
 The model library of a spatial scenario is keyed by the content hash of its description (the
 joint structure; placements and inertias are kernel inputs): ``model_library_for`` finds it in
 the cache (``pycoop.build.cache_folder``) or, where CasADi is installed, generates and compiles
-it there once.
+it there once. Its kernels take arm b's joints as an input: the runtime's Newton closes the
+chain from a warm start.
 """
 import copy
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from . import urdf
-from .errors import ScenarioError
+from .. import _abi, build, model_cache, urdf
+from ..errors import ScenarioError
+from ..generate import CASADI_HINT, write_model
+from ..schema import AUTO, EXPERIMENT, REQUIRED, Scenario, UrdfArm, check_control, spec, table, two_arms
+from ..units import ForceChannel
+from .base import Mechanism, fill, force_reference
+from .planar import SCHEMA as PLANAR_SCHEMA
 
-__all__ = ["SPATIAL_SCHEMA", "is_spatial", "build_arms", "description", "pack_kin", "pack_theta",
-           "model_library_for", "path_parameters", "PATH_NAMES", "ESTIMATE_FACTOR", "resolve_estimates"]
+__all__ = ["KIND", "SCHEMA", "build_arms", "description", "pack_kin", "pack_theta", "model_library_for",
+           "path_parameters", "reference_struct", "rpy", "PATH_NAMES", "ESTIMATE_FACTOR", "resolve_estimates"]
 
 #: parameters of the path kernel (symbolic/spatial_path.py), in order
 PATH_NAMES = ("start_x", "start_y", "start_z", "roll", "pitch", "yaw", "radius", "height", "period",
@@ -32,25 +39,24 @@ ESTIMATE_FACTOR = 1.25
 _OBJECT_ADAPT = ["object.m", "object.Ixx", "object.Ixy", "object.Iyy", "object.Ixz", "object.Iyz", "object.Izz"]
 
 
-def _spatial_schema():
-    """The planar SCHEMA with the spatial mechanism tables and 6 channels per wrench and per arm."""
-    from .scenario import AUTO, REQUIRED, SCHEMA, _k
+def _schema():
+    """The planar schema with the spatial mechanism tables and 6 channels per wrench and per arm."""
     six = lambda spec, default=None: dict(spec, kind="vec6", default=[0.0] * 6 if default is None else default)
-    schema = copy.deepcopy(SCHEMA)
-    schema["world"] = {"gravity": _k([0.0, 0.0, -9.81], "vec3", None, "acceleration of gravity, world axes, m/s^2")}
+    schema = copy.deepcopy(PLANAR_SCHEMA)
+    schema["world"] = {"gravity": spec([0.0, 0.0, -9.81], "vec3", None, "acceleration of gravity, world axes, m/s^2")}
     schema["arm"] = {
-        "urdf": _k(REQUIRED, "path", None, "the arm's URDF file, relative to the scenario file or absolute"),
-        "base_link": _k("base_link", "text", None, "the chain starts at this URDF link"),
-        "tip_link": _k("tool0", "text", None, "the chain ends at this URDF link (the end-effector frame)"),
-        "base": _k(REQUIRED, "vec6", None, "pose of base_link in the world: x y z (m) roll pitch yaw (rad)"),
-        "grasp": _k(REQUIRED, "vec6", None, "tip frame in the object frame: x y z (m) roll pitch yaw (rad)"),
-        "start": _k(AUTO, "vec6", None, "arm a: the initial joints; arm b: the seed of its closure (rad, m); "
+        "urdf": spec(REQUIRED, "path", None, "the arm's URDF file, relative to the scenario file or absolute"),
+        "base_link": spec("base_link", "text", None, "the chain starts at this URDF link"),
+        "tip_link": spec("tool0", "text", None, "the chain ends at this URDF link (the end-effector frame)"),
+        "base": spec(REQUIRED, "vec6", None, "pose of base_link in the world: x y z (m) roll pitch yaw (rad)"),
+        "grasp": spec(REQUIRED, "vec6", None, "tip frame in the object frame: x y z (m) roll pitch yaw (rad)"),
+        "start": spec(AUTO, "vec6", None, "arm a: the initial joints; arm b: the seed of its closure (rad, m); "
                     "auto: chosen by inverse kinematics at object.start (pycoop.placement)"),
     }
     schema["object"] = {
-        "mass": _k(REQUIRED, "real", "pos", "kg"),
-        "inertia": _k(REQUIRED, "vec6", None, "ixx iyy izz ixy ixz iyz about the COM, object axes, kg m^2"),
-        "start": _k(AUTO, "vec6", None, "the object's pose at t = 0, x y z (m) roll pitch yaw (rad), from which "
+        "mass": spec(REQUIRED, "real", "pos", "kg"),
+        "inertia": spec(REQUIRED, "vec6", None, "ixx iyy izz ixy ixz iyz about the COM, object axes, kg m^2"),
+        "start": spec(AUTO, "vec6", None, "the object's pose at t = 0, x y z (m) roll pitch yaw (rad), from which "
                     "both arms' starts are chosen; auto: the pose at arms[0].start"),
     }
     control = schema["control"]
@@ -64,12 +70,12 @@ def _spatial_schema():
     control["object_disturbance_bound"] = six(control["object_disturbance_bound"])
     control["adapt"] = dict(control["adapt"], default=list(_OBJECT_ADAPT))
     schema["trajectory"] = {
-        "radius": _k(0.05, "real", "nonneg", "r of the ellipse x²/2 + y² = r² the COM leaves its start on, m"),
-        "height": _k(0.02, "real", None, "h: the curve's z excursion h sin(2s), m"),
-        "period": _k(6.0, "real", "pos", "s"),
-        "amplitude": _k([0.15, 0.15, 0.15], "vec3", None, "rotation amplitude about the object's x, y, z axes, rad "
+        "radius": spec(0.05, "real", "nonneg", "r of the ellipse x²/2 + y² = r² the COM leaves its start on, m"),
+        "height": spec(0.02, "real", None, "h: the curve's z excursion h sin(2s), m"),
+        "period": spec(6.0, "real", "pos", "s"),
+        "amplitude": spec([0.15, 0.15, 0.15], "vec3", None, "rotation amplitude about the object's x, y, z axes, rad "
                         "(about all three, so that every entry of the inertia tensor shows in the motion)"),
-        "harmonics": _k([1.0, 2.0, 3.0], "vec3", "pos", "k of each axis' rotation a sin(k 2πt/period); distinct "
+        "harmonics": spec([1.0, 2.0, 3.0], "vec3", "pos", "k of each axis' rotation a sin(k 2πt/period); distinct "
                         "integers excite the whole inertia tensor and keep the motion periodic"),
     }
     fd = schema["desired_force"]
@@ -80,9 +86,9 @@ def _spatial_schema():
     dist = schema["disturbance"]
     for key in ("arm_offset", "arm_amplitude", "object_offset", "object_amplitude"):
         dist[key] = six(dist[key])
-    schema["estimates"]["object_mass"] = _k(AUTO, "real", "pos", "initial estimate of the object's mass, kg; auto: "
+    schema["estimates"]["object_mass"] = spec(AUTO, "real", "pos", "initial estimate of the object's mass, kg; auto: "
                                             f"{ESTIMATE_FACTOR:g} × [object] mass")
-    schema["estimates"]["object_inertia"] = _k(AUTO, "vec6", None,
+    schema["estimates"]["object_inertia"] = spec(AUTO, "vec6", None,
                                                "initial estimate of the object's inertia (as [object] inertia), kg m^2; "
                                                f"auto: {ESTIMATE_FACTOR:g} × [object] inertia")
     return schema
@@ -92,7 +98,6 @@ def resolve_estimates(estimates, mass, inertia):
     """``[estimates]`` with an "auto" object mass or inertia replaced by ESTIMATE_FACTOR × the
     object's own (a start off by a known amount, which the adaptation visibly corrects, and close
     enough that the arms stay on their path while it does; set your best estimate for a robot)."""
-    from .scenario import AUTO
     out = dict(estimates)
     if out["object_mass"] == AUTO:
         out["object_mass"] = ESTIMATE_FACTOR * float(mass)
@@ -101,7 +106,7 @@ def resolve_estimates(estimates, mass, inertia):
     return out
 
 
-SPATIAL_SCHEMA = _spatial_schema()
+SCHEMA = _schema()
 
 
 def is_spatial(raw):
@@ -116,7 +121,6 @@ def is_spatial(raw):
 
 def build_arms(arms, base_dir, source):
     """(UrdfArm, Chain) of each arm: the URDF path resolved against ``base_dir``, the chain read."""
-    from .scenario import UrdfArm
     out = []
     for i, arm in enumerate(arms):
         path = Path(arm["urdf"])
@@ -176,7 +180,6 @@ def model_library_for(scenario, progress=None, out=None, name=None, prefix=None)
     is incomplete, damaged or does not load is rebuilt (``pycoop.model_cache``). ``out``,
     ``name``, ``prefix``: another folder, model name and symbol prefix (default: the cache's,
     ``s<hash>``)."""
-    from . import build, model_cache
     desc = description(scenario)
     digest = build.description_hash(desc)
     name = name or f"s{digest[:10]}"
@@ -186,7 +189,6 @@ def model_library_for(scenario, progress=None, out=None, name=None, prefix=None)
     say = progress or (lambda text: print(f"pycoop: {text}", file=sys.stderr, flush=True))
 
     def write(tmp):
-        from .generate import CASADI_HINT, write_model
         try:
             import casadi  # noqa: F401
         except ImportError:
@@ -196,3 +198,116 @@ def model_library_for(scenario, progress=None, out=None, name=None, prefix=None)
         write_model(tmp, name, prefix, desc, progress=say, shown=folder)
 
     return model_cache.cached_library(folder, digest, write, say)
+
+
+def reference_struct(scenario, model):
+    """The ``pycoop_reference`` of a spatial scenario: the path kernel's parameters (its start:
+    the object's pose at arm a's ``start``) and the desired internal wrench."""
+    (position, rotation), _ = model.object_state(np.array(scenario.arms[0].start, dtype=float), np.zeros(model.n))
+    r = _abi.Reference()
+    fill(r.path, path_parameters(scenario, position, rotation))
+    force_reference(r, scenario)
+    r.period = scenario.sections["trajectory"]["period"]
+    return r
+
+
+class Spatial(Mechanism):
+    name = "spatial"
+    capabilities = frozenset({"newton_closure", "sampled_path", "frames_3d", "placement", "urdf_arms",
+                              "mujoco_plant", "generated_model"})
+    schema = SCHEMA
+    channels = tuple(ForceChannel(f"f{a}", "N") for a in "xyz") + tuple(ForceChannel(f"m{a}", "N m") for a in "xyz")
+    object_inertia_entries = ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")   # as [object] inertia
+
+    def claims(self, raw):
+        return is_spatial(raw)
+
+    def build(self, raw, name, source, base_dir=""):
+        sect = lambda section, where: table(raw.get(section, {}), SCHEMA[section], where, source)
+        world = sect("world", "world")
+        if "object" not in raw:
+            raise ScenarioError(f"{source}: missing table [object]")
+        obj = sect("object", "object")
+        urdf.object_theta(obj["mass"], obj["inertia"], f"{source}: object")
+        arms = []
+        for i, arm_raw in enumerate(two_arms(raw, source)):
+            if not isinstance(arm_raw, dict) or "urdf" not in arm_raw:
+                raise ScenarioError(f"{source}: arms[{i}]: expected a URDF arm (urdf, base_link, tip_link, base, "
+                                    "grasp, start) like the other arm")
+            arms.append(table(arm_raw, SCHEMA["arm"], f"arms[{i}]", source))
+        placed = build_arms(arms, base_dir or ".", source)
+        sections = {s: sect(s, s) for s in EXPERIMENT}
+        auto_estimates = tuple(k for k, v in sections["estimates"].items() if v == AUTO)
+        sections["estimates"] = resolve_estimates(sections["estimates"], obj["mass"], obj["inertia"])
+        check_control(sections["control"], tuple(urdf.theta_names()), source)
+        scenario = Scenario(name, source, KIND, world["gravity"], tuple(a for a, _ in placed), obj["mass"],
+                            obj["inertia"], sections, tuple(c for _, c in placed), str(base_dir), obj["start"],
+                            auto_estimates=auto_estimates)
+        if obj["start"] != AUTO or any(a.start == AUTO for a in scenario.arms):
+            from ..placement import with_chosen_starts
+            scenario = with_chosen_starts(scenario)
+        return scenario
+
+    def raw_tables(self, scenario):
+        raw = {"world": {"gravity": list(scenario.gravity)},
+               "object": {"mass": scenario.object_mass, "inertia": copy.deepcopy(scenario.object_inertia)},
+               "arms": [{k: list(v) if isinstance(v, tuple) else v for k, v in vars(a).items()}
+                        for a in scenario.arms]}
+        for i in scenario.auto_starts:
+            raw["arms"][i]["start"] = AUTO
+        if scenario.object_start != AUTO:
+            raw["object"]["start"] = list(scenario.object_start)
+        return raw
+
+    def theta_names(self, scenario):
+        return tuple(urdf.theta_names())
+
+    def joints(self, scenario):
+        return len(scenario.arms[0].start)
+
+    def library_for(self, scenario, out=None, name=None, prefix=None):
+        return model_library_for(scenario, out=out, name=name, prefix=prefix)
+
+    def pack_kin(self, scenario, library):
+        return pack_kin(scenario)
+
+    def pack_theta(self, scenario, object_mass, object_inertia, arm_scale, library):
+        return pack_theta(scenario, object_mass, object_inertia, arm_scale)
+
+    def warm_start(self, scenario, n):
+        return np.array(scenario.arms[1].start, dtype=float)
+
+    def object_state(self, out):
+        return (out["position"], out["rotation"]), out["twist"]
+
+    def reference_struct(self, scenario, model):
+        return reference_struct(scenario, model)
+
+    def start_q(self, scenario, model):
+        return np.array(scenario.arms[0].start, dtype=float)
+
+    def closure_start(self, scenario, model):
+        return model.dependent(np.array(scenario.arms[0].start, dtype=float))
+
+    def levers(self, scenario, i):
+        # the distances from joint to joint (and to the tip frame) of the URDF chain
+        chain = scenario.chains[i]
+        frames = [j.origin for j in chain.joints[1:]] + [chain.tip]
+        lengths = [math.sqrt(sum(float(v) ** 2 for v in frame[:3, 3])) for frame in frames]
+        return lengths, [float(link.mass) for link in chain.links], \
+            math.sqrt(sum(float(v) ** 2 for v in scenario.arms[i].grasp[:3]))
+
+    def object_poses_3d(self, pose):
+        return pose
+
+    def arm_points(self, scenario, model, q_a, q_b):
+        pts = model.frames(q_a, q_b)                               # (k, 3, 2(n + 2))
+        per_arm = pts.shape[2] // 2
+        return np.stack([pts[:, :, :per_arm], pts[:, :, per_arm:]]).transpose(0, 1, 3, 2)
+
+    def scene(self, scenario):
+        grasps = [np.asarray(arm.grasp[:3], dtype=float) for arm in scenario.arms]
+        return [arm.base for arm in scenario.arms], np.asarray(scenario.gravity, dtype=float), grasps
+
+
+KIND = Spatial()
