@@ -9,7 +9,9 @@ import numpy as np
 
 from . import _abi, limits, mechanisms
 from .errors import ScenarioError
+from .desired_path import joint_rates, sample_path
 from .mechanisms.base import fill
+from .schema import AUTO
 from .model import Model, library_for, pack_kin, pack_theta
 
 __all__ = ["Packed", "pack", "start_pose", "initial_state", "closure_start"]
@@ -32,10 +34,13 @@ def _channels(value, count):
 def pack(scenario, library=None):
     """``Packed`` C structs for a validated scenario (its model library by default).
 
-    Gains the scenario leaves "auto" are derived first (:func:`pycoop.defaults.resolve`).
+    The scenario's "auto" starts and gains must have been chosen (:func:`pycoop.defaults.resolve`;
+    ``simulate`` and ``Controller`` call it); the limits left "auto" are derived here.
     """
-    from .defaults import resolve
-    scenario = resolve(scenario)
+    auto = [f"control.{key}" for key, value in scenario.sections["control"].items() if value == AUTO]
+    if auto:
+        raise ScenarioError(f"{scenario.source}: {', '.join(auto)} = \"auto\": resolve the scenario before "
+                            "packing it (pycoop.defaults.resolve)")
     library = library or library_for(scenario)
     n, nt = int(library.manifest["n_joints"]), int(library.manifest["n_task"])
     c, sim = scenario.sections["control"], scenario.sections["sim"]
@@ -74,7 +79,6 @@ def pack(scenario, library=None):
     speed_need = None
     auto_speed = scenario.sections.get("limits", {}).get("speed", "auto") == "auto"
     if mech.has("urdf_arms") and auto_speed and not limits.urdf_speeds_known(scenario):   # from the path
-        from .desired_path import joint_rates, sample_path
         speed_need = limits.path_speed(joint_rates(model, sample_path(model, limits.path_times(scenario))))
     bounds = limits.controller_limits(scenario, n, speed_need)
     cp.max_speed, cp.max_force, cp.max_closure = bounds["max_speed"], bounds["max_force"], bounds["max_closure"]

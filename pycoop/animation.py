@@ -12,6 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .model import Model, frames as frame_points
+from .object_pose import object_poses, rotation_angle
+from .urdf import pose_matrix
+
 __all__ = ["box_geometry", "box_edges", "sample_indices", "draw_bases_and_gravity", "animate", "FRAMES", "FPS"]
 
 #: Frames of the GIF and its frame rate (1/s): the whole run in about FRAMES / FPS = 10 s.
@@ -98,7 +102,6 @@ def draw_bases_and_gravity(ax, scenario, points, length=0.1):
     where ``scenario.gravity`` is not zero, gravity as a black arrow of 1.5 ``length`` from the top
     corner of ``points`` (n × 3, m) with its magnitude; so a wall-mounted pair is told from a
     floor-mounted one. Returns the arrow's (start, vector) in m, or None without gravity."""
-    from .urdf import pose_matrix
     for arm in scenario.arms:
         pose = pose_matrix(arm.base)
         for axis, colour in zip(pose[:3, :3].T, ("r", "g", "b")):
@@ -142,8 +145,6 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     import matplotlib.pyplot as plt
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
-    from .model import Model, frames as frame_points
-    from .object_pose import object_poses, rotation_angle
 
     if getattr(result.scenario, "kind", None) != "spatial":
         raise ValueError(f"animate: expected a spatial run, got a {getattr(result.scenario, 'kind', '?')} one; "

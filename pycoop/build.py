@@ -27,7 +27,7 @@ from pathlib import Path
 
 from ._library import check_prefix, library_digest, package_folder, read_manifest
 
-__all__ = ["cache_root", "cache_folder", "compile_model", "check_prefix", "description_hash", "STRICT_FLAGS",
+__all__ = ["cache_root", "cache_folder", "compile_model", "check_prefix", "STRICT_FLAGS",
            "NATIVE_FLAGS", "compile_flags"]
 
 STRICT_FLAGS = ("-std=c99", "-O3", "-DNDEBUG", "-fPIC", "-Wall", "-Wextra", "-pedantic", "-Werror",
@@ -43,12 +43,6 @@ def cache_root():
         return Path(env)
     base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
     return Path(base) / "pycoop"
-
-
-def description_hash(description):
-    """The content hash of a model description (symbolic/hashing.py, which needs no CasADi)."""
-    from .generate import symbolic_module
-    return symbolic_module("hashing").source_hash(description)
 
 
 def cache_folder(digest, prefix):

@@ -5,7 +5,9 @@ import ctypes
 import numpy as np
 
 from . import _abi
+from ._pack import pack
 from .checks import as_array
+from .defaults import resolve
 from .errors import SingularConfigurationError
 
 __all__ = ["Controller", "ControllerError"]
@@ -60,9 +62,7 @@ class Controller:
     thread-safe (one Controller per thread is; instances are independent)."""
 
     def __init__(self, scenario, library=None):
-        from ._pack import pack
-        from .scenario import load_scenario
-        self.scenario = load_scenario(scenario)
+        self.scenario = resolve(scenario)
         self._lib = _abi.runtime()
         self._packed = pack(self.scenario, library)
         self.params = self._packed.controller

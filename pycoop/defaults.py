@@ -1,4 +1,8 @@
-"""Gains a scenario leaves ``"auto"``, derived from its own mechanism and control rate.
+"""The values a scenario leaves ``"auto"``: its arms' starts, then its gains, derived from its
+own mechanism and control rate (the one step between loading a scenario and packing it).
+
+A spatial scenario's ``"auto"`` arm starts are chosen by :func:`pycoop.placement.with_chosen_starts`
+(:func:`with_starts`); the model needs them, and the gains are derived along the path from them.
 
 The schema's default of ``control.gamma`` (γ), ``control.boundary_layer`` (ε),
 ``control.lambda_p`` (Λ_p) and ``control.adaptation_gain`` (Γ) is ``"auto"`` (and, in a spatial
@@ -9,9 +13,9 @@ reduced inertia E along its path, its rate, its disturbance bounds and its initi
 (each gain at a third of its sampled-data limit; see that module). Gains the scenario sets are
 kept, and the derived ones build on them.
 
-:func:`resolve` returns the scenario with numbers in place of ``"auto"``; the derivation is
-cached per scenario content, so ``pack``, ``simulate`` and the analysis resolve the same
-scenario once. ``pycoop check`` prints what was chosen and ``summary.json`` records it.
+:func:`resolve` returns the scenario with numbers in place of ``"auto"`` (starts and gains); the
+derivation is cached per scenario content, so ``simulate``, ``Controller`` and the analysis resolve
+the same scenario once. ``pycoop._pack.pack`` refuses a scenario left unresolved. ``pycoop check`` prints what was chosen and ``summary.json`` records it.
 """
 from __future__ import annotations
 
@@ -19,10 +23,12 @@ import copy
 import json
 from dataclasses import dataclass, replace
 
+from . import tuning
+from .placement import with_chosen_starts
 from .scenario import AUTO, load_scenario
 
 __all__ = ["AUTO_KEYS", "MOTION_KEYS", "FORCE_KEYS", "DerivedGains", "auto_keys", "derive", "resolve",
-           "resolve_force"]
+           "resolve_force", "with_starts"]
 
 #: The motion gains whose default is "auto" (pycoop.tuning.recommended_gains).
 MOTION_KEYS = ("control.gamma", "control.boundary_layer", "control.lambda_p", "control.adaptation_gain")
@@ -67,8 +73,14 @@ _CACHE = {}
 _CACHE_SIZE = 128
 
 
+def with_starts(scenario):
+    """``scenario`` with its "auto" arm starts chosen (:func:`pycoop.placement.with_chosen_starts`);
+    the same object if it leaves none (a planar scenario's start follows from its path)."""
+    sc = load_scenario(scenario)
+    return with_chosen_starts(sc) if sc.mechanism.unresolved(sc) else sc
+
+
 def _derive(sc):
-    from . import tuning
     auto = auto_keys(sc)
     values, why = {}, {}
     if any(k in MOTION_KEYS for k in auto):
@@ -97,7 +109,7 @@ def derive(scenario):
     DerivedGains
         Empty when the scenario sets every gain.
     """
-    sc = load_scenario(scenario)
+    sc = with_starts(scenario)
     if not auto_keys(sc):
         return DerivedGains({}, {})
     key = _fingerprint(sc)
@@ -115,13 +127,13 @@ def resolve_force(scenario):
     auto = [k for k in auto_keys(sc) if k in FORCE_KEYS]
     if not auto:
         return sc
-    from . import tuning
     rec = tuning.force_gains(sc, keep=[k for k in FORCE_KEYS if k not in auto])
     return sc.with_overrides({k: rec[k] for k in auto})
 
 
 def resolve(scenario):
-    """``scenario`` with numbers for its "auto" gains (the same object if it has none).
+    """``scenario`` with its "auto" starts chosen and numbers for its "auto" gains (the same
+    object if it has none).
 
     Parameters
     ----------
@@ -132,7 +144,7 @@ def resolve(scenario):
     Scenario
         Same name and source; ``sections["control"]`` holds the derived values.
     """
-    sc = load_scenario(scenario)
+    sc = with_starts(scenario)
     derived = derive(sc)
     if not derived.values:
         return sc

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _abi, mechanisms
-from . import model as _model
+from . import _abi, mechanisms, model as _model
 from .errors import ScenarioError, SingularConfigurationError
+from .mechanisms.spatial import path_parameters
 
 __all__ = ["PathSamples", "PathFailure", "path_parameters_of", "sample_path", "joint_rates"]
 
@@ -70,7 +70,6 @@ class PathSamples:
 def path_parameters_of(model):
     """The path kernel's parameters of ``model``'s scenario (the controller's reference: its
     start is the object's pose at arm a's ``start``)."""
-    from .mechanisms.spatial import path_parameters
     sc = model.scenario
     start = np.array(sc.arms[0].start, dtype=float)
     (position, rotation), _ = _model.object_state(model, model.create_data(), start, np.zeros(model.n))

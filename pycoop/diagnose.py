@@ -31,6 +31,8 @@ import math
 
 import numpy as np
 
+from .controller import Controller
+from .loop_check import check as run_check
 from .mechanisms import force_channels
 from .units import theta_kind, theta_unit
 
@@ -181,7 +183,6 @@ def _limit_ratios(r, limits):
 def _at_limit(r):
     if not r.diverged or not r.cause.startswith(_IMPLAUSIBLE) or r.scenario is None or len(r.t) < 2:
         return None
-    from .controller import Controller
     try:
         limits = Controller(r.scenario).limits
     except Exception:            # the explanation must not hide the divergence itself
@@ -277,7 +278,6 @@ def explain(result, report=None, *, check=True):
     before.sort(key=lambda p: p["time_s"])
     kinds = {p["kind"] for p in before}
     if report is None and check and result.scenario is not None:
-        from .loop_check import check as run_check
         try:
             report = run_check(result.scenario, points=6)
         except Exception as exc:         # the explanation must not hide the divergence itself

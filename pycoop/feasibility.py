@@ -28,7 +28,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import mechanisms
+from . import _abi, mechanisms
+from .desired_path import PathFailure, joint_rates, sample_path
+from .model import Model
 
 __all__ = ["SIGMA_MARGIN", "SAMPLE_STEP", "Problem", "FeasibilityReport", "feasibility", "jacobians",
            "path_dynamics"]
@@ -176,8 +178,6 @@ def path_dynamics(model, path):
     arms: a dict of ``jacobians`` (J_a, J_b, each (k, 6, n)), ``dq`` (k, 2n) both arms' joint
     rates (q̇ = T q̇_d) and ``tau`` (k, 2n) [N m] the inverse dynamics with the desired internal
     wrench, τ = H q̈_d + N q̇_d + G + Bᵀ f_d (f_d from the runtime's reference at each time)."""
-    from . import _abi, _pack
-    from .desired_path import joint_rates
     k = len(path.t)
     terms = model.create_data().kernel("terms").batch((path.q_a, path.q_b, path.dq_a, model.kin, model.theta()), k)
     reference = model.mechanism.reference_struct(model.scenario, model)
@@ -260,8 +260,6 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
     -------
     FeasibilityReport
     """
-    from .desired_path import PathFailure, sample_path
-    from .model import Model
     mechanisms.require(scenario, "sampled_path", "feasibility")
     if not (isinstance(margin, (int, float)) and margin >= 0):
         raise ValueError(f"margin: expected a non-negative σ_min (m/rad), got {margin!r}")

@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from .mechanisms import force_channels
+from .model import Model
+from .object_pose import pose_errors
 
 __all__ = ["position_errors", "force_errors", "estimates", "object_pose_errors", "save_all"]
 
@@ -121,8 +123,6 @@ def object_pose_errors(result, path=None, model=None, samples=2000):
 
     The poses are ``pycoop.object_pose.pose_errors`` at ``samples`` evenly spaced ticks."""
     import matplotlib.pyplot as plt
-    from .model import Model
-    from .object_pose import pose_errors
     model = model or Model(result.scenario)
     n = model.n
     count = int(np.argmin(np.all(np.isfinite(result.q), axis=1).tolist() + [False]))

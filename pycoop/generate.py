@@ -11,8 +11,10 @@ import importlib.util
 import sys
 from pathlib import Path
 
-__all__ = ["source_tree", "symbolic_package", "symbolic_module", "generate", "check", "generate_model",
-           "write_model", "CASADI_HINT"]
+from . import build, model_cache
+
+__all__ = ["source_tree", "symbolic_package", "symbolic_module", "description_hash", "generate", "check",
+           "generate_model", "write_model", "CASADI_HINT"]
 
 CASADI_HINT = 'pip install "pycoop[generate]"'
 _SOURCE_PACKAGE = "_pycoop_symbolic_source"
@@ -44,6 +46,11 @@ def symbolic_package(root=None):
 def symbolic_module(name, root=None):
     """One module of the symbolic package that needs no CasADi (e.g. ``hashing``)."""
     return importlib.import_module(_package(root).__name__ + "." + name)
+
+
+def description_hash(description):
+    """The content hash of a model description (symbolic/hashing.py, which needs no CasADi)."""
+    return symbolic_module("hashing").source_hash(description)
 
 
 def _package(root):
@@ -93,9 +100,8 @@ PLANAR_DESCRIPTION = {"kind": "planar", "n_joints": 3, "task_dim": 3}
 
 def _names(description, name, prefix):
     """(description, digest, name, prefix) of a user-time model, defaults filled in, the prefix checked."""
-    from . import build
     description = PLANAR_DESCRIPTION if description is None else description
-    digest = build.description_hash(description)
+    digest = description_hash(description)
     name = name or f"{description['kind']}_{digest[:10]}"
     prefix = prefix or f"pycoop_{name}_"
     build.check_prefix(prefix)
@@ -106,11 +112,10 @@ def generate_model(out=None, name=None, prefix=None, description=None, compile=T
     """Generate a model under its own prefix into ``out`` (default: the cache folder of its
     content hash) and compile its library there; return the folder (absolute).
 
-    ``description`` is a spatial model's (``pycoop.spatial.description``) or None for the planar
+    ``description`` is a spatial model's (``pycoop.mechanisms.spatial.description``) or None for the planar
     model; ``name`` defaults to ``"<kind>_" + hash[:10]``, ``prefix`` to ``"pycoop_<name>_"``.
     The folder is written whole or not at all, one process at a time (``pycoop.model_cache``).
     """
-    from . import build, model_cache
     description, digest, name, prefix = _names(description, name, prefix)
     folder = Path(out) if out is not None else build.cache_folder(digest, prefix)
     return model_cache.build(folder, lambda tmp: write_model(tmp, name, prefix, description, compile, progress,
@@ -121,7 +126,6 @@ def write_model(folder, name, prefix, description, compile=True, progress=None, 
     """Write a model's files into ``folder`` as it is and compile its library there (no lock:
     ``pycoop.model_cache.build`` calls this on its temporary folder; ``shown``: the folder named
     in progress messages)."""
-    from . import build
     shown = shown or folder
     codegen = symbolic_package().codegen
     if progress:

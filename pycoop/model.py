@@ -77,6 +77,10 @@ class Model:
     def __init__(self, scenario, theta=None, library=None):
         self.scenario = load_scenario(scenario)
         self.mechanism = mechanisms.of(self.scenario)
+        unresolved = self.mechanism.unresolved(self.scenario)
+        if unresolved:
+            raise ScenarioError(f"{self.scenario.source}: {', '.join(unresolved)} = \"auto\": choose it first "
+                                "(pycoop.defaults.with_starts or resolve; simulate, Controller and the CLI do)")
         self.library = library or library_for(self.scenario)
         m = self.library.manifest
         self.n, self.n_task = int(m["n_joints"]), int(m["n_task"])

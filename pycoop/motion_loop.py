@@ -95,10 +95,12 @@ from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import numpy as np
-from scipy.linalg import expm
 
-from .model import Model
-from .scenario import load_scenario
+from . import model as _model
+from .desired_path import sample_path
+from .errors import ScenarioError
+from .model import Model, pack_theta
+from .scenario import AUTO, load_scenario
 
 __all__ = [
     "MotionGains",
@@ -180,14 +182,23 @@ def motion_gains(scenario):
     Parameters
     ----------
     scenario : Scenario, str or path
+        With numbers for its gains (``pycoop.defaults.resolve`` derives those left "auto").
 
     Returns
     -------
     MotionGains
+
+    Raises
+    ------
+    ScenarioError
+        For a gain left "auto".
     """
-    from .defaults import resolve
-    sc = resolve(load_scenario(scenario))       # gains left "auto" derived (pycoop.defaults)
+    sc = load_scenario(scenario)
     c = sc.sections["control"]
+    auto = [f"control.{key}" for key in ("gamma", "boundary_layer", "lambda_p", "adaptation_gain") if c[key] == AUTO]
+    if auto:
+        raise ScenarioError(f"{sc.source}: {', '.join(auto)} = \"auto\": derive them first "
+                            "(pycoop.defaults.resolve)")
     model = Model(sc)
     names = model.theta_names
     gains = c["adaptation_gain"]
@@ -225,7 +236,6 @@ def estimate_theta(scenario, which="initial"):
     numpy.ndarray
         Θ (p,), named by ``Model.theta_names``.
     """
-    from .model import pack_theta
     sc = load_scenario(scenario)
     if which not in ("initial", "true"):
         raise ValueError(f"which: expected 'initial' or 'true', got {which!r}")
@@ -270,7 +280,6 @@ def path_states(scenario, times, model=None):
     times = _times(times)
     if model.mechanism.has("closed_form_desired"):
         return [model.desired(*model.mechanism.desired_pose(sc, t)) + (None,) for t in times]
-    from .desired_path import sample_path
     order = np.argsort(times, kind="stable")
     samples = sample_path(model, times[order])
     out = [None] * len(times)
@@ -338,6 +347,7 @@ class FrozenLoop:
 
     def hold(self, period):
         """(Φ, Γ_h): the exact zero-order-hold discretisation over ``period`` [s]."""
+        from scipy.linalg import expm   # scipy: slow to import, and only the analysis needs it
         if period not in self._hold:
             n = self.E.shape[0]
             Einv = np.linalg.inv(self.E)
@@ -387,7 +397,6 @@ def frozen_loop(scenario, t, theta_hat=None, model=None, model_hat=None, at_rest
     -------
     FrozenLoop
     """
-    from . import model as _model
     sc = load_scenario(scenario)
     model = model or Model(sc)
     if model_hat is None:

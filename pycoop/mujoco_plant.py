@@ -39,6 +39,15 @@ import time
 
 import numpy as np
 
+from . import defaults as _defaults
+from ._abi import wrap_angles
+from .controller import Controller, ControllerError
+from .errors import SingularConfigurationError
+from .limits import tick_count
+from .model import pack_theta
+from .scenario import load_scenario
+from .simulation import SimResult
+
 __all__ = ["INTEGRATOR", "DEFAULT_SUBSTEPS", "MujocoPlant", "grasp_wrenches", "internal_wrench",
            "object_wrench", "rigid_weld_forces", "simulate_mujoco", "require_mujoco"]
 
@@ -78,7 +87,6 @@ class MujocoPlant:
     def __init__(self, scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_solimp=None, model=None):
         mujoco = require_mujoco()
         from .baselines_spatial import ARM_NAMES, _require_spatial, mjcf_from_spatial, mujoco_spatial_model
-        from .scenario import load_scenario
         self.scenario = scenario = load_scenario(scenario)
         _require_spatial(scenario)
         if int(substeps) != substeps or substeps < 1:
@@ -118,7 +126,6 @@ class MujocoPlant:
     def joints(self):
         """(q, dq): both arms' joints (2n, arm a then b, rad; arm b's revolute joints wrapped to
         [−π, π] as the runtime reports them) and rates (2n, rad/s)."""
-        from ._abi import wrap_angles
         q = np.concatenate([self.d.qpos[self.dofs[0]], self.d.qpos[self.dofs[1]]])
         qb = q[self.n:]
         qb[self.revolute] = wrap_angles(qb[self.revolute])
@@ -269,13 +276,6 @@ def simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_
         describes the MuJoCo model. A refused controller step or a state beyond ``sim.max_speed`` /
         ``sim.max_force`` ends the run with ``diverged`` set.
     """
-    from . import defaults as _defaults
-    from .controller import Controller, ControllerError
-    from .errors import SingularConfigurationError
-    from .limits import tick_count
-    from .model import pack_theta
-    from .scenario import load_scenario
-    from .simulation import SimResult
     require_mujoco()
     scenario = load_scenario(scenario)
     if overrides:

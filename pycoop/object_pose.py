@@ -6,12 +6,13 @@ kinematics made from the desired path, so both come from one set of kinematics.
 """
 import numpy as np
 
+from .model import object_state
+
 __all__ = ["object_poses", "rotation_angle", "pose_errors"]
 
 
 def object_poses(model, data, q):
     """(positions (k, 3), m; rotations (k, 3, 3)) of the object at arm a's joints ``q`` (k × n)."""
-    from .model import object_state
     zeros = np.zeros(model.n)
     out = [object_state(model, data, qi, zeros)[0] for qi in q]
     return np.array([p for p, _ in out]), np.array([r for _, r in out])

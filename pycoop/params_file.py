@@ -14,6 +14,11 @@ format is documented in cbuild/examples/params_file.h and docs/embedding.md ("Th
 import ctypes
 from pathlib import Path
 
+from ._library import library_digest
+from ._pack import closure_start, initial_state, pack
+from .defaults import resolve
+from .model import Model
+
 __all__ = ["write_params", "format_params", "read_params"]
 
 FORMAT = "pycoop-params 1"
@@ -44,15 +49,11 @@ def _text(values):
 
 def format_params(scenario):
     """The parameter file of ``scenario`` (a Scenario, path or built-in name) as a string."""
-    from ._library import library_digest
-    from ._pack import closure_start, initial_state, pack
-    from .scenario import load_scenario
-    scenario = load_scenario(scenario)
+    scenario = resolve(scenario)
     packed = pack(scenario)
     x0 = initial_state(scenario, packed.library)
     qc0 = closure_start(scenario, packed.library)
     if qc0 is None:   # the planar closure is in closed form: arm b's joints at the start
-        from .model import Model
         qc0 = Model(scenario, library=packed.library).dependent(x0[:len(x0) // 2])
     out = [f"# {FORMAT}: scenario {scenario.name!r} ({scenario.source})",
            "# one field of pycoop.h's structs per line: NAME VALUES...; x0 = (q, dq) of arm a, qc0 arm b's q",

@@ -265,19 +265,10 @@ def placement_of(scenario, **where):
 
 def with_chosen_starts(scenario):
     """``scenario`` with each arm's "auto" ``start`` chosen by :func:`place`: at ``[object] start``
-    (both arms "auto"), or at the object pose arm a's own ``start`` holds (arm b "auto")."""
-    starts, src = [arm.start for arm in scenario.arms], scenario.source
-    if scenario.object_start != AUTO:
-        given = [f"arms[{i}].start" for i, start in enumerate(starts) if start != AUTO]
-        if given:
-            raise ScenarioError(f"{src}: object.start chooses both arms' starts; remove {' and '.join(given)} "
-                                '(or set it to "auto")')
-        chosen = placement_of(scenario)
-    elif starts[0] == AUTO:
-        raise ScenarioError(f'{src}: arms[0].start = "auto" needs the object\'s pose: [object] start = '
-                            "[x, y, z, roll, pitch, yaw] (m, rad), or arms[0].start = [6 joint values]")
-    else:
-        chosen = placement_of(scenario, q_a=starts[0])
+    (both arms "auto"), or at the object pose arm a's own ``start`` holds (arm b "auto"); the
+    scenario's kind has checked at load that these are the only two cases."""
+    starts = [arm.start for arm in scenario.arms]
+    chosen = placement_of(scenario) if scenario.object_start != AUTO else placement_of(scenario, q_a=starts[0])
     auto = tuple(i for i, start in enumerate(starts) if start == AUTO)
     values = (chosen.q_a, chosen.q_b)
     arms = tuple(replace(arm, start=tuple(float(v) for v in values[i])) if i in auto else arm

@@ -10,6 +10,7 @@ import numpy as np
 
 from . import _abi
 from ._pack import initial_state, pack
+from .defaults import resolve
 from .simulation import _allocate, _finish, resolve_overrides
 from .scenario import load_scenario
 
@@ -29,6 +30,7 @@ def simulate_reference(scenario, overrides=None, **kw):
     changes.update(resolve_overrides(kw, scenario.schema))
     if changes:
         scenario = scenario.with_overrides(changes)
+    scenario = resolve(scenario)
     packed = pack(scenario)
     library, cp, pp = packed.library, packed.controller, packed.plant
     n, nt = int(library.manifest["n_joints"]), int(library.manifest["n_task"])

@@ -17,6 +17,12 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from .animation import box_geometry, sample_indices
+from .mechanisms import force_channels
+from .model import Model
+from .scenario import load_scenario
+from .urdf import pose_matrix
+
 __all__ = ["Run", "Frames", "load_run", "scene_frames", "REQUIRED_FILES", "PLOT_SAMPLES"]
 
 #: The files :func:`load_run` reads from a run folder.
@@ -88,7 +94,6 @@ def load_run(folder, scenario=None):
         Naming the folder and the file when a file is missing, unreadable or does not fit the
         scenario (arrays of the wrong width, no samples).
     """
-    from .scenario import load_scenario
     folder = Path(folder)
     if not folder.is_dir():
         raise ValueError(f"RUN_DIR {str(folder)!r}: not a folder; expected the --out folder of pycoop simulate")
@@ -148,17 +153,12 @@ def _wrap(angles):
 
 
 def _evenly(t, count):
-    from .animation import sample_indices
     return sample_indices(t, count)
 
 
 def scene_frames(run, frames=200, model=None):
     """The :class:`Frames` of ``run`` (:class:`Run`) at up to ``frames`` instants spread evenly over
     it (first and last included); a diverged run up to its last finite sample."""
-    from .animation import box_geometry
-    from .model import Model
-    from .mechanisms import force_channels
-    from .urdf import pose_matrix
     scenario, d = run.scenario, run.data
     model = model or Model(scenario)
     n = model.n

@@ -12,13 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _abi
-from . import defaults as _defaults
+from . import _abi, defaults as _defaults
 from ._pack import closure_start, initial_state, pack
-from .model import pack_theta
+from .diagnose import explain
 from .errors import SimulationDiverged
-from .mechanisms import force_channels
 from .limits import tick_count
+from .mechanisms import force_channels
+from .model import pack_theta
 from .scenario import load_scenario, resolve_overrides
 
 __all__ = ["simulate", "SimResult", "initial_state", "cause_of", "GROWTH_FLOOR"]
@@ -120,7 +120,6 @@ class SimResult:
             out["control"] = _control_settings(self.scenario)
         out["derived_gains"] = self.extra.get("derived_gains", {})
         if self.diverged:
-            from .diagnose import explain
             out["divergence"] = explain(self, check=False)
         return out
 

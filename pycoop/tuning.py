@@ -43,7 +43,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from . import motion_loop as ml
+from . import delay, motion_loop as ml
 from .model import Model
 from .scenario import AUTO, load_scenario
 from .units import theta_kind
@@ -303,7 +303,6 @@ def force_gains(scenario, overrides=None, *, fraction=FRACTION, keep=()):
         ``{"control.kp": …, "control.ki": … [1/s], "why": {key: sentence}}`` (one number each,
         for every channel).
     """
-    from . import delay
     if not (0.0 < fraction < 1.0):
         raise ValueError(f"fraction: expected a number in (0, 1), got {fraction!r}")
     sc = load_scenario(scenario)

@@ -106,8 +106,8 @@ def test_export_params_cli(tmp_path):
     assert fields["model"] == [planar.name, planar.hash, planar.prefix]
     assert len(fields["qc0"]) == 3
     # every field round-trips exactly
-    packed = pycoop._pack.pack(pycoop.load_scenario("seed").with_overrides(
-        {"control.kp": 0.8, "control.force_delay": 0.003}))
+    packed = pycoop._pack.pack(pycoop.defaults.resolve(pycoop.load_scenario("seed").with_overrides(
+        {"control.kp": 0.8, "control.force_delay": 0.003})))
     assert fields["controller.reference.center"] == list(packed.controller.reference.center)
     assert fields["plant.theta"] == list(packed.arrays["theta"])
 

@@ -12,6 +12,7 @@ import pycoop
 from pycoop import _abi, limits
 from pycoop._pack import initial_state, pack
 from pycoop.controller import Controller, ControllerError
+from pycoop.defaults import resolve
 from pycoop.errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
 from pycoop.scenario import load_scenario
 
@@ -101,7 +102,7 @@ def test_substeps_out_of_range_are_refused_before_packing(substeps):
 
 
 def test_c_names_the_field_and_range():
-    packed = pack(load_scenario("seed"))
+    packed = pack(resolve("seed"))
     packed.plant.substeps = 2147483647
     assert _abi.params_message("plant", packed.plant) == (
         _abi.Status.ERR_ARGUMENT, "plant.substeps: expected 1 to 1000 RK4 steps per period, got 2147483647")
@@ -114,7 +115,7 @@ def test_c_names_the_field_and_range():
 
 
 def test_the_python_bounds_match_the_runtime():
-    packed = pack(load_scenario("seed"))
+    packed = pack(resolve("seed"))
     for value, ok in ((_abi.MAX_SUBSTEPS, True), (_abi.MAX_SUBSTEPS + 1, False)):
         packed.plant.substeps = value
         assert (_abi.params_message("plant", packed.plant)[0] == 0) == ok
@@ -144,7 +145,7 @@ def test_forward_dynamics_overflow_is_its_own_error(seed_model):
 
 
 def test_c_plant_reports_overflow_not_singular():
-    packed = pack(load_scenario("seed"))
+    packed = pack(resolve("seed"))
     lib = _abi.runtime()
     x = np.ascontiguousarray(initial_state(load_scenario("seed")))
     tau = np.full(6, 1e308)

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import pycoop
-from pycoop import build, limits, model_cache
+from pycoop import build, generate, limits, model_cache
 from pycoop._library import ModelLibrary
 from pycoop.errors import LibraryMismatchError, ModelCacheError, ScenarioError
 
@@ -33,7 +33,7 @@ LIBRARY = "lib" + PREFIX.rstrip("_") + (".dylib" if sys.platform == "darwin" els
 
 def _planar_digest():
     from pycoop.generate import PLANAR_DESCRIPTION
-    return build.description_hash(PLANAR_DESCRIPTION)
+    return generate.description_hash(PLANAR_DESCRIPTION)
 
 
 @pytest.fixture(scope="module")

@@ -18,6 +18,7 @@ import pytest
 
 import pycoop
 from pycoop import _abi
+from pycoop.defaults import resolve
 from pycoop.errors import ScenarioError
 
 pytest.importorskip("casadi")
@@ -32,7 +33,7 @@ def scenario(spatial_cache):
 @pytest.fixture()
 def packed(scenario):
     from pycoop._pack import pack
-    return pack(scenario)
+    return pack(resolve(scenario))
 
 
 @pytest.fixture(scope="module")

@@ -16,6 +16,7 @@ import pytest
 import pycoop
 from pycoop import _abi, limits
 from pycoop.controller import Controller, ControllerError
+from pycoop.defaults import resolve
 from pycoop.errors import SingularConfigurationError
 from pycoop.scenario import load_scenario
 
@@ -377,7 +378,7 @@ def test_the_force_limit_is_a_multiple_of_what_the_path_needs(scenario):
 ])
 def test_the_new_params_are_checked_naming_the_field(scenario, field, value, message):
     from pycoop._pack import pack
-    params = pack(scenario).controller
+    params = pack(resolve(scenario)).controller
     if isinstance(value, tuple):
         getattr(params, field)[value[0]] = value[1]
     else:

@@ -20,6 +20,7 @@ import pytest
 import pycoop
 from pycoop import _abi
 from pycoop._pack import pack
+from pycoop.defaults import resolve
 from pycoop.mechanisms.planar import kin_names, pack_kin
 from conftest import random_states, rel_err
 import reference_dynamics as ref
@@ -76,7 +77,7 @@ def test_tilted_grasps_agree_with_the_reference(tilted):
 
 @pytest.mark.parametrize("kind", ["controller", "plant"])
 def test_a_grasp_off_the_unit_circle_is_refused_naming_its_entries(kind):
-    params = getattr(pack(pycoop.load_scenario("seed")), kind)
+    params = getattr(pack(resolve("seed")), kind)
     names = kin_names()
     i = names.index("b.grasp_cos")
     assert names[i + 1] == "b.grasp_sin"

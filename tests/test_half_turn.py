@@ -22,6 +22,7 @@ import pytest
 import pycoop
 from pycoop import _abi
 from pycoop.controller import Controller, ControllerError
+from pycoop.defaults import resolve
 from pycoop.errors import ScenarioError
 
 pytest.importorskip("casadi")
@@ -153,7 +154,7 @@ def scenario(dual_ur5_scenario):
 def test_plant_eval_refuses_a_half_turned_arm_b(scenario, dual_ur5_scenario, false_b):
     from pycoop._pack import pack
     _, _, q_a0, q_b0 = dual_ur5_scenario
-    packed = pack(scenario)
+    packed = pack(resolve(scenario))
     x = np.concatenate([q_a0, np.zeros(6)])
     p = _abi.as_pointer
     for qc0, want in ((q_b0, _abi.Status.OK), (false_b, HALF_TURN), (false_b + 1e-3, HALF_TURN)):

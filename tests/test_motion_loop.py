@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import pycoop
-from pycoop import loop_check, motion_loop as ml, tuning
+from pycoop import defaults, loop_check, motion_loop as ml, tuning
 
 HERE = Path(__file__).resolve().parent / "scenarios"
 ZERO = [0.0, 0.0, 0.0]
@@ -19,6 +19,13 @@ ZERO = [0.0, 0.0, 0.0]
 
 def scenario(name):
     return pycoop.load_scenario(HERE / f"{name}.toml")
+
+
+def analysed(sc, overrides=None, **kw):
+    """ml.analyse of ``sc`` with ``overrides``, its "auto" gains derived from them (the analysis
+    takes numbers: pycoop.defaults.resolve)."""
+    sc = pycoop.load_scenario(sc)
+    return ml.analyse(defaults.resolve(sc.with_overrides(dict(overrides)) if overrides else sc), **kw)
 
 
 def clean(sc, duration):
@@ -53,7 +60,7 @@ def test_closed_form_limit_on_a_stationary_path():
     assert np.max(np.abs(loop.TN)) == 0.0
     h, lam = 1e-3, 10.0
     mu = np.max(np.linalg.eigvals(np.linalg.solve(loop.E, loop.TT)).real)
-    a = ml.analyse(sc, points=1, estimates=("true",), start=False)
+    a = analysed(sc, points=1, estimates=("true",), start=False)
     np.testing.assert_allclose(a.gamma_limit, (2.0 / h - lam) / mu, rtol=2e-3)
     # Λ_p's limit from the same closed form, at γ = 50
     np.testing.assert_allclose(a.lambda_p_scale * lam, 2.0 / h - 50.0 * mu, rtol=2e-3)
@@ -62,7 +69,7 @@ def test_closed_form_limit_on_a_stationary_path():
 def test_spectral_radius_crosses_one_at_the_limit():
     sc = scenario("issue12_user").with_overrides({"control.robust": "off", "control.adapt": []})
     loops = ml.frozen_path(sc, 24)
-    gains = ml.motion_gains(sc)
+    gains = ml.motion_gains(defaults.resolve(sc))
     limit = ml.largest_stable_scale(loops, gains, "gamma") * gains.gamma
     below = ml.worst_spectral_radius(loops, ml.replace(gains, gamma=0.99 * limit))
     above = ml.worst_spectral_radius(loops, ml.replace(gains, gamma=1.01 * limit))
@@ -71,20 +78,20 @@ def test_spectral_radius_crosses_one_at_the_limit():
 
 def test_issue_mechanisms_are_past_the_limit_with_the_seed_gains():
     # issue 12: the vertical pair has λ_min(E) ≈ 0.02 kg m² and γ h / λ_min(E) ≈ 2.4 > 2
-    vertical = ml.analyse(scenario("vertical_light"), tuning.SEED_GAINS)
+    vertical = analysed(scenario("vertical_light"), tuning.SEED_GAINS)
     assert 0.018 < vertical.lambda_min_E < 0.022
     assert 50.0 * 1e-3 / vertical.lambda_min_E > 2.0
     assert not vertical.stable
     assert vertical.gamma_limit == 0.0   # the robust term alone (δd/ε = 500) is past the limit
-    user = ml.analyse(scenario("issue12_user"), tuning.SEED_GAINS)
+    user = analysed(scenario("issue12_user"), tuning.SEED_GAINS)
     assert not user.stable and user.velocity_scale < 0.6
-    seed = ml.analyse("seed")
+    seed = analysed("seed")
     assert seed.stable and seed.velocity_scale > 1.5
 
 
 def test_unexcited_adaptation_direction_is_counted_not_reported_as_marginal():
     # orientation held: the object's inertia never enters W on the path
-    a = ml.analyse("seed", points=4)
+    a = analysed("seed", points=4)
     assert a.excited_directions == 1 and a.unexcited_directions == 1
     assert a.worst_spectral_radius < 1.0
 
@@ -95,9 +102,9 @@ def test_bad_arguments_name_themselves():
     with pytest.raises(ValueError, match="points"):
         ml.path_times("seed", 0)
     with pytest.raises(ValueError, match="estimates"):
-        ml.analyse("seed", estimates=("later",))
+        analysed("seed", estimates=("later",))
     with pytest.raises(ValueError, match="which"):
-        ml.largest_stable_scale([], ml.motion_gains("seed"), "kp")
+        ml.largest_stable_scale([], ml.motion_gains(defaults.resolve("seed")), "kp")
     with pytest.raises(ValueError, match="fraction"):
         tuning.recommended_gains("seed", fraction=1.5)
 
@@ -113,7 +120,7 @@ OFF = {"control.robust": "off", "control.adapt": []}
 @pytest.mark.parametrize("name", ["issue12_user", "vertical_light", "heavy"])
 def test_gamma_limit_matches_simulation(name):
     sc = clean(scenario(name), DURATION)
-    limit = ml.analyse(sc, OFF, times=TIMES).gamma_limit
+    limit = analysed(sc, OFF, times=TIMES).gamma_limit
     inside = pycoop.simulate(sc, on_diverge="flag", overrides={**OFF, "control.gamma": 0.7 * limit})
     assert not inside.diverged
     assert position_error(inside, 1.25, 1.5) < 1e-2 * position_error(inside, 0.0, 0.25)   # decays
@@ -128,7 +135,7 @@ def test_robust_term_limit_matches_simulation(name):
     # the saturation holds the oscillation at ~δd, so the torque chatters instead of diverging
     sc = clean(scenario(name), DURATION)
     on = {"control.adapt": []}
-    scale = ml.analyse(sc, on, times=TIMES).velocity_scale
+    scale = analysed(sc, on, times=TIMES).velocity_scale
     gamma, eps = sc.get("control", "gamma"), sc.get("control", "boundary_layer")
 
     def run(f):
@@ -148,7 +155,7 @@ def test_adaptation_limit_is_conservative_by_at_most_three():
     # prediction (measured between 1.3x and 2x): stable at 0.7x, diverged at 3x
     sc = clean(pycoop.load_scenario("seed"), DURATION)
     only_m = {"control.adapt": ["object.m"]}
-    scale = ml.analyse(sc, only_m, times=TIMES).adaptation_scale
+    scale = analysed(sc, only_m, times=TIMES).adaptation_scale
     gain = sc.get("control", "adaptation_gain")
     inside = pycoop.simulate(sc, on_diverge="flag", overrides={**only_m, "control.adaptation_gain": 0.7 * scale * gain})
     assert not inside.diverged
@@ -166,7 +173,7 @@ def test_recommended_gains_run_to_the_end(name):
     rec = tuning.recommended_gains(sc)
     why = rec.pop("why")
     assert set(why) == set(rec)
-    analysis = ml.analyse(sc, rec)
+    analysis = analysed(sc, rec)
     assert analysis.stable and 2.8 < analysis.velocity_scale < 3.2   # FRACTION = 1/3 of the limit
     r = pycoop.simulate(sc, on_diverge="flag", overrides=rec)
     assert not r.diverged and r.t[-1] == pytest.approx(12.0)

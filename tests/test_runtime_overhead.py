@@ -137,7 +137,8 @@ def test_a_disturbance_without_amplitude_is_its_offset_bit_for_bit(planar, offse
     # skipped where that is the offset exactly, kept where an offset is −0 (−0 + 0 = +0)
     import ctypes
     from pycoop._pack import initial_state, pack
-    packed = pack(planar.scenario)
+    from pycoop.defaults import resolve
+    packed = pack(resolve(planar.scenario))
     d = packed.plant.disturbance
     for i, value in enumerate(offsets):
         d.arm_offset[i], d.arm_amplitude[i], d.object_offset[i], d.object_amplitude[i] = value, 0.0, value, -0.0

@@ -56,7 +56,8 @@ def scenario(spatial_cache, tmp_path_factory):
 def packed(scenario):
     from pycoop._pack import pack
     from pycoop.scenario import load_scenario
-    return pack(load_scenario(scenario))
+    from pycoop.defaults import resolve
+    return pack(resolve(scenario))
 
 
 def _start(scenario, library):

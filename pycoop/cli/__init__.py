@@ -8,6 +8,9 @@ driven by a scenario share (SCENARIO and ``--set``). The entry point is :func:`m
 import argparse
 import sys
 
+from ..errors import LibraryMismatchError, ScenarioError, SimulationDiverged
+from . import bench, check, export_params, generate, info, margins, place, simulate, sweep, view
+
 __all__ = ["main", "build_parser", "DESCRIPTION"]
 
 DESCRIPTION = ("The pycoop command line: generate, info, check, place, simulate, view, margins, sweep, "
@@ -16,7 +19,6 @@ DESCRIPTION = ("The pycoop command line: generate, info, check, place, simulate,
 
 def build_parser():
     """The ``pycoop`` parser with every command (in the order ``--help`` lists them)."""
-    from . import bench, check, export_params, generate, info, margins, place, simulate, sweep, view
     parser = argparse.ArgumentParser(prog="pycoop", description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", required=True)
     for command in (generate, info, check, place, simulate, view, margins, sweep, bench, export_params):
@@ -33,7 +35,6 @@ def main(argv=None):
     """
     parser = build_parser()
     args = parser.parse_args(argv)
-    from ..errors import LibraryMismatchError, ScenarioError, SimulationDiverged
     try:
         return int(args.run(args) or 0)
     except (ScenarioError, LibraryMismatchError, SimulationDiverged, RuntimeError, ValueError, OSError) as exc:

@@ -4,6 +4,11 @@ import tempfile
 import tomllib
 from pathlib import Path
 
+from ..errors import ScenarioError
+from ..limits import short_repr
+from ..model import Model
+from ..scenario import load_scenario
+
 __all__ = ["add_scenario_arguments", "parse_set", "scenario_from_args", "output_folder", "output_file"]
 
 
@@ -20,8 +25,6 @@ def parse_set(items):
     A list may be written as TOML (``world.gravity=[0,-9.81]``) or bare, comma-separated
     (``world.gravity=0,-9.81``), as ``pycoop margins`` takes its lists.
     """
-    from ..errors import ScenarioError
-    from ..limits import short_repr
     out = {}
     for item in items or []:
         key, sep, text = item.partition("=")
@@ -54,8 +57,6 @@ def scenario_from_args(args):
     Its start is checked too (by building its ``Model``), so a command refuses an unreachable
     or singular start with a ScenarioError before it prints or writes anything.
     """
-    from ..model import Model
-    from ..scenario import load_scenario
     scenario = load_scenario(args.scenario)
     overrides = parse_set(args.set)
     scenario = scenario.with_overrides(overrides) if overrides else scenario

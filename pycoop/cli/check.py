@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 
+from ..loop_check import check
 from .args import add_scenario_arguments, scenario_from_args
 
 __all__ = ["register", "run", "format_report", "warning_lines"]
@@ -98,7 +99,6 @@ def warning_lines(report):
 
 def run(args):
     """Print the check of ``args.scenario``; return 0 (ok) or 1 (a loop lacks margin)."""
-    from ..loop_check import check
     if args.points < 1:
         raise ValueError(f"--points: expected a positive integer, got {args.points}")
     scenario = scenario_from_args(args)         # refuses bad input before any model is generated

@@ -1,4 +1,5 @@
 """``pycoop export-params SCENARIO --out FILE [--set section.key=value ...]``: the C parameter file."""
+from ..params_file import write_params
 from .args import add_scenario_arguments, output_file, scenario_from_args
 
 __all__ = ["register", "run"]
@@ -17,7 +18,6 @@ def register(sub):
 
 def run(args):
     """Write the parameter file of the scenario (``pycoop.params_file``) to ``args.out``; returns 0."""
-    from ..params_file import write_params
     out = output_file(args.out)
     path = write_params(scenario_from_args(args), out)
     print(f"wrote {path}")

@@ -3,6 +3,9 @@ generate and compile a model library at user time: a scenario's (``pycoop genera
 [--out DIR]``), or the planar model under another prefix (``--out``, ``--name``, ``--prefix``)."""
 import sys
 
+from .. import generate
+from ..errors import ScenarioError
+from ..scenario import load_scenario
 from .args import output_folder
 
 __all__ = ["register", "run"]
@@ -29,7 +32,6 @@ def register(sub):
 
 
 def _user_model(args):
-    from .. import generate
     try:
         if args.out is not None:
             output_folder(args.out)
@@ -47,8 +49,6 @@ def _user_model(args):
 
 def _scenario_model(args):
     import time
-    from ..errors import ScenarioError
-    from ..scenario import load_scenario
     try:
         scenario = load_scenario(args.scenario)
         if not scenario.mechanism.has("generated_model"):
@@ -74,7 +74,6 @@ def _scenario_model(args):
 def run(args):
     """Write generated/ (exit 0), or with ``--check`` exit 1 naming the stale files; with
     ``--out``/``--name``/``--prefix`` generate and compile a user-time model (exit 0)."""
-    from .. import generate
     if args.scenario is not None:
         return _scenario_model(args)
     if args.out is not None or args.name is not None or args.prefix is not None:

@@ -1,6 +1,9 @@
 """``pycoop info [--json]``: the installed library, its include directory and manifest."""
 import json
 
+from .. import __version__, _abi
+from .._library import model_library, package_folder, runtime_path
+
 __all__ = ["register", "run"]
 
 
@@ -14,8 +17,6 @@ def register(sub):
 
 def run(args):
     """Print version, runtime library, include directory, the built-in model and its kernels' sizes."""
-    from .. import __version__, _abi
-    from .._library import model_library, package_folder, runtime_path
     _abi.runtime()
     model = model_library()
     info = {

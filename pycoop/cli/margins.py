@@ -18,6 +18,13 @@ import json
 import math
 import sys
 
+from .. import delay as _delay
+from ..defaults import resolve_force
+from ..delay_plots import bode_nyquist_figure
+from ..errors import ScenarioError
+from ..scenario import load_scenario
+from .args import parse_set
+
 __all__ = ["register", "run", "main"]
 
 _DESCRIPTION = ("Delay margin of the internal-force PI loop G(s) = (kp s + ki)/s e^{-s dt} "
@@ -153,12 +160,9 @@ def _as_dict(res, multi):
 def _from_scenario(args):
     """Fill kp, ki (one per force channel), delay and period from ``args.scenario`` where the
     command line leaves them unset (parsing only: no model library is loaded)."""
-    from ..scenario import load_scenario
-    from .args import parse_set
     scenario = load_scenario(args.scenario)
     overrides = parse_set(getattr(args, "set", []))
     scenario = scenario.with_overrides(overrides) if overrides else scenario
-    from ..defaults import resolve_force
     c = resolve_force(scenario).sections["control"]     # a spatial k_p, k_i left "auto": derived
     channels = len(scenario.mechanism.channels)
     per_channel = lambda v: list(v) if isinstance(v, tuple) else [v] * channels
@@ -181,10 +185,8 @@ def run(args):
     int
         0 on success, 2 on a bad argument (message naming it on stderr).
     """
-    from .. import delay as _delay
 
     if getattr(args, "scenario", None) is not None:
-        from ..errors import ScenarioError
         try:
             _from_scenario(args)
         except ScenarioError as exc:
@@ -215,7 +217,6 @@ def run(args):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        from ..delay_plots import bode_nyquist_figure
 
         b = res.channels[res.binding_channel] if multi else res
         try:

@@ -7,6 +7,8 @@ singularity (:func:`pycoop.placement.place`); printed as TOML lines to paste int
 from dataclasses import replace
 
 from .. import mechanisms
+from ..placement import placement_of
+from ..scenario import AUTO, load_scenario
 from .args import add_scenario_arguments, parse_set
 
 __all__ = ["register", "run"]
@@ -24,8 +26,6 @@ def register(sub):
 
 def run(args):
     """Print the chosen starts (exit 0); a scenario whose object pose cannot be held exits 2."""
-    from ..placement import placement_of
-    from ..scenario import AUTO, load_scenario
     scenario = load_scenario(args.scenario)
     overrides = parse_set(args.set)
     scenario = scenario.with_overrides(overrides) if overrides else scenario

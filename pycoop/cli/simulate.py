@@ -26,8 +26,18 @@ import sys
 
 import numpy as np
 
-from .. import mechanisms
+from .. import mechanisms, simulation
+from ..animation import animate
+from ..diagnose import explain
+from ..errors import ScenarioError, SimulationDiverged
+from ..feasibility import feasibility
+from ..figures import save_all
+from ..loop_check import check
+from ..mechanisms import force_channels
+from ..mujoco_plant import DEFAULT_SUBSTEPS, require_mujoco, simulate_mujoco
+from ..scenario_file import write_scenario
 from .args import add_scenario_arguments, output_folder, scenario_from_args
+from .check import warning_lines
 from .view import add_view_arguments, require_viewer, serve_until_interrupted
 
 __all__ = ["register", "run", "CHECK_POINTS"]
@@ -85,7 +95,6 @@ def _check_plant(args, scenario):
             raise ValueError("--substeps: only with --plant mujoco (our plant's substeps are sim.substeps)")
         return
     mechanisms.require(scenario, "mujoco_plant", "--plant mujoco")
-    from ..mujoco_plant import require_mujoco
     try:
         require_mujoco()
     except ImportError as exc:
@@ -98,8 +107,6 @@ def _feasibility_first(args, scenario):
     ``--allow-infeasible``. None for a kind whose path is not sampled (planar: checked by its model)."""
     if not scenario.mechanism.has("sampled_path"):
         return None
-    from ..errors import ScenarioError
-    from ..feasibility import feasibility
     report = feasibility(scenario)
     if not report.followable and not args.allow_infeasible:
         raise ScenarioError("\n".join(report.lines()) + "\n(--allow-infeasible runs it anyway)")
@@ -110,10 +117,8 @@ def _feasibility_first(args, scenario):
 
 def _simulate(args, scenario):
     """The run on the chosen plant (``args.plant``; checked by :func:`_check_plant`)."""
-    from .. import simulation
     if getattr(args, "plant", "model") == "model":
         return simulation.simulate(scenario, on_diverge="flag", progress=True)
-    from ..mujoco_plant import DEFAULT_SUBSTEPS, simulate_mujoco
     substeps = args.substeps
     return simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS if substeps is None else substeps, progress=True)
 
@@ -124,11 +129,6 @@ def run(args):
 
     Returns 0; raises SimulationDiverged (exit 1 from ``main``) after saving a diverged run.
     """
-    from ..errors import SimulationDiverged
-    from ..diagnose import explain
-    from ..scenario_file import write_scenario
-    from ..mechanisms import force_channels
-    from .check import warning_lines
     out = output_folder(args.out)
     scenario = scenario_from_args(args)
     _check_plant(args, scenario)
@@ -141,7 +141,6 @@ def run(args):
     sim = scenario.sections["sim"]
     report = None
     if not args.no_check:
-        from ..loop_check import check
         report = check(scenario, points=CHECK_POINTS)
         for key, item in report["derived_gains"].items():
             print(f"derived {key} = {_fmt(item['value'])} ({item['why']})")
@@ -173,11 +172,9 @@ def run(args):
     if not args.no_figures and len(result.t) > 1:
         import matplotlib
         matplotlib.use("Agg")
-        from ..figures import save_all
         for path in save_all(result, out):
             print(f"wrote {path}")
         if scenario.mechanism.has("frames_3d") and not args.no_animation:
-            from ..animation import animate
             print(f"wrote {animate(result, out / 'animation.gif')}")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
     print(f"position error: max {summary['max_position_error_rad']:.3g} rad, last second "

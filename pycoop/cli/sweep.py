@@ -1,12 +1,14 @@
 """``pycoop sweep SCENARIO --out DIR [--grid key=start:stop:count ...] [--perturb key=20% ...]``."""
 import sys
 
+from ..sweep import SweepAxisError, plots as sweep_plots, sweep
+from .args import parse_set
+
 __all__ = ["register", "run", "parse_axis_args"]
 
 
 def parse_axis_args(items, flag):
     """``["control.kp=0.1:0.9:9"]`` → {"control.kp": "0.1:0.9:9"} (checked later by the sweep)."""
-    from ..sweep import SweepAxisError
     out = {}
     for item in items or []:
         key, sep, text = item.partition("=")
@@ -72,8 +74,6 @@ def run(args):
 
 
 def _run(args):
-    from ..sweep import sweep
-    from .args import parse_set
     try:
         grid = parse_axis_args(args.grid, "--grid")
         perturb = parse_axis_args(args.perturb, "--perturb")
@@ -96,7 +96,6 @@ def _run(args):
     if args.plot:
         import matplotlib
         matplotlib.use("Agg")
-        from ..sweep import plots as sweep_plots
         if len(result.grid_axes) == 2:
             path = result.out / "stability_map.png"
             sweep_plots.stability_map(result, path)

@@ -89,6 +89,11 @@ class Mechanism:
         """Names of Θ in the generated layout's order, from the description alone."""
         raise NotImplementedError
 
+    def unresolved(self, scenario):
+        """The keys of ``scenario`` left "auto" that its model needs chosen first (e.g. an arm's
+        ``start``, chosen by ``pycoop.defaults.with_starts``); empty when it can be modelled."""
+        raise NotImplementedError
+
     def joints(self, scenario):
         """Joints per arm."""
         raise NotImplementedError

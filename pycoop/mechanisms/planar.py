@@ -309,6 +309,9 @@ class Planar(Mechanism):
     def theta_names(self, scenario):
         return theta_names(scenario.arms)
 
+    def unresolved(self, scenario):
+        return ()
+
     def joints(self, scenario):
         return len(scenario.arms[0].links)
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from .. import _abi, build, model_cache, urdf
 from ..errors import ScenarioError
-from ..generate import CASADI_HINT, write_model
+from ..generate import CASADI_HINT, description_hash, write_model
 from ..schema import AUTO, EXPERIMENT, REQUIRED, Scenario, UrdfArm, check_control, spec, table, two_arms
 from ..units import ForceChannel
 from .base import Mechanism, fill, force_reference
@@ -181,7 +181,7 @@ def model_library_for(scenario, progress=None, out=None, name=None, prefix=None)
     ``name``, ``prefix``: another folder, model name and symbol prefix (default: the cache's,
     ``s<hash>``)."""
     desc = description(scenario)
-    digest = build.description_hash(desc)
+    digest = description_hash(desc)
     name = name or f"s{digest[:10]}"
     prefix = prefix or f"pycoop_{name}_"
     build.check_prefix(prefix)
@@ -209,6 +209,19 @@ def reference_struct(scenario, model):
     force_reference(r, scenario)
     r.period = scenario.sections["trajectory"]["period"]
     return r
+
+
+def _check_starts(object_start, starts, source):
+    """ScenarioError unless the starts can be chosen (``pycoop.placement``): every "auto" arm
+    start where ``[object] start`` is given, and arm a's own start where it is not."""
+    if object_start != AUTO:
+        given = [f"arms[{i}].start" for i, start in enumerate(starts) if start != AUTO]
+        if given:
+            raise ScenarioError(f"{source}: object.start chooses both arms' starts; remove {' and '.join(given)} "
+                                '(or set it to "auto")')
+    elif starts[0] == AUTO:
+        raise ScenarioError(f'{source}: arms[0].start = "auto" needs the object\'s pose: [object] start = '
+                            "[x, y, z, roll, pitch, yaw] (m, rad), or arms[0].start = [6 joint values]")
 
 
 class Spatial(Mechanism):
@@ -240,13 +253,10 @@ class Spatial(Mechanism):
         auto_estimates = tuple(k for k, v in sections["estimates"].items() if v == AUTO)
         sections["estimates"] = resolve_estimates(sections["estimates"], obj["mass"], obj["inertia"])
         check_control(sections["control"], tuple(urdf.theta_names()), source)
-        scenario = Scenario(name, source, KIND, world["gravity"], tuple(a for a, _ in placed), obj["mass"],
-                            obj["inertia"], sections, tuple(c for _, c in placed), str(base_dir), obj["start"],
-                            auto_estimates=auto_estimates)
-        if obj["start"] != AUTO or any(a.start == AUTO for a in scenario.arms):
-            from ..placement import with_chosen_starts
-            scenario = with_chosen_starts(scenario)
-        return scenario
+        _check_starts(obj["start"], [arm["start"] for arm in arms], source)
+        return Scenario(name, source, KIND, world["gravity"], tuple(a for a, _ in placed), obj["mass"],
+                        obj["inertia"], sections, tuple(c for _, c in placed), str(base_dir), obj["start"],
+                        auto_estimates=auto_estimates)
 
     def raw_tables(self, scenario):
         raw = {"world": {"gravity": list(scenario.gravity)},
@@ -261,6 +271,9 @@ class Spatial(Mechanism):
 
     def theta_names(self, scenario):
         return tuple(urdf.theta_names())
+
+    def unresolved(self, scenario):
+        return tuple(f"arms[{i}].start" for i, arm in enumerate(scenario.arms) if arm.start == AUTO)
 
     def joints(self, scenario):
         return len(scenario.arms[0].start)

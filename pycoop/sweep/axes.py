@@ -12,7 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._pack import pack
+from ..defaults import resolve
 from ..errors import ScenarioError
+from ..model import Model
 from ..limits import MAX_SWEEP_POINTS
 from ..schema import EXPERIMENT, MECHANISM_SECTIONS
 
@@ -159,8 +162,6 @@ def parse_axes(scenario, grid=None, perturb=None, samples=0, overrides=None):
     (``pack``) and the model's start check (``Model``). Raises SweepAxisError naming
     the axis, or ScenarioError when the scenario (with ``overrides``) cannot start.
     """
-    from ..model import Model
-    from .._pack import pack
     grid, perturb = dict(grid or {}), dict(perturb or {})
     both = sorted(set(grid) & set(perturb))
     if both:
@@ -191,7 +192,7 @@ def parse_axes(scenario, grid=None, perturb=None, samples=0, overrides=None):
             extremes = sorted(set(extremes + [min(axis.values), max(axis.values)]))
         for value in extremes:
             try:
-                trial = scenario.with_overrides({axis.key: value})
+                trial = resolve(scenario.with_overrides({axis.key: value}))
                 pack(trial)
                 Model(trial)
             except (ScenarioError, ValueError) as exc:

@@ -9,11 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..scenario import load_scenario
 from .axes import count_points, parse_axes, point_values
+from .lock import acquire
 from .progress import Progress
 from .result import SweepResult, metric_columns, summarize
 from .runner import cores, run_dask, run_local
-from .lock import acquire
 from .store import fingerprint, format_cell, resume, write_rows, write_summary
 
 __all__ = ["sweep"]
@@ -43,7 +44,6 @@ def sweep(scenario, grid=None, perturb=None, samples=0, seed=0, out=None, worker
     -------
     SweepResult
     """
-    from ..scenario import load_scenario
     t0 = time.perf_counter()
     base = load_scenario(scenario)
     overrides = dict(overrides or {})

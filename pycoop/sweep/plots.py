@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import mechanisms
+from ..delay import margins, sampled_data_delay_margin
+from .result import SweepResult
 
 __all__ = ["stability_map", "error_distribution", "sampled_boundary", "axis_label"]
 
@@ -49,7 +51,6 @@ def _figure(*args, **kw):
 
 
 def _result(result):
-    from .result import SweepResult
     if isinstance(result, SweepResult):
         return result
     return SweepResult.load(result)
@@ -66,27 +67,11 @@ def _edges(values):
 def sampled_boundary(kp, ki, period):
     """Largest stable ``force_delay`` (s) of the sampled-data loop for each kp (NaN: none).
 
-    Uses ``pycoop.delay.sampled_data_delay_margin`` when it exists; otherwise the roots of
-    z^{d+2} − z^{d+1} + (kp + ki h) z − kp (stable iff all inside the unit circle).
+    From ``pycoop.delay.sampled_data_delay_margin`` (-1 periods where no delay is stable).
     """
-    try:
-        from ..delay import sampled_data_delay_margin
-    except ImportError:  # pragma: no cover - the delay module predates or lacks it
-        sampled_data_delay_margin = None
     out = []
     for k in np.atleast_1d(kp):
-        if sampled_data_delay_margin is not None:
-            d = sampled_data_delay_margin(float(k), float(ki), float(period))
-        else:  # pragma: no cover
-            d = -1
-            while d < 2000:
-                c = np.zeros(d + 4)
-                c[0], c[1] = 1.0, -1.0
-                c[-2] += k + ki * period
-                c[-1] -= k
-                if np.max(np.abs(np.roots(c))) >= 1.0:
-                    break
-                d += 1
+        d = sampled_data_delay_margin(float(k), float(ki), float(period))
         out.append(np.nan if d < 0 else d * period)
     return np.array(out)
 
@@ -170,7 +155,6 @@ def stability_map(result, path, x=None, y=None, color="stability", boundary=True
         kp = np.linspace(kp_axis.min(), kp_axis.max(), 400)
         dmax = sampled_boundary(kp, ki, h)
         edge = dmax + 0.5 * h  # between the last stable and the first unstable delay cell
-        from ..delay import margins
         cont = np.array([margins(k, ki).delay_margin for k in kp]) - h
         bx, by = (kp * sx, edge * sy) if x == "control.kp" else (edge * sx, kp * sy)
         cx, cy = (kp * sx, cont * sy) if x == "control.kp" else (cont * sx, kp * sy)

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import mechanisms
+from ..defaults import resolve_force
 from ..mechanisms import planar, spatial
 from .store import read_rows
 
@@ -143,7 +144,6 @@ def summarize(base, axes, samples, seed, overrides, fp, total, rows, computed, s
     errors = sum(1 for r in done if r["error"])
     ok = [r for r in done if not r["error"]]
     diverged = sum(1 for r in ok if r["diverged"])
-    from ..defaults import resolve_force
     c = resolve_force(base).sections["control"]          # k_p, k_i as the runs use them
     return {
         "status": status,

@@ -10,7 +10,7 @@ import itertools
 import os
 import time
 
-from .. import mechanisms
+from .. import mechanisms, simulation
 from .result import FLOAT_COLUMNS, channel_columns, inertia_columns, metric_columns
 
 __all__ = ["run_point", "run_local", "run_dask", "cores", "mp_context"]
@@ -42,13 +42,12 @@ def run_point(scenario, index, overrides):
     (int, dict)
         ``index`` and the point's metric columns (``result.metric_columns(scenario)``).
     """
-    from ..simulation import simulate  # looked up per call (tests replace it)
     start = time.perf_counter()
     columns = metric_columns(scenario)
     row = _nan_row(columns)
     row["diverged"] = False
     try:
-        result = simulate(scenario.with_overrides(overrides) if overrides else scenario, on_diverge="flag")
+        result = simulation.simulate(scenario.with_overrides(overrides) if overrides else scenario, on_diverge="flag")
         s = result.summary()
         est = s["final_estimates"]
         kind = mechanisms.of(scenario)
