@@ -40,6 +40,7 @@ import time
 import numpy as np
 
 from . import defaults as _defaults
+from .defaults import with_starts
 from ._abi import wrap_angles
 from .controller import Controller, ControllerError
 from .errors import SingularConfigurationError
@@ -87,7 +88,7 @@ class MujocoPlant:
     def __init__(self, scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_solimp=None, model=None):
         mujoco = require_mujoco()
         from .baselines_spatial import ARM_NAMES, _require_spatial, mjcf_from_spatial, mujoco_spatial_model
-        self.scenario = scenario = load_scenario(scenario)
+        self.scenario = scenario = with_starts(scenario)
         _require_spatial(scenario)
         if int(substeps) != substeps or substeps < 1:
             raise ValueError(f"substeps: expected a positive integer, got {substeps!r}")

@@ -18,6 +18,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .animation import box_geometry, sample_indices
+from .defaults import with_starts
 from .mechanisms import force_channels
 from .model import Model
 from .scenario import load_scenario
@@ -115,7 +116,7 @@ def load_run(folder, scenario=None):
         summary = json.loads((folder / "summary.json").read_text())
     except (OSError, ValueError) as exc:
         raise ValueError(f"{folder / 'summary.json'}: not readable JSON ({exc})") from None
-    scenario = load_scenario(folder / "scenario.toml" if scenario is None else scenario)
+    scenario = with_starts(load_scenario(folder / "scenario.toml" if scenario is None else scenario))
     name = summary.get("scenario") if isinstance(summary, dict) else None
     run = Run(folder, scenario, str(name or scenario.name), summary if isinstance(summary, dict) else {}, data)
     _check_shapes(run)

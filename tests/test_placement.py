@@ -12,6 +12,7 @@ import pytest
 
 import pycoop
 from pycoop.cli import main
+from pycoop.defaults import with_starts
 from pycoop.errors import ScenarioError
 from pycoop.placement import place, reach_bound
 
@@ -21,6 +22,11 @@ from reference_spatial import pose_se3  # noqa: E402
 
 #: dual-ur5's object pose (tests/dual_ur5.py OBJECT_POSE): where its shipped starts hold the box
 POSE = [0.02, 0.05, 0.30, 0.10, -0.05, 0.15]
+
+
+def load_placed(path):
+    """The scenario at ``path`` with its "auto" starts chosen (pycoop.defaults.with_starts)."""
+    return with_starts(pycoop.load_scenario(str(path)))
 
 
 def _scenario_file(folder, object_start=POSE, drop_starts=True, extra=None):
@@ -40,7 +46,7 @@ def _scenario_file(folder, object_start=POSE, drop_starts=True, extra=None):
 
 @pytest.fixture(scope="module")
 def placed(spatial_cache, tmp_path_factory):
-    return pycoop.load_scenario(str(_scenario_file(tmp_path_factory.mktemp("placed"))))
+    return load_placed(_scenario_file(tmp_path_factory.mktemp("placed")))
 
 
 def test_chosen_tips_hold_the_object_and_beat_the_hand_found_starts(placed):
@@ -65,6 +71,9 @@ def test_a_placed_scenario_runs_and_an_override_places_again(placed):
     run = pycoop.simulate(placed, duration=0.5)
     assert not run.diverged and np.max(run.closure) < 1e-10
     moved = placed.with_overrides({"object.start": [0.0, 0.0, 0.35, 0.0, 0.0, 0.0]})
+    with pytest.raises(ScenarioError, match=r'arms\[0\].start, arms\[1\].start = "auto": choose it first'):
+        pycoop.Model(moved)     # an override of the object's pose leaves the starts to choose again
+    moved = with_starts(moved)
     (position, _), _ = pycoop.Model(moved).object_state(moved.arms[0].start, np.zeros(6))
     np.testing.assert_allclose(position, [0.0, 0.0, 0.35], rtol=0, atol=1e-10)
 
@@ -93,7 +102,7 @@ def test_pycoop_place_prints_starts_that_paste_back(spatial_cache, tmp_path, cap
         text = text[:at + len(marker)] + f"start = {start}\n" + text[at + len(marker):]
     (tmp_path / "pasted.toml").write_text(text)
     pasted = pycoop.load_scenario(str(tmp_path / "pasted.toml"))
-    placed = pycoop.load_scenario(str(path))
+    placed = load_placed(path)
     np.testing.assert_allclose(pasted.arms[0].start, placed.arms[0].start, rtol=0, atol=1e-6)
 
 
@@ -102,16 +111,16 @@ def test_impossible_placements_are_refused_naming_the_key(spatial_cache, tmp_pat
     # the grasp point is sqrt(0.45² + 1.6²) = 1.662 m from the base
     far = _scenario_file(tmp_path, object_start=[0.0, 0.0, 1.6, 0.0, 0.0, 0.0])
     with pytest.raises(ScenarioError, match=r"arms\[0\] \(arm a\) cannot reach.* 1\.662 m from its base") as info:
-        pycoop.load_scenario(str(far))
+        load_placed(far)
     bound = reach_bound(pycoop.load_scenario("dual-ur5").chains[0])
     assert f"{1.662 - bound:.2f}"[:4] in str(info.value)
     same = _scenario_file(tmp_path, extra={"grasp = [0.15, 0.0, 0.0": "grasp = [-0.15, 0.0, 0.0"})
     with pytest.raises(ScenarioError, match=r"arms\[0\].grasp and arms\[1\].grasp coincide"):
-        pycoop.load_scenario(str(same))
+        load_placed(same)
     stacked = _scenario_file(tmp_path, extra={"base = [0.6, 0.0, 0.0": "base = [-0.55, 0.0, 0.0"})
     with pytest.raises(ScenarioError, match=r"arms\[0\].base and arms\[1\].base overlap \(0\.05 m apart"):
-        pycoop.load_scenario(str(stacked))
-    no_pose = _scenario_file(tmp_path, object_start=None)
+        load_placed(stacked)
+    no_pose = _scenario_file(tmp_path, object_start=None)   # refused at load: nothing to place from
     with pytest.raises(ScenarioError, match=r'arms\[0\].start = "auto" needs .*\[object\] start'):
         pycoop.load_scenario(str(no_pose))
     both = _scenario_file(tmp_path, drop_starts=False)
@@ -128,7 +137,7 @@ def test_a_ur10_pair_is_placed_with_its_tips_on_the_grasps(spatial_cache, tmp_pa
     path, ref, _, _ = write_dual_ur5(tmp_path, urdf=str(urdf))
     text = "\n".join(line for line in path.read_text().splitlines() if not line.startswith("start = "))
     path.write_text(text.replace("[object]\n", f"[object]\nstart = {POSE}\n"))
-    placed = pycoop.load_scenario(str(path))
+    placed = load_placed(path)
     target = pose_se3(np.array(POSE))
     for i, arm in enumerate(placed.arms):
         got, want = ref.arms[i].tip_pose(np.array(arm.start)), target * ref.grasp[i]

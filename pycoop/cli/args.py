@@ -4,6 +4,7 @@ import tempfile
 import tomllib
 from pathlib import Path
 
+from ..defaults import with_starts
 from ..errors import ScenarioError
 from ..limits import short_repr
 from ..model import Model
@@ -52,14 +53,15 @@ def parse_set(items):
 
 
 def scenario_from_args(args):
-    """The validated Scenario named by ``args.scenario`` with ``args.set`` applied.
+    """The validated Scenario named by ``args.scenario`` with ``args.set`` applied and its "auto"
+    starts chosen (:func:`pycoop.defaults.with_starts`).
 
     Its start is checked too (by building its ``Model``), so a command refuses an unreachable
     or singular start with a ScenarioError before it prints or writes anything.
     """
     scenario = load_scenario(args.scenario)
     overrides = parse_set(args.set)
-    scenario = scenario.with_overrides(overrides) if overrides else scenario
+    scenario = with_starts(scenario.with_overrides(overrides) if overrides else scenario)
     Model(scenario)
     return scenario
 
