@@ -3,7 +3,7 @@
     python docs/manual_tables.py [--spatial-manifest FILE] [--write]
 
 renders every table between the markers ``<!-- table: NAME -->`` and ``<!-- end table -->`` of
-docs/model-layout.md and docs/kernels.md: the layouts from ``pycoop.layout`` (the built-in
+docs/model-layout.md and docs/kernels.md: the layouts from ``pycoop.mechanisms.planar`` (the built-in
 planar model) and ``pycoop.urdf.kin_names()`` / ``theta_names()`` (spatial), the kernel
 signatures from ``generated/planar/manifest.json`` and a spatial model's manifest (a generated
 model's folder, e.g. ``pycoop generate SCENARIO`` prints it). Without ``--write`` it prints the
@@ -136,10 +136,12 @@ def planar_manifest():
 def tables(spatial_manifest=None):
     """{table name: markdown lines} of every generated table (the spatial kernels only with a
     spatial model's manifest)."""
-    from pycoop import layout, urdf
+    from pycoop import urdf
+    from pycoop._library import model_library
+    from pycoop.mechanisms import planar
     out = {
-        "planar_kin": list(_layout(layout.kin_names(), _planar_kin_meaning)),
-        "planar_theta": list(_layout(layout.theta_names(), _planar_theta_meaning)),
+        "planar_kin": list(_layout(planar.kin_names(), _planar_kin_meaning)),
+        "planar_theta": list(_layout(model_library().manifest["theta_names"], _planar_theta_meaning)),
         "spatial_kin": list(_layout(urdf.kin_names(), _spatial_kin_meaning)),
         "spatial_theta": list(_layout(urdf.theta_names(), _spatial_theta_meaning)),
         "planar_kernels": list(_signatures(planar_manifest())),
