@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import mechanisms
 from .model import Model, frames as frame_points
 from .object_pose import object_poses, rotation_angle
 from .urdf import pose_matrix
@@ -146,9 +147,7 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
 
-    if getattr(result.scenario, "kind", None) != "spatial":
-        raise ValueError(f"animate: expected a spatial run, got a {getattr(result.scenario, 'kind', '?')} one; "
-                         "planar runs are shown by pycoop.figures")
+    mechanisms.require(result, "frames_3d", "animate")   # a planar run is shown by pycoop.figures
     model = model or Model(result.scenario)
     data = model.create_data()
     n = model.n

@@ -158,7 +158,7 @@ def save_all(result, out_dir):
     out_dir = Path(out_dir)
     figures = [(position_errors, "fig3_position_errors.png"), (force_errors, "fig4_force_errors.png"),
                (estimates, "fig5_estimates.png")]
-    if getattr(result.scenario, "kind", None) == "spatial":
+    if result.scenario is not None and result.scenario.mechanism.has("frames_3d"):
         figures.append((object_pose_errors, "fig6_object_pose.png"))
     paths = []
     for fn, name in figures:
