@@ -2,12 +2,14 @@
 
 The fixed tables ``[world]``, ``[[arms]]`` (with ``[[arms.links]]``) and ``[object]`` describe
 the mechanism; ``[control]``, ``[sim]``, ``[trajectory]``, ``[desired_force]``,
-``[disturbance]`` and ``[estimates]`` describe the experiment. Every key, its unit and
-its default is in ``SCHEMA`` (and in docs/scenarios.md). Values are validated once, at load.
+``[disturbance]`` and ``[estimates]`` describe the experiment. Which kind of mechanism a file
+is (``pycoop.mechanisms.detect``) decides its schema: every key, its unit and its default
+(``SCHEMA`` is the planar one; docs/scenarios.md has both). Values are validated once, at load.
 
-Parsing is pure: it needs no compiled library or manifest. Whether the start of the
-trajectory can be grasped (reachable, not singular) is checked where a model is built
-(``pycoop.Model(scenario)``, and so ``simulate`` and the CLI), not here.
+Parsing is pure: it needs no compiled library or manifest, and chooses nothing left "auto"
+(``pycoop.defaults.resolve`` does, above the model). Whether the start of the trajectory can be
+grasped (reachable, not singular) is checked where a model is built (``pycoop.Model(scenario)``,
+and so ``simulate`` and the CLI), not here.
 """
 import re
 import tomllib
