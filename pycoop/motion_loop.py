@@ -191,11 +191,13 @@ def motion_gains(scenario):
     Raises
     ------
     ScenarioError
-        For a gain left "auto".
+        For a gain it uses left "auto" (ε with the robust term on, Γ with entries adapted).
     """
     sc = load_scenario(scenario)
     c = sc.sections["control"]
-    auto = [f"control.{key}" for key in ("gamma", "boundary_layer", "lambda_p", "adaptation_gain") if c[key] == AUTO]
+    used = ("gamma", "lambda_p") + (("boundary_layer",) if c["robust"] == "saturation" else ()) + \
+        (("adaptation_gain",) if c["adapt"] else ())
+    auto = [f"control.{key}" for key in used if c[key] == AUTO]
     if auto:
         raise ScenarioError(f"{sc.source}: {', '.join(auto)} = \"auto\": derive them first "
                             "(pycoop.defaults.resolve)")
