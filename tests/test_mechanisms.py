@@ -46,8 +46,8 @@ def test_capabilities_are_known_and_refused_naming_the_kinds_that_can():
     with pytest.raises(ValueError, match="capability 'flying': unknown"):
         planar.KIND.has("flying")
     seed = pycoop.load_scenario("seed")
-    with pytest.raises(ValueError, match=r"place: needs a spatial scenario \(starts chosen by inverse "
-                                         r"kinematics.*\); <builtin seed> is planar"):
+    with pytest.raises(ValueError, match=r"place: needs a spatial scenario, with starts chosen by inverse "
+                                         r"kinematics at an object pose \(pycoop.placement\); <builtin seed> is planar"):
         pycoop.placement.place(seed)
     with pytest.raises(ValueError, match=r"desired\(pose, \.\.\.\): needs a planar scenario"):
         pycoop.Model("dual-ur5").desired([0.0] * 3, [0.0] * 3, [0.0] * 3)

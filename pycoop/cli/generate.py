@@ -2,8 +2,9 @@
 generate and compile a model library at user time: a scenario's (``pycoop generate SCENARIO
 [--out DIR]``), or the planar model under another prefix (``--out``, ``--name``, ``--prefix``)."""
 import sys
+import time
 
-from .. import generate
+from .. import generate, mechanisms
 from ..errors import ScenarioError
 from ..scenario import load_scenario
 from .args import output_folder
@@ -48,13 +49,9 @@ def _user_model(args):
 
 
 def _scenario_model(args):
-    import time
     try:
         scenario = load_scenario(args.scenario)
-        if not scenario.mechanism.has("generated_model"):
-            print(f"pycoop generate: {scenario.source} is {scenario.kind}; its model is the built-in one "
-                  "(pycoop info shows it)", file=sys.stderr)
-            return 2
+        mechanisms.require(scenario, "generated_model", "SCENARIO")   # a built-in model: pycoop info shows it
         if args.out is not None:
             output_folder(args.out)
         start = time.perf_counter()

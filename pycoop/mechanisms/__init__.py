@@ -35,7 +35,7 @@ def require(obj, capability, what, error=ValueError):
         return kind
     able = [k.name for k in KINDS.values() if k.has(capability)]
     scenario = getattr(obj, "scenario", obj)
-    raise error(f"{what}: needs a {' or '.join(able)} scenario ({CAPABILITIES[capability]}); "
+    raise error(f"{what}: needs a {' or '.join(able)} scenario, with {CAPABILITIES[capability]}; "
                 f"{scenario.source} is {kind.name}")
 
 
