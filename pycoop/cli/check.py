@@ -10,6 +10,7 @@ first). Exit 0 when every loop is stable with margin, 1 when one is not, 2 on ba
 from __future__ import annotations
 
 import json
+import math
 
 from ..loop_check import check
 from .args import add_scenario_arguments, scenario_from_args
@@ -111,7 +112,6 @@ def run(args):
 
 
 def _json_default(value):
-    import math
     if isinstance(value, float) and not math.isfinite(value):
         return None
     raise TypeError(f"not JSON serialisable: {value!r}")

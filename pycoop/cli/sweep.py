@@ -1,5 +1,7 @@
 """``pycoop sweep SCENARIO --out DIR [--grid key=start:stop:count ...] [--perturb key=20% ...]``."""
+import signal
 import sys
+import threading
 
 from ..sweep import SweepAxisError, plots as sweep_plots, sweep
 from .args import parse_set
@@ -57,8 +59,6 @@ def register(sub):
 
 def run(args):
     """Run the sweep of ``args`` (SIGTERM unwinds like Ctrl-C, so the table is finalised); exit code."""
-    import signal
-    import threading
 
     def terminate(signum, frame):  # SIGTERM: unwind like Ctrl-C, so the pool is shut down and
         raise SystemExit(128 + signum)  # summary.json / results.csv are finalised

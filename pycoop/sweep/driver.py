@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import itertools
 import time
+from concurrent.futures import Executor
 from pathlib import Path
 
 import numpy as np
@@ -94,7 +95,6 @@ def sweep(scenario, grid=None, perturb=None, samples=0, seed=0, out=None, worker
         bar.update()
 
     n_workers = workers if workers is not None else (None if scheduler else cores())
-    from concurrent.futures import Executor
     try:
         if isinstance(scheduler, Executor):
             run_local(base, todo, None, on_done, executor=scheduler)

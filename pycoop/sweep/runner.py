@@ -7,8 +7,12 @@ Every executor keeps a bounded number of points in flight and hands each finishe
 from __future__ import annotations
 
 import itertools
+import multiprocessing as mp
 import os
+import threading
 import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 
 from .. import mechanisms, simulation
 from .result import FLOAT_COLUMNS, channel_columns, inertia_columns, metric_columns
@@ -80,7 +84,6 @@ def _exit_with_parent(parent):
     """Worker initializer: a thread ends the worker within ``_PARENT_POLL`` s of its sweep
     process ``parent`` (pid) dying, or of the worker's own parent changing (a killed sweep's
     workers would otherwise wait on their queue for ever)."""
-    import threading
     ppid = os.getppid()
 
     def watch():
@@ -100,7 +103,6 @@ def _exit_with_parent(parent):
 
 def _drive(submit, todo, in_flight, on_done):
     """Keep ``in_flight`` futures of ``submit(index, overrides)`` running until ``todo`` is done."""
-    from concurrent.futures import FIRST_COMPLETED, wait
     it = iter(todo)
     pending = {submit(*nxt) for nxt in itertools.islice(it, in_flight)}
     try:
@@ -128,8 +130,6 @@ def run_local(scenario, todo, workers, on_done, executor=None):
         for index, ov in todo:
             on_done(*run_point(scenario, index, ov))
         return
-    from concurrent.futures import ProcessPoolExecutor
-    from concurrent.futures.process import BrokenProcessPool
     try:
         with ProcessPoolExecutor(max_workers=workers, mp_context=mp_context(), initializer=_exit_with_parent,
                                  initargs=(os.getpid(),)) as pool:
@@ -142,8 +142,6 @@ def run_local(scenario, todo, workers, on_done, executor=None):
 
 def mp_context():
     """fork while this process has one thread (fast, no re-import of __main__), else forkserver."""
-    import multiprocessing as mp
-    import threading
     methods = mp.get_all_start_methods()
     if "fork" in methods and threading.active_count() == 1:
         return mp.get_context("fork")
