@@ -25,6 +25,18 @@ target_include_directories(pycoop PUBLIC
 target_compile_options(pycoop PRIVATE ${PYCOOP_STRICT} ${PYCOOP_CODEGEN})
 target_link_libraries(pycoop PRIVATE m)
 
+# The timing loops of `pycoop bench` (cbuild/bench): a library of their own, linked to the runtime
+# and installed beside it, loaded only by the benchmarks (pycoop.benchmarks._native); the runtime
+# carries no benchmark code.
+add_library(pycoop_bench SHARED ${CMAKE_CURRENT_SOURCE_DIR}/cbuild/bench/bench.c)
+target_compile_options(pycoop_bench PRIVATE ${PYCOOP_STRICT})
+target_link_libraries(pycoop_bench PRIVATE pycoop)
+if(APPLE)
+  set_target_properties(pycoop_bench PROPERTIES INSTALL_RPATH "@loader_path")
+else()
+  set_target_properties(pycoop_bench PROPERTIES INSTALL_RPATH "$ORIGIN")
+endif()
+
 # The built-in planar model (generated/planar, written by `pycoop generate` only): its kernels
 # and its table, one library with the prefix pycoop_planar_. Models generated at user time are
 # compiled the same way by pycoop.build (pycoop generate SCENARIO).
@@ -49,7 +61,7 @@ if(SKBUILD)
   # Inside the Python wheel: the runtime in pycoop/, each built-in model library beside its
   # manifest in pycoop/models/<name>/, the headers in pycoop/include, and the symbolic sources
   # under the project's namespace as pycoop/symbolic (imported only by `pycoop generate`).
-  install(TARGETS pycoop LIBRARY DESTINATION pycoop RUNTIME DESTINATION pycoop)
+  install(TARGETS pycoop pycoop_bench LIBRARY DESTINATION pycoop RUNTIME DESTINATION pycoop)
   install(TARGETS pycoop_planar LIBRARY DESTINATION pycoop/models/planar RUNTIME DESTINATION pycoop/models/planar)
   install(FILES ${PYCOOP_PLANAR_DIR}/manifest.json DESTINATION pycoop/models/planar)
   install(FILES ${PYCOOP_HEADERS} DESTINATION pycoop/include)

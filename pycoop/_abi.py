@@ -134,11 +134,9 @@ SYMBOLS = {
                              ctypes.POINTER(_l)]),
     "pycoop_reference_at": (_i, [ctypes.POINTER(Reference), _i, _d, _dp, _dp, _dp, _dp]),
     "pycoop_wrap_angles": (_i, [_dp, _l]),
-    "pycoop_bench_kernel": (_i, [_c, _i, ctypes.POINTER(_dp), _i, ctypes.POINTER(_dp), _i, _l, _dp]),
     "pycoop_kernel_eval_batch": (_i, [_c, _i, _l, ctypes.POINTER(_dp), ctypes.POINTER(_l), ctypes.POINTER(_dp),
                                       ctypes.POINTER(_l)]),
     "pycoop_closure_solve_batch": (_i, [_c, _dp, _l, _dp, _dp, _dp, _dp, ctypes.POINTER(_l)]),
-    "pycoop_bench_controller": (_i, [ctypes.POINTER(Controller), _dp, _dp, _dp, _l, _dp]),
 }
 _state = {}
 

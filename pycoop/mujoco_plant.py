@@ -2,7 +2,7 @@
 
 The same C controller that ``pycoop.simulate`` runs (:class:`pycoop.Controller`, i.e. the
 runtime's ``pycoop_controller_step``) closes the loop on MuJoCo's physics of the same two arms and
-object: the MJCF of :func:`pycoop.baselines_spatial.mjcf_from_spatial` (one body per moving link
+object: the MJCF of :func:`pycoop.mjcf.mjcf_from_spatial` (one body per moving link
 with its merged inertial, the object a free body, two ``weld`` equalities at the grasps, contacts
 off), started from its keyframe ``start``. Our own plant (closed-chain dynamics, rigid grasps,
 RK4) is not used.
@@ -77,10 +77,10 @@ class MujocoPlant:
 
     def __init__(self, scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_solimp=None, model=None):
         mujoco = require_mujoco()
-        from .baselines_spatial import ARM_NAMES, _require_spatial, mjcf_from_spatial, mujoco_spatial_model
+        from .mjcf import ARM_NAMES, mjcf_from_spatial, mujoco_spatial_model, require_spatial
         from .scenario import load_scenario
         self.scenario = scenario = load_scenario(scenario)
-        _require_spatial(scenario)
+        require_spatial(scenario)
         if int(substeps) != substeps or substeps < 1:
             raise ValueError(f"substeps: expected a positive integer, got {substeps!r}")
         self.substeps = int(substeps)
@@ -110,7 +110,7 @@ class MujocoPlant:
     def reset(self):
         """Back to the keyframe ``start``, zero applied force, kinematics and forces computed."""
         import mujoco
-        from .baselines_spatial import reset_start
+        from .mjcf import reset_start
         reset_start(self.m, self.d)
         self.d.qfrc_applied[:] = 0.0
         mujoco.mj_forward(self.m, self.d)

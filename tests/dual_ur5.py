@@ -1,21 +1,25 @@
-"""Test geometry: two UR5s facing each other carrying a box (one place for every spatial test).
+"""Test geometry: the built-in dual-ur5's two UR5s facing each other carrying a box.
 
-Arm a's base_link at (−0.6, 0, 0), arm b's at (0.6, 0, 0) turned by π about z, so the arms face
-each other along the world x-axis. The box (0.3 × 0.2 × 0.15 m, 4 kg) is gripped at the centres
-of its two end faces, x = ∓0.15 m in the object frame, each tool0 z-axis pointing into the box.
-Nominal object pose [0.02, 0.05, 0.30, 0.10, −0.05, 0.15] (m, rad): a little off the symmetric
-pose, so that arm b's joints differ from arm a's. There both arms are far from singular:
-σ_min(J) = 0.237 (a) and 0.221 (b), |sin q3| ≥ 0.79 (elbow), |sin q5| ≥ 0.76 (wrist).
+The numbers are those of ``pycoop/scenarios/dual-ur5.toml`` (read through ``pycoop.load_scenario``;
+that file is their one source): arm a's base_link at (−0.6, 0, 0), arm b's at (0.6, 0, 0) turned
+by π about z, so the arms face each other along the world x-axis. The box (0.3 × 0.2 × 0.15 m,
+4 kg) is gripped at the centres of its two end faces, x = ∓0.15 m in the object frame, each tool0
+z-axis pointing into the box. Its inertia is a solid box's (m/12 (b² + c²), …) with its principal
+axes turned by rpy (0.3, −0.2, 0.5) from the object axes, rounded to 1e-4 kg m², so every entry of
+the tensor is non-zero and a test exercises the full tensor.
 
-The box's inertia is a solid box's (m/12 (b² + c²), …) with its principal axes turned by
-rpy (0.3, −0.2, 0.5) from the object axes, so every entry of the tensor is non-zero and a test
-exercises the full tensor.
+Nominal object pose [0.02, 0.05, 0.30, 0.10, −0.05, 0.15] (m, rad), where the file's arm starts
+hold the box (to the 1e-4 rad they are written with): a little off the symmetric pose, so that arm
+b's joints differ from arm a's. There both arms are far from singular: σ_min(J) = 0.237 (a) and
+0.221 (b), |sin q3| ≥ 0.79 (elbow), |sin q5| ≥ 0.76 (wrist).
 """
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
+
+import pycoop
 
 __all__ = [
     "ROOT", "PYCOOP_UR5", "example_robot_data_ur5", "GRAVITY", "BASE_A", "BASE_B", "GRASP_A",
@@ -26,30 +30,17 @@ __all__ = [
 ROOT = Path(__file__).resolve().parents[1]
 PYCOOP_UR5 = ROOT / "pycoop" / "robots" / "ur5.urdf"
 
-GRAVITY = np.array([0.0, 0.0, -9.81])
-BASE_A = np.array([-0.6, 0.0, 0.0, 0.0, 0.0, 0.0])
-BASE_B = np.array([0.6, 0.0, 0.0, 0.0, 0.0, np.pi])
-GRASP_A = np.array([-0.15, 0.0, 0.0, 0.0, np.pi / 2, 0.0])
-GRASP_B = np.array([0.15, 0.0, 0.0, 0.0, np.pi / 2, np.pi])
+_BUILTIN = pycoop.load_scenario("dual-ur5")
+GRAVITY = np.array(_BUILTIN.gravity, dtype=float)
+BASE_A, BASE_B = (np.array(arm.base, dtype=float) for arm in _BUILTIN.arms)
+GRASP_A, GRASP_B = (np.array(arm.grasp, dtype=float) for arm in _BUILTIN.arms)
+OBJECT_MASS = float(_BUILTIN.object_mass)
+OBJECT_INERTIA = np.array(_BUILTIN.object_inertia, dtype=float)
 OBJECT_POSE = np.array([0.02, 0.05, 0.30, 0.10, -0.05, 0.15])
-#: seeds of the inverse kinematics of arm a and of the closure of arm b (the branch)
+#: seeds of the inverse kinematics of arm a and of the closure of arm b (the branch), rough enough
+#: to serve the other arms the tests put in the UR5's place (UR10)
 START_A = np.array([-0.3, -1.35, 2.2, -4.0, -1.27, 1.57])
 START_B = np.array([-0.3, -1.35, 2.2, -4.0, -1.27, 1.57])
-OBJECT_MASS = 4.0
-
-
-def _box_inertia(mass, size, rpy):
-    """[ixx, iyy, izz, ixy, ixz, iyz] of a solid box whose principal axes are turned by rpy."""
-    from reference_spatial import rpy_matrix
-
-    a, b, c = size
-    principal = mass / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
-    R = rpy_matrix(rpy)
-    I = R @ principal @ R.T
-    return np.array([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
-
-
-OBJECT_INERTIA = _box_inertia(OBJECT_MASS, (0.3, 0.2, 0.15), (0.3, -0.2, 0.5))
 
 
 def example_robot_data_ur5():

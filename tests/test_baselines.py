@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 import pycoop
-from pycoop import baselines
-from reference_dynamics import arm_terms
+from pycoop import mjcf
+from pycoop.benchmarks import engines, mujoco_planar, pinocchio_planar
+from pycoop.benchmarks.independent_dynamics import arm_terms
+from pycoop.benchmarks.scenarios import planar_start
 
 GRAVITY = [0.7, -9.81]  # nonzero in both axes, so that the gravity terms are compared too
 
@@ -30,7 +32,7 @@ def states(seed, count=4, seed_=3):
     """The start, then (q_a, q_b) around it with random rates (M and the bias terms of one arm
     do not need the closure)."""
     rng = np.random.default_rng(seed_)
-    q_a, q_b, _ = baselines.start_state(seed)
+    q_a, q_b, _ = planar_start(seed)
     out = [(q_a, q_b, rng.normal(0, 1.5, 3), rng.normal(0, 1.5, 3))]
     for _ in range(count - 1):
         out.append((q_a + rng.uniform(-1, 1, 3), q_b + rng.uniform(-1, 1, 3),
@@ -47,16 +49,16 @@ def full_m(mujoco, m, d, dst):
 
 
 def test_available_names_the_reason(monkeypatch):
-    got = baselines.available()
+    got = engines.available()
     assert set(got) == {"mujoco", "pinocchio"}
     monkeypatch.setitem(sys.modules, "mujoco", None)
-    reason = baselines.available()["mujoco"]
+    reason = engines.available()["mujoco"]
     assert isinstance(reason, str) and "Error" in reason and "mujoco" in reason
 
 
 def test_mjcf_loads_with_the_mechanism(seed):
     mujoco = pytest.importorskip("mujoco")
-    m = mujoco.MjModel.from_xml_string(baselines.mjcf_from_scenario(seed))
+    m = mujoco.MjModel.from_xml_string(mujoco_planar.mjcf_from_scenario(seed))
     assert m.nbody == 1 + 6 + 1 and m.njnt == 9 and m.nq == 9 and m.nv == 9
     assert m.neq == 2 and all(t == mujoco.mjtEq.mjEQ_WELD for t in m.eq_type)
     assert m.body_mass.sum() == pytest.approx(2 * (1.5 + 1.5 + 1.0) + 20.0, abs=1e-12)
@@ -65,23 +67,23 @@ def test_mjcf_loads_with_the_mechanism(seed):
     assert m.opt.timestep == 1e-3
     np.testing.assert_array_equal(m.opt.gravity, [0.0, 0.0, 0.0])
     # qpos0 (the joints' ref) is the start keyframe
-    q_a, q_b, pose = baselines.start_state(seed)
+    q_a, q_b, pose = planar_start(seed)
     np.testing.assert_allclose(m.qpos0, np.concatenate([q_a, q_b, pose]), atol=1e-15)
     np.testing.assert_allclose(m.key_qpos[0], m.qpos0, atol=1e-15)
 
 
 def test_start_satisfies_the_welds(seed_g):
     mujoco = pytest.importorskip("mujoco")
-    m = mujoco.MjModel.from_xml_string(baselines.mjcf_from_scenario(seed_g))
+    m = mujoco.MjModel.from_xml_string(mujoco_planar.mjcf_from_scenario(seed_g))
     np.testing.assert_allclose(m.opt.gravity, GRAVITY + [0.0])
     for reset in (lambda d: mujoco.mj_resetData(m, d), lambda d: mujoco.mj_resetDataKeyframe(m, d, 0)):
         d = mujoco.MjData(m)
         reset(d)
-        for dist, angle in baselines.mujoco_weld_violation(m, d).values():
+        for dist, angle in mjcf.weld_violation(m, d).values():
             assert dist < 1e-9 and angle < 1e-9
         # and the object sits where our model puts it
         ob = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "object")
-        _, _, pose = baselines.start_state(seed_g)
+        _, _, pose = planar_start(seed_g)
         np.testing.assert_allclose(d.xpos[ob][:2], pose[:2], atol=1e-12)
         R = d.xmat[ob].reshape(3, 3)
         assert math.atan2(R[1, 0], R[0, 0]) == pytest.approx(pose[2], abs=1e-12)
@@ -91,10 +93,10 @@ def test_object_joints_are_world_x_y_phi(seed):
     """With the object turned at the start, qpos[6:9] still is its world (x, y, φ)."""
     mujoco = pytest.importorskip("mujoco")
     turned = seed.with_overrides({"trajectory.orientation": 0.3})
-    m = mujoco.MjModel.from_xml_string(baselines.mjcf_from_scenario(turned))
+    m = mujoco.MjModel.from_xml_string(mujoco_planar.mjcf_from_scenario(turned))
     d = mujoco.MjData(m)
     mujoco.mj_resetData(m, d)
-    assert max(v[0] for v in baselines.mujoco_weld_violation(m, d).values()) < 1e-9
+    assert max(v[0] for v in mjcf.weld_violation(m, d).values()) < 1e-9
     d.qpos[6:9] = [0.11, 0.43, -0.7]
     mujoco.mj_kinematics(m, d)
     ob = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "object")
@@ -105,7 +107,7 @@ def test_object_joints_are_world_x_y_phi(seed):
 
 def test_mujoco_mass_matrix_and_bias_match_the_reference(seed_g):
     mujoco = pytest.importorskip("mujoco")
-    m = mujoco.MjModel.from_xml_string(baselines.mjcf_from_scenario(seed_g))
+    m = mujoco.MjModel.from_xml_string(mujoco_planar.mjcf_from_scenario(seed_g))
     d = mujoco.MjData(m)
     M = np.zeros((m.nv, m.nv))
     for q_a, q_b, dq_a, dq_b in states(seed_g):
@@ -125,18 +127,18 @@ def test_mujoco_mass_matrix_and_bias_match_the_reference(seed_g):
 def test_pinocchio_terms_match_the_reference(seed_g):
     pin = pytest.importorskip("pinocchio")
     rows = [0, 1, 5]  # vx, vy, ωz of the 6-vector (linear; angular)
-    arms = baselines.pinocchio_arm_models(seed_g)
+    arms = pinocchio_planar.pinocchio_arm_models(seed_g)
     for q_a, q_b, dq_a, dq_b in states(seed_g):
         for (model, fid), arm, q, dq in zip(arms, seed_g.arms, (q_a, q_b), (dq_a, dq_b)):
             data = model.createData()
-            M, b, J, dJ = baselines._pin_terms(pin, model, data, fid, q, dq)
+            M, b, J, dJ = pinocchio_planar.pinocchio_terms(pin, model, data, fid, q, dq)
             M = np.triu(M) + np.triu(M, 1).T
             ref = arm_terms(q, dq, arm.base, links(arm), seed_g.gravity)
             np.testing.assert_allclose(M, ref.M, rtol=0, atol=1e-10)
             np.testing.assert_allclose(b, ref.c + ref.G, rtol=0, atol=1e-10)
             np.testing.assert_allclose(J[rows], ref.J, rtol=0, atol=1e-10)
             np.testing.assert_allclose((dJ @ dq)[rows], ref.Jdot_dq, rtol=0, atol=1e-10)
-    check = baselines.pinocchio_check(seed_g)
+    check = pinocchio_planar.pinocchio_check(seed_g)
     assert set(check) == {"a", "b"}
     assert max(max(c.values()) for c in check.values()) < 1e-10
 
@@ -144,7 +146,7 @@ def test_pinocchio_terms_match_the_reference(seed_g):
 @pytest.mark.parametrize("integrator", ["Euler", "RK4"])
 def test_mujoco_step_ns_reports(seed, integrator):
     pytest.importorskip("mujoco")
-    r = baselines.mujoco_step_ns(seed, integrator, steps=200, repeats=3)
+    r = mujoco_planar.mujoco_step_ns(seed, integrator, steps=200, repeats=3)
     assert r["integrator"] == integrator
     for key in ("python_loop_ns", "c_loop_ns"):
         assert math.isfinite(r[key]) and r[key] > 0
@@ -154,12 +156,12 @@ def test_mujoco_step_ns_reports(seed, integrator):
     assert math.isfinite(r["c_loop_ns_gravity"]) and r["c_loop_ns_gravity"] > 0
     assert r["nq"] == r["nv"] == 9 and r["neq"] == 2
     with pytest.raises(ValueError, match="integrator"):
-        baselines.mujoco_step_ns(seed, "implicit", steps=1, repeats=1)
+        mujoco_planar.mujoco_step_ns(seed, "implicit", steps=1, repeats=1)
 
 
 def test_pinocchio_terms_ns_reports(seed):
     pytest.importorskip("pinocchio")
-    r = baselines.pinocchio_terms_ns(seed, repeats=3, number=100)
+    r = pinocchio_planar.pinocchio_terms_ns(seed, repeats=3, number=100)
     for v in (r["both_arms_ns"], r["per_arm_ns"], *r["per_call_ns"].values()):
         assert math.isfinite(v) and v > 0
     assert set(r["per_call_ns"]) == {"crba", "nle", "jacobians"}
@@ -167,12 +169,12 @@ def test_pinocchio_terms_ns_reports(seed):
 
 
 def test_closed_loop_speedups_are_medians_of_paired_ratios(monkeypatch):
-    # pycoop.bench.closed_loop_against_mujoco: each repeat times our run, then MuJoCo's steps, and
+    # pycoop.benchmarks.planar.closed_loop_against_mujoco: each repeat times our run, then MuJoCo's steps, and
     # the speedup is the median of the per-repeat ratios, not the ratio of the medians. Scripted
     # ns per tick where the two differ: ours 1, 2, 4 and MuJoCo's Euler 3, 8, 4 give the ratios
     # 3, 4, 1 (median 3), while median(theirs) / median(ours) = 4 / 2 = 2.
     pytest.importorskip("mujoco")
-    from pycoop import bench
+    from pycoop.benchmarks import planar
 
     class Run:
         def __init__(self, ns):
@@ -181,7 +183,7 @@ def test_closed_loop_speedups_are_medians_of_paired_ratios(monkeypatch):
 
     ours = iter([1.0, 2.0, 4.0])
     theirs = {"euler": iter([3.0, 8.0, 4.0]), "rk4": iter([10.0, 30.0, 20.0])}
-    monkeypatch.setattr("pycoop.simulation.simulate", lambda scenario: Run(next(ours, 1.0)))
+    monkeypatch.setattr(planar, "simulate", lambda scenario: Run(next(ours, 1.0)))
 
     def sample(m, d, steps):
         if steps == 100:                            # the warm-up
@@ -189,8 +191,8 @@ def test_closed_loop_speedups_are_medians_of_paired_ratios(monkeypatch):
         key = "rk4" if m.opt.integrator == __import__("mujoco").mjtIntegrator.mjINT_RK4 else "euler"
         return next(theirs[key])
 
-    monkeypatch.setattr(baselines, "mujoco_step_sample", sample)
-    out = bench.closed_loop_against_mujoco(pycoop.load_scenario("seed"), repeats=3)
+    monkeypatch.setattr(planar, "mujoco_step_sample", sample)
+    out = planar.closed_loop_against_mujoco(pycoop.load_scenario("seed"), repeats=3)
     assert out["closed_loop_step_ns"] == pytest.approx(2.0)
     assert out["mujoco_euler_step_ns"] == pytest.approx(4.0)
     assert out["speedup_vs_mujoco_euler"] == pytest.approx(3.0)           # median of 3, 4, 1

@@ -17,8 +17,9 @@ import pycoop
 mujoco = pytest.importorskip("mujoco")
 pytest.importorskip("pinocchio")
 
-from pycoop import baselines_spatial as bs  # noqa: E402
-from pycoop import bench_spatial  # noqa: E402
+from pycoop import mjcf  # noqa: E402
+from pycoop.benchmarks import mujoco_spatial, scenarios, spatial  # noqa: E402
+from pycoop.benchmarks.work_precision import free_fall  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +28,7 @@ def mj(dual_ur5_scenario):
     path, ref, q_a0, q_b0 = dual_ur5_scenario
     scenario = pycoop.load_scenario(str(path))
     model = pycoop.Model(scenario)
-    return scenario, model, bs.mujoco_spatial_model(scenario, "Euler", model), ref, q_a0, q_b0
+    return scenario, model, mjcf.mujoco_spatial_model(scenario, "Euler", model), ref, q_a0, q_b0
 
 
 def _joint_address(m, name):
@@ -72,7 +73,7 @@ def test_joint_space_mass_matrices_equal_pinocchio(mj):
     rng = np.random.default_rng(3)
     configs = [(q_a0, q_b0)] + [(q_a0 + rng.uniform(-1, 1, 6), q_b0 + rng.uniform(-1, 1, 6)) for _ in range(3)]
     for q_a, q_b in configs:
-        bs.reset_start(m, d)
+        mjcf.reset_start(m, d)
         d.qpos[:12] = np.concatenate([q_a, q_b])
         mujoco.mj_forward(m, d)
         full = np.zeros((m.nv, m.nv))
@@ -92,7 +93,7 @@ def test_welds_hold_the_box_where_our_model_puts_it(mj):
     # model's object pose, which is Pinocchio's tip_a · grasp_a⁻¹ (1e-12)
     _, model, m, ref, q_a0, q_b0 = mj
     d = mujoco.MjData(m)
-    bs.reset_start(m, d)
+    mjcf.reset_start(m, d)
     mujoco.mj_kinematics(m, d)
     site = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)
     for i, (tag, q) in enumerate(zip("ab", (q_a0, q_b0))):
@@ -108,7 +109,7 @@ def test_welds_hold_the_box_where_our_model_puts_it(mj):
     np.testing.assert_allclose(d.xpos[body], position, rtol=0, atol=1e-12)
     np.testing.assert_allclose(d.xpos[body], pose.translation, rtol=0, atol=1e-12)
     np.testing.assert_allclose(d.xmat[body].reshape(3, 3), pose.rotation, rtol=0, atol=1e-12)
-    assert bs.mujoco_free_fall(m, 0.0)["weld_violation_m_t0"] <= 1e-12
+    assert mujoco_spatial.mujoco_free_fall(m, 0.0)["weld_violation_m_t0"] <= 1e-12
 
 
 def test_stiff_welds_converge_to_our_rigid_chain(mj):
@@ -118,12 +119,12 @@ def test_stiff_welds_converge_to_our_rigid_chain(mj):
     # 9 mm), and the difference shrinks at least 10x from time constant 2e-3 s, step 1e-4 s
     # (measured 90x): the two models are the same mechanism, apart from MuJoCo's compliance
     scenario, model, _, _, _, _ = mj
-    ours = bench_spatial.free_fall(scenario, 0.05, substeps=20)
+    ours = free_fall(scenario, 0.05, substeps=20)
     differences = []
     for step, tc in ((1e-4, 2e-3), (1e-5, 2e-4)):
-        m = bs.mujoco_spatial_model(scenario, "RK4", xml=bs.mjcf_from_spatial(scenario, model, (tc, 1.0)),
+        m = mjcf.mujoco_spatial_model(scenario, "RK4", xml=mjcf.mjcf_from_spatial(scenario, model, (tc, 1.0)),
                                     timestep=step)
-        theirs = bs.mujoco_free_fall(m, 0.05)
+        theirs = mujoco_spatial.mujoco_free_fall(m, 0.05)
         differences.append((np.max(np.abs(theirs["q"] - ours["q"])),
                             np.linalg.norm(theirs["object_position"] - ours["object_position"])))
     (coarse_q, _), (fine_q, fine_box) = differences
@@ -140,7 +141,7 @@ def test_quaternion_of_rotation_matrices():
     rotations = [pose_matrix([0, 0, 0, *rpy])[:3, :3] for rpy in rng.uniform(-math.pi, math.pi, (20, 3))]
     rotations += [np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0]), np.eye(3)]
     for r in rotations:
-        w, x, y, z = bs._quat(r)
+        w, x, y, z = mjcf._quat(r)
         back = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                          [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                          [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
@@ -148,37 +149,45 @@ def test_quaternion_of_rotation_matrices():
 
 
 def test_baselines_mjcf_from_scenario_dispatches_spatial(mj):
-    from pycoop import baselines
+    from pycoop.benchmarks.mujoco_planar import mjcf_from_scenario
     scenario, model, _, _, _, _ = mj
-    assert baselines.mjcf_from_scenario(scenario) == bs.mjcf_from_spatial(scenario, model)
+    assert mjcf_from_scenario(scenario) == mjcf.mjcf_from_spatial(scenario, model)
 
 
 def test_planar_scenario_is_refused_by_name():
     with pytest.raises(ValueError, match=r"<builtin seed>: a spatial scenario .* got a planar one"):
-        bs.mjcf_from_spatial("seed")
+        mjcf.mjcf_from_spatial("seed")
 
 
-def test_bench_geometry_is_the_test_geometry():
-    # pycoop.bench_spatial.DUAL_UR5 repeats tests/dual_ur5.py's numbers (the package cannot import
-    # tests/): poses and inertia exactly, arm a's start to 1e-9 rad of dual_ur5.nominal (Pinocchio's
-    # inverse kinematics on pycoop's shipped UR5, to its 1e-13 tolerance)
+def test_bench_runs_the_builtin_geometry_under_its_own_loop():
+    # the spatial bench's scenario is pycoop/scenarios/dual-ur5.toml's arms and box (the one source
+    # of that geometry, which tests/dual_ur5.py reads too) under the loop of scenarios.SPATIAL_LOOP,
+    # every other experiment key at its schema default; and the file's arm starts are the joints
+    # of tests/dual_ur5.py's nominal pose (Pinocchio's inverse kinematics on pycoop's UR5, to its
+    # 1e-13 tolerance) to the 4 decimals they are written with
     import dual_ur5
-    g = bench_spatial.DUAL_UR5
-    for key in ("GRAVITY", "BASE_A", "BASE_B", "GRASP_A", "GRASP_B"):
-        np.testing.assert_array_equal(g[key.lower()], getattr(dual_ur5, key))
-    assert g["object_mass"] == dual_ur5.OBJECT_MASS
-    np.testing.assert_allclose(g["object_inertia"], dual_ur5.OBJECT_INERTIA, rtol=1e-15, atol=0)
+    bench, builtin = scenarios.spatial_scenario(), pycoop.load_scenario("dual-ur5")
+    assert bench.arms == builtin.arms and bench.chains == builtin.chains
+    assert (bench.gravity, bench.object_mass) == (builtin.gravity, builtin.object_mass)
+    np.testing.assert_array_equal(bench.object_inertia, builtin.object_inertia)
+    for section in ("control", "trajectory", "desired_force", "sim"):
+        for key, spec in bench.schema[section].items():
+            want = scenarios.SPATIAL_LOOP.get(f"{section}.{key}", spec["default"])
+            if want != "auto":
+                np.testing.assert_array_equal(bench.sections[section][key], want, err_msg=f"{section}.{key}")
+    assert bench.sections["control"]["rate"] == 1000.0 != builtin.sections["control"]["rate"]
+    assert bench.sections["estimates"]["object_mass"] == 5.0
     q_a0, q_b0 = dual_ur5.nominal(dual_ur5.make_reference(dual_ur5.PYCOOP_UR5))
-    np.testing.assert_allclose(g["start_a"], q_a0, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(g["start_b"], q_b0, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(builtin.arms[0].start, q_a0, rtol=0, atol=5.1e-5)
+    np.testing.assert_allclose(builtin.arms[1].start, q_b0, rtol=0, atol=5.1e-5)
 
 
 def test_spatial_bench_json_has_its_keys(spatial_cache):
     # tiny counts: the keys and their consistency, no timing asserts
-    r = bench_spatial.spatial_benchmarks(repeats=1, duration=0.02, mujoco_steps=5, kernel_iterations=5,
-                                         fall_seconds=0.005)
+    r = spatial.spatial_benchmarks(repeats=1, duration=0.02, mujoco_steps=5, kernel_iterations=5,
+                                   fall_seconds=0.005)
     json.dumps(r)  # JSON-ready
-    library = pycoop.Model(bench_spatial.load_dual_ur5()).library
+    library = pycoop.Model(scenarios.spatial_scenario()).library
     assert list(r["kernels"]) == library.manifest["kernels"]
     for name, row in r["kernels"].items():
         assert row["instructions"] == library.functions[name]["instructions"]
@@ -211,7 +220,7 @@ def test_spatial_bench_json_has_its_keys(spatial_cache):
 
 
 def test_cli_no_spatial_skips_the_spatial_part(monkeypatch, capsys):
-    import pycoop.bench
+    import pycoop.benchmarks.run
     from pycoop.cli import main
     seen = {}
 
@@ -219,7 +228,7 @@ def test_cli_no_spatial_skips_the_spatial_part(monkeypatch, capsys):
         seen.update(repeats=repeats, spatial=spatial)
         return {"planar": "figures"}
 
-    monkeypatch.setattr(pycoop.bench, "run_benchmarks", fake)
+    monkeypatch.setattr(pycoop.benchmarks.run, "run_benchmarks", fake)
     assert main(["bench", "--json", "--no-spatial", "--repeats", "2"]) == 0
     assert seen == {"repeats": 2, "spatial": False}
     assert json.loads(capsys.readouterr().out) == {"planar": "figures"}

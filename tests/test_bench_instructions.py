@@ -1,4 +1,4 @@
-"""Instructions per closed-loop tick by callgrind (pycoop.bench_instructions).
+"""Instructions per closed-loop tick by callgrind (pycoop.benchmarks.instructions).
 
 Reference: callgrind's inclusive counts of the three tick functions over a 2 s seed run, read by
 hand from callgrind_annotate during the speed work: 19.6k per tick before the runtime's overhead
@@ -7,7 +7,7 @@ repeatable (no timing), so the test holds it to a band around that and to run-le
 Skipped where valgrind is not installed (the bench then reports why)."""
 import pytest
 
-from pycoop import bench_instructions
+from pycoop.benchmarks import instructions as bench_instructions
 
 pytestmark = pytest.mark.skipif(bench_instructions.available() is not None,
                                 reason=str(bench_instructions.available()))

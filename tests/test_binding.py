@@ -14,7 +14,8 @@ import pytest
 import pycoop
 from pycoop import _library
 from pycoop._library import VERDICT_INPUT, VERDICT_NONFINITE, VERDICT_OK, VERDICT_UNHEALTHY
-from pycoop.bench import _kernels_via, _seed_inputs
+from pycoop.benchmarks.binding import _kernels_via
+from pycoop.benchmarks.scenarios import planar_inputs
 from pycoop.errors import NumericalOverflowError
 
 #: arm a stretched out (tests/test_errors.py): arm a's Jacobian is singular
@@ -43,7 +44,7 @@ def _assert_same(a, b, where):
 
 def test_binding_equals_ctypes_bit_for_bit_planar(seed_model):
     # control_terms takes e_v (the controller's velocity error, rad/s) since model ABI 4
-    values = {"e_v": np.array([0.02, -0.01, 0.03]), **_seed_inputs(seed_model)}
+    values = {"e_v": np.array([0.02, -0.01, 0.03]), **planar_inputs(seed_model)}
     fast, slow = _kernel_pairs(seed_model.library)
     rng = np.random.default_rng(2)
     for name in fast:
@@ -70,7 +71,7 @@ def test_binding_equals_ctypes_bit_for_bit_spatial(spatial_model):
 def test_inputs_not_usable_in_place_are_converted(seed_model):
     # a list, an int array, a non-contiguous slice, a column and a float32 array give the outputs of
     # the float64 vector (the binding refuses them in place; Kernel converts them)
-    values = _seed_inputs(seed_model)
+    values = planar_inputs(seed_model)
     kernel = seed_model.create_data().kernel("object_state")
     want = kernel(values["q"], values["dq"], seed_model.kin)
     strided = np.zeros(6)
@@ -88,7 +89,7 @@ def test_inputs_not_usable_in_place_are_converted(seed_model):
 
 @pytest.mark.parametrize("via", [True, False])
 def test_verdicts(seed_model, via):
-    values = _seed_inputs(seed_model)
+    values = planar_inputs(seed_model)
     kernel = _kernels_via(seed_model.library, via)["terms"]
     inputs = (values["q"], np.zeros(3), values["dq"], seed_model.kin, seed_model.theta())
     verdict, out = kernel.checked(inputs)
@@ -103,7 +104,7 @@ def test_verdicts(seed_model, via):
 
 
 def test_model_api_is_the_same_either_way(seed_model):
-    values = _seed_inputs(seed_model)
+    values = planar_inputs(seed_model)
     q, dq, dqr, ddqr, tau = (values[n] for n in ("q", "dq", "dqr", "ddqr", "tau"))
     results = []
     for via in (True, False):

@@ -55,8 +55,8 @@ def test_dual_ur5_estimates_converge_to_the_box(run):
 def test_bench_reports_the_experiment_beside_mujocos_rollout(spatial_cache):
     """``pycoop bench``'s "experiment" figures: the same 12 s run, and MuJoCo's rollout of the same
     arms and box over the same 24000 steps when MuJoCo is installed (no timing asserted)."""
-    from pycoop.baselines import available
-    from pycoop.bench_experiment import experiment_benchmarks
+    from pycoop.benchmarks.engines import available
+    from pycoop.benchmarks.experiment import experiment_benchmarks
     out = experiment_benchmarks(repeats=1)
     assert out["scenario"] == "dual-ur5" and out["simulated_s"] == 12.0 and out["rate_hz"] == 2000.0
     assert out["ours_s_per_s"] == pytest.approx(out["ours_wall_s"] / 12.0, rel=1e-12)

@@ -5,7 +5,7 @@
 - With grasp angles that are neither 0 nor π (γ_a = 0.3, γ_b = π − 0.2 rad, the seed otherwise),
   the kernels that take the pair and those that form the angles from it (object_state's φ,
   the closure, forward_dynamics' q_c) agree with the independent numpy reference
-  (tests/reference_dynamics.py, which reads the angle back by arctan2) to 1e-9 relative, the
+  (pycoop/benchmarks/independent_dynamics.py, which reads the angle back by arctan2) to 1e-9 relative, the
   tolerance of tests/test_three_way.py; the closure and φ to 1e-12 absolute (rad, m).
 - The runtime refuses a kin whose grasp (cos, sin) is off the unit circle by more than 1e-12 in
   c² + s² − 1 (cbuild/src/checks.c), in the controller's and the plant's parameter checks,
@@ -22,7 +22,7 @@ from pycoop import _abi
 from pycoop._pack import pack
 from pycoop.layout import kin_names, pack_kin
 from conftest import random_states, rel_err
-import reference_dynamics as ref
+from pycoop.benchmarks import independent_dynamics as ref
 
 SEED = (resources.files("pycoop.scenarios") / "seed.toml").read_text()
 GRASPS = ("grasp = [-0.15, 0.0, 0.0]", "grasp = [0.15, 0.0, 3.141592653589793]")

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import random_states, rel_err
-from reference_dynamics import closure_residual, dependent_newton
+from pycoop.benchmarks.independent_dynamics import closure_residual, dependent_newton
 
 STATES = 20
 
@@ -61,7 +61,7 @@ def test_regressor_with_gravity():
 
 
 def test_closure_residual_and_independent_newton(seed_model, states):
-    # Ω(q) closes the chain, and agrees with an independent Newton solve (reference_dynamics)
+    # Ω(q) closes the chain, and agrees with an independent Newton solve (independent_dynamics)
     for q, _ in states:
         qc = seed_model.dependent(q)
         assert np.max(np.abs(seed_model.closure_residual(q))) <= 1e-12

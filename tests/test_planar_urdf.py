@@ -1,6 +1,6 @@
 """The planar seed arms written as URDF (tests/planar_urdf.py) give the planar formulas' numbers.
 
-Expected values: tests/reference_dynamics.py (numpy, first principles: planar RNEA, Jacobian-sum
+Expected values: pycoop/benchmarks/independent_dynamics.py (numpy, first principles: planar RNEA, Jacobian-sum
 mass matrix, analytic Jacobian) for the seed's arms a and b (pycoop/scenarios/seed.toml) at
 random joint angles; the URDF side is Pinocchio (reference_spatial.ArmModel). Gravity in the
 plane, [0, −9.81] m/s², so that G is not zero (the seed itself is horizontal).
@@ -12,7 +12,7 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
-import reference_dynamics as planar  # noqa: E402
+from pycoop.benchmarks import independent_dynamics as planar  # noqa: E402
 from planar_urdf import planar_arm_urdf, planar_base_pose, seed_links, write_planar_arm_urdf  # noqa: E402
 from reference_spatial import ArmModel  # noqa: E402
 

@@ -1,4 +1,4 @@
-"""Self-checks of the independent numeric reference (tests/reference_dynamics.py).
+"""Self-checks of the independent numeric reference (pycoop/benchmarks/independent_dynamics.py).
 
 Each check states where its expected value comes from and its tolerance.
 Test configuration: base_a = [-0.5, 0, 0], base_b = [0.5, 0, pi]; links
@@ -11,7 +11,7 @@ import pytest
 
 from conftest import rk4_step
 
-from reference_dynamics import (
+from pycoop.benchmarks.independent_dynamics import (
     arm_fk,
     arm_terms,
     closure_residual,

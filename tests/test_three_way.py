@@ -6,7 +6,7 @@
     This checks code generation, compilation, the ctypes ABI, buffer layouts
     (column-major) and the manifest's input/output order.
 (b) The closed-chain forward dynamics of ``Model`` (ddq, F, f, q̈_c) agree with the
-    independent full-coordinate multiplier solve in ``tests/reference_dynamics.py``
+    independent full-coordinate multiplier solve in ``pycoop/benchmarks/independent_dynamics.py``
     to 1e-9 relative, with and without gravity.
 
 State provenance: every (q, q̇) comes from ``conftest.random_states``, i.e. the object is
@@ -21,7 +21,7 @@ import pytest
 import pycoop
 from pycoop._library import model_library
 from conftest import random_states, rel_err
-import reference_dynamics as ref
+from pycoop.benchmarks import independent_dynamics as ref
 
 casadi = pytest.importorskip("casadi")
 
@@ -115,7 +115,7 @@ def test_casadi_equals_compiled_c(name, world, casadi_functions, models):
 
 @pytest.mark.parametrize("world", ["no gravity", "gravity"])
 def test_forward_dynamics_equals_reference(world, models):
-    """Model.forward_dynamics_full vs reference_dynamics.forward_dynamics at 12 states.
+    """Model.forward_dynamics_full vs independent_dynamics.forward_dynamics at 12 states.
 
     q_b = Ω(q) from the model; q̇_b from the reference's J_b⁻¹ D_b ẋ_o (and checked
     against the model's T₁ q̇); τ ~ N(0, 5) N m, d_t ~ N(0, 1) N m, d_o ~ N(0, 1).

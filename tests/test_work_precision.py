@@ -1,4 +1,4 @@
-"""Work–precision of ``pycoop bench`` (pycoop.work_precision): our RK4's order and closure, MuJoCo's
+"""Work–precision of ``pycoop bench`` (pycoop.benchmarks.work_precision): our RK4's order and closure, MuJoCo's
 welds and torque replay, the JSON section, the table and the plot, on the planar seed.
 
 References: RK4's global error is O(h⁴), 16× per halving of the step (allowed 8×–32×), against
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import pycoop
-from pycoop import work_precision as wp
+from pycoop.benchmarks import work_precision as wp
 
 
 @pytest.fixture(scope="module")
@@ -133,17 +133,17 @@ def test_bench_section_has_every_row_and_key(section):
 
 
 def test_cli_prints_the_table_and_writes_the_plot(section, tmp_path, monkeypatch, capsys):
-    import pycoop.bench
+    import pycoop.benchmarks.run
+    from pycoop.benchmarks.report import print_work_precision
     from pycoop.cli import main
-    from pycoop.cli.bench import _print_work_precision
-    monkeypatch.setattr(pycoop.bench, "run_benchmarks", lambda repeats, spatial=True: {"work_precision": section})
+    monkeypatch.setattr(pycoop.benchmarks.run, "run_benchmarks", lambda repeats, spatial=True: {"work_precision": section})
     assert main(["bench", "--json", "--no-spatial", "--plot", str(tmp_path / "plots")]) == 0
     out = capsys.readouterr()
     assert json.loads(out.out)["work_precision"]["rows"] == section["rows"]
     png = tmp_path / "plots" / "work_precision.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
     assert str(png) in out.err
-    _print_work_precision(section)
+    print_work_precision(section)
     lines = capsys.readouterr().out.splitlines()
     table = [line for line in lines if line.startswith("| planar |")]
     assert len(table) == len(section["rows"])
@@ -151,6 +151,6 @@ def test_cli_prints_the_table_and_writes_the_plot(section, tmp_path, monkeypatch
 
 
 def test_plot_refuses_what_is_not_the_section(tmp_path):
-    from pycoop.work_precision_plot import plot_work_precision
+    from pycoop.benchmarks.work_precision_plot import plot_work_precision
     with pytest.raises(ValueError, match=r"section: expected the work_precision key of pycoop bench"):
         plot_work_precision({"rows": []}, tmp_path)

@@ -43,12 +43,11 @@ different sweep (other axes, seed, samples, overrides or scenario) into the same
 The modules: ``axes`` (validation, point values), ``runner`` (one point; in-process, process-pool
 and Dask executors), ``store`` (results.csv, summary.json, resume), ``result`` (``SweepResult``,
 the stability criterion, the summary), ``progress``, ``driver`` (``sweep``), ``plots`` (the
-figures), ``benchmark`` (executor throughput).
+figures). The executors' throughput is measured by :mod:`pycoop.benchmarks.sweep_throughput`.
 """
 from .axes import Axis, SweepAxisError, parse_axes
-from .benchmark import benchmark
 from .driver import sweep
 from .result import COLUMNS_METRICS, WALL_TIME_COLUMNS, SweepResult, unstable
 
 __all__ = ["sweep", "SweepResult", "SweepAxisError", "Axis", "parse_axes", "COLUMNS_METRICS",
-           "WALL_TIME_COLUMNS", "benchmark", "unstable"]
+           "WALL_TIME_COLUMNS", "unstable"]

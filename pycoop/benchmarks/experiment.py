@@ -1,17 +1,24 @@
 """The built-in 3-D experiment's run time (``pycoop bench``, under ``"experiment"``).
 
 ``pycoop.simulate("dual-ur5")``: its 12 s (the seed's length) at its 2 kHz, wall time per simulated
-second, beside MuJoCo's own rollout of the same arms and box (``pycoop.baselines_spatial``'s MJCF:
+second, beside MuJoCo's own rollout of the same arms and box (``pycoop.mjcf``'s MJCF:
 two welds) over the same simulated time at the same time step with no controller (zero applied
 force from the start, ``mj_step`` looped in C), Euler and RK4. Medians over repeats, interleaved
 so that all see the same load; ratios per repeat.
 """
 import statistics
 
+from .. import defaults
+from ..mjcf import mjcf_from_spatial, mujoco_spatial_model
+from ..scenario import load_scenario
+from ..simulation import simulate
+from .engines import available, mujoco_step_sample
+from .scenarios import SPATIAL
+
 __all__ = ["experiment_benchmarks", "SCENARIO"]
 
-#: The built-in scenario measured.
-SCENARIO = "dual-ur5"
+#: The built-in scenario measured (as it is, its own loop).
+SCENARIO = SPATIAL
 
 
 def experiment_benchmarks(repeats=3):
@@ -24,10 +31,6 @@ def experiment_benchmarks(repeats=3):
         ``ours_s_per_s``; with MuJoCo installed, ``mujoco_{euler,rk4}_s_per_s`` and
         ``ours_vs_mujoco_{euler,rk4}`` (MuJoCo's cost over ours: > 1 means ours is faster).
     """
-    from .baselines import available
-    from .scenario import load_scenario
-    from .simulation import simulate
-    from . import defaults
     scenario = defaults.resolve(load_scenario(SCENARIO))
     rate = scenario.sections["control"]["rate"]
     duration = scenario.sections["sim"]["duration"]
@@ -35,12 +38,10 @@ def experiment_benchmarks(repeats=3):
     models, data = {}, {}
     if not available()["mujoco"]:
         import mujoco
-        from .baselines_spatial import mjcf_from_spatial, mujoco_spatial_model
         xml = mjcf_from_spatial(scenario)
         for key in ("euler", "rk4"):
             models[key] = mujoco_spatial_model(scenario, key, xml=xml, timestep=1.0 / rate)
             data[key] = mujoco.MjData(models[key])
-    from .baselines_spatial import mujoco_step_sample
     simulate(scenario)  # warm up (and the model's first load)
     samples = {"ours": [], **{key: [] for key in models}}
     for _ in range(max(1, repeats)):

@@ -1,7 +1,7 @@
 """The work–precision plot: error against cost, log–log (``pycoop bench --plot DIR``).
 
 One row of panels per mechanism and motion of the ``work_precision`` section of ``pycoop bench``
-(``pycoop.work_precision.bench_section``); left, the error of arm a's joints (rad), right, the
+(:func:`pycoop.benchmarks.work_precision.bench_section`); left, the error of arm a's joints (rad), right, the
 closure error (ours: closure residual, MuJoCo: weld violation; position part, mm); both against
 the wall time per simulated second (ms/s). One colour and marker per method, one line per method
 and weld setting over its time steps (solid: our rigid chain and MuJoCo's default welds, dashed:
@@ -56,7 +56,7 @@ def plot_work_precision(section, folder):
     Parameters
     ----------
     section : dict
-        ``rows`` as ``pycoop.work_precision.bench_section`` returns them (each with ``model``,
+        ``rows`` as :func:`.work_precision.bench_section` returns them (each with ``model``,
         ``motion``, ``method``, ``weld``, ``dt_s``, ``joint_error_rad``, ``closure_error_m``,
         ``cost_s_per_s``), and per model the motions' ``seconds``.
     folder : str or Path

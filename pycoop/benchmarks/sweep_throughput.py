@@ -1,9 +1,14 @@
-"""Throughput of the sweep's executors against workers, and the Dask path's overhead."""
+"""Throughput of the sweep's executors against workers, and the Dask path's overhead.
+
+Run as ``python -c "from pycoop.benchmarks.sweep_throughput import benchmark; print(benchmark())"``
+(needs ``pip install ".[dask]"``).
+"""
+import statistics
 import sys
 import time
 
-from .driver import sweep
-from .runner import cores, mp_context
+from ..sweep import sweep
+from ..sweep.runner import cores, mp_context
 
 __all__ = ["benchmark"]
 
@@ -69,7 +74,6 @@ def benchmark(points=24, duration=12.0, repeats=3, stream=None):
         cluster.close()
         pool1.shutdown()
         pool2.shutdown()
-    import statistics
     best = {k: min(v) for k, v in times.items()}
     median = {k: statistics.median(v) for k, v in times.items()}
     empty_best = {k: min(v) for k, v in empty_times.items()}

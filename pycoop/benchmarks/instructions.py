@@ -2,8 +2,9 @@
 
 Time on a shared machine is noisy; an instruction count is not. A child Python runs
 ``pycoop.simulate(scenario, duration=D)`` under ``valgrind --tool=callgrind`` collecting only inside
-the three calls of a tick (``pycoop_controller_step_measured``: the controller step that ``pycoop_controller_step`` also runs, ``pycoop_plant_measure``,
-``pycoop_plant_advance_from``: every kernel and libm call inside them; not the loop's trace writes);
+the three calls of a tick (``pycoop_controller_step_measured``: the controller step that
+``pycoop_controller_step`` also runs, ``pycoop_plant_measure``, ``pycoop_plant_advance_from``: every
+kernel and libm call inside them; not the loop's trace writes);
 the total over ``D × rate`` ticks is the figure. A spatial model compiled with ``-march=native``
 may use instructions valgrind cannot run (AVX-512): run it with ``PYCOOP_NATIVE=0`` in a separate
 ``PYCOOP_CACHE``. This machine's VM exposes no hardware counters (``perf stat``
@@ -17,6 +18,8 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from ..scenario import load_scenario
 
 __all__ = ["instructions_per_tick", "available", "TICK_FUNCTIONS"]
 
@@ -49,7 +52,6 @@ def instructions_per_tick(scenario="seed", duration=1.0, timeout=600):
         raise RuntimeError(f"instructions_per_tick: {why}")
     if not (isinstance(duration, (int, float)) and 0 < duration <= 60):
         raise ValueError(f"duration: expected seconds in (0, 60], got {duration!r}")
-    from .scenario import load_scenario
     rate = load_scenario(scenario).sections["control"]["rate"]
     ticks = int(round(duration * rate))
     code = ("import sys, pycoop; pycoop.simulate(sys.argv[1], duration=float(sys.argv[2]))")

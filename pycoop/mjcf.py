@@ -1,4 +1,9 @@
-"""MuJoCo baseline of ``pycoop bench`` for a spatial scenario: the same two URDF arms and object.
+"""A spatial scenario as an MJCF model: the same two URDF arms and object for MuJoCo.
+
+MuJoCo reads it as the plant of ``simulate(..., plant="mujoco")`` (:mod:`pycoop.mujoco_plant`)
+and as the baseline of ``pycoop bench`` (:mod:`pycoop.benchmarks`). Text only: building the string
+needs no MuJoCo; :func:`mujoco_spatial_model`, :func:`reset_start` and :func:`weld_violation`
+import it where they are called.
 
 The MuJoCo model (:func:`mjcf_from_spatial`)
     Written from the URDF chains that pycoop's own model is built from (``pycoop.urdf.read_chain``:
@@ -20,21 +25,46 @@ The MuJoCo model (:func:`mjcf_from_spatial`)
     qpos order: arm a's 6 joints, arm b's 6, object position (3), quaternion (w x y z).
 """
 import math
-import statistics
 
 import numpy as np
 
-__all__ = ["ARM_NAMES", "mjcf_from_spatial", "spatial_start", "mujoco_spatial_model", "reset_start",
-           "weld_violation", "mujoco_step_sample", "mujoco_spatial_step_ns", "mujoco_free_fall"]
+__all__ = ["ARM_NAMES", "number_text", "numbers_text", "mjcf_header", "mjcf_from_spatial", "spatial_start",
+           "require_spatial", "mujoco_spatial_model", "reset_start", "weld_violation"]
 
-from .baselines import ARM_NAMES, _f, _v, mjcf_header  # noqa: E402 (the same arms, numbers, header)
-from .baselines import mujoco_step_sample, reset_start  # noqa: E402,F401 (shared with the planar baseline)
+#: the arms' names in MJCF names (``{a,b}_q1``, ``{a,b}_ee``, ``{a,b}_weld``, ...), in the scenario's order
+ARM_NAMES = ("a", "b")
+
+
+def number_text(x):
+    """An MJCF attribute's text of the number x (repr: every digit, read back to the same double)."""
+    return repr(float(x))
+
+
+def numbers_text(*xs):
+    """An MJCF attribute's text of the numbers xs, space-separated."""
+    return " ".join(number_text(x) for x in xs)
+
+
+def mjcf_header(name, timestep, gravity, compiler=""):
+    """The opening lines of an MJCF model, up to ``<worldbody>``: radians, Euler at ``timestep``
+    (s), ``gravity`` (3, m/s²), no contacts, joints without armature, damping, springs, friction
+    or limits; ``compiler``: extra attributes of ``<compiler>``."""
+    extra = f" {compiler}" if compiler else ""
+    return [f'<mujoco model="pycoop_{name}">',
+            f'  <compiler angle="radian" autolimits="true"{extra}/>',
+            f'  <option timestep="{number_text(timestep)}" gravity="{numbers_text(*gravity)}" integrator="Euler">',
+            '    <flag contact="disable"/>',
+            '  </option>',
+            '  <default>',
+            '    <joint armature="0" damping="0" stiffness="0" frictionloss="0" limited="false"/>',
+            '  </default>',
+            '  <worldbody>']
 
 
 def _frame(transform):
     """MJCF ``pos`` and ``xyaxes`` attributes of a 4×4 transform (exact: the columns of R)."""
     t = np.asarray(transform, dtype=float)
-    return f'pos="{_v(*t[:3, 3])}" xyaxes="{_v(*t[:3, 0], *t[:3, 1])}"'
+    return f'pos="{numbers_text(*t[:3, 3])}" xyaxes="{numbers_text(*t[:3, 0], *t[:3, 1])}"'
 
 
 def _quat(rotation):
@@ -70,7 +100,7 @@ def spatial_start(scenario, model=None):
     from .model import Model, dependent
     from .scenario import load_scenario
     scenario = load_scenario(scenario)
-    _require_spatial(scenario)
+    require_spatial(scenario)
     model = model or Model(scenario)
     q_a = np.array(scenario.arms[0].start, dtype=float)
     q_b = dependent(model, model.create_data(), q_a)  # fresh Data: warm start arms[1].start
@@ -78,10 +108,11 @@ def spatial_start(scenario, model=None):
     return q_a, np.asarray(q_b, float), np.asarray(position, float), np.asarray(rotation, float)
 
 
-def _require_spatial(scenario):
+def require_spatial(scenario):
+    """ValueError naming the scenario's file unless it is spatial (arms from URDF)."""
     if scenario.kind != "spatial":
         raise ValueError(f"{scenario.source}: a spatial scenario (arms from URDF) was expected, got a "
-                         f"{scenario.kind} one (pycoop.baselines.mjcf_from_scenario builds the planar MJCF)")
+                         f"{scenario.kind} one")
 
 
 def mjcf_from_spatial(scenario, model=None, weld_solref=None):
@@ -109,9 +140,9 @@ def mjcf_from_spatial(scenario, model=None, weld_solref=None):
         for k, (joint, link) in enumerate(zip(chain.joints, chain.links)):
             kind = "hinge" if joint.type == "revolute" else "slide"
             lines.append(f'{indent}<body name="{name}_link{k + 1}" {_frame(joint.origin)}>')
-            lines.append(f'{indent}  <joint name="{name}_q{k + 1}" type="{kind}" axis="{_v(*joint.axis)}"/>')
-            lines.append(f'{indent}  <inertial pos="{_v(*link.com)}" mass="{_f(link.mass)}" '
-                         f'fullinertia="{_v(*_inertia_about_com(link))}"/>')
+            lines.append(f'{indent}  <joint name="{name}_q{k + 1}" type="{kind}" axis="{numbers_text(*joint.axis)}"/>')
+            lines.append(f'{indent}  <inertial pos="{numbers_text(*link.com)}" mass="{number_text(link.mass)}" '
+                         f'fullinertia="{numbers_text(*_inertia_about_com(link))}"/>')
             indent += "  "
         lines.append(f'{indent}<site name="{name}_ee" {_frame(chain.tip)}/>')
         for _ in chain.joints:
@@ -122,15 +153,15 @@ def mjcf_from_spatial(scenario, model=None, weld_solref=None):
     start[:3, :3], start[:3, 3] = rotation, position
     lines.append(f'    <body name="object" {_frame(start)}>')
     lines.append('      <freejoint name="object"/>')
-    lines.append(f'      <inertial pos="0 0 0" mass="{_f(scenario.object_mass)}" '
-                 f'fullinertia="{_v(*scenario.object_inertia)}"/>')
+    lines.append(f'      <inertial pos="0 0 0" mass="{number_text(scenario.object_mass)}" '
+                 f'fullinertia="{numbers_text(*scenario.object_inertia)}"/>')
     for name, arm in zip(ARM_NAMES, scenario.arms):
         lines.append(f'      <site name="{name}_grasp" {_frame(pose_matrix(arm.grasp, "grasp"))}/>')
     lines += ['    </body>', '  </worldbody>', '  <equality>']
-    solref = "" if weld_solref is None else f' solref="{_v(*weld_solref)}"'
+    solref = "" if weld_solref is None else f' solref="{numbers_text(*weld_solref)}"'
     lines += [f'    <weld name="{name}_weld" site1="{name}_ee" site2="{name}_grasp"{solref}/>' for name in ARM_NAMES]
     qpos = np.concatenate([q_a, q_b, position, _quat(rotation)])
-    lines += ['  </equality>', '  <keyframe>', f'    <key name="start" qpos="{_v(*qpos)}"/>', '  </keyframe>',
+    lines += ['  </equality>', '  <keyframe>', f'    <key name="start" qpos="{numbers_text(*qpos)}"/>', '  </keyframe>',
               '</mujoco>']
     return "\n".join(lines) + "\n"
 
@@ -153,54 +184,25 @@ def mujoco_spatial_model(scenario, integrator="Euler", model=None, xml=None, tim
     return m
 
 
+def reset_start(m, d):
+    """Reset ``d`` to the keyframe ``start`` of ``m``."""
+    import mujoco
+    mujoco.mj_resetDataKeyframe(m, d, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "start"))
+
+
 def weld_violation(m, d):
-    """Per arm (distance between ``{a,b}_ee`` and ``{a,b}_grasp``, m; angle between the two site
-    frames, rad) at d's positions: the planar baseline's measure, the same site names."""
-    from .baselines import mujoco_weld_violation
-    return mujoco_weld_violation(m, d)
-
-
-def mujoco_spatial_step_ns(m, steps=1000, repeats=7):
-    """Median ns per ``mj_step`` of ``m`` (from :func:`mujoco_spatial_model`), looped in C.
-
-    Each repeat is a :func:`mujoco_step_sample`: from the keyframe ``start`` with zero control the
-    chain falls under gravity, so the welds are loaded and the constraint solver works as in a
-    moving run. Returns a dict: ``c_loop_ns`` (median ns per step), ``steps``, ``repeats``,
-    ``solver_iterations`` (mean solver iterations per step over the first 200 steps), ``nefc``
-    (constraint rows at the start), ``nq``, ``nv``.
-    """
+    """Per arm: (distance between the sites ``{a,b}_ee`` and ``{a,b}_grasp``, m; angle between the
+    two site frames, rad) at d's positions (calls ``mj_kinematics`` on d)."""
     import mujoco
-    steps, repeats = int(steps), int(repeats)
-    if steps < 1 or repeats < 1:
-        raise ValueError(f"steps and repeats must be positive, got steps={steps}, repeats={repeats}")
-    d = mujoco.MjData(m)
-    reset_start(m, d)
-    mujoco.mj_forward(m, d)
-    nefc = int(d.nefc)
-    iterations = []
-    for _ in range(min(steps, 200)):  # also the warm-up
-        mujoco.mj_step(m, d)
-        iterations.append(int(d.solver_niter[0]))
-    samples = [mujoco_step_sample(m, d, steps) for _ in range(repeats)]
-    return {"c_loop_ns": float(statistics.median(samples)), "steps": steps, "repeats": repeats,
-            "solver_iterations": float(np.mean(iterations)), "nefc": nefc, "nq": int(m.nq), "nv": int(m.nv)}
-
-
-def mujoco_free_fall(m, seconds=0.05):
-    """MuJoCo's state after ``seconds`` of free fall (zero control) from the keyframe ``start``.
-
-    Returns a dict: ``q`` (12: arm a then arm b joints), ``object_position`` (3, m),
-    ``weld_violation_m`` and ``weld_violation_rad`` (max over both arms, :func:`weld_violation`),
-    the same at the start (``weld_violation_m_t0``, ``weld_violation_rad_t0``), ``seconds``.
-    """
-    import mujoco
-    d = mujoco.MjData(m)
-    reset_start(m, d)
-    v0 = weld_violation(m, d)
-    mujoco.mj_step(m, d, nstep=int(round(seconds / m.opt.timestep)))
-    v1 = weld_violation(m, d)
-    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "object")
-    return {"seconds": float(seconds), "q": d.qpos[:12].copy(), "object_position": d.xpos[body].copy(),
-            "weld_violation_m": max(v[0] for v in v1.values()), "weld_violation_rad": max(v[1] for v in v1.values()),
-            "weld_violation_m_t0": max(v[0] for v in v0.values()),
-            "weld_violation_rad_t0": max(v[1] for v in v0.values())}
+    mujoco.mj_kinematics(m, d)
+    out = {}
+    for name in ARM_NAMES:
+        i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{name}_ee")
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{name}_grasp")
+        dist = float(np.linalg.norm(d.site_xpos[i] - d.site_xpos[j]))
+        R = d.site_xmat[i].reshape(3, 3).T @ d.site_xmat[j].reshape(3, 3)
+        # atan2(|vee(R − Rᵀ)|/2, (tr R − 1)/2): resolves small angles, where acos of the trace cannot
+        axis = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+        angle = float(math.atan2(np.linalg.norm(axis), 0.5 * (np.trace(R) - 1.0)))
+        out[name] = (dist, angle)
+    return out

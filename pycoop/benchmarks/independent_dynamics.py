@@ -1,11 +1,13 @@
-"""Independent numeric reference for the two-arm closed-chain dynamics.
+"""The planar two-arm closed-chain dynamics, independent of the project's symbolic model.
 
 Written from first principles with numpy only: planar recursive Newton-Euler
 (RNEA) per arm for the velocity/gravity/tip-wrench terms, the Jacobian-sum
 M = sum_k m_k Jv_k^T Jv_k + I_k Jw_k^T Jw_k for the mass matrix, the analytic
 geometric Jacobian of the tip, and a full-coordinate Lagrange-multiplier solve
 (15 unknowns) for the closed chain.  It shares no derivation with the
-project's symbolic model and exists so tests can check that model.
+project's symbolic model: the tests check that model against it, and the
+Pinocchio baseline of ``pycoop bench`` checks Pinocchio's per-arm terms
+against it (:func:`pycoop.benchmarks.pinocchio_planar.pinocchio_check`).
 
 Units: metres, radians, kilograms, seconds; forces in N, moments/torques in
 N m, inertias in kg m^2, energies in J.

@@ -1,16 +1,17 @@
 """The spatial part of ``pycoop bench``: two UR5s carrying a box, in C, beside MuJoCo, in one run.
 
-The mechanism is the test geometry of ``tests/dual_ur5.py`` (:data:`DUAL_UR5`): two UR5s
-(``pycoop/robots/ur5.urdf``, equal to example-robot-data's) facing each other 1.2 m apart, a
-4 kg box (0.3 × 0.2 × 0.15 m, principal axes turned so that every entry of its inertia tensor is
-non-zero) gripped at its end faces, arm a at the joints that put the box at
-[0.02, 0.05, 0.30] m, rpy [0.10, −0.05, 0.15]. Its model is generated into the cache on first
-use (``pycoop.spatial.model_library_for``; CasADi needed then, about a minute).
+The mechanism is the built-in dual-ur5's (:func:`pycoop.benchmarks.scenarios.spatial_scenario`):
+two UR5s (``pycoop/robots/ur5.urdf``, equal to example-robot-data's) facing each other 1.2 m
+apart, a 4 kg box (0.3 × 0.2 × 0.15 m, principal axes turned so that every entry of its inertia
+tensor is non-zero) gripped at its end faces, arm a at the joints that put the box at
+[0.02, 0.05, 0.30] m, rpy [0.10, −0.05, 0.15], under the bench's own loop. Its model is generated
+into the cache on first use (``pycoop.spatial.model_library_for``; CasADi needed then, about a
+minute).
 
 Figures (ns unless the key says otherwise; medians over repeats, ratios within the run):
 
-- kernels: each generated function timed in C (``pycoop_bench_kernel`` through the model table,
-  slot by slot) with its CasADi instruction count (manifest);
+- kernels: each generated function timed in C (``pycoop_bench_kernel`` of libpycoop_bench
+  through the model table, slot by slot) with its CasADi instruction count (manifest);
 - terms + W (``terms`` + ``regressor`` kernels) and forward dynamics (``forward_dynamics``, and
   ``plant_rhs``, the q̈-only kernel of the RK4 stages), in C and through the Python API;
 - the controller step (``pycoop_bench_controller``, per-step samples), the plant's measurement
@@ -23,153 +24,48 @@ Figures (ns unless the key says otherwise; medians over repeats, ratios within t
 - where the time goes: kernel calls per tick (Newton iterations of the measurement's closure
   from the carried arm-b joints and of arm a's inverse kinematics from its prediction, counted
   along the run) × instructions and × measured ns;
-- MuJoCo's ``mj_step`` on the same arms and object (``pycoop.baselines_spatial``), Euler and
-  RK4, same time step, looped in C;
+- MuJoCo's ``mj_step`` on the same arms and object (``pycoop.mjcf``'s MJCF,
+  :mod:`pycoop.benchmarks.mujoco_spatial`), Euler and RK4, same time step, looped in C;
 - accuracy beside speed: 50 ms of free fall (zero torque) from the start in our plant (RK4, one
   step per period) and in MuJoCo, against our plant with 20 RK4 substeps: joint and box-position
   differences, our closure residual and MuJoCo's weld violation (our run:
-  ``pycoop.work_precision.free_fall``, shared with the work–precision table of ``pycoop bench``).
+  :func:`pycoop.benchmarks.work_precision.free_fall`, shared with the work–precision table).
 """
 import ctypes
-import math
-import statistics
 import sys
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
-from . import _abi
-from .work_precision import free_fall  # the shared free-fall run (also the work–precision table's)
+from .. import _abi
+from .._pack import closure_start, initial_state, pack
+from ..mjcf import mjcf_from_spatial, mujoco_spatial_model
+from ..model import Model
+from ..scenario import load_scenario
+from ..simulation import simulate
+from ..spatial import model_library_for
+from ._native import controller_samples, kernel_c_loop_ns
+from .engines import available, install_hint, mujoco_step_sample
+from .mujoco_spatial import mujoco_free_fall, mujoco_spatial_step_ns
+from .scenarios import spatial_inputs, spatial_scenario
+from .timing import median, median_ns
+from .work_precision import free_fall
 
-__all__ = ["DUAL_UR5", "dual_ur5_toml", "load_dual_ur5", "spatial_benchmarks", "kernel_inputs",
-           "free_fall", "TARGET"]
-
-
-def _box_inertia(mass, size, rpy):
-    """[ixx, iyy, izz, ixy, ixz, iyz] (kg m²) of a solid box whose principal axes are turned by rpy."""
-    from .urdf import pose_matrix
-    a, b, c = size
-    rotation = pose_matrix([0.0, 0.0, 0.0, *rpy])[:3, :3]
-    i = rotation @ (mass / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])) @ rotation.T
-    return [i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
-
-
-#: The two-UR5 geometry of tests/dual_ur5.py (poses [x, y, z, roll, pitch, yaw] in m, rad).
-#: ``start_a``: arm a's joints putting the box at its nominal pose (tests/dual_ur5.nominal, by
-#: Pinocchio's inverse kinematics, to 1e-11 rad); ``start_b``: arm b's joints closing the chain
-#: there (the seed of our Newton closure).
-DUAL_UR5 = {
-    "gravity": [0.0, 0.0, -9.81],
-    "base_a": [-0.6, 0.0, 0.0, 0.0, 0.0, 0.0],
-    "base_b": [0.6, 0.0, 0.0, 0.0, 0.0, math.pi],
-    "grasp_a": [-0.15, 0.0, 0.0, 0.0, math.pi / 2, 0.0],
-    "grasp_b": [0.15, 0.0, 0.0, 0.0, math.pi / 2, math.pi],
-    "start_a": [-0.24376742707052323, -1.2641266220189369, 2.136675689274932, -4.068277539270601,
-                -1.1775480677729202, 1.691557976821256],
-    "start_b": [-0.5444166842513464, -1.395690605378845, 2.2296510930857396, -3.9105227097868185,
-                -0.8774199609289735, 1.429198256784724],
-    "object_mass": 4.0,
-    "object_inertia": _box_inertia(4.0, (0.3, 0.2, 0.15), (0.3, -0.2, 0.5)),
-}
-
-#: The loop of the bench: a 10 N squeeze, the box's mass estimated from 5 kg, fixed gains (those
-#: spatial scenarios had before "auto", so that the bench runs the same loop across versions).
-_EXPERIMENT = """
-[control]
-gamma = 20.0
-lambda_p = 10.0
-boundary_layer = 0.05
-adaptation_gain = 100.0
-kp = 0.5
-ki = 20.0
-
-[desired_force]
-offset = [10.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-
-[estimates]
-object_mass = 5.0
-"""
+__all__ = ["spatial_benchmarks", "TARGET"]
 
 #: issue 10's target: our closed-loop step no slower than MuJoCo's Euler step, >= 3x faster than RK4
 TARGET = {"vs_mujoco_euler": 1.0, "vs_mujoco_rk4": 3.0}
 
 
-def dual_ur5_toml(urdf=None, extra=_EXPERIMENT):
-    """The scenario TOML (str) of :data:`DUAL_UR5`; ``urdf``: default pycoop's shipped UR5."""
-    from importlib import resources
-    urdf = Path(urdf) if urdf is not None else Path(str(resources.files("pycoop.robots") / "ur5.urdf"))
-    g = DUAL_UR5
-    vec = lambda v: "[" + ", ".join(repr(float(x)) for x in v) + "]"
-    arms = "".join(f"""
-[[arms]]
-urdf = "{urdf.resolve().as_posix()}"
-base = {vec(g[f"base_{t}"])}
-grasp = {vec(g[f"grasp_{t}"])}
-start = {vec(g[f"start_{t}"])}
-""" for t in "ab")
-    return (f"[world]\ngravity = {vec(g['gravity'])}\n{arms}\n[object]\nmass = {g['object_mass']!r}\n"
-            f"inertia = {vec(g['object_inertia'])}\n{extra}")
-
-
-def load_dual_ur5(urdf=None, extra=_EXPERIMENT):
-    """The validated Scenario of :func:`dual_ur5_toml` (named ``dual_ur5``)."""
-    from .scenario import load_scenario
-    with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "dual_ur5.toml"
-        path.write_text(dual_ur5_toml(urdf, extra))
-        return load_scenario(path)
-
-
-def _median(samples):
-    return float(statistics.median(samples))
-
-
-def _median_ns(fn, repeats, number):
-    samples = []
-    for _ in range(repeats):
-        start = time.perf_counter_ns()
-        for _ in range(number):
-            fn()
-        samples.append((time.perf_counter_ns() - start) / number)
-    return _median(samples)
-
-
-def kernel_inputs(model, packed, t=0.1):
-    """Inputs of every generated function at the scenario's start, by input name: q (arm a's
-    start), qc (closed), rates and accelerations drawn once (seed 0, ~0.3 rad/s; e_v = q̇_r − q̇),
-    torques ~1 N m,
-    the object's pose and twist there, the path kernel's parameters and ``t`` (s)."""
-    rng = np.random.default_rng(0)
-    n, nt = model.n, model.n_task
-    q = np.array(model.scenario.arms[0].start, dtype=float)
-    qc = model.dependent(q)
-    dq = rng.normal(0.0, 0.3, n)
-    (position, rotation), twist = model.object_state(q, dq)
-    return {"q": q, "qc": qc, "dq": dq, "dqr": dq + 0.01, "ddqr": rng.normal(size=n), "kin": model.kin,
-            "theta": model.theta(), "tau": rng.normal(size=2 * n), "d_t": np.zeros(2 * n), "d_o": np.zeros(nt),
-            "position": position, "rotation": rotation, "twist": twist, "dtwist": np.zeros(nt), "qguess": q,
-            "t": np.array([t]), "path": np.array(packed.controller.reference.path[:model.library.manifest["n_path"]]),
-            "e_v": np.full(n, 0.01)}
-
-
-def _bench_kernels(lib, library, values, repeats, iterations):
+def _bench_kernels(library, values, repeats, iterations):
+    """{kernel: {"instructions", "c_loop_ns"}}: each kernel at ``values`` looped in C."""
     rows = {}
-    for slot, name in enumerate(library.manifest["kernels"]):
-        spec = library.functions[name]
+    for name in library.manifest["kernels"]:
         kernel = library.kernel(name)
         for buf, nm in zip(kernel._in, kernel.input_names):
             buf[...] = values[nm]
-        samples = []
-        for _ in range(repeats):
-            ns = ctypes.c_double()
-            status = lib.pycoop_bench_kernel(library.table, slot, kernel._arg, len(kernel._in), kernel._res,
-                                             len(kernel._out), iterations, ctypes.byref(ns))
-            if status:
-                raise RuntimeError(f"pycoop_bench_kernel({name}): {_abi.status_message(status)}")
-            samples.append(ns.value)
-        rows[name] = {"instructions": int(spec["instructions"]), "c_loop_ns": _median(samples)}
+        samples = [kernel_c_loop_ns(kernel, iterations, name) for _ in range(repeats)]
+        rows[name] = {"instructions": int(library.functions[name]["instructions"]), "c_loop_ns": median(samples)}
     return rows
 
 
@@ -271,8 +167,8 @@ def _plant_calls(lib, packed, model, run, scenario, repeats):
             samples["measure"].append(t2 - t1)
             samples["advance"].append(t3 - t2)
             samples["call"].append(t4 - t3)
-    return {"plant_measure_ns": _median(samples["measure"]), "plant_advance_ns": _median(samples["advance"]),
-            "ctypes_call_ns": _median(samples["call"])}
+    return {"plant_measure_ns": median(samples["measure"]), "plant_advance_ns": median(samples["advance"]),
+            "ctypes_call_ns": median(samples["call"])}
 
 
 def _run_c_loop(lib, packed, x0, qc0, steps):
@@ -292,7 +188,6 @@ def _run_c_loop(lib, packed, x0, qc0, steps):
 def _accuracy(scenario, mujoco_models, seconds):
     """Free-fall differences from our plant with 20 RK4 substeps (see the module doc); MuJoCo
     with its default welds and with stiff ones (``_stiff``: solref time constant two steps)."""
-    from .baselines_spatial import mujoco_free_fall
     ref = free_fall(scenario, seconds, substeps=20)
     ours = free_fall(scenario, seconds)
 
@@ -320,7 +215,7 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
     Parameters
     ----------
     scenario : Scenario or str, optional
-        A spatial scenario (default: :func:`load_dual_ur5`).
+        A spatial scenario (default: :func:`pycoop.benchmarks.scenarios.spatial_scenario`).
     repeats : int
         Repeats per figure (the median is taken).
     duration : float
@@ -332,17 +227,11 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
     fall_seconds : float
         Length of the free fall of the accuracy figures, s.
     """
-    from . import baselines
-    from ._pack import closure_start, initial_state, pack
-    from .model import Model
-    from .scenario import load_scenario
-    from .simulation import simulate
-    from .spatial import model_library_for
     repeats, mujoco_steps = int(repeats), int(mujoco_steps)
     if repeats < 1 or mujoco_steps < 1 or not duration > 0:
         raise ValueError(f"repeats, mujoco_steps and duration must be positive, got {repeats}, {mujoco_steps}, "
                          f"{duration}")
-    scenario = load_dual_ur5() if scenario is None else load_scenario(scenario)
+    scenario = spatial_scenario() if scenario is None else load_scenario(scenario)
     scenario = scenario.with_overrides({"sim.duration": float(duration)})
     said = []
 
@@ -359,8 +248,8 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
            "model_folder": str(library.folder), "model_generated_s": generated_s,
            "n_joints": model.n, "n_theta": len(model.theta_names)}
 
-    values = kernel_inputs(model, packed)
-    k = out["kernels"] = _bench_kernels(lib, library, values, repeats, kernel_iterations)
+    values = spatial_inputs(model, packed)
+    k = out["kernels"] = _bench_kernels(library, values, repeats, kernel_iterations)
     out["terms_plus_W_c_ns"] = k["terms"]["c_loop_ns"] + k["regressor"]["c_loop_ns"]
     out["terms_plus_W_instructions"] = k["terms"]["instructions"] + k["regressor"]["instructions"]
     out["forward_dynamics_c_ns"] = k["forward_dynamics"]["c_loop_ns"]
@@ -368,9 +257,9 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
     out["plant_rhs_c_ns"] = k["plant_rhs"]["c_loop_ns"]
     q, dq = values["q"], values["dq"]
     number = max(20, kernel_iterations // 20)
-    out["terms_plus_W_python_api_ns"] = _median_ns(
+    out["terms_plus_W_python_api_ns"] = median_ns(
         lambda: (model.terms(q, dq), model.regressor(q, dq, values["dqr"], values["ddqr"])), repeats, number)
-    out["forward_dynamics_python_api_ns"] = _median_ns(lambda: model.forward_dynamics(q, dq, values["tau"]),
+    out["forward_dynamics_python_api_ns"] = median_ns(lambda: model.forward_dynamics(q, dq, values["tau"]),
                                                        repeats, number)
 
     # the controller step, sampled per step in C, at the start's measurement (time advancing)
@@ -378,22 +267,16 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
     x0 = np.ascontiguousarray(initial_state(scenario, library))
     qc0 = np.ascontiguousarray(closure_start(scenario, library))
     q_full, dq_full, f = np.concatenate([x0[:model.n], qc0]), np.zeros(2 * model.n), np.zeros(model.n_task)
-    samples = np.zeros(max(2000, 200 * repeats))
-    status = lib.pycoop_bench_controller(ctypes.byref(ctrl), _abi.as_pointer(q_full), _abi.as_pointer(dq_full),
-                                         _abi.as_pointer(f), len(samples), _abi.as_pointer(samples))
-    if status:
-        raise RuntimeError(f"pycoop_bench_controller: {_abi.status_message(status)}")
+    samples = controller_samples(ctrl, q_full, dq_full, f, max(2000, 200 * repeats))
     samples = samples[len(samples) // 10:]
     out["controller_step_ns_p50"] = float(np.percentile(samples, 50))
     out["controller_step_ns_p99"] = float(np.percentile(samples, 99))
 
-    missing = baselines.available()
-    out["skipped"] = {key: f"not installed ({why}); pip install .[bench]" for key, why in missing.items()
-                      if why and key == "mujoco"}
+    missing = available()
+    out["skipped"] = {key: install_hint(why) for key, why in missing.items() if why and key == "mujoco"}
     mujoco_models, mj = {}, None
     if not missing["mujoco"]:
         import mujoco
-        from .baselines_spatial import mjcf_from_spatial, mujoco_spatial_model, mujoco_spatial_step_ns
         xml = mjcf_from_spatial(scenario, model)
         h = 1.0 / scenario.sections["control"]["rate"]
         stiff = mjcf_from_spatial(scenario, model, weld_solref=(2 * h, 1.0))
@@ -407,7 +290,6 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
 
     # the closed loop: simulate's wall time per tick and the C loop alone (no trace), and MuJoCo's
     # steps, interleaved repeat by repeat so that all see the same load of a shared machine
-    from .baselines_spatial import mujoco_step_sample
     run = simulate(scenario)  # warm up; its trace feeds the figures below
     steps = len(run.t) - 1
     _run_c_loop(lib, packed, x0, qc0, min(steps, 100))
@@ -419,18 +301,18 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
         for key, d in data.items():
             samples[key].append(mujoco_step_sample(mujoco_models[key], d, mujoco_steps))
     out["simulate_steps"] = steps
-    out["simulate_run_ms"] = _median(samples["wall"]) * 1e3
+    out["simulate_run_ms"] = median(samples["wall"]) * 1e3
     out["closed_loop_step_ns"] = out["simulate_run_ms"] * 1e6 / steps
-    out["closed_loop_step_c_loop_ns"] = _median(samples["c_loop"])
+    out["closed_loop_step_c_loop_ns"] = median(samples["c_loop"])
     out["closure_residual_max"] = float(np.max(run.closure))
     if mj is not None:
         for key in ("euler", "rk4"):
-            mj[f"{key}_step_ns"] = _median(samples[key])
+            mj[f"{key}_step_ns"] = median(samples[key])
             # median of the per-repeat ratios (paired samples)
-            out[f"speedup_vs_mujoco_{key}"] = _median([theirs / (wall * 1e9 / steps) for theirs, wall
+            out[f"speedup_vs_mujoco_{key}"] = median([theirs / (wall * 1e9 / steps) for theirs, wall
                                                        in zip(samples[key], samples["wall"])])
             # the same against the C loop alone (pycoop_simulate with no trace: no Python in it)
-            out[f"speedup_vs_mujoco_{key}_c_loop"] = _median([theirs / ours for theirs, ours
+            out[f"speedup_vs_mujoco_{key}_c_loop"] = median([theirs / ours for theirs, ours
                                                               in zip(samples[key], samples["c_loop"])])
         out["mujoco"] = mj
         out["target"] = dict(TARGET, met=bool(out["speedup_vs_mujoco_euler"] >= TARGET["vs_mujoco_euler"]

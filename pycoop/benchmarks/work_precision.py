@@ -2,7 +2,7 @@
 
 A step time says nothing without its error. This module runs one motion of the closed chain in
 our plant (the rigid closed-chain model, RK4, arm b closed at every evaluation) and in MuJoCo's
-model of the same arms and object (``pycoop.baselines.mjcf_from_scenario``: two ``weld``
+model of the same arms and object (:func:`pycoop.benchmarks.mujoco_planar.mjcf_from_scenario`: two ``weld``
 equalities), and measures, against a tight reference, the error of arm a's joints, the error of
 the closure, and the wall time per simulated second.
 
@@ -44,7 +44,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _abi
+from .. import _abi
+from .._pack import closure_start, initial_state, pack
+from ..mjcf import ARM_NAMES, reset_start, weld_violation
+from ..model import Model
+from ..scenario import load_scenario
+from .mujoco_planar import mjcf_from_scenario
+from .scenarios import PLANAR, spatial_scenario
 
 __all__ = ["Motion", "motions", "free_fall", "plant_run", "plant_cost", "weld_settings", "mujoco_model",
            "mujoco_run", "mujoco_cost", "work_precision", "bench_section", "OUR_STEPS", "MUJOCO_STEPS",
@@ -124,12 +130,11 @@ def motions(scenario, free_fall_seconds=None, torque_seconds=None):
     Parameters
     ----------
     scenario : Scenario
-        A planar or spatial scenario (the seed, the two UR5s of ``pycoop.bench_spatial``).
+        A planar or spatial scenario (the seed, the two UR5s of :mod:`pycoop.benchmarks.scenarios`).
     free_fall_seconds, torque_seconds : float, optional
         Durations, s (default: 0.2 s of free fall, 0.5 s of torque profile, where the seed's and
         the two UR5s' chains stay away from singular configurations).
     """
-    from .model import Model
     kind = scenario.kind
     spec = _MOTIONS[kind]
     n = _n_joints(scenario)
@@ -146,8 +151,6 @@ def motions(scenario, free_fall_seconds=None, torque_seconds=None):
 def _start(scenario, library=None):
     """(x0, qc0) of our plant: arm a at the start at rest; arm b's joints closing the chain (the
     warm start of a spatial model's Newton; planar: its closed form)."""
-    from ._pack import closure_start, initial_state
-    from .model import Model
     x0 = np.ascontiguousarray(initial_state(scenario, library), dtype=float)
     qc0 = closure_start(scenario, library)
     if qc0 is None:
@@ -167,8 +170,6 @@ class _Plant:
     """Our plant for one motion: the packed structs (torque profile in the disturbance), x0, qc0."""
 
     def __init__(self, scenario, motion):
-        from ._pack import pack
-        from .model import Model
         scenario = motion.scenario(scenario)
         self.packed = pack(scenario)
         self.model = Model(scenario, library=self.packed.library)
@@ -279,11 +280,10 @@ def weld_settings(name, timestep):
 
 
 def mujoco_model(scenario, motion, integrator, timestep, weld="default"):
-    """MuJoCo's model of the scenario's arms and object (``pycoop.baselines.mjcf_from_scenario``)
+    """MuJoCo's model of the scenario's arms and object (:func:`.mujoco_planar.mjcf_from_scenario`)
     under ``motion``'s gravity, with ``integrator`` (one of :data:`MUJOCO_INTEGRATORS`), time step
     ``timestep`` (s) and the welds of :func:`weld_settings`."""
     import mujoco
-    from .baselines import mjcf_from_scenario
     try:
         which = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
     except AttributeError:
@@ -303,7 +303,6 @@ class _MujocoRun:
 
     def __init__(self, m, motion):
         import mujoco
-        from .baselines_spatial import ARM_NAMES, reset_start
         self.m, self.motion = m, motion
         self.d = mujoco.MjData(m)
         reset_start(m, self.d)
@@ -343,10 +342,9 @@ def mujoco_run(m, motion, checkpoint=CHECKPOINT):
     """MuJoCo along ``motion`` (from the keyframe ``start``), sampled every ``checkpoint`` s.
 
     Returns a dict: ``t`` (k + 1, s), ``q_a`` (k + 1, n: arm a's joints), ``weld`` (k + 1, 2: the
-    larger of the two welds' violations, distance m and angle rad, ``baselines.mujoco_weld_violation``).
+    larger of the two welds' violations, distance m and angle rad, :func:`pycoop.mjcf.weld_violation`).
     """
     import mujoco
-    from .baselines import mujoco_weld_violation
     run = _MujocoRun(m, motion)
     run.rollout()
     stride = _steps("checkpoint", checkpoint, m.opt.timestep)
@@ -355,7 +353,7 @@ def mujoco_run(m, motion, checkpoint=CHECKPOINT):
     q_a, weld = [], []
     for s in states:
         mujoco.mj_setState(m, d, s, run.spec)
-        v = mujoco_weld_violation(m, d).values()
+        v = weld_violation(m, d).values()
         q_a.append(d.qpos[run.qpos_a].copy())
         weld.append((max(x[0] for x in v), max(x[1] for x in v)))
     return {"t": checkpoint * np.arange(len(states)), "q_a": np.array(q_a), "weld": np.array(weld)}
@@ -427,7 +425,6 @@ def work_precision(scenario, repeats=7, motions_=None, our_steps=OUR_STEPS, mujo
         ``reference_halving_rad``, ``joint_travel_rad``: the reference's largest |q_a − q_a(0)|),
         ``reference``, ``timing``, ``checkpoint_s``, ``repeats``, ``mujoco_version``.
     """
-    from .scenario import load_scenario
     scenario = load_scenario(scenario)
     repeats = int(repeats)
     if repeats < 1:
@@ -483,12 +480,11 @@ def work_precision(scenario, repeats=7, motions_=None, our_steps=OUR_STEPS, mujo
 
 def bench_section(repeats=7, spatial=True, mujoco=True):
     """The ``work_precision`` key of ``pycoop bench --json``: :func:`work_precision` of the seed
-    (``"planar"``) and, with ``spatial``, of the two UR5s of ``pycoop.bench_spatial``
+    (``"planar"``) and, with ``spatial``, of the two UR5s of :func:`.scenarios.spatial_scenario`
     (``"spatial"``; its model must be in the cache or CasADi installed), their rows together
     under ``"rows"`` (each naming its ``model``)."""
-    parts = {"planar": work_precision("seed", repeats, mujoco=mujoco)}
+    parts = {"planar": work_precision(PLANAR, repeats, mujoco=mujoco)}
     if spatial:
-        from .bench_spatial import load_dual_ur5
-        parts["spatial"] = work_precision(load_dual_ur5(), repeats, mujoco=mujoco)
+        parts["spatial"] = work_precision(spatial_scenario(), repeats, mujoco=mujoco)
     rows = [row for part in parts.values() for row in part.pop("rows")]
     return {"rows": rows, **parts}
