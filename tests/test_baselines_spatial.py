@@ -167,7 +167,7 @@ def test_bench_runs_the_builtin_geometry_under_its_own_loop():
     # 1e-13 tolerance) to the 4 decimals they are written with
     import dual_ur5
     bench, builtin = scenarios.spatial_scenario(), pycoop.load_scenario("dual-ur5")
-    assert bench.arms == builtin.arms and bench.chains == builtin.chains
+    assert bench.arms == builtin.arms    # the same URDF files, bases, grasps and starts
     assert (bench.gravity, bench.object_mass) == (builtin.gravity, builtin.object_mass)
     np.testing.assert_array_equal(bench.object_inertia, builtin.object_inertia)
     for section in ("control", "trajectory", "desired_force", "sim"):

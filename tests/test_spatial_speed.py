@@ -70,7 +70,7 @@ def _closure_residual(library, x, qc, kin):
     return library.kernel("closure")(x[:6], qc, kin)["residual"]
 
 
-#: CasADi instructions of one closed-loop tick's kernels (pycoop.bench_spatial's tick budget: the
+#: CasADi instructions of one closed-loop tick's kernels (pycoop.benchmarks.spatial's tick budget: the
 #: measurement's forward_dynamics, the controller's path, desired and control_terms, three
 #: q̈-only RK4 stages; the closure kernel only when the carried q_c drifts), for the two UR5s of
 #: this module (their URDF origins folded). BEFORE: main at 12ae693 (44 768 a tick); BUDGET: the
