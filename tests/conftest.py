@@ -46,8 +46,9 @@ def rel_err(a, b):
 
 
 def write_dual_ur5(folder, urdf=None, extra=""):
-    """A spatial scenario file: the two UR5s of tests/dual_ur5.py carrying its box (full inertia
-    tensor), arm a at the nominal pose's joints, arm b's seed its closure there. ``urdf``:
+    """A spatial scenario file: the two UR5s of tests/dual_ur5.py (the built-in dual-ur5's bases,
+    grasps and box, full inertia tensor), arm a at the nominal pose's joints, arm b's seed its
+    closure there. ``urdf``:
     default example-robot-data's UR5; ``extra``: TOML appended (experiment sections)."""
     import dual_ur5
     from reference_spatial import pose_se3  # noqa: F401 (the reference module must import)
