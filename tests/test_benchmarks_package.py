@@ -56,8 +56,10 @@ def test_the_timing_loops_live_in_their_own_library():
     # one copy of the runtime in the process: libpycoop_bench resolved its libpycoop to the file
     # the package loaded (the maps list each mapped file by its path)
     with open("/proc/self/maps") as maps:
-        mapped = {line.split()[-1] for line in maps if "libpycoop" in line and "/" in line}
-    assert {path.rsplit("/", 1)[-1] for path in mapped} == {"libpycoop.so", "libpycoop_bench.so"}, mapped
+        mapped = {line.split()[-1] for line in maps if "/" in line}
+    runtimes = {path for path in mapped if path.endswith("/libpycoop.so")}
+    assert runtimes == {str(runtime_path().resolve())}, runtimes
+    assert any(path.endswith("/libpycoop_bench.so") for path in mapped)
 
 
 @pytest.fixture(scope="module")

@@ -53,7 +53,7 @@ from .work_precision import free_fall
 
 __all__ = ["spatial_benchmarks", "TARGET"]
 
-#: issue 10's target: our closed-loop step no slower than MuJoCo's Euler step, >= 3x faster than RK4
+#: the target of the spatial closed loop: no slower than MuJoCo's Euler step, >= 3x faster than its RK4 step
 TARGET = {"vs_mujoco_euler": 1.0, "vs_mujoco_rk4": 3.0}
 
 
