@@ -93,3 +93,23 @@ def test_controller_loop_refuses_no_samples_and_an_uninitialised_controller():
         _native.controller_samples(_abi.Controller(), np.zeros(6), np.zeros(6), np.zeros(3), 0)
     with pytest.raises(RuntimeError, match="pycoop_bench_controller: "):
         _native.controller_samples(_abi.Controller(), np.zeros(6), np.zeros(6), np.zeros(3), 3)
+
+
+def test_planar_figures_have_the_keys_of_the_kept_run():
+    # the planar part of pycoop bench (one repeat: keys and consistency, no timing asserts) gives
+    # every top-level key of the kept run docs/bench.json but those of the other parts (binding and
+    # batch, spatial, work_precision), and its kernels' rows the kept run's columns
+    import json
+    from pathlib import Path
+    from pycoop.benchmarks.planar import planar_benchmarks
+    kept = json.loads((Path(__file__).resolve().parents[1] / "docs" / "bench.json").read_text())
+    out = planar_benchmarks(repeats=1)
+    json.dumps(out)   # JSON-ready
+    others = {"binding", "batch", "spatial", "work_precision"}
+    optional = {"casadi_skipped", "closed_loop_instructions_per_tick"}   # present where CasADi is missing / valgrind is there
+    assert set(kept) - others - optional <= set(out) <= set(kept) | optional, set(out) ^ (set(kept) - others)
+    assert list(out["kernels"]) == list(kept["kernels"])
+    for name, row in out["kernels"].items():
+        assert set(row) == set(kept["kernels"][name]), name
+        assert row["c_loop_ns"] > 0 and row["instructions"] == kept["kernels"][name]["instructions"], name
+    assert out["controller_step_ns_p50"] <= out["controller_step_ns_p99"] <= out["controller_step_ns_p999"]

@@ -3,7 +3,8 @@
 It holds the timing loops of ``pycoop bench`` and is installed beside the runtime library
 (``pycoop._library.runtime_path``), to which it is linked; the runtime is loaded (and checked)
 first, so that both share one copy of it. :func:`kernel_c_loop_ns` and :func:`controller_samples`
-wrap its two functions and turn a non-zero status into a RuntimeError.
+wrap its two functions and turn a non-zero status into a RuntimeError; :func:`controller` makes
+the controller the second one steps.
 """
 import ctypes
 
@@ -12,7 +13,7 @@ import numpy as np
 from .. import _abi
 from .._library import runtime_path, shared_library
 
-__all__ = ["library", "kernel_c_loop_ns", "controller_samples", "SYMBOLS"]
+__all__ = ["library", "kernel_c_loop_ns", "controller", "controller_samples", "SYMBOLS"]
 
 _dp = ctypes.POINTER(ctypes.c_double)
 _i, _l = ctypes.c_int, ctypes.c_long
@@ -48,12 +49,25 @@ def kernel_c_loop_ns(kernel, iterations, what=None):
     return ns.value
 
 
-def controller_samples(controller, q, dq, f, count):
-    """ns of each of ``count`` controller steps (``pycoop_bench_controller``) of ``controller``
-    (an initialised ``pycoop._abi.Controller``) at the fixed measurement q, q̇ (2n), f (n_task)."""
+def controller(packed):
+    """(``pycoop._abi.Controller``, its memory): a controller initialised by the runtime from
+    ``packed`` (``pycoop._pack.pack``'s structs); keep the memory alive while it is used."""
+    lib = _abi.runtime()
+    ctrl = _abi.Controller()
+    memory = np.zeros(lib.pycoop_controller_memory_size(packed.library.table))
+    status = lib.pycoop_controller_init(ctypes.byref(ctrl), ctypes.byref(packed.controller), _abi.as_pointer(memory),
+                                        memory.size)
+    if status:
+        raise RuntimeError(f"pycoop_controller_init: {_abi.status_message(status)}")
+    return ctrl, memory
+
+
+def controller_samples(ctrl, q, dq, f, count):
+    """ns of each of ``count`` controller steps (``pycoop_bench_controller``) of ``ctrl`` (a
+    controller from :func:`controller`) at the fixed measurement q, q̇ (2n), f (n_task)."""
     q, dq, f = (np.ascontiguousarray(v, dtype=float) for v in (q, dq, f))
     samples = np.zeros(int(count))
-    status = library().pycoop_bench_controller(ctypes.byref(controller), _abi.as_pointer(q), _abi.as_pointer(dq),
+    status = library().pycoop_bench_controller(ctypes.byref(ctrl), _abi.as_pointer(q), _abi.as_pointer(dq),
                                                _abi.as_pointer(f), samples.size, _abi.as_pointer(samples))
     if status:
         raise RuntimeError(f"pycoop_bench_controller: {_abi.status_message(status)}")

@@ -13,21 +13,19 @@ Figures (ns unless the key says ms; medians over repeats, ratios within the run)
 - machine instructions per tick (callgrind, :mod:`pycoop.benchmarks.instructions`);
 - Pinocchio's per-arm terms of both arms from Python.
 """
-import ctypes
 import os
 import platform
 import time
 
 import numpy as np
 
-from .. import _abi
 from .._pack import initial_state, pack
 from ..model import Model
 from ..reference_loop import simulate_reference
 from ..scenario import load_scenario
 from ..simulation import simulate
 from . import instructions
-from ._native import controller_samples, kernel_c_loop_ns
+from ._native import controller, controller_samples, kernel_c_loop_ns
 from .engines import available, install_hint, mujoco_step_sample
 from .mujoco_planar import mujoco_model, mujoco_step_ns
 from .pinocchio_planar import pinocchio_terms_ns
@@ -93,13 +91,7 @@ def planar_benchmarks(repeats=7):
     # the controller step in C (per-step samples) at the start, arm b closed, a 10 N squeeze
     scenario = load_scenario(PLANAR)
     packed = pack(scenario, library)
-    lib = _abi.runtime()
-    ctrl = _abi.Controller()
-    memory = np.zeros(lib.pycoop_controller_memory_size(library.table))
-    status = lib.pycoop_controller_init(ctypes.byref(ctrl), ctypes.byref(packed.controller), _abi.as_pointer(memory),
-                                        memory.size)
-    if status:
-        raise RuntimeError(f"pycoop_controller_init: {_abi.status_message(status)}")
+    ctrl, _memory = controller(packed)
     x0 = initial_state(scenario, library)
     qfull = np.concatenate([x0[:3], model.dependent(x0[:3])])
     samples = controller_samples(ctrl, qfull, np.zeros(6), np.array([10.0, 10.0, 0.0]), 20000)[1000:]

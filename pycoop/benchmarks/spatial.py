@@ -44,7 +44,7 @@ from ..model import Model
 from ..scenario import load_scenario
 from ..simulation import simulate
 from ..spatial import model_library_for
-from ._native import controller_samples, kernel_c_loop_ns
+from ._native import controller, controller_samples, kernel_c_loop_ns
 from .engines import available, install_hint, mujoco_step_sample
 from .mujoco_spatial import mujoco_free_fall, mujoco_spatial_step_ns
 from .scenarios import spatial_inputs, spatial_scenario
@@ -67,16 +67,6 @@ def _bench_kernels(library, values, repeats, iterations):
         samples = [kernel_c_loop_ns(kernel, iterations, name) for _ in range(repeats)]
         rows[name] = {"instructions": int(library.functions[name]["instructions"]), "c_loop_ns": median(samples)}
     return rows
-
-
-def _controller(lib, packed):
-    ctrl = _abi.Controller()
-    memory = np.zeros(lib.pycoop_controller_memory_size(packed.library.table))
-    status = lib.pycoop_controller_init(ctypes.byref(ctrl), ctypes.byref(packed.controller), _abi.as_pointer(memory),
-                                        memory.size)
-    if status:
-        raise RuntimeError(f"pycoop_controller_init: {_abi.status_message(status)}")
-    return ctrl, memory
 
 
 def _newton_counts(model, run, packed, scenario):
@@ -172,7 +162,7 @@ def _plant_calls(lib, packed, model, run, scenario, repeats):
 
 
 def _run_c_loop(lib, packed, x0, qc0, steps):
-    ctrl, memory = _controller(lib, packed)
+    ctrl, memory = controller(packed)
     trace, done = _abi.Trace(), ctypes.c_long()
     x, qc = np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(qc0, dtype=float)
     start = time.perf_counter_ns()
@@ -263,7 +253,7 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
                                                        repeats, number)
 
     # the controller step, sampled per step in C, at the start's measurement (time advancing)
-    ctrl, _memory = _controller(lib, packed)
+    ctrl, _memory = controller(packed)
     x0 = np.ascontiguousarray(initial_state(scenario, library))
     qc0 = np.ascontiguousarray(closure_start(scenario, library))
     q_full, dq_full, f = np.concatenate([x0[:model.n], qc0]), np.zeros(2 * model.n), np.zeros(model.n_task)
