@@ -85,8 +85,6 @@ class Model:
         m = self.library.manifest
         self.n, self.n_task = int(m["n_joints"]), int(m["n_task"])
         self.singular_tolerance = float(m["singular_tolerance"])
-        #: whether the library's kernels take arm b's joints from the runtime's Newton (its manifest)
-        self.iterative = bool(m["closure_iterative"])
         #: how arm b's joints are found: the kernels' closed form or Newton from a warm start
         self.closure = NEWTON if self.mechanism.has("newton_closure") else CLOSED_FORM
         self.kin_names = tuple(m["kin_names"])

@@ -2,7 +2,7 @@
 
 The same C controller that ``pycoop.simulate`` runs (:class:`pycoop.Controller`, i.e. the
 runtime's ``pycoop_controller_step``) closes the loop on MuJoCo's physics of the same two arms and
-object: the MJCF of :func:`pycoop.baselines_spatial.mjcf_from_spatial` (one body per moving link
+object: the MJCF of :func:`pycoop.mjcf.mjcf_from_spatial` (one body per moving link
 with its merged inertial, the object a free body, two ``weld`` equalities at the grasps, contacts
 off), started from its keyframe ``start``. Our own plant (closed-chain dynamics, rigid grasps,
 RK4) is not used.
@@ -45,6 +45,7 @@ from ._abi import wrap_angles
 from .controller import Controller, ControllerError
 from .errors import SingularConfigurationError
 from .limits import tick_count
+from .mjcf import ARM_NAMES, mjcf_from_spatial, mujoco_spatial_model, require_spatial, reset_start
 from .model import pack_theta
 from .scenario import load_scenario
 from .simulation import SimResult
@@ -87,9 +88,8 @@ class MujocoPlant:
 
     def __init__(self, scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_solimp=None, model=None):
         mujoco = require_mujoco()
-        from .baselines_spatial import ARM_NAMES, _require_spatial, mjcf_from_spatial, mujoco_spatial_model
         self.scenario = scenario = with_starts(scenario)
-        _require_spatial(scenario)
+        require_spatial(scenario)
         if int(substeps) != substeps or substeps < 1:
             raise ValueError(f"substeps: expected a positive integer, got {substeps!r}")
         self.substeps = int(substeps)
@@ -119,7 +119,6 @@ class MujocoPlant:
     def reset(self):
         """Back to the keyframe ``start``, zero applied force, kinematics and forces computed."""
         import mujoco
-        from .baselines_spatial import reset_start
         reset_start(self.m, self.d)
         self.d.qfrc_applied[:] = 0.0
         mujoco.mj_forward(self.m, self.d)

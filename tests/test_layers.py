@@ -41,8 +41,7 @@ BENCHMARKS = ("bench", "bench_experiment", "bench_instructions", "bench_spatial"
 #: imports that other work on the package changes: the runtime binding's pair of modules, which
 #: import each other (and the package, for its version); the MuJoCo plant's use of the MuJoCo
 #: baseline's model builder; the sweeps' re-export of their executor benchmark
-PENDING = {("_abi", "_library"), ("_library", "_abi"), ("_abi", "__init__"), ("mujoco_plant", "baselines_spatial"),
-           ("sweep", "sweep.benchmark")}
+PENDING = {("_abi", "_library"), ("_library", "_abi"), ("_abi", "__init__")}
 #: project modules that import an optional package at their top (viser): imported where used
 OPTIONAL_MODULES = ("viewer",)
 #: the modules that may import a benchmark: the command line's registry and its bench command

@@ -33,7 +33,7 @@ def _data_at(model, state):
 
 def test_model_is_spatial_with_the_contract_dimensions(spatial_model):
     m = spatial_model
-    assert (m.n, m.n_task, m.iterative) == (6, 6, True)
+    assert (m.n, m.n_task, m.closure.kernels_close) == (6, 6, False)
     assert len(m.kin_names) == 219 and len(m.theta_names) == 127
     assert m.theta_names[:10] == ("a.link1.m", "a.link1.mcx", "a.link1.mcy", "a.link1.mcz", "a.link1.Ixx",
                                   "a.link1.Ixy", "a.link1.Iyy", "a.link1.Ixz", "a.link1.Iyz", "a.link1.Izz")
