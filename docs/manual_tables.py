@@ -1,9 +1,12 @@
-"""The manual's generated tables: the kin/Θ layouts and the kernel signatures, from the code.
+"""The manual's generated tables: the scenario keys, the kin/Θ layouts and the kernel signatures,
+from the code.
 
     python docs/manual_tables.py [--spatial-manifest FILE] [--write]
 
 renders every table between the markers ``<!-- table: NAME -->`` and ``<!-- end table -->`` of
-docs/model-layout.md and docs/kernels.md: the layouts from ``pycoop.layout`` (the built-in
+docs/scenarios.md, docs/model-layout.md and docs/kernels.md: the scenario keys from the schemas
+the scenarios are validated with (``Scenario.schema`` of the built-in ``seed`` and ``dual-ur5``:
+every planar key, then the spatial keys that differ), the layouts from ``pycoop.layout`` (the built-in
 planar model) and ``pycoop.urdf.kin_names()`` / ``theta_names()`` (spatial), the kernel
 signatures from ``generated/planar/manifest.json`` and a spatial model's manifest (a generated
 model's folder, e.g. ``pycoop generate SCENARIO`` prints it). Without ``--write`` it prints the
@@ -17,7 +20,7 @@ from pathlib import Path
 
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
-PAGES = ("model-layout.md", "kernels.md")
+PAGES = ("scenarios.md", "model-layout.md", "kernels.md")
 _BLOCK = re.compile(r"(<!-- table: ([a-z_]+) -->\n)(.*?)(<!-- end table -->)", re.S)
 
 # -- meanings of the layout entries (the names themselves come from the code) ----------------
@@ -112,6 +115,51 @@ def _layout(names, meaning):
         yield f"| {i} | `{name}` | {text} | {unit} |"
 
 
+# -- scenario keys -----------------------------------------------------------------------------
+
+#: how the schema's sections are written in a scenario file
+_SECTION = {"arm": "`[[arms]]`", "link": "`[[arms.links]]`"}
+
+
+def _cell(text):
+    """``text`` in a Markdown table cell (its bars escaped)."""
+    return text.replace("|", "\\|")
+
+
+def _default(value):
+    if isinstance(value, (list, tuple)):
+        return str(list(value))
+    if isinstance(value, (str, int, float)):
+        return str(value)
+    return "required"    # the schema's marker of a key without a default
+
+
+def _keys(schema, keep=lambda section, key: True):
+    """The rows of a key table: section, key, default, meaning (the schema's doc, with its unit)."""
+    yield "| section | key | default | meaning |"
+    yield "|---|---|---|---|"
+    for section, specs in schema.items():
+        first = True
+        for key, spec in specs.items():
+            if not keep(section, key):
+                continue
+            label = _SECTION.get(section, f"`{section}`") if first else ""
+            first = False
+            yield f"| {label} | `{key}` | {_cell(_default(spec['default']))} | {_cell(spec['doc'])} |"
+
+
+def scenario_tables():
+    """{"planar_keys", "spatial_keys"}: every key of the planar schema, and the keys of the spatial
+    schema that it adds or that differ from the planar one."""
+    import pycoop
+    planar = pycoop.load_scenario("seed").schema
+    spatial = pycoop.load_scenario("dual-ur5").schema
+    comparable = lambda spec: dict(spec, default=_default(spec["default"]))
+    differs = lambda section, key: (key not in planar.get(section, {})
+                                    or comparable(planar[section][key]) != comparable(spatial[section][key]))
+    return {"planar_keys": list(_keys(planar)), "spatial_keys": list(_keys(spatial, differs))}
+
+
 # -- kernel signatures -------------------------------------------------------------------------
 
 def _shape(port):
@@ -143,6 +191,7 @@ def tables(spatial_manifest=None):
         "spatial_kin": list(_layout(urdf.kin_names(), _spatial_kin_meaning)),
         "spatial_theta": list(_layout(urdf.theta_names(), _spatial_theta_meaning)),
         "planar_kernels": list(_signatures(planar_manifest())),
+        **scenario_tables(),
     }
     if spatial_manifest is not None:
         out["spatial_kernels"] = list(_signatures(spatial_manifest))

@@ -1,5 +1,6 @@
-"""The manual in docs/: its generated tables agree with the code, every port of every kernel is
-explained, every relative link resolves, and the code cites pages of this repository."""
+"""The manual in docs/: its generated tables (the scenario keys, the layouts, the kernels) agree
+with the code, every port of every kernel is explained, every relative link resolves, and the code
+cites pages of this repository."""
 import importlib.util
 import re
 from pathlib import Path
@@ -34,6 +35,19 @@ def test_layout_and_planar_kernel_tables_match_the_code():
     assert _stale(rendered) == [], "run python docs/manual_tables.py --write"
 
 
+def test_scenario_key_tables_cover_both_schemas():
+    import pycoop
+    rendered = _tables_module().tables()
+    planar, spatial = pycoop.load_scenario("seed").schema, pycoop.load_scenario("dual-ur5").schema
+    rows = lambda name: [r for r in rendered[name][2:]]
+    # one row per planar key; the spatial table has the URDF keys and not the planar links'
+    assert len(rows("planar_keys")) == sum(len(keys) for keys in planar.values())
+    spatial_keys = {r.split("|")[2].strip() for r in rows("spatial_keys")}
+    assert {"`urdf`", "`tip_link`", "`harmonics`", "`start`"} <= spatial_keys
+    assert "`length`" not in spatial_keys and "`elbow`" not in spatial_keys
+    assert len(rows("spatial_keys")) < sum(len(keys) for keys in spatial.values())
+
+
 def test_spatial_kernel_table_matches_a_generated_model(spatial_model):
     rendered = {"spatial_kernels": _tables_module().tables(spatial_model.library.manifest)["spatial_kernels"]}
     assert _stale(rendered) == [], "run python docs/manual_tables.py --spatial-manifest MANIFEST --write"
@@ -56,7 +70,7 @@ def test_every_kernel_port_is_explained():
 
 
 def _pages():
-    return [ROOT / "README.md", *sorted(DOCS.glob("*.md"))]
+    return [ROOT / "README.md", ROOT / "CHANGELOG.md", *sorted(DOCS.glob("*.md"))]
 
 
 @pytest.mark.parametrize("page", _pages(), ids=lambda p: p.name)
@@ -72,10 +86,23 @@ def test_relative_links_resolve(page):
     assert missing == []
 
 
+def _site_copies():
+    """{page: the file outside docs/ it includes for the site} (readme.md, changelog.md)."""
+    copies = {}
+    for page in DOCS.glob("*.md"):
+        m = re.search(r"^```\{include\} (\S+)$", page.read_text(encoding="utf-8"), re.M)
+        if m:
+            copies[page.name] = m.group(1)
+    return copies
+
+
 def test_index_lists_every_page():
     index = (DOCS / "index.md").read_text(encoding="utf-8")
+    copies = _site_copies()
+    assert copies == {"readme.md": "../README.md", "changelog.md": "../CHANGELOG.md"}
+    # a site copy is listed by the file it includes
     pages = {p.name for p in DOCS.glob("*.md")} - {"index.md"}
-    assert {p for p in pages if f"({p})" not in index} == set()
+    assert {p for p in pages if f"({copies.get(p, p)})" not in index} == set()
 
 
 def test_code_cites_the_manual_not_internal_notes():

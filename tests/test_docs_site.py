@@ -45,7 +45,7 @@ def test_cli_reference_has_every_command_help(site):
     assert len(commands) >= 10
     for command in commands:
         assert f'id="cli-pycoop-{command}"' in html, command
-    assert "--duration" in html and "usage: pycoop simulate" in html
+    assert "--no-figures" in html and "usage: pycoop simulate" in html
 
 
 def test_navigation_follows_the_index(site):
