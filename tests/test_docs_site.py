@@ -17,10 +17,14 @@ pytest.importorskip("furo", reason="the site needs the docs extra: pip install \
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
     out = tmp_path_factory.mktemp("site")
-    run = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+    # sphinx-build's own entry point, in a process that then says whether CasADi was imported
+    build = ("import sys; from sphinx.cmd.build import main; code = main(sys.argv[1:]); "
+             "print('casadi' in sys.modules); sys.exit(code)")
+    run = subprocess.run([sys.executable, "-c", build, "-W", "--keep-going", "-q", "-b", "html",
                           str(ROOT / "docs"), str(out)], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     assert run.stderr == "", run.stderr      # -q prints warnings only
+    assert run.stdout.strip() == "False"     # autodoc imports pycoop, which imports no CasADi
     return out
 
 
