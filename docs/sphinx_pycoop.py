@@ -22,8 +22,8 @@ from sphinx.util.docutils import SphinxDirective
 SITE_COPIES = {"../README.md": "readme.md", "../CHANGELOG.md": "changelog.md"}
 _LITERAL = re.compile(r"(``.*?``)")
 _LINK = re.compile(r"\]\(([a-z0-9][a-z0-9_-]*)\.md\)")
-#: the width of the rendered ``--help`` text, in characters
-HELP_WIDTH = 100
+#: the width of the rendered ``--help`` text, in characters (what the theme shows unscrolled)
+HELP_WIDTH = 86
 
 
 def page_links(text):
