@@ -13,7 +13,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNNABLE = {"python": "python", "c": "c", "sh": "shell", "bash": "shell", "console": "console"}
-_FENCE = re.compile(r"^```(\w*)\n(.*?)^```\n", re.S | re.M)
+#: a fenced block: its word (a language, or a MyST directive such as {include}), the rest of its
+#: opening line, its code
+_FENCE = re.compile(r"^```([\w{}-]*)[^\n]*\n(.*?)^```[ \t]*$", re.S | re.M)
 _MARKER = re.compile(r"<!-- not run(?: `([^`]+)`)?:(.*?)-->\s*$")
 
 
