@@ -57,7 +57,8 @@ def pack(scenario, library=None):
                          else [c["adaptation_gain"]] * len(c["adapt"])))
     arrays = {
         "kin": pack_kin(scenario, library),
-        "theta0": pack_theta(scenario, est["object_mass"], est["object_inertia"], est["arm_scale"], library),
+        "theta0": pack_theta(scenario, est["object_mass"], est["object_inertia"], est["arm_scale"], library,
+                             est.get("object_com")),
         "adaptation_gain": np.array([per_entry.get(nm, 0.0) for nm in names]),
         "theta": pack_theta(scenario, library=library),
     }

@@ -122,7 +122,7 @@ def mjcf_from_spatial(scenario, model=None, weld_solref=None):
     start[:3, :3], start[:3, 3] = rotation, position
     lines.append(f'    <body name="object" {_frame(start)}>')
     lines.append('      <freejoint name="object"/>')
-    lines.append(f'      <inertial pos="0 0 0" mass="{_f(scenario.object_mass)}" '
+    lines.append(f'      <inertial pos="{_v(*scenario.object_com)}" mass="{_f(scenario.object_mass)}" '
                  f'fullinertia="{_v(*scenario.object_inertia)}"/>')
     for name, arm in zip(ARM_NAMES, scenario.arms):
         lines.append(f'      <site name="{name}_grasp" {_frame(pose_matrix(arm.grasp, "grasp"))}/>')

@@ -203,11 +203,12 @@ def pack_kin(scenario, library=None):
     return layout.pack_kin(scenario, library)
 
 
-def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, library=None):
-    """Θ of a scenario (true values unless overridden; see ``layout`` / ``pycoop.spatial``)."""
+def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, library=None, object_com=None):
+    """Θ of a scenario (true values unless overridden; see ``layout`` / ``pycoop.spatial``;
+    ``object_com``: spatial only)."""
     if scenario.kind == "spatial":
         from . import spatial
-        return spatial.pack_theta(scenario, object_mass, object_inertia, arm_scale)
+        return spatial.pack_theta(scenario, object_mass, object_inertia, arm_scale, object_com)
     return layout.pack_theta(scenario, object_mass, object_inertia, arm_scale, library)
 
 
@@ -410,8 +411,9 @@ def regressor(model, data, q, dq, dqr, ddqr):
 
 def object_state(model, data, q, dq):
     """Object pose and velocity from arm a's joints: planar ((x, y, φ), its rate); spatial
-    ((position (3), rotation (3×3)), twist (v of the COM, ω; world axes)); with q, dq of shape
-    (k, n), each with a leading dimension k."""
+    ((position (3), rotation (3×3)), twist (v, ω; world axes)) of the object frame (its origin, not
+    the COM where ``[object] com`` is not 0); with q, dq of shape (k, n), each with a leading
+    dimension k."""
     if _batched(model, q):
         return _object_state_batch(model, data, q, dq)
     q, dq = _q(model, q, dq)

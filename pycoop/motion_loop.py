@@ -233,7 +233,8 @@ def estimate_theta(scenario, which="initial"):
     if which == "true":
         return model.theta()
     est = sc.sections["estimates"]
-    return pack_theta(sc, est["object_mass"], est["object_inertia"], est["arm_scale"], model.library)
+    return pack_theta(sc, est["object_mass"], est["object_inertia"], est["arm_scale"], model.library,
+                      est.get("object_com"))
 
 
 def path_times(scenario, points=24):

@@ -30,8 +30,9 @@ M q̈ + c = τ + qfrc_constraint and ours is M q̈ + c + J_iᵀ F_i = τ, and wi
 off the only constraint rows touching arm i's joints are weld i's, so
 J_iᵀ F_i = −(efc_Jᵀ efc_force) over weld i's rows and arm i's dofs, with J_i the geometric Jacobian
 (``mj_jacSite``, world axes) of the site ``{a,b}_ee``: F_i = −J_i⁻ᵀ (that generalized force).
-Then D_iᵀF_i = (f_i, m_i + r_i × f_i) with r_i from the object's COM to the tip site, and
-f = ½ R̃ᵀ (D_aᵀF_a − D_bᵀF_b) in the object frame (R_o the object body's rotation).
+Then D_iᵀF_i = (f_i, m_i + r_i × f_i) with r_i from the object frame's origin (the object body's
+frame; its COM sits at ``[object] com`` in it) to the tip site, and f = ½ R̃ᵀ (D_aᵀF_a − D_bᵀF_b) in
+the object frame (R_o the object body's rotation).
 """
 import math
 import sys
@@ -209,31 +210,31 @@ def grasp_wrenches(plant, efc_force=None):
     return out
 
 
-def _at_com(plant, F):
-    """D_iᵀF_i for both arms (2, 6): each wrench moved from its tip site to the object's COM."""
+def _at_origin(plant, F):
+    """D_iᵀF_i for both arms (2, 6): each wrench moved from its tip site to the object frame's origin."""
     d = plant.d
-    com = d.xipos[plant.object]
+    origin = d.xpos[plant.object]
     out = np.array(F, float)
     for arm in (0, 1):
-        r = d.site_xpos[plant.ee[arm]] - com
+        r = d.site_xpos[plant.ee[arm]] - origin
         out[arm, 3:] += np.cross(r, out[arm, :3])
     return out
 
 
 def internal_wrench(plant, F=None):
-    """f = ½ R̃ᵀ (D_aᵀF_a − D_bᵀF_b) (6: object frame, at the COM; N, N m) from MuJoCo's welds
+    """f = ½ R̃ᵀ (D_aᵀF_a − D_bᵀF_b) (6: object frame, at its origin; N, N m) from MuJoCo's welds
     (``F``: :func:`grasp_wrenches`, computed if not given)."""
     F = grasp_wrenches(plant) if F is None else F
-    com = _at_com(plant, F)
+    moved = _at_origin(plant, F)
     rot = plant.d.xmat[plant.object].reshape(3, 3)
-    diff = 0.5 * (com[0] - com[1])
+    diff = 0.5 * (moved[0] - moved[1])
     return np.concatenate([rot.T @ diff[:3], rot.T @ diff[3:]])
 
 
 def object_wrench(plant, efc_force=None):
-    """The welds' total wrench on the object at its COM, world axes (6: N, N m), from the
-    object's side of the constraint rows (free joint: linear dofs in world axes, angular in body
-    axes). Rigidly welded it equals D_aᵀF_a + D_bᵀF_b (a consistency check of :func:`grasp_wrenches`)."""
+    """The welds' total wrench on the object at its frame's origin, world axes (6: N, N m), from
+    the object's side of the constraint rows (free joint at the body's frame: linear dofs in world
+    axes, angular in body axes). Rigidly welded it equals D_aᵀF_a + D_bᵀF_b (a consistency check of :func:`grasp_wrenches`)."""
     total = sum(_weld_generalized(plant, arm, efc_force)[plant.object_dofs] for arm in (0, 1))
     rot = plant.d.xmat[plant.object].reshape(3, 3)
     return np.concatenate([total[:3], rot @ total[3:]])

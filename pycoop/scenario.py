@@ -170,6 +170,8 @@ class Scenario:
     #: spatial: the ``[estimates]`` keys given as "auto" (their value in ``sections`` is the
     #: one ``pycoop.spatial.resolve_estimates`` derived from ``[object]``)
     auto_estimates: tuple = ()
+    #: spatial: ``[object] com``, the centre of mass in the object frame (m)
+    object_com: tuple = (0.0, 0.0, 0.0)
 
     def get(self, section, key):
         return self.sections[section][key]
@@ -209,6 +211,7 @@ class Scenario:
         raw = {"world": {"gravity": list(self.gravity)},
                "object": {"mass": self.object_mass, "inertia": copy.deepcopy(self.object_inertia)}}
         if self.kind == "spatial":
+            raw["object"]["com"] = list(self.object_com)
             raw["arms"] = [{k: list(v) if isinstance(v, tuple) else v for k, v in vars(a).items()}
                            for a in self.arms]
             for i in self.auto_starts:
@@ -393,7 +396,7 @@ def _build_spatial(raw, name, source, base_dir):
     if "object" not in raw:
         raise ScenarioError(f"{source}: missing table [object]")
     obj = table("object", "object")
-    urdf.object_theta(obj["mass"], obj["inertia"], f"{source}: object")
+    urdf.object_theta(obj["mass"], obj["inertia"], f"{source}: object", obj["com"])
     arms_raw = _two_arms(raw, source)
     arms = []
     for i, arm_raw in enumerate(arms_raw):
@@ -404,11 +407,12 @@ def _build_spatial(raw, name, source, base_dir):
     placed = spatial.build_arms(arms, base_dir or ".", source)
     sections = {s: _table(raw.get(s, {}), s, s, source, "spatial") for s in EXPERIMENT}
     auto_estimates = tuple(k for k, v in sections["estimates"].items() if v == AUTO)
-    sections["estimates"] = spatial.resolve_estimates(sections["estimates"], obj["mass"], obj["inertia"])
+    sections["estimates"] = spatial.resolve_estimates(sections["estimates"], obj["mass"], obj["inertia"],
+                                                      obj["com"])
     _check_control(sections["control"], tuple(urdf.theta_names()), source)
     scenario = Scenario(name, source, world["gravity"], tuple(a for a, _ in placed), obj["mass"], obj["inertia"],
                         sections, "spatial", tuple(c for _, c in placed), str(base_dir), obj["start"],
-                        auto_estimates=auto_estimates)
+                        auto_estimates=auto_estimates, object_com=tuple(obj["com"]))
     if obj["start"] != AUTO or any(a.start == AUTO for a in scenario.arms):
         from .placement import with_chosen_starts
         scenario = with_chosen_starts(scenario)

@@ -2,7 +2,8 @@
 
 A scenario is spatial when its ``[[arms]]`` name URDF files (``urdf``, ``base_link``,
 ``tip_link``, ``base``, ``grasp``, ``start``); ``[world] gravity`` then has 3 numbers and
-``[object] inertia`` 6 (``[ixx, iyy, izz, ixy, ixz, iyz]`` about the COM, object axes). The
+``[object] inertia`` 6 (``[ixx, iyy, izz, ixy, ixz, iyz]`` about the COM, object axes), with the
+COM at ``[object] com`` in the object frame (where the grasps and the path are given). The
 experiment sections have the planar keys with 6 channels per wrench and per arm, and the
 trajectory is the SE(3) path of ``symbolic/spatial_path.py`` (starting at the object's pose at
 arm a's ``start``). Parsing reads the URDF chains (``pycoop.urdf``) and loads no library.
@@ -29,6 +30,8 @@ PATH_NAMES = ("start_x", "start_y", "start_z", "roll", "pitch", "yaw", "radius",
               "amplitude_x", "amplitude_y", "amplitude_z", "harmonic_x", "harmonic_y", "harmonic_z")
 #: an "auto" initial estimate of the object's mass and inertia: this × the object's own
 ESTIMATE_FACTOR = 1.25
+#: adapted by default: the mass and the inertia about the object frame; the first moment m·c
+#: (``object.mcx``, ``object.mcy``, ``object.mcz``) is adapted when ``control.adapt`` lists it
 _OBJECT_ADAPT = ["object.m", "object.Ixx", "object.Ixy", "object.Iyy", "object.Ixz", "object.Iyz", "object.Izz"]
 
 
@@ -50,6 +53,8 @@ def _spatial_schema():
     schema["object"] = {
         "mass": _k(REQUIRED, "real", "pos", "kg"),
         "inertia": _k(REQUIRED, "vec6", None, "ixx iyy izz ixy ixz iyz about the COM, object axes, kg m^2"),
+        "com": _k([0.0, 0.0, 0.0], "vec3", None, "the centre of mass in the object frame (where the grasps and "
+                  "the path are given), m"),
         "start": _k(AUTO, "vec6", None, "the object's pose at t = 0, x y z (m) roll pitch yaw (rad), from which "
                     "both arms' starts are chosen; auto: the pose at arms[0].start"),
     }
@@ -64,7 +69,8 @@ def _spatial_schema():
     control["object_disturbance_bound"] = six(control["object_disturbance_bound"])
     control["adapt"] = dict(control["adapt"], default=list(_OBJECT_ADAPT))
     schema["trajectory"] = {
-        "radius": _k(0.05, "real", "nonneg", "r of the ellipse x²/2 + y² = r² the COM leaves its start on, m"),
+        "radius": _k(0.05, "real", "nonneg", "r of the ellipse x²/2 + y² = r² the object frame's origin leaves "
+                     "its start on, m"),
         "height": _k(0.02, "real", None, "h: the curve's z excursion h sin(2s), m"),
         "period": _k(6.0, "real", "pos", "s"),
         "amplitude": _k([0.15, 0.15, 0.15], "vec3", None, "rotation amplitude about the object's x, y, z axes, rad "
@@ -85,15 +91,22 @@ def _spatial_schema():
     schema["estimates"]["object_inertia"] = _k(AUTO, "vec6", None,
                                                "initial estimate of the object's inertia (as [object] inertia), kg m^2; "
                                                f"auto: {ESTIMATE_FACTOR:g} × [object] inertia")
+    schema["estimates"]["object_com"] = _k(AUTO, "vec3", None, "initial estimate of the object's centre of mass "
+                                           "(as [object] com), m; auto: [object] com, so that the auto estimate "
+                                           f"is {ESTIMATE_FACTOR:g} × the object's 10 parameters")
     return schema
 
 
-def resolve_estimates(estimates, mass, inertia):
+def resolve_estimates(estimates, mass, inertia, com=(0.0, 0.0, 0.0)):
     """``[estimates]`` with an "auto" object mass or inertia replaced by ESTIMATE_FACTOR × the
     object's own (a start off by a known amount, which the adaptation visibly corrects, and close
-    enough that the arms stay on their path while it does; set your best estimate for a robot)."""
+    enough that the arms stay on their path while it does; set your best estimate for a robot) and
+    an "auto" COM by the object's own (so Θ̂₀'s object block is ESTIMATE_FACTOR × Θ's; a COM that is
+    not known is better given as 0, the object frame, with ``object.mcx`` … adapted)."""
     from .scenario import AUTO
     out = dict(estimates)
+    if out["object_com"] == AUTO:
+        out["object_com"] = tuple(float(v) for v in com)
     if out["object_mass"] == AUTO:
         out["object_mass"] = ESTIMATE_FACTOR * float(mass)
     if out["object_inertia"] == AUTO:
@@ -148,12 +161,14 @@ def pack_kin(scenario):
     return np.concatenate(blocks)
 
 
-def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0):
-    """Θ (127): per arm and link Pinocchio's 10 dynamic parameters (× arm_scale), then the object."""
+def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, object_com=None):
+    """Θ (130): per arm and link Pinocchio's 10 dynamic parameters (× arm_scale), then the object's
+    about its frame (``urdf.object_theta``)."""
     mass = scenario.object_mass if object_mass is None else object_mass
     inertia = scenario.object_inertia if object_inertia is None else object_inertia
+    com = scenario.object_com if object_com is None else object_com
     arms = [arm_scale * urdf.arm_theta(chain) for chain in scenario.chains]
-    return np.concatenate(arms + [urdf.object_theta(mass, inertia, f"{scenario.source}: object")])
+    return np.concatenate(arms + [urdf.object_theta(mass, inertia, f"{scenario.source}: object", com)])
 
 
 def rpy(rotation):

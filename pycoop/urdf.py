@@ -58,7 +58,6 @@ TASK_DIM = 6
 _MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 _FRAME_FIELDS = ("x", "y", "z", "R00", "R01", "R02", "R10", "R11", "R12", "R20", "R21", "R22")
 _LINK_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
-_OBJECT_FIELDS = ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 _INERTIA_ATTRS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 _TAGS = ("a", "b")
 _PHYSICAL_RTOL = 1e-9   # slack of the semi-definite and triangle tests, relative to the largest moment
@@ -537,8 +536,9 @@ def arm_theta(chain):
     return np.concatenate([link.dynamic_parameters() for link in chain.links])
 
 
-def object_theta(mass, inertia, where="object"):
-    """The object's block of Θ from the scenario's values.
+def object_theta(mass, inertia, where="object", com=(0.0, 0.0, 0.0)):
+    """The object's block of Θ from the scenario's values: Pinocchio's 10 dynamic parameters about
+    the object frame's origin, as a link's (``ChainLink.dynamic_parameters``).
 
     Parameters
     ----------
@@ -549,11 +549,14 @@ def object_theta(mass, inertia, where="object"):
         ``[ixx, iyy, izz, ixy, ixz, iyz]``, kg m².
     where : str
         The scenario context for messages.
+    com : sequence of 3 float
+        The centre of mass c in the object frame, m.
 
     Returns
     -------
-    ndarray, shape (7,)
-        ``m, Ixx, Ixy, Iyy, Ixz, Iyz, Izz``.
+    ndarray, shape (10,)
+        ``m, mcx, mcy, mcz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz``, the inertia moved to the frame's origin
+        by the parallel-axis theorem, I_O = I_c + m(cᵀc·1 − ccᵀ).
     """
     m = float(mass)
     if not (math.isfinite(m) and m > 0):
@@ -562,13 +565,19 @@ def object_theta(mass, inertia, where="object"):
     if i.shape != (6,) or not np.all(np.isfinite(i)):
         raise ScenarioError(f"{where}: inertia {inertia!r}; expected 6 finite numbers "
                             "[ixx, iyy, izz, ixy, ixz, iyz] in kg m^2")
+    c = np.asarray(com, dtype=np.float64)
+    if c.shape != (3,) or not np.all(np.isfinite(c)):
+        raise ScenarioError(f"{where}: com {com!r}; expected 3 finite numbers [x, y, z] in m (the centre "
+                            "of mass in the object frame)")
     ixx, iyy, izz, ixy, ixz, iyz = i
-    problem = _unphysical(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+    about_com = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    problem = _unphysical(about_com)
     if problem:
         raise ScenarioError(f"{where}: inertia {i.tolist()} is not physical ({problem}); expected a "
                             "positive semi-definite tensor whose principal moments satisfy the triangle "
                             "inequality")
-    return np.array([m, ixx, ixy, iyy, ixz, iyz, izz])
+    o = about_com + m * (c @ c * np.eye(3) - np.outer(c, c))
+    return np.array([m, *(m * c), o[0, 0], o[0, 1], o[1, 1], o[0, 2], o[1, 2], o[2, 2]])
 
 
 def kin_names():
@@ -581,7 +590,7 @@ def kin_names():
 
 
 def theta_names():
-    """Names of the 127 Θ entries, in order (docs/model-layout.md)."""
+    """Names of the 130 Θ entries, in order (docs/model-layout.md)."""
     names = [f"{tag}.link{k}.{field}" for tag in _TAGS for k in range(1, TASK_DIM + 1)
              for field in _LINK_FIELDS]
-    return names + [f"object.{field}" for field in _OBJECT_FIELDS]
+    return names + [f"object.{field}" for field in _LINK_FIELDS]

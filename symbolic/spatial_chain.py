@@ -41,7 +41,7 @@ _PARTS = ("base",) + tuple(f"joint{k}" for k in range(1, N_JOINTS + 1)) + ("tip"
 #: its URDF chain's own geometry, folded into the kernels as constants (``folded_kin``).
 N_ORIGINS = 12 * (N_JOINTS + 1)
 _LINK_KEYS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
-_OBJECT_KEYS = ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+_OBJECT_KEYS = _LINK_KEYS
 
 
 def kin_names():
@@ -51,7 +51,7 @@ def kin_names():
 
 
 def theta_names():
-    """The 127 Θ names of docs/model-layout.md, in order."""
+    """The 130 Θ names of docs/model-layout.md, in order."""
     return tuple(f"{tag}.link{k}.{key}" for tag in ARMS for k in range(1, N_JOINTS + 1)
                  for key in _LINK_KEYS) + tuple(f"object.{key}" for key in _OBJECT_KEYS)
 
@@ -219,7 +219,7 @@ class SpatialClosedChain:
         # velocity maps
         self.D = tuple(so.grasp_matrix(r) for r in self.radii)
         self.Dinv = tuple(so.grasp_matrix_inverse(r) for r in self.radii)
-        # ẋ_o = V q̇, V = D_a⁻¹J_a: arm a's Jacobian of the object's centre (det V = det J_a);
+        # ẋ_o = V q̇, V = D_a⁻¹J_a: arm a's Jacobian of the object frame's origin (det V = det J_a);
         # D_bV, its Jacobian of grasp b's point p_o + r_b
         self.V = arm_a.jacobian(q, *fk[0], point=self.position)
         grasp_b_jacobian = arm_a.jacobian(q, *fk[0], point=self.position + self.radii[1])
@@ -239,7 +239,7 @@ class SpatialClosedChain:
         # the parts' dynamics
         self.Ma, self.Mb = arm_a.mass_matrix(q), arm_b.mass_matrix(qc)
         self.Mo = self.object.mass_matrix(self.rotation)
-        self.Go = self.object.gravity(self.gravity)
+        self.Go = self.object.gravity(self.rotation, self.gravity)
         self.Gt = ca.vertcat(arm_a.gravity_torque(q, self.gravity), arm_b.gravity_torque(qc, self.gravity))
         self.G = self.A.T @ self.Go + self.Gt
         # M_bT₁ and M_oV are kept: E's products, reused by H and by the grasp wrenches

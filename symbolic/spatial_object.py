@@ -1,15 +1,16 @@
 """The spatial rigid object: Newton–Euler terms, grasp maps D_i, D⁺, P and P⁺ on CasADi SX.
 
-Conventions (docs/conventions.md): the object's twist is ẋ_o = (v, ω), v the velocity of its centre of
-mass, world axes; r_i = R_o g_i is the world vector from the COM to grasp i. The grasp maps
-D_i = [[I, −[r_i]×], [0, I]] give the grasp frame's twist ẋ_i = D_i ẋ_o, and D_iᵀF_i is the
-wrench F_i moved to the COM.
+Conventions (docs/conventions.md): the object's twist is ẋ_o = (v, ω), v the velocity of the object
+frame's origin (where the grasps and the path are given; its centre of mass sits at c in that
+frame), world axes; r_i = R_o g_i is the world vector from the frame's origin to grasp i. The grasp
+maps D_i = [[I, −[r_i]×], [0, I]] give the grasp frame's twist ẋ_i = D_i ẋ_o, and D_iᵀF_i is the
+wrench F_i moved to the frame's origin.
 
 Choices, as in the planar model (rigid_object.py):
 - D⁺ = ½ [D_a⁻¹, D_b⁻¹]: each arm carries half of the object's wrench (a left inverse of
   D = [D_a; D_b], not the Moore–Penrose one, which would mix units of m and rad).
 - P = [D_a⁻ᵀ R̃; −D_b⁻ᵀ R̃], R̃ = blockdiag(R_o, R_o): f is the squeeze wrench in the object
-  frame, referred to the COM; arm a pushes with +f, arm b with −f, and f = P⁺F with
+  frame, referred to the frame's origin; arm a pushes with +f, arm b with −f, and f = P⁺F with
   P⁺ = ½ R̃ᵀ [D_aᵀ, −D_bᵀ] (P⁺P = I, P⁺D⁺ᵀ = 0).
 """
 from dataclasses import dataclass
@@ -22,7 +23,8 @@ __all__ = ["SpatialObject", "skew", "grasp_matrix", "grasp_matrix_inverse", "gra
            "grasp_acceleration", "generalized_inverse", "internal_basis", "internal_projector",
            "object_rotation", "N_OBJECT_PARAMETERS"]
 
-N_OBJECT_PARAMETERS = 7
+#: the object's Θ: Pinocchio's 10 dynamic parameters about its frame, as a link's
+N_OBJECT_PARAMETERS = 10
 
 
 def skew(r):
@@ -38,7 +40,8 @@ def _blocks(top_right):
 
 
 def grasp_matrix(r):
-    """D_i = [[I, −[r]×], [0, I]] (6×6) for the world vector r (m) from the COM to the grasp."""
+    """D_i = [[I, −[r]×], [0, I]] (6×6) for the world vector r (m) from the object frame's origin
+    to the grasp."""
     return _blocks(-skew(r))
 
 
@@ -85,50 +88,70 @@ def internal_projector(rotation, radii):
 
 @dataclass(frozen=True)
 class SpatialObject:
-    """The object as a rigid body described at its centre of mass.
+    """The object as a rigid body described at its frame's origin O (its centre of mass at c).
 
-    parameters : SX (7,)  m (kg), then Ixx, Ixy, Iyy, Ixz, Iyz, Izz (kg m², about the COM,
-        object axes)
+    parameters : SX (10,)  Pinocchio's dynamic parameters about O in object axes: m (kg),
+        m·c_x, m·c_y, m·c_z (kg m), then Ixx, Ixy, Iyy, Ixz, Iyz, Izz (kg m², about O:
+        I_O = I_c + m(cᵀc·1 − ccᵀ))
+
+    With h = R_o m c (world) and I_w = R_o I_O R_oᵀ, the wrench at O that moves it (world axes) is
+    w = M_o ẍ + C_o(ω) ẋ + G_o, M_o = [[m·1, −[h]×], [[h]×, I_w]], C_o = [[0, −[ω × h]×], [0, [ω]× I_w]],
+    G_o = (−m g, −h × g): Newton's law for the COM's acceleration v̇ + α × R_oc + ω × (ω × R_oc),
+    f = m(v̇ − g) − h × α + ω × (ω × h), and Euler's about the body point O,
+    n_O = I_wα + ω × I_wω + h × (v̇ − g). Ṁ_o − 2C_o is skew; at c = 0 these are the COM's blocks.
     """
 
     parameters: ca.SX
 
     def __post_init__(self):
         if self.parameters.numel() != N_OBJECT_PARAMETERS:
-            raise ValueError(f"the object needs {N_OBJECT_PARAMETERS} parameters (m, Ixx, Ixy, Iyy, Ixz, "
-                             f"Iyz, Izz), got {self.parameters.numel()}")
+            raise ValueError(f"the object needs {N_OBJECT_PARAMETERS} parameters (m, mcx, mcy, mcz, Ixx, Ixy, "
+                             f"Iyy, Ixz, Iyz, Izz), got {self.parameters.numel()}")
 
     @property
     def mass(self):
         return self.parameters[0]
 
     @property
+    def first_moment(self):
+        """m·c (3, kg m, object axes)."""
+        return self.parameters[1:4]
+
+    @property
     def inertia(self):
-        """Inertia tensor about the COM in object axes (3×3, kg m²)."""
-        ixx, ixy, iyy, ixz, iyz, izz = (self.parameters[k] for k in range(1, 7))
+        """Inertia tensor about the frame's origin in object axes (3×3, kg m²)."""
+        ixx, ixy, iyy, ixz, iyz, izz = (self.parameters[k] for k in range(4, 10))
         return ca.vertcat(ca.horzcat(ixx, ixy, ixz), ca.horzcat(ixy, iyy, iyz), ca.horzcat(ixz, iyz, izz))
 
     def world_inertia(self, rotation):
-        """I_w = R_o I R_oᵀ (kg m², world axes)."""
+        """I_w = R_o I_O R_oᵀ (kg m², world axes)."""
         return rotation @ self.inertia @ rotation.T
 
+    def world_moment(self, rotation):
+        """h = R_o m c (3, kg m, world axes)."""
+        return rotation @ self.first_moment
+
     def mass_matrix(self, rotation):
-        """M_o = blockdiag(m·1, I_w) (6×6)."""
-        return ca.diagcat(self.mass * ca.SX.eye(3), self.world_inertia(rotation))
+        """M_o = [[m·1, −[h]×], [[h]×, I_w]] (6×6)."""
+        h = skew(self.world_moment(rotation))
+        return ca.vertcat(ca.horzcat(self.mass * ca.SX.eye(3), -h), ca.horzcat(h, self.world_inertia(rotation)))
 
     def coriolis_matrix(self, rotation, omega):
-        """C_o = blockdiag(0, [ω]× I_w): C_o ẋ_o = (0, ω × I_w ω), and Ṁ_o − 2C_o =
-        −blockdiag(0, [ω]×I_w + I_w[ω]×) is skew."""
-        return ca.diagcat(ca.SX.zeros(3, 3), skew(omega) @ self.world_inertia(rotation))
+        """C_o = [[0, −[ω × h]×], [0, [ω]× I_w]]: C_o ẋ_o = (ω × (ω × h), ω × I_w ω), and
+        Ṁ_o − 2C_o = [[0, [ω × h]×], [[ω × h]×, −([ω]×I_w + I_w[ω]×)]] is skew."""
+        top = ca.horzcat(ca.SX.zeros(3, 3), -skew(ca.cross(omega, self.world_moment(rotation))))
+        return ca.vertcat(top, ca.horzcat(ca.SX.zeros(3, 3), skew(omega) @ self.world_inertia(rotation)))
 
     def coriolis(self, rotation, omega, w):
         """C_o(ω) w (6) for a twist w = (w_v, w_ω), without forming C_o."""
-        return ca.vertcat(ca.SX.zeros(3), ca.cross(omega, self.world_inertia(rotation) @ w[3:6]))
+        h = self.world_moment(rotation)
+        return ca.vertcat(ca.cross(w[3:6], ca.cross(omega, h)), ca.cross(omega, self.world_inertia(rotation) @ w[3:6]))
 
     def regressor_transpose(self, rotation, omega, sigma, acceleration, twist, gravity):
-        """∂(σᵀw)/∂(m, Ixx, Ixy, Iyy, Ixz, Iyz, Izz) (7) of the wrench w = M_oẍ + C_o(ω)ẋ + G_o
-        (linear in them) for a twist σ, without the regressor: m σ_v·(ẍ_v − g), and with
-        xᵀI_wy = (R_oᵀx)ᵀI(R_oᵀy), σ_ωᵀ(ω × I_wẋ_ω) = −(ω × σ_ω)ᵀI_wẋ_ω.
+        """∂(σᵀw)/∂Θ_o (10) of the wrench w = M_oẍ + C_o(ω)ẋ + G_o (linear in Θ_o) for a twist σ,
+        without the regressor: m σ_v·(ẍ_v − g); m·c through h = R_o m c, σᵀw ∋ h·(σ_v × ẍ_ω +
+        ω × (ẋ_ω × σ_v) + (ẍ_v − g) × σ_ω); and with xᵀI_wy = (R_oᵀx)ᵀI_O(R_oᵀy),
+        σ_ωᵀ(ω × I_wẋ_ω) = −(ω × σ_ω)ᵀI_wẋ_ω.
 
         Parameters
         ----------
@@ -137,17 +160,22 @@ class SpatialObject:
         gravity : SX 3  (m/s², world)
         """
         rt = rotation.T
+        linear = acceleration[0:3] - gravity
+        moment = ca.cross(sigma[0:3], acceleration[3:6]) + ca.cross(omega, ca.cross(twist[3:6], sigma[0:3])) \
+            + ca.cross(linear, sigma[3:6])
         spin = symmetric_bilinear(rt @ sigma[3:6], rt @ acceleration[3:6]) \
             - symmetric_bilinear(rt @ ca.cross(omega, sigma[3:6]), rt @ twist[3:6])
-        return ca.vertcat(ca.dot(sigma[0:3], acceleration[0:3] - gravity), spin)
+        return ca.vertcat(ca.dot(sigma[0:3], linear), rt @ moment, spin)
 
-    def gravity(self, gravity):
-        """G_o = (−m g, 0), the left-hand side of M_o ẍ_o + C_o ẋ_o + G_o = D_aᵀF_a + D_bᵀF_b."""
-        return ca.vertcat(-self.mass * gravity, ca.SX.zeros(3))
+    def gravity(self, rotation, gravity):
+        """G_o = (−m g, −h × g), the left-hand side of M_o ẍ_o + C_o ẋ_o + G_o = D_aᵀF_a + D_bᵀF_b."""
+        return ca.vertcat(-self.mass * gravity, -ca.cross(self.world_moment(rotation), gravity))
 
     def energies(self, position, rotation, twist, gravity):
-        """Kinetic ½ m|v|² + ½ ωᵀI_wω and potential −m gᵀp (J)."""
+        """Kinetic ½ ẋᵀM_oẋ = ½ m|v|² + v·(ω × h) + ½ ωᵀI_wω and potential −gᵀ(m p + h) (J)."""
         v, omega = twist[0:3], twist[3:6]
+        h = self.world_moment(rotation)
         inertia_w = self.world_inertia(rotation)
-        kinetic = 0.5 * self.mass * ca.dot(v, v) + 0.5 * ca.dot(omega, inertia_w @ omega)
-        return kinetic, -self.mass * ca.dot(gravity, position)
+        kinetic = 0.5 * self.mass * ca.dot(v, v) + ca.dot(v, ca.cross(omega, h)) \
+            + 0.5 * ca.dot(omega, inertia_w @ omega)
+        return kinetic, -ca.dot(gravity, self.mass * position + h)

@@ -13,16 +13,22 @@ Units: metres, radians, kilograms, seconds; N, N m, kg m², J, W.
 Conventions (docs/conventions.md, Spatial):
 
 * poses ``[x, y, z, roll, pitch, yaw]``, R = Rz(yaw) Ry(pitch) Rx(roll); ``base`` is base_link in
-  the world, ``grasp`` the tip frame in the object frame; the object frame sits at the COM, its
-  inertia ``[ixx, iyy, izz, ixy, ixz, iyz]`` is about the COM in object axes.
-* twists and wrenches (linear, angular) in world axes; ẋ_o = (v_COM, ω); J_i the tip frame's
-  geometric Jacobian in world axes; F_i the wrench arm i applies to the object at its grasp point.
+  the world, ``grasp`` the tip frame in the object frame; the object's centre of mass sits at
+  ``object_com`` in the object frame, its inertia ``[ixx, iyy, izz, ixy, ixz, iyz]`` is about the
+  COM in object axes: Pinocchio's ``pin.Inertia(m, c, I_c)``, a spatial inertia at the frame's origin.
+* twists and wrenches (linear, angular) in world axes; ẋ_o = (v, ω) of the object frame's origin;
+  J_i the tip frame's geometric Jacobian in world axes; F_i the wrench arm i applies to the object
+  at its grasp point.
 * arm i: M_i q̈_i + C_i q̇_i + G_i + J_iᵀ F_i + d_i = τ_i;
-  object: M_o a_o + (0, ω × I_w ω) + G_o = D_aᵀ F_a + D_bᵀ F_b + d_o, G_o = (−m g, 0),
-  M_o = blockdiag(m 1, I_w), I_w = R_o I R_oᵀ; D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i.
-  d_o is a wrench applied to the object at its COM, as docs/conventions.md writes it ("m v̇ − m g =
-  f_a + f_b (+ d_o)"); the planar model keeps the paper's sign (d_o beside G_o).
-* internal wrench f = ½ R̃ᵀ (D_aᵀ F_a − D_bᵀ F_b), R̃ = blockdiag(R_o, R_o) (object frame, at the COM).
+  object: M_o a_o + c_o + G_o = D_aᵀ F_a + D_bᵀ F_b + d_o with a_o the frame origin's classical
+  acceleration, from Pinocchio's spatial algebra in object axes: the body's wrench at its origin is
+  I a + v ×* I v with its spatial acceleration a = (Rᵀv̇ − ω_b × ν_b, Rᵀω̇) (ν_b, ω_b its twist in
+  object axes), rotated to world axes; G_o = −(I (Rᵀg, 0)) rotated to world axes;
+  D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i. d_o is a wrench applied to the object at its
+  frame's origin, as docs/conventions.md writes it ("m v̇ − m g = f_a + f_b (+ d_o)" at c = 0); the
+  planar model keeps the paper's sign (d_o beside G_o).
+* internal wrench f = ½ R̃ᵀ (D_aᵀ F_a − D_bᵀ F_b), R̃ = blockdiag(R_o, R_o) (object frame, at its
+  origin).
 * reduced form (paper eq. 16, docs/conventions.md's D⁺ = ½[D_a⁻¹, D_b⁻¹]):
   τ = H q̈ + N q̇ + G + Bᵀ f + d with H = M_t T + Aᵀ M_o D_a⁻¹ J_a, G = G_t + Aᵀ G_o,
   Aᵀ = J_tᵀ D⁺ᵀ, Bᵀ = [J_aᵀ D_a⁻ᵀ R̃; −J_bᵀ D_b⁻ᵀ R̃] (the P that makes F = D⁺ᵀ F_o + P f hold with
@@ -267,7 +273,7 @@ def kin_names(n=6):
 def theta_names(n=6):
     """Names of :meth:`SpatialReference.theta`, in order (docs/model-layout.md)."""
     arms = [f"{tag}.link{k}.{c}" for tag in "ab" for k in range(1, n + 1) for c in _LINK]
-    return arms + ["object." + c for c in ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")]
+    return arms + ["object." + c for c in ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")]
 
 
 # --------------------------------------------------------------------------
@@ -343,6 +349,7 @@ class SpatialReference:
     object_mass : float [kg].
     object_inertia : (6,) [ixx, iyy, izz, ixy, ixz, iyz] about the COM, object axes [kg m²].
     gravity : (3,) world axes [m/s²].
+    object_com : (3,) the COM in the object frame [m], default 0.
 
     Dynamics at a state whose closure residual exceeds ``closure_tolerance`` (1e-9, m and rad)
     are refused with a ValueError.
@@ -351,7 +358,7 @@ class SpatialReference:
     closure_tolerance = 1e-9
 
     def __init__(self, urdf_a, urdf_b, base_link, tip_link, base_a, base_b, grasp_a, grasp_b,
-                 object_mass, object_inertia, gravity):
+                 object_mass, object_inertia, gravity, object_com=(0.0, 0.0, 0.0)):
         bl, tl = _pair("base_link", base_link), _pair("tip_link", tip_link)
         self.gravity = _vec("gravity", gravity, 3)
         self.arms = (ArmModel(urdf_a, bl[0], tl[0], base_a, self.gravity, "a"),
@@ -366,6 +373,8 @@ class SpatialReference:
         self.inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         if not self.mass > 0 or np.linalg.eigvalsh(self.inertia).min() <= 0:
             raise ValueError("object: expected a positive mass and a positive definite inertia tensor")
+        self.com = _vec("object_com", object_com, 3)
+        self.body = pin.Inertia(self.mass, self.com, self.inertia)
 
     # -- layout (docs/model-layout.md) ----------------------------------------
     def kin(self):
@@ -377,14 +386,14 @@ class SpatialReference:
         return np.concatenate(out)
 
     def theta(self):
-        """The 127-vector Θ of docs/model-layout.md (names: :func:`theta_names`)."""
-        I = self.inertia
-        obj = [self.mass, I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
+        """The 130-vector Θ of docs/model-layout.md (names: :func:`theta_names`); the object's block
+        is Pinocchio's ``toDynamicParameters`` of its spatial inertia at the frame's origin."""
+        obj = self.body.toDynamicParameters()
         return np.concatenate([self.arms[0].link_parameters().ravel(), self.arms[1].link_parameters().ravel(), obj])
 
     # -- kinematics -------------------------------------------------------
     def object_pose(self, q_a):
-        """World pose of the object (COM frame), pin.SE3: tip_a(q_a) · grasp_a⁻¹."""
+        """World pose of the object frame, pin.SE3: tip_a(q_a) · grasp_a⁻¹."""
         return self.arms[0].tip_pose(q_a) * self.grasp[0].inverse()
 
     def closure_residual(self, q_a, q_b):
@@ -403,7 +412,7 @@ class SpatialReference:
         return R, r, [grasp_map(ri) for ri in r]
 
     def object_twist(self, q_a, dq_a):
-        """ẋ_o = D_a⁻¹ J_a q̇_a = (v_COM, ω), world axes (6,)."""
+        """ẋ_o = D_a⁻¹ J_a q̇_a = (v, ω) of the object frame's origin, world axes (6,)."""
         _, _, (Da, _) = self._grasp_geometry(self.object_pose(q_a))
         return np.linalg.solve(Da, self.arms[0].jacobian(q_a) @ _vec("dq_a", dq_a, 6))
 
@@ -420,15 +429,17 @@ class SpatialReference:
 
     # -- dynamics ---------------------------------------------------------
     def _object_terms(self, pose_o, dx_o):
-        """M_o (6, 6), c_o = (0, ω × I_w ω) and G_o = (−m g, 0) (6,)."""
+        """M_o (6, 6), c_o and G_o (6,) in world axes at the object frame's origin (module
+        docstring), from Pinocchio's Inertia and Motion algebra in object axes."""
         R = pose_o.rotation
-        Iw = R @ self.inertia @ R.T
-        Mo = np.zeros((6, 6))
-        Mo[:3, :3] = self.mass * np.eye(3)
-        Mo[3:, 3:] = Iw
-        w = dx_o[3:]
-        co = np.concatenate([np.zeros(3), np.cross(w, Iw @ w)])
-        Go = np.concatenate([-self.mass * self.gravity, np.zeros(3)])
+        Rt = np.zeros((6, 6))
+        Rt[:3, :3] = Rt[3:, 3:] = R
+        Mo = Rt @ self.body.matrix() @ Rt.T
+        v = pin.Motion(R.T @ dx_o[:3], R.T @ dx_o[3:])
+        # classical acceleration 0: spatial acceleration (−ω_b × ν_b, 0)
+        a = pin.Motion(-np.cross(v.angular, v.linear), np.zeros(3))
+        co = Rt @ (self.body * a + v.cross(self.body * v)).vector
+        Go = -Rt @ (self.body * pin.Motion(R.T @ self.gravity, np.zeros(3))).vector
         return Mo, co, Go
 
     def _setup(self, q_a, q_b, dq_a):
@@ -464,7 +475,8 @@ class SpatialReference:
         dq_a : (6,) arm a's joint rates.
         tau : (12,) joint torques, arm a then arm b [N m].
         d_t : (12,) joint disturbances [N m], default 0.
-        d_o : (6,) object disturbance wrench (force, moment at the COM, world axes), default 0.
+        d_o : (6,) object disturbance wrench (force, moment at the object frame's origin, world
+            axes), default 0.
 
         Returns
         -------
@@ -524,7 +536,7 @@ class SpatialReference:
         """(kinetic, potential) [J] of both arms and the object; U = −Σ m g·c (zero at the origin).
 
         Arms through Pinocchio's computeKineticEnergy / computePotentialEnergy; the object
-        ½ m |v|² + ½ ωᵀ I_w ω − m g·p_o.
+        ½ vᵀ I v (Pinocchio's ``vtiv``, object axes) − m g·(p_o + R_o c).
         """
         q_a, q_b, dq_a = _vec("q_a", q_a, 6), _vec("q_b", q_b, 6), _vec("dq_a", dq_a, 6)
         dx_o = self.object_twist(q_a, dq_a)
@@ -532,10 +544,9 @@ class SpatialReference:
         Ta, Ua = self.arms[0].energy(q_a, dq_a)
         Tb, Ub = self.arms[1].energy(q_b, dq_b)
         pose_o = self.object_pose(q_a)
-        Iw = pose_o.rotation @ self.inertia @ pose_o.rotation.T
-        v, w = dx_o[:3], dx_o[3:]
-        To = 0.5 * self.mass * v @ v + 0.5 * w @ Iw @ w
-        Uo = -self.mass * self.gravity @ pose_o.translation
+        R = pose_o.rotation
+        To = 0.5 * self.body.vtiv(pin.Motion(R.T @ dx_o[:3], R.T @ dx_o[3:]))
+        Uo = -self.mass * self.gravity @ (pose_o.translation + R @ self.com)
         return float(Ta + Tb + To), float(Ua + Ub + Uo)
 
     def power(self, q_a, q_b, dq_a, tau, d_t=None, d_o=None):

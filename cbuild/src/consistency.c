@@ -4,15 +4,15 @@
  * A body's parameters are realisable by a positive mass distribution exactly when its
  * pseudo-inertia P is positive semi-definite (Wensing, Kim and Slotine, "Linear matrix
  * inequalities for physically consistent inertial parameter identification", IEEE RA-L 2018):
- *   spatial link (m, m c, I about the link origin):  P = [[Σ, m c], [m cᵀ, m]], Σ = ½ tr(I) 1 − I;
- *   spatial object (m, I about its centre of mass):  P = [[Σ, 0], [0, m]];
+ *   spatial link or object (m, m c, I about its frame's origin):  P = [[Σ, m c], [m cᵀ, m]],
+ *                                                                  Σ = ½ tr(I) 1 − I;
  *   planar link (m, m c, I about the joint):         P = [[I, m c], [m c, m]];
  *   planar object (m, I):                            P = [[I, 0], [0, m]].
  * P ⪰ 0 holds the mass positive and the principal moments to the triangle inequalities
  * (Σ ⪰ 0 ⇔ I_k + I_l ≥ I_j about the centre of mass). Where an adapted body's P has an eigenvalue
  * below PYCOOP_MIN_PSEUDO_INERTIA / 2, those below PYCOOP_MIN_PSEUDO_INERTIA are raised to it: the
  * nearest such P in the Frobenius norm. Bodies are found by name (symbolic/layout.py): an entry named "<body>.m"
- * starts one, and its length (10, 7, 3 or 2 entries) says which kind it is. */
+ * starts one, and its length (10, 3 or 2 entries) says which kind it is. */
 #include <math.h>
 #include <string.h>
 
@@ -102,14 +102,14 @@ static int project_body(double *x, int count)
 {
     double P[DIM][DIM] = {{0.0}};
     const double floor = PYCOOP_MIN_PSEUDO_INERTIA;
-    const int spatial = count == 10 || count == 7, h = count == 10 || count == 3;
+    const int spatial = count == 10, h = count == 10 || count == 3;
     const int d = spatial ? 4 : 2;
     if (spatial) {
-        const double *I = x + (h ? 4 : 1);
+        const double *I = x + 4;
         const double half = 0.5 * (I[0] + I[2] + I[5]);
         P[0][0] = half - I[0], P[1][1] = half - I[2], P[2][2] = half - I[5];
         P[0][1] = P[1][0] = -I[1], P[0][2] = P[2][0] = -I[3], P[1][2] = P[2][1] = -I[4];
-        if (h) P[0][3] = P[3][0] = x[1], P[1][3] = P[3][1] = x[2], P[2][3] = P[3][2] = x[3];
+        P[0][3] = P[3][0] = x[1], P[1][3] = P[3][1] = x[2], P[2][3] = P[3][2] = x[3];
         P[3][3] = x[0];
     } else {
         P[0][0] = x[count - 1], P[1][1] = x[0];
@@ -120,11 +120,11 @@ static int project_body(double *x, int count)
     if (at_least(P, d, 0.5 * floor)) return 0;
     raise_eigenvalues(P, d, floor);
     if (spatial) {
-        double *I = x + (h ? 4 : 1);
+        double *I = x + 4;
         const double trace = P[0][0] + P[1][1] + P[2][2];
         I[0] = trace - P[0][0], I[2] = trace - P[1][1], I[5] = trace - P[2][2];
         I[1] = -P[0][1], I[3] = -P[0][2], I[4] = -P[1][2];
-        if (h) x[1] = P[0][3], x[2] = P[1][3], x[3] = P[2][3];
+        x[1] = P[0][3], x[2] = P[1][3], x[3] = P[2][3];
         x[0] = P[3][3];
     } else {
         x[count - 1] = P[0][0], x[0] = P[1][1];
@@ -143,7 +143,7 @@ int pycoop_project_estimates(const pycoop_model *m, const double *gain, double *
         while (end < m->n_theta && !starts_body(m->theta_names[end])) ++end;
         j = end - 1; /* the body is done: go on after it */
         count = end - start;
-        if (!starts_body(m->theta_names[start]) || (count != 10 && count != 7 && count != 3 && count != 2) ||
+        if (!starts_body(m->theta_names[start]) || (count != 10 && count != 3 && count != 2) ||
             !project_body(theta + start, count))
             continue;
         for (k = 0; k < start; ++k) body += starts_body(m->theta_names[k]);
