@@ -30,7 +30,7 @@ def test_layout_and_planar_kernel_tables_match_the_code():
     # the sizes the runtime's model tables give (generated/planar, and the spatial kin/Θ of
     # pycoop.urdf that pycoop.spatial packs): one row per entry
     assert [len(rendered[k]) - 2 for k in ("planar_kin", "planar_theta", "spatial_kin", "spatial_theta")] == \
-        [24, 20, 219, 127]
+        [24, 20, 219, 130]
     assert _stale(rendered) == [], "run python docs/manual_tables.py --write"
 
 

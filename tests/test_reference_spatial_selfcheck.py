@@ -365,9 +365,9 @@ def test_kin_blocks_rebuild_forward_kinematics(ref):
 def test_theta_is_the_urdf_inertials_about_the_link_frame(ref):
     # Expected: the URDF's <inertial> of each moving link (zero origin rpy in this file), moved to the
     # link frame origin: [m, m c, I_c + m(cᵀc 1 − c cᵀ)] in the order m, mcx, mcy, mcz, Ixx, Ixy, Iyy,
-    # Ixz, Iyz, Izz; then the object's mass and tensor (docs/model-layout.md).
+    # Ixz, Iyz, Izz; then the object's, about its frame, COM 0 here (docs/model-layout.md).
     theta = dict(zip(theta_names(), ref.theta()))
-    assert len(theta) == 127
+    assert len(theta) == 130
     joints, links = _urdf_joints(dual_ur5.example_robot_data_ur5())
     for tag in "ab":
         for k, joint in enumerate(joints, start=1):
@@ -383,5 +383,6 @@ def test_theta_is_the_urdf_inertials_about_the_link_frame(ref):
             got = [theta[f"{tag}.link{k}.{n}"] for n in ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")]
             np.testing.assert_allclose(got, expected, rtol=1e-14, atol=1e-15)
     ixx, iyy, izz, ixy, ixz, iyz = dual_ur5.OBJECT_INERTIA
-    np.testing.assert_array_equal([theta["object." + n] for n in ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")],
-                                  [dual_ur5.OBJECT_MASS, ixx, ixy, iyy, ixz, iyz, izz])
+    np.testing.assert_array_equal([theta["object." + n] for n in ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz",
+                                                                  "Iyz", "Izz")],
+                                  [dual_ur5.OBJECT_MASS, 0, 0, 0, ixx, ixy, iyy, ixz, iyz, izz])

@@ -34,11 +34,11 @@ def _data_at(model, state):
 def test_model_is_spatial_with_the_contract_dimensions(spatial_model):
     m = spatial_model
     assert (m.n, m.n_task, m.iterative) == (6, 6, True)
-    assert len(m.kin_names) == 219 and len(m.theta_names) == 127
+    assert len(m.kin_names) == 219 and len(m.theta_names) == 130
     assert m.theta_names[:10] == ("a.link1.m", "a.link1.mcx", "a.link1.mcy", "a.link1.mcz", "a.link1.Ixx",
                                   "a.link1.Ixy", "a.link1.Iyy", "a.link1.Ixz", "a.link1.Iyz", "a.link1.Izz")
-    assert m.theta_names[-7:] == ("object.m", "object.Ixx", "object.Ixy", "object.Iyy", "object.Ixz",
-                                  "object.Iyz", "object.Izz")
+    assert m.theta_names[-10:] == ("object.m", "object.mcx", "object.mcy", "object.mcz", "object.Ixx",
+                                   "object.Ixy", "object.Iyy", "object.Ixz", "object.Iyz", "object.Izz")
 
 
 def test_layouts_equal_the_references(spatial_model, dual_ur5_scenario):
@@ -103,7 +103,7 @@ def test_regressor_identity(spatial_model, states):
         dqr, ddqr = rng.normal(0, 0.5, 6), rng.normal(0, 2.0, 6)
         W = pycoop.model.regressor(spatial_model, data, s.q_a, s.dq_a, dqr, ddqr)
         t = pycoop.model.terms(spatial_model, data, s.q_a, s.dq_a)
-        assert W.shape == (12, 127)
+        assert W.shape == (12, 130)
         assert rel_err(W @ theta, t["H"] @ ddqr + t["N"] @ dqr + t["G"]) <= 1e-9
 
 

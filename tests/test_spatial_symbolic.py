@@ -40,7 +40,12 @@ from symbolic import spatial_chain, spatial_kernels  # noqa: E402
 N = 6
 START = np.array([0.0, -1.2, 1.8, -2.2, -1.57, 0.0])
 GRAVITY = np.array([0.0, 0.0, -9.81])
-OBJECT = np.array([5.0, 0.05, 0.004, 0.04, -0.003, 0.002, 0.03])   # m, Ixx, Ixy, Iyy, Ixz, Iyz, Izz
+OBJECT_MASS = 5.0
+#: the object's COM in its frame (m) and inertia about the COM (kg m², object axes)
+OBJECT_COM = np.array([0.04, -0.06, 0.03])
+OBJECT_INERTIA = np.array([[0.05, 0.004, -0.003], [0.004, 0.04, 0.002], [-0.003, 0.002, 0.03]])
+#: its Θ block: Pinocchio's dynamic parameters about the object frame
+OBJECT = pin.Inertia(OBJECT_MASS, OBJECT_COM, OBJECT_INERTIA).toDynamicParameters()
 OBJECT_POSITION = np.array([0.0, 0.0, 0.45])
 _AXES = {"X": [1.0, 0.0, 0.0], "Y": [0.0, 1.0, 0.0], "Z": [0.0, 0.0, 1.0]}
 
@@ -383,8 +388,7 @@ def test_forward_dynamics_satisfies_full_coordinate_equations(kernels, ur5, thet
     kin = chain_kin(ur5)
     model = ur5.copy()
     rng = np.random.default_rng(5)
-    m, inertia = OBJECT[0], np.array([[OBJECT[1], OBJECT[2], OBJECT[4]], [OBJECT[2], OBJECT[3], OBJECT[5]],
-                                       [OBJECT[4], OBJECT[5], OBJECT[6]]])
+    m, inertia = OBJECT_MASS, OBJECT_INERTIA
     skew = lambda r: np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
     dmat = lambda r: np.block([[np.eye(3), -skew(r)], [np.zeros((3, 3)), np.eye(3)]])
     for q, qc, dq in states:
@@ -409,11 +413,16 @@ def test_forward_dynamics_satisfies_full_coordinate_equations(kernels, ur5, thet
         v_o = v_a[:3] - np.cross(omega, r_a)
         a_o = acc_a[:3] - np.cross(alpha, r_a) - np.cross(omega, np.cross(omega, r_a))
         inertia_w = rot_o @ inertia @ rot_o.T
-        # the object (docs/conventions.md): m a − m g = f_a + f_b + d_o,f; I_w α + ω × I_w ω = Σ m_i + r_i × f_i + d_o,m
+        # the object (docs/conventions.md), Newton–Euler about its COM c_w = R_o c from the frame's
+        # origin, wrenches at the origin: m(a_c − g) = f_a + f_b + d_o,f and
+        # I_w α + ω × I_w ω + c_w × m(a_c − g) = Σ m_i + r_i × f_i + d_o,m
+        c_w = rot_o @ OBJECT_COM
+        a_c = a_o + np.cross(alpha, c_w) + np.cross(omega, np.cross(omega, c_w))
         force = F_a[:3] + F_b[:3]
         moment = F_a[3:] + F_b[3:] + np.cross(r_a, F_a[:3]) + np.cross(r_b, F_b[:3])
-        assert rel_err(m * a_o - m * GRAVITY - d_o[:3], force) < 1e-9
-        assert rel_err(inertia_w @ alpha + np.cross(omega, inertia_w @ omega) - d_o[3:], moment) < 1e-9
+        assert rel_err(m * (a_c - GRAVITY) - d_o[:3], force) < 1e-9
+        assert rel_err(inertia_w @ alpha + np.cross(omega, inertia_w @ omega) + np.cross(c_w, m * (a_c - GRAVITY))
+                       - d_o[3:], moment) < 1e-9
         # arm b: velocity constraint, acceleration from the grasp constraint, its equation
         model.gravity.linear = BASE_B.rotation.T @ GRAVITY
         data = model.createData()
@@ -601,7 +610,7 @@ def test_kernels_follow_the_contract(kernels):
     """Names of kernels (in the runtime's slot order), inputs and outputs (docs/kernels.md),
     shapes, dense outputs."""
     assert list(kernels) == list(_CONTRACT) == list(spatial_kernels.KERNEL_NAMES)
-    n, m, p, k = N, 6, 127, 219
+    n, m, p, k = N, 6, 130, 219
     shapes = {"q": (n, 1), "qc": (n, 1), "dq": (n, 1), "kin": (k, 1), "theta": (p, 1), "dqr": (n, 1),
               "ddqr": (n, 1), "tau": (2 * n, 1), "d_t": (2 * n, 1), "d_o": (m, 1), "position": (3, 1),
               "rotation": (3, 3), "twist": (m, 1), "dtwist": (m, 1), "qguess": (n, 1),
@@ -623,8 +632,9 @@ def test_kernels_follow_the_contract(kernels):
             assert f.sparsity_out(i).is_dense(), (name, nm)
     assert len(spatial_kernels.kin_names()) == k and len(spatial_kernels.theta_names()) == p
     assert spatial_kernels.kin_names()[3:6] == ("a.base.x", "a.base.y", "a.base.z")
-    assert spatial_kernels.theta_names()[-7:] == tuple(f"object.{s}" for s in
-                                                       ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz"))
+    assert spatial_kernels.theta_names()[-10:] == tuple(f"object.{s}" for s in
+                                                        ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz",
+                                                         "Iyz", "Izz"))
 
 
 @pytest.mark.parametrize("change, message", [

@@ -209,17 +209,27 @@ def test_kin_names_follow_the_layout():
 
 def test_theta_names_follow_the_layout():
     names = theta_names()
-    assert len(names) == 2 * 6 * 10 + 7 == 127 and len(set(names)) == 127
+    assert len(names) == 2 * 6 * 10 + 10 == 130 and len(set(names)) == 130
     assert names[:10] == ["a.link1." + f for f in
                           ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")]
     assert names[59] == "a.link6.Izz" and names[60] == "b.link1.m"
-    assert names[120:] == ["object." + f for f in ("m", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")]
+    assert names[120:] == ["object." + f for f in
+                           ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")]
 
 
 def test_object_theta_reorders_the_scenario_inertia():
-    # scenario order [ixx, iyy, izz, ixy, ixz, iyz] -> Θ order (m, Ixx, Ixy, Iyy, Ixz, Iyz, Izz)
+    # scenario order [ixx, iyy, izz, ixy, ixz, iyz] -> Θ order (m, m c, Ixx, Ixy, Iyy, Ixz, Iyz, Izz)
     np.testing.assert_array_equal(object_theta(5.0, [0.05, 0.04, 0.03, 0.001, 0.002, 0.003]),
-                                  [5.0, 0.05, 0.001, 0.04, 0.002, 0.003, 0.03])
+                                  [5.0, 0.0, 0.0, 0.0, 0.05, 0.001, 0.04, 0.002, 0.003, 0.03])
+
+
+def test_object_theta_moves_the_inertia_to_the_frame():
+    # reference: Pinocchio's Inertia(m, c, I_c).toDynamicParameters() (its own parallel-axis theorem)
+    pin = pytest.importorskip("pinocchio")
+    c, inertia = [0.03, -0.05, 0.08], [0.05, 0.04, 0.03, 0.001, 0.002, 0.003]
+    ic = np.array([[0.05, 0.001, 0.002], [0.001, 0.04, 0.003], [0.002, 0.003, 0.03]])
+    np.testing.assert_allclose(object_theta(5.0, inertia, com=c),
+                               pin.Inertia(5.0, np.array(c), ic).toDynamicParameters(), rtol=1e-15, atol=1e-16)
 
 
 @pytest.mark.parametrize("mass, inertia, match", [
@@ -231,6 +241,12 @@ def test_object_theta_reorders_the_scenario_inertia():
 def test_object_theta_refusals(mass, inertia, match):
     with pytest.raises(ScenarioError, match=r"mine\.toml: object: .*" + match):
         object_theta(mass, inertia, where="mine.toml: object")
+
+
+@pytest.mark.parametrize("com", [[0.1, 0.2], [0.0, float("nan"), 0.0]])
+def test_object_theta_refuses_a_bad_com(com):
+    with pytest.raises(ScenarioError, match=r"mine\.toml: object: com .*expected 3 finite numbers \[x, y, z\] in m"):
+        object_theta(5.0, [0.05, 0.04, 0.03, 0, 0, 0], where="mine.toml: object", com=com)
 
 
 def test_pose_matrix_is_urdf_rpy():
