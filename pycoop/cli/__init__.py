@@ -1,4 +1,5 @@
-"""The pycoop command line: generate, info, check, place, simulate, view, margins, sweep, export-params, bench.
+"""The pycoop command line: generate, info, check, place, simulate, view, margins, sweep, export-params, bench,
+identify.
 
 One module per command, each with ``register(subparsers)`` (adds its parser, whose defaults
 carry ``run``) and ``run(args)`` (returns the exit code); ``args`` holds what the commands
@@ -11,15 +12,15 @@ import sys
 __all__ = ["main", "build_parser", "DESCRIPTION"]
 
 DESCRIPTION = ("The pycoop command line: generate, info, check, place, simulate, view, margins, sweep, "
-               "export-params, bench.")
+               "export-params, bench, identify.")
 
 
 def build_parser():
     """The ``pycoop`` parser with every command (in the order ``--help`` lists them)."""
-    from . import bench, check, export_params, generate, info, margins, place, simulate, sweep, view
+    from . import bench, check, export_params, generate, identify, info, margins, place, simulate, sweep, view
     parser = argparse.ArgumentParser(prog="pycoop", description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", required=True)
-    for command in (generate, info, check, place, simulate, view, margins, sweep, bench, export_params):
+    for command in (generate, info, check, place, simulate, view, margins, sweep, bench, export_params, identify):
         command.register(sub)
     return parser
 
