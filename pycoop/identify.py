@@ -14,6 +14,9 @@ below ``DROP_ATOL`` dropped). Two sets of states with different seeds and counts
 and β (``check_rank``): the structural zero columns and the fixed linear relations among columns
 hold at every state, so a generic set shows them all, and a second set that finds the same r and
 the same K shows that the first was generic (a coincidence of random states would not repeat).
+
+β is the dynamics' (W at q̇_r = q̇): the adaptive controller's W(q, q̇, q̇_r, q̈_r) at q̇_r ≠ q̇ holds
+the Coriolis factorisation C(q, q̇) q̇_r, which is not unique and may separate more of Θ.
 """
 from dataclasses import dataclass
 
