@@ -126,3 +126,54 @@ def test_reference_object_is_pinocchios_body():
         force = mass * (a_com - ref.gravity)
         moment = iw @ dw + np.cross(w, iw @ w) + np.cross(cw, force)
         np.testing.assert_allclose(wrench, np.concatenate([force, moment]), rtol=1e-12, atol=1e-12)
+
+
+LOOP = """
+[control]
+kp = 0.5
+ki = 20.0
+gamma = 20.0
+lambda_p = 10.0
+boundary_layer = 0.05
+adapt = {adapt}
+adaptation_gain = 200.0
+
+[sim]
+duration = 6.0
+
+[desired_force]
+offset = [10.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+[estimates]
+object_mass = 5.0
+object_inertia = {inertia}
+object_com = [0.0, 0.0, 0.0]
+"""
+
+
+def _loop_run(folder, adapt):
+    import dual_ur5
+    inertia = "[" + ", ".join(repr(float(x)) for x in dual_ur5.OBJECT_INERTIA) + "]"
+    extra = f"com = {COM.tolist()}\n" + LOOP.format(adapt=adapt, inertia=inertia)
+    folder.mkdir()
+    path, _, _, _ = write_dual_ur5(folder, extra=extra)
+    return pycoop.simulate(str(path))
+
+
+def test_closed_loop_adapts_an_unknown_com(spatial_cache, tmp_path):
+    # the COM 5-8 cm off the object frame, estimated as 0 (the frame) and the mass as 5 kg (true 4):
+    # adapting m and m·c, the loop converges (measured: the position error of the last second
+    # 6.0e-5 rad from 1.1e-3 in the first 0.5 s, m̂ 3.998 kg, m̂c (0.190, −0.140, 0.131) against
+    # (0.2, −0.12, 0.32) kg m: the default path's small rotations show m·c_z least); adapting m
+    # alone leaves an error 66 times larger (4.0e-3 rad)
+    run = _loop_run(tmp_path / "adapt_com", '["object.m", "object.mcx", "object.mcy", "object.mcz"]')
+    assert not run.diverged and np.max(run.closure) <= 1e-10
+    ep = np.abs(run.e_p)
+    early, late = ep[run.t < 0.5].max(), ep[run.t >= 5.0].max()
+    assert late <= 1e-4 and late <= early / 10, (early, late)
+    names = list(run.theta_names)
+    m_hat, mcx, mcy = (run.theta_hat[-1, names.index(f"object.{k}")] for k in ("m", "mcx", "mcy"))
+    assert abs(m_hat - 4.0) <= 0.04 and abs(mcx - 4.0 * COM[0]) <= 0.02 and abs(mcy - 4.0 * COM[1]) <= 0.03
+    assert np.abs(run.e_f[run.t >= 5.0]).max() <= 0.01
+    mass_only = _loop_run(tmp_path / "mass_only", '["object.m"]')
+    assert np.abs(mass_only.e_p[mass_only.t >= 5.0]).max() >= 20 * late
