@@ -54,8 +54,10 @@ _SPATIAL_LINK = {
     "Iyy": ("I_yy", "kg m²"), "Ixz": ("I_xz", "kg m²"), "Iyz": ("I_yz", "kg m²"), "Izz": ("I_zz", "kg m²"),
 }
 _SPATIAL_OBJECT = {
-    "m": ("mass", "kg"), "Ixx": ("I_xx about the COM, object axes", "kg m²"), "Ixy": ("I_xy", "kg m²"),
-    "Iyy": ("I_yy", "kg m²"), "Ixz": ("I_xz", "kg m²"), "Iyz": ("I_yz", "kg m²"), "Izz": ("I_zz", "kg m²"),
+    "m": ("mass", "kg"), "mcx": ("m·c_x, c the COM in the object frame", "kg m"), "mcy": ("m·c_y", "kg m"),
+    "mcz": ("m·c_z", "kg m"), "Ixx": ("I_xx about the object frame's origin, object axes", "kg m²"),
+    "Ixy": ("I_xy", "kg m²"), "Iyy": ("I_yy", "kg m²"), "Ixz": ("I_xz", "kg m²"), "Iyz": ("I_yz", "kg m²"),
+    "Izz": ("I_zz", "kg m²"),
 }
 
 

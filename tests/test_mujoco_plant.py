@@ -14,7 +14,7 @@ import pycoop
 
 mujoco = pytest.importorskip("mujoco")
 
-from pycoop.mujoco_plant import (MujocoPlant, _at_com, grasp_wrenches, internal_wrench,  # noqa: E402
+from pycoop.mujoco_plant import (MujocoPlant, _at_origin, grasp_wrenches, internal_wrench,  # noqa: E402
                                  object_wrench, rigid_weld_forces, simulate_mujoco)
 
 #: The closed-loop run's experiment (as tests/test_spatial_loop.py: m̂ from 5 kg, a 10 N squeeze).
@@ -57,7 +57,7 @@ def test_weld_wrenches_equal_ours_at_a_static_state(static):
     assert np.abs(F - F_ours).max() <= 1e-9 * scale
     assert np.abs(internal_wrench(plant, F) - f_ours).max() <= 1e-9 * scale
     # Newton's third law through the welds: the object's side of the same rows is D_aᵀF_a + D_bᵀF_b
-    assert np.abs(object_wrench(plant, rigid_weld_forces(plant)) - _at_com(plant, F).sum(0)).max() <= 1e-12 * scale
+    assert np.abs(object_wrench(plant, rigid_weld_forces(plant)) - _at_origin(plant, F).sum(0)).max() <= 1e-12 * scale
 
 
 def test_soft_weld_forces_approach_ours_as_the_welds_stiffen(static):
@@ -74,7 +74,7 @@ def test_soft_weld_forces_approach_ours_as_the_welds_stiffen(static):
     assert err_stiff <= 1e-2, err_stiff
     assert err_default >= 10 * err_stiff, (err_default, err_stiff)
     # the soft forces also satisfy the third law: the mapping does not depend on which λ
-    assert np.abs(object_wrench(default) - _at_com(default, grasp_wrenches(default)).sum(0)).max() <= 1e-12 * scale
+    assert np.abs(object_wrench(default) - _at_origin(default, grasp_wrenches(default)).sum(0)).max() <= 1e-12 * scale
 
 
 def test_controller_stays_stable_and_tracks_on_mujoco(dual_ur5_scenario):
