@@ -223,32 +223,23 @@ def test_auto_limits_and_the_projection_never_act_on_the_normal_run(scenario):
 
 
 def object_body(theta, names):
-    """(m, Ixx, Ixy, Iyy, Ixz, Iyz, Izz) of the object in Θ."""
+    """The object's 10 parameters in Θ (m, m c, Ixx, Ixy, Iyy, Ixz, Iyz, Izz about its frame)."""
     start = names.index("object.m")
-    return np.array(theta[start:start + 7], dtype=float)
-
-
-def pseudo_inertia(body):
-    """[[Σ, 0], [0, m]] of the object (inertia about its centre of mass), Σ = ½ tr(I) 1 − I."""
-    m, ixx, ixy, iyy, ixz, iyz, izz = body
-    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    P = np.zeros((4, 4))
-    P[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
-    P[3, 3] = m
-    return P
+    return np.array(theta[start:start + 10], dtype=float)
 
 
 def min_pseudo_inertia_eigenvalue(body):
-    return np.linalg.eigvalsh(pseudo_inertia(body)).min()
+    return np.linalg.eigvalsh(link_pseudo_inertia(body)).min()
 
 
 def projected_reference(body, floor=_abi.MIN_PSEUDO_INERTIA):
-    """The object's parameters with its pseudo-inertia's eigenvalues raised to ``floor`` (numpy)."""
-    w, V = np.linalg.eigh(pseudo_inertia(body))
+    """A body's 10 parameters with its pseudo-inertia's eigenvalues raised to ``floor`` (numpy)."""
+    w, V = np.linalg.eigh(link_pseudo_inertia(body))
     P = V @ np.diag(np.maximum(w, floor)) @ V.T
     sigma, m = P[:3, :3], P[3, 3]
     inertia = np.trace(sigma) * np.eye(3) - sigma
-    return np.array([m, inertia[0, 0], inertia[0, 1], inertia[1, 1], inertia[0, 2], inertia[1, 2], inertia[2, 2]])
+    return np.array([m, *P[:3, 3], inertia[0, 0], inertia[0, 1], inertia[1, 1], inertia[0, 2], inertia[1, 2],
+                     inertia[2, 2]])
 
 
 def test_the_projection_keeps_the_estimates_physical(scenario, run):
@@ -260,27 +251,27 @@ def test_the_projection_keeps_the_estimates_physical(scenario, run):
     c, plain = Controller(scenario), Controller(scenario)
     for ctl in (c, plain):
         ctl.step(*reading(run, 0))
-    bad = np.array([-0.5, 0.02, 0.001, 0.02, 0.0, 0.002, 0.1])
+    bad = np.array([-0.5, 0.0, 0.0, 0.0, 0.02, 0.001, 0.02, 0.0, 0.002, 0.1])
     theta_hat = np.ctypeslib.as_array(c._c.theta_hat, shape=(len(names),))
-    theta_hat[start:start + 7] = bad
+    theta_hat[start:start + 10] = bad
     before = plain.estimates()
     c.step(*reading(run, 1))
     plain.step(*reading(run, 1))
     increment = plain.estimates() - before
     assert plain.projected == () and c.projected == (12,)     # bodies: six links per arm, then the object
     got = c.estimates()
-    want = projected_reference(bad + increment[start:start + 7])
-    np.testing.assert_allclose(got[start:start + 7], want, rtol=1e-12, atol=1e-15)
+    want = projected_reference(bad + increment[start:start + 10])
+    np.testing.assert_allclose(got[start:start + 10], want, rtol=1e-12, atol=1e-15)
     np.testing.assert_array_equal(got[:start], plain.estimates()[:start])     # the links are not adapted
     # physical: positive mass, principal moments within the triangle inequalities
     assert got[start] >= 0.999 * _abi.MIN_PSEUDO_INERTIA
-    m, ixx, ixy, iyy, ixz, iyz, izz = got[start:start + 7]
+    m, _, _, _, ixx, ixy, iyy, ixz, iyz, izz = got[start:start + 10]
     moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
     assert moments[0] + moments[1] >= moments[2] - 1e-15
     # and so at the next steps, projected or not
     for k in range(2, 6):
         c.step(*reading(run, k))
-        assert min_pseudo_inertia_eigenvalue(c.estimates()[start:start + 7]) >= 0.5 * _abi.MIN_PSEUDO_INERTIA
+        assert min_pseudo_inertia_eigenvalue(c.estimates()[start:start + 10]) >= 0.5 * _abi.MIN_PSEUDO_INERTIA
 
 
 def test_an_inconsistent_refused_step_keeps_the_projection_bit(scenario, run):
