@@ -23,18 +23,22 @@ RUN = {"sim.duration": 1.5, "control.gamma": 20.0, "control.lambda_p": 10.0, "co
        "desired_force.offset": [10.0, 0.0, 0.0, 0.0, 0.0, 0.0], "estimates.object_mass": 5.0}
 
 
-@pytest.fixture(scope="module")
-def static(dual_ur5_scenario):
+def _static(path, overrides=None):
     """(scenario, model, τ, our F, our f) at the start, at rest, under the controller's first torque."""
     from pycoop import defaults
     from pycoop.scenario import load_scenario
-    scenario = defaults.resolve(load_scenario(str(dual_ur5_scenario[0])).with_overrides(RUN))
+    scenario = defaults.resolve(load_scenario(str(path)).with_overrides({**RUN, **(overrides or {})}))
     model = pycoop.Model(scenario)
     plant = MujocoPlant(scenario, model=model)
     q, _ = plant.joints()
     tau = pycoop.Controller(scenario).step(0.0, q, np.zeros(12), np.zeros(6))
     ours = model.forward_dynamics_full(np.array(scenario.arms[0].start), np.zeros(6), tau)
     return scenario, model, tau, ours["F"], ours["f"]
+
+
+@pytest.fixture(scope="module")
+def static(dual_ur5_scenario):
+    return _static(dual_ur5_scenario[0])
 
 
 def _plant(static, **kw):
@@ -57,6 +61,22 @@ def test_weld_wrenches_equal_ours_at_a_static_state(static):
     assert np.abs(F - F_ours).max() <= 1e-9 * scale
     assert np.abs(internal_wrench(plant, F) - f_ours).max() <= 1e-9 * scale
     # Newton's third law through the welds: the object's side of the same rows is D_aᵀF_a + D_bᵀF_b
+    assert np.abs(object_wrench(plant, rigid_weld_forces(plant)) - _at_origin(plant, F).sum(0)).max() <= 1e-12 * scale
+
+
+def test_weld_wrenches_equal_ours_with_the_com_off_the_object_frame(dual_ur5_scenario):
+    # the box's COM 5-8 cm off its frame: MuJoCo's object body keeps the frame (the free joint and
+    # the grasp sites) with its inertial at ipos = com; its rigid-limit weld forces equal our F and f
+    # (measured 8e-13 relative, as at com = 0 in this run)
+    static = _static(dual_ur5_scenario[0], {"object.com": [0.05, -0.03, 0.08]})
+    _, _, _, F_ours, f_ours = static
+    plant = _plant(static)
+    body = plant.object
+    np.testing.assert_array_equal(plant.m.body_ipos[body], [0.05, -0.03, 0.08])
+    F = grasp_wrenches(plant, rigid_weld_forces(plant))
+    scale = np.abs(F_ours).max()
+    assert np.abs(F - F_ours).max() <= 1e-9 * scale
+    assert np.abs(internal_wrench(plant, F) - f_ours).max() <= 1e-9 * scale
     assert np.abs(object_wrench(plant, rigid_weld_forces(plant)) - _at_origin(plant, F).sum(0)).max() <= 1e-12 * scale
 
 
