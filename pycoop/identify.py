@@ -1,4 +1,5 @@
-"""Base parameters of a closed chain: the combinations of Θ (arms and object) its dynamics can show.
+"""Base parameters of a closed chain: the combinations of Θ (arms and object) its dynamics can show
+(docs/identify.md).
 
 W Θ = H q̈_r + N q̇_r + G is linear in Θ, but not every entry of Θ changes the motion: a link
 whose frame never moves (a first joint about gravity) leaves most of its entries out, and entries

@@ -134,3 +134,19 @@ def test_cli_errors_are_clear(capsys):
     assert "--states: expected a positive number of states, got 0" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["identify", "seed"])            # --base is the only mode: required
+
+
+def test_the_manual_page_snippet_runs_and_its_numbers_hold(dual):
+    # docs/identify.md's Python block as printed, and the ranks and names its text states
+    import re
+    from pathlib import Path
+    page = (Path(__file__).resolve().parents[1] / "docs" / "identify.md").read_text(encoding="utf-8")
+    (code,) = re.findall(r"^```python\n(.*?)^```", page, flags=re.S | re.M)
+    namespace = {}
+    exec(compile(code, "docs/identify.md", "exec"), namespace)
+    base = namespace["base"]
+    assert base.rank == 72 and base.names[0] == "a.link2.mcx"
+    assert len(namespace["beta"]) == 72
+    for text in ("a.link2.mc + 0.4 a.link3.m + 0.2 object.m", "a.link3.I + 0.045 object.m + 0.5 object.I",
+                 "a.link6.Iyy + 0.5 object.Ixx"):
+        assert text in page
