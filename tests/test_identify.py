@@ -136,6 +136,17 @@ def test_cli_errors_are_clear(capsys):
         main(["identify", "seed"])            # --base is the only mode: required
 
 
+def test_cli_refuses_a_model_that_is_not_built(tmp_path, monkeypatch, capsys):
+    # an empty cache and no CasADi to generate the model: exit 2 with the install hint
+    import sys
+    monkeypatch.setenv("PYCOOP_CACHE", str(tmp_path / "empty-cache"))
+    monkeypatch.setitem(sys.modules, "casadi", None)      # `import casadi` raises ImportError
+    assert main(["identify", "--base", "dual-ur5"]) == 2
+    err = capsys.readouterr().err
+    assert "pycoop identify: error: <builtin dual-ur5>: its model is not in the cache" in err
+    assert 'needs CasADi: pip install "pycoop[generate]"' in err
+
+
 def test_the_manual_page_snippet_runs_and_its_numbers_hold(dual):
     # docs/identify.md's Python block as printed, and the ranks and names its text states
     import re
