@@ -53,7 +53,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "970d8039bb76ae7f7e4eb1bf7ff29f291a506de4270a2cf1cc9f699dbff04531",
+    "c13ccc9dd494f365a81d40bb62a2c25210636d658688b7aaf393708434008726",
     "3.8.2",
     3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
