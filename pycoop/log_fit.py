@@ -1,0 +1,230 @@
+"""The object's inertial parameters from a run's log, the arms' known (docs/identify.md).
+
+The closed chain's equation τ = W(q, q̇, q̇, q̈) Θ + Bᵀf holds at every instant; projected by Tᵀ
+(TᵀBᵀ = 0) it needs no force measurement: Tᵀ(τ − W_arms Θ_arms) = TᵀW_o Θ_o, n equations per
+sample, linear in the object's 10 parameters Θ_o (m, m·c, the inertia about the object frame).
+The arms' parameters are the model's (their URDF). From a log:
+
+1. **Filtering** (zero phase): a 4th-order Butterworth low-pass at ``cutoff`` Hz run forward and
+   backward (``scipy.signal.filtfilt``) on q and τ alike, so both keep the same attenuation and no
+   delay; the held torque τ_k acts over [t_k, t_k + h), so its samples are moved to the midpoints
+   first (½(τ_{k−1} + τ_k) at t_k).
+2. **Differentiation**: q̇ and q̈ by central differences of the filtered q (``numpy.gradient``).
+3. **Decimation**: every ``step``-th sample, after a margin of 3/cutoff s at both ends (the
+   filter's start and end transients) is dropped.
+4. **Least squares**, weighted per joint: an ordinary fit, then each equation row divided by its
+   joint's residual RMS and fitted again (two-step weighted least squares); σ of each estimate
+   from the weighted residual, σ² (AᵀA)⁻¹. The fit is refused (``ValueError``) where TᵀW_o
+   stacked over the log has fewer than 10 singular values above ``EXCITATION_RTOL`` × the largest:
+   the motion does not show every parameter.
+5. **Physically consistent estimate** beside it: the same weighted least squares over the
+   log-Cholesky parametrisation of the object's pseudo-inertia (Rucker and Wensing, "Smooth
+   parameterization of rigid-body inertia", IEEE RA-L 2022): J = UUᵀ with U upper triangular,
+   J = [[½tr(I)·1 − I, m c], [m cᵀ, m]], so every estimate is a realisable body (m > 0, I about the
+   COM positive with the triangle inequalities), by ``scipy.optimize.least_squares`` from the
+   unconstrained estimate moved into that set.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "ObjectFit", "object_columns", "prepare", "fit_object", "load_trajectory"]
+
+#: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
+#: the 3rd, with their ramp) and well below the control rate
+CUTOFF_HZ = 10.0
+#: a direction of Θ_o (SI units) that moves the projected torques less than this × the best-excited
+#: one is not shown by the log (a log at rest: 4e-10, from the filter's round-off; the default
+#: dual-ur5 path: 1e-2)
+EXCITATION_RTOL = 1e-6
+#: the object's Θ entries, in order
+_OBJECT = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+
+@dataclass(frozen=True)
+class ObjectFit:
+    """The object's parameters identified from a log.
+
+    Attributes
+    ----------
+    theta : ndarray (10,)  weighted least squares: m (kg), m·c (kg m), inertia about the object
+        frame's origin (kg m², Ixx, Ixy, Iyy, Ixz, Iyz, Izz)
+    sigma : ndarray (10,)  standard deviation of each entry of ``theta``
+    consistent : ndarray (10,)  the physically consistent estimate (module docstring, step 5)
+    residual_rms : ndarray (n,)  the weighted fit's residual RMS per equation (arm a's joints'
+        projected torques, N m)
+    samples : int  how many samples entered the fit
+    """
+
+    theta: np.ndarray
+    sigma: np.ndarray
+    consistent: np.ndarray
+    residual_rms: np.ndarray
+    samples: int
+
+    def physical(self, which="theta"):
+        """(mass (kg), com (3, m, object frame), inertia about the COM [ixx, iyy, izz, ixy, ixz, iyz]
+        (kg m², object axes), the scenario's order) of ``theta`` or ``consistent``."""
+        return _physical(getattr(self, which))
+
+
+def _physical(theta):
+    m, h = theta[0], np.asarray(theta[1:4])
+    c = h / m
+    ixx, ixy, iyy, ixz, iyz, izz = theta[4:10]
+    about_origin = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    i = about_origin - m * (c @ c * np.eye(3) - np.outer(c, c))
+    return float(m), c, np.array([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]])
+
+
+def object_columns(model):
+    """Indices of the object's 10 entries in the model's Θ."""
+    names = list(model.theta_names)
+    try:
+        return np.array([names.index(f"object.{k}") for k in _OBJECT])
+    except ValueError:
+        raise ValueError(f"{model.scenario.source}: the model's Θ has no 10-parameter object block "
+                         "(a spatial model is needed)") from None
+
+
+def load_trajectory(path):
+    """(t, q, τ) of a ``trajectory.npz`` as ``pycoop simulate`` writes it (q: arm a's joints)."""
+    with np.load(path) as data:
+        missing = [k for k in ("t", "q", "tau") if k not in data.files]
+        if missing:
+            raise ValueError(f"{path}: expected the arrays t, q and tau, missing {', '.join(missing)}")
+        t, q, tau = (np.asarray(data[k], dtype=float) for k in ("t", "q", "tau"))
+    n = tau.shape[1] // 2
+    return t, q[:, :n], tau
+
+
+def prepare(t, q, tau, cutoff=CUTOFF_HZ, step=10):
+    """(q, q̇, q̈, τ) filtered, differentiated and decimated (module docstring, steps 1–3).
+
+    Parameters
+    ----------
+    t : (k,) s, uniformly sampled;  q : (k, n) rad;  tau : (k, 2n) N m, held over each period
+    cutoff : Hz, below half the sample rate;  step : keep every step-th sample
+
+    Raises
+    ------
+    ValueError
+        naming the argument: a non-uniform or too short ``t``, shapes that do not match, a cut-off
+        at or above the Nyquist frequency.
+    """
+    from scipy.signal import butter, filtfilt
+    t, q, tau = (np.asarray(v, dtype=float) for v in (t, q, tau))
+    if t.ndim != 1 or len(t) < 20 or q.shape[0] != len(t) or tau.shape[0] != len(t):
+        raise ValueError(f"t, q, tau: expected ≥ 20 samples of each with one row per instant, got shapes "
+                         f"{t.shape}, {q.shape}, {tau.shape}")
+    h = float(np.median(np.diff(t)))
+    if not h > 0 or np.max(np.abs(np.diff(t) - h)) > 1e-6 * h:
+        raise ValueError("t: expected uniform sampling (a fixed control period)")
+    if not 0 < cutoff < 0.5 / h:
+        raise ValueError(f"cutoff: expected between 0 and the Nyquist frequency {0.5 / h:g} Hz, got {cutoff!r}")
+    b, a = butter(4, cutoff * 2 * h)
+    held = np.vstack([tau[:1], 0.5 * (tau[:-1] + tau[1:])])
+    qf, tauf = filtfilt(b, a, q, axis=0), filtfilt(b, a, held, axis=0)
+    dq = np.gradient(qf, h, axis=0)
+    ddq = np.gradient(dq, h, axis=0)
+    margin = int(np.ceil(3.0 / (cutoff * h)))
+    keep = np.arange(margin, len(t) - margin, int(step))
+    if len(keep) < 2:
+        raise ValueError(f"t: {len(t)} samples leave none after the filter's margins of {margin} at both ends")
+    return qf[keep], dq[keep], ddq[keep], tauf[keep]
+
+
+def _projected(model, q, dq, ddq, tau, chunk=500):
+    """(A, y, joint): TᵀW_o, Tᵀ(τ − W_arms Θ_arms) stacked, and each row's equation index."""
+    cols = object_columns(model)
+    theta = model.theta()
+    arms = np.setdiff1d(np.arange(len(theta)), cols)
+    rows_a, rows_y = [], []
+    for s in range(0, len(q), chunk):
+        sl = slice(s, s + chunk)
+        W = model.regressor(q[sl], dq[sl], dq[sl], ddq[sl])
+        T = model.terms(q[sl], dq[sl])["T"]
+        Tt = np.transpose(T, (0, 2, 1))
+        rows_a.append(Tt @ W[:, :, cols])
+        rows_y.append(np.einsum("kij,kj->ki", Tt, tau[sl] - W[:, :, arms] @ theta[arms]))
+    A, y = np.concatenate(rows_a), np.concatenate(rows_y)
+    n = A.shape[1]
+    return A.reshape(-1, len(cols)), y.reshape(-1), np.tile(np.arange(n), len(A))
+
+
+def _weighted(A, y, joint):
+    """Two-step weighted least squares; (θ, σ, residual RMS per equation, row weights)."""
+    theta = np.linalg.lstsq(A, y, rcond=None)[0]
+    r = A @ theta - y
+    n = joint.max() + 1
+    rms = np.array([np.sqrt(np.mean(r[joint == j] ** 2)) for j in range(n)])
+    weight = 1.0 / np.maximum(rms, 1e-12 * max(rms.max(), 1e-300))[joint]
+    Aw, yw = A * weight[:, None], y * weight
+    theta = np.linalg.lstsq(Aw, yw, rcond=None)[0]
+    r = A @ theta - y
+    rw = r * weight
+    variance = rw @ rw / max(len(y) - len(theta), 1)
+    sigma = np.sqrt(np.diag(variance * np.linalg.inv(Aw.T @ Aw)))
+    rms = np.array([np.sqrt(np.mean(r[joint == j] ** 2)) for j in range(n)])
+    return theta, sigma, rms, weight
+
+
+def _from_log_cholesky(phi):
+    """Θ_o (10) of φ = (α, d₁, d₂, d₃, s₁₂, s₂₃, s₁₃, t₁, t₂, t₃): J = UUᵀ (module docstring)."""
+    alpha, d1, d2, d3, s12, s23, s13, t1, t2, t3 = phi
+    U = np.exp(alpha) * np.array([[np.exp(d1), s12, s13, t1], [0.0, np.exp(d2), s23, t2],
+                                  [0.0, 0.0, np.exp(d3), t3], [0.0, 0.0, 0.0, 1.0]])
+    J = U @ U.T
+    sigma = J[:3, :3]
+    inertia = np.trace(sigma) * np.eye(3) - sigma
+    return np.array([J[3, 3], *J[:3, 3], inertia[0, 0], inertia[0, 1], inertia[1, 1], inertia[0, 2],
+                     inertia[1, 2], inertia[2, 2]])
+
+
+def _to_log_cholesky(theta, floor=1e-9):
+    """φ of the body nearest Θ_o with a pseudo-inertia ⪰ floor·1 (eigenvalues raised to the floor)."""
+    m, h = theta[0], theta[1:4]
+    ixx, ixy, iyy, ixz, iyz, izz = theta[4:10]
+    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    J = np.zeros((4, 4))
+    J[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    J[:3, 3] = J[3, :3] = h
+    J[3, 3] = m
+    w, V = np.linalg.eigh(J)
+    scale = max(abs(w).max(), 1e-300)
+    J = V @ np.diag(np.maximum(w, floor * scale)) @ V.T
+    # J = UUᵀ with U upper triangular: the Cholesky factor of J with rows and columns reversed
+    flip = np.eye(4)[::-1]
+    U = flip @ np.linalg.cholesky(flip @ J @ flip) @ flip
+    alpha = np.log(U[3, 3])
+    U = U / U[3, 3]
+    return np.array([alpha, np.log(U[0, 0]), np.log(U[1, 1]), np.log(U[2, 2]), U[0, 1], U[1, 2], U[0, 2],
+                     U[0, 3], U[1, 3], U[2, 3]])
+
+
+def fit_object(model, t, q, tau, cutoff=CUTOFF_HZ, step=10):
+    """The object's 10 parameters from a log of arm a's joints q and both arms' torques τ
+    (module docstring), the arms' parameters the model's.
+
+    Returns
+    -------
+    ObjectFit
+
+    Raises
+    ------
+    ValueError
+        as ``prepare``, or where the log does not show all 10 parameters (rank of TᵀW_o < 10).
+    """
+    from scipy.optimize import least_squares
+    qs, dqs, ddqs, taus = prepare(t, q, tau, cutoff, step)
+    A, y, joint = _projected(model, qs, dqs, ddqs, taus)
+    singular = np.linalg.svd(A, compute_uv=False)
+    rank = int(np.sum(singular > EXCITATION_RTOL * singular[0]))
+    if rank < A.shape[1]:
+        raise ValueError(f"{model.scenario.source}: the log shows {rank} of the object's 10 parameters "
+                         "(its motion does not excite them all)")
+    theta, sigma, rms, weight = _weighted(A, y, joint)
+    Aw, yw = A * weight[:, None], y * weight
+    solution = least_squares(lambda phi: Aw @ _from_log_cholesky(phi) - yw, _to_log_cholesky(theta),
+                             method="lm", xtol=1e-14, ftol=1e-14)
+    return ObjectFit(theta, sigma, _from_log_cholesky(solution.x), rms, len(qs))

@@ -1,0 +1,102 @@
+"""The object's parameters from a run's log (pycoop.log_fit), the arms' known.
+
+Data: the closed loop of tests/dual_ur5.py on our own plant (RK4 of the closed-chain model, 12 s at
+1 kHz, the default path turning the box about all three axes), the box's COM at COM off its frame;
+the truth is the scenario's Θ (tests/test_object_com.py holds the model to Pinocchio). Noisy case:
+0.5 % of each joint's RMS torque as white noise and 18-bit encoders (2π/2¹⁸ rad), seeded; bounds
+the issue's: mass within 1 %, COM within 2 mm, the inertia about the COM within 5 % of its largest
+entry. (The issue's MuJoCo plant and a second pair of arms are later work.)
+"""
+import numpy as np
+import pytest
+
+import pycoop
+from conftest import write_dual_ur5
+from pycoop import log_fit
+
+COM = np.array([0.05, -0.03, 0.08])
+
+
+@pytest.fixture(scope="module")
+def logged(spatial_cache, tmp_path_factory):
+    import dual_ur5
+    path, _, _, _ = write_dual_ur5(tmp_path_factory.mktemp("log_fit"),
+                                   extra=f"com = {COM.tolist()}\n\n[sim]\nduration = 12.0\n")
+    run = pycoop.simulate(str(path))
+    model = pycoop.Model(str(path))
+    return model, run, dual_ur5
+
+
+def _check(fit, dual_ur5, mass_rtol, com_atol, inertia_rtol):
+    for which in ("theta", "consistent"):
+        m, c, inertia = fit.physical(which)
+        assert abs(m - dual_ur5.OBJECT_MASS) <= mass_rtol * dual_ur5.OBJECT_MASS, (which, m)
+        assert np.max(np.abs(c - COM)) <= com_atol, (which, c)
+        truth = dual_ur5.OBJECT_INERTIA
+        assert np.max(np.abs(inertia - truth)) <= inertia_rtol * np.max(np.abs(truth)), (which, inertia)
+
+
+def test_a_clean_log_gives_the_object(logged):
+    # without noise the fit is limited by the filter and the differences (measured: m 8e-7 relative,
+    # COM 1e-6 m, inertia 1e-3 of the largest entry)
+    model, run, dual_ur5 = logged
+    fit = log_fit.fit_object(model, run.t, run.q[:, :6], run.tau)
+    _check(fit, dual_ur5, 1e-5, 1e-5, 5e-3)
+    assert fit.samples > 1000
+
+
+def test_noisy_torques_and_quantised_encoders(logged):
+    # measured: m 1e-4 relative, COM 2e-5 m, inertia 4 % of the largest entry (its smallest
+    # products of inertia are the least excited)
+    model, run, dual_ur5 = logged
+    rng = np.random.default_rng(7)
+    tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
+    resolution = 2 * np.pi / 2 ** 18
+    q = np.round(run.q[:, :6] / resolution) * resolution
+    fit = log_fit.fit_object(model, run.t, q, tau)
+    _check(fit, dual_ur5, 1e-2, 2e-3, 5e-2)
+    truth = model.theta()[log_fit.object_columns(model)]
+    # the estimates' spread: within 5 σ of the truth (σ from the weighted residual; filtered noise is
+    # not white, so σ is a guide, not a bound to the digit)
+    assert np.all(np.abs(fit.theta - truth) <= 5 * fit.sigma), (fit.theta - truth) / fit.sigma
+
+
+def test_the_consistent_estimate_is_a_body():
+    # the log-Cholesky map gives a physical body for any φ, and inverts on one
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        theta = log_fit._from_log_cholesky(rng.normal(size=10))
+        m, c, inertia = log_fit._physical(theta)
+        ixx, iyy, izz, ixy, ixz, iyz = inertia
+        moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+        assert m > 0 and moments[0] > -1e-12 * moments[2] and moments[0] + moments[1] >= moments[2] * (1 - 1e-12)
+        np.testing.assert_allclose(log_fit._from_log_cholesky(log_fit._to_log_cholesky(theta, floor=0.0)), theta,
+                                   rtol=1e-9, atol=1e-12)
+    # a negative mass is moved into the set
+    assert log_fit._from_log_cholesky(log_fit._to_log_cholesky(np.array([-1.0] + [0.0] * 9)))[0] > 0
+
+
+def test_bad_logs_are_refused(logged):
+    model, run, _ = logged
+    t, q, tau = run.t, run.q[:, :6], run.tau
+    with pytest.raises(ValueError, match="t: expected uniform sampling"):
+        log_fit.fit_object(model, t ** 1.01, q, tau)
+    with pytest.raises(ValueError, match="cutoff: expected between 0 and the Nyquist frequency 500 Hz"):
+        log_fit.fit_object(model, t, q, tau, cutoff=600.0)
+    with pytest.raises(ValueError, match="t, q, tau: expected ≥ 20 samples"):
+        log_fit.fit_object(model, t, q[:-1], tau)
+    still = np.repeat(q[:1], len(t), axis=0)
+    with pytest.raises(ValueError, match="the log shows [0-9] of the object's 10 parameters"):
+        log_fit.fit_object(model, t, still, np.repeat(tau[:1], len(t), axis=0))
+    with pytest.raises(ValueError, match="no 10-parameter object block"):
+        log_fit.object_columns(pycoop.Model("seed"))
+
+
+def test_a_simulated_trajectory_file_loads(logged, tmp_path):
+    _, run, _ = logged
+    np.savez(tmp_path / "trajectory.npz", t=run.t, q=run.q, tau=run.tau)
+    t, q, tau = log_fit.load_trajectory(tmp_path / "trajectory.npz")
+    assert q.shape == (len(t), 6) and tau.shape == (len(t), 12)
+    np.savez(tmp_path / "bad.npz", t=run.t)
+    with pytest.raises(ValueError, match="expected the arrays t, q and tau, missing q, tau"):
+        log_fit.load_trajectory(tmp_path / "bad.npz")
