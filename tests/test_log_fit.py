@@ -38,7 +38,7 @@ def _check(fit, dual_ur5, mass_rtol, com_atol, inertia_rtol):
 
 def test_a_clean_log_gives_the_object(logged):
     # without noise the fit is limited by the filter and the differences (measured: m 8e-7 relative,
-    # COM 1e-6 m, inertia 1e-3 of the largest entry)
+    # COM 9e-7 m, inertia 9e-4 of the largest entry)
     model, run, dual_ur5 = logged
     fit = log_fit.fit_object(model, run.t, run.q[:, :6], run.tau)
     _check(fit, dual_ur5, 1e-5, 1e-5, 5e-3)
@@ -46,8 +46,8 @@ def test_a_clean_log_gives_the_object(logged):
 
 
 def test_noisy_torques_and_quantised_encoders(logged):
-    # measured: m 1e-4 relative, COM 2e-5 m, inertia 4 % of the largest entry (its smallest
-    # products of inertia are the least excited)
+    # measured: m 7e-5 relative, COM 6e-5 m, inertia 3.4 % of the largest entry (its smallest
+    # products of inertia are the least excited; a 60 s log: 0.9 %), every entry within 3.3 σ
     model, run, dual_ur5 = logged
     rng = np.random.default_rng(7)
     tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
