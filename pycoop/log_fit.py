@@ -23,12 +23,16 @@ The arms' parameters are the model's (their URDF). From a log:
    J = [[½tr(I)·1 − I, m c], [m cᵀ, m]], so every estimate is a realisable body (m > 0, I about the
    COM positive with the triangle inequalities), by ``scipy.optimize.least_squares`` from the
    unconstrained estimate moved into that set.
+
+``validate`` measures a fit on a part of the log it did not see: the projected torques' residual RMS
+per equation against their own RMS.
 """
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "ObjectFit", "object_columns", "prepare", "fit_object", "load_trajectory"]
+__all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "ObjectFit", "object_columns", "prepare", "fit_object", "validate",
+           "load_trajectory"]
 
 #: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
 #: the 3rd, with their ramp) and well below the control rate
@@ -228,3 +232,16 @@ def fit_object(model, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     solution = least_squares(lambda phi: Aw @ _from_log_cholesky(phi) - yw, _to_log_cholesky(theta),
                              method="lm", xtol=1e-14, ftol=1e-14)
     return ObjectFit(theta, sigma, _from_log_cholesky(solution.x), rms, len(qs))
+
+
+def validate(model, theta, t, q, tau, cutoff=CUTOFF_HZ, step=10):
+    """(residual RMS, RMS) per equation (n each, N m) of the projected torques Tᵀ(τ − W_arms Θ_arms)
+    predicted by the object's ``theta`` (10) on a log (t, q, τ) prepared as ``fit_object``'s."""
+    theta = np.asarray(theta, dtype=float)
+    if theta.shape != (10,) or not np.all(np.isfinite(theta)):
+        raise ValueError(f"theta: expected the object's 10 finite parameters, got shape {theta.shape}")
+    A, y, joint = _projected(model, *prepare(t, q, tau, cutoff, step))
+    r = A @ theta - y
+    n = joint.max() + 1
+    return (np.array([np.sqrt(np.mean(r[joint == j] ** 2)) for j in range(n)]),
+            np.array([np.sqrt(np.mean(y[joint == j] ** 2)) for j in range(n)]))

@@ -61,6 +61,26 @@ def test_noisy_torques_and_quantised_encoders(logged):
     assert np.all(np.abs(fit.theta - truth) <= 5 * fit.sigma), (fit.theta - truth) / fit.sigma
 
 
+def test_a_held_out_part_is_predicted_as_well_as_by_the_truth(logged):
+    # fit on the first 8 s, predict the last 4 s (noisy log as above): the projected torques'
+    # residual RMS per joint equals the true parameters' own (the noise floor; measured within
+    # 0.3 %), and is far below the residual with no object (its RMS)
+    model, run, _ = logged
+    rng = np.random.default_rng(7)
+    tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
+    resolution = 2 * np.pi / 2 ** 18
+    q = np.round(run.q[:, :6] / resolution) * resolution
+    k = np.searchsorted(run.t, 8.0)
+    fit = log_fit.fit_object(model, run.t[:k], q[:k], tau[:k])
+    held = (run.t[k:], q[k:], tau[k:])
+    got, rms = log_fit.validate(model, fit.theta, *held)
+    truth, _ = log_fit.validate(model, model.theta()[log_fit.object_columns(model)], *held)
+    assert np.all(got <= 1.01 * truth), got / truth
+    assert np.all(got <= 0.2 * rms), got / rms
+    with pytest.raises(ValueError, match="theta: expected the object's 10 finite parameters"):
+        log_fit.validate(model, np.zeros(7), *held)
+
+
 def test_the_consistent_estimate_is_a_body():
     # the log-Cholesky map gives a physical body for any φ, and inverts on one
     rng = np.random.default_rng(3)
