@@ -176,8 +176,9 @@ def _weighted(A, y, joint):
 def _from_log_cholesky(phi):
     """Θ_o (10) of φ = (α, d₁, d₂, d₃, s₁₂, s₂₃, s₁₃, t₁, t₂, t₃): J = UUᵀ (module docstring)."""
     alpha, d1, d2, d3, s12, s23, s13, t1, t2, t3 = phi
-    U = np.exp(alpha) * np.array([[np.exp(d1), s12, s13, t1], [0.0, np.exp(d2), s23, t2],
-                                  [0.0, 0.0, np.exp(d3), t3], [0.0, 0.0, 0.0, 1.0]])
+    # the exponents clipped to ±40 (e⁴⁰ ≈ 2e17): a search step far out of range stays finite
+    alpha, d1, d2, d3 = np.exp(np.clip([alpha, d1, d2, d3], -40.0, 40.0))
+    U = alpha * np.array([[d1, s12, s13, t1], [0.0, d2, s23, t2], [0.0, 0.0, d3, t3], [0.0, 0.0, 0.0, 1.0]])
     J = U @ U.T
     sigma = J[:3, :3]
     inertia = np.trace(sigma) * np.eye(3) - sigma

@@ -5,7 +5,7 @@ Data: the closed loop of tests/dual_ur5.py on our own plant (RK4 of the closed-c
 the truth is the scenario's Θ (tests/test_object_com.py holds the model to Pinocchio). Noisy case:
 0.5 % of each joint's RMS torque as white noise and 18-bit encoders (2π/2¹⁸ rad), seeded; bounds
 the issue's: mass within 1 %, COM within 2 mm, the inertia about the COM within 5 % of its largest
-entry. (The issue's MuJoCo plant and a second pair of arms are later work.)
+entry; and the same on MuJoCo as the plant (a second pair of arms is later work).
 """
 import numpy as np
 import pytest
@@ -120,3 +120,21 @@ def test_a_simulated_trajectory_file_loads(logged, tmp_path):
     np.savez(tmp_path / "bad.npz", t=run.t)
     with pytest.raises(ValueError, match="expected the arrays t, q and tau, missing q, tau"):
         log_fit.load_trajectory(tmp_path / "bad.npz")
+
+
+def test_a_log_from_mujoco_as_the_plant(logged, tmp_path):
+    # the same closed loop on MuJoCo's physics (free body, two welds, its own integrator; not our
+    # model), with stiff welds (solimp 0.9999: the welds open at most 0.04 mm) and the noisy
+    # sensors above: within the issue's bounds (measured: m 5e-5 relative, COM 5e-5 m, inertia
+    # 3.2 % of the largest entry). MuJoCo's default welds open up to 1.8 cm along this run and the
+    # same fit is off by 4.4 % in mass, 2 cm in COM and 11× in inertia (docs/identify.md).
+    pytest.importorskip("mujoco")
+    from pycoop.mujoco_plant import simulate_mujoco
+    model, run, dual_ur5 = logged
+    mj = simulate_mujoco(model.scenario, weld_solimp=(0.9999, 0.9999, 0.001, 0.5, 2.0))
+    assert not mj.diverged and np.max(mj.closure) <= 1e-4
+    rng = np.random.default_rng(7)
+    tau = mj.tau + 0.005 * np.sqrt(np.mean(mj.tau ** 2, axis=0)) * rng.normal(size=mj.tau.shape)
+    resolution = 2 * np.pi / 2 ** 18
+    q = np.round(mj.q[:, :6] / resolution) * resolution
+    _check(log_fit.fit_object(model, mj.t, q, tau), dual_ur5, 1e-2, 2e-3, 5e-2)
