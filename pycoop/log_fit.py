@@ -54,6 +54,7 @@ class ObjectFit:
     theta : ndarray (10,)  weighted least squares: m (kg), m·c (kg m), inertia about the object
         frame's origin (kg m², Ixx, Ixy, Iyy, Ixz, Iyz, Izz)
     sigma : ndarray (10,)  standard deviation of each entry of ``theta``
+    covariance : ndarray (10, 10)  of ``theta`` (σ² (AᵀA)⁻¹ of the weighted fit)
     consistent : ndarray (10,)  the physically consistent estimate (module docstring, step 5)
     residual_rms : ndarray (n,)  the weighted fit's residual RMS per equation (arm a's joints'
         projected torques, N m)
@@ -62,6 +63,7 @@ class ObjectFit:
 
     theta: np.ndarray
     sigma: np.ndarray
+    covariance: np.ndarray
     consistent: np.ndarray
     residual_rms: np.ndarray
     samples: int
@@ -70,6 +72,16 @@ class ObjectFit:
         """(mass (kg), com (3, m, object frame), inertia about the COM [ixx, iyy, izz, ixy, ixz, iyz]
         (kg m², object axes), the scenario's order) of ``theta`` or ``consistent``."""
         return _physical(getattr(self, which))
+
+    def physical_sigma(self):
+        """σ of ``physical()``'s mass, com and inertia: the covariance propagated through the map
+        Θ_o → (m, c = m·c / m, I_c = I_O − m(cᵀc·1 − ccᵀ)) by its Jacobian (central differences)."""
+        flat = lambda theta: np.concatenate([[_physical(theta)[0]], _physical(theta)[1], _physical(theta)[2]])
+        steps = 1e-6 * np.maximum(np.abs(self.theta), 1e-6 * np.max(np.abs(self.theta)))
+        jac = np.column_stack([(flat(self.theta + e) - flat(self.theta - e)) / (2 * e[k])
+                               for k, e in enumerate(np.diag(steps))])
+        sigma = np.sqrt(np.maximum(np.diag(jac @ self.covariance @ jac.T), 0.0))
+        return float(sigma[0]), sigma[1:4], sigma[4:10]
 
 
 def _physical(theta):
@@ -157,7 +169,7 @@ def _projected(model, q, dq, ddq, tau, chunk=500):
 
 
 def _weighted(A, y, joint):
-    """Two-step weighted least squares; (θ, σ, residual RMS per equation, row weights)."""
+    """Two-step weighted least squares; (θ, its covariance, residual RMS per equation, row weights)."""
     theta = np.linalg.lstsq(A, y, rcond=None)[0]
     r = A @ theta - y
     n = joint.max() + 1
@@ -168,9 +180,9 @@ def _weighted(A, y, joint):
     r = A @ theta - y
     rw = r * weight
     variance = rw @ rw / max(len(y) - len(theta), 1)
-    sigma = np.sqrt(np.diag(variance * np.linalg.inv(Aw.T @ Aw)))
+    covariance = variance * np.linalg.inv(Aw.T @ Aw)
     rms = np.array([np.sqrt(np.mean(r[joint == j] ** 2)) for j in range(n)])
-    return theta, sigma, rms, weight
+    return theta, covariance, rms, weight
 
 
 def _from_log_cholesky(phi):
@@ -228,11 +240,11 @@ def fit_object(model, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     if rank < A.shape[1]:
         raise ValueError(f"{model.scenario.source}: the log shows {rank} of the object's 10 parameters "
                          "(its motion does not excite them all)")
-    theta, sigma, rms, weight = _weighted(A, y, joint)
+    theta, covariance, rms, weight = _weighted(A, y, joint)
     Aw, yw = A * weight[:, None], y * weight
     solution = least_squares(lambda phi: Aw @ _from_log_cholesky(phi) - yw, _to_log_cholesky(theta),
                              method="lm", xtol=1e-14, ftol=1e-14)
-    return ObjectFit(theta, sigma, _from_log_cholesky(solution.x), rms, len(qs))
+    return ObjectFit(theta, np.sqrt(np.diag(covariance)), covariance, _from_log_cholesky(solution.x), rms, len(qs))
 
 
 def validate(model, theta, t, q, tau, cutoff=CUTOFF_HZ, step=10):

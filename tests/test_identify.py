@@ -132,8 +132,10 @@ def test_cli_errors_are_clear(capsys):
     assert "pycoop identify: error: scenario 'no-such-scenario': no such file" in capsys.readouterr().err
     assert main(["identify", "--base", "seed", "--states", "0"]) == 2
     assert "--states: expected a positive number of states, got 0" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["identify", "seed"])            # --base is the only mode: required
+    assert main(["identify", "seed"]) == 2            # without --base the argument is a log
+    assert "seed: a log needs --scenario SCENARIO" in capsys.readouterr().err
+    assert main(["identify", "--base", "seed", "--scenario", "seed"]) == 2
+    assert "--scenario: with --base the scenario is the positional argument" in capsys.readouterr().err
 
 
 def test_cli_refuses_a_model_that_is_not_built(tmp_path, monkeypatch, capsys):

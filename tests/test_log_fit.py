@@ -138,3 +138,39 @@ def test_a_log_from_mujoco_as_the_plant(logged, tmp_path):
     resolution = 2 * np.pi / 2 ** 18
     q = np.round(mj.q[:, :6] / resolution) * resolution
     _check(log_fit.fit_object(model, mj.t, q, tau), dual_ur5, 1e-2, 2e-3, 5e-2)
+
+
+def test_cli_prints_the_object_from_a_log(logged, tmp_path, capsys):
+    import json
+    from pycoop.cli import main
+    model, run, dual_ur5 = logged
+    log = tmp_path / "trajectory.npz"
+    np.savez(log, t=run.t, q=run.q, tau=run.tau)
+    assert main(["identify", str(log), "--scenario", model.scenario.source, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    obj = out["object"]
+    assert obj["mass"] == pytest.approx(dual_ur5.OBJECT_MASS, rel=1e-5)
+    np.testing.assert_allclose(obj["com"], COM, atol=1e-5)
+    np.testing.assert_allclose(obj["inertia"], dual_ur5.OBJECT_INERTIA, atol=5e-3 * np.abs(dual_ur5.OBJECT_INERTIA).max())
+    assert set(obj["sigma"]) == {"mass", "com", "inertia"} and 0 < obj["sigma"]["mass"] < 1e-4
+    assert main(["identify", str(log), "--scenario", model.scenario.source]) == 0
+    text = capsys.readouterr().out
+    assert "the object from" in text and "mass     4" in text and "about the COM" in text
+    assert main(["identify", str(log)]) == 2
+    assert "a log needs --scenario SCENARIO" in capsys.readouterr().err
+    assert main(["identify", str(tmp_path / "none.npz"), "--scenario", model.scenario.source]) != 0
+    assert "none.npz" in capsys.readouterr().err
+
+
+def test_physical_sigma_is_the_propagated_covariance(logged):
+    # σ of the mass is σ of Θ's m itself (the map's first row is e₁); the COM's σ is that of
+    # m·c / m to first order, checked against a Monte-Carlo sample of the covariance
+    model, run, _ = logged
+    rng = np.random.default_rng(11)
+    tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
+    fit = log_fit.fit_object(model, run.t, run.q[:, :6], tau)
+    s_mass, s_com, s_inertia = fit.physical_sigma()
+    assert s_mass == pytest.approx(fit.sigma[0], rel=1e-6)
+    draws = rng.multivariate_normal(fit.theta, fit.covariance, size=4000)
+    coms = np.array([log_fit._physical(d)[1] for d in draws])
+    np.testing.assert_allclose(coms.std(axis=0), s_com, rtol=0.1)
