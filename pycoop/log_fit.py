@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "ObjectFit", "object_columns", "prepare", "fit_object", "validate",
-           "load_trajectory"]
+__all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "ObjectFit", "object_columns", "prepare", "fit_object",
+           "validate", "load_trajectory"]
 
 #: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
 #: the 3rd, with their ramp) and well below the control rate
@@ -41,8 +41,8 @@ CUTOFF_HZ = 10.0
 #: one is not shown by the log (a log at rest: 4e-10, from the filter's round-off; the default
 #: dual-ur5 path: 1e-2)
 EXCITATION_RTOL = 1e-6
-#: the object's Θ entries, in order
-_OBJECT = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+#: the object's Θ entries (after "object."), in order
+OBJECT_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
 
 @dataclass(frozen=True)
@@ -97,7 +97,7 @@ def object_columns(model):
     """Indices of the object's 10 entries in the model's Θ."""
     names = list(model.theta_names)
     try:
-        return np.array([names.index(f"object.{k}") for k in _OBJECT])
+        return np.array([names.index(f"object.{k}") for k in OBJECT_NAMES])
     except ValueError:
         raise ValueError(f"{model.scenario.source}: the model's Θ has no 10-parameter object block "
                          "(a spatial model is needed)") from None

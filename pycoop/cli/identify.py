@@ -94,7 +94,7 @@ def _log(args, scenario):
            "object": {"mass": mass, "com": com.tolist(), "inertia": inertia.tolist(),
                       "sigma": {"mass": s_mass, "com": s_com.tolist(), "inertia": s_inertia.tolist()},
                       "consistent": {"mass": c_mass, "com": c_com.tolist(), "inertia": c_inertia.tolist()},
-                      "theta": dict(zip((f"object.{k}" for k in log_fit._OBJECT), fit.theta.tolist()))},
+                      "theta": dict(zip((f"object.{k}" for k in log_fit.OBJECT_NAMES), fit.theta.tolist()))},
            "arms": "from their URDFs (not identified)",
            "residual_rms": fit.residual_rms.tolist()}
     if args.json:
