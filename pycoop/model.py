@@ -193,9 +193,10 @@ def pack_kin(scenario, library=None):
     return mechanisms.of(scenario).pack_kin(scenario, library)
 
 
-def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, library=None):
-    """Θ of a scenario (true values unless overridden; its kind's ``pack_theta``)."""
-    return mechanisms.of(scenario).pack_theta(scenario, object_mass, object_inertia, arm_scale, library)
+def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, library=None, object_com=None):
+    """Θ of a scenario (true values unless overridden; its kind's ``pack_theta``; ``object_com``
+    where the kind's object has a centre of mass off its frame)."""
+    return mechanisms.of(scenario).pack_theta(scenario, object_mass, object_inertia, arm_scale, library, object_com)
 
 
 def _no_qc(model):
@@ -377,8 +378,9 @@ def regressor(model, data, q, dq, dqr, ddqr):
 
 def object_state(model, data, q, dq):
     """Object pose and velocity from arm a's joints: planar ((x, y, φ), its rate); spatial
-    ((position (3), rotation (3×3)), twist (v of the COM, ω; world axes)); with q, dq of shape
-    (k, n), each with a leading dimension k."""
+    ((position (3), rotation (3×3)), twist (v, ω; world axes)) of the object frame (its origin, not
+    the COM where ``[object] com`` is not 0); with q, dq of shape (k, n), each with a leading
+    dimension k."""
     if _batched(model, q):
         return _object_state_batch(model, data, q, dq)
     q, dq = _q(model, q, dq)

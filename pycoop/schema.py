@@ -205,6 +205,8 @@ class Scenario:
     #: the ``[estimates]`` keys given as "auto" (their value in ``sections`` is the one the
     #: mechanism derived from ``[object]``)
     auto_estimates: tuple = ()
+    #: ``[object] com``, the centre of mass in the object frame (m), where the kind has one
+    object_com: tuple = (0.0, 0.0, 0.0)
 
     @property
     def kind(self):

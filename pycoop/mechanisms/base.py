@@ -108,8 +108,9 @@ class Mechanism:
         """The kernels' kin vector of ``scenario``."""
         raise NotImplementedError
 
-    def pack_theta(self, scenario, object_mass, object_inertia, arm_scale, library):
-        """Θ of ``scenario`` (its true values where the estimates are None)."""
+    def pack_theta(self, scenario, object_mass, object_inertia, arm_scale, library, object_com=None):
+        """Θ of ``scenario`` (its true values where the estimates are None; ``object_com``, m, for a
+        kind whose object has a centre of mass off its frame)."""
         raise NotImplementedError
 
     def warm_start(self, scenario, n):

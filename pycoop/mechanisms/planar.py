@@ -321,7 +321,7 @@ class Planar(Mechanism):
     def pack_kin(self, scenario, library):
         return pack_kin(scenario, library)
 
-    def pack_theta(self, scenario, object_mass, object_inertia, arm_scale, library):
+    def pack_theta(self, scenario, object_mass, object_inertia, arm_scale, library, object_com=None):
         return pack_theta(scenario, object_mass, object_inertia, arm_scale, library)
 
     def warm_start(self, scenario, n):

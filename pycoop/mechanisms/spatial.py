@@ -36,6 +36,8 @@ PATH_NAMES = ("start_x", "start_y", "start_z", "roll", "pitch", "yaw", "radius",
               "amplitude_x", "amplitude_y", "amplitude_z", "harmonic_x", "harmonic_y", "harmonic_z")
 #: an "auto" initial estimate of the object's mass and inertia: this × the object's own
 ESTIMATE_FACTOR = 1.25
+#: adapted by default: the mass and the inertia about the object frame; the first moment m·c
+#: (``object.mcx``, ``object.mcy``, ``object.mcz``) is adapted when ``control.adapt`` lists it
 _OBJECT_ADAPT = ["object.m", "object.Ixx", "object.Ixy", "object.Iyy", "object.Ixz", "object.Iyz", "object.Izz"]
 
 
@@ -56,6 +58,8 @@ def _schema():
     schema["object"] = {
         "mass": spec(REQUIRED, "real", "pos", "kg"),
         "inertia": spec(REQUIRED, "vec6", None, "ixx iyy izz ixy ixz iyz about the COM, object axes, kg m^2"),
+        "com": spec([0.0, 0.0, 0.0], "vec3", None, "the centre of mass in the object frame (where the grasps and "
+                    "the path are given), m"),
         "start": spec(AUTO, "vec6", None, "the object's pose at t = 0, x y z (m) roll pitch yaw (rad), from which "
                     "both arms' starts are chosen; auto: the pose at arms[0].start"),
     }
@@ -70,7 +74,8 @@ def _schema():
     control["object_disturbance_bound"] = six(control["object_disturbance_bound"])
     control["adapt"] = dict(control["adapt"], default=list(_OBJECT_ADAPT))
     schema["trajectory"] = {
-        "radius": spec(0.05, "real", "nonneg", "r of the ellipse x²/2 + y² = r² the COM leaves its start on, m"),
+        "radius": spec(0.05, "real", "nonneg", "r of the ellipse x²/2 + y² = r² the object frame's origin "
+                       "leaves its start on, m"),
         "height": spec(0.02, "real", None, "h: the curve's z excursion h sin(2s), m"),
         "period": spec(6.0, "real", "pos", "s"),
         "amplitude": spec([0.15, 0.15, 0.15], "vec3", None, "rotation amplitude about the object's x, y, z axes, rad "
@@ -91,14 +96,21 @@ def _schema():
     schema["estimates"]["object_inertia"] = spec(AUTO, "vec6", None,
                                                "initial estimate of the object's inertia (as [object] inertia), kg m^2; "
                                                f"auto: {ESTIMATE_FACTOR:g} × [object] inertia")
+    schema["estimates"]["object_com"] = spec(AUTO, "vec3", None, "initial estimate of the object's centre of mass "
+                                             "(as [object] com), m; auto: [object] com, so that the auto estimate "
+                                             f"is {ESTIMATE_FACTOR:g} × the object's 10 parameters")
     return schema
 
 
-def resolve_estimates(estimates, mass, inertia):
+def resolve_estimates(estimates, mass, inertia, com=(0.0, 0.0, 0.0)):
     """``[estimates]`` with an "auto" object mass or inertia replaced by ESTIMATE_FACTOR × the
     object's own (a start off by a known amount, which the adaptation visibly corrects, and close
-    enough that the arms stay on their path while it does; set your best estimate for a robot)."""
+    enough that the arms stay on their path while it does; set your best estimate for a robot) and
+    an "auto" COM by the object's own (so Θ̂₀'s object block is ESTIMATE_FACTOR × Θ's; a COM that is
+    not known is better given as 0, the object frame, with ``object.mcx`` … adapted)."""
     out = dict(estimates)
+    if out["object_com"] == AUTO:
+        out["object_com"] = tuple(float(v) for v in com)
     if out["object_mass"] == AUTO:
         out["object_mass"] = ESTIMATE_FACTOR * float(mass)
     if out["object_inertia"] == AUTO:
@@ -152,12 +164,14 @@ def pack_kin(scenario):
     return np.concatenate(blocks)
 
 
-def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0):
-    """Θ (127): per arm and link Pinocchio's 10 dynamic parameters (× arm_scale), then the object."""
+def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, object_com=None):
+    """Θ (130): per arm and link Pinocchio's 10 dynamic parameters (× arm_scale), then the object's
+    about its frame (``urdf.object_theta``)."""
     mass = scenario.object_mass if object_mass is None else object_mass
     inertia = scenario.object_inertia if object_inertia is None else object_inertia
+    com = scenario.object_com if object_com is None else object_com
     arms = [arm_scale * urdf.arm_theta(chain) for chain in scenario.chains]
-    return np.concatenate(arms + [urdf.object_theta(mass, inertia, f"{scenario.source}: object")])
+    return np.concatenate(arms + [urdf.object_theta(mass, inertia, f"{scenario.source}: object", com)])
 
 
 def rpy(rotation):
@@ -241,7 +255,7 @@ class Spatial(Mechanism):
         if "object" not in raw:
             raise ScenarioError(f"{source}: missing table [object]")
         obj = sect("object", "object")
-        urdf.object_theta(obj["mass"], obj["inertia"], f"{source}: object")
+        urdf.object_theta(obj["mass"], obj["inertia"], f"{source}: object", obj["com"])
         arms = []
         for i, arm_raw in enumerate(two_arms(raw, source)):
             if not isinstance(arm_raw, dict) or "urdf" not in arm_raw:
@@ -251,16 +265,17 @@ class Spatial(Mechanism):
         placed = build_arms(arms, base_dir or ".", source)
         sections = {s: sect(s, s) for s in EXPERIMENT}
         auto_estimates = tuple(k for k, v in sections["estimates"].items() if v == AUTO)
-        sections["estimates"] = resolve_estimates(sections["estimates"], obj["mass"], obj["inertia"])
+        sections["estimates"] = resolve_estimates(sections["estimates"], obj["mass"], obj["inertia"], obj["com"])
         check_control(sections["control"], tuple(urdf.theta_names()), source)
         _check_starts(obj["start"], [arm["start"] for arm in arms], source)
         return Scenario(name, source, KIND, world["gravity"], tuple(a for a, _ in placed), obj["mass"],
                         obj["inertia"], sections, tuple(c for _, c in placed), str(base_dir), obj["start"],
-                        auto_estimates=auto_estimates)
+                        auto_estimates=auto_estimates, object_com=tuple(obj["com"]))
 
     def raw_tables(self, scenario):
         raw = {"world": {"gravity": list(scenario.gravity)},
-               "object": {"mass": scenario.object_mass, "inertia": copy.deepcopy(scenario.object_inertia)},
+               "object": {"mass": scenario.object_mass, "inertia": copy.deepcopy(scenario.object_inertia),
+                          "com": list(scenario.object_com)},
                "arms": [{k: list(v) if isinstance(v, tuple) else v for k, v in vars(a).items()}
                         for a in scenario.arms]}
         for i in scenario.auto_starts:
@@ -284,8 +299,8 @@ class Spatial(Mechanism):
     def pack_kin(self, scenario, library):
         return pack_kin(scenario)
 
-    def pack_theta(self, scenario, object_mass, object_inertia, arm_scale, library):
-        return pack_theta(scenario, object_mass, object_inertia, arm_scale)
+    def pack_theta(self, scenario, object_mass, object_inertia, arm_scale, library, object_com=None):
+        return pack_theta(scenario, object_mass, object_inertia, arm_scale, object_com)
 
     def warm_start(self, scenario, n):
         return np.array(scenario.arms[1].start, dtype=float)

@@ -1,0 +1,176 @@
+"""The object's parameters from a run's log (pycoop.log_fit), the arms' known.
+
+Data: the closed loop of tests/dual_ur5.py on our own plant (RK4 of the closed-chain model, 12 s at
+1 kHz, the default path turning the box about all three axes), the box's COM at COM off its frame;
+the truth is the scenario's Θ (tests/test_object_com.py holds the model to Pinocchio). Noisy case:
+0.5 % of each joint's RMS torque as white noise and 18-bit encoders (2π/2¹⁸ rad), seeded; bounds
+the issue's: mass within 1 %, COM within 2 mm, the inertia about the COM within 5 % of its largest
+entry; and the same on MuJoCo as the plant (a second pair of arms is later work).
+"""
+import numpy as np
+import pytest
+
+import pycoop
+from conftest import write_dual_ur5
+from pycoop import log_fit
+
+COM = np.array([0.05, -0.03, 0.08])
+
+
+@pytest.fixture(scope="module")
+def logged(spatial_cache, tmp_path_factory):
+    import dual_ur5
+    path, _, _, _ = write_dual_ur5(tmp_path_factory.mktemp("log_fit"),
+                                   extra=f"com = {COM.tolist()}\n\n[sim]\nduration = 12.0\n")
+    run = pycoop.simulate(str(path))
+    model = pycoop.Model(str(path))
+    return model, run, dual_ur5
+
+
+def _check(fit, dual_ur5, mass_rtol, com_atol, inertia_rtol):
+    for which in ("theta", "consistent"):
+        m, c, inertia = fit.physical(which)
+        assert abs(m - dual_ur5.OBJECT_MASS) <= mass_rtol * dual_ur5.OBJECT_MASS, (which, m)
+        assert np.max(np.abs(c - COM)) <= com_atol, (which, c)
+        truth = dual_ur5.OBJECT_INERTIA
+        assert np.max(np.abs(inertia - truth)) <= inertia_rtol * np.max(np.abs(truth)), (which, inertia)
+
+
+def test_a_clean_log_gives_the_object(logged):
+    # without noise the fit is limited by the filter and the differences (measured: m 8e-7 relative,
+    # COM 9e-7 m, inertia 9e-4 of the largest entry)
+    model, run, dual_ur5 = logged
+    fit = log_fit.fit_object(model, run.t, run.q[:, :6], run.tau)
+    _check(fit, dual_ur5, 1e-5, 1e-5, 5e-3)
+    assert fit.samples > 1000
+
+
+def test_noisy_torques_and_quantised_encoders(logged):
+    # measured: m 7e-5 relative, COM 6e-5 m, inertia 3.4 % of the largest entry (its smallest
+    # products of inertia are the least excited; a 60 s log: 0.9 %), every entry within 3.3 σ
+    model, run, dual_ur5 = logged
+    rng = np.random.default_rng(7)
+    tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
+    resolution = 2 * np.pi / 2 ** 18
+    q = np.round(run.q[:, :6] / resolution) * resolution
+    fit = log_fit.fit_object(model, run.t, q, tau)
+    _check(fit, dual_ur5, 1e-2, 2e-3, 5e-2)
+    truth = model.theta()[log_fit.object_columns(model)]
+    # the estimates' spread: within 5 σ of the truth (σ from the weighted residual; filtered noise is
+    # not white, so σ is a guide, not a bound to the digit)
+    assert np.all(np.abs(fit.theta - truth) <= 5 * fit.sigma), (fit.theta - truth) / fit.sigma
+
+
+def test_a_held_out_part_is_predicted_as_well_as_by_the_truth(logged):
+    # fit on the first 8 s, predict the last 4 s (noisy log as above): the projected torques'
+    # residual RMS per joint equals the true parameters' own (the noise floor; measured within
+    # 0.3 %), and is far below the residual with no object (its RMS)
+    model, run, _ = logged
+    rng = np.random.default_rng(7)
+    tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
+    resolution = 2 * np.pi / 2 ** 18
+    q = np.round(run.q[:, :6] / resolution) * resolution
+    k = np.searchsorted(run.t, 8.0)
+    fit = log_fit.fit_object(model, run.t[:k], q[:k], tau[:k])
+    held = (run.t[k:], q[k:], tau[k:])
+    got, rms = log_fit.validate(model, fit.theta, *held)
+    truth, _ = log_fit.validate(model, model.theta()[log_fit.object_columns(model)], *held)
+    assert np.all(got <= 1.01 * truth), got / truth
+    assert np.all(got <= 0.2 * rms), got / rms
+    with pytest.raises(ValueError, match="theta: expected the object's 10 finite parameters"):
+        log_fit.validate(model, np.zeros(7), *held)
+
+
+def test_the_consistent_estimate_is_a_body():
+    # the log-Cholesky map gives a physical body for any φ, and inverts on one
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        theta = log_fit._from_log_cholesky(rng.normal(size=10))
+        m, c, inertia = log_fit._physical(theta)
+        ixx, iyy, izz, ixy, ixz, iyz = inertia
+        moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+        assert m > 0 and moments[0] > -1e-12 * moments[2] and moments[0] + moments[1] >= moments[2] * (1 - 1e-12)
+        np.testing.assert_allclose(log_fit._from_log_cholesky(log_fit._to_log_cholesky(theta, floor=0.0)), theta,
+                                   rtol=1e-9, atol=1e-12)
+    # a negative mass is moved into the set
+    assert log_fit._from_log_cholesky(log_fit._to_log_cholesky(np.array([-1.0] + [0.0] * 9)))[0] > 0
+
+
+def test_bad_logs_are_refused(logged):
+    model, run, _ = logged
+    t, q, tau = run.t, run.q[:, :6], run.tau
+    with pytest.raises(ValueError, match="t: expected uniform sampling"):
+        log_fit.fit_object(model, t ** 1.01, q, tau)
+    with pytest.raises(ValueError, match="cutoff: expected between 0 and the Nyquist frequency 500 Hz"):
+        log_fit.fit_object(model, t, q, tau, cutoff=600.0)
+    with pytest.raises(ValueError, match="t, q, tau: expected ≥ 20 samples"):
+        log_fit.fit_object(model, t, q[:-1], tau)
+    still = np.repeat(q[:1], len(t), axis=0)
+    with pytest.raises(ValueError, match="the log shows [0-9] of the object's 10 parameters"):
+        log_fit.fit_object(model, t, still, np.repeat(tau[:1], len(t), axis=0))
+    with pytest.raises(ValueError, match="no 10-parameter object block"):
+        log_fit.object_columns(pycoop.Model("seed"))
+
+
+def test_a_simulated_trajectory_file_loads(logged, tmp_path):
+    _, run, _ = logged
+    np.savez(tmp_path / "trajectory.npz", t=run.t, q=run.q, tau=run.tau)
+    t, q, tau = log_fit.load_trajectory(tmp_path / "trajectory.npz")
+    assert q.shape == (len(t), 6) and tau.shape == (len(t), 12)
+    np.savez(tmp_path / "bad.npz", t=run.t)
+    with pytest.raises(ValueError, match="expected the arrays t, q and tau, missing q, tau"):
+        log_fit.load_trajectory(tmp_path / "bad.npz")
+
+
+def test_a_log_from_mujoco_as_the_plant(logged, tmp_path):
+    # the same closed loop on MuJoCo's physics (free body, two welds, its own integrator; not our
+    # model), with stiff welds (solimp 0.9999: the welds open at most 0.04 mm) and the noisy
+    # sensors above: within the issue's bounds (measured: m 5e-5 relative, COM 5e-5 m, inertia
+    # 3.2 % of the largest entry). MuJoCo's default welds open up to 1.8 cm along this run and the
+    # same fit is off by 4.4 % in mass, 2 cm in COM and 11× in inertia (docs/identify.md).
+    pytest.importorskip("mujoco")
+    from pycoop.mujoco_plant import simulate_mujoco
+    model, run, dual_ur5 = logged
+    mj = simulate_mujoco(model.scenario, weld_solimp=(0.9999, 0.9999, 0.001, 0.5, 2.0))
+    assert not mj.diverged and np.max(mj.closure) <= 1e-4
+    rng = np.random.default_rng(7)
+    tau = mj.tau + 0.005 * np.sqrt(np.mean(mj.tau ** 2, axis=0)) * rng.normal(size=mj.tau.shape)
+    resolution = 2 * np.pi / 2 ** 18
+    q = np.round(mj.q[:, :6] / resolution) * resolution
+    _check(log_fit.fit_object(model, mj.t, q, tau), dual_ur5, 1e-2, 2e-3, 5e-2)
+
+
+def test_cli_prints_the_object_from_a_log(logged, tmp_path, capsys):
+    import json
+    from pycoop.cli import main
+    model, run, dual_ur5 = logged
+    log = tmp_path / "trajectory.npz"
+    np.savez(log, t=run.t, q=run.q, tau=run.tau)
+    assert main(["identify", str(log), "--scenario", model.scenario.source, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    obj = out["object"]
+    assert obj["mass"] == pytest.approx(dual_ur5.OBJECT_MASS, rel=1e-5)
+    np.testing.assert_allclose(obj["com"], COM, atol=1e-5)
+    np.testing.assert_allclose(obj["inertia"], dual_ur5.OBJECT_INERTIA, atol=5e-3 * np.abs(dual_ur5.OBJECT_INERTIA).max())
+    assert set(obj["sigma"]) == {"mass", "com", "inertia"} and 0 < obj["sigma"]["mass"] < 1e-4
+    assert main(["identify", str(log), "--scenario", model.scenario.source]) == 0
+    text = capsys.readouterr().out
+    assert "the object from" in text and "mass     4" in text and "about the COM" in text
+    assert main(["identify", str(log)]) == 2
+    assert "a log needs --scenario SCENARIO" in capsys.readouterr().err
+    assert main(["identify", str(tmp_path / "none.npz"), "--scenario", model.scenario.source]) != 0
+    assert "none.npz" in capsys.readouterr().err
+
+
+def test_physical_sigma_is_the_propagated_covariance(logged):
+    # σ of the mass is σ of Θ's m itself (the map's first row is e₁); the COM's σ is that of
+    # m·c / m to first order, checked against a Monte-Carlo sample of the covariance
+    model, run, _ = logged
+    rng = np.random.default_rng(11)
+    tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
+    fit = log_fit.fit_object(model, run.t, run.q[:, :6], tau)
+    s_mass, s_com, s_inertia = fit.physical_sigma()
+    assert s_mass == pytest.approx(fit.sigma[0], rel=1e-6)
+    draws = rng.multivariate_normal(fit.theta, fit.covariance, size=4000)
+    coms = np.array([log_fit._physical(d)[1] for d in draws])
+    np.testing.assert_allclose(coms.std(axis=0), s_com, rtol=0.1)
