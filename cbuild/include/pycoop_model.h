@@ -32,55 +32,85 @@ extern "C" {
 /* Capacity of the path parameters of a reference (pycoop_reference.path). */
 #define PYCOOP_MAX_PATH 16
 
+/* The most integer and real work entries (CasADi's sz_iw, sz_w) a kernel may need: the runtime
+ * gives every kernel call fixed work arrays of this size on the stack, and refuses a model with
+ * a kernel that needs more (generated SX kernels need none). */
+#define PYCOOP_MAX_KERNEL_WORK 128
+
 typedef int (*pycoop_kernel_eval)(const double **arg, double **res, int *iw, double *w, int mem);
 
+/* The public structs are each described once, as a list of their fields, from which the struct
+ * itself, the runtime's layout table (pycoop_layout: offset, size, type and element counts of
+ * every field) and the Python mirrors (pycoop/_abi.py) are all built. A list takes three macros:
+ * S(type, name) a scalar, A(type, name, n) an array of n, M(type, name, n1, n2) an n1 × n2 array.
+ * PYCOOP_DECLARE expands a list into the members of its struct. */
+#define PYCOOP_DECLARE_SCALAR(type, name) type name;
+#define PYCOOP_DECLARE_ARRAY(type, name, n) type name[n];
+#define PYCOOP_DECLARE_MATRIX(type, name, n1, n2) type name[n1][n2];
+#define PYCOOP_DECLARE(list) list(PYCOOP_DECLARE_SCALAR, PYCOOP_DECLARE_ARRAY, PYCOOP_DECLARE_MATRIX)
+
+/* One generated kernel. */
+#define PYCOOP_KERNEL_FIELDS(S, A, M)                                                                    \
+    S(const char *, name)        /* the exported symbol, e.g. "pycoop_planar_terms" */                  \
+    S(pycoop_kernel_eval, eval)  /* NULL: the model has no such kernel */                                \
+    S(int, n_in)                 /* inputs, in the manifest's order */                                   \
+    S(int, n_out)                /* outputs, in the manifest's order */                                  \
+    S(int, sz_arg) S(int, sz_res) S(int, sz_iw) S(int, sz_w) /* CasADi's work sizes (f_work) */
+
 typedef struct {
-    const char *name;        /* the exported symbol, e.g. "pycoop_planar_terms" */
-    pycoop_kernel_eval eval; /* NULL: the model has no such kernel */
-    int n_in, n_out;         /* inputs and outputs, in the manifest's order */
-    int sz_arg, sz_res, sz_iw, sz_w; /* CasADi's work sizes (f_work) */
+    PYCOOP_DECLARE(PYCOOP_KERNEL_FIELDS)
 } pycoop_kernel;
 
-/* Kernel slots of pycoop_model.kernels (symbolic/kernels.py, KERNEL_NAMES). */
-enum {
-    PYCOOP_KERNEL_CLOSURE = 0,
-    PYCOOP_KERNEL_TERMS,
-    PYCOOP_KERNEL_REGRESSOR,
-    PYCOOP_KERNEL_FORWARD_DYNAMICS,
-    PYCOOP_KERNEL_CONTROL_TERMS,
-    PYCOOP_KERNEL_OBJECT_STATE,
-    PYCOOP_KERNEL_ENERGY,
-    PYCOOP_KERNEL_DESIRED,
-    PYCOOP_KERNEL_PLANT_RHS,
-    PYCOOP_KERNEL_PATH,        /* the desired object motion (models without the planar ellipse) */
-    PYCOOP_KERNEL_FRAMES,      /* optional: origins of every arm's frames, for drawing (spatial models) */
-    PYCOOP_N_KERNELS
-};
+/* The kernel slots of pycoop_model.kernels, in order: X(SLOT, name) gives the enum constant
+ * PYCOOP_KERNEL_<SLOT> and the slot's name (pycoop_kernel_slot_names; the generator reads this
+ * list from this header). */
+#define PYCOOP_KERNEL_SLOTS(X)                                                                           \
+    X(CLOSURE, closure)                                                                                  \
+    X(TERMS, terms)                                                                                      \
+    X(REGRESSOR, regressor)                                                                              \
+    X(FORWARD_DYNAMICS, forward_dynamics)                                                                \
+    X(CONTROL_TERMS, control_terms)                                                                      \
+    X(OBJECT_STATE, object_state)                                                                        \
+    X(ENERGY, energy)                                                                                    \
+    X(DESIRED, desired)                                                                                  \
+    X(PLANT_RHS, plant_rhs)                                                                              \
+    X(PATH, path)     /* the desired object motion (models without the planar ellipse) */                \
+    X(FRAMES, frames) /* optional: origins of every arm's frames, for drawing (spatial models) */
+
+#define PYCOOP_KERNEL_ENUM(slot, name) PYCOOP_KERNEL_##slot,
+enum { PYCOOP_KERNEL_SLOTS(PYCOOP_KERNEL_ENUM) PYCOOP_N_KERNELS };
+#undef PYCOOP_KERNEL_ENUM
+
+/* A model's table. */
+#define PYCOOP_MODEL_FIELDS(S, A, M)                                                                     \
+    S(int, abi_version)            /* PYCOOP_MODEL_ABI_VERSION of the header it was built with */        \
+    S(const char *, name)          /* model name, e.g. "planar" */                                       \
+    S(const char *, prefix)        /* prefix of every exported symbol, e.g. "pycoop_planar_" */          \
+    S(const char *, hash)          /* SHA-256 of what it was generated from (manifest source_hash) */    \
+    S(const char *, casadi_version)                                                                      \
+    S(int, n_joints)               /* joints per arm (n) */                                              \
+    S(int, n_task)                 /* wrench / task dimension (3 planar, 6 spatial) */                   \
+    S(int, n_pose)                 /* object pose coordinates the desired-motion kernel takes */         \
+    S(int, n_kin)                  /* kinematic parameter vector kin */                                  \
+    S(int, n_theta)                /* inertial parameter vector Θ */                                     \
+    S(int, n_health)               /* health entries of closure, terms and forward_dynamics */           \
+    S(int, n_desired_health)       /* health entries of desired */                                       \
+    S(double, singular_tolerance)  /* regular where every health entry is >= this */                     \
+    S(int, closure_iterative)      /* 0: the kernels close the chain themselves (closed form); 1: arm    \
+                                    * b's joints qc are an input, solved by Newton on the closure      \
+                                    * kernel */                                                         \
+    S(int, revolute_mask)          /* bit k n + i set (k = 0: arm a, 1: arm b): joint i of that arm is   \
+                                    * revolute, its angles compared modulo 2π (2n bits, arm a's first) */ \
+    S(int, n_path)                 /* parameters of the path kernel (0: no path kernel) */               \
+    S(const char *const *, kin_names)   /* n_kin names */                                                \
+    S(const char *const *, theta_names) /* n_theta names */                                              \
+    A(pycoop_kernel, kernels, PYCOOP_N_KERNELS)                                                          \
+    S(const double *, kin_fixed)   /* n_kin values folded into the kernels as constants (NaN: that      \
+                                    * entry of kin is an input), or NULL: none; the runtime refuses a  \
+                                    * kin whose folded entries differ (checks.c names the first) */
 
 typedef struct {
-    int abi_version;            /* PYCOOP_MODEL_ABI_VERSION of the header it was built with */
-    const char *name;           /* model name, e.g. "planar" */
-    const char *prefix;         /* prefix of every exported symbol, e.g. "pycoop_planar_" */
-    const char *hash;           /* SHA-256 of what it was generated from (manifest source_hash) */
-    const char *casadi_version;
-    int n_joints;               /* joints per arm (n) */
-    int n_task;                 /* wrench / task dimension (3 planar, 6 spatial) */
-    int n_pose;                 /* object pose coordinates the desired-motion kernel takes */
-    int n_kin;                  /* kinematic parameter vector kin */
-    int n_theta;                /* inertial parameter vector Θ */
-    int n_health;               /* health entries of closure, terms and forward_dynamics */
-    int n_desired_health;       /* health entries of desired */
-    double singular_tolerance;  /* regular where every health entry is >= this */
-    int closure_iterative;      /* 0: the kernels close the chain themselves (closed form); 1: arm b's
-                                   joints qc are an input, solved by Newton on the closure kernel */
-    int revolute_mask;          /* bit i set: joint i of an arm is revolute (angles compared modulo 2π) */
-    int n_path;                 /* parameters of the path kernel (0: no path kernel) */
-    const char *const *kin_names;   /* n_kin names */
-    const char *const *theta_names; /* n_theta names */
-    pycoop_kernel kernels[PYCOOP_N_KERNELS];
-    const double *kin_fixed;    /* n_kin values folded into the kernels as constants (NaN: that entry
-                                   of kin is an input), or NULL: none; the runtime refuses a kin
-                                   whose folded entries differ (checks.c names the first) */
+    PYCOOP_DECLARE(PYCOOP_MODEL_FIELDS)
 } pycoop_model;
 
 #ifdef __cplusplus

@@ -6,12 +6,9 @@
 
 #include "pycoop.h"
 
-/* Work sizes (and n_kin, n_theta) above this are refused by pycoop_model_check (the work arrays
- * live on the stack). */
+/* n_kin and n_theta above this are refused by pycoop_model_check (a bound on sizes, far beyond any
+ * model; no array of these sizes is on the stack). */
 #define PYCOOP_KERNEL_WORK_LIMIT 65536
-
-/* Work sizes up to this are served by pycoop_call from fixed stack arrays. */
-#define PYCOOP_SMALL_WORK 32
 
 /* pycoop_call where the caller's arrays are shorter than the kernel's argument or result arrays:
  * copied into arrays of the kernel's sizes, padded with null pointers. */
@@ -19,25 +16,18 @@ int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in,
                        int n_out);
 
 /* Call kernel `slot` of model m with n_in inputs and n_out outputs (NULL outputs are skipped);
- * its work arrays live on the stack: fixed arrays where its work sizes are small, else sized by
- * them. Where the caller gives every argument and result slot the kernel has (every planar call
- * of a tick), its own arrays are passed as they are: a generated kernel reads arg[] and res[] and
- * writes through them only. */
+ * its work arrays are fixed arrays on the stack (pycoop_model_check refuses a kernel whose work
+ * exceeds PYCOOP_MAX_KERNEL_WORK). Where the caller gives every argument and result slot the
+ * kernel has (every planar call of a tick), its own arrays are passed as they are: a generated
+ * kernel reads arg[] and res[] and writes through them only. */
 static inline int pycoop_call(const pycoop_model *m, int slot, const double *const *in, int n_in,
                               double *const *out, int n_out)
 {
     const pycoop_kernel *k = &m->kernels[slot];
     if (n_in == k->sz_arg && n_out == k->sz_res) {
-        if (k->sz_iw <= PYCOOP_SMALL_WORK && k->sz_w <= PYCOOP_SMALL_WORK) {
-            /* fixed arrays: no stack arithmetic for the work sizes (every planar kernel has none) */
-            int iw[PYCOOP_SMALL_WORK];
-            double w[PYCOOP_SMALL_WORK];
-            return k->eval((const double **)in, (double **)out, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
-        } else {
-            int iw[k->sz_iw > 0 ? k->sz_iw : 1];
-            double w[k->sz_w > 0 ? k->sz_w : 1];
-            return k->eval((const double **)in, (double **)out, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
-        }
+        int iw[PYCOOP_MAX_KERNEL_WORK];
+        double w[PYCOOP_MAX_KERNEL_WORK];
+        return k->eval((const double **)in, (double **)out, iw, w, 0) ? PYCOOP_ERR_KERNEL : PYCOOP_OK;
     }
     return pycoop_call_padded(m, slot, in, n_in, out, n_out);
 }

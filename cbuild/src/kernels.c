@@ -18,9 +18,8 @@ static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 8, 3, 5, 5, 
 static const int KERNEL_OUTPUTS[2][PYCOOP_N_KERNELS] = {{3, 10, 1, 8, 7, 2, 2, 4, 1, 0, 0},
                                                         {4, 9, 1, 8, 7, 3, 2, 5, 2, 4, 1}};
 
-static const char *const SLOT_NAMES[PYCOOP_N_KERNELS] = {
-    "closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state", "energy", "desired",
-    "plant_rhs", "path", "frames"};
+#define SLOT_NAME(slot, name) #name,
+static const char *const SLOT_NAMES[PYCOOP_N_KERNELS] = {PYCOOP_KERNEL_SLOTS(SLOT_NAME)};
 
 const char *const *pycoop_kernel_slot_names(int *count)
 {
@@ -47,7 +46,7 @@ int pycoop_model_check(const pycoop_model *m)
         if (!k->eval || k->n_in != inputs || k->n_out < outputs || k->sz_arg < k->n_in ||
             k->sz_res < k->n_out ||
             k->sz_iw < 0 || k->sz_w < 0 || k->sz_arg > 64 || k->sz_res > 64 ||
-            k->sz_iw > PYCOOP_KERNEL_WORK_LIMIT || k->sz_w > PYCOOP_KERNEL_WORK_LIMIT)
+            k->sz_iw > PYCOOP_MAX_KERNEL_WORK || k->sz_w > PYCOOP_MAX_KERNEL_WORK)
             return PYCOOP_ERR_MODEL;
     }
     return PYCOOP_OK;
@@ -59,8 +58,8 @@ int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in,
     const pycoop_kernel *k = &m->kernels[slot];
     const double *arg[64];
     double *res[64];
-    int iw[k->sz_iw > 0 ? k->sz_iw : 1];
-    double w[k->sz_w > 0 ? k->sz_w : 1];
+    int iw[PYCOOP_MAX_KERNEL_WORK];
+    double w[PYCOOP_MAX_KERNEL_WORK];
     int i;
     if (n_in > k->sz_arg || n_out > k->sz_res) return PYCOOP_ERR_ARGUMENT;
     for (i = 0; i < k->sz_arg; ++i) arg[i] = i < n_in ? in[i] : 0;
@@ -112,13 +111,14 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
 }
 
 /* 1 if some joint of arm b moved from `from` to `to` by more than PYCOOP_CLOSURE_MAX_CORRECTION
- * (revolute joints compared modulo 2π). */
+ * (revolute joints compared modulo 2π; arm b's joint i is bit n + i of the mask). */
 static int branch_jump(const pycoop_model *m, const double *from, const double *to)
 {
     int i;
     for (i = 0; i < m->n_joints; ++i) {
         const double step = to[i] - from[i];
-        if (!(fabs(m->revolute_mask >> i & 1 ? pycoop_wrap(step) : step) <= PYCOOP_CLOSURE_MAX_CORRECTION)) return 1;
+        const int revolute = m->revolute_mask >> (m->n_joints + i) & 1;
+        if (!(fabs(revolute ? pycoop_wrap(step) : step) <= PYCOOP_CLOSURE_MAX_CORRECTION)) return 1;
     }
     return 0;
 }
@@ -162,8 +162,8 @@ int pycoop_kernel_eval_batch(const pycoop_model *m, int slot, long k, const doub
         if (out_stride[i] < 0 || (out[i] && k > 1 && out_stride[i] == 0)) return PYCOOP_ERR_ARGUMENT;
     {
         /* one work buffer for every state: the kernels write their work before reading it */
-        int iw[kern->sz_iw > 0 ? kern->sz_iw : 1];
-        double w[kern->sz_w > 0 ? kern->sz_w : 1];
+        int iw[PYCOOP_MAX_KERNEL_WORK];
+        double w[PYCOOP_MAX_KERNEL_WORK];
         for (i = 0; i < kern->sz_arg; ++i) arg[i] = 0;
         for (i = 0; i < kern->sz_res; ++i) res[i] = 0;
         for (j = 0; j < k; ++j) {

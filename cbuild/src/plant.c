@@ -48,7 +48,7 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
     const pycoop_disturbance_at *d = known ? known : &d_now;
     double f_buf[PYCOOP_MAX_DOF], F_buf[2 * PYCOOP_MAX_DOF];
     double qc_buf[PYCOOP_MAX_DOF], dqc_buf[PYCOOP_MAX_DOF], r_buf[PYCOOP_MAX_DOF], health[16];
-    double s_buf[n * 2 * n];
+    double s_buf[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF];
     double *fo = f ? f : f_buf, *Fo = F ? F : F_buf, *qco = qc ? qc : qc_buf, *dqco = dqc ? dqc : dqc_buf;
     double *so = ddq_dtau ? ddq_dtau : s_buf, *ro = closure ? closure : r_buf;
     double solved[PYCOOP_MAX_DOF], alignment = 1.0;

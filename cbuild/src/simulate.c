@@ -39,14 +39,17 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
     if (!pycoop_all_finite(x0, 2 * n)) return PYCOOP_ERR_NONFINITE;
     {
         const double h = cp->period;
-        double x[2 * n], q[2 * n], dq[2 * n], f[nt], tau[2 * n], tau_old[2 * n], residual[nt];
-        double ddq[n], ddq_dtau[n * 2 * n], first[2 * n], qc[n];
+        double x[2 * PYCOOP_MAX_DOF], q[2 * PYCOOP_MAX_DOF], dq[2 * PYCOOP_MAX_DOF], f[PYCOOP_MAX_DOF];
+        double tau[2 * PYCOOP_MAX_DOF], tau_old[2 * PYCOOP_MAX_DOF], residual[PYCOOP_MAX_DOF];
+        double ddq[PYCOOP_MAX_DOF], ddq_dtau[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF], first[2 * PYCOOP_MAX_DOF];
+        double qc[PYCOOP_MAX_DOF];
+        const size_t joints = (size_t)n * sizeof(double);
         /* the disturbances at t_k: from the last RK4 stage of the step before (round-off from
          * evaluating them at k h), none before the first measurement */
         pycoop_disturbance_at d_next;
-        memcpy(x, x0, sizeof x);
+        memcpy(x, x0, 2 * joints);
         memset(tau, 0, sizeof tau);
-        if (qc0) memcpy(qc, qc0, sizeof qc);
+        if (qc0) memcpy(qc, qc0, joints);
         else memset(qc, 0, sizeof qc);
         for (k = 0; k <= steps; ++k) {
             const double t = (double)k * h;
@@ -54,12 +57,12 @@ int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_plant_param
             if (trace->t) trace->t[k] = t;
             if ((status = pycoop_plant_measure(pp, t, x, tau, k ? &d_next : 0, f, qc, dq + n, ddq, ddq_dtau, residual)))
                 return status;
-            memcpy(q + n, qc, sizeof qc);
-            memcpy(tau_old, tau, sizeof tau);
-            memcpy(q, x, (size_t)n * sizeof(double));
-            for (i = n; i < 2 * n; ++i)     /* arm b as reported: revolute joints wrapped */
-                if (m->revolute_mask >> (i - n) & 1) q[i] = pycoop_wrap(q[i]);
-            memcpy(dq, x + n, (size_t)n * sizeof(double));
+            memcpy(q + n, qc, joints);
+            memcpy(tau_old, tau, 2 * joints);
+            memcpy(q, x, joints);
+            for (i = n; i < 2 * n; ++i)     /* arm b as reported: revolute joints wrapped (bit i: arm b's joint i − n) */
+                if (m->revolute_mask >> i & 1) q[i] = pycoop_wrap(q[i]);
+            memcpy(dq, x + n, joints);
             put(trace->q, k, q, 2 * n);
             put(trace->dq, k, dq, n);
             put(trace->f, k, f, nt);
