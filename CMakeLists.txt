@@ -8,7 +8,8 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-set(PYCOOP_STRICT -Wall -Wextra -pedantic -Werror)
+# -Wvla: no array on the stack is sized at run time (the runtime's bounds are the header's maxima)
+set(PYCOOP_STRICT -Wall -Wextra -pedantic -Werror -Wvla)
 # Code generation, not semantics: libm's errno is never read, so sqrt inlines and pure libm calls
 # merge; the generated kernels' helpers (casadi_sq, casadi_fabs) are not static, and in a shared
 # library only -fno-semantic-interposition lets the compiler inline them.
@@ -24,6 +25,8 @@ target_include_directories(pycoop PUBLIC
   $<INSTALL_INTERFACE:include/pycoop>)
 target_compile_options(pycoop PRIVATE ${PYCOOP_STRICT} ${PYCOOP_CODEGEN})
 target_link_libraries(pycoop PRIVATE m)
+# only the functions pycoop.h marks PYCOOP_API are exported; the runtime's internal functions are not
+set_target_properties(pycoop PROPERTIES C_VISIBILITY_PRESET hidden)
 
 # The built-in planar model (generated/planar, written by `pycoop generate` only): its kernels
 # and its table, one library with the prefix pycoop_planar_. Models generated at user time are

@@ -1,167 +1,225 @@
-"""The C ABI of pycoop.h, described by the runtime itself: struct mirrors, status codes, symbols.
+"""The C ABI of pycoop.h, described by the runtime itself: struct mirrors, constants, statuses.
 
-The ctypes mirrors below are checked field by field against the offsets and sizes the
-runtime exports (``pycoop_layout``) when it loads: a mismatch is refused naming the struct
-and the field. Status codes, names and messages come from the runtime's table
-(``pycoop_statuses``) as the IntEnum ``Status``; nothing here hard-codes a status number.
+The runtime exports its ABI as tables expanded from the header's lists: every public struct
+field by field with its offset, size, C element type and shape (``pycoop_layout``), the
+header's constants (``pycoop_constants``), the status codes with names and messages
+(``pycoop_statuses``) and the kernel slots (``pycoop_kernel_slot_names``). This module *builds*
+its ctypes mirrors, its constants (``MAX_DOF``, ``MAX_DELAY``, ...), the IntEnum ``Status`` and
+``KERNEL_SLOTS`` from those tables when the runtime is first loaded, and then checks every
+mirror's offsets and sizes against the table (``check_layout``). Nothing here repeats a field,
+a constant or a status number of the header: only the three small structs the tables
+themselves are made of are written out (and checked like the rest). These names are
+attributes of the module, loaded on first use.
+
+It is the lowest layer of the native boundary: it also finds the compiled runtime
+(``package_folder``, ``runtime_path``); pycoop/_library.py (the model libraries) sits above it.
 """
 import ctypes
 import enum
+import json
+import os
+import sys
+import threading
+from pathlib import Path
 
 import numpy as np
 
-from ._library import REBUILD, runtime_path
 from .errors import LibraryMismatchError
 
-__all__ = ["MAX_DOF", "MAX_DELAY", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "MAX_TICK_GAP", "START_TOLERANCE",
-           "MIN_PSEUDO_INERTIA", "MIN_ALIGNMENT", "INT_MIN",
-           "INT_MAX", "MODEL_ABI_VERSION", "Reference", "Disturbance", "ControllerParams",
-           "Controller", "PlantParams", "Trace", "KernelEntry", "ModelTable", "runtime", "Status",
-           "status_message", "check_layout", "check_model_table", "params_message", "as_pointer", "wrap_angles", "reference_at"]
+__all__ = ["runtime", "runtime_path", "package_folder", "shared_library", "REBUILD", "Status", "KERNEL_SLOTS",
+           "status_message", "check_layout", "check_model_table", "params_message", "as_pointer", "wrap_angles",
+           "reference_at", "INT_MIN", "INT_MAX", "MIRRORS", "MAX_DOF", "MAX_DELAY", "MAX_PATH", "MAX_SUBSTEPS",
+           "MIN_PERIOD", "MAX_PERIOD", "MAX_TICK_GAP", "START_TOLERANCE", "MIN_PSEUDO_INERTIA", "MIN_ALIGNMENT",
+           "MODEL_ABI_VERSION", "Reference", "Disturbance", "ControllerParams", "Controller", "PlantParams", "Trace",
+           "KernelEntry", "ModelTable"]
 
-#: pycoop_model.h: PYCOOP_MAX_DOF, PYCOOP_MODEL_ABI_VERSION; pycoop.h: PYCOOP_MAX_DELAY
-MAX_DOF, MODEL_ABI_VERSION, MAX_DELAY, MAX_PATH = 6, 4, 1024, 16
-#: pycoop.h: PYCOOP_MAX_SUBSTEPS, PYCOOP_MIN_PERIOD, PYCOOP_MAX_PERIOD (tests compare with the runtime's checks)
-MAX_SUBSTEPS, MIN_PERIOD, MAX_PERIOD = 1000, 1e-7, 10.0
-#: pycoop.h: PYCOOP_MAX_TICK_GAP (periods), PYCOOP_START_TOLERANCE (rad), PYCOOP_MIN_PSEUDO_INERTIA (SI)
-MAX_TICK_GAP, START_TOLERANCE, MIN_PSEUDO_INERTIA = 10, 0.5, 1e-9
-#: pycoop.h: PYCOOP_MIN_ALIGNMENT, the least cos θ of a solved tip's turn from its target
-MIN_ALIGNMENT = 0.0
+_HERE = Path(__file__).resolve().parent
+REBUILD = "rebuild it with `pip install .` from the source tree"
+_SUFFIXES = (".so", ".dylib", ".dll")
 #: range of a C int (every int field is checked against it before packing)
 INT_MIN, INT_MAX = -2 ** 31, 2 ** 31 - 1
+#: the Python name of each public struct's mirror (C name -> class name)
+MIRRORS = {"pycoop_kernel": "KernelEntry", "pycoop_model": "ModelTable", "pycoop_reference": "Reference",
+           "pycoop_disturbance": "Disturbance", "pycoop_controller_params": "ControllerParams",
+           "pycoop_controller": "Controller", "pycoop_plant_params": "PlantParams", "pycoop_trace": "Trace"}
 _d, _i, _l = ctypes.c_double, ctypes.c_int, ctypes.c_long
 _dp = ctypes.POINTER(ctypes.c_double)
 _names = ctypes.POINTER(ctypes.c_char_p)
+#: ctypes of each C element type the header's field lists use (as the runtime spells them, spaces
+#: normalised by _type_key); a struct type is its mirror
+_ELEMENT_TYPES = {"double": _d, "int": _i, "long": _l, "const char *": ctypes.c_char_p,
+                  "const char * const *": _names, "const double *": _dp, "double *": _dp,
+                  "const pycoop_model *": ctypes.c_void_p, "pycoop_kernel_eval": ctypes.c_void_p}
+_lock = threading.RLock()
+_state = {}
+_cache = {}
 
 
-class Reference(ctypes.Structure):
-    _fields_ = [("center", _d * 2), ("radius", _d), ("period", _d), ("orientation", _d),
-                ("orientation_amplitude", _d), ("force_offset", _d * MAX_DOF), ("force_amplitude", _d * MAX_DOF),
-                ("force_period", _d), ("path", _d * MAX_PATH)]
+def package_folder():
+    """The folder holding the compiled runtime and the built-in models: this package's own, or —
+    when pycoop is imported from a source checkout (say, Python started in its root) — the
+    installed copy further down sys.path, provided it was built from this checkout's
+    generated/ (same source hash); otherwise a LibraryMismatchError says what to do."""
+    if "folder" in _cache:
+        return _cache["folder"]
+    if (_HERE / "models").is_dir():
+        folder = _HERE
+    else:
+        found = [Path(entry or ".").resolve() / "pycoop" for entry in sys.path]
+        found = [f for f in found if f != _HERE and (f / "models").is_dir()]
+        if not found:
+            raise LibraryMismatchError(f"pycoop is imported from {_HERE}, which holds no compiled library, and "
+                                       f"no installed copy was found; {REBUILD}")
+        folder = found[0]
+        source = _HERE.parent / "generated" / "planar" / "manifest.json"
+        installed = folder / "models" / "planar" / "manifest.json"
+        if source.exists() and installed.exists():
+            want = json.loads(source.read_text())["source_hash"]
+            got = json.loads(installed.read_text())["source_hash"]
+            if want != got:
+                raise LibraryMismatchError(
+                    f"pycoop is imported from the source tree {_HERE.parent}, whose generated/ ({want[:12]}) "
+                    f"differs from the installed library in {folder} ({got[:12]}); {REBUILD}")
+    _cache["folder"] = folder
+    return folder
 
 
-class Disturbance(ctypes.Structure):
-    _fields_ = [("arm_offset", _d * MAX_DOF), ("arm_amplitude", _d * MAX_DOF), ("object_offset", _d * MAX_DOF),
-                ("object_amplitude", _d * MAX_DOF), ("period", _d)]
+def shared_library(folder, stem):
+    """The compiled library ``stem`` (``.so``, ``.dylib`` or ``.dll``) in ``folder``, or a
+    LibraryMismatchError naming both."""
+    for suffix in _SUFFIXES:
+        path = Path(folder) / (stem + suffix)
+        if path.exists():
+            return path
+    raise LibraryMismatchError(f"no compiled library {stem} in {folder}; {REBUILD}")
 
 
-class ControllerParams(ctypes.Structure):
-    _fields_ = [("model", ctypes.c_void_p), ("kin", _dp), ("theta0", _dp), ("adaptation_gain", _dp),
-                ("lambda_p", _d * MAX_DOF), ("gamma", _d), ("kp", _d * MAX_DOF), ("ki", _d * MAX_DOF),
-                ("boundary_layer", _d), ("arm_disturbance_bound", _d * MAX_DOF),
-                ("object_disturbance_bound", _d * MAX_DOF), ("period", _d), ("delay_periods", _i),
-                ("adaptation_sign", _i), ("reference", Reference), ("max_speed", _d), ("max_force", _d),
-                ("max_torque", _d * (2 * MAX_DOF)), ("max_position", _d * (2 * MAX_DOF)), ("max_closure", _d),
-                ("q_start", _d * MAX_DOF)]
+def runtime_path():
+    """Path of the runtime library: $PYCOOP_LIBRARY, or the compiled copy (``package_folder``)."""
+    env = os.environ.get("PYCOOP_LIBRARY")
+    return Path(env) if env else shared_library(package_folder(), "libpycoop")
 
 
-class Controller(ctypes.Structure):
-    _fields_ = [("p", ControllerParams), ("tick", _l), ("theta_hat", _dp), ("memory", _dp), ("memory_size", _l),
-                ("force_integral", _d * MAX_DOF), ("f_ring", (_d * MAX_DOF) * (MAX_DELAY + 1)),
-                ("fd_ring", (_d * MAX_DOF) * (MAX_DELAY + 1)), ("q_d", _d * MAX_DOF), ("dq_d", _d * MAX_DOF),
-                ("e_p", _d * MAX_DOF), ("e_v", _d * MAX_DOF), ("f_d", _d * MAX_DOF), ("f_c", _d * MAX_DOF),
-                ("e_f", _d * MAX_DOF), ("tau", _d * (2 * MAX_DOF)), ("saturated", _i), ("t", _d),
-                ("projected", _i)]
-
-
-class PlantParams(ctypes.Structure):
-    _fields_ = [("model", ctypes.c_void_p), ("kin", _dp), ("theta", _dp), ("disturbance", Disturbance),
-                ("substeps", _i), ("max_speed", _d), ("max_force", _d)]
-
-
-class Trace(ctypes.Structure):
-    _fields_ = [(name, _dp) for name in ("t", "q", "dq", "q_d", "dq_d", "f", "f_d", "tau", "theta_hat",
-                                         "closure")]
-
-
-class KernelEntry(ctypes.Structure):
-    _fields_ = [("name", ctypes.c_char_p), ("eval", ctypes.c_void_p), ("n_in", _i), ("n_out", _i),
-                ("sz_arg", _i), ("sz_res", _i), ("sz_iw", _i), ("sz_w", _i)]
-
-
-#: kernel slots of pycoop_model.kernels, in order: the mirror's size; checked against the runtime's
-#: pycoop_kernel_slot_names() when it loads (and symbolic/codegen.py's SLOTS by the tests)
-KERNEL_SLOTS = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
-                "energy", "desired", "plant_rhs", "path", "frames")
-
-
-class ModelTable(ctypes.Structure):
-    _fields_ = [("abi_version", _i), ("name", ctypes.c_char_p), ("prefix", ctypes.c_char_p),
-                ("hash", ctypes.c_char_p), ("casadi_version", ctypes.c_char_p), ("n_joints", _i), ("n_task", _i),
-                ("n_pose", _i), ("n_kin", _i), ("n_theta", _i), ("n_health", _i), ("n_desired_health", _i),
-                ("singular_tolerance", _d), ("closure_iterative", _i), ("revolute_mask", _i), ("n_path", _i),
-                ("kin_names", _names), ("theta_names", _names),
-                ("kernels", KernelEntry * len(KERNEL_SLOTS)), ("kin_fixed", ctypes.POINTER(_d))]
-
-
-_C_NAMES = {Reference: "pycoop_reference", Disturbance: "pycoop_disturbance",
-            ControllerParams: "pycoop_controller_params", Controller: "pycoop_controller",
-            PlantParams: "pycoop_plant_params", Trace: "pycoop_trace", KernelEntry: "pycoop_kernel",
-            ModelTable: "pycoop_model"}
-
-
+# ---- the structs the ABI tables are made of (the only mirrors written out here) ----
 class _FieldLayout(ctypes.Structure):
-    _fields_ = [("structure", ctypes.c_char_p), ("field", ctypes.c_char_p), ("offset", _l), ("size", _l)]
+    _fields_ = [("structure", ctypes.c_char_p), ("field", ctypes.c_char_p), ("offset", _l), ("size", _l),
+                ("type", ctypes.c_char_p), ("shape", _l * 2)]
+
+
+class _Constant(ctypes.Structure):
+    _fields_ = [("name", ctypes.c_char_p), ("value", _d), ("integer", _i)]
 
 
 class _StatusInfo(ctypes.Structure):
     _fields_ = [("code", _i), ("name", ctypes.c_char_p), ("message", ctypes.c_char_p)]
 
 
-_c = ctypes.c_void_p
-SYMBOLS = {
-    "pycoop_version": (ctypes.c_char_p, []),
-    "pycoop_status_message": (ctypes.c_char_p, [_i]),
-    "pycoop_statuses": (ctypes.POINTER(_StatusInfo), [ctypes.POINTER(_i)]),
-    "pycoop_layout": (ctypes.POINTER(_FieldLayout), [ctypes.POINTER(_i)]),
-    "pycoop_model_check": (_i, [_c]),
-    "pycoop_kernel_slot_names": (_names, [ctypes.POINTER(_i)]),
-    "pycoop_controller_memory_size": (_l, [_c]),
-    "pycoop_controller_params_check": (_i, [ctypes.POINTER(ControllerParams), ctypes.c_char_p, ctypes.c_size_t]),
-    "pycoop_plant_params_check": (_i, [ctypes.POINTER(PlantParams), ctypes.c_char_p, ctypes.c_size_t]),
-    "pycoop_controller_init": (_i, [ctypes.POINTER(Controller), ctypes.POINTER(ControllerParams), _dp, _l]),
-    "pycoop_controller_reset": (_i, [ctypes.POINTER(Controller)]),
-    "pycoop_controller_step": (_i, [ctypes.POINTER(Controller), _d, _dp, _dp, _dp, _dp]),
-    "pycoop_controller_step_checked": (_i, [ctypes.POINTER(Controller), _d, _dp, _i, _dp, _i, _dp, _i, _dp, _i]),
-    "pycoop_controller_estimates": (_i, [ctypes.POINTER(Controller), _dp]),
-    "pycoop_controller_errors": (_i, [ctypes.POINTER(Controller), _dp, _dp, _dp]),
-    "pycoop_plant_eval": (_i, [ctypes.POINTER(PlantParams), _d, _dp, _dp, _dp, _dp, _dp, _dp, _dp]),
-    "pycoop_plant_advance": (_i, [ctypes.POINTER(PlantParams), _d, _d, _dp, _dp, _dp]),
-    "pycoop_closure_solve": (_i, [_c, _dp, _dp, _dp, _dp, ctypes.POINTER(_i)]),
-    "pycoop_closure_follow": (_i, [_c, _dp, _dp, _dp, _dp, ctypes.POINTER(_i)]),
-    "pycoop_simulate": (_i, [ctypes.POINTER(ControllerParams), ctypes.POINTER(PlantParams),
-                             ctypes.POINTER(Controller), _dp, _l, _dp, _dp, _l, ctypes.POINTER(Trace),
-                             ctypes.POINTER(_l)]),
-    "pycoop_reference_at": (_i, [ctypes.POINTER(Reference), _i, _d, _dp, _dp, _dp, _dp]),
-    "pycoop_wrap_angles": (_i, [_dp, _l]),
-    "pycoop_bench_kernel": (_i, [_c, _i, ctypes.POINTER(_dp), _i, ctypes.POINTER(_dp), _i, _l, _dp]),
-    "pycoop_kernel_eval_batch": (_i, [_c, _i, _l, ctypes.POINTER(_dp), ctypes.POINTER(_l), ctypes.POINTER(_dp),
-                                      ctypes.POINTER(_l)]),
-    "pycoop_closure_solve_batch": (_i, [_c, _dp, _l, _dp, _dp, _dp, _dp, ctypes.POINTER(_l)]),
-    "pycoop_bench_controller": (_i, [ctypes.POINTER(Controller), _dp, _dp, _dp, _l, _dp]),
-}
-_state = {}
+_TABLE_STRUCTS = {_FieldLayout: "pycoop_field_layout", _Constant: "pycoop_constant",
+                  _StatusInfo: "pycoop_status_info"}
+_TABLE_SYMBOLS = {"pycoop_version": (ctypes.c_char_p, []),
+                  "pycoop_layout": (ctypes.POINTER(_FieldLayout), [ctypes.POINTER(_i)]),
+                  "pycoop_constants": (ctypes.POINTER(_Constant), [ctypes.POINTER(_i)]),
+                  "pycoop_statuses": (ctypes.POINTER(_StatusInfo), [ctypes.POINTER(_i)]),
+                  "pycoop_status_message": (ctypes.c_char_p, [_i]),
+                  "pycoop_kernel_slot_names": (_names, [ctypes.POINTER(_i)])}
 
 
-def _mirror_layout(struct, prefix=""):
+def _table(function):
+    """The rows of one of the runtime's ``(int *count)`` tables, as a list."""
+    count = _i()
+    rows = function(ctypes.byref(count))
+    return [rows[k] for k in range(count.value)]
+
+
+def _type_key(c_type):
+    """A C type as written in the header's lists, spaces normalised: "const char *const *" ->
+    "const char * const *"."""
+    return " ".join(c_type.replace("*", " * ").split())
+
+
+def _layout_rows(lib):
+    """{C struct name: [(field, C type, (n1, n2)), ...]} in the runtime's order (each struct after
+    the structs it contains), and {(struct, field): (offset, size)} with (struct, "") its sizeof."""
+    fields, placed = {}, {}
+    for row in _table(lib.pycoop_layout):
+        struct, field = row.structure.decode(), row.field.decode()
+        placed[(struct, field)] = (row.offset, row.size)
+        if field:
+            fields.setdefault(struct, []).append((field, row.type.decode(), (row.shape[0], row.shape[1])))
+        else:
+            fields.setdefault(struct, [])
+    return fields, placed
+
+
+def _build_mirrors(fields, path):
+    """{C struct name: ctypes.Structure} built from the runtime's field lists."""
+    built = {}
+    for struct, rows in fields.items():
+        members = []
+        for field, c_type, (n1, n2) in rows:
+            element = built.get(c_type) or _ELEMENT_TYPES.get(_type_key(c_type))
+            if element is None:
+                raise LibraryMismatchError(f"{path}: {struct}.{field} has the C type {c_type!r}, which this "
+                                           f"package cannot mirror; {REBUILD}")
+            if n2:
+                element = element * n2
+            if n1:
+                element = element * n1
+            members.append((field, element))
+        built[struct] = type(MIRRORS.get(struct, "_" + struct), (ctypes.Structure,),
+                             {"_fields_": members, "__doc__": f"ctypes mirror of {struct} (built from the runtime)"})
+    return built
+
+
+def _symbols(m):
+    """restype and argtypes of the runtime's public functions, with the built mirrors ``m``."""
+    c, pointer = ctypes.c_void_p, ctypes.POINTER
+    cp, ctrl, pp = (pointer(m[name]) for name in ("pycoop_controller_params", "pycoop_controller",
+                                                    "pycoop_plant_params"))
+    return {
+        "pycoop_model_check": (_i, [c]),
+        "pycoop_controller_memory_size": (_l, [c]),
+        "pycoop_controller_params_check": (_i, [cp, ctypes.c_char_p, ctypes.c_size_t]),
+        "pycoop_plant_params_check": (_i, [pp, ctypes.c_char_p, ctypes.c_size_t]),
+        "pycoop_controller_init": (_i, [ctrl, cp, _dp, _l]),
+        "pycoop_controller_reset": (_i, [ctrl]),
+        "pycoop_controller_step": (_i, [ctrl, _d, _dp, _dp, _dp, _dp]),
+        "pycoop_controller_step_checked": (_i, [ctrl, _d, _dp, _i, _dp, _i, _dp, _i, _dp, _i]),
+        "pycoop_controller_estimates": (_i, [ctrl, _dp]),
+        "pycoop_controller_errors": (_i, [ctrl, _dp, _dp, _dp]),
+        "pycoop_plant_eval": (_i, [pp, _d, _dp, _dp, _dp, _dp, _dp, _dp, _dp]),
+        "pycoop_plant_advance": (_i, [pp, _d, _d, _dp, _dp, _dp]),
+        "pycoop_closure_solve": (_i, [c, _dp, _dp, _dp, _dp, pointer(_i)]),
+        "pycoop_closure_follow": (_i, [c, _dp, _dp, _dp, _dp, pointer(_i)]),
+        "pycoop_simulate": (_i, [cp, pp, ctrl, _dp, _l, _dp, _dp, _l, pointer(m["pycoop_trace"]), pointer(_l)]),
+        "pycoop_reference_at": (_i, [pointer(m["pycoop_reference"]), _i, _d, _dp, _dp, _dp, _dp]),
+        "pycoop_wrap_angles": (_i, [_dp, _l]),
+        "pycoop_bench_kernel": (_i, [c, _i, pointer(_dp), _i, pointer(_dp), _i, _l, _dp]),
+        "pycoop_kernel_eval_batch": (_i, [c, _i, _l, pointer(_dp), pointer(_l), pointer(_dp), pointer(_l)]),
+        "pycoop_closure_solve_batch": (_i, [c, _dp, _l, _dp, _dp, _dp, _dp, pointer(_l)]),
+        "pycoop_bench_controller": (_i, [ctrl, _dp, _dp, _dp, _l, _dp]),
+    }
+
+
+def _mirror_layout(struct, c_name):
     """{(C struct name, field): (offset, size)} of a ctypes mirror, with (name, "") its sizeof."""
-    out = {(_C_NAMES[struct], ""): (0, ctypes.sizeof(struct))}
+    out = {(c_name, ""): (0, ctypes.sizeof(struct))}
     for name, _ in struct._fields_:
         descriptor = getattr(struct, name)
-        out[(_C_NAMES[struct], name)] = (descriptor.offset, descriptor.size)
+        out[(c_name, name)] = (descriptor.offset, descriptor.size)
     return out
 
 
-def check_layout(lib, structs=tuple(_C_NAMES)):
-    """Compare the ctypes mirrors with the runtime's ``pycoop_layout``; raise LibraryMismatchError
-    naming the first struct field whose offset or size differs, or that one side lacks."""
-    count = _i()
-    table = lib.pycoop_layout(ctypes.byref(count))
-    library = {(table[k].structure.decode(), table[k].field.decode()): (table[k].offset, table[k].size)
-               for k in range(count.value)}
-    for struct in structs:
-        mirror = _mirror_layout(struct)
-        theirs = {key: v for key, v in library.items() if key[0] == _C_NAMES[struct]}
+def check_layout(lib, structs=None):
+    """Compare ctypes mirrors (default: every one, ``_C_NAMES``) with the runtime's
+    ``pycoop_layout``; raise LibraryMismatchError naming the first struct field whose offset or
+    size differs, or that one side lacks."""
+    names = _attribute("_C_NAMES")
+    library = _layout_rows(lib)[1]
+    for struct in (names if structs is None else structs):
+        c_name = names[struct]
+        mirror = _mirror_layout(struct, c_name)
+        theirs = {key: v for key, v in library.items() if key[0] == c_name}
         keys = list(mirror) + [k for k in theirs if k not in mirror]
         for key in sorted(keys, key=lambda k: k[1] == ""):   # fields first, then sizeof
             where = f"{key[0]}.{key[1]}" if key[1] else f"sizeof {key[0]}"
@@ -177,44 +235,66 @@ def check_layout(lib, structs=tuple(_C_NAMES)):
                     f"Python mirror offset {mirror[key][0]} and size {mirror[key][1]}; {REBUILD}")
 
 
-def _statuses(lib):
-    count = _i()
-    table = lib.pycoop_statuses(ctypes.byref(count))
-    rows = [(table[k].code, table[k].name.decode(), table[k].message.decode()) for k in range(count.value)]
+def _load():
+    """Load the runtime and build everything this module describes from its tables."""
+    from . import __version__
+    path = runtime_path()
+    lib = ctypes.CDLL(str(path))
+    for name, (restype, argtypes) in _TABLE_SYMBOLS.items():
+        fn = getattr(lib, name)
+        fn.restype, fn.argtypes = restype, argtypes
+    version = lib.pycoop_version().decode()
+    if version != __version__:
+        raise LibraryMismatchError(f"{path} is version {version}, the package {__version__}; {REBUILD}")
+    fields = _layout_rows(lib)[0]
+    built = _build_mirrors(fields, path)
+    names = {**{cls: c for c, cls in built.items()}, **_TABLE_STRUCTS}
+    for name, (restype, argtypes) in _symbols(built).items():
+        if name.startswith("pycoop_bench_") and not hasattr(lib, name):
+            continue   # the benchmark's timing loops, not part of the header's API
+        fn = getattr(lib, name)
+        fn.restype, fn.argtypes = restype, argtypes
+    rows = [(s.code, s.name.decode(), s.message.decode()) for s in _table(lib.pycoop_statuses)]
     status = enum.IntEnum("Status", [(name.replace("PYCOOP_", ""), code) for code, name, _ in rows])
     status.__doc__ = "Status codes of the pycoop runtime, read from its table (pycoop_statuses)."
-    messages = {code: message for code, _, message in rows}
-    return status, messages
+    constants = {c.name.decode(): int(c.value) if c.integer else c.value for c in _table(lib.pycoop_constants)}
+    attributes = {MIRRORS[c]: cls for c, cls in built.items() if c in MIRRORS}
+    attributes.update(constants)
+    attributes.update({"Status": status, "_C_NAMES": names, "_CONSTANTS": constants,
+                       "KERNEL_SLOTS": tuple(s.decode() for s in _table(lib.pycoop_kernel_slot_names))})
+    _state.update(lib=lib, messages={code: message for code, _, message in rows}, attributes=attributes)
+    check_layout(lib)
+    return lib
 
 
 def runtime():
-    """The runtime library with its symbols declared, its layouts checked and its statuses read."""
+    """The runtime library with its symbols declared and this module's mirrors, constants and
+    statuses built from its tables (once)."""
     if "lib" not in _state:
-        from . import __version__
-        path = runtime_path()
-        lib = ctypes.CDLL(str(path))
-        for name, (restype, argtypes) in SYMBOLS.items():
-            fn = getattr(lib, name)
-            fn.restype, fn.argtypes = restype, argtypes
-        version = lib.pycoop_version().decode()
-        if version != __version__:
-            raise LibraryMismatchError(f"{path} is version {version}, the package {__version__}; {REBUILD}")
-        check_layout(lib)
-        count = _i()
-        slots = lib.pycoop_kernel_slot_names(ctypes.byref(count))
-        if tuple(slots[k].decode() for k in range(count.value)) != KERNEL_SLOTS:
-            raise LibraryMismatchError(f"{path}: kernel slots {[slots[k].decode() for k in range(count.value)]}, "
-                                       f"the Python mirror {list(KERNEL_SLOTS)}; {REBUILD}")
-        _state["status"], _state["messages"] = _statuses(lib)
-        _state["lib"] = lib
+        with _lock:
+            if "lib" not in _state:
+                try:
+                    lib = _load()
+                except BaseException:
+                    _state.clear()
+                    raise
+                globals().update(_state["attributes"])
     return _state["lib"]
 
 
+def _attribute(name):
+    runtime()
+    return _state["attributes"][name]
+
+
 def __getattr__(name):
-    if name == "Status":
-        runtime()
-        return _state["status"]
-    raise AttributeError(name)
+    if name.startswith("__"):
+        raise AttributeError(name)
+    runtime()
+    try:
+        return _state["attributes"][name]
+    except KeyError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
 
 
 def status_message(code):
@@ -225,13 +305,14 @@ def status_message(code):
 
 def check_model_table(library):
     """Refuse a model library whose table disagrees with its manifest or with this ABI version."""
-    table = ModelTable.from_address(library.table) if library.table else None
+    table = _attribute("ModelTable").from_address(library.table) if library.table else None
     where = f"model library {library.path}"
     if table is None:
         raise LibraryMismatchError(f"{where}: {library.prefix}model() returned NULL; {REBUILD}")
-    if table.abi_version != MODEL_ABI_VERSION:
-        raise LibraryMismatchError(f"{where}: model ABI version {table.abi_version}, this package reads "
-                                   f"{MODEL_ABI_VERSION}; regenerate the model (pycoop generate)")
+    abi_version = _attribute("MODEL_ABI_VERSION")
+    if table.abi_version != abi_version:
+        raise LibraryMismatchError(f"{where}: model ABI version {table.abi_version}, this runtime reads "
+                                   f"{abi_version}; regenerate the model (pycoop generate)")
     m = library.manifest
     got = {"name": table.name.decode(), "prefix": table.prefix.decode(), "source_hash": table.hash.decode(),
            "n_joints": table.n_joints, "n_task": table.n_task, "n_kin": table.n_kin, "n_theta": table.n_theta}
@@ -242,7 +323,7 @@ def check_model_table(library):
             raise LibraryMismatchError(f"{where}: {key} is {str(got[key])[:16]!r} in the library and "
                                        f"{str(want[key])[:16]!r} in its manifest; regenerate it (pycoop generate)")
     if runtime().pycoop_model_check(library.table):
-        raise LibraryMismatchError(f"{where}: {status_message(_state['status'].ERR_MODEL)}")
+        raise LibraryMismatchError(f"{where}: {status_message(_attribute('Status').ERR_MODEL)}")
 
 
 def wrap_angles(angles):

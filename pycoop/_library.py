@@ -14,27 +14,26 @@ inputs in place and checks health and finiteness in C (about 1 µs a call where 
 one call through the runtime's ``pycoop_kernel_eval_batch`` (``Kernel.batch``).
 """
 import ctypes
+import functools
 import hashlib
 import json
 import os
 import re
-import sys
 import threading
 from pathlib import Path
 
 import numpy as np
 
+from . import _abi
+from ._abi import REBUILD, package_folder, runtime_path, shared_library
 from .errors import LibraryMismatchError
 
 __all__ = ["runtime_path", "package_folder", "builtin_model_folder", "ModelLibrary", "model_library",
            "shared_library", "read_manifest", "check_prefix", "library_digest", "check_library_file", "Kernel", "REBUILD", "binding",
            "use_binding", "closure_solver", "VERDICT_OK", "VERDICT_UNHEALTHY", "VERDICT_NONFINITE", "VERDICT_INPUT"]
 
-_HERE = Path(__file__).resolve().parent
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 _INT_P = ctypes.POINTER(ctypes.c_int)
-REBUILD = "rebuild it with `pip install .` from the source tree"
-_SUFFIXES = (".so", ".dylib", ".dll")
 _lock = threading.Lock()
 _cache = {}
 #: verdicts of ``Kernel.checked``: healthy and finite; a health entry below the tolerance (or not
@@ -50,8 +49,7 @@ def binding():
         return None
     if "module" not in _binding_state:
         module = _import_binding()
-        from ._abi import MODEL_ABI_VERSION
-        if module is not None and module.MODEL_ABI_VERSION != MODEL_ABI_VERSION:
+        if module is not None and module.MODEL_ABI_VERSION != _abi.MODEL_ABI_VERSION:
             raise LibraryMismatchError(f"{module.__file__}: built for model ABI {module.MODEL_ABI_VERSION}; "
                                        f"{REBUILD}")
         _binding_state["module"] = module
@@ -83,9 +81,7 @@ def closure_solver(name="pycoop_closure_solve"):
     if module is None:
         return None
     if name not in _binding_state:
-        import functools
-        from ._abi import runtime
-        address = ctypes.cast(getattr(runtime(), name), ctypes.c_void_p).value
+        address = ctypes.cast(getattr(_abi.runtime(), name), ctypes.c_void_p).value
         _binding_state[name] = functools.partial(module.closure_solve, address)
     return _binding_state[name]
 
@@ -96,51 +92,6 @@ def use_binding(enabled):
     previous = _binding_state["enabled"]
     _binding_state["enabled"] = bool(enabled)
     return previous
-
-
-def package_folder():
-    """The folder holding the compiled runtime and the built-in models: this package's own, or —
-    when pycoop is imported from a source checkout (say, Python started in its root) — the
-    installed copy further down sys.path, provided it was built from this checkout's
-    generated/ (same source hash); otherwise a LibraryMismatchError says what to do."""
-    if "folder" in _cache:
-        return _cache["folder"]
-    if (_HERE / "models").is_dir():
-        folder = _HERE
-    else:
-        found = [Path(entry or ".").resolve() / "pycoop" for entry in sys.path]
-        found = [f for f in found if f != _HERE and (f / "models").is_dir()]
-        if not found:
-            raise LibraryMismatchError(f"pycoop is imported from {_HERE}, which holds no compiled library, and "
-                                       f"no installed copy was found; {REBUILD}")
-        folder = found[0]
-        source = _HERE.parent / "generated" / "planar" / "manifest.json"
-        installed = folder / "models" / "planar" / "manifest.json"
-        if source.exists() and installed.exists():
-            want = json.loads(source.read_text())["source_hash"]
-            got = json.loads(installed.read_text())["source_hash"]
-            if want != got:
-                raise LibraryMismatchError(
-                    f"pycoop is imported from the source tree {_HERE.parent}, whose generated/ ({want[:12]}) "
-                    f"differs from the installed library in {folder} ({got[:12]}); {REBUILD}")
-    _cache["folder"] = folder
-    return folder
-
-
-def shared_library(folder, stem):
-    """The compiled library ``stem`` (``.so``, ``.dylib`` or ``.dll``) in ``folder``, or a
-    LibraryMismatchError naming both."""
-    for suffix in _SUFFIXES:
-        path = Path(folder) / (stem + suffix)
-        if path.exists():
-            return path
-    raise LibraryMismatchError(f"no compiled library {stem} in {folder}; {REBUILD}")
-
-
-def runtime_path():
-    """Path of the runtime library: $PYCOOP_LIBRARY, or the compiled copy (``package_folder``)."""
-    env = os.environ.get("PYCOOP_LIBRARY")
-    return Path(env) if env else shared_library(package_folder(), "libpycoop")
 
 
 def builtin_model_folder(name="planar"):
@@ -296,7 +247,6 @@ class ModelLibrary:
                                        f"(pycoop generate), or {REBUILD}") from None
         table.restype, table.argtypes = ctypes.c_void_p, []
         self.table = table()
-        from . import _abi
         _abi.check_model_table(self)
         self.functions = {f["name"][len(self.prefix):]: f for f in m["functions"]}
         for spec in m["functions"]:
@@ -342,9 +292,8 @@ class Kernel:
         spec = library.functions.get(name)
         if spec is None:
             raise KeyError(f"model {library.name!r} has no generated function {library.prefix}{name}")
-        from ._abi import KERNEL_SLOTS
         self.name = name
-        self.slot = KERNEL_SLOTS.index(name)
+        self.slot = _abi.KERNEL_SLOTS.index(name)
         self.table = library.table
         self.input_names = [p["name"] for p in spec["inputs"]]
         self.output_names = [p["name"] for p in spec["outputs"]]
@@ -437,7 +386,6 @@ class Kernel:
             matrices — a transposed view of each state's column-major block as the kernel wrote
             it (no copy); equal bit for bit to k single calls.
         """
-        from . import _abi
         k = int(k)
         pointers, strides = [], []
         for name, value, (rows, cols) in zip(self.input_names, inputs, self.input_shapes):
