@@ -187,10 +187,9 @@ typedef struct {
     PYCOOP_DECLARE(PYCOOP_CONTROLLER_FIELDS)
 } pycoop_controller;
 
-/* Doubles of caller memory a controller of this model needs (kin, Θ̂(0), Γ, Θ̂ and a step's scratch
- * of two n_theta rows: n_kin + 5 n_theta; an iterative model's also the last q̈_d and
- * inverse-kinematics solution, 2 PYCOOP_MAX_DOF more); < 0 if the model is unusable. No call
- * puts an array sized by the model on the stack. */
+/* Doubles of caller memory a controller of this model needs (kin, Θ̂(0), Γ, Θ̂: n_kin + 3 n_theta;
+ * an iterative model's also the last q̈_d and inverse-kinematics solution, 2 PYCOOP_MAX_DOF more);
+ * < 0 if the model is unusable. */
 PYCOOP_API long pycoop_controller_memory_size(const pycoop_model *model);
 /* PYCOOP_OK if the parameters are usable, else the status and, in message (size bytes, may be
  * NULL/0), one line naming the field and the allowed range, e.g.
@@ -377,7 +376,7 @@ typedef struct {
 
 /* The constants pycoop_constants() exports: I(NAME) an integer PYCOOP_<NAME>, D(NAME) a real one. */
 #define PYCOOP_CONSTANTS(I, D)                                                                           \
-    I(MODEL_ABI_VERSION) I(MAX_DOF) I(MAX_PATH) I(MAX_KERNEL_WORK) I(N_KERNELS) I(MAX_DELAY) I(MAX_SUBSTEPS)                \
+    I(MODEL_ABI_VERSION) I(MAX_DOF) I(MAX_THETA) I(MAX_PATH) I(MAX_KERNEL_WORK) I(N_KERNELS) I(MAX_DELAY) I(MAX_SUBSTEPS)                \
     D(MIN_PERIOD) D(MAX_PERIOD) I(MAX_TICK_GAP) D(START_TOLERANCE) D(MIN_PSEUDO_INERTIA)                 \
     I(PATH_SIZE) I(PATH_RADIUS) I(PATH_PERIOD) I(PATH_HARMONIC)                                          \
     D(CLOSURE_TOLERANCE) I(CLOSURE_MAX_ITERATIONS) D(CLOSURE_FINAL_STEP) D(CLOSURE_MAX_CORRECTION)       \

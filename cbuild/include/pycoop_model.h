@@ -29,6 +29,11 @@ extern "C" {
  * first n_joints (or n_task) entries. It is a bound of the physics, not of a model. */
 #define PYCOOP_MAX_DOF 6
 
+/* Inertial parameters Θ a model may have: ten per rigid body (m, m c, the inertia tensor), for
+ * each arm's links and the object. The controller's per-step copies of Θ̂ and Wᵀs have this
+ * capacity (no array sized by a model is on the stack). */
+#define PYCOOP_MAX_THETA (10 * (2 * PYCOOP_MAX_DOF + 1))
+
 /* Capacity of the path parameters of a reference (pycoop_reference.path). */
 #define PYCOOP_MAX_PATH 16
 

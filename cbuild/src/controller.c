@@ -25,9 +25,8 @@
 static long iterative_memory(const pycoop_model *m) { return m->closure_iterative ? 2L * PYCOOP_MAX_DOF : 0; }
 
 /* Doubles of memory a controller of m uses: kin | Θ̂(0) | Γ | Θ̂ | (iterative: last q̈_d, last
- * solution) | a step's scratch: Θ̂ before the step (restored on a failure) and Wᵀs, n_theta each
- * (in caller memory, not on the stack: n_theta is a model's size). */
-static long memory_doubles(const pycoop_model *m) { return (long)m->n_kin + 5L * m->n_theta + iterative_memory(m); }
+ * solution). */
+static long memory_doubles(const pycoop_model *m) { return (long)m->n_kin + 3L * m->n_theta + iterative_memory(m); }
 
 long pycoop_controller_memory_size(const pycoop_model *m)
 {
@@ -46,13 +45,6 @@ static double *last_ddq_d(const pycoop_controller *c)
  * the last q̈_d: the base of the next warm start, kept apart from the measurement-relative
  * read-out c->q_d so that no measured branch reaches the next tick. */
 static double *last_solution(const pycoop_controller *c) { return last_ddq_d(c) + PYCOOP_MAX_DOF; }
-
-/* A step's scratch (n_theta each, after the above): Θ̂ as the step found it, and Wᵀs. */
-static double *saved_theta(const pycoop_controller *c)
-{
-    return c->memory + c->p.model->n_kin + 3L * c->p.model->n_theta + iterative_memory(c->p.model);
-}
-static double *scratch_wts(const pycoop_controller *c) { return saved_theta(c) + c->p.model->n_theta; }
 
 /* 1 if c looks like a controller pycoop_controller_init set up (its pointers into its own
  * memory, a tick that can index the delay line), so a step never trusts a stray struct. Its model
@@ -103,8 +95,7 @@ int pycoop_controller_init(pycoop_controller *c, const pycoop_controller_params 
     if (memory_size < pycoop_controller_memory_size(p->model)) return PYCOOP_ERR_ARGUMENT;
     nk = p->model->n_kin, np = p->model->n_theta;
     /* memory: kin | theta0 | adaptation_gain | theta_hat (copies, so the caller's arrays may go),
-     * then in an iterative model the last q̈_d and solution (PYCOOP_MAX_DOF each), then the step's
-     * scratch (memory_doubles) */
+     * then in an iterative model the last q̈_d and solution (PYCOOP_MAX_DOF each) */
     memmove(memory, p->kin, (size_t)nk * sizeof(double));
     memmove(memory + nk, p->theta0, (size_t)np * sizeof(double));
     memmove(memory + nk + np, p->adaptation_gain, (size_t)np * sizeof(double));
@@ -261,8 +252,7 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         double fd[PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], health[16], dqr[PYCOOP_MAX_DOF], ddqr[PYCOOP_MAX_DOF];
         double s[2 * PYCOOP_MAX_DOF], eps[PYCOOP_MAX_DOF], integral_before[PYCOOP_MAX_DOF], guess[PYCOOP_MAX_DOF];
         const int iterative = m->closure_iterative;
-        double *const Wts = scratch_wts(c);
-        double Wtheta[2 * PYCOOP_MAX_DOF], T[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF];
+        double Wts[PYCOOP_MAX_THETA], Wtheta[2 * PYCOOP_MAX_DOF], T[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF];
         double Bt[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF], A[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF];
 
         /* desired joints of arm a from the desired object motion; warm start: the last q_d (an
@@ -398,7 +388,7 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
     {
         /* what step_body may change, restored unless it succeeds (the step is atomic) */
         const long slot = c->tick % RING;
-        double *const theta_hat = saved_theta(c), integral[PYCOOP_MAX_DOF], f_row[PYCOOP_MAX_DOF], fd_row[PYCOOP_MAX_DOF];
+        double theta_hat[PYCOOP_MAX_THETA], integral[PYCOOP_MAX_DOF], f_row[PYCOOP_MAX_DOF], fd_row[PYCOOP_MAX_DOF];
         double readout[7][PYCOOP_MAX_DOF], out[2 * PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], solution[PYCOOP_MAX_DOF];
         double *const fields[7] = {c->q_d, c->dq_d, c->e_p, c->e_v, c->f_d, c->f_c, c->e_f};
         const int saturated = c->saturated, projected = c->projected;

@@ -6,9 +6,9 @@
 
 #include "pycoop.h"
 
-/* n_kin and n_theta above this are refused by pycoop_model_check (a bound on sizes, far beyond any
- * model; no array of these sizes is on the stack). */
-#define PYCOOP_KERNEL_WORK_LIMIT 65536
+/* n_kin above this is refused by pycoop_model_check (a bound on sizes, far beyond any model; kin
+ * is never copied to the stack). */
+#define PYCOOP_MAX_KIN 65536
 
 /* pycoop_call where the caller's arrays are shorter than the kernel's argument or result arrays:
  * copied into arrays of the kernel's sizes, padded with null pointers. */
@@ -55,8 +55,8 @@ static inline int pycoop_all_finite(const double *x, int n)
 static inline int pycoop_model_dimensions_ok(const pycoop_model *m)
 {
     return m && m->abi_version == PYCOOP_MODEL_ABI_VERSION && m->n_joints >= 1 && m->n_joints <= PYCOOP_MAX_DOF &&
-           m->n_task >= 1 && m->n_task <= PYCOOP_MAX_DOF && m->n_kin >= 0 && m->n_kin <= PYCOOP_KERNEL_WORK_LIMIT &&
-           m->n_theta >= 1 && m->n_theta <= PYCOOP_KERNEL_WORK_LIMIT && m->n_health >= 0 && m->n_health <= 16 &&
+           m->n_task >= 1 && m->n_task <= PYCOOP_MAX_DOF && m->n_kin >= 0 && m->n_kin <= PYCOOP_MAX_KIN &&
+           m->n_theta >= 1 && m->n_theta <= PYCOOP_MAX_THETA && m->n_health >= 0 && m->n_health <= 16 &&
            m->n_desired_health >= 0 && m->n_desired_health <= 16;
 }
 

@@ -33,7 +33,7 @@ int pycoop_model_check(const pycoop_model *m)
     if (!m || m->abi_version != PYCOOP_MODEL_ABI_VERSION) return PYCOOP_ERR_MODEL;
     if (m->n_joints < 1 || m->n_joints > PYCOOP_MAX_DOF || m->n_task < 1 || m->n_task > PYCOOP_MAX_DOF ||
         m->n_pose < 1 || m->n_pose > 4 * PYCOOP_MAX_DOF || m->n_kin < 0 || m->n_theta < 1 ||
-        m->n_kin > PYCOOP_KERNEL_WORK_LIMIT || m->n_theta > PYCOOP_KERNEL_WORK_LIMIT ||
+        m->n_kin > PYCOOP_MAX_KIN || m->n_theta > PYCOOP_MAX_THETA ||
         m->n_health < 0 || m->n_health > 16 || m->n_desired_health < 0 || m->n_desired_health > 16 ||
         !(m->singular_tolerance >= 0) || (m->closure_iterative != 0 && m->closure_iterative != 1) ||
         m->n_path < 0 || m->n_path > PYCOOP_MAX_PATH || (m->n_path > 0) != (m->kernels[PYCOOP_KERNEL_PATH].eval != 0) ||

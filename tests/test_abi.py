@@ -1,0 +1,137 @@
+"""The C ABI described once: what libpycoop exports, the tables its Python mirrors are built
+from, and the meaning of a model table's revolute_mask (one bit per joint of both arms).
+
+References: the installed public header (pycoop/include/pycoop.h, pycoop_model.h) for the
+exported functions and the constants; ``nm -D`` of the installed libpycoop for its exports.
+"""
+import ctypes
+import math
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pycoop
+from pycoop import _abi
+from pycoop._abi import package_folder, runtime_path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _header(name):
+    return (package_folder() / "include" / name).read_text()
+
+
+def _header_functions():
+    """Names of the functions pycoop.h declares PYCOOP_API."""
+    return set(re.findall(r"^PYCOOP_API [^;(]*?\b(pycoop_\w+)\(", _header("pycoop.h"), re.M))
+
+
+def test_the_runtime_exports_exactly_the_headers_functions():
+    nm = shutil.which("nm")
+    if nm is None:
+        pytest.skip("nm not found")
+    out = subprocess.run([nm, "-D", "--defined-only", str(runtime_path())], capture_output=True, text=True,
+                         check=True).stdout
+    exported = {line.split()[-1] for line in out.splitlines() if len(line.split()) == 3 and line.split()[1] == "T"}
+    declared = _header_functions()
+    assert len(declared) >= 25 and "pycoop_controller_step" in declared and "pycoop_constants" in declared
+    # the benchmark's timing loops are exported by bench.c while it is one of the runtime's sources
+    extra = {"pycoop_bench_kernel", "pycoop_bench_controller"} if (ROOT / "cbuild/src/bench.c").exists() else set()
+    assert exported - extra == declared, (sorted(exported - extra - declared), sorted(declared - exported))
+
+
+def _header_defines():
+    """{NAME: value} of every `#define PYCOOP_NAME <number>` in the two public headers (an int
+    where the header writes an integer)."""
+    out = {}
+    for name in ("pycoop_model.h", "pycoop.h"):
+        for key, text in re.findall(r"^#define PYCOOP_(\w+) ([-+0-9.e]+)\b", _header(name), re.M):
+            out[key] = int(text) if re.fullmatch(r"[-+]?\d+", text) else float(text)
+    return out
+
+
+def test_constants_come_from_the_runtime_and_equal_the_header():
+    defines = _header_defines()
+    table = _abi._CONSTANTS
+    assert {"MAX_DOF", "MAX_DELAY", "MAX_PATH", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "MAX_TICK_GAP",
+            "START_TOLERANCE", "MIN_PSEUDO_INERTIA", "MIN_ALIGNMENT", "MODEL_ABI_VERSION"} <= set(table)
+    for name, value in table.items():
+        if name != "N_KERNELS":   # an enum constant, checked below
+            assert (value, type(value)) == (defines[name], type(defines[name])), name
+        assert getattr(_abi, name) == value
+    assert table["N_KERNELS"] == len(_abi.KERNEL_SLOTS) == 11
+
+
+def test_mirrors_are_built_from_the_layout_table():
+    # every array's length and every nested struct comes from the table: the controller's delay
+    # line is (MAX_DELAY + 1) × MAX_DOF doubles, the model table holds N_KERNELS kernel entries
+    c = _abi.Controller
+    assert c.f_ring.size == (_abi.MAX_DELAY + 1) * _abi.MAX_DOF * 8
+    assert c.tau.size == 2 * _abi.MAX_DOF * 8
+    assert _abi.ModelTable.kernels.size == _abi.N_KERNELS * ctypes.sizeof(_abi.KernelEntry)
+    assert [name for name, _ in _abi.ControllerParams._fields_][:4] == ["model", "kin", "theta0", "adaptation_gain"]
+    assert dict(_abi.ControllerParams._fields_)["reference"] is _abi.Reference
+    _abi.check_layout(_abi.runtime())
+
+
+def test_kernel_slots_are_the_headers_list():
+    listed = re.findall(r"^\s+X\((\w+), (\w+)\)", _header("pycoop_model.h"), re.M)
+    assert [name for _, name in listed] == list(_abi.KERNEL_SLOTS)
+    assert [slot for slot, _ in listed] == [name.upper() for name in _abi.KERNEL_SLOTS]
+
+
+# ---- revolute_mask: bit k n + i is joint i of arm k (arm a's n bits first) ----------------------
+
+def test_the_generator_gives_each_arms_joints_their_own_bits():
+    pytest.importorskip("casadi")
+    from pycoop.generate import symbolic_package
+    from pycoop.urdf import description, read_chain
+    import dual_ur5
+    where = "test"
+    six_dof = ROOT / "tests" / "urdf" / "six_dof.urdf"     # its third joint is prismatic
+    ur5 = dual_ur5.example_robot_data_ur5()
+    chains = [read_chain(six_dof, "base_link", "tool0", where), read_chain(ur5, "base_link", "tool0", where)]
+    for arms, want in (((0, 1), 0b111111_111011), ((1, 0), 0b111011_111111)):
+        dims = symbolic_package().codegen.spatial_dims(description([chains[k] for k in arms]))
+        assert dims["revolute_mask"] == want, bin(dims["revolute_mask"])
+
+
+def _table_with_mask(library, mask):
+    """A copy of a model library's table with another revolute_mask (the kernels are the same)."""
+    table = _abi.ModelTable()
+    ctypes.memmove(ctypes.addressof(table), library.table, ctypes.sizeof(table))
+    table.revolute_mask = mask
+    return table
+
+
+def test_arm_b_is_reported_wrapped_by_its_own_bits(dual_ur5_scenario, tmp_path, monkeypatch):
+    """A table that calls arm a's first joint prismatic and arm b's revolute (the arms differ in
+    joint types): pycoop_simulate reports arm b's first joint wrapped to [−π, π] by arm b's bit.
+    Arm b's closure is seeded 2π away in that joint, so its carried angle lies outside [−π, π].
+    Reference: the same run with the seed as the scenario has it, the table as generated."""
+    path, _, _, q_b0 = dual_ur5_scenario
+    shifted = np.array(q_b0, dtype=float)
+    shifted[0] -= math.copysign(2 * math.pi, shifted[0])
+    assert abs(shifted[0]) > math.pi
+    text = path.read_text()
+    starts = [m for m in re.finditer(r"^start = \[.*\]$", text, re.M)]
+    assert len(starts) == 2
+    other = tmp_path / "dual_ur5.toml"
+    other.write_text(text[:starts[1].start()] + "start = [" + ", ".join(repr(float(x)) for x in shifted) + "]"
+                     + text[starts[1].end():])
+    reference = pycoop.simulate(str(path), duration=0.05)
+    library = pycoop.Model(str(other)).library
+    generated = _abi.ModelTable.from_address(library.table).revolute_mask
+    assert generated == (1 << 12) - 1                           # two UR5s: every joint revolute
+    table = _table_with_mask(library, generated & ~1)           # arm a's joint 0 declared prismatic
+    monkeypatch.setattr(library, "table", ctypes.addressof(table))
+    run = pycoop.simulate(str(other), duration=0.05)
+    assert np.all(np.abs(run.q[:, 6]) <= math.pi)
+    # arm a's joint 0 is not wrapped now, and never needed it (|e_p| << π): the same numbers
+    np.testing.assert_array_equal(run.q[:, :6], reference.q[:, :6])
+    # arm b: the same angles up to the rounding of a Newton solve 2π away (≈ 2π · 2⁻⁵² per step)
+    np.testing.assert_allclose(run.q[:, 6:], reference.q[:, 6:], rtol=0, atol=1e-12)
