@@ -37,6 +37,12 @@ def _health(chain):
     return ca.vertcat(*dets, chain.reach)
 
 
+def _at_solution(n):
+    """The contract's Newton ``step`` of a closed-form kernel (docs/kernels.md): every closed-form
+    output is evaluated at the solution itself (q_c = Ω(q), q_d), where the step is zero."""
+    return [("step", ca.SX.zeros(n))]
+
+
 def desired_joints(sym):
     """Map a desired object trajectory to arm a's desired joints q_d, q̇_d, q̈_d. Arm a is built
     on carried link cosines and sines (trig.AngleTrig), replaced by the inverse kinematics'
@@ -60,7 +66,8 @@ def desired_joints(sym):
     # one is in closed form and ignores it
     qguess = ca.SX.sym("qguess", layout.N_JOINTS)
     return [("xo", xo), ("dxo", dxo), ("ddxo", ddxo), ("qguess", qguess), ("kin", sym.kin)], \
-        [("qd", out[0]), ("dqd", out[1]), ("ddqd", out[2]), ("health", ca.vertcat(det, reach))]
+        [*_at_solution(layout.N_JOINTS), ("dqd", out[1]), ("ddqd", out[2]), ("health", ca.vertcat(det, reach)),
+         ("alignment", ca.SX(1.0)), ("qd", out[0])]
 
 
 def control_terms(chain, dqr, ddqr):
@@ -80,11 +87,14 @@ def control_terms(chain, dqr, ddqr):
 
 
 def build(prefix=PREFIX):
-    """All generated functions, in the order of ``KERNEL_NAMES``.
+    """All generated functions, in the order of ``KERNEL_NAMES``, with the contract's inputs and
+    outputs (cbuild/include/pycoop_model.h, PYCOOP_<SLOT>_OUTPUTS; the same for every kind).
 
     Every kernel of the state takes arm b's joints ``qc`` after ``q``: a spatial model carries
     them (corrected by Newton on the closure); the planar closure has a closed form, so these
-    kernels compute q_c = Ω(q) themselves (output ``omega``) and ignore that input.
+    kernels compute q_c = Ω(q) themselves, ignore that input and append the solution (output
+    ``omega``; ``desired``: ``qd``) after the contract's outputs, which they give at it (a zero
+    Newton step, alignment 1).
     """
     sym = Symbols.create()
     chain = ClosedChain(sym)
@@ -99,17 +109,18 @@ def build(prefix=PREFIX):
     fn = lambda *args, **kw: _function(*args, prefix=prefix, **kw)
     functions = [
         fn("closure", [q, qc, kin],
-           [("omega", chain.omega), ("residual", chain.closure_residual), ("health", _health(chain))],
+           [("residual", chain.closure_residual), *_at_solution(n), ("health", _health(chain)),
+            ("alignment", ca.SX(1.0)), ("omega", chain.omega)],
            chain, wrapped=True),   # the residual's angle is wrapped: q_c may be wrapped too
         fn("terms", [q, qc, dq, kin, theta],
-           [("omega", chain.omega), ("H", chain.H), ("N", chain.N), ("G", chain.G),
+           [("H", chain.H), ("N", chain.N), ("G", chain.G),
             ("B", chain.Bt.T), ("T", chain.T), ("E", chain.E), ("Tdot", chain.Tdot),
-            ("A", chain.A), ("health", _health(chain))], chain),
+            ("A", chain.A), ("health", _health(chain)), ("omega", chain.omega)], chain),
         fn("regressor", [q, qc, dq, ("dqr", dqr), ("ddqr", ddqr), kin], [("W", w)], chain),
         fn("forward_dynamics", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
-           [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("omega", chain.omega_unwrapped),
-            ("dqc", chain.dqt[n:]), ("ddq_dtau", chain.accelerations_per_torque()),
-            ("closure", chain.closure_residual_raw), ("health", _health(chain))], chain),
+           [("ddq", ddq), ("f", f), ("F", grasp_wrench), ("dqc", chain.dqt[n:]),
+            ("ddq_dtau", chain.accelerations_per_torque()), ("closure", chain.closure_residual_raw),
+            ("health", _health(chain)), ("alignment", ca.SX(1.0)), ("omega", chain.omega_unwrapped)], chain),
         fn("control_terms", *control_terms(chain, dqr, ddqr), chain),
         fn("object_state", [q, dq, kin],
            [("pose", chain.pose), ("dpose", chain.dpose)], chain),
@@ -117,7 +128,7 @@ def build(prefix=PREFIX):
            [("kinetic", kinetic), ("potential", potential)], chain),
         fn("desired", *desired_joints(sym)),
         fn("plant_rhs", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
-           [("ddq", chain.joint_accelerations(tau, d_t, d_o))], chain),
+           [("ddq", chain.joint_accelerations(tau, d_t, d_o)), ("dqc", chain.dqt[n:])], chain),
     ]
     if tuple(f.name()[len(prefix):] for f in functions) != KERNEL_NAMES:
         raise RuntimeError("symbolic/kernels.py: the kernels are out of the order of KERNEL_NAMES")

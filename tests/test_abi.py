@@ -60,10 +60,13 @@ def test_constants_come_from_the_runtime_and_equal_the_header():
     assert {"MAX_DOF", "MAX_DELAY", "MAX_PATH", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "MAX_TICK_GAP",
             "START_TOLERANCE", "MIN_PSEUDO_INERTIA", "MIN_ALIGNMENT", "MODEL_ABI_VERSION"} <= set(table)
     for name, value in table.items():
-        if name != "N_KERNELS":   # an enum constant, checked below
+        if name in defines:
             assert (value, type(value)) == (defines[name], type(defines[name])), name
         assert getattr(_abi, name) == value
+    # the two that the header writes as expressions: an enum count and a product
     assert table["N_KERNELS"] == len(_abi.KERNEL_SLOTS) == 11
+    assert table["MAX_THETA"] == 10 * (2 * table["MAX_DOF"] + 1)
+    assert set(table) - set(defines) == {"N_KERNELS", "MAX_THETA"}
 
 
 def test_mirrors_are_built_from_the_layout_table():

@@ -21,8 +21,8 @@ extern "C" {
 #endif
 
 /* Raised whenever the layout of pycoop_model or pycoop_kernel, or what a kernel slot takes and
- * gives, changes (4: the closed-form control_terms takes Θ̂ and e_v and gives WΘ̂, s, Wᵀs). */
-#define PYCOOP_MODEL_ABI_VERSION 4
+ * gives, changes (5: one contract for every kind, PYCOOP_<SLOT>_OUTPUTS). */
+#define PYCOOP_MODEL_ABI_VERSION 5
 
 /* A non-redundant arm has at most six joints, and a wrench at most six components: arrays of
  * per-joint and per-channel values in the runtime's structs have this capacity and use the
@@ -66,25 +66,62 @@ typedef struct {
     PYCOOP_DECLARE(PYCOOP_KERNEL_FIELDS)
 } pycoop_kernel;
 
-/* The kernel slots of pycoop_model.kernels, in order: X(SLOT, name) gives the enum constant
- * PYCOOP_KERNEL_<SLOT> and the slot's name (pycoop_kernel_slot_names; the generator reads this
- * list from this header). */
-#define PYCOOP_KERNEL_SLOTS(X)                                                                           \
-    X(CLOSURE, closure)                                                                                  \
-    X(TERMS, terms)                                                                                      \
-    X(REGRESSOR, regressor)                                                                              \
-    X(FORWARD_DYNAMICS, forward_dynamics)                                                                \
-    X(CONTROL_TERMS, control_terms)                                                                      \
-    X(OBJECT_STATE, object_state)                                                                        \
-    X(ENERGY, energy)                                                                                    \
-    X(DESIRED, desired)                                                                                  \
-    X(PLANT_RHS, plant_rhs)                                                                              \
-    X(PATH, path)     /* the desired object motion (models without the planar ellipse) */                \
-    X(FRAMES, frames) /* optional: origins of every arm's frames, for drawing (spatial models) */
+/* The kernel contract, one shape for every kind of model (docs/kernels.md): each slot's named
+ * outputs, in order. X(SLOT, name) gives PYCOOP_<SLOT>_<name>, the output's position, and
+ * PYCOOP_<SLOT>_N_OUT their count. A model whose kinematics are in closed form
+ * (closure_iterative = 0) appends to the slots of PYCOOP_SOLUTION_OUTPUTS their closed-form
+ * solution, at position PYCOOP_<SLOT>_N_OUT, and gives the other outputs at it (a zero Newton
+ * step, alignment 1). Outputs after these are the model's own (the runtime never reads them);
+ * object_state's are all a kind's own (the runtime never calls it). */
+#define PYCOOP_CLOSURE_OUTPUTS(X) X(CLOSURE, residual) X(CLOSURE, step) X(CLOSURE, health) X(CLOSURE, alignment)
+#define PYCOOP_TERMS_OUTPUTS(X)                                                                          \
+    X(TERMS, H) X(TERMS, N) X(TERMS, G) X(TERMS, B) X(TERMS, T) X(TERMS, E) X(TERMS, Tdot) X(TERMS, A)   \
+    X(TERMS, health)
+#define PYCOOP_REGRESSOR_OUTPUTS(X) X(REGRESSOR, W)
+#define PYCOOP_FORWARD_DYNAMICS_OUTPUTS(X)                                                               \
+    X(FORWARD_DYNAMICS, ddq) X(FORWARD_DYNAMICS, f) X(FORWARD_DYNAMICS, F) X(FORWARD_DYNAMICS, dqc)      \
+    X(FORWARD_DYNAMICS, ddq_dtau) X(FORWARD_DYNAMICS, closure) X(FORWARD_DYNAMICS, health)               \
+    X(FORWARD_DYNAMICS, alignment)
+#define PYCOOP_CONTROL_TERMS_OUTPUTS(X)                                                                  \
+    X(CONTROL_TERMS, Wtheta) X(CONTROL_TERMS, s) X(CONTROL_TERMS, Wts) X(CONTROL_TERMS, T)               \
+    X(CONTROL_TERMS, Bt) X(CONTROL_TERMS, A) X(CONTROL_TERMS, health)
+#define PYCOOP_OBJECT_STATE_OUTPUTS(X)
+#define PYCOOP_ENERGY_OUTPUTS(X) X(ENERGY, kinetic) X(ENERGY, potential)
+#define PYCOOP_DESIRED_OUTPUTS(X)                                                                        \
+    X(DESIRED, step) X(DESIRED, dqd) X(DESIRED, ddqd) X(DESIRED, health) X(DESIRED, alignment)
+#define PYCOOP_PLANT_RHS_OUTPUTS(X) X(PLANT_RHS, ddq) X(PLANT_RHS, dqc)
+#define PYCOOP_PATH_OUTPUTS(X) X(PATH, position) X(PATH, rotation) X(PATH, twist) X(PATH, dtwist)
+#define PYCOOP_FRAMES_OUTPUTS(X) X(FRAMES, points)
+/* omega: arm b's joints closing the chain (q_c = Ω(q)); qd: arm a's inverse kinematics */
+#define PYCOOP_SOLUTION_OUTPUTS(X) X(CLOSURE, omega) X(TERMS, omega) X(FORWARD_DYNAMICS, omega) X(DESIRED, qd)
 
-#define PYCOOP_KERNEL_ENUM(slot, name) PYCOOP_KERNEL_##slot,
+/* The kernel slots of pycoop_model.kernels, in order: X(SLOT, name, inputs) gives the enum
+ * constant PYCOOP_KERNEL_<SLOT>, the slot's name (pycoop_kernel_slot_names; the generator reads
+ * these lists from this header) and its number of inputs, the same for every kind (their names
+ * are the manifest's); desired takes the object's desired motion before its two (the path
+ * kernel's outputs, or, in a model without one, the pose, velocity and acceleration of the
+ * runtime's ellipse). */
+#define PYCOOP_KERNEL_SLOTS(X)                                                                           \
+    X(CLOSURE, closure, 3)                   /* q, qc, kin */                                            \
+    X(TERMS, terms, 5)                       /* q, qc, dq, kin, theta */                                 \
+    X(REGRESSOR, regressor, 6)               /* q, qc, dq, dqr, ddqr, kin */                             \
+    X(FORWARD_DYNAMICS, forward_dynamics, 8) /* q, qc, dq, tau, d_t, d_o, kin, theta */                  \
+    X(CONTROL_TERMS, control_terms, 8)       /* q, qc, dq, dqr, ddqr, kin, theta, e_v */                 \
+    X(OBJECT_STATE, object_state, 3)         /* q, dq, kin */                                            \
+    X(ENERGY, energy, 5)                     /* q, qc, dq, kin, theta */                                 \
+    X(DESIRED, desired, 2)                   /* the desired motion, qguess, kin */                       \
+    X(PLANT_RHS, plant_rhs, 8)               /* q, qc, dq, tau, d_t, d_o, kin, theta */                  \
+    X(PATH, path, 2)     /* t, path: the desired object motion (models without the planar ellipse) */    \
+    X(FRAMES, frames, 3) /* q, qc, kin; optional: origins of every arm's frames, for drawing */
+
+#define PYCOOP_KERNEL_ENUM(slot, name, inputs) PYCOOP_KERNEL_##slot,
 enum { PYCOOP_KERNEL_SLOTS(PYCOOP_KERNEL_ENUM) PYCOOP_N_KERNELS };
 #undef PYCOOP_KERNEL_ENUM
+#define PYCOOP_OUTPUT_ENUM(slot, name) PYCOOP_##slot##_##name,
+#define PYCOOP_OUTPUT_COUNT(slot, name, inputs) enum { PYCOOP_##slot##_OUTPUTS(PYCOOP_OUTPUT_ENUM) PYCOOP_##slot##_N_OUT };
+PYCOOP_KERNEL_SLOTS(PYCOOP_OUTPUT_COUNT)
+#undef PYCOOP_OUTPUT_COUNT
+#undef PYCOOP_OUTPUT_ENUM
 
 /* A model's table. */
 #define PYCOOP_MODEL_FIELDS(S, A, M)                                                                     \
@@ -101,9 +138,10 @@ enum { PYCOOP_KERNEL_SLOTS(PYCOOP_KERNEL_ENUM) PYCOOP_N_KERNELS };
     S(int, n_health)               /* health entries of closure, terms and forward_dynamics */           \
     S(int, n_desired_health)       /* health entries of desired */                                       \
     S(double, singular_tolerance)  /* regular where every health entry is >= this */                     \
-    S(int, closure_iterative)      /* 0: the kernels close the chain themselves (closed form); 1: arm    \
-                                    * b's joints qc are an input, solved by Newton on the closure      \
-                                    * kernel */                                                         \
+    S(int, closure_iterative)      /* 1: the kinematics are solved by Newton on the kernels' steps (arm  \
+                                    * b's joints qc are an input, corrected by the closure's step; arm \
+                                    * a's inverse kinematics by desired's); 0: in closed form, the     \
+                                    * kernels give them (outputs omega and qd) */                       \
     S(int, revolute_mask)          /* bit k n + i set (k = 0: arm a, 1: arm b): joint i of that arm is   \
                                     * revolute, its angles compared modulo 2π (2n bits, arm a's first) */ \
     S(int, n_path)                 /* parameters of the path kernel (0: no path kernel) */               \

@@ -125,9 +125,10 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
     if (!m->n_path) {
         double pose[PYCOOP_MAX_DOF], dpose[PYCOOP_MAX_DOF], ddpose[PYCOOP_MAX_DOF];
         const double *in[] = {pose, dpose, ddpose, guess, p->kin};
-        double *out[] = {q_d, dq_d, ddq_d, health};
+        double alignment = 1.0;   /* outputs step, dqd, ddqd, health, alignment, and qd, the solution */
+        double *out[] = {0, dq_d, ddq_d, health, &alignment, q_d};
         pycoop_reference_eval(&p->reference, m->n_task, t, pose, dpose, ddpose, fd);
-        if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 5, out, 4))) return status;
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 5, out, PYCOOP_DESIRED_N_OUT + 1))) return status;
         return pycoop_healthy(m, health, m->n_desired_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
     }
     {
@@ -140,14 +141,14 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
         double *out[] = {step, dq_d, ddq_d, health, &alignment};
         const double sf = sin(6.283185307179586476925 / p->reference.force_period * t);
         for (i = 0; i < m->n_task; ++i) fd[i] = p->reference.force_offset[i] + p->reference.force_amplitude[i] * sf;
-        if ((status = pycoop_call(m, PYCOOP_KERNEL_PATH, path_in, 2, path_out, 4))) return status;
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_PATH, path_in, 2, path_out, PYCOOP_PATH_N_OUT))) return status;
         /* the kernel gives the Newton step at q_d and q̇_d, q̈_d at q_d − step: Newton converges
          * quadratically, so after a step of at most PYCOOP_CLOSURE_FINAL_STEP q_d is far inside
          * the tolerance, and q̇_d, q̈_d are already at it (one call from a good warm start) */
         memcpy(q_d, guess, (size_t)m->n_joints * sizeof(double));
         for (it = 0; it <= PYCOOP_CLOSURE_MAX_ITERATIONS; ++it) {
             double worst = 0.0;
-            if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 6, out, 5))) return status;
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 6, out, PYCOOP_DESIRED_N_OUT))) return status;
             if (!pycoop_healthy(m, health, m->n_desired_health)) return PYCOOP_ERR_SINGULAR;
             for (i = 0; i < m->n_joints; ++i) worst = fabs(step[i]) > worst ? fabs(step[i]) : worst;
             if (!(worst == worst)) return PYCOOP_ERR_SINGULAR;
@@ -187,22 +188,20 @@ static void saturate(pycoop_controller *c, double *tau, const double *Bt, const 
 }
 
 /* PYCOOP_ERR_SINGULAR where the measured configuration q (2n) is unhealthy (the closure kernel's
- * health, its third output in both kinds of model), else PYCOOP_OK (or a kernel's failure).
- * residual (n_task, may be NULL): the closure residual there (an iterative model's first
- * output; a closed-form model's first output is arm b's joints, not a residual); alignment
- * (may be NULL): an iterative model's fourth output, 1 in a closed-form model. */
+ * health), else PYCOOP_OK (or a kernel's failure). residual (n_task, may be NULL): the closure
+ * residual at arm b's measured joints (a closed-form model's is at its own solution);
+ * alignment (may be NULL): the closure's alignment there. */
 static int measured_health(const pycoop_controller *c, const double *q, double *residual, double *alignment)
 {
     const pycoop_model *m = c->p.model;
-    double out0[PYCOOP_MAX_DOF], out1[PYCOOP_MAX_DOF], health[16], cosine = 1.0;
+    double out0[PYCOOP_MAX_DOF], health[16], cosine = 1.0;
     const double *in[] = {q, q + m->n_joints, c->p.kin};
-    double *out[] = {out0, out1, health, &cosine};
+    double *out[PYCOOP_CLOSURE_N_OUT] = {0};
     int status;
-    if (m->closure_iterative) { /* outputs residual, Newton step (not wanted), health, alignment */
-        out[0] = residual ? residual : out0;
-        out[1] = 0;
-    }
-    if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3 + m->closure_iterative))) return status;
+    out[PYCOOP_CLOSURE_residual] = residual ? residual : out0;
+    out[PYCOOP_CLOSURE_health] = health;
+    out[PYCOOP_CLOSURE_alignment] = &cosine;
+    if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, PYCOOP_CLOSURE_N_OUT))) return status;
     if (alignment) *alignment = cosine;
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
 }
@@ -293,7 +292,7 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         {
             const double *in[] = {q, q + n, dq, dqr, ddqr, p->kin, c->theta_hat, c->e_v};
             double *out[] = {Wtheta, s, Wts, T, Bt, A, health};
-            if ((status = pycoop_call(m, PYCOOP_KERNEL_CONTROL_TERMS, in, 8, out, 7))) return status;
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_CONTROL_TERMS, in, 8, out, PYCOOP_CONTROL_TERMS_N_OUT))) return status;
             if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
         }
         /* T holds J_b⁻¹ and the closure: non-finite there means singular. A non-finite WΘ̂ or Wᵀs

@@ -4,21 +4,16 @@
 
 #include "internal.h"
 
-/* Inputs and outputs of each kernel slot (symbolic/kernels.py, symbolic/spatial_kernels.py), in
- * a closed-form model [0] and an iterative one [1]: what the runtime passes and reads. desired
- * takes the object pose as (x, y, φ) (3 numbers) in a closed-form model and as (position,
- * rotation) in an iterative one; the closed-form kernels also output q_c = Ω(q) where the
- * iterative ones take it; the iterative closure, forward_dynamics and desired also give the
- * alignment (PYCOOP_MIN_ALIGNMENT); plant_rhs of an iterative model also gives q̇_c; control_terms takes Θ̂
- * and e_v and gives WΘ̂, s, Wᵀs, T, Bᵀ, A and health in both. A kernel has exactly its slot's
- * inputs and at least its outputs (the runtime reads outputs by position; later ones it never
- * reads are harmless). 0: the slot may be empty (path, frames), checked only where it is not. */
-static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 8, 3, 5, 5, 8, 0, 0},
-                                                       {3, 5, 6, 8, 8, 3, 5, 6, 8, 2, 3}};
-static const int KERNEL_OUTPUTS[2][PYCOOP_N_KERNELS] = {{3, 10, 1, 8, 7, 2, 2, 4, 1, 0, 0},
-                                                        {4, 9, 1, 8, 7, 3, 2, 5, 2, 4, 1}};
-
-#define SLOT_NAME(slot, name) #name,
+/* Each slot's inputs and named outputs, expanded from the header's contract (PYCOOP_KERNEL_SLOTS,
+ * PYCOOP_<SLOT>_OUTPUTS): what the runtime passes and reads, the same for every kind. A kernel has
+ * exactly its slot's inputs and at least its outputs (a closed-form model one more in the slots
+ * that give the closed-form solution); the runtime reads outputs by their position. The path
+ * and frames slots may be empty, checked only where they are not. */
+#define SLOT_INPUTS(slot, name, inputs) inputs,
+#define SLOT_OUTPUTS(slot, name, inputs) PYCOOP_##slot##_N_OUT,
+#define SLOT_NAME(slot, name, inputs) #name,
+static const int KERNEL_INPUTS[PYCOOP_N_KERNELS] = {PYCOOP_KERNEL_SLOTS(SLOT_INPUTS)};
+static const int KERNEL_OUTPUTS[PYCOOP_N_KERNELS] = {PYCOOP_KERNEL_SLOTS(SLOT_OUTPUTS)};
 static const char *const SLOT_NAMES[PYCOOP_N_KERNELS] = {PYCOOP_KERNEL_SLOTS(SLOT_NAME)};
 
 const char *const *pycoop_kernel_slot_names(int *count)
@@ -26,6 +21,11 @@ const char *const *pycoop_kernel_slot_names(int *count)
     if (count) *count = PYCOOP_N_KERNELS;
     return SLOT_NAMES;
 }
+
+/* 1 if a closed-form model's slot appends its closed-form solution to the contract's outputs
+ * (PYCOOP_SOLUTION_OUTPUTS). */
+#define IS_SLOT(name_of_slot, output) || slot == PYCOOP_KERNEL_##name_of_slot
+static int gives_solution(int slot) { return 0 PYCOOP_SOLUTION_OUTPUTS(IS_SLOT); }
 
 int pycoop_model_check(const pycoop_model *m)
 {
@@ -41,7 +41,11 @@ int pycoop_model_check(const pycoop_model *m)
         return PYCOOP_ERR_MODEL;
     for (i = 0; i < PYCOOP_N_KERNELS; ++i) {
         const pycoop_kernel *k = &m->kernels[i];
-        const int inputs = KERNEL_INPUTS[m->closure_iterative][i], outputs = KERNEL_OUTPUTS[m->closure_iterative][i];
+        /* desired takes the desired motion first: the path kernel's outputs, or the ellipse's pose,
+         * velocity and acceleration (3) */
+        const int motion = i != PYCOOP_KERNEL_DESIRED ? 0 : m->n_path ? m->kernels[PYCOOP_KERNEL_PATH].n_out : 3;
+        const int inputs = KERNEL_INPUTS[i] + motion;
+        const int outputs = KERNEL_OUTPUTS[i] + (!m->closure_iterative && gives_solution(i));
         if (!k->eval && (i == PYCOOP_KERNEL_PATH || i == PYCOOP_KERNEL_FRAMES)) continue;
         if (!k->eval || k->n_in != inputs || k->n_out < outputs || k->sz_arg < k->n_in ||
             k->sz_res < k->n_out ||
@@ -76,12 +80,17 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
     if (!kin || !q || !qc) return PYCOOP_ERR_ARGUMENT;
     if (iterations) *iterations = 0;
     for (it = 0; it <= PYCOOP_CLOSURE_MAX_ITERATIONS; ++it) {
-        /* closed form: outputs (omega, residual, health); iterative: (residual, step, health,
-         * alignment) */
+        /* outputs residual, step, health, alignment, and in closed form omega, the solution */
         const double *in[] = {q, m->closure_iterative ? qc : zero, kin};
-        double *out[] = {m->closure_iterative ? res : out0, m->closure_iterative ? out0 : res, health, &alignment};
+        double *out[PYCOOP_CLOSURE_N_OUT + 1];
         double worst = 0.0;
-        if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3 + m->closure_iterative))) return status;
+        out[PYCOOP_CLOSURE_residual] = res;
+        out[PYCOOP_CLOSURE_step] = m->closure_iterative ? out0 : 0;
+        out[PYCOOP_CLOSURE_health] = health;
+        out[PYCOOP_CLOSURE_alignment] = &alignment;
+        out[PYCOOP_CLOSURE_N_OUT] = m->closure_iterative ? 0 : out0;   /* omega */
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, PYCOOP_CLOSURE_N_OUT + !m->closure_iterative)))
+            return status;
         if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
         if (residual) memcpy(residual, res, (size_t)m->n_task * sizeof(double));
         if (!m->closure_iterative) {

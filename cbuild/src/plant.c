@@ -21,10 +21,12 @@ static int check(const pycoop_plant_params *p) { return pycoop_plant_params_chec
 static int nonfinite_status(const pycoop_plant_params *p, const double *x, const double *qc)
 {
     const pycoop_model *m = p->model;
-    double omega[PYCOOP_MAX_DOF], residual[PYCOOP_MAX_DOF], health[16];
+    double residual[PYCOOP_MAX_DOF], health[16];
     const double *in[] = {x, m->closure_iterative ? qc : 0, p->kin};
-    double *out[] = {omega, residual, health};   /* health is the third output of both closure kinds */
-    if (pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3)) return PYCOOP_ERR_KERNEL;
+    double *out[PYCOOP_CLOSURE_N_OUT] = {0};
+    out[PYCOOP_CLOSURE_residual] = residual;
+    out[PYCOOP_CLOSURE_health] = health;
+    if (pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, PYCOOP_CLOSURE_N_OUT)) return PYCOOP_ERR_KERNEL;
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_ERR_OVERFLOW : PYCOOP_ERR_SINGULAR;
 }
 
@@ -52,27 +54,25 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
     double *fo = f ? f : f_buf, *Fo = F ? F : F_buf, *qco = qc ? qc : qc_buf, *dqco = dqc ? dqc : dqc_buf;
     double *so = ddq_dtau ? ddq_dtau : s_buf, *ro = closure ? closure : r_buf;
     double solved[PYCOOP_MAX_DOF], alignment = 1.0;
-    /* outputs of the closed-form kernels: ddq f F omega dqc ddq_dtau closure health; of the
-     * iterative ones: ddq f F dqc ddq_dtau closure health alignment (q_c is the solved input) */
+    /* outputs ddq f F dqc ddq_dtau closure health alignment, and in closed form omega (q_c; an
+     * iterative model's q_c is the solved input) */
     const double *in[] = {x, iterative ? qc : 0, x + n, tau, d->t, d->o, p->kin, p->theta};
-    double *out_closed[] = {ddq, fo, Fo, qco, dqco, so, ro, health};
-    double *out_iterative[] = {ddq, fo, Fo, dqco, so, ro, health, &alignment};
+    double *out[] = {ddq, fo, Fo, dqco, so, ro, health, &alignment, iterative ? 0 : qco};
+    const int n_out = PYCOOP_FORWARD_DYNAMICS_N_OUT + !iterative;
     int status;
     if (!finite && (!isfinite(t) || !pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)))
         return PYCOOP_ERR_NONFINITE;
     if (iterative && !qc) return PYCOOP_ERR_ARGUMENT;
     if (!known) pycoop_disturbance_eval(&p->disturbance, n, nt, t, d_now.t, d_now.o);
-    if (!iterative) {
-        if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_closed, 8))) return status;
-    } else {
-        if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 8))) return status;
+    if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out, n_out))) return status;
+    if (iterative) {
         if (!pycoop_healthy(m, health, m->n_health) || !within_tolerance(ro, nt)) {
             /* the carried q_c is off the closure (or here unhealthy): Newton from it into a copy
              * (q_c changes only on success), refused where it left q_c's branch, then again */
             memcpy(solved, qc, (size_t)n * sizeof(double));
             if ((status = pycoop_closure_follow(m, p->kin, x, solved, 0, 0))) return status;
             in[1] = solved;
-            if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out_iterative, 8))) return status;
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out, n_out))) return status;
             qco = solved;
         }
     }
@@ -109,7 +109,7 @@ static int state_size(const pycoop_model *m) { return (m->closure_iterative ? 3 
 
 /* dz from the q̈-only kernel (no f, F or health: the RK4 stages' fast path) under the
  * disturbances d (evaluated by the caller: RK4's two midpoint stages share them): (q̇, q̈), and
- * q̇_c (the kernel's second output) in an iterative model. */
+ * q̇_c (the kernel's second output) in an iterative model, which carries q_c. */
 static int derivative(const pycoop_plant_params *p, const pycoop_disturbance_at *d, const double *z, const double *tau,
                       double *dz)
 {
@@ -119,7 +119,7 @@ static int derivative(const pycoop_plant_params *p, const pycoop_disturbance_at 
     double *out[] = {dz + n, iterative ? dz + 2 * n : 0};
     int i, status;
     for (i = 0; i < n; ++i) dz[i] = z[n + i];
-    if ((status = pycoop_call(m, PYCOOP_KERNEL_PLANT_RHS, in, 8, out, iterative ? 2 : 1))) return status;
+    if ((status = pycoop_call(m, PYCOOP_KERNEL_PLANT_RHS, in, 8, out, PYCOOP_PLANT_RHS_N_OUT))) return status;
     return pycoop_all_finite(dz + n, state_size(m) - n) ? PYCOOP_OK
                                                          : nonfinite_status(p, z, iterative ? z + 2 * n : 0);
 }
