@@ -3,6 +3,8 @@
 ``pack(scenario, library)`` gives a ``Packed``: the controller's and the plant's parameter
 structs, the model-sized arrays they point to (kept alive with them) and the model library.
 """
+from __future__ import annotations
+
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -93,10 +93,57 @@ def _hoist_null_checks(text, functions):
     return text[:first] + declaration + text[first:]
 
 
-#: Kernel slots of pycoop_model.kernels (cbuild/include/pycoop_model.h), in order; a model may
-#: leave a slot empty (the planar model has no path kernel: its runtime traces the ellipse, and no
-#: frames kernel: only spatial models are drawn in 3-D).
-SLOTS = kernels.KERNEL_NAMES + ("path", "frames")
+def _model_header():
+    """The text of pycoop_model.h, the one description of the kernel contract: beside this
+    package in a checkout (cbuild/include) or in the installed package (pycoop/include)."""
+    here = Path(__file__).resolve().parent
+    for path in (here.parent / "cbuild" / "include" / "pycoop_model.h", here.parent / "include" / "pycoop_model.h"):
+        if path.exists():
+            return path.read_text()
+    raise RuntimeError(f"pycoop_model.h not found beside {here} (cbuild/include or include)")
+
+
+def _macro(text, name):
+    """The body of ``#define name(X) ...`` (continuation lines joined, comments dropped)."""
+    match = re.search(rf"^#define {name}\(X\)((?:[^\n]*\\\n)*[^\n]*)", text, re.M)
+    if match is None:
+        raise RuntimeError(f"pycoop_model.h: no #define {name}(X)")
+    return re.sub(r"/\*.*?\*/", "", match.group(1).replace("\\\n", " "), flags=re.S)
+
+
+def _contract():
+    """(slots, inputs, outputs, solutions) of the header's kernel contract: the slot names in
+    order, {slot: inputs}, {slot: (output names)} and {slot: closed-form solution output}."""
+    text = _model_header()
+    rows = re.findall(r"X\((\w+), (\w+), (\d+)\)", _macro(text, "PYCOOP_KERNEL_SLOTS"))
+    outputs = {name: tuple(re.findall(rf"X\({slot}, (\w+)\)", _macro(text, f"PYCOOP_{slot}_OUTPUTS")))
+               for slot, name, _ in rows}
+    upper = {slot: name for slot, name, _ in rows}
+    solutions = {upper[slot]: out for slot, out in re.findall(r"X\((\w+), (\w+)\)",
+                                                              _macro(text, "PYCOOP_SOLUTION_OUTPUTS"))}
+    return tuple(name for _, name, _ in rows), {name: int(n) for _, name, n in rows}, outputs, solutions
+
+
+#: Kernel slots of pycoop_model.kernels, in order (read from cbuild/include/pycoop_model.h); a model
+#: may leave a slot empty (the planar model has no path kernel: its runtime traces the ellipse, and
+#: no frames kernel: only spatial models are drawn in 3-D).
+SLOTS, SLOT_INPUTS, SLOT_OUTPUTS, SOLUTION_OUTPUTS = _contract()
+
+
+def check_contract(functions, prefix, closed_form):
+    """Raise RuntimeError unless every function has its slot's inputs and begins with its named
+    outputs (pycoop_model.h), followed, in a closed-form model, by its slot's solution."""
+    by_slot = {f.name()[len(prefix):]: f for f in functions}
+    for name, f in by_slot.items():
+        if name not in SLOTS:
+            raise RuntimeError(f"{f.name()}: {name!r} is not a kernel slot (pycoop_model.h: {', '.join(SLOTS)})")
+        want = SLOT_OUTPUTS[name] + ((SOLUTION_OUTPUTS[name],) if closed_form and name in SOLUTION_OUTPUTS else ())
+        got = tuple(f.name_out())[:len(want)]
+        inputs = SLOT_INPUTS[name] + (by_slot["path"].n_out() if "path" in by_slot else 3) * (name == "desired")
+        if got != want or f.n_in() != inputs:
+            raise RuntimeError(f"{f.name()}: {f.n_in()} inputs and outputs {list(f.name_out())}; the kernel "
+                               f"contract (pycoop_model.h) asks for {inputs} inputs and outputs beginning "
+                               f"{list(want)}")
 
 
 def _c_strings(names):
@@ -206,6 +253,7 @@ def render(name=kernels.NAME, prefix=kernels.PREFIX, functions=None, dims=None, 
             functions = kernels.build(prefix)
     if dims is None:
         dims = spatial_dims(description) if spatial else planar_dims()
+    check_contract(functions, prefix, closed_form=not dims["closure_iterative"])
     base = prefix + "kernels"
     gen = ca.CodeGenerator(base + ".c", {"with_header": True, "casadi_int": "int",
                                          "verbose": False, "mex": False})

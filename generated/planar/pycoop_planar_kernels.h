@@ -32,7 +32,7 @@ const casadi_int* pycoop_planar_closure_sparsity_out(casadi_int i);
 int pycoop_planar_closure_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int pycoop_planar_closure_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define pycoop_planar_closure_SZ_ARG 3
-#define pycoop_planar_closure_SZ_RES 3
+#define pycoop_planar_closure_SZ_RES 5
 #define pycoop_planar_closure_SZ_IW 0
 #define pycoop_planar_closure_SZ_W 0
 int pycoop_planar_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -86,7 +86,7 @@ const casadi_int* pycoop_planar_forward_dynamics_sparsity_out(casadi_int i);
 int pycoop_planar_forward_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int pycoop_planar_forward_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define pycoop_planar_forward_dynamics_SZ_ARG 8
-#define pycoop_planar_forward_dynamics_SZ_RES 8
+#define pycoop_planar_forward_dynamics_SZ_RES 9
 #define pycoop_planar_forward_dynamics_SZ_IW 0
 #define pycoop_planar_forward_dynamics_SZ_W 0
 int pycoop_planar_control_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -158,7 +158,7 @@ const casadi_int* pycoop_planar_desired_sparsity_out(casadi_int i);
 int pycoop_planar_desired_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int pycoop_planar_desired_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define pycoop_planar_desired_SZ_ARG 5
-#define pycoop_planar_desired_SZ_RES 4
+#define pycoop_planar_desired_SZ_RES 6
 #define pycoop_planar_desired_SZ_IW 0
 #define pycoop_planar_desired_SZ_W 0
 int pycoop_planar_plant_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -176,7 +176,7 @@ const casadi_int* pycoop_planar_plant_rhs_sparsity_out(casadi_int i);
 int pycoop_planar_plant_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int pycoop_planar_plant_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define pycoop_planar_plant_rhs_SZ_ARG 8
-#define pycoop_planar_plant_rhs_SZ_RES 1
+#define pycoop_planar_plant_rhs_SZ_RES 2
 #define pycoop_planar_plant_rhs_SZ_IW 0
 #define pycoop_planar_plant_rhs_SZ_W 0
 void pycoop_planar_kernels_casadi_version(int* major, int* minor, int* patch);

@@ -53,20 +53,20 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "970d8039bb76ae7f7e4eb1bf7ff29f291a506de4270a2cf1cc9f699dbff04531",
+    "bd2c792d8dc70b89134c1a91f95996cedee30907d9b558b65108bf2607bb9ff2",
     "3.8.2",
     3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
     {
-        {"pycoop_planar_closure", pycoop_planar_closure, 3, 3, pycoop_planar_closure_SZ_ARG, pycoop_planar_closure_SZ_RES, pycoop_planar_closure_SZ_IW, pycoop_planar_closure_SZ_W},
+        {"pycoop_planar_closure", pycoop_planar_closure, 3, 5, pycoop_planar_closure_SZ_ARG, pycoop_planar_closure_SZ_RES, pycoop_planar_closure_SZ_IW, pycoop_planar_closure_SZ_W},
         {"pycoop_planar_terms", pycoop_planar_terms, 5, 10, pycoop_planar_terms_SZ_ARG, pycoop_planar_terms_SZ_RES, pycoop_planar_terms_SZ_IW, pycoop_planar_terms_SZ_W},
         {"pycoop_planar_regressor", pycoop_planar_regressor, 6, 1, pycoop_planar_regressor_SZ_ARG, pycoop_planar_regressor_SZ_RES, pycoop_planar_regressor_SZ_IW, pycoop_planar_regressor_SZ_W},
-        {"pycoop_planar_forward_dynamics", pycoop_planar_forward_dynamics, 8, 8, pycoop_planar_forward_dynamics_SZ_ARG, pycoop_planar_forward_dynamics_SZ_RES, pycoop_planar_forward_dynamics_SZ_IW, pycoop_planar_forward_dynamics_SZ_W},
+        {"pycoop_planar_forward_dynamics", pycoop_planar_forward_dynamics, 8, 9, pycoop_planar_forward_dynamics_SZ_ARG, pycoop_planar_forward_dynamics_SZ_RES, pycoop_planar_forward_dynamics_SZ_IW, pycoop_planar_forward_dynamics_SZ_W},
         {"pycoop_planar_control_terms", pycoop_planar_control_terms, 8, 7, pycoop_planar_control_terms_SZ_ARG, pycoop_planar_control_terms_SZ_RES, pycoop_planar_control_terms_SZ_IW, pycoop_planar_control_terms_SZ_W},
         {"pycoop_planar_object_state", pycoop_planar_object_state, 3, 2, pycoop_planar_object_state_SZ_ARG, pycoop_planar_object_state_SZ_RES, pycoop_planar_object_state_SZ_IW, pycoop_planar_object_state_SZ_W},
         {"pycoop_planar_energy", pycoop_planar_energy, 5, 2, pycoop_planar_energy_SZ_ARG, pycoop_planar_energy_SZ_RES, pycoop_planar_energy_SZ_IW, pycoop_planar_energy_SZ_W},
-        {"pycoop_planar_desired", pycoop_planar_desired, 5, 4, pycoop_planar_desired_SZ_ARG, pycoop_planar_desired_SZ_RES, pycoop_planar_desired_SZ_IW, pycoop_planar_desired_SZ_W},
-        {"pycoop_planar_plant_rhs", pycoop_planar_plant_rhs, 8, 1, pycoop_planar_plant_rhs_SZ_ARG, pycoop_planar_plant_rhs_SZ_RES, pycoop_planar_plant_rhs_SZ_IW, pycoop_planar_plant_rhs_SZ_W},
+        {"pycoop_planar_desired", pycoop_planar_desired, 5, 6, pycoop_planar_desired_SZ_ARG, pycoop_planar_desired_SZ_RES, pycoop_planar_desired_SZ_IW, pycoop_planar_desired_SZ_W},
+        {"pycoop_planar_plant_rhs", pycoop_planar_plant_rhs, 8, 2, pycoop_planar_plant_rhs_SZ_ARG, pycoop_planar_plant_rhs_SZ_RES, pycoop_planar_plant_rhs_SZ_IW, pycoop_planar_plant_rhs_SZ_W},
         {0, 0, 0, 0, 0, 0, 0, 0},
         {0, 0, 0, 0, 0, 0, 0, 0}
     },
