@@ -82,9 +82,40 @@ def test_mirrors_are_built_from_the_layout_table():
 
 
 def test_kernel_slots_are_the_headers_list():
-    listed = re.findall(r"^\s+X\((\w+), (\w+)\)", _header("pycoop_model.h"), re.M)
-    assert [name for _, name in listed] == list(_abi.KERNEL_SLOTS)
-    assert [slot for slot, _ in listed] == [name.upper() for name in _abi.KERNEL_SLOTS]
+    listed = re.findall(r"^\s+X\((\w+), (\w+), (\d+)\)", _header("pycoop_model.h"), re.M)
+    assert [name for _, name, _ in listed] == list(_abi.KERNEL_SLOTS)
+    assert [slot for slot, _, _ in listed] == [name.upper() for name in _abi.KERNEL_SLOTS]
+
+
+def test_every_kind_has_the_contracts_outputs_in_order(spatial_model):
+    # the planar model (closed form: the solution appended) and the two-UR5 model (Newton) against
+    # the header's lists, read by the generator
+    from pycoop.generate import symbolic_package
+    from pycoop._library import model_library
+    codegen = symbolic_package().codegen
+    assert codegen.SLOTS == _abi.KERNEL_SLOTS
+    for library, closed_form in ((model_library(), True), (spatial_model.library, False)):
+        for name, spec in library.functions.items():
+            want = list(codegen.SLOT_OUTPUTS[name])
+            if closed_form and name in codegen.SOLUTION_OUTPUTS:
+                want.append(codegen.SOLUTION_OUTPUTS[name])
+            assert [port["name"] for port in spec["outputs"]][:len(want)] == want, (library.name, name)
+    assert codegen.SOLUTION_OUTPUTS == {"closure": "omega", "terms": "omega", "forward_dynamics": "omega",
+                                        "desired": "qd"}
+
+
+def test_the_generator_refuses_a_kernel_off_the_contract():
+    ca = pytest.importorskip("casadi")
+    from pycoop.generate import symbolic_package
+    codegen = symbolic_package().codegen
+    q = ca.SX.sym("q", 3)
+    swapped = ca.Function("m_closure", [q, ca.SX.sym("qc", 3), ca.SX.sym("kin", 2)], [q, q, q, q[0]],
+                          ["q", "qc", "kin"], ["step", "residual", "health", "alignment"])
+    with pytest.raises(RuntimeError, match=r"m_closure: 3 inputs and outputs \['step', 'residual', 'health', "
+                                           r"'alignment'\]; the kernel contract \(pycoop_model.h\) asks for 3 "
+                                           r"inputs and outputs beginning \['residual', 'step', 'health', "
+                                           r"'alignment'\]"):
+        codegen.check_contract([swapped], "m_", closed_form=False)
 
 
 # ---- revolute_mask: bit k n + i is joint i of arm k (arm a's n bits first) ----------------------

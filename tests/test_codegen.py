@@ -78,6 +78,7 @@ def test_changed_symbolic_source_is_reported_stale(tmp_path):
     shutil.copytree(ROOT / "symbolic", tmp_path / "symbolic",
                     ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copytree(ROOT / "generated", tmp_path / "generated")
+    shutil.copytree(ROOT / "cbuild" / "include", tmp_path / "cbuild" / "include")   # the kernel contract
     shutil.copy(ROOT / "CMakeLists.txt", tmp_path / "CMakeLists.txt")
     # the unchanged copy is current (regenerated first so that work in progress in the
     # source tree's symbolic/ cannot make this precondition fail) ...

@@ -259,10 +259,12 @@ int main(void)
         const double q[3] = {2.3, -1.7, -0.6}, zero[3] = {0, 0, 0};
         const double *in[3];
         double qc[3], residual[3], health[3];
-        double *out[3];
+        double *out[PYCOOP_CLOSURE_N_OUT + 1] = {0};   /* the contract's outputs, then omega */
         int k, status;
         in[0] = q; in[1] = zero; in[2] = 0;
-        out[0] = qc; out[1] = residual; out[2] = health;
+        out[PYCOOP_CLOSURE_residual] = residual;
+        out[PYCOOP_CLOSURE_health] = health;
+        out[PYCOOP_CLOSURE_N_OUT] = qc;
         if (pycoop_model_check(models[i]) != PYCOOP_OK) return 10 + i;
         {
             /* kin: the seed's bases, grasps at angles 0 and pi as (cos, sin) (the test's numpy
