@@ -6,9 +6,11 @@ exported functions and the constants; ``nm -D`` of the installed libpycoop for i
 """
 import ctypes
 import math
+import os
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -169,3 +171,39 @@ def test_arm_b_is_reported_wrapped_by_its_own_bits(dual_ur5_scenario, tmp_path, 
     np.testing.assert_array_equal(run.q[:, :6], reference.q[:, :6])
     # arm b: the same angles up to the rounding of a Newton solve 2π away (≈ 2π · 2⁻⁵² per step)
     np.testing.assert_allclose(run.q[:, 6:], reference.q[:, 6:], rtol=0, atol=1e-12)
+
+
+def test_a_runtime_built_with_another_max_dof_needs_no_python_change(tmp_path):
+    """The runtime compiled from the source tree with PYCOOP_MAX_DOF = 7 (every struct grows):
+    this package loads it unchanged, builds its mirrors from it and runs the seed to the same
+    numbers as the installed runtime (reference: the installed runtime, in this process)."""
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("gcc not found")
+    include = tmp_path / "include"
+    include.mkdir()
+    for name in ("pycoop.h", "pycoop_model.h"):
+        text = (ROOT / "cbuild" / "include" / name).read_text()
+        if name == "pycoop_model.h":
+            assert text.count("#define PYCOOP_MAX_DOF 6\n") == 1
+            text = text.replace("#define PYCOOP_MAX_DOF 6\n", "#define PYCOOP_MAX_DOF 7\n")
+        (include / name).write_text(text)
+    lib = tmp_path / "libpycoop.so"
+    sources = sorted(str(p) for p in (ROOT / "cbuild" / "src").glob("*.c"))
+    # the flags of the CMake build (Release: -O3), so that the numbers can be compared bit for bit
+    subprocess.run([gcc, "-std=c99", "-O3", "-DNDEBUG", "-fno-math-errno", "-fno-semantic-interposition", "-fPIC",
+                    "-shared", "-fvisibility=hidden", "-Wall", "-Wextra",
+                    "-pedantic", "-Werror", "-Wvla", f"-I{include}", f"-I{ROOT / 'cbuild' / 'src'}", *sources,
+                    "-o", str(lib), "-lm"], check=True, capture_output=True, text=True)
+    script = ("import sys, numpy as np, pycoop, pycoop._abi as a\n"
+              "r = pycoop.simulate('seed', duration=0.2)\n"
+              "np.save(sys.argv[1], np.concatenate([r.q.ravel(), r.tau.ravel(), r.theta_hat.ravel()]))\n"
+              "print(a.MAX_DOF, a.Controller.tau.size // 8)\n")
+    env = dict(os.environ, PYCOOP_LIBRARY=str(lib))
+    out = subprocess.run([sys.executable, "-c", script, str(tmp_path / "run.npy")], env=env, cwd=str(tmp_path),
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["7", "14"]
+    here = pycoop.simulate("seed", duration=0.2)
+    np.testing.assert_array_equal(np.load(tmp_path / "run.npy"),
+                                  np.concatenate([here.q.ravel(), here.tau.ravel(), here.theta_hat.ravel()]))
