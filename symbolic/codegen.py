@@ -111,33 +111,39 @@ def _macro(text, name):
     return re.sub(r"/\*.*?\*/", "", match.group(1).replace("\\\n", " "), flags=re.S)
 
 
+def _appended(text, name, upper):
+    """{slot: output} of the header's list ``name`` (PYCOOP_SOLUTION_OUTPUTS, PYCOOP_CARRIED_OUTPUTS)."""
+    return {upper[slot]: out for slot, out in re.findall(r"X\((\w+), (\w+)\)", _macro(text, name))}
+
+
 def _contract():
-    """(slots, inputs, outputs, solutions) of the header's kernel contract: the slot names in
-    order, {slot: inputs}, {slot: (output names)} and {slot: closed-form solution output}."""
+    """The header's kernel contract: the slot names in order, {slot: inputs}, {slot: (output
+    names)}, and {slot: output} appended by a closed-form model and by a model solved by Newton."""
     text = _model_header()
     rows = re.findall(r"X\((\w+), (\w+), (\d+)\)", _macro(text, "PYCOOP_KERNEL_SLOTS"))
     outputs = {name: tuple(re.findall(rf"X\({slot}, (\w+)\)", _macro(text, f"PYCOOP_{slot}_OUTPUTS")))
                for slot, name, _ in rows}
     upper = {slot: name for slot, name, _ in rows}
-    solutions = {upper[slot]: out for slot, out in re.findall(r"X\((\w+), (\w+)\)",
-                                                              _macro(text, "PYCOOP_SOLUTION_OUTPUTS"))}
-    return tuple(name for _, name, _ in rows), {name: int(n) for _, name, n in rows}, outputs, solutions
+    return (tuple(name for _, name, _ in rows), {name: int(n) for _, name, n in rows}, outputs,
+            _appended(text, "PYCOOP_SOLUTION_OUTPUTS", upper), _appended(text, "PYCOOP_CARRIED_OUTPUTS", upper))
 
 
 #: Kernel slots of pycoop_model.kernels, in order (read from cbuild/include/pycoop_model.h); a model
 #: may leave a slot empty (the planar model has no path kernel: its runtime traces the ellipse, and
 #: no frames kernel: only spatial models are drawn in 3-D).
-SLOTS, SLOT_INPUTS, SLOT_OUTPUTS, SOLUTION_OUTPUTS = _contract()
+SLOTS, SLOT_INPUTS, SLOT_OUTPUTS, SOLUTION_OUTPUTS, CARRIED_OUTPUTS = _contract()
 
 
 def check_contract(functions, prefix, closed_form):
     """Raise RuntimeError unless every function has its slot's inputs and begins with its named
-    outputs (pycoop_model.h), followed, in a closed-form model, by its slot's solution."""
+    outputs (pycoop_model.h), followed by what the model's kinematics append: a closed-form
+    model's solution, or what a model solved by Newton carries."""
     by_slot = {f.name()[len(prefix):]: f for f in functions}
     for name, f in by_slot.items():
         if name not in SLOTS:
             raise RuntimeError(f"{f.name()}: {name!r} is not a kernel slot (pycoop_model.h: {', '.join(SLOTS)})")
-        want = SLOT_OUTPUTS[name] + ((SOLUTION_OUTPUTS[name],) if closed_form and name in SOLUTION_OUTPUTS else ())
+        extra = (SOLUTION_OUTPUTS if closed_form else CARRIED_OUTPUTS).get(name)
+        want = SLOT_OUTPUTS[name] + ((extra,) if extra else ())
         got = tuple(f.name_out())[:len(want)]
         inputs = SLOT_INPUTS[name] + (by_slot["path"].n_out() if "path" in by_slot else 3) * (name == "desired")
         if got != want or f.n_in() != inputs:

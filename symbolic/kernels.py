@@ -128,7 +128,7 @@ def build(prefix=PREFIX):
            [("kinetic", kinetic), ("potential", potential)], chain),
         fn("desired", *desired_joints(sym)),
         fn("plant_rhs", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
-           [("ddq", chain.joint_accelerations(tau, d_t, d_o)), ("dqc", chain.dqt[n:])], chain),
+           [("ddq", chain.joint_accelerations(tau, d_t, d_o))], chain),
     ]
     if tuple(f.name()[len(prefix):] for f in functions) != KERNEL_NAMES:
         raise RuntimeError("symbolic/kernels.py: the kernels are out of the order of KERNEL_NAMES")

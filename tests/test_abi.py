@@ -99,11 +99,12 @@ def test_every_kind_has_the_contracts_outputs_in_order(spatial_model):
     for library, closed_form in ((model_library(), True), (spatial_model.library, False)):
         for name, spec in library.functions.items():
             want = list(codegen.SLOT_OUTPUTS[name])
-            if closed_form and name in codegen.SOLUTION_OUTPUTS:
-                want.append(codegen.SOLUTION_OUTPUTS[name])
+            extra = (codegen.SOLUTION_OUTPUTS if closed_form else codegen.CARRIED_OUTPUTS).get(name)
+            want += [extra] if extra else []
             assert [port["name"] for port in spec["outputs"]][:len(want)] == want, (library.name, name)
     assert codegen.SOLUTION_OUTPUTS == {"closure": "omega", "terms": "omega", "forward_dynamics": "omega",
                                         "desired": "qd"}
+    assert codegen.CARRIED_OUTPUTS == {"plant_rhs": "dqc"}
 
 
 def test_the_generator_refuses_a_kernel_off_the_contract():

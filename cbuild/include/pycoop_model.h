@@ -71,8 +71,10 @@ typedef struct {
  * PYCOOP_<SLOT>_N_OUT their count. A model whose kinematics are in closed form
  * (closure_iterative = 0) appends to the slots of PYCOOP_SOLUTION_OUTPUTS their closed-form
  * solution, at position PYCOOP_<SLOT>_N_OUT, and gives the other outputs at it (a zero Newton
- * step, alignment 1). Outputs after these are the model's own (the runtime never reads them);
- * object_state's are all a kind's own (the runtime never calls it). */
+ * step, alignment 1); a model solved by Newton (closure_iterative = 1), which carries arm b's
+ * joints through the RK4 steps, appends PYCOOP_CARRIED_OUTPUTS there instead. Outputs after
+ * these are the model's own (the runtime never reads them); object_state's are all a kind's own
+ * (the runtime never calls it). */
 #define PYCOOP_CLOSURE_OUTPUTS(X) X(CLOSURE, residual) X(CLOSURE, step) X(CLOSURE, health) X(CLOSURE, alignment)
 #define PYCOOP_TERMS_OUTPUTS(X)                                                                          \
     X(TERMS, H) X(TERMS, N) X(TERMS, G) X(TERMS, B) X(TERMS, T) X(TERMS, E) X(TERMS, Tdot) X(TERMS, A)   \
@@ -89,11 +91,13 @@ typedef struct {
 #define PYCOOP_ENERGY_OUTPUTS(X) X(ENERGY, kinetic) X(ENERGY, potential)
 #define PYCOOP_DESIRED_OUTPUTS(X)                                                                        \
     X(DESIRED, step) X(DESIRED, dqd) X(DESIRED, ddqd) X(DESIRED, health) X(DESIRED, alignment)
-#define PYCOOP_PLANT_RHS_OUTPUTS(X) X(PLANT_RHS, ddq) X(PLANT_RHS, dqc)
+#define PYCOOP_PLANT_RHS_OUTPUTS(X) X(PLANT_RHS, ddq)
 #define PYCOOP_PATH_OUTPUTS(X) X(PATH, position) X(PATH, rotation) X(PATH, twist) X(PATH, dtwist)
 #define PYCOOP_FRAMES_OUTPUTS(X) X(FRAMES, points)
 /* omega: arm b's joints closing the chain (q_c = Ω(q)); qd: arm a's inverse kinematics */
 #define PYCOOP_SOLUTION_OUTPUTS(X) X(CLOSURE, omega) X(TERMS, omega) X(FORWARD_DYNAMICS, omega) X(DESIRED, qd)
+/* dqc: arm b's joint rates q̇_c = T₁q̇, integrated with the state */
+#define PYCOOP_CARRIED_OUTPUTS(X) X(PLANT_RHS, dqc)
 
 /* The kernel slots of pycoop_model.kernels, in order: X(SLOT, name, inputs) gives the enum
  * constant PYCOOP_KERNEL_<SLOT>, the slot's name (pycoop_kernel_slot_names; the generator reads

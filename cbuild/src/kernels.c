@@ -6,8 +6,8 @@
 
 /* Each slot's inputs and named outputs, expanded from the header's contract (PYCOOP_KERNEL_SLOTS,
  * PYCOOP_<SLOT>_OUTPUTS): what the runtime passes and reads, the same for every kind. A kernel has
- * exactly its slot's inputs and at least its outputs (a closed-form model one more in the slots
- * that give the closed-form solution); the runtime reads outputs by their position. The path
+ * exactly its slot's inputs and at least its outputs, then the ones its kinematics append
+ * (`appended`); the runtime reads outputs by their position. The path
  * and frames slots may be empty, checked only where they are not. */
 #define SLOT_INPUTS(slot, name, inputs) inputs,
 #define SLOT_OUTPUTS(slot, name, inputs) PYCOOP_##slot##_N_OUT,
@@ -22,10 +22,13 @@ const char *const *pycoop_kernel_slot_names(int *count)
     return SLOT_NAMES;
 }
 
-/* 1 if a closed-form model's slot appends its closed-form solution to the contract's outputs
- * (PYCOOP_SOLUTION_OUTPUTS). */
+/* The outputs a model appends to slot's contract: a closed-form model its solution
+ * (PYCOOP_SOLUTION_OUTPUTS), a model solved by Newton what it carries (PYCOOP_CARRIED_OUTPUTS). */
 #define IS_SLOT(name_of_slot, output) || slot == PYCOOP_KERNEL_##name_of_slot
-static int gives_solution(int slot) { return 0 PYCOOP_SOLUTION_OUTPUTS(IS_SLOT); }
+static int appended(const pycoop_model *m, int slot)
+{
+    return m->closure_iterative ? 0 PYCOOP_CARRIED_OUTPUTS(IS_SLOT) : 0 PYCOOP_SOLUTION_OUTPUTS(IS_SLOT);
+}
 
 int pycoop_model_check(const pycoop_model *m)
 {
@@ -45,7 +48,7 @@ int pycoop_model_check(const pycoop_model *m)
          * velocity and acceleration (3) */
         const int motion = i != PYCOOP_KERNEL_DESIRED ? 0 : m->n_path ? m->kernels[PYCOOP_KERNEL_PATH].n_out : 3;
         const int inputs = KERNEL_INPUTS[i] + motion;
-        const int outputs = KERNEL_OUTPUTS[i] + (!m->closure_iterative && gives_solution(i));
+        const int outputs = KERNEL_OUTPUTS[i] + appended(m, i);
         if (!k->eval && (i == PYCOOP_KERNEL_PATH || i == PYCOOP_KERNEL_FRAMES)) continue;
         if (!k->eval || k->n_in != inputs || k->n_out < outputs || k->sz_arg < k->n_in ||
             k->sz_res < k->n_out ||

@@ -119,7 +119,8 @@ static int derivative(const pycoop_plant_params *p, const pycoop_disturbance_at 
     double *out[] = {dz + n, iterative ? dz + 2 * n : 0};
     int i, status;
     for (i = 0; i < n; ++i) dz[i] = z[n + i];
-    if ((status = pycoop_call(m, PYCOOP_KERNEL_PLANT_RHS, in, 8, out, PYCOOP_PLANT_RHS_N_OUT))) return status;
+    if ((status = pycoop_call(m, PYCOOP_KERNEL_PLANT_RHS, in, 8, out, PYCOOP_PLANT_RHS_N_OUT + iterative)))
+        return status;
     return pycoop_all_finite(dz + n, state_size(m) - n) ? PYCOOP_OK
                                                          : nonfinite_status(p, z, iterative ? z + 2 * n : 0);
 }

@@ -176,7 +176,7 @@ const casadi_int* pycoop_planar_plant_rhs_sparsity_out(casadi_int i);
 int pycoop_planar_plant_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int pycoop_planar_plant_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define pycoop_planar_plant_rhs_SZ_ARG 8
-#define pycoop_planar_plant_rhs_SZ_RES 2
+#define pycoop_planar_plant_rhs_SZ_RES 1
 #define pycoop_planar_plant_rhs_SZ_IW 0
 #define pycoop_planar_plant_rhs_SZ_W 0
 void pycoop_planar_kernels_casadi_version(int* major, int* minor, int* patch);

@@ -53,7 +53,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "bd2c792d8dc70b89134c1a91f95996cedee30907d9b558b65108bf2607bb9ff2",
+    "1e25bbdec4eca73eb568bccbde745ca01c3f1394197052f5bdc08c8178de1d29",
     "3.8.2",
     3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
@@ -66,7 +66,7 @@ static const pycoop_model MODEL = {
         {"pycoop_planar_object_state", pycoop_planar_object_state, 3, 2, pycoop_planar_object_state_SZ_ARG, pycoop_planar_object_state_SZ_RES, pycoop_planar_object_state_SZ_IW, pycoop_planar_object_state_SZ_W},
         {"pycoop_planar_energy", pycoop_planar_energy, 5, 2, pycoop_planar_energy_SZ_ARG, pycoop_planar_energy_SZ_RES, pycoop_planar_energy_SZ_IW, pycoop_planar_energy_SZ_W},
         {"pycoop_planar_desired", pycoop_planar_desired, 5, 6, pycoop_planar_desired_SZ_ARG, pycoop_planar_desired_SZ_RES, pycoop_planar_desired_SZ_IW, pycoop_planar_desired_SZ_W},
-        {"pycoop_planar_plant_rhs", pycoop_planar_plant_rhs, 8, 2, pycoop_planar_plant_rhs_SZ_ARG, pycoop_planar_plant_rhs_SZ_RES, pycoop_planar_plant_rhs_SZ_IW, pycoop_planar_plant_rhs_SZ_W},
+        {"pycoop_planar_plant_rhs", pycoop_planar_plant_rhs, 8, 1, pycoop_planar_plant_rhs_SZ_ARG, pycoop_planar_plant_rhs_SZ_RES, pycoop_planar_plant_rhs_SZ_IW, pycoop_planar_plant_rhs_SZ_W},
         {0, 0, 0, 0, 0, 0, 0, 0},
         {0, 0, 0, 0, 0, 0, 0, 0}
     },
