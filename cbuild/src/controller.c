@@ -125,8 +125,10 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
     if (!m->n_path) {
         double pose[PYCOOP_MAX_DOF], dpose[PYCOOP_MAX_DOF], ddpose[PYCOOP_MAX_DOF];
         const double *in[] = {pose, dpose, ddpose, guess, p->kin};
-        double alignment = 1.0;   /* outputs step, dqd, ddqd, health, alignment, and qd, the solution */
-        double *out[] = {0, dq_d, ddq_d, health, &alignment, q_d};
+        double alignment = 1.0;   /* the contract's outputs, then qd, the solution */
+        double *out[PYCOOP_DESIRED_N_OUT + 1] = {[PYCOOP_DESIRED_dqd] = dq_d, [PYCOOP_DESIRED_ddqd] = ddq_d,
+                                                 [PYCOOP_DESIRED_health] = health,
+                                                 [PYCOOP_DESIRED_alignment] = &alignment, [PYCOOP_DESIRED_N_OUT] = q_d};
         pycoop_reference_eval(&p->reference, m->n_task, t, pose, dpose, ddpose, fd);
         if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 5, out, PYCOOP_DESIRED_N_OUT + 1))) return status;
         return pycoop_healthy(m, health, m->n_desired_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
@@ -135,10 +137,13 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
         double position[3], rotation[9], twist[PYCOOP_MAX_DOF], dtwist[PYCOOP_MAX_DOF], step[PYCOOP_MAX_DOF];
         const double time[1] = {t};
         const double *path_in[] = {time, p->reference.path};
-        double *path_out[] = {position, rotation, twist, dtwist};
+        double *path_out[PYCOOP_PATH_N_OUT] = {[PYCOOP_PATH_position] = position, [PYCOOP_PATH_rotation] = rotation,
+                                               [PYCOOP_PATH_twist] = twist, [PYCOOP_PATH_dtwist] = dtwist};
         const double *in[] = {position, rotation, twist, dtwist, q_d, p->kin};
         double alignment = 1.0;
-        double *out[] = {step, dq_d, ddq_d, health, &alignment};
+        double *out[PYCOOP_DESIRED_N_OUT] = {[PYCOOP_DESIRED_step] = step, [PYCOOP_DESIRED_dqd] = dq_d,
+                                             [PYCOOP_DESIRED_ddqd] = ddq_d, [PYCOOP_DESIRED_health] = health,
+                                             [PYCOOP_DESIRED_alignment] = &alignment};
         const double sf = sin(6.283185307179586476925 / p->reference.force_period * t);
         for (i = 0; i < m->n_task; ++i) fd[i] = p->reference.force_offset[i] + p->reference.force_amplitude[i] * sf;
         if ((status = pycoop_call(m, PYCOOP_KERNEL_PATH, path_in, 2, path_out, PYCOOP_PATH_N_OUT))) return status;
@@ -291,7 +296,10 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         }
         {
             const double *in[] = {q, q + n, dq, dqr, ddqr, p->kin, c->theta_hat, c->e_v};
-            double *out[] = {Wtheta, s, Wts, T, Bt, A, health};
+            double *out[PYCOOP_CONTROL_TERMS_N_OUT] = {
+                [PYCOOP_CONTROL_TERMS_Wtheta] = Wtheta, [PYCOOP_CONTROL_TERMS_s] = s, [PYCOOP_CONTROL_TERMS_Wts] = Wts,
+                [PYCOOP_CONTROL_TERMS_T] = T, [PYCOOP_CONTROL_TERMS_Bt] = Bt, [PYCOOP_CONTROL_TERMS_A] = A,
+                [PYCOOP_CONTROL_TERMS_health] = health};
             if ((status = pycoop_call(m, PYCOOP_KERNEL_CONTROL_TERMS, in, 8, out, PYCOOP_CONTROL_TERMS_N_OUT))) return status;
             if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
         }

@@ -54,10 +54,14 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
     double *fo = f ? f : f_buf, *Fo = F ? F : F_buf, *qco = qc ? qc : qc_buf, *dqco = dqc ? dqc : dqc_buf;
     double *so = ddq_dtau ? ddq_dtau : s_buf, *ro = closure ? closure : r_buf;
     double solved[PYCOOP_MAX_DOF], alignment = 1.0;
-    /* outputs ddq f F dqc ddq_dtau closure health alignment, and in closed form omega (q_c; an
-     * iterative model's q_c is the solved input) */
+    /* the contract's outputs, and in closed form omega, q_c (an iterative model's q_c is the
+     * solved input) */
     const double *in[] = {x, iterative ? qc : 0, x + n, tau, d->t, d->o, p->kin, p->theta};
-    double *out[] = {ddq, fo, Fo, dqco, so, ro, health, &alignment, iterative ? 0 : qco};
+    double *out[PYCOOP_FORWARD_DYNAMICS_N_OUT + 1] = {
+        [PYCOOP_FORWARD_DYNAMICS_ddq] = ddq, [PYCOOP_FORWARD_DYNAMICS_f] = fo, [PYCOOP_FORWARD_DYNAMICS_F] = Fo,
+        [PYCOOP_FORWARD_DYNAMICS_dqc] = dqco, [PYCOOP_FORWARD_DYNAMICS_ddq_dtau] = so,
+        [PYCOOP_FORWARD_DYNAMICS_closure] = ro, [PYCOOP_FORWARD_DYNAMICS_health] = health,
+        [PYCOOP_FORWARD_DYNAMICS_alignment] = &alignment, [PYCOOP_FORWARD_DYNAMICS_N_OUT] = iterative ? 0 : qco};
     const int n_out = PYCOOP_FORWARD_DYNAMICS_N_OUT + !iterative;
     int status;
     if (!finite && (!isfinite(t) || !pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)))
@@ -116,7 +120,8 @@ static int derivative(const pycoop_plant_params *p, const pycoop_disturbance_at 
     const pycoop_model *m = p->model;
     const int n = m->n_joints, iterative = m->closure_iterative;
     const double *in[] = {z, iterative ? z + 2 * n : 0, z + n, tau, d->t, d->o, p->kin, p->theta};
-    double *out[] = {dz + n, iterative ? dz + 2 * n : 0};
+    double *out[PYCOOP_PLANT_RHS_N_OUT + 1] = {[PYCOOP_PLANT_RHS_ddq] = dz + n,
+                                               [PYCOOP_PLANT_RHS_N_OUT] = iterative ? dz + 2 * n : 0}; /* dqc */
     int i, status;
     for (i = 0; i < n; ++i) dz[i] = z[n + i];
     if ((status = pycoop_call(m, PYCOOP_KERNEL_PLANT_RHS, in, 8, out, PYCOOP_PLANT_RHS_N_OUT + iterative)))
