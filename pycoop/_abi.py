@@ -8,8 +8,9 @@ its ctypes mirrors, its constants (``MAX_DOF``, ``MAX_DELAY``, ...), the IntEnum
 ``KERNEL_SLOTS`` from those tables when the runtime is first loaded, and then checks every
 mirror's offsets and sizes against the table (``check_layout``). Nothing here repeats a field,
 a constant or a status number of the header: only the three small structs the tables
-themselves are made of are written out (and checked like the rest). These names are
-attributes of the module, loaded on first use.
+themselves are made of are written out (and checked like the rest), and the public functions'
+signatures are declared (``_symbols``). These names are attributes of the module, built on
+first use; importing the module loads no library.
 
 It is the lowest layer of the native boundary: it also finds the compiled runtime
 (``package_folder``, ``runtime_path``); pycoop/_library.py (the model libraries) sits above it.
