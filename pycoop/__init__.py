@@ -3,7 +3,7 @@
 ``import pycoop`` needs numpy and the compiled library only (loaded on first use); CasADi
 is imported only by ``pycoop generate``.
 """
-__version__ = "0.1.0"
+from ._version import __version__  # noqa: F401
 
 from .errors import (LibraryMismatchError, ScenarioError, SimulationDiverged,  # noqa: E402
                      SingularConfigurationError)

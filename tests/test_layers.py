@@ -17,7 +17,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pycoop"
 #: low to high; a name is a module or a package (its modules, unless listed themselves)
 LAYERS = (
     # 0 the native boundary: errors, input bounds and checks, the compiled library
-    ("errors", "checks", "limits", "filelock", "_abi", "_library"),
+    ("_version", "errors", "checks", "limits", "filelock", "_abi", "_library"),
     # 1 the model cache and the generator (CasADi imported where used)
     ("build", "model_cache", "generate"),
     # 2 scenarios and the kinds of mechanism
@@ -36,12 +36,7 @@ LAYERS = (
     ("cli",),
 )
 #: the benchmarks and their baselines, outside the layers: only ``cli.bench`` imports them
-BENCHMARKS = ("bench", "bench_experiment", "bench_instructions", "bench_spatial", "baselines",
-              "baselines_spatial", "work_precision", "sweep.benchmark", "benchmarks", "cli.bench")
-#: imports that other work on the package changes: the runtime binding's pair of modules, which
-#: import each other (and the package, for its version); the MuJoCo plant's use of the MuJoCo
-#: baseline's model builder; the sweeps' re-export of their executor benchmark
-PENDING = {("_abi", "_library"), ("_library", "_abi"), ("_abi", "__init__")}
+BENCHMARKS = ("benchmarks", "cli.bench")
 #: project modules that import an optional package at their top (viser): imported where used
 OPTIONAL_MODULES = ("viewer",)
 #: the modules that may import a benchmark: the command line's registry and its bench command
@@ -121,10 +116,6 @@ def layer_of(module):
     return found
 
 
-def _pending(a, b):
-    return (a, b) in PENDING
-
-
 def test_every_module_has_a_layer():
     assert [m for m in MODULES if layer_of(m) is None] == []
 
@@ -133,7 +124,7 @@ def test_no_module_imports_from_a_higher_layer():
     up = []
     for a, b, line, _ in IMPORTS:
         la, lb = layer_of(a), layer_of(b)
-        if _pending(a, b) or la == "bench" or la is None or lb is None:   # None: test_every_module_has_a_layer
+        if la == "bench" or la is None or lb is None:   # None: test_every_module_has_a_layer
             continue
         if lb == "bench" and a not in BENCH_IMPORTERS or lb != "bench" and lb > la:
             up.append(f"pycoop/{a} (layer {la}) imports {b} (layer {lb}) at line {line}")
@@ -183,14 +174,14 @@ def _cycles(edges):
 def test_the_import_graph_has_no_cycle():
     edges = {}
     for a, b, _, _ in IMPORTS:
-        if not _pending(a, b) and layer_of(a) != "bench":
+        if layer_of(a) != "bench":
             edges.setdefault(a, set()).add(b)
     assert _cycles(edges) == []
 
 
 def test_project_modules_are_imported_at_the_top():
     inside = [f"pycoop/{a}:{line} imports {b} inside a function" for a, b, line, top in IMPORTS
-              if not top and not _pending(a, b) and layer_of(a) != "bench" and b not in OPTIONAL_MODULES]
+              if not top and layer_of(a) != "bench" and b not in OPTIONAL_MODULES]
     assert inside == []
 
 

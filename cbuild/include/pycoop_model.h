@@ -21,66 +21,143 @@ extern "C" {
 #endif
 
 /* Raised whenever the layout of pycoop_model or pycoop_kernel, or what a kernel slot takes and
- * gives, changes (4: the closed-form control_terms takes Θ̂ and e_v and gives WΘ̂, s, Wᵀs). */
-#define PYCOOP_MODEL_ABI_VERSION 4
+ * gives, changes (5: one contract for every kind, PYCOOP_<SLOT>_OUTPUTS). */
+#define PYCOOP_MODEL_ABI_VERSION 5
 
 /* A non-redundant arm has at most six joints, and a wrench at most six components: arrays of
  * per-joint and per-channel values in the runtime's structs have this capacity and use the
  * first n_joints (or n_task) entries. It is a bound of the physics, not of a model. */
 #define PYCOOP_MAX_DOF 6
 
+/* Inertial parameters Θ a model may have: ten per rigid body (m, m c, the inertia tensor), for
+ * each arm's links and the object. The controller's per-step copies of Θ̂ and Wᵀs have this
+ * capacity (no array sized by a model is on the stack). */
+#define PYCOOP_MAX_THETA (10 * (2 * PYCOOP_MAX_DOF + 1))
+
 /* Capacity of the path parameters of a reference (pycoop_reference.path). */
 #define PYCOOP_MAX_PATH 16
 
+/* The most integer and real work entries (CasADi's sz_iw, sz_w) a kernel may need: the runtime
+ * gives every kernel call fixed work arrays of this size on the stack, and refuses a model with
+ * a kernel that needs more (generated SX kernels need none). */
+#define PYCOOP_MAX_KERNEL_WORK 128
+
 typedef int (*pycoop_kernel_eval)(const double **arg, double **res, int *iw, double *w, int mem);
 
+/* The public structs are each described once, as a list of their fields, from which the struct
+ * itself, the runtime's layout table (pycoop_layout: offset, size, type and element counts of
+ * every field) and the Python mirrors (pycoop/_abi.py) are all built. A list takes three macros:
+ * S(type, name) a scalar, A(type, name, n) an array of n, M(type, name, n1, n2) an n1 × n2 array.
+ * PYCOOP_DECLARE expands a list into the members of its struct. */
+#define PYCOOP_DECLARE_SCALAR(type, name) type name;
+#define PYCOOP_DECLARE_ARRAY(type, name, n) type name[n];
+#define PYCOOP_DECLARE_MATRIX(type, name, n1, n2) type name[n1][n2];
+#define PYCOOP_DECLARE(list) list(PYCOOP_DECLARE_SCALAR, PYCOOP_DECLARE_ARRAY, PYCOOP_DECLARE_MATRIX)
+
+/* One generated kernel. */
+#define PYCOOP_KERNEL_FIELDS(S, A, M)                                                                    \
+    S(const char *, name)        /* the exported symbol, e.g. "pycoop_planar_terms" */                  \
+    S(pycoop_kernel_eval, eval)  /* NULL: the model has no such kernel */                                \
+    S(int, n_in)                 /* inputs, in the manifest's order */                                   \
+    S(int, n_out)                /* outputs, in the manifest's order */                                  \
+    S(int, sz_arg) S(int, sz_res) S(int, sz_iw) S(int, sz_w) /* CasADi's work sizes (f_work) */
+
 typedef struct {
-    const char *name;        /* the exported symbol, e.g. "pycoop_planar_terms" */
-    pycoop_kernel_eval eval; /* NULL: the model has no such kernel */
-    int n_in, n_out;         /* inputs and outputs, in the manifest's order */
-    int sz_arg, sz_res, sz_iw, sz_w; /* CasADi's work sizes (f_work) */
+    PYCOOP_DECLARE(PYCOOP_KERNEL_FIELDS)
 } pycoop_kernel;
 
-/* Kernel slots of pycoop_model.kernels (symbolic/kernels.py, KERNEL_NAMES). */
-enum {
-    PYCOOP_KERNEL_CLOSURE = 0,
-    PYCOOP_KERNEL_TERMS,
-    PYCOOP_KERNEL_REGRESSOR,
-    PYCOOP_KERNEL_FORWARD_DYNAMICS,
-    PYCOOP_KERNEL_CONTROL_TERMS,
-    PYCOOP_KERNEL_OBJECT_STATE,
-    PYCOOP_KERNEL_ENERGY,
-    PYCOOP_KERNEL_DESIRED,
-    PYCOOP_KERNEL_PLANT_RHS,
-    PYCOOP_KERNEL_PATH,        /* the desired object motion (models without the planar ellipse) */
-    PYCOOP_KERNEL_FRAMES,      /* optional: origins of every arm's frames, for drawing (spatial models) */
-    PYCOOP_N_KERNELS
-};
+/* The kernel contract, one shape for every kind of model (docs/kernels.md): each slot's named
+ * outputs, in order. X(SLOT, name) gives PYCOOP_<SLOT>_<name>, the output's position, and
+ * PYCOOP_<SLOT>_N_OUT their count. A model whose kinematics are in closed form
+ * (closure_iterative = 0) appends to the slots of PYCOOP_SOLUTION_OUTPUTS their closed-form
+ * solution, at position PYCOOP_<SLOT>_N_OUT, and gives the other outputs at it (a zero Newton
+ * step, alignment 1); a model solved by Newton (closure_iterative = 1), which carries arm b's
+ * joints through the RK4 steps, appends PYCOOP_CARRIED_OUTPUTS there instead. Outputs after
+ * these are the model's own (the runtime never reads them); object_state's are all a kind's own
+ * (the runtime never calls it). */
+#define PYCOOP_CLOSURE_OUTPUTS(X) X(CLOSURE, residual) X(CLOSURE, step) X(CLOSURE, health) X(CLOSURE, alignment)
+#define PYCOOP_TERMS_OUTPUTS(X)                                                                          \
+    X(TERMS, H) X(TERMS, N) X(TERMS, G) X(TERMS, B) X(TERMS, T) X(TERMS, E) X(TERMS, Tdot) X(TERMS, A)   \
+    X(TERMS, health)
+#define PYCOOP_REGRESSOR_OUTPUTS(X) X(REGRESSOR, W)
+#define PYCOOP_FORWARD_DYNAMICS_OUTPUTS(X)                                                               \
+    X(FORWARD_DYNAMICS, ddq) X(FORWARD_DYNAMICS, f) X(FORWARD_DYNAMICS, F) X(FORWARD_DYNAMICS, dqc)      \
+    X(FORWARD_DYNAMICS, ddq_dtau) X(FORWARD_DYNAMICS, closure) X(FORWARD_DYNAMICS, health)               \
+    X(FORWARD_DYNAMICS, alignment)
+#define PYCOOP_CONTROL_TERMS_OUTPUTS(X)                                                                  \
+    X(CONTROL_TERMS, Wtheta) X(CONTROL_TERMS, s) X(CONTROL_TERMS, Wts) X(CONTROL_TERMS, T)               \
+    X(CONTROL_TERMS, Bt) X(CONTROL_TERMS, A) X(CONTROL_TERMS, health)
+#define PYCOOP_OBJECT_STATE_OUTPUTS(X)
+#define PYCOOP_ENERGY_OUTPUTS(X) X(ENERGY, kinetic) X(ENERGY, potential)
+#define PYCOOP_DESIRED_OUTPUTS(X)                                                                        \
+    X(DESIRED, step) X(DESIRED, dqd) X(DESIRED, ddqd) X(DESIRED, health) X(DESIRED, alignment)
+#define PYCOOP_PLANT_RHS_OUTPUTS(X) X(PLANT_RHS, ddq)
+#define PYCOOP_PATH_OUTPUTS(X) X(PATH, position) X(PATH, rotation) X(PATH, twist) X(PATH, dtwist)
+#define PYCOOP_FRAMES_OUTPUTS(X) X(FRAMES, points)
+/* omega: arm b's joints closing the chain (q_c = Ω(q)); qd: arm a's inverse kinematics */
+#define PYCOOP_SOLUTION_OUTPUTS(X) X(CLOSURE, omega) X(TERMS, omega) X(FORWARD_DYNAMICS, omega) X(DESIRED, qd)
+/* dqc: arm b's joint rates q̇_c = T₁q̇, integrated with the state */
+#define PYCOOP_CARRIED_OUTPUTS(X) X(PLANT_RHS, dqc)
+
+/* The kernel slots of pycoop_model.kernels, in order: X(SLOT, name, inputs) gives the enum
+ * constant PYCOOP_KERNEL_<SLOT>, the slot's name (pycoop_kernel_slot_names; the generator reads
+ * these lists from this header) and its number of inputs, the same for every kind (their names
+ * are the manifest's); desired takes the object's desired motion before its two (the path
+ * kernel's outputs, or, in a model without one, the pose, velocity and acceleration of the
+ * runtime's ellipse). */
+#define PYCOOP_KERNEL_SLOTS(X)                                                                           \
+    X(CLOSURE, closure, 3)                   /* q, qc, kin */                                            \
+    X(TERMS, terms, 5)                       /* q, qc, dq, kin, theta */                                 \
+    X(REGRESSOR, regressor, 6)               /* q, qc, dq, dqr, ddqr, kin */                             \
+    X(FORWARD_DYNAMICS, forward_dynamics, 8) /* q, qc, dq, tau, d_t, d_o, kin, theta */                  \
+    X(CONTROL_TERMS, control_terms, 8)       /* q, qc, dq, dqr, ddqr, kin, theta, e_v */                 \
+    X(OBJECT_STATE, object_state, 3)         /* q, dq, kin */                                            \
+    X(ENERGY, energy, 5)                     /* q, qc, dq, kin, theta */                                 \
+    X(DESIRED, desired, 2)                   /* the desired motion, qguess, kin */                       \
+    X(PLANT_RHS, plant_rhs, 8)               /* q, qc, dq, tau, d_t, d_o, kin, theta */                  \
+    X(PATH, path, 2)     /* t, path: the desired object motion (models without the planar ellipse) */    \
+    X(FRAMES, frames, 3) /* q, qc, kin; optional: origins of every arm's frames, for drawing */
+
+#define PYCOOP_KERNEL_ENUM(slot, name, inputs) PYCOOP_KERNEL_##slot,
+enum { PYCOOP_KERNEL_SLOTS(PYCOOP_KERNEL_ENUM) PYCOOP_N_KERNELS };
+#undef PYCOOP_KERNEL_ENUM
+#define PYCOOP_OUTPUT_ENUM(slot, name) PYCOOP_##slot##_##name,
+#define PYCOOP_OUTPUT_COUNT(slot, name, inputs) enum { PYCOOP_##slot##_OUTPUTS(PYCOOP_OUTPUT_ENUM) PYCOOP_##slot##_N_OUT };
+PYCOOP_KERNEL_SLOTS(PYCOOP_OUTPUT_COUNT)
+#undef PYCOOP_OUTPUT_COUNT
+#undef PYCOOP_OUTPUT_ENUM
+
+/* A model's table. */
+#define PYCOOP_MODEL_FIELDS(S, A, M)                                                                     \
+    S(int, abi_version)            /* PYCOOP_MODEL_ABI_VERSION of the header it was built with */        \
+    S(const char *, name)          /* model name, e.g. "planar" */                                       \
+    S(const char *, prefix)        /* prefix of every exported symbol, e.g. "pycoop_planar_" */          \
+    S(const char *, hash)          /* SHA-256 of what it was generated from (manifest source_hash) */    \
+    S(const char *, casadi_version)                                                                      \
+    S(int, n_joints)               /* joints per arm (n) */                                              \
+    S(int, n_task)                 /* wrench / task dimension (3 planar, 6 spatial) */                   \
+    S(int, n_pose)                 /* object pose coordinates the desired-motion kernel takes */         \
+    S(int, n_kin)                  /* kinematic parameter vector kin */                                  \
+    S(int, n_theta)                /* inertial parameter vector Θ */                                     \
+    S(int, n_health)               /* health entries of closure, terms and forward_dynamics */           \
+    S(int, n_desired_health)       /* health entries of desired */                                       \
+    S(double, singular_tolerance)  /* regular where every health entry is >= this */                     \
+    S(int, closure_iterative)      /* 1: the kinematics are solved by Newton on the kernels' steps (arm  \
+                                    * b's joints qc are an input, corrected by the closure's step; arm \
+                                    * a's inverse kinematics by desired's); 0: in closed form, the     \
+                                    * kernels give them (outputs omega and qd) */                       \
+    S(int, revolute_mask)          /* bit k n + i set (k = 0: arm a, 1: arm b): joint i of that arm is   \
+                                    * revolute, its angles compared modulo 2π (2n bits, arm a's first) */ \
+    S(int, n_path)                 /* parameters of the path kernel (0: no path kernel) */               \
+    S(const char *const *, kin_names)   /* n_kin names */                                                \
+    S(const char *const *, theta_names) /* n_theta names */                                              \
+    A(pycoop_kernel, kernels, PYCOOP_N_KERNELS)                                                          \
+    S(const double *, kin_fixed)   /* n_kin values folded into the kernels as constants (NaN: that      \
+                                    * entry of kin is an input), or NULL: none; the runtime refuses a  \
+                                    * kin whose folded entries differ (checks.c names the first) */
 
 typedef struct {
-    int abi_version;            /* PYCOOP_MODEL_ABI_VERSION of the header it was built with */
-    const char *name;           /* model name, e.g. "planar" */
-    const char *prefix;         /* prefix of every exported symbol, e.g. "pycoop_planar_" */
-    const char *hash;           /* SHA-256 of what it was generated from (manifest source_hash) */
-    const char *casadi_version;
-    int n_joints;               /* joints per arm (n) */
-    int n_task;                 /* wrench / task dimension (3 planar, 6 spatial) */
-    int n_pose;                 /* object pose coordinates the desired-motion kernel takes */
-    int n_kin;                  /* kinematic parameter vector kin */
-    int n_theta;                /* inertial parameter vector Θ */
-    int n_health;               /* health entries of closure, terms and forward_dynamics */
-    int n_desired_health;       /* health entries of desired */
-    double singular_tolerance;  /* regular where every health entry is >= this */
-    int closure_iterative;      /* 0: the kernels close the chain themselves (closed form); 1: arm b's
-                                   joints qc are an input, solved by Newton on the closure kernel */
-    int revolute_mask;          /* bit i set: joint i of an arm is revolute (angles compared modulo 2π) */
-    int n_path;                 /* parameters of the path kernel (0: no path kernel) */
-    const char *const *kin_names;   /* n_kin names */
-    const char *const *theta_names; /* n_theta names */
-    pycoop_kernel kernels[PYCOOP_N_KERNELS];
-    const double *kin_fixed;    /* n_kin values folded into the kernels as constants (NaN: that entry
-                                   of kin is an input), or NULL: none; the runtime refuses a kin
-                                   whose folded entries differ (checks.c names the first) */
+    PYCOOP_DECLARE(PYCOOP_MODEL_FIELDS)
 } pycoop_model;
 
 #ifdef __cplusplus

@@ -24,10 +24,14 @@
 /* Doubles of memory after kin, Θ̂(0), Γ and Θ̂: an iterative model's last q̈_d and last solution. */
 static long iterative_memory(const pycoop_model *m) { return m->closure_iterative ? 2L * PYCOOP_MAX_DOF : 0; }
 
+/* Doubles of memory a controller of m uses: kin | Θ̂(0) | Γ | Θ̂ | (iterative: last q̈_d, last
+ * solution). */
+static long memory_doubles(const pycoop_model *m) { return (long)m->n_kin + 3L * m->n_theta + iterative_memory(m); }
+
 long pycoop_controller_memory_size(const pycoop_model *m)
 {
     if (pycoop_model_check(m)) return -1;
-    return (long)m->n_kin + 3L * m->n_theta + iterative_memory(m);
+    return memory_doubles(m);
 }
 
 /* The last tick's q̈_d (n), kept after Θ̂ in an iterative model's controller memory (the third
@@ -52,7 +56,7 @@ static int initialised(const pycoop_controller *c)
     long nk, np;
     if (!pycoop_model_dimensions_ok(m) || !c->memory || c->tick < 0) return 0;
     nk = m->n_kin, np = m->n_theta;
-    return c->memory_size >= nk + 3 * np + iterative_memory(m) && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
+    return c->memory_size >= memory_doubles(m) && c->p.kin == c->memory && c->p.theta0 == c->memory + nk &&
            c->p.adaptation_gain == c->memory + nk + np && c->theta_hat == c->memory + nk + 2 * np;
 }
 
@@ -121,29 +125,35 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
     if (!m->n_path) {
         double pose[PYCOOP_MAX_DOF], dpose[PYCOOP_MAX_DOF], ddpose[PYCOOP_MAX_DOF];
         const double *in[] = {pose, dpose, ddpose, guess, p->kin};
-        double *out[] = {q_d, dq_d, ddq_d, health};
+        double alignment = 1.0;   /* the contract's outputs, then qd, the solution */
+        double *out[PYCOOP_DESIRED_N_OUT + 1] = {[PYCOOP_DESIRED_dqd] = dq_d, [PYCOOP_DESIRED_ddqd] = ddq_d,
+                                                 [PYCOOP_DESIRED_health] = health,
+                                                 [PYCOOP_DESIRED_alignment] = &alignment, [PYCOOP_DESIRED_N_OUT] = q_d};
         pycoop_reference_eval(&p->reference, m->n_task, t, pose, dpose, ddpose, fd);
-        if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 5, out, 4))) return status;
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 5, out, PYCOOP_DESIRED_N_OUT + 1))) return status;
         return pycoop_healthy(m, health, m->n_desired_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
     }
     {
         double position[3], rotation[9], twist[PYCOOP_MAX_DOF], dtwist[PYCOOP_MAX_DOF], step[PYCOOP_MAX_DOF];
         const double time[1] = {t};
         const double *path_in[] = {time, p->reference.path};
-        double *path_out[] = {position, rotation, twist, dtwist};
+        double *path_out[PYCOOP_PATH_N_OUT] = {[PYCOOP_PATH_position] = position, [PYCOOP_PATH_rotation] = rotation,
+                                               [PYCOOP_PATH_twist] = twist, [PYCOOP_PATH_dtwist] = dtwist};
         const double *in[] = {position, rotation, twist, dtwist, q_d, p->kin};
         double alignment = 1.0;
-        double *out[] = {step, dq_d, ddq_d, health, &alignment};
+        double *out[PYCOOP_DESIRED_N_OUT] = {[PYCOOP_DESIRED_step] = step, [PYCOOP_DESIRED_dqd] = dq_d,
+                                             [PYCOOP_DESIRED_ddqd] = ddq_d, [PYCOOP_DESIRED_health] = health,
+                                             [PYCOOP_DESIRED_alignment] = &alignment};
         const double sf = sin(6.283185307179586476925 / p->reference.force_period * t);
         for (i = 0; i < m->n_task; ++i) fd[i] = p->reference.force_offset[i] + p->reference.force_amplitude[i] * sf;
-        if ((status = pycoop_call(m, PYCOOP_KERNEL_PATH, path_in, 2, path_out, 4))) return status;
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_PATH, path_in, 2, path_out, PYCOOP_PATH_N_OUT))) return status;
         /* the kernel gives the Newton step at q_d and q̇_d, q̈_d at q_d − step: Newton converges
          * quadratically, so after a step of at most PYCOOP_CLOSURE_FINAL_STEP q_d is far inside
          * the tolerance, and q̇_d, q̈_d are already at it (one call from a good warm start) */
         memcpy(q_d, guess, (size_t)m->n_joints * sizeof(double));
         for (it = 0; it <= PYCOOP_CLOSURE_MAX_ITERATIONS; ++it) {
             double worst = 0.0;
-            if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 6, out, 5))) return status;
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 6, out, PYCOOP_DESIRED_N_OUT))) return status;
             if (!pycoop_healthy(m, health, m->n_desired_health)) return PYCOOP_ERR_SINGULAR;
             for (i = 0; i < m->n_joints; ++i) worst = fabs(step[i]) > worst ? fabs(step[i]) : worst;
             if (!(worst == worst)) return PYCOOP_ERR_SINGULAR;
@@ -183,22 +193,20 @@ static void saturate(pycoop_controller *c, double *tau, const double *Bt, const 
 }
 
 /* PYCOOP_ERR_SINGULAR where the measured configuration q (2n) is unhealthy (the closure kernel's
- * health, its third output in both kinds of model), else PYCOOP_OK (or a kernel's failure).
- * residual (n_task, may be NULL): the closure residual there (an iterative model's first
- * output; a closed-form model's first output is arm b's joints, not a residual); alignment
- * (may be NULL): an iterative model's fourth output, 1 in a closed-form model. */
+ * health), else PYCOOP_OK (or a kernel's failure). residual (n_task, may be NULL): the closure
+ * residual at arm b's measured joints (a closed-form model's is at its own solution);
+ * alignment (may be NULL): the closure's alignment there. */
 static int measured_health(const pycoop_controller *c, const double *q, double *residual, double *alignment)
 {
     const pycoop_model *m = c->p.model;
-    double out0[PYCOOP_MAX_DOF], out1[PYCOOP_MAX_DOF], health[16], cosine = 1.0;
+    double out0[PYCOOP_MAX_DOF], health[16], cosine = 1.0;
     const double *in[] = {q, q + m->n_joints, c->p.kin};
-    double *out[] = {out0, out1, health, &cosine};
+    double *out[PYCOOP_CLOSURE_N_OUT] = {0};
     int status;
-    if (m->closure_iterative) { /* outputs residual, Newton step (not wanted), health, alignment */
-        out[0] = residual ? residual : out0;
-        out[1] = 0;
-    }
-    if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3 + m->closure_iterative))) return status;
+    out[PYCOOP_CLOSURE_residual] = residual ? residual : out0;
+    out[PYCOOP_CLOSURE_health] = health;
+    out[PYCOOP_CLOSURE_alignment] = &cosine;
+    if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, PYCOOP_CLOSURE_N_OUT))) return status;
     if (alignment) *alignment = cosine;
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
 }
@@ -248,7 +256,8 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         double fd[PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], health[16], dqr[PYCOOP_MAX_DOF], ddqr[PYCOOP_MAX_DOF];
         double s[2 * PYCOOP_MAX_DOF], eps[PYCOOP_MAX_DOF], integral_before[PYCOOP_MAX_DOF], guess[PYCOOP_MAX_DOF];
         const int iterative = m->closure_iterative;
-        double Wts[np], Wtheta[2 * PYCOOP_MAX_DOF], T[n2 * n], Bt[n2 * nt], A[nt * n2];
+        double Wts[PYCOOP_MAX_THETA], Wtheta[2 * PYCOOP_MAX_DOF], T[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF];
+        double Bt[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF], A[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF];
 
         /* desired joints of arm a from the desired object motion; warm start: the last q_d (an
          * iterative model: q_start at the first tick, then the Taylor prediction from the last
@@ -287,8 +296,11 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         }
         {
             const double *in[] = {q, q + n, dq, dqr, ddqr, p->kin, c->theta_hat, c->e_v};
-            double *out[] = {Wtheta, s, Wts, T, Bt, A, health};
-            if ((status = pycoop_call(m, PYCOOP_KERNEL_CONTROL_TERMS, in, 8, out, 7))) return status;
+            double *out[PYCOOP_CONTROL_TERMS_N_OUT] = {
+                [PYCOOP_CONTROL_TERMS_Wtheta] = Wtheta, [PYCOOP_CONTROL_TERMS_s] = s, [PYCOOP_CONTROL_TERMS_Wts] = Wts,
+                [PYCOOP_CONTROL_TERMS_T] = T, [PYCOOP_CONTROL_TERMS_Bt] = Bt, [PYCOOP_CONTROL_TERMS_A] = A,
+                [PYCOOP_CONTROL_TERMS_health] = health};
+            if ((status = pycoop_call(m, PYCOOP_KERNEL_CONTROL_TERMS, in, 8, out, PYCOOP_CONTROL_TERMS_N_OUT))) return status;
             if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
         }
         /* T holds J_b⁻¹ and the closure: non-finite there means singular. A non-finite WΘ̂ or Wᵀs
@@ -383,11 +395,11 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
     {
         /* what step_body may change, restored unless it succeeds (the step is atomic) */
         const long slot = c->tick % RING;
-        double theta_hat[np], integral[PYCOOP_MAX_DOF], f_row[PYCOOP_MAX_DOF], fd_row[PYCOOP_MAX_DOF];
+        double theta_hat[PYCOOP_MAX_THETA], integral[PYCOOP_MAX_DOF], f_row[PYCOOP_MAX_DOF], fd_row[PYCOOP_MAX_DOF];
         double readout[7][PYCOOP_MAX_DOF], out[2 * PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], solution[PYCOOP_MAX_DOF];
         double *const fields[7] = {c->q_d, c->dq_d, c->e_p, c->e_v, c->f_d, c->f_c, c->e_f};
         const int saturated = c->saturated, projected = c->projected;
-        memcpy(theta_hat, c->theta_hat, sizeof theta_hat);
+        memcpy(theta_hat, c->theta_hat, (size_t)np * sizeof(double));
         memcpy(integral, c->force_integral, sizeof integral);
         memcpy(f_row, c->f_ring[slot], sizeof f_row);
         memcpy(fd_row, c->fd_ring[slot], sizeof fd_row);
@@ -398,7 +410,7 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
         }
         status = step_body(c, t, q, dq, f, out);
         if (status) {
-            memcpy(c->theta_hat, theta_hat, sizeof theta_hat);
+            memcpy(c->theta_hat, theta_hat, (size_t)np * sizeof(double));
             memcpy(c->force_integral, integral, sizeof integral);
             memcpy(c->f_ring[slot], f_row, sizeof f_row);
             memcpy(c->fd_ring[slot], fd_row, sizeof fd_row);

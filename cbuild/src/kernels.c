@@ -4,28 +4,30 @@
 
 #include "internal.h"
 
-/* Inputs and outputs of each kernel slot (symbolic/kernels.py, symbolic/spatial_kernels.py), in
- * a closed-form model [0] and an iterative one [1]: what the runtime passes and reads. desired
- * takes the object pose as (x, y, φ) (3 numbers) in a closed-form model and as (position,
- * rotation) in an iterative one; the closed-form kernels also output q_c = Ω(q) where the
- * iterative ones take it; the iterative closure, forward_dynamics and desired also give the
- * alignment (PYCOOP_MIN_ALIGNMENT); plant_rhs of an iterative model also gives q̇_c; control_terms takes Θ̂
- * and e_v and gives WΘ̂, s, Wᵀs, T, Bᵀ, A and health in both. A kernel has exactly its slot's
- * inputs and at least its outputs (the runtime reads outputs by position; later ones it never
- * reads are harmless). 0: the slot may be empty (path, frames), checked only where it is not. */
-static const int KERNEL_INPUTS[2][PYCOOP_N_KERNELS] = {{3, 5, 6, 8, 8, 3, 5, 5, 8, 0, 0},
-                                                       {3, 5, 6, 8, 8, 3, 5, 6, 8, 2, 3}};
-static const int KERNEL_OUTPUTS[2][PYCOOP_N_KERNELS] = {{3, 10, 1, 8, 7, 2, 2, 4, 1, 0, 0},
-                                                        {4, 9, 1, 8, 7, 3, 2, 5, 2, 4, 1}};
-
-static const char *const SLOT_NAMES[PYCOOP_N_KERNELS] = {
-    "closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state", "energy", "desired",
-    "plant_rhs", "path", "frames"};
+/* Each slot's inputs and named outputs, expanded from the header's contract (PYCOOP_KERNEL_SLOTS,
+ * PYCOOP_<SLOT>_OUTPUTS): what the runtime passes and reads, the same for every kind. A kernel has
+ * exactly its slot's inputs and at least its outputs, then the ones its kinematics append
+ * (`appended`); the runtime reads outputs by their position. The path
+ * and frames slots may be empty, checked only where they are not. */
+#define SLOT_INPUTS(slot, name, inputs) inputs,
+#define SLOT_OUTPUTS(slot, name, inputs) PYCOOP_##slot##_N_OUT,
+#define SLOT_NAME(slot, name, inputs) #name,
+static const int KERNEL_INPUTS[PYCOOP_N_KERNELS] = {PYCOOP_KERNEL_SLOTS(SLOT_INPUTS)};
+static const int KERNEL_OUTPUTS[PYCOOP_N_KERNELS] = {PYCOOP_KERNEL_SLOTS(SLOT_OUTPUTS)};
+static const char *const SLOT_NAMES[PYCOOP_N_KERNELS] = {PYCOOP_KERNEL_SLOTS(SLOT_NAME)};
 
 const char *const *pycoop_kernel_slot_names(int *count)
 {
     if (count) *count = PYCOOP_N_KERNELS;
     return SLOT_NAMES;
+}
+
+/* The outputs a model appends to slot's contract: a closed-form model its solution
+ * (PYCOOP_SOLUTION_OUTPUTS), a model solved by Newton what it carries (PYCOOP_CARRIED_OUTPUTS). */
+#define IS_SLOT(name_of_slot, output) || slot == PYCOOP_KERNEL_##name_of_slot
+static int appended(const pycoop_model *m, int slot)
+{
+    return m->closure_iterative ? 0 PYCOOP_CARRIED_OUTPUTS(IS_SLOT) : 0 PYCOOP_SOLUTION_OUTPUTS(IS_SLOT);
 }
 
 int pycoop_model_check(const pycoop_model *m)
@@ -34,7 +36,7 @@ int pycoop_model_check(const pycoop_model *m)
     if (!m || m->abi_version != PYCOOP_MODEL_ABI_VERSION) return PYCOOP_ERR_MODEL;
     if (m->n_joints < 1 || m->n_joints > PYCOOP_MAX_DOF || m->n_task < 1 || m->n_task > PYCOOP_MAX_DOF ||
         m->n_pose < 1 || m->n_pose > 4 * PYCOOP_MAX_DOF || m->n_kin < 0 || m->n_theta < 1 ||
-        m->n_kin > PYCOOP_KERNEL_WORK_LIMIT || m->n_theta > PYCOOP_KERNEL_WORK_LIMIT ||
+        m->n_kin > PYCOOP_MAX_KIN || m->n_theta > PYCOOP_MAX_THETA ||
         m->n_health < 0 || m->n_health > 16 || m->n_desired_health < 0 || m->n_desired_health > 16 ||
         !(m->singular_tolerance >= 0) || (m->closure_iterative != 0 && m->closure_iterative != 1) ||
         m->n_path < 0 || m->n_path > PYCOOP_MAX_PATH || (m->n_path > 0) != (m->kernels[PYCOOP_KERNEL_PATH].eval != 0) ||
@@ -42,12 +44,16 @@ int pycoop_model_check(const pycoop_model *m)
         return PYCOOP_ERR_MODEL;
     for (i = 0; i < PYCOOP_N_KERNELS; ++i) {
         const pycoop_kernel *k = &m->kernels[i];
-        const int inputs = KERNEL_INPUTS[m->closure_iterative][i], outputs = KERNEL_OUTPUTS[m->closure_iterative][i];
+        /* desired takes the desired motion first: the path kernel's outputs, or the ellipse's pose,
+         * velocity and acceleration (3) */
+        const int motion = i != PYCOOP_KERNEL_DESIRED ? 0 : m->n_path ? m->kernels[PYCOOP_KERNEL_PATH].n_out : 3;
+        const int inputs = KERNEL_INPUTS[i] + motion;
+        const int outputs = KERNEL_OUTPUTS[i] + appended(m, i);
         if (!k->eval && (i == PYCOOP_KERNEL_PATH || i == PYCOOP_KERNEL_FRAMES)) continue;
         if (!k->eval || k->n_in != inputs || k->n_out < outputs || k->sz_arg < k->n_in ||
             k->sz_res < k->n_out ||
             k->sz_iw < 0 || k->sz_w < 0 || k->sz_arg > 64 || k->sz_res > 64 ||
-            k->sz_iw > PYCOOP_KERNEL_WORK_LIMIT || k->sz_w > PYCOOP_KERNEL_WORK_LIMIT)
+            k->sz_iw > PYCOOP_MAX_KERNEL_WORK || k->sz_w > PYCOOP_MAX_KERNEL_WORK)
             return PYCOOP_ERR_MODEL;
     }
     return PYCOOP_OK;
@@ -59,8 +65,8 @@ int pycoop_call_padded(const pycoop_model *m, int slot, const double *const *in,
     const pycoop_kernel *k = &m->kernels[slot];
     const double *arg[64];
     double *res[64];
-    int iw[k->sz_iw > 0 ? k->sz_iw : 1];
-    double w[k->sz_w > 0 ? k->sz_w : 1];
+    int iw[PYCOOP_MAX_KERNEL_WORK];
+    double w[PYCOOP_MAX_KERNEL_WORK];
     int i;
     if (n_in > k->sz_arg || n_out > k->sz_res) return PYCOOP_ERR_ARGUMENT;
     for (i = 0; i < k->sz_arg; ++i) arg[i] = i < n_in ? in[i] : 0;
@@ -77,12 +83,17 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
     if (!kin || !q || !qc) return PYCOOP_ERR_ARGUMENT;
     if (iterations) *iterations = 0;
     for (it = 0; it <= PYCOOP_CLOSURE_MAX_ITERATIONS; ++it) {
-        /* closed form: outputs (omega, residual, health); iterative: (residual, step, health,
-         * alignment) */
+        /* outputs residual, step, health, alignment, and in closed form omega, the solution */
         const double *in[] = {q, m->closure_iterative ? qc : zero, kin};
-        double *out[] = {m->closure_iterative ? res : out0, m->closure_iterative ? out0 : res, health, &alignment};
+        double *out[PYCOOP_CLOSURE_N_OUT + 1];
         double worst = 0.0;
-        if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, 3 + m->closure_iterative))) return status;
+        out[PYCOOP_CLOSURE_residual] = res;
+        out[PYCOOP_CLOSURE_step] = m->closure_iterative ? out0 : 0;
+        out[PYCOOP_CLOSURE_health] = health;
+        out[PYCOOP_CLOSURE_alignment] = &alignment;
+        out[PYCOOP_CLOSURE_N_OUT] = m->closure_iterative ? 0 : out0;   /* omega */
+        if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, PYCOOP_CLOSURE_N_OUT + !m->closure_iterative)))
+            return status;
         if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
         if (residual) memcpy(residual, res, (size_t)m->n_task * sizeof(double));
         if (!m->closure_iterative) {
@@ -112,13 +123,14 @@ int pycoop_closure_solve(const pycoop_model *m, const double *kin, const double 
 }
 
 /* 1 if some joint of arm b moved from `from` to `to` by more than PYCOOP_CLOSURE_MAX_CORRECTION
- * (revolute joints compared modulo 2π). */
+ * (revolute joints compared modulo 2π; arm b's joint i is bit n + i of the mask). */
 static int branch_jump(const pycoop_model *m, const double *from, const double *to)
 {
     int i;
     for (i = 0; i < m->n_joints; ++i) {
         const double step = to[i] - from[i];
-        if (!(fabs(m->revolute_mask >> i & 1 ? pycoop_wrap(step) : step) <= PYCOOP_CLOSURE_MAX_CORRECTION)) return 1;
+        const int revolute = m->revolute_mask >> (m->n_joints + i) & 1;
+        if (!(fabs(revolute ? pycoop_wrap(step) : step) <= PYCOOP_CLOSURE_MAX_CORRECTION)) return 1;
     }
     return 0;
 }
@@ -162,8 +174,8 @@ int pycoop_kernel_eval_batch(const pycoop_model *m, int slot, long k, const doub
         if (out_stride[i] < 0 || (out[i] && k > 1 && out_stride[i] == 0)) return PYCOOP_ERR_ARGUMENT;
     {
         /* one work buffer for every state: the kernels write their work before reading it */
-        int iw[kern->sz_iw > 0 ? kern->sz_iw : 1];
-        double w[kern->sz_w > 0 ? kern->sz_w : 1];
+        int iw[PYCOOP_MAX_KERNEL_WORK];
+        double w[PYCOOP_MAX_KERNEL_WORK];
         for (i = 0; i < kern->sz_arg; ++i) arg[i] = 0;
         for (i = 0; i < kern->sz_res; ++i) res[i] = 0;
         for (j = 0; j < k; ++j) {

@@ -53,19 +53,19 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "c13ccc9dd494f365a81d40bb62a2c25210636d658688b7aaf393708434008726",
+    "1e25bbdec4eca73eb568bccbde745ca01c3f1394197052f5bdc08c8178de1d29",
     "3.8.2",
     3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
     {
-        {"pycoop_planar_closure", pycoop_planar_closure, 3, 3, pycoop_planar_closure_SZ_ARG, pycoop_planar_closure_SZ_RES, pycoop_planar_closure_SZ_IW, pycoop_planar_closure_SZ_W},
+        {"pycoop_planar_closure", pycoop_planar_closure, 3, 5, pycoop_planar_closure_SZ_ARG, pycoop_planar_closure_SZ_RES, pycoop_planar_closure_SZ_IW, pycoop_planar_closure_SZ_W},
         {"pycoop_planar_terms", pycoop_planar_terms, 5, 10, pycoop_planar_terms_SZ_ARG, pycoop_planar_terms_SZ_RES, pycoop_planar_terms_SZ_IW, pycoop_planar_terms_SZ_W},
         {"pycoop_planar_regressor", pycoop_planar_regressor, 6, 1, pycoop_planar_regressor_SZ_ARG, pycoop_planar_regressor_SZ_RES, pycoop_planar_regressor_SZ_IW, pycoop_planar_regressor_SZ_W},
-        {"pycoop_planar_forward_dynamics", pycoop_planar_forward_dynamics, 8, 8, pycoop_planar_forward_dynamics_SZ_ARG, pycoop_planar_forward_dynamics_SZ_RES, pycoop_planar_forward_dynamics_SZ_IW, pycoop_planar_forward_dynamics_SZ_W},
+        {"pycoop_planar_forward_dynamics", pycoop_planar_forward_dynamics, 8, 9, pycoop_planar_forward_dynamics_SZ_ARG, pycoop_planar_forward_dynamics_SZ_RES, pycoop_planar_forward_dynamics_SZ_IW, pycoop_planar_forward_dynamics_SZ_W},
         {"pycoop_planar_control_terms", pycoop_planar_control_terms, 8, 7, pycoop_planar_control_terms_SZ_ARG, pycoop_planar_control_terms_SZ_RES, pycoop_planar_control_terms_SZ_IW, pycoop_planar_control_terms_SZ_W},
         {"pycoop_planar_object_state", pycoop_planar_object_state, 3, 2, pycoop_planar_object_state_SZ_ARG, pycoop_planar_object_state_SZ_RES, pycoop_planar_object_state_SZ_IW, pycoop_planar_object_state_SZ_W},
         {"pycoop_planar_energy", pycoop_planar_energy, 5, 2, pycoop_planar_energy_SZ_ARG, pycoop_planar_energy_SZ_RES, pycoop_planar_energy_SZ_IW, pycoop_planar_energy_SZ_W},
-        {"pycoop_planar_desired", pycoop_planar_desired, 5, 4, pycoop_planar_desired_SZ_ARG, pycoop_planar_desired_SZ_RES, pycoop_planar_desired_SZ_IW, pycoop_planar_desired_SZ_W},
+        {"pycoop_planar_desired", pycoop_planar_desired, 5, 6, pycoop_planar_desired_SZ_ARG, pycoop_planar_desired_SZ_RES, pycoop_planar_desired_SZ_IW, pycoop_planar_desired_SZ_W},
         {"pycoop_planar_plant_rhs", pycoop_planar_plant_rhs, 8, 1, pycoop_planar_plant_rhs_SZ_ARG, pycoop_planar_plant_rhs_SZ_RES, pycoop_planar_plant_rhs_SZ_IW, pycoop_planar_plant_rhs_SZ_W},
         {0, 0, 0, 0, 0, 0, 0, 0},
         {0, 0, 0, 0, 0, 0, 0, 0}
