@@ -53,7 +53,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "1e25bbdec4eca73eb568bccbde745ca01c3f1394197052f5bdc08c8178de1d29",
+    "338e2276524d51b0369f0bb5a494eb64c7a42703a15258ca741bf0ce6b829fa4",
     "3.8.2",
     3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
