@@ -155,7 +155,7 @@ def test_baselines_mjcf_from_scenario_dispatches_spatial(mj):
 
 
 def test_planar_scenario_is_refused_by_name():
-    with pytest.raises(ValueError, match=r"<builtin seed>: a spatial scenario .* got a planar one"):
+    with pytest.raises(ValueError, match=r"needs a spatial scenario, with .*; <builtin seed> is planar"):
         mjcf.mjcf_from_spatial("seed")
 
 
