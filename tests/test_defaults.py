@@ -2,7 +2,7 @@
 explains itself, units per channel, and what a new user tripped on.
 
 Mechanisms are tests/scenarios/*.toml (each file says what it is; none is the seed): light,
-heavy, a vertical plane with gravity, unequal arms, and the issue's first user's."""
+heavy, a vertical plane with gravity, unequal arms, and the seed resized."""
 import json
 import math
 from pathlib import Path
@@ -16,7 +16,7 @@ from pycoop.cli import main
 from pycoop.errors import ScenarioError
 
 HERE = Path(__file__).resolve().parent / "scenarios"
-MECHANISMS = ["issue12_user", "vertical_light", "heavy", "unequal", "light"]
+MECHANISMS = ["seed_resized", "vertical_light", "heavy", "unequal", "light"]
 CHANNEL_KEYS = ("fx_N", "fy_N", "mz_Nm")
 
 
@@ -102,10 +102,10 @@ def test_auto_is_refused_where_it_is_not_a_default():
 # pycoop check and the warning of pycoop simulate
 # ---------------------------------------------------------------------------------------
 def test_check_cli_exit_codes_and_json(capsys):
-    assert main(["check", str(HERE / "issue12_user.toml"), "--points", "6"]) == 0
+    assert main(["check", str(HERE / "seed_resized.toml"), "--points", "6"]) == 0
     text = capsys.readouterr().out
     assert "gains derived from the mechanism" in text and "control.gamma = " in text
-    assert main(["check", str(HERE / "issue12_user.toml"), "--points", "6", "--json",
+    assert main(["check", str(HERE / "seed_resized.toml"), "--points", "6", "--json",
                  *(f"--set={k}={v}" for k, v in tuning.SEED_GAINS.items())]) == 1
     report = json.loads(capsys.readouterr().out)
     assert report["motion_loop"]["verdict"] == "unstable" and report["derived_gains"] == {}
@@ -131,13 +131,13 @@ def test_simulate_warns_before_a_run_it_expects_to_fail_and_explains_the_diverge
 
 
 def test_divergence_names_the_runaway_estimate():
-    # issue 12: with the seed's gains the user's mechanism diverges at 2.48 s, I_o running to ~950
-    r = pycoop.simulate(scenario("issue12_user"), on_diverge="flag", overrides=tuning.SEED_GAINS)
+    # as its user reported: with the seed's gains seed_resized diverges at 2.48 s, I_o running to ~950
+    r = pycoop.simulate(scenario("seed_resized"), on_diverge="flag", overrides=tuning.SEED_GAINS)
     e = diagnose.explain(r)
     kinds = [p["kind"] for p in e["before"]]
     assert "estimate running away" in kinds and "torque chatter" in kinds
     assert any(p.get("name") == "object.I" for p in e["before"])
-    # the cause is γ + δd/ε past its sampled-data limit (issue 19 item 4): the keys are those,
+    # the cause is γ + δd/ε past its sampled-data limit: the keys are those,
     # not Γ, whose lowering changes nothing while the velocity feedback is past its limit
     assert e["motion_loop"] == "unstable" and set(e["keys"]) == {"control.gamma", "control.boundary_layer"}
     assert "past its sampled-data limit" in e["text"]

@@ -1,12 +1,12 @@
 """Many models in one process: the per-model libraries, the ABI the runtime describes, and the
-seed's results as they were before the change, to round-off.
+seed's results against a recording, to round-off.
 
-``tests/data/seed_before_models.npz`` and ``tests/data/sweep_before_models.csv`` were recorded
-with the single-model library (commit 3a88623, before the model table existed): the seed's
-closed loop, a delayed run, controller steps and Model outputs. They were reproduced bit for bit
-until the planar kernels' closed forms (issue 13, item 1: closed-form arm dynamics and Jacobian
-solves, an LDLᵀ solve, angle sums) changed the order of the floating-point operations; they are
-now reproduced to the round-off bounds below, at least 10× the largest difference measured.
+``tests/data/seed_recorded_results.npz`` and ``tests/data/sweep_recorded_results.csv`` hold the
+seed's closed loop, a delayed run, controller steps, Model outputs and a small sweep, recorded with
+the first, single-model library (commit 3a88623). The planar kernels' closed forms (closed-form arm
+dynamics and Jacobian solves, an LDLᵀ solve, angle sums) evaluate the same quantities in another
+order of floating-point operations, so the results equal the recording to the round-off bounds
+below, at least 10× the largest difference measured.
 """
 import ctypes
 import csv
@@ -26,29 +26,29 @@ from pycoop.controller import Controller
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"
-BEFORE = np.load(DATA / "seed_before_models.npz")
+RECORDED = np.load(DATA / "seed_recorded_results.npz")
 TRACE = ("t", "q", "dq", "q_d", "dq_d", "f", "f_d", "tau", "theta_hat", "closure")
 
 
 # --------------------------------------------------------------------------- to round-off
-#: Bounds on |now − before| relative to the largest |before| of each array. Largest differences
-#: measured after the closed forms (branch planar-speed), relative: closed loop (12 s): joints q
+#: Bounds on |result − recorded| relative to the largest |recorded| of each array. Largest
+#: differences measured with the closed forms, relative: closed loop (12 s): joints q
 #: 1.1e-15, rates 8.6e-15, forces f 3.5e-13, torques 1.8e-13, estimates 1.1e-14; delayed run (2 s):
 #: f 7.5e-13, torques 3.3e-13, estimates 6.7e-15; controller steps: torques 1.1e-15, estimates
 #: 7.6e-14; Model: W 2.8e-15, q̈ 9.5e-15, F 1.5e-14, q_c 2.8e-16; sweep table ≤ 6.3e-16. The bounds
 #: are at least 10× those; no growth along the run (the loop contracts, it is not chaotic).
 RUN_RTOL = 1e-11        # whole closed-loop runs (q, f, τ, Θ̂ along 12 000 steps)
 EVAL_RTOL = 1e-12       # single evaluations (controller steps from the same states, Model outputs)
-#: the closure residual is round-off itself (≤ 4.4e-16 m before and now): compared absolutely
+#: the closure residual is round-off itself (≤ 4.4e-16 m, recorded and computed): compared absolutely
 CLOSURE_ATOL = 1e-14
 
 
-def assert_close(actual, before, rtol, what, atol=0.0):
-    """|actual − before| ≤ rtol · max|before| + atol elementwise, naming ``what`` on failure."""
-    actual, before = np.asarray(actual, dtype=float), np.asarray(before, dtype=float)
-    assert actual.shape == before.shape, f"{what}: shape {actual.shape}, expected {before.shape}"
-    bound = rtol * np.abs(before).max() + atol
-    worst = np.abs(actual - before).max()
+def assert_close(actual, recorded, rtol, what, atol=0.0):
+    """|actual − recorded| ≤ rtol · max|recorded| + atol elementwise, naming ``what`` on failure."""
+    actual, recorded = np.asarray(actual, dtype=float), np.asarray(recorded, dtype=float)
+    assert actual.shape == recorded.shape, f"{what}: shape {actual.shape}, expected {recorded.shape}"
+    bound = rtol * np.abs(recorded).max() + atol
+    worst = np.abs(actual - recorded).max()
     assert worst <= bound, f"{what}: largest difference {worst:.3e} exceeds {bound:.3e}"
 
 
@@ -58,59 +58,59 @@ def seed_run():
 
 
 @pytest.mark.parametrize("key", TRACE)
-def test_seed_closed_loop_matches_before(seed_run, key):
-    if key in ("t", "q_d", "f_d"):         # time and the reference: unchanged, bit for bit
-        np.testing.assert_array_equal(getattr(seed_run, key), BEFORE[key])
+def test_seed_closed_loop_matches_the_recording(seed_run, key):
+    if key in ("t", "q_d", "f_d"):         # time and the reference: equal bit for bit
+        np.testing.assert_array_equal(getattr(seed_run, key), RECORDED[key])
     elif key == "closure":
-        assert_close(seed_run.closure, BEFORE["closure"], 0.0, key, atol=CLOSURE_ATOL)
+        assert_close(seed_run.closure, RECORDED["closure"], 0.0, key, atol=CLOSURE_ATOL)
     else:
-        assert_close(getattr(seed_run, key), BEFORE[key], RUN_RTOL, key)
+        assert_close(getattr(seed_run, key), RECORDED[key], RUN_RTOL, key)
 
 
-def test_delayed_run_matches_before():
+def test_delayed_run_matches_the_recording():
     run = pycoop.simulate("seed", duration=2.0, force_delay=0.003, kp=0.3)
     for key in ("q", "f", "tau", "theta_hat"):
-        assert_close(getattr(run, key), BEFORE["delayed_" + key], RUN_RTOL, "delayed " + key)
+        assert_close(getattr(run, key), RECORDED["delayed_" + key], RUN_RTOL, "delayed " + key)
 
 
-def test_controller_api_matches_before(seed_run):
+def test_controller_api_matches_the_recording(seed_run):
     c = Controller("seed")
     taus = [c.step(i * 1e-3, seed_run.q[i * 1000], np.concatenate([seed_run.dq[i * 1000], np.zeros(3)]),
                    seed_run.f[i * 1000]) for i in range(12)]
-    assert_close(np.array(taus), BEFORE["controller_tau"], EVAL_RTOL, "controller tau")
+    assert_close(np.array(taus), RECORDED["controller_tau"], EVAL_RTOL, "controller tau")
     # these twelve samples, 1 s apart at ticks 1 ms apart, drive the mass estimate below zero at the
-    # last step (before: m̂ = -0.27 kg); the projection keeps it at the pseudo-inertia floor and
-    # leaves every other entry as before
-    expected = BEFORE["controller_theta"].copy()
+    # last step (recorded by a library without the projection: m̂ = -0.27 kg); the projection keeps
+    # it at the pseudo-inertia floor and leaves every other entry as recorded
+    expected = RECORDED["controller_theta"].copy()
     mass = c.theta_names.index("object.m")
     assert expected[mass] < 0 and c.projected == (6,)       # bodies: three links per arm, then the object
     expected[mass] = _abi.MIN_PSEUDO_INERTIA
     assert_close(c.estimates(), expected, EVAL_RTOL, "controller estimates")
 
 
-def test_model_outputs_match_before(seed_run):
+def test_model_outputs_match_the_recording(seed_run):
     m = pycoop.Model("seed")
-    qs = BEFORE["model_q"]
-    assert_close(np.array([m.dependent(q) for q in qs]), BEFORE["model_qc"], EVAL_RTOL, "dependent")
+    qs = RECORDED["model_q"]
+    assert_close(np.array([m.dependent(q) for q in qs]), RECORDED["model_qc"], EVAL_RTOL, "dependent")
     rows = [i * 500 for i in range(len(qs))]
     W = [m.regressor(q, seed_run.dq[k], seed_run.dq_d[k], seed_run.dq_d[k]) for q, k in zip(qs, rows)]
-    assert_close(np.array(W), BEFORE["model_W"], EVAL_RTOL, "regressor")
+    assert_close(np.array(W), RECORDED["model_W"], EVAL_RTOL, "regressor")
     fd = [m.forward_dynamics(q, seed_run.dq[k], seed_run.tau[k]) for q, k in zip(qs, rows)]
-    assert_close(np.array([a for a, _ in fd]), BEFORE["model_ddq"], EVAL_RTOL, "ddq")
-    assert_close(np.array([F for _, F in fd]), BEFORE["model_F"], EVAL_RTOL, "F")
+    assert_close(np.array([a for a, _ in fd]), RECORDED["model_ddq"], EVAL_RTOL, "ddq")
+    assert_close(np.array([F for _, F in fd]), RECORDED["model_F"], EVAL_RTOL, "F")
 
 
-def test_sweep_table_matches_before(tmp_path):
+def test_sweep_table_matches_the_recording(tmp_path):
     from pycoop.sweep import sweep
     sweep("seed", grid={"control.kp": [0.2, 0.6]}, perturb={"object.mass": "20%"}, samples=2, seed=3,
           overrides={"sim.duration": 0.3}, workers=1, out=tmp_path, progress=False)
     timing = {"wall_time_s", "point_time_s"}
-    before = list(csv.DictReader(open(DATA / "sweep_before_models.csv")))
+    recorded = list(csv.DictReader(open(DATA / "sweep_recorded_results.csv")))
     now = list(csv.DictReader(open(tmp_path / "results.csv")))
-    columns = [k for k in before[0] if k not in timing]        # the columns of then; later ones are added
-    assert len(now) == len(before)
+    columns = [k for k in recorded[0] if k not in timing]  # the recorded columns; the table may have more
+    assert len(now) == len(recorded)
     # measured: the estimates and force errors differ by ≤ 6.3e-16 relative; text columns are equal
-    for row, old in zip(now, before):
+    for row, old in zip(now, recorded):
         for k in columns:
             try:
                 value, expected = float(row[k]), float(old[k])

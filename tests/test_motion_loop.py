@@ -1,9 +1,10 @@
-"""Issue 12: the motion loop's sampled-data analysis (pycoop.motion_loop), checked against the
+"""The motion loop's sampled-data analysis (pycoop.motion_loop), checked against the
 closed form and against simulation on both sides of its limit; the gains derived from a
 mechanism (pycoop.tuning); the two-loop check (pycoop.loop_check).
 
-Mechanisms are in tests/scenarios/ (each file says what it is): issue12_user and
-vertical_light are the two of the issue, heavy and unequal two more; none is the seed."""
+Mechanisms are in tests/scenarios/ (each file says what it is): seed_resized and
+vertical_light are two a user brought, on which the seed's gains fail; heavy and unequal two
+more; none is the seed."""
 import json
 from pathlib import Path
 
@@ -67,7 +68,7 @@ def test_closed_form_limit_on_a_stationary_path():
 
 
 def test_spectral_radius_crosses_one_at_the_limit():
-    sc = scenario("issue12_user").with_overrides({"control.robust": "off", "control.adapt": []})
+    sc = scenario("seed_resized").with_overrides({"control.robust": "off", "control.adapt": []})
     loops = ml.frozen_path(sc, 24)
     gains = ml.motion_gains(defaults.resolve(sc))
     limit = ml.largest_stable_scale(loops, gains, "gamma") * gains.gamma
@@ -76,14 +77,14 @@ def test_spectral_radius_crosses_one_at_the_limit():
     assert below < 1.0 < above
 
 
-def test_issue_mechanisms_are_past_the_limit_with_the_seed_gains():
-    # issue 12: the vertical pair has λ_min(E) ≈ 0.02 kg m² and γ h / λ_min(E) ≈ 2.4 > 2
+def test_users_mechanisms_are_past_the_limit_with_the_seed_gains():
+    # the vertical pair has λ_min(E) ≈ 0.02 kg m² and γ h / λ_min(E) ≈ 2.4 > 2
     vertical = analysed(scenario("vertical_light"), tuning.SEED_GAINS)
     assert 0.018 < vertical.lambda_min_E < 0.022
     assert 50.0 * 1e-3 / vertical.lambda_min_E > 2.0
     assert not vertical.stable
     assert vertical.gamma_limit == 0.0   # the robust term alone (δd/ε = 500) is past the limit
-    user = analysed(scenario("issue12_user"), tuning.SEED_GAINS)
+    user = analysed(scenario("seed_resized"), tuning.SEED_GAINS)
     assert not user.stable and user.velocity_scale < 0.6
     seed = analysed("seed")
     assert seed.stable and seed.velocity_scale > 1.5
@@ -117,7 +118,7 @@ TIMES = np.linspace(0.0, DURATION, 13)     # the path points a 1.5 s run visits
 OFF = {"control.robust": "off", "control.adapt": []}
 
 
-@pytest.mark.parametrize("name", ["issue12_user", "vertical_light", "heavy"])
+@pytest.mark.parametrize("name", ["seed_resized", "vertical_light", "heavy"])
 def test_gamma_limit_matches_simulation(name):
     sc = clean(scenario(name), DURATION)
     limit = analysed(sc, OFF, times=TIMES).gamma_limit
@@ -129,7 +130,7 @@ def test_gamma_limit_matches_simulation(name):
     assert outside.diverged and outside.fail_time < 0.2
 
 
-@pytest.mark.parametrize("name", ["issue12_user", "vertical_light", "heavy"])
+@pytest.mark.parametrize("name", ["seed_resized", "vertical_light", "heavy"])
 def test_robust_term_limit_matches_simulation(name):
     # γ and δd/ε scaled together (ε divided): past the limit the linear region is unstable and
     # the saturation holds the oscillation at ~δd, so the torque chatters instead of diverging
@@ -167,7 +168,7 @@ def test_adaptation_limit_is_conservative_by_at_most_three():
 # ---------------------------------------------------------------------------------------
 # derived gains: held-out-style mechanisms run to the end; the seed's gains do not
 # ---------------------------------------------------------------------------------------
-@pytest.mark.parametrize("name", ["issue12_user", "vertical_light", "heavy", "unequal", "light"])
+@pytest.mark.parametrize("name", ["seed_resized", "vertical_light", "heavy", "unequal", "light"])
 def test_recommended_gains_run_to_the_end(name):
     sc = scenario(name)
     rec = tuning.recommended_gains(sc)
@@ -183,24 +184,24 @@ def test_recommended_gains_run_to_the_end(name):
     assert chatter(r, 11.0) < 0.05                                    # N m tick to tick
 
 
-def test_seed_gains_fail_on_the_issue_mechanisms_as_reported():
-    user = scenario("issue12_user")
+def test_seed_gains_fail_on_the_users_mechanisms_as_reported():
+    user = scenario("seed_resized")
     r = pycoop.simulate(user, on_diverge="flag", overrides=tuning.SEED_GAINS)
-    assert r.diverged and "max_speed" in r.cause and 2.3 < r.fail_time < 2.7    # issue: 2.48 s
-    assert r.theta_hat[-1][-1] > 100.0                                          # issue: I_o → ~950
+    assert r.diverged and "max_speed" in r.cause and 2.3 < r.fail_time < 2.7    # reported: 2.48 s
+    assert r.theta_hat[-1][-1] > 100.0                                          # reported: I_o → ~950
     r = pycoop.simulate(user, on_diverge="flag", overrides={**tuning.SEED_GAINS, "control.adapt": []})
-    assert not r.diverged and chatter(r, 11.0) > 5.0                            # issue: 18 N m
-    assert np.max(np.abs(r.e_f[r.t >= 11.0])) > 5.0                             # issue: 17.5 N
+    assert not r.diverged and chatter(r, 11.0) > 5.0                            # reported: 18 N m
+    assert np.max(np.abs(r.e_f[r.t >= 11.0])) > 5.0                             # reported: 17.5 N
     r = pycoop.simulate(scenario("vertical_light"), on_diverge="flag",
                         overrides={**tuning.SEED_GAINS, "control.adapt": []})
-    assert r.diverged and r.fail_time < 0.01          # issue: within 5 ms (their arms); ours 7 ms
+    assert r.diverged and r.fail_time < 0.01          # reported: within 5 ms (their arms); ours 7 ms
 
 
 # ---------------------------------------------------------------------------------------
 # the two-loop check
 # ---------------------------------------------------------------------------------------
 def test_check_reports_both_loops_and_recommends_settings_that_pass():
-    sc = scenario("issue12_user")
+    sc = scenario("seed_resized")
     report = loop_check.check(sc, tuning.SEED_GAINS, points=12)
     json.dumps(report)                                      # plain data
     assert report["motion_loop"]["verdict"] == "unstable" and not report["ok"]
