@@ -87,7 +87,7 @@ class Frames:
 
 def load_run(folder, scenario=None):
     """Read the run folder ``folder``; ``scenario`` (a path or built-in name) replaces its
-    scenario.toml (for folders written before simulate saved it).
+    scenario.toml (for a folder without one).
 
     Raises
     ------
@@ -101,7 +101,7 @@ def load_run(folder, scenario=None):
     needed = REQUIRED_FILES if scenario is None else REQUIRED_FILES[:2]
     missing = [name for name in needed if not (folder / name).is_file()]
     if missing:
-        hint = (" (written by pycoop simulate since the viewer came; pass --scenario SCENARIO for an older run)"
+        hint = (" (pycoop simulate writes it; pass --scenario SCENARIO for a folder without it)"
                 if "scenario.toml" in missing else "")
         raise ValueError(f"RUN_DIR {str(folder)!r}: no {', '.join(missing)}{hint}; expected the --out folder "
                          "of pycoop simulate")

@@ -79,7 +79,7 @@ class SimResult:
         The force error is reported per channel with its unit (``max_force_error_fx_N``, …,
         ``final_force_error_mz_Nm``: N for forces, N m for the moment; "final" is the last
         simulated second); ``max_force_error`` / ``final_force_error`` are the largest over
-        the channels (mixed units, kept for older readers). ``force_error_growth`` is the largest
+        the channels (mixed units: one figure for a reader that wants one). ``force_error_growth`` is the largest
         over the channels of max |f_d − f| over the run's second half / over its first half
         (channels below ``GROWTH_FLOOR`` in the second half left out): below 1 the error
         shrank, at or above 1 it grew (the sweeps' stability criterion). ``control`` holds the gains the

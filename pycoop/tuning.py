@@ -56,7 +56,7 @@ FRACTION = 1.0 / 3.0
 ADAPTATION_RATE = 0.5
 #: k_p of the force PI: half its limit 1 (condition 33: the delayed loop is unstable for k_p >= 1).
 FORCE_KP = 0.5
-#: The seed's hand-picked gains (``pycoop/scenarios/seed.toml`` with the defaults of issue 12's time).
+#: The seed's hand-picked motion gains (the [control] values of ``pycoop/scenarios/seed.toml``).
 SEED_GAINS = {"control.gamma": 50.0, "control.boundary_layer": 0.005, "control.lambda_p": 10.0,
               "control.adaptation_gain": 1.0e4}
 

@@ -67,7 +67,7 @@ PYCOOP_EXPORT const pycoop_model *PYCOOP_FUZZ_MODEL(void);
 /* of max_torque_i: a recovered A's torque agrees with B's. A joint-position reading inside every
  * limit (arm b up to limits.closure off the closure) is accepted, and its adaptation step stays in
  * Θ̂: seed 11 of a 1e7-call run measured 1.05 % and 2.04 % of max_torque_i after such readings
- * (where a reading used to poison Θ̂ the torque reached 600 × max_torque_i), hence 5 %. */
+ * (a hostile reading let into Θ̂ drives the torque to about 600 × max_torque_i), hence 5 %. */
 #define TORQUE_TOL 0.05
 #define MEMORY 2048
 
@@ -262,7 +262,7 @@ static void controller_episode(void)
         } else
             s = step(&a, good_t[k], good_q[k], good_dq[k], good_f[k], tau_a);
         CHECK(known_status(s));
-        if (!accepted[0]) {   /* every hostile input refused so far: A is B */
+        if (!accepted[0]) {   /* every hostile input refused up to this tick: A is B */
             CHECK(s == PYCOOP_OK);
             CHECK(same(&a, ma, &b, mb, size));
             CHECK(!memcmp(tau_a, tau_b, (size_t)(2 * n) * sizeof(double)));

@@ -3,8 +3,8 @@
 - planar: the built-in ``seed`` as it is;
 - spatial: the built-in ``dual-ur5``'s arms and box (``pycoop/scenarios/dual-ur5.toml``, the one
   source of that geometry) under the bench's own loop (:data:`SPATIAL_LOOP`): every experiment
-  key at its spatial default except fixed gains, the gains spatial scenarios had before "auto", so
-  that the bench runs the same loop across versions (1 kHz, a 10 N squeeze, the box's mass
+  key at its spatial default except gains fixed by hand rather than derived ("auto"), so that the
+  bench runs the same loop whatever the derivation does (1 kHz, a 10 N squeeze, the box's mass
   estimated from 5 kg).
 """
 import numpy as np

@@ -74,7 +74,7 @@ def unstable(rows):
     of the run's second half is at least that of its first half (``force_error_growth >= 1``,
     see ``SimResult.summary``): a stable loop's error shrinks from the start-up transient, an
     unstable one's grows. This holds for runs of any length (the last second of a 1 s run is
-    the whole run). Rows written before that column existed fall back to the last second
+    the whole run). Rows without that column fall back to the last second
     (``final_force_error_N >= max_force_error_N``). Rows with an error are neither (False).
     """
     out = []
