@@ -1,6 +1,7 @@
-"""Faults, bad samples and hostile input (issue 14; issue 12 items on init messages and
-rt_loop): one regression test per defect. Reference values are the issue's reproducers; the
-limits come from pycoop.limits and pycoop.h."""
+"""Faults, bad samples and hostile input: atomic steps, a singular configuration, torque limits,
+counts and ints, finite results or a refusal, documented exceptions, bounded messages, sweeps.
+Reference values are inputs that reproduce each fault (e.g. SINGULAR_Q); the limits come from
+pycoop.limits and pycoop.h."""
 import ctypes
 import json
 import os
@@ -16,7 +17,7 @@ from pycoop.defaults import resolve
 from pycoop.errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
 from pycoop.scenario import load_scenario
 
-#: issue 14, item 2: arm a where arm b's reach measure is 8.4e-8 (< the tolerance 1e-6)
+#: arm a where arm b's reach measure is 8.4e-8 (< the tolerance 1e-6): a singular configuration
 SINGULAR_Q = np.array([1.35584873413721, -1.539477489831984, -1.8074466975390309])
 
 
@@ -32,7 +33,7 @@ def _state(c):
             int(c._c.tick))
 
 
-# --------------------------------------------------------------------------- 1. atomic step
+# --------------------------------------------------------------------------- atomic step
 @pytest.mark.parametrize("bad", [{"dq": 1e200}, {"f": 1e306}, {"q": "singular"}, {"tick": -5}])
 def test_a_refused_step_changes_nothing_and_the_next_step_works(seed_sample, bad):
     q, dq, f = seed_sample
@@ -48,7 +49,7 @@ def test_a_refused_step_changes_nothing_and_the_next_step_works(seed_sample, bad
         args[2][0] = bad["f"]
     if "q" in bad:
         args[0][:3] = SINGULAR_Q
-    if "tick" in bad:       # issue 14, item 8: an uninitialised tick must not index the delay line
+    if "tick" in bad:       # an uninitialised tick must not index the delay line
         c._c.tick = -5
         with pytest.raises(ControllerError) as err:
             c.step(1e-3, q, dq, f)
@@ -64,7 +65,7 @@ def test_a_refused_step_changes_nothing_and_the_next_step_works(seed_sample, bad
     np.testing.assert_array_equal(c.step(2e-3, q, dq, f), expected[2])
 
 
-# --------------------------------------------------------------------------- 2. singular
+# --------------------------------------------------------------------------- singular
 def test_the_singular_reproducer_is_refused_by_the_controller(seed_sample):
     q, dq, f = seed_sample
     with pytest.raises(SingularConfigurationError):
@@ -94,7 +95,7 @@ def test_auto_limits_never_act_on_the_seed():
     assert np.max(np.abs(run.dq)) < lim["max_speed"] and np.max(np.abs(run.f)) < lim["max_force"]
 
 
-# --------------------------------------------------------------------------- 3. counts and ints
+# --------------------------------------------------------------------------- counts and ints
 @pytest.mark.parametrize("substeps", [2 ** 32 + 1, 2 ** 31, 10 ** 20, 1001])
 def test_substeps_out_of_range_are_refused_before_packing(substeps):
     with pytest.raises(ScenarioError, match="sim.substeps: expected an integer"):
@@ -106,7 +107,7 @@ def test_c_names_the_field_and_range():
     packed.plant.substeps = 2147483647
     assert _abi.params_message("plant", packed.plant) == (
         _abi.Status.ERR_ARGUMENT, "plant.substeps: expected 1 to 1000 RK4 steps per period, got 2147483647")
-    packed.controller.gamma = -5          # issue 12: "bad argument" said nothing
+    packed.controller.gamma = -5          # the message names the field, its range and the value
     assert _abi.params_message("controller", packed.controller) == (
         _abi.Status.ERR_ARGUMENT, "controller.gamma: expected >= 0, got -5")
     packed.controller.gamma, packed.controller.max_torque[4] = 50.0, float("nan")
@@ -125,7 +126,7 @@ def test_the_python_bounds_match_the_runtime():
         assert (_abi.params_message("controller", packed.controller)[0] == 0) == ok
 
 
-# --------------------------------------------------------------------------- 4, 5. finite or refuse
+# --------------------------------------------------------------------------- finite or refuse
 @pytest.mark.parametrize("method", ["regressor", "object_state", "energy", "closure_residual", "terms"])
 def test_model_methods_refuse_where_arm_b_cannot_reach(seed_model, method):
     z = np.zeros(3)
@@ -159,7 +160,7 @@ def test_c_plant_reports_overflow_not_singular():
     np.testing.assert_array_equal(x, before)      # unchanged on failure
 
 
-# --------------------------------------------------------------------------- 6. documented exceptions
+# --------------------------------------------------------------------------- documented exceptions
 @pytest.mark.parametrize("override", [{"sim.duration": 10 ** 400}, {"sim.duration": 1e308}, {"control.rate": 1e308},
                                       {"control.force_delay": 1e308}, {"sim.duration": 1e7},
                                       {"control.rate": 1e-3}])
@@ -218,7 +219,7 @@ def test_a_failure_before_tick_zero_still_summarizes():
     json.dumps(summary)
 
 
-# --------------------------------------------------------------------------- 9. bounded messages
+# --------------------------------------------------------------------------- bounded messages
 def test_a_huge_wrong_length_value_is_not_echoed_whole():
     with pytest.raises(ScenarioError) as err:
         load_scenario("seed").with_overrides({"world.gravity": [0.0] * 1_000_000})
@@ -228,7 +229,7 @@ def test_a_huge_wrong_length_value_is_not_echoed_whole():
     assert len(str(err.value)) < 400
 
 
-# --------------------------------------------------------------------------- 7. sweeps
+# --------------------------------------------------------------------------- sweeps
 def _sweep(out, **kw):
     from pycoop.sweep import sweep
     return sweep("seed", grid={"control.kp": [0.2, 0.6, 0.9]}, overrides={"sim.duration": 0.05}, workers=1,

@@ -1,6 +1,6 @@
-"""The model cache, sweeps, files and input under faults (issue 20, items 8-15): one regression
-test per defect, each failing on the code before the fix (a crash, a traceback, a hang or a
-wrong result) and passing after it.
+"""The model cache, sweeps, files and input under faults: a damaged library or manifest, builds
+and kills at once, killed sweeps, huge grids and keys, oversized files. Each test checks a clear
+refusal or a correct recovery where a crash, a traceback, a hang or a wrong result could be.
 
 Most cache tests share one planar model generated at user time (``planar_model``: about 6 s) and
 damage copies of it; the few that must build run the planar generator (about 1 s of CasADi, 5 s
@@ -94,7 +94,7 @@ def _finish(proc, timeout=300):
     return json.loads(out.strip().splitlines()[-1]), err
 
 
-# --------------------------------------------------------------------------- item 8
+# --------------------------------------------------------------------------- a damaged library
 def test_compiled_library_records_its_size_and_sha256(planar_model):
     manifest = json.loads((planar_model / "manifest.json").read_text())
     data = (planar_model / LIBRARY).read_bytes()
@@ -173,7 +173,7 @@ def test_damaged_spatial_library_is_refused_by_model_without_casadi(spatial_mode
     assert "bytes, its manifest records" in err    # the reason given when the rebuild starts
 
 
-# --------------------------------------------------------------------------- item 9
+# --------------------------------------------------------------------------- builds at once, and a killed build
 def test_three_processes_use_a_new_model_at_once(tmp_path):
     """Three processes start on an empty cache together: one builds, the others wait and load."""
     pytest.importorskip("casadi")
@@ -229,7 +229,7 @@ def test_kill_9_while_building_then_a_rerun_succeeds(tmp_path):
         assert sorted(p.name for p in folder.parent.iterdir()) == [".model.lock", "model"], delay
 
 
-# --------------------------------------------------------------------------- item 10
+# --------------------------------------------------------------------------- an edited manifest
 @pytest.mark.parametrize("port, change", [("outputs", lambda shape: [shape[0] + 27, shape[1]]),
                                           ("inputs", lambda shape: [shape[0], shape[1] + 1]),
                                           ("outputs", "renamed")])
@@ -259,7 +259,7 @@ def test_edited_manifest_shape_is_rebuilt_in_the_cache(planar_model, tmp_path, m
     ModelLibrary(folder)   # the rebuilt manifest agrees with its kernels
 
 
-# --------------------------------------------------------------------------- item 15
+# --------------------------------------------------------------------------- a malformed manifest, an unusable cache, a bad --set, an occupied folder
 @pytest.mark.parametrize("text, message", [
     ("[1, 2]", "expected a JSON object (the model manifest), got a JSON list"),
     ("{bad json", "not valid JSON"),
@@ -340,7 +340,7 @@ def test_model_folder_is_not_replaced_over_other_files(planar_model, tmp_path):
     assert (out / "notes.txt").read_text() == "keep me"
 
 
-# --------------------------------------------------------------------------- item 11
+# --------------------------------------------------------------------------- a killed sweep, a forked child
 SWEEP = textwrap.dedent("""
     import sys, time
     import pycoop.simulation
@@ -414,7 +414,7 @@ def test_forked_child_does_not_keep_a_lock(tmp_path):
         os.waitpid(pid, 0)
 
 
-# --------------------------------------------------------------------------- item 12
+# --------------------------------------------------------------------------- a huge grid
 def test_huge_grid_is_refused_before_any_work():
     from pycoop.sweep.axes import SweepAxisError, parse_axes
     scenario = pycoop.load_scenario("seed")
@@ -449,7 +449,7 @@ def test_points_are_made_as_they_run(monkeypatch):
     assert result.computed == 3 and sorted(set(calls)) == [0, 1, 2]
 
 
-# --------------------------------------------------------------------------- item 13
+# --------------------------------------------------------------------------- a long dotted key, an oversized file
 def test_long_dotted_key_is_refused_before_parsing(tmp_path):
     path = tmp_path / "dotted.toml"
     path.write_text("[sim]\nduration = 1.0\n" + "a" + ".a" * 39999 + " = 1\n")

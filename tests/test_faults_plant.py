@@ -48,7 +48,7 @@ def _message(kind, packed):
     return _abi.params_message(kind, struct)
 
 
-# ---- item 5: the spatial parameters ----
+# ---- the spatial parameters ----
 
 @pytest.mark.parametrize("kind, array", [("plant", "theta"), ("controller", "theta0")])
 @pytest.mark.parametrize("name", ["a.link1.m", "b.link4.m", "object.m"])
@@ -139,7 +139,7 @@ def test_the_scenario_refuses_the_same_values_first(scenario, key, value, expect
         scenario.with_overrides({key: value})
 
 
-# ---- item 6: the plant's closure ----
+# ---- the plant's closure ----
 
 def _eval(packed, x, qc, tau=None):
     """(status, f, qc after) of pycoop_plant_eval at x from the warm start qc (a copy is passed)."""
@@ -194,7 +194,7 @@ def _abi_wrap(x):
     return np.remainder(x + np.pi, 2 * np.pi) - np.pi
 
 
-# ---- item 7: the Model's closure ----
+# ---- the Model's closure ----
 
 def test_dependent_does_not_depend_on_the_calls_before(scenario):
     """After dependent(q) at a far q (its Newton lands ~80 rad away, a valid but distant solution),

@@ -1,5 +1,5 @@
-"""pycoop_rt_loop and the params reader under hostile arguments and files (issue 14 item 8,
-issue 12: --duration is simulated seconds whatever --rate is)."""
+"""pycoop_rt_loop and the params reader under hostile arguments and files; --duration is simulated
+seconds whatever --rate is; the params file's model library checked before it is loaded."""
 import shutil
 import subprocess
 from pathlib import Path
@@ -76,7 +76,7 @@ def test_reader_accepts_a_4095_character_line_and_names_a_nul_byte(rt_loop, para
     assert proc.returncode == 2 and "NUL byte" in proc.stderr, proc.stderr
 
 
-# --------------------------------------------------------------------------- issue 20, items 8 and 14
+# --------------------------------------------------------------------------- the model library a params file names
 def _library_of(params):
     """The model library a params file was written for (its '# model library:' comment)."""
     line = next(t for t in params.read_text().splitlines() if t.startswith("# model library: "))

@@ -1,8 +1,9 @@
-"""The spatial controller under bad readings (issue 20, items 1-4): one regression test per defect,
-on the two UR5s of tests/dual_ur5.py.
+"""The spatial controller under bad readings: absurd joint readings, a first reading or arm b off
+the closure, the limits derived from the URDF and a fast reading, on the two UR5s of
+tests/dual_ur5.py.
 
 The readings are the measurements of the scenario's own closed-loop run (``pycoop.simulate``);
-a faulty tick replaces one of them. Reference values: the issue's reproducers; the URDF's limits
+a faulty tick replaces one of them. Reference values: the readings a user reported; the URDF's limits
 as Pinocchio's parser reads them; a fresh controller, or one that never saw the bad reading; a
 numpy eigen-decomposition for the projection of Θ̂. The rule shown for every refusal: a step
 that refuses changes no byte of the controller or its memory, and the steps after it are bit for
@@ -70,11 +71,12 @@ def assert_recovers(c, scenario, run, first, last, bad_tick=None):
     np.testing.assert_array_equal(c.estimates(), reference.estimates())
 
 
-# --------------------------------------------------------------------------- item 1
+# --------------------------------------------------------------------------- absurd joint readings
 @pytest.mark.parametrize("joint, value", [(0, 1e300), (0, -1e300), (3, 7.0), (8, -3.3), (11, 1e9)])
 def test_an_absurd_joint_reading_is_refused_and_the_next_tick_works(scenario, run, joint, value):
-    # issue 20 item 1: q[0] = 1e300 at tick 1 was accepted, and every later step failed
-    # (ERR_NO_CONVERGENCE); joint 3 beyond the URDF's ±2π, arm b's elbow (8) beyond ±π
+    # a joint reading of 1e300 at tick 1 is refused, and the next ticks equal a controller that
+    # never saw it (let in, it leaves every later step without convergence); joint 3 beyond the
+    # URDF's ±2π, arm b's elbow (8) beyond ±π
     c = Controller(scenario)
     c.step(*reading(run, 0))
     t, q, dq, f = reading(run, 1)
@@ -104,10 +106,10 @@ def test_the_inverse_kinematics_warm_start_stays_on_its_own_wrapped_branch(scena
                                    atol=1e-9, err_msg=f"tick {k}")
 
 
-# --------------------------------------------------------------------------- item 2
+# --------------------------------------------------------------------------- a first reading off the closure
 def test_a_first_reading_off_the_closure_is_refused(scenario, run):
-    # issue 20 item 2's glitch (arm a's shoulder +1.5 rad at tick 0 only) leaves arm b's reading off
-    # the closure by far more than limits.closure: refused, and the next first tick works
+    # a glitch (arm a's shoulder +1.5 rad at tick 0 only) leaves arm b's reading off the closure
+    # by far more than limits.closure: refused, and the next first tick works
     c = Controller(scenario)
     t, q, dq, f = reading(run, 0)
     q[1] += 1.5
@@ -148,13 +150,13 @@ def test_a_first_solution_far_from_the_start_is_refused(scenario, run):
     assert_recovers(c, scenario, run, 0, 20)
 
 
-# --------------------------------------------------------------------------- item 3
+# --------------------------------------------------------------------------- arm b off the closure
 def test_arm_b_off_the_closure_is_refused(scenario, run, dual_ur5_scenario):
     ref = dual_ur5_scenario[1]
     c = Controller(scenario)
     c.step(*reading(run, 0))
     t, q, dq, f = reading(run, 1)
-    # issue 20 item 3: 2 rad on every joint of arm b was accepted and changed its torques
+    # 2 rad on every joint of arm b: refused, the torques unchanged
     bad = q.copy()
     bad[6:] += 2.0
     refused_without_a_trace(c, t, bad, dq, f, _abi.Status.ERR_MEASUREMENT)
@@ -175,7 +177,7 @@ def test_arm_b_off_the_closure_is_refused(scenario, run, dual_ur5_scenario):
     assert_recovers(c, scenario, run, 1, 40)
 
 
-# --------------------------------------------------------------------------- item 4
+# --------------------------------------------------------------------------- limits from the URDF, and a fast reading
 def test_auto_limits_are_the_urdfs(scenario, dual_ur5_scenario):
     import pinocchio as pin
     import dual_ur5
@@ -198,9 +200,10 @@ def test_set_limits_override_the_auto_ones(scenario):
     assert c.limits["max_speed"] == 2.0 and c.limits["max_torque"] == (99.0,) * 12
 
 
-def test_the_issues_fast_reading_is_refused(scenario, run):
-    # issue 20 item 4: dq = ±20 rad/s at tick 1 was inside the "auto" 200 rad/s and gave 8.9e4 N m
-    # and m̂ = 557 kg for good
+def test_a_fast_reading_is_refused(scenario, run):
+    # dq = ±20 rad/s at tick 1, past the "auto" limits.speed (1.5 × the URDF's velocity limit):
+    # refused
+    # (let in, it gives 8.9e4 N m and m̂ = 557 kg for good)
     c = Controller(scenario)
     c.step(*reading(run, 0))
     t, q, dq, f = reading(run, 1)
