@@ -11,7 +11,7 @@ pycoop, not as a silently agreeing pair.
 
 :func:`write_pair` writes a scenario file with every gain left "auto" (``extra`` appends TOML).
 
-Pairs (issue 19's):
+Pairs:
 
 - ``ur10_kinova``: a UR10 facing a Kinova Jaco2 j2s6s200 across a 2 kg box (0.3 × 0.2 × 0.15 m),
   gripped at its two end faces;

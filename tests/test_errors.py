@@ -28,7 +28,7 @@ LINK = "[[arms.links]]\nlength = 0.4\nmass = 1.5\ncom = 0.2\ninertia = 0.02\n"
 
 
 def _replace_once(text, old, new):
-    assert old in text, f"seed.toml no longer contains {old!r}; update the test's anchors"
+    assert old in text, f"seed.toml does not contain {old!r}; update the test's anchors"
     return text.replace(old, new, 1)
 
 

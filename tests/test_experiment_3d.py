@@ -1,4 +1,4 @@
-"""Issue 11's acceptance run: the built-in dual-ur5 experiment, as docs/experiment-3d.md's command runs it.
+"""The acceptance run of the built-in dual-ur5 experiment, as docs/experiment-3d.md's command runs it.
 
 ``pycoop simulate dual-ur5`` (12 s, no disturbance) must converge: joint error below 1e-3 rad and
 internal-force error below 1 N / 0.1 N m over the last period of the path, m̂ within 2 % and each

@@ -36,7 +36,7 @@ def tilted(tmp_path_factory):
     """The seed with both grasps turned (``TILTED``), written to a file."""
     text = SEED
     for old, x, angle in zip(GRASPS, (-0.15, 0.15), TILTED):
-        assert old in text, f"seed.toml no longer contains {old!r}; update the test's anchors"
+        assert old in text, f"seed.toml does not contain {old!r}; update the test's anchors"
         text = text.replace(old, f"grasp = [{x!r}, 0.0, {angle!r}]", 1)
     path = tmp_path_factory.mktemp("grasp") / "tilted.toml"
     path.write_text(text)

@@ -3,8 +3,8 @@
 Data: the closed loop of tests/dual_ur5.py on our own plant (RK4 of the closed-chain model, 12 s at
 1 kHz, the default path turning the box about all three axes), the box's COM at COM off its frame;
 the truth is the scenario's Θ (tests/test_object_com.py holds the model to Pinocchio). Noisy case:
-0.5 % of each joint's RMS torque as white noise and 18-bit encoders (2π/2¹⁸ rad), seeded; bounds
-the issue's: mass within 1 %, COM within 2 mm, the inertia about the COM within 5 % of its largest
+0.5 % of each joint's RMS torque as white noise and 18-bit encoders (2π/2¹⁸ rad), seeded; the
+acceptance bounds: mass within 1 %, COM within 2 mm, the inertia about the COM within 5 % of its largest
 entry; and the same on MuJoCo as the plant (a second pair of arms is later work).
 """
 import numpy as np
@@ -125,7 +125,7 @@ def test_a_simulated_trajectory_file_loads(logged, tmp_path):
 def test_a_log_from_mujoco_as_the_plant(logged, tmp_path):
     # the same closed loop on MuJoCo's physics (free body, two welds, its own integrator; not our
     # model), with stiff welds (solimp 0.9999: the welds open at most 0.04 mm) and the noisy
-    # sensors above: within the issue's bounds (measured: m 5e-5 relative, COM 5e-5 m, inertia
+    # sensors above: within the acceptance bounds (measured: m 5e-5 relative, COM 5e-5 m, inertia
     # 3.2 % of the largest entry). MuJoCo's default welds open up to 1.8 cm along this run and the
     # same fit is off by 4.4 % in mass, 2 cm in COM and 11× in inertia (docs/identify.md).
     pytest.importorskip("mujoco")

@@ -1,4 +1,4 @@
-"""MuJoCo as an independent plant of the C controller (pycoop.mujoco_plant, issue 11).
+"""MuJoCo as an independent plant of the C controller (pycoop.mujoco_plant).
 
 References: our closed-chain model's F and f (``Model.forward_dynamics_full``, itself equal to the
 Pinocchio KKT reference to 1e-9 in tests/test_spatial_model.py) at MuJoCo's keyframe ``start``

@@ -1,4 +1,4 @@
-"""The planar kernels' closed forms (issue 13, item 1): fewer operations, the same quantities.
+"""The planar kernels' closed forms: fewer operations, the same quantities.
 
 Three kinds of check:
 - op-count regressions from ``generated/planar/manifest.json`` and the generated C (both

@@ -1,4 +1,4 @@
-"""The C runtime's per-tick shortcuts (issue 13, item 1) give the very bits of what they replace.
+"""The C runtime's per-tick shortcuts give the very bits of what they replace.
 
 - ``pycoop_all_finite`` is one sum of x·0: no false positive (finite extremes pass) and no false
   negative (every ±inf and NaN, at every position, is refused) -- reference: IEEE 754's

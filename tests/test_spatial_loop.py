@@ -4,7 +4,7 @@ carried and Newton-corrected at every evaluation) on two UR5s carrying a box.
 
 The run: 2 s at 1 kHz; the object's mass estimated from 5 kg (true 4 kg, tests/dual_ur5.py) by the
 corrected adaptation law, the rest of Θ̂ exact; a 10 N squeeze. Bounds: closure below 1e-10 at
-every tick (issue 10); the position error of the last 0.5 s below 1e-4 rad and 1/50 of the first
+every tick (the spatial model's acceptance bound); the position error of the last 0.5 s below 1e-4 rad and 1/50 of the first
 0.5 s's; m̂ within 1 % of 4 kg; the force error of the last 0.5 s below 0.01 N per channel.
 """
 from pathlib import Path

@@ -4,7 +4,7 @@ RNEA, frame Jacobians and a full-coordinate KKT solve, sharing no derivation wit
 and its own ladder: TᵀBᵀ = 0, the projected equation, the W identity, the closure.
 
 States: ``reference_spatial.random_states`` around the nominal pose of tests/dual_ur5.py (seeded;
-σ_min of both Jacobians ≥ 0.05). Tolerances: 1e-9 relative, as issue 10 asks.
+σ_min of both Jacobians ≥ 0.05). Tolerances: 1e-9 relative, the spatial model's acceptance bound.
 """
 import numpy as np
 import pytest

@@ -41,7 +41,7 @@ def test_builtin_dual_ur5_parses_without_any_library():
 
 
 def test_a_file_with_only_the_mechanism_is_valid(tmp_path):
-    # the issue's minimal file: every experiment key has a default; the URDF relative to the file
+    # a minimal file, the mechanism only: every experiment key has a default; the URDF relative to the file
     from pycoop._library import package_folder
     urdf = (package_folder() / "robots" / "ur5.urdf").as_posix()
     s = pycoop.load_scenario(_write(tmp_path, _minimal(urdf)))
@@ -92,7 +92,7 @@ UR5 = _ur5()
 
 
 def test_without_casadi_a_missing_spatial_model_is_refused_saying_how(tmp_path, monkeypatch):
-    # an empty cache and no CasADi: Model refuses with the install hint (issue 10), not a traceback
+    # an empty cache and no CasADi: Model refuses with the install hint, not a traceback
     import sys
     monkeypatch.setenv("PYCOOP_CACHE", str(tmp_path / "empty-cache"))
     monkeypatch.setitem(sys.modules, "casadi", None)      # `import casadi` raises ImportError

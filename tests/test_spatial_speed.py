@@ -3,8 +3,9 @@
 - The plant integrates arm b's joints q_c with the RK4 state (q̇_c = T₁q̇, plant_rhs' second
   output) instead of solving the closure at every stage. The closure residual Φ is an exact
   invariant of that ODE (arm b's tip moves with the grasp frame it must match), so RK4 keeps it to
-  its local error: over 0.2 s of free fall, never corrected, it stays below 1e-10 (issue 10's
-  bound for a whole run), and the measurement accepts or closes it to the Newton tolerance 1e-12.
+  its local error: over 0.2 s of free fall, never corrected, it stays below 1e-10 (the bound
+  tests/test_spatial_loop.py holds a whole run to), and the measurement accepts or closes it to
+  the Newton tolerance 1e-12.
 - The controller's control_terms gives WΘ̂, s = T e_v and Wᵀs (the Newton–Euler passes'
   hand-built adjoint) instead of W: one step's torque and estimate update equal the same law
   written with the regressor kernel's W.

@@ -1,4 +1,4 @@
-"""Issue 19: the motion-loop analysis, the "auto" gains and the check on spatial mechanisms.
+"""The motion-loop analysis, the "auto" gains and the check on spatial mechanisms.
 
 Three pairs of different arms from example-robot-data (tests/arm_pairs.py: a UR10 facing a
 Kinova Jaco2, a Unitree Z1 beside a UR3, a UR5 facing a UR10), every gain left "auto" (the
@@ -180,8 +180,8 @@ def test_check_refuses_bad_spatial_input_before_any_generation(tmp_path, monkeyp
 
 
 def test_an_auto_gain_past_the_users_own_limit_is_not_ok_not_bad_input(capsys):
-    # issue 19 item 6: γ set past its limit left the derived Λ_p at 0, refused as bad input (exit
-    # 2, on a key the user never set); now the check says NOT OK (exit 1) and why
+    # γ set past its limit leaves no stable Λ_p to derive: the check says NOT OK (exit 1) and why,
+    # not bad input (exit 2) on a key the user never set
     assert main(["check", "seed", "--set", "control.gamma=50", "--set", "control.boundary_layer=0.005"]) == 0
     capsys.readouterr()
     assert main(["check", "seed", "--set", "control.gamma=600", "--set", "control.lambda_p=auto",
@@ -195,7 +195,7 @@ def test_an_auto_gain_past_the_users_own_limit_is_not_ok_not_bad_input(capsys):
 
 
 def test_a_spatial_divergence_names_the_gain_past_its_limit(pairs):
-    # issue 19 item 4: γ past its sampled-data limit; the report must name control.gamma with the
+    # γ past its sampled-data limit; the report must name control.gamma with the
     # analysis' value (not blame the estimates) and write units with single spaces
     sc = pycoop.load_scenario(str(pairs["ur5_ur10"]))
     off = {"sim.duration": DURATION}
