@@ -168,7 +168,7 @@ def test_arm_b_is_reported_wrapped_by_its_own_bits(dual_ur5_scenario, tmp_path, 
     monkeypatch.setattr(library, "table", ctypes.addressof(table))
     run = pycoop.simulate(str(other), duration=0.05)
     assert np.all(np.abs(run.q[:, 6]) <= math.pi)
-    # arm a's joint 0 is not wrapped now, and never needed it (|e_p| << π): the same numbers
+    # with its bit cleared arm a's joint 0 is not wrapped, and never needs it (|e_p| << π): the same numbers
     np.testing.assert_array_equal(run.q[:, :6], reference.q[:, :6])
     # arm b: the same angles up to the rounding of a Newton solve 2π away (≈ 2π · 2⁻⁵² per step)
     np.testing.assert_allclose(run.q[:, 6:], reference.q[:, 6:], rtol=0, atol=1e-12)

@@ -218,8 +218,9 @@ def test_override_messages():
 
 
 def test_short_sweep_is_not_all_unstable():
-    # 1 s runs: the old criterion (largest error in the last second) called every point unstable;
-    # growth over the run tells the start transient (38 N at t = 0) from a growing error. k_p = 1.2 is
+    # 1 s runs: the largest error in the last second would call every point unstable (that second
+    # is the whole run); growth over the run tells the start transient (38 N at t = 0) from a
+    # growing error. k_p = 1.2 is
     # unstable for any delay (docs/corrections.md, item 8); 0.3 and 0.6 are stable at 1 ms.
     from pycoop.sweep import sweep
     res = sweep("seed", grid={"control.kp": [0.3, 0.6, 1.2]}, workers=1, progress=False,
