@@ -55,7 +55,7 @@ Schur-stable (Jury) exactly when
     (μ_max(E⁻¹K) + λ) h < 2,
 
 i.e. (γ + δd/ε) h / λ_min(E) ≲ 2 when TᵀT ≈ I: γ = 50 N m s/rad, h = 1 ms on a mechanism with
-λ_min(E) ≈ 0.02 kg m² (``tests/scenarios/vertical_light.toml``) gives 2.4, past it.
+λ_min(E) = 0.020 kg m² (``tests/scenarios/vertical_light.toml``) gives 2.5, past it.
 
 What is approximated
 --------------------

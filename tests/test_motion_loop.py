@@ -78,7 +78,7 @@ def test_spectral_radius_crosses_one_at_the_limit():
 
 
 def test_users_mechanisms_are_past_the_limit_with_the_seed_gains():
-    # the vertical pair has λ_min(E) ≈ 0.02 kg m² and γ h / λ_min(E) ≈ 2.4 > 2
+    # the vertical pair has λ_min(E) ≈ 0.020 kg m² and γ h / λ_min(E) ≈ 2.5 > 2 (γ = 50, h = 1 ms)
     vertical = analysed(scenario("vertical_light"), tuning.SEED_GAINS)
     assert 0.018 < vertical.lambda_min_E < 0.022
     assert 50.0 * 1e-3 / vertical.lambda_min_E > 2.0
