@@ -21,8 +21,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import mechanisms
-from ._abi import MIN_ALIGNMENT
+from . import _abi, mechanisms
 from .errors import ScenarioError
 from .feasibility import feasibility, jacobians
 from .mechanisms.spatial import rpy
@@ -127,7 +126,7 @@ def _newton(solve, q):
         size = float(np.max(np.abs(step)))
         q = q - (step if size <= _MAX_STEP else step * (_MAX_STEP / size))
         if size <= _TOLERANCE:   # the alignment at the point before this last step, ≤ _TOLERANCE away
-            return q if float(out["alignment"][0]) > MIN_ALIGNMENT else None
+            return q if float(out["alignment"][0]) > _abi.MIN_ALIGNMENT else None
     return None
 
 

@@ -105,6 +105,8 @@ def test_planar_figures_have_the_keys_of_the_kept_run():
     from pycoop.benchmarks.planar import planar_benchmarks
     kept = json.loads((Path(__file__).resolve().parents[1] / "docs" / "bench.json").read_text())
     out = planar_benchmarks(repeats=1)
+    manifest = {f["name"].removeprefix("pycoop_planar_"): f for f in json.loads((Path(__file__).resolve().parents[1] / "generated" / "planar" /
+                                                 "manifest.json").read_text())["functions"]}
     json.dumps(out)   # JSON-ready
     others = {"binding", "batch", "spatial", "work_precision"}
     optional = {"casadi_skipped", "closed_loop_instructions_per_tick"}   # present where CasADi is missing / valgrind is there
@@ -112,5 +114,6 @@ def test_planar_figures_have_the_keys_of_the_kept_run():
     assert list(out["kernels"]) == list(kept["kernels"])
     for name, row in out["kernels"].items():
         assert set(row) == set(kept["kernels"][name]), name
-        assert row["c_loop_ns"] > 0 and row["instructions"] == kept["kernels"][name]["instructions"], name
+        # the CasADi instruction count is the built-in model's own (its manifest), not the kept run's
+        assert row["c_loop_ns"] > 0 and row["instructions"] == manifest[name]["instructions"], name
     assert out["controller_step_ns_p50"] <= out["controller_step_ns_p99"] <= out["controller_step_ns_p999"]

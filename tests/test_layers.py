@@ -192,6 +192,6 @@ def test_the_cycle_finder_finds_a_cycle():
 
 @pytest.mark.parametrize("module, expected", [("model", 3), ("cli.args", 8), ("sweep.plots", 7),
                                               ("sweep.axes", 6), ("mechanisms.spatial", 2),
-                                              ("sweep.benchmark", "bench")])
+                                              ("benchmarks.run", "bench"), ("cli.bench", "bench")])
 def test_layer_of(module, expected):
     assert layer_of(module) == expected

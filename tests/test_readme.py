@@ -35,7 +35,9 @@ C_PAGES = ("docs/embedding.md",)
 #: the pages whose shell and console blocks run, and the folder each starts in (None: tmp_path)
 SHELL_PAGES = {"README.md": None, "docs/embedding.md": None, "docs/sweeps.md": None,
                "docs/delay.md": None, "docs/motion-loop.md": ROOT, "docs/your-arms.md": None}
-RUNS = {"python": PYTHON_PAGES, "c": C_PAGES, "shell": tuple(SHELL_PAGES), "console": tuple(SHELL_PAGES)}
+#: pages whose Python blocks need the session's spatial model, each run on its own (below)
+SPATIAL_PYTHON_PAGES = ("docs/identify.md",)
+RUNS = {"python": PYTHON_PAGES + SPATIAL_PYTHON_PAGES, "c": C_PAGES, "shell": tuple(SHELL_PAGES), "console": tuple(SHELL_PAGES)}
 
 
 def blocks(language, pages=PYTHON_PAGES):
@@ -82,6 +84,16 @@ def test_python_snippets_run(tmp_path, monkeypatch):
     assert namespace["r"].summary()["final_position_error_rad"] < 1e-3
     res = namespace["res"]
     assert len(res.rows) == 5 * 11 and (tmp_path / "out" / "kp_delay_py" / "results.csv").exists()
+
+
+def test_identify_page_python_runs(spatial_cache, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    namespace = {}
+    for code in blocks("python", SPATIAL_PYTHON_PAGES):
+        exec(compile(code, "docs/identify.md", "exec"), namespace)
+    # the page prints rank 72 for dual-ur5 (tests/test_identify.py derives it: twice a UR5's 36)
+    base = namespace["base"]
+    assert base.rank == 72 and len(namespace["beta"]) == 72
 
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
