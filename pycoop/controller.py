@@ -6,7 +6,7 @@ import numpy as np
 
 from . import _abi
 from ._pack import pack
-from .checks import as_array
+from .arrays import as_array
 from .defaults import resolve
 from .errors import SingularConfigurationError
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import _abi, _library, mechanisms
 from ._library import VERDICT_INPUT, VERDICT_NONFINITE, VERDICT_OK, VERDICT_UNHEALTHY
-from .checks import as_array
+from .arrays import as_array
 from .errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
 from .scenario import load_scenario
 

@@ -1,7 +1,7 @@
 """Closed-loop simulation of the adaptive motion + PI internal-force controller.
 
 The whole loop runs in C (``pycoop_simulate``) into arrays owned here; see
-``reference_loop`` for the plain-Python twin used by the tests.
+``python_loop`` for the plain-Python twin used by the tests.
 """
 import ctypes
 import math

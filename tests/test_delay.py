@@ -216,7 +216,7 @@ def test_sampled_margin_converges_to_continuous():
 
 
 def _iterate(kp, ki, h, d, steps, forced):
-    """The controller/plant recursion as the simulation implements it (reference_loop.py).
+    """The controller/plant recursion as the simulation implements it (python_loop.py).
 
     Returns |e_k| for k = 0..steps, e_k = f_d(t_k) - f(t_k^-).
     """

@@ -17,7 +17,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pycoop"
 #: low to high; a name is a module or a package (its modules, unless listed themselves)
 LAYERS = (
     # 0 the native boundary: errors, input bounds and checks, the compiled library
-    ("_version", "errors", "checks", "limits", "filelock", "_abi", "_library"),
+    ("_version", "errors", "arrays", "limits", "filelock", "_abi", "_library"),
     # 1 the model cache and the generator (CasADi imported where used)
     ("build", "model_cache", "generate"),
     # 2 scenarios and the kinds of mechanism
@@ -27,7 +27,7 @@ LAYERS = (
     # 4 the values a scenario leaves "auto" (starts, gains) and the loop analysis they come from
     ("delay", "motion_loop", "tuning", "placement", "feasibility", "defaults", "loop_check", "identify", "log_fit"),
     # 5 simulation and the controller (the package's own exports sit here)
-    ("controller", "diagnose", "simulation", "params_file", "mujoco_plant", "mjcf", "reference_loop", "__init__"),
+    ("controller", "diagnose", "simulation", "params_file", "mujoco_plant", "mjcf", "python_loop", "__init__"),
     # 6 sweeps of many runs
     ("sweep",),
     # 7 plots and viewers

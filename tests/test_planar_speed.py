@@ -86,7 +86,7 @@ def test_tick_kernels_call_libm_once_per_angle(kernel):
 
 def test_control_terms_equal_the_regressor_form(seed_model):
     # reference: W from the regressor kernel, T, Bᵀ, A and health from the terms kernel,
-    # contracted with numpy (pycoop/reference_loop.py writes the law the same way); control_terms
+    # contracted with numpy (pycoop/python_loop.py writes the law the same way); control_terms
     # forms WΘ̂ and Wᵀs with W's sparsity in CasADi, so only the summation order differs
     data = seed_model.create_data()
     control, regressor, terms = (data.kernel(k) for k in ("control_terms", "regressor", "terms"))

@@ -10,7 +10,7 @@ import pytest
 
 import pycoop
 from pycoop import _abi
-from pycoop.reference_loop import simulate_reference
+from pycoop.python_loop import simulate_reference
 from conftest import rel_err
 
 NO_DISTURBANCE = {f"disturbance.{k}": [0.0, 0.0, 0.0]

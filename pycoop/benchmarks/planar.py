@@ -9,7 +9,7 @@ Figures (ns unless the key says ms; medians over repeats, ratios within the run)
 - the controller step in C, sampled per step (p50, p99, p99.9);
 - the closed loop: ``simulate("seed")``'s wall time per tick beside MuJoCo's step of the
   equivalent welded model, timed interleaved (:func:`closed_loop_against_mujoco`), and beside the
-  Python loop of ``pycoop.reference_loop`` (the same controller and plant in numpy);
+  Python loop of ``pycoop.python_loop`` (the same controller and plant in numpy);
 - machine instructions per tick (callgrind, :mod:`pycoop.benchmarks.instructions`);
 - Pinocchio's per-arm terms of both arms from Python.
 """
@@ -22,7 +22,7 @@ import numpy as np
 from ..defaults import resolve
 from .._pack import initial_state, pack
 from ..model import Model
-from ..reference_loop import simulate_reference
+from ..python_loop import simulate_reference
 from ..scenario import load_scenario
 from ..simulation import simulate
 from . import instructions

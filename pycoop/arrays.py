@@ -1,4 +1,4 @@
-"""Input checks done before any pointer reaches C: shape, dtype and finiteness."""
+"""Arrays checked before any pointer reaches C: shape, dtype and finiteness."""
 import numpy as np
 
 from .limits import short_repr
