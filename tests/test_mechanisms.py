@@ -112,12 +112,12 @@ def _kind_branches(path):
 
 
 def test_no_kind_branch_outside_the_kind_modules():
-    # the benchmarks and the runtime binding are other work's (they may compare kinds)
-    skip = ("bench", "baselines", "work_precision", "benchmarks", "_abi", "_library")
+    # every module but the kinds' own and the benchmarks (whose JSON has sections named "planar"
+    # and "spatial": a key, which this scan cannot tell from a kind's name)
     found = []
     for path in sorted(PACKAGE.rglob("*.py")):
         rel = path.relative_to(PACKAGE)
-        if rel.parts[0] == "mechanisms" or any(rel.name.startswith(s) or rel.parts[0] == s for s in skip):
+        if rel.parts[0] in ("mechanisms", "benchmarks"):
             continue
         found += [f"pycoop/{rel}:{line}" for line in _kind_branches(path)]
     assert found == []

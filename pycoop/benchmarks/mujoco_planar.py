@@ -44,7 +44,7 @@ def mjcf_from_scenario(scenario):
     by :func:`mjcf_from_planar`, a spatial one's (arms from URDF) by
     :func:`pycoop.mjcf.mjcf_from_spatial`."""
     scenario = load_scenario(scenario)
-    return mjcf_from_spatial(scenario) if scenario.kind == "spatial" else mjcf_from_planar(scenario)
+    return mjcf_from_spatial(scenario) if scenario.mechanism.has("mujoco_plant") else mjcf_from_planar(scenario)
 
 
 def mjcf_from_planar(scenario):

@@ -122,7 +122,7 @@ class Motion:
 
 
 def _n_joints(scenario):
-    return len(scenario.chains[0].joints) if scenario.kind == "spatial" else len(scenario.arms[0].links)
+    return scenario.mechanism.joints(scenario)
 
 
 def motions(scenario, free_fall_seconds=None, torque_seconds=None):
