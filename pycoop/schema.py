@@ -7,7 +7,7 @@ asks its ``mechanism`` for what depends on one.
 """
 import copy
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from .errors import ScenarioError
 from .limits import short_repr
@@ -241,8 +241,13 @@ class Scenario:
                 raise ScenarioError(f"override {dotted!r}: unknown section {section!r}; expected one of "
                                     f"{', '.join(MECHANISM_SECTIONS + EXPERIMENT)}")
         suffix = " with overrides"
-        return self.mechanism.build(raw, self.name, self.source if self.source.endswith(suffix)
-                                    else self.source + suffix, self.base_dir)
+        new = self.mechanism.build(raw, self.name, self.source if self.source.endswith(suffix)
+                                   else self.source + suffix, self.base_dir)
+        if self.auto_starts and not any(d.partition(".")[0] in MECHANISM_SECTIONS for d in overrides):
+            # starts chosen for this mechanism stay chosen while its tables are unchanged (an
+            # override of [world] or [object], e.g. object.start, leaves them "auto" to choose again)
+            new = replace(new, arms=self.arms, auto_starts=self.auto_starts)
+        return new
 
     def _raw(self):
         raw = self.mechanism.raw_tables(self)

@@ -78,6 +78,16 @@ def test_a_placed_scenario_runs_and_an_override_places_again(placed):
     np.testing.assert_allclose(position, [0.0, 0.0, 0.35], rtol=0, atol=1e-10)
 
 
+def test_an_experiment_override_keeps_the_chosen_starts(placed, tmp_path, capsys):
+    # the starts depend on the mechanism's tables alone: overriding a gain keeps them, so the
+    # check's gain derivation (which overrides gains) builds its model at the chosen starts
+    kept = placed.with_overrides({"control.kp": 0.4})
+    assert [a.start for a in kept.arms] == [a.start for a in placed.arms] and kept.auto_starts == (0, 1)
+    pycoop.Model(kept)
+    code = main(["check", str(_scenario_file(tmp_path)), "--points", "4"])
+    assert code in (0, 1), capsys.readouterr().err     # a verdict, not the refusal of an "auto" start (2)
+
+
 def test_arm_b_alone_is_chosen_at_the_pose_arm_a_holds(spatial_cache):
     shipped = pycoop.load_scenario("dual-ur5")
     chosen = place(shipped, q_a=shipped.arms[0].start)
