@@ -15,7 +15,8 @@ from pycoop.errors import ScenarioError
 from pycoop.mechanisms import planar, spatial
 from pycoop.scenario import resolve_overrides
 
-PACKAGE = Path(pycoop.__file__).resolve().parent
+#: the package's source tree (an installed copy also holds the generator's symbolic/ sources)
+PACKAGE = Path(__file__).resolve().parents[1] / "pycoop"
 
 
 def test_the_registry_names_each_kind_once_and_detects_the_built_ins():
