@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "ObjectFit", "object_columns", "prepare", "fit_object",
-           "validate", "load_trajectory"]
+           "validate", "projected_torques", "load_trajectory"]
 
 #: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
 #: the 3rd, with their ramp) and well below the control rate
@@ -143,11 +143,17 @@ def prepare(t, q, tau, cutoff=CUTOFF_HZ, step=10):
     qf, tauf = filtfilt(b, a, q, axis=0), filtfilt(b, a, held, axis=0)
     dq = np.gradient(qf, h, axis=0)
     ddq = np.gradient(dq, h, axis=0)
-    margin = int(np.ceil(3.0 / (cutoff * h)))
-    keep = np.arange(margin, len(t) - margin, int(step))
-    if len(keep) < 2:
-        raise ValueError(f"t: {len(t)} samples leave none after the filter's margins of {margin} at both ends")
+    keep = _kept(len(t), h, cutoff, step)
     return qf[keep], dq[keep], ddq[keep], tauf[keep]
+
+
+def _kept(count, h, cutoff, step):
+    """Indices of the samples ``prepare`` keeps: every step-th, 3/cutoff s in from both ends."""
+    margin = int(np.ceil(3.0 / (cutoff * h)))
+    keep = np.arange(margin, count - margin, int(step))
+    if len(keep) < 2:
+        raise ValueError(f"t: {count} samples leave none after the filter's margins of {margin} at both ends")
+    return keep
 
 
 def _projected(model, q, dq, ddq, tau, chunk=500):
@@ -258,3 +264,16 @@ def validate(model, theta, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     n = joint.max() + 1
     return (np.array([np.sqrt(np.mean(r[joint == j] ** 2)) for j in range(n)]),
             np.array([np.sqrt(np.mean(y[joint == j] ** 2)) for j in range(n)]))
+
+
+def projected_torques(model, theta, t, q, tau, cutoff=CUTOFF_HZ, step=10):
+    """(t (k,) s, measured (k, n), predicted (k, n), N m): the projected torques Tᵀ(τ − W_arms Θ_arms)
+    of a log prepared as ``fit_object``'s and TᵀW_o θ of the object's ``theta`` (10), at the kept
+    samples' times."""
+    theta = np.asarray(theta, dtype=float)
+    if theta.shape != (10,) or not np.all(np.isfinite(theta)):
+        raise ValueError(f"theta: expected the object's 10 finite parameters, got shape {theta.shape}")
+    A, y, joint = _projected(model, *prepare(t, q, tau, cutoff, step))
+    n = joint.max() + 1
+    times = np.asarray(t, dtype=float)[_kept(len(t), float(np.median(np.diff(t))), cutoff, step)]
+    return times, y.reshape(-1, n), (A @ theta).reshape(-1, n)

@@ -31,7 +31,7 @@ LAYERS = (
     # 6 sweeps of many runs
     ("sweep",),
     # 7 plots and viewers
-    ("figures", "animation", "delay_plots", "replay", "viewer", "sweep.plots", "work_precision_plot"),
+    ("figures", "animation", "delay_plots", "identify_report", "replay", "viewer", "sweep.plots", "work_precision_plot"),
     # 8 the command line
     ("cli",),
 )

@@ -4,7 +4,7 @@ mass, COM and inertia from a run's ``trajectory.npz``, the arms' parameters from
 (:mod:`pycoop.log_fit`)."""
 import json
 
-from .. import identify, log_fit
+from .. import identify, identify_report, log_fit
 from ..errors import ScenarioError
 from ..log_fit import CUTOFF_HZ
 from ..model import Model
@@ -36,6 +36,10 @@ def register(sub):
     p.add_argument("--cutoff", type=float, default=CUTOFF_HZ,
                    help=f"LOG: the zero-phase low-pass cut-off, Hz (default {CUTOFF_HZ:g})")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--report", metavar="DIR", help="LOG: write plots of the fit and its residuals (PNG), a table of "
+                                                   "the estimates ± σ (Markdown, CSV) and the JSON into DIR")
+    p.add_argument("--toml", metavar="FILE", help="LOG: write a scenario fragment with the identified object "
+                                                  "([object] and [estimates], the consistent estimate)")
     p.set_defaults(run=run)
 
 
@@ -85,25 +89,28 @@ def _log(args, scenario):
         raise ValueError(f"{args.source}: q has {q.shape[1]} and tau {tau.shape[1]} columns; {scenario.source} "
                          f"has {model.n} joints per arm")
     fit = log_fit.fit_object(model, t, q, tau, cutoff=args.cutoff)
-    mass, com, inertia = fit.physical()
-    s_mass, s_com, s_inertia = fit.physical_sigma()
-    c_mass, c_com, c_inertia = fit.physical("consistent")
-    out = {"log": str(args.source), "scenario": scenario.source, "samples": fit.samples, "cutoff_hz": args.cutoff,
-           "object": {"mass": mass, "com": com.tolist(), "inertia": inertia.tolist(),
-                      "sigma": {"mass": s_mass, "com": s_com.tolist(), "inertia": s_inertia.tolist()},
-                      "consistent": {"mass": c_mass, "com": c_com.tolist(), "inertia": c_inertia.tolist()},
-                      "theta": dict(zip((f"object.{k}" for k in log_fit.OBJECT_NAMES), fit.theta.tolist()))},
-           "arms": "from their URDFs (not identified)",
-           "residual_rms": fit.residual_rms.tolist()}
+    out = identify_report.result(model, fit, args.source, args.cutoff)
+    written = []
+    if args.report is not None:
+        series = log_fit.projected_torques(model, fit.theta, t, q, tau, cutoff=args.cutoff)
+        written += identify_report.write_report(args.report, out, series)
+    if args.toml is not None:
+        written.append(identify_report.write_toml(args.toml, out))
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
+    obj, sigma, cons = out["object"], out["object"]["sigma"], out["object"]["consistent"]
     vec = lambda v: "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
     print(f"{args.source}: the object from {fit.samples} samples (cut-off {args.cutoff:g} Hz), the arms' "
           "parameters from their URDFs")
-    print(f"  mass     {mass:.6g} ± {s_mass:.2g} kg")
-    print(f"  com      {vec(com)} ± {vec(s_com)} m, object frame")
-    print(f"  inertia  {vec(inertia)} ± {vec(s_inertia)} kg m², [ixx, iyy, izz, ixy, ixz, iyz] about the COM")
-    print(f"  physically consistent: mass {c_mass:.6g} kg, com {vec(c_com)} m, inertia {vec(c_inertia)} kg m²")
-    print(f"  residual RMS of the projected torques per joint: {vec(fit.residual_rms)} N m")
+    print(f"  mass     {obj['mass']:.6g} ± {sigma['mass']:.2g} kg")
+    print(f"  com      {vec(obj['com'])} ± {vec(sigma['com'])} m, object frame")
+    print(f"  inertia  {vec(obj['inertia'])} ± {vec(sigma['inertia'])} kg m², [ixx, iyy, izz, ixy, ixz, iyz] "
+          "about the COM")
+    print(f"  physically consistent: mass {cons['mass']:.6g} kg, com {vec(cons['com'])} m, inertia "
+          f"{vec(cons['inertia'])} kg m²")
+    print(f"  residual RMS of the projected torques per joint: {vec(out['residual_rms'])} N m")
+    print(f"  {out['base_rank']['rank']} base parameters of the closed chain at the identified object (--json)")
+    for path in written:
+        print(f"  wrote {path}")
     return 0

@@ -1,0 +1,134 @@
+"""What ``pycoop identify LOG`` hands back (docs/identify.md): the result as one JSON-ready dict,
+a report folder (plots of the fit and its residuals, a table of the estimates ± σ, the JSON) and
+a scenario fragment with the identified object.
+
+The dict's contract: ``{"object": {"mass", "com", "inertia", "sigma": {"mass", "com",
+"inertia"}, …}, "arms": …, "base_parameters": [{"name", "value", …}], …}``, the mass in kg, the
+COM in the object frame (m), the inertia about the COM in object axes ([ixx, iyy, izz, ixy, ixz,
+iyz], kg m²), the base parameters of the closed chain (``pycoop.identify``) at Θ with the object's
+block replaced by the identified one.
+"""
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from . import identify, log_fit
+
+__all__ = ["ARMS_FROM_URDF", "REPORT_FILES", "result", "write_report", "toml_fragment", "write_toml"]
+
+#: the ``"arms"`` entry while the arms' parameters are not identified
+ARMS_FROM_URDF = "from their URDFs (not identified)"
+#: the files ``write_report`` writes into its folder
+REPORT_FILES = ("identify.json", "estimates.md", "estimates.csv", "fit.png", "residuals.png")
+
+
+def result(model, fit, log, cutoff, arms=ARMS_FROM_URDF, base=None):
+    """The JSON-ready result of an object fit (module docstring).
+
+    Parameters
+    ----------
+    model : Model  the scenario's;  fit : log_fit.ObjectFit;  log : the log's path (text)
+    cutoff : Hz, the fit's low-pass cut-off;  arms : the ``"arms"`` entry
+    base : identify.BaseParameters of ``model``, or None to compute them
+    """
+    mass, com, inertia = fit.physical()
+    s_mass, s_com, s_inertia = fit.physical_sigma()
+    c_mass, c_com, c_inertia = fit.physical("consistent")
+    base = identify.base_parameters(model) if base is None else base
+    theta = model.theta().copy()
+    theta[log_fit.object_columns(model)] = fit.theta
+    chain = base.as_dict(theta)
+    return {"log": str(log), "scenario": model.scenario.source, "samples": fit.samples, "cutoff_hz": cutoff,
+            "object": {"mass": mass, "com": com.tolist(), "inertia": inertia.tolist(),
+                       "sigma": {"mass": s_mass, "com": s_com.tolist(), "inertia": s_inertia.tolist()},
+                       "consistent": {"mass": c_mass, "com": c_com.tolist(), "inertia": c_inertia.tolist()},
+                       "theta": dict(zip((f"object.{k}" for k in log_fit.OBJECT_NAMES), fit.theta.tolist()))},
+            "arms": arms,
+            "base_parameters": [{"name": e["name"], "value": e["value"]} for e in chain["base_parameters"]],
+            "base_rank": {"rank": chain["rank"], "parameters": chain["parameters"]},
+            "residual_rms": fit.residual_rms.tolist()}
+
+
+def _rows(out):
+    """(quantity, unit, estimate, σ, consistent) of the object's 10 physical parameters."""
+    obj, sigma, cons = out["object"], out["object"]["sigma"], out["object"]["consistent"]
+    rows = [("mass", "kg", obj["mass"], sigma["mass"], cons["mass"])]
+    rows += [(f"com.{a}", "m", obj["com"][i], sigma["com"][i], cons["com"][i]) for i, a in enumerate("xyz")]
+    rows += [(f"inertia.{a}", "kg m^2", obj["inertia"][i], sigma["inertia"][i], cons["inertia"][i])
+             for i, a in enumerate(("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))]
+    return rows
+
+
+def _plots(folder, series):
+    """fit.png (measured and predicted projected torques per equation) and residuals.png."""
+    from matplotlib.figure import Figure
+    t, measured, predicted = series
+    n = measured.shape[1]
+    fit = Figure(figsize=(8, 1.6 * n), layout="constrained")
+    res = Figure(figsize=(8, 1.6 * n), layout="constrained")
+    for j, (ax_f, ax_r) in enumerate(zip(fit.subplots(n, 1, sharex=True), res.subplots(n, 1, sharex=True))):
+        ax_f.plot(t, measured[:, j], lw=0.8, label="measured")
+        ax_f.plot(t, predicted[:, j], lw=0.8, ls="--", label="predicted")
+        ax_f.set_ylabel(f"eq. {j + 1}, N m")
+        r = measured[:, j] - predicted[:, j]
+        ax_r.plot(t, r, lw=0.6)
+        ax_r.set_ylabel(f"eq. {j + 1}, N m")
+        ax_r.set_title(f"residual RMS {np.sqrt(np.mean(r ** 2)):.3g} N m", fontsize=8, loc="right")
+    fit.axes[0].legend(fontsize=8, loc="upper right")
+    fit.axes[0].set_title("projected torques Tᵀ(τ − W_arms Θ_arms): measured and T\u1d40W_o θ̂", fontsize=9)
+    res.axes[0].set_title("residuals of the projected torques", fontsize=9)
+    fit.axes[-1].set_xlabel("t, s")
+    res.axes[-1].set_xlabel("t, s")
+    fit.savefig(folder / "fit.png", dpi=90)
+    res.savefig(folder / "residuals.png", dpi=90)
+
+
+def write_report(folder, out, series):
+    """Write ``REPORT_FILES`` into ``folder`` (made if absent): the JSON ``out`` (from ``result``),
+    the estimates ± σ beside the consistent estimate (Markdown and CSV) and the plots of
+    ``series`` = (t, measured, predicted) (``log_fit.projected_torques``). Returns the paths."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "identify.json").write_text(json.dumps(out, indent=2) + "\n")
+    rows = _rows(out)
+    with open(folder / "estimates.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["quantity", "unit", "estimate", "sigma", "consistent"])
+        writer.writerows([q, u, repr(e), repr(s), repr(c)] for q, u, e, s, c in rows)
+    lines = [f"# The object identified from {out['log']}", "",
+             f"Scenario {out['scenario']}; {out['samples']} samples, cut-off {out['cutoff_hz']:g} Hz; "
+             f"arms: {out['arms'] if isinstance(out['arms'], str) else 'identified (identify.json)'}. "
+             "COM in the object frame, inertia about the COM in object axes.", "",
+             "| quantity | unit | estimate | σ | consistent |", "|---|---|---|---|---|"]
+    lines += [f"| {q} | {u} | {e:.6g} | {s:.2g} | {c:.6g} |" for q, u, e, s, c in rows]
+    lines += ["", "Residual RMS of the projected torques per equation (N m): "
+              + ", ".join(f"{r:.3g}" for r in out["residual_rms"]), ""]
+    (folder / "estimates.md").write_text("\n".join(lines))
+    _plots(folder, series)
+    return [folder / name for name in REPORT_FILES]
+
+
+def toml_fragment(out, which="consistent"):
+    """A scenario fragment: ``[object]`` mass, com, inertia (the identified plant) and
+    ``[estimates]`` object_mass, object_inertia, object_com (the controller's start), of ``out``'s
+    ``which`` estimate ("consistent", a realisable body, or "theta", the least-squares one)."""
+    if which not in ("theta", "consistent"):
+        raise ValueError(f"which: expected 'theta' or 'consistent', got {which!r}")
+    obj = out["object"] if which == "theta" else out["object"]["consistent"]
+    num = lambda v: repr(float(v))
+    vec = lambda v: "[" + ", ".join(num(x) for x in v) + "]"
+    return "\n".join([
+        f"# the object identified by pycoop identify from {out['log']} on {out['scenario']}",
+        f"# ({'the physically consistent estimate' if which == 'consistent' else 'the least-squares estimate'})",
+        "[object]", f"mass = {num(obj['mass'])}", f"com = {vec(obj['com'])}", f"inertia = {vec(obj['inertia'])}",
+        "", "[estimates]", f"object_mass = {num(obj['mass'])}", f"object_inertia = {vec(obj['inertia'])}",
+        f"object_com = {vec(obj['com'])}", ""])
+
+
+def write_toml(path, out, which="consistent"):
+    """Write ``toml_fragment(out, which)`` to ``path``; returns the path."""
+    path = Path(path)
+    path.write_text(toml_fragment(out, which))
+    return path
