@@ -24,6 +24,11 @@ The arms' parameters are the model's (their URDF). From a log:
    COM positive with the triangle inequalities), by ``scipy.optimize.least_squares`` from the
    unconstrained estimate moved into that set.
 
+The planar kind's object has two parameters, m and I (about its COM, which is its frame's
+origin): the same projection and weighted fit give them, and the consistent estimate is the fit
+with each raised to at least 1e-9 × the larger (a planar body is one with m > 0 and I > 0);
+``ObjectFit.physical`` is the spatial object's (its ``theta`` is the planar one's m and I).
+
 ``validate`` measures a fit on a part of the log it did not see: the projected torques' residual RMS
 per equation against their own RMS.
 """
@@ -31,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "ObjectFit", "object_columns", "prepare", "fit_object",
+__all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "PLANAR_OBJECT_NAMES", "ObjectFit", "object_columns", "prepare", "fit_object",
            "validate", "projected_torques", "load_trajectory"]
 
 #: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
@@ -43,6 +48,8 @@ CUTOFF_HZ = 10.0
 EXCITATION_RTOL = 1e-6
 #: the object's Θ entries (after "object."), in order
 OBJECT_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+#: the planar object's Θ entries (after "object."): mass (kg), inertia about its COM (kg m²)
+PLANAR_OBJECT_NAMES = ("m", "I")
 
 
 @dataclass(frozen=True)
@@ -70,12 +77,19 @@ class ObjectFit:
 
     def physical(self, which="theta"):
         """(mass (kg), com (3, m, object frame), inertia about the COM [ixx, iyy, izz, ixy, ixz, iyz]
-        (kg m², object axes), the scenario's order) of ``theta`` or ``consistent``."""
+        (kg m², object axes), the scenario's order) of ``theta`` or ``consistent`` (spatial)."""
+        self._spatial("physical")
         return _physical(getattr(self, which))
+
+    def _spatial(self, what):
+        if len(self.theta) != len(OBJECT_NAMES):
+            raise ValueError(f"{what}: the spatial object's mass, COM and inertia; this fit's theta is the "
+                             f"planar object's ({', '.join(PLANAR_OBJECT_NAMES)}) itself")
 
     def physical_sigma(self):
         """σ of ``physical()``'s mass, com and inertia: the covariance propagated through the map
         Θ_o → (m, c = m·c / m, I_c = I_O − m(cᵀc·1 − ccᵀ)) by its Jacobian (central differences)."""
+        self._spatial("physical_sigma")
         flat = lambda theta: np.concatenate([[_physical(theta)[0]], _physical(theta)[1], _physical(theta)[2]])
         steps = 1e-6 * np.maximum(np.abs(self.theta), 1e-6 * np.max(np.abs(self.theta)))
         jac = np.column_stack([(flat(self.theta + e) - flat(self.theta - e)) / (2 * e[k])
@@ -94,13 +108,14 @@ def _physical(theta):
 
 
 def object_columns(model):
-    """Indices of the object's 10 entries in the model's Θ."""
+    """Indices of the object's entries in the model's Θ: ``OBJECT_NAMES`` (spatial) or
+    ``PLANAR_OBJECT_NAMES`` (planar), in that order."""
     names = list(model.theta_names)
-    try:
-        return np.array([names.index(f"object.{k}") for k in OBJECT_NAMES])
-    except ValueError:
-        raise ValueError(f"{model.scenario.source}: the model's Θ has no 10-parameter object block "
-                         "(a spatial model is needed)") from None
+    for block in (OBJECT_NAMES, PLANAR_OBJECT_NAMES):
+        if all(f"object.{k}" in names for k in block):
+            return np.array([names.index(f"object.{k}") for k in block])
+    raise ValueError(f"{model.scenario.source}: the model's Θ has neither the spatial object's 10 entries "
+                     f"({', '.join(OBJECT_NAMES)}) nor the planar object's m and I")
 
 
 def load_trajectory(path):
@@ -226,8 +241,8 @@ def _to_log_cholesky(theta, floor=1e-9):
 
 
 def fit_object(model, t, q, tau, cutoff=CUTOFF_HZ, step=10):
-    """The object's 10 parameters from a log of arm a's joints q and both arms' torques τ
-    (module docstring), the arms' parameters the model's.
+    """The object's parameters (``object_columns``) from a log of arm a's joints q and both arms'
+    torques τ (module docstring), the arms' parameters the model's.
 
     Returns
     -------
@@ -236,7 +251,7 @@ def fit_object(model, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     Raises
     ------
     ValueError
-        as ``prepare``, or where the log does not show all 10 parameters (rank of TᵀW_o < 10).
+        as ``prepare``, or where the log does not show all the object's parameters (rank of TᵀW_o).
     """
     from scipy.optimize import least_squares
     qs, dqs, ddqs, taus = prepare(t, q, tau, cutoff, step)
@@ -244,21 +259,31 @@ def fit_object(model, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     singular = np.linalg.svd(A, compute_uv=False)
     rank = int(np.sum(singular > EXCITATION_RTOL * singular[0]))
     if rank < A.shape[1]:
-        raise ValueError(f"{model.scenario.source}: the log shows {rank} of the object's 10 parameters "
+        raise ValueError(f"{model.scenario.source}: the log shows {rank} of the object's {A.shape[1]} parameters "
                          "(its motion does not excite them all)")
     theta, covariance, rms, weight = _weighted(A, y, joint)
-    Aw, yw = A * weight[:, None], y * weight
-    solution = least_squares(lambda phi: Aw @ _from_log_cholesky(phi) - yw, _to_log_cholesky(theta),
-                             method="lm", xtol=1e-14, ftol=1e-14)
-    return ObjectFit(theta, np.sqrt(np.diag(covariance)), covariance, _from_log_cholesky(solution.x), rms, len(qs))
+    if len(theta) == len(OBJECT_NAMES):
+        Aw, yw = A * weight[:, None], y * weight
+        solution = least_squares(lambda phi: Aw @ _from_log_cholesky(phi) - yw, _to_log_cholesky(theta),
+                                 method="lm", xtol=1e-14, ftol=1e-14)
+        consistent = _from_log_cholesky(solution.x)
+    else:
+        consistent = np.maximum(theta, 1e-9 * np.max(np.abs(theta)))
+    return ObjectFit(theta, np.sqrt(np.diag(covariance)), covariance, consistent, rms, len(qs))
+
+
+def _object_theta(model, theta):
+    theta = np.asarray(theta, dtype=float)
+    count = len(object_columns(model))
+    if theta.shape != (count,) or not np.all(np.isfinite(theta)):
+        raise ValueError(f"theta: expected the object's {count} finite parameters, got shape {theta.shape}")
+    return theta
 
 
 def validate(model, theta, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     """(residual RMS, RMS) per equation (n each, N m) of the projected torques Tᵀ(τ − W_arms Θ_arms)
-    predicted by the object's ``theta`` (10) on a log (t, q, τ) prepared as ``fit_object``'s."""
-    theta = np.asarray(theta, dtype=float)
-    if theta.shape != (10,) or not np.all(np.isfinite(theta)):
-        raise ValueError(f"theta: expected the object's 10 finite parameters, got shape {theta.shape}")
+    predicted by the object's ``theta`` (``object_columns``) on a log (t, q, τ) prepared as ``fit_object``'s."""
+    theta = _object_theta(model, theta)
     A, y, joint = _projected(model, *prepare(t, q, tau, cutoff, step))
     r = A @ theta - y
     n = joint.max() + 1
@@ -268,11 +293,9 @@ def validate(model, theta, t, q, tau, cutoff=CUTOFF_HZ, step=10):
 
 def projected_torques(model, theta, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     """(t (k,) s, measured (k, n), predicted (k, n), N m): the projected torques Tᵀ(τ − W_arms Θ_arms)
-    of a log prepared as ``fit_object``'s and TᵀW_o θ of the object's ``theta`` (10), at the kept
+    of a log prepared as ``fit_object``'s and TᵀW_o θ of the object's ``theta``, at the kept
     samples' times."""
-    theta = np.asarray(theta, dtype=float)
-    if theta.shape != (10,) or not np.all(np.isfinite(theta)):
-        raise ValueError(f"theta: expected the object's 10 finite parameters, got shape {theta.shape}")
+    theta = _object_theta(model, theta)
     A, y, joint = _projected(model, *prepare(t, q, tau, cutoff, step))
     n = joint.max() + 1
     times = np.asarray(t, dtype=float)[_kept(len(t), float(np.median(np.diff(t))), cutoff, step)]

@@ -108,8 +108,9 @@ def test_bad_logs_are_refused(logged):
     still = np.repeat(q[:1], len(t), axis=0)
     with pytest.raises(ValueError, match="the log shows [0-9] of the object's 10 parameters"):
         log_fit.fit_object(model, t, still, np.repeat(tau[:1], len(t), axis=0))
-    with pytest.raises(ValueError, match="no 10-parameter object block"):
-        log_fit.object_columns(pycoop.Model("seed"))
+    # the planar seed's object block: its m and I (tests/test_identify_planar.py fits them)
+    seed = pycoop.Model("seed")
+    assert [seed.theta_names[j] for j in log_fit.object_columns(seed)] == ["object.m", "object.I"]
 
 
 def test_a_simulated_trajectory_file_loads(logged, tmp_path):
