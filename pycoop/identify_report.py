@@ -6,7 +6,7 @@ The dict's contract: ``{"object": {"mass", "com", "inertia", "sigma": {"mass", "
 "inertia"}, …}, "arms": …, "base_parameters": [{"name", "value", …}], …}``, the mass in kg, the
 COM in the object frame (m), the inertia about the COM in object axes ([ixx, iyy, izz, ixy, ixz,
 iyz], kg m²), the base parameters of the closed chain (``pycoop.identify``) at Θ with the object's
-block replaced by the identified one.
+block replaced by the identified one. A planar object has no COM entry and one inertia (kg m²).
 """
 import csv
 import json
@@ -33,28 +33,41 @@ def result(model, fit, log, cutoff, arms=ARMS_FROM_URDF, base=None):
     cutoff : Hz, the fit's low-pass cut-off;  arms : the ``"arms"`` entry
     base : identify.BaseParameters of ``model``, or None to compute them
     """
-    mass, com, inertia = fit.physical()
-    s_mass, s_com, s_inertia = fit.physical_sigma()
-    c_mass, c_com, c_inertia = fit.physical("consistent")
     base = identify.base_parameters(model) if base is None else base
+    columns = log_fit.object_columns(model)
     theta = model.theta().copy()
-    theta[log_fit.object_columns(model)] = fit.theta
+    theta[columns] = fit.theta
     chain = base.as_dict(theta)
+    obj = _object(fit)
+    obj["theta"] = dict(zip((model.theta_names[j] for j in columns), fit.theta.tolist()))
     return {"log": str(log), "scenario": model.scenario.source, "samples": fit.samples, "cutoff_hz": cutoff,
-            "object": {"mass": mass, "com": com.tolist(), "inertia": inertia.tolist(),
-                       "sigma": {"mass": s_mass, "com": s_com.tolist(), "inertia": s_inertia.tolist()},
-                       "consistent": {"mass": c_mass, "com": c_com.tolist(), "inertia": c_inertia.tolist()},
-                       "theta": dict(zip((f"object.{k}" for k in log_fit.OBJECT_NAMES), fit.theta.tolist()))},
+            "object": obj,
             "arms": arms,
             "base_parameters": [{"name": e["name"], "value": e["value"]} for e in chain["base_parameters"]],
             "base_rank": {"rank": chain["rank"], "parameters": chain["parameters"]},
             "residual_rms": fit.residual_rms.tolist()}
 
 
+def _object(fit):
+    """The ``"object"`` entry (without ``"theta"``) of a spatial or a planar fit."""
+    if len(fit.theta) == len(log_fit.OBJECT_NAMES):
+        (mass, com, inertia), (s_mass, s_com, s_inertia) = fit.physical(), fit.physical_sigma()
+        c_mass, c_com, c_inertia = fit.physical("consistent")
+        return {"mass": mass, "com": com.tolist(), "inertia": inertia.tolist(),
+                "sigma": {"mass": s_mass, "com": s_com.tolist(), "inertia": s_inertia.tolist()},
+                "consistent": {"mass": c_mass, "com": c_com.tolist(), "inertia": c_inertia.tolist()}}
+    (mass, inertia), (s_mass, s_inertia), (c_mass, c_inertia) = fit.theta, fit.sigma, fit.consistent
+    return {"mass": float(mass), "inertia": float(inertia),
+            "sigma": {"mass": float(s_mass), "inertia": float(s_inertia)},
+            "consistent": {"mass": float(c_mass), "inertia": float(c_inertia)}}
+
+
 def _rows(out):
-    """(quantity, unit, estimate, σ, consistent) of the object's 10 physical parameters."""
+    """(quantity, unit, estimate, σ, consistent) of the object's physical parameters."""
     obj, sigma, cons = out["object"], out["object"]["sigma"], out["object"]["consistent"]
     rows = [("mass", "kg", obj["mass"], sigma["mass"], cons["mass"])]
+    if "com" not in obj:   # planar
+        return rows + [("inertia", "kg m^2", obj["inertia"], sigma["inertia"], cons["inertia"])]
     rows += [(f"com.{a}", "m", obj["com"][i], sigma["com"][i], cons["com"][i]) for i, a in enumerate("xyz")]
     rows += [(f"inertia.{a}", "kg m^2", obj["inertia"][i], sigma["inertia"][i], cons["inertia"][i])
              for i, a in enumerate(("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))]
@@ -117,14 +130,15 @@ def toml_fragment(out, which="consistent"):
     if which not in ("theta", "consistent"):
         raise ValueError(f"which: expected 'theta' or 'consistent', got {which!r}")
     obj = out["object"] if which == "theta" else out["object"]["consistent"]
-    num = lambda v: repr(float(v))
-    vec = lambda v: "[" + ", ".join(num(x) for x in v) + "]"
+    text = lambda v: repr(float(v)) if np.ndim(v) == 0 else "[" + ", ".join(repr(float(x)) for x in v) + "]"
+    com = "com" in obj   # a planar object has none
     return "\n".join([
         f"# the object identified by pycoop identify from {out['log']} on {out['scenario']}",
         f"# ({'the physically consistent estimate' if which == 'consistent' else 'the least-squares estimate'})",
-        "[object]", f"mass = {num(obj['mass'])}", f"com = {vec(obj['com'])}", f"inertia = {vec(obj['inertia'])}",
-        "", "[estimates]", f"object_mass = {num(obj['mass'])}", f"object_inertia = {vec(obj['inertia'])}",
-        f"object_com = {vec(obj['com'])}", ""])
+        "[object]", f"mass = {text(obj['mass'])}", *([f"com = {text(obj['com'])}"] if com else []),
+        f"inertia = {text(obj['inertia'])}",
+        "", "[estimates]", f"object_mass = {text(obj['mass'])}", f"object_inertia = {text(obj['inertia'])}",
+        *([f"object_com = {text(obj['com'])}"] if com else []), ""])
 
 
 def write_toml(path, out, which="consistent"):

@@ -14,6 +14,7 @@ import pytest
 
 import pycoop
 from pycoop import log_fit
+from pycoop.scenario_file import write_scenario
 
 OVERRIDES = {"disturbance.arm_offset": [0.0] * 3, "disturbance.arm_amplitude": [0.0] * 3,
              "disturbance.object_offset": [0.0] * 3, "disturbance.object_amplitude": [0.0] * 3,
@@ -50,3 +51,35 @@ def test_a_planar_log_gives_the_object(seed_log):
     assert np.all(got <= 0.05 * rms)
     with pytest.raises(ValueError, match="theta: expected the object's 2 finite parameters"):
         log_fit.validate(model, np.zeros(10), run.t, run.q[:, :3], run.tau)
+
+
+def test_the_command_on_a_planar_log(seed_log, tmp_path, capsys):
+    # the JSON, report and TOML of a planar fit: mass and one inertia, no COM; the fragment applied
+    # to the seed gives the identified object as plant and start
+    import json
+    import tomllib
+    from pycoop.cli import main
+    model, run = seed_log
+    log, fragment = tmp_path / "trajectory.npz", tmp_path / "object.toml"
+    np.savez(log, t=run.t, q=run.q, tau=run.tau)
+    scenario = tmp_path / "seed.toml"
+    write_scenario(model.scenario, scenario)
+    assert main(["identify", str(log), "--scenario", str(scenario), "--json", "--report", str(tmp_path / "report"),
+                 "--toml", str(fragment)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    obj = out["object"]
+    assert "com" not in obj and set(obj["sigma"]) == {"mass", "inertia"}
+    assert obj["mass"] == pytest.approx(model.scenario.object_mass, rel=1e-3)
+    assert obj["inertia"] == pytest.approx(model.scenario.object_inertia, rel=1e-3)
+    # the seed's base parameters (10, docs/identify.md) at the identified object
+    assert out["base_rank"] == {"rank": 10, "parameters": 20} and len(out["base_parameters"]) == 10
+    rows = (tmp_path / "report" / "estimates.csv").read_text().splitlines()
+    assert [r.split(",")[0] for r in rows] == ["quantity", "mass", "inertia"]
+    tables = tomllib.loads(fragment.read_text())
+    flat = {f"{s}.{k}": v for s, table in tables.items() for k, v in table.items()}
+    assert set(flat) == {"object.mass", "object.inertia", "estimates.object_mass", "estimates.object_inertia"}
+    sc = pycoop.load_scenario("seed").with_overrides(flat)
+    assert (sc.object_mass, sc.object_inertia) == (obj["consistent"]["mass"], obj["consistent"]["inertia"])
+    assert sc.sections["estimates"]["object_inertia"] == obj["consistent"]["inertia"]
+    assert main(["identify", str(log), "--scenario", str(scenario)]) == 0
+    assert "kg m², about the COM" in capsys.readouterr().out

@@ -100,14 +100,18 @@ def _log(args, scenario):
         print(json.dumps(out, indent=2))
         return 0
     obj, sigma, cons = out["object"], out["object"]["sigma"], out["object"]["consistent"]
-    vec = lambda v: "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
+    vec = lambda v: f"{v:.6g}" if isinstance(v, float) else "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
     print(f"{args.source}: the object from {fit.samples} samples (cut-off {args.cutoff:g} Hz), the arms' "
           "parameters from their URDFs")
     print(f"  mass     {obj['mass']:.6g} ± {sigma['mass']:.2g} kg")
-    print(f"  com      {vec(obj['com'])} ± {vec(sigma['com'])} m, object frame")
-    print(f"  inertia  {vec(obj['inertia'])} ± {vec(sigma['inertia'])} kg m², [ixx, iyy, izz, ixy, ixz, iyz] "
-          "about the COM")
-    print(f"  physically consistent: mass {cons['mass']:.6g} kg, com {vec(cons['com'])} m, inertia "
+    if "com" in obj:
+        print(f"  com      {vec(obj['com'])} ± {vec(sigma['com'])} m, object frame")
+        print(f"  inertia  {vec(obj['inertia'])} ± {vec(sigma['inertia'])} kg m², [ixx, iyy, izz, ixy, ixz, iyz] "
+              "about the COM")
+    else:
+        print(f"  inertia  {vec(obj['inertia'])} ± {vec(sigma['inertia'])} kg m², about the COM")
+    consistent_com = f", com {vec(cons['com'])} m" if "com" in cons else ""
+    print(f"  physically consistent: mass {cons['mass']:.6g} kg{consistent_com}, inertia "
           f"{vec(cons['inertia'])} kg m²")
     print(f"  residual RMS of the projected torques per joint: {vec(out['residual_rms'])} N m")
     print(f"  {out['base_rank']['rank']} base parameters of the closed chain at the identified object (--json)")
