@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "ObjectFit", "object_columns", "prepare", "fit_object",
+__all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "ObjectFit", "object_columns", "object_regressor", "prepare", "fit_object",
            "validate", "load_trajectory"]
 
 #: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
@@ -166,6 +166,11 @@ def _projected(model, q, dq, ddq, tau, chunk=500):
     A, y = np.concatenate(rows_a), np.concatenate(rows_y)
     n = A.shape[1]
     return A.reshape(-1, len(cols)), y.reshape(-1), np.tile(np.arange(n), len(A))
+
+
+def object_regressor(model, q, dq, ddq):
+    """TᵀW_o (k n, 10): the projected object columns at arm a's (q, q̇, q̈) (k, n), stacked."""
+    return _projected(model, q, dq, ddq, np.zeros((len(q), 2 * model.n)))[0]
 
 
 def _weighted(A, y, joint):
