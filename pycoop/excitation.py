@@ -9,7 +9,9 @@ object best:
   (what :func:`pycoop.log_fit.fit_object` fits) stacked over the desired motion sampled as the C
   controller forms it (:func:`pycoop.desired_path.sample_path`, every ``OBJECTIVE_STEP`` s over
   ``sim.duration``), each column scaled to unit norm first (the parameters' units differ: kg,
-  kg m, kg m²; scaled, the number says how close to dependent the columns are, whatever the units);
+  kg m, kg m²; scaled, the number says how close to dependent the columns are, whatever the units),
+  infinite where the unscaled Y is rank deficient as ``fit_object`` judges it (its
+  ``EXCITATION_RTOL``: a path whose log that fit would refuse);
 - **constraint**: the path passes :func:`pycoop.feasibility.feasibility` (closure, the σ_min
   margin, the URDF position, velocity and effort limits); a candidate it refuses, or whose path
   cannot be followed, is given an objective of ``INFEASIBLE``;
@@ -93,12 +95,15 @@ class Design:
                 f"amplitude = {vec(tr['amplitude'])}\nharmonics = {vec(tr['harmonics'])}\n")
 
 
-def _scaled_condition(A):
-    norms = np.linalg.norm(A, axis=0)
-    if not np.all(norms > 0):
+def _scaled_condition(A, rtol=0.0):
+    """The condition number of A with its columns scaled to unit norm; inf where A's own singular
+    values (unscaled) fall below ``rtol`` × the largest (a column round-off only, scaled up, would
+    look well conditioned)."""
+    raw = np.linalg.svd(A, compute_uv=False)
+    if not raw[-1] > rtol * raw[0]:
         return np.inf
-    s = np.linalg.svd(A / norms, compute_uv=False)
-    return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
+    s = np.linalg.svd(A / np.linalg.norm(A, axis=0), compute_uv=False)
+    return float(s[0] / s[-1])
 
 
 def _samples(model, step):
@@ -114,7 +119,7 @@ def conditioning(model, step=OBJECTIVE_STEP, base=None):
     followed."""
     path = _samples(model, step)
     A = log_fit.object_regressor(model, path.q_a, path.dq_a, path.ddq_a)
-    cond = _scaled_condition(A)
+    cond = _scaled_condition(A, log_fit.EXCITATION_RTOL)
     if base is None:
         return cond, float("nan")
     W = model.regressor(path.q_a, path.dq_a, path.dq_a, path.ddq_a)

@@ -1,14 +1,15 @@
 """``pycoop identify --base SCENARIO [--json]``: the base parameters of a scenario's closed chain
 (:mod:`pycoop.identify`); ``pycoop identify LOG --scenario SCENARIO [--json]``: the carried object's
 mass, COM and inertia from a run's ``trajectory.npz``, the arms' parameters from their URDFs
-(:mod:`pycoop.log_fit`)."""
+(:mod:`pycoop.log_fit`); ``pycoop identify --design SCENARIO [--out FILE]``: a ``[trajectory]`` that
+makes the object's parameters identifiable (:mod:`pycoop.excitation`)."""
 import json
 
-from .. import identify, log_fit
+from .. import excitation, identify, log_fit
 from ..errors import ScenarioError
 from ..log_fit import CUTOFF_HZ
 from ..model import Model
-from .args import scenario_from_args
+from .args import output_file, scenario_from_args
 
 __all__ = ["register", "run"]
 
@@ -27,12 +28,21 @@ def register(sub):
     p.add_argument("source", metavar="SCENARIO | LOG",
                    help="with --base: the scenario file or built-in name; otherwise the log (trajectory.npz)")
     p.add_argument("--base", action="store_true", help="the base parameters of SCENARIO")
+    p.add_argument("--design", action="store_true",
+                   help="search SCENARIO's [trajectory] for the feasible path whose log shows the object best")
+    p.add_argument("--out", metavar="FILE", help="--design: write the [trajectory] TOML fragment to FILE")
+    p.add_argument("--maxiter", type=int, default=4, metavar="N",
+                   help="--design: differential evolution's generations (default 4)")
+    p.add_argument("--popsize", type=int, default=4, metavar="N",
+                   help="--design: its population per searched variable (default 4)")
+    p.add_argument("--time-limit", type=float, default=120.0, metavar="S",
+                   help="--design: stop the search after S seconds, keeping the best so far (default 120)")
     p.add_argument("--scenario", help="the scenario the LOG was recorded on (its arms and object frame)")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a scenario value (repeatable), e.g. --set object.com=0,0,0.1")
     p.add_argument("--states", type=int, default=None, metavar="K",
                    help="--base: random states to stack (default: enough for 4 × p rows of W)")
-    p.add_argument("--seed", type=int, default=0, help="--base: seed of the random states (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="--base: seed of the random states; --design: of the search (default 0)")
     p.add_argument("--cutoff", type=float, default=CUTOFF_HZ,
                    help=f"LOG: the zero-phase low-pass cut-off, Hz (default {CUTOFF_HZ:g})")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -42,12 +52,20 @@ def register(sub):
 def run(args):
     """``--base``: print the rank, the number of parameters and the base parameters; returns 0 (1
     if a second set of states disagrees with the first: ``pycoop.identify.check_rank``). LOG: print
-    the object's parameters; returns 0."""
+    the object's parameters; returns 0. ``--design``: print (and with ``--out`` write) the designed
+    ``[trajectory]``; returns 0."""
+    if args.base and args.design:
+        raise ScenarioError("--base, --design: give one of them")
     if args.base:
         if args.scenario is not None:
             raise ScenarioError("--scenario: with --base the scenario is the positional argument")
         args.scenario = args.source
         return _base(args, scenario_from_args(args))
+    if args.design:
+        if args.scenario is not None:
+            raise ScenarioError("--scenario: with --design the scenario is the positional argument")
+        args.scenario = args.source
+        return _design(args)
     if args.scenario is None:
         raise ScenarioError(f"{args.source}: a log needs --scenario SCENARIO (the run's scenario), or give "
                             "--base to list a scenario's base parameters")
@@ -75,6 +93,36 @@ def _base(args, scenario):
     width = len(str(base.rank))
     for i, entry in enumerate(out["base_parameters"], start=1):
         print(f"  {i:>{width}}  {entry['name']} = {entry['value']:.6g}")
+    return 0
+
+
+def _design(args):
+    out_file = output_file(args.out) if args.out else None
+    for name in ("maxiter", "popsize"):
+        if getattr(args, name) < 1:
+            raise ScenarioError(f"--{name}: expected a positive integer, got {getattr(args, name)}")
+    if not args.time_limit > 0:
+        raise ScenarioError(f"--time-limit: expected a positive number of seconds, got {args.time_limit}")
+    scenario = scenario_from_args(args)
+    found = excitation.design(scenario, maxiter=args.maxiter, popsize=args.popsize, seed=args.seed,
+                              time_limit=args.time_limit)
+    if out_file is not None:
+        out_file.write_text(found.toml())
+    out = {"scenario": scenario.source, "trajectory": found.trajectory, "condition": found.condition,
+           "default_condition": found.default_condition, "base_condition": found.base_condition,
+           "default_base_condition": found.default_base_condition, "verdict": found.feasibility.verdict,
+           "evaluations": found.evaluations, "seconds": found.seconds, "out": str(out_file) if out_file else None}
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"{scenario.source}: designed [trajectory] ({found.evaluations} candidates, {found.seconds:.0f} s; the "
+          f"feasibility check: {found.feasibility.verdict})")
+    print(found.toml().rstrip())
+    print(f"condition number of the projected object regressor: {found.condition:.4g} (the scenario's own path: "
+          f"{found.default_condition:.4g}); of the chain's base regressor: {found.base_condition:.4g} "
+          f"({found.default_base_condition:.4g})")
+    if out_file is not None:
+        print(f"wrote {out_file}: append it to a scenario in place of its [trajectory]")
     return 0
 
 
