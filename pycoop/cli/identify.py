@@ -122,7 +122,7 @@ def _design(args):
           f"{found.default_condition:.4g}); of the chain's base regressor: {found.base_condition:.4g} "
           f"({found.default_base_condition:.4g})")
     if out_file is not None:
-        print(f"wrote {out_file}: append it to a scenario in place of its [trajectory]")
+        print(f"wrote {out_file}: a scenario takes it in place of its own [trajectory] table")
     return 0
 
 
