@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import identify, log_fit
+from . import identify, log_fit, mechanisms
 from .desired_path import PathFailure, sample_path
 from .errors import ScenarioError
 from .feasibility import feasibility
@@ -159,11 +159,15 @@ def design(scenario, model=None, maxiter=4, popsize=4, seed=0, harmonics=HARMONI
     harmonics = sorted({int(k) for k in harmonics})
     if len(harmonics) < 3 or harmonics[0] < 1:
         raise ValueError(f"harmonics: expected at least three distinct positive integers, got {harmonics!r}")
+    mechanisms.require(scenario, "sampled_path", "pycoop identify --design")
     model = model or Model(scenario)
     base = identify.base_parameters(model)
     own = dict(scenario.sections["trajectory"])
     own = _trajectory(_vector(own), own["harmonics"])
-    default_cond, default_base = conditioning(model, base=base)
+    try:
+        default_cond, default_base = conditioning(model, base=base)
+    except PathFailure:
+        default_cond = default_base = np.inf
     start = time.monotonic()
     count = [0]
 

@@ -126,5 +126,7 @@ def test_cli_design_errors_are_clear(tmp_path, capsys):
     assert "--out" in capsys.readouterr().err
     assert main(["identify", "--design", "dual-ur5", "--maxiter", "0"]) == 2
     assert "--maxiter: expected a positive integer, got 0" in capsys.readouterr().err
+    assert main(["identify", "--design", "seed"]) == 2       # a planar scenario has no SE(3) path
+    assert "pycoop identify --design: needs a spatial scenario" in capsys.readouterr().err
     with pytest.raises(ValueError, match="harmonics: expected at least three distinct positive integers"):
         excitation.design(None, harmonics=(1, 1, 2))
