@@ -180,9 +180,9 @@ def design(scenario, model=None, maxiter=4, popsize=4, seed=0, harmonics=HARMONI
         count[0] += 1
         if time.monotonic() - start > time_limit:
             return INFEASIBLE
-        sc = candidate(_trajectory(x, orders[int(round(x[6]))]))
-        m = Model(sc, library=model.library)
         try:
+            sc = candidate(_trajectory(x, orders[int(round(x[6]))]))
+            m = Model(sc, library=model.library)
             if not feasibility(sc, m, step=SEARCH_CHECK_STEP).ok:
                 return INFEASIBLE
             return min(conditioning(m)[0], INFEASIBLE)
