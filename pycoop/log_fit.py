@@ -32,7 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "ObjectFit", "object_columns", "prepare", "fit_object",
-           "validate", "load_trajectory"]
+           "validate", "load_trajectory", "weighted_least_squares",
+           "from_log_cholesky", "to_log_cholesky"]
 
 #: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
 #: the 3rd, with their ramp) and well below the control rate
@@ -168,7 +169,7 @@ def _projected(model, q, dq, ddq, tau, chunk=500):
     return A.reshape(-1, len(cols)), y.reshape(-1), np.tile(np.arange(n), len(A))
 
 
-def _weighted(A, y, joint):
+def weighted_least_squares(A, y, joint):
     """Two-step weighted least squares; (θ, its covariance, residual RMS per equation, row weights)."""
     theta = np.linalg.lstsq(A, y, rcond=None)[0]
     r = A @ theta - y
@@ -185,7 +186,7 @@ def _weighted(A, y, joint):
     return theta, covariance, rms, weight
 
 
-def _from_log_cholesky(phi):
+def from_log_cholesky(phi):
     """Θ_o (10) of φ = (α, d₁, d₂, d₃, s₁₂, s₂₃, s₁₃, t₁, t₂, t₃): J = UUᵀ (module docstring)."""
     alpha, d1, d2, d3, s12, s23, s13, t1, t2, t3 = phi
     # the exponents clipped to ±40 (e⁴⁰ ≈ 2e17): a search step far out of range stays finite
@@ -198,7 +199,7 @@ def _from_log_cholesky(phi):
                      inertia[1, 2], inertia[2, 2]])
 
 
-def _to_log_cholesky(theta, floor=1e-9):
+def to_log_cholesky(theta, floor=1e-9):
     """φ of the body nearest Θ_o with a pseudo-inertia ⪰ floor·1 (eigenvalues raised to the floor)."""
     m, h = theta[0], theta[1:4]
     ixx, ixy, iyy, ixz, iyz, izz = theta[4:10]
@@ -240,11 +241,11 @@ def fit_object(model, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     if rank < A.shape[1]:
         raise ValueError(f"{model.scenario.source}: the log shows {rank} of the object's 10 parameters "
                          "(its motion does not excite them all)")
-    theta, covariance, rms, weight = _weighted(A, y, joint)
+    theta, covariance, rms, weight = weighted_least_squares(A, y, joint)
     Aw, yw = A * weight[:, None], y * weight
-    solution = least_squares(lambda phi: Aw @ _from_log_cholesky(phi) - yw, _to_log_cholesky(theta),
+    solution = least_squares(lambda phi: Aw @ from_log_cholesky(phi) - yw, to_log_cholesky(theta),
                              method="lm", xtol=1e-14, ftol=1e-14)
-    return ObjectFit(theta, np.sqrt(np.diag(covariance)), covariance, _from_log_cholesky(solution.x), rms, len(qs))
+    return ObjectFit(theta, np.sqrt(np.diag(covariance)), covariance, from_log_cholesky(solution.x), rms, len(qs))
 
 
 def validate(model, theta, t, q, tau, cutoff=CUTOFF_HZ, step=10):

@@ -25,13 +25,13 @@ LAYERS = (
     # 3 the model and its packing into the C structs
     ("model", "_pack", "object_pose", "desired_path"),
     # 4 the values a scenario leaves "auto" (starts, gains) and the loop analysis they come from
-    ("delay", "motion_loop", "tuning", "placement", "feasibility", "defaults", "loop_check", "identify", "log_fit"),
+    ("delay", "motion_loop", "tuning", "placement", "feasibility", "defaults", "loop_check", "identify", "log_fit", "chain_fit"),
     # 5 simulation and the controller (the package's own exports sit here)
     ("controller", "diagnose", "simulation", "params_file", "mujoco_plant", "mjcf", "python_loop", "__init__"),
     # 6 sweeps of many runs
     ("sweep",),
     # 7 plots and viewers
-    ("figures", "animation", "delay_plots", "replay", "viewer", "sweep.plots", "work_precision_plot"),
+    ("figures", "animation", "delay_plots", "identify_plots", "replay", "viewer", "sweep.plots", "work_precision_plot"),
     # 8 the command line
     ("cli",),
 )

@@ -85,15 +85,15 @@ def test_the_consistent_estimate_is_a_body():
     # the log-Cholesky map gives a physical body for any φ, and inverts on one
     rng = np.random.default_rng(3)
     for _ in range(20):
-        theta = log_fit._from_log_cholesky(rng.normal(size=10))
+        theta = log_fit.from_log_cholesky(rng.normal(size=10))
         m, c, inertia = log_fit._physical(theta)
         ixx, iyy, izz, ixy, ixz, iyz = inertia
         moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
         assert m > 0 and moments[0] > -1e-12 * moments[2] and moments[0] + moments[1] >= moments[2] * (1 - 1e-12)
-        np.testing.assert_allclose(log_fit._from_log_cholesky(log_fit._to_log_cholesky(theta, floor=0.0)), theta,
+        np.testing.assert_allclose(log_fit.from_log_cholesky(log_fit.to_log_cholesky(theta, floor=0.0)), theta,
                                    rtol=1e-9, atol=1e-12)
     # a negative mass is moved into the set
-    assert log_fit._from_log_cholesky(log_fit._to_log_cholesky(np.array([-1.0] + [0.0] * 9)))[0] > 0
+    assert log_fit.from_log_cholesky(log_fit.to_log_cholesky(np.array([-1.0] + [0.0] * 9)))[0] > 0
 
 
 def test_bad_logs_are_refused(logged):

@@ -1,0 +1,353 @@
+"""The whole closed chain's parameters from a run's log: both arms and the object, with optional
+joint friction (docs/identify.md, "The whole chain from a log").
+
+The closed chain's equation τ = W(q, q̇, q̇, q̈) Θ + τ_f + Bᵀf projected by Tᵀ (TᵀBᵀ = 0) needs no
+force measurement: Tᵀτ = TᵀW Θ + Tᵀτ_f, n equations per sample, linear in all of Θ (p entries) and
+in the friction coefficients. Friction per joint (both arms, 2n joints) is viscous plus Coulomb,
+τ_f,j = F_v,j q̇_j + F_c,j tanh(q̇_j / ``SIGN_WIDTH``) (a smooth sign: within 1 % of ±1 beyond
+2.6 × the width).
+
+1. The log is filtered, differentiated and decimated as ``pycoop.log_fit.prepare`` does (both arms'
+   q, so that arm b's q̇ is there for its friction).
+2. **Base of what is stacked**: the projected regressor A = [TᵀW, Tᵀ diag(q̇), Tᵀ diag(tanh)] over
+   the log, its columns scaled to unit norm, is factored by QR with column pivoting; its rank r
+   (|R_kk| > ``LOG_RANK_RTOL`` |R_00|) and regrouping β = Θ_i + K Θ_d are the log's own. They are
+   at most those of ``pycoop.identify.base_parameters`` (the dynamics over every state): Tᵀ
+   removes the n directions of the grasp wrench and one trajectory shows what it excites.
+3. **Two-step weighted least squares** on β (per-equation weights, as ``log_fit``), σ of each β.
+4. **Physically consistent estimate** of the full Θ: every body's 10 parameters (each link of
+   both arms and the object) through the log-Cholesky map of its pseudo-inertia
+   (``log_fit.from_log_cholesky``), friction free, fitted to the same weighted equations plus a
+   prior term ρ (Θ − Θ_prior) with Θ_prior the model's (the URDFs' and the scenario's object) and
+   ρ = ``PRIOR_WEIGHT`` × the largest singular value of the weighted A: a direction of Θ the log
+   determines (singular value ≫ ρ) comes from the log, one outside the log's base (singular value
+   0) stays at the prior.
+"""
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import log_fit
+from .log_fit import CUTOFF_HZ
+
+__all__ = ["SIGN_WIDTH", "LOG_RANK_RTOL", "PRIOR_WEIGHT", "Log", "ChainFit", "load_log", "smooth_sign",
+           "friction_names", "save_csv", "projected_regressor", "fit_chain", "validate_chain"]
+
+#: width of the smooth sign of the Coulomb friction, rad/s
+SIGN_WIDTH = 0.01
+#: the log's numerical rank: a column-normalised pivot |R_kk| above this × |R_00|
+LOG_RANK_RTOL = 1e-6
+#: the consistent fit's prior weight, relative to the largest singular value of the weighted regressor
+PRIOR_WEIGHT = 1e-4
+
+
+@dataclass(frozen=True)
+class Log:
+    """A run's log.
+
+    Attributes
+    ----------
+    t : ndarray (k,)  s;  q : ndarray (k, 2n)  both arms' joints, arm a first (rad or m)
+    tau : ndarray (k, 2n)  joint torques (N m or N);  dq : ndarray (k, 2n) or None  joint rates
+    wrench : ndarray (k, m) or None  the logged grasp wrenches (not used by the projected fit)
+    source : str  the file read
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    tau: np.ndarray
+    dq: object = None
+    wrench: object = None
+    source: str = ""
+
+
+def _csv_columns(names, prefix, n, path, required=True):
+    wanted = [f"{arm}.{prefix}{j}" for arm in "ab" for j in range(1, n + 1)]
+    missing = [w for w in wanted if w not in names]
+    if missing and (required or len(missing) < len(wanted)):
+        raise ValueError(f"{path}: missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
+                         f"(expected t, a.q1..a.q{n}, b.q1..b.q{n}, a.tau1.., b.tau1..)")
+    return None if missing else [names.index(w) for w in wanted]
+
+
+def load_log(path):
+    """A ``Log`` from a ``trajectory.npz`` (as ``pycoop simulate`` writes it: t, q, tau; dq and f
+    used when present) or a CSV file with a header row naming its columns: t, a.q1..a.qn,
+    b.q1..b.qn, a.tau1..a.taun, b.tau1..b.taun, optionally a.dq1.., b.dq1.. and f1.. (grasp
+    wrenches).
+
+    Raises
+    ------
+    ValueError
+        naming the file and the missing array or column, or a non-numeric or non-finite entry.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: no such log file")
+    if path.suffix.lower() == ".npz":
+        with np.load(path) as data:
+            missing = [k for k in ("t", "q", "tau") if k not in data.files]
+            if missing:
+                raise ValueError(f"{path}: expected the arrays t, q and tau, missing {', '.join(missing)}")
+            arrays = {k: np.asarray(data[k], dtype=float) for k in ("t", "q", "tau", "dq", "f") if k in data.files}
+        if arrays["q"].shape != arrays["tau"].shape:
+            raise ValueError(f"{path}: q {arrays['q'].shape} and tau {arrays['tau'].shape}: expected both arms' "
+                             "joints in each")
+        return _checked(Log(arrays["t"], arrays["q"], arrays["tau"], arrays.get("dq"), arrays.get("f"), str(path)))
+    with open(path, newline="") as handle:
+        rows = list(csv.reader(handle))
+    if not rows:
+        raise ValueError(f"{path}: empty CSV log (expected a header row naming the columns)")
+    names = [name.strip() for name in rows[0]]
+    if "t" not in names:
+        raise ValueError(f"{path}: missing column t (expected t, a.q1.., b.q1.., a.tau1.., b.tau1..)")
+    n = sum(1 for name in names if name.startswith("a.q") and name[3:].isdigit())
+    if n == 0:
+        raise ValueError(f"{path}: missing columns a.q1.. (expected t, a.q1.., b.q1.., a.tau1.., b.tau1..)")
+    try:
+        data = np.array([[float(x) for x in row] for row in rows[1:] if row], dtype=float)
+    except ValueError as exc:
+        raise ValueError(f"{path}: a non-numeric entry ({exc})") from None
+    if data.ndim != 2 or data.shape[1] != len(names):
+        raise ValueError(f"{path}: expected {len(names)} entries on every row")
+    q, tau = _csv_columns(names, "q", n, path), _csv_columns(names, "tau", n, path)
+    dq = _csv_columns(names, "dq", n, path, required=False)
+    wrench = [i for i, name in enumerate(names) if name.startswith("f") and name[1:].isdigit()]
+    return _checked(Log(data[:, names.index("t")], data[:, q], data[:, tau],
+                        None if dq is None else data[:, dq], data[:, wrench] if wrench else None, str(path)))
+
+
+def _checked(log):
+    for name in ("t", "q", "tau", "dq", "wrench"):
+        value = getattr(log, name)
+        if value is not None and not np.all(np.isfinite(value)):
+            raise ValueError(f"{log.source}: {name} has non-finite entries")
+    return log
+
+
+def save_csv(log, path):
+    """Write ``log`` as a CSV that ``load_log`` reads (t, q, tau, and dq if present)."""
+    n = log.q.shape[1] // 2
+    header, blocks = ["t"], [log.t[:, None]]
+    for prefix, value in (("q", log.q), ("tau", log.tau), ("dq", log.dq)):
+        if value is not None:
+            header += [f"{arm}.{prefix}{j}" for arm in "ab" for j in range(1, n + 1)]
+            blocks.append(value)
+    np.savetxt(path, np.hstack(blocks), delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+
+
+def smooth_sign(dq):
+    """tanh(q̇ / ``SIGN_WIDTH``): the Coulomb friction's sign, smooth near q̇ = 0."""
+    return np.tanh(np.asarray(dq) / SIGN_WIDTH)
+
+
+def friction_names(n):
+    """The friction coefficients' names, viscous then Coulomb, arm a's joints first."""
+    joints = [f"{arm}.joint{j}" for arm in "ab" for j in range(1, n + 1)]
+    return tuple(f"{j}.Fv" for j in joints) + tuple(f"{j}.Fc" for j in joints)
+
+
+def projected_regressor(model, q, dq, ddq, tau, friction=False, chunk=500):
+    """(A, y, equation): [TᵀW, Tᵀdiag(q̇), Tᵀdiag(smooth_sign(q̇))] (friction columns if asked) and
+    Tᵀτ stacked over the samples, and each row's equation index (0..n−1).
+
+    q, dq : (k, 2n) both arms (W is evaluated at arm a's; friction takes both arms' rates);
+    ddq : (k, n) or (k, 2n) (arm a's used);  tau : (k, 2n)
+    """
+    n = model.n
+    blocks_a, blocks_y = [], []
+    for s in range(0, len(q), chunk):
+        sl = slice(s, s + chunk)
+        qa, dqa, ddqa = q[sl, :n], dq[sl, :n], ddq[sl, :n]
+        W = model.regressor(qa, dqa, dqa, ddqa)
+        Tt = np.transpose(model.terms(qa, dqa)["T"], (0, 2, 1))
+        columns = [Tt @ W]
+        if friction:
+            columns += [Tt * dq[sl, None, :], Tt * smooth_sign(dq[sl])[:, None, :]]
+        blocks_a.append(np.concatenate(columns, axis=2))
+        blocks_y.append(np.einsum("kij,kj->ki", Tt, tau[sl]))
+    A = np.concatenate(blocks_a)
+    return A.reshape(-1, A.shape[2]), np.concatenate(blocks_y).reshape(-1), np.tile(np.arange(A.shape[1]), len(A))
+
+
+@dataclass(frozen=True)
+class ChainFit:
+    """The closed chain's parameters identified from a log (module docstring).
+
+    Attributes
+    ----------
+    names : tuple of str  every column's name: Θ's (``Model.theta_names``), then the friction's
+    independent : ndarray of int (r,)  the columns of the log's base parameters (indices into names)
+    dependent : ndarray of int  the other columns;  K : ndarray (r, len(dependent))  β = x_i + K x_d
+    beta : ndarray (r,)  the weighted least-squares base parameters;  sigma : ndarray (r,)  their σ
+    covariance : ndarray (r, r)
+    consistent : ndarray (len(names),)  the physically consistent estimate of Θ and friction
+    residual_rms : ndarray (n,)  the weighted fit's residual RMS per projected equation (N m)
+    samples : int
+    friction : bool  whether friction columns were identified
+    """
+
+    names: tuple
+    independent: np.ndarray
+    dependent: np.ndarray
+    K: np.ndarray
+    beta: np.ndarray
+    sigma: np.ndarray
+    covariance: np.ndarray
+    consistent: np.ndarray
+    residual_rms: np.ndarray
+    samples: int
+    friction: bool
+
+    @property
+    def rank(self):
+        """r, the number of base parameters the log shows."""
+        return len(self.independent)
+
+    def values(self, x):
+        """β of a full parameter vector ``x`` (Θ, then friction if fitted)."""
+        x = np.asarray(x, dtype=float)
+        return x[self.independent] + self.K @ x[self.dependent]
+
+    @property
+    def base_names(self):
+        """Each β as text, e.g. ``a.link2.mcx + 0.425 a.link3.m``."""
+        out = []
+        for row, k in zip(self.K, self.independent):
+            text = self.names[k]
+            for c, j in zip(row, self.dependent):
+                if c != 0.0:
+                    text += f" {'+' if c > 0 else '-'} {float(f'{abs(c):.6g}'):g} {self.names[j]}"
+            out.append(text)
+        return tuple(out)
+
+    def friction_estimates(self):
+        """{joint: {"Fv", "Fc", "sigma_Fv", "sigma_Fc"}} of the joints whose friction coefficients are
+        base parameters on their own (nothing regrouped onto them); empty without friction."""
+        if not self.friction:
+            return {}
+        out = {}
+        position = {int(k): i for i, k in enumerate(self.independent)}
+        for k, name in enumerate(self.names):
+            if not name.endswith(".Fv"):
+                continue
+            joint = name[:-3]
+            kc = self.names.index(f"{joint}.Fc")
+            if k in position and kc in position and not self.K[position[k]].any() and not self.K[position[kc]].any():
+                out[joint] = {"Fv": float(self.beta[position[k]]), "Fc": float(self.beta[position[kc]]),
+                              "sigma_Fv": float(self.sigma[position[k]]), "sigma_Fc": float(self.sigma[position[kc]])}
+        return out
+
+    def as_dict(self):
+        """JSON-ready: rank, the base parameters with σ, the friction per joint."""
+        return {"rank": self.rank, "parameters": len(self.names), "samples": self.samples,
+                "base_parameters": [{"name": name, "value": float(b), "sigma": float(s)}
+                                    for name, b, s in zip(self.base_names, self.beta, self.sigma)],
+                "friction": self.friction_estimates(),
+                "residual_rms": self.residual_rms.tolist()}
+
+
+def _log_base(A):
+    """(independent, dependent, K) of the stacked A by QR with column pivoting, columns normalised."""
+    from scipy.linalg import qr, solve_triangular
+    scale = np.linalg.norm(A, axis=0)
+    scale[scale == 0] = 1.0
+    _, R, pivots = qr(A / scale, mode="economic", pivoting=True)
+    diagonal = np.abs(np.diag(R))
+    rank = int(np.sum(diagonal > LOG_RANK_RTOL * diagonal[0]))
+    K = solve_triangular(R[:rank, :rank], R[:rank, rank:])
+    # back to the columns' own units: x_i,scaled + K x_d,scaled with x scaled = scale · x
+    K = K * scale[pivots[rank:]][None, :] / scale[pivots[:rank]][:, None]
+    K[np.abs(K) < 1e-9] = 0.0
+    rows, cols = np.argsort(pivots[:rank]), np.argsort(pivots[rank:])
+    return pivots[:rank][rows], pivots[rank:][cols], K[np.ix_(rows, cols)]
+
+
+def _bodies(names):
+    """[(first index, body name)] of the 10-entry blocks of Θ (each link's and the object's)."""
+    out = []
+    for k, name in enumerate(names):
+        body, _, entry = name.rpartition(".")
+        if entry == log_fit.OBJECT_NAMES[0] and tuple(n.rpartition(".")[2] for n in names[k:k + 10]) == \
+                log_fit.OBJECT_NAMES and all(n.startswith(body + ".") for n in names[k:k + 10]):
+            out.append((k, body))
+    return out
+
+
+def fit_chain(model, t, q, tau, friction=False, cutoff=CUTOFF_HZ, step=10, consistent=True):
+    """The closed chain's base parameters (and friction) from a log of both arms' q (k, 2n) and τ
+    (k, 2n) (module docstring), with the physically consistent full Θ beside them.
+
+    Returns
+    -------
+    ChainFit
+
+    Raises
+    ------
+    ValueError
+        as ``log_fit.prepare``; q or τ without 2n columns.
+    """
+    q, tau = np.asarray(q, dtype=float), np.asarray(tau, dtype=float)
+    n = model.n
+    if q.ndim != 2 or q.shape[1] != 2 * n or tau.ndim != 2 or tau.shape[1] != 2 * n:
+        raise ValueError(f"q, tau: expected both arms' {2 * n} joints in each (columns), got shapes {q.shape}, "
+                         f"{tau.shape}")
+    qs, dqs, ddqs, taus = log_fit.prepare(t, q, tau, cutoff, step)
+    A, y, equation = projected_regressor(model, qs, dqs, ddqs, taus, friction)
+    names = tuple(model.theta_names) + (friction_names(n) if friction else ())
+    independent, dependent, K = _log_base(A)
+    beta, covariance, rms, weight = log_fit.weighted_least_squares(A[:, independent], y, equation)
+    prior = np.concatenate([model.theta(), np.zeros(len(names) - len(model.theta_names))])
+    full = prior.copy()
+    if consistent:
+        full = _consistent(A * weight[:, None], y * weight, prior, _bodies(names))
+    return ChainFit(names, independent, dependent, K, beta, np.sqrt(np.diag(covariance)), covariance, full,
+                    rms, len(qs), bool(friction))
+
+
+def _consistent(Aw, yw, prior, bodies):
+    """Θ (and friction) with every body's pseudo-inertia positive definite, fitted to Aw x = yw with
+    the prior term (module docstring, step 4)."""
+    from scipy.optimize import least_squares
+    in_body = np.zeros(len(prior), dtype=bool)
+    for k, _ in bodies:
+        in_body[k:k + 10] = True
+    free = np.flatnonzero(~in_body)
+    rho = PRIOR_WEIGHT * np.linalg.norm(Aw, 2)
+
+    def unpack(z):
+        x = prior.copy()
+        for b, (k, _) in enumerate(bodies):
+            x[k:k + 10] = log_fit.from_log_cholesky(z[10 * b:10 * b + 10])
+        x[free] = z[10 * len(bodies):]
+        return x
+
+    def residual(z):
+        x = unpack(z)
+        return np.concatenate([Aw @ x - yw, rho * (x - prior)])
+
+    start = np.concatenate([log_fit.to_log_cholesky(prior[k:k + 10]) for k, _ in bodies] + [prior[free]])
+    return unpack(least_squares(residual, start, method="trf", x_scale="jac", max_nfev=200).x)
+
+
+def validate_chain(model, fit, t, q, tau, cutoff=CUTOFF_HZ, step=10, which="beta"):
+    """(t, predicted, measured, residual RMS, measured RMS): the projected torques Tᵀτ (k, n) of a
+    log (a part ``fit`` did not see) predicted by ``fit``'s base parameters (``which="beta"``) or its
+    consistent estimate (``"consistent"``), prepared as ``fit_chain``'s; RMS per equation (n, N m)."""
+    if which not in ("beta", "consistent"):
+        raise ValueError(f"which: expected 'beta' or 'consistent', got {which!r}")
+    q, tau = np.asarray(q, dtype=float), np.asarray(tau, dtype=float)
+    h = float(np.median(np.diff(t)))
+    qs, dqs, ddqs, taus = log_fit.prepare(t, q, tau, cutoff, step)
+    A, y, _ = projected_regressor(model, qs, dqs, ddqs, taus, fit.friction)
+    if A.shape[1] != len(fit.names):
+        raise ValueError(f"fit: {len(fit.names)} columns, the log's regressor {A.shape[1]}: another model")
+    predicted = A[:, fit.independent] @ fit.beta if which == "beta" else A @ fit.consistent
+    n = model.n
+    predicted, measured = predicted.reshape(-1, n), y.reshape(-1, n)
+    margin = int(np.ceil(3.0 / (cutoff * h)))
+    times = np.asarray(t, dtype=float)[np.arange(margin, len(t) - margin, int(step))][:len(measured)]
+    return (times, predicted, measured, np.sqrt(np.mean((predicted - measured) ** 2, axis=0)),
+            np.sqrt(np.mean(measured ** 2, axis=0)))
