@@ -149,12 +149,13 @@ def friction_names(n):
     return tuple(f"{j}.Fv" for j in joints) + tuple(f"{j}.Fc" for j in joints)
 
 
-def projected_regressor(model, q, dq, ddq, tau, friction=False, chunk=500):
-    """(A, y, equation): [TᵀW, Tᵀdiag(q̇), Tᵀdiag(smooth_sign(q̇))] (friction columns if asked) and
-    Tᵀτ stacked over the samples, and each row's equation index (0..n−1).
+def projected_regressor(model, q, dq, ddq, tau, coulomb=None, chunk=500):
+    """(A, y, equation): [TᵀW, Tᵀdiag(q̇), Tᵀdiag(coulomb)] (the friction columns where ``coulomb``
+    is given) and Tᵀτ stacked over the samples, and each row's equation index (0..n−1).
 
     q, dq : (k, 2n) both arms (W is evaluated at arm a's; friction takes both arms' rates);
-    ddq : (k, n) or (k, 2n) (arm a's used);  tau : (k, 2n)
+    ddq : (k, n) or (k, 2n) (arm a's used);  tau : (k, 2n);  coulomb : (k, 2n) the Coulomb
+    friction's sign per joint (``_prepared``)
     """
     n = model.n
     blocks_a, blocks_y = [], []
@@ -164,8 +165,8 @@ def projected_regressor(model, q, dq, ddq, tau, friction=False, chunk=500):
         W = model.regressor(qa, dqa, dqa, ddqa)
         Tt = np.transpose(model.terms(qa, dqa)["T"], (0, 2, 1))
         columns = [Tt @ W]
-        if friction:
-            columns += [Tt * dq[sl, None, :], Tt * smooth_sign(dq[sl])[:, None, :]]
+        if coulomb is not None:
+            columns += [Tt * dq[sl, None, :], Tt * coulomb[sl, None, :]]
         blocks_a.append(np.concatenate(columns, axis=2))
         blocks_y.append(np.einsum("kij,kj->ki", Tt, tau[sl]))
     A = np.concatenate(blocks_a)
@@ -249,6 +250,20 @@ class ChainFit:
                 "residual_rms": self.residual_rms.tolist()}
 
 
+def _prepared(t, q, tau, cutoff, step, friction):
+    """(times, q, q̇, q̈, τ, coulomb) of the samples kept: ``log_fit.prepare``'s, and where
+    ``friction`` the Coulomb sign smooth_sign(q̇) at the full rate low-passed like τ before
+    decimation (the logged τ holds the sign's steps filtered; the sign of the filtered q̇ does not)."""
+    qs, dqs, ddqs, taus = log_fit.prepare(t, q, tau, cutoff, step)
+    h = log_fit.sample_period(t, cutoff)
+    keep = log_fit.kept(len(t), h, cutoff, step)
+    coulomb = None
+    if friction:
+        dq = np.gradient(log_fit.lowpass(h, cutoff, q), h, axis=0)
+        coulomb = log_fit.lowpass(h, cutoff, smooth_sign(dq))[keep]
+    return np.asarray(t, dtype=float)[keep], qs, dqs, ddqs, taus, coulomb
+
+
 def _log_base(A):
     """(independent, dependent, K) of the stacked A by QR with column pivoting, columns normalised."""
     from scipy.linalg import qr, solve_triangular
@@ -294,8 +309,8 @@ def fit_chain(model, t, q, tau, friction=False, cutoff=CUTOFF_HZ, step=10, consi
     if q.ndim != 2 or q.shape[1] != 2 * n or tau.ndim != 2 or tau.shape[1] != 2 * n:
         raise ValueError(f"q, tau: expected both arms' {2 * n} joints in each (columns), got shapes {q.shape}, "
                          f"{tau.shape}")
-    qs, dqs, ddqs, taus = log_fit.prepare(t, q, tau, cutoff, step)
-    A, y, equation = projected_regressor(model, qs, dqs, ddqs, taus, friction)
+    _, qs, dqs, ddqs, taus, coulomb = _prepared(t, q, tau, cutoff, step, friction)
+    A, y, equation = projected_regressor(model, qs, dqs, ddqs, taus, coulomb)
     names = tuple(model.theta_names) + (friction_names(n) if friction else ())
     independent, dependent, K = _log_base(A)
     beta, covariance, rms, weight = log_fit.weighted_least_squares(A[:, independent], y, equation)
@@ -311,25 +326,46 @@ def _consistent(Aw, yw, prior, bodies):
     """Θ (and friction) with every body's pseudo-inertia positive definite, fitted to Aw x = yw with
     the prior term (module docstring, step 4)."""
     from scipy.optimize import least_squares
+    # ‖Aw x − yw‖ = ‖R x − r‖ up to a constant, with [Aw, yw] = Q [R, r; 0, ρ₀]
+    R = np.linalg.qr(np.column_stack([Aw, yw]), mode="r")
+    R, r = R[:-1, :-1], R[:-1, -1]
     in_body = np.zeros(len(prior), dtype=bool)
     for k, _ in bodies:
         in_body[k:k + 10] = True
     free = np.flatnonzero(~in_body)
-    rho = PRIOR_WEIGHT * np.linalg.norm(Aw, 2)
+    rho = PRIOR_WEIGHT * np.linalg.norm(R, 2)
+    nb = len(bodies)
 
     def unpack(z):
         x = prior.copy()
         for b, (k, _) in enumerate(bodies):
             x[k:k + 10] = log_fit.from_log_cholesky(z[10 * b:10 * b + 10])
-        x[free] = z[10 * len(bodies):]
+        x[free] = z[10 * nb:]
         return x
+
+    def dx_dz(z):
+        J = np.zeros((len(prior), len(z)))
+        for b, (k, _) in enumerate(bodies):
+            phi = z[10 * b:10 * b + 10]
+            for i in range(10):
+                e = np.zeros(10)
+                e[i] = 1e-6 * max(1.0, abs(phi[i]))
+                J[k:k + 10, 10 * b + i] = (log_fit.from_log_cholesky(phi + e)
+                                           - log_fit.from_log_cholesky(phi - e)) / (2 * e[i])
+        J[free, 10 * nb + np.arange(len(free))] = 1.0
+        return J
 
     def residual(z):
         x = unpack(z)
-        return np.concatenate([Aw @ x - yw, rho * (x - prior)])
+        return np.concatenate([R @ x - r, rho * (x - prior)])
+
+    def jacobian(z):
+        J = dx_dz(z)
+        return np.vstack([R @ J, rho * J])
 
     start = np.concatenate([log_fit.to_log_cholesky(prior[k:k + 10]) for k, _ in bodies] + [prior[free]])
-    return unpack(least_squares(residual, start, method="trf", x_scale="jac", max_nfev=200).x)
+    return unpack(least_squares(residual, start, jac=jacobian, method="trf", xtol=1e-10, ftol=1e-10,
+                                max_nfev=200).x)
 
 
 def validate_chain(model, fit, t, q, tau, cutoff=CUTOFF_HZ, step=10, which="beta"):
@@ -339,15 +375,12 @@ def validate_chain(model, fit, t, q, tau, cutoff=CUTOFF_HZ, step=10, which="beta
     if which not in ("beta", "consistent"):
         raise ValueError(f"which: expected 'beta' or 'consistent', got {which!r}")
     q, tau = np.asarray(q, dtype=float), np.asarray(tau, dtype=float)
-    h = float(np.median(np.diff(t)))
-    qs, dqs, ddqs, taus = log_fit.prepare(t, q, tau, cutoff, step)
-    A, y, _ = projected_regressor(model, qs, dqs, ddqs, taus, fit.friction)
+    times, qs, dqs, ddqs, taus, coulomb = _prepared(t, q, tau, cutoff, step, fit.friction)
+    A, y, _ = projected_regressor(model, qs, dqs, ddqs, taus, coulomb)
     if A.shape[1] != len(fit.names):
         raise ValueError(f"fit: {len(fit.names)} columns, the log's regressor {A.shape[1]}: another model")
     predicted = A[:, fit.independent] @ fit.beta if which == "beta" else A @ fit.consistent
     n = model.n
     predicted, measured = predicted.reshape(-1, n), y.reshape(-1, n)
-    margin = int(np.ceil(3.0 / (cutoff * h)))
-    times = np.asarray(t, dtype=float)[np.arange(margin, len(t) - margin, int(step))][:len(measured)]
     return (times, predicted, measured, np.sqrt(np.mean((predicted - measured) ** 2, axis=0)),
             np.sqrt(np.mean(measured ** 2, axis=0)))

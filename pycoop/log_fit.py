@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "ObjectFit", "object_columns", "prepare", "fit_object",
-           "validate", "load_trajectory", "weighted_least_squares",
+           "validate", "load_trajectory", "sample_period", "lowpass", "kept", "weighted_least_squares",
            "from_log_cholesky", "to_log_cholesky"]
 
 #: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
@@ -129,26 +129,44 @@ def prepare(t, q, tau, cutoff=CUTOFF_HZ, step=10):
         naming the argument: a non-uniform or too short ``t``, shapes that do not match, a cut-off
         at or above the Nyquist frequency.
     """
-    from scipy.signal import butter, filtfilt
     t, q, tau = (np.asarray(v, dtype=float) for v in (t, q, tau))
     if t.ndim != 1 or len(t) < 20 or q.shape[0] != len(t) or tau.shape[0] != len(t):
         raise ValueError(f"t, q, tau: expected ≥ 20 samples of each with one row per instant, got shapes "
                          f"{t.shape}, {q.shape}, {tau.shape}")
+    h = sample_period(t, cutoff)
+    held = np.vstack([tau[:1], 0.5 * (tau[:-1] + tau[1:])])
+    qf, tauf = lowpass(h, cutoff, q), lowpass(h, cutoff, held)
+    dq = np.gradient(qf, h, axis=0)
+    ddq = np.gradient(dq, h, axis=0)
+    keep = kept(len(t), h, cutoff, step)
+    return qf[keep], dq[keep], ddq[keep], tauf[keep]
+
+
+def sample_period(t, cutoff):
+    """The sample period h (s) of a uniformly sampled ``t``, with ``cutoff`` (Hz) below its Nyquist
+    frequency; ``ValueError`` naming ``t`` or ``cutoff`` otherwise."""
     h = float(np.median(np.diff(t)))
     if not h > 0 or np.max(np.abs(np.diff(t) - h)) > 1e-6 * h:
         raise ValueError("t: expected uniform sampling (a fixed control period)")
     if not 0 < cutoff < 0.5 / h:
         raise ValueError(f"cutoff: expected between 0 and the Nyquist frequency {0.5 / h:g} Hz, got {cutoff!r}")
+    return h
+
+
+def lowpass(h, cutoff, x):
+    """x (k, …) low-passed along its first axis at ``cutoff`` Hz, zero phase (step 1)."""
+    from scipy.signal import butter, filtfilt
     b, a = butter(4, cutoff * 2 * h)
-    held = np.vstack([tau[:1], 0.5 * (tau[:-1] + tau[1:])])
-    qf, tauf = filtfilt(b, a, q, axis=0), filtfilt(b, a, held, axis=0)
-    dq = np.gradient(qf, h, axis=0)
-    ddq = np.gradient(dq, h, axis=0)
+    return filtfilt(b, a, x, axis=0)
+
+
+def kept(k, h, cutoff, step):
+    """The indices of the samples kept (step 3) of a log of k samples at period h."""
     margin = int(np.ceil(3.0 / (cutoff * h)))
-    keep = np.arange(margin, len(t) - margin, int(step))
+    keep = np.arange(margin, k - margin, int(step))
     if len(keep) < 2:
-        raise ValueError(f"t: {len(t)} samples leave none after the filter's margins of {margin} at both ends")
-    return qf[keep], dq[keep], ddq[keep], tauf[keep]
+        raise ValueError(f"t: {k} samples leave none after the filter's margins of {margin} at both ends")
+    return keep
 
 
 def _projected(model, q, dq, ddq, tau, chunk=500):
