@@ -4,7 +4,7 @@ mass, COM and inertia from a run's ``trajectory.npz``, the arms' parameters from
 (:mod:`pycoop.log_fit`)."""
 import json
 
-from .. import identify, log_fit
+from .. import chain_fit, identify, log_fit
 from ..errors import ScenarioError
 from ..log_fit import CUTOFF_HZ
 from ..model import Model
@@ -35,6 +35,11 @@ def register(sub):
     p.add_argument("--seed", type=int, default=0, help="--base: seed of the random states (default 0)")
     p.add_argument("--cutoff", type=float, default=CUTOFF_HZ,
                    help=f"LOG: the zero-phase low-pass cut-off, Hz (default {CUTOFF_HZ:g})")
+    p.add_argument("--arms", action="store_true",
+                   help="LOG: identify the arms too: the base parameters of the whole chain the log shows, "
+                        "with their standard deviations (pycoop.chain_fit)")
+    p.add_argument("--friction", action="store_true",
+                   help="LOG, with --arms: viscous and Coulomb friction per joint beside the parameters")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
 
@@ -79,12 +84,19 @@ def _base(args, scenario):
 
 
 def _log(args, scenario):
+    if args.friction and not args.arms:
+        raise ScenarioError("--friction: identifies friction beside the arms' parameters; give --arms too")
     model = Model(scenario)
-    t, q, tau = log_fit.load_trajectory(args.source)
-    if q.shape[1] != model.n or tau.shape[1] != 2 * model.n:
-        raise ValueError(f"{args.source}: q has {q.shape[1]} and tau {tau.shape[1]} columns; {scenario.source} "
+    log = chain_fit.load_log(args.source)
+    t, q, tau = log.t, log.q[:, :model.n], log.tau
+    if log.q.shape[1] != 2 * model.n or tau.shape[1] != 2 * model.n:
+        raise ValueError(f"{args.source}: q has {log.q.shape[1]} and tau {tau.shape[1]} columns; {scenario.source} "
                          f"has {model.n} joints per arm")
     fit = log_fit.fit_object(model, t, q, tau, cutoff=args.cutoff)
+    arms = None
+    if args.arms:
+        arms = chain_fit.fit_chain(model, t, log.q, tau, friction=args.friction, cutoff=args.cutoff,
+                                    consistent=False).as_dict()
     mass, com, inertia = fit.physical()
     s_mass, s_com, s_inertia = fit.physical_sigma()
     c_mass, c_com, c_inertia = fit.physical("consistent")
@@ -93,7 +105,7 @@ def _log(args, scenario):
                       "sigma": {"mass": s_mass, "com": s_com.tolist(), "inertia": s_inertia.tolist()},
                       "consistent": {"mass": c_mass, "com": c_com.tolist(), "inertia": c_inertia.tolist()},
                       "theta": dict(zip((f"object.{k}" for k in log_fit.OBJECT_NAMES), fit.theta.tolist()))},
-           "arms": "from their URDFs (not identified)",
+           "arms": arms if arms is not None else "from their URDFs (not identified)",
            "residual_rms": fit.residual_rms.tolist()}
     if args.json:
         print(json.dumps(out, indent=2))
@@ -106,4 +118,12 @@ def _log(args, scenario):
     print(f"  inertia  {vec(inertia)} ± {vec(s_inertia)} kg m², [ixx, iyy, izz, ixy, ixz, iyz] about the COM")
     print(f"  physically consistent: mass {c_mass:.6g} kg, com {vec(c_com)} m, inertia {vec(c_inertia)} kg m²")
     print(f"  residual RMS of the projected torques per joint: {vec(fit.residual_rms)} N m")
+    if arms is not None:
+        print(f"the whole chain: {arms['rank']} base parameters of {arms['parameters']} shown by the log "
+              "(value ± σ):")
+        for entry in arms["base_parameters"]:
+            print(f"  {entry['name']} = {entry['value']:.6g} ± {entry['sigma']:.2g}")
+        for joint, f in arms["friction"].items():
+            print(f"  {joint}: viscous {f['Fv']:.4g} ± {f['sigma_Fv']:.2g} N m s/rad, Coulomb {f['Fc']:.4g} ± "
+                  f"{f['sigma_Fc']:.2g} N m")
     return 0
