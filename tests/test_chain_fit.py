@@ -38,8 +38,8 @@ def logged(spatial_cache, tmp_path_factory):
 
 
 def test_a_clean_log_without_friction_gives_the_base_parameters(logged):
-    # no friction, no noise: the log's base (62 of 130; Tᵀ and one path show less than the
-    # dynamics' 72 over every state, pycoop.identify) recovered within 5 σ (measured 2.9 σ: the
+    # no friction, no noise: the log's base (62 of 130; W itself over this log has the dynamics'
+    # whole base, 72 as pycoop.identify finds, and the projection by Tᵀ hides 10 more) recovered within 5 σ (measured 2.9 σ: the
     # residual is the filter's and the differences' bias)
     model, run, _, _, _ = logged
     fit = chain_fit.fit_chain(model, run.t, run.q, run.tau, consistent=False)
@@ -50,9 +50,10 @@ def test_a_clean_log_without_friction_gives_the_base_parameters(logged):
 
 
 def test_noisy_log_with_friction(logged):
-    # measured: base parameters within 8.9 σ (RMS 3.0 σ); friction: Fv within 8 %, Fc within 0.9 %
+    # measured: base parameters within 8.9 σ (RMS 3.0 σ); friction: Fv within 8.1 %, Fc within 1.0 %
     # of the truth; the consistent estimate's β within 7.5 σ, every body's pseudo-inertia positive
     # definite and the undetermined splits (the object's mass against the last links') at the prior
+    # (the object's mass within 0.25 %)
     model, run, q, tau, truth = logged
     fit = chain_fit.fit_chain(model, run.t, q, tau, friction=True)
     assert fit.rank == 62 + 24
