@@ -39,8 +39,8 @@ def logged(spatial_cache, tmp_path_factory):
 
 def test_a_clean_log_without_friction_gives_the_base_parameters(logged):
     # no friction, no noise: the log's base (62 of 130; W itself over this log has the dynamics'
-    # whole base, 72 as pycoop.identify finds, and the projection by Tᵀ hides 10 more) recovered within 5 σ (measured 2.9 σ: the
-    # residual is the filter's and the differences' bias)
+    # whole base, 72 as pycoop.identify finds, and the projection by Tᵀ hides 10 more)
+    # recovered within 5 σ (measured 2.9 σ: the residual is the filter's and the differences' bias)
     model, run, _, _, _ = logged
     fit = chain_fit.fit_chain(model, run.t, run.q, run.tau, consistent=False)
     assert fit.rank <= identify.base_parameters(model).rank
