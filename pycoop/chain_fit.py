@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import log_fit
+from . import identify, log_fit
 from .log_fit import CUTOFF_HZ
 
 __all__ = ["SIGN_WIDTH", "LOG_RANK_RTOL", "PRIOR_WEIGHT", "Log", "ChainFit", "load_log", "smooth_sign",
@@ -50,7 +50,8 @@ class Log:
     Attributes
     ----------
     t : ndarray (k,)  s;  q : ndarray (k, 2n)  both arms' joints, arm a first (rad or m)
-    tau : ndarray (k, 2n)  joint torques (N m or N);  dq : ndarray (k, 2n) or None  joint rates
+    tau : ndarray (k, 2n)  joint torques (N m or N);  dq : ndarray or None  the logged joint rates
+        (arm a's in a ``trajectory.npz``, both arms' in a CSV; the fit differentiates q)
     wrench : ndarray (k, m) or None  the logged grasp wrenches (not used by the projected fit)
     source : str  the file read
     """
@@ -215,14 +216,7 @@ class ChainFit:
     @property
     def base_names(self):
         """Each β as text, e.g. ``a.link2.mcx + 0.425 a.link3.m``."""
-        out = []
-        for row, k in zip(self.K, self.independent):
-            text = self.names[k]
-            for c, j in zip(row, self.dependent):
-                if c != 0.0:
-                    text += f" {'+' if c > 0 else '-'} {float(f'{abs(c):.6g}'):g} {self.names[j]}"
-            out.append(text)
-        return tuple(out)
+        return identify.regrouped_names(self.names, self.independent, self.dependent, self.K)
 
     def friction_estimates(self):
         """{joint: {"Fv", "Fc", "sigma_Fv", "sigma_Fc"}} of the joints whose friction coefficients are
@@ -264,22 +258,6 @@ def _prepared(t, q, tau, cutoff, step, friction):
     return np.asarray(t, dtype=float)[keep], qs, dqs, ddqs, taus, coulomb
 
 
-def _log_base(A):
-    """(independent, dependent, K) of the stacked A by QR with column pivoting, columns normalised."""
-    from scipy.linalg import qr, solve_triangular
-    scale = np.linalg.norm(A, axis=0)
-    scale[scale == 0] = 1.0
-    _, R, pivots = qr(A / scale, mode="economic", pivoting=True)
-    diagonal = np.abs(np.diag(R))
-    rank = int(np.sum(diagonal > LOG_RANK_RTOL * diagonal[0]))
-    K = solve_triangular(R[:rank, :rank], R[:rank, rank:])
-    # back to the columns' own units: x_i,scaled + K x_d,scaled with x scaled = scale · x
-    K = K * scale[pivots[rank:]][None, :] / scale[pivots[:rank]][:, None]
-    K[np.abs(K) < 1e-9] = 0.0
-    rows, cols = np.argsort(pivots[:rank]), np.argsort(pivots[rank:])
-    return pivots[:rank][rows], pivots[rank:][cols], K[np.ix_(rows, cols)]
-
-
 def _bodies(names):
     """[(first index, body name)] of the 10-entry blocks of Θ (each link's and the object's)."""
     out = []
@@ -309,10 +287,14 @@ def fit_chain(model, t, q, tau, friction=False, cutoff=CUTOFF_HZ, step=10, consi
     if q.ndim != 2 or q.shape[1] != 2 * n or tau.ndim != 2 or tau.shape[1] != 2 * n:
         raise ValueError(f"q, tau: expected both arms' {2 * n} joints in each (columns), got shapes {q.shape}, "
                          f"{tau.shape}")
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(tau))):
+        raise ValueError("q, tau: expected finite entries (a log with NaN or inf)")
     _, qs, dqs, ddqs, taus, coulomb = _prepared(t, q, tau, cutoff, step, friction)
     A, y, equation = projected_regressor(model, qs, dqs, ddqs, taus, coulomb)
     names = tuple(model.theta_names) + (friction_names(n) if friction else ())
-    independent, dependent, K = _log_base(A)
+    independent, dependent, K, _ = identify.regroup(A, LOG_RANK_RTOL, normalise=True)
+    if len(independent) == 0:
+        raise ValueError(f"{model.scenario.source}: the log shows none of the chain's parameters")
     beta, covariance, rms, weight = log_fit.weighted_least_squares(A[:, independent], y, equation)
     prior = np.concatenate([model.theta(), np.zeros(len(names) - len(model.theta_names))])
     full = prior.copy()

@@ -27,7 +27,7 @@ from ._pack import initial_state
 from .errors import SingularConfigurationError
 
 __all__ = ["RANK_RTOL", "DROP_ATOL", "BaseParameters", "random_states", "stacked_regressor",
-           "base_parameters", "check_rank"]
+           "base_parameters", "check_rank", "regroup", "regrouped_names"]
 
 #: numerical rank: |R_kk| of the pivoted QR above this × |R_00| (W's entries are O(1)–O(100) in
 #: these units; the dependent columns' |R_kk| are round-off, ≤ 1e-13 × |R_00| on the built-in models)
@@ -88,17 +88,7 @@ class BaseParameters:
     def names(self):
         """Each β as readable text, e.g. ``a.link2.mcx + 0.425 a.link3.m`` (coefficients to
         ``DIGITS`` significant digits)."""
-        out = []
-        for row, k in zip(self.K, self.independent):
-            text = self.theta_names[k]
-            for coefficient, j in zip(row, self.dependent):
-                if coefficient == 0.0:
-                    continue
-                value = float(f"{abs(coefficient):.{DIGITS}g}")
-                sign = "+" if coefficient > 0 else "-"
-                text += f" {sign} {'' if value == 1.0 else f'{value:g} '}{self.theta_names[j]}"
-            out.append(text)
-        return tuple(out)
+        return regrouped_names(self.theta_names, self.independent, self.dependent, self.K)
 
     def as_dict(self, theta=None):
         """JSON-ready: rank, parameters, the base parameters (name, index, the terms regrouped
@@ -117,6 +107,47 @@ class BaseParameters:
                 "unidentifiable": [self.theta_names[j] for i, j in enumerate(self.dependent)
                                    if not np.any(self.K[:, i])],
                 "base_parameters": base}
+
+
+def regrouped_names(names, independent, dependent, K):
+    """Each β = x[independent] + K x[dependent] as text over the columns' ``names`` (coefficients to
+    ``DIGITS`` significant digits, a coefficient 1 left out)."""
+    out = []
+    for row, k in zip(K, independent):
+        text = names[k]
+        for coefficient, j in zip(row, dependent):
+            if coefficient == 0.0:
+                continue
+            value = float(f"{abs(coefficient):.{DIGITS}g}")
+            sign = "+" if coefficient > 0 else "-"
+            text += f" {sign} {'' if value == 1.0 else f'{value:g} '}{names[j]}"
+        out.append(text)
+    return tuple(out)
+
+
+def regroup(Y, rtol=RANK_RTOL, normalise=False):
+    """(independent, dependent, K, diagonal) of a stacked regressor Y (rows, p) by QR with column
+    pivoting: the rank r from |R_kk| > ``rtol`` |R_00| and β = x[independent] + K x[dependent]
+    (both index lists ascending; entries of K below ``DROP_ATOL`` dropped); ``diagonal`` (p,) the
+    |R_kk| in pivot order. ``normalise``: factor Y with its columns scaled to unit norm (columns
+    of different units), K given back in the columns' own units."""
+    from scipy.linalg import qr, solve_triangular
+    p = Y.shape[1]
+    scale = np.ones(p)
+    if normalise:
+        scale = np.linalg.norm(Y, axis=0)
+        scale[scale == 0] = 1.0
+    _, R, pivots = qr(Y / scale if normalise else Y, mode="economic", pivoting=True)
+    diagonal = np.abs(np.diag(R))
+    if len(diagonal) < p:
+        diagonal = np.concatenate([diagonal, np.zeros(p - len(diagonal))])
+    rank = int(np.sum(diagonal > rtol * diagonal[0])) if diagonal[0] > 0 else 0
+    K = solve_triangular(R[:rank, :rank], R[:rank, rank:]) if rank < p else np.zeros((rank, 0))
+    if normalise:
+        K = K * scale[pivots[rank:]][None, :] / scale[pivots[:rank]][:, None]
+    K[np.abs(K) < DROP_ATOL] = 0.0
+    rows, columns = np.argsort(pivots[:rank]), np.argsort(pivots[rank:])     # listed in Θ's order
+    return pivots[:rank][rows], pivots[rank:][columns], K[np.ix_(rows, columns)], diagonal
 
 
 def random_states(model, count, seed=0, spread=0.3, speed=1.0, acceleration=3.0):
@@ -165,22 +196,13 @@ def base_parameters(model, count=None, seed=0):
     ValueError
         if ``count`` is not a positive integer.
     """
-    from scipy.linalg import qr, solve_triangular
     p = len(model.theta_names)
     count = -(-4 * p // (2 * model.n)) if count is None else count
     if not isinstance(count, (int, np.integer)) or isinstance(count, bool) or count < 1:
         raise ValueError(f"count: expected a positive number of states, got {count!r}")
     Y = stacked_regressor(model, random_states(model, int(count), seed))
-    _, R, pivots = qr(Y, mode="economic", pivoting=True)
-    diagonal = np.abs(np.diag(R))
-    if len(diagonal) < p:
-        diagonal = np.concatenate([diagonal, np.zeros(p - len(diagonal))])
-    rank = int(np.sum(diagonal > RANK_RTOL * diagonal[0]))
-    K = solve_triangular(R[:rank, :rank], R[:rank, rank:]) if rank < p else np.zeros((rank, 0))
-    K[np.abs(K) < DROP_ATOL] = 0.0
-    rows, columns = np.argsort(pivots[:rank]), np.argsort(pivots[rank:])     # listed in Θ's order
-    return BaseParameters(tuple(model.theta_names), pivots[:rank][rows], pivots[rank:][columns],
-                          K[np.ix_(rows, columns)], diagonal, int(count))
+    independent, dependent, K, diagonal = regroup(Y)
+    return BaseParameters(tuple(model.theta_names), independent, dependent, K, diagonal, int(count))
 
 
 def check_rank(model, first, seed=1, count=None):
