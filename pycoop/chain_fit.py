@@ -52,7 +52,8 @@ class Log:
     t : ndarray (k,)  s;  q : ndarray (k, 2n)  both arms' joints, arm a first (rad or m)
     tau : ndarray (k, 2n)  joint torques (N m or N);  dq : ndarray or None  the logged joint rates
         (arm a's in a ``trajectory.npz``, both arms' in a CSV; the fit differentiates q)
-    wrench : ndarray (k, m) or None  the logged grasp wrenches (not used by the projected fit)
+    wrench : ndarray (k, m) or None  the logged grasp wrenches (the model's force channels; with
+        them ``fit_chain`` uses the full joint-torque equation)
     source : str  the file read
     """
 
@@ -150,9 +151,11 @@ def friction_names(n):
     return tuple(f"{j}.Fv" for j in joints) + tuple(f"{j}.Fc" for j in joints)
 
 
-def projected_regressor(model, q, dq, ddq, tau, coulomb=None, chunk=500):
+def projected_regressor(model, q, dq, ddq, tau, coulomb=None, wrench=None, chunk=500):
     """(A, y, equation): [TᵀW, Tᵀdiag(q̇), Tᵀdiag(coulomb)] (the friction columns where ``coulomb``
-    is given) and Tᵀτ stacked over the samples, and each row's equation index (0..n−1).
+    is given) and Tᵀτ stacked over the samples, and each row's equation index (0..n−1); with the
+    grasp wrenches ``wrench`` (k, n_task, the model's force channels) the full joint-torque
+    equation instead: [W, diag(q̇), diag(coulomb)] and τ − Bᵀf, equations 0..2n−1.
 
     q, dq : (k, 2n) both arms (W is evaluated at arm a's; friction takes both arms' rates);
     ddq : (k, n) or (k, 2n) (arm a's used);  tau : (k, 2n);  coulomb : (k, 2n) the Coulomb
@@ -164,12 +167,20 @@ def projected_regressor(model, q, dq, ddq, tau, coulomb=None, chunk=500):
         sl = slice(s, s + chunk)
         qa, dqa, ddqa = q[sl, :n], dq[sl, :n], ddq[sl, :n]
         W = model.regressor(qa, dqa, dqa, ddqa)
-        Tt = np.transpose(model.terms(qa, dqa)["T"], (0, 2, 1))
-        columns = [Tt @ W]
+        terms = model.terms(qa, dqa)
+        if wrench is None:
+            P, rhs = np.transpose(terms["T"], (0, 2, 1)), tau[sl]
+        elif wrench.shape[1] != terms["B"].shape[1]:
+            raise ValueError(f"wrench: expected the model's {terms['B'].shape[1]} force channels per sample, got "
+                             f"{wrench.shape[1]}")
+        else:
+            P = np.broadcast_to(np.eye(2 * n), (len(qa), 2 * n, 2 * n))
+            rhs = tau[sl] - np.einsum("kji,kj->ki", terms["B"], wrench[sl])
+        columns = [P @ W]
         if coulomb is not None:
-            columns += [Tt * dq[sl, None, :], Tt * coulomb[sl, None, :]]
+            columns += [P * dq[sl, None, :], P * coulomb[sl, None, :]]
         blocks_a.append(np.concatenate(columns, axis=2))
-        blocks_y.append(np.einsum("kij,kj->ki", Tt, tau[sl]))
+        blocks_y.append(np.einsum("kij,kj->ki", P, rhs))
     A = np.concatenate(blocks_a)
     return A.reshape(-1, A.shape[2]), np.concatenate(blocks_y).reshape(-1), np.tile(np.arange(A.shape[1]), len(A))
 
@@ -244,8 +255,9 @@ class ChainFit:
                 "residual_rms": self.residual_rms.tolist()}
 
 
-def _prepared(t, q, tau, cutoff, step, friction):
-    """(times, q, q̇, q̈, τ, coulomb) of the samples kept: ``log_fit.prepare``'s, and where
+def _prepared(t, q, tau, cutoff, step, friction, wrench=None):
+    """(times, q, q̇, q̈, τ, coulomb, wrench) of the samples kept: ``log_fit.prepare``'s (the
+    wrench, if given, prepared as τ is), and where
     ``friction`` the Coulomb sign smooth_sign(q̇) at the full rate low-passed like τ before
     decimation (the logged τ holds the sign's steps filtered; the sign of the filtered q̇ does not)."""
     qs, dqs, ddqs, taus = log_fit.prepare(t, q, tau, cutoff, step)
@@ -255,7 +267,9 @@ def _prepared(t, q, tau, cutoff, step, friction):
     if friction:
         dq = np.gradient(log_fit.lowpass(h, cutoff, q), h, axis=0)
         coulomb = log_fit.lowpass(h, cutoff, smooth_sign(dq))[keep]
-    return np.asarray(t, dtype=float)[keep], qs, dqs, ddqs, taus, coulomb
+    if wrench is not None:
+        wrench = log_fit.prepare(t, q, wrench, cutoff, step)[3]
+    return np.asarray(t, dtype=float)[keep], qs, dqs, ddqs, taus, coulomb, wrench
 
 
 def _bodies(names):
@@ -269,9 +283,11 @@ def _bodies(names):
     return out
 
 
-def fit_chain(model, t, q, tau, friction=False, cutoff=CUTOFF_HZ, step=10, consistent=True):
+def fit_chain(model, t, q, tau, friction=False, cutoff=CUTOFF_HZ, step=10, consistent=True, wrench=None):
     """The closed chain's base parameters (and friction) from a log of both arms' q (k, 2n) and τ
-    (k, 2n) (module docstring), with the physically consistent full Θ beside them.
+    (k, 2n) (module docstring), with the physically consistent full Θ beside them; with the logged
+    grasp wrenches ``wrench`` (k, n_task) the full joint-torque equation τ − Bᵀf = WΘ + τ_f instead
+    of the projected one (2n equations per sample: more of Θ shown).
 
     Returns
     -------
@@ -289,8 +305,13 @@ def fit_chain(model, t, q, tau, friction=False, cutoff=CUTOFF_HZ, step=10, consi
                          f"{tau.shape}")
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(tau))):
         raise ValueError("q, tau: expected finite entries (a log with NaN or inf)")
-    _, qs, dqs, ddqs, taus, coulomb = _prepared(t, q, tau, cutoff, step, friction)
-    A, y, equation = projected_regressor(model, qs, dqs, ddqs, taus, coulomb)
+    if wrench is not None:
+        wrench = np.asarray(wrench, dtype=float)
+        if wrench.ndim != 2 or wrench.shape[0] != len(q) or not np.all(np.isfinite(wrench)):
+            raise ValueError(f"wrench: expected finite grasp wrenches, one row per sample of q, got shape "
+                             f"{wrench.shape}")
+    _, qs, dqs, ddqs, taus, coulomb, wrench = _prepared(t, q, tau, cutoff, step, friction, wrench)
+    A, y, equation = projected_regressor(model, qs, dqs, ddqs, taus, coulomb, wrench)
     names = tuple(model.theta_names) + (friction_names(n) if friction else ())
     independent, dependent, K, _ = identify.regroup(A, LOG_RANK_RTOL, normalise=True)
     if len(independent) == 0:
@@ -357,7 +378,7 @@ def validate_chain(model, fit, t, q, tau, cutoff=CUTOFF_HZ, step=10, which="beta
     if which not in ("beta", "consistent"):
         raise ValueError(f"which: expected 'beta' or 'consistent', got {which!r}")
     q, tau = np.asarray(q, dtype=float), np.asarray(tau, dtype=float)
-    times, qs, dqs, ddqs, taus, coulomb = _prepared(t, q, tau, cutoff, step, fit.friction)
+    times, qs, dqs, ddqs, taus, coulomb, _ = _prepared(t, q, tau, cutoff, step, fit.friction)
     A, y, _ = projected_regressor(model, qs, dqs, ddqs, taus, coulomb)
     if A.shape[1] != len(fit.names):
         raise ValueError(f"fit: {len(fit.names)} columns, the log's regressor {A.shape[1]}: another model")

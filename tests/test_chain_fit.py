@@ -49,6 +49,26 @@ def test_a_clean_log_without_friction_gives_the_base_parameters(logged):
     assert np.all(np.abs(z) <= 5.0), np.max(np.abs(z))
 
 
+def test_logged_grasp_wrenches_give_the_full_equation(logged):
+    # the full joint-torque equation τ − Bᵀf = WΘ with the run's logged wrenches (its internal-force
+    # channels, the model's B): 2n equations per sample show the dynamics' whole base, the 72 of
+    # pycoop.identify, where the projected equation shows 62. No friction; 0.5 % noise on τ and on
+    # f (of each channel's RMS), 18-bit encoders: measured within 11.6 σ, RMS 3.6 σ (the residual
+    # is 1e-3 N m of filter bias beside the noise, correlated in time, so σ underestimates: on the
+    # clean log the same fit is within 37 σ, 1e-5 of the torques' RMS)
+    model, run, q, _, _ = logged
+    rng = np.random.default_rng(7)
+    tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
+    f = run.f + 0.005 * np.sqrt(np.mean(run.f ** 2, axis=0)) * rng.normal(size=run.f.shape)
+    fit = chain_fit.fit_chain(model, run.t, q, tau, consistent=False, wrench=f)
+    assert fit.rank == identify.base_parameters(model).rank == 72
+    z = (fit.beta - fit.values(model.theta())) / fit.sigma
+    assert np.all(np.abs(z) <= 15.0), np.max(np.abs(z))
+    assert np.sqrt(np.mean(z ** 2)) <= 5.0
+    with pytest.raises(ValueError, match="wrench: expected the model's 6 force channels per sample, got 5"):
+        chain_fit.fit_chain(model, run.t, q, tau, consistent=False, wrench=f[:, :5])
+
+
 def test_noisy_log_with_friction(logged):
     # measured: base parameters within 8.9 σ (RMS 3.0 σ); friction: Fv within 8.1 %, Fc within 1.0 %
     # of the truth; the consistent estimate's β within 7.5 σ, every body's pseudo-inertia positive

@@ -96,7 +96,8 @@ def _log(args, scenario):
     arms = None
     if args.arms:
         arms = chain_fit.fit_chain(model, t, log.q, tau, friction=args.friction, cutoff=args.cutoff,
-                                    consistent=False).as_dict()
+                                    consistent=False, wrench=log.wrench).as_dict()
+        arms["equation"] = "projected (T^T tau)" if log.wrench is None else "full (tau - B^T f, logged wrenches)"
     mass, com, inertia = fit.physical()
     s_mass, s_com, s_inertia = fit.physical_sigma()
     c_mass, c_com, c_inertia = fit.physical("consistent")
@@ -119,8 +120,8 @@ def _log(args, scenario):
     print(f"  physically consistent: mass {c_mass:.6g} kg, com {vec(c_com)} m, inertia {vec(c_inertia)} kg m²")
     print(f"  residual RMS of the projected torques per joint: {vec(fit.residual_rms)} N m")
     if arms is not None:
-        print(f"the whole chain: {arms['rank']} base parameters of {arms['parameters']} shown by the log "
-              "(value ± σ):")
+        print(f"the whole chain: {arms['rank']} base parameters of {arms['parameters']} shown by the log, "
+              f"{arms['equation']} equation (value ± σ):")
         for entry in arms["base_parameters"]:
             print(f"  {entry['name']} = {entry['value']:.6g} ± {entry['sigma']:.2g}")
         for joint, f in arms["friction"].items():
