@@ -37,7 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "PLANAR_OBJECT_NAMES", "ObjectFit", "object_columns",
-           "object_regressor", "prepare", "fit_object", "validate", "projected_torques", "load_trajectory"]
+           "object_regressor", "prepare", "fit_object", "validate", "projected_torques", "load_trajectory",
+           "sample_period", "lowpass", "kept", "weighted_least_squares", "from_log_cholesky", "to_log_cholesky"]
 
 #: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
 #: the 3rd, with their ramp) and well below the control rate
@@ -143,32 +144,45 @@ def prepare(t, q, tau, cutoff=CUTOFF_HZ, step=10):
         naming the argument: a non-uniform or too short ``t``, shapes that do not match, a cut-off
         at or above the Nyquist frequency.
     """
-    from scipy.signal import butter, filtfilt
     t, q, tau = (np.asarray(v, dtype=float) for v in (t, q, tau))
     if t.ndim != 1 or len(t) < 20 or q.shape[0] != len(t) or tau.shape[0] != len(t):
         raise ValueError(f"t, q, tau: expected ≥ 20 samples of each with one row per instant, got shapes "
                          f"{t.shape}, {q.shape}, {tau.shape}")
+    h = sample_period(t, cutoff)
+    held = np.vstack([tau[:1], 0.5 * (tau[:-1] + tau[1:])])
+    qf, tauf = lowpass(h, cutoff, q), lowpass(h, cutoff, held)
+    dq = np.gradient(qf, h, axis=0)
+    ddq = np.gradient(dq, h, axis=0)
+    keep = kept(len(t), h, cutoff, step)
+    return qf[keep], dq[keep], ddq[keep], tauf[keep]
+
+
+def sample_period(t, cutoff):
+    """The sample period h (s) of a uniformly sampled ``t``, with ``cutoff`` (Hz) below its Nyquist
+    frequency; ``ValueError`` naming ``t`` or ``cutoff`` otherwise."""
     h = float(np.median(np.diff(t)))
     if not h > 0 or np.max(np.abs(np.diff(t) - h)) > 1e-6 * h:
         raise ValueError("t: expected uniform sampling (a fixed control period)")
     if not 0 < cutoff < 0.5 / h:
         raise ValueError(f"cutoff: expected between 0 and the Nyquist frequency {0.5 / h:g} Hz, got {cutoff!r}")
+    return h
+
+
+def lowpass(h, cutoff, x):
+    """x (k, …) low-passed along its first axis at ``cutoff`` Hz, zero phase (step 1)."""
+    from scipy.signal import butter, filtfilt
     b, a = butter(4, cutoff * 2 * h)
-    held = np.vstack([tau[:1], 0.5 * (tau[:-1] + tau[1:])])
-    qf, tauf = filtfilt(b, a, q, axis=0), filtfilt(b, a, held, axis=0)
-    dq = np.gradient(qf, h, axis=0)
-    ddq = np.gradient(dq, h, axis=0)
-    keep = _kept(len(t), h, cutoff, step)
-    return qf[keep], dq[keep], ddq[keep], tauf[keep]
+    return filtfilt(b, a, x, axis=0)
 
 
-def _kept(count, h, cutoff, step):
-    """Indices of the samples ``prepare`` keeps: every step-th, 3/cutoff s in from both ends."""
+def kept(k, h, cutoff, step):
+    """The indices of the samples kept (step 3) of a log of k samples at period h."""
     margin = int(np.ceil(3.0 / (cutoff * h)))
-    keep = np.arange(margin, count - margin, int(step))
+    keep = np.arange(margin, k - margin, int(step))
     if len(keep) < 2:
-        raise ValueError(f"t: {count} samples leave none after the filter's margins of {margin} at both ends")
+        raise ValueError(f"t: {k} samples leave none after the filter's margins of {margin} at both ends")
     return keep
+
 
 
 def _projected(model, q, dq, ddq, tau, chunk=500):
@@ -194,7 +208,7 @@ def object_regressor(model, q, dq, ddq):
     return _projected(model, q, dq, ddq, np.zeros((len(q), 2 * model.n)))[0]
 
 
-def _weighted(A, y, joint):
+def weighted_least_squares(A, y, joint):
     """Two-step weighted least squares; (θ, its covariance, residual RMS per equation, row weights)."""
     theta = np.linalg.lstsq(A, y, rcond=None)[0]
     r = A @ theta - y
@@ -211,7 +225,7 @@ def _weighted(A, y, joint):
     return theta, covariance, rms, weight
 
 
-def _from_log_cholesky(phi):
+def from_log_cholesky(phi):
     """Θ_o (10) of φ = (α, d₁, d₂, d₃, s₁₂, s₂₃, s₁₃, t₁, t₂, t₃): J = UUᵀ (module docstring)."""
     alpha, d1, d2, d3, s12, s23, s13, t1, t2, t3 = phi
     # the exponents clipped to ±40 (e⁴⁰ ≈ 2e17): a search step far out of range stays finite
@@ -224,7 +238,7 @@ def _from_log_cholesky(phi):
                      inertia[1, 2], inertia[2, 2]])
 
 
-def _to_log_cholesky(theta, floor=1e-9):
+def to_log_cholesky(theta, floor=1e-9):
     """φ of the body nearest Θ_o with a pseudo-inertia ⪰ floor·1 (eigenvalues raised to the floor)."""
     m, h = theta[0], theta[1:4]
     ixx, ixy, iyy, ixz, iyz, izz = theta[4:10]
@@ -266,12 +280,12 @@ def fit_object(model, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     if rank < A.shape[1]:
         raise ValueError(f"{model.scenario.source}: the log shows {rank} of the object's {A.shape[1]} parameters "
                          "(its motion does not excite them all)")
-    theta, covariance, rms, weight = _weighted(A, y, joint)
+    theta, covariance, rms, weight = weighted_least_squares(A, y, joint)
     if len(theta) == len(OBJECT_NAMES):
         Aw, yw = A * weight[:, None], y * weight
-        solution = least_squares(lambda phi: Aw @ _from_log_cholesky(phi) - yw, _to_log_cholesky(theta),
+        solution = least_squares(lambda phi: Aw @ from_log_cholesky(phi) - yw, to_log_cholesky(theta),
                                  method="lm", xtol=1e-14, ftol=1e-14)
-        consistent = _from_log_cholesky(solution.x)
+        consistent = from_log_cholesky(solution.x)
     else:
         consistent = np.maximum(theta, 1e-9 * np.max(np.abs(theta)))
     return ObjectFit(theta, np.sqrt(np.diag(covariance)), covariance, consistent, rms, len(qs))
@@ -303,5 +317,5 @@ def projected_torques(model, theta, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     theta = _object_theta(model, theta)
     A, y, joint = _projected(model, *prepare(t, q, tau, cutoff, step))
     n = joint.max() + 1
-    times = np.asarray(t, dtype=float)[_kept(len(t), float(np.median(np.diff(t))), cutoff, step)]
+    times = np.asarray(t, dtype=float)[kept(len(t), float(np.median(np.diff(t))), cutoff, step)]
     return times, y.reshape(-1, n), (A @ theta).reshape(-1, n)

@@ -26,13 +26,14 @@ LAYERS = (
     ("model", "_pack", "object_pose", "desired_path"),
     # 4 the values a scenario leaves "auto" (starts, gains) and the loop analysis they come from
     ("delay", "motion_loop", "tuning", "placement", "feasibility", "defaults", "loop_check", "identify", "log_fit",
-     "excitation"),
+     "excitation", "chain_fit"),
     # 5 simulation and the controller (the package's own exports sit here)
     ("controller", "diagnose", "simulation", "params_file", "mujoco_plant", "mjcf", "python_loop", "__init__"),
     # 6 sweeps of many runs
     ("sweep",),
     # 7 plots and viewers
-    ("figures", "animation", "delay_plots", "identify_report", "replay", "viewer", "sweep.plots", "work_precision_plot"),
+    ("figures", "animation", "delay_plots", "identify_report", "identify_plots", "replay", "viewer", "sweep.plots",
+     "work_precision_plot"),
     # 8 the command line
     ("cli",),
 )

@@ -5,7 +5,7 @@ mass, COM and inertia from a run's ``trajectory.npz``, the arms' parameters from
 makes the object's parameters identifiable (:mod:`pycoop.excitation`)."""
 import json
 
-from .. import excitation, identify, identify_report, log_fit
+from .. import chain_fit, excitation, identify, identify_report, log_fit
 from ..errors import ScenarioError
 from ..log_fit import CUTOFF_HZ
 from ..model import Model
@@ -45,6 +45,11 @@ def register(sub):
     p.add_argument("--seed", type=int, default=0, help="--base: seed of the random states; --design: of the search (default 0)")
     p.add_argument("--cutoff", type=float, default=CUTOFF_HZ,
                    help=f"LOG: the zero-phase low-pass cut-off, Hz (default {CUTOFF_HZ:g})")
+    p.add_argument("--arms", action="store_true",
+                   help="LOG: identify the arms too: the base parameters of the whole chain the log shows, "
+                        "with their standard deviations (pycoop.chain_fit)")
+    p.add_argument("--friction", action="store_true",
+                   help="LOG, with --arms: viscous and Coulomb friction per joint beside the parameters")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--report", metavar="DIR", help="LOG: write plots of the fit and its residuals (PNG), a table of "
                                                    "the estimates ± σ (Markdown, CSV) and the JSON into DIR")
@@ -131,13 +136,23 @@ def _design(args):
 
 
 def _log(args, scenario):
+    if args.friction and not args.arms:
+        raise ScenarioError("--friction: identifies friction beside the arms' parameters; give --arms too")
     model = Model(scenario)
-    t, q, tau = log_fit.load_trajectory(args.source)
-    if q.shape[1] != model.n or tau.shape[1] != 2 * model.n:
-        raise ValueError(f"{args.source}: q has {q.shape[1]} and tau {tau.shape[1]} columns; {scenario.source} "
+    log = chain_fit.load_log(args.source)
+    t, q, tau = log.t, log.q[:, :model.n], log.tau
+    if log.q.shape[1] != 2 * model.n or tau.shape[1] != 2 * model.n:
+        raise ValueError(f"{args.source}: q has {log.q.shape[1]} and tau {tau.shape[1]} columns; {scenario.source} "
                          f"has {model.n} joints per arm")
     fit = log_fit.fit_object(model, t, q, tau, cutoff=args.cutoff)
+    arms = None
+    if args.arms:
+        arms = chain_fit.fit_chain(model, t, log.q, tau, friction=args.friction, cutoff=args.cutoff,
+                                    consistent=False, wrench=log.wrench).as_dict()
+        arms["equation"] = "projected (T^T tau)" if log.wrench is None else "full (tau - B^T f, logged wrenches)"
     out = identify_report.result(model, fit, args.source, args.cutoff)
+    if arms is not None:
+        out["arms"] = arms
     written = []
     if args.report is not None:
         series = log_fit.projected_torques(model, fit.theta, t, q, tau, cutoff=args.cutoff)
@@ -163,6 +178,14 @@ def _log(args, scenario):
           f"{vec(cons['inertia'])} kg m²")
     print(f"  residual RMS of the projected torques per joint: {vec(out['residual_rms'])} N m")
     print(f"  {out['base_rank']['rank']} base parameters of the closed chain at the identified object (--json)")
+    if arms is not None:
+        print(f"the whole chain: {arms['rank']} base parameters of {arms['parameters']} shown by the log, "
+              f"{arms['equation']} equation (value ± σ):")
+        for entry in arms["base_parameters"]:
+            print(f"  {entry['name']} = {entry['value']:.6g} ± {entry['sigma']:.2g}")
+        for joint, f in arms["friction"].items():
+            print(f"  {joint}: viscous {f['Fv']:.4g} ± {f['sigma_Fv']:.2g} N m s/rad, Coulomb {f['Fc']:.4g} ± "
+                  f"{f['sigma_Fc']:.2g} N m")
     for path in written:
         print(f"  wrote {path}")
     return 0
