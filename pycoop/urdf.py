@@ -36,8 +36,10 @@ inertia, and a physical inertia about its centre of mass: symmetric positive sem
 principal moments satisfying the triangle inequality. Each moving link, with the links fixed to it,
 must carry a positive mass. So a mesh-only link is fine as a fixed frame; a mesh-only *moving*
 link with nothing massive fixed to it is refused for its missing mass (never for its mesh). The
-base link and the links fixed to it do not move and are not modelled; nor are links hanging off
-the chain behind another moving joint (a gripper's fingers, a second arm).
+base link and the links fixed to it do not move and are not modelled. Links hanging off a moving
+link of the chain behind a moving joint that is not the chain's (a gripper's fingers) are locked
+at joint value 0 and merged into that link, as Pinocchio's ``buildReducedModel`` does at its
+neutral configuration; ``ChainLink.locked`` names those joints.
 """
 import io
 import math
@@ -47,13 +49,13 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ScenarioError
-from .limits import MAX_URDF_BYTES
+from .limits import MAX_ARM_JOINTS, MAX_URDF_BYTES
 
 __all__ = ["Chain", "ChainJoint", "ChainLink", "TASK_DIM", "read_chain", "description", "arm_kin",
            "arm_theta", "object_theta", "pose_matrix", "kin_names", "theta_names"]
 
 TASK_DIM = 6
-"""Moving joints per arm = task (wrench) dimension of the spatial model."""
+"""The task (wrench) dimension of the spatial model: the fewest moving joints an arm may have."""
 
 _MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 _FRAME_FIELDS = ("x", "y", "z", "R00", "R01", "R02", "R10", "R11", "R12", "R20", "R21", "R22")
@@ -119,14 +121,17 @@ class ChainLink:
     inertia : ndarray, shape (3, 3)
         Inertia about the link frame's origin in link axes, kg m².
     merged : tuple of str
-        Links attached to this one by fixed joints whose inertials were merged in (massless
-        frames included).
+        Links attached to this one whose inertials were merged in (massless frames included): by
+        fixed joints, or hanging off it behind moving joints that are not the chain's.
+    locked : tuple of str
+        Those moving joints, locked at 0 (a gripper's finger joints).
     """
     name: str
     mass: float
     com: np.ndarray
     inertia: np.ndarray
     merged: tuple
+    locked: tuple = ()
 
     def dynamic_parameters(self):
         """Pinocchio's order: m, m·c (3), Ixx, Ixy, Iyy, Ixz, Iyz, Izz about the link origin.
@@ -352,9 +357,13 @@ class _Reader:
         rotation = origin[:3, :3]
         return mass, origin[:3, 3], rotation @ inertia @ rotation.T
 
-    def merged_link(self, name, joint_name):
-        """The moving link ``name`` with every link attached to it by fixed joints merged in."""
-        mass, first, second, merged = 0.0, np.zeros(3), np.zeros((3, 3)), []
+    def merged_link(self, name, joint_name, chain_joints=frozenset()):
+        """The moving link ``name`` with every link attached to it merged in: links on fixed joints,
+        and links hanging off it behind moving joints that are not the chain's (a gripper's
+        fingers), those joints locked at their neutral position 0 (rad or m), as Pinocchio's
+        ``buildReducedModel`` locks them. ``chain_joints`` names the chain's moving joints: the
+        one below this link leads to the rest of the chain, which is not merged."""
+        mass, first, second, merged, locked = 0.0, np.zeros(3), np.zeros((3, 3)), [], []
         stack, seen = [(name, np.eye(4))], {name}
         while stack:
             link, pose = stack.pop()
@@ -367,14 +376,21 @@ class _Reader:
                 first += m * c
                 second += rotation @ i_local @ rotation.T + m * (c @ c * np.eye(3) - np.outer(c, c))
             for joint in self.child_joints.get(link, ()):
-                if joint.type != "fixed":
+                if joint.name in chain_joints:
                     continue
+                if joint.type != "fixed":
+                    if joint.type not in _MOVING:
+                        self.fail(f"joint {joint.name!r} hangs off the chain at link {link!r} and is "
+                                  f"{joint.type}; expected revolute, continuous, prismatic or fixed joints "
+                                  "there (they are locked at 0 and their links merged)")
+                    locked.append(joint.name)
                 if joint.child not in self.link_map:
                     self.fail(f"joint {joint.name!r} has child link {joint.child!r}, which has no <link>")
                 if joint.child in seen:
-                    self.fail(f"fixed joints below {name!r} reach link {joint.child!r} twice; expected a tree")
+                    self.fail(f"the joints below {name!r} reach link {joint.child!r} twice; expected a tree")
                 seen.add(joint.child)
                 merged.append(joint.child)
+                # at joint value 0 a moving joint's frame is its origin
                 stack.append((joint.child, pose @ self.origin(joint)))
         if not mass > 0:
             carriers = ", ".join(repr(x) for x in [name, *merged])
@@ -382,7 +398,7 @@ class _Reader:
                       f"with mass > 0 on {carriers}; expected a mass > 0 on it or on a link fixed to it")
         second = 0.5 * (second + second.T)
         return ChainLink(name=name, mass=mass, com=_frozen(first / mass), inertia=_frozen(second),
-                         merged=tuple(sorted(merged)))
+                         merged=tuple(sorted(merged)), locked=tuple(sorted(locked)))
 
 
 def _unphysical(inertia):
@@ -397,7 +413,7 @@ def _unphysical(inertia):
     return ""
 
 
-def read_chain(path, base_link, tip_link, where, moving_joints=TASK_DIM):
+def read_chain(path, base_link, tip_link, where, moving_joints=None):
     """Read the serial chain from ``base_link`` to ``tip_link`` of a URDF file.
 
     Parameters
@@ -418,9 +434,9 @@ def read_chain(path, base_link, tip_link, where, moving_joints=TASK_DIM):
     pycoop.errors.ScenarioError
         The file is missing, unreadable or not URDF; a link is not in it; the chain does not
         connect the links; a floating, planar or mimic joint is in the chain; the chain has
-        other than ``moving_joints`` (default ``TASK_DIM``, 6) moving joints; inertial data are missing, massless where a
-        mass is needed, or not physical. The message names the file, the joint or link and what
-        was expected.
+        other than ``moving_joints`` moving joints (None: from ``TASK_DIM`` to ``MAX_ARM_JOINTS``);
+        inertial data are missing, massless where a mass is needed, or not physical. The message
+        names the file, the joint or link and what was expected.
     """
     reader = _Reader(path, where)
     reader.require_link("base_link", base_link)
@@ -428,10 +444,15 @@ def read_chain(path, base_link, tip_link, where, moving_joints=TASK_DIM):
     path_joints = reader.path_joints(base_link, tip_link)
     checked = [(joint, *reader.check_joint(joint)) for joint in path_joints]
     moving = [joint.name for joint, _, axis in checked if axis is not None]
-    if len(moving) != moving_joints:
+    if moving_joints is None:
+        allowed = TASK_DIM <= len(moving) <= MAX_ARM_JOINTS
+        expected = f"from {TASK_DIM} (the task dimension) to {MAX_ARM_JOINTS}"
+    else:
+        allowed, expected = len(moving) == moving_joints, f"{moving_joints}"
+    if not allowed:
         listed = f" ({', '.join(moving)})" if moving else ""
         reader.fail(f"{len(moving)} moving joints between base_link {base_link!r} and tip_link "
-                    f"{tip_link!r}{listed}; expected {moving_joints} (the task dimension)")
+                    f"{tip_link!r}{listed}; expected {expected}")
     joints, links, folded = [], [], np.eye(4)
     for joint, origin, axis in checked:
         folded = folded @ origin
@@ -441,7 +462,7 @@ def read_chain(path, base_link, tip_link, where, moving_joints=TASK_DIM):
         joints.append(ChainJoint(name=joint.name, type=_MOVING[joint.type], axis=_frozen(axis),
                                  origin=_frozen(folded), link=joint.child, lower=lower, upper=upper,
                                  velocity=velocity, effort=effort))
-        links.append(reader.merged_link(joint.child, joint.name))
+        links.append(reader.merged_link(joint.child, joint.name, frozenset(moving)))
         folded = np.eye(4)
     return Chain(urdf=reader.path, base_link=base_link, tip_link=tip_link, joints=tuple(joints),
                  links=tuple(links), tip=_frozen(folded))

@@ -139,3 +139,46 @@ def test_closed_chain_of_packaged_ur5s_equals_example_robot_datas(erd_model):
         a = ref_ours.forward_dynamics(s.q_a, q_b, s.dq_a, s.tau, s.d_t, s.d_o)
         b = ref_erd.forward_dynamics(s.q_a, s.q_b, s.dq_a, s.tau, s.d_t, s.d_o)
         assert max(rel(x, y) for x, y in zip(a, b)) < 1e-9
+
+
+# ---- pycoop/robots/panda.urdf ------------------------------------------------------------------
+
+PANDA = UR5.parent / "panda.urdf"
+PANDA_FRAMES = ("panda_link8", "panda_hand", "panda_hand_tcp", "panda_leftfinger", "panda_rightfinger")
+
+
+def test_panda_file_is_mesh_free_with_seven_revolute_joints_and_two_fingers():
+    root = ET.parse(PANDA).getroot()
+    assert root.find(".//mesh") is None and root.find(".//visual") is None and root.find(".//collision") is None
+    moving = [j for j in root.findall("joint") if j.get("type") != "fixed"]
+    assert [j.get("name") for j in moving] == [f"panda_joint{k}" for k in range(1, 8)] + [
+        "panda_finger_joint1", "panda_finger_joint2"]
+    assert [j.get("type") for j in moving] == ["revolute"] * 7 + ["prismatic"] * 2
+    assert "franka_description" in PANDA.read_text() and "Apache License 2.0" in PANDA.read_text()
+
+
+def test_panda_equals_example_robot_datas():
+    # Expected: example-robot-data 6.0.0's panda.urdf in Pinocchio (fingers included), same q: the
+    # file claims equal kinematics, limits and inertials; 1e-12 relative (the same numbers).
+    from arm_pairs import robots_folder
+    source = robots_folder() / "panda_description" / "urdf" / "panda.urdf"
+    if not source.is_file():
+        pytest.skip(f"{source} is missing")
+    ours, theirs = pin.buildModelFromUrdf(str(PANDA)), pin.buildModelFromUrdf(str(source))
+    assert ours.nq == theirs.nq == 9
+    for key in ("lowerPositionLimit", "upperPositionLimit", "velocityLimit", "effortLimit"):
+        np.testing.assert_array_equal(getattr(ours, key), getattr(theirs, key))
+    for a, b in zip(ours.inertias, theirs.inertias):
+        np.testing.assert_array_equal(a.toDynamicParameters(), b.toDynamicParameters())
+    da, db = ours.createData(), theirs.createData()
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q = pin.randomConfiguration(ours)
+        pin.framesForwardKinematics(ours, da, q)
+        pin.framesForwardKinematics(theirs, db, q)
+        for name in PANDA_FRAMES:
+            assert rel(da.oMf[ours.getFrameId(name)].homogeneous,
+                       db.oMf[theirs.getFrameId(name)].homogeneous) < 1e-12, name
+        assert rel(pin.crba(ours, da, q), pin.crba(theirs, db, q)) < 1e-12
+        v = rng.normal(size=9)
+        assert rel(pin.rnea(ours, da, q, v, 0 * v), pin.rnea(theirs, db, q, v, 0 * v)) < 1e-12

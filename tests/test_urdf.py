@@ -53,11 +53,16 @@ def _pin_axis(pin, model, joint_id, kind):
     return s[:3] if kind == "prismatic" else s[3:]
 
 
-def _check_against_pinocchio(path, base_link, tip_link):
-    pin, model = _pin_model(path)
+def _check_against_pinocchio(path, base_link, tip_link, n_joints=6):
+    """The chain against Pinocchio's model of the file with every joint off the chain locked at
+    its neutral position (``buildReducedModel``: the same merge of the links behind them)."""
+    pin, full = _pin_model(path)
     chain = read_chain(path, base_link, tip_link, WHERE)
+    names = {j.name for j in chain.joints}
+    off_chain = [i for i in range(1, full.njoints) if full.names[i] not in names]
+    model = pin.buildReducedModel(full, off_chain, pin.neutral(full)) if off_chain else full
     base_in_root = model.frames[model.getFrameId(base_link)].placement.homogeneous
-    assert len(chain.joints) == 6
+    assert len(chain.joints) == n_joints
     for k, (joint, link) in enumerate(zip(chain.joints, chain.links)):
         i = model.getJointId(joint.name)
         assert i < model.njoints, joint.name
@@ -92,11 +97,32 @@ def test_fixed_links_merged_as_pinocchio_does():
     assert [j.type for j in chain.joints] == ["revolute", "revolute", "prismatic", "revolute",
                                               "revolute", "revolute"]      # j2 is continuous
     assert [link.merged for link in chain.links] == [(), ("sensor",), ("spacer", "spacer_frame"),
-                                                     (), (), ("flange", "tool0")]
-    # masses from the fixture's <mass> values: the fixed spacer's 0.8 kg sits on link3, the
-    # flange's 0.2 kg on link6; the finger behind its own prismatic joint is not part of the chain
-    np.testing.assert_allclose([link.mass for link in chain.links], [3.0, 2.8, 2.3, 1.2, 0.9, 0.6],
+                                                     (), (), ("finger", "flange", "tool0")]
+    # masses from the fixture's <mass> values: the fixed spacer's 0.8 kg sits on link3; the
+    # flange's 0.2 kg and the 0.05 kg finger, behind its own prismatic joint locked at 0, on link6
+    np.testing.assert_allclose([link.mass for link in chain.links], [3.0, 2.8, 2.3, 1.2, 0.9, 0.65],
                                rtol=1e-15)
+    assert [link.locked for link in chain.links] == [()] * 5 + [("finger_joint",)]
+
+
+def _erd_panda():
+    try:
+        files = importlib.metadata.files("example-robot-data") or []
+    except importlib.metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed")
+    for f in files:
+        if f.name == "panda.urdf" and "panda_description" in f.parts:
+            return Path(f.locate())
+    pytest.skip("example-robot-data has no panda.urdf")
+
+
+@pytest.mark.parametrize("tip_link", ["panda_link8", "panda_hand_tcp"])
+def test_panda_seven_joints_fingers_locked_as_pinocchio_does(tip_link):
+    # Expected: Pinocchio's model of the file with both finger joints locked at 0 (buildReducedModel).
+    chain, _, _ = _check_against_pinocchio(_erd_panda(), "panda_link0", tip_link, n_joints=7)
+    assert chain.links[-1].locked == ("panda_finger_joint1", "panda_finger_joint2")
+    # link 7 carries its own 0.735522 kg, the hand's 0.73 kg and two 0.015 kg fingers (the file's masses)
+    assert chain.links[-1].mass == pytest.approx(0.735522 + 0.73 + 2 * 0.015, rel=1e-15)
 
 
 def _rotation(axis, angle):
@@ -374,13 +400,16 @@ def test_refuses_mimic_joint(tmp_path):
     _refused(path, r"joint 'j5' is a mimic joint \(of 'j4'\); expected independent joints")
 
 
-def test_refuses_seven_or_five_moving_joints(tmp_path):
+def test_seven_joints_read_too_many_or_five_refused(tmp_path, monkeypatch):
     path = _variant(tmp_path, ('<joint name="spacer_joint" type="fixed">',
                                '<joint name="spacer_joint" type="revolute">'))
+    chain = read_chain(path, "base_link", "tool0", WHERE)
+    assert [j.name for j in chain.joints] == ["j1", "j2", "j3", "spacer_joint", "j4", "j5", "j6"]
+    monkeypatch.setattr("pycoop.urdf.MAX_ARM_JOINTS", 6)
     _refused(path, r"7 moving joints between base_link 'base_link' and tip_link 'tool0' "
-             r"\(j1, j2, j3, spacer_joint, j4, j5, j6\); expected 6 \(the task dimension\)")
-    _refused(SIX_DOF, r"5 moving joints .*\(j1, j2, j3, j4, j5\); expected 6", tip_link="link5")
-    _refused(SIX_DOF, r"0 moving joints between base_link 'link6' and tip_link 'tool0'; expected 6",
+             r"\(j1, j2, j3, spacer_joint, j4, j5, j6\); expected from 6 \(the task dimension\) to 6")
+    _refused(SIX_DOF, r"5 moving joints .*\(j1, j2, j3, j4, j5\); expected from 6", tip_link="link5")
+    _refused(SIX_DOF, r"0 moving joints between base_link 'link6' and tip_link 'tool0'; expected from 6",
              base_link="link6")
 
 
@@ -393,11 +422,12 @@ def test_refuses_moving_link_without_mass(tmp_path):
 
 
 def test_massless_moving_link_with_a_massive_fixed_link_is_fine(tmp_path):
-    # link6 without <inertial>: the flange fixed to it still carries its 0.2 kg (COM 0.06 m out)
+    # link6 without <inertial>: the flange fixed to it still carries its 0.2 kg (COM 0.06 m out),
+    # and the finger locked at 0 its 0.05 kg (at (0.06, 0.02, 0)): 0.25 kg at (0.06, 0.004, 0)
     path = _variant(tmp_path, (LINK6_INERTIAL, ""))
     link6 = read_chain(path, "base_link", "tool0", WHERE).links[5]
-    assert link6.mass == 0.2 and link6.merged == ("flange", "tool0")
-    np.testing.assert_allclose(link6.com, [0.06, 0, 0], rtol=0, atol=1e-15)
+    assert link6.mass == 0.25 and link6.merged == ("finger", "flange", "tool0")
+    np.testing.assert_allclose(link6.com, [0.06, 0.004, 0], rtol=0, atol=1e-15)
 
 
 def test_zero_mass_frame_with_zero_inertia_is_fine(tmp_path):
@@ -405,7 +435,8 @@ def test_zero_mass_frame_with_zero_inertia_is_fine(tmp_path):
     path = _variant(tmp_path, ('<mass value="0.4"/>', '<mass value="0"/>'),
                     ('<inertia ixx="0.0003" ixy="0" ixz="0" iyy="0.0002" iyz="0" izz="0.0002"/>',
                      '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'))
-    assert read_chain(path, "base_link", "tool0", WHERE).links[5].mass == 0.2
+    # link6's own 0.4 kg zeroed: the flange's 0.2 kg and the locked finger's 0.05 kg remain
+    assert read_chain(path, "base_link", "tool0", WHERE).links[5].mass == 0.25
 
 
 @pytest.mark.parametrize("edit, match", [

@@ -138,7 +138,8 @@ def build_arms(arms, base_dir, source):
         path = Path(arm["urdf"])
         if not path.is_absolute():
             path = Path(base_dir) / path
-        chain = urdf.read_chain(path, arm["base_link"], arm["tip_link"], f"{source}: arms[{i}]")
+        chain = urdf.read_chain(path, arm["base_link"], arm["tip_link"], f"{source}: arms[{i}]",
+                                moving_joints=urdf.TASK_DIM)
         out.append((UrdfArm(str(path), arm["base_link"], arm["tip_link"], arm["base"], arm["grasp"], arm["start"]),
                     chain))
     return out
