@@ -24,7 +24,7 @@ import numpy as np
 from .errors import ScenarioError
 
 __all__ = ["MAX_TICKS", "MAX_FILE_BYTES", "MAX_NESTING", "MAX_ECHO", "MAX_SWEEP_POINTS", "MAX_KEY_PARTS",
-           "MAX_URDF_BYTES", "MAX_ARM_JOINTS", "SPEED_FACTOR", "FORCE_FACTOR",
+           "MAX_URDF_BYTES", "MAX_ARM_JOINTS", "MAX_ARMS", "SPEED_FACTOR", "FORCE_FACTOR",
            "TORQUE_FACTOR", "TORQUE_ACCELERATION", "URDF_SPEED_FACTOR", "POSITION_MARGIN", "POSITION_BOUND",
            "CLOSURE_BOUND", "PATH_FACTOR", "path_times", "path_speed", "urdf_speeds_known", "force_need",
            "derived_limits", "controller_limits", "tick_count", "check_int", "short_repr"]
@@ -45,6 +45,8 @@ MAX_KEY_PARTS = MAX_NESTING
 MAX_URDF_BYTES = 4 << 20
 #: Most moving joints a spatial arm's URDF chain may have (at least the task dimension, 6).
 MAX_ARM_JOINTS = 10
+#: Most arms a spatial scenario may have (the runtime's PYCOOP_MAX_ARMS)
+MAX_ARMS = 4
 #: planar auto limits: max_speed = SPEED_FACTOR × sim.max_speed, max_force = FORCE_FACTOR × sim.max_force
 #: (a measurement the divergence bound would stop a simulation at is still accepted)
 SPEED_FACTOR = FORCE_FACTOR = 2.0

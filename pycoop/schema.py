@@ -10,9 +10,9 @@ import math
 from dataclasses import dataclass, field, replace
 
 from .errors import ScenarioError
-from .limits import short_repr
+from .limits import MAX_ARM_JOINTS, short_repr
 
-__all__ = ["Scenario", "Link", "Arm", "UrdfArm", "spec", "check_value", "table", "two_arms", "check_control",
+__all__ = ["Scenario", "Link", "Arm", "UrdfArm", "spec", "check_value", "table", "arm_tables", "check_control",
            "check_adapted", "AUTO", "REQUIRED", "EXPERIMENT", "MECHANISM_SECTIONS"]
 
 #: The value of a key left to the mechanism: derived from it (gains, limits, starts, estimates).
@@ -29,6 +29,7 @@ def spec(default, kind, check, doc):
     """One key of a schema.
 
     ``kind``: "vec<N>" (N reals), "gain<N>" (a real or one per force channel; "gain": 3),
+    "joints" (a list of 1 to MAX_ARM_JOINTS reals, one per joint of an arm),
     "real", "int", "str", "names" (list of strings), "path", "text", "limit" (a real or "auto"),
     "limits" (one or up to 12 reals, or "auto"), "reals"; ``check``: "pos" (> 0), "nonneg"
     (>= 0), "sign" (+1 or -1), a tuple of allowed strings ("str"), or None."""
@@ -57,6 +58,10 @@ def check_value(value, spec, where):
         size = int(kind[3:])
         if not isinstance(value, (list, tuple)) or len(value) != size:
             fail(f"a list of {size} numbers")
+        return tuple(real(v) for v in value)
+    if kind == "joints":
+        if not isinstance(value, (list, tuple)) or not 0 < len(value) <= MAX_ARM_JOINTS:
+            fail(f"a list of 1 to {MAX_ARM_JOINTS} numbers (one per joint)")
         return tuple(real(v) for v in value)
     if kind.startswith("gain"):
         size = int(kind[4:] or 3)
@@ -125,12 +130,13 @@ def table(raw, schema, where, source):
     return out
 
 
-def two_arms(raw, source):
-    """The raw [[arms]] list, refused unless it has exactly two entries."""
+def arm_tables(raw, source, most=2):
+    """The raw [[arms]] list, refused unless it has from 2 to ``most`` entries."""
     arms_raw = raw.get("arms")
-    if not isinstance(arms_raw, list) or len(arms_raw) != 2:
+    if not isinstance(arms_raw, list) or not 2 <= len(arms_raw) <= most:
         got = len(arms_raw) if isinstance(arms_raw, list) else 0
-        raise ScenarioError(f"{source}: arms: expected exactly 2 [[arms]] tables, got {got}")
+        expected = "exactly 2" if most == 2 else f"2 to {most}"
+        raise ScenarioError(f"{source}: arms: expected {expected} [[arms]] tables, got {got}")
     return arms_raw
 
 
@@ -179,6 +185,9 @@ class UrdfArm:
     base: tuple
     grasp: tuple
     start: tuple
+    #: the URDF names of its held joints (its redundancy parameters, held at their start values;
+    #: docs/redundancy.md), or "auto"
+    held: object = ()
 
 
 @dataclass(frozen=True)

@@ -52,7 +52,7 @@ from .errors import ScenarioError
 from .limits import MAX_ARM_JOINTS, MAX_URDF_BYTES
 
 __all__ = ["Chain", "ChainJoint", "ChainLink", "TASK_DIM", "read_chain", "description", "arm_kin",
-           "arm_theta", "object_theta", "pose_matrix", "kin_names", "theta_names"]
+           "arm_theta", "object_theta", "pose_matrix", "kin_names", "theta_names", "TAGS"]
 
 TASK_DIM = 6
 """The task (wrench) dimension of the spatial model: the fewest moving joints an arm may have."""
@@ -61,7 +61,8 @@ _MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prism
 _FRAME_FIELDS = ("x", "y", "z", "R00", "R01", "R02", "R10", "R11", "R12", "R20", "R21", "R22")
 _LINK_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 _INERTIA_ATTRS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-_TAGS = ("a", "b")
+#: the arms' tags, in order (arm a carries the object's pose; docs/model-layout.md)
+TAGS = ("a", "b", "c", "d")
 _PHYSICAL_RTOL = 1e-9   # slack of the semi-definite and triangle tests, relative to the largest moment
 
 
@@ -468,13 +469,15 @@ def read_chain(path, base_link, tip_link, where, moving_joints=None):
                  links=tuple(links), tip=_frozen(folded))
 
 
-def description(chains):
+def description(chains, held=None):
     """The structure of the spatial model (docs/model-layout.md), JSON-serialisable.
 
     Parameters
     ----------
-    chains : sequence of two Chain
-        Arm a, then arm b.
+    chains : sequence of 2 to 4 Chain
+        Arm a, then arm b, ...
+    held : sequence of sequences of int, optional
+        Per arm the 0-based indices of its held joints (docs/redundancy.md); default none.
 
     Returns
     -------
@@ -482,13 +485,15 @@ def description(chains):
         ``{"kind": "spatial", "task_dim": 6, "arms": [...]}``; no numbers but the joint axes.
     """
     chains = tuple(chains)
-    if len(chains) != len(_TAGS):
-        raise ValueError(f"chains: expected {len(_TAGS)} chains (arm a, arm b), got {len(chains)}")
+    if not 2 <= len(chains) <= len(TAGS):
+        raise ValueError(f"chains: expected 2 to {len(TAGS)} chains (arm a, arm b, ...), got {len(chains)}")
+    held = [()] * len(chains) if held is None else list(held)
     arms = []
-    for tag, chain in zip(_TAGS, chains):
+    for tag, chain, kept in zip(TAGS, chains, held):
         arms.append({"tag": tag, "urdf": chain.urdf.name,
                      "joints": [{"name": j.name, "type": j.type, "axis": [float(x) for x in j.axis],
-                                 "link": j.link} for j in chain.joints]})
+                                 "link": j.link} for j in chain.joints],
+                     "held": [int(k) for k in kept]})
     return {"kind": "spatial", "task_dim": TASK_DIM, "arms": arms}
 
 
@@ -525,7 +530,7 @@ def _frame_values(transform):
 
 
 def arm_kin(chain, base_pose, grasp_pose):
-    """One arm's block of kin: base, joint1..6, tip and grasp frames, 12 values each.
+    """One arm's block of kin: base, joint1..n, tip and grasp frames, 12 values each.
 
     Parameters
     ----------
@@ -537,9 +542,9 @@ def arm_kin(chain, base_pose, grasp_pose):
 
     Returns
     -------
-    ndarray, shape (108,)
-        9 frames × (x, y, z, R00, R01, ..., R22), rotations row-major, in the order of
-        ``kin_names()`` for one arm (``kin_names()[3:111]`` for arm a).
+    ndarray, shape (12 (n + 3),)
+        n + 3 frames × (x, y, z, R00, R01, ..., R22), rotations row-major, in the order of
+        ``kin_names()`` for one arm (``kin_names()[3:111]`` for a 6-joint arm a).
     """
     frames = [pose_matrix(base_pose, "base"), *(j.origin for j in chain.joints), chain.tip,
               pose_matrix(grasp_pose, "grasp")]
@@ -551,8 +556,8 @@ def arm_theta(chain):
 
     Returns
     -------
-    ndarray, shape (60,)
-        ``link1.{m, mcx, mcy, mcz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz}``, ... ``link6``; kg, kg m, kg m².
+    ndarray, shape (10 n,)
+        ``link1.{m, mcx, mcy, mcz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz}``, ... ``link<n>``; kg, kg m, kg m².
     """
     return np.concatenate([link.dynamic_parameters() for link in chain.links])
 
@@ -601,17 +606,23 @@ def object_theta(mass, inertia, where="object", com=(0.0, 0.0, 0.0)):
     return np.array([m, *(m * c), o[0, 0], o[0, 1], o[1, 1], o[0, 2], o[1, 2], o[2, 2]])
 
 
-def kin_names():
-    """Names of the 219 kin entries, in order (docs/model-layout.md)."""
+def _joint_counts(chains):
+    return [TASK_DIM, TASK_DIM] if chains is None else [len(c.joints) for c in chains]
+
+
+def kin_names(chains=None):
+    """Names of the kin entries, in order (docs/model-layout.md): gravity, then per arm its base,
+    joint frames, tip and grasp (12 each); ``chains`` default: two 6-joint arms (219 names)."""
     names = ["gravity_x", "gravity_y", "gravity_z"]
-    frames = ["base", *(f"joint{k}" for k in range(1, TASK_DIM + 1)), "tip", "grasp"]
-    for tag in _TAGS:
+    for tag, n in zip(TAGS, _joint_counts(chains)):
+        frames = ["base", *(f"joint{k}" for k in range(1, n + 1)), "tip", "grasp"]
         names += [f"{tag}.{frame}.{field}" for frame in frames for field in _FRAME_FIELDS]
     return names
 
 
-def theta_names():
-    """Names of the 130 Θ entries, in order (docs/model-layout.md)."""
-    names = [f"{tag}.link{k}.{field}" for tag in _TAGS for k in range(1, TASK_DIM + 1)
+def theta_names(chains=None):
+    """Names of the Θ entries, in order (docs/model-layout.md): per arm and link its 10 dynamic
+    parameters, then the object's; ``chains`` default: two 6-joint arms (130 names)."""
+    names = [f"{tag}.link{k}.{field}" for tag, n in zip(TAGS, _joint_counts(chains)) for k in range(1, n + 1)
              for field in _LINK_FIELDS]
     return names + [f"object.{field}" for field in _LINK_FIELDS]

@@ -304,8 +304,11 @@ def test_description_is_structure_only():
     b = desc["arms"][1]["joints"]
     assert [j["type"] for j in b] == ["revolute", "revolute", "prismatic", "revolute", "revolute", "revolute"]
     np.testing.assert_allclose(b[3]["axis"], [0, 2 ** -0.5, 2 ** -0.5], rtol=0, atol=2.3e-16)
-    with pytest.raises(ValueError, match=r"chains: expected 2 chains"):
+    with pytest.raises(ValueError, match=r"chains: expected 2 to 4 chains"):
         description([chain_a])
+    with pytest.raises(ValueError, match=r"chains: expected 2 to 4 chains .*got 5"):
+        description([chain_a] * 5)
+    assert [arm["tag"] for arm in description([chain_a] * 4)["arms"]] == ["a", "b", "c", "d"]
 
 
 def test_description_ignores_numbers(tmp_path):

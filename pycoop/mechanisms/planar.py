@@ -16,7 +16,7 @@ from .._library import model_library
 from ..errors import ScenarioError
 from ..limits import short_repr
 from ..schema import (AUTO, EXPERIMENT, REQUIRED, Arm, Link, Scenario, check_control, check_value, spec, table,
-                      two_arms)
+                      arm_tables)
 from ..units import ForceChannel
 from ..urdf_planar import planar_links
 from .base import Mechanism, force_reference
@@ -281,7 +281,7 @@ class Planar(Mechanism):
             raise ScenarioError(f"{source}: missing table [object]")
         obj = table(raw["object"], SCHEMA["object"], "object", source)
         arms = []
-        for i, arm_raw in enumerate(two_arms(raw, source)):
+        for i, arm_raw in enumerate(arm_tables(raw, source)):
             if not isinstance(arm_raw, dict):
                 raise ScenarioError(f"{source}: arms[{i}]: expected a table ([[arms]]), got {short_repr(arm_raw)}")
             arm_raw = dict(arm_raw)

@@ -1,7 +1,9 @@
-"""The spatial kind: two 6-DOF arms from URDF chains carrying one object (docs/spatial.md).
+"""The spatial kind: 2 to 4 serial arms from URDF chains carrying one object (docs/spatial.md).
 
 A scenario is spatial when its ``[[arms]]`` name URDF files (``urdf``, ``base_link``,
-``tip_link``, ``base``, ``grasp``, ``start``) and its ``[world] gravity`` has 3 numbers;
+``tip_link``, ``base``, ``grasp``, ``start``, ``held``) and its ``[world] gravity`` has 3 numbers;
+each arm has 6 or more joints, and an arm with more holds the extra ones (its redundancy
+parameters, ``held``) at their start values (docs/redundancy.md);
 ``[object] inertia`` has 6 (``[ixx, iyy, izz, ixy, ixz, iyz]`` about the COM, object axes). The
 experiment sections have the planar keys with 6 channels per wrench and per arm, and the
 trajectory is the SE(3) path of ``symbolic/spatial_path.py`` (starting at the object's pose at
@@ -23,7 +25,8 @@ import numpy as np
 from .. import _abi, build, model_cache, urdf
 from ..errors import ScenarioError
 from ..generate import CASADI_HINT, description_hash, write_model
-from ..schema import AUTO, EXPERIMENT, REQUIRED, Scenario, UrdfArm, check_control, spec, table, two_arms
+from ..limits import MAX_ARMS
+from ..schema import AUTO, EXPERIMENT, REQUIRED, Scenario, UrdfArm, arm_tables, check_control, spec, table
 from ..units import ForceChannel
 from .base import Mechanism, fill, force_reference
 from .planar import SCHEMA as PLANAR_SCHEMA
@@ -52,8 +55,12 @@ def _schema():
         "tip_link": spec("tool0", "text", None, "the chain ends at this URDF link (the end-effector frame)"),
         "base": spec(REQUIRED, "vec6", None, "pose of base_link in the world: x y z (m) roll pitch yaw (rad)"),
         "grasp": spec(REQUIRED, "vec6", None, "tip frame in the object frame: x y z (m) roll pitch yaw (rad)"),
-        "start": spec(AUTO, "vec6", None, "arm a: the initial joints; arm b: the seed of its closure (rad, m); "
-                    "auto: chosen by inverse kinematics at object.start (pycoop.placement)"),
+        "start": spec(AUTO, "joints", None, "one value per joint: arm a's initial joints, the other arms' seeds "
+                    "of their closure and their held joints' values (rad, m); auto: chosen by inverse kinematics "
+                    "at object.start (pycoop.placement)"),
+        "held": spec(AUTO, "names", None, "an arm with more than 6 joints: the URDF names of its n − 6 held "
+                   "joints (its redundancy parameters, held at their start values); auto: the joints after "
+                   "the second (a 7-joint arm's third, the upper arm's roll of the common 7-joint arms)"),
     }
     schema["object"] = {
         "mass": spec(REQUIRED, "real", "pos", "kg"),
@@ -131,43 +138,88 @@ def is_spatial(raw):
     return not planar and isinstance(arms, list) and any(isinstance(a, dict) and "urdf" in a for a in arms)
 
 
+def held_joints(chain, held, where):
+    """The 0-based indices of an arm's held joints (docs/redundancy.md): the names ``held`` lists,
+    or for "auto" the n − 6 joints after the second; ScenarioError naming ``where`` unless they
+    are n − 6 distinct joints of the chain."""
+    names = [j.name for j in chain.joints]
+    extra = len(names) - urdf.TASK_DIM
+    if held == AUTO:
+        return tuple(range(2, 2 + extra))
+    unknown = [h for h in held if h not in names]
+    if unknown:
+        raise ScenarioError(f"{where}.held: {unknown[0]!r} is not a moving joint of its chain; expected names "
+                            f"from {', '.join(names)}")
+    if len(set(held)) != len(held) or len(held) != extra:
+        raise ScenarioError(f"{where}.held: expected {extra} distinct joint names (the chain has {len(names)} "
+                            f"moving joints, the task needs 6), got {list(held)}")
+    return tuple(sorted(names.index(h) for h in held))
+
+
 def build_arms(arms, base_dir, source):
-    """(UrdfArm, Chain) of each arm: the URDF path resolved against ``base_dir``, the chain read."""
+    """(UrdfArm, Chain) of each arm: the URDF path resolved against ``base_dir``, the chain read, its
+    start (one value per joint) and held joints checked."""
     out = []
     for i, arm in enumerate(arms):
         path = Path(arm["urdf"])
         if not path.is_absolute():
             path = Path(base_dir) / path
-        chain = urdf.read_chain(path, arm["base_link"], arm["tip_link"], f"{source}: arms[{i}]",
-                                moving_joints=urdf.TASK_DIM)
-        out.append((UrdfArm(str(path), arm["base_link"], arm["tip_link"], arm["base"], arm["grasp"], arm["start"]),
-                    chain))
+        where = f"{source}: arms[{i}]"
+        chain = urdf.read_chain(path, arm["base_link"], arm["tip_link"], where)
+        if arm["start"] != AUTO and len(arm["start"]) != len(chain.joints):
+            raise ScenarioError(f"{where}.start: expected {len(chain.joints)} values (one per moving joint of its "
+                                f"chain), got {len(arm['start'])}")
+        held = tuple(chain.joints[k].name for k in held_joints(chain, arm["held"], where))
+        out.append((UrdfArm(str(path), arm["base_link"], arm["tip_link"], arm["base"], arm["grasp"], arm["start"],
+                            held), chain))
     return out
 
 
+def coordinates(scenario):
+    """(q, qc) of the arms' starts: the independent coordinates (arm a's joints, then every other
+    arm's held joints) and the carried ones (every other arm's solved joints), docs/redundancy.md."""
+    held = held_indices(scenario)
+    starts = [np.array(arm.start, dtype=float) for arm in scenario.arms]
+    q = [starts[0]] + [start[list(h)] for start, h in zip(starts[1:], held[1:])]
+    qc = [np.delete(start, list(h)) for start, h in zip(starts[1:], held[1:])]
+    return np.concatenate(q), np.concatenate(qc)
+
+
+def held_indices(scenario):
+    """Per arm the 0-based indices of its held joints."""
+    return [tuple(sorted([j.name for j in chain.joints].index(h) for h in arm.held))
+            for arm, chain in zip(scenario.arms, scenario.chains)]
+
+
 def description(scenario):
-    """The structure of a spatial scenario's model: per arm its joints' types and axes and its URDF
-    chain's joint and tip placements ("origins", folded into the kernels as constants) — what the
-    generated code depends on, and so the cache key (file, joint and link names, the inertial
-    parameters, bases, grasps and gravity are left out: they are kernel inputs)."""
-    full = urdf.description(scenario.chains)
+    """The structure of a spatial scenario's model: per arm its joints' types and axes, its URDF
+    chain's joint and tip placements ("origins", folded into the kernels as constants) and its
+    held joints (where it has any) — what the generated code depends on, and so the cache key
+    (file, joint and link names, the inertial parameters, bases, grasps and gravity are left
+    out: they are kernel inputs)."""
+    full = urdf.description(scenario.chains, held_indices(scenario))
     zero = [0.0] * 6
-    arms = [{"tag": arm["tag"], "joints": [{"type": j["type"], "axis": j["axis"]} for j in arm["joints"]],
-             "origins": [float(v) for v in urdf.arm_kin(chain, zero, zero)[12:96]]}
-            for arm, chain in zip(full["arms"], scenario.chains)]
+    arms = []
+    for arm, chain in zip(full["arms"], scenario.chains):
+        n = len(chain.joints)
+        one = {"tag": arm["tag"], "joints": [{"type": j["type"], "axis": j["axis"]} for j in arm["joints"]],
+               "origins": [float(v) for v in urdf.arm_kin(chain, zero, zero)[12:12 + 12 * (n + 1)]]}
+        if arm["held"]:
+            one["held"] = arm["held"]
+        arms.append(one)
     return {"kind": full["kind"], "task_dim": full["task_dim"], "arms": arms}
 
 
 def pack_kin(scenario):
-    """kin (219): gravity, then per arm base, joint1..6, tip and grasp frames."""
+    """kin: gravity, then per arm its base, joint frames, tip and grasp frames (219 for two 6-joint arms)."""
     blocks = [np.asarray(scenario.gravity, dtype=float)]
     blocks += [urdf.arm_kin(chain, arm.base, arm.grasp) for arm, chain in zip(scenario.arms, scenario.chains)]
     return np.concatenate(blocks)
 
 
 def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, object_com=None):
-    """Θ (130): per arm and link Pinocchio's 10 dynamic parameters (× arm_scale), then the object's
-    about its frame (``urdf.object_theta``)."""
+    """Θ: per arm and link Pinocchio's 10 dynamic parameters (× arm_scale), then the object's about
+    its frame (``urdf.object_theta``); 130 for two 6-joint arms."""
     mass = scenario.object_mass if object_mass is None else object_mass
     inertia = scenario.object_inertia if object_inertia is None else object_inertia
     com = scenario.object_com if object_com is None else object_com
@@ -232,11 +284,11 @@ def _check_starts(object_start, starts, source):
     if object_start != AUTO:
         given = [f"arms[{i}].start" for i, start in enumerate(starts) if start != AUTO]
         if given:
-            raise ScenarioError(f"{source}: object.start chooses both arms' starts; remove {' and '.join(given)} "
+            raise ScenarioError(f"{source}: object.start chooses every arm's start; remove {' and '.join(given)} "
                                 '(or set it to "auto")')
     elif starts[0] == AUTO:
         raise ScenarioError(f'{source}: arms[0].start = "auto" needs the object\'s pose: [object] start = '
-                            "[x, y, z, roll, pitch, yaw] (m, rad), or arms[0].start = [6 joint values]")
+                            "[x, y, z, roll, pitch, yaw] (m, rad), or arms[0].start = [one value per joint]")
 
 
 class Spatial(Mechanism):
@@ -258,7 +310,7 @@ class Spatial(Mechanism):
         obj = sect("object", "object")
         urdf.object_theta(obj["mass"], obj["inertia"], f"{source}: object", obj["com"])
         arms = []
-        for i, arm_raw in enumerate(two_arms(raw, source)):
+        for i, arm_raw in enumerate(arm_tables(raw, source, most=MAX_ARMS)):
             if not isinstance(arm_raw, dict) or "urdf" not in arm_raw:
                 raise ScenarioError(f"{source}: arms[{i}]: expected a URDF arm (urdf, base_link, tip_link, base, "
                                     "grasp, start) like the other arm")
@@ -267,7 +319,7 @@ class Spatial(Mechanism):
         sections = {s: sect(s, s) for s in EXPERIMENT}
         auto_estimates = tuple(k for k, v in sections["estimates"].items() if v == AUTO)
         sections["estimates"] = resolve_estimates(sections["estimates"], obj["mass"], obj["inertia"], obj["com"])
-        check_control(sections["control"], tuple(urdf.theta_names()), source)
+        check_control(sections["control"], tuple(urdf.theta_names(tuple(c for _, c in placed))), source)
         _check_starts(obj["start"], [arm["start"] for arm in arms], source)
         return Scenario(name, source, KIND, world["gravity"], tuple(a for a, _ in placed), obj["mass"],
                         obj["inertia"], sections, tuple(c for _, c in placed), str(base_dir), obj["start"],
@@ -286,7 +338,7 @@ class Spatial(Mechanism):
         return raw
 
     def theta_names(self, scenario):
-        return tuple(urdf.theta_names())
+        return tuple(urdf.theta_names(scenario.chains))
 
     def unresolved(self, scenario):
         return tuple(f"arms[{i}].start" for i, arm in enumerate(scenario.arms) if arm.start == AUTO)
@@ -304,7 +356,8 @@ class Spatial(Mechanism):
         return pack_theta(scenario, object_mass, object_inertia, arm_scale, object_com)
 
     def warm_start(self, scenario, n):
-        return np.array(scenario.arms[1].start, dtype=float)
+        # the carried coordinates: every other arm's solved joints (docs/redundancy.md)
+        return coordinates(scenario)[1]
 
     def object_state(self, out):
         return (out["position"], out["rotation"]), out["twist"]
@@ -313,10 +366,10 @@ class Spatial(Mechanism):
         return reference_struct(scenario, model)
 
     def start_q(self, scenario, model):
-        return np.array(scenario.arms[0].start, dtype=float)
+        return coordinates(scenario)[0]
 
     def closure_start(self, scenario, model):
-        return model.dependent(np.array(scenario.arms[0].start, dtype=float))
+        return model.dependent(coordinates(scenario)[0])
 
     def levers(self, scenario, i):
         # the distances from joint to joint (and to the tip frame) of the URDF chain
