@@ -134,7 +134,7 @@ def test_impossible_placements_are_refused_naming_the_key(spatial_cache, tmp_pat
     with pytest.raises(ScenarioError, match=r'arms\[0\].start = "auto" needs .*\[object\] start'):
         pycoop.load_scenario(str(no_pose))
     both = _scenario_file(tmp_path, drop_starts=False)
-    with pytest.raises(ScenarioError, match=r"object.start chooses both arms' starts; remove arms\[0\].start"):
+    with pytest.raises(ScenarioError, match=r"object.start chooses every arm's start; remove arms\[0\].start"):
         pycoop.load_scenario(str(both))
 
 
