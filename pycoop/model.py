@@ -26,7 +26,8 @@ from .arrays import as_array
 from .errors import NumericalOverflowError, ScenarioError, SingularConfigurationError
 from .scenario import load_scenario
 
-__all__ = ["Model", "Data", "dependent", "closure_residual", "terms", "forward_dynamics",
+__all__ = ["Model", "Data", "dependent", "closure_residual", "terms", "forward_dynamics", "constrained_dynamics",
+           "CLOSURE_TOLERANCE",
            "forward_dynamics_full", "regressor", "object_state", "energy", "desired", "frames", "check_start"]
 
 _NO_DQ = object()
@@ -133,6 +134,11 @@ class Model:
     def forward_dynamics_full(self, q, dq, tau, d=None, d_o=None):
         """dict with ddq, f, F, qc; see ``pycoop.model.forward_dynamics_full``."""
         return forward_dynamics_full(self, self._data(), q, dq, tau, d, d_o)
+
+    def constrained_dynamics(self, q, dq, tau, tolerance=CLOSURE_TOLERANCE):
+        """Every arm's q̈ and the grasp wrenches F (n_arms, 6) at a full-coordinate state; see
+        ``pycoop.model.constrained_dynamics``."""
+        return constrained_dynamics(self, self._data(), q, dq, tau, tolerance)
 
     def regressor(self, q, dq, dqr, ddqr):
         """W (2n×p); see ``pycoop.model.regressor``."""
@@ -356,6 +362,62 @@ def forward_dynamics_full(model, data, q, dq, tau, d=None, d_o=None):
     out["F"] = out["F"].reshape(2, model.n_task)
     out["qc"] = _wrap(out.pop("omega")) if "omega" in out else qc.copy()
     return out
+
+
+#: How far (m, rad; rad/s relative to the largest rate) a full-coordinate state may be off the
+#: closure, or its rates off the closure's derivative, for ``constrained_dynamics``
+CLOSURE_TOLERANCE = 1e-9
+
+
+def constrained_dynamics(model, data, q, dq, tau, tolerance=CLOSURE_TOLERANCE):
+    """The closed chain's forward dynamics in full coordinates (docs/full-coordinates.md).
+
+    Parameters
+    ----------
+    q, dq, tau : (n_joints,)
+        Every arm's joints (rad, m), rates and torques (N m, N), concatenated in arm order (arm
+        a's first; ``Model.n_joints_per_arm`` says how many each). q must close the chain and dq
+        satisfy the closure's derivative, each within ``tolerance``.
+
+    Returns
+    -------
+    ddq : (n_joints,)
+        Every arm's joint accelerations, arm order.
+    F : (n_arms, 6)
+        F[i]: the wrench arm i applies to the object at its grasp point, world axes (force N,
+        moment N m).
+
+    Raises
+    ------
+    ValueError
+        naming the residual, where q is off the closure or dq off its derivative.
+    SingularConfigurationError
+        at a singular configuration of the model's coordinates.
+    """
+    mechanisms.require(model, "newton_closure", "constrained_dynamics (every arm's joints given)")
+    nt, nq = model.n_joints, model.n_coordinates
+    q, dq, tau = (as_array(name, v, (nt,)) for name, v in (("q", q), ("dq", dq), ("tau", tau)))
+    order = np.asarray(model.coordinate_joint)
+    qi, qc, dqi = q[order[:nq]], q[order[nq:]], dq[order[:nq]]
+    what = "constrained_dynamics"
+    residual = _evaluate(model, data, "closure", what, (qi, qc, model.kin), ("q", None))["residual"]
+    worst = float(np.max(np.abs(residual)))
+    if not worst <= tolerance:
+        k = int(np.argmax(np.abs(residual)))
+        raise ValueError(f"{what}: q does not close the chain: the closure residual is {worst:.3g} (m or rad; "
+                         f"arms[{1 + k // model.n_task}]'s tip off its grasp, entry {k}) > the tolerance {tolerance:g}")
+    t = _evaluate(model, data, "terms", what, (qi, qc, dqi, model.kin, model._theta), ("q", None, "dq"))
+    rates = t["T"] @ dqi
+    off = float(np.max(np.abs(dq - rates)))
+    if not off <= tolerance * max(1.0, float(np.max(np.abs(dq)))):
+        j = int(np.argmax(np.abs(dq - rates)))
+        raise ValueError(f"{what}: dq does not satisfy the closure's derivative: joint {j} (arm order) is off "
+                         f"the rate the other joints give it by {off:.3g} > the tolerance {tolerance:g} (relative "
+                         "to the largest rate)")
+    zeros_t, zeros_o = model._zeros[nt], model._zeros[model.n_task]
+    out = _evaluate(model, data, "forward_dynamics", what,
+                    (qi, qc, dqi, tau, zeros_t, zeros_o, model.kin, model._theta), ("q", None, "dq", "tau"))
+    return t["T"] @ out["ddq"] + t["Tdot"] @ dqi, out["F"].reshape(model.n_arms, 6)
 
 
 def regressor(model, data, q, dq, dqr, ddqr):
