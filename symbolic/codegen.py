@@ -156,6 +156,16 @@ def _c_strings(names):
     return ",\n".join(f'    "{n}"' for n in names)
 
 
+def _c_ints(values):
+    return ", ".join(str(int(v)) for v in values)
+
+
+#: The dimensions a model's table and manifest carry (``kernels.dimensions()``,
+#: ``spatial_kernels.dimensions(description)``; docs/model-layout.md).
+DIMENSION_KEYS = ("n_coordinates", "n_carried", "n_joints", "n_arms", "arm_joints", "coordinate_joint",
+                  "n_force", "n_task")
+
+
 def _fixed_kin(dims):
     """(declaration, table entry) of the kin values folded into the kernels (NaN: an input), or
     no declaration and a null pointer when nothing is folded (the planar model)."""
@@ -186,12 +196,16 @@ def _table(name, prefix, digest, functions, dims):
         f"#include \"{prefix}kernels.h\"\n\n"
         f"static const char *const KIN_NAMES[] = {{\n{_c_strings(dims['kin_names'])}\n}};\n"
         f"static const char *const THETA_NAMES[] = {{\n{_c_strings(dims['theta_names'])}\n}};\n"
+        f"static const int ARM_JOINTS[] = {{{_c_ints(dims['arm_joints'])}}};\n"
+        f"static const int COORDINATE_JOINT[] = {{{_c_ints(dims['coordinate_joint'])}}};\n"
         + fixed_declaration + "\n"
         "static const pycoop_model MODEL = {\n"
         f"    PYCOOP_MODEL_ABI_VERSION, \"{name}\", \"{prefix}\",\n"
         f"    \"{digest}\",\n"
         f"    \"{CASADI_VERSION}\",\n"
-        f"    {dims['n_joints']}, {dims['n_task']}, {dims['n_pose']}, {len(dims['kin_names'])}, "
+        f"    {dims['n_coordinates']}, {dims['n_carried']}, {dims['n_joints']}, {dims['n_arms']}, ARM_JOINTS, "
+        f"COORDINATE_JOINT, {dims['n_force']}, {dims['n_task']},\n"
+        f"    {dims['n_pose']}, {len(dims['kin_names'])}, "
         f"{len(dims['theta_names'])}, {dims['n_health']}, {dims['n_desired_health']}, "
         f"{dims['singular_tolerance']!r}, {dims['closure_iterative']}, {dims['revolute_mask']}, {dims['n_path']},\n"
         "    KIN_NAMES, THETA_NAMES,\n"
@@ -206,8 +220,12 @@ def _dims_header(prefix, dims):
     guard = macro + "DIMS_H"
     lines = [f"/* Written by pycoop generate; do not edit. Dimensions of the model {prefix}. */",
              f"#ifndef {guard}", f"#define {guard}", "",
-             f"#define {macro}N_JOINTS {dims['n_joints']} /* joints per arm */",
-             f"#define {macro}N_TASK {dims['n_task']} /* wrench / task dimension */",
+             f"#define {macro}N_COORDINATES {dims['n_coordinates']} /* independent coordinates */",
+             f"#define {macro}N_CARRIED {dims['n_carried']} /* carried coordinates */",
+             f"#define {macro}N_JOINTS {dims['n_joints']} /* joints of all arms */",
+             f"#define {macro}N_ARMS {dims['n_arms']} /* arms */",
+             f"#define {macro}N_FORCE {dims['n_force']} /* internal-wrench channels */",
+             f"#define {macro}N_TASK {dims['n_task']} /* object motion / wrench dimension */",
              f"#define {macro}N_POSE {dims['n_pose']} /* object pose coordinates */",
              f"#define {macro}N_KIN {len(dims['kin_names'])} /* kinematic parameters */",
              f"#define {macro}N_THETA {len(dims['theta_names'])} /* inertial parameters */",
@@ -220,12 +238,9 @@ def spatial_dims(description):
     from . import spatial_kernels
     from .spatial_chain import kin_fixed
     from .spatial_path import PATH_NAMES
-    mask = 0
-    for a, arm in enumerate(description["arms"]):
-        for i, joint in enumerate(arm["joints"]):
-            if joint["type"] == "revolute":
-                mask |= 1 << (a * len(arm["joints"]) + i)
-    return {"n_joints": 6, "n_task": 6, "n_pose": 12, "kin_names": list(spatial_kernels.kin_names()),
+    joints = [joint for arm in description["arms"] for joint in arm["joints"]]   # arm order
+    mask = sum(1 << j for j, joint in enumerate(joints) if joint["type"] == "revolute")
+    return {**spatial_kernels.dimensions(description), "n_pose": 12, "kin_names": list(spatial_kernels.kin_names()),
             "theta_names": list(spatial_kernels.theta_names()), "n_health": 2, "n_desired_health": 1,
             "singular_tolerance": SPATIAL_SINGULAR_TOLERANCE, "closure_iterative": 1, "revolute_mask": mask,
             "n_path": len(PATH_NAMES), "kin_fixed": kin_fixed(description)}
@@ -237,7 +252,7 @@ SPATIAL_SINGULAR_TOLERANCE = 1e-5
 
 def planar_dims():
     """Dimensions and parameter names of the built-in planar model."""
-    return {"n_joints": layout.N_JOINTS, "n_task": layout.N_TASK, "n_pose": layout.N_POSE,
+    return {**kernels.dimensions(), "n_pose": layout.N_POSE,
             "kin_names": list(layout.KIN_NAMES), "theta_names": list(layout.THETA_NAMES),
             "n_health": 3, "n_desired_health": 2, "singular_tolerance": layout.SINGULAR_TOLERANCE,
             "closure_iterative": 0, "revolute_mask": 0b111111, "n_path": 0}
@@ -280,8 +295,7 @@ def render(name=kernels.NAME, prefix=kernels.PREFIX, functions=None, dims=None, 
         "name": name,
         "prefix": prefix,
         "library": "lib" + prefix.rstrip("_"),
-        "n_joints": dims["n_joints"],
-        "n_task": dims["n_task"],
+        **{key: dims[key] for key in DIMENSION_KEYS},
         "n_pose": dims["n_pose"],
         "n_health": dims["n_health"],
         "n_desired_health": dims["n_desired_health"],

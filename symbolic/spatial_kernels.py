@@ -41,7 +41,7 @@ from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vec
                             theta_names,
                             validate_description)
 
-__all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES", "N_FRAME_POINTS"]
+__all__ = ["build", "dimensions", "kin_names", "theta_names", "KERNEL_NAMES", "N_FRAME_POINTS"]
 
 _PREFIX = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)?")
 #: In the slot order of ``pycoop_model.kernels`` (cbuild/include/pycoop_model.h), as the planar
@@ -50,6 +50,18 @@ KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_te
                 "energy", "desired", "plant_rhs", "path", "frames")
 #: Points per arm of the ``frames`` kernel: base, joint 1..6 frame origins, tip.
 N_FRAME_POINTS = 2 + N_JOINTS
+
+
+def dimensions(description):
+    """The dimensions of the model of ``description`` (two arms of N_JOINTS joints each), as the
+    model table and the manifest carry them (docs/model-layout.md): arm a's joints are the
+    independent coordinates, arm b's the carried ones, in arm order."""
+    n = N_JOINTS
+    arms = [len(arm["joints"]) for arm in description["arms"]]
+    if arms != [n, n]:
+        raise ValueError(f"description.arms: expected two arms of {n} moving joints, got {arms}")
+    return {"n_coordinates": n, "n_carried": n, "n_joints": 2 * n, "n_arms": 2, "arm_joints": [n, n],
+            "coordinate_joint": list(range(2 * n)), "n_force": TASK_DIM, "n_task": TASK_DIM}
 
 
 def _function(prefix, name, inputs, outputs):

@@ -62,7 +62,7 @@ int pycoop_bench_kernel(const pycoop_model *m, int slot, const double *const *in
 int pycoop_bench_controller(pycoop_controller *c, const double *q, const double *dq, const double *f,
                             long iterations, double *ns_samples)
 {
-    double tau[2 * PYCOOP_MAX_DOF];
+    double tau[PYCOOP_MAX_JOINTS];
     long i;
     int status;
     if (!c || !q || !dq || !f || !ns_samples || iterations < 1) return PYCOOP_ERR_ARGUMENT;

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { REAL, INT, KIN, THETA, MODEL, LIBRARY, STATE, JOINTS };
+enum { REAL, INT, KIN, THETA, MODEL, LIBRARY, STATE, CARRIED };
 
 typedef struct {
     const char *name;
@@ -19,7 +19,10 @@ typedef struct {
 
 #define CP(member, n, ty) {"controller." #member, offsetof(pycoop_params_file, controller.member), n, ty}
 #define PP(member, n, ty) {"plant." #member, offsetof(pycoop_params_file, plant.member), n, ty}
-#define D PYCOOP_MAX_DOF
+#define C PYCOOP_MAX_COORDINATES /* per independent coordinate */
+#define J PYCOOP_MAX_JOINTS      /* per joint, arm order */
+#define F PYCOOP_MAX_FORCE       /* per internal-wrench channel */
+#define W PYCOOP_MAX_TASK        /* per object wrench entry */
 
 static const field FIELDS[] = {
     {"model", 0, 2, MODEL},
@@ -27,13 +30,13 @@ static const field FIELDS[] = {
     CP(kin, 0, KIN),
     CP(theta0, 0, THETA),
     CP(adaptation_gain, 0, THETA),
-    CP(lambda_p, D, REAL),
+    CP(lambda_p, C, REAL),
     CP(gamma, 1, REAL),
-    CP(kp, D, REAL),
-    CP(ki, D, REAL),
+    CP(kp, F, REAL),
+    CP(ki, F, REAL),
     CP(boundary_layer, 1, REAL),
-    CP(arm_disturbance_bound, D, REAL),
-    CP(object_disturbance_bound, D, REAL),
+    CP(arm_disturbance_bound, J, REAL),
+    CP(object_disturbance_bound, W, REAL),
     CP(period, 1, REAL),
     CP(delay_periods, 1, INT),
     CP(adaptation_sign, 1, INT),
@@ -42,28 +45,28 @@ static const field FIELDS[] = {
     CP(reference.period, 1, REAL),
     CP(reference.orientation, 1, REAL),
     CP(reference.orientation_amplitude, 1, REAL),
-    CP(reference.force_offset, D, REAL),
-    CP(reference.force_amplitude, D, REAL),
+    CP(reference.force_offset, F, REAL),
+    CP(reference.force_amplitude, F, REAL),
     CP(reference.force_period, 1, REAL),
     CP(reference.path, PYCOOP_MAX_PATH, REAL),
     CP(max_speed, 1, REAL),
     CP(max_force, 1, REAL),
-    CP(max_torque, 2 * D, REAL),
-    CP(max_position, 2 * D, REAL),
+    CP(max_torque, J, REAL),
+    CP(max_position, J, REAL),
     CP(max_closure, 1, REAL),
-    CP(q_start, D, REAL),
+    CP(q_start, C, REAL),
     PP(kin, 0, KIN),
     PP(theta, 0, THETA),
-    PP(disturbance.arm_offset, D, REAL),
-    PP(disturbance.arm_amplitude, D, REAL),
-    PP(disturbance.object_offset, D, REAL),
-    PP(disturbance.object_amplitude, D, REAL),
+    PP(disturbance.arm_offset, J, REAL),
+    PP(disturbance.arm_amplitude, J, REAL),
+    PP(disturbance.object_offset, W, REAL),
+    PP(disturbance.object_amplitude, W, REAL),
     PP(disturbance.period, 1, REAL),
     PP(substeps, 1, INT),
     PP(max_speed, 1, REAL),
     PP(max_force, 1, REAL),
     {"x0", offsetof(pycoop_params_file, x0), 0, STATE},
-    {"qc0", offsetof(pycoop_params_file, qc0), 0, JOINTS},
+    {"qc0", offsetof(pycoop_params_file, qc0), 0, CARRIED},
 };
 #define N_FIELDS ((int)(sizeof FIELDS / sizeof FIELDS[0]))
 
@@ -91,8 +94,8 @@ static int field_count(const field *fd, const pycoop_model *m)
     switch (fd->type) {
     case KIN: return m->n_kin;
     case THETA: return m->n_theta;
-    case STATE: return 2 * m->n_joints;
-    case JOINTS: return m->n_joints;
+    case STATE: return 2 * m->n_coordinates;
+    case CARRIED: return m->n_carried;
     default: return fd->count;
     }
 }
@@ -213,7 +216,7 @@ static int read_file(const char *path, const pycoop_model *model, pycoop_params_
             errno = 0;
             if (fd->type == KIN || fd->type == THETA) {
                 (*(double **)((char *)out + fd->offset))[k] = strtod(cursor, &end);
-            } else if (fd->type == REAL || fd->type == STATE || fd->type == JOINTS) {
+            } else if (fd->type == REAL || fd->type == STATE || fd->type == CARRIED) {
                 double v = strtod(cursor, &end);
                 ((double *)((char *)out + fd->offset))[k] = v;
             } else {

@@ -10,12 +10,15 @@
  * pycoop_plant_params (nested: `plant.disturbance.FIELD`), `model` (the model's name and hash,
  * checked against the model the program links), `library` (the size in bytes and SHA-256 of the
  * model library the file was written for, which a program checks before it loads that library:
- * pycoop_params_library), and `x0` for the initial state (q then q̇ of
- * arm a, 2n numbers). Every field must appear exactly once, with exactly as many values as the
+ * pycoop_params_library), `x0` for the initial state (the independent coordinates q then
+ * their rates q̇, 2 n_coordinates numbers) and `qc0` for the carried coordinates at the start
+ * (n_carried). Every field must appear exactly once, with exactly as many values as the
  * field has elements — the model-sized arrays kin (model->n_kin) and theta/theta0/
- * adaptation_gain (model->n_theta); the fixed arrays of pycoop.h (PYCOOP_MAX_DOF per-joint and
- * per-channel values, of which the model uses the first n_joints or n_task; reference.center
- * 2; reference.path PYCOOP_MAX_PATH); scalars 1 — in any order; an unknown name, a repeat, a missing field or a wrong count is
+ * adaptation_gain (model->n_theta); the fixed arrays of pycoop.h whole, at their capacity
+ * (PYCOOP_MAX_COORDINATES per coordinate, PYCOOP_MAX_JOINTS per joint, PYCOOP_MAX_FORCE per
+ * force channel, PYCOOP_MAX_TASK per object wrench entry, of which the model uses the first
+ * n_coordinates, n_joints, n_force or n_task; reference.center 2; reference.path
+ * PYCOOP_MAX_PATH); scalars 1 — in any order; an unknown name, a repeat, a missing field or a wrong count is
  * an error. Reals are read with strtod (write them with 17 significant digits to round-trip
  * exactly); delay_periods, adaptation_sign and substeps are decimal integers. The writer emits
  * the fields in pycoop.h's order:
@@ -28,8 +31,8 @@
  *     controller.period  controller.delay_periods  controller.adaptation_sign
  *     controller.reference.{center radius period orientation orientation_amplitude
  *                           force_offset force_amplitude force_period path}
- *     controller.max_speed  controller.max_force  controller.max_torque (2 PYCOOP_MAX_DOF)
- *     controller.max_position (2 PYCOOP_MAX_DOF)  controller.max_closure  controller.q_start
+ *     controller.max_speed  controller.max_force  controller.max_torque (PYCOOP_MAX_JOINTS)
+ *     controller.max_position (PYCOOP_MAX_JOINTS)  controller.max_closure  controller.q_start
  *     plant.kin  plant.theta
  *     plant.disturbance.{arm_offset arm_amplitude object_offset object_amplitude period}
  *     plant.substeps  plant.max_speed  plant.max_force
@@ -52,8 +55,9 @@
 typedef struct {
     pycoop_controller_params controller; /* .model and .plant.model are the model read for */
     pycoop_plant_params plant;
-    double x0[2 * PYCOOP_MAX_DOF];       /* q (n) then q̇ (n) of arm a */
-    double qc0[PYCOOP_MAX_DOF];          /* arm b's joints at the start (an iterative model's warm start) */
+    double x0[2 * PYCOOP_MAX_COORDINATES]; /* q (n_coordinates) then q̇ (n_coordinates) */
+    double qc0[PYCOOP_MAX_CARRIED];        /* the carried coordinates at the start (an iterative
+                                            * model's warm start) */
     double *storage;                     /* the model-sized arrays, one allocation */
 } pycoop_params_file;
 

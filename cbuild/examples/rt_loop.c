@@ -139,10 +139,11 @@ int main(int argc, char **argv)
     long steps, k, ticks = 0, missed = 0;
     long long period_ns, start, *latency, *wake;
     const pycoop_model *model = pycoop_planar_model();
-    double x[2 * PYCOOP_MAX_DOF], q[2 * PYCOOP_MAX_DOF], dq[2 * PYCOOP_MAX_DOF], f[PYCOOP_MAX_DOF];
-    double tau[2 * PYCOOP_MAX_DOF], e_p[PYCOOP_MAX_DOF], e_f[PYCOOP_MAX_DOF];
+    double x[2 * PYCOOP_MAX_COORDINATES], qc[PYCOOP_MAX_CARRIED], dqc[PYCOOP_MAX_CARRIED];
+    double q[PYCOOP_MAX_JOINTS], dq[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_FORCE], tau[PYCOOP_MAX_JOINTS];
+    double e_p[PYCOOP_MAX_COORDINATES], e_f[PYCOOP_MAX_FORCE];
     static double *memory; /* static: reachable until exit, like pf */
-    int n, nt;
+    int n, nc, nj, nt;
     double ep_late = 0.0, ef_late = 0.0, t_end, t = 0.0;
     long long t_begin, t_finish;
 
@@ -213,7 +214,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "pycoop_rt_loop: %s\n", pycoop_status_message(status));
         return 2;
     }
-    n = model->n_joints, nt = model->n_task;
+    n = model->n_coordinates, nc = model->n_carried, nj = model->n_joints, nt = model->n_force;
     if (pycoop_params_read(path, model, &pf, err, sizeof err)) {
         char prefix[128], ignored[256];
         fprintf(stderr, "pycoop_rt_loop: %s\n", err);
@@ -294,7 +295,7 @@ int main(int argc, char **argv)
 
     /* ---- the loop: no allocation, no I/O ---- */
     memcpy(x, pf.x0, (size_t)(2 * n) * sizeof(double));
-    memcpy(q + n, pf.qc0, (size_t)n * sizeof(double));   /* arm b: the closure's warm start */
+    memcpy(qc, pf.qc0, (size_t)nc * sizeof(double));   /* the carried coordinates: the closure's warm start */
     memset(tau, 0, sizeof tau);
     t_begin = now_ns();
     start = t_begin + period_ns; /* first deadline one period ahead */
@@ -310,14 +311,15 @@ int main(int argc, char **argv)
             wake[k] = woke - deadline;
             if (woke > deadline + period_ns) ++missed;
         }
-        /* measure: f(t_k^-) under the previous torque; arm b from the closure */
-        if ((status = pycoop_plant_eval(&pf.plant, t, x, tau, 0, f, 0, q + n, dq + n))) {
+        /* measure: f(t_k^-) under the previous torque; the carried coordinates from the closure */
+        if ((status = pycoop_plant_eval(&pf.plant, t, x, tau, 0, f, 0, qc, dqc))) {
             where = "pycoop_plant_eval";
             break;
         }
-        memcpy(q, x, (size_t)n * sizeof(double));
-        memcpy(dq, x + n, (size_t)n * sizeof(double));
-        if (max_abs(dq, 2 * n) > pf.plant.max_speed || max_abs(f, nt) > pf.plant.max_force) {
+        /* every joint in arm order, as a robot's encoders give them */
+        for (i = 0; i < n; ++i) q[model->coordinate_joint[i]] = x[i], dq[model->coordinate_joint[i]] = x[n + i];
+        for (i = 0; i < nc; ++i) q[model->coordinate_joint[n + i]] = qc[i], dq[model->coordinate_joint[n + i]] = dqc[i];
+        if (max_abs(dq, nj) > pf.plant.max_speed || max_abs(f, nt) > pf.plant.max_force) {
             status = PYCOOP_ERR_BOUND;
             where = max_abs(f, nt) > pf.plant.max_force ? "plant (|f| > max_force)" : "plant (|dq| > max_speed)";
             break;
@@ -334,8 +336,8 @@ int main(int argc, char **argv)
             if (max_abs(e_f, nt) > ef_late) ef_late = max_abs(e_f, nt);
         }
         if (k == steps) break;
-        /* q + n: arm b's joints, the carried warm start of an iterative model's closure */
-        if ((status = pycoop_plant_advance(&pf.plant, t, h, tau, x, q + n))) {
+        /* qc: the carried warm start of an iterative model's closure */
+        if ((status = pycoop_plant_advance(&pf.plant, t, h, tau, x, qc))) {
             where = "pycoop_plant_advance";
             break;
         }

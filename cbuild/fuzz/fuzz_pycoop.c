@@ -39,7 +39,7 @@
 PYCOOP_EXPORT const pycoop_model *pycoop_planar_model(void);
 
 static pycoop_params_file base;        /* the scenario's parameters */
-static double base_q[2 * PYCOOP_MAX_DOF], base_dq[2 * PYCOOP_MAX_DOF], base_f[PYCOOP_MAX_DOF];
+static double base_q[PYCOOP_MAX_JOINTS], base_dq[PYCOOP_MAX_JOINTS], base_f[PYCOOP_MAX_JOINTS];
 static int ready;
 static unsigned long long calls;       /* calls into the runtime, reported by the standalone driver */
 static unsigned long long steps_ok, steps_refused, saturated_steps, reads_ok;
@@ -145,7 +145,7 @@ static void measurement(input *in, double *q, double *dq, double *f, int n2, int
 static void fuzz_controller(input *in)
 {
     const pycoop_model *m = base.controller.model;
-    const int n2 = 2 * m->n_joints, nt = m->n_task;
+    const int n2 = 2 * m->n_coordinates, nt = m->n_force;
     pycoop_controller_params p = base.controller;
     double kin[256], theta0[256], gain[256], memory[1024], memory_saved[1024];
     char message[96];
@@ -165,8 +165,8 @@ static void fuzz_controller(input *in)
     if (status) return;
     steps = 1 + (int)(take(in) % 24);
     for (k = 0; k < steps && !empty(in); ++k) {
-        double q[2 * PYCOOP_MAX_DOF], dq[2 * PYCOOP_MAX_DOF], f[PYCOOP_MAX_DOF], tau[2 * PYCOOP_MAX_DOF],
-            tau_before[2 * PYCOOP_MAX_DOF];
+        double q[PYCOOP_MAX_JOINTS], dq[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS],
+            tau_before[PYCOOP_MAX_JOINTS];
         const unsigned op = take(in) % 32;
         const double t = (op == 31) ? mutate(in, 0.001 * k) : 0.001 * (double)controller.tick;
         int i;
@@ -194,7 +194,7 @@ static void fuzz_controller(input *in)
             CHECK(memcmp(tau, tau_before, (size_t)n2 * sizeof(double)) == 0);
         }
         {
-            double e_p[PYCOOP_MAX_DOF], th[256];
+            double e_p[PYCOOP_MAX_JOINTS], th[256];
             status = pycoop_controller_errors(&controller, e_p, 0, 0); ++calls;
             CHECK(known_status(status));
             status = pycoop_controller_estimates(&controller, th); ++calls;
@@ -228,9 +228,9 @@ static void mutate_plant(input *in, pycoop_plant_params *p, double *kin, double 
 static void fuzz_plant(input *in, int advance)
 {
     const pycoop_model *m = base.plant.model;
-    const int n = m->n_joints, nt = m->n_task;
+    const int n = m->n_coordinates, nt = m->n_force;
     pycoop_plant_params p = base.plant;
-    double kin[256], theta[256], x[2 * PYCOOP_MAX_DOF], x_before[2 * PYCOOP_MAX_DOF], tau[2 * PYCOOP_MAX_DOF];
+    double kin[256], theta[256], x[PYCOOP_MAX_JOINTS], x_before[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS];
     char message[64];
     int status, i, rounds, r;
     memcpy(kin, p.kin, (size_t)m->n_kin * sizeof(double));
@@ -247,7 +247,7 @@ static void fuzz_plant(input *in, int advance)
         for (i = 0; i < 2 * n; ++i) x[i] = mutate(in, base.x0[i]);
         for (i = 0; i < 2 * n; ++i) tau[i] = mutate(in, 5.0);
         if (!advance) {
-            double ddq[PYCOOP_MAX_DOF], f[PYCOOP_MAX_DOF], F[2 * PYCOOP_MAX_DOF], qc[PYCOOP_MAX_DOF], dqc[PYCOOP_MAX_DOF];
+            double ddq[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_JOINTS], F[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_JOINTS], dqc[PYCOOP_MAX_JOINTS];
             status = pycoop_plant_eval(&p, t, x, tau, ddq, f, F, qc, dqc); ++calls;
             CHECK(known_status(status));
             if (status == PYCOOP_OK)
@@ -297,16 +297,16 @@ static void setup(void)
     const char *path = getenv("PYCOOP_FUZZ_PARAMS");
     const pycoop_model *m = pycoop_planar_model();
     char err[512];
-    double tau[2 * PYCOOP_MAX_DOF] = {0};
+    double tau[PYCOOP_MAX_JOINTS] = {0};
     int i;
     if (!path || pycoop_params_read(path, m, &base, err, sizeof err)) {
         fprintf(stderr, "fuzz_pycoop: set PYCOOP_FUZZ_PARAMS to a parameter file (pycoop export-params seed): %s\n",
                 path ? err : "unset");
         exit(2);
     }
-    for (i = 0; i < m->n_joints; ++i) base_q[i] = base.x0[i], base_dq[i] = base.x0[m->n_joints + i];
-    if (pycoop_plant_eval(&base.plant, 0.0, base.x0, tau, 0, base_f, 0, base_q + m->n_joints,
-                          base_dq + m->n_joints)) {
+    for (i = 0; i < m->n_coordinates; ++i) base_q[i] = base.x0[i], base_dq[i] = base.x0[m->n_coordinates + i];
+    if (pycoop_plant_eval(&base.plant, 0.0, base.x0, tau, 0, base_f, 0, base_q + m->n_coordinates,
+                          base_dq + m->n_coordinates)) {
         fprintf(stderr, "fuzz_pycoop: the base state is not valid\n");
         exit(2);
     }

@@ -74,9 +74,9 @@ PYCOOP_EXPORT const pycoop_model *PYCOOP_FUZZ_MODEL(void);
 static pycoop_params_file base;
 static const pycoop_model *model;
 static int n, nt;
-static double good_t[TICKS], good_q[TICKS][2 * PYCOOP_MAX_DOF], good_dq[TICKS][2 * PYCOOP_MAX_DOF];
-static double good_f[TICKS][PYCOOP_MAX_DOF], good_x[TICKS][2 * PYCOOP_MAX_DOF], good_qc[TICKS][PYCOOP_MAX_DOF];
-static double good_tau_before[TICKS][2 * PYCOOP_MAX_DOF];
+static double good_t[TICKS], good_q[TICKS][PYCOOP_MAX_JOINTS], good_dq[TICKS][PYCOOP_MAX_JOINTS];
+static double good_f[TICKS][PYCOOP_MAX_JOINTS], good_x[TICKS][PYCOOP_MAX_JOINTS], good_qc[TICKS][PYCOOP_MAX_JOINTS];
+static double good_tau_before[TICKS][PYCOOP_MAX_JOINTS];
 static unsigned long long calls, episodes, steps_ok, steps_refused, hostile_accepted, skipped, recovered, held;
 static unsigned long long evals_ok, evals_refused, branch_refusals, advances_ok, advances_refused, params_refused;
 static const char *skip = "";
@@ -143,7 +143,7 @@ static int same(const pycoop_controller *a, const double *ma, const pycoop_contr
 
 static void check_accepted(const pycoop_controller *c, const double *tau)
 {
-    double theta[512], e_p[PYCOOP_MAX_DOF], e_v[PYCOOP_MAX_DOF], e_f[PYCOOP_MAX_DOF];
+    double theta[512], e_p[PYCOOP_MAX_JOINTS], e_v[PYCOOP_MAX_JOINTS], e_f[PYCOOP_MAX_JOINTS];
     int i;
     CHECK(finite(tau, 2 * n));
     for (i = 0; i < 2 * n; ++i) CHECK(fabs(tau[i]) <= c->p.max_torque[i]);
@@ -159,8 +159,8 @@ static const char *hostile_step(pycoop_controller *a, double *memory, long size,
 {
     static pycoop_controller saved;
     static double saved_memory[MEMORY];
-    double q[2 * PYCOOP_MAX_DOF], dq[2 * PYCOOP_MAX_DOF], f[PYCOOP_MAX_DOF], tau[2 * PYCOOP_MAX_DOF];
-    double tau_before[2 * PYCOOP_MAX_DOF], t = good_t[k];
+    double q[PYCOOP_MAX_JOINTS], dq[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS];
+    double tau_before[PYCOOP_MAX_JOINTS], t = good_t[k];
     int i, status, mutated_q = 0, mutated_v = 0, mutated_f = 0, mutated_t = 0, struct_edit = 0;
     long tick = a->tick;
     memcpy(q, good_q[k], sizeof q), memcpy(dq, good_dq[k], sizeof dq), memcpy(f, good_f[k], sizeof f);
@@ -216,7 +216,7 @@ static void controller_episode(void)
     const long size = pycoop_controller_memory_size(model);
     const int ticks = pick(16) ? 1 + (int)pick(48) : 1 + (int)pick(TICKS - RECOVERY - 1);
     const double hostile_rate = uniform(0.05, 0.5);
-    double tau_a[2 * PYCOOP_MAX_DOF], tau_b[2 * PYCOOP_MAX_DOF];
+    double tau_a[PYCOOP_MAX_JOINTS], tau_b[PYCOOP_MAX_JOINTS];
     char accepted[8] = "", classes[8];
     double ahead = -INFINITY;   /* the latest time of an accepted hostile step */
     int k, i, s;
@@ -278,7 +278,7 @@ static void controller_episode(void)
     }
     if (accepted[0]) {   /* recovered: back on the fresh controller's IK branch; torques close after q glitches */
         const int torque_judged = strspn(accepted, "qn") == strlen(accepted);
-        double ea[PYCOOP_MAX_DOF], eb[PYCOOP_MAX_DOF];
+        double ea[PYCOOP_MAX_JOINTS], eb[PYCOOP_MAX_JOINTS];
         CHECK(pycoop_controller_errors(&a, ea, 0, 0) == PYCOOP_OK);
         CHECK(pycoop_controller_errors(&b, eb, 0, 0) == PYCOOP_OK);
         calls += 2;
@@ -303,8 +303,8 @@ static void controller_episode(void)
 static void plant_eval_episode(void)
 {
     const int k = (int)pick(TICKS);
-    double x[2 * PYCOOP_MAX_DOF], tau[2 * PYCOOP_MAX_DOF], qc[PYCOOP_MAX_DOF], warm[PYCOOP_MAX_DOF];
-    double ddq[PYCOOP_MAX_DOF], f[PYCOOP_MAX_DOF], F[2 * PYCOOP_MAX_DOF], dqc[PYCOOP_MAX_DOF];
+    double x[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_JOINTS], warm[PYCOOP_MAX_JOINTS];
+    double ddq[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_JOINTS], F[PYCOOP_MAX_JOINTS], dqc[PYCOOP_MAX_JOINTS];
     const int hostile_state = pick(3) == 0;
     int i, status;
     memcpy(x, good_x[k], sizeof x), memcpy(tau, good_tau_before[k], sizeof tau);
@@ -358,8 +358,8 @@ static void plant_eval_episode(void)
 static void plant_advance_episode(void)
 {
     const int k = (int)pick(TICKS);
-    double x[2 * PYCOOP_MAX_DOF], x0[2 * PYCOOP_MAX_DOF], tau[2 * PYCOOP_MAX_DOF], qc[PYCOOP_MAX_DOF];
-    double qc0[PYCOOP_MAX_DOF], t = good_t[k], h = base.controller.period;
+    double x[PYCOOP_MAX_JOINTS], x0[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_JOINTS];
+    double qc0[PYCOOP_MAX_JOINTS], t = good_t[k], h = base.controller.period;
     int i, status;
     memcpy(x, good_x[k], sizeof x), memcpy(tau, good_tau_before[k], sizeof tau), memcpy(qc, good_qc[k], sizeof qc);
     for (i = 0; i < 2 * n; ++i) {
@@ -461,7 +461,7 @@ static void params_episode(void)
     status = pycoop_plant_params_check(&pp, message, sizeof message); ++calls;
     CHECK(known_status(status) && memchr(message, '\0', sizeof message));
     if (status == PYCOOP_OK) {
-        double x[2 * PYCOOP_MAX_DOF], qc[PYCOOP_MAX_DOF], f[PYCOOP_MAX_DOF], tau[2 * PYCOOP_MAX_DOF] = {0};
+        double x[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS] = {0};
         const int k = (int)pick(TICKS);
         check_physical(kin, theta);
         if (pp.substeps > 8) pp.substeps = 8;   /* the bound is checked above; keep the driver fast */
@@ -474,7 +474,7 @@ static void params_episode(void)
     status = pycoop_controller_params_check(&cp, message, sizeof message); ++calls;
     CHECK(known_status(status) && memchr(message, '\0', sizeof message));
     if (status == PYCOOP_OK) {
-        double tau[2 * PYCOOP_MAX_DOF];
+        double tau[PYCOOP_MAX_JOINTS];
         const long size = pycoop_controller_memory_size(model);
         check_physical(kin, theta0);
         CHECK(cp.reference.path[PYCOOP_PATH_PERIOD] > 0);
@@ -493,7 +493,7 @@ static void setup(const char *path)
     static pycoop_controller c;
     static double memory[MEMORY];
     char err[512];
-    double x[2 * PYCOOP_MAX_DOF], qc[PYCOOP_MAX_DOF], tau[2 * PYCOOP_MAX_DOF] = {0}, dqc[PYCOOP_MAX_DOF], h;
+    double x[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS] = {0}, dqc[PYCOOP_MAX_JOINTS], h;
     int k, status;
     long size;
     model = PYCOOP_FUZZ_MODEL();
@@ -501,7 +501,7 @@ static void setup(const char *path)
         fprintf(stderr, "fuzz_spatial: %s\n", err);
         exit(2);
     }
-    n = model->n_joints, nt = model->n_task, h = base.controller.period;
+    n = model->n_coordinates, nt = model->n_force, h = base.controller.period;
     size = pycoop_controller_memory_size(model);
     if (!model->closure_iterative || size <= 0 || size > MEMORY ||
         pycoop_controller_init(&c, &base.controller, memory, size)) {

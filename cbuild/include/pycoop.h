@@ -6,8 +6,11 @@
  * (the built-in planar model: pycoop_planar_model(), in libpycoop_planar). C users include this
  * header, link libpycoop and one or more model libraries, and pass the model to each call.
  *
- * Arrays sized by a model (kin, Θ) are passed by pointer; arrays of per-joint and per-channel
- * values have PYCOOP_MAX_DOF entries, of which the first n_joints or n_task are used.
+ * Arrays sized by a model (kin, Θ) are passed by pointer; the structs' fixed arrays of values per
+ * coordinate, per joint, per force channel or per task entry have the capacity
+ * PYCOOP_MAX_COORDINATES, _JOINTS, _FORCE or _TASK (pycoop_model.h), of which the first
+ * n_coordinates, n_joints, n_force or n_task are used. Joint-space vectors (q and q̇ measured,
+ * τ, disturbances, limits) are in arm order: arm a's joints, then arm b's, ....
  * Matrices are dense, column-major. No function allocates; the caller owns every struct.
  */
 #ifndef PYCOOP_H
@@ -102,9 +105,9 @@ typedef struct {
     S(double, period)                      /* s */                                                       \
     S(double, orientation)                 /* object angle φ_d, rad */                                   \
     S(double, orientation_amplitude)       /* φ_d + a sin(2πt/period), rad */                            \
-    A(double, force_offset, PYCOOP_MAX_DOF) /* f_d = offset + amplitude sin(2πt/force_period), n_task  \
-                                             * used */                                                  \
-    A(double, force_amplitude, PYCOOP_MAX_DOF)                                                           \
+    A(double, force_offset, PYCOOP_MAX_FORCE) /* f_d = offset + amplitude sin(2πt/force_period),     \
+                                               * n_force used */                                        \
+    A(double, force_amplitude, PYCOOP_MAX_FORCE)                                                         \
     S(double, force_period)                /* s */                                                       \
     A(double, path, PYCOOP_MAX_PATH)       /* models with a path kernel: its model->n_path parameters */
 typedef struct {
@@ -120,11 +123,11 @@ typedef struct {
 #define PYCOOP_PATH_HARMONIC 12   /* the first of three */
 
 #define PYCOOP_DISTURBANCE_FIELDS(S, A, M)                                                               \
-    A(double, arm_offset, PYCOOP_MAX_DOF)    /* d_a = d_b = offset + amplitude sin(2πt/period), N m;   \
-                                              * n_joints used */                                        \
-    A(double, arm_amplitude, PYCOOP_MAX_DOF)                                                             \
-    A(double, object_offset, PYCOOP_MAX_DOF) /* d_o, n_task used (N, N m) */                             \
-    A(double, object_amplitude, PYCOOP_MAX_DOF)                                                          \
+    A(double, arm_offset, PYCOOP_MAX_JOINTS) /* d_t = offset + amplitude sin(2πt/period), N m; every  \
+                                              * joint in arm order (n_joints used) */                   \
+    A(double, arm_amplitude, PYCOOP_MAX_JOINTS)                                                          \
+    A(double, object_offset, PYCOOP_MAX_TASK) /* d_o, n_task used (N, N m) */                            \
+    A(double, object_amplitude, PYCOOP_MAX_TASK)                                                         \
     S(double, period)                        /* s */
 typedef struct {
     PYCOOP_DECLARE(PYCOOP_DISTURBANCE_FIELDS)
@@ -136,13 +139,13 @@ typedef struct {
     S(const double *, kin)             /* model->n_kin kinematic parameters (kin_names) */               \
     S(const double *, theta0)          /* model->n_theta: Θ̂(0); entries not adapted keep these */        \
     S(const double *, adaptation_gain) /* model->n_theta: Γ (diagonal); 0 = not adapted */               \
-    A(double, lambda_p, PYCOOP_MAX_DOF) /* Λ_p per joint, 1/s */                                         \
+    A(double, lambda_p, PYCOOP_MAX_COORDINATES) /* Λ_p per independent coordinate, 1/s */                \
     S(double, gamma)                   /* γ, N m s/rad */                                                \
-    A(double, kp, PYCOOP_MAX_DOF)      /* K_p per force channel */                                       \
-    A(double, ki, PYCOOP_MAX_DOF)      /* K_i per force channel, 1/s */                                  \
+    A(double, kp, PYCOOP_MAX_FORCE)    /* K_p per force channel */                                       \
+    A(double, ki, PYCOOP_MAX_FORCE)    /* K_i per force channel, 1/s */                                  \
     S(double, boundary_layer)          /* ε of sat(T e_v/ε), rad/s; <= 0: no robust term */              \
-    A(double, arm_disturbance_bound, PYCOOP_MAX_DOF)    /* δd_t per arm joint, N m */                    \
-    A(double, object_disturbance_bound, PYCOOP_MAX_DOF) /* δd_o per wrench channel */                    \
+    A(double, arm_disturbance_bound, PYCOOP_MAX_JOINTS)  /* δd_t per joint, arm order, N m */            \
+    A(double, object_disturbance_bound, PYCOOP_MAX_TASK) /* δd_o per object wrench entry */              \
     S(double, period)                  /* control period h, s */                                         \
     S(int, delay_periods)              /* force-feedback delay d, periods (0..PYCOOP_MAX_DELAY) */        \
     S(int, adaptation_sign)            /* +1 (correct) or -1 (the paper's eq. 22) */                     \
@@ -150,16 +153,15 @@ typedef struct {
     /* plausibility limits and torque limits (docs/faults.md); all > 0 */                               \
     S(double, max_speed)               /* a measured |q̇_i| above this is refused, rad/s */              \
     S(double, max_force)               /* a measured |f_i| above this is refused (N, N m) */             \
-    A(double, max_torque, 2 * PYCOOP_MAX_DOF)   /* |τ_i| is saturated to this, N m (arm a then b);      \
-                                                 * while saturated the force integral is held          \
-                                                 * (anti-windup) */                                    \
-    A(double, max_position, 2 * PYCOOP_MAX_DOF) /* a measured |q_i| above this is refused, rad (m for   \
-                                                 * a prismatic joint), arm a then b */                 \
-    S(double, max_closure)             /* iterative models: measured arm b off the closure by more than  \
-                                        * this (max |residual|, m and rad) is refused */               \
-    A(double, q_start, PYCOOP_MAX_DOF) /* arm a's joints at the start: the first warm start of an       \
-                                        * iterative model's inverse kinematics, rad (unused by a       \
-                                        * closed-form model) */
+    A(double, max_torque, PYCOOP_MAX_JOINTS)   /* |τ_i| is saturated to this, N m (arm order); while     \
+                                                * saturated the force integral is held (anti-windup) */ \
+    A(double, max_position, PYCOOP_MAX_JOINTS) /* a measured |q_i| above this is refused, rad (m for a   \
+                                                * prismatic joint), arm order */                        \
+    S(double, max_closure)             /* iterative models: measured carried joints off the closure by   \
+                                        * more than this (max |residual|, m and rad) are refused */    \
+    A(double, q_start, PYCOOP_MAX_COORDINATES) /* every independent coordinate at the start: the first  \
+                                        * warm start of an iterative model's inverse kinematics, rad   \
+                                        * (unused by a closed-form model) */
 typedef struct {
     PYCOOP_DECLARE(PYCOOP_CONTROLLER_PARAMS_FIELDS)
 } pycoop_controller_params;
@@ -170,15 +172,15 @@ typedef struct {
     S(double *, theta_hat)             /* model->n_theta, in memory */                                   \
     S(double *, memory)                /* caller-owned, pycoop_controller_memory_size doubles */         \
     S(long, memory_size)                                                                                 \
-    A(double, force_integral, PYCOOP_MAX_DOF) /* Σ h (f_d − f_m) over delayed samples */                 \
-    M(double, f_ring, PYCOOP_MAX_DELAY + 1, PYCOOP_MAX_DOF)  /* measured f, newest at tick % (MAX+1) */  \
-    M(double, fd_ring, PYCOOP_MAX_DELAY + 1, PYCOOP_MAX_DOF) /* f_d at the same ticks */                 \
-    /* last step, for read-out */                                                                       \
-    A(double, q_d, PYCOOP_MAX_DOF) A(double, dq_d, PYCOOP_MAX_DOF)                                       \
-    A(double, e_p, PYCOOP_MAX_DOF) A(double, e_v, PYCOOP_MAX_DOF)                                        \
-    A(double, f_d, PYCOOP_MAX_DOF) A(double, f_c, PYCOOP_MAX_DOF) A(double, e_f, PYCOOP_MAX_DOF)         \
-    A(double, tau, 2 * PYCOOP_MAX_DOF)                                                                   \
-    S(int, saturated)                  /* bit i set: τ_i was saturated at the last step */               \
+    A(double, force_integral, PYCOOP_MAX_FORCE) /* Σ h (f_d − f_m) over delayed samples */               \
+    M(double, f_ring, PYCOOP_MAX_DELAY + 1, PYCOOP_MAX_FORCE)  /* measured f, newest at tick % (MAX+1) */\
+    M(double, fd_ring, PYCOOP_MAX_DELAY + 1, PYCOOP_MAX_FORCE) /* f_d at the same ticks */               \
+    /* last step, for read-out: per independent coordinate, per force channel, per joint */             \
+    A(double, q_d, PYCOOP_MAX_COORDINATES) A(double, dq_d, PYCOOP_MAX_COORDINATES)                       \
+    A(double, e_p, PYCOOP_MAX_COORDINATES) A(double, e_v, PYCOOP_MAX_COORDINATES)                        \
+    A(double, f_d, PYCOOP_MAX_FORCE) A(double, f_c, PYCOOP_MAX_FORCE) A(double, e_f, PYCOOP_MAX_FORCE)   \
+    A(double, tau, PYCOOP_MAX_JOINTS)                                                                    \
+    S(int, saturated)                  /* bit i set: τ_i (arm order) was saturated at the last step */   \
     S(double, t)                       /* time of the last step, s (read when tick > 0) */               \
     S(int, projected)                  /* bit k set (k <= 30; later bodies share bit 30): the last step  \
                                         * projected body k's estimates (bodies in Θ's order) back to   \
@@ -188,7 +190,7 @@ typedef struct {
 } pycoop_controller;
 
 /* Doubles of caller memory a controller of this model needs (kin, Θ̂(0), Γ, Θ̂: n_kin + 3 n_theta;
- * an iterative model's also the last q̈_d and inverse-kinematics solution, 2 PYCOOP_MAX_DOF more);
+ * an iterative model's also the last q̈_d and inverse-kinematics solution, 2 n_coordinates more);
  * < 0 if the model is unusable. */
 PYCOOP_API long pycoop_controller_memory_size(const pycoop_model *model);
 /* PYCOOP_OK if the parameters are usable, else the status and, in message (size bytes, may be
@@ -201,16 +203,17 @@ PYCOOP_API int pycoop_controller_init(pycoop_controller *c, const pycoop_control
                                       double *memory, long memory_size);
 /* Back to Θ̂ = theta0, empty delay line, zero integral, tick 0. */
 PYCOOP_API int pycoop_controller_reset(pycoop_controller *c);
-/* One control tick at time t (s): measured joints q (2n: arm a then b, rad; arm a's are the
- * independent coordinates), rates dq (2n, rad/s), measured internal force f (n_task, object
- * frame). Writes the 2n joint torques tau (N m). Atomic: every input is checked first (finite;
+/* One control tick at time t (s): measured joints q (n_joints, arm order, rad), their rates dq
+ * (n_joints, rad/s), measured internal wrenches f (n_force, object frame); the model's
+ * coordinate_joint picks the independent coordinates, their rates and the carried coordinates
+ * out of them. Writes the n_joints joint torques tau (N m, arm order). Atomic: every input is checked first (finite;
  * else PYCOOP_ERR_MEASUREMENT unless |q_i| <= max_position_i, |dq_i| <= max_speed, |f_i| <=
  * max_force, t after the last step's t by at most PYCOOP_MAX_TICK_GAP periods and, in an
- * iterative model, arm b's q within max_closure of the closure), the configuration's health
- * (both arms' Jacobians, arm b's reach) before any torque is formed (PYCOOP_ERR_SINGULAR); an
+ * iterative model, the carried joints within max_closure of the closure), the configuration's
+ * health (every arm's Jacobian; the planar arm b's reach) before any torque is formed (PYCOOP_ERR_SINGULAR); an
  * iterative model's first step starts its inverse kinematics at q_start and refuses a solution
- * beyond PYCOOP_START_TOLERANCE of it (PYCOOP_ERR_NO_CONVERGENCE); a measured arm b, or an
- * inverse-kinematics solution of arm a, with the tip turned by 180° from its target is
+ * beyond PYCOOP_START_TOLERANCE of it (PYCOOP_ERR_NO_CONVERGENCE); a measured carried arm, or
+ * an inverse-kinematics solution of arm a, with a tip turned by 180° from its target is
  * PYCOOP_ERR_HALF_TURN (PYCOOP_MIN_ALIGNMENT). Unless it returns PYCOOP_OK
  * neither the controller nor tau is changed, so the next valid step works. Torques beyond
  * max_torque are saturated (c->saturated says which); Θ̂ is kept physically consistent: where
@@ -221,14 +224,15 @@ PYCOOP_API int pycoop_controller_reset(pycoop_controller *c);
 PYCOOP_API int pycoop_controller_step(pycoop_controller *c, double t, const double *q,
                                       const double *dq, const double *f, double *tau);
 /* As pycoop_controller_step, with the length of every array checked first (bindings use this):
- * nq = ndq = ntau = 2n and nf = n_task, else PYCOOP_ERR_DIMENSION. */
+ * nq = ndq = ntau = n_joints and nf = n_force, else PYCOOP_ERR_DIMENSION. */
 PYCOOP_API int pycoop_controller_step_checked(pycoop_controller *c, double t, const double *q, int nq,
                                               const double *dq, int ndq, const double *f, int nf,
                                               double *tau, int ntau);
 /* Current estimates Θ̂ (model->n_theta values). */
 PYCOOP_API int pycoop_controller_estimates(const pycoop_controller *c, double *theta_hat);
-/* Errors of the last step: e_p = q_d − q (n, rad), e_v = q̇_r − q̇ (n, rad/s), force error
- * e_f = f_d(t) − f (n_task, the newest measurement, undelayed); any pointer may be NULL. */
+/* Errors of the last step: e_p = q_d − q (n_coordinates, rad), e_v = q̇_r − q̇ (n_coordinates,
+ * rad/s), force error e_f = f_d(t) − f (n_force, the newest measurement, undelayed); any pointer
+ * may be NULL. */
 PYCOOP_API int pycoop_controller_errors(const pycoop_controller *c, double *e_p, double *e_v, double *e_f);
 
 /* ---- the plant: closed-chain forward dynamics with the true parameters ---- */
@@ -247,21 +251,22 @@ typedef struct {
 /* As pycoop_controller_params_check, for the plant: kin, Θ and the disturbance finite,
  * 1 <= substeps <= PYCOOP_MAX_SUBSTEPS, max_speed > 0, max_force > 0. */
 PYCOOP_API int pycoop_plant_params_check(const pycoop_plant_params *p, char *message, size_t size);
-/* Joint accelerations ddq (n), internal force f (n_task), wrenches F (2 n_task), arm b's joints
- * q_c (n) and rates q̇_c (n) at state x = (q, dq) (2n) under torque tau (2n) at time t
+/* Accelerations ddq (n_coordinates), internal wrenches f (n_force), grasp wrenches F (n_arms ×
+ * n_task), the carried coordinates q_c (n_carried) and their rates q̇_c (n_carried) at state
+ * x = (q, dq) (2 n_coordinates) under torque tau (n_joints, arm order) at time t
  * (disturbances from p). Any output may be NULL, except that an iterative model
  * (model->closure_iterative) needs qc: in, the warm start of its closure; out, the solution (kept
  * as it came where the closure residual there is already within PYCOOP_CLOSURE_TOLERANCE);
  * unchanged unless PYCOOP_OK. A solution more than PYCOOP_CLOSURE_MAX_CORRECTION from the warm
- * start (another branch of arm b) is PYCOOP_ERR_BRANCH; q_c on the closure with arm b's tip
- * turned by 180° from its grasp (another root) is PYCOOP_ERR_HALF_TURN.
+ * start (another branch of a carried arm) is PYCOOP_ERR_BRANCH; q_c on the closure with a
+ * carried arm's tip turned by 180° from its grasp (another root) is PYCOOP_ERR_HALF_TURN.
  * Every output is finite on PYCOOP_OK; a non-finite one is PYCOOP_ERR_SINGULAR where the
  * configuration is unhealthy, else PYCOOP_ERR_OVERFLOW. */
 PYCOOP_API int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x,
                                  const double *tau, double *ddq, double *f, double *F, double *qc,
                                  double *dqc);
-/* Advance x = (q, dq) over [t, t + h] with tau held (RK4, p->substeps steps); qc (n): an
- * iterative model's carried arm-b joints, in/out, integrated with x (q̇_c = T₁q̇; the closure is an
+/* Advance x = (q, dq) over [t, t + h] with tau held (RK4, p->substeps steps); qc (n_carried):
+ * an iterative model's carried coordinates, in/out, integrated with x (q̇_c from T; the closure is an
  * invariant of that ODE, kept to RK4's local error) and closed to PYCOOP_CLOSURE_TOLERANCE by the
  * next pycoop_plant_eval; may be NULL otherwise. x and qc are changed only on PYCOOP_OK, and are
  * then finite. */
@@ -272,21 +277,22 @@ PYCOOP_API int pycoop_plant_advance(const pycoop_plant_params *p, double t, doub
 /* Each may be NULL; rows are ticks 0..steps (steps+1 rows). */
 #define PYCOOP_TRACE_FIELDS(S, A, M)                                                                     \
     S(double *, t)         /* (steps+1) s */                                                             \
-    S(double *, q)         /* (steps+1) × 2n: arm a then arm b, rad */                                   \
-    S(double *, dq)        /* (steps+1) × n */                                                           \
-    S(double *, q_d)       /* (steps+1) × n */                                                           \
-    S(double *, dq_d)      /* (steps+1) × n */                                                           \
-    S(double *, f)         /* (steps+1) × n_task internal force f(t_k^-) */                              \
-    S(double *, f_d)       /* (steps+1) × n_task */                                                      \
-    S(double *, tau)       /* (steps+1) × 2n torque applied over [t_k, t_k+1] */                         \
+    S(double *, q)         /* (steps+1) × n_joints: every joint, arm order, rad */                       \
+    S(double *, dq)        /* (steps+1) × n_coordinates */                                               \
+    S(double *, q_d)       /* (steps+1) × n_coordinates */                                               \
+    S(double *, dq_d)      /* (steps+1) × n_coordinates */                                               \
+    S(double *, f)         /* (steps+1) × n_force internal wrenches f(t_k^-) */                          \
+    S(double *, f_d)       /* (steps+1) × n_force */                                                     \
+    S(double *, tau)       /* (steps+1) × n_joints torque applied over [t_k, t_k+1] */                   \
     S(double *, theta_hat) /* (steps+1) × n_theta */                                                     \
     S(double *, closure)   /* (steps+1) max |closure residual| */
 typedef struct {
     PYCOOP_DECLARE(PYCOOP_TRACE_FIELDS)
 } pycoop_trace;
 
-/* Run `steps` control periods from x0 = (q, dq) (2n) at t = 0, with the controller in
- * `workspace` (its memory as for pycoop_controller_init); qc0 (n): arm b's joints near the start,
+/* Run `steps` control periods from x0 = (q, dq) (2 n_coordinates) at t = 0, with the controller
+ * in `workspace` (its memory as for pycoop_controller_init); qc0 (n_carried): the carried
+ * coordinates near the start,
  * the warm start of an iterative model's closure (NULL for a closed-form model). cp->model and
  * pp->model must be the same. On return *done holds the number of periods completed; on a
  * failure the status says why and t[*done] when. */
@@ -301,8 +307,8 @@ PYCOOP_API int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_
 /* A Newton step at most this large (rad, m) is the last one when no residual is asked for. */
 #define PYCOOP_CLOSURE_FINAL_STEP 1e-8
 /* pycoop_closure_follow (the plant's closure: pycoop_plant_eval, pycoop_simulate) refuses with
- * PYCOOP_ERR_BRANCH a solution farther than this from its warm start in some joint of arm b (rad,
- * revolute joints modulo 2π; m): another branch of arm b's inverse kinematics, not the one
+ * PYCOOP_ERR_BRANCH a solution farther than this from its warm start in some carried joint (rad,
+ * revolute joints modulo 2π; m): another branch of a carried arm's inverse kinematics, not the one
  * followed. A carried q_c is off by RK4's local error only, and a tick moves a joint by |q̇| h. */
 #define PYCOOP_CLOSURE_MAX_CORRECTION 0.25
 /* The rotation residual of a tip pose (closure, inverse kinematics) is zero where the tip is
@@ -312,14 +318,15 @@ PYCOOP_API int pycoop_simulate(const pycoop_controller_params *cp, const pycoop_
  * PYCOOP_ERR_HALF_TURN too (near a half turn the residual's Jacobian is singular). */
 #define PYCOOP_MIN_ALIGNMENT 0.0
 
-/* Arm b's joints qc closing the chain at arm a's q: in a closed-form model (closure_iterative =
- * 0) qc is written; in an iterative one, qc holds the warm start and is replaced by the Newton
- * solution (PYCOOP_ERR_NO_CONVERGENCE, qc unchanged in value after failure is not promised;
- * PYCOOP_ERR_HALF_TURN where Newton converged with arm b's tip turned by 180° from its grasp).
- * residual (n_task, may be NULL): the closure residual at the result; iterations (may be NULL). */
+/* The carried coordinates qc (n_carried) closing the chain at the independent coordinates q
+ * (n_coordinates): in a closed-form model (closure_iterative = 0) qc is written; in an iterative
+ * one, qc holds the warm start and is replaced by the Newton solution (PYCOOP_ERR_NO_CONVERGENCE,
+ * qc unchanged in value after failure is not promised; PYCOOP_ERR_HALF_TURN where Newton
+ * converged with a carried arm's tip turned by 180° from its grasp). residual (n_carried, may be
+ * NULL): the closure residual at the result; iterations (may be NULL). */
 PYCOOP_API int pycoop_closure_solve(const pycoop_model *model, const double *kin, const double *q,
                                     double *qc, double *residual, int *iterations);
-/* As pycoop_closure_solve, following the branch of arm b that the warm start qc is on: an
+/* As pycoop_closure_solve, following the branch of the carried arms that the warm start qc is on: an
  * iterative model's solution farther than PYCOOP_CLOSURE_MAX_CORRECTION from qc in some joint is
  * refused with PYCOOP_ERR_BRANCH; qc is changed only on PYCOOP_OK. */
 PYCOOP_API int pycoop_closure_follow(const pycoop_model *model, const double *kin, const double *q,
@@ -336,17 +343,18 @@ PYCOOP_API int pycoop_closure_follow(const pycoop_model *model, const double *ki
  * stride; PYCOOP_ERR_KERNEL if a kernel call fails (the states before it are written). */
 PYCOOP_API int pycoop_kernel_eval_batch(const pycoop_model *m, int slot, long k, const double *const *in,
                                         const long *in_stride, double *const *out, const long *out_stride);
-/* pycoop_closure_follow at k states q (k × n, state-major): state j is warm-started from the
- * solution of state j − 1, the first from warm (n), as k calls in a row would be; qc (k × n) the
- * solutions, residual (k × n_task, may be NULL) their residuals, *done (may be NULL) the states
+/* pycoop_closure_follow at k states q (k × n_coordinates, state-major): state j is warm-started
+ * from the solution of state j − 1, the first from warm (n_carried), as k calls in a row would
+ * be; qc (k × n_carried) the solutions, residual (k × n_carried, may be NULL) their residuals, *done (may be NULL) the states
  * solved. On a failure the status is that of state *done, and the states before it are written. */
 PYCOOP_API int pycoop_closure_solve_batch(const pycoop_model *m, const double *kin, long k, const double *q,
                                           const double *warm, double *qc, double *residual, long *done);
 
 /* ---- the experiment's signals and angle wrapping, for bindings (one implementation) ---- */
-/* The desired object pose, velocity, acceleration (n_pose, n_task, n_task) and internal force
- * f_d (n_task) of reference r at time t (s); any output may be NULL. */
-PYCOOP_API int pycoop_reference_at(const pycoop_reference *r, int n_task, double t, double *pose,
+/* The runtime's planar ellipse: the desired object pose, velocity, acceleration (3 each) and the
+ * internal wrenches f_d (n_force, 1..PYCOOP_MAX_FORCE) of reference r at time t (s); any output
+ * may be NULL. */
+PYCOOP_API int pycoop_reference_at(const pycoop_reference *r, int n_force, double t, double *pose,
                                    double *dpose, double *ddpose, double *fd);
 /* x[i] wrapped to [−π, π] in place (IEEE remainder by 2π), as the controller compares angles. */
 PYCOOP_API int pycoop_wrap_angles(double *x, long n);
@@ -367,7 +375,7 @@ typedef struct {
 
 /* A named constant of this header, for bindings (pycoop_constants). */
 #define PYCOOP_CONSTANT_FIELDS(S, A, M)                                                                  \
-    S(const char *, name)      /* without the PYCOOP_ prefix, e.g. "MAX_DOF" */                          \
+    S(const char *, name)      /* without the PYCOOP_ prefix, e.g. "MAX_JOINTS" */                          \
     S(double, value)                                                                                     \
     S(int, integer)            /* 1: an integer constant (value holds it exactly) */
 typedef struct {
@@ -376,7 +384,8 @@ typedef struct {
 
 /* The constants pycoop_constants() exports: I(NAME) an integer PYCOOP_<NAME>, D(NAME) a real one. */
 #define PYCOOP_CONSTANTS(I, D)                                                                           \
-    I(MODEL_ABI_VERSION) I(MAX_DOF) I(MAX_THETA) I(MAX_PATH) I(MAX_KERNEL_WORK) I(N_KERNELS) I(MAX_DELAY) I(MAX_SUBSTEPS)                \
+    I(MODEL_ABI_VERSION) I(MAX_ARMS) I(MAX_COORDINATES) I(MAX_CARRIED) I(MAX_JOINTS) I(MAX_FORCE)      \
+    I(MAX_TASK) I(MAX_THETA) I(MAX_PATH) I(MAX_KERNEL_WORK) I(N_KERNELS) I(MAX_DELAY) I(MAX_SUBSTEPS)                \
     D(MIN_PERIOD) D(MAX_PERIOD) I(MAX_TICK_GAP) D(START_TOLERANCE) D(MIN_PSEUDO_INERTIA)                 \
     I(PATH_SIZE) I(PATH_RADIUS) I(PATH_PERIOD) I(PATH_HARMONIC)                                          \
     D(CLOSURE_TOLERANCE) I(CLOSURE_MAX_ITERATIONS) D(CLOSURE_FINAL_STEP) D(CLOSURE_MAX_CORRECTION)       \
@@ -393,8 +402,15 @@ PYCOOP_API const char *pycoop_status_message(int status);
 PYCOOP_API const char *pycoop_version(void);
 /* The names of the kernel slots of pycoop_model.kernels, in slot order; *count entries. */
 PYCOOP_API const char *const *pycoop_kernel_slot_names(int *count);
-/* PYCOOP_OK if the runtime can use this model table, else PYCOOP_ERR_MODEL. */
+/* PYCOOP_OK if the runtime can use this model table, else PYCOOP_ERR_MODEL: its ABI version,
+ * its dimensions within the capacities, consistent among themselves (n_coordinates + n_carried =
+ * n_joints = Σ arm_joints, coordinate_joint a permutation of 0..n_joints − 1) and its kernels
+ * those of the contract. */
 PYCOOP_API int pycoop_model_check(const pycoop_model *model);
+/* As pycoop_model_check, with one line in message (size bytes, may be NULL/0) naming the first
+ * field that fails, what it allows and what it holds, e.g. "model.coordinate_joint[2]: expected
+ * each of 0..5 once, got 0 again". */
+PYCOOP_API int pycoop_model_check_message(const pycoop_model *model, char *message, size_t size);
 
 #ifdef __cplusplus
 }

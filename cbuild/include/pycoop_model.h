@@ -21,18 +21,27 @@ extern "C" {
 #endif
 
 /* Raised whenever the layout of pycoop_model or pycoop_kernel, or what a kernel slot takes and
- * gives, changes (5: one contract for every kind, PYCOOP_<SLOT>_OUTPUTS). */
-#define PYCOOP_MODEL_ABI_VERSION 5
+ * gives, changes (6: N arms of any number of joints; coordinates, joints and force channels
+ * sized apart, coordinate_joint). */
+#define PYCOOP_MODEL_ABI_VERSION 6
 
-/* A non-redundant arm has at most six joints, and a wrench at most six components: arrays of
- * per-joint and per-channel values in the runtime's structs have this capacity and use the
- * first n_joints (or n_task) entries. It is a bound of the physics, not of a model. */
-#define PYCOOP_MAX_DOF 6
+/* Capacities of the runtime (docs/model-layout.md): the fixed arrays of its public structs and
+ * of its stack hold this many entries and use a model's first n_coordinates, n_joints, n_force
+ * or n_task of them. A model beyond one is refused (pycoop_model_check). Arms, and joints in
+ * all arms together (n_t, arm order: revolute_mask has one bit per joint); */
+#define PYCOOP_MAX_ARMS 4
+#define PYCOOP_MAX_JOINTS 28
+/* independent coordinates q (n_q) and carried ones qc (n_c = 6 (N − 1) at most); */
+#define PYCOOP_MAX_COORDINATES 16
+#define PYCOOP_MAX_CARRIED (6 * (PYCOOP_MAX_ARMS - 1))
+/* internal-wrench channels (n_force = 6 (N − 1)) and the object's motion / wrench (n_task). */
+#define PYCOOP_MAX_FORCE 18
+#define PYCOOP_MAX_TASK 6
 
 /* Inertial parameters Θ a model may have: ten per rigid body (m, m c, the inertia tensor), for
  * each arm's links and the object. The controller's per-step copies of Θ̂ and Wᵀs have this
  * capacity (no array sized by a model is on the stack). */
-#define PYCOOP_MAX_THETA (10 * (2 * PYCOOP_MAX_DOF + 1))
+#define PYCOOP_MAX_THETA (10 * (PYCOOP_MAX_JOINTS + 1))
 
 /* Capacity of the path parameters of a reference (pycoop_reference.path). */
 #define PYCOOP_MAX_PATH 16
@@ -71,8 +80,8 @@ typedef struct {
  * PYCOOP_<SLOT>_N_OUT their count. A model whose kinematics are in closed form
  * (closure_iterative = 0) appends to the slots of PYCOOP_SOLUTION_OUTPUTS their closed-form
  * solution, at position PYCOOP_<SLOT>_N_OUT, and gives the other outputs at it (a zero Newton
- * step, alignment 1); a model solved by Newton (closure_iterative = 1), which carries arm b's
- * joints through the RK4 steps, appends PYCOOP_CARRIED_OUTPUTS there instead. Outputs after
+ * step, alignment 1); a model solved by Newton (closure_iterative = 1), which integrates
+ * the carried coordinates qc through the RK4 steps, appends PYCOOP_CARRIED_OUTPUTS there instead. Outputs after
  * these are the model's own (the runtime never reads them); object_state's are all a kind's own
  * (the runtime never calls it). */
 #define PYCOOP_CLOSURE_OUTPUTS(X) X(CLOSURE, residual) X(CLOSURE, step) X(CLOSURE, health) X(CLOSURE, alignment)
@@ -94,9 +103,9 @@ typedef struct {
 #define PYCOOP_PLANT_RHS_OUTPUTS(X) X(PLANT_RHS, ddq)
 #define PYCOOP_PATH_OUTPUTS(X) X(PATH, position) X(PATH, rotation) X(PATH, twist) X(PATH, dtwist)
 #define PYCOOP_FRAMES_OUTPUTS(X) X(FRAMES, points)
-/* omega: arm b's joints closing the chain (q_c = Ω(q)); qd: arm a's inverse kinematics */
+/* omega: the carried coordinates closing the chain (q_c = Ω(q)); qd: the inverse kinematics */
 #define PYCOOP_SOLUTION_OUTPUTS(X) X(CLOSURE, omega) X(TERMS, omega) X(FORWARD_DYNAMICS, omega) X(DESIRED, qd)
-/* dqc: arm b's joint rates q̇_c = T₁q̇, integrated with the state */
+/* dqc: the carried coordinates' rates q̇_c (T's rows at them times q̇), integrated with the state */
 #define PYCOOP_CARRIED_OUTPUTS(X) X(PLANT_RHS, dqc)
 
 /* The kernel slots of pycoop_model.kernels, in order: X(SLOT, name, inputs) gives the enum
@@ -134,20 +143,27 @@ PYCOOP_KERNEL_SLOTS(PYCOOP_OUTPUT_COUNT)
     S(const char *, prefix)        /* prefix of every exported symbol, e.g. "pycoop_planar_" */          \
     S(const char *, hash)          /* SHA-256 of what it was generated from (manifest source_hash) */    \
     S(const char *, casadi_version)                                                                      \
-    S(int, n_joints)               /* joints per arm (n) */                                              \
-    S(int, n_task)                 /* wrench / task dimension (3 planar, 6 spatial) */                   \
+    S(int, n_coordinates)          /* independent coordinates q and their rates dq (n_q) */             \
+    S(int, n_carried)              /* carried coordinates qc, closing the chain (n_c) */                 \
+    S(int, n_joints)               /* joints of all arms, arm order (n_t = n_q + n_c) */                 \
+    S(int, n_arms)                 /* arms (N) */                                                        \
+    S(const int *, arm_joints)     /* N: joints of each arm, in arm order (sum n_t) */                   \
+    S(const int *, coordinate_joint) /* n_t: coordinate k (q[k], k < n_q, else qc[k − n_q]) is        \
+                                    * arm-order joint coordinate_joint[k] (a permutation) */           \
+    S(int, n_force)                /* internal-wrench channels f (3 planar, 6 (N − 1) spatial) */       \
+    S(int, n_task)                 /* object motion / wrench dimension (3 planar, 6 spatial) */         \
     S(int, n_pose)                 /* object pose coordinates the desired-motion kernel takes */         \
     S(int, n_kin)                  /* kinematic parameter vector kin */                                  \
     S(int, n_theta)                /* inertial parameter vector Θ */                                     \
     S(int, n_health)               /* health entries of closure, terms and forward_dynamics */           \
     S(int, n_desired_health)       /* health entries of desired */                                       \
     S(double, singular_tolerance)  /* regular where every health entry is >= this */                     \
-    S(int, closure_iterative)      /* 1: the kinematics are solved by Newton on the kernels' steps (arm  \
-                                    * b's joints qc are an input, corrected by the closure's step; arm \
-                                    * a's inverse kinematics by desired's); 0: in closed form, the     \
+    S(int, closure_iterative)      /* 1: the kinematics are solved by Newton on the kernels' steps (the   \
+                                    * carried coordinates qc are an input, corrected by the closure's  \
+                                    * step; the inverse kinematics by desired's); 0: in closed form, the     \
                                     * kernels give them (outputs omega and qd) */                       \
-    S(int, revolute_mask)          /* bit k n + i set (k = 0: arm a, 1: arm b): joint i of that arm is   \
-                                    * revolute, its angles compared modulo 2π (2n bits, arm a's first) */ \
+    S(int, revolute_mask)          /* bit j set: arm-order joint j is revolute, its angles compared      \
+                                    * modulo 2π (n_t bits) */                                          \
     S(int, n_path)                 /* parameters of the path kernel (0: no path kernel) */               \
     S(const char *const *, kin_names)   /* n_kin names */                                                \
     S(const char *const *, theta_names) /* n_theta names */                                              \

@@ -324,8 +324,8 @@ static PyObject *closure_solve(PyObject *module, PyObject *const *args, Py_ssize
         PyErr_SetString(PyExc_ValueError, "closure_solve: expected the runtime's function and a model table");
         return NULL;
     }
-    if (!(kin = vector(args[2], "kin", m->n_kin, 0)) || !(q = vector(args[3], "q", m->n_joints, 0)) ||
-        !(qc = vector(args[4], "qc", m->n_joints, 1)) || !(residual = vector(args[5], "residual", m->n_task, 1)))
+    if (!(kin = vector(args[2], "kin", m->n_kin, 0)) || !(q = vector(args[3], "q", m->n_coordinates, 0)) ||
+        !(qc = vector(args[4], "qc", m->n_carried, 1)) || !(residual = vector(args[5], "residual", m->n_carried, 1)))
         return NULL;
     status = ((closure_solve_fn)(size_t)fn)(m, kin, q, qc, residual, &iterations);
     return Py_BuildValue("(ii)", status, iterations);

@@ -192,12 +192,12 @@ static int mass_at(const pycoop_model *m, int i)
 int pycoop_controller_params_check(const pycoop_controller_params *p, char *message, size_t size)
 {
     const pycoop_model *m;
-    int n, nt, np, i;
+    int n, nj, nf, nt, np, i;
+    char why[256];
     if (!p) return report(message, size, PYCOOP_ERR_ARGUMENT, "controller params: null pointer");
     m = p->model;
-    if (pycoop_model_check(m))
-        return report(message, size, PYCOOP_ERR_MODEL, "controller.model: %s",
-                      pycoop_status_message(PYCOOP_ERR_MODEL));
+    if (pycoop_model_check_message(m, why, sizeof why))
+        return report(message, size, PYCOOP_ERR_MODEL, "controller.%s", why);
     if (!m->n_path && m->n_pose != 3) /* no path kernel: the runtime's reference is the planar ellipse */
         return report(message, size, PYCOOP_ERR_MODEL, "controller.model: n_pose %d and no path kernel; the "
                       "runtime's own reference (the planar ellipse) needs 3", m->n_pose);
@@ -205,7 +205,7 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     if (!p->theta0) return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.theta0: null pointer");
     if (!p->adaptation_gain)
         return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.adaptation_gain: null pointer");
-    n = m->n_joints, nt = m->n_task, np = m->n_theta;
+    n = m->n_coordinates, nj = m->n_joints, nf = m->n_force, nt = m->n_task, np = m->n_theta;
     FINITE_ARRAY("controller", "kin", p->kin, m->n_kin);
     KIN_AS_FOLDED("controller", p->kin);
     KIN_GRASPS_UNIT("controller", p->kin);
@@ -215,10 +215,10 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     FINITE_ARRAY("controller", "adaptation_gain", p->adaptation_gain, np);
     FINITE_ARRAY("controller", "lambda_p", p->lambda_p, n);
     FINITE("controller", "gamma", p->gamma);
-    FINITE_ARRAY("controller", "kp", p->kp, nt);
-    FINITE_ARRAY("controller", "ki", p->ki, nt);
+    FINITE_ARRAY("controller", "kp", p->kp, nf);
+    FINITE_ARRAY("controller", "ki", p->ki, nf);
     FINITE("controller", "boundary_layer", p->boundary_layer);
-    FINITE_ARRAY("controller", "arm_disturbance_bound", p->arm_disturbance_bound, n);
+    FINITE_ARRAY("controller", "arm_disturbance_bound", p->arm_disturbance_bound, nj);
     FINITE_ARRAY("controller", "object_disturbance_bound", p->object_disturbance_bound, nt);
     FINITE("controller", "period", p->period);
     FINITE_ARRAY("controller", "reference.center", p->reference.center, 2);
@@ -226,13 +226,13 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     FINITE("controller", "reference.period", p->reference.period);
     FINITE("controller", "reference.orientation", p->reference.orientation);
     FINITE("controller", "reference.orientation_amplitude", p->reference.orientation_amplitude);
-    FINITE_ARRAY("controller", "reference.force_offset", p->reference.force_offset, nt);
-    FINITE_ARRAY("controller", "reference.force_amplitude", p->reference.force_amplitude, nt);
+    FINITE_ARRAY("controller", "reference.force_offset", p->reference.force_offset, nf);
+    FINITE_ARRAY("controller", "reference.force_amplitude", p->reference.force_amplitude, nf);
     FINITE_ARRAY("controller", "reference.path", p->reference.path, m->n_path);
     FINITE("controller", "reference.force_period", p->reference.force_period);
     FINITE("controller", "max_speed", p->max_speed);
     FINITE("controller", "max_force", p->max_force);
-    FINITE_ARRAY("controller", "max_torque", p->max_torque, 2 * n);
+    FINITE_ARRAY("controller", "max_torque", p->max_torque, nj);
 
     ONE("controller", "period", p->period, v_ >= PYCOOP_MIN_PERIOD && v_ <= PYCOOP_MAX_PERIOD,
         "a period in [1e-07, 10] s");
@@ -245,9 +245,9 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     ONE("controller", "gamma", p->gamma, v_ >= 0, ">= 0");
     EACH("controller", "adaptation_gain", p->adaptation_gain, np, v_ >= 0, ">= 0");
     EACH("controller", "lambda_p", p->lambda_p, n, v_ > 0, "> 0");
-    EACH("controller", "kp", p->kp, nt, v_ >= 0, ">= 0");
-    EACH("controller", "ki", p->ki, nt, v_ >= 0, ">= 0");
-    EACH("controller", "arm_disturbance_bound", p->arm_disturbance_bound, n, v_ >= 0, ">= 0");
+    EACH("controller", "kp", p->kp, nf, v_ >= 0, ">= 0");
+    EACH("controller", "ki", p->ki, nf, v_ >= 0, ">= 0");
+    EACH("controller", "arm_disturbance_bound", p->arm_disturbance_bound, nj, v_ >= 0, ">= 0");
     EACH("controller", "object_disturbance_bound", p->object_disturbance_bound, nt, v_ >= 0, ">= 0");
     ONE("controller", "reference.period", p->reference.period, v_ > 0, "> 0");
     ONE("controller", "reference.force_period", p->reference.force_period, v_ > 0, "> 0");
@@ -263,11 +263,11 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     }
     ONE("controller", "max_speed", p->max_speed, v_ > 0, "> 0");
     ONE("controller", "max_force", p->max_force, v_ > 0, "> 0");
-    EACH("controller", "max_torque", p->max_torque, 2 * n, v_ > 0, "> 0");
-    FINITE_ARRAY("controller", "max_position", p->max_position, 2 * n);
+    EACH("controller", "max_torque", p->max_torque, nj, v_ > 0, "> 0");
+    FINITE_ARRAY("controller", "max_position", p->max_position, nj);
     FINITE("controller", "max_closure", p->max_closure);
     FINITE_ARRAY("controller", "q_start", p->q_start, n);
-    EACH("controller", "max_position", p->max_position, 2 * n, v_ > 0, "> 0");
+    EACH("controller", "max_position", p->max_position, nj, v_ > 0, "> 0");
     ONE("controller", "max_closure", p->max_closure, v_ > 0, "> 0");
     return ok(message, size);
 }
@@ -276,10 +276,11 @@ int pycoop_plant_params_check(const pycoop_plant_params *p, char *message, size_
 {
     const pycoop_model *m;
     int n, nt;
+    char why[256];
     if (!p) return report(message, size, PYCOOP_ERR_ARGUMENT, "plant params: null pointer");
     m = p->model;
-    if (pycoop_model_check(m))
-        return report(message, size, PYCOOP_ERR_MODEL, "plant.model: %s", pycoop_status_message(PYCOOP_ERR_MODEL));
+    if (pycoop_model_check_message(m, why, sizeof why))
+        return report(message, size, PYCOOP_ERR_MODEL, "plant.%s", why);
     if (!p->kin) return report(message, size, PYCOOP_ERR_ARGUMENT, "plant.kin: null pointer");
     if (!p->theta) return report(message, size, PYCOOP_ERR_ARGUMENT, "plant.theta: null pointer");
     n = m->n_joints, nt = m->n_task;

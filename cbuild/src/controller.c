@@ -7,8 +7,10 @@
  * The saturation acts on the components of s = T e_v, the joint-space velocity error, so
  * e_vᵀTᵀ(d − δd ⊙ sat(s/ε)) = Σ_j s_j (d_j − δd_j sat(s_j/ε)) ≤ 0 outside the boundary layer
  * for every |d_j| ≤ δd_j: inequality (26) holds whatever TᵀT is.
- * Dimensions come from the model table: n joints per arm, n_task force channels, p = n_theta.
- * Every model's control_terms kernel gives WΘ̂, s, Wᵀs (never the 2n×p W), T, Bᵀ, A and the
+ * Dimensions come from the model table: n_q independent coordinates (q, q̇, the errors), n_t
+ * joints in arm order (τ, s, W Θ̂), n_force channels, p = n_theta; the measured joints are split
+ * into the coordinates (q, q_c) and the rates q̇ by the table's coordinate_joint.
+ * Every model's control_terms kernel gives WΘ̂, s, Wᵀs (never the n_t×p W), T, Bᵀ, A and the
  * health of the measured configuration (symbolic/kernels.py, symbolic/spatial_kernels.py); what
  * differs is the inverse kinematics of `desired`: in closed form (planar), or by Newton
  * warm-started from the last tick's solution (angles wrapped) + h q̇_d + h²/2 q̈_d, the first tick
@@ -22,7 +24,7 @@
 #define RING (PYCOOP_MAX_DELAY + 1)
 
 /* Doubles of memory after kin, Θ̂(0), Γ and Θ̂: an iterative model's last q̈_d and last solution. */
-static long iterative_memory(const pycoop_model *m) { return m->closure_iterative ? 2L * PYCOOP_MAX_DOF : 0; }
+static long iterative_memory(const pycoop_model *m) { return m->closure_iterative ? 2L * m->n_coordinates : 0; }
 
 /* Doubles of memory a controller of m uses: kin | Θ̂(0) | Γ | Θ̂ | (iterative: last q̈_d, last
  * solution). */
@@ -34,17 +36,17 @@ long pycoop_controller_memory_size(const pycoop_model *m)
     return memory_doubles(m);
 }
 
-/* The last tick's q̈_d (n), kept after Θ̂ in an iterative model's controller memory (the third
+/* The last tick's q̈_d (n_coordinates), kept after Θ̂ in an iterative model's controller memory (the third
  * term of its inverse kinematics' prediction); a closed-form model keeps none. */
 static double *last_ddq_d(const pycoop_controller *c)
 {
     return c->memory + c->p.model->n_kin + 3L * c->p.model->n_theta;
 }
 
-/* The last tick's inverse-kinematics solution (n; revolute angles wrapped to [−π, π]), after
+/* The last tick's inverse-kinematics solution (n_coordinates; revolute angles wrapped to [−π, π]), after
  * the last q̈_d: the base of the next warm start, kept apart from the measurement-relative
  * read-out c->q_d so that no measured branch reaches the next tick. */
-static double *last_solution(const pycoop_controller *c) { return last_ddq_d(c) + PYCOOP_MAX_DOF; }
+static double *last_solution(const pycoop_controller *c) { return last_ddq_d(c) + c->p.model->n_coordinates; }
 
 /* 1 if c looks like a controller pycoop_controller_init set up (its pointers into its own
  * memory, a tick that can index the delay line), so a step never trusts a stray struct. Its model
@@ -76,7 +78,7 @@ int pycoop_controller_reset(pycoop_controller *c)
     memset(c->f_c, 0, sizeof c->f_c);
     memset(c->e_f, 0, sizeof c->e_f);
     memset(c->tau, 0, sizeof c->tau);
-    if (c->p.model->closure_iterative) memset(last_ddq_d(c), 0, 2 * PYCOOP_MAX_DOF * sizeof(double));
+    if (c->p.model->closure_iterative) memset(last_ddq_d(c), 0, (size_t)iterative_memory(c->p.model) * sizeof(double));
     c->saturated = 0;
     c->t = 0.0;
     c->projected = 0;
@@ -95,7 +97,7 @@ int pycoop_controller_init(pycoop_controller *c, const pycoop_controller_params 
     if (memory_size < pycoop_controller_memory_size(p->model)) return PYCOOP_ERR_ARGUMENT;
     nk = p->model->n_kin, np = p->model->n_theta;
     /* memory: kin | theta0 | adaptation_gain | theta_hat (copies, so the caller's arrays may go),
-     * then in an iterative model the last q̈_d and solution (PYCOOP_MAX_DOF each) */
+     * then in an iterative model the last q̈_d and solution (n_coordinates each) */
     memmove(memory, p->kin, (size_t)nk * sizeof(double));
     memmove(memory + nk, p->theta0, (size_t)np * sizeof(double));
     memmove(memory + nk + np, p->adaptation_gain, (size_t)np * sizeof(double));
@@ -111,30 +113,30 @@ int pycoop_controller_init(pycoop_controller *c, const pycoop_controller_params 
 
 static double sat(double x) { return x > 1.0 ? 1.0 : (x < -1.0 ? -1.0 : x); }
 
-/* Arm a's desired joints q_d, q̇_d, q̈_d at time t, and f_d. The planar model traces the ellipse
- * (experiment.c) and solves its inverse kinematics in closed form; a model with a path kernel
- * takes the object's SE(3) motion from it and solves arm a's inverse kinematics by Newton,
+/* The desired independent coordinates q_d, q̇_d, q̈_d at time t, and f_d. The planar model traces
+ * the ellipse (experiment.c) and solves its inverse kinematics in closed form; a model with a path
+ * kernel takes the object's SE(3) motion from it and solves arm a's inverse kinematics by Newton,
  * warm-started from `guess` (the prediction from the last tick, or q_start at the first). */
 static int desired(const pycoop_controller *c, double t, const double *guess, double *q_d, double *dq_d,
                    double *ddq_d, double *fd)
 {
     const pycoop_controller_params *p = &c->p;
     const pycoop_model *m = p->model;
-    double health[16];
+    double health[PYCOOP_MAX_HEALTH];
     int status, it, i;
     if (!m->n_path) {
-        double pose[PYCOOP_MAX_DOF], dpose[PYCOOP_MAX_DOF], ddpose[PYCOOP_MAX_DOF];
+        double pose[PYCOOP_MAX_TASK], dpose[PYCOOP_MAX_TASK], ddpose[PYCOOP_MAX_TASK];
         const double *in[] = {pose, dpose, ddpose, guess, p->kin};
         double alignment = 1.0;   /* the contract's outputs, then qd, the solution */
         double *out[PYCOOP_DESIRED_N_OUT + 1] = {[PYCOOP_DESIRED_dqd] = dq_d, [PYCOOP_DESIRED_ddqd] = ddq_d,
                                                  [PYCOOP_DESIRED_health] = health,
                                                  [PYCOOP_DESIRED_alignment] = &alignment, [PYCOOP_DESIRED_N_OUT] = q_d};
-        pycoop_reference_eval(&p->reference, m->n_task, t, pose, dpose, ddpose, fd);
+        pycoop_reference_eval(&p->reference, m->n_force, t, pose, dpose, ddpose, fd);
         if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 5, out, PYCOOP_DESIRED_N_OUT + 1))) return status;
         return pycoop_healthy(m, health, m->n_desired_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
     }
     {
-        double position[3], rotation[9], twist[PYCOOP_MAX_DOF], dtwist[PYCOOP_MAX_DOF], step[PYCOOP_MAX_DOF];
+        double position[3], rotation[9], twist[PYCOOP_MAX_TASK], dtwist[PYCOOP_MAX_TASK], step[PYCOOP_MAX_COORDINATES];
         const double time[1] = {t};
         const double *path_in[] = {time, p->reference.path};
         double *path_out[PYCOOP_PATH_N_OUT] = {[PYCOOP_PATH_position] = position, [PYCOOP_PATH_rotation] = rotation,
@@ -145,19 +147,19 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
                                              [PYCOOP_DESIRED_ddqd] = ddq_d, [PYCOOP_DESIRED_health] = health,
                                              [PYCOOP_DESIRED_alignment] = &alignment};
         const double sf = sin(6.283185307179586476925 / p->reference.force_period * t);
-        for (i = 0; i < m->n_task; ++i) fd[i] = p->reference.force_offset[i] + p->reference.force_amplitude[i] * sf;
+        for (i = 0; i < m->n_force; ++i) fd[i] = p->reference.force_offset[i] + p->reference.force_amplitude[i] * sf;
         if ((status = pycoop_call(m, PYCOOP_KERNEL_PATH, path_in, 2, path_out, PYCOOP_PATH_N_OUT))) return status;
         /* the kernel gives the Newton step at q_d and q̇_d, q̈_d at q_d − step: Newton converges
          * quadratically, so after a step of at most PYCOOP_CLOSURE_FINAL_STEP q_d is far inside
          * the tolerance, and q̇_d, q̈_d are already at it (one call from a good warm start) */
-        memcpy(q_d, guess, (size_t)m->n_joints * sizeof(double));
+        memcpy(q_d, guess, (size_t)m->n_coordinates * sizeof(double));
         for (it = 0; it <= PYCOOP_CLOSURE_MAX_ITERATIONS; ++it) {
             double worst = 0.0;
             if ((status = pycoop_call(m, PYCOOP_KERNEL_DESIRED, in, 6, out, PYCOOP_DESIRED_N_OUT))) return status;
             if (!pycoop_healthy(m, health, m->n_desired_health)) return PYCOOP_ERR_SINGULAR;
-            for (i = 0; i < m->n_joints; ++i) worst = fabs(step[i]) > worst ? fabs(step[i]) : worst;
+            for (i = 0; i < m->n_coordinates; ++i) worst = fabs(step[i]) > worst ? fabs(step[i]) : worst;
             if (!(worst == worst)) return PYCOOP_ERR_SINGULAR;
-            for (i = 0; i < m->n_joints; ++i) q_d[i] -= step[i];
+            for (i = 0; i < m->n_coordinates; ++i) q_d[i] -= step[i];
             /* converged: on the wanted root unless arm a's tip is turned by π from its target */
             if (worst <= PYCOOP_CLOSURE_FINAL_STEP)
                 return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
@@ -174,7 +176,7 @@ static int desired(const pycoop_controller *c, double t, const double *guess, do
 static void saturate(pycoop_controller *c, double *tau, const double *Bt, const double *integral_before)
 {
     const pycoop_controller_params *p = &c->p;
-    const int n2 = 2 * p->model->n_joints, nt = p->model->n_task;
+    const int n2 = p->model->n_joints, nt = p->model->n_force;
     int i, j, over = 0;
     c->saturated = 0;
     for (i = 0; i < n2; ++i)
@@ -192,74 +194,80 @@ static void saturate(pycoop_controller *c, double *tau, const double *Bt, const 
     }
 }
 
-/* PYCOOP_ERR_SINGULAR where the measured configuration q (2n) is unhealthy (the closure kernel's
- * health), else PYCOOP_OK (or a kernel's failure). residual (n_task, may be NULL): the closure
- * residual at arm b's measured joints (a closed-form model's is at its own solution);
- * alignment (may be NULL): the closure's alignment there. */
-static int measured_health(const pycoop_controller *c, const double *q, double *residual, double *alignment)
+/* PYCOOP_ERR_SINGULAR where the measured configuration z = (q, q_c) (n_joints, coordinate order)
+ * is unhealthy (the closure kernel's health), else PYCOOP_OK (or a kernel's failure). residual
+ * (n_carried, may be NULL): the closure residual at the measured carried joints (a closed-form
+ * model's is at its own solution); alignment (n_arms − 1, may be NULL): the closure's alignments
+ * there. */
+static int measured_health(const pycoop_controller *c, const double *z, double *residual, double *alignment)
 {
     const pycoop_model *m = c->p.model;
-    double out0[PYCOOP_MAX_DOF], health[16], cosine = 1.0;
-    const double *in[] = {q, q + m->n_joints, c->p.kin};
+    double out0[PYCOOP_MAX_CARRIED], health[PYCOOP_MAX_HEALTH], cosine[PYCOOP_MAX_ARMS];
+    const double *in[] = {z, z + m->n_coordinates, c->p.kin};
     double *out[PYCOOP_CLOSURE_N_OUT] = {0};
     int status;
+    pycoop_aligned_init(cosine);
     out[PYCOOP_CLOSURE_residual] = residual ? residual : out0;
     out[PYCOOP_CLOSURE_health] = health;
-    out[PYCOOP_CLOSURE_alignment] = &cosine;
+    out[PYCOOP_CLOSURE_alignment] = cosine;
     if ((status = pycoop_call(m, PYCOOP_KERNEL_CLOSURE, in, 3, out, PYCOOP_CLOSURE_N_OUT))) return status;
-    if (alignment) *alignment = cosine;
+    if (alignment) memcpy(alignment, cosine, sizeof cosine);
     return pycoop_healthy(m, health, m->n_health) ? PYCOOP_OK : PYCOOP_ERR_SINGULAR;
 }
 
-/* Arm b's measured joints on the closure (iterative models, which take them as they come; a
- * closed-form model computes arm b's joints from arm a's): PYCOOP_ERR_MEASUREMENT where some
- * |residual| exceeds max_closure, PYCOOP_ERR_SINGULAR where the configuration is unhealthy,
- * PYCOOP_ERR_HALF_TURN where arm b's tip is turned by about π from its grasp. `known`: the
- * residual at q where the caller has it from a measurement that has refused an unhealthy
+/* The measured carried joints on the closure (iterative models, which take them as they come; a
+ * closed-form model computes them from the independent coordinates): PYCOOP_ERR_MEASUREMENT where
+ * some |residual| exceeds max_closure, PYCOOP_ERR_SINGULAR where the configuration is unhealthy,
+ * PYCOOP_ERR_HALF_TURN where a carried arm's tip is turned by about π from its grasp. `known`: the
+ * residual at z = (q, q_c) where the caller has it from a measurement that has refused an unhealthy
  * configuration and a half turn already (pycoop_simulate's plant), else NULL. */
-static int measured_closure(const pycoop_controller *c, const double *q, const double *known)
+static int measured_closure(const pycoop_controller *c, const double *z, const double *known)
 {
     const pycoop_model *m = c->p.model;
-    double solved[PYCOOP_MAX_DOF], alignment = 1.0;
+    double solved[PYCOOP_MAX_CARRIED], alignment[PYCOOP_MAX_ARMS];
     const double *residual = known ? known : solved;
     int i, status;
     if (!m->closure_iterative) return PYCOOP_OK;
-    if (!known && (status = measured_health(c, q, solved, &alignment))) return status;
-    for (i = 0; i < m->n_task; ++i)
+    pycoop_aligned_init(alignment);
+    if (!known && (status = measured_health(c, z, solved, alignment))) return status;
+    for (i = 0; i < m->n_carried; ++i)
         if (!(fabs(residual[i]) <= c->p.max_closure)) return PYCOOP_ERR_MEASUREMENT;
-    return alignment > PYCOOP_MIN_ALIGNMENT ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
+    return pycoop_aligned(m, alignment) ? PYCOOP_OK : PYCOOP_ERR_HALF_TURN;
 }
 
-/* max over joints of |a_i − b_i| (revolute joints modulo 2π) */
+/* max over the independent coordinates of |a_i − b_i| (revolute joints modulo 2π) */
 static double joint_distance(const pycoop_model *m, const double *a, const double *b)
 {
     double worst = 0.0;
     int i;
-    for (i = 0; i < m->n_joints; ++i) {
-        const double d = fabs((m->revolute_mask >> i & 1) ? pycoop_wrap(a[i] - b[i]) : a[i] - b[i]);
+    for (i = 0; i < m->n_coordinates; ++i) {
+        const double d = fabs(pycoop_revolute(m, i) ? pycoop_wrap(a[i] - b[i]) : a[i] - b[i]);
         worst = d > worst ? d : worst;
     }
     return worst;
 }
 
-/* The step proper, on inputs pycoop_controller_step has checked. It writes the controller's
- * state as it goes; the caller restores it when this returns non-zero. */
+/* The step proper, on inputs pycoop_controller_step has checked: z = (q, q_c) the measured
+ * coordinates (n_joints, coordinate order), dq the independent rates (n_coordinates), f
+ * (n_force); tau (n_joints, arm order). It writes the controller's state as it goes; the caller
+ * restores it when this returns non-zero. */
 static int step_body(pycoop_controller *c, double t, const double *q, const double *dq, const double *f,
                      double *tau)
 {
     const pycoop_controller_params *p = &c->p;
     const pycoop_model *m = p->model;
-    const int n = m->n_joints, n2 = 2 * m->n_joints, nt = m->n_task, np = m->n_theta;
+    const int n = m->n_coordinates, n2 = m->n_joints, nt = m->n_force, nw = m->n_task, np = m->n_theta;
     int i, j, status;
     double adapted = 0.0;
     {
-        double fd[PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], health[16], dqr[PYCOOP_MAX_DOF], ddqr[PYCOOP_MAX_DOF];
-        double s[2 * PYCOOP_MAX_DOF], eps[PYCOOP_MAX_DOF], integral_before[PYCOOP_MAX_DOF], guess[PYCOOP_MAX_DOF];
+        double fd[PYCOOP_MAX_FORCE], ddq_d[PYCOOP_MAX_COORDINATES], health[PYCOOP_MAX_HEALTH];
+        double dqr[PYCOOP_MAX_COORDINATES], ddqr[PYCOOP_MAX_COORDINATES], guess[PYCOOP_MAX_COORDINATES];
+        double s[PYCOOP_MAX_JOINTS], eps[PYCOOP_MAX_FORCE], integral_before[PYCOOP_MAX_FORCE];
         const int iterative = m->closure_iterative;
-        double Wts[PYCOOP_MAX_THETA], Wtheta[2 * PYCOOP_MAX_DOF], T[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF];
-        double Bt[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF], A[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF];
+        double Wts[PYCOOP_MAX_THETA], Wtheta[PYCOOP_MAX_JOINTS], T[PYCOOP_MAX_JOINTS * PYCOOP_MAX_COORDINATES];
+        double Bt[PYCOOP_MAX_JOINTS * PYCOOP_MAX_FORCE], A[PYCOOP_MAX_TASK * PYCOOP_MAX_JOINTS];
 
-        /* desired joints of arm a from the desired object motion; warm start: the last q_d (an
+        /* desired independent coordinates from the desired object motion; warm start: the last q_d (an
          * iterative model: q_start at the first tick, then the Taylor prediction from the last
          * solution, q_d + h q̇_d + h²/2 q̈_d, O(h³) from the new one) */
         if (c->tick == 0) {
@@ -271,8 +279,8 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
             memcpy(guess, c->q_d, (size_t)n * sizeof(double));
         }
         if ((status = desired(c, t, guess, c->q_d, c->dq_d, ddq_d, fd))) {
-            /* the health of the measured configuration (both Jacobians; arm b's reach in the
-             * planar model) comes from control_terms; where the inverse kinematics fails first,
+            /* the health of the measured configuration (every arm's Jacobian; arm b's reach in
+             * the planar model) comes from control_terms; where the inverse kinematics fails first,
              * the closure kernel gives it, so a singular measurement is reported first, as always */
             const int singular = measured_health(c, q, 0, 0);
             return singular ? singular : status;
@@ -283,12 +291,12 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
                 return PYCOOP_ERR_NO_CONVERGENCE;
             memcpy(last_ddq_d(c), ddq_d, (size_t)n * sizeof(double));
             for (i = 0; i < n; ++i)
-                last_solution(c)[i] = (m->revolute_mask >> i & 1) ? pycoop_wrap(c->q_d[i]) : c->q_d[i];
+                last_solution(c)[i] = pycoop_revolute(m, i) ? pycoop_wrap(c->q_d[i]) : c->q_d[i];
         }
         for (i = 0; i < n; ++i) {
             /* q_d of a revolute joint may come from the inverse kinematics on any 2π branch:
              * compare angles modulo 2π, and report the desired angle nearest to the measured one */
-            c->e_p[i] = (m->revolute_mask >> i & 1) ? pycoop_wrap(c->q_d[i] - q[i]) : c->q_d[i] - q[i];
+            c->e_p[i] = pycoop_revolute(m, i) ? pycoop_wrap(c->q_d[i] - q[i]) : c->q_d[i] - q[i];
             c->q_d[i] = q[i] + c->e_p[i];
             dqr[i] = c->dq_d[i] + p->lambda_p[i] * c->e_p[i];
             ddqr[i] = ddq_d[i] + p->lambda_p[i] * (c->dq_d[i] - dq[i]);
@@ -303,7 +311,7 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
             if ((status = pycoop_call(m, PYCOOP_KERNEL_CONTROL_TERMS, in, 8, out, PYCOOP_CONTROL_TERMS_N_OUT))) return status;
             if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
         }
-        /* T holds J_b⁻¹ and the closure: non-finite there means singular. A non-finite WΘ̂ or Wᵀs
+        /* T holds the carried arms' J⁻¹ and the closure: non-finite there means singular. A non-finite WΘ̂ or Wᵀs
          * (built from the same closure) would reach tau or Θ̂, which are checked below. */
         if (!pycoop_all_finite(T, n2 * n)) return PYCOOP_ERR_SINGULAR;
 
@@ -311,8 +319,8 @@ static int step_body(pycoop_controller *c, double t, const double *q, const doub
         for (i = 0; i < n2; ++i) {
             double acc = p->gamma * s[i] + Wtheta[i];
             if (p->boundary_layer > 0) {
-                double bound = p->arm_disturbance_bound[i % n];
-                for (j = 0; j < nt; ++j) bound += fabs(A[j + nt * i]) * p->object_disturbance_bound[j];
+                double bound = p->arm_disturbance_bound[i];
+                for (j = 0; j < nw; ++j) bound += fabs(A[j + nw * i]) * p->object_disturbance_bound[j];
                 acc += bound * sat(s[i] / p->boundary_layer);
             }
             tau[i] = acc;
@@ -372,11 +380,12 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
                                     const double *f, double *tau, int finite, const double *closure)
 {
     const pycoop_model *m;
-    int i, status, n2, nt, np;
+    int i, status, n, n2, nt, np;
+    double z[PYCOOP_MAX_JOINTS], rates[PYCOOP_MAX_COORDINATES];
     if (!c || !q || !dq || !f || !tau) return PYCOOP_ERR_ARGUMENT;
     m = c->p.model;
     if (!initialised(c)) return pycoop_model_dimensions_ok(m) ? PYCOOP_ERR_ARGUMENT : PYCOOP_ERR_MODEL;
-    n2 = 2 * m->n_joints, nt = m->n_task, np = m->n_theta;
+    n = m->n_coordinates, n2 = m->n_joints, nt = m->n_force, np = m->n_theta;
     if (!finite && (!isfinite(t) || !pycoop_all_finite(q, n2) || !pycoop_all_finite(dq, n2) ||
                     !pycoop_all_finite(f, nt)))
         return PYCOOP_ERR_NONFINITE;
@@ -391,33 +400,41 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
     if (c->tick == 0 ? !(t >= 0.0 && t <= PYCOOP_MAX_TICK_GAP * c->p.period)
                      : !(t > c->t && t - c->t <= PYCOOP_MAX_TICK_GAP * c->p.period))
         return PYCOOP_ERR_MEASUREMENT;
-    if ((status = measured_closure(c, q, closure))) return status;
+    /* the measured joints (arm order) as the kernels take them: z = (q, q_c) and the independent rates */
+    for (i = 0; i < n2; ++i) z[i] = q[m->coordinate_joint[i]];
+    for (i = 0; i < n; ++i) rates[i] = dq[m->coordinate_joint[i]];
+    if ((status = measured_closure(c, z, closure))) return status;
     {
         /* what step_body may change, restored unless it succeeds (the step is atomic) */
         const long slot = c->tick % RING;
-        double theta_hat[PYCOOP_MAX_THETA], integral[PYCOOP_MAX_DOF], f_row[PYCOOP_MAX_DOF], fd_row[PYCOOP_MAX_DOF];
-        double readout[7][PYCOOP_MAX_DOF], out[2 * PYCOOP_MAX_DOF], ddq_d[PYCOOP_MAX_DOF], solution[PYCOOP_MAX_DOF];
-        double *const fields[7] = {c->q_d, c->dq_d, c->e_p, c->e_v, c->f_d, c->f_c, c->e_f};
+        const size_t coordinates = (size_t)n * sizeof(double);
+        double theta_hat[PYCOOP_MAX_THETA], integral[PYCOOP_MAX_FORCE], f_row[PYCOOP_MAX_FORCE], fd_row[PYCOOP_MAX_FORCE];
+        double per_coordinate[4][PYCOOP_MAX_COORDINATES], per_channel[3][PYCOOP_MAX_FORCE], out[PYCOOP_MAX_JOINTS];
+        double ddq_d[PYCOOP_MAX_COORDINATES], solution[PYCOOP_MAX_COORDINATES];
+        double *const coordinate_fields[4] = {c->q_d, c->dq_d, c->e_p, c->e_v};
+        double *const channel_fields[3] = {c->f_d, c->f_c, c->e_f};
         const int saturated = c->saturated, projected = c->projected;
         memcpy(theta_hat, c->theta_hat, (size_t)np * sizeof(double));
         memcpy(integral, c->force_integral, sizeof integral);
         memcpy(f_row, c->f_ring[slot], sizeof f_row);
         memcpy(fd_row, c->fd_ring[slot], sizeof fd_row);
-        for (i = 0; i < 7; ++i) memcpy(readout[i], fields[i], sizeof readout[i]);
+        for (i = 0; i < 4; ++i) memcpy(per_coordinate[i], coordinate_fields[i], sizeof per_coordinate[i]);
+        for (i = 0; i < 3; ++i) memcpy(per_channel[i], channel_fields[i], sizeof per_channel[i]);
         if (m->closure_iterative) {
-            memcpy(ddq_d, last_ddq_d(c), sizeof ddq_d);
-            memcpy(solution, last_solution(c), sizeof solution);
+            memcpy(ddq_d, last_ddq_d(c), coordinates);
+            memcpy(solution, last_solution(c), coordinates);
         }
-        status = step_body(c, t, q, dq, f, out);
+        status = step_body(c, t, z, rates, f, out);
         if (status) {
             memcpy(c->theta_hat, theta_hat, (size_t)np * sizeof(double));
             memcpy(c->force_integral, integral, sizeof integral);
             memcpy(c->f_ring[slot], f_row, sizeof f_row);
             memcpy(c->fd_ring[slot], fd_row, sizeof fd_row);
-            for (i = 0; i < 7; ++i) memcpy(fields[i], readout[i], sizeof readout[i]);
+            for (i = 0; i < 4; ++i) memcpy(coordinate_fields[i], per_coordinate[i], sizeof per_coordinate[i]);
+            for (i = 0; i < 3; ++i) memcpy(channel_fields[i], per_channel[i], sizeof per_channel[i]);
             if (m->closure_iterative) {
-                memcpy(last_ddq_d(c), ddq_d, sizeof ddq_d);
-                memcpy(last_solution(c), solution, sizeof solution);
+                memcpy(last_ddq_d(c), ddq_d, coordinates);
+                memcpy(last_solution(c), solution, coordinates);
             }
             c->saturated = saturated;
             c->projected = projected;
@@ -435,7 +452,7 @@ int pycoop_controller_step_checked(pycoop_controller *c, double t, const double 
     if (!c) return PYCOOP_ERR_ARGUMENT;
     m = c->p.model;
     if (pycoop_model_check(m)) return PYCOOP_ERR_MODEL;
-    if (nq != 2 * m->n_joints || ndq != 2 * m->n_joints || nf != m->n_task || ntau != 2 * m->n_joints)
+    if (nq != m->n_joints || ndq != m->n_joints || nf != m->n_force || ntau != m->n_joints)
         return PYCOOP_ERR_DIMENSION;
     return pycoop_controller_step(c, t, q, dq, f, tau);
 }
@@ -450,8 +467,8 @@ int pycoop_controller_estimates(const pycoop_controller *c, double *theta_hat)
 int pycoop_controller_errors(const pycoop_controller *c, double *e_p, double *e_v, double *e_f)
 {
     if (!c || !initialised(c)) return PYCOOP_ERR_ARGUMENT;
-    if (e_p) memcpy(e_p, c->e_p, (size_t)c->p.model->n_joints * sizeof(double));
-    if (e_v) memcpy(e_v, c->e_v, (size_t)c->p.model->n_joints * sizeof(double));
-    if (e_f) memcpy(e_f, c->e_f, (size_t)c->p.model->n_task * sizeof(double));
+    if (e_p) memcpy(e_p, c->e_p, (size_t)c->p.model->n_coordinates * sizeof(double));
+    if (e_v) memcpy(e_v, c->e_v, (size_t)c->p.model->n_coordinates * sizeof(double));
+    if (e_f) memcpy(e_f, c->e_f, (size_t)c->p.model->n_force * sizeof(double));
     return PYCOOP_OK;
 }

@@ -8,7 +8,7 @@
 
 static const double TWO_PI = 6.283185307179586476925;
 
-void pycoop_reference_eval(const pycoop_reference *r, int n_task, double t, double *pose, double *dpose,
+void pycoop_reference_eval(const pycoop_reference *r, int n_force, double t, double *pose, double *dpose,
                            double *ddpose, double *fd)
 {
     const double w = TWO_PI / r->period, c = cos(w * t), s = sin(w * t);
@@ -24,7 +24,7 @@ void pycoop_reference_eval(const pycoop_reference *r, int n_task, double t, doub
     ddpose[0] = a * w * w * c;
     ddpose[1] = -b * w * w * s;
     ddpose[2] = -e * w * w * s;
-    for (i = 0; i < n_task; ++i) fd[i] = r->force_offset[i] + r->force_amplitude[i] * sf;
+    for (i = 0; i < n_force; ++i) fd[i] = r->force_offset[i] + r->force_amplitude[i] * sf;
 }
 
 /* 1 if offset + amplitude·s is offset, bit for bit, for every finite s: amplitude ±0 makes the
@@ -43,29 +43,29 @@ void pycoop_disturbance_eval(const pycoop_disturbance *d, int n_joints, int n_ta
     for (i = 0; i < n_joints && constant; ++i) constant = constant_channel(d->arm_offset[i], d->arm_amplitude[i]);
     for (i = 0; i < n_task && constant; ++i) constant = constant_channel(d->object_offset[i], d->object_amplitude[i]);
     if (constant) {   /* no disturbance, or constant ones (a scenario without [disturbance]): no sin */
-        for (i = 0; i < n_joints; ++i) d_t[i] = d_t[i + n_joints] = d->arm_offset[i];
+        for (i = 0; i < n_joints; ++i) d_t[i] = d->arm_offset[i];
         for (i = 0; i < n_task; ++i) d_o[i] = d->object_offset[i];
         return;
     }
     s = sin(phase);
-    for (i = 0; i < n_joints; ++i) d_t[i] = d_t[i + n_joints] = d->arm_offset[i] + d->arm_amplitude[i] * s;
+    for (i = 0; i < n_joints; ++i) d_t[i] = d->arm_offset[i] + d->arm_amplitude[i] * s;
     for (i = 0; i < n_task; ++i) d_o[i] = d->object_offset[i] + d->object_amplitude[i] * s;
 }
 
-int pycoop_reference_at(const pycoop_reference *r, int n_task, double t, double *pose, double *dpose,
+int pycoop_reference_at(const pycoop_reference *r, int n_force, double t, double *pose, double *dpose,
                         double *ddpose, double *fd)
 {
-    double buf[4][PYCOOP_MAX_DOF];
+    double buf[3][3], forces[PYCOOP_MAX_FORCE];
     int i;
-    if (!r || n_task < 1 || n_task > PYCOOP_MAX_DOF) return PYCOOP_ERR_ARGUMENT;
+    if (!r || n_force < 1 || n_force > PYCOOP_MAX_FORCE) return PYCOOP_ERR_ARGUMENT;
     if (!isfinite(t) || !(r->period > 0) || !(r->force_period > 0)) return PYCOOP_ERR_ARGUMENT;
-    pycoop_reference_eval(r, n_task, t, buf[0], buf[1], buf[2], buf[3]);
+    pycoop_reference_eval(r, n_force, t, buf[0], buf[1], buf[2], forces);
     for (i = 0; i < 3; ++i) {
         if (pose) pose[i] = buf[0][i];
         if (dpose) dpose[i] = buf[1][i];
         if (ddpose) ddpose[i] = buf[2][i];
     }
-    for (i = 0; fd && i < n_task; ++i) fd[i] = buf[3][i];
+    for (i = 0; fd && i < n_force; ++i) fd[i] = forces[i];
     return PYCOOP_OK;
 }
 

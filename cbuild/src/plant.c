@@ -1,8 +1,8 @@
 /* The plant: closed-chain forward dynamics with the true parameters and the disturbances,
- * integrated with RK4 on the independent coordinates (q, q̇). Arm b's joints q_c = Ω(q): in a
+ * integrated with RK4 on the independent coordinates (q, q̇). The carried coordinates q_c = Ω(q): in a
  * closed-form model the kernels compute them at every evaluation. In an iterative model q_c is
- * part of the RK4 state within a step (q̇_c = T₁q̇ from plant_rhs): the closure residual Φ is an
- * exact invariant of that ODE (arm b's tip moves with the grasp frame it must match), so RK4
+ * part of the RK4 state within a step (q̇_c from plant_rhs): the closure residual Φ is an
+ * exact invariant of that ODE (each carried arm's tip moves with the grasp frame it must match), so RK4
  * keeps it to its local error, O(h⁵), and no stage solves the closure. The measurement
  * (pycoop_plant_eval) evaluates the forward dynamics at the carried q_c and accepts it where the
  * kernel's closure residual is within PYCOOP_CLOSURE_TOLERANCE; otherwise the carried q_c is the
@@ -21,7 +21,7 @@ static int check(const pycoop_plant_params *p) { return pycoop_plant_params_chec
 static int nonfinite_status(const pycoop_plant_params *p, const double *x, const double *qc)
 {
     const pycoop_model *m = p->model;
-    double residual[PYCOOP_MAX_DOF], health[16];
+    double residual[PYCOOP_MAX_CARRIED], health[PYCOOP_MAX_HEALTH];
     const double *in[] = {x, m->closure_iterative ? qc : 0, p->kin};
     double *out[PYCOOP_CLOSURE_N_OUT] = {0};
     out[PYCOOP_CLOSURE_residual] = residual;
@@ -45,15 +45,16 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
                     double *dqc, double *ddq_dtau, double *closure)
 {
     const pycoop_model *m = p->model;
-    const int n = m->n_joints, nt = m->n_task, iterative = m->closure_iterative;
+    const int n = m->n_coordinates, nc = m->n_carried, nj = m->n_joints, nt = m->n_force;
+    const int nF = m->n_arms * m->n_task, iterative = m->closure_iterative;
     pycoop_disturbance_at d_now;
     const pycoop_disturbance_at *d = known ? known : &d_now;
-    double f_buf[PYCOOP_MAX_DOF], F_buf[2 * PYCOOP_MAX_DOF];
-    double qc_buf[PYCOOP_MAX_DOF], dqc_buf[PYCOOP_MAX_DOF], r_buf[PYCOOP_MAX_DOF], health[16];
-    double s_buf[2 * PYCOOP_MAX_DOF * PYCOOP_MAX_DOF];
+    double f_buf[PYCOOP_MAX_FORCE], F_buf[PYCOOP_MAX_ARMS * PYCOOP_MAX_TASK];
+    double qc_buf[PYCOOP_MAX_CARRIED], dqc_buf[PYCOOP_MAX_CARRIED], r_buf[PYCOOP_MAX_CARRIED];
+    double health[PYCOOP_MAX_HEALTH], s_buf[PYCOOP_MAX_COORDINATES * PYCOOP_MAX_JOINTS];
     double *fo = f ? f : f_buf, *Fo = F ? F : F_buf, *qco = qc ? qc : qc_buf, *dqco = dqc ? dqc : dqc_buf;
     double *so = ddq_dtau ? ddq_dtau : s_buf, *ro = closure ? closure : r_buf;
-    double solved[PYCOOP_MAX_DOF], alignment = 1.0;
+    double solved[PYCOOP_MAX_CARRIED], alignment[PYCOOP_MAX_ARMS];
     /* the contract's outputs, and in closed form omega, q_c (an iterative model's q_c is the
      * solved input) */
     const double *in[] = {x, iterative ? qc : 0, x + n, tau, d->t, d->o, p->kin, p->theta};
@@ -61,19 +62,20 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
         [PYCOOP_FORWARD_DYNAMICS_ddq] = ddq, [PYCOOP_FORWARD_DYNAMICS_f] = fo, [PYCOOP_FORWARD_DYNAMICS_F] = Fo,
         [PYCOOP_FORWARD_DYNAMICS_dqc] = dqco, [PYCOOP_FORWARD_DYNAMICS_ddq_dtau] = so,
         [PYCOOP_FORWARD_DYNAMICS_closure] = ro, [PYCOOP_FORWARD_DYNAMICS_health] = health,
-        [PYCOOP_FORWARD_DYNAMICS_alignment] = &alignment, [PYCOOP_FORWARD_DYNAMICS_N_OUT] = iterative ? 0 : qco};
+        [PYCOOP_FORWARD_DYNAMICS_alignment] = alignment, [PYCOOP_FORWARD_DYNAMICS_N_OUT] = iterative ? 0 : qco};
     const int n_out = PYCOOP_FORWARD_DYNAMICS_N_OUT + !iterative;
     int status;
-    if (!finite && (!isfinite(t) || !pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, 2 * n)))
+    if (!finite && (!isfinite(t) || !pycoop_all_finite(x, 2 * n) || !pycoop_all_finite(tau, nj)))
         return PYCOOP_ERR_NONFINITE;
     if (iterative && !qc) return PYCOOP_ERR_ARGUMENT;
-    if (!known) pycoop_disturbance_eval(&p->disturbance, n, nt, t, d_now.t, d_now.o);
+    pycoop_aligned_init(alignment);
+    if (!known) pycoop_disturbance_eval(&p->disturbance, nj, m->n_task, t, d_now.t, d_now.o);
     if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out, n_out))) return status;
     if (iterative) {
-        if (!pycoop_healthy(m, health, m->n_health) || !within_tolerance(ro, nt)) {
+        if (!pycoop_healthy(m, health, m->n_health) || !within_tolerance(ro, nc)) {
             /* the carried q_c is off the closure (or here unhealthy): Newton from it into a copy
              * (q_c changes only on success), refused where it left q_c's branch, then again */
-            memcpy(solved, qc, (size_t)n * sizeof(double));
+            memcpy(solved, qc, (size_t)nc * sizeof(double));
             if ((status = pycoop_closure_follow(m, p->kin, x, solved, 0, 0))) return status;
             in[1] = solved;
             if ((status = pycoop_call(m, PYCOOP_KERNEL_FORWARD_DYNAMICS, in, 8, out, n_out))) return status;
@@ -81,13 +83,13 @@ static int evaluate(const pycoop_plant_params *p, double t, const double *x, con
         }
     }
     if (!pycoop_healthy(m, health, m->n_health)) return PYCOOP_ERR_SINGULAR;
-    /* a q_c on the closure with arm b's tip turned by π from its grasp is another root of it */
-    if (!(alignment > PYCOOP_MIN_ALIGNMENT)) return PYCOOP_ERR_HALF_TURN;
-    if (!pycoop_all_finite(ddq, n) || !pycoop_all_finite(fo, nt) || (F && !pycoop_all_finite(F, 2 * nt)) ||
-        !pycoop_all_finite(qco, n) || !pycoop_all_finite(dqco, n) ||
-        (ddq_dtau && !pycoop_all_finite(ddq_dtau, 2 * n * n)) || (closure && !pycoop_all_finite(closure, nt)))
+    /* a q_c on the closure with a carried arm's tip turned by π from its grasp is another root of it */
+    if (!pycoop_aligned(m, alignment)) return PYCOOP_ERR_HALF_TURN;
+    if (!pycoop_all_finite(ddq, n) || !pycoop_all_finite(fo, nt) || (F && !pycoop_all_finite(F, nF)) ||
+        !pycoop_all_finite(qco, nc) || !pycoop_all_finite(dqco, nc) ||
+        (ddq_dtau && !pycoop_all_finite(ddq_dtau, n * nj)) || (closure && !pycoop_all_finite(closure, nc)))
         return PYCOOP_ERR_OVERFLOW; /* healthy, finite inputs */
-    if (iterative && qco == solved) memcpy(qc, solved, (size_t)n * sizeof(double));
+    if (iterative && qco == solved) memcpy(qc, solved, (size_t)nc * sizeof(double));
     return PYCOOP_OK;
 }
 
@@ -101,7 +103,7 @@ int pycoop_plant_measure(const pycoop_plant_params *p, double t, const double *x
 int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, const double *tau,
                       double *ddq, double *f, double *F, double *qc, double *dqc)
 {
-    double ddq_buf[PYCOOP_MAX_DOF];
+    double ddq_buf[PYCOOP_MAX_COORDINATES];
     int status;
     if ((status = check(p))) return status;
     if (!x || !tau) return PYCOOP_ERR_ARGUMENT;
@@ -109,7 +111,13 @@ int pycoop_plant_eval(const pycoop_plant_params *p, double t, const double *x, c
 }
 
 /* The RK4 state: z = (q, q̇) in a closed-form model, z = (q, q̇, q_c) in an iterative one. */
-static int state_size(const pycoop_model *m) { return (m->closure_iterative ? 3 : 2) * m->n_joints; }
+static int state_size(const pycoop_model *m)
+{
+    return 2 * m->n_coordinates + (m->closure_iterative ? m->n_carried : 0);
+}
+
+/* Capacity of the RK4 state. */
+#define STATE (2 * PYCOOP_MAX_COORDINATES + PYCOOP_MAX_CARRIED)
 
 /* dz from the q̈-only kernel (no f, F or health: the RK4 stages' fast path) under the
  * disturbances d (evaluated by the caller: RK4's two midpoint stages share them): (q̇, q̈), and
@@ -118,7 +126,7 @@ static int derivative(const pycoop_plant_params *p, const pycoop_disturbance_at 
                       double *dz)
 {
     const pycoop_model *m = p->model;
-    const int n = m->n_joints, iterative = m->closure_iterative;
+    const int n = m->n_coordinates, iterative = m->closure_iterative;
     const double *in[] = {z, iterative ? z + 2 * n : 0, z + n, tau, d->t, d->o, p->kin, p->theta};
     double *out[PYCOOP_PLANT_RHS_N_OUT + 1] = {[PYCOOP_PLANT_RHS_ddq] = dz + n,
                                                [PYCOOP_PLANT_RHS_N_OUT] = iterative ? dz + 2 * n : 0}; /* dqc */
@@ -136,18 +144,18 @@ int pycoop_plant_advance(const pycoop_plant_params *p, double t, double h, const
     int status;
     if ((status = check(p))) return status;
     if (!tau || !x || (p->model->closure_iterative && !qc)) return PYCOOP_ERR_ARGUMENT;
-    if (!isfinite(t) || !isfinite(h) || !pycoop_all_finite(x, 2 * p->model->n_joints) ||
-        !pycoop_all_finite(tau, 2 * p->model->n_joints))
+    if (!isfinite(t) || !isfinite(h) || !pycoop_all_finite(x, 2 * p->model->n_coordinates) ||
+        !pycoop_all_finite(tau, p->model->n_joints))
         return PYCOOP_ERR_NONFINITE;
     if (!(h > 0) || h > PYCOOP_MAX_PERIOD) return PYCOOP_ERR_ARGUMENT;
     {   /* x (and the carried qc) change only on success */
-        double y[2 * PYCOOP_MAX_DOF], qy[PYCOOP_MAX_DOF];
-        const int n = p->model->n_joints, iterative = p->model->closure_iterative;
+        double y[2 * PYCOOP_MAX_COORDINATES], qy[PYCOOP_MAX_CARRIED];
+        const int n = p->model->n_coordinates, nc = p->model->n_carried, iterative = p->model->closure_iterative;
         memcpy(y, x, (size_t)(2 * n) * sizeof(double));
-        if (iterative) memcpy(qy, qc, (size_t)n * sizeof(double));
+        if (iterative) memcpy(qy, qc, (size_t)nc * sizeof(double));
         if ((status = pycoop_plant_advance_from(p, t, h, tau, y, 0, 0, iterative ? qy : 0, 0))) return status;
         memcpy(x, y, (size_t)(2 * n) * sizeof(double));
-        if (iterative) memcpy(qc, qy, (size_t)n * sizeof(double));
+        if (iterative) memcpy(qc, qy, (size_t)nc * sizeof(double));
     }
     return PYCOOP_OK;
 }
@@ -156,9 +164,9 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
                               const double *first, const double *first_dqc, double *qc, pycoop_disturbance_at *end)
 {
     const pycoop_model *m = p->model;
-    const int n2 = 2 * m->n_joints, ns = state_size(m), iterative = m->closure_iterative;
-    double k1[3 * PYCOOP_MAX_DOF], k2[3 * PYCOOP_MAX_DOF], k3[3 * PYCOOP_MAX_DOF], k4[3 * PYCOOP_MAX_DOF];
-    double z[3 * PYCOOP_MAX_DOF] = {0}, y[3 * PYCOOP_MAX_DOF] = {0}; /* initialised: gcc cannot see ns > 0 */
+    const int n2 = 2 * m->n_coordinates, ns = state_size(m), iterative = m->closure_iterative;
+    double k1[STATE], k2[STATE], k3[STATE], k4[STATE];
+    double z[STATE] = {0}, y[STATE] = {0}; /* initialised: gcc cannot see ns > 0 */
     int step, i, status;
     double dt;
     pycoop_disturbance_at d_start, d_mid, d_end;
@@ -168,7 +176,7 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
     if (iterative) memcpy(z + n2, qc, (size_t)(ns - n2) * sizeof(double));
     dt = h / p->substeps;
     for (step = 0; step < p->substeps; ++step, t += dt) {
-        const int n = m->n_joints, nt = m->n_task;
+        const int n = m->n_joints, nt = m->n_task; /* the disturbances: per joint, per object wrench entry */
         if (step == 0 && first && (!iterative || first_dqc)) {
             for (i = 0; i < n2; ++i) k1[i] = first[i];
             for (i = n2; i < ns; ++i) k1[i] = first_dqc[i - n2];

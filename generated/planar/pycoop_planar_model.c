@@ -50,12 +50,15 @@ static const char *const THETA_NAMES[] = {
     "object.m",
     "object.I"
 };
+static const int ARM_JOINTS[] = {3, 3};
+static const int COORDINATE_JOINT[] = {0, 1, 2, 3, 4, 5};
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "338e2276524d51b0369f0bb5a494eb64c7a42703a15258ca741bf0ce6b829fa4",
+    "09a73a2b83ca1349ef021d080d9ac188c2c456e85d4b58cdd9b3b42213172e5a",
     "3.8.2",
-    3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
+    3, 3, 6, 2, ARM_JOINTS, COORDINATE_JOINT, 3, 3,
+    3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
     {
         {"pycoop_planar_closure", pycoop_planar_closure, 3, 5, pycoop_planar_closure_SZ_ARG, pycoop_planar_closure_SZ_RES, pycoop_planar_closure_SZ_IW, pycoop_planar_closure_SZ_W},
