@@ -4,7 +4,7 @@ The runtime exports its ABI as tables expanded from the header's lists: every pu
 field by field with its offset, size, C element type and shape (``pycoop_layout``), the
 header's constants (``pycoop_constants``), the status codes with names and messages
 (``pycoop_statuses``) and the kernel slots (``pycoop_kernel_slot_names``). This module *builds*
-its ctypes mirrors, its constants (``MAX_DOF``, ``MAX_DELAY``, ...), the IntEnum ``Status`` and
+its ctypes mirrors, its constants (``MAX_JOINTS``, ``MAX_DELAY``, ...), the IntEnum ``Status`` and
 ``KERNEL_SLOTS`` from those tables when the runtime is first loaded, and then checks every
 mirror's offsets and sizes against the table (``check_layout``). Nothing here repeats a field,
 a constant or a status number of the header: only the three small structs the tables
@@ -30,7 +30,8 @@ from .errors import LibraryMismatchError
 
 __all__ = ["runtime", "runtime_path", "package_folder", "shared_library", "REBUILD", "Status", "KERNEL_SLOTS",
            "status_message", "check_layout", "check_model_table", "params_message", "as_pointer", "wrap_angles",
-           "reference_at", "INT_MIN", "INT_MAX", "MIRRORS", "MAX_DOF", "MAX_DELAY", "MAX_PATH", "MAX_SUBSTEPS",
+           "reference_at", "INT_MIN", "INT_MAX", "MIRRORS", "MAX_ARMS", "MAX_COORDINATES", "MAX_CARRIED",
+           "MAX_JOINTS", "MAX_FORCE", "MAX_TASK", "MAX_THETA", "MAX_DELAY", "MAX_PATH", "MAX_SUBSTEPS",
            "MIN_PERIOD", "MAX_PERIOD", "MAX_TICK_GAP", "START_TOLERANCE", "MIN_PSEUDO_INERTIA", "MIN_ALIGNMENT",
            "MODEL_ABI_VERSION", "Reference", "Disturbance", "ControllerParams", "Controller", "PlantParams", "Trace",
            "KernelEntry", "ModelTable"]
@@ -51,7 +52,8 @@ _names = ctypes.POINTER(ctypes.c_char_p)
 #: normalised by _type_key); a struct type is its mirror
 _ELEMENT_TYPES = {"double": _d, "int": _i, "long": _l, "const char *": ctypes.c_char_p,
                   "const char * const *": _names, "const double *": _dp, "double *": _dp,
-                  "const pycoop_model *": ctypes.c_void_p, "pycoop_kernel_eval": ctypes.c_void_p}
+                  "const pycoop_model *": ctypes.c_void_p, "pycoop_kernel_eval": ctypes.c_void_p,
+                  "const int *": ctypes.POINTER(_i)}
 _lock = threading.RLock()
 _state = {}
 _cache = {}
@@ -180,6 +182,7 @@ def _symbols(m):
                                                     "pycoop_plant_params"))
     return {
         "pycoop_model_check": (_i, [c]),
+        "pycoop_model_check_message": (_i, [c, ctypes.c_char_p, ctypes.c_size_t]),
         "pycoop_controller_memory_size": (_l, [c]),
         "pycoop_controller_params_check": (_i, [cp, ctypes.c_char_p, ctypes.c_size_t]),
         "pycoop_plant_params_check": (_i, [pp, ctypes.c_char_p, ctypes.c_size_t]),
@@ -311,16 +314,23 @@ def check_model_table(library):
         raise LibraryMismatchError(f"{where}: model ABI version {table.abi_version}, this runtime reads "
                                    f"{abi_version}; regenerate the model (pycoop generate)")
     m = library.manifest
+    dims = ("n_coordinates", "n_carried", "n_joints", "n_arms", "n_force", "n_task")
     got = {"name": table.name.decode(), "prefix": table.prefix.decode(), "source_hash": table.hash.decode(),
-           "n_joints": table.n_joints, "n_task": table.n_task, "n_kin": table.n_kin, "n_theta": table.n_theta}
-    want = {"name": m["name"], "prefix": m["prefix"], "source_hash": m["source_hash"], "n_joints": m["n_joints"],
-            "n_task": m["n_task"], "n_kin": len(m["kin_names"]), "n_theta": len(m["theta_names"])}
+           **{key: getattr(table, key) for key in dims}, "n_kin": table.n_kin, "n_theta": table.n_theta}
+    want = {"name": m["name"], "prefix": m["prefix"], "source_hash": m["source_hash"], **{key: m[key] for key in dims},
+            "n_kin": len(m["kin_names"]), "n_theta": len(m["theta_names"])}
+    if table.n_arms == m["n_arms"] and table.n_joints == m["n_joints"]:   # the arrays the table points to
+        got["arm_joints"] = list(table.arm_joints[:table.n_arms])
+        got["coordinate_joint"] = list(table.coordinate_joint[:table.n_joints])
+        want["arm_joints"], want["coordinate_joint"] = list(m["arm_joints"]), list(m["coordinate_joint"])
     for key in want:
         if got[key] != want[key]:
             raise LibraryMismatchError(f"{where}: {key} is {str(got[key])[:16]!r} in the library and "
                                        f"{str(want[key])[:16]!r} in its manifest; regenerate it (pycoop generate)")
-    if runtime().pycoop_model_check(library.table):
-        raise LibraryMismatchError(f"{where}: {status_message(_attribute('Status').ERR_MODEL)}")
+    message = ctypes.create_string_buffer(256)
+    if runtime().pycoop_model_check_message(library.table, message, len(message)):
+        raise LibraryMismatchError(f"{where}: {message.value.decode(errors='replace')}; regenerate the model "
+                                   "(pycoop generate)")
 
 
 def wrap_angles(angles):
@@ -330,10 +340,11 @@ def wrap_angles(angles):
     return out
 
 
-def reference_at(reference, n_task, t):
-    """(pose, dpose, ddpose, f_d) of a ``Reference`` struct at time t (s), from the runtime."""
-    pose, dpose, ddpose, fd = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(n_task)
-    status = runtime().pycoop_reference_at(ctypes.byref(reference), n_task, float(t), as_pointer(pose),
+def reference_at(reference, n_force, t):
+    """(pose, dpose, ddpose, f_d) of a ``Reference`` struct at time t (s), from the runtime: the
+    planar ellipse (3 each) and the desired internal wrenches (n_force channels)."""
+    pose, dpose, ddpose, fd = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(n_force)
+    status = runtime().pycoop_reference_at(ctypes.byref(reference), n_force, float(t), as_pointer(pose),
                                            as_pointer(dpose), as_pointer(ddpose), as_pointer(fd))
     if status:
         raise ValueError(f"reference at t = {t!r}: {status_message(status)}")

@@ -116,7 +116,9 @@ def check_prefix(prefix):
 
 
 #: keys of a model manifest this module reads, and their JSON types
-_MANIFEST_KEYS = {"name": str, "prefix": str, "source_hash": str, "library": str, "n_joints": int, "n_task": int,
+_MANIFEST_KEYS = {"name": str, "prefix": str, "source_hash": str, "library": str, "n_coordinates": int, "n_carried": int,
+                  "n_joints": int, "n_arms": int, "arm_joints": list, "coordinate_joint": list, "n_force": int,
+                  "n_task": int,
                   "singular_tolerance": (int, float), "kin_names": list, "theta_names": list, "functions": list}
 
 

@@ -44,7 +44,6 @@ def pack(scenario, library=None):
         raise ScenarioError(f"{scenario.source}: {', '.join(auto)} = \"auto\": resolve the scenario before "
                             "packing it (pycoop.defaults.resolve)")
     library = library or library_for(scenario)
-    n, nt = int(library.manifest["n_joints"]), int(library.manifest["n_task"])
     c, sim = scenario.sections["control"], scenario.sections["sim"]
     dist, est = scenario.sections["disturbance"], scenario.sections["estimates"]
     period = _period(scenario)
@@ -68,22 +67,24 @@ def pack(scenario, library=None):
     cp = _abi.ControllerParams()
     cp.model = library.table
     cp.kin, cp.theta0, cp.adaptation_gain = p(arrays["kin"]), p(arrays["theta0"]), p(arrays["adaptation_gain"])
-    fill(cp.lambda_p, _channels(c["lambda_p"], n))
-    cp.gamma = c["gamma"]
-    fill(cp.kp, _channels(c["kp"], nt))
-    fill(cp.ki, _channels(c["ki"], nt))
-    cp.boundary_layer = c["boundary_layer"] if c["robust"] == "saturation" else 0.0
-    fill(cp.arm_disturbance_bound, c["arm_disturbance_bound"])
-    fill(cp.object_disturbance_bound, c["object_disturbance_bound"])
-    cp.period, cp.delay_periods, cp.adaptation_sign = period, delay, c["adaptation_sign"]
     mech = mechanisms.of(scenario)
     model = Model(scenario, library=library)
+    arms = model.n_joints_per_arm
+    fill(cp.lambda_p, _channels(c["lambda_p"], model.n_coordinates))
+    cp.gamma = c["gamma"]
+    fill(cp.kp, _channels(c["kp"], model.n_force))
+    fill(cp.ki, _channels(c["ki"], model.n_force))
+    cp.boundary_layer = c["boundary_layer"] if c["robust"] == "saturation" else 0.0
+    fill(cp.arm_disturbance_bound, _every_arm(scenario, "control.arm_disturbance_bound",
+                                              c["arm_disturbance_bound"], arms))
+    fill(cp.object_disturbance_bound, c["object_disturbance_bound"])
+    cp.period, cp.delay_periods, cp.adaptation_sign = period, delay, c["adaptation_sign"]
     cp.reference = mech.reference_struct(scenario, model)
     speed_need = None
     auto_speed = scenario.sections.get("limits", {}).get("speed", "auto") == "auto"
     if mech.has("urdf_arms") and auto_speed and not limits.urdf_speeds_known(scenario):   # from the path
         speed_need = limits.path_speed(joint_rates(model, sample_path(model, limits.path_times(scenario))))
-    bounds = limits.controller_limits(scenario, n, speed_need)
+    bounds = limits.controller_limits(scenario, arms, speed_need)
     cp.max_speed, cp.max_force, cp.max_closure = bounds["max_speed"], bounds["max_force"], bounds["max_closure"]
     fill(cp.max_torque, bounds["max_torque"])
     fill(cp.max_position, bounds["max_position"])
@@ -92,8 +93,8 @@ def pack(scenario, library=None):
     pp.model = library.table
     pp.kin, pp.theta = p(arrays["kin"]), p(arrays["theta"])
     d = pp.disturbance
-    fill(d.arm_offset, dist["arm_offset"])
-    fill(d.arm_amplitude, dist["arm_amplitude"])
+    fill(d.arm_offset, _every_arm(scenario, "disturbance.arm_offset", dist["arm_offset"], arms))
+    fill(d.arm_amplitude, _every_arm(scenario, "disturbance.arm_amplitude", dist["arm_amplitude"], arms))
     fill(d.object_offset, dist["object_offset"])
     fill(d.object_amplitude, dist["object_amplitude"])
     d.period = dist["period"]
@@ -101,6 +102,14 @@ def pack(scenario, library=None):
     packed = Packed(library, cp, pp, arrays)
     check(packed, scenario.source)
     return packed
+
+
+def _every_arm(scenario, key, values, arm_joints):
+    """A scenario's per-joint values (given once for an arm) for every arm's joints, arm order."""
+    try:
+        return limits.every_arm(values, arm_joints)
+    except ValueError as exc:
+        raise ScenarioError(f"{scenario.source}: {key}: {exc}") from None
 
 
 def _period(scenario):
@@ -130,11 +139,11 @@ def initial_state(scenario, library=None):
     """x0 = (q, q̇): arm a grasping the object at the trajectory's first point, at rest (a
     spatial scenario: arm a at its ``start``, where its path begins)."""
     model = Model(scenario, library=library)
-    return np.concatenate([model.mechanism.start_q(scenario, model), np.zeros(model.n)])
+    return np.concatenate([model.mechanism.start_q(scenario, model), np.zeros(model.n_coordinates)])
 
 
 def closure_start(scenario, library=None):
-    """qc0: arm b's joints closing the chain at the start (spatial), or None where the kernels
+    """qc0: the carried coordinates closing the chain at the start (spatial), or None where the kernels
     close it themselves (planar)."""
     model = Model(scenario, library=library)
     return model.mechanism.closure_start(scenario, model)

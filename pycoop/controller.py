@@ -56,9 +56,10 @@ def _implausible(t, q, dq, f, c):
 class Controller:
     """Adaptive motion + PI internal-force controller of a scenario.
 
-    ``step(t, q, dq, f)`` takes time (s), both arms' joints q (2n, rad; arm a's are the
-    independent coordinates), rates dq (2n, rad/s) and the measured internal force f (n_task,
-    object frame) and returns the 2n joint torques (N m). Owns its C state and memory; not
+    ``step(t, q, dq, f)`` takes time (s), every arm's joints q (``n_joints``, arm order, rad),
+    their rates dq (``n_joints``, rad/s) and the measured internal wrenches f (``n_force``, object
+    frame) and returns the ``n_joints`` joint torques (N m, arm order); the model's
+    coordinate_joint says which joints are the independent coordinates. Owns its C state and memory; not
     thread-safe (one Controller per thread is; instances are independent)."""
 
     def __init__(self, scenario, library=None):
@@ -67,11 +68,13 @@ class Controller:
         self._packed = pack(self.scenario, library)
         self.params = self._packed.controller
         m = self._packed.library.manifest
-        self.n, self.n_task = int(m["n_joints"]), int(m["n_task"])
+        self.n_coordinates, self.n_joints = int(m["n_coordinates"]), int(m["n_joints"])
+        self.n_force, self.n_task = int(m["n_force"]), int(m["n_task"])
+        self.n = self.n_coordinates   # as Model.n
         self.theta_names = tuple(m["theta_names"])
         self._c = _abi.Controller()
         self._memory = np.zeros(self._lib.pycoop_controller_memory_size(self._packed.library.table))
-        self._tau = np.zeros(2 * self.n)
+        self._tau = np.zeros(self.n_joints)
         status, message = _abi.params_message("controller", self.params)
         if status:
             raise ControllerError(_abi.Status(status), f"Controller: {message}")
@@ -82,12 +85,12 @@ class Controller:
         _raise(self._lib.pycoop_controller_reset(ctypes.byref(self._c)), "reset")
 
     def step(self, t, q, dq, f):
-        n2 = 2 * self.n
+        n2 = self.n_joints
         t = float(as_array("t", np.ravel([t]) if np.ndim(t) == 0 else t, (1,))[0])
-        q, dq, f = as_array("q", q, (n2,)), as_array("dq", dq, (n2,)), as_array("f", f, (self.n_task,))
+        q, dq, f = as_array("q", q, (n2,)), as_array("dq", dq, (n2,)), as_array("f", f, (self.n_force,))
         p = _abi.as_pointer
         status = self._lib.pycoop_controller_step_checked(ctypes.byref(self._c), t, p(q), n2, p(dq), n2, p(f),
-                                                          self.n_task, p(self._tau), n2)
+                                                          self.n_force, p(self._tau), n2)
         what = f"step at t = {t:g} s"
         if status == _abi.Status.ERR_MEASUREMENT:
             what += _implausible(t, q, dq, f, self._c)
@@ -96,10 +99,10 @@ class Controller:
 
     @property
     def saturated(self):
-        """Joints (indices 0..2n-1, arm a then b) whose torque the last step saturated to
+        """Joints (indices 0..n_joints-1, arm order) whose torque the last step saturated to
         ``limits.torque`` (the force integral was held at that step)."""
         mask = int(self._c.saturated)
-        return tuple(i for i in range(2 * self.n) if mask >> i & 1)
+        return tuple(i for i in range(self.n_joints) if mask >> i & 1)
 
     @property
     def projected(self):
@@ -111,11 +114,11 @@ class Controller:
 
     @property
     def limits(self):
-        """The controller's limits: max_speed (rad/s), max_force, max_torque (2n, N m),
-        max_position (2n, rad or m), max_closure (m and rad)."""
+        """The controller's limits: max_speed (rad/s), max_force, max_torque (n_joints, arm order,
+        N m), max_position (n_joints, rad or m), max_closure (m and rad)."""
         p = self.params
         return {"max_speed": p.max_speed, "max_force": p.max_force,
-                "max_torque": tuple(p.max_torque[:2 * self.n]), "max_position": tuple(p.max_position[:2 * self.n]),
+                "max_torque": tuple(p.max_torque[:self.n_joints]), "max_position": tuple(p.max_position[:self.n_joints]),
                 "max_closure": p.max_closure}
 
     def estimates(self):
@@ -126,6 +129,6 @@ class Controller:
 
     def errors(self):
         """(e_p, e_v, e_f) of the last step: rad, rad/s, and the force channels' units."""
-        e = [np.zeros(self.n), np.zeros(self.n), np.zeros(self.n_task)]
+        e = [np.zeros(self.n_coordinates), np.zeros(self.n_coordinates), np.zeros(self.n_force)]
         self._lib.pycoop_controller_errors(ctypes.byref(self._c), *[_abi.as_pointer(a) for a in e])
         return tuple(e)

@@ -27,7 +27,7 @@ __all__ = ["MAX_TICKS", "MAX_FILE_BYTES", "MAX_NESTING", "MAX_ECHO", "MAX_SWEEP_
            "MAX_URDF_BYTES", "SPEED_FACTOR", "FORCE_FACTOR",
            "TORQUE_FACTOR", "TORQUE_ACCELERATION", "URDF_SPEED_FACTOR", "POSITION_MARGIN", "POSITION_BOUND",
            "CLOSURE_BOUND", "PATH_FACTOR", "path_times", "path_speed", "urdf_speeds_known", "force_need",
-           "derived_limits", "controller_limits", "tick_count", "check_int", "short_repr"]
+           "derived_limits", "controller_limits", "every_arm", "tick_count", "check_int", "short_repr"]
 
 #: most control ticks of one run (duration × rate): the trace of 5e6 ticks is about 1.5 GB
 MAX_TICKS = 5_000_000
@@ -122,7 +122,7 @@ def force_need(scenario):
     return wrench + load * lever
 
 
-def derived_limits(scenario, n_joints=3, speed_need=None):
+def derived_limits(scenario, arm_joints=(3, 3), speed_need=None):
     """The ``"auto"`` limits of a scenario: the URDF's joint limits where its arms' URDFs give them
     (velocity, effort, position), else a multiple of what the desired path needs (spatial) or
     consistent with the divergence bounds ``sim.max_speed`` and ``sim.max_force`` (planar), so
@@ -131,8 +131,9 @@ def derived_limits(scenario, n_joints=3, speed_need=None):
     Parameters
     ----------
     scenario : Scenario
-    n_joints : int
-        Joints per arm.
+    arm_joints : sequence of int, or int
+        Joints of each arm, in arm order (``Model.n_joints_per_arm``); an int: that many in each
+        of two arms.
     speed_need : float, optional
         A spatial scenario's :func:`path_speed`, rad/s (needed where ``urdf_speeds_known`` is not
         and ``limits.speed`` is "auto").
@@ -144,35 +145,35 @@ def derived_limits(scenario, n_joints=3, speed_need=None):
         joint of both arms has one, else (spatial) PATH_FACTOR × ``speed_need`` (NaN without it),
         else (planar) SPEED_FACTOR × sim.max_speed; ``max_force``: (spatial) PATH_FACTOR × ``force_need``,
         (planar) FORCE_FACTOR × sim.max_force;
-        ``max_torque`` (2n values, N m, arm a then b): the joint's
+        ``max_torque`` (a value per joint, N m, arm order): the joint's
         URDF effort limit where it has one, else, for joint j of an arm, TORQUE_FACTOR ×
         [L_j (M_j (|g| + TORQUE_ACCELERATION) + F) + F + δd_j + |d_j|], with L_j the lever
         (links j..n and the grasp offset, m), M_j the links beyond j and the object (kg), F =
         sim.max_force (the largest force and moment a run may reach), δd_j and |d_j| the arm's
         disturbance bound and largest disturbance (N m) (for the seed, about 1e3 to 1e4 times the
         largest torque its run uses); ``max_position`` (2n values): max(|lower|, |upper|) +
-        POSITION_MARGIN of a joint with a finite URDF range, else POSITION_BOUND;
+        POSITION_MARGIN of a joint with a finite URDF range, else POSITION_BOUND (a value per joint);
         ``max_closure`` = CLOSURE_BOUND.
     """
     sim, c, dist = scenario.sections["sim"], scenario.sections["control"], scenario.sections["disturbance"]
+    arm_joints = _arm_joints(arm_joints)
     g = math.hypot(*scenario.gravity)
     force = sim["max_force"]
     torques = []
-    for i in range(len(scenario.arms)):
+    for i, n_joints in enumerate(arm_joints):
         lengths, masses, grasp = scenario.mechanism.levers(scenario, i)
         for j in range(n_joints):
             lever = sum(lengths[j:]) + grasp
             load = sum(masses[j:]) + scenario.object_mass
             arm_terms = abs(c["arm_disturbance_bound"][j]) + abs(dist["arm_offset"][j]) + abs(dist["arm_amplitude"][j])
             torques.append(TORQUE_FACTOR * (lever * (load * (g + TORQUE_ACCELERATION) + force) + force + arm_terms))
-    position = [POSITION_BOUND] * (2 * n_joints)
+    position = [POSITION_BOUND] * sum(arm_joints)
     speed, force = SPEED_FACTOR * sim["max_speed"], FORCE_FACTOR * sim["max_force"]
     if scenario.mechanism.has("urdf_arms"):
-        urdf = [chain.joint_limits() for chain in scenario.chains[:2]]
-        velocity = [float(v) for lim in urdf for v in lim["velocity"][:n_joints]]
-        effort = [float(v) for lim in urdf for v in lim["effort"][:n_joints]]
-        ranges = [(float(lo), float(hi)) for lim in urdf for lo, hi in zip(lim["lower"][:n_joints],
-                                                                           lim["upper"][:n_joints])]
+        urdf = list(zip(arm_joints, [chain.joint_limits() for chain in scenario.chains[:len(arm_joints)]]))
+        velocity = [float(v) for n, lim in urdf for v in lim["velocity"][:n]]
+        effort = [float(v) for n, lim in urdf for v in lim["effort"][:n]]
+        ranges = [(float(lo), float(hi)) for n, lim in urdf for lo, hi in zip(lim["lower"][:n], lim["upper"][:n])]
         if urdf_speeds_known(scenario):
             speed = URDF_SPEED_FACTOR * max(velocity)
         else:   # NaN: not derived without speed_need (then limits.speed must be given)
@@ -185,25 +186,45 @@ def derived_limits(scenario, n_joints=3, speed_need=None):
             "max_position": tuple(position), "max_closure": CLOSURE_BOUND}
 
 
-def controller_limits(scenario, n_joints=3, speed_need=None):
+def every_arm(values, arm_joints):
+    """Per-joint values given once for an arm, repeated for every arm in arm order (a tuple of
+    sum(arm_joints) values); values already given for every joint pass as they are. ValueError
+    unless there are sum(arm_joints) of them, or as many as each arm has joints."""
+    values, arm_joints = tuple(values), _arm_joints(arm_joints)
+    if len(values) == sum(arm_joints):
+        return values
+    if all(n == len(values) for n in arm_joints):
+        return values * len(arm_joints)
+    raise ValueError(f"expected {sum(arm_joints)} values (every joint of arms of {list(arm_joints)} joints) or "
+                     f"one per joint of an arm, the same for every arm, got {len(values)}")
+
+
+def _arm_joints(arm_joints):
+    """Joints per arm as a tuple (an int: that many in each of two arms)."""
+    return (int(arm_joints),) * 2 if isinstance(arm_joints, int) else tuple(int(n) for n in arm_joints)
+
+
+def controller_limits(scenario, arm_joints=(3, 3), speed_need=None):
     """The limits the controller runs with: the scenario's ``[limits]``, ``"auto"`` entries derived.
 
     Returns
     -------
     dict
-        ``max_speed`` (rad/s), ``max_force``, ``max_torque`` (2n values, N m), ``max_position``
-        (2n values, rad or m), ``max_closure`` (m and rad).
+        ``max_speed`` (rad/s), ``max_force``, ``max_torque`` (a value per joint, arm order, N m),
+        ``max_position`` (the same, rad or m), ``max_closure`` (m and rad).
 
     Raises
     ------
     ScenarioError
-        For a ``max_torque`` or ``max_position`` list of neither n nor 2n values.
+        For a ``max_torque`` or ``max_position`` list of neither one value per arm joint (arms of
+        equal length) nor one per joint of every arm.
     ValueError
         For an auto ``limits.speed`` that needs ``speed_need`` (a URDF without velocity limits)
         without it.
     """
     given = scenario.sections.get("limits", {})
-    auto = derived_limits(scenario, n_joints, speed_need)
+    arm_joints = _arm_joints(arm_joints)
+    auto = derived_limits(scenario, arm_joints, speed_need)
     out = {}
     for key in ("max_speed", "max_force", "max_torque", "max_position", "max_closure"):
         value = given.get(key.replace("max_", ""), "auto")
@@ -211,15 +232,18 @@ def controller_limits(scenario, n_joints=3, speed_need=None):
     if math.isnan(out["max_speed"]):
         raise ValueError("controller_limits: an auto limits.speed of a URDF without velocity limits needs "
                          "speed_need (path_speed)")
+    n_t = sum(arm_joints)
     for key in ("max_torque", "max_position"):
         values = out[key]
         if not isinstance(values, tuple):
-            values = (float(values),) * (2 * n_joints)
-        elif len(values) == n_joints:
-            values = tuple(values) * 2
-        elif len(values) != 2 * n_joints:
-            raise ScenarioError(f"{scenario.source}: limits.{key[4:]}: expected one number, {n_joints} (per "
-                                f"joint, both arms) or {2 * n_joints} (arm a then b), got {len(values)}")
+            values = (float(values),) * n_t
+        elif len(values) != n_t:
+            try:
+                values = every_arm(values, arm_joints)
+            except ValueError:
+                raise ScenarioError(f"{scenario.source}: limits.{key[4:]}: expected one number, "
+                                    f"{arm_joints[0]} (per joint, every arm) or {n_t} (every joint, arm order), "
+                                    f"got {len(values)}") from None
         out[key] = tuple(float(v) for v in values)
     return out
 

@@ -56,7 +56,10 @@ def _finite(what, out):
 
 
 class Model:
-    """Closed-chain model of two arms (``n`` joints each) and one object (``n_task``-D wrenches).
+    """Closed-chain model of N arms and one object (docs/model-layout.md): ``n_coordinates``
+    independent coordinates q, ``n_carried`` carried ones qc closing the chain, ``n_joints`` joints
+    of all arms in arm order (τ, d), ``n_force`` internal-wrench channels f and an
+    ``n_task``-dimensional object motion and wrench.
 
     Parameters
     ----------
@@ -83,7 +86,15 @@ class Model:
                                 "(pycoop.defaults.with_starts or resolve; simulate, Controller and the CLI do)")
         self.library = library or library_for(self.scenario)
         m = self.library.manifest
-        self.n, self.n_task = int(m["n_joints"]), int(m["n_task"])
+        #: the dimensions of the model table (docs/model-layout.md)
+        self.n_coordinates, self.n_carried = int(m["n_coordinates"]), int(m["n_carried"])
+        self.n_joints, self.n_arms = int(m["n_joints"]), int(m["n_arms"])
+        self.n_joints_per_arm = tuple(int(k) for k in m["arm_joints"])
+        self.coordinate_joint = tuple(int(j) for j in m["coordinate_joint"])
+        self.n_force, self.n_task = int(m["n_force"]), int(m["n_task"])
+        #: the independent coordinates (for the modules still written for two equal arms, where
+        #: it is the joints of one arm)
+        self.n = self.n_coordinates
         self.singular_tolerance = float(m["singular_tolerance"])
         #: how arm b's joints are found: the kernels' closed form or Newton from a warm start
         self.closure = NEWTON if self.mechanism.has("newton_closure") else CLOSED_FORM
@@ -94,7 +105,8 @@ class Model:
         self._theta = pack_theta(self.scenario, library=self.library) if theta is None else \
             as_array("theta", theta, (len(self.theta_names),))
         self._theta.setflags(write=False)
-        self._zeros = {size: np.zeros(size) for size in {self.n, 2 * self.n, self.n_task}}
+        self._zeros = {size: np.zeros(size) for size in {self.n_coordinates, self.n_carried, self.n_joints,
+                                                           self.n_task}}
         for zeros in self._zeros.values():
             zeros.setflags(write=False)
         self._local = threading.local()
@@ -165,7 +177,7 @@ class Data:
     def __init__(self, model):
         self.model = model
         self._kernels = {}
-        self.qc = model.mechanism.warm_start(model.scenario, model.n)
+        self.qc = model.mechanism.warm_start(model.scenario, model.n_carried)
         self.start_qc = self.qc.copy()
         self.start_qc.setflags(write=False)
 
@@ -178,8 +190,8 @@ class Data:
 
 def _q(model, q, dq=_NO_DQ):
     # a sentinel, not None: terms(q, None) must be refused as a bad dq, not mis-unpacked
-    q = as_array("q", q, (model.n,))
-    return q if dq is _NO_DQ else (q, as_array("dq", dq, (model.n,)))
+    q = as_array("q", q, (model.n_coordinates,))
+    return q if dq is _NO_DQ else (q, as_array("dq", dq, (model.n_coordinates,)))
 
 
 def library_for(scenario):
@@ -201,7 +213,7 @@ def pack_theta(scenario, object_mass=None, object_inertia=None, arm_scale=1.0, l
 
 def _no_qc(model):
     """The qc input of the planar kernels, which compute q_c = Ω(q) in closed form themselves."""
-    return model._zeros[model.n]
+    return model._zeros[model.n_carried]
 
 
 def _evaluate(model, data, name, what, inputs, names, labels=_HEALTH_LABELS,
@@ -240,7 +252,7 @@ def _evaluate(model, data, name, what, inputs, names, labels=_HEALTH_LABELS,
 def _newton(model, q, warm, name):
     """(status, qc, residual) of the runtime's Newton on the closure at arm a's q from the warm
     start ``warm`` (not changed): ``name`` pycoop_closure_follow or pycoop_closure_solve."""
-    qc, residual = warm.copy(), np.zeros(model.n_task)
+    qc, residual = warm.copy(), np.zeros(model.n_carried)
     solve = _library.closure_solver(name)
     if solve is not None:   # the same runtime function, called from C (a fraction of ctypes' cost)
         status = solve(model.library.table, model.kin, q, qc, residual)[0]
@@ -285,7 +297,7 @@ def dependent(model, data, q):
     closed form (elbow branch); spatial: Newton from the last solution (first: arm b's start).
     With q of shape (k, n): (k, n)."""
     if _batched(model, q):
-        (q,) = _states(None, ("q", q, model.n))
+        (q,) = _states(None, ("q", q, model.n_coordinates))
         return model.closure.dependent_batch(model, data, q)
     return model.closure.dependent(model, data, _q(model, q))
 
@@ -297,7 +309,7 @@ def closure_residual(model, data, q):
     Raises SingularConfigurationError where arm b cannot reach (the closure has no solution).
     With q of shape (k, n): (k, n_task)."""
     if _batched(model, q):
-        (q,) = _states(None, ("q", q, model.n))
+        (q,) = _states(None, ("q", q, model.n_coordinates))
         return model.closure.residual_batch(model, data, q)
     return model.closure.residual(model, data, _q(model, q))
 
@@ -308,7 +320,7 @@ def terms(model, data, q, dq):
 
     With q, dq of shape (k, n): each output with a leading dimension k (module docstring)."""
     if model.closure.kernels_close and type(q) is np.ndarray and q.ndim == 1:   # one state: the short path
-        verdict, out = data.kernel("terms").checked((q, model._zeros[model.n], dq, model.kin, model._theta))
+        verdict, out = data.kernel("terms").checked((q, model._zeros[model.n_carried], dq, model.kin, model._theta))
         if verdict == VERDICT_OK:
             out["qc"] = out.pop("omega")
             return out
@@ -347,13 +359,13 @@ def forward_dynamics_full(model, data, q, dq, tau, d=None, d_o=None):
     each output with a leading dimension k (module docstring)."""
     if _batched(model, q):
         return _forward_dynamics_batch(model, data, q, dq, tau, d, d_o)
-    d = model._zeros[2 * model.n] if d is None else d
+    d = model._zeros[model.n_joints] if d is None else d
     d_o = model._zeros[model.n_task] if d_o is None else d_o
     q, dq = model.closure.state(model, q, dq)
     qc = model.closure.qc(model, data, q, "forward_dynamics")
     out = _evaluate(model, data, "forward_dynamics", "forward_dynamics",
                     (q, qc, dq, tau, d, d_o, model.kin, model._theta), ("q", None, "dq", "tau", "d", "d_o"))
-    out["F"] = out["F"].reshape(2, model.n_task)
+    out["F"] = out["F"].reshape(model.n_arms, model.n_task)
     out["qc"] = _wrap(out.pop("omega")) if "omega" in out else qc.copy()
     return out
 
@@ -363,7 +375,7 @@ def regressor(model, data, q, dq, dqr, ddqr):
 
     With every argument of shape (k, n): W of shape (k, 2n, p) (module docstring)."""
     if model.closure.kernels_close and type(q) is np.ndarray and q.ndim == 1:   # one state: the short path
-        zeros, kin = model._zeros[model.n], model.kin
+        zeros, kin = model._zeros[model.n_carried], model.kin
         if data.kernel("closure").checked((q, zeros, kin), False)[0] == VERDICT_OK:
             verdict, out = data.kernel("regressor").checked((q, zeros, dq, dqr, ddqr, kin))
             if verdict == VERDICT_OK:
@@ -414,7 +426,7 @@ def frames(model, data, q, qc=None):
     if _batched(model, q):
         return _frames_batch(model, data, q, qc)
     q = _q(model, q)
-    qc = model.closure.qc_reachable(model, data, q, "frames") if qc is None else as_array("qc", qc, (model.n,))
+    qc = model.closure.qc_reachable(model, data, q, "frames") if qc is None else as_array("qc", qc, (model.n_carried,))
     return _finite("frames", data.kernel("frames")(q, qc, model.kin))["points"]
 
 
@@ -451,7 +463,7 @@ def _batched(model, q, size=None):
         shape = q.shape if type(q) is np.ndarray else np.shape(q)
     except ValueError:   # ragged: as_array refuses it, naming the argument
         return False
-    return len(shape) == 2 and shape != ((size or model.n), 1)
+    return len(shape) == 2 and shape != ((size or model.n_coordinates), 1)
 
 
 def _states(k, *args):
@@ -468,7 +480,7 @@ def _solve_closure_batch(model, data, q, what):
     residual (k, n_task)). A state where it fails is solved as one call would
     (``_solve_closure``: from arm b's start, or raising), and the batch goes on from it."""
     k = len(q)
-    qc, residual, done = np.empty((k, model.n)), np.empty((k, model.n_task)), ctypes.c_long()
+    qc, residual, done = np.empty((k, model.n_carried)), np.empty((k, model.n_carried)), ctypes.c_long()
     first = 0
     while first < k:
         status = _abi.runtime().pycoop_closure_solve_batch(
@@ -513,7 +525,7 @@ def _finite_batch(what, out):
 
 
 def _terms_batch(model, data, q, dq):
-    q, dq = _states(None, ("q", q, model.n), ("dq", dq, model.n))
+    q, dq = _states(None, ("q", q, model.n_coordinates), ("dq", dq, model.n_coordinates))
     qc = model.closure.qc_batch(model, data, q, "terms(q, dq)", reachable=False)
     out = data.kernel("terms").batch((q, qc, dq, model.kin, model._theta), len(q))
     _check_health_batch(model, out.pop("health"), "terms(q, dq)")
@@ -522,20 +534,20 @@ def _terms_batch(model, data, q, dq):
 
 
 def _forward_dynamics_batch(model, data, q, dq, tau, d, d_o):
-    n2 = 2 * model.n
-    q, dq, tau = _states(None, ("q", q, model.n), ("dq", dq, model.n), ("tau", tau, n2))
+    n2 = model.n_joints
+    q, dq, tau = _states(None, ("q", q, model.n_coordinates), ("dq", dq, model.n_coordinates), ("tau", tau, n2))
     d = model._zeros[n2] if d is None else _states(len(q), ("d", d, n2))[0]
     d_o = model._zeros[model.n_task] if d_o is None else _states(len(q), ("d_o", d_o, model.n_task))[0]
     qc = model.closure.qc_batch(model, data, q, "forward_dynamics", reachable=False)
     out = data.kernel("forward_dynamics").batch((q, qc, dq, tau, d, d_o, model.kin, model._theta), len(q))
     _check_health_batch(model, out.pop("health"), "forward_dynamics")
-    out["F"] = out["F"].reshape(len(q), 2, model.n_task)
+    out["F"] = out["F"].reshape(len(q), model.n_arms, model.n_task)
     out["qc"] = _wrap(out.pop("omega")) if "omega" in out else qc.copy()
     return _finite_batch("forward_dynamics", out)
 
 
 def _regressor_batch(model, data, q, dq, dqr, ddqr):
-    q, dq, dqr, ddqr = _states(None, *((nm, v, model.n) for nm, v in
+    q, dq, dqr, ddqr = _states(None, *((nm, v, model.n_coordinates) for nm, v in
                                        (("q", q), ("dq", dq), ("dqr", dqr), ("ddqr", ddqr))))
     qc = model.closure.qc_batch(model, data, q, "regressor", reachable=True)
     out = data.kernel("regressor").batch((q, qc, dq, dqr, ddqr, model.kin), len(q))
@@ -543,14 +555,14 @@ def _regressor_batch(model, data, q, dq, dqr, ddqr):
 
 
 def _energy_batch(model, data, q, dq):
-    q, dq = _states(None, ("q", q, model.n), ("dq", dq, model.n))
+    q, dq = _states(None, ("q", q, model.n_coordinates), ("dq", dq, model.n_coordinates))
     qc = model.closure.qc_batch(model, data, q, "energy", reachable=True)
     out = _finite_batch("energy", data.kernel("energy").batch((q, qc, dq, model.kin, model._theta), len(q)))
     return out["kinetic"][:, 0].copy(), out["potential"][:, 0].copy()
 
 
 def _object_state_batch(model, data, q, dq):
-    q, dq = _states(None, ("q", q, model.n), ("dq", dq, model.n))
+    q, dq = _states(None, ("q", q, model.n_coordinates), ("dq", dq, model.n_coordinates))
     out = data.kernel("object_state").batch((q, dq, model.kin), len(q))
     bad = ~np.all([_rows_finite(v) for v in out.values()], axis=0)
     if bad.any():   # arm a's kinematics are defined everywhere: say whether the chain is singular there
@@ -560,9 +572,9 @@ def _object_state_batch(model, data, q, dq):
 
 
 def _frames_batch(model, data, q, qc):
-    (q,) = _states(None, ("q", q, model.n))
+    (q,) = _states(None, ("q", q, model.n_coordinates))
     qc = model.closure.qc_batch(model, data, q, "frames", reachable=True) if qc is None else \
-        _states(len(q), ("qc", qc, model.n))[0]
+        _states(len(q), ("qc", qc, model.n_carried))[0]
     return _finite_batch("frames", data.kernel("frames").batch((q, qc, model.kin), len(q)))["points"]
 
 

@@ -5,8 +5,10 @@ The file names its model (``model NAME HASH PREFIX``) and the size and SHA-256 o
 ``pycoop_controller_params`` and ``pycoop_plant_params`` of pycoop.h, one line per field
 (``controller.FIELD`` / ``plant.FIELD``, nested structs as ``controller.reference.FIELD`` and
 ``plant.disturbance.FIELD``), in the header's order — the model-sized arrays (kin, Θ) with the
-model's lengths, the fixed per-joint/per-channel arrays whole (PYCOOP_MAX_DOF values) — then
-``x0``: the initial state (q, q̇) of arm a. Each line is the name and its values separated by
+model's lengths, the fixed arrays whole at their capacities (PYCOOP_MAX_COORDINATES per
+coordinate, PYCOOP_MAX_JOINTS per joint, PYCOOP_MAX_FORCE per force channel, PYCOOP_MAX_TASK per
+object wrench entry) — then ``x0``: the initial state (q, q̇) of the independent coordinates, and
+``qc0``: the carried coordinates at the start. Each line is the name and its values separated by
 blanks; reals are written with ``repr`` (17 significant digits, exact round trip through
 strtod); ``#`` starts a comment line. The C reader is cbuild/examples/params_file.c; the
 format is documented in cbuild/examples/params_file.h and docs/embedding.md ("The parameter file").
@@ -53,10 +55,11 @@ def format_params(scenario):
     packed = pack(scenario)
     x0 = initial_state(scenario, packed.library)
     qc0 = closure_start(scenario, packed.library)
-    if qc0 is None:   # the planar closure is in closed form: arm b's joints at the start
+    if qc0 is None:   # the planar closure is in closed form: the carried coordinates at the start
         qc0 = Model(scenario, library=packed.library).dependent(x0[:len(x0) // 2])
     out = [f"# {FORMAT}: scenario {scenario.name!r} ({scenario.source})",
-           "# one field of pycoop.h's structs per line: NAME VALUES...; x0 = (q, dq) of arm a, qc0 arm b's q",
+           "# one field of pycoop.h's structs per line: NAME VALUES...; x0 = (q, dq) of the independent coordinates, "
+           "qc0 the carried ones",
            "# written by `pycoop export-params`; read by cbuild/examples/params_file.c",
            f"# model library: {packed.library.path}",
            f"model {packed.library.name} {packed.library.hash} {packed.library.prefix}",

@@ -17,10 +17,11 @@ from .scenario import load_scenario
 __all__ = ["simulate_reference"]
 
 
-def _disturbance(d, t, n, nt):
+def _disturbance(d, t, nj, nw):
+    """(d_t, d_o): every joint's disturbance (nj, arm order) and the object's (nw) at time t."""
     s = np.sin(2 * np.pi / d.period * t)
-    arm = np.array(d.arm_offset[:n]) + np.array(d.arm_amplitude[:n]) * s
-    return np.concatenate([arm, arm]), np.array(d.object_offset[:nt]) + np.array(d.object_amplitude[:nt]) * s
+    arm = np.array(d.arm_offset[:nj]) + np.array(d.arm_amplitude[:nj]) * s
+    return arm, np.array(d.object_offset[:nw]) + np.array(d.object_amplitude[:nw]) * s
 
 
 def simulate_reference(scenario, overrides=None, **kw):
@@ -33,29 +34,30 @@ def simulate_reference(scenario, overrides=None, **kw):
     scenario = resolve(scenario)
     packed = pack(scenario)
     library, cp, pp = packed.library, packed.controller, packed.plant
-    n, nt = int(library.manifest["n_joints"]), int(library.manifest["n_task"])
+    m = library.manifest
+    n, nj, nt, nw = int(m["n_coordinates"]), int(m["n_joints"]), int(m["n_force"]), int(m["n_task"])
     tol = float(library.manifest["singular_tolerance"])
     kin, theta = packed.arrays["kin"], packed.arrays["theta"]
     k_desired, k_terms, k_regressor = library.kernel("desired"), library.kernel("terms"), library.kernel("regressor")
     k_fd, k_closure = library.kernel("forward_dynamics"), library.kernel("closure")
-    no_qc = np.zeros(n)   # the planar kernels compute q_c themselves
+    no_qc = np.zeros(int(m["n_carried"]))   # the planar kernels compute q_c themselves
     h, d = cp.period, cp.delay_periods
     lam, kp, ki = np.array(cp.lambda_p[:n]), np.array(cp.kp[:nt]), np.array(cp.ki[:nt])
     gain = np.array(packed.arrays["adaptation_gain"])
-    dt_bound, do_bound = np.array(cp.arm_disturbance_bound[:n]), np.array(cp.object_disturbance_bound[:nt])
+    dt_bound, do_bound = np.array(cp.arm_disturbance_bound[:nj]), np.array(cp.object_disturbance_bound[:nw])
     steps = int(round(scenario.sections["sim"]["duration"] * scenario.sections["control"]["rate"]))
     arrays = _allocate(steps, library)
     status_of = _abi.Status
 
     def plant(t, x, tau):
-        d_t, d_o = _disturbance(pp.disturbance, t, n, nt)
+        d_t, d_o = _disturbance(pp.disturbance, t, nj, nw)
         out = k_fd(x[:n], no_qc, x[n:], tau, d_t, d_o, kin, theta)
         if not np.all(out["health"] >= tol):
             raise _Stop(status_of.ERR_SINGULAR)
         return out
 
     x = initial_state(scenario, library)
-    tau = np.zeros(2 * n)
+    tau = np.zeros(nj)
     theta_hat = np.array(packed.arrays["theta0"])
     integral = np.zeros(nt)
     f_hist, fd_hist = [], []
@@ -91,7 +93,7 @@ def simulate_reference(scenario, overrides=None, **kw):
             s = terms["T"] @ e_v
             tau = w @ theta_hat + cp.gamma * s
             if cp.boundary_layer > 0:
-                bound = np.tile(dt_bound, 2) + np.abs(terms["A"]).T @ do_bound
+                bound = dt_bound + np.abs(terms["A"]).T @ do_bound
                 tau = tau + bound * np.clip(s / cp.boundary_layer, -1.0, 1.0)
             f_hist.append(f.copy()); fd_hist.append(fd)
             eps = np.zeros(nt)

@@ -131,8 +131,8 @@ def _control_settings(scenario):
 
 def _allocate(steps, library):
     m = library.manifest
-    n, nt, p = int(m["n_joints"]), int(m["n_task"]), len(m["theta_names"])
-    widths = {"t": 0, "q": 2 * n, "dq": n, "q_d": n, "dq_d": n, "f": nt, "f_d": nt, "tau": 2 * n,
+    n, nj, nf, p = int(m["n_coordinates"]), int(m["n_joints"]), int(m["n_force"]), len(m["theta_names"])
+    widths = {"t": 0, "q": nj, "dq": n, "q_d": n, "dq_d": n, "f": nf, "f_d": nf, "tau": nj,
               "theta_hat": p, "closure": 0}
     return {k: np.full((steps + 1,) if w == 0 else (steps + 1, w), np.nan) for k, w in widths.items()}
 
