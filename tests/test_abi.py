@@ -59,24 +59,31 @@ def _header_defines():
 def test_constants_come_from_the_runtime_and_equal_the_header():
     defines = _header_defines()
     table = _abi._CONSTANTS
-    assert {"MAX_DOF", "MAX_DELAY", "MAX_PATH", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "MAX_TICK_GAP",
-            "START_TOLERANCE", "MIN_PSEUDO_INERTIA", "MIN_ALIGNMENT", "MODEL_ABI_VERSION"} <= set(table)
+    assert {"MAX_ARMS", "MAX_COORDINATES", "MAX_CARRIED", "MAX_JOINTS", "MAX_FORCE", "MAX_TASK", "MAX_DELAY",
+            "MAX_PATH", "MAX_SUBSTEPS", "MIN_PERIOD", "MAX_PERIOD", "MAX_TICK_GAP", "START_TOLERANCE", "MIN_PSEUDO_INERTIA", "MIN_ALIGNMENT", "MODEL_ABI_VERSION"} <= set(table)
     for name, value in table.items():
         if name in defines:
             assert (value, type(value)) == (defines[name], type(defines[name])), name
         assert getattr(_abi, name) == value
-    # the two that the header writes as expressions: an enum count and a product
+    # the three that the header writes as expressions: an enum count and two products
     assert table["N_KERNELS"] == len(_abi.KERNEL_SLOTS) == 11
-    assert table["MAX_THETA"] == 10 * (2 * table["MAX_DOF"] + 1)
-    assert set(table) - set(defines) == {"N_KERNELS", "MAX_THETA"}
+    assert table["MAX_THETA"] == 10 * (table["MAX_JOINTS"] + 1)
+    assert table["MAX_CARRIED"] == 6 * (table["MAX_ARMS"] - 1)
+    assert set(table) - set(defines) == {"N_KERNELS", "MAX_THETA", "MAX_CARRIED"}
+    # the capacities of docs/model-layout.md
+    assert [table[k] for k in ("MAX_ARMS", "MAX_COORDINATES", "MAX_JOINTS", "MAX_FORCE", "MAX_TASK")] == \
+        [4, 16, 28, 18, 6]
 
 
 def test_mirrors_are_built_from_the_layout_table():
     # every array's length and every nested struct comes from the table: the controller's delay
-    # line is (MAX_DELAY + 1) × MAX_DOF doubles, the model table holds N_KERNELS kernel entries
+    # line is (MAX_DELAY + 1) × MAX_FORCE doubles, its torque MAX_JOINTS, its errors
+    # MAX_COORDINATES; the model table holds N_KERNELS kernel entries
     c = _abi.Controller
-    assert c.f_ring.size == (_abi.MAX_DELAY + 1) * _abi.MAX_DOF * 8
-    assert c.tau.size == 2 * _abi.MAX_DOF * 8
+    assert c.f_ring.size == (_abi.MAX_DELAY + 1) * _abi.MAX_FORCE * 8
+    assert c.tau.size == _abi.MAX_JOINTS * 8
+    assert c.e_p.size == _abi.MAX_COORDINATES * 8
+    assert _abi.Disturbance.object_offset.size == _abi.MAX_TASK * 8
     assert _abi.ModelTable.kernels.size == _abi.N_KERNELS * ctypes.sizeof(_abi.KernelEntry)
     assert [name for name, _ in _abi.ControllerParams._fields_][:4] == ["model", "kin", "theta0", "adaptation_gain"]
     assert dict(_abi.ControllerParams._fields_)["reference"] is _abi.Reference
@@ -174,10 +181,13 @@ def test_arm_b_is_reported_wrapped_by_its_own_bits(dual_ur5_scenario, tmp_path, 
     np.testing.assert_allclose(run.q[:, 6:], reference.q[:, 6:], rtol=0, atol=1e-12)
 
 
-def test_a_runtime_built_with_another_max_dof_needs_no_python_change(tmp_path):
-    """The runtime compiled from the source tree with PYCOOP_MAX_DOF = 7 (every struct grows):
+def test_a_runtime_built_with_other_capacities_needs_no_python_change(tmp_path):
+    """The runtime compiled from the source tree with every capacity raised (PYCOOP_MAX_ARMS 5,
+    _JOINTS 35, _COORDINATES 20, _FORCE 24, _TASK 7: every struct grows, the stack arrays too):
     this package loads it unchanged, builds its mirrors from it and runs the seed to the same
     numbers as the installed runtime (reference: the installed runtime, in this process)."""
+    raised = {"ARMS 4": "ARMS 5", "JOINTS 28": "JOINTS 35", "COORDINATES 16": "COORDINATES 20",
+              "FORCE 18": "FORCE 24", "TASK 6": "TASK 7"}
     gcc = shutil.which("gcc")
     if gcc is None:
         pytest.skip("gcc not found")
@@ -186,8 +196,9 @@ def test_a_runtime_built_with_another_max_dof_needs_no_python_change(tmp_path):
     for name in ("pycoop.h", "pycoop_model.h"):
         text = (ROOT / "cbuild" / "include" / name).read_text()
         if name == "pycoop_model.h":
-            assert text.count("#define PYCOOP_MAX_DOF 6\n") == 1
-            text = text.replace("#define PYCOOP_MAX_DOF 6\n", "#define PYCOOP_MAX_DOF 7\n")
+            for old, new in raised.items():
+                assert text.count(f"#define PYCOOP_MAX_{old}\n") == 1, old
+                text = text.replace(f"#define PYCOOP_MAX_{old}\n", f"#define PYCOOP_MAX_{new}\n")
         (include / name).write_text(text)
     lib = tmp_path / "libpycoop.so"
     sources = sorted(str(p) for p in (ROOT / "cbuild" / "src").glob("*.c"))
@@ -199,12 +210,12 @@ def test_a_runtime_built_with_another_max_dof_needs_no_python_change(tmp_path):
     script = ("import sys, numpy as np, pycoop, pycoop._abi as a\n"
               "r = pycoop.simulate('seed', duration=0.2)\n"
               "np.save(sys.argv[1], np.concatenate([r.q.ravel(), r.tau.ravel(), r.theta_hat.ravel()]))\n"
-              "print(a.MAX_DOF, a.Controller.tau.size // 8)\n")
+              "print(a.MAX_JOINTS, a.Controller.tau.size // 8, a.MAX_CARRIED, a.MAX_THETA)\n")
     env = dict(os.environ, PYCOOP_LIBRARY=str(lib))
     out = subprocess.run([sys.executable, "-c", script, str(tmp_path / "run.npy")], env=env, cwd=str(tmp_path),
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["7", "14"]
+    assert out.stdout.split() == ["35", "35", "24", "360"]
     here = pycoop.simulate("seed", duration=0.2)
     np.testing.assert_array_equal(np.load(tmp_path / "run.npy"),
                                   np.concatenate([here.q.ravel(), here.tau.ravel(), here.theta_hat.ravel()]))
