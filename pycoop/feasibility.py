@@ -181,7 +181,7 @@ def path_dynamics(model, path):
     k = len(path.t)
     terms = model.create_data().kernel("terms").batch((path.q_a, path.q_b, path.dq_a, model.kin, model.theta()), k)
     reference = model.mechanism.reference_struct(model.scenario, model)
-    f_d = np.array([_abi.reference_at(reference, model.n_task, ti)[3] for ti in path.t])
+    f_d = np.array([_abi.reference_at(reference, model.n_force, ti)[3] for ti in path.t])
     tau = (np.einsum("kij,kj->ki", terms["H"], path.ddq_a) + np.einsum("kij,kj->ki", terms["N"], path.dq_a)
            + terms["G"] + np.einsum("kji,kj->ki", terms["B"], f_d))
     return {"jacobians": jacobians(model.scenario, terms["A"], path.rotation), "tau": tau,

@@ -117,7 +117,7 @@ def check(scenario, overrides=None, *, margin=MARGIN, points=24):
     m_report = motion.as_dict()
     m_report.update(verdict=m_verdict, reason=m_reason)
 
-    n_channels = Model(sc).n_task
+    n_channels = Model(sc).n_force
     kp = list(c["kp"]) if isinstance(c["kp"], tuple) else [c["kp"]] * n_channels
     ki = list(c["ki"]) if isinstance(c["ki"], tuple) else [c["ki"]] * n_channels
     channels = _delay.margins_per_channel(kp, ki, delay=d * h, period=h)

@@ -100,6 +100,7 @@ import numpy as np
 from . import model as _model
 from .desired_path import sample_path
 from .errors import ScenarioError
+from .limits import every_arm
 from .model import Model, pack_theta
 from .scenario import AUTO, load_scenario
 
@@ -139,7 +140,8 @@ class MotionGains:
     lambda_p : numpy.ndarray
         Λ_p per joint of arm a (n,) [1/s].
     robust_gain : numpy.ndarray or None
-        None when the robust term is off; else δd_t / ε per arm joint (n,) [N m s/rad]
+        None when the robust term is off; else δd_t / ε per joint of every arm (n_joints, arm
+        order) [N m s/rad]
         (the object part |Aᵀ| δd_o / ε is added per path point).
     object_robust_gain : numpy.ndarray
         δd_o / ε (n,) [N s/m, N s/m, N m s/rad]; zero when the robust term is off.
@@ -213,8 +215,9 @@ def motion_gains(scenario):
     return MotionGains(
         period=1.0 / c["rate"],
         gamma=float(c["gamma"]),
-        lambda_p=_per_channel(c["lambda_p"], model.n),
-        robust_gain=np.asarray(c["arm_disturbance_bound"], float) / eps if robust else None,
+        lambda_p=_per_channel(c["lambda_p"], model.n_coordinates),
+        robust_gain=(np.asarray(every_arm(c["arm_disturbance_bound"], model.n_joints_per_arm), float) / eps
+                     if robust else None),
         object_robust_gain=(np.asarray(c["object_disturbance_bound"], float) / eps if robust
                             else np.zeros(model.n_task)),
         adapted=adapted,
@@ -371,7 +374,7 @@ class FrozenLoop:
         """K = γTᵀT + Tᵀ diag(δd/ε) T [N m s/rad] (the robust term in its linear region)."""
         K = gains.gamma * self.TT
         if gains.robust_gain is not None:
-            dd = np.tile(gains.robust_gain, 2) + self.absA.T @ gains.object_robust_gain
+            dd = gains.robust_gain + self.absA.T @ gains.object_robust_gain
             K = K + self.T.T @ (dd[:, None] * self.T)
         elif np.any(gains.object_robust_gain):
             raise ValueError("gains: object_robust_gain must be zero when robust_gain is None")
@@ -695,7 +698,7 @@ def analyse(scenario, overrides=None, *, points=24, times=None, estimates=("init
     h = gains.period
     worst = paths[0][j]
     chan = gains.gamma + (0.0 if gains.robust_gain is None else
-                          float(np.max(np.tile(gains.robust_gain, 2) + worst.absA.T @ gains.object_robust_gain)))
+                          float(np.max(gains.robust_gain + worst.absA.T @ gains.object_robust_gain)))
     tick = max(float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(lp.E, lp.velocity_feedback(gains))))))
                for lp in paths[0]) * h + float(np.max(gains.lambda_p)) * h
     _, r, un = tick_map(worst, gains)

@@ -289,12 +289,12 @@ def simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_
     library = ctrl._packed.library
     sim = scenario.sections["sim"]
     steps = tick_count(scenario)
-    n, nt, p = ctrl.n, ctrl.n_task, len(ctrl.theta_names)
-    rows = {"t": (), "q": (2 * n,), "dq": (n,), "q_d": (n,), "dq_d": (n,), "f": (nt,), "f_d": (nt,),
-            "tau": (2 * n,), "theta_hat": (p,), "closure": ()}
+    n, nj, nt, p = ctrl.n_coordinates, ctrl.n_joints, ctrl.n_force, len(ctrl.theta_names)
+    rows = {"t": (), "q": (nj,), "dq": (n,), "q_d": (n,), "dq_d": (n,), "f": (nt,), "f_d": (nt,),
+            "tau": (nj,), "theta_hat": (p,), "closure": ()}
     arr = {k: np.full((steps + 1,) + s, np.nan) for k, s in rows.items()}
     dist, angle = np.full(steps + 1, np.nan), np.full(steps + 1, np.nan)
-    tau = np.zeros(2 * n)
+    tau = np.zeros(nj)
     diverged, cause, fail = False, "", float("nan")
     h = plant.period
     start = time.perf_counter()

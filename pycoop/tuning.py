@@ -222,7 +222,7 @@ def _recommend(sc, fraction, adaptation_rate, keep):
     if robust:
         why["control.boundary_layer"] = (f"the other half: δd/ε at {fraction:.2f} of the limit with the "
                                          f"disturbance bounds as set (δd up to "
-                                         f"{float(np.max(np.tile(bound[0], 2))):.3g} N m "
+                                         f"{float(np.max(bound[0])):.3g} N m "
                                          "per arm joint, plus the object's)")
     else:
         why["control.boundary_layer"] = "unused: the robust term is off or its bounds are zero"

@@ -63,13 +63,14 @@ def spatial_inputs(model, packed, t=0.1):
     e_v = q̇_r − q̇), torques ~1 N m, the object's pose and twist there, the path kernel's
     parameters (from ``packed``, the scenario's packed structs) and ``t`` (s)."""
     rng = np.random.default_rng(0)
-    n, nt = model.n, model.n_task
+    n, nt = model.n_coordinates, model.n_task
     q = np.array(model.scenario.arms[0].start, dtype=float)
     qc = model.dependent(q)
     dq = rng.normal(0.0, 0.3, n)
     (position, rotation), twist = model.object_state(q, dq)
     return {"q": q, "qc": qc, "dq": dq, "dqr": dq + 0.01, "ddqr": rng.normal(size=n), "kin": model.kin,
-            "theta": model.theta(), "tau": rng.normal(size=2 * n), "d_t": np.zeros(2 * n), "d_o": np.zeros(nt),
+            "theta": model.theta(), "tau": rng.normal(size=model.n_joints), "d_t": np.zeros(model.n_joints),
+            "d_o": np.zeros(nt),
             "position": position, "rotation": rotation, "twist": twist, "dtwist": np.zeros(nt), "qguess": q,
             "t": np.array([t]), "path": np.array(packed.controller.reference.path[:model.library.manifest["n_path"]]),
             "e_v": np.full(n, 0.01)}

@@ -135,10 +135,10 @@ def _plant_calls(lib, packed, model, run, scenario, repeats):
     period) at the run's states and torques, each timed around one ctypes call with its pointers
     made beforehand; ``ctypes_call_ns``: the same call refused at once (NULL params), the Python
     overhead inside each figure."""
-    n, nt, steps = model.n, model.n_task, len(run.t) - 1
+    n, nc, steps = model.n_coordinates, model.n_carried, len(run.t) - 1
     h = 1.0 / scenario.sections["control"]["rate"]
-    x, qc, tau = np.zeros(2 * n), np.zeros(n), np.zeros(2 * n)
-    bufs = [np.zeros(n), np.zeros(nt), np.zeros(2 * nt), np.zeros(n)]
+    x, qc, tau = np.zeros(2 * n), np.zeros(nc), np.zeros(model.n_joints)
+    bufs = [np.zeros(n), np.zeros(model.n_force), np.zeros(model.n_arms * model.n_task), np.zeros(nc)]
     p = _abi.as_pointer
     plant = ctypes.byref(packed.plant)
     px, pqc, ptau, (pddq, pf, pF, pdqc) = p(x), p(qc), p(tau), [p(b) for b in bufs]
@@ -257,7 +257,9 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
     ctrl, _memory = controller(packed)
     x0 = np.ascontiguousarray(initial_state(scenario, library))
     qc0 = np.ascontiguousarray(closure_start(scenario, library))
-    q_full, dq_full, f = np.concatenate([x0[:model.n], qc0]), np.zeros(2 * model.n), np.zeros(model.n_task)
+    q_full = np.zeros(model.n_joints)   # every joint, arm order
+    q_full[list(model.coordinate_joint)] = np.concatenate([x0[:model.n_coordinates], qc0])
+    dq_full, f = np.zeros(model.n_joints), np.zeros(model.n_force)
     samples = controller_samples(ctrl, q_full, dq_full, f, max(2000, 200 * repeats))
     samples = samples[len(samples) // 10:]
     out["controller_step_ns_p50"] = float(np.percentile(samples, 50))

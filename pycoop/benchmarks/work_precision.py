@@ -47,6 +47,7 @@ import numpy as np
 from .. import _abi
 from ..defaults import resolve
 from .._pack import closure_start, initial_state, pack
+from ..limits import every_arm
 from ..mjcf import ARM_NAMES, reset_start, weld_violation
 from ..model import Model
 from ..scenario import load_scenario
@@ -174,10 +175,13 @@ class _Plant:
         scenario = motion.scenario(scenario)
         self.packed = pack(resolve(scenario))
         self.model = Model(scenario, library=self.packed.library)
-        n, d = self.model.n, self.packed.plant.disturbance
-        for i in range(_abi.MAX_DOF):
-            d.arm_offset[i] = d.object_offset[i] = d.object_amplitude[i] = 0.0
-            d.arm_amplitude[i] = -motion.amplitude[i] if i < n else 0.0
+        d = self.packed.plant.disturbance
+        amplitude = every_arm(motion.amplitude, self.model.n_joints_per_arm)   # each arm's joints alike
+        for i in range(len(d.arm_offset)):
+            d.arm_offset[i] = 0.0
+            d.arm_amplitude[i] = -amplitude[i] if i < len(amplitude) else 0.0
+        for i in range(len(d.object_offset)):
+            d.object_offset[i] = d.object_amplitude[i] = 0.0
         d.period = motion.period
         self.tau = np.ascontiguousarray(motion.hold, dtype=float)
         self.x0, self.qc0 = _start(scenario, self.packed.library)
