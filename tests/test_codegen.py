@@ -265,6 +265,8 @@ def test_dimensions_header_matches_manifest(where):
         m = PLANAR.manifest
     defines = {k: int(v) for k, v in re.findall(r"^\s*#\s*define\s+(PYCOOP_PLANAR_N\w*)\s+(\d+)", header, re.M)}
     want = {"PYCOOP_PLANAR_N_JOINTS": m["n_joints"], "PYCOOP_PLANAR_N_TASK": m["n_task"],
+                "PYCOOP_PLANAR_N_COORDINATES": m["n_coordinates"], "PYCOOP_PLANAR_N_CARRIED": m["n_carried"],
+                "PYCOOP_PLANAR_N_ARMS": m["n_arms"], "PYCOOP_PLANAR_N_FORCE": m["n_force"],
             "PYCOOP_PLANAR_N_KIN": len(m["kin_names"]), "PYCOOP_PLANAR_N_THETA": len(m["theta_names"]),
             "PYCOOP_PLANAR_N_POSE": m["n_pose"]}
     assert defines == want, f"{where} dims header vs manifest"

@@ -97,8 +97,14 @@ def test_export_params_cli(tmp_path):
                               "--set", "control.force_delay=0.003"])
     assert args.run(args) == 0
     fields = params_file.read_params(out)
-    # the per-channel arrays are written whole (PYCOOP_MAX_DOF); the model uses the first 3
-    assert fields["controller.kp"] == [0.8, 0.8, 0.8, 0.0, 0.0, 0.0]
+    # the fixed arrays are written whole, at their capacities (pycoop.h); the model uses the first
+    # n_force = 3 channels, n_joints = 6 joints (arm order), n_task = 3 object wrench entries
+    assert fields["controller.kp"] == [0.8, 0.8, 0.8] + [0.0] * (pycoop._abi.MAX_FORCE - 3)
+    assert len(fields["controller.max_torque"]) == len(fields["plant.disturbance.arm_offset"]) == pycoop._abi.MAX_JOINTS
+    assert len(fields["controller.lambda_p"]) == len(fields["controller.q_start"]) == pycoop._abi.MAX_COORDINATES
+    assert len(fields["controller.object_disturbance_bound"]) == pycoop._abi.MAX_TASK
+    # a scenario's per-joint value (given for one arm) is every arm's, in arm order
+    assert fields["controller.arm_disturbance_bound"][:6] == [2.5, 2.5, 0.0] * 2
     assert fields["controller.delay_periods"] == [3]
     assert len(fields["controller.kin"]) == 24 and len(fields["plant.theta"]) == 20   # symbolic/layout.py
     assert len(fields["x0"]) == 6
