@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from pycoop import _abi
 from pycoop.params_file import write_params
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -127,7 +128,7 @@ def test_malformed_library_line_is_refused(rt_loop, params, tmp_path, line, mess
 
 
 @pytest.mark.parametrize("field, extra", [("controller.period", "0.0005 0.25 garbage"),
-                                          ("controller.kp", " ".join(["1.0"] * 7)),
+                                          ("controller.kp", " ".join(["1.0"] * (_abi.MAX_FORCE + 1))),
                                           ("x0", " ".join(["0.1"] * 7))])
 def test_extra_values_on_a_line_are_refused(rt_loop, params, tmp_path, field, extra):
     """A field with more values than it has elements was read up to its count and ran."""

@@ -89,8 +89,9 @@ def test_an_absurd_joint_reading_is_refused_and_the_next_tick_works(scenario, ru
 def test_the_inverse_kinematics_warm_start_stays_on_its_own_wrapped_branch(scenario, run):
     # a reading of arm a on another 2π branch (the same pose) is accepted; the desired motion
     # stays on the inverse kinematics' own branch, wrapped to [−π, π] (not the measured one)
-    memory_solution = slice(-_abi.MAX_DOF, None)   # the last solution closes an iterative model's memory
     c, reference = Controller(scenario), Controller(scenario)
+    # the last solution (n_coordinates) closes an iterative model's memory
+    memory_solution = slice(-c.n_coordinates, None)
     for k in range(5):
         t, q, dq, f = reading(run, k)
         reference.step(t, q, dq, f)

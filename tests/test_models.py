@@ -188,7 +188,7 @@ def test_model_table_matches_its_manifest():
     m = lib.manifest
     assert (table.name.decode(), table.prefix.decode(), table.hash.decode()) == (m["name"], m["prefix"],
                                                                                 m["source_hash"])
-    assert (table.n_joints, table.n_task, table.n_kin, table.n_theta) == (3, 3, 24, 20)
+    assert (table.n_joints, table.n_task, table.n_kin, table.n_theta) == (6, 3, 24, 20)   # n_joints: both arms
     assert table.singular_tolerance == m["singular_tolerance"]
     assert [table.kin_names[i].decode() for i in range(table.n_kin)] == m["kin_names"]
     assert [table.theta_names[i].decode() for i in range(table.n_theta)] == m["theta_names"]

@@ -124,25 +124,28 @@ int main(int argc, char **argv)
     const pycoop_model *model = %(prefix)smodel();
     long size = pycoop_controller_memory_size(model), k;
     double *memory = malloc((size_t)size * sizeof(double));
-    double x[2 * PYCOOP_MAX_DOF], q[2 * PYCOOP_MAX_DOF], dq[2 * PYCOOP_MAX_DOF], f[PYCOOP_MAX_DOF];
-    double tau[2 * PYCOOP_MAX_DOF] = {0};
+    double x[2 * PYCOOP_MAX_COORDINATES], qc[PYCOOP_MAX_CARRIED], dqc[PYCOOP_MAX_CARRIED];
+    double q[PYCOOP_MAX_JOINTS], dq[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_FORCE], tau[PYCOOP_MAX_JOINTS] = {0};
+    const int *joint = model->coordinate_joint;
     pycoop_params_file pf;
     char err[256];
-    int i, n = model->n_joints, s;
+    int i, n = model->n_coordinates, nc = model->n_carried, s;
     if (argc != 2 || !memory || pycoop_params_read(argv[1], model, &pf, err, sizeof err)) {
         fprintf(stderr, "%%s\n", err);
         return 2;
     }
     s = pycoop_controller_init(&c, &pf.controller, memory, size);
     for (i = 0; i < 2 * n; ++i) x[i] = pf.x0[i];
-    for (i = 0; i < n; ++i) q[n + i] = pf.qc0[i];
+    for (i = 0; i < nc; ++i) qc[i] = pf.qc0[i];
     for (k = 0; s == PYCOOP_OK && k <= 200; ++k) {
         double t = k * pf.controller.period;
-        s = pycoop_plant_eval(&pf.plant, t, x, tau, NULL, f, NULL, q + n, dq + n);
-        for (i = 0; i < n; ++i) { q[i] = x[i]; dq[i] = x[n + i]; }
+        s = pycoop_plant_eval(&pf.plant, t, x, tau, NULL, f, NULL, qc, dqc);
+        /* every joint in arm order, as the controller takes them */
+        for (i = 0; i < n; ++i) { q[joint[i]] = x[i]; dq[joint[i]] = x[n + i]; }
+        for (i = 0; i < nc; ++i) { q[joint[n + i]] = qc[i]; dq[joint[n + i]] = dqc[i]; }
         if (s == PYCOOP_OK) s = pycoop_controller_step(&c, t, q, dq, f, tau);
-        if (s == PYCOOP_OK) printf("tau %%ld %%.17g %%.17g\n", k, tau[0], tau[11]);
-        if (s == PYCOOP_OK) s = pycoop_plant_advance(&pf.plant, t, pf.controller.period, tau, x, q + n);
+        if (s == PYCOOP_OK) printf("tau %%ld %%.17g %%.17g\n", k, tau[0], tau[model->n_joints - 1]);
+        if (s == PYCOOP_OK) s = pycoop_plant_advance(&pf.plant, t, pf.controller.period, tau, x, qc);
     }
     pycoop_params_free(&pf);
     free(memory);

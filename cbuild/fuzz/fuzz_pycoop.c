@@ -230,7 +230,7 @@ static void fuzz_plant(input *in, int advance)
     const pycoop_model *m = base.plant.model;
     const int n = m->n_coordinates, nt = m->n_force;
     pycoop_plant_params p = base.plant;
-    double kin[256], theta[256], x[PYCOOP_MAX_JOINTS], x_before[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS];
+    double kin[256], theta[256], x[2 * PYCOOP_MAX_COORDINATES], x_before[2 * PYCOOP_MAX_COORDINATES], tau[PYCOOP_MAX_JOINTS];
     char message[64];
     int status, i, rounds, r;
     memcpy(kin, p.kin, (size_t)m->n_kin * sizeof(double));
@@ -247,7 +247,7 @@ static void fuzz_plant(input *in, int advance)
         for (i = 0; i < 2 * n; ++i) x[i] = mutate(in, base.x0[i]);
         for (i = 0; i < 2 * n; ++i) tau[i] = mutate(in, 5.0);
         if (!advance) {
-            double ddq[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_JOINTS], F[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_JOINTS], dqc[PYCOOP_MAX_JOINTS];
+            double ddq[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_JOINTS], F[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_CARRIED], dqc[PYCOOP_MAX_CARRIED];
             status = pycoop_plant_eval(&p, t, x, tau, ddq, f, F, qc, dqc); ++calls;
             CHECK(known_status(status));
             if (status == PYCOOP_OK)

@@ -75,7 +75,7 @@ static pycoop_params_file base;
 static const pycoop_model *model;
 static int n, nt;
 static double good_t[TICKS], good_q[TICKS][PYCOOP_MAX_JOINTS], good_dq[TICKS][PYCOOP_MAX_JOINTS];
-static double good_f[TICKS][PYCOOP_MAX_JOINTS], good_x[TICKS][PYCOOP_MAX_JOINTS], good_qc[TICKS][PYCOOP_MAX_JOINTS];
+static double good_f[TICKS][PYCOOP_MAX_JOINTS], good_x[TICKS][2 * PYCOOP_MAX_COORDINATES], good_qc[TICKS][PYCOOP_MAX_CARRIED];
 static double good_tau_before[TICKS][PYCOOP_MAX_JOINTS];
 static unsigned long long calls, episodes, steps_ok, steps_refused, hostile_accepted, skipped, recovered, held;
 static unsigned long long evals_ok, evals_refused, branch_refusals, advances_ok, advances_refused, params_refused;
@@ -179,7 +179,7 @@ static const char *hostile_step(pycoop_controller *a, double *memory, long size,
         for (i = 0; i < nt; ++i)
             if (!pick(4)) f[i] = mutate(f[i]), mutated_f = 1;
     }
-    for (i = 0; i < 2 * n; ++i) tau[i] = tau_before[i] = 12345.0 + i;
+    for (i = 0; i < PYCOOP_MAX_JOINTS; ++i) tau[i] = tau_before[i] = 12345.0 + i;   /* the whole array: compared whole */
     saved = *a;
     memcpy(saved_memory, memory, (size_t)size * sizeof(double));
     status = step(a, t, q, dq, f, tau);
@@ -303,8 +303,8 @@ static void controller_episode(void)
 static void plant_eval_episode(void)
 {
     const int k = (int)pick(TICKS);
-    double x[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_JOINTS], warm[PYCOOP_MAX_JOINTS];
-    double ddq[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_JOINTS], F[PYCOOP_MAX_JOINTS], dqc[PYCOOP_MAX_JOINTS];
+    double x[2 * PYCOOP_MAX_COORDINATES], tau[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_CARRIED], warm[PYCOOP_MAX_CARRIED];
+    double ddq[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_JOINTS], F[PYCOOP_MAX_JOINTS], dqc[PYCOOP_MAX_CARRIED];
     const int hostile_state = pick(3) == 0;
     int i, status;
     memcpy(x, good_x[k], sizeof x), memcpy(tau, good_tau_before[k], sizeof tau);
@@ -358,8 +358,8 @@ static void plant_eval_episode(void)
 static void plant_advance_episode(void)
 {
     const int k = (int)pick(TICKS);
-    double x[PYCOOP_MAX_JOINTS], x0[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_JOINTS];
-    double qc0[PYCOOP_MAX_JOINTS], t = good_t[k], h = base.controller.period;
+    double x[2 * PYCOOP_MAX_COORDINATES], x0[2 * PYCOOP_MAX_COORDINATES], tau[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_CARRIED];
+    double qc0[PYCOOP_MAX_CARRIED], t = good_t[k], h = base.controller.period;
     int i, status;
     memcpy(x, good_x[k], sizeof x), memcpy(tau, good_tau_before[k], sizeof tau), memcpy(qc, good_qc[k], sizeof qc);
     for (i = 0; i < 2 * n; ++i) {
@@ -461,7 +461,7 @@ static void params_episode(void)
     status = pycoop_plant_params_check(&pp, message, sizeof message); ++calls;
     CHECK(known_status(status) && memchr(message, '\0', sizeof message));
     if (status == PYCOOP_OK) {
-        double x[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_JOINTS], f[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS] = {0};
+        double x[2 * PYCOOP_MAX_COORDINATES], qc[PYCOOP_MAX_CARRIED], f[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS] = {0};
         const int k = (int)pick(TICKS);
         check_physical(kin, theta);
         if (pp.substeps > 8) pp.substeps = 8;   /* the bound is checked above; keep the driver fast */
@@ -493,7 +493,7 @@ static void setup(const char *path)
     static pycoop_controller c;
     static double memory[MEMORY];
     char err[512];
-    double x[PYCOOP_MAX_JOINTS], qc[PYCOOP_MAX_JOINTS], tau[PYCOOP_MAX_JOINTS] = {0}, dqc[PYCOOP_MAX_JOINTS], h;
+    double x[2 * PYCOOP_MAX_COORDINATES], qc[PYCOOP_MAX_CARRIED], tau[PYCOOP_MAX_JOINTS] = {0}, dqc[PYCOOP_MAX_CARRIED], h;
     int k, status;
     long size;
     model = PYCOOP_FUZZ_MODEL();
