@@ -145,9 +145,10 @@ def smooth_sign(dq):
     return np.tanh(np.asarray(dq) / SIGN_WIDTH)
 
 
-def friction_names(n):
-    """The friction coefficients' names, viscous then Coulomb, arm a's joints first."""
-    joints = [f"{arm}.joint{j}" for arm in "ab" for j in range(1, n + 1)]
+def friction_names(arm_joints):
+    """The friction coefficients' names, viscous then Coulomb, every arm's joints in arm order
+    (``arm_joints``: each arm's joint count, ``Model.n_joints_per_arm``)."""
+    joints = [f"{arm}.joint{j}" for arm, n in zip("abcd", arm_joints) for j in range(1, n + 1)]
     return tuple(f"{j}.Fv" for j in joints) + tuple(f"{j}.Fc" for j in joints)
 
 
@@ -174,7 +175,7 @@ def projected_regressor(model, q, dq, ddq, tau, coulomb=None, wrench=None, chunk
             raise ValueError(f"wrench: expected the model's {terms['B'].shape[1]} force channels per sample, got "
                              f"{wrench.shape[1]}")
         else:
-            P = np.broadcast_to(np.eye(2 * n), (len(qa), 2 * n, 2 * n))
+            P = np.broadcast_to(np.eye(model.n_joints), (len(qa), model.n_joints, model.n_joints))
             rhs = tau[sl] - np.einsum("kji,kj->ki", terms["B"], wrench[sl])
         columns = [P @ W]
         if coulomb is not None:
@@ -299,10 +300,10 @@ def fit_chain(model, t, q, tau, friction=False, cutoff=CUTOFF_HZ, step=10, consi
         as ``log_fit.prepare``; q or τ without 2n columns.
     """
     q, tau = np.asarray(q, dtype=float), np.asarray(tau, dtype=float)
-    n = model.n
-    if q.ndim != 2 or q.shape[1] != 2 * n or tau.ndim != 2 or tau.shape[1] != 2 * n:
-        raise ValueError(f"q, tau: expected both arms' {2 * n} joints in each (columns), got shapes {q.shape}, "
-                         f"{tau.shape}")
+    n_t = model.n_joints
+    if q.ndim != 2 or q.shape[1] != n_t or tau.ndim != 2 or tau.shape[1] != n_t:
+        raise ValueError(f"q, tau: expected every arm's {n_t} joints in each (columns, arm order), got shapes "
+                         f"{q.shape}, {tau.shape}")
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(tau))):
         raise ValueError("q, tau: expected finite entries (a log with NaN or inf)")
     if wrench is not None:
@@ -312,7 +313,7 @@ def fit_chain(model, t, q, tau, friction=False, cutoff=CUTOFF_HZ, step=10, consi
                              f"{wrench.shape}")
     _, qs, dqs, ddqs, taus, coulomb, wrench = _prepared(t, q, tau, cutoff, step, friction, wrench)
     A, y, equation = projected_regressor(model, qs, dqs, ddqs, taus, coulomb, wrench)
-    names = tuple(model.theta_names) + (friction_names(n) if friction else ())
+    names = tuple(model.theta_names) + (friction_names(model.n_joints_per_arm) if friction else ())
     independent, dependent, K, _ = identify.regroup(A, LOG_RANK_RTOL, normalise=True)
     if len(independent) == 0:
         raise ValueError(f"{model.scenario.source}: the log shows none of the chain's parameters")
