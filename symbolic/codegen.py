@@ -220,15 +220,18 @@ def spatial_dims(description):
     from . import spatial_kernels
     from .spatial_chain import kin_fixed
     from .spatial_path import PATH_NAMES
-    mask = 0
-    for a, arm in enumerate(description["arms"]):
+    sizes = spatial_kernels.dimensions(description)
+    mask, start = 0, 0
+    for arm in description["arms"]:
         for i, joint in enumerate(arm["joints"]):
             if joint["type"] == "revolute":
-                mask |= 1 << (a * len(arm["joints"]) + i)
-    return {"n_joints": 6, "n_task": 6, "n_pose": 12, "kin_names": list(spatial_kernels.kin_names()),
-            "theta_names": list(spatial_kernels.theta_names()), "n_health": 2, "n_desired_health": 1,
-            "singular_tolerance": SPATIAL_SINGULAR_TOLERANCE, "closure_iterative": 1, "revolute_mask": mask,
-            "n_path": len(PATH_NAMES), "kin_fixed": kin_fixed(description)}
+                mask |= 1 << (start + i)
+        start += len(arm["joints"])
+    return {"n_joints": 6, "n_task": 6, "n_pose": 12, "kin_names": list(spatial_kernels.kin_names(description)),
+            "theta_names": list(spatial_kernels.theta_names(description)), "n_health": sizes["n_arms"],
+            "n_desired_health": 1, "singular_tolerance": SPATIAL_SINGULAR_TOLERANCE, "closure_iterative": 1,
+            "revolute_mask": mask, "n_path": len(PATH_NAMES), "kin_fixed": kin_fixed(description),
+            "sizes": sizes}
 
 
 #: |det J_i| (m³ for six revolute joints) below this is singular in a spatial model

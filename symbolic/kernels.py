@@ -17,6 +17,14 @@ KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_te
                 "energy", "desired", "plant_rhs")
 
 
+def dimensions():
+    """The sizes of the planar model (docs/model-layout.md): two 3-joint arms, arm a's joints the
+    coordinates q, arm b's the carried q_c (closed form), one 3-channel squeeze force."""
+    n = layout.N_JOINTS
+    return {"n_coordinates": n, "n_carried": n, "n_joints": 2 * n, "n_arms": 2, "arm_joints": [n, n],
+            "coordinate_joint": list(range(2 * n)), "n_force": layout.N_TASK, "n_task": layout.N_TASK}
+
+
 def _function(name, inputs, outputs, chain=None, prefix=PREFIX, wrapped=False):
     names_in, values_in = zip(*inputs)
     names_out, values_out = zip(*outputs)

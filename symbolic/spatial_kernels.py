@@ -9,21 +9,26 @@ where a description gives an arm's "origins" (its URDF chain's joint and tip pla
 entries of kin are folded in as constants (``spatial_chain.folded_kin``) and the library serves
 every base, grasp and gravity of those chains.
 
-Health outputs: [|det J_a|, |det J_b|] of the 6×6 geometric tip Jacobians (m³ for six revolute
-joints; zero at a singular arm; the runtime calls a configuration regular where every entry is at
-least the model's singular tolerance); ``desired`` gives |det J_a| at q_guess − step.
+Sizes (docs/kernels.md, ``dimensions``): N arms of n_i joints, n_q independent coordinates (q, dq,
+dqr, ddqr, e_v, qguess), n_c = 6(N − 1) carried ones (qc), n_t = Σ n_i joints in arm order (tau,
+d_t and the joint-space rows), 6(N − 1) internal-wrench channels.
 
-Alignment outputs (``closure``, ``forward_dynamics``: arm b's tip; ``desired``: arm a's at
-q_guess): cos θ of the tip's rotation from its target (``spatial_chain.rotation_alignment``).
+Health outputs, one per arm: |det J_i,s| of the 6×6 geometric tip Jacobian of its solved joints
+(all its joints for a 6-joint arm; m³ for six revolute joints; zero at a singular arm; the runtime
+calls a configuration regular where every entry is at least the model's singular tolerance);
+``desired`` gives arm a's |det J_a,s| at q_guess − step.
+
+Alignment outputs (``closure``, ``forward_dynamics``: every arm i ≥ 2's tip; ``desired``: arm a's
+at q_guess): cos θ of the tip's rotation from its target (``spatial_chain.rotation_alignment``).
 The rotation residual vanishes at θ = 0 and at θ = π, so the runtime accepts a solved pose
 only where this is positive.
 
 What the runtime's closed loop calls per tick, and so what is shaped for it:
 
-- ``plant_rhs`` also gives q̇_c = T₁q̇, so the plant integrates arm b's joints with the state
+- ``plant_rhs`` also gives q̇_c (the solved rows of T q̇), so the plant integrates the carried joints with the state
   within an RK4 step (the closure is an exact invariant of that ODE, dΦ/dt = 0, so RK4 keeps it
   to its local error) instead of solving the closure at every stage;
-- ``control_terms`` gives what the adaptive law uses, not the 2n×p regressor: WΘ̂ by one
+- ``control_terms`` gives what the adaptive law uses, not the n_t × p regressor: WΘ̂ by one
   Slotine–Li Newton–Euler pass with Θ̂ as an input, s = T e_v, and Wᵀs = ∂(sᵀWΘ̂)/∂Θ̂ by the
   passes' hand-built adjoint (``SpatialArm.torque_regressor_transpose``: 2 bilinear forms a link,
   about two thirds of the instructions of CasADi's reverse mode), plus the health of the
@@ -36,20 +41,32 @@ import casadi as ca
 from . import spatial_object as so
 from .spatial_linalg import QR
 from .spatial_path import path_function_parts
-from .spatial_chain import (N_JOINTS, TASK_DIM, SpatialClosedChain, arm_from_vectors, folded_kin,
-                            spatial_symbols, kin_names, pose_error_step, rotation_alignment, rotation_error,
-                            theta_names,
+from .spatial_chain import (TASK_DIM, SpatialClosedChain, folded_kin, kin_names, pose_error_step,
+                            rotation_alignment, rotation_error, spatial_symbols, theta_names,
                             validate_description)
 
-__all__ = ["build", "kin_names", "theta_names", "KERNEL_NAMES", "N_FRAME_POINTS"]
+__all__ = ["build", "dimensions", "kin_names", "theta_names", "KERNEL_NAMES", "frame_points"]
 
 _PREFIX = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)?")
 #: In the slot order of ``pycoop_model.kernels`` (cbuild/include/pycoop_model.h), as the planar
 #: symbolic/kernels.py KERNEL_NAMES: ``desired`` before ``plant_rhs``.
 KERNEL_NAMES = ("closure", "terms", "regressor", "forward_dynamics", "control_terms", "object_state",
                 "energy", "desired", "plant_rhs", "path", "frames")
-#: Points per arm of the ``frames`` kernel: base, joint 1..6 frame origins, tip.
-N_FRAME_POINTS = 2 + N_JOINTS
+
+
+def frame_points(n):
+    """Points of an n-joint arm in the ``frames`` kernel: base, joint 1..n frame origins, tip."""
+    return 2 + n
+
+
+def dimensions(description):
+    """The sizes of a spatial model (docs/model-layout.md): n_coordinates (n_q), n_carried (n_c),
+    n_joints (n_t, all arms), n_arms, arm_joints, coordinate_joint (arm-order joint of q then qc
+    entries), n_force (internal-wrench channels) and n_task."""
+    layout = validate_description(description)
+    return {"n_coordinates": layout.n_coordinates, "n_carried": layout.n_carried, "n_joints": layout.n_joints,
+            "n_arms": layout.n_arms, "arm_joints": layout.arm_joints, "coordinate_joint": layout.coordinate_joint,
+            "n_force": TASK_DIM * (layout.n_arms - 1), "n_task": TASK_DIM}
 
 
 def _function(prefix, name, inputs, outputs):
@@ -60,39 +77,60 @@ def _function(prefix, name, inputs, outputs):
     return ca.Function(prefix + name, list(values_in), values_out, list(names_in), list(names_out))
 
 
-def _desired(description, sym):
+def _desired(chain, sym):
     """Arm a's inverse-kinematics Newton step at q_guess for an object pose, and q̇_d, q̈_d at the
     Newton iterate q_guess − step (so a warm start close enough for one step needs one call).
 
     Target tip pose: (p_o + R_o g_a, R_o R_ga). Residual as the closure's (position error,
-    rotation_error); step = (∂residual/∂q)⁻¹ residual (``pose_error_step``). At q = q_guess − step,
-    J_a q̇_d = D_a ẋ_o and J_a q̈_d = D_a ẍ_o + Ḋ_a ẋ_o − J̇_a q̇_d with Ḋ_a ẋ_o = (ω × (ω × r_a), 0)."""
-    joints = validate_description(description)[0]
+    rotation_error); step = (∂residual/∂q_a,s)⁻¹ residual (``pose_error_step``) on arm a's solved
+    joints, its held joints fixed. At q = q_guess − step, J_a,s q̇_d,s = D_a ẋ_o and
+    J_a,s q̈_d,s = D_a ẍ_o + Ḋ_a ẋ_o − J̇_a q̇_d with Ḋ_a ẋ_o = (ω × (ω × r_a), 0). Every held
+    coordinate (arm a's held joints and every q entry beyond arm a's) gets step 0 and
+    q̇_d = q̈_d = 0: the null-space task holds it where q_guess has it."""
+    layout = chain.layout
+    solved, n_a, n_q = layout.arms[0].solved, layout.arms[0].n, layout.n_coordinates
     position, rotation = ca.SX.sym("position", 3), ca.SX.sym("rotation", 3, 3)
     twist, dtwist = ca.SX.sym("twist", TASK_DIM), ca.SX.sym("dtwist", TASK_DIM)
-    qguess = ca.SX.sym("qguess", N_JOINTS)
-    arm, grasp = arm_from_vectors(joints, folded_kin(description, sym.kin)[3:3 + 108], sym.theta[0:60])
-    frames, tip = arm.forward_kinematics(qguess)
+    qguess = ca.SX.sym("qguess", n_q)
+    arm, grasp = chain.arms[0], chain.grasps[0]
+
+    def full(x):
+        """arm a's solved-joint vector x as an n_q vector, zero elsewhere"""
+        if len(solved) == n_q:
+            return x
+        entries = dict(zip(solved, (x[m] for m in range(len(solved)))))
+        return ca.vertcat(*[entries.get(k, ca.SX(1, 1)) for k in range(n_q)])
+
+    q_a = qguess[0:n_a] if n_a < n_q else qguess
+    frames, tip = arm.forward_kinematics(q_a)
     radius = rotation @ grasp.p
     target = rotation @ grasp.R
     residual = ca.vertcat(tip.p - (position + radius), rotation_error(target, tip.R))
-    step = pose_error_step(target, tip.R, QR(arm.jacobian(qguess, frames, tip)), residual)
+    jac_s = _solved_columns(arm.jacobian(q_a, frames, tip), solved)
+    step = full(pose_error_step(target, tip.R, QR(jac_s), residual))
     alignment = rotation_alignment(target, tip.R)
     qd = qguess - step
-    frames, tip = arm.forward_kinematics(qd)
-    jac = QR(arm.jacobian(qd, frames, tip))
-    dqd = jac.solve(so.grasp_matrix(radius) @ twist)
+    qd_a = qd[0:n_a] if n_a < n_q else qd
+    frames, tip = arm.forward_kinematics(qd_a)
+    jac = QR(_solved_columns(arm.jacobian(qd_a, frames, tip), solved))
+    dqd = full(jac.solve(so.grasp_matrix(radius) @ twist))
+    dqd_a = dqd[0:n_a] if n_a < n_q else dqd
     # J̇_a q̇_d from a kinematic forward pass at q̈ = 0 (no J̇ matrix)
-    jdot_dq = arm.tip_motion(arm.forward_pass(qd, dqd), frames)[1]
+    jdot_dq = arm.tip_motion(arm.forward_pass(qd_a, dqd_a), frames)[1]
     accel = so.grasp_matrix(radius) @ dtwist + so.grasp_acceleration(radius, twist[3:6]) - jdot_dq
-    ddqd = jac.solve(accel)
+    ddqd = full(jac.solve(accel))
     return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
              ("qguess", qguess), ("kin", sym.kin)],
             [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", jac.abs_det()), ("alignment", alignment)])
 
 
+def _solved_columns(jac, solved):
+    return jac if len(solved) == jac.shape[1] else ca.horzcat(*[jac[:, k] for k in solved])
+
+
 def _frames(chain):
-    """The world origins (m) of arm a's base, joint 1..6 frames and tip, then arm b's: 3 × 16.
+    """The world origins (m) of arm a's base, joint 1..n_a frames and tip, then every other
+    arm's: 3 × Σ(n_i + 2).
 
     For drawing the arms (``pycoop.animation``): the same forward kinematics as every other
     kernel (``SpatialArm.forward_kinematics``), so a picture cannot disagree with the model."""
@@ -119,12 +157,12 @@ def build(description, prefix):
     """
     if not isinstance(prefix, str) or not _PREFIX.fullmatch(prefix):
         raise ValueError(f"prefix must be a C identifier prefix (letters, digits, _), got {prefix!r}")
-    sym = spatial_symbols()
+    sym = spatial_symbols(description)
     chain = SpatialClosedChain(description, sym)
-    n, m = N_JOINTS, TASK_DIM
+    n, n_t, m = chain.n_q, chain.layout.n_joints, TASK_DIM
     q, qc, dq, kin, theta = (("q", sym.q), ("qc", sym.qc), ("dq", sym.dq), ("kin", sym.kin),
                              ("theta", sym.theta))
-    tau, d_t, d_o = ca.SX.sym("tau", 2 * n), ca.SX.sym("d_t", 2 * n), ca.SX.sym("d_o", m)
+    tau, d_t, d_o = ca.SX.sym("tau", n_t), ca.SX.sym("d_t", n_t), ca.SX.sym("d_o", m)
     dqr, ddqr, e_v = ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n), ca.SX.sym("e_v", n)
     health = ("health", chain.health())
     terms = chain.terms()
@@ -152,7 +190,7 @@ def build(description, prefix):
         fn("object_state", [q, dq, kin],
            [("position", chain.position), ("rotation", chain.rotation), ("twist", chain.twist)]),
         fn("energy", [q, qc, dq, kin, theta], [("kinetic", kinetic), ("potential", potential)]),
-        fn("desired", *_desired(description, sym)),
+        fn("desired", *_desired(chain, sym)),
         fn("plant_rhs", [q, qc, dq, ("tau", tau), ("d_t", d_t), ("d_o", d_o), kin, theta],
            [("ddq", chain.joint_accelerations(tau, d_t, d_o)), ("dqc", chain.dqc)]),
         fn("path", *path_function_parts()),

@@ -6,12 +6,14 @@ frame), world axes; r_i = R_o g_i is the world vector from the frame's origin to
 maps D_i = [[I, −[r_i]×], [0, I]] give the grasp frame's twist ẋ_i = D_i ẋ_o, and D_iᵀF_i is the
 wrench F_i moved to the frame's origin.
 
-Choices, as in the planar model (rigid_object.py):
-- D⁺ = ½ [D_a⁻¹, D_b⁻¹]: each arm carries half of the object's wrench (a left inverse of
-  D = [D_a; D_b], not the Moore–Penrose one, which would mix units of m and rad).
-- P = [D_a⁻ᵀ R̃; −D_b⁻ᵀ R̃], R̃ = blockdiag(R_o, R_o): f is the squeeze wrench in the object
-  frame, referred to the frame's origin; arm a pushes with +f, arm b with −f, and f = P⁺F with
-  P⁺ = ½ R̃ᵀ [D_aᵀ, −D_bᵀ] (P⁺P = I, P⁺D⁺ᵀ = 0).
+Choices (docs/redundancy.md), N = 2..4 arms, tags a, b, ...:
+- D⁺ = (1/N) [D_a⁻¹, …, D_N⁻¹]: each arm carries an equal share of the object's wrench (a left
+  inverse of D = [D_a; …; D_N], not the Moore–Penrose one, which would mix units of m and rad).
+- Internal wrenches: u_i = R̃ᵀD_iᵀF_i is arm i's wrench at the frame's origin in object axes
+  (R̃ = blockdiag(R_o, R_o)) and channel j = 2..N is f_j = ū − u_j, ū = (1/N) Σ u_i (how much arm
+  j falls short of the equal share). P (6N × 6(N−1)) has column block j = +D_a⁻ᵀR̃ in arm a's rows
+  and −D_j⁻ᵀR̃ in arm j's; f = P⁺F (P⁺P = I, P⁺D⁺ᵀ = 0). For N = 2, P = [D_a⁻ᵀR̃; −D_b⁻ᵀR̃] and
+  f = ½R̃ᵀ(D_aᵀF_a − D_bᵀF_b), the squeeze wrench.
 """
 from dataclasses import dataclass
 
@@ -68,22 +70,31 @@ def object_rotation(rotation):
 
 
 def generalized_inverse(radii):
-    """D⁺ = ½ [D_a⁻¹, D_b⁻¹] (6×12)."""
-    return 0.5 * ca.horzcat(*[grasp_matrix_inverse(r) for r in radii])
+    """D⁺ = (1/N) [D_a⁻¹, …, D_N⁻¹] (6 × 6N) for the N grasp vectors ``radii``."""
+    return (1.0 / len(radii)) * ca.horzcat(*[grasp_matrix_inverse(r) for r in radii])
 
 
 def internal_basis(rotation, radii):
-    """P (12×6) = [D_a⁻ᵀ R̃; −D_b⁻ᵀ R̃], columns spanning the null space of Dᵀ."""
+    """P (6N × 6(N−1)): column block j = 2..N is +D_a⁻ᵀR̃ in arm a's rows, −D_j⁻ᵀR̃ in arm j's;
+    its columns span the null space of Dᵀ (F = P f changes no net wrench)."""
     rt = object_rotation(rotation)
-    da, db = (grasp_matrix_inverse(r).T for r in radii)
-    return ca.vertcat(da @ rt, -db @ rt)
+    moved = [grasp_matrix_inverse(r).T @ rt for r in radii]
+    n = len(radii)
+    columns = []
+    for j in range(1, n):
+        columns.append(ca.vertcat(*[moved[0] if i == 0 else -moved[i] if i == j else ca.SX(6, 6)
+                                    for i in range(n)]))
+    return ca.horzcat(*columns)
 
 
 def internal_projector(rotation, radii):
-    """P⁺ = ½ R̃ᵀ [D_aᵀ, −D_bᵀ] (6×12): f = P⁺F."""
+    """P⁺ (6(N−1) × 6N): f_j = ū − u_j with u_i = R̃ᵀD_iᵀF_i and ū = (1/N) Σ u_i."""
     rt = object_rotation(rotation)
-    da, db = (grasp_matrix(r).T for r in radii)
-    return 0.5 * rt.T @ ca.horzcat(da, -db)
+    moved = [rt.T @ grasp_matrix(r).T for r in radii]
+    n = len(radii)
+    share = (1.0 / n) * ca.horzcat(*moved)
+    rows = [share - ca.horzcat(*[moved[i] if i == j else ca.SX(6, 6) for i in range(n)]) for j in range(1, n)]
+    return ca.vertcat(*rows)
 
 
 @dataclass(frozen=True)
@@ -168,7 +179,7 @@ class SpatialObject:
         return ca.vertcat(ca.dot(sigma[0:3], linear), rt @ moment, spin)
 
     def gravity(self, rotation, gravity):
-        """G_o = (−m g, −h × g), the left-hand side of M_o ẍ_o + C_o ẋ_o + G_o = D_aᵀF_a + D_bᵀF_b."""
+        """G_o = (−m g, −h × g), the left-hand side of M_o ẍ_o + C_o ẋ_o + G_o = Σ_i D_iᵀF_i."""
         return ca.vertcat(-self.mass * gravity, -ca.cross(self.world_moment(rotation), gravity))
 
     def energies(self, position, rotation, twist, gravity):
