@@ -478,13 +478,13 @@ def test_pass_forms_equal_the_jacobian_rate_forms(description, ur5, theta, state
     chain = spatial_chain.SpatialClosedChain(description, sym)
     dqr, ddqr = ca.SX.sym("dqr", N), ca.SX.sym("ddqr", N)
     free, ref = chain.free_motion(), chain.reference_motion(dqr, ddqr)
-    t1dot_dq, vdot_dq = chain.motion_rates(sym.dq)
+    (t1dot_dq,), vdot_dq = chain.motion_rates(sym.dq)
     vdot_dqr = chain.motion_rates(dqr)[1]
     arm, (frames, tip) = chain.arms[0], chain._fk[0]
     tip_acc = arm.tip_motion(arm.forward_pass(sym.q, sym.dq, None, ddqr), frames)[1]
     old_tip_acc = arm.jacobian(sym.q, frames, tip) @ ddqr + arm.jacobian_rate_matrix(sym.q, sym.dq, frames, tip) @ sym.dq
     f = ca.Function("f", [sym.q, sym.qc, sym.dq, dqr, ddqr, sym.kin, sym.theta],
-                    [free["c_o"], vdot_dq, free["c_b"], t1dot_dq, ref["twist"], chain.V @ dqr, ref["acceleration"],
+                    [free["c_o"], vdot_dq, free["c"][1], t1dot_dq, ref["twist"], chain.V @ dqr, ref["acceleration"],
                      chain.V @ ddqr + vdot_dqr, tip_acc, old_tip_acc, chain.health(), chain.jac[0], chain.jac[1]])
     kin = chain_kin(ur5)
     rng = np.random.default_rng(12)
@@ -619,7 +619,7 @@ def test_kernels_follow_the_contract(kernels):
               "W": (2 * n, p), "ddq": (n, 1), "f": (m, 1), "F": (2 * m, 1), "dqc": (n, 1),
               "ddq_dtau": (n, 2 * n), "closure": (6, 1), "Bt": (2 * n, m), "kinetic": (1, 1),
               "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1), "t": (1, 1), "path": (15, 1),
-              "points": (3, 2 * spatial_kernels.N_FRAME_POINTS), "e_v": (n, 1), "Wtheta": (2 * n, 1),
+              "points": (3, 2 * spatial_kernels.frame_points(N)), "e_v": (n, 1), "Wtheta": (2 * n, 1),
               "s": (2 * n, 1), "Wts": (p, 1), "alignment": (1, 1)}
     for name, (inputs, outputs) in _CONTRACT.items():
         f = kernels[name]
@@ -638,11 +638,19 @@ def test_kernels_follow_the_contract(kernels):
 
 
 @pytest.mark.parametrize("change, message", [
-    (lambda d: d["arms"][0]["joints"].append(dict(d["arms"][0]["joints"][0])), "expected 6 moving joints, got 7"),
+    (lambda d: d["arms"][0]["joints"].append(dict(d["arms"][0]["joints"][0])),
+     r"7 moving joints need 1 held joints .*'held' lists 0"),
+    (lambda d: d["arms"][0]["joints"].pop(), "expected at least 6 moving joints"),
+    (lambda d: d["arms"][1].update(held=[0]), "6 moving joints need 0 held joints"),
+    (lambda d: (d["arms"][0]["joints"].append(dict(d["arms"][0]["joints"][0])), d["arms"][0].update(held=[7])),
+     r"'held' must be distinct sorted indices in 0..6, got \[7\]"),
+    (lambda d: (d["arms"][0]["joints"].append(dict(d["arms"][0]["joints"][0])), d["arms"][0].update(held="2")),
+     "'held' must be a list of joint indices"),
+    (lambda d: d["arms"].extend([copy.deepcopy(d["arms"][1]) for _ in range(3)]), "2 to 4 entries"),
     (lambda d: d["arms"][1]["joints"][2].update(type="floating"), "joint 'elbow_joint': type must be"),
     (lambda d: d["arms"][0]["joints"][0].update(axis=[0, 0, 2]), "axis must be a unit 3-vector"),
     (lambda d: d.update(task_dim=3), "task_dim must be 6"),
-    (lambda d: d["arms"].pop(), "exactly two"),
+    (lambda d: d["arms"].pop(), "2 to 4 entries"),
 ])
 def test_description_refusals(description, change, message):
     bad = copy.deepcopy(description)

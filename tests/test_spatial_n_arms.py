@@ -1,0 +1,380 @@
+"""The spatial closed chain of N arms with n_i ≥ 6 joints (held joints, symbolic/spatial_chain.py)
+against an independent full-coordinate Pinocchio reference.
+
+Models: two Pandas (example-robot-data's panda.urdf, chain panda_link0 → panda_link8, joint 3
+held: ``PANDA_HELD``), a Panda and a UR5 in both orders (arm a redundant, then arm b), three UR5s.
+The kernels' description, kin and Θ come from the production URDF reader (``pycoop.urdf``: the
+Panda's fingers locked at 0 and their inertia merged into link 7); the reference is Pinocchio's
+own parse of the same files (the fingers locked by ``pin.buildReducedModel``), so the two share
+only the URDF text.
+
+Reference (``KKT``): every arm and the object (a free-flyer body carrying the object's Θ) as
+separate Pinocchio models in full coordinates, one 6-D constraint per arm (arm i's tip frame and the
+object's grasp-i frame coincide; LOCAL Jacobians and LOCAL spatial accelerations as drift, as
+Pinocchio's CONTACT_6D), and the KKT system written here from Pinocchio's crba, rnea (nonlinear
+effects with gravity) and frame Jacobians:
+
+    [M  −J_cᵀ] [a]   [τ − d − h]
+    [J_c   0 ] [λ] = [   −γ    ],
+
+λ_i the wrench on arm i's tip (tip axes), so F_i = −R̃_tip λ_i (the arm's wrench on the object,
+world axes, at the grasp point).
+
+Consistent states: the grasps are defined from a nominal posture of every arm (object frame =
+arm a's tip · grasp_a⁻¹, grasp_i = object⁻¹ · tip_i), so the nominal posture closes; a random
+state perturbs the independent coordinates by up to 0.08 rad, solves the closure by Newton with
+the ``closure`` kernel's step (residual ≤ 1e-12), draws dq and takes q̇_c from the kernel's
+``dqc``; the reference's constraint velocities J_c v must then vanish (checked, 1e-10).
+"""
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ca = pytest.importorskip("casadi")
+pin = pytest.importorskip("pinocchio")
+
+ROOT = Path(__file__).resolve().parents[1]
+if importlib.util.find_spec("symbolic") is None:
+    _spec = importlib.util.spec_from_file_location("symbolic", ROOT / "symbolic" / "__init__.py",
+                                                   submodule_search_locations=[str(ROOT / "symbolic")])
+    sys.modules["symbolic"] = importlib.util.module_from_spec(_spec)
+    _spec.loader.exec_module(sys.modules["symbolic"])
+
+from arm_pairs import robots_folder  # noqa: E402
+from pycoop import urdf  # noqa: E402
+from symbolic import spatial_kernels  # noqa: E402
+
+GRAVITY = np.array([0.2, -0.3, -9.81])
+#: the Panda's held joint: joint 3 (index 2), the upper arm's roll. With it held the other six
+#: (1, 2, 4, 5, 6, 7) form a 6R arm whose J_s is regular across the workspace except at the
+#: wrist and elbow singularities of any 6R arm; holding joint 7 instead leaves joints 1 and 3,
+#: collinear at q2 = 0 (Panda's ready posture family), in J_s, and holding joint 1 leaves no
+#: base yaw to the solved joints.
+PANDA_HELD = [2]
+PANDA_NOMINAL = np.array([0.1, -0.5, 0.3, -2.2, 0.2, 1.9, 0.6])
+UR5_NOMINAL = np.array([0.2, -1.2, 1.7, -2.1, -1.4, 0.3])
+#: the object: 3 kg, COM off its frame's origin, a full inertia tensor about the COM (kg m²)
+OBJECT = pin.Inertia(3.0, np.array([0.03, -0.05, 0.02]),
+                     np.array([[0.05, 0.004, -0.003], [0.004, 0.04, 0.002], [-0.003, 0.002, 0.03]]))
+
+
+def rel_err(a, b):
+    """max |a − b| / max(|b|, tiny)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+def _vec(placement):
+    return np.concatenate([placement.translation, placement.rotation.reshape(-1)])
+
+
+def se3(rpy, xyz):
+    return pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.asarray(xyz, float))
+
+
+ROBOTS = {
+    "panda": ("panda_description/urdf/panda.urdf", "panda_link0", "panda_link8", PANDA_HELD, PANDA_NOMINAL),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", "base_link", "tool0", [], UR5_NOMINAL),
+}
+#: bases around the object (world), one per arm slot
+BASES = [se3([0.0, 0.0, 0.1], [-0.7, 0.0, 0.0]), se3([0.0, 0.0, np.pi - 0.1], [0.7, 0.05, 0.0]),
+         se3([0.0, 0.0, -np.pi / 2], [0.0, 0.75, 0.05])]
+MODELS = {"2 pandas": ["panda", "panda"], "panda + ur5": ["panda", "ur5"], "ur5 + panda": ["ur5", "panda"],
+          "3 ur5s": ["ur5", "ur5", "ur5"]}
+
+
+class Arm:
+    """One arm: the production chain (kernel side) and Pinocchio's model (reference side)."""
+
+    def __init__(self, robot, tag, base, nominal_offset):
+        path, base_link, tip_link, held, nominal = ROBOTS[robot]
+        path = robots_folder() / path
+        self.chain = urdf.read_chain(path, base_link, tip_link, f"{robot} arm {tag}")
+        self.held, self.base = held, base
+        self.nominal = nominal + nominal_offset
+        full = pin.buildModelFromUrdf(str(path))
+        chain_joints = {j.name for j in self.chain.joints}
+        locked = [k for k in range(1, full.njoints) if full.names[k] not in chain_joints]
+        self.model = pin.buildReducedModel(full, locked, pin.neutral(full)) if locked else full
+        assert [self.model.names[k] for k in range(1, self.model.njoints)] == [j.name for j in self.chain.joints]
+        self.data = self.model.createData()
+        self.n = self.model.nv
+        self.tip_id = self.model.getFrameId(tip_link)
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, pin.neutral(self.model))
+        # the Pinocchio root in the world: base_link's pose in the root is constant
+        self.root = base * data.oMf[self.model.getFrameId(base_link)].inverse()
+        self.model.gravity.linear = self.root.rotation.T @ GRAVITY
+        self.description = {"tag": tag, "urdf": path.name, "held": list(held),
+                            "joints": [{"name": j.name, "type": j.type, "axis": [float(x) for x in j.axis]}
+                                       for j in self.chain.joints],
+                            "origins": [float(v) for v in urdf.arm_kin(self.chain, [0.0] * 6, [0.0] * 6)[12:-12]]}
+
+    def tip(self, q):
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.root * self.data.oMf[self.tip_id]
+
+    def kin(self, grasp):
+        block = urdf.arm_kin(self.chain, [0.0] * 6, [0.0] * 6)
+        block[:12], block[-12:] = _vec(self.base), _vec(grasp)
+        return block
+
+
+class Chain:
+    """One model: the arms, grasps from the nominal posture, the kernels and the reference."""
+
+    def __init__(self, robots):
+        tags = "abcd"
+        self.arms = [Arm(r, tags[i], BASES[i], 0.05 * i) for i, r in enumerate(robots)]
+        self.description = {"kind": "spatial", "task_dim": 6, "arms": [a.description for a in self.arms]}
+        self.dims = spatial_kernels.dimensions(self.description)
+        functions = spatial_kernels.build(self.description, "t_")
+        self.kernels = {f.name()[2:]: f for f in functions}
+        tips = [a.tip(a.nominal) for a in self.arms]
+        grasp_a = se3([0.0, np.pi / 2, 0.0], [-0.15, 0.02, 0.01])
+        self.object_pose = tips[0] * grasp_a.inverse()
+        self.grasps = [grasp_a] + [self.object_pose.inverse() * t for t in tips[1:]]
+        self.kin = np.concatenate([GRAVITY] + [a.kin(g) for a, g in zip(self.arms, self.grasps)])
+        self.theta = np.concatenate([urdf.arm_theta(a.chain) for a in self.arms] + [OBJECT.toDynamicParameters()])
+        self.obj = pin.Model()
+        joint = self.obj.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "object")
+        self.obj.appendBodyToJoint(joint, pin.Inertia.FromDynamicParameters(self.theta[-10:]), pin.SE3.Identity())
+        self.obj.gravity.linear = GRAVITY
+        self.grasp_ids = [self.obj.addFrame(pin.Frame(f"grasp{i}", joint, 0, g, pin.FrameType.OP_FRAME))
+                          for i, g in enumerate(self.grasps)]
+        self.obj_data = self.obj.createData()
+        self.offsets = np.cumsum([0] + [a.n for a in self.arms])
+
+    # ------------------------------------------------------------------ coordinates
+    def joints(self, q, qc):
+        """Every joint in arm order from (q, qc) (``coordinate_joint``)."""
+        out = np.empty(self.dims["n_joints"])
+        out[self.dims["coordinate_joint"]] = np.concatenate([q, qc])
+        return out
+
+    def split(self, qt):
+        """(q, qc) from an arm-order vector."""
+        x = qt[self.dims["coordinate_joint"]]
+        return x[:self.dims["n_coordinates"]], x[self.dims["n_coordinates"]:]
+
+    def call(self, name, *args):
+        out = self.kernels[name](*args)
+        out = out if isinstance(out, (list, tuple)) else [out]
+        return [np.array(o).ravel() if min(o.shape) == 1 else np.array(o) for o in out]
+
+    def close(self, q, qc):
+        """Newton on the closure with the kernel's step, to a residual of 1e-13."""
+        for _ in range(30):
+            residual, step = self.call("closure", q, qc, self.kin)[:2]
+            if np.max(np.abs(residual)) < 1e-13:
+                return qc
+            qc = qc - step
+        raise AssertionError(f"closure did not converge: residual {np.max(np.abs(residual)):.3g}")
+
+    def random_state(self, rng):
+        q0, qc0 = self.split(np.concatenate([a.nominal for a in self.arms]))
+        q = q0 + rng.uniform(-0.08, 0.08, q0.size)
+        qc = self.close(q, qc0)
+        dq = rng.normal(0, 0.6, q.size)
+        return q, qc, dq
+
+    # ------------------------------------------------------------------ reference
+    def reference(self, q, qc, dq, tau, d_t, d_o):
+        """(a in arm order, F (N, 6)) by the KKT solve of the module docstring."""
+        qt = self.joints(q, qc)
+        dqc = self.call("forward_dynamics", q, qc, dq, tau, d_t, d_o, self.kin, self.theta)[3]
+        vt = self.joints(dq, dqc)
+        n_t, n_arms = self.dims["n_joints"], len(self.arms)
+        # the object moves with arm a's tip: object = tip_a · grasp_a⁻¹, body twist Ad(grasp_a) v_tip
+        arm_a = self.arms[0]
+        qa, va = qt[:arm_a.n], vt[:arm_a.n]
+        pin.forwardKinematics(arm_a.model, arm_a.data, qa, va)
+        tip_twist = pin.getFrameVelocity(arm_a.model, arm_a.data, arm_a.tip_id, pin.LOCAL)
+        pose = arm_a.tip(qa) * self.grasps[0].inverse()
+        q_obj, v_obj = pin.SE3ToXYZQUAT(pose), self.grasps[0].act(tip_twist).vector
+        size = n_t + 6
+        mass, rhs = np.zeros((size, size)), np.zeros(size)
+        constraint, drift = np.zeros((6 * n_arms, size)), np.zeros(6 * n_arms)
+        pin.crba(self.obj, self.obj_data, q_obj)
+        mass[n_t:, n_t:] = np.triu(self.obj_data.M) + np.triu(self.obj_data.M, 1).T
+        rot = pose.rotation
+        rhs[n_t:] = -pin.rnea(self.obj, self.obj_data, q_obj, v_obj, np.zeros(6)) + np.concatenate(
+            [rot.T @ d_o[:3], rot.T @ d_o[3:]])
+        pin.computeJointJacobians(self.obj, self.obj_data, q_obj)
+        pin.forwardKinematics(self.obj, self.obj_data, q_obj, v_obj, np.zeros(6))
+        pin.updateFramePlacements(self.obj, self.obj_data)
+        rotations = []
+        for i, arm in enumerate(self.arms):
+            sl = slice(self.offsets[i], self.offsets[i + 1])
+            qi, vi = qt[sl], vt[sl]
+            pin.crba(arm.model, arm.data, qi)
+            mass[sl, sl] = np.triu(arm.data.M) + np.triu(arm.data.M, 1).T
+            rhs[sl] = tau[sl] - d_t[sl] - pin.rnea(arm.model, arm.data, qi, vi, np.zeros(arm.n))
+            pin.computeJointJacobians(arm.model, arm.data, qi)
+            pin.forwardKinematics(arm.model, arm.data, qi, vi, np.zeros(arm.n))
+            pin.updateFramePlacements(arm.model, arm.data)
+            rows = slice(6 * i, 6 * i + 6)
+            constraint[rows, sl] = pin.getFrameJacobian(arm.model, arm.data, arm.tip_id, pin.LOCAL)
+            constraint[rows, n_t:] = -pin.getFrameJacobian(self.obj, self.obj_data, self.grasp_ids[i], pin.LOCAL)
+            drift[rows] = (pin.getFrameAcceleration(arm.model, arm.data, arm.tip_id, pin.LOCAL).vector
+                           - pin.getFrameAcceleration(self.obj, self.obj_data, self.grasp_ids[i], pin.LOCAL).vector)
+            # the arm's tip and the object's grasp frame coincide on a consistent state
+            world_tip = arm.root * arm.data.oMf[arm.tip_id]
+            world_grasp = self.obj_data.oMf[self.grasp_ids[i]]
+            assert rel_err(world_tip.homogeneous, world_grasp.homogeneous) < 1e-10
+            rotations.append(world_tip.rotation)
+        full_v = np.concatenate([vt, v_obj])
+        assert np.max(np.abs(constraint @ full_v)) < 1e-10 * max(1.0, np.max(np.abs(full_v)))
+        kkt = np.block([[mass, -constraint.T], [constraint, np.zeros((6 * n_arms, 6 * n_arms))]])
+        sol = np.linalg.solve(kkt, np.concatenate([rhs, -drift]))
+        lam = sol[size:].reshape(n_arms, 6)
+        wrenches = np.array([-np.concatenate([r @ l[:3], r @ l[3:]]) for r, l in zip(rotations, lam)])
+        return sol[:n_t], wrenches, pose
+
+
+def _internal(wrenches, pose, radii):
+    """f_j = ū − u_j, u_i = R̃ᵀD_iᵀF_i (the contract's definition, written out here)."""
+    rot = pose.rotation
+    u = []
+    for f, r in zip(wrenches, radii):
+        moment = f[3:] + np.cross(r, f[:3])          # D_iᵀF_i: the moment about the frame's origin
+        u.append(np.concatenate([rot.T @ f[:3], rot.T @ moment]))
+    mean = np.mean(u, axis=0)
+    return np.concatenate([mean - uj for uj in u[1:]])
+
+
+@pytest.fixture(scope="session", params=list(MODELS))
+def chain(request):
+    try:
+        robots_folder()
+    except FileNotFoundError as error:
+        pytest.skip(str(error))
+    return Chain(MODELS[request.param])
+
+
+def test_dimensions(chain):
+    """The contract's sizes, written out for each model."""
+    d, arms = chain.dims, chain.arms
+    n_a = arms[0].n
+    assert d["n_arms"] == len(arms) and d["arm_joints"] == [a.n for a in arms]
+    assert d["n_coordinates"] == n_a + sum(a.n - 6 for a in arms[1:])
+    assert d["n_carried"] == d["n_force"] == 6 * (len(arms) - 1) and d["n_task"] == 6
+    assert sorted(d["coordinate_joint"]) == list(range(d["n_joints"]))
+    # q: arm a's joints, then the other arms' held joints; qc: their solved joints
+    offsets = chain.offsets
+    held = [offsets[i] + k for i, a in enumerate(arms[1:], 1) for k in a.held]
+    solved = [offsets[i] + k for i, a in enumerate(arms[1:], 1) for k in range(a.n) if k not in a.held]
+    assert d["coordinate_joint"] == list(range(n_a)) + held + solved
+    fd = chain.kernels["forward_dynamics"]
+    assert [fd.size1_out(k) for k in range(3)] == [d["n_coordinates"], d["n_force"], 6 * d["n_arms"]]
+    assert chain.kernels["frames"].size2_out(0) == sum(a.n + 2 for a in arms)
+
+
+def test_forward_dynamics_matches_pinocchio(chain):
+    """10 random consistent states, random τ, d_t, d_o: q̈ (independent from forward_dynamics,
+    carried as T q̈ + Ṫ dq from terms), every F_i and f against the KKT reference, 1e-9 relative."""
+    rng = np.random.default_rng(22)
+    n_t = chain.dims["n_joints"]
+    for _ in range(10):
+        q, qc, dq = chain.random_state(rng)
+        tau, d_t, d_o = rng.normal(0, 10, n_t), rng.normal(0, 1, n_t), rng.normal(0, 2, 6)
+        ddq, f, wrenches, dqc = chain.call("forward_dynamics", q, qc, dq, tau, d_t, d_o, chain.kin,
+                                           chain.theta)[:4]
+        T, tdot = [chain.call("terms", q, qc, dq, chain.kin, chain.theta)[k] for k in (4, 6)]
+        accel, wrench_ref, pose = chain.reference(q, qc, dq, tau, d_t, d_o)
+        full = T @ ddq + tdot @ dq
+        assert rel_err(full, accel) < 1e-9
+        assert rel_err(chain.split(full)[0], ddq) < 1e-12          # T's independent rows are selectors
+        assert rel_err(wrenches, wrench_ref.ravel()) < 1e-9
+        radii = [pose.rotation @ g.translation for g in chain.grasps]
+        assert rel_err(f, _internal(wrench_ref, pose, radii)) < 1e-9
+        assert rel_err(T @ dq, chain.joints(dq, dqc)) < 1e-12
+
+
+def test_regressor_and_control_terms(chain):
+    """W Θ = H q̈_r + N q̇_r + G (regressor vs terms) to 1e-12; control_terms' WΘ̂, s = T e_v and
+    Wᵀs (Θ̂ = Θ) agree with them; E = TᵀH."""
+    rng = np.random.default_rng(23)
+    for _ in range(5):
+        q, qc, dq = chain.random_state(rng)
+        dqr, ddqr, e_v = (rng.normal(0, 1, q.size) for _ in range(3))
+        H, N, G, B, T, E = chain.call("terms", q, qc, dq, chain.kin, chain.theta)[:6]
+        W = chain.call("regressor", q, qc, dq, dqr, ddqr, chain.kin)[0]
+        want = H @ ddqr + N @ dqr + G
+        assert rel_err(W @ chain.theta, want) < 1e-12
+        w_theta, s, w_ts, T2, Bt = chain.call("control_terms", q, qc, dq, dqr, ddqr, chain.kin, chain.theta,
+                                              e_v)[:5]
+        assert rel_err(w_theta, want) < 1e-12 and rel_err(s, T @ e_v) < 1e-12
+        assert rel_err(w_ts, W.T @ (T @ e_v)) < 1e-12 and rel_err(T2, T) < 1e-14
+        assert rel_err(E, T.T @ H) < 1e-12 and rel_err(Bt, B.T) < 1e-14
+        assert np.max(np.abs(T.T @ Bt)) < 1e-12 * np.max(np.abs(Bt))     # internal wrenches do no work
+
+
+def test_energy_balance(chain):
+    """dE/dt = q̇_tᵀ(τ − d_t) + ẋ_oᵀd_o along the forward dynamics (E = the energy kernel's
+    kinetic + potential, differentiated by CasADi along (dq, dqc, q̈)), 1e-9 of the power's scale."""
+    sym = [ca.SX.sym(n, k) for n, k in (("q", chain.dims["n_coordinates"]), ("qc", chain.dims["n_carried"]),
+                                         ("dq", chain.dims["n_coordinates"]))]
+    kin, theta = ca.SX.sym("kin", chain.kin.size), ca.SX.sym("theta", chain.theta.size)
+    rates = [ca.SX.sym("r" + str(k), s.numel()) for k, s in enumerate(sym)]
+    kinetic, potential = chain.kernels["energy"](*sym, kin, theta)
+    x, v = ca.vertcat(*sym), ca.vertcat(*rates)
+    edot = ca.Function("edot", [*sym, *rates, kin, theta], [ca.jtimes(kinetic + potential, x, v)])
+    rng = np.random.default_rng(24)
+    n_t = chain.dims["n_joints"]
+    for _ in range(5):
+        q, qc, dq = chain.random_state(rng)
+        tau, d_t, d_o = rng.normal(0, 10, n_t), rng.normal(0, 1, n_t), rng.normal(0, 2, 6)
+        ddq, _, _, dqc = chain.call("forward_dynamics", q, qc, dq, tau, d_t, d_o, chain.kin, chain.theta)[:4]
+        twist = chain.call("object_state", q, dq, chain.kin)[2]
+        power = chain.joints(dq, dqc) @ (tau - d_t) + twist @ d_o
+        got = float(edot(q, qc, dq, dq, dqc, ddq, chain.kin, chain.theta))
+        scale = np.abs(chain.joints(dq, dqc)) @ np.abs(tau - d_t) + np.abs(twist) @ np.abs(d_o)
+        assert abs(got - power) < 1e-9 * scale
+
+
+def test_desired_holds_the_held_joints(chain):
+    """desired: one Newton step from a posture near arm a's nominal one lands closer to the
+    object pose of its nominal posture (object_state), arm a's held joints and every q entry
+    beyond arm a keep step 0 and q̇_d = q̈_d = 0, and arm a's q̇_d, q̈_d reproduce the object's
+    twist and acceleration (object_state of q_d, q̇_d; a central difference for ẍ)."""
+    rng = np.random.default_rng(25)
+    q0 = chain.split(np.concatenate([a.nominal for a in chain.arms]))[0]
+    position, rotation = chain.call("object_state", q0, np.zeros(q0.size), chain.kin)[:2]
+    twist, dtwist = rng.normal(0, 0.3, 6), rng.normal(0, 0.5, 6)
+    guess = q0 + rng.uniform(-1e-3, 1e-3, q0.size)
+    fixed = [k for k in range(q0.size) if k >= chain.arms[0].n or k in chain.arms[0].held]
+    guess[fixed] = q0[fixed]
+    qd = guess
+    for _ in range(8):
+        step, dqd, ddqd = chain.call("desired", position, rotation, twist, dtwist, qd, chain.kin)[:3]
+        assert np.all(step[fixed] == 0) and np.all(dqd[fixed] == 0) and np.all(ddqd[fixed] == 0)
+        qd = qd - step
+    assert rel_err(qd, q0) < 1e-10
+    assert rel_err(chain.call("object_state", qd, dqd, chain.kin)[2], twist) < 1e-10
+    h = 1e-6
+    ahead = chain.call("object_state", qd + h * dqd, dqd + h * ddqd, chain.kin)[2]
+    behind = chain.call("object_state", qd - h * dqd, dqd - h * ddqd, chain.kin)[2]
+    assert rel_err((ahead - behind) / (2 * h), dtwist) < 1e-6
+
+
+def test_health_and_closure_shapes(chain):
+    """closure: residual 6(N−1) zero on the state, step n_c, health N (arm a's |det J_a,s| from
+    numpy on Pinocchio's Jacobian; the others' |det J_i,s|), alignment N − 1 at 1."""
+    rng = np.random.default_rng(26)
+    q, qc, dq = chain.random_state(rng)
+    residual, step, health, alignment = chain.call("closure", q, qc, chain.kin)
+    assert residual.size == step.size == 6 * (len(chain.arms) - 1) and np.max(np.abs(residual)) < 1e-13
+    assert np.allclose(alignment, 1.0, atol=1e-12)
+    qt = chain.joints(q, qc)
+    want = []
+    for i, arm in enumerate(chain.arms):
+        qi = qt[chain.offsets[i]:chain.offsets[i + 1]]
+        pin.computeJointJacobians(arm.model, arm.data, qi)
+        pin.updateFramePlacements(arm.model, arm.data)
+        jac = pin.getFrameJacobian(arm.model, arm.data, arm.tip_id, pin.LOCAL_WORLD_ALIGNED)
+        want.append(abs(np.linalg.det(np.delete(jac, arm.held, axis=1))))
+    assert rel_err(health, want) < 1e-10
