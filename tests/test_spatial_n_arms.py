@@ -378,3 +378,36 @@ def test_health_and_closure_shapes(chain):
         jac = pin.getFrameJacobian(arm.model, arm.data, arm.tip_id, pin.LOCAL_WORLD_ALIGNED)
         want.append(abs(np.linalg.det(np.delete(jac, arm.held, axis=1))))
     assert rel_err(health, want) < 1e-10
+
+
+def test_internal_wrench_basis(chain):
+    """P, P⁺ and D⁺ of spatial_object at a random state (numbers from the chain's attributes):
+    DᵀP = 0 (F = P f changes no net wrench: D = [D_a; …], Dᵀ F = Σ D_iᵀF_i), P⁺P = 1 and
+    P⁺D⁺ᵀ = 0 (an equal share has no internal part), D⁺D = 1, to 1e-12; and P⁺ gives the f_j of
+    the contract (``_internal``) for a random F."""
+    from symbolic import spatial_chain, spatial_object as so
+    sym = spatial_chain.spatial_symbols(chain.description)
+    model = spatial_chain.SpatialClosedChain(chain.description, sym)
+    grasp = ca.vertcat(*model.D)
+    f = ca.Function("p", [sym.q, sym.qc, sym.kin], [model.P, model.Pplus, so.generalized_inverse(model.radii), grasp])
+    rng = np.random.default_rng(27)
+    q, qc, _ = chain.random_state(rng)
+    P, Pplus, Dplus, D = (np.array(x) for x in f(q, qc, chain.kin))
+    n = len(chain.arms)
+    assert P.shape == (6 * n, 6 * (n - 1)) and Pplus.shape == (6 * (n - 1), 6 * n)
+    assert np.max(np.abs(D.T @ P)) < 1e-12
+    assert np.max(np.abs(Pplus @ P - np.eye(6 * (n - 1)))) < 1e-12
+    assert np.max(np.abs(Pplus @ Dplus.T)) < 1e-12 and np.max(np.abs(Dplus @ D - np.eye(6))) < 1e-12
+    wrenches = rng.normal(0, 5, (n, 6))
+    pose = chain.reference(q, qc, np.zeros(q.size), np.zeros(chain.dims["n_joints"]),
+                           np.zeros(chain.dims["n_joints"]), np.zeros(6))[2]
+    radii = [pose.rotation @ g.translation for g in chain.grasps]
+    assert rel_err(Pplus @ wrenches.ravel(), _internal(wrenches, pose, radii)) < 1e-12
+
+
+def test_planar_dimensions():
+    """The planar model's sizes in the same form: two 3-joint arms, q then qc, identity map."""
+    from symbolic import kernels
+    assert kernels.dimensions() == {"n_coordinates": 3, "n_carried": 3, "n_joints": 6, "n_arms": 2,
+                                    "arm_joints": [3, 3], "coordinate_joint": [0, 1, 2, 3, 4, 5], "n_force": 3,
+                                    "n_task": 3}
