@@ -221,6 +221,9 @@ def spatial_dims(description):
     from .spatial_chain import kin_fixed
     from .spatial_path import PATH_NAMES
     sizes = spatial_kernels.dimensions(description)
+    if sizes["arm_joints"] != [6, 6]:
+        raise ValueError(f"description: {sizes['n_arms']} arms of {sizes['arm_joints']} joints; this model table "
+                         f"(pycoop_model.h) holds two arms of 6 joints, its n_joints is joints per arm")
     mask, start = 0, 0
     for arm in description["arms"]:
         for i, joint in enumerate(arm["joints"]):

@@ -411,3 +411,13 @@ def test_planar_dimensions():
     assert kernels.dimensions() == {"n_coordinates": 3, "n_carried": 3, "n_joints": 6, "n_arms": 2,
                                     "arm_joints": [3, 3], "coordinate_joint": [0, 1, 2, 3, 4, 5], "n_force": 3,
                                     "n_task": 3}
+
+
+def test_model_table_refuses_other_arms(chain):
+    """Until the model table carries the N-arm sizes, writing one for other than two 6-joint
+    arms is refused with a message naming the arms, not written with wrong sizes."""
+    from symbolic import codegen
+    if [a.n for a in chain.arms] == [6, 6]:
+        pytest.skip("two 6-joint arms: the table fits")
+    with pytest.raises(ValueError, match=r"description: \d arms of \[[\d, ]+\] joints; this model table"):
+        codegen.spatial_dims(chain.description)

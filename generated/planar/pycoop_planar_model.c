@@ -53,7 +53,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "d0fa8348e458f22bf30de0e7d73ce31903afb116c1d783fabb64a09387ae5722",
+    "b0b1d0dc0d1b9bd5a307241cd08435a6ef644cd44098e9f932352322247254cc",
     "3.8.2",
     3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
