@@ -36,7 +36,7 @@ from .spatial_linalg import QR, Cholesky, solve3
 __all__ = ["ARMS", "TASK_DIM", "PLACEMENT_KEYS", "MAX_ARMS", "ArmLayout", "ChainLayout", "kin_names",
            "theta_names", "validate_description", "spatial_symbols", "SpatialClosedChain", "rotation_error",
            "pose_error_jacobian", "pose_error_step", "rotation_alignment", "arm_from_vectors", "n_origins",
-           "kin_fixed", "folded_kin"]
+           "kin_fixed", "folded_kin", "select_columns", "scatter"]
 
 #: the arms' tags, in order (arm a carries the object pose)
 ARMS = ("a", "b", "c", "d")
@@ -313,7 +313,7 @@ def _arms(layout, kin, theta):
     return out
 
 
-def _columns(matrix, indices):
+def select_columns(matrix, indices):
     """The columns ``indices`` of ``matrix`` (the matrix itself where they are all of them)."""
     return matrix if list(indices) == list(range(matrix.shape[1])) else ca.horzcat(*[matrix[:, k] for k in indices])
 
@@ -323,7 +323,7 @@ def _pad_columns(matrix, n):
     return matrix if matrix.shape[1] == n else ca.horzcat(matrix, ca.SX(matrix.shape[0], n - matrix.shape[1]))
 
 
-def _scatter(n, entries):
+def scatter(n, entries):
     """An n-vector (SX) with ``entries`` {index: SX scalar} and structural zeros elsewhere."""
     return ca.vertcat(*[entries.get(k, ca.SX(1, 1)) for k in range(n)])
 
@@ -380,13 +380,13 @@ class SpatialClosedChain:
         self.qr, self.Ts = [None], [None]
         for i in range(1, self.n_arms):
             arm = lay.arms[i]
-            self.qr.append(QR(_columns(self.jac[i], arm.solved)))
+            self.qr.append(QR(select_columns(self.jac[i], arm.solved)))
             grasp_jacobian = self.arms[0].jacobian(self.joint_q[0], *fk[0], point=self.position + self.radii[i])
             blocks = [self.qr[i].solve(grasp_jacobian)]
             for j in range(1, self.n_arms):
                 held = lay.arms[j].held
                 if held:
-                    blocks.append(-self.qr[i].solve(_columns(self.jac[i], held)) if j == i
+                    blocks.append(-self.qr[i].solve(select_columns(self.jac[i], held)) if j == i
                                   else ca.SX(TASK_DIM, len(held)))
             self.Ts.append(ca.horzcat(*blocks))
         self.Tarm = tuple(self._arm_rows(i) for i in range(self.n_arms))
@@ -436,7 +436,7 @@ class SpatialClosedChain:
             return qc[carried]
         entries = {k: q[c] for k, c in zip(arm.held, lay.coordinates[i])}
         entries.update({k: qc[carried.start + m] for m, k in enumerate(arm.solved)})
-        return _scatter(arm.n, entries)
+        return scatter(arm.n, entries)
 
     def _joint_rates(self, i, w, solved=None):
         """Arm i's rows of T w (n_i) for an n_q-vector w (``solved``: T_i,s w, if already formed)."""
@@ -449,7 +449,7 @@ class SpatialClosedChain:
             return solved
         entries = {k: w[c] for k, c in zip(arm.held, lay.coordinates[i])}
         entries.update({k: solved[m] for m, k in enumerate(arm.solved)})
-        return _scatter(arm.n, entries)
+        return scatter(arm.n, entries)
 
     def _solved_rows(self, i, x):
         """Arm i's solved entries of an n_i-row x."""
@@ -483,7 +483,7 @@ class SpatialClosedChain:
 
     def _mass_solved(self, i):
         """M_i's solved columns (n_i × 6): M_i times a vector zero at the held joints."""
-        return _columns(self.M[i], self.layout.arms[i].solved)
+        return select_columns(self.M[i], self.layout.arms[i].solved)
 
     # ------------------------------------------------------------------ rates
     def _jdot_matrix(self, i):
@@ -542,7 +542,7 @@ class SpatialClosedChain:
         arm = self.layout.arms[i]
         if not arm.held:
             return None
-        return _scatter(arm.n, {k: ddq[c] for k, c in zip(arm.held, self.layout.coordinates[i])})
+        return scatter(arm.n, {k: ddq[c] for k, c in zip(arm.held, self.layout.coordinates[i])})
 
     def reference_motion(self, dqr, ddqr):
         """The Newton–Euler passes of the reference motion (q̇_r, q̈_r) without J̇ matrices.
@@ -689,5 +689,5 @@ class SpatialClosedChain:
         redundant), then every other arm's |det J_i,s| from its QR (Π r_kk); m³ for six revolute
         joints, zero at a singular arm."""
         solved_a = self.layout.arms[0].solved
-        return ca.vertcat(ca.fabs(ca.det(_columns(self.Va, solved_a))), *[self.qr[i].abs_det()
+        return ca.vertcat(ca.fabs(ca.det(select_columns(self.Va, solved_a))), *[self.qr[i].abs_det()
                                                                         for i in range(1, self.n_arms)])

@@ -41,8 +41,8 @@ import casadi as ca
 from . import spatial_object as so
 from .spatial_linalg import QR
 from .spatial_path import path_function_parts
-from .spatial_chain import (TASK_DIM, SpatialClosedChain, folded_kin, kin_names, pose_error_step,
-                            rotation_alignment, rotation_error, spatial_symbols, theta_names,
+from .spatial_chain import (TASK_DIM, SpatialClosedChain, kin_names, pose_error_step, rotation_alignment,
+                            rotation_error, scatter, select_columns, spatial_symbols, theta_names,
                             validate_description)
 
 __all__ = ["build", "dimensions", "kin_names", "theta_names", "KERNEL_NAMES", "frame_points"]
@@ -96,23 +96,20 @@ def _desired(chain, sym):
 
     def full(x):
         """arm a's solved-joint vector x as an n_q vector, zero elsewhere"""
-        if len(solved) == n_q:
-            return x
-        entries = dict(zip(solved, (x[m] for m in range(len(solved)))))
-        return ca.vertcat(*[entries.get(k, ca.SX(1, 1)) for k in range(n_q)])
+        return x if len(solved) == n_q else scatter(n_q, {k: x[m] for m, k in enumerate(solved)})
 
     q_a = qguess[0:n_a] if n_a < n_q else qguess
     frames, tip = arm.forward_kinematics(q_a)
     radius = rotation @ grasp.p
     target = rotation @ grasp.R
     residual = ca.vertcat(tip.p - (position + radius), rotation_error(target, tip.R))
-    jac_s = _solved_columns(arm.jacobian(q_a, frames, tip), solved)
+    jac_s = select_columns(arm.jacobian(q_a, frames, tip), solved)
     step = full(pose_error_step(target, tip.R, QR(jac_s), residual))
     alignment = rotation_alignment(target, tip.R)
     qd = qguess - step
     qd_a = qd[0:n_a] if n_a < n_q else qd
     frames, tip = arm.forward_kinematics(qd_a)
-    jac = QR(_solved_columns(arm.jacobian(qd_a, frames, tip), solved))
+    jac = QR(select_columns(arm.jacobian(qd_a, frames, tip), solved))
     dqd = full(jac.solve(so.grasp_matrix(radius) @ twist))
     dqd_a = dqd[0:n_a] if n_a < n_q else dqd
     # J̇_a q̇_d from a kinematic forward pass at q̈ = 0 (no J̇ matrix)
@@ -122,10 +119,6 @@ def _desired(chain, sym):
     return ([("position", position), ("rotation", rotation), ("twist", twist), ("dtwist", dtwist),
              ("qguess", qguess), ("kin", sym.kin)],
             [("step", step), ("dqd", dqd), ("ddqd", ddqd), ("health", jac.abs_det()), ("alignment", alignment)])
-
-
-def _solved_columns(jac, solved):
-    return jac if len(solved) == jac.shape[1] else ca.horzcat(*[jac[:, k] for k in solved])
 
 
 def _frames(chain):

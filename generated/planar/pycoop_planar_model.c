@@ -53,7 +53,7 @@ static const char *const THETA_NAMES[] = {
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "b0b1d0dc0d1b9bd5a307241cd08435a6ef644cd44098e9f932352322247254cc",
+    "bf032b3bf7dc711913a5c46f9548fe536e5c9aef59c20f18eae7c83a4f28f779",
     "3.8.2",
     3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
