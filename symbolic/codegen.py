@@ -238,12 +238,13 @@ def spatial_dims(description):
     from . import spatial_kernels
     from .spatial_chain import kin_fixed
     from .spatial_path import PATH_NAMES
+    sizes = spatial_kernels.dimensions(description)
     joints = [joint for arm in description["arms"] for joint in arm["joints"]]   # arm order
     mask = sum(1 << j for j, joint in enumerate(joints) if joint["type"] == "revolute")
-    return {**spatial_kernels.dimensions(description), "n_pose": 12, "kin_names": list(spatial_kernels.kin_names()),
-            "theta_names": list(spatial_kernels.theta_names()), "n_health": 2, "n_desired_health": 1,
-            "singular_tolerance": SPATIAL_SINGULAR_TOLERANCE, "closure_iterative": 1, "revolute_mask": mask,
-            "n_path": len(PATH_NAMES), "kin_fixed": kin_fixed(description)}
+    return {**sizes, "n_pose": 12, "kin_names": list(spatial_kernels.kin_names(description)),
+            "theta_names": list(spatial_kernels.theta_names(description)), "n_health": sizes["n_arms"],
+            "n_desired_health": 1, "singular_tolerance": SPATIAL_SINGULAR_TOLERANCE, "closure_iterative": 1,
+            "revolute_mask": mask, "n_path": len(PATH_NAMES), "kin_fixed": kin_fixed(description)}
 
 
 #: |det J_i| (m³ for six revolute joints) below this is singular in a spatial model
