@@ -30,6 +30,11 @@ __all__ = ["Model", "Data", "dependent", "closure_residual", "terms", "forward_d
            "CLOSURE_TOLERANCE",
            "forward_dynamics_full", "regressor", "object_state", "energy", "desired", "frames", "check_start"]
 
+#: How far (m, rad; rad/s relative to the largest rate) a full-coordinate state may be off the
+#: closure, or its rates off the closure's derivative, for ``constrained_dynamics``
+CLOSURE_TOLERANCE = 1e-9
+
+
 _NO_DQ = object()
 _HEALTH_LABELS = ("arm a's Jacobian", "arm b's Jacobian", "arm b's inverse kinematics (reach)")
 _DESIRED_LABELS = ("arm a's Jacobian", "arm a's inverse kinematics (reach)")
@@ -374,11 +379,6 @@ def forward_dynamics_full(model, data, q, dq, tau, d=None, d_o=None):
     out["F"] = out["F"].reshape(model.n_arms, model.n_task)
     out["qc"] = _wrap(out.pop("omega")) if "omega" in out else qc.copy()
     return out
-
-
-#: How far (m, rad; rad/s relative to the largest rate) a full-coordinate state may be off the
-#: closure, or its rates off the closure's derivative, for ``constrained_dynamics``
-CLOSURE_TOLERANCE = 1e-9
 
 
 def constrained_dynamics(model, data, q, dq, tau, tolerance=CLOSURE_TOLERANCE):

@@ -50,12 +50,15 @@ static const char *const THETA_NAMES[] = {
     "object.m",
     "object.I"
 };
+static const int ARM_JOINTS[] = {3, 3};
+static const int COORDINATE_JOINT[] = {0, 1, 2, 3, 4, 5};
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "bf032b3bf7dc711913a5c46f9548fe536e5c9aef59c20f18eae7c83a4f28f779",
+    "629bd4a6825a780aa923c82cc5fdb2f23b2b1daa5baad57e170e0815196f6931",
     "3.8.2",
-    3, 3, 3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
+    3, 3, 6, 2, ARM_JOINTS, COORDINATE_JOINT, 3, 3,
+    3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
     KIN_NAMES, THETA_NAMES,
     {
         {"pycoop_planar_closure", pycoop_planar_closure, 3, 5, pycoop_planar_closure_SZ_ARG, pycoop_planar_closure_SZ_RES, pycoop_planar_closure_SZ_IW, pycoop_planar_closure_SZ_W},
