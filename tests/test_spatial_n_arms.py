@@ -421,3 +421,43 @@ def test_model_table_refuses_other_arms(chain):
         pytest.skip("two 6-joint arms: the table fits")
     with pytest.raises(ValueError, match=r"description: \d arms of \[[\d, ]+\] joints; this model table"):
         codegen.spatial_dims(chain.description)
+
+
+def test_power_balance_under_rk4(chain):
+    """Gravity and constant torques, RK4 over 0.1 s with q_c corrected by Newton at every
+    evaluation (as tests/test_spatial_symbolic.py does for two UR5s): E(t) − E(0) = ∫ τᵀq̇_t dt to
+    1e-9 of the energy exchanged, the error falling by more than 10 when the step halves
+    (RK4's truncation, not a modelling error, which would not shrink)."""
+    from conftest import rk4_step
+    rng = np.random.default_rng(28)
+    q, qc, dq = chain.random_state(rng)
+    n_q, n_t = q.size, chain.dims["n_joints"]
+    tau = rng.normal(0, 5, n_t)
+    zeros = np.zeros(n_t), np.zeros(6)
+
+    def rhs(state):
+        q_, dq_ = state[:n_q], state[n_q:2 * n_q]
+        qc_ = chain.close(q_, state[2 * n_q:-1])
+        ddq, _, _, dqc = chain.call("forward_dynamics", q_, qc_, dq_, tau, *zeros, chain.kin, chain.theta)[:4]
+        return np.concatenate([dq_, ddq, dqc, [chain.joints(dq_, dqc) @ tau]])
+
+    def energy(state):
+        q_ = state[:n_q]
+        kinetic, potential = chain.call("energy", q_, chain.close(q_, state[2 * n_q:-1]), state[n_q:2 * n_q],
+                                        chain.kin, chain.theta)
+        return float(kinetic[0] + potential[0])
+
+    error = []
+    for dt, steps in ((1e-3, 100), (5e-4, 200)):
+        state = np.concatenate([q, dq, qc, [0.0]])
+        energies, work = [energy(state)], [0.0]
+        for _ in range(steps):
+            state = rk4_step(rhs, state, dt)
+            state[2 * n_q:-1] = chain.close(state[:n_q], state[2 * n_q:-1])
+            energies.append(energy(state))
+            work.append(state[-1])
+        energies, work = np.array(energies), np.array(work)
+        scale = max(np.max(np.abs(work)), np.max(np.abs(energies - energies[0])))
+        assert scale > 1e-2, "the run exchanged no energy: the test would not see an error"
+        error.append(np.max(np.abs(energies - energies[0] - work)) / scale)
+    assert error[1] < 1e-9 and error[0] > 10 * error[1], error
