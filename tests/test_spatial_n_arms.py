@@ -413,14 +413,19 @@ def test_planar_dimensions():
                                     "n_task": 3}
 
 
-def test_model_table_refuses_other_arms(chain):
-    """Until the model table carries the N-arm sizes, writing one for other than two 6-joint
-    arms is refused with a message naming the arms, not written with wrong sizes."""
+def test_model_table_carries_the_dimensions(chain):
+    """The model table's dimensions (symbolic.codegen.spatial_dims) are the contract's: expected
+    from the chain's own layout (n_q = n_a + Σ held, n_c = 6(N − 1), n_f = 6(N − 1)), one health
+    entry per arm and one revolute bit per joint in arm order."""
     from symbolic import codegen
-    if [a.n for a in chain.arms] == [6, 6]:
-        pytest.skip("two 6-joint arms: the table fits")
-    with pytest.raises(ValueError, match=r"description: \d arms of \[[\d, ]+\] joints; this model table"):
-        codegen.spatial_dims(chain.description)
+    dims = codegen.spatial_dims(chain.description)
+    arms = [a.n for a in chain.arms]
+    held = sum(len(arm.get("held", ())) for arm in chain.description["arms"][1:])
+    assert dims["arm_joints"] == arms and dims["n_joints"] == sum(arms) and dims["n_arms"] == len(arms)
+    assert dims["n_coordinates"] == arms[0] + held and dims["n_carried"] == 6 * (len(arms) - 1)
+    assert dims["n_force"] == 6 * (len(arms) - 1) and dims["n_health"] == len(arms)
+    assert sorted(dims["coordinate_joint"]) == list(range(sum(arms)))
+    assert dims["revolute_mask"] == (1 << sum(arms)) - 1          # every joint of these arms is revolute
 
 
 def test_power_balance_under_rk4(chain):
