@@ -71,7 +71,7 @@ def path_parameters_of(model):
     """The path kernel's parameters of ``model``'s scenario (the controller's reference: its
     start is the object's pose at arm a's ``start``)."""
     sc = model.scenario
-    start = np.array(sc.arms[0].start, dtype=float)
+    start = model.mechanism.start_q(sc, model)
     (position, rotation), _ = _model.object_state(model, model.create_data(), start, np.zeros(model.n))
     return path_parameters(sc, position, rotation)
 
@@ -131,9 +131,9 @@ def sample_path(model, times, max_step=0.005):
     path, desired = data.kernel("path"), data.kernel("desired")
     params = path_parameters_of(model)
     source = model.scenario.source
-    q = np.array(model.scenario.arms[0].start, dtype=float)
+    q = model.mechanism.start_q(model.scenario, model)
     dq = ddq = np.zeros(model.n)
-    data.qc = np.array(model.scenario.arms[1].start, dtype=float)
+    data.qc = model.mechanism.warm_start(model.scenario, model.n_carried)
     rows = {key: [] for key in ("q_a", "dq_a", "ddq_a", "q_b", "position", "rotation", "twist", "dtwist")}
     t_prev, k = 0.0, 0
     # the walk: every requested time, with points in between no more than max_step apart

@@ -164,12 +164,15 @@ def derived_limits(scenario, arm_joints=(3, 3), speed_need=None):
     g = math.hypot(*scenario.gravity)
     force = sim["max_force"]
     torques = []
+    per_joint = [every_arm(v, arm_joints) for v in (c["arm_disturbance_bound"], dist["arm_offset"],
+                                                    dist["arm_amplitude"])]
     for i, n_joints in enumerate(arm_joints):
         lengths, masses, grasp = scenario.mechanism.levers(scenario, i)
         for j in range(n_joints):
             lever = sum(lengths[j:]) + grasp
             load = sum(masses[j:]) + scenario.object_mass
-            arm_terms = abs(c["arm_disturbance_bound"][j]) + abs(dist["arm_offset"][j]) + abs(dist["arm_amplitude"][j])
+            k = len(torques)   # this joint in arm order
+            arm_terms = sum(abs(values[k]) for values in per_joint)
             torques.append(TORQUE_FACTOR * (lever * (load * (g + TORQUE_ACCELERATION) + force) + force + arm_terms))
     position = [POSITION_BOUND] * sum(arm_joints)
     speed, force = SPEED_FACTOR * sim["max_speed"], FORCE_FACTOR * sim["max_force"]
@@ -192,9 +195,13 @@ def derived_limits(scenario, arm_joints=(3, 3), speed_need=None):
 
 def every_arm(values, arm_joints):
     """Per-joint values given once for an arm, repeated for every arm in arm order (a tuple of
-    sum(arm_joints) values); values already given for every joint pass as they are. ValueError
+    sum(arm_joints) values); values already given for every joint pass as they are, a number is
+    every joint's. ValueError
     unless there are sum(arm_joints) of them, or as many as each arm has joints."""
-    values, arm_joints = tuple(values), _arm_joints(arm_joints)
+    arm_joints = _arm_joints(arm_joints)
+    if isinstance(values, (int, float)):
+        return (float(values),) * sum(arm_joints)
+    values = tuple(values)
     if len(values) == sum(arm_joints):
         return values
     if all(n == len(values) for n in arm_joints):

@@ -764,11 +764,11 @@ class NewtonClosure:
         return _solve_closure_batch(model, data, q, "closure_residual(q)")[1]
 
     def check_start(self, model, scenario):
-        """Arm b's closure from its start at arm a's start."""
-        where = f"{scenario.source}: the start (arms[0].start, arms[1].start, arms[].base, arms[].grasp)"
+        """The closure from the other arms' starts at arm a's start."""
+        where = f"{scenario.source}: the start (arms[].start, arms[].base, arms[].grasp)"
         try:
-            _solve_closure(model, model.create_data(), np.array(scenario.arms[0].start, dtype=float),
-                           "arm b (arms[1])")
+            _solve_closure(model, model.create_data(), model.mechanism.start_q(scenario, model),
+                           "the arms after arm a (arms[1:])")
         except SingularConfigurationError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
 

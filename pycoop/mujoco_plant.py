@@ -335,7 +335,8 @@ def simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_
     cut = {k: v[:keep] for k, v in arr.items()}
     result = SimResult(**cut, theta_names=tuple(library.manifest["theta_names"]),
                        theta_true=pack_theta(scenario, library=library), scenario=scenario, wall_time=wall,
-                       diverged=diverged, cause=cause, fail_time=fail)
+                       diverged=diverged, cause=cause, fail_time=fail,
+                       coordinate_joint=tuple(library.manifest["coordinate_joint"]))
     m = plant.m
     result.extra.update({
         "weld_distance_m": dist[:keep], "weld_angle_rad": angle[:keep],

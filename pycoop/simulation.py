@@ -41,9 +41,12 @@ def cause_of(status):
 class SimResult:
     """A closed-loop run; rows are control ticks t_k = k h.
 
-    t (s); q (k×2n, arm a then b, rad); dq, q_d, dq_d, e_p = q_d − q (k×n); f, f_d (k×n,
-    internal force in the object frame, N, N, N m); tau (k×2n, N m); theta_hat (k×p);
-    closure (k, max |closure residual|); diverged, cause, fail_time; wall_time (s).
+    t (s); q, dq (k×n_joints, every arm's joints in arm order, rad); q_d, dq_d, e_p = q_d − q
+    (k×n_coordinates, the independent coordinates: q's columns ``coordinate_joint``); f, f_d
+    (k×n_force, internal wrenches in the object frame, N, N m); tau (k×n_joints, N m);
+    theta_hat (k×p); closure (k, max |closure residual|); diverged, cause, fail_time; wall_time
+    (s); coordinate_joint: the model's (the arm-order joint of each coordinate; empty: the first
+    n_coordinates).
     """
 
     t: np.ndarray
@@ -64,10 +67,13 @@ class SimResult:
     fail_time: float = float("nan")
     wall_time: float = 0.0
     extra: dict = field(default_factory=dict)
+    coordinate_joint: tuple = ()
 
     @property
     def e_p(self):
-        return self.q_d - self.q[:, :self.q_d.shape[1]]
+        n = self.q_d.shape[1]
+        columns = list(self.coordinate_joint[:n]) if self.coordinate_joint else slice(0, n)
+        return self.q_d - self.q[:, columns]
 
     @property
     def e_f(self):
@@ -146,7 +152,8 @@ def _finish(arrays, done, status, scenario, wall, on_diverge, library=None, deri
     if status and rows > 1 and not np.all(np.isfinite(cut["tau"][-1])):
         cut = {k: v[:-1] for k, v in cut.items()}
     result = SimResult(**cut, theta_names=tuple(library.manifest["theta_names"]),
-                       theta_true=pack_theta(scenario, library=library), scenario=scenario, wall_time=wall)
+                       theta_true=pack_theta(scenario, library=library), scenario=scenario, wall_time=wall,
+                       coordinate_joint=tuple(library.manifest["coordinate_joint"]))
     if derived is not None and derived.values:
         result.extra["derived_gains"] = derived.as_dict()
     if status:

@@ -25,7 +25,7 @@ import numpy as np
 from .. import _abi, build, model_cache, urdf
 from ..errors import ScenarioError
 from ..generate import CASADI_HINT, description_hash, write_model
-from ..limits import MAX_ARMS
+from ..limits import MAX_ARMS, every_arm, short_repr
 from ..schema import AUTO, EXPERIMENT, REQUIRED, Scenario, UrdfArm, arm_tables, check_control, spec, table
 from ..units import ForceChannel
 from .base import Mechanism, fill, force_reference
@@ -47,6 +47,8 @@ _OBJECT_ADAPT = ["object.m", "object.Ixx", "object.Ixy", "object.Iyy", "object.I
 def _schema():
     """The planar schema with the spatial mechanism tables and 6 channels per wrench and per arm."""
     six = lambda spec, default=None: dict(spec, kind="vec6", default=[0.0] * 6 if default is None else default)
+    per_joint = lambda spec: dict(spec, kind="reals", default=0.0, doc=spec["doc"] + " (a number for every joint, "
+                                  "one per joint of an arm for every arm, or one per joint of every arm in arm order)")
     schema = copy.deepcopy(PLANAR_SCHEMA)
     schema["world"] = {"gravity": spec([0.0, 0.0, -9.81], "vec3", None, "acceleration of gravity, world axes, m/s^2")}
     schema["arm"] = {
@@ -71,13 +73,14 @@ def _schema():
                     "both arms' starts are chosen; auto: the pose at arms[0].start"),
     }
     control = schema["control"]
+    # sized by the arms (checked once they are read: ``_check_sizes``)
     for key in ("kp", "ki", "lambda_p"):
-        control[key] = dict(control[key], kind="gain6")
+        control[key] = dict(control[key], kind="reals")
     # the force PI from the rate and the force delay (pycoop.tuning.force_gains), as the motion gains
     control["kp"] = dict(control["kp"], default=AUTO, doc=control["kp"]["doc"] + "; auto: half its limit 1")
     control["ki"] = dict(control["ki"], default=AUTO, doc=control["ki"]["doc"] + "; auto: a third of its "
                          "sampled-data limit at the rate and force delay")
-    control["arm_disturbance_bound"] = six(control["arm_disturbance_bound"])
+    control["arm_disturbance_bound"] = per_joint(control["arm_disturbance_bound"])
     control["object_disturbance_bound"] = six(control["object_disturbance_bound"])
     control["adapt"] = dict(control["adapt"], default=list(_OBJECT_ADAPT))
     schema["trajectory"] = {
@@ -91,12 +94,14 @@ def _schema():
                         "integers excite the whole inertia tensor and keep the motion periodic"),
     }
     fd = schema["desired_force"]
-    fd["offset"] = six(fd["offset"])
-    fd["amplitude"] = six(fd["amplitude"])
     for key in ("offset", "amplitude"):
-        fd[key]["doc"] = "internal wrench f_d (object frame): fx fy fz (N) mx my mz (N m)"
+        fd[key] = dict(fd[key], kind="reals", default=[0.0] * 6,
+                       doc="internal wrench f_d (object frame): fx fy fz (N) mx my mz (N m); with more than two "
+                           "arms one such 6-vector per arm after arm a (docs/redundancy.md), or one for all")
     dist = schema["disturbance"]
-    for key in ("arm_offset", "arm_amplitude", "object_offset", "object_amplitude"):
+    for key in ("arm_offset", "arm_amplitude"):
+        dist[key] = per_joint(dist[key])
+    for key in ("object_offset", "object_amplitude"):
         dist[key] = six(dist[key])
     schema["estimates"]["object_mass"] = spec(AUTO, "real", "pos", "initial estimate of the object's mass, kg; auto: "
                                             f"{ESTIMATE_FACTOR:g} × [object] mass")
@@ -185,6 +190,43 @@ def coordinates(scenario):
     return np.concatenate(q), np.concatenate(qc)
 
 
+def _check_sizes(sections, chains, held, source):
+    """The experiment sections with their arm-sized keys checked against the arms: Λ_p one per
+    independent coordinate, the force gains and f_d one per internal-wrench channel (or one
+    6-vector repeated for every arm after arm a), the per-joint values (limits.every_arm);
+    ScenarioError naming the key and the sizes expected."""
+    joints = [len(c.joints) for c in chains]
+    n_q, n_force = joints[0] + sum(len(h) for h in held[1:]), urdf.TASK_DIM * (len(chains) - 1)
+    out = {name: dict(values) for name, values in sections.items()}
+
+    def channels(section, key, allow_number):
+        value = out[section][key]
+        if value == AUTO or (allow_number and not isinstance(value, tuple)):
+            return
+        if not isinstance(value, tuple) or len(value) not in (urdf.TASK_DIM, n_force):
+            raise ScenarioError(f"{source}: {section}.{key}: expected {'a number or ' if allow_number else ''}"
+                                f"{urdf.TASK_DIM} numbers (one per channel){'' if n_force == 6 else f' or {n_force} (6 per arm after arm a)'}"
+                                f", got {short_repr(value)}")
+        out[section][key] = value * (n_force // len(value))
+    for key in ("kp", "ki"):
+        channels("control", key, True)
+    for key in ("offset", "amplitude"):
+        channels("desired_force", key, False)
+    lam = out["control"]["lambda_p"]
+    if isinstance(lam, tuple) and len(lam) != n_q:
+        raise ScenarioError(f"{source}: control.lambda_p: expected a number or {n_q} numbers (one per independent "
+                            f"coordinate: arm a's {joints[0]} joints and the other arms' held joints), got {short_repr(lam)}")
+    for section, key in (("control", "arm_disturbance_bound"), ("disturbance", "arm_offset"),
+                         ("disturbance", "arm_amplitude")):
+        value = out[section][key]
+        if isinstance(value, tuple):
+            try:
+                every_arm(value, joints)
+            except ValueError as exc:
+                raise ScenarioError(f"{source}: {section}.{key}: {exc}") from None
+    return out
+
+
 def held_indices(scenario):
     """Per arm the 0-based indices of its held joints."""
     return [tuple(sorted([j.name for j in chain.joints].index(h) for h in arm.held))
@@ -270,7 +312,8 @@ def model_library_for(scenario, progress=None, out=None, name=None, prefix=None)
 def reference_struct(scenario, model):
     """The ``pycoop_reference`` of a spatial scenario: the path kernel's parameters (its start:
     the object's pose at arm a's ``start``) and the desired internal wrench."""
-    (position, rotation), _ = model.object_state(np.array(scenario.arms[0].start, dtype=float), np.zeros(model.n))
+    q = coordinates(scenario)[0]
+    (position, rotation), _ = model.object_state(q, np.zeros(q.size))
     r = _abi.Reference()
     fill(r.path, path_parameters(scenario, position, rotation))
     force_reference(r, scenario)
@@ -316,7 +359,8 @@ class Spatial(Mechanism):
                                     "grasp, start) like the other arm")
             arms.append(table(arm_raw, SCHEMA["arm"], f"arms[{i}]", source))
         placed = build_arms(arms, base_dir or ".", source)
-        sections = {s: sect(s, s) for s in EXPERIMENT}
+        sections = _check_sizes({s: sect(s, s) for s in EXPERIMENT}, [c for _, c in placed],
+                                [a.held for a, _ in placed], source)
         auto_estimates = tuple(k for k, v in sections["estimates"].items() if v == AUTO)
         sections["estimates"] = resolve_estimates(sections["estimates"], obj["mass"], obj["inertia"], obj["com"])
         check_control(sections["control"], tuple(urdf.theta_names(tuple(c for _, c in placed))), source)
