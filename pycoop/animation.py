@@ -1,4 +1,4 @@
-"""A 3-D animation of a spatial run: both arms, the box and its desired and actual COM paths (GIF).
+"""A 3-D animation of a spatial run: every arm, the box and its desired and actual COM paths (GIF).
 
 Every drawn position comes from the model: the arms' joint origins from the generated ``frames``
 kernel (:func:`pycoop.model.frames`), the box pose and the COM paths from ``object_state`` (the
@@ -36,13 +36,26 @@ def box_geometry(scenario):
 
     The box is centred between the two grasp points; its length is their distance, along the
     line joining them; width and height are 2/3 and 1/2 of it (dual-ur5: 0.3 × 0.2 × 0.15 m).
+    With more arms it is the slab through the grasp points: centred on their mean, along their
+    principal axes, as wide as they spread and a quarter of its length thick.
 
     Raises
     ------
     ValueError
-        When the two grasp points coincide (no length to draw).
+        When the grasp points coincide (no length to draw).
     """
-    ga, gb = (np.asarray(arm.grasp[:3], dtype=float) for arm in scenario.arms)
+    grasps = np.array([arm.grasp[:3] for arm in scenario.arms], dtype=float)
+    if len(grasps) > 2:
+        centre = grasps.mean(axis=0)
+        _, spread, axes = np.linalg.svd(grasps - centre)
+        if not spread[0] > 0:
+            raise ValueError(f"[[arms]] grasp: the grasp points coincide at {grasps[0].tolist()} m; "
+                             "expected them apart to draw the box between them")
+        axes = axes.T * np.sign(np.linalg.det(axes.T))
+        extent = np.abs((grasps - centre) @ axes).max(axis=0)
+        extent[2] = max(extent[2], 0.25 * extent[0])
+        return centre, axes, extent
+    ga, gb = grasps
     length = float(np.linalg.norm(gb - ga))
     if not length > 0:
         raise ValueError(f"[[arms]] grasp: the two grasp points coincide at {ga.tolist()} m; "
@@ -125,7 +138,7 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     Parameters
     ----------
     result : SimResult
-        A spatial run (q holds both arms' joints, rad).
+        A spatial run (q holds every arm's joints, arm order, rad).
     path : str or Path
         The GIF to write.
     model : Model, optional
@@ -150,15 +163,17 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     mechanisms.require(result, "frames_3d", "animate")   # a planar run is shown by pycoop.figures
     model = model or Model(result.scenario)
     data = model.create_data()
-    n = model.n
     # a diverged run is drawn up to its last finite sample
     count = int(np.argmin(np.all(np.isfinite(result.q), axis=1).tolist() + [False]))
     rows = sample_indices(result.t[:count], frames)
     dense = np.unique(np.append(np.arange(0, count, max(1, count // 600)), count - 1))
+    q, qc = model.split_joints(result.q)
     desired = object_poses(model, data, result.q_d[dense])[0]
-    actual = object_poses(model, data, result.q[dense, :n])[0]
-    positions, rotations = object_poses(model, data, result.q[rows, :n])
-    arms = np.array([frame_points(model, data, result.q[k, :n], result.q[k, n:2 * n]) for k in rows])
+    actual = object_poses(model, data, q[dense])[0]
+    positions, rotations = object_poses(model, data, q[rows])
+    arms = np.array([frame_points(model, data, q[k], qc[k]) for k in rows])
+    # each arm's points: its base, joint frames and tip (the frames kernel's columns, arm by arm)
+    offsets = np.cumsum([0] + [n + 2 for n in model.n_joints_per_arm])
     box = box_geometry(result.scenario)
     boxes = np.array([box_edges(p, r, box) for p, r in zip(positions, rotations)])
 
@@ -171,9 +186,8 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
     _setup_axes(scene, every, "arms and box")
     draw_bases_and_gravity(scene, result.scenario, every)
     _setup_axes(zoom, np.concatenate([desired, actual]), "object COM (zoom)")
-    per_arm = arms.shape[2] // 2
     arm_lines = [scene.plot([], [], [], "-o", color=c, lw=3, ms=4, label=f"arm {name}")[0]
-                 for c, name in (("C0", "a"), ("C1", "b"))]
+                 for c, name in zip(("C0", "C1", "C3", "C4"), "abcd"[:model.n_arms])]
     box_lines = [scene.plot([], [], [], color="0.2", lw=1.3)[0] for _ in range(len(_EDGES))]
     box_lines[0].set_label("box")
     trails, paths = [], []
@@ -193,7 +207,7 @@ def animate(result, path, model=None, frames=FRAMES, fps=FPS, dpi=80):
         """Move the artists to frame i."""
         k = rows[i]
         for a, line in enumerate(arm_lines):
-            pts = arms[i][:, a * per_arm:(a + 1) * per_arm]
+            pts = arms[i][:, offsets[a]:offsets[a + 1]]
             line.set_data_3d(pts[0], pts[1], pts[2])
         for line, edge in zip(box_lines, boxes[i]):
             line.set_data_3d(edge[:, 0], edge[:, 1], edge[:, 2])

@@ -120,8 +120,8 @@ def _force_growth(r):
         if sel.size:
             k = int(sel[0]) + lag
             if out is None or r.t[k] < out["time_s"]:
-                out = {"kind": "force loop", "time_s": float(r.t[k]), "channel": ch.name,
-                       "detail": (f"the internal-force error on {ch.name} grew past {GROWTH:g}x its earlier "
+                out = {"kind": "force loop", "time_s": float(r.t[k]), "channel": ch.title,
+                       "detail": (f"the internal-force error on {ch.title} grew past {GROWTH:g}x its earlier "
                                   f"largest value at t = {r.t[k]:.3f} s (to {ef[-1, j]:.3g} {ch.unit} at the end)")}
     return out
 

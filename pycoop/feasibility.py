@@ -31,6 +31,7 @@ import numpy as np
 from . import _abi, mechanisms
 from .desired_path import PathFailure, joint_rates, sample_path
 from .model import Model
+from .urdf import TAGS
 
 __all__ = ["SIGMA_MARGIN", "SAMPLE_STEP", "Problem", "FeasibilityReport", "feasibility", "jacobians",
            "path_dynamics"]
@@ -45,7 +46,7 @@ SIGMA_MARGIN = 0.04
 #: Time between the samples checked [s] (the path itself is followed in steps of at most 5 ms).
 SAMPLE_STEP = 0.01
 
-_ARM = ("a", "b")
+_ARM = TAGS   # the arms' tags, arm a first
 #: problems that make a path impossible to follow (the others exceed a URDF limit)
 _FATAL = ("reach", "singular")
 #: keys that move the path or the arms' posture along it
@@ -131,9 +132,9 @@ class FeasibilityReport:
         """Human-readable lines: the verdict, then one per problem (the joints of one arm over one
         kind of URDF limit in one line)."""
         head = (f"{self.source}: the desired path is {self.verdict} up to t = {self.t_end:.4g} s "
-                f"({self.samples} samples): σ_min(J_a) {self.sigma_min['a'][0]:.3g} at t = "
-                f"{self.sigma_min['a'][1]:.4g} s, σ_min(J_b) {self.sigma_min['b'][0]:.3g} at t = "
-                f"{self.sigma_min['b'][1]:.4g} s (margin {self.margin:g})") if self.samples else \
+                f"({self.samples} samples): "
+                + ", ".join(f"σ_min(J_{arm}) {value:.3g} at t = {at:.4g} s" for arm, (value, at) in self.sigma_min.items())
+                + f" (margin {self.margin:g})") if self.samples else \
             f"{self.source}: the desired path is {self.verdict}"
         out, groups = [head], {}
         for p in self.problems:
@@ -159,14 +160,18 @@ def _skew(r):
 
 
 def jacobians(scenario, A, rotation):
-    """Each arm's geometric tip Jacobian J_i (k, 6, n), world axes, from the model's A = D⁺J_t
-    (k, 6, 2n; D⁺ = ½[D_a⁻¹, D_b⁻¹]) and the object's rotation (k, 3, 3): J_i = D_i (2 A_i) with
-    D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i (docs/conventions.md, grasp maps; g_i: ``scenario``'s grasps)."""
-    n = A.shape[2] // 2
+    """Each arm's geometric tip Jacobian J_i (k, 6, n_i), world axes, from the model's A = D⁺J_t
+    (k, 6, n_t; equal shares D⁺ = (1/N)[D_a⁻¹, …], docs/redundancy.md) and the object's rotation
+    (k, 3, 3): J_i = D_i (N A_i) with D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i
+    (docs/conventions.md, grasp maps; g_i: ``scenario``'s grasps)."""
+    count = len(scenario.arms)
+    joints = A.shape[2] // count if not scenario.chains else None
+    offsets = np.cumsum([0] + [len(c.joints) for c in scenario.chains]) if joints is None else \
+        joints * np.arange(count + 1)
     out = []
     for i, arm in enumerate(scenario.arms):
         r = rotation @ np.asarray(arm.grasp[:3], dtype=float)
-        block = 2.0 * A[:, :, i * n:(i + 1) * n]
+        block = count * A[:, :, offsets[i]:offsets[i + 1]]
         jac = block.copy()
         jac[:, :3] -= _skew(r) @ block[:, 3:]
         out.append(jac)
@@ -279,16 +284,20 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
                                 f"{exc}; change {', '.join(keys)}"))
         times = times[times < exc.t]
         if times.size == 0:
-            return FeasibilityReport(scenario.source, False, tuple(problems), {"a": (float("nan"), 0.0),
-                                     "b": (float("nan"), 0.0)}, {}, 0.0, margin)
+            return FeasibilityReport(scenario.source, False, tuple(problems),
+                                     {arm: (float("nan"), 0.0) for arm in _ARM[:len(scenario.arms)]}, {}, 0.0, margin)
         path = sample_path(model, times, max_step)
     t, k, n = path.t, len(path.t), model.n
     along = path_dynamics(model, path)
     jac, tau, dq_all = along["jacobians"], along["tau"], along["dq"]
-    q_all = np.concatenate([path.q_a, path.q_b], axis=1)
+    q_all = np.empty((k, model.n_joints))                       # every arm's joints, arm order
+    q_all[:, list(model.coordinate_joint)] = np.concatenate([path.q_a, path.q_b], axis=1)
+    offsets = np.cumsum((0,) + model.n_joints_per_arm)
+    solved = model.mechanism.solved_joints(scenario)
     sigma, usage = {}, {"position": [], "velocity": [], "effort": []}
-    for i, arm in enumerate(_ARM):
-        s = np.linalg.svd(jac[i], compute_uv=False)[:, -1]
+    for i, arm in enumerate(_ARM[:model.n_arms]):
+        # the Jacobian of the joints that carry the grasp (an arm's held joints stay where they are)
+        s = np.linalg.svd(jac[i][:, :, list(solved[i])], compute_uv=False)[:, -1]
         worst = int(np.argmin(s))
         sigma[arm] = (float(s[worst]), float(t[worst]))
         low = s < margin
@@ -300,7 +309,7 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
                                     f"σ_min(J_{arm}) {s[worst]:.3g} at t = {t[worst]:.4g} s, below the margin "
                                     f"{margin:g} (first at t = {first:.4g} s); change {', '.join(keys)}"))
         limits = scenario.chains[i].joint_limits()
-        cols = slice(i * n, (i + 1) * n)
+        cols = slice(offsets[i], offsets[i + 1])
         for kind, values, low_b, high_b, keys in (
                 ("position", q_all[:, cols], limits["lower"], limits["upper"],
                  (f"arms[{i}].start", f"arms[{i}].base") + _PATH_KEYS),

@@ -124,10 +124,10 @@ def object_pose_errors(result, path=None, model=None, samples=2000):
     The poses are ``pycoop.object_pose.pose_errors`` at ``samples`` evenly spaced ticks."""
     import matplotlib.pyplot as plt
     model = model or Model(result.scenario)
-    n = model.n
     count = int(np.argmin(np.all(np.isfinite(result.q), axis=1).tolist() + [False]))
     rows = np.unique(np.append(np.arange(0, count, max(1, count // samples)), max(count - 1, 0)))
-    position, angle = pose_errors(model, model.create_data(), result.q[rows, :n], result.q_d[rows])
+    position, angle = pose_errors(model, model.create_data(), model.split_joints(result.q[rows])[0],
+                                  result.q_d[rows])
     fig, (top, middle, bottom) = plt.subplots(3, 1, figsize=(7, 6.5), dpi=100, sharex=True)
     top.plot(result.t[rows], 1e3 * position, color="C0")
     top.set_ylabel("object position\nerror (mm)")

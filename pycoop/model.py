@@ -173,8 +173,18 @@ class Model:
         """Arm a's q_d, q̇_d, q̈_d; see ``pycoop.model.desired``."""
         return desired(self, self._data(), pose, dpose, ddpose)
 
+    def split_joints(self, joints):
+        """(q, qc): the independent and carried coordinates of every arm's joints ``joints`` (…,
+        n_joints, arm order), by ``coordinate_joint`` (docs/redundancy.md)."""
+        joints = np.asarray(joints)
+        if joints.shape[-1:] != (self.n_joints,):
+            raise ValueError(f"joints: expected every arm's {self.n_joints} joints in the last axis (arm order), "
+                             f"got shape {joints.shape}")
+        order = list(self.coordinate_joint)
+        return joints[..., order[:self.n_coordinates]], joints[..., order[self.n_coordinates:]]
+
     def frames(self, q, qc=None):
-        """World origins of both arms' frames (3 × 16, m); see ``pycoop.model.frames``."""
+        """World origins of every arm's frames (3 × Σ(n_i + 2), m); see ``pycoop.model.frames``."""
         return frames(self, self._data(), q, qc)
 
 

@@ -193,4 +193,4 @@ def scene_frames(run, frames=200, model=None):
         internal=_wrench_world(rotation, d["f"][rows]), internal_desired=_wrench_world(rotation, d["f_d"][rows]),
         bases=bases, gravity=gravity, box=box, path_t=t[dense], actual_path=actual_path,
         desired_path=desired_path, joint_errors=joint_errors, force_errors=d["f_d"][dense] - d["f"][dense],
-        force_labels=tuple(f"{ch.name} ({ch.unit})" for ch in channels))
+        force_labels=tuple(f"{ch.title} ({ch.unit})" for ch in channels))

@@ -21,22 +21,33 @@ class ForceChannel:
         ``"fx"``, ``"fy"``, ``"fz"``, ``"mx"``, ``"my"`` or ``"mz"`` (object frame).
     unit : str
         ``"N"`` or ``"N m"``.
+    arm : str
+        With more than two arms, the arm whose internal wrench it is part of (``"b"``, ``"c"``, …:
+        docs/redundancy.md); ``""`` with two.
+    title : str
+        In text, e.g. ``"fx"``, ``"b.fx"``.
     label : str
-        For figures, e.g. ``"f_x (N)"``.
+        For figures, e.g. ``"f_x (N)"``, ``"f_x,b (N)"``.
     key : str
-        Suffix of summary and sweep column names, e.g. ``"fx_N"``, ``"mz_Nm"``.
+        Suffix of summary and sweep column names, e.g. ``"fx_N"``, ``"mz_Nm"``, ``"b_fx_N"``.
     """
 
     name: str
     unit: str
+    arm: str = ""
+
+    @property
+    def title(self):
+        """The channel's name in text, e.g. ``"fx"``, ``"b.fx"``."""
+        return f"{self.arm}.{self.name}" if self.arm else self.name
 
     @property
     def label(self):
-        return f"{self.name[0]}_{self.name[1]} ({self.unit})"
+        return f"{self.name[0]}_{self.name[1]}{',' + self.arm if self.arm else ''} ({self.unit})"
 
     @property
     def key(self):
-        return f"{self.name}_{self.unit.replace(' ', '')}"
+        return f"{self.arm + '_' if self.arm else ''}{self.name}_{self.unit.replace(' ', '')}"
 
 
 _THETA_UNITS = {"m": "kg", "mc": "kg m", "I": "kg m^2"}

@@ -181,9 +181,9 @@ def run(args):
           f"{summary['final_position_error_rad']:.3g} rad; wall time {1e3 * result.wall_time:.1f} ms")
     channels = force_channels(result.f.shape[1])
     print("force error f_d - f: max " + ", ".join(
-        f"{ch.name} {summary['max_force_error_' + ch.key]:.3g} {ch.unit}" for ch in channels)
+        f"{ch.title} {summary['max_force_error_' + ch.key]:.3g} {ch.unit}" for ch in channels)
         + "; last second " + ", ".join(
-        f"{ch.name} {summary['final_force_error_' + ch.key]:.3g} {ch.unit}" for ch in channels))
+        f"{ch.title} {summary['final_force_error_' + ch.key]:.3g} {ch.unit}" for ch in channels))
     if "plant" in summary:
         print(f"MuJoCo's welds open at most {1e3 * summary['max_weld_distance_m']:.3g} mm and "
               f"{1e3 * summary['max_weld_angle_rad']:.3g} mrad ({summary['plant']['integrator']}, "

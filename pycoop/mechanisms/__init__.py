@@ -39,11 +39,12 @@ def require(obj, capability, what, error=ValueError):
                 f"{scenario.source} is {kind.name}")
 
 
-def force_channels(n_task):
-    """The internal force's channels of the kind whose wrench has ``n_task`` of them (for a
+def force_channels(n_force):
+    """The internal wrench's channels of the kind whose wrench has ``n_force`` of them (for a
     result read back without its scenario)."""
     for kind in KINDS.values():
-        if len(kind.channels) == n_task:
-            return kind.channels
+        channels = kind.channels_for(n_force)
+        if channels:
+            return channels
     sizes = " or ".join(f"{len(k.channels)} ({k.name})" for k in KINDS.values())
-    raise ValueError(f"n_task: expected {sizes} force channels, got {n_task!r}")
+    raise ValueError(f"n_force: expected {sizes} force channels (spatial: or 6 per arm after arm a), got {n_force!r}")

@@ -65,6 +65,11 @@ class Mechanism:
     def __reduce__(self):   # pickled by reference: the module's KIND
         return "KIND"
 
+    def channels_for(self, n_force):
+        """The channels of an internal wrench of ``n_force`` entries, or None where this kind has
+        none of that size."""
+        return self.channels if len(self.channels) == n_force else None
+
     def has(self, capability):
         """Whether this kind has ``capability`` (a key of ``CAPABILITIES``)."""
         if capability not in CAPABILITIES:
@@ -146,6 +151,11 @@ class Mechanism:
     def desired_pose(self, scenario, t):
         """(pose, velocity, acceleration) of the object's desired path at time t (s)."""
         raise NotImplementedError
+
+    def solved_joints(self, scenario):
+        """Per arm the 0-based indices of the joints that carry its grasp: all of them, but for an
+        arm that holds some at their start values (docs/redundancy.md)."""
+        return [tuple(range(self.joints(scenario)))] * len(scenario.arms)
 
     # ---- limits and drawing ----
     def levers(self, scenario, i):

@@ -18,6 +18,7 @@ chain from a warm start.
 import copy
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -345,6 +346,15 @@ class Spatial(Mechanism):
     def claims(self, raw):
         return is_spatial(raw)
 
+    def channels_for(self, n_force):
+        # two arms: one squeeze wrench; more: one 6-vector per arm after arm a (docs/redundancy.md)
+        blocks = n_force // len(self.channels)
+        if n_force == len(self.channels):
+            return self.channels
+        if n_force % len(self.channels) or not 2 <= blocks < MAX_ARMS:
+            return None
+        return tuple(replace(ch, arm=tag) for tag in urdf.TAGS[1:1 + blocks] for ch in self.channels)
+
     def build(self, raw, name, source, base_dir=""):
         sect = lambda section, where: table(raw.get(section, {}), SCHEMA[section], where, source)
         world = sect("world", "world")
@@ -388,7 +398,11 @@ class Spatial(Mechanism):
         return tuple(f"arms[{i}].start" for i, arm in enumerate(scenario.arms) if arm.start == AUTO)
 
     def joints(self, scenario):
-        return len(scenario.arms[0].start)
+        return len(scenario.chains[0].joints)
+
+    def solved_joints(self, scenario):
+        return [tuple(j for j in range(len(chain.joints)) if j not in held)
+                for chain, held in zip(scenario.chains, held_indices(scenario))]
 
     def library_for(self, scenario, out=None, name=None, prefix=None):
         return model_library_for(scenario, out=out, name=name, prefix=prefix)
