@@ -44,6 +44,7 @@ if importlib.util.find_spec("symbolic") is None:
     _spec.loader.exec_module(sys.modules["symbolic"])
 
 from arm_pairs import robots_folder  # noqa: E402
+from reference_n_arms import FullCoordinates, PinArm, rel_err  # noqa: E402
 from pycoop import urdf  # noqa: E402
 from symbolic import spatial_kernels  # noqa: E402
 
@@ -59,12 +60,6 @@ UR5_NOMINAL = np.array([0.2, -1.2, 1.7, -2.1, -1.4, 0.3])
 #: the object: 3 kg, COM off its frame's origin, a full inertia tensor about the COM (kg m²)
 OBJECT = pin.Inertia(3.0, np.array([0.03, -0.05, 0.02]),
                      np.array([[0.05, 0.004, -0.003], [0.004, 0.04, 0.002], [-0.003, 0.002, 0.03]]))
-
-
-def rel_err(a, b):
-    """max |a − b| / max(|b|, tiny)."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
 def _vec(placement):
@@ -95,27 +90,15 @@ class Arm:
         self.chain = urdf.read_chain(path, base_link, tip_link, f"{robot} arm {tag}")
         self.held, self.base = held, base
         self.nominal = nominal + nominal_offset
-        full = pin.buildModelFromUrdf(str(path))
-        chain_joints = {j.name for j in self.chain.joints}
-        locked = [k for k in range(1, full.njoints) if full.names[k] not in chain_joints]
-        self.model = pin.buildReducedModel(full, locked, pin.neutral(full)) if locked else full
-        assert [self.model.names[k] for k in range(1, self.model.njoints)] == [j.name for j in self.chain.joints]
-        self.data = self.model.createData()
-        self.n = self.model.nv
-        self.tip_id = self.model.getFrameId(tip_link)
-        data = self.model.createData()
-        pin.framesForwardKinematics(self.model, data, pin.neutral(self.model))
-        # the Pinocchio root in the world: base_link's pose in the root is constant
-        self.root = base * data.oMf[self.model.getFrameId(base_link)].inverse()
-        self.model.gravity.linear = self.root.rotation.T @ GRAVITY
+        self.pin = PinArm(path, base_link, tip_link, base, GRAVITY, [j.name for j in self.chain.joints])
+        self.n = self.pin.n
         self.description = {"tag": tag, "urdf": path.name, "held": list(held),
                             "joints": [{"name": j.name, "type": j.type, "axis": [float(x) for x in j.axis]}
                                        for j in self.chain.joints],
                             "origins": [float(v) for v in urdf.arm_kin(self.chain, [0.0] * 6, [0.0] * 6)[12:-12]]}
 
     def tip(self, q):
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return self.root * self.data.oMf[self.tip_id]
+        return self.pin.tip(q)
 
     def kin(self, grasp):
         block = urdf.arm_kin(self.chain, [0.0] * 6, [0.0] * 6)
@@ -139,14 +122,8 @@ class Chain:
         self.grasps = [grasp_a] + [self.object_pose.inverse() * t for t in tips[1:]]
         self.kin = np.concatenate([GRAVITY] + [a.kin(g) for a, g in zip(self.arms, self.grasps)])
         self.theta = np.concatenate([urdf.arm_theta(a.chain) for a in self.arms] + [OBJECT.toDynamicParameters()])
-        self.obj = pin.Model()
-        joint = self.obj.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "object")
-        self.obj.appendBodyToJoint(joint, pin.Inertia.FromDynamicParameters(self.theta[-10:]), pin.SE3.Identity())
-        self.obj.gravity.linear = GRAVITY
-        self.grasp_ids = [self.obj.addFrame(pin.Frame(f"grasp{i}", joint, 0, g, pin.FrameType.OP_FRAME))
-                          for i, g in enumerate(self.grasps)]
-        self.obj_data = self.obj.createData()
-        self.offsets = np.cumsum([0] + [a.n for a in self.arms])
+        self.ref = FullCoordinates([a.pin for a in self.arms], self.grasps, self.theta[-10:], GRAVITY)
+        self.offsets = self.ref.offsets
 
     # ------------------------------------------------------------------ coordinates
     def joints(self, q, qc):
@@ -187,52 +164,8 @@ class Chain:
         qt = self.joints(q, qc)
         dqc = self.call("forward_dynamics", q, qc, dq, tau, d_t, d_o, self.kin, self.theta)[3]
         vt = self.joints(dq, dqc)
-        n_t, n_arms = self.dims["n_joints"], len(self.arms)
-        # the object moves with arm a's tip: object = tip_a · grasp_a⁻¹, body twist Ad(grasp_a) v_tip
-        arm_a = self.arms[0]
-        qa, va = qt[:arm_a.n], vt[:arm_a.n]
-        pin.forwardKinematics(arm_a.model, arm_a.data, qa, va)
-        tip_twist = pin.getFrameVelocity(arm_a.model, arm_a.data, arm_a.tip_id, pin.LOCAL)
-        pose = arm_a.tip(qa) * self.grasps[0].inverse()
-        q_obj, v_obj = pin.SE3ToXYZQUAT(pose), self.grasps[0].act(tip_twist).vector
-        size = n_t + 6
-        mass, rhs = np.zeros((size, size)), np.zeros(size)
-        constraint, drift = np.zeros((6 * n_arms, size)), np.zeros(6 * n_arms)
-        pin.crba(self.obj, self.obj_data, q_obj)
-        mass[n_t:, n_t:] = np.triu(self.obj_data.M) + np.triu(self.obj_data.M, 1).T
-        rot = pose.rotation
-        rhs[n_t:] = -pin.rnea(self.obj, self.obj_data, q_obj, v_obj, np.zeros(6)) + np.concatenate(
-            [rot.T @ d_o[:3], rot.T @ d_o[3:]])
-        pin.computeJointJacobians(self.obj, self.obj_data, q_obj)
-        pin.forwardKinematics(self.obj, self.obj_data, q_obj, v_obj, np.zeros(6))
-        pin.updateFramePlacements(self.obj, self.obj_data)
-        rotations = []
-        for i, arm in enumerate(self.arms):
-            sl = slice(self.offsets[i], self.offsets[i + 1])
-            qi, vi = qt[sl], vt[sl]
-            pin.crba(arm.model, arm.data, qi)
-            mass[sl, sl] = np.triu(arm.data.M) + np.triu(arm.data.M, 1).T
-            rhs[sl] = tau[sl] - d_t[sl] - pin.rnea(arm.model, arm.data, qi, vi, np.zeros(arm.n))
-            pin.computeJointJacobians(arm.model, arm.data, qi)
-            pin.forwardKinematics(arm.model, arm.data, qi, vi, np.zeros(arm.n))
-            pin.updateFramePlacements(arm.model, arm.data)
-            rows = slice(6 * i, 6 * i + 6)
-            constraint[rows, sl] = pin.getFrameJacobian(arm.model, arm.data, arm.tip_id, pin.LOCAL)
-            constraint[rows, n_t:] = -pin.getFrameJacobian(self.obj, self.obj_data, self.grasp_ids[i], pin.LOCAL)
-            drift[rows] = (pin.getFrameAcceleration(arm.model, arm.data, arm.tip_id, pin.LOCAL).vector
-                           - pin.getFrameAcceleration(self.obj, self.obj_data, self.grasp_ids[i], pin.LOCAL).vector)
-            # the arm's tip and the object's grasp frame coincide on a consistent state
-            world_tip = arm.root * arm.data.oMf[arm.tip_id]
-            world_grasp = self.obj_data.oMf[self.grasp_ids[i]]
-            assert rel_err(world_tip.homogeneous, world_grasp.homogeneous) < 1e-10
-            rotations.append(world_tip.rotation)
-        full_v = np.concatenate([vt, v_obj])
-        assert np.max(np.abs(constraint @ full_v)) < 1e-10 * max(1.0, np.max(np.abs(full_v)))
-        kkt = np.block([[mass, -constraint.T], [constraint, np.zeros((6 * n_arms, 6 * n_arms))]])
-        sol = np.linalg.solve(kkt, np.concatenate([rhs, -drift]))
-        lam = sol[size:].reshape(n_arms, 6)
-        wrenches = np.array([-np.concatenate([r @ l[:3], r @ l[3:]]) for r, l in zip(rotations, lam)])
-        return sol[:n_t], wrenches, pose
+        accelerations, wrenches = self.ref.dynamics(qt, vt, tau, d_t, d_o)
+        return accelerations, wrenches, self.ref.object_pose(qt)
 
 
 def _internal(wrenches, pose, radii):
@@ -373,9 +306,10 @@ def test_health_and_closure_shapes(chain):
     want = []
     for i, arm in enumerate(chain.arms):
         qi = qt[chain.offsets[i]:chain.offsets[i + 1]]
-        pin.computeJointJacobians(arm.model, arm.data, qi)
-        pin.updateFramePlacements(arm.model, arm.data)
-        jac = pin.getFrameJacobian(arm.model, arm.data, arm.tip_id, pin.LOCAL_WORLD_ALIGNED)
+        ref = arm.pin
+        pin.computeJointJacobians(ref.model, ref.data, qi)
+        pin.updateFramePlacements(ref.model, ref.data)
+        jac = pin.getFrameJacobian(ref.model, ref.data, ref.tip_id, pin.LOCAL_WORLD_ALIGNED)
         want.append(abs(np.linalg.det(np.delete(jac, arm.held, axis=1))))
     assert rel_err(health, want) < 1e-10
 
