@@ -20,9 +20,9 @@ The MuJoCo model (:func:`mjcf_from_spatial`)
     to ``{a,b}_grasp`` (MuJoCo's default soft-constraint solref/solimp, Newton solver). No geoms,
     contacts disabled, armature, damping, stiffness and friction loss 0, joint limits off (our model
     has none), gravity the scenario's, timestep one control period.
-    The keyframe ``start`` is the scenario's start: arm a at ``arms[0].start``, arm b at the joints
-    closing the chain there (pycoop's Newton closure), the object at the pose our model gives.
-    qpos order: arm a's 6 joints, arm b's 6, object position (3), quaternion (w x y z).
+    The keyframe ``start`` is the scenario's start: the arms at their starts with the joints that
+    close the chain solved there (pycoop's Newton closure), the object at the pose our model gives.
+    qpos order: every arm's joints in arm order, object position (3), quaternion (w x y z).
 """
 import math
 
@@ -31,13 +31,18 @@ import numpy as np
 from . import mechanisms
 from .model import Model, dependent
 from .scenario import load_scenario
-from .urdf import pose_matrix
+from .urdf import TAGS, pose_matrix
 
-__all__ = ["ARM_NAMES", "number_text", "numbers_text", "mjcf_header", "mjcf_from_spatial", "spatial_start",
+__all__ = ["ARM_NAMES", "number_text", "numbers_text", "mjcf_header", "mjcf_from_spatial", "spatial_start", "arm_names",
            "require_spatial", "mujoco_spatial_model", "reset_start", "weld_violation"]
 
 #: the arms' names in MJCF names (``{a,b}_q1``, ``{a,b}_ee``, ``{a,b}_weld``, ...), in the scenario's order
 ARM_NAMES = ("a", "b")
+
+
+def arm_names(scenario):
+    """The MJCF names of a scenario's arms: a, b, … (``pycoop.urdf.TAGS``), in its order."""
+    return TAGS[:len(scenario.arms)]
 
 
 def number_text(x):
@@ -99,16 +104,20 @@ def _inertia_about_com(link):
 
 
 def spatial_start(scenario, model=None):
-    """(q_a, q_b, object position (3), object rotation (3×3)) at the scenario's start: arm a at
-    ``arms[0].start``, arm b closing the chain (Newton from ``arms[1].start``), the object's
-    pose from arm a (``pycoop.model.object_state``)."""
+    """(every arm's joints at the start (a list, arm order), object position (3), object rotation
+    (3×3)): the independent coordinates at the arms' starts, the carried ones closing the chain
+    (Newton from their starts), the object's pose from arm a (``pycoop.model.object_state``)."""
     scenario = load_scenario(scenario)
     require_spatial(scenario)
     model = model or Model(scenario)
-    q_a = np.array(scenario.arms[0].start, dtype=float)
-    q_b = dependent(model, model.create_data(), q_a)  # fresh Data: warm start arms[1].start
-    (position, rotation), _ = model.object_state(q_a, np.zeros(model.n))
-    return q_a, np.asarray(q_b, float), np.asarray(position, float), np.asarray(rotation, float)
+    q = model.mechanism.start_q(scenario, model)
+    qc = dependent(model, model.create_data(), q)  # fresh Data: warm start the arms' starts
+    (position, rotation), _ = model.object_state(q, np.zeros(model.n_coordinates))
+    joints = np.empty(model.n_joints)
+    joints[list(model.coordinate_joint)] = np.concatenate([q, qc])
+    offsets = np.cumsum((0,) + model.n_joints_per_arm)
+    arms = [joints[offsets[i]:offsets[i + 1]] for i in range(model.n_arms)]
+    return arms, np.asarray(position, float), np.asarray(rotation, float)
 
 
 def require_spatial(scenario):
@@ -130,10 +139,11 @@ def mjcf_from_spatial(scenario, model=None, weld_solref=None):
         MuJoCo recommends a time constant of at least two time steps.
     """
     scenario = load_scenario(scenario)
-    q_a, q_b, position, rotation = spatial_start(scenario, model)
+    arm_joints, position, rotation = spatial_start(scenario, model)
+    names = arm_names(scenario)
     rate = scenario.sections["control"]["rate"]
     lines = mjcf_header(scenario.name, 1.0 / rate, scenario.gravity, 'inertiafromgeom="false"')
-    for name, arm, chain in zip(ARM_NAMES, scenario.arms, scenario.chains):
+    for name, arm, chain in zip(names, scenario.arms, scenario.chains):
         lines.append(f'    <body name="{name}_base" {_frame(pose_matrix(arm.base, "base"))}>')
         indent = "      "
         for k, (joint, link) in enumerate(zip(chain.joints, chain.links)):
@@ -154,12 +164,12 @@ def mjcf_from_spatial(scenario, model=None, weld_solref=None):
     lines.append('      <freejoint name="object"/>')
     lines.append(f'      <inertial pos="{numbers_text(*scenario.object_com)}" mass="{number_text(scenario.object_mass)}" '
                  f'fullinertia="{numbers_text(*scenario.object_inertia)}"/>')
-    for name, arm in zip(ARM_NAMES, scenario.arms):
+    for name, arm in zip(names, scenario.arms):
         lines.append(f'      <site name="{name}_grasp" {_frame(pose_matrix(arm.grasp, "grasp"))}/>')
     lines += ['    </body>', '  </worldbody>', '  <equality>']
     solref = "" if weld_solref is None else f' solref="{numbers_text(*weld_solref)}"'
-    lines += [f'    <weld name="{name}_weld" site1="{name}_ee" site2="{name}_grasp"{solref}/>' for name in ARM_NAMES]
-    qpos = np.concatenate([q_a, q_b, position, _quat(rotation)])
+    lines += [f'    <weld name="{name}_weld" site1="{name}_ee" site2="{name}_grasp"{solref}/>' for name in names]
+    qpos = np.concatenate(arm_joints + [position, _quat(rotation)])
     lines += ['  </equality>', '  <keyframe>', f'    <key name="start" qpos="{numbers_text(*qpos)}"/>', '  </keyframe>',
               '</mujoco>']
     return "\n".join(lines) + "\n"

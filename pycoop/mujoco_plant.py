@@ -46,7 +46,7 @@ from ._abi import wrap_angles
 from .controller import Controller, ControllerError
 from .errors import SingularConfigurationError
 from .limits import tick_count
-from .mjcf import ARM_NAMES, mjcf_from_spatial, mujoco_spatial_model, require_spatial, reset_start
+from .mjcf import arm_names, mjcf_from_spatial, mujoco_spatial_model, require_spatial, reset_start
 from .model import pack_theta
 from .scenario import load_scenario
 from .simulation import SimResult
@@ -106,15 +106,19 @@ class MujocoPlant:
             m.eq_solimp[:] = solimp
         self.d = mujoco.MjData(m)
         obj = mujoco.mjtObj
+        names = arm_names(scenario)
         self.n = len(scenario.chains[0].joints)
-        self.eq = [mujoco.mj_name2id(m, obj.mjOBJ_EQUALITY, f"{a}_weld") for a in ARM_NAMES]
-        self.ee = [mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{a}_ee") for a in ARM_NAMES]
-        self.grasp = [mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{a}_grasp") for a in ARM_NAMES]
+        self.eq = [mujoco.mj_name2id(m, obj.mjOBJ_EQUALITY, f"{a}_weld") for a in names]
+        self.ee = [mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{a}_ee") for a in names]
+        self.grasp = [mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{a}_grasp") for a in names]
         self.dofs = [np.array([m.jnt_dofadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, f"{a}_q{k + 1}")]
-                               for k in range(self.n)]) for a in ARM_NAMES]
+                               for k in range(len(chain.joints))]) for a, chain in zip(names, scenario.chains)]
         self.object = mujoco.mj_name2id(m, obj.mjOBJ_BODY, "object")
         self.object_dofs = np.arange(m.jnt_dofadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "object")], m.nv)
-        self.revolute = np.array([j.type != "prismatic" for j in scenario.chains[1].joints])
+        # the arms after arm a report revolute angles wrapped, as the runtime's closure gives them
+        self.revolute = np.concatenate([np.zeros(self.n, bool)] + [
+            np.array([j.type != "prismatic" for j in chain.joints]) for chain in scenario.chains[1:]])
+        self.joint_dofs = np.concatenate(self.dofs)
         self.reset()
 
     def reset(self):
@@ -125,13 +129,11 @@ class MujocoPlant:
         mujoco.mj_forward(self.m, self.d)
 
     def joints(self):
-        """(q, dq): both arms' joints (2n, arm a then b, rad; arm b's revolute joints wrapped to
-        [−π, π] as the runtime reports them) and rates (2n, rad/s)."""
-        q = np.concatenate([self.d.qpos[self.dofs[0]], self.d.qpos[self.dofs[1]]])
-        qb = q[self.n:]
-        qb[self.revolute] = wrap_angles(qb[self.revolute])
-        dq = np.concatenate([self.d.qvel[self.dofs[0]], self.d.qvel[self.dofs[1]]])
-        return q, dq
+        """(q, dq): every arm's joints (arm order, rad; the revolute joints of the arms after arm a
+        wrapped to [−π, π] as the runtime reports them) and rates (rad/s)."""
+        q = self.d.qpos[self.joint_dofs].copy()
+        q[self.revolute] = wrap_angles(q[self.revolute])
+        return q, self.d.qvel[self.joint_dofs].copy()
 
     def measure(self, tau):
         """``mj_forward`` at the current state with τ (2n, N m) applied on the arm joints; returns
@@ -144,8 +146,7 @@ class MujocoPlant:
 
     def apply(self, tau):
         self.d.qfrc_applied[:] = 0.0
-        self.d.qfrc_applied[self.dofs[0]] = tau[:self.n]
-        self.d.qfrc_applied[self.dofs[1]] = tau[self.n:]
+        self.d.qfrc_applied[self.joint_dofs] = tau
 
     def advance(self, tau):
         """Hold τ over one control period (``substeps`` MuJoCo steps)."""
@@ -207,42 +208,48 @@ def grasp_wrenches(plant, efc_force=None):
     of MuJoCo's (e.g. :func:`rigid_weld_forces`)."""
     import mujoco
     m, d = plant.m, plant.d
-    out = np.zeros((2, 6))
+    out = np.zeros((len(plant.dofs), 6))
     jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
-    for arm in (0, 1):
+    for arm in range(len(plant.dofs)):
         generalized = _weld_generalized(plant, arm, efc_force)[plant.dofs[arm]]
         mujoco.mj_jacSite(m, d, jacp, jacr, plant.ee[arm])
         jac = np.vstack([jacp, jacr])[:, plant.dofs[arm]]
-        out[arm] = -np.linalg.solve(jac.T, generalized)
+        # τ = Jᵀ(−F): solved in least squares for an arm with more than 6 joints (exact: Jᵀ has full
+        # column rank and the weld's generalized force lies in its range)
+        out[arm] = -np.linalg.lstsq(jac.T, generalized, rcond=None)[0]
     return out
 
 
 def _at_origin(plant, F):
-    """D_iᵀF_i for both arms (2, 6): each wrench moved from its tip site to the object frame's origin."""
+    """D_iᵀF_i for every arm (N, 6): each wrench moved from its tip site to the object frame's origin."""
     d = plant.d
     origin = d.xpos[plant.object]
     out = np.array(F, float)
-    for arm in (0, 1):
+    for arm in range(len(out)):
         r = d.site_xpos[plant.ee[arm]] - origin
         out[arm, 3:] += np.cross(r, out[arm, :3])
     return out
 
 
 def internal_wrench(plant, F=None):
-    """f = ½ R̃ᵀ (D_aᵀF_a − D_bᵀF_b) (6: object frame, at its origin; N, N m) from MuJoCo's welds
-    (``F``: :func:`grasp_wrenches`, computed if not given)."""
+    """The internal wrenches f_j = ū − u_j, u_i = R̃ᵀD_iᵀF_i, j = b, c, … (6 per arm after arm a:
+    object frame, at its origin; N, N m; two arms: f = ½ R̃ᵀ(D_aᵀF_a − D_bᵀF_b); docs/redundancy.md)
+    from MuJoCo's welds (``F``: :func:`grasp_wrenches`, computed if not given)."""
     F = grasp_wrenches(plant) if F is None else F
     moved = _at_origin(plant, F)
     rot = plant.d.xmat[plant.object].reshape(3, 3)
-    diff = 0.5 * (moved[0] - moved[1])
-    return np.concatenate([rot.T @ diff[:3], rot.T @ diff[3:]])
+    if len(moved) == 2:   # the same arithmetic as the runtime's two-arm f
+        diff = 0.5 * (moved[0] - moved[1])
+        return np.concatenate([rot.T @ diff[:3], rot.T @ diff[3:]])
+    local = np.concatenate([moved[:, :3] @ rot, moved[:, 3:] @ rot], axis=1)   # u_i, object axes
+    return np.concatenate([local.mean(axis=0) - u for u in local[1:]])
 
 
 def object_wrench(plant, efc_force=None):
     """The welds' total wrench on the object at its frame's origin, world axes (6: N, N m), from
     the object's side of the constraint rows (free joint at the body's frame: linear dofs in world
     axes, angular in body axes). Rigidly welded it equals D_aᵀF_a + D_bᵀF_b (a consistency check of :func:`grasp_wrenches`)."""
-    total = sum(_weld_generalized(plant, arm, efc_force)[plant.object_dofs] for arm in (0, 1))
+    total = sum(_weld_generalized(plant, arm, efc_force)[plant.object_dofs] for arm in range(len(plant.dofs)))
     rot = plant.d.xmat[plant.object].reshape(3, 3)
     return np.concatenate([total[:3], rot @ total[3:]])
 
@@ -295,6 +302,7 @@ def simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_
     arr = {k: np.full((steps + 1,) + s, np.nan) for k, s in rows.items()}
     dist, angle = np.full(steps + 1, np.nan), np.full(steps + 1, np.nan)
     tau = np.zeros(nj)
+    independent = list(library.manifest["coordinate_joint"][:n])   # the rates SimResult keeps (as simulate)
     diverged, cause, fail = False, "", float("nan")
     h = plant.period
     start = time.perf_counter()
@@ -302,7 +310,7 @@ def simulate_mujoco(scenario, substeps=DEFAULT_SUBSTEPS, weld_solref=None, weld_
     for k in range(steps + 1):
         t = k * h
         q, dq, f = plant.measure(tau)
-        arr["t"][k], arr["q"][k], arr["dq"][k], arr["f"][k] = t, q, dq[:n], f
+        arr["t"][k], arr["q"][k], arr["dq"][k], arr["f"][k] = t, q, dq[independent], f
         arr["theta_hat"][k] = ctrl.estimates()
         dist[k], angle[k] = plant.weld_violation()
         arr["closure"][k] = max(dist[k], angle[k])

@@ -1,15 +1,18 @@
-"""Start postures chosen for the user: both arms' joints at an object pose, by inverse kinematics.
+"""Start postures chosen for the user: every arm's joints at an object pose, by inverse kinematics.
 
 Given the object's pose (``[object] start``, or the pose at arm a's own ``start``) and the grasps,
 each arm's tip must sit at pose(object) · grasp_i. :func:`place` solves that by Newton from many
 seeds spread over the joint ranges — arm a with the model's ``desired`` kernel (its inverse-
-kinematics step), arm b with the ``closure`` kernel (the closure's step at arm a's joints), the
-kernels every run uses — keeps the solutions within the URDF position limits, and picks the pair
-farthest from a singularity: the pair whose smaller σ_min(J_a), σ_min(J_b) at the start is
-largest, unless the desired path from there over one trajectory period fails the feasibility
-check (:func:`pycoop.feasibility.feasibility`); then the next, up to :data:`PATH_CANDIDATES`
-pairs, and of those the one whose path can be followed, then stays within the URDF limits, then
-keeps the larger smallest σ_min along it. Placements are remembered in this process (a
+kinematics step), every other arm with the ``closure`` kernel (the closure's step at arm a's
+joints, each arm its own block), the kernels every run uses — keeps the solutions within the
+URDF position limits, and picks the placement farthest from a singularity: for each of arm a's
+postures every other arm's solution with the largest σ_min of its Jacobian (of the joints that
+carry its grasp: an arm's held joints sit at the middle of their ranges, docs/redundancy.md),
+then the posture whose smallest σ_min over the arms is largest, unless the desired path from
+there over one trajectory period fails the feasibility check
+(:func:`pycoop.feasibility.feasibility`); then the next, up to :data:`PATH_CANDIDATES`, and of
+those the one whose path can be followed, then stays within the URDF limits, then keeps the
+larger smallest σ_min along it. Placements are remembered in this process (a
 sweep re-validates its scenario at every point).
 
 Before any solve it refuses what cannot work, naming the key: grasps that coincide, bases on top
@@ -27,7 +30,7 @@ from .feasibility import feasibility, jacobians
 from .mechanisms.spatial import rpy
 from .model import Model, library_for, pack_kin, pack_theta
 from .schema import AUTO
-from .urdf import pose_matrix
+from .urdf import TAGS, pose_matrix
 
 __all__ = ["PATH_CANDIDATES", "SEEDS", "GRASP_CLEARANCE", "BASE_CLEARANCE", "Placement", "place", "placement_of",
            "reach_bound", "with_chosen_starts"]
@@ -43,28 +46,40 @@ BASE_CLEARANCE = 0.1
 #: Newton on a pose converged at this |step| [rad, m]; at most this many iterations, steps of
 #: at most MAX_STEP rad (a damped start from a far seed)
 _TOLERANCE, _ITERATIONS, _MAX_STEP = 1e-12, 60, 0.5
-_ARM = ("a", "b")
+_ARM = TAGS   # the arms' tags, arm a first
 
 
 @dataclass(frozen=True)
 class Placement:
-    """Chosen starts: ``q_a`` (arm a's ``start``), ``q_b`` (arm b's, the seed of its closure),
-    their ``sigma`` = (σ_min(J_a), σ_min(J_b)), the object pose used ([x, y, z, roll, pitch,
-    yaw]) and how many within-limit pairs were compared."""
+    """Chosen starts: ``starts`` (every arm's ``start``, arm order: arm a's joints, then each other
+    arm's seed of its closure with its held joints' values), their ``sigma`` (σ_min of each arm's
+    Jacobian of the joints that carry its grasp), the object pose used ([x, y, z, roll, pitch,
+    yaw]) and how many within-limit placements were compared."""
 
-    q_a: np.ndarray
-    q_b: np.ndarray
+    starts: tuple
     sigma: tuple
     object_pose: tuple
     candidates: int
 
+    @property
+    def q_a(self):
+        """Arm a's start."""
+        return self.starts[0]
+
+    @property
+    def q_b(self):
+        """Arm b's start (the seed of its closure)."""
+        return self.starts[1]
+
     def toml_lines(self):
         """The chosen starts as TOML lines to paste into each ``[[arms]]`` table."""
         fmt = lambda q: "[" + ", ".join(f"{round(float(v), 6) + 0.0:.6f}" for v in q) + "]"
-        return [f"# object at {fmt(self.object_pose)}: σ_min(J_a) {self.sigma[0]:.3g}, σ_min(J_b) "
-                f"{self.sigma[1]:.3g} at the start (chosen of {self.candidates} pairs within the joint limits)",
-                "# in arms[0]'s [[arms]] table (arm a):", f"start = {fmt(self.q_a)}",
-                "# in arms[1]'s [[arms]] table (arm b):", f"start = {fmt(self.q_b)}"]
+        sigmas = ", ".join(f"σ_min(J_{tag}) {value:.3g}" for tag, value in zip(_ARM, self.sigma))
+        lines = [f"# object at {fmt(self.object_pose)}: {sigmas} at the start (chosen of {self.candidates} "
+                 "placements within the joint limits)"]
+        for i, start in enumerate(self.starts):
+            lines += [f"# in arms[{i}]'s [[arms]] table (arm {_ARM[i]}):", f"start = {fmt(start)}"]
+        return lines
 
 
 def reach_bound(chain):
@@ -88,15 +103,17 @@ def _refuse_impossible(scenario, object_pose):
     """ScenarioError for coinciding grasps, overlapping bases or a grasp out of reach."""
     src = scenario.source
     g = [np.asarray(arm.grasp[:3], float) for arm in scenario.arms]
-    if np.linalg.norm(g[0] - g[1]) < GRASP_CLEARANCE:
-        raise ScenarioError(f"{src}: arms[0].grasp and arms[1].grasp coincide ({np.linalg.norm(g[0] - g[1]):.3g} m "
-                            f"apart, less than {GRASP_CLEARANCE:g} m): the two tips cannot hold the object at one "
-                            "point")
     bases = [pose_matrix(arm.base, f"arms[{i}].base") for i, arm in enumerate(scenario.arms)]
-    gap = float(np.linalg.norm(bases[0][:3, 3] - bases[1][:3, 3]))
-    if gap < BASE_CLEARANCE:
-        raise ScenarioError(f"{src}: arms[0].base and arms[1].base overlap ({gap:.3g} m apart, less than "
-                            f"{BASE_CLEARANCE:g} m); move one of them")
+    for i in range(len(g)):
+        for j in range(i + 1, len(g)):
+            if np.linalg.norm(g[i] - g[j]) < GRASP_CLEARANCE:
+                raise ScenarioError(f"{src}: arms[{i}].grasp and arms[{j}].grasp coincide "
+                                    f"({np.linalg.norm(g[i] - g[j]):.3g} m apart, less than {GRASP_CLEARANCE:g} m): "
+                                    "the two tips cannot hold the object at one point")
+            gap = float(np.linalg.norm(bases[i][:3, 3] - bases[j][:3, 3]))
+            if gap < BASE_CLEARANCE:
+                raise ScenarioError(f"{src}: arms[{i}].base and arms[{j}].base overlap ({gap:.3g} m apart, less "
+                                    f"than {BASE_CLEARANCE:g} m); move one of them")
     for i, (target, base, chain) in enumerate(zip(_targets(scenario, object_pose), bases, scenario.chains)):
         distance, reach = float(np.linalg.norm(target[:3, 3] - base[:3, 3])), reach_bound(chain)
         if distance > reach:
@@ -156,8 +173,51 @@ def _distinct(solutions):
     return out
 
 
+def _held_values(chain, held):
+    """The values a placement gives an arm's held joints: the middle of each one's URDF range
+    (±π where wider)."""
+    limits = chain.joint_limits()
+    low, high = np.maximum(limits["lower"], -np.pi), np.minimum(limits["upper"], np.pi)
+    return (0.5 * (low + high))[list(held)]
+
+
+def _closure_newton(solve, qc, count):
+    """Each carried arm's solved joints after Newton on its own block of the closure (6 entries:
+    a block depends on its arm's joints only) from ``qc``, as ``_newton`` judges one pose: a list
+    with None where that arm's Newton fails or ends at a half turn."""
+    qc = qc.copy()
+    done, failed = [None] * count, [False] * count
+    for _ in range(_ITERATIONS):
+        out = solve(qc)
+        for b in range(count):
+            if done[b] is not None or failed[b]:
+                continue
+            block = slice(6 * b, 6 * b + 6)
+            step = out["step"][block]
+            if not np.all(np.isfinite(step)):
+                failed[b] = True
+                continue
+            size = float(np.max(np.abs(step)))
+            qc[block] -= step if size <= _MAX_STEP else step * (_MAX_STEP / size)
+            if size <= _TOLERANCE:
+                if float(out["alignment"][b]) > _abi.MIN_ALIGNMENT:
+                    done[b] = qc[block].copy()
+                else:
+                    failed[b] = True
+        if all(d is not None or f for d, f in zip(done, failed)):
+            break
+    return done
+
+
+def _arm_joints(solved, held, held_values, solution):
+    """An arm's joints from its solved joints' values and its held joints' values."""
+    out = np.empty(len(solved) + len(held))
+    out[list(solved)], out[list(held)] = solution, held_values
+    return out
+
+
 def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
-    """Both arms' starts at ``object_pose`` (module docstring).
+    """Every arm's start at ``object_pose`` (module docstring).
 
     Parameters
     ----------
@@ -165,8 +225,9 @@ def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
         A spatial scenario (its arms, grasps and joint limits).
     object_pose : sequence of 6 float, optional
         The object's pose [x, y, z, roll, pitch, yaw] (m, rad); default: ``[object] start``.
-    q_a : sequence of 6 float, optional
-        Arm a's joints, kept (the object pose is then the one they hold); only arm b is chosen.
+    q_a : sequence of float, optional
+        Arm a's joints, kept (the object pose is then the one they hold); only the other arms
+        are chosen.
     seeds : int
         Newton seeds per arm.
     library : ModelLibrary, optional
@@ -186,10 +247,17 @@ def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
     library = library or library_for(scenario)
     kin, theta = pack_kin(scenario, library), pack_theta(scenario, library=library)
     desired, closure, terms = (library.kernel(name) for name in ("desired", "closure", "terms"))
+    src, chains = scenario.source, scenario.chains
+    solved = scenario.mechanism.solved_joints(scenario)
+    held = [tuple(j for j in range(len(c.joints)) if j not in s) for c, s in zip(chains, solved)]
+    held_values = [_held_values(chain, h) for chain, h in zip(chains, held)]
+    # the independent coordinates after arm a's joints: the other arms' held joints
+    rest = np.concatenate([np.zeros(0)] + held_values[1:])
+    n_a, others = len(chains[0].joints), len(chains) - 1
     if q_a is not None:
         q_a = np.array(q_a, dtype=float)
-        held = library.kernel("object_state")(q_a, np.zeros(len(q_a)), kin)
-        object_pose = (*held["position"], *rpy(held["rotation"]))
+        kept = library.kernel("object_state")(np.concatenate([q_a, rest]), np.zeros(n_a + rest.size), kin)
+        object_pose = (*kept["position"], *rpy(kept["rotation"]))
     elif object_pose is None:
         object_pose = scenario.object_start
     object_pose = tuple(float(v) for v in object_pose)
@@ -198,10 +266,12 @@ def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
     obj = pose_matrix(object_pose)
     position, rotation, zero = obj[:3, 3].copy(), obj[:3, :3].copy(), np.zeros(6)
     rng = np.random.default_rng(0)
-    src, chains = scenario.source, scenario.chains
     if q_a is None:
-        arm_a = _distinct(q for q in (_newton(lambda q: desired(position, rotation, zero, zero, q, kin), seed)
-                                      for seed in _seeds(chains[0], seeds, rng)) if q is not None)
+        seeds_a = _seeds(chains[0], seeds, rng)
+        seeds_a[:, list(held[0])] = held_values[0]
+        arm_a = _distinct(q[:n_a] for q in (_newton(lambda q: desired(position, rotation, zero, zero, q, kin),
+                                                    np.concatenate([seed, rest])) for seed in seeds_a)
+                          if q is not None)
         within_a = _distinct(q for q in (_within_limits(chains[0], q) for q in arm_a) if q is not None)
     else:
         arm_a = within_a = [q_a]
@@ -210,36 +280,59 @@ def place(scenario, object_pose=None, q_a=None, seeds=SEEDS, library=None):
         raise ScenarioError(f"{src}: arms[0] (arm a) cannot take its grasp at the object pose {list(object_pose)}: "
                             f"{what} from {seeds} seeds (the pose may be within reach but not at the grasp's "
                             "orientation); change object.start, arms[0].base or arms[0].grasp")
-    seeds_b = _seeds(chains[1], seeds, rng)
-    pairs, found_b = [], 0
+    seeds_c = [_seeds(chain, seeds, rng)[:, list(s)] for chain, s in zip(chains[1:], solved[1:])]
+    placements, found = [], [0] * others
     for qa in within_a:
-        arm_b = _distinct(q for q in (_newton(lambda qc: closure(qa, qc, kin), seed) for seed in seeds_b)
-                          if q is not None)
-        found_b += len(arm_b)
-        for q_b in _distinct(q for q in (_within_limits(chains[1], q) for q in arm_b) if q is not None):
-            out = terms(qa, q_b, zero, kin, theta)
-            jac = jacobians(scenario, out["A"].reshape(1, 6, -1), rotation[None])
-            sigma = tuple(float(np.linalg.svd(j[0], compute_uv=False)[-1]) for j in jac)
-            pairs.append((min(sigma), sigma, qa, q_b))
-    if not pairs:
-        what = "no solution" if not found_b else f"{found_b} solutions, none within its URDF position limits"
-        raise ScenarioError(f"{src}: arms[1] (arm b) cannot take its grasp at the object pose {list(object_pose)}: "
-                            f"{what} from {seeds} seeds at any of arm a's {len(within_a)} postures; change "
-                            "object.start, arms[1].base or arms[1].grasp")
-    pairs.sort(key=lambda p: -p[0])
+        q = np.concatenate([qa, rest])
+        candidates = [[] for _ in range(others)]
+        for k in range(seeds):
+            for b, solution in enumerate(_closure_newton(lambda qc: closure(q, qc, kin),
+                                                         np.concatenate([sc[k] for sc in seeds_c]), others)):
+                if solution is not None:
+                    found[b] += 1
+                    joints = _within_limits(chains[b + 1], _arm_joints(solved[b + 1], held[b + 1],
+                                                                       held_values[b + 1], solution))
+                    if joints is not None:
+                        candidates[b].append(joints)
+        candidates = [_distinct(c) for c in candidates]
+        if not all(candidates):
+            continue
+        # each carried arm's best candidate by its own σ_min (its block of A depends on its joints only)
+        choice = [c[0] for c in candidates]
+        sigma = [0.0] * (others + 1)
+        for b, options in enumerate(candidates):
+            scored = []
+            for option in options:
+                trial = choice[:b] + [option] + choice[b + 1:]
+                qc = np.concatenate([t[list(s)] for t, s in zip(trial, solved[1:])])
+                out = terms(q, qc, np.zeros(q.size), kin, theta)
+                jac = jacobians(scenario, out["A"].reshape(1, 6, -1), rotation[None])
+                sig = [float(np.linalg.svd(j[0][:, list(s)], compute_uv=False)[-1]) for j, s in zip(jac, solved)]
+                scored.append((sig[b + 1], sig[0], option))
+            best = max(scored, key=lambda item: item[0])
+            choice[b], sigma[b + 1], sigma[0] = best[2], best[0], best[1]
+        placements.append((min(sigma), tuple(sigma), (qa, *choice)))
+    if not placements:
+        worst = int(np.argmin(found)) + 1
+        what = "no solution" if not found[worst - 1] else \
+            f"{found[worst - 1]} solutions, none within its URDF position limits"
+        raise ScenarioError(f"{src}: arms[{worst}] (arm {_ARM[worst]}) cannot take its grasp at the object pose "
+                            f"{list(object_pose)}: {what} from {seeds} seeds at any of arm a's {len(within_a)} "
+                            f"postures; change object.start, arms[{worst}].base or arms[{worst}].grasp")
+    placements.sort(key=lambda p: -p[0])
     scored = []
-    for pair in pairs[:PATH_CANDIDATES]:
-        scored.append((_path_score(scenario, library, pair[2], pair[3]), pair))
+    for candidate in placements[:PATH_CANDIDATES]:
+        scored.append((_path_score(scenario, library, candidate[2]), candidate))
         if scored[-1][0][1]:   # feasible from here: the best start that is
             break
     best = max(scored, key=lambda item: item[0])[1]
-    return Placement(best[2], best[3], best[1], object_pose, len(pairs))
+    return Placement(best[2], best[1], object_pose, len(placements))
 
 
-def _path_score(scenario, library, q_a, q_b):
+def _path_score(scenario, library, starts):
     """(followable, within limits, smallest σ_min along the path) of one trajectory period from
     these starts: larger is better."""
-    arms = tuple(replace(arm, start=tuple(float(v) for v in q)) for arm, q in zip(scenario.arms, (q_a, q_b)))
+    arms = tuple(replace(arm, start=tuple(float(v) for v in q)) for arm, q in zip(scenario.arms, starts))
     candidate = replace(scenario, arms=arms)
     try:
         report = feasibility(candidate, Model(candidate, library=library), step=PATH_STEP,
@@ -269,7 +362,7 @@ def with_chosen_starts(scenario):
     starts = [arm.start for arm in scenario.arms]
     chosen = placement_of(scenario) if scenario.object_start != AUTO else placement_of(scenario, q_a=starts[0])
     auto = tuple(i for i, start in enumerate(starts) if start == AUTO)
-    values = (chosen.q_a, chosen.q_b)
+    values = chosen.starts
     arms = tuple(replace(arm, start=tuple(float(v) for v in values[i])) if i in auto else arm
                  for i, arm in enumerate(scenario.arms))
     return replace(scenario, arms=arms, auto_starts=auto)

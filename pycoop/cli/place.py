@@ -1,4 +1,4 @@
-"""``pycoop place SCENARIO [--set section.key=value ...]``: both arms' starts chosen for you.
+"""``pycoop place SCENARIO [--set section.key=value ...]``: every arm's start chosen for you.
 
 At the object's pose (``[object] start``, or the pose arm a's own ``start`` holds), each arm's
 joints by inverse kinematics from many seeds, within the URDF limits, the pair farthest from a
@@ -16,8 +16,8 @@ __all__ = ["register", "run"]
 
 def register(sub):
     """Add the ``place`` command to ``sub`` (from ``parser.add_subparsers()``)."""
-    p = sub.add_parser("place", help="choose both arms' start postures (spatial scenarios) and print them as TOML",
-                       description="Choose arm a's start and arm b's seed by inverse kinematics at the object's "
+    p = sub.add_parser("place", help="choose every arm's start posture (spatial scenarios) and print them as TOML",
+                       description="Choose arm a's start and the other arms' seeds by inverse kinematics at the object's "
                                    "pose ([object] start = [x, y, z, roll, pitch, yaw], or the pose arms[0].start "
                                    "holds) and print them as TOML lines to paste into the [[arms]] tables.")
     add_scenario_arguments(p)
