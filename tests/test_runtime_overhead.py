@@ -132,16 +132,19 @@ def test_wrap_keeps_nan():
 # --------------------------------------------------------------------------- constant disturbances
 @pytest.mark.parametrize("offsets", [(2.0, 2.0, 0.0), (0.0, 0.0, 0.0), (-0.0, 1.5, -0.0)])
 def test_a_disturbance_without_amplitude_is_its_offset_bit_for_bit(planar, offsets):
-    # reference: the forward_dynamics kernel called from Python with d_t = (offset, offset) and
-    # d_o = offset; the plant (pycoop_plant_eval) evaluates offset + 0·sin(2πt/T) -- the sin
-    # skipped where that is the offset exactly, kept where an offset is −0 (−0 + 0 = +0)
+    # reference: the forward_dynamics kernel called from Python with d_t = (offset, offset) (the
+    # disturbance holds every joint, arm order) and d_o = offset; the plant (pycoop_plant_eval)
+    # evaluates offset + 0·sin(2πt/T) -- the sin skipped where that is the offset exactly, kept
+    # where an offset is −0 (−0 + 0 = +0)
     import ctypes
     from pycoop._pack import initial_state, pack
     from pycoop.defaults import resolve
     packed = pack(resolve(planar.scenario))
     d = packed.plant.disturbance
+    for i, value in enumerate(offsets * 2):
+        d.arm_offset[i], d.arm_amplitude[i] = value, 0.0
     for i, value in enumerate(offsets):
-        d.arm_offset[i], d.arm_amplitude[i], d.object_offset[i], d.object_amplitude[i] = value, 0.0, value, -0.0
+        d.object_offset[i], d.object_amplitude[i] = value, -0.0
     x = np.ascontiguousarray(initial_state(planar.scenario))
     tau = np.linspace(-3.0, 4.0, 6)
     d_t = np.array(offsets * 2) + 0.0 * np.sin(2 * np.pi / d.period * 0.37)   # the formula, as C rounds it

@@ -405,7 +405,8 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
     for (i = 0; i < n; ++i) rates[i] = dq[m->coordinate_joint[i]];
     if ((status = measured_closure(c, z, closure))) return status;
     {
-        /* what step_body may change, restored unless it succeeds (the step is atomic) */
+        /* what step_body may change, restored unless it succeeds (the step is atomic; the fixed
+         * arrays copied whole, a copy of constant size) */
         const long slot = c->tick % RING;
         const size_t coordinates = (size_t)n * sizeof(double);
         double theta_hat[PYCOOP_MAX_THETA], integral[PYCOOP_MAX_FORCE], f_row[PYCOOP_MAX_FORCE], fd_row[PYCOOP_MAX_FORCE];

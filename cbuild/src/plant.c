@@ -166,7 +166,7 @@ int pycoop_plant_advance_from(const pycoop_plant_params *p, double t, double h, 
     const pycoop_model *m = p->model;
     const int n2 = 2 * m->n_coordinates, ns = state_size(m), iterative = m->closure_iterative;
     double k1[STATE], k2[STATE], k3[STATE], k4[STATE];
-    double z[STATE] = {0}, y[STATE] = {0}; /* initialised: gcc cannot see ns > 0 */
+    double z[STATE], y[STATE];
     int step, i, status;
     double dt;
     pycoop_disturbance_at d_start, d_mid, d_end;
