@@ -152,7 +152,7 @@ def test_csv_round_trip_and_errors(logged, tmp_path):
     np.savez(tmp_path / "bad.npz", t=run.t, q=run.q)
     with pytest.raises(ValueError, match="bad.npz: expected the arrays t, q and tau, missing tau"):
         chain_fit.load_log(tmp_path / "bad.npz")
-    with pytest.raises(ValueError, match="q, tau: expected both arms' 12 joints"):
+    with pytest.raises(ValueError, match="q, tau: expected every arm's 12 joints"):
         chain_fit.fit_chain(model, run.t, run.q[:, :6], run.tau)
 
 
