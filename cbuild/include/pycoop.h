@@ -206,15 +206,15 @@ PYCOOP_API int pycoop_controller_reset(pycoop_controller *c);
 /* One control tick at time t (s): measured joints q (n_joints, arm order, rad), their rates dq
  * (n_joints, rad/s), measured internal wrenches f (n_force, object frame); the model's
  * coordinate_joint picks the independent coordinates, their rates and the carried coordinates
- * out of them. Writes the n_joints joint torques tau (N m, arm order). Atomic: every input is checked first (finite;
- * else PYCOOP_ERR_MEASUREMENT unless |q_i| <= max_position_i, |dq_i| <= max_speed, |f_i| <=
- * max_force, t after the last step's t by at most PYCOOP_MAX_TICK_GAP periods and, in an
- * iterative model, the carried joints within max_closure of the closure), the configuration's
- * health (every arm's Jacobian; the planar arm b's reach) before any torque is formed (PYCOOP_ERR_SINGULAR); an
- * iterative model's first step starts its inverse kinematics at q_start and refuses a solution
- * beyond PYCOOP_START_TOLERANCE of it (PYCOOP_ERR_NO_CONVERGENCE); a measured carried arm, or
- * an inverse-kinematics solution of arm a, with a tip turned by 180° from its target is
- * PYCOOP_ERR_HALF_TURN (PYCOOP_MIN_ALIGNMENT). Unless it returns PYCOOP_OK
+ * out of them. Writes the n_joints joint torques tau (N m, arm order). Atomic: every input is
+ * checked first (finite; else PYCOOP_ERR_MEASUREMENT unless |q_i| <= max_position_i, |dq_i| <=
+ * max_speed, |f_i| <= max_force, t after the last step's t by at most PYCOOP_MAX_TICK_GAP
+ * periods and, in an iterative model, the carried joints within max_closure of the closure), the
+ * configuration's health (every arm's Jacobian; the planar arm b's reach) before any torque is
+ * formed (PYCOOP_ERR_SINGULAR); an iterative model's first step starts its inverse kinematics at
+ * q_start and refuses a solution beyond PYCOOP_START_TOLERANCE of it (PYCOOP_ERR_NO_CONVERGENCE);
+ * a measured carried arm, or an inverse-kinematics solution of arm a, with a tip turned by 180°
+ * from its target is PYCOOP_ERR_HALF_TURN (PYCOOP_MIN_ALIGNMENT). Unless it returns PYCOOP_OK
  * neither the controller nor tau is changed, so the next valid step works. Torques beyond
  * max_torque are saturated (c->saturated says which); Θ̂ is kept physically consistent: where
  * an adapted body's pseudo-inertia [[Σ, m c], [m cᵀ, m]] (Σ = ∫ r rᵀ dm; planar [[I, m c],
@@ -385,7 +385,7 @@ typedef struct {
 /* The constants pycoop_constants() exports: I(NAME) an integer PYCOOP_<NAME>, D(NAME) a real one. */
 #define PYCOOP_CONSTANTS(I, D)                                                                           \
     I(MODEL_ABI_VERSION) I(MAX_ARMS) I(MAX_COORDINATES) I(MAX_CARRIED) I(MAX_JOINTS) I(MAX_FORCE)      \
-    I(MAX_TASK) I(MAX_THETA) I(MAX_PATH) I(MAX_KERNEL_WORK) I(N_KERNELS) I(MAX_DELAY) I(MAX_SUBSTEPS)                \
+    I(MAX_TASK) I(MAX_THETA) I(MAX_PATH) I(MAX_KERNEL_WORK) I(N_KERNELS) I(MAX_DELAY) I(MAX_SUBSTEPS)   \
     D(MIN_PERIOD) D(MAX_PERIOD) I(MAX_TICK_GAP) D(START_TOLERANCE) D(MIN_PSEUDO_INERTIA)                 \
     I(PATH_SIZE) I(PATH_RADIUS) I(PATH_PERIOD) I(PATH_HARMONIC)                                          \
     D(CLOSURE_TOLERANCE) I(CLOSURE_MAX_ITERATIONS) D(CLOSURE_FINAL_STEP) D(CLOSURE_MAX_CORRECTION)       \

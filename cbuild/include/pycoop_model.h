@@ -80,10 +80,10 @@ typedef struct {
  * PYCOOP_<SLOT>_N_OUT their count. A model whose kinematics are in closed form
  * (closure_iterative = 0) appends to the slots of PYCOOP_SOLUTION_OUTPUTS their closed-form
  * solution, at position PYCOOP_<SLOT>_N_OUT, and gives the other outputs at it (a zero Newton
- * step, alignment 1); a model solved by Newton (closure_iterative = 1), which integrates
- * the carried coordinates qc through the RK4 steps, appends PYCOOP_CARRIED_OUTPUTS there instead. Outputs after
- * these are the model's own (the runtime never reads them); object_state's are all a kind's own
- * (the runtime never calls it). */
+ * step, alignment 1); a model solved by Newton (closure_iterative = 1), which integrates the
+ * carried coordinates qc through the RK4 steps, appends PYCOOP_CARRIED_OUTPUTS there instead.
+ * Outputs after these are the model's own (the runtime never reads them); object_state's are all
+ * a kind's own (the runtime never calls it). */
 #define PYCOOP_CLOSURE_OUTPUTS(X) X(CLOSURE, residual) X(CLOSURE, step) X(CLOSURE, health) X(CLOSURE, alignment)
 #define PYCOOP_TERMS_OUTPUTS(X)                                                                          \
     X(TERMS, H) X(TERMS, N) X(TERMS, G) X(TERMS, B) X(TERMS, T) X(TERMS, E) X(TERMS, Tdot) X(TERMS, A)   \
@@ -158,10 +158,10 @@ PYCOOP_KERNEL_SLOTS(PYCOOP_OUTPUT_COUNT)
     S(int, n_health)               /* health entries of closure, terms and forward_dynamics */           \
     S(int, n_desired_health)       /* health entries of desired */                                       \
     S(double, singular_tolerance)  /* regular where every health entry is >= this */                     \
-    S(int, closure_iterative)      /* 1: the kinematics are solved by Newton on the kernels' steps (the   \
-                                    * carried coordinates qc are an input, corrected by the closure's  \
-                                    * step; the inverse kinematics by desired's); 0: in closed form, the     \
-                                    * kernels give them (outputs omega and qd) */                       \
+    S(int, closure_iterative)      /* 1: the kinematics are solved by Newton on the kernels' steps (the  \
+                                    * carried coordinates qc are an input, corrected by the closure's \
+                                    * step; the inverse kinematics by desired's); 0: in closed form,  \
+                                    * the kernels give them (outputs omega and qd) */                  \
     S(int, revolute_mask)          /* bit j set: arm-order joint j is revolute, its angles compared      \
                                     * modulo 2π (n_t bits) */                                          \
     S(int, n_path)                 /* parameters of the path kernel (0: no path kernel) */               \
