@@ -14,7 +14,8 @@ in the friction coefficients. Friction per joint (both arms, 2n joints) is visco
    (|R_kk| > ``LOG_RANK_RTOL`` |R_00|) and regrouping β = Θ_i + K Θ_d are the log's own. They are
    at most those of ``pycoop.identify.base_parameters`` (the dynamics over every state): Tᵀ
    removes the n directions of the grasp wrench and one trajectory shows what it excites.
-3. **Two-step weighted least squares** on β (per-equation weights, as ``log_fit``), σ of each β.
+3. **Two-step weighted least squares** on β (per-equation weights, as ``log_fit``), σ of each β
+   from the Newey–West covariance (``log_fit``'s step 4: the residual is correlated in time).
 4. **Physically consistent estimate** of the full Θ: every body's 10 parameters (each link of
    both arms and the object) through the log-Cholesky map of its pseudo-inertia
    (``log_fit.from_log_cholesky``), friction free, fitted to the same weighted equations plus a
@@ -316,7 +317,8 @@ def fit_chain(model, t, q, tau, friction=False, cutoff=CUTOFF_HZ, step=10, consi
     independent, dependent, K, _ = identify.regroup(A, LOG_RANK_RTOL, normalise=True)
     if len(independent) == 0:
         raise ValueError(f"{model.scenario.source}: the log shows none of the chain's parameters")
-    beta, covariance, rms, weight = log_fit.weighted_least_squares(A[:, independent], y, equation)
+    lags = log_fit.correlation_lags(log_fit.sample_period(t, cutoff), cutoff, step)
+    beta, covariance, rms, weight = log_fit.weighted_least_squares(A[:, independent], y, equation, lags)
     prior = np.concatenate([model.theta(), np.zeros(len(names) - len(model.theta_names))])
     full = prior.copy()
     if consistent:
@@ -349,12 +351,7 @@ def _consistent(Aw, yw, prior, bodies):
     def dx_dz(z):
         J = np.zeros((len(prior), len(z)))
         for b, (k, _) in enumerate(bodies):
-            phi = z[10 * b:10 * b + 10]
-            for i in range(10):
-                e = np.zeros(10)
-                e[i] = 1e-6 * max(1.0, abs(phi[i]))
-                J[k:k + 10, 10 * b + i] = (log_fit.from_log_cholesky(phi + e)
-                                           - log_fit.from_log_cholesky(phi - e)) / (2 * e[i])
+            J[k:k + 10, 10 * b:10 * b + 10] = log_fit.log_cholesky_jacobian(z[10 * b:10 * b + 10])
         J[free, 10 * nb + np.arange(len(free))] = 1.0
         return J
 
@@ -367,8 +364,8 @@ def _consistent(Aw, yw, prior, bodies):
         return np.vstack([R @ J, rho * J])
 
     start = np.concatenate([log_fit.to_log_cholesky(prior[k:k + 10]) for k, _ in bodies] + [prior[free]])
-    return unpack(least_squares(residual, start, jac=jacobian, method="trf", xtol=1e-10, ftol=1e-10,
-                                max_nfev=200).x)
+    solution = least_squares(residual, start, jac=jacobian, method="trf", xtol=1e-10, ftol=1e-10, max_nfev=200)
+    return unpack(solution.x)
 
 
 def validate_chain(model, fit, t, q, tau, cutoff=CUTOFF_HZ, step=10, which="beta"):

@@ -13,8 +13,13 @@ The arms' parameters are the model's (their URDF). From a log:
 3. **Decimation**: every ``step``-th sample, after a margin of 3/cutoff s at both ends (the
    filter's start and end transients) is dropped.
 4. **Least squares**, weighted per joint: an ordinary fit, then each equation row divided by its
-   joint's residual RMS and fitted again (two-step weighted least squares); σ of each estimate
-   from the weighted residual, σ² (AᵀA)⁻¹. The fit is refused (``ValueError``) where TᵀW_o
+   joint's residual RMS and fitted again (two-step weighted least squares). The residual is not
+   white: the filter passes the noise's band below the cut-off and leaves a bias of its own, both
+   correlated over about 1/cutoff s. σ of each estimate is therefore the Newey–West estimate
+   (Bartlett weights) of the covariance, (AᵀA)⁻¹ S (AᵀA)⁻¹ with
+   S = Σ_|l|≤L (1 − |l|/(L+1)) Σ_k g_k g_{k+l}ᵀ, g_k = A_kᵀ r_k the score of sample k (its n
+   weighted rows) and L the samples kept in one period of the cut-off (``correlation_lags``). The
+   fit is refused (``ValueError``) where TᵀW_o
    stacked over the log has fewer than 10 singular values above ``EXCITATION_RTOL`` × the largest:
    the motion does not show every parameter.
 5. **Physically consistent estimate** beside it: the same weighted least squares over the
@@ -38,7 +43,8 @@ import numpy as np
 
 __all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "PLANAR_OBJECT_NAMES", "ObjectFit", "object_columns",
            "object_regressor", "prepare", "fit_object", "validate", "projected_torques", "load_trajectory",
-           "sample_period", "lowpass", "kept", "weighted_least_squares", "from_log_cholesky", "to_log_cholesky"]
+           "sample_period", "lowpass", "kept", "correlation_lags", "weighted_least_squares", "from_log_cholesky",
+           "log_cholesky_jacobian", "to_log_cholesky"]
 
 #: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
 #: the 3rd, with their ramp) and well below the control rate
@@ -62,7 +68,7 @@ class ObjectFit:
     theta : ndarray (10,)  weighted least squares: m (kg), m·c (kg m), inertia about the object
         frame's origin (kg m², Ixx, Ixy, Iyy, Ixz, Iyz, Izz)
     sigma : ndarray (10,)  standard deviation of each entry of ``theta``
-    covariance : ndarray (10, 10)  of ``theta`` (σ² (AᵀA)⁻¹ of the weighted fit)
+    covariance : ndarray (10, 10)  of ``theta`` (the Newey–West estimate, module docstring step 4)
     consistent : ndarray (10,)  the physically consistent estimate (module docstring, step 5)
     residual_rms : ndarray (n,)  the weighted fit's residual RMS per equation (arm a's joints'
         projected torques, N m)
@@ -208,34 +214,84 @@ def object_regressor(model, q, dq, ddq):
     return _projected(model, q, dq, ddq, np.zeros((len(q), 2 * model.n)))[0]
 
 
-def weighted_least_squares(A, y, joint):
-    """Two-step weighted least squares; (θ, its covariance, residual RMS per equation, row weights)."""
+def correlation_lags(h, cutoff, step):
+    """L, the kept samples (every ``step``-th of period h s) in one period 1/``cutoff`` of the
+    low-pass: the lags over which the fit's residual is taken as correlated (step 4)."""
+    return max(int(np.ceil(1.0 / (cutoff * h * step))), 1)
+
+
+def newey_west(Aw, rw, rows_per_sample, lags):
+    """(AwᵀAw)⁻¹ S (AwᵀAw)⁻¹: the covariance of the least-squares solution of Aw x = yw with the
+    residual rw correlated over ``lags`` samples (Bartlett weights; module docstring, step 4). The
+    rows are sample-major, ``rows_per_sample`` consecutive rows per sample."""
+    scores = (Aw * rw[:, None]).reshape(-1, rows_per_sample, Aw.shape[1]).sum(axis=1)
+    S = scores.T @ scores
+    for lag in range(1, min(lags, len(scores) - 1) + 1):
+        G = scores[lag:].T @ scores[:-lag]
+        S += (1.0 - lag / (lags + 1.0)) * (G + G.T)
+    bread = np.linalg.inv(Aw.T @ Aw)
+    return bread @ S @ bread
+
+
+def weighted_least_squares(A, y, joint, lags=0):
+    """Two-step weighted least squares; (θ, its covariance, residual RMS per equation, row weights).
+
+    The rows are sample-major (``joint`` = 0..n−1 repeated); ``lags``: the samples over which the
+    residual is correlated (``correlation_lags``; 0: uncorrelated), for the Newey–West covariance."""
     theta = np.linalg.lstsq(A, y, rcond=None)[0]
     r = A @ theta - y
     n = joint.max() + 1
+    if len(y) % n or np.any(joint != np.tile(np.arange(n), len(y) // n)):
+        raise ValueError(f"joint: expected the equations 0..{n - 1} of every sample in turn")
     rms = np.array([np.sqrt(np.mean(r[joint == j] ** 2)) for j in range(n)])
     weight = 1.0 / np.maximum(rms, 1e-12 * max(rms.max(), 1e-300))[joint]
     Aw, yw = A * weight[:, None], y * weight
     theta = np.linalg.lstsq(Aw, yw, rcond=None)[0]
     r = A @ theta - y
-    rw = r * weight
-    variance = rw @ rw / max(len(y) - len(theta), 1)
-    covariance = variance * np.linalg.inv(Aw.T @ Aw)
+    covariance = newey_west(Aw, r * weight, n, lags)
     rms = np.array([np.sqrt(np.mean(r[joint == j] ** 2)) for j in range(n)])
     return theta, covariance, rms, weight
 
 
-def from_log_cholesky(phi):
-    """Θ_o (10) of φ = (α, d₁, d₂, d₃, s₁₂, s₂₃, s₁₃, t₁, t₂, t₃): J = UUᵀ (module docstring)."""
+def _log_cholesky_factor(phi):
+    """(α, Ũ): U = αŨ of φ (``from_log_cholesky``), the exponents clipped to ±40 (e⁴⁰ ≈ 2e17) so
+    that a search step far out of range stays finite."""
     alpha, d1, d2, d3, s12, s23, s13, t1, t2, t3 = phi
-    # the exponents clipped to ±40 (e⁴⁰ ≈ 2e17): a search step far out of range stays finite
     alpha, d1, d2, d3 = np.exp(np.clip([alpha, d1, d2, d3], -40.0, 40.0))
-    U = alpha * np.array([[d1, s12, s13, t1], [0.0, d2, s23, t2], [0.0, 0.0, d3, t3], [0.0, 0.0, 0.0, 1.0]])
-    J = U @ U.T
+    return alpha, np.array([[d1, s12, s13, t1], [0.0, d2, s23, t2], [0.0, 0.0, d3, t3], [0.0, 0.0, 0.0, 1.0]])
+
+
+def _theta_of_pseudo_inertia(J):
+    """Θ_o (10) of a pseudo-inertia J (4×4, symmetric): m, m·c, the inertia about the frame."""
     sigma = J[:3, :3]
     inertia = np.trace(sigma) * np.eye(3) - sigma
     return np.array([J[3, 3], *J[:3, 3], inertia[0, 0], inertia[0, 1], inertia[1, 1], inertia[0, 2],
                      inertia[1, 2], inertia[2, 2]])
+
+
+#: the entry of Ũ each of φ's entries 1..9 moves (d₁, d₂, d₃, s₁₂, s₂₃, s₁₃, t₁, t₂, t₃)
+_FACTOR_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3))
+
+
+def from_log_cholesky(phi):
+    """Θ_o (10) of φ = (α, d₁, d₂, d₃, s₁₂, s₂₃, s₁₃, t₁, t₂, t₃): J = UUᵀ, U = e^α Ũ with Ũ upper
+    triangular, diagonal (e^d₁, e^d₂, e^d₃, 1) and the s, t above it (module docstring)."""
+    alpha, U = _log_cholesky_factor(phi)
+    return _theta_of_pseudo_inertia(alpha ** 2 * U @ U.T)
+
+
+def log_cholesky_jacobian(phi):
+    """dΘ_o/dφ (10 × 10) of ``from_log_cholesky`` at φ, exact: J = e^{2α} ŨŨᵀ, so dJ/dα = 2J and
+    dJ/dφ_k = e^{2α}(dŨ Ũᵀ + Ũ dŨᵀ), Θ_o linear in J."""
+    alpha, U = _log_cholesky_factor(phi)
+    out = np.empty((10, 10))
+    out[:, 0] = _theta_of_pseudo_inertia(2 * alpha ** 2 * U @ U.T)
+    for k, (i, j) in enumerate(_FACTOR_ENTRIES, start=1):
+        dU = np.zeros((4, 4))
+        dU[i, j] = U[i, j] if k <= 3 else 1.0
+        dJ = dU @ U.T
+        out[:, k] = _theta_of_pseudo_inertia(alpha ** 2 * (dJ + dJ.T))
+    return out
 
 
 def to_log_cholesky(theta, floor=1e-9):
@@ -280,7 +336,8 @@ def fit_object(model, t, q, tau, cutoff=CUTOFF_HZ, step=10):
     if rank < A.shape[1]:
         raise ValueError(f"{model.scenario.source}: the log shows {rank} of the object's {A.shape[1]} parameters "
                          "(its motion does not excite them all)")
-    theta, covariance, rms, weight = weighted_least_squares(A, y, joint)
+    lags = correlation_lags(sample_period(t, cutoff), cutoff, step)
+    theta, covariance, rms, weight = weighted_least_squares(A, y, joint, lags)
     if len(theta) == len(OBJECT_NAMES):
         Aw, yw = A * weight[:, None], y * weight
         solution = least_squares(lambda phi: Aw @ from_log_cholesky(phi) - yw, to_log_cholesky(theta),

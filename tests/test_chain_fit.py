@@ -40,22 +40,23 @@ def logged(spatial_cache, tmp_path_factory):
 def test_a_clean_log_without_friction_gives_the_base_parameters(logged):
     # no friction, no noise: the log's base (62 of 130; W itself over this log has the dynamics'
     # whole base, 72 as pycoop.identify finds, and the projection by Tᵀ hides 10 more)
-    # recovered within 5 σ (measured 2.9 σ: the residual is the filter's and the differences' bias)
+    # recovered within 2.5 σ (measured 1.6 σ; σ the Newey–West estimate of log_fit's step 4: the
+    # residual is the filter's and the differences' bias, correlated in time)
     model, run, _, _, _ = logged
     fit = chain_fit.fit_chain(model, run.t, run.q, run.tau, consistent=False)
     assert fit.rank <= identify.base_parameters(model).rank
     assert fit.rank == 62
     z = (fit.beta - fit.values(model.theta())) / fit.sigma
-    assert np.all(np.abs(z) <= 5.0), np.max(np.abs(z))
+    assert np.all(np.abs(z) <= 2.5), np.max(np.abs(z))
 
 
 def test_logged_grasp_wrenches_give_the_full_equation(logged):
     # the full joint-torque equation τ − Bᵀf = WΘ with the run's logged wrenches (its internal-force
     # channels, the model's B): 2n equations per sample show the dynamics' whole base, the 72 of
     # pycoop.identify, where the projected equation shows 62. No friction; 0.5 % noise on τ and on
-    # f (of each channel's RMS), 18-bit encoders: measured within 11.6 σ, RMS 3.6 σ (the residual
-    # is 1e-3 N m of filter bias beside the noise, correlated in time, so σ underestimates: on the
-    # clean log the same fit is within 37 σ, 1e-5 of the torques' RMS)
+    # f (of each channel's RMS), 18-bit encoders: measured within 5.5 σ, RMS 1.8 σ (the residual
+    # holds 1e-3 N m of filter bias beside the noise, which the Newey–West σ does not cover: on the
+    # clean log the same fit is within 15 σ, an error of 1e-5 of the torques' RMS)
     model, run, q, _, _ = logged
     rng = np.random.default_rng(7)
     tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
@@ -63,31 +64,33 @@ def test_logged_grasp_wrenches_give_the_full_equation(logged):
     fit = chain_fit.fit_chain(model, run.t, q, tau, consistent=False, wrench=f)
     assert fit.rank == identify.base_parameters(model).rank == 72
     z = (fit.beta - fit.values(model.theta())) / fit.sigma
-    assert np.all(np.abs(z) <= 15.0), np.max(np.abs(z))
-    assert np.sqrt(np.mean(z ** 2)) <= 5.0
+    assert np.all(np.abs(z) <= 8.0), np.max(np.abs(z))
+    assert np.sqrt(np.mean(z ** 2)) <= 2.5
     with pytest.raises(ValueError, match="wrench: expected the model's 6 force channels per sample, got 5"):
         chain_fit.fit_chain(model, run.t, q, tau, consistent=False, wrench=f[:, :5])
 
 
 def test_noisy_log_with_friction(logged):
-    # measured: base parameters within 8.9 σ (RMS 3.0 σ); friction: Fv within 8.1 %, Fc within 1.0 %
-    # of the truth; the consistent estimate's β within 7.5 σ, every body's pseudo-inertia positive
+    # measured: base parameters within 4.9 σ (RMS 1.6 σ); friction: Fv within 8.1 % (4.9 σ), Fc
+    # within 1.0 % (4.6 σ) of the truth; the consistent estimate's β within 3.5 σ (RMS 1.4 σ), every
+    # body's pseudo-inertia positive
     # definite and the undetermined splits (the object's mass against the last links') at the prior
     # (the object's mass within 0.25 %)
     model, run, q, tau, truth = logged
     fit = chain_fit.fit_chain(model, run.t, q, tau, friction=True)
     assert fit.rank == 62 + 24
     z = (fit.beta - fit.values(truth)) / fit.sigma
-    assert np.all(np.abs(z) <= 12.0), np.max(np.abs(z))
-    assert np.sqrt(np.mean(z ** 2)) <= 4.0
+    assert np.all(np.abs(z) <= 6.0), np.max(np.abs(z))
+    assert np.sqrt(np.mean(z ** 2)) <= 2.5
     friction = fit.friction_estimates()
     assert len(friction) == 12
     fv, fc = truth[-24:-12], truth[-12:]
     for j, f in enumerate(friction.values()):
-        assert abs(f["Fv"] - fv[j]) <= 0.15 * fv[j] and abs(f["Fv"] - fv[j]) <= 12 * f["sigma_Fv"], (j, f)
-        assert abs(f["Fc"] - fc[j]) <= 0.02 * fc[j] and abs(f["Fc"] - fc[j]) <= 12 * f["sigma_Fc"], (j, f)
+        assert abs(f["Fv"] - fv[j]) <= 0.15 * fv[j] and abs(f["Fv"] - fv[j]) <= 6 * f["sigma_Fv"], (j, f)
+        assert abs(f["Fc"] - fc[j]) <= 0.02 * fc[j] and abs(f["Fc"] - fc[j]) <= 6 * f["sigma_Fc"], (j, f)
     zc = (fit.values(fit.consistent) - fit.values(truth)) / fit.sigma
-    assert np.all(np.abs(zc) <= 12.0), np.max(np.abs(zc))
+    assert np.all(np.abs(zc) <= 5.0), np.max(np.abs(zc))
+    assert np.sqrt(np.mean(zc ** 2)) <= 2.5
     for k, body in chain_fit._bodies(fit.names):
         m, h = fit.consistent[k], fit.consistent[k + 1:k + 4]
         ixx, ixy, iyy, ixz, iyz, izz = fit.consistent[k + 4:k + 10]
