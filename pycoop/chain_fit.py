@@ -33,7 +33,8 @@ import numpy as np
 from . import identify, log_fit
 from .log_fit import CUTOFF_HZ
 
-__all__ = ["SIGN_WIDTH", "LOG_RANK_RTOL", "PRIOR_WEIGHT", "Log", "ChainFit", "load_log", "smooth_sign",
+__all__ = ["SIGN_WIDTH", "LOG_RANK_RTOL", "PRIOR_WEIGHT", "CONSISTENT_FTOL",
+           "CONSISTENT_ITERATIONS", "Log", "ChainFit", "load_log", "smooth_sign",
            "friction_names", "save_csv", "projected_regressor", "fit_chain", "validate_chain"]
 
 #: width of the smooth sign of the Coulomb friction, rad/s
@@ -42,6 +43,11 @@ SIGN_WIDTH = 0.01
 LOG_RANK_RTOL = 1e-6
 #: the consistent fit's prior weight, relative to the largest singular value of the weighted regressor
 PRIOR_WEIGHT = 1e-4
+#: the consistent fit stops when a step lowers its cost (½χ² of the weighted rows, which have unit
+#: variance: about half their number) by less than this fraction of it
+CONSISTENT_FTOL = 1e-6
+#: and after at most this many steps
+CONSISTENT_ITERATIONS = 300
 
 
 @dataclass(frozen=True)
@@ -197,7 +203,8 @@ class ChainFit:
     dependent : ndarray of int  the other columns;  K : ndarray (r, len(dependent))  β = x_i + K x_d
     beta : ndarray (r,)  the weighted least-squares base parameters;  sigma : ndarray (r,)  their σ
     covariance : ndarray (r, r)
-    consistent : ndarray (len(names),)  the physically consistent estimate of Θ and friction
+    consistent : ndarray (len(names),) or None  the physically consistent estimate of Θ and friction
+        (None where ``fit_chain`` was asked not to compute it)
     residual_rms : ndarray (n,)  the weighted fit's residual RMS per projected equation (N m)
     samples : int
     friction : bool  whether friction columns were identified
@@ -247,13 +254,52 @@ class ChainFit:
                               "sigma_Fv": float(self.sigma[position[k]]), "sigma_Fc": float(self.sigma[position[kc]])}
         return out
 
+    def bodies(self):
+        """{body: entry} of every body (each link and the object) at the consistent estimate:
+        ``"mass"`` (kg), ``"com"`` (m, body frame), ``"inertia"`` (about the COM, [ixx, iyy, izz,
+        ixy, ixz, iyz], kg m²), ``"theta"`` (its 10 entries), and what the log shows of them:
+        ``"identified"`` {entry: {"value", "sigma"}} of the entries that are base parameters on
+        their own (the least-squares value and σ), ``"combinations_only"`` the entries seen only in
+        base combinations with others (their split is the prior's), ``"not_shown"`` the entries
+        the log does not show at all (the prior's). Empty without the consistent estimate."""
+        if self.consistent is None:
+            return {}
+        position = {int(k): i for i, k in enumerate(self.independent)}
+        shown = set(self.independent.tolist()) | {int(self.dependent[j]) for j in np.flatnonzero(self.K.any(axis=0))}
+        out = {}
+        for k, body in _bodies(self.names):
+            theta = self.consistent[k:k + 10]
+            mass, com, inertia = log_fit._physical(theta)
+            alone = [j for j in range(k, k + 10) if j in position and not self.K[position[j]].any()]
+            entry = lambda j: self.names[j].rpartition(".")[2]
+            out[body] = {"mass": mass, "com": com.tolist(), "inertia": inertia.tolist(),
+                         "theta": dict(zip(log_fit.OBJECT_NAMES, theta.tolist())),
+                         "identified": {entry(j): {"value": float(self.beta[position[j]]),
+                                                   "sigma": float(self.sigma[position[j]])} for j in alone},
+                         "combinations_only": [entry(j) for j in range(k, k + 10) if j in shown and j not in alone],
+                         "not_shown": [entry(j) for j in range(k, k + 10) if j not in shown]}
+        return out
+
     def as_dict(self):
-        """JSON-ready: rank, the base parameters with σ, the friction per joint."""
-        return {"rank": self.rank, "parameters": len(self.names), "samples": self.samples,
-                "base_parameters": [{"name": name, "value": float(b), "sigma": float(s)}
-                                    for name, b, s in zip(self.base_names, self.beta, self.sigma)],
-                "friction": self.friction_estimates(),
-                "residual_rms": self.residual_rms.tolist()}
+        """JSON-ready: rank, the base parameters with σ, the friction per joint, and (where
+        computed) the consistent estimate per body (``bodies``)."""
+        out = {"rank": self.rank, "parameters": len(self.names), "samples": self.samples,
+               "base_parameters": [{"name": name, "value": float(b), "sigma": float(s)}
+                                   for name, b, s in zip(self.base_names, self.beta, self.sigma)],
+               "friction": self.friction_estimates(),
+               "residual_rms": self.residual_rms.tolist()}
+        if self.consistent is not None:
+            out["consistent"] = {
+                "about": "every body realisable (positive mass, inertia within the triangle inequalities); "
+                         "an entry under combinations_only or not_shown is not identified by the log: its "
+                         "value is the prior's (URDF, scenario) split of the base parameters",
+                "bodies": self.bodies(),
+                "friction": dict(zip(self.names[len(self.names) - 2 * self._joints():],
+                                     self.consistent[len(self.names) - 2 * self._joints():].tolist()))}
+        return out
+
+    def _joints(self):
+        return sum(1 for name in self.names if name.endswith(".Fv"))
 
 
 def _prepared(t, q, tau, cutoff, step, friction, wrench=None):
@@ -320,52 +366,75 @@ def fit_chain(model, t, q, tau, friction=False, cutoff=CUTOFF_HZ, step=10, consi
     lags = log_fit.correlation_lags(log_fit.sample_period(t, cutoff), cutoff, step)
     beta, covariance, rms, weight = log_fit.weighted_least_squares(A[:, independent], y, equation, lags)
     prior = np.concatenate([model.theta(), np.zeros(len(names) - len(model.theta_names))])
-    full = prior.copy()
-    if consistent:
-        full = _consistent(A * weight[:, None], y * weight, prior, _bodies(names))
+    full = _consistent(A * weight[:, None], y * weight, prior, _bodies(names)) if consistent else None
     return ChainFit(names, independent, dependent, K, beta, np.sqrt(np.diag(covariance)), covariance, full,
                     rms, len(qs), bool(friction))
 
 
 def _consistent(Aw, yw, prior, bodies):
     """Θ (and friction) with every body's pseudo-inertia positive definite, fitted to Aw x = yw with
-    the prior term (module docstring, step 4)."""
-    from scipy.optimize import least_squares
-    # ‖Aw x − yw‖ = ‖R x − r‖ up to a constant, with [Aw, yw] = Q [R, r; 0, ρ₀]
-    R = np.linalg.qr(np.column_stack([Aw, yw]), mode="r")
-    R, r = R[:-1, :-1], R[:-1, -1]
+    the prior term (module docstring, step 4).
+
+    The cost ½‖Aw x − yw‖² + ½ρ²‖x − Θ_prior‖² is quadratic in x with the constant Hessian
+    H = AwᵀAw + ρ²·1, formed once (the search never passes over the rows again). It is minimised
+    over z (each body's log-Cholesky φ, then the free entries; J = dx/dz exact) by
+    Levenberg–Marquardt steps (JᵀHJ + λ·1) δz = −Jᵀ∇, λ adapted to how well the quadratic model
+    predicted the last step, from the unconstrained minimiser with each body moved into the
+    realisable set, until a step lowers the cost by less than ``CONSISTENT_FTOL`` of it or after
+    ``CONSISTENT_ITERATIONS`` steps."""
+    G = Aw.T @ Aw
+    rho2 = PRIOR_WEIGHT ** 2 * np.linalg.eigvalsh(G)[-1]
+    H = G + rho2 * np.eye(len(prior))
+    g = Aw.T @ yw + rho2 * prior
+    constant = 0.5 * (yw @ yw + rho2 * prior @ prior)
     in_body = np.zeros(len(prior), dtype=bool)
     for k, _ in bodies:
         in_body[k:k + 10] = True
     free = np.flatnonzero(~in_body)
-    rho = PRIOR_WEIGHT * np.linalg.norm(R, 2)
     nb = len(bodies)
 
     def unpack(z):
         x = prior.copy()
-        for b, (k, _) in enumerate(bodies):
-            x[k:k + 10] = log_fit.from_log_cholesky(z[10 * b:10 * b + 10])
+        for i, (k, _) in enumerate(bodies):
+            x[k:k + 10] = log_fit.from_log_cholesky(z[10 * i:10 * i + 10])
         x[free] = z[10 * nb:]
         return x
 
     def dx_dz(z):
         J = np.zeros((len(prior), len(z)))
-        for b, (k, _) in enumerate(bodies):
-            J[k:k + 10, 10 * b:10 * b + 10] = log_fit.log_cholesky_jacobian(z[10 * b:10 * b + 10])
+        for i, (k, _) in enumerate(bodies):
+            J[k:k + 10, 10 * i:10 * i + 10] = log_fit.log_cholesky_jacobian(z[10 * i:10 * i + 10])
         J[free, 10 * nb + np.arange(len(free))] = 1.0
         return J
 
-    def residual(z):
-        x = unpack(z)
-        return np.concatenate([R @ x - r, rho * (x - prior)])
+    def cost(x):
+        return 0.5 * x @ H @ x - g @ x + constant
 
-    def jacobian(z):
+    linear = np.linalg.solve(H, g)
+    z = np.concatenate([log_fit.to_log_cholesky(linear[k:k + 10]) for k, _ in bodies] + [linear[free]])
+    x = unpack(z)
+    f, damping = cost(x), None
+    for _ in range(CONSISTENT_ITERATIONS):
         J = dx_dz(z)
-        return np.vstack([R @ J, rho * J])
-
-    start = np.concatenate([log_fit.to_log_cholesky(prior[k:k + 10]) for k, _ in bodies] + [prior[free]])
-    solution = least_squares(residual, start, jac=jacobian, method="trf", xtol=1e-10, ftol=1e-10, max_nfev=200)
-    return unpack(solution.x)
+        gradient, hessian = J.T @ (H @ x - g), J.T @ H @ J
+        if damping is None:
+            damping = 1e-3 * np.max(np.diag(hessian))
+        while True:
+            step = np.linalg.solve(hessian + damping * np.eye(len(z)), -gradient)
+            x_new = unpack(z + step)
+            f_new = cost(x_new)
+            if f_new < f:
+                break
+            damping *= 4.0
+            if not np.isfinite(damping) or damping > 1e30:
+                return x          # no step lowers the cost: a minimum to round-off
+        predicted = -(gradient @ step + 0.5 * step @ hessian @ step)
+        ratio = (f - f_new) / predicted if predicted > 0 else 0.0
+        damping = damping / 3.0 if ratio > 0.75 else (2.0 * damping if ratio < 0.25 else damping)
+        z, x, decrease, f = z + step, x_new, f - f_new, f_new
+        if decrease < CONSISTENT_FTOL * f:
+            break
+    return x
 
 
 def validate_chain(model, fit, t, q, tau, cutoff=CUTOFF_HZ, step=10, which="beta"):
@@ -374,6 +443,8 @@ def validate_chain(model, fit, t, q, tau, cutoff=CUTOFF_HZ, step=10, which="beta
     consistent estimate (``"consistent"``), prepared as ``fit_chain``'s; RMS per equation (n, N m)."""
     if which not in ("beta", "consistent"):
         raise ValueError(f"which: expected 'beta' or 'consistent', got {which!r}")
+    if which == "consistent" and fit.consistent is None:
+        raise ValueError("which: 'consistent', but the fit has no consistent estimate (fit_chain(consistent=False))")
     q, tau = np.asarray(q, dtype=float), np.asarray(tau, dtype=float)
     times, qs, dqs, ddqs, taus, coulomb, _ = _prepared(t, q, tau, cutoff, step, fit.friction)
     A, y, _ = projected_regressor(model, qs, dqs, ddqs, taus, coulomb)

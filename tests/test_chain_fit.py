@@ -171,5 +171,23 @@ def test_cli_identifies_the_arms_from_a_csv_log(logged, tmp_path, capsys):
     assert arms["rank"] == 86 and len(arms["base_parameters"]) == 86 and len(arms["friction"]) == 12
     assert arms["friction"]["b.joint4"]["Fc"] == pytest.approx(truth[-12 + 9], rel=0.02)
     assert all(entry["sigma"] > 0 for entry in arms["base_parameters"])
+    # the consistent estimate per body: every link and the object, each a realisable body, each of
+    # its 10 entries in exactly one of identified (a base parameter on its own: the same value and
+    # σ as that base parameter), combinations_only, not_shown; the object's mass at the truth
+    # within 1 % (its split from the last links is the prior's: the URDFs' and the scenario's)
+    bodies = arms["consistent"]["bodies"]
+    assert len(bodies) == 13 and "object" in bodies and "b.link6" in bodies
+    base = {entry["name"]: entry for entry in arms["base_parameters"]}
+    identified = 0
+    for body, entry in bodies.items():
+        assert entry["mass"] > 0, body
+        parts = [set(entry["identified"]), set(entry["combinations_only"]), set(entry["not_shown"])]
+        assert set.union(*parts) == set(entry["theta"]) and sum(map(len, parts)) == 10, body
+        for name, value in entry["identified"].items():
+            assert value == {"value": base[f"{body}.{name}"]["value"], "sigma": base[f"{body}.{name}"]["sigma"]}
+            identified += 1
+    assert identified >= 1
+    assert bodies["object"]["mass"] == pytest.approx(truth[list(model.theta_names).index("object.m")], rel=0.01)
+    assert set(arms["consistent"]["friction"]) == set(chain_fit.friction_names(6))
     assert main(["identify", str(tmp_path / "log.csv"), "--scenario", model.scenario.source, "--friction"]) == 2
     assert "--friction: identifies friction beside the arms' parameters; give --arms too" in capsys.readouterr().err

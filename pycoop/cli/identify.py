@@ -148,7 +148,7 @@ def _log(args, scenario):
     arms = None
     if args.arms:
         arms = chain_fit.fit_chain(model, t, log.q, tau, friction=args.friction, cutoff=args.cutoff,
-                                    consistent=False, wrench=log.wrench).as_dict()
+                                    wrench=log.wrench).as_dict()
         arms["equation"] = "projected (T^T tau)" if log.wrench is None else "full (tau - B^T f, logged wrenches)"
     out = identify_report.result(model, fit, args.source, args.cutoff)
     if arms is not None:
