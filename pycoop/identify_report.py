@@ -16,12 +16,17 @@ import numpy as np
 
 from . import identify, log_fit
 
-__all__ = ["ARMS_FROM_URDF", "REPORT_FILES", "result", "write_report", "toml_fragment", "write_toml"]
+__all__ = ["ARMS_FROM_URDF", "REPORT_FILES", "ARMS_REPORT_FILES", "HELD_OUT", "result", "write_report",
+           "write_arms_report", "toml_fragment", "write_toml"]
 
 #: the ``"arms"`` entry while the arms' parameters are not identified
 ARMS_FROM_URDF = "from their URDFs (not identified)"
 #: the files ``write_report`` writes into its folder
 REPORT_FILES = ("identify.json", "estimates.md", "estimates.csv", "fit.png", "residuals.png")
+#: the files ``write_arms_report`` adds (with ``--arms``)
+ARMS_REPORT_FILES = ("arms.md", "arms.csv", "arms_validation.png")
+#: the last part of the log held out for the arms' validation plot (a fraction of its duration)
+HELD_OUT = 1.0 / 3.0
 
 
 def result(model, fit, log, cutoff, arms=ARMS_FROM_URDF, base=None):
@@ -121,6 +126,38 @@ def write_report(folder, out, series):
     (folder / "estimates.md").write_text("\n".join(lines))
     _plots(folder, series)
     return [folder / name for name in REPORT_FILES]
+
+
+def write_arms_report(folder, arms, validation):
+    """Write ``ARMS_REPORT_FILES`` into ``folder``: the whole chain's base parameters ± σ (and the
+    friction) of ``arms`` (``ChainFit.as_dict()``) as Markdown and CSV, and the plot of
+    ``validation`` = (t, predicted, measured) (``chain_fit.validate_chain`` of a fit on the log's
+    first part, on the held-out rest). Returns the paths."""
+    from . import identify_plots
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = [(e["name"], e["value"], e["sigma"]) for e in arms["base_parameters"]]
+    with open(folder / "arms.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["base parameter", "estimate", "sigma"])
+        writer.writerows([name, repr(value), repr(sigma)] for name, value, sigma in rows)
+    t, predicted, measured = validation
+    rms = np.sqrt(np.mean((predicted - measured) ** 2, axis=0))
+    lines = [f"# The whole chain: {arms['rank']} base parameters of {arms['parameters']} shown by the log", "",
+             f"{arms['samples']} samples; {arms.get('equation', 'projected (T^T tau)')} equation. SI units "
+             "(kg, kg m, kg m^2; friction N m s/rad and N m); σ the Newey–West estimate (residual correlated "
+             "in time).", "", "| # | base parameter | estimate | σ |", "|---|---|---|---|"]
+    lines += [f"| {i} | `{name}` | {value:.6g} | {sigma:.2g} |" for i, (name, value, sigma) in enumerate(rows, 1)]
+    if arms["friction"]:
+        lines += ["", "| joint | F_v | σ | F_c | σ |", "|---|---|---|---|---|"]
+        lines += [f"| {j} | {f['Fv']:.4g} | {f['sigma_Fv']:.2g} | {f['Fc']:.4g} | {f['sigma_Fc']:.2g} |"
+                  for j, f in arms["friction"].items()]
+    lines += ["", f"Held out: the last {HELD_OUT:.3g} of the log, predicted by a fit on the rest "
+              f"(arms_validation.png); residual RMS per equation (N m): " + ", ".join(f"{r:.3g}" for r in rms), ""]
+    (folder / "arms.md").write_text("\n".join(lines))
+    identify_plots.validation(t, predicted, measured, folder / "arms_validation.png",
+                              title="Held-out part of the log (the whole chain's fit)")
+    return [folder / name for name in ARMS_REPORT_FILES]
 
 
 def toml_fragment(out, which="consistent"):

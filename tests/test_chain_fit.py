@@ -164,9 +164,19 @@ def test_cli_identifies_the_arms_from_a_csv_log(logged, tmp_path, capsys):
     from pycoop.cli import main
     model, run, q, tau, truth = logged
     chain_fit.save_csv(chain_fit.Log(run.t, q, tau), tmp_path / "log.csv")
+    report = tmp_path / "report"
     assert main(["identify", str(tmp_path / "log.csv"), "--scenario", model.scenario.source, "--arms",
-                 "--friction", "--json"]) == 0
+                 "--friction", "--json", "--report", str(report)]) == 0
     out = json.loads(capsys.readouterr().out)
+    # the report adds the chain's table (every base parameter ± σ, the friction) and the held-out plot
+    from pycoop import identify_report
+    assert sorted(p.name for p in report.iterdir()) == sorted(identify_report.REPORT_FILES
+                                                              + identify_report.ARMS_REPORT_FILES)
+    table = (report / "arms.md").read_text()
+    assert table.count("\n| ") == 86 + 1 + 12 + 1 and "| b.joint4 |" in table
+    assert "Held out: the last 0.333 of the log" in table
+    assert (report / "arms_validation.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len((report / "arms.csv").read_text().splitlines()) == 86 + 1
     arms = out["arms"]
     assert arms["rank"] == 86 and len(arms["base_parameters"]) == 86 and len(arms["friction"]) == 12
     assert arms["friction"]["b.joint4"]["Fc"] == pytest.approx(truth[-12 + 9], rel=0.02)

@@ -5,6 +5,8 @@ mass, COM and inertia from a run's ``trajectory.npz``, the arms' parameters from
 makes the object's parameters identifiable (:mod:`pycoop.excitation`)."""
 import json
 
+import numpy as np
+
 from .. import chain_fit, excitation, identify, identify_report, log_fit
 from ..errors import ScenarioError
 from ..log_fit import CUTOFF_HZ
@@ -135,6 +137,17 @@ def _design(args):
     return 0
 
 
+def _held_out(model, log, args):
+    """(t, predicted, measured) of the log's last ``identify_report.HELD_OUT`` predicted by the
+    chain's base parameters fitted on the rest (the projected equation)."""
+    k = int(np.searchsorted(log.t, log.t[0] + (1.0 - identify_report.HELD_OUT) * (log.t[-1] - log.t[0])))
+    first = chain_fit.fit_chain(model, log.t[:k], log.q[:k], log.tau[:k], friction=args.friction, cutoff=args.cutoff,
+                                consistent=False)
+    t, predicted, measured, _, _ = chain_fit.validate_chain(model, first, log.t[k:], log.q[k:], log.tau[k:],
+                                                            cutoff=args.cutoff)
+    return t, predicted, measured
+
+
 def _log(args, scenario):
     if args.friction and not args.arms:
         raise ScenarioError("--friction: identifies friction beside the arms' parameters; give --arms too")
@@ -157,6 +170,8 @@ def _log(args, scenario):
     if args.report is not None:
         series = log_fit.projected_torques(model, fit.theta, t, q, tau, cutoff=args.cutoff)
         written += identify_report.write_report(args.report, out, series)
+        if arms is not None:
+            written += identify_report.write_arms_report(args.report, arms, _held_out(model, log, args))
     if args.toml is not None:
         written.append(identify_report.write_toml(args.toml, out))
     if args.json:
