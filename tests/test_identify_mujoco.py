@@ -98,13 +98,13 @@ def test_two_ur5s_stiff_welds(two_ur5):
 
 def test_two_ur5s_default_welds_break_the_rigid_grasp(two_ur5):
     # MuJoCo's default (soft) welds open up to 1.8 cm along this run: the rigid grasp both fits
-    # invert does not hold. Measured: the chain's base parameters up to 294 σ off (RMS 41 σ), the
+    # invert does not hold. Measured: the chain's base parameters up to 84 σ off (RMS 12 σ), the
     # object's mass 4.4 % off, its COM 2 cm, its inertia 11× its largest entry (docs/identify.md)
     model, _, (mass, com, inertia) = two_ur5
     run = simulate_mujoco(model.scenario)
     assert not run.diverged and np.max(run.closure) > 1e-2
     _, z = _z(model, *_sensors(run))
-    assert np.max(np.abs(z)) > 10 * Z_MAX and np.sqrt(np.mean(z ** 2)) > 5 * Z_RMS
+    assert np.max(np.abs(z)) > 10 * Z_MAX and np.sqrt(np.mean(z ** 2)) > 3 * Z_RMS
     m, c, i = _object_errors(model, *_sensors(run), mass, com, inertia)
     assert m > 1e-2 and c > 2e-3 and i > 5e-2, (m, c, i)
 

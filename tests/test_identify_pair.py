@@ -3,9 +3,8 @@ across a 4 kg box), the arms known (pycoop.log_fit).
 
 Data: the pair's closed loop with arm_pairs.TRAJECTORY's path (the box turned about all three
 axes, harmonics 1, 2, 3 of 1/4 Hz), 12 s at 1 kHz, the box's COM moved to COM off its frame
-(``Scenario.with_overrides``); on our own plant and on **MuJoCo as the plant** (a free body held by
-two welds, its own integrator: not our model). Sensors: 0.5 % of each joint's RMS torque as white
-noise and 18-bit encoders (2π/2¹⁸ rad), seeded. Truth: the pair's box (a solid box's inertia about
+(``Scenario.with_overrides``), on our own plant (MuJoCo as the plant: tests/test_identify_mujoco.py).
+Sensors: 0.5 % of each joint's RMS torque as white noise and 18-bit encoders (2π/2¹⁸ rad), seeded. Truth: the pair's box (a solid box's inertia about
 its COM, principal axes along the object's). Acceptance bounds (issue 23): mass within 1 %, COM
 within 2 mm, the inertia about the COM within 5 % of its largest entry.
 """
@@ -17,8 +16,6 @@ import pycoop
 from pycoop import log_fit
 
 COM = np.array([0.04, -0.03, 0.05])
-#: MuJoCo's welds made stiff (solimp d0 = d_width = 0.9999): they open at most 0.3 mm on this run
-STIFF_WELDS = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 
 
 @pytest.fixture(scope="module")
@@ -54,20 +51,3 @@ def test_our_plant(pair):
     for which in ("theta", "consistent"):
         mass, com, inertia = _errors(fit, box, which)
         assert mass <= 1e-2 and com <= 2e-3 and inertia <= 5e-2, (which, mass, com, inertia)
-
-
-def test_mujoco_as_the_plant(pair):
-    # stiff welds: measured m 4.1e-4 relative, COM 2.6e-5 m, inertia 4.3 % of the largest entry.
-    # MuJoCo's default welds do not hold this pair: they open 4.3 cm and the run is stopped as
-    # diverged after 0.02 s, no log to fit (docs/identify.md)
-    pytest.importorskip("mujoco")
-    from pycoop.mujoco_plant import simulate_mujoco
-    model, box = pair
-    mj = simulate_mujoco(model.scenario, weld_solimp=STIFF_WELDS)
-    assert not mj.diverged and np.max(mj.closure) <= 5e-4
-    fit = log_fit.fit_object(model, *_noisy(mj.t, mj.q, mj.tau))
-    for which in ("theta", "consistent"):
-        mass, com, inertia = _errors(fit, box, which)
-        assert mass <= 1e-2 and com <= 2e-3 and inertia <= 5e-2, (which, mass, com, inertia)
-    default = simulate_mujoco(model.scenario)
-    assert default.diverged and np.max(default.closure) > 1e-2

@@ -5,7 +5,7 @@ Data: the closed loop of tests/dual_ur5.py on our own plant (RK4 of the closed-c
 the truth is the scenario's Θ (tests/test_object_com.py holds the model to Pinocchio). Noisy case:
 0.5 % of each joint's RMS torque as white noise and 18-bit encoders (2π/2¹⁸ rad), seeded; the
 acceptance bounds: mass within 1 %, COM within 2 mm, the inertia about the COM within 5 % of its largest
-entry; and the same on MuJoCo as the plant (a second pair of arms is later work).
+entry. The same on MuJoCo as the plant: tests/test_identify_mujoco.py.
 """
 import numpy as np
 import pytest
@@ -47,7 +47,7 @@ def test_a_clean_log_gives_the_object(logged):
 
 def test_noisy_torques_and_quantised_encoders(logged):
     # measured: m 7e-5 relative, COM 6e-5 m, inertia 3.4 % of the largest entry (its smallest
-    # products of inertia are the least excited; a 60 s log: 0.9 %), every entry within 3.3 σ
+    # products of inertia are the least excited; a 60 s log: 0.9 %), every entry within 2.1 σ
     model, run, dual_ur5 = logged
     rng = np.random.default_rng(7)
     tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
@@ -56,9 +56,9 @@ def test_noisy_torques_and_quantised_encoders(logged):
     fit = log_fit.fit_object(model, run.t, q, tau)
     _check(fit, dual_ur5, 1e-2, 2e-3, 5e-2)
     truth = model.theta()[log_fit.object_columns(model)]
-    # the estimates' spread: within 5 σ of the truth (σ from the weighted residual; filtered noise is
-    # not white, so σ is a guide, not a bound to the digit)
-    assert np.all(np.abs(fit.theta - truth) <= 5 * fit.sigma), (fit.theta - truth) / fit.sigma
+    # the estimates' spread: within 3 σ of the truth (σ the Newey–West estimate of log_fit's step 4,
+    # for the filtered noise's correlation in time)
+    assert np.all(np.abs(fit.theta - truth) <= 3 * fit.sigma), (fit.theta - truth) / fit.sigma
 
 
 def test_a_held_out_part_is_predicted_as_well_as_by_the_truth(logged):
@@ -121,24 +121,6 @@ def test_a_simulated_trajectory_file_loads(logged, tmp_path):
     np.savez(tmp_path / "bad.npz", t=run.t)
     with pytest.raises(ValueError, match="expected the arrays t, q and tau, missing q, tau"):
         log_fit.load_trajectory(tmp_path / "bad.npz")
-
-
-def test_a_log_from_mujoco_as_the_plant(logged, tmp_path):
-    # the same closed loop on MuJoCo's physics (free body, two welds, its own integrator; not our
-    # model), with stiff welds (solimp 0.9999: the welds open at most 0.04 mm) and the noisy
-    # sensors above: within the acceptance bounds (measured: m 5e-5 relative, COM 5e-5 m, inertia
-    # 3.2 % of the largest entry). MuJoCo's default welds open up to 1.8 cm along this run and the
-    # same fit is off by 4.4 % in mass, 2 cm in COM and 11× in inertia (docs/identify.md).
-    pytest.importorskip("mujoco")
-    from pycoop.mujoco_plant import simulate_mujoco
-    model, run, dual_ur5 = logged
-    mj = simulate_mujoco(model.scenario, weld_solimp=(0.9999, 0.9999, 0.001, 0.5, 2.0))
-    assert not mj.diverged and np.max(mj.closure) <= 1e-4
-    rng = np.random.default_rng(7)
-    tau = mj.tau + 0.005 * np.sqrt(np.mean(mj.tau ** 2, axis=0)) * rng.normal(size=mj.tau.shape)
-    resolution = 2 * np.pi / 2 ** 18
-    q = np.round(mj.q[:, :6] / resolution) * resolution
-    _check(log_fit.fit_object(model, mj.t, q, tau), dual_ur5, 1e-2, 2e-3, 5e-2)
 
 
 def test_cli_prints_the_object_from_a_log(logged, tmp_path, capsys):
