@@ -156,7 +156,7 @@ def write_arms_report(folder, arms, validation):
               f"(arms_validation.png); residual RMS per equation (N m): " + ", ".join(f"{r:.3g}" for r in rms), ""]
     (folder / "arms.md").write_text("\n".join(lines))
     identify_plots.validation(t, predicted, measured, folder / "arms_validation.png",
-                              title="Held-out part of the log (the whole chain's fit)")
+                              title="Held-out third, chain fit")
     return [folder / name for name in ARMS_REPORT_FILES]
 
 
