@@ -126,6 +126,9 @@ def test_a_held_out_part_is_predicted_as_well_as_by_the_truth(logged, tmp_path):
     assert (tmp_path / "validation.png").stat().st_size > 10_000
     with pytest.raises(ValueError, match="which: expected 'beta' or 'consistent'"):
         chain_fit.validate_chain(model, fit, *held, which="theta")
+    with pytest.raises(ValueError, match="which: 'consistent', but the fit has no consistent estimate"):
+        chain_fit.validate_chain(model, fit, *held, which="consistent")
+    assert fit.consistent is None and fit.bodies() == {} and "consistent" not in fit.as_dict()
 
 
 def test_csv_round_trip_and_errors(logged, tmp_path):

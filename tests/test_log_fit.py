@@ -157,3 +157,51 @@ def test_physical_sigma_is_the_propagated_covariance(logged):
     draws = rng.multivariate_normal(fit.theta, fit.covariance, size=4000)
     coms = np.array([log_fit._physical(d)[1] for d in draws])
     np.testing.assert_allclose(coms.std(axis=0), s_com, rtol=0.1)
+
+
+def test_newey_west_sigma_matches_the_spread_of_filtered_noise():
+    # a linear fit whose noise is low-passed as a log's is (white noise at 1 kHz through the 10 Hz
+    # zero-phase filter, every 10th sample kept): over 400 seeded repetitions the spread of the
+    # estimates is the reference (its own sampling error about 4 %). The Newey–West σ (lags from
+    # correlation_lags) is within 20 % of it (measured 0.93–1.01 of it); the classical σ² (AᵀA)⁻¹
+    # is less than 0.7 of it (measured 0.42–0.46): the kept samples are not independent
+    h, cutoff, step = 1e-3, 10.0, 10
+    t = np.arange(0.0, 12.0, h)
+    keep = log_fit.kept(len(t), h, cutoff, step)
+    ts = t[keep]
+    # two equations per sample, three parameters: smooth columns as a motion gives
+    A = np.stack([np.stack([np.sin(0.5 * np.pi * ts), np.ones_like(ts), np.cos(1.5 * np.pi * ts)], axis=1),
+                  np.stack([np.cos(np.pi * ts), np.sin(2.0 * np.pi * ts), 0.5 * np.ones_like(ts)], axis=1)],
+                 axis=1).reshape(-1, 3)
+    joint = np.tile(np.arange(2), len(ts))
+    truth = np.array([1.0, -2.0, 0.5])
+    rng = np.random.default_rng(13)
+    lags = log_fit.correlation_lags(h, cutoff, step)
+    assert lags == 10
+    estimates, nw, classical = [], [], []
+    for _ in range(400):
+        noise = log_fit.lowpass(h, cutoff, rng.normal(size=(len(t), 2)))[keep].reshape(-1)
+        y = A @ truth + noise
+        theta, cov, _, weight = log_fit.weighted_least_squares(A, y, joint, lags)
+        estimates.append(theta)
+        nw.append(np.sqrt(np.diag(cov)))
+        Aw, r = A * weight[:, None], (A @ theta - y) * weight
+        classical.append(np.sqrt(np.diag(r @ r / (len(y) - 3) * np.linalg.inv(Aw.T @ Aw))))
+    spread = np.std(estimates, axis=0)
+    assert np.all(np.abs(np.mean(nw, axis=0) / spread - 1.0) <= 0.2), np.mean(nw, axis=0) / spread
+    assert np.all(np.mean(classical, axis=0) / spread < 0.7), np.mean(classical, axis=0) / spread
+    with pytest.raises(ValueError, match="joint: expected the equations 0..1 of every sample in turn"):
+        log_fit.weighted_least_squares(A, y, joint[::-1].copy(), lags)
+
+
+def test_the_log_cholesky_jacobian_is_exact():
+    # against central differences of from_log_cholesky (step 1e-6: truncation ~1e-12, round-off
+    # ~1e-10 relative; measured 1e-10)
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        phi = rng.normal(size=10)
+        exact = log_fit.log_cholesky_jacobian(phi)
+        e = 1e-6 * np.eye(10)
+        numeric = np.column_stack([(log_fit.from_log_cholesky(phi + e[k]) - log_fit.from_log_cholesky(phi - e[k]))
+                                   / 2e-6 for k in range(10)])
+        assert np.abs(exact - numeric).max() <= 1e-8 * np.abs(exact).max()
