@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import identify, log_fit
+from . import identify, identify_plots, log_fit
 
 __all__ = ["ARMS_FROM_URDF", "REPORT_FILES", "ARMS_REPORT_FILES", "HELD_OUT", "result", "write_report",
            "write_arms_report", "toml_fragment", "write_toml"]
@@ -133,7 +133,6 @@ def write_arms_report(folder, arms, validation):
     friction) of ``arms`` (``ChainFit.as_dict()``) as Markdown and CSV, and the plot of
     ``validation`` = (t, predicted, measured) (``chain_fit.validate_chain`` of a fit on the log's
     first part, on the held-out rest). Returns the paths."""
-    from . import identify_plots
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     rows = [(e["name"], e["value"], e["sigma"]) for e in arms["base_parameters"]]
