@@ -8,6 +8,7 @@ torques. Noisy case: 0.5 % of each joint's RMS torque as white noise and 18-bit 
 of each base parameter is the log's regrouping applied to the scenario's Θ and the added friction.
 """
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -202,5 +203,14 @@ def test_cli_identifies_the_arms_from_a_csv_log(logged, tmp_path, capsys):
     assert identified >= 1
     assert bodies["object"]["mass"] == pytest.approx(truth[list(model.theta_names).index("object.m")], rel=0.01)
     assert set(arms["consistent"]["friction"]) == set(chain_fit.friction_names(6))
+    # the text output, on the log without friction (a log with friction fitted without it is another
+    # model: its consistent bodies are not the arms')
+    chain_fit.save_csv(chain_fit.Log(run.t, q, run.tau), tmp_path / "no_friction.csv")
+    assert main(["identify", str(tmp_path / "no_friction.csv"), "--scenario", model.scenario.source, "--arms"]) == 0
+    text = capsys.readouterr().out
+    assert "the whole chain: 62 base parameters of 130" in text
+    assert "physically consistent, per body" in text
+    mass = float(re.search(r"\n    object: mass ([0-9.]+) kg", text).group(1))
+    assert mass == pytest.approx(truth[list(model.theta_names).index("object.m")], rel=0.01)
     assert main(["identify", str(tmp_path / "log.csv"), "--scenario", model.scenario.source, "--friction"]) == 2
     assert "--friction: identifies friction beside the arms' parameters; give --arms too" in capsys.readouterr().err

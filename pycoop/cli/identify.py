@@ -201,6 +201,13 @@ def _log(args, scenario):
         for joint, f in arms["friction"].items():
             print(f"  {joint}: viscous {f['Fv']:.4g} ± {f['sigma_Fv']:.2g} N m s/rad, Coulomb {f['Fc']:.4g} ± "
                   f"{f['sigma_Fc']:.2g} N m")
+        bodies = arms.get("consistent", {}).get("bodies", {})
+        if bodies:
+            print("  physically consistent, per body (mass, COM in its frame; entries the log identifies on their "
+                  "own; the rest is the prior's split, --json):")
+        for body, entry in bodies.items():
+            alone = ", ".join(entry["identified"]) or "none"
+            print(f"    {body}: mass {entry['mass']:.4g} kg, com {vec(entry['com'])} m; identified: {alone}")
     for path in written:
         print(f"  wrote {path}")
     return 0
