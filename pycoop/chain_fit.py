@@ -294,12 +294,9 @@ class ChainFit:
                          "an entry under combinations_only or not_shown is not identified by the log: its "
                          "value is the prior's (URDF, scenario) split of the base parameters",
                 "bodies": self.bodies(),
-                "friction": dict(zip(self.names[len(self.names) - 2 * self._joints():],
-                                     self.consistent[len(self.names) - 2 * self._joints():].tolist()))}
+                "friction": {name: float(value) for name, value in zip(self.names, self.consistent)
+                             if name.endswith((".Fv", ".Fc"))}}
         return out
-
-    def _joints(self):
-        return sum(1 for name in self.names if name.endswith(".Fv"))
 
 
 def _prepared(t, q, tau, cutoff, step, friction, wrench=None):
