@@ -43,8 +43,8 @@ import numpy as np
 
 __all__ = ["CUTOFF_HZ", "EXCITATION_RTOL", "OBJECT_NAMES", "PLANAR_OBJECT_NAMES", "ObjectFit", "object_columns",
            "object_regressor", "prepare", "fit_object", "validate", "projected_torques", "load_trajectory",
-           "sample_period", "lowpass", "kept", "correlation_lags", "weighted_least_squares", "from_log_cholesky",
-           "log_cholesky_jacobian", "to_log_cholesky"]
+           "sample_period", "lowpass", "kept", "correlation_lags", "newey_west", "weighted_least_squares",
+           "from_log_cholesky", "log_cholesky_jacobian", "to_log_cholesky"]
 
 #: default low-pass cut-off (Hz): above the built-in paths' motion (harmonics of 1/6 Hz up to
 #: the 3rd, with their ramp) and well below the control rate
@@ -223,14 +223,19 @@ def correlation_lags(h, cutoff, step):
 def newey_west(Aw, rw, rows_per_sample, lags):
     """(AwᵀAw)⁻¹ S (AwᵀAw)⁻¹: the covariance of the least-squares solution of Aw x = yw with the
     residual rw correlated over ``lags`` samples (Bartlett weights; module docstring, step 4). The
-    rows are sample-major, ``rows_per_sample`` consecutive rows per sample."""
+    rows are sample-major, ``rows_per_sample`` consecutive rows per sample.
+
+    S is formed as CᵀC / (L+1), C_t the sum of the scores over the window of L+1 samples ending at
+    t (the log padded with L zero scores at both ends): Σ_t C_t C_tᵀ = Σ_l (L+1−|l|) Σ_k g_k g_{k+l}ᵀ,
+    the Bartlett sum, and the product (AwᵀAw)⁻¹Cᵀ squared keeps the covariance positive
+    semidefinite to round-off (no negative variance on a poorly conditioned fit)."""
     scores = (Aw * rw[:, None]).reshape(-1, rows_per_sample, Aw.shape[1]).sum(axis=1)
-    S = scores.T @ scores
-    for lag in range(1, min(lags, len(scores) - 1) + 1):
-        G = scores[lag:].T @ scores[:-lag]
-        S += (1.0 - lag / (lags + 1.0)) * (G + G.T)
-    bread = np.linalg.inv(Aw.T @ Aw)
-    return bread @ S @ bread
+    lags = max(int(lags), 0)
+    padded = np.concatenate([np.zeros((lags, scores.shape[1])), scores, np.zeros((lags, scores.shape[1]))])
+    running = np.concatenate([np.zeros((1, scores.shape[1])), np.cumsum(padded, axis=0)])
+    window = (running[lags + 1:] - running[:-(lags + 1)]) / np.sqrt(lags + 1.0)
+    half = np.linalg.inv(Aw.T @ Aw) @ window.T
+    return half @ half.T
 
 
 def weighted_least_squares(A, y, joint, lags=0):

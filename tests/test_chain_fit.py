@@ -212,5 +212,9 @@ def test_cli_identifies_the_arms_from_a_csv_log(logged, tmp_path, capsys):
     assert "physically consistent, per body" in text
     mass = float(re.search(r"\n    object: mass ([0-9.]+) kg", text).group(1))
     assert mass == pytest.approx(truth[list(model.theta_names).index("object.m")], rel=0.01)
+    chain_fit.save_csv(chain_fit.Log(run.t[:1000], q[:1000], run.tau[:1000]), tmp_path / "short.csv")
+    assert main(["identify", str(tmp_path / "short.csv"), "--scenario", model.scenario.source, "--arms",
+                 "--report", str(tmp_path / "short")]) != 0
+    assert "--report: " in capsys.readouterr().err
     assert main(["identify", str(tmp_path / "log.csv"), "--scenario", model.scenario.source, "--friction"]) == 2
     assert "--friction: identifies friction beside the arms' parameters; give --arms too" in capsys.readouterr().err

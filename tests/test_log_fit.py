@@ -192,6 +192,16 @@ def test_newey_west_sigma_matches_the_spread_of_filtered_noise():
     assert np.all(np.mean(classical, axis=0) / spread < 0.7), np.mean(classical, axis=0) / spread
     with pytest.raises(ValueError, match="joint: expected the equations 0..1 of every sample in turn"):
         log_fit.weighted_least_squares(A, y, joint[::-1].copy(), lags)
+    # newey_west's window sums equal the Bartlett sum of lagged score products written out
+    r = A @ truth - y
+    scores = (A * r[:, None]).reshape(-1, 2, 3).sum(axis=1)
+    S = scores.T @ scores
+    for lag in range(1, lags + 1):
+        G = scores[lag:].T @ scores[:-lag]
+        S += (1 - lag / (lags + 1)) * (G + G.T)
+    bread = np.linalg.inv(A.T @ A)
+    np.testing.assert_allclose(log_fit.newey_west(A, r, 2, lags), bread @ S @ bread, rtol=1e-10,
+                               atol=1e-12 * np.abs(bread @ S @ bread).max())
 
 
 def test_the_log_cholesky_jacobian_is_exact():

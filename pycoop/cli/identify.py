@@ -141,10 +141,14 @@ def _held_out(model, log, args):
     """(t, predicted, measured) of the log's last ``identify_report.HELD_OUT`` predicted by the
     chain's base parameters fitted on the rest (the projected equation)."""
     k = int(np.searchsorted(log.t, log.t[0] + (1.0 - identify_report.HELD_OUT) * (log.t[-1] - log.t[0])))
-    first = chain_fit.fit_chain(model, log.t[:k], log.q[:k], log.tau[:k], friction=args.friction, cutoff=args.cutoff,
-                                consistent=False)
-    t, predicted, measured, _, _ = chain_fit.validate_chain(model, first, log.t[k:], log.q[k:], log.tau[k:],
-                                                            cutoff=args.cutoff)
+    try:
+        first = chain_fit.fit_chain(model, log.t[:k], log.q[:k], log.tau[:k], friction=args.friction,
+                                    cutoff=args.cutoff, consistent=False)
+        t, predicted, measured, _, _ = chain_fit.validate_chain(model, first, log.t[k:], log.q[k:], log.tau[k:],
+                                                                cutoff=args.cutoff)
+    except ValueError as exc:
+        raise ValueError(f"--report: {args.source} is too short to hold out its last "
+                         f"{identify_report.HELD_OUT:.3g} for the arms' validation plot ({exc})") from None
     return t, predicted, measured
 
 
