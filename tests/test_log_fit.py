@@ -5,7 +5,7 @@ Data: the closed loop of tests/dual_ur5.py on our own plant (RK4 of the closed-c
 the truth is the scenario's Θ (tests/test_object_com.py holds the model to Pinocchio). Noisy case:
 0.5 % of each joint's RMS torque as white noise and 18-bit encoders (2π/2¹⁸ rad), seeded; the
 acceptance bounds: mass within 1 %, COM within 2 mm, the inertia about the COM within 5 % of its largest
-entry; and the same on MuJoCo as the plant (a second pair of arms is later work).
+entry. The same on MuJoCo as the plant: tests/test_identify_mujoco.py.
 """
 import numpy as np
 import pytest
@@ -47,7 +47,7 @@ def test_a_clean_log_gives_the_object(logged):
 
 def test_noisy_torques_and_quantised_encoders(logged):
     # measured: m 7e-5 relative, COM 6e-5 m, inertia 3.4 % of the largest entry (its smallest
-    # products of inertia are the least excited; a 60 s log: 0.9 %), every entry within 3.3 σ
+    # products of inertia are the least excited; a 60 s log: 0.9 %), every entry within 2.1 σ
     model, run, dual_ur5 = logged
     rng = np.random.default_rng(7)
     tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
@@ -56,9 +56,9 @@ def test_noisy_torques_and_quantised_encoders(logged):
     fit = log_fit.fit_object(model, run.t, q, tau)
     _check(fit, dual_ur5, 1e-2, 2e-3, 5e-2)
     truth = model.theta()[log_fit.object_columns(model)]
-    # the estimates' spread: within 5 σ of the truth (σ from the weighted residual; filtered noise is
-    # not white, so σ is a guide, not a bound to the digit)
-    assert np.all(np.abs(fit.theta - truth) <= 5 * fit.sigma), (fit.theta - truth) / fit.sigma
+    # the estimates' spread: within 3 σ of the truth (σ the Newey–West estimate of log_fit's step 4,
+    # for the filtered noise's correlation in time)
+    assert np.all(np.abs(fit.theta - truth) <= 3 * fit.sigma), (fit.theta - truth) / fit.sigma
 
 
 def test_a_held_out_part_is_predicted_as_well_as_by_the_truth(logged):
@@ -123,24 +123,6 @@ def test_a_simulated_trajectory_file_loads(logged, tmp_path):
         log_fit.load_trajectory(tmp_path / "bad.npz")
 
 
-def test_a_log_from_mujoco_as_the_plant(logged, tmp_path):
-    # the same closed loop on MuJoCo's physics (free body, two welds, its own integrator; not our
-    # model), with stiff welds (solimp 0.9999: the welds open at most 0.04 mm) and the noisy
-    # sensors above: within the acceptance bounds (measured: m 5e-5 relative, COM 5e-5 m, inertia
-    # 3.2 % of the largest entry). MuJoCo's default welds open up to 1.8 cm along this run and the
-    # same fit is off by 4.4 % in mass, 2 cm in COM and 11× in inertia (docs/identify.md).
-    pytest.importorskip("mujoco")
-    from pycoop.mujoco_plant import simulate_mujoco
-    model, run, dual_ur5 = logged
-    mj = simulate_mujoco(model.scenario, weld_solimp=(0.9999, 0.9999, 0.001, 0.5, 2.0))
-    assert not mj.diverged and np.max(mj.closure) <= 1e-4
-    rng = np.random.default_rng(7)
-    tau = mj.tau + 0.005 * np.sqrt(np.mean(mj.tau ** 2, axis=0)) * rng.normal(size=mj.tau.shape)
-    resolution = 2 * np.pi / 2 ** 18
-    q = np.round(mj.q[:, :6] / resolution) * resolution
-    _check(log_fit.fit_object(model, mj.t, q, tau), dual_ur5, 1e-2, 2e-3, 5e-2)
-
-
 def test_cli_prints_the_object_from_a_log(logged, tmp_path, capsys):
     import json
     from pycoop.cli import main
@@ -175,3 +157,61 @@ def test_physical_sigma_is_the_propagated_covariance(logged):
     draws = rng.multivariate_normal(fit.theta, fit.covariance, size=4000)
     coms = np.array([log_fit._physical(d)[1] for d in draws])
     np.testing.assert_allclose(coms.std(axis=0), s_com, rtol=0.1)
+
+
+def test_newey_west_sigma_matches_the_spread_of_filtered_noise():
+    # a linear fit whose noise is low-passed as a log's is (white noise at 1 kHz through the 10 Hz
+    # zero-phase filter, every 10th sample kept): over 400 seeded repetitions the spread of the
+    # estimates is the reference (its own sampling error about 4 %). The Newey–West σ (lags from
+    # correlation_lags) is within 20 % of it (measured 0.93–1.01 of it); the classical σ² (AᵀA)⁻¹
+    # is less than 0.7 of it (measured 0.42–0.46): the kept samples are not independent
+    h, cutoff, step = 1e-3, 10.0, 10
+    t = np.arange(0.0, 12.0, h)
+    keep = log_fit.kept(len(t), h, cutoff, step)
+    ts = t[keep]
+    # two equations per sample, three parameters: smooth columns as a motion gives
+    A = np.stack([np.stack([np.sin(0.5 * np.pi * ts), np.ones_like(ts), np.cos(1.5 * np.pi * ts)], axis=1),
+                  np.stack([np.cos(np.pi * ts), np.sin(2.0 * np.pi * ts), 0.5 * np.ones_like(ts)], axis=1)],
+                 axis=1).reshape(-1, 3)
+    joint = np.tile(np.arange(2), len(ts))
+    truth = np.array([1.0, -2.0, 0.5])
+    rng = np.random.default_rng(13)
+    lags = log_fit.correlation_lags(h, cutoff, step)
+    assert lags == 10
+    estimates, nw, classical = [], [], []
+    for _ in range(400):
+        noise = log_fit.lowpass(h, cutoff, rng.normal(size=(len(t), 2)))[keep].reshape(-1)
+        y = A @ truth + noise
+        theta, cov, _, weight = log_fit.weighted_least_squares(A, y, joint, lags)
+        estimates.append(theta)
+        nw.append(np.sqrt(np.diag(cov)))
+        Aw, r = A * weight[:, None], (A @ theta - y) * weight
+        classical.append(np.sqrt(np.diag(r @ r / (len(y) - 3) * np.linalg.inv(Aw.T @ Aw))))
+    spread = np.std(estimates, axis=0)
+    assert np.all(np.abs(np.mean(nw, axis=0) / spread - 1.0) <= 0.2), np.mean(nw, axis=0) / spread
+    assert np.all(np.mean(classical, axis=0) / spread < 0.7), np.mean(classical, axis=0) / spread
+    with pytest.raises(ValueError, match="joint: expected the equations 0..1 of every sample in turn"):
+        log_fit.weighted_least_squares(A, y, joint[::-1].copy(), lags)
+    # newey_west's window sums equal the Bartlett sum of lagged score products written out
+    r = A @ truth - y
+    scores = (A * r[:, None]).reshape(-1, 2, 3).sum(axis=1)
+    S = scores.T @ scores
+    for lag in range(1, lags + 1):
+        G = scores[lag:].T @ scores[:-lag]
+        S += (1 - lag / (lags + 1)) * (G + G.T)
+    bread = np.linalg.inv(A.T @ A)
+    np.testing.assert_allclose(log_fit.newey_west(A, r, 2, lags), bread @ S @ bread, rtol=1e-10,
+                               atol=1e-12 * np.abs(bread @ S @ bread).max())
+
+
+def test_the_log_cholesky_jacobian_is_exact():
+    # against central differences of from_log_cholesky (step 1e-6: truncation ~1e-12, round-off
+    # ~1e-10 relative; measured 1e-10)
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        phi = rng.normal(size=10)
+        exact = log_fit.log_cholesky_jacobian(phi)
+        e = 1e-6 * np.eye(10)
+        numeric = np.column_stack([(log_fit.from_log_cholesky(phi + e[k]) - log_fit.from_log_cholesky(phi - e[k]))
+                                   / 2e-6 for k in range(10)])
+        assert np.abs(exact - numeric).max() <= 1e-8 * np.abs(exact).max()

@@ -5,6 +5,8 @@ mass, COM and inertia from a run's ``trajectory.npz``, the arms' parameters from
 makes the object's parameters identifiable (:mod:`pycoop.excitation`)."""
 import json
 
+import numpy as np
+
 from .. import chain_fit, excitation, identify, identify_report, log_fit
 from ..errors import ScenarioError
 from ..log_fit import CUTOFF_HZ
@@ -135,6 +137,21 @@ def _design(args):
     return 0
 
 
+def _held_out(model, log, args):
+    """(t, predicted, measured) of the log's last ``identify_report.HELD_OUT`` predicted by the
+    chain's base parameters fitted on the rest (the projected equation)."""
+    k = int(np.searchsorted(log.t, log.t[0] + (1.0 - identify_report.HELD_OUT) * (log.t[-1] - log.t[0])))
+    try:
+        first = chain_fit.fit_chain(model, log.t[:k], log.q[:k], log.tau[:k], friction=args.friction,
+                                    cutoff=args.cutoff, consistent=False)
+        t, predicted, measured, _, _ = chain_fit.validate_chain(model, first, log.t[k:], log.q[k:], log.tau[k:],
+                                                                cutoff=args.cutoff)
+    except ValueError as exc:
+        raise ValueError(f"--report: {args.source} is too short to hold out its last "
+                         f"{identify_report.HELD_OUT:.3g} for the arms' validation plot ({exc})") from None
+    return t, predicted, measured
+
+
 def _log(args, scenario):
     if args.friction and not args.arms:
         raise ScenarioError("--friction: identifies friction beside the arms' parameters; give --arms too")
@@ -148,7 +165,7 @@ def _log(args, scenario):
     arms = None
     if args.arms:
         arms = chain_fit.fit_chain(model, t, log.q, tau, friction=args.friction, cutoff=args.cutoff,
-                                    consistent=False, wrench=log.wrench).as_dict()
+                                    wrench=log.wrench).as_dict()
         arms["equation"] = "projected (T^T tau)" if log.wrench is None else "full (tau - B^T f, logged wrenches)"
     out = identify_report.result(model, fit, args.source, args.cutoff)
     if arms is not None:
@@ -157,6 +174,8 @@ def _log(args, scenario):
     if args.report is not None:
         series = log_fit.projected_torques(model, fit.theta, t, q, tau, cutoff=args.cutoff)
         written += identify_report.write_report(args.report, out, series)
+        if arms is not None:
+            written += identify_report.write_arms_report(args.report, arms, _held_out(model, log, args))
     if args.toml is not None:
         written.append(identify_report.write_toml(args.toml, out))
     if args.json:
@@ -186,6 +205,13 @@ def _log(args, scenario):
         for joint, f in arms["friction"].items():
             print(f"  {joint}: viscous {f['Fv']:.4g} ± {f['sigma_Fv']:.2g} N m s/rad, Coulomb {f['Fc']:.4g} ± "
                   f"{f['sigma_Fc']:.2g} N m")
+        bodies = arms.get("consistent", {}).get("bodies", {})
+        if bodies:
+            print("  physically consistent, per body (mass, COM in its frame; entries the log identifies on their "
+                  "own; the rest is the prior's split, --json):")
+        for body, entry in bodies.items():
+            alone = ", ".join(entry["identified"]) or "none"
+            print(f"    {body}: mass {entry['mass']:.4g} kg, com {vec(entry['com'])} m; identified: {alone}")
     for path in written:
         print(f"  wrote {path}")
     return 0
