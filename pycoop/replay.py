@@ -54,7 +54,8 @@ class Frames:
     ``desired_position``/``desired_rotation`` the same at q_d; ``grasps`` (arms, k, 3): the grasp
     points; ``wrenches`` (arms, k, 6): (force, moment) each arm applies to the object there;
     ``internal``/``internal_desired`` (k, 6): the internal wrench f and f_d in world axes (at the
-    COM); ``bases`` (arms, 4, 4): each arm's base pose; ``gravity`` (3,), m/s²; ``box``: (centre
+    COM; with more than two arms arm b's channel f_b, docs/redundancy.md); ``bases`` (arms, 4,
+    4): each arm's base pose; ``gravity`` (3,), m/s²; ``box``: (centre
     (3,), axes (3×3, columns), half-extents (3,)) in the object frame; ``path_t``, ``actual_path``,
     ``desired_path``: the COM's paths at :data:`PLOT_SAMPLES` instants; ``joint_errors`` (arms,
     samples, n), rad: q_d − q of each arm (arm b's q_d from the closure at arm a's q_d);
@@ -124,12 +125,12 @@ def load_run(folder, scenario=None):
 
 
 def _check_shapes(run):
-    n = run.scenario.mechanism.joints(run.scenario)
+    n, n_t = run.scenario.mechanism.sizes(run.scenario)
     k = run.data["t"].shape[0] if run.data["t"].ndim == 1 else -1
     where = run.folder / "trajectory.npz"
     if k < 1:
         raise ValueError(f"{where}: t has shape {run.data['t'].shape}; expected at least one sample")
-    widths = {"q": 2 * n, "dq": n, "q_d": n, "e_p": n, "tau": 2 * n}
+    widths = {"q": n_t, "dq": n, "q_d": n, "e_p": n, "tau": n_t}
     for key, width in widths.items():
         if run.data[key].shape != (k, width):
             raise ValueError(f"{where}: {key} has shape {run.data[key].shape}; expected ({k}, {width}) for the "
@@ -162,35 +163,46 @@ def scene_frames(run, frames=200, model=None):
     it (first and last included); a diverged run up to its last finite sample."""
     scenario, d = run.scenario, run.data
     model = model or Model(scenario)
-    n = model.n
+    if len(set(model.n_joints_per_arm)) != 1:
+        raise ValueError(f"{scenario.source}: the replay draws arms of one joint count; these have "
+                         f"{list(model.n_joints_per_arm)} (the animation, pycoop simulate's animation.gif, draws any)")
     count = int(np.argmin(np.all(np.isfinite(d["q"]), axis=1).tolist() + [False]))
     if count < 1:
         raise ValueError(f"{run.folder / 'trajectory.npz'}: q has no finite sample to draw")
     t = d["t"][:count]
     rows = _evenly(t, frames)
-    q_a, q_b = d["q"][rows, :n], d["q"][rows, n:2 * n]
-    position, rotation = _poses(model, q_a)
+    offsets = np.cumsum((0,) + model.n_joints_per_arm)
+    per_arm = lambda joints: np.stack([joints[:, offsets[i]:offsets[i + 1]] for i in range(model.n_arms)])
+    q, qc = model.split_joints(d["q"][rows])
+    position, rotation = _poses(model, q)
     desired_position, desired_rotation = _poses(model, d["q_d"][rows])
-    points = model.mechanism.arm_points(scenario, model, q_a, q_b)
+    points = model.mechanism.arm_points(scenario, model, q, qc)
     base_poses, gravity, grasp_local = model.mechanism.scene(scenario)
     bases = np.array([pose_matrix(pose) for pose in base_poses])
     grasps = np.stack([position + np.einsum("kij,j->ki", rotation, g) for g in grasp_local])
-    wrench = model.forward_dynamics_full(q_a, d["dq"][rows], d["tau"][rows])["F"]   # (k, 2, channels)
+    rates = d["dq"][rows][:, :model.n_coordinates]
+    wrench = model.forward_dynamics_full(q, rates, d["tau"][rows])["F"]   # (k, arms, channels)
     identity = np.broadcast_to(np.eye(3), (len(rows), 3, 3))
-    wrenches = np.stack([_wrench_world(identity, wrench[:, i]) for i in range(2)])
+    wrenches = np.stack([_wrench_world(identity, wrench[:, i]) for i in range(model.n_arms)])
     box = box_geometry(SimpleNamespace(arms=[SimpleNamespace(grasp=g) for g in grasp_local]))
 
     dense = _evenly(t, PLOT_SAMPLES)
-    actual_path = _poses(model, d["q"][dense, :n])[0]
+    actual_path = _poses(model, model.split_joints(d["q"][dense])[0])[0]
     desired_path = _poses(model, d["q_d"][dense])[0]
-    error_b = _wrap(model.dependent(d["q_d"][dense]) - d["q"][dense, n:2 * n])
-    joint_errors = np.stack([d["e_p"][dense], error_b])
+    # every arm's desired joints: the independent ones, the carried ones closing the chain at them
+    desired = np.empty((len(dense), model.n_joints))
+    desired[:, list(model.coordinate_joint)] = np.concatenate([d["q_d"][dense], model.dependent(d["q_d"][dense])],
+                                                              axis=1)
+    errors = per_arm(_wrap(desired - d["q"][dense]))
+    errors[0] = d["e_p"][dense][:, :model.n_joints_per_arm[0]]   # arm a's: the run's own q_d − q
+    joint_errors = errors
     channels = force_channels(d["f"].shape[1])
     return Frames(
-        name=run.name, kind=scenario.kind, t=t[rows], joints=np.stack([q_a, q_b]), points=points,
+        name=run.name, kind=scenario.kind, t=t[rows], joints=per_arm(d["q"][rows]), points=points,
         position=position, rotation=rotation, desired_position=desired_position,
         desired_rotation=desired_rotation, grasps=grasps, wrenches=wrenches,
-        internal=_wrench_world(rotation, d["f"][rows]), internal_desired=_wrench_world(rotation, d["f_d"][rows]),
+        internal=_wrench_world(rotation, d["f"][rows][:, :6]),
+        internal_desired=_wrench_world(rotation, d["f_d"][rows][:, :6]),
         bases=bases, gravity=gravity, box=box, path_t=t[dense], actual_path=actual_path,
         desired_path=desired_path, joint_errors=joint_errors, force_errors=d["f_d"][dense] - d["f"][dense],
         force_labels=tuple(f"{ch.title} ({ch.unit})" for ch in channels))

@@ -152,6 +152,12 @@ class Mechanism:
         """(pose, velocity, acceleration) of the object's desired path at time t (s)."""
         raise NotImplementedError
 
+    def sizes(self, scenario):
+        """(independent coordinates, joints of every arm) of the model of ``scenario``, from its
+        description alone (docs/redundancy.md)."""
+        n = self.joints(scenario)
+        return n, 2 * n
+
     def solved_joints(self, scenario):
         """Per arm the 0-based indices of the joints that carry its grasp: all of them, but for an
         arm that holds some at their start values (docs/redundancy.md)."""

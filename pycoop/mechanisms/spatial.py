@@ -400,6 +400,11 @@ class Spatial(Mechanism):
     def joints(self, scenario):
         return len(scenario.chains[0].joints)
 
+    def sizes(self, scenario):
+        held = held_indices(scenario)
+        return len(scenario.chains[0].joints) + sum(len(h) for h in held[1:]), \
+            sum(len(chain.joints) for chain in scenario.chains)
+
     def solved_joints(self, scenario):
         return [tuple(j for j in range(len(chain.joints)) if j not in held)
                 for chain, held in zip(scenario.chains, held_indices(scenario))]
@@ -441,9 +446,10 @@ class Spatial(Mechanism):
         return pose
 
     def arm_points(self, scenario, model, q_a, q_b):
-        pts = model.frames(q_a, q_b)                               # (k, 3, 2(n + 2))
-        per_arm = pts.shape[2] // 2
-        return np.stack([pts[:, :, :per_arm], pts[:, :, per_arm:]]).transpose(0, 1, 3, 2)
+        pts = model.frames(q_a, q_b)                               # (k, 3, Σ(n_i + 2)), arm by arm
+        offsets = np.cumsum([0] + [len(chain.joints) + 2 for chain in scenario.chains])
+        return np.stack([pts[:, :, offsets[i]:offsets[i + 1]] for i in range(len(scenario.chains))]
+                        ).transpose(0, 1, 3, 2)
 
     def scene(self, scenario):
         grasps = [np.asarray(arm.grasp[:3], dtype=float) for arm in scenario.arms]
