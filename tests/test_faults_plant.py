@@ -126,12 +126,17 @@ def test_the_path_layout_of_the_header_is_the_path_kernels():
     assert PATH_NAMES[int(defines["PYCOOP_PATH_PERIOD"])] == "period"
     first = int(defines["PYCOOP_PATH_HARMONIC"])
     assert PATH_NAMES[first:first + 3] == ("harmonic_x", "harmonic_y", "harmonic_z")
+    fourier = int(defines["PYCOOP_PATH_FOURIER"])
+    assert PATH_NAMES[fourier:fourier + 3] == ("fourier_x_sin1", "fourier_x_cos1", "fourier_x_sin2")
+    assert PATH_NAMES[-1] == "fourier_rz_cos3" and len(PATH_NAMES) - fourier == 36
 
 
 @pytest.mark.parametrize("key, value, expected", [
     ("trajectory.period", 0.0, "trajectory.period: expected a positive number, got 0.0"),
     ("trajectory.harmonics", [1.0, -2.0, 3.0], "trajectory.harmonics: expected a positive number, got"),
     ("trajectory.radius", -0.05, "trajectory.radius: expected a non-negative number, got -0.05"),
+    ("trajectory.fourier", [0.0] * 35, "trajectory.fourier: expected 36 numbers (a_1 b_1 a_2 b_2 a_3 b_3 for each"),
+    ("trajectory.fourier", 0.1, "trajectory.fourier: expected 36 numbers"),
     ("object.mass", -4.0, "object.mass: expected a positive number, got -4.0"),
 ])
 def test_the_scenario_refuses_the_same_values_first(scenario, key, value, expected):

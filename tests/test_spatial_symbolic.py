@@ -686,12 +686,19 @@ def test_health_vanishes_at_a_singular_arm(kernels, ur5, home):
     assert health[0] < 1e-14 and regular[0] > 1e-3 and regular[1] > 1e-3, (health, regular)
 
 
-def test_path_is_smooth_from_rest_and_its_derivatives_are_exact(kernels):
+PATH_KEYS = [0.1, -0.2, 0.6, 0.1, -0.3, 0.4, 0.08, 0.03, 6.0, 0.3, 0.2, 0.25, 1.0, 2.0, 3.0]
+
+
+@pytest.mark.parametrize("fourier", ["zero", "random"])
+def test_path_is_smooth_from_rest_and_its_derivatives_are_exact(kernels, fourier):
     """The desired SE(3) motion: at rest at t = 0 at the start pose; twist and its rate equal
-    central differences of the pose (ω from Ṙ Rᵀ); R stays a rotation."""
+    central differences of the pose (ω from Ṙ Rᵀ); R stays a rotation — with the Fourier series
+    zero and with random coefficients (1 cm and 0.05 rad)."""
     f = kernels["path"]
     from symbolic.spatial_path import PATH_NAMES
-    p = np.array([0.1, -0.2, 0.6, 0.1, -0.3, 0.4, 0.08, 0.03, 6.0, 0.3, 0.2, 0.25, 1.0, 2.0, 3.0])
+    coefficients = np.zeros(36) if fourier == "zero" else np.random.default_rng(3).uniform(-1, 1, 36) * np.repeat(
+        [0.01, 0.05], 18)
+    p = np.concatenate([PATH_KEYS, coefficients])
     assert len(PATH_NAMES) == len(p)
     out = lambda t: [np.array(v.full()) for v in f(t, p)]
     pos0, rot0, tw0, _ = out(0.0)
@@ -709,19 +716,30 @@ def test_path_is_smooth_from_rest_and_its_derivatives_are_exact(kernels):
 
 
 def test_path_rotations_follow_their_harmonics(kernels):
-    """R(t) = R_0 Rz(a_z ρ sin k_z s) Ry(a_y ρ sin k_y s) Rx(a_x ρ sin k_x s), s = 2πt/P, ρ = 1 − exp(−(6t/P)²)
-    (symbolic/spatial_path.py), against scipy's rotations (intrinsic z-y-x composition); the COM
-    curve does not depend on the harmonics."""
+    """R(t) = R_0 Rz(γ) Ry(β) Rx(α), (α, β, γ) = ρ (a sin(k s) + f_r(s)), s = 2πt/P,
+    ρ = 1 − exp(−(6t/P)²), and the origin start + ρ (d(s) + f_p(s)) (symbolic/spatial_path.py),
+    against scipy's rotations (intrinsic z-y-x composition), f the Fourier series of the documented
+    coefficient order (axis x, y, z, rx, ry, rz; k = 1, 2, 3; sin then cos); the COM curve does not
+    depend on the harmonics."""
     from scipy.spatial.transform import Rotation
+    from pycoop.mechanisms.spatial import PATH_NAMES as RUNTIME_NAMES
+    from symbolic.spatial_path import PATH_NAMES
+    assert PATH_NAMES == RUNTIME_NAMES
     f = kernels["path"]
-    amplitude, harmonic, period = np.array([0.3, 0.2, 0.25]), np.array([1.0, 2.0, 3.0]), 4.0
-    p = np.concatenate([[0.1, -0.2, 0.6, 0.1, -0.3, 0.4, 0.08, 0.03, period], amplitude, harmonic])
+    amplitude, harmonic, period, radius, height = np.array([0.3, 0.2, 0.25]), np.array([1.0, 2.0, 3.0]), 4.0, 0.08, 0.03
+    coefficients = np.random.default_rng(5).uniform(-1, 1, (6, 3, 2)) * np.array([0.01] * 3 + [0.05] * 3)[:, None, None]
+    keys = np.concatenate([[0.1, -0.2, 0.6, 0.1, -0.3, 0.4, radius, height, period], amplitude, harmonic])
+    p = np.concatenate([keys, coefficients.ravel()])
     r0 = Rotation.from_euler("ZYX", [0.4, -0.3, 0.1]).as_matrix()
     for t in (0.3, 1.7, 3.1):
         s, ramp = 2 * np.pi * t / period, 1 - np.exp(-(t / (period / 6)) ** 2)
-        angles = ramp * amplitude * np.sin(harmonic * s)
+        k = np.arange(1, 4)
+        series = coefficients[:, :, 0] @ np.sin(k * s) + coefficients[:, :, 1] @ (np.cos(k * s) - 1)
+        angles = ramp * (amplitude * np.sin(harmonic * s) + series[3:])
         expected = r0 @ Rotation.from_euler("ZYX", angles[::-1]).as_matrix()
+        d = np.array([np.sqrt(2) * radius * (1 - np.cos(s)), radius * np.sin(s), height * np.sin(2 * s)])
         position, rotation = (np.array(v.full()) for v in f(t, p)[:2])
         np.testing.assert_allclose(rotation, expected, atol=1e-14)
-        other = np.array(f(t, np.concatenate([p[:12], [1.0, 1.0, 1.0]]))[0].full())
+        np.testing.assert_allclose(position.ravel(), keys[:3] + ramp * (d + series[:3]), atol=1e-15)
+        other = np.array(f(t, np.concatenate([p[:12], [1.0, 1.0, 1.0], p[15:]]))[0].full())
         np.testing.assert_allclose(position, other, atol=0)

@@ -116,11 +116,14 @@ typedef struct {
 
 /* The parameters of the path kernel (pycoop_reference.path) where a model has PYCOOP_PATH_SIZE of
  * them (symbolic/spatial_path.py, PATH_NAMES): start_x, _y, _z (m), roll, pitch, yaw (rad), radius
- * (m, >= 0), height (m), period (s, > 0), amplitude_x, _y, _z (rad), harmonic_x, _y, _z (> 0). */
-#define PYCOOP_PATH_SIZE 15
+ * (m, >= 0), height (m), period (s, > 0), amplitude_x, _y, _z (rad), harmonic_x, _y, _z (> 0), then
+ * the Fourier series' 36 coefficients: per axis x, y, z (m), rx, ry, rz (rad), per harmonic k = 1, 2,
+ * 3, a_k (sin) then b_k (cos). */
+#define PYCOOP_PATH_SIZE 51
 #define PYCOOP_PATH_RADIUS 6
 #define PYCOOP_PATH_PERIOD 8
 #define PYCOOP_PATH_HARMONIC 12   /* the first of three */
+#define PYCOOP_PATH_FOURIER 15    /* the first of 36 */
 
 #define PYCOOP_DISTURBANCE_FIELDS(S, A, M)                                                               \
     A(double, arm_offset, PYCOOP_MAX_JOINTS) /* d_t = offset + amplitude sin(2πt/period), N m; every  \
@@ -387,7 +390,7 @@ typedef struct {
     I(MODEL_ABI_VERSION) I(MAX_ARMS) I(MAX_COORDINATES) I(MAX_CARRIED) I(MAX_JOINTS) I(MAX_FORCE)      \
     I(MAX_TASK) I(MAX_THETA) I(MAX_PATH) I(MAX_KERNEL_WORK) I(N_KERNELS) I(MAX_DELAY) I(MAX_SUBSTEPS)   \
     D(MIN_PERIOD) D(MAX_PERIOD) I(MAX_TICK_GAP) D(START_TOLERANCE) D(MIN_PSEUDO_INERTIA)                 \
-    I(PATH_SIZE) I(PATH_RADIUS) I(PATH_PERIOD) I(PATH_HARMONIC)                                          \
+    I(PATH_SIZE) I(PATH_RADIUS) I(PATH_PERIOD) I(PATH_HARMONIC) I(PATH_FOURIER)                          \
     D(CLOSURE_TOLERANCE) I(CLOSURE_MAX_ITERATIONS) D(CLOSURE_FINAL_STEP) D(CLOSURE_MAX_CORRECTION)       \
     D(MIN_ALIGNMENT)
 

@@ -44,7 +44,7 @@ extern "C" {
 #define PYCOOP_MAX_THETA (10 * (PYCOOP_MAX_JOINTS + 1))
 
 /* Capacity of the path parameters of a reference (pycoop_reference.path). */
-#define PYCOOP_MAX_PATH 16
+#define PYCOOP_MAX_PATH 64
 
 /* The most integer and real work entries (CasADi's sz_iw, sz_w) a kernel may need: the runtime
  * gives every kernel call fixed work arrays of this size on the stack, and refuses a model with

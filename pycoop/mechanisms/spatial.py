@@ -33,11 +33,18 @@ from .base import Mechanism, fill, force_reference
 from .planar import SCHEMA as PLANAR_SCHEMA
 
 __all__ = ["KIND", "SCHEMA", "build_arms", "description", "pack_kin", "pack_theta", "model_library_for",
-           "path_parameters", "reference_struct", "rpy", "PATH_NAMES", "ESTIMATE_FACTOR", "resolve_estimates"]
+           "path_parameters", "reference_struct", "rpy", "FOURIER_SIZE", "PATH_NAMES", "ESTIMATE_FACTOR", "resolve_estimates"]
 
+#: the path's Fourier series (symbolic/spatial_path.py): its axes and harmonics per axis
+FOURIER_AXES = ("x", "y", "z", "rx", "ry", "rz")
+FOURIER_HARMONICS = 3
+#: the number of ``[trajectory] fourier`` coefficients
+FOURIER_SIZE = 2 * FOURIER_HARMONICS * len(FOURIER_AXES)
 #: parameters of the path kernel (symbolic/spatial_path.py), in order
 PATH_NAMES = ("start_x", "start_y", "start_z", "roll", "pitch", "yaw", "radius", "height", "period",
-              "amplitude_x", "amplitude_y", "amplitude_z", "harmonic_x", "harmonic_y", "harmonic_z")
+              "amplitude_x", "amplitude_y", "amplitude_z", "harmonic_x", "harmonic_y", "harmonic_z") + tuple(
+    f"fourier_{axis}_{term}{k}" for axis in FOURIER_AXES for k in range(1, FOURIER_HARMONICS + 1)
+    for term in ("sin", "cos"))
 #: an "auto" initial estimate of the object's mass and inertia: this × the object's own
 ESTIMATE_FACTOR = 1.25
 #: adapted by default: the mass and the inertia about the object frame; the first moment m·c
@@ -93,6 +100,11 @@ def _schema():
                         "(about all three, so that every entry of the inertia tensor shows in the motion)"),
         "harmonics": spec([1.0, 2.0, 3.0], "vec3", "pos", "k of each axis' rotation a sin(k 2πt/period); distinct "
                         "integers excite the whole inertia tensor and keep the motion periodic"),
+        "fourier": spec([0.0] * FOURIER_SIZE, "reals", None,
+                        f"{FOURIER_SIZE} coefficients of a Fourier series a_k sin(k s) + b_k (cos(k s) - 1), "
+                        "s = 2πt/period, added to the path: axis by axis x, y, z (the origin's offset, m) and "
+                        "rx, ry, rz (rotation about the object's axes, rad), per axis k = 1, 2, 3 with a_k "
+                        "then b_k (docs/identify.md); all zero: the path above"),
     }
     fd = schema["desired_force"]
     for key in ("offset", "amplitude"):
@@ -213,6 +225,10 @@ def _check_sizes(sections, chains, held, source):
         channels("control", key, True)
     for key in ("offset", "amplitude"):
         channels("desired_force", key, False)
+    fourier = out["trajectory"]["fourier"]
+    if not isinstance(fourier, tuple) or len(fourier) != FOURIER_SIZE:
+        raise ScenarioError(f"{source}: trajectory.fourier: expected {FOURIER_SIZE} numbers (a_1 b_1 a_2 b_2 a_3 "
+                            f"b_3 for each of x, y, z, rx, ry, rz), got {short_repr(fourier)}")
     lam = out["control"]["lambda_p"]
     if isinstance(lam, tuple) and len(lam) != n_q:
         raise ScenarioError(f"{source}: control.lambda_p: expected a number or {n_q} numbers (one per independent "
@@ -278,10 +294,11 @@ def rpy(rotation):
 
 
 def path_parameters(scenario, start_position, start_rotation):
-    """The path kernel's 15 parameters: the object's start pose, then the trajectory's keys."""
+    """The path kernel's parameters (``PATH_NAMES``): the object's start pose, then the
+    trajectory's keys."""
     tr = scenario.sections["trajectory"]
-    return np.concatenate([start_position, rpy(start_rotation),
-                           [tr["radius"], tr["height"], tr["period"]], tr["amplitude"], tr["harmonics"]])
+    return np.concatenate([start_position, rpy(start_rotation), [tr["radius"], tr["height"], tr["period"]],
+                           tr["amplitude"], tr["harmonics"], tr["fourier"]])
 
 
 def model_library_for(scenario, progress=None, out=None, name=None, prefix=None):
