@@ -46,7 +46,7 @@ __all__ = ["BOUNDS", "FAMILIES", "FOURIER_BOUNDS", "HARMONICS", "OBJECTIVE_STEP"
 BOUNDS = {"radius": (0.0, 0.08), "height": (-0.05, 0.05), "period": (3.0, 8.0),
           "amplitude_x": (-0.4, 0.4), "amplitude_y": (-0.4, 0.4), "amplitude_z": (-0.4, 0.4)}
 #: the bound of each Fourier coefficient: on the position axes (m), on the rotation axes (rad)
-FOURIER_BOUNDS = {"position": 0.01, "rotation": 0.05}
+FOURIER_BOUNDS = {"position": 0.02, "rotation": 0.1}
 #: the path families the search may take (module docstring)
 FAMILIES = ("fourier", "keys")
 #: the integer harmonics each axis' rotation may take (distinct across the axes)

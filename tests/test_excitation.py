@@ -2,9 +2,9 @@
 
 On the two UR5s of tests/dual_ur5.py (the scenario of tests/test_log_fit.py: the box's COM at COM
 off its frame, 12 s runs at 1 kHz, the scenario's own path the schema's default [trajectory]), the
-design (differential evolution, 3 generations of 28, seed 0) is compared with the default path:
-its condition number, its feasibility by the check ``pycoop simulate`` makes, and the object's
-parameters fitted (pycoop.log_fit.fit_object) from a 12 s run of each on our own plant with the
+design (differential evolution over the old keys, 3 generations of 28, seed 0; then its Fourier
+coefficients, 1 generation of 36) is compared with the default path: its condition number, its
+feasibility by the check ``pycoop simulate`` makes, and the object's parameters fitted (pycoop.log_fit.fit_object) from a 12 s run of each on our own plant with the
 noise of tests/test_log_fit.py (0.5 % of each joint's RMS torque, 2¹⁸ encoder counts a turn).
 """
 import json
@@ -67,23 +67,65 @@ def test_the_designed_path_is_better_conditioned_and_feasible(designed):
     assert again == pytest.approx(found.condition, rel=1e-12)
 
 
-def test_the_designed_path_identifies_the_inertia_better(designed, tmp_path):
+@pytest.fixture(scope="module")
+def fourier(designed):
+    """The Fourier coefficients designed on top of the keys' design (1 generation of 36, seed 0)."""
+    model, keys = designed
+    scenario = model.scenario.with_overrides(keys.overrides())
+    return scenario, excitation.design(scenario, pycoop.Model(scenario, library=model.library), maxiter=1,
+                                       popsize=1, seed=0, time_limit=1800.0, family="fourier")
+
+
+@pytest.fixture(scope="module")
+def accuracy(designed, fourier, tmp_path_factory):
+    """{path: (mass, COM, inertia errors)} of noisy 12 s runs of the scenario file with each
+    designed ``[trajectory]`` fragment appended (default: none)."""
+    out = {}
+    for name, found in (("default", None), ("keys", designed[1]), ("fourier", fourier[1])):
+        fragment = "" if found is None else found.toml()
+        path, _, _, _ = write_dual_ur5(tmp_path_factory.mktemp(name), extra=EXTRA + "\n" + fragment)
+        model = pycoop.Model(str(path))
+        if found is not None:
+            assert tomllib.loads(fragment)["trajectory"] == found.trajectory
+            assert {k: model.scenario.sections["trajectory"][k] for k in ("period", "fourier")} == {
+                "period": found.trajectory["period"], "fourier": tuple(found.trajectory["fourier"])}
+        out[name] = _errors(model, path)
+    return out
+
+
+def test_the_designed_path_identifies_the_inertia_better(accuracy):
     # the TOML fragment, appended to the scenario file, runs in the simulator and the C controller;
     # measured: default path mass 6.7e-5, COM 6.0e-5 m, inertia 3.3 % of its largest entry; designed
     # mass 1.5e-4, COM 5.4e-5 m, inertia 0.47 %. Both within the issue's bounds (1 %, 2 mm, 5 %).
-    model, found = designed
-    fragment = found.toml()
-    assert tomllib.loads(fragment)["trajectory"] == found.trajectory
-    (tmp_path / "default").mkdir()
-    (tmp_path / "designed").mkdir()
-    default_path, _, _, _ = write_dual_ur5(tmp_path / "default", extra=EXTRA)
-    designed_path, _, _, _ = write_dual_ur5(tmp_path / "designed", extra=EXTRA + "\n" + fragment)
-    assert pycoop.Model(str(designed_path)).scenario.sections["trajectory"]["period"] == found.trajectory["period"]
-    default = _errors(pycoop.Model(str(default_path)), default_path)
-    design = _errors(pycoop.Model(str(designed_path)), designed_path)
+    default, design = accuracy["default"], accuracy["keys"]
     for errors in (default, design):
         assert errors[0] <= 1e-2 and errors[1] <= 2e-3 and errors[2] <= 5e-2, errors
     assert design[2] < 0.5 * default[2], (design, default)
+
+
+def test_the_fourier_path_is_better_conditioned_than_the_keys_design(designed, fourier):
+    # measured: 4.84 against the keys' design's 5.17 and the default path's 5.81 (the chain's base
+    # regressor: 319, 636, 1110); the other keys the keys' design's, the coefficients within bounds
+    _, keys = designed
+    scenario, found = fourier
+    assert found.default_condition == pytest.approx(keys.condition, rel=1e-12)
+    assert found.condition < 0.97 * keys.condition < 0.97 * keys.default_condition, (found.condition, keys.condition)
+    assert {k: v for k, v in found.trajectory.items() if k != "fourier"} == {
+        k: v for k, v in keys.trajectory.items() if k != "fourier"}
+    bound = np.repeat([excitation.FOURIER_BOUNDS["position"], excitation.FOURIER_BOUNDS["rotation"]], 18)
+    assert np.all(np.abs(found.trajectory["fourier"]) <= bound) and np.any(found.trajectory["fourier"])
+    designed_scenario = scenario.with_overrides(found.overrides())
+    assert feasibility(designed_scenario).ok and found.feasibility.ok
+    again, _ = excitation.conditioning(pycoop.Model(designed_scenario))
+    assert again == pytest.approx(found.condition, rel=1e-12)
+
+
+def test_the_fourier_path_identifies_the_object(accuracy):
+    # measured: see docs/identify.md's table; within the issue's bounds (1 %, 2 mm, 5 %) and the
+    # inertia better than along the default path
+    errors = accuracy["fourier"]
+    assert errors[0] <= 1e-2 and errors[1] <= 2e-3 and errors[2] <= 5e-2, errors
+    assert errors[2] < 0.5 * accuracy["default"][2], (errors, accuracy["default"])
 
 
 def test_a_path_without_rotation_does_not_show_the_inertia(designed):
@@ -107,14 +149,19 @@ def test_cli_design_writes_a_fragment(designed, tmp_path, capsys):
     scenario, _, _, _ = write_dual_ur5(tmp_path, extra=EXTRA)
     out = tmp_path / "trajectory.toml"
     # a small search (1 generation of 7): the command's contract, not the design's quality
-    assert main(["identify", "--design", str(scenario), "--maxiter", "1", "--popsize", "1", "--out", str(out),
-                 "--json"]) == 0
+    assert main(["identify", "--design", str(scenario), "--family", "keys", "--maxiter", "1", "--popsize", "1",
+                 "--out", str(out), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["verdict"] == "feasible" and data["condition"] <= data["default_condition"]
     assert tomllib.loads(out.read_text())["trajectory"] == data["trajectory"]
-    assert main(["identify", "--design", str(scenario), "--maxiter", "1", "--popsize", "1"]) == 0
+    assert data["trajectory"]["fourier"] == [0.0] * 36
+    # the default family, the Fourier coefficients, cut short by its time limit (the candidates after
+    # it are refused, the best before it kept)
+    assert main(["identify", "--design", str(scenario), "--maxiter", "1", "--popsize", "1", "--time-limit", "5"]) == 0
     text = capsys.readouterr().out
     assert "condition number of the projected object regressor" in text and "[trajectory]" in text
+    assert tomllib.loads(text[text.index("[trajectory]\n"):text.index("condition number of the projected object")]
+                         )["trajectory"]["harmonics"] == [1.0, 2.0, 3.0]
 
 
 def test_cli_design_errors_are_clear(tmp_path, capsys):
@@ -130,3 +177,8 @@ def test_cli_design_errors_are_clear(tmp_path, capsys):
     assert "pycoop identify --design: needs a spatial scenario" in capsys.readouterr().err
     with pytest.raises(ValueError, match="harmonics: expected at least three distinct positive integers"):
         excitation.design(None, harmonics=(1, 1, 2))
+    with pytest.raises(ValueError, match="family: expected one of fourier, keys, got 'rpy'"):
+        excitation.design(None, family="rpy")
+    with pytest.raises(SystemExit):
+        main(["identify", "--design", "dual-ur5", "--family", "rpy"])
+    assert "--family: invalid choice: 'rpy'" in capsys.readouterr().err

@@ -33,6 +33,9 @@ def register(sub):
     p.add_argument("--design", action="store_true",
                    help="search SCENARIO's [trajectory] for the feasible path whose log shows the object best")
     p.add_argument("--out", metavar="FILE", help="--design: write the [trajectory] TOML fragment to FILE")
+    p.add_argument("--family", choices=excitation.FAMILIES, default="fourier",
+                   help="--design: the keys searched: the 36 Fourier coefficients of [trajectory] fourier "
+                        "(default), or radius, height, period, amplitude and harmonics (keys)")
     p.add_argument("--maxiter", type=int, default=4, metavar="N",
                    help="--design: differential evolution's generations (default 4)")
     p.add_argument("--popsize", type=int, default=4, metavar="N",
@@ -116,7 +119,7 @@ def _design(args):
         raise ScenarioError(f"--time-limit: expected a positive number of seconds, got {args.time_limit}")
     scenario = scenario_from_args(args)
     found = excitation.design(scenario, maxiter=args.maxiter, popsize=args.popsize, seed=args.seed,
-                              time_limit=args.time_limit)
+                              time_limit=args.time_limit, family=args.family)
     if out_file is not None:
         out_file.write_text(found.toml())
     out = {"scenario": scenario.source, "trajectory": found.trajectory, "condition": found.condition,
