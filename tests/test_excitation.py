@@ -29,7 +29,8 @@ def designed(spatial_cache, tmp_path_factory):
     path, _, _, _ = write_dual_ur5(tmp_path_factory.mktemp("excitation"), extra=EXTRA)
     model = pycoop.Model(str(path))
     # a time limit far above the search's (about a minute alone): the result does not depend on load
-    return model, excitation.design(model.scenario, model, maxiter=3, popsize=4, seed=0, time_limit=1800.0)
+    return model, excitation.design(model.scenario, model, maxiter=3, popsize=4, seed=0, time_limit=1800.0,
+                                    family="keys")
 
 
 def _errors(model, scenario_path):
