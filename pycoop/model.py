@@ -775,10 +775,11 @@ class NewtonClosure:
 
     def check_start(self, model, scenario):
         """The closure from the other arms' starts at arm a's start."""
-        where = f"{scenario.source}: the start (arms[].start, arms[].base, arms[].grasp)"
+        starts = ", ".join(f"arms[{i}].start" for i in range(len(scenario.arms)))
+        where = f"{scenario.source}: the start ({starts}, arms[].base, arms[].grasp)"
+        what = "arm b (arms[1])" if len(scenario.arms) == 2 else "the arms after arm a (arms[1:])"
         try:
-            _solve_closure(model, model.create_data(), model.mechanism.start_q(scenario, model),
-                           "the arms after arm a (arms[1:])")
+            _solve_closure(model, model.create_data(), model.mechanism.start_q(scenario, model), what)
         except SingularConfigurationError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
 

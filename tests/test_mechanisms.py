@@ -57,7 +57,7 @@ def test_capabilities_are_known_and_refused_naming_the_kinds_that_can():
 def test_force_channels_by_count():
     assert [c.key for c in mechanisms.force_channels(3)] == ["fx_N", "fy_N", "mz_Nm"]
     assert [c.name for c in mechanisms.force_channels(6)] == ["fx", "fy", "fz", "mx", "my", "mz"]
-    with pytest.raises(ValueError, match=r"n_task: expected 6 \(spatial\) or 3 \(planar\) force channels, got 4"):
+    with pytest.raises(ValueError, match=r"n_force: expected 6 \(spatial\) or 3 \(planar\) force channels \(spatial: or 6 per arm after arm a\), got 4"):
         mechanisms.force_channels(4)
 
 

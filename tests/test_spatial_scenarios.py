@@ -45,7 +45,7 @@ def test_a_file_with_only_the_mechanism_is_valid(tmp_path):
     from pycoop._library import package_folder
     urdf = (package_folder() / "robots" / "ur5.urdf").as_posix()
     s = pycoop.load_scenario(_write(tmp_path, _minimal(urdf)))
-    assert s.sections["disturbance"]["arm_offset"] == (0.0,) * 6
+    assert s.sections["disturbance"]["arm_offset"] == 0.0          # every joint of every arm
     assert s.sections["desired_force"]["offset"] == (0.0,) * 6
     assert s.sections["trajectory"]["period"] == 6.0
 
@@ -64,7 +64,7 @@ def test_a_file_with_only_the_mechanism_is_valid(tmp_path):
     (lambda t: t.replace("[[arms]]\nurdf", "[[arms]]\ntip_link = \"wrist_9\"\nurdf", 1),
      r"arms\[0\].*wrist_9"),
     (lambda t: t + "\n[control]\nkp = [0.5, 0.5, 0.5]\n",
-     r"control\.kp: expected a number or a list of 6 numbers"),
+     r"control\.kp: expected a number or 6 numbers \(one per channel\)"),
     (lambda t: t + "\n[control]\nadapt = [\"object.I\"]\n",
      r"control\.adapt: unknown parameter 'object\.I'"),
 ])
