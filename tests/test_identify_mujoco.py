@@ -83,17 +83,23 @@ def ur5_ur10(spatial_cache, tmp_path_factory):
     return model, stiff, (box.mass, com, np.asarray(box.inertia()))
 
 
-def test_two_ur5s_stiff_welds(two_ur5):
-    # welds open at most 0.04 mm (bound 0.1 mm). The chain: 62 base parameters (as on our own
-    # plant, tests/test_chain_fit.py), measured within 2.7 σ, RMS 1.3 σ. The object, arms known:
-    # measured m 5e-5 relative, COM 5e-5 m, inertia 3.2 % of its largest entry
-    model, run, (mass, com, inertia) = two_ur5
-    assert not run.diverged and np.max(run.closure) <= 1e-4
+def _check_stiff(case, weld_bound):
+    """The run's welds within ``weld_bound`` (m), the chain's 62 base parameters within Z_MAX σ
+    (RMS Z_RMS), the object's mass within 1 %, COM 2 mm, inertia 5 % of its largest entry."""
+    model, run, (mass, com, inertia) = case
+    assert not run.diverged and np.max(run.closure) <= weld_bound
     fit, z = _z(model, *_sensors(run))
     assert fit.rank == 62
     assert np.max(np.abs(z)) <= Z_MAX and np.sqrt(np.mean(z ** 2)) <= Z_RMS, (np.max(np.abs(z)), np.sqrt(np.mean(z ** 2)))
     m, c, i = _object_errors(model, *_sensors(run), mass, com, inertia)
     assert m <= 1e-2 and c <= 2e-3 and i <= 5e-2, (m, c, i)
+
+
+def test_two_ur5s_stiff_welds(two_ur5):
+    # welds open at most 0.04 mm (bound 0.1 mm). The chain: 62 base parameters (as on our own
+    # plant, tests/test_chain_fit.py), measured within 2.7 σ, RMS 1.3 σ. The object, arms known:
+    # measured m 5e-5 relative, COM 5e-5 m, inertia 3.2 % of its largest entry
+    _check_stiff(two_ur5, 1e-4)
 
 
 def test_two_ur5s_default_welds_break_the_rigid_grasp(two_ur5):
@@ -113,13 +119,7 @@ def test_ur5_facing_ur10_stiff_welds(ur5_ur10):
     # welds open at most 0.3 mm (bound 0.5 mm). The chain: 62 base parameters, measured within
     # 2.7 σ, RMS 1.2 σ. The object, arms known: measured m 4.1e-4 relative, COM 2.6e-5 m, inertia
     # 4.3 % of its largest entry (the least excited entries are the products of inertia, true 0)
-    model, run, (mass, com, inertia) = ur5_ur10
-    assert not run.diverged and np.max(run.closure) <= 5e-4
-    fit, z = _z(model, *_sensors(run))
-    assert fit.rank == 62
-    assert np.max(np.abs(z)) <= Z_MAX and np.sqrt(np.mean(z ** 2)) <= Z_RMS, (np.max(np.abs(z)), np.sqrt(np.mean(z ** 2)))
-    m, c, i = _object_errors(model, *_sensors(run), mass, com, inertia)
-    assert m <= 1e-2 and c <= 2e-3 and i <= 5e-2, (m, c, i)
+    _check_stiff(ur5_ur10, 5e-4)
 
 
 def test_ur5_facing_ur10_default_welds_do_not_hold(ur5_ur10):

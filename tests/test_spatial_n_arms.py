@@ -26,9 +26,6 @@ state perturbs the independent coordinates by up to 0.08 rad, solves the closure
 the ``closure`` kernel's step (residual ≤ 1e-12), draws dq and takes q̇_c from the kernel's
 ``dqc``; the reference's constraint velocities J_c v must then vanish (checked, 1e-10).
 """
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -36,12 +33,7 @@ import pytest
 ca = pytest.importorskip("casadi")
 pin = pytest.importorskip("pinocchio")
 
-ROOT = Path(__file__).resolve().parents[1]
-if importlib.util.find_spec("symbolic") is None:
-    _spec = importlib.util.spec_from_file_location("symbolic", ROOT / "symbolic" / "__init__.py",
-                                                   submodule_search_locations=[str(ROOT / "symbolic")])
-    sys.modules["symbolic"] = importlib.util.module_from_spec(_spec)
-    _spec.loader.exec_module(sys.modules["symbolic"])
+import symbolic_source  # noqa: E402,F401  (makes `import symbolic` work from a checkout)
 
 from arm_pairs import robots_folder  # noqa: E402
 from reference_n_arms import FullCoordinates, PinArm, rel_err  # noqa: E402

@@ -15,9 +15,6 @@ jointPlacements, merged inertias), not from the production URDF parser.
 """
 import copy
 import importlib.metadata
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,14 +22,7 @@ import pytest
 ca = pytest.importorskip("casadi")
 pin = pytest.importorskip("pinocchio")
 
-ROOT = Path(__file__).resolve().parents[1]
-if importlib.util.find_spec("symbolic") is None:
-    # symbolic/ is build-time only: where no installed copy is importable (plain `pytest` in the
-    # repository), load the source tree's package under its own name.
-    _spec = importlib.util.spec_from_file_location("symbolic", ROOT / "symbolic" / "__init__.py",
-                                                   submodule_search_locations=[str(ROOT / "symbolic")])
-    sys.modules["symbolic"] = importlib.util.module_from_spec(_spec)
-    _spec.loader.exec_module(sys.modules["symbolic"])
+import symbolic_source  # noqa: E402,F401  (makes `import symbolic` work from a checkout)
 
 from conftest import rk4_step  # noqa: E402
 from symbolic import spatial_chain, spatial_kernels  # noqa: E402

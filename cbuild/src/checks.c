@@ -10,7 +10,7 @@
 
 #include "internal.h"
 
-static int report(char *message, size_t size, int status, const char *fmt, ...)
+int pycoop_report(char *message, size_t size, int status, const char *fmt, ...)
 {
     va_list ap;
     if (message && size > 0) {
@@ -40,7 +40,7 @@ static int first_nonfinite(const double *x, int n)
     do {                                                                                                   \
         const int bad_ = first_nonfinite((ptr), (n));                                                      \
         if (bad_ >= 0)                                                                                     \
-            return report(message, size, PYCOOP_ERR_NONFINITE, prefix "." name "[%d]: expected a finite "   \
+            return pycoop_report(message, size, PYCOOP_ERR_NONFINITE, prefix "." name "[%d]: expected a finite "   \
                           "number, got %g", bad_, (ptr)[bad_]);                                            \
     } while (0)
 
@@ -50,7 +50,7 @@ static int first_nonfinite(const double *x, int n)
         int i_;                                                                                            \
         for (i_ = 0; m->kin_fixed && i_ < m->n_kin; ++i_)                                                  \
             if (!isnan(m->kin_fixed[i_]) && !((kin)[i_] == m->kin_fixed[i_]))                              \
-                return report(message, size, PYCOOP_ERR_ARGUMENT, prefix ".kin[%d] (%s): expected %.17g, "  \
+                return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, prefix ".kin[%d] (%s): expected %.17g, "  \
                               "the value model %s folded into its kernels (its URDF chain), got %.17g",      \
                               i_, m->kin_names[i_], m->kin_fixed[i_], m->name, (kin)[i_]);                   \
     } while (0)
@@ -80,7 +80,7 @@ static int grasp_cos_sin_at(const pycoop_model *m, int i)
             if (grasp_cos_sin_at(m, i_)) {                                                                 \
                 const double c_ = (kin)[i_], s_ = (kin)[i_ + 1], e_ = c_ * c_ + s_ * s_ - 1.0;             \
                 if (!(fabs(e_) <= PYCOOP_UNIT_TOLERANCE))                                                  \
-                    return report(message, size, PYCOOP_ERR_ARGUMENT, prefix ".kin[%d], kin[%d] (%s, %s): "  \
+                    return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, prefix ".kin[%d], kin[%d] (%s, %s): "  \
                                   "expected the cosine and sine of the grasp angle, a unit vector "          \
                                   "(|c^2 + s^2 - 1| <= %g), got (%.17g, %.17g), c^2 + s^2 - 1 = %.3g",     \
                                   i_, i_ + 1, m->kin_names[i_], m->kin_names[i_ + 1], PYCOOP_UNIT_TOLERANCE, \
@@ -136,7 +136,7 @@ static double det3(const double *r)
             if (rotation_at(m, i_)) {                                                                      \
                 const double e_ = orthonormality_error((kin) + i_), d_ = det3((kin) + i_);                 \
                 if (!(e_ <= PYCOOP_UNIT_TOLERANCE) || !(d_ > 0))                                           \
-                    return report(message, size, PYCOOP_ERR_ARGUMENT, prefix ".kin[%d..%d] (%s..R22): "     \
+                    return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, prefix ".kin[%d..%d] (%s..R22): "     \
                                   "expected a rotation matrix, row-major (max |R^T R - I| <= %g, det +1), "  \
                                   "got max |R^T R - I| = %.3g, det %.3g", i_, i_ + 8, m->kin_names[i_],      \
                                   PYCOOP_UNIT_TOLERANCE, e_, d_);                                          \
@@ -158,14 +158,14 @@ static int mass_at(const pycoop_model *m, int i)
         int i_;                                                                                            \
         for (i_ = 0; i_ < m->n_theta; ++i_)                                                                \
             if (mass_at(m, i_) && !((theta)[i_] >= 0))                                                     \
-                return report(message, size, PYCOOP_ERR_ARGUMENT, prefix "." name "[%d] (%s): expected a "  \
+                return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, prefix "." name "[%d] (%s): expected a "  \
                               "mass >= 0 kg, got %g", i_, m->theta_names[i_], (theta)[i_]);                \
     } while (0)
 
 #define FINITE(prefix, name, value)                                                                        \
     do {                                                                                                   \
         if (!isfinite(value))                                                                              \
-            return report(message, size, PYCOOP_ERR_NONFINITE, prefix "." name ": expected a finite number, " \
+            return pycoop_report(message, size, PYCOOP_ERR_NONFINITE, prefix "." name ": expected a finite number, " \
                           "got %g", (double)(value));                                                       \
     } while (0)
 
@@ -176,7 +176,7 @@ static int mass_at(const pycoop_model *m, int i)
         for (i_ = 0; i_ < (n); ++i_) {                                                                     \
             const double v_ = (ptr)[i_];                                                                   \
             if (!(cond))                                                                                   \
-                return report(message, size, PYCOOP_ERR_ARGUMENT, prefix "." name "[%d]: expected " range   \
+                return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, prefix "." name "[%d]: expected " range   \
                               ", got %g", i_, v_);                                                         \
         }                                                                                                  \
     } while (0)
@@ -185,7 +185,7 @@ static int mass_at(const pycoop_model *m, int i)
     do {                                                                                                   \
         const double v_ = (value);                                                                         \
         if (!(cond))                                                                                       \
-            return report(message, size, PYCOOP_ERR_ARGUMENT, prefix "." name ": expected " range ", got %g", \
+            return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, prefix "." name ": expected " range ", got %g", \
                           v_);                                                                             \
     } while (0)
 
@@ -194,17 +194,17 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     const pycoop_model *m;
     int n, nj, nf, nt, np, i;
     char why[256];
-    if (!p) return report(message, size, PYCOOP_ERR_ARGUMENT, "controller params: null pointer");
+    if (!p) return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "controller params: null pointer");
     m = p->model;
     if (pycoop_model_check_message(m, why, sizeof why))
-        return report(message, size, PYCOOP_ERR_MODEL, "controller.%s", why);
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "controller.%s", why);
     if (!m->n_path && m->n_pose != 3) /* no path kernel: the runtime's reference is the planar ellipse */
-        return report(message, size, PYCOOP_ERR_MODEL, "controller.model: n_pose %d and no path kernel; the "
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "controller.model: n_pose %d and no path kernel; the "
                       "runtime's own reference (the planar ellipse) needs 3", m->n_pose);
-    if (!p->kin) return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.kin: null pointer");
-    if (!p->theta0) return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.theta0: null pointer");
+    if (!p->kin) return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "controller.kin: null pointer");
+    if (!p->theta0) return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "controller.theta0: null pointer");
     if (!p->adaptation_gain)
-        return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.adaptation_gain: null pointer");
+        return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "controller.adaptation_gain: null pointer");
     n = m->n_coordinates, nj = m->n_joints, nf = m->n_force, nt = m->n_task, np = m->n_theta;
     FINITE_ARRAY("controller", "kin", p->kin, m->n_kin);
     KIN_AS_FOLDED("controller", p->kin);
@@ -237,10 +237,10 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
     ONE("controller", "period", p->period, v_ >= PYCOOP_MIN_PERIOD && v_ <= PYCOOP_MAX_PERIOD,
         "a period in [1e-07, 10] s");
     if (p->delay_periods < 0 || p->delay_periods > PYCOOP_MAX_DELAY)
-        return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.delay_periods: expected 0 to %d periods, "
+        return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "controller.delay_periods: expected 0 to %d periods, "
                       "got %d", PYCOOP_MAX_DELAY, p->delay_periods);
     if (p->adaptation_sign != 1 && p->adaptation_sign != -1)
-        return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.adaptation_sign: expected +1 or -1, got %d",
+        return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "controller.adaptation_sign: expected +1 or -1, got %d",
                       p->adaptation_sign);
     ONE("controller", "gamma", p->gamma, v_ >= 0, ">= 0");
     EACH("controller", "adaptation_gain", p->adaptation_gain, np, v_ >= 0, ">= 0");
@@ -257,7 +257,7 @@ int pycoop_controller_params_check(const pycoop_controller_params *p, char *mess
         for (i = 0; i < 3; ++i) {
             const double k = p->reference.path[PYCOOP_PATH_HARMONIC + i];
             if (!(k > 0))
-                return report(message, size, PYCOOP_ERR_ARGUMENT, "controller.reference.path[%d] (harmonic_%c): "
+                return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "controller.reference.path[%d] (harmonic_%c): "
                               "expected > 0, got %g", PYCOOP_PATH_HARMONIC + i, "xyz"[i], k);
         }
     }
@@ -277,12 +277,12 @@ int pycoop_plant_params_check(const pycoop_plant_params *p, char *message, size_
     const pycoop_model *m;
     int n, nt;
     char why[256];
-    if (!p) return report(message, size, PYCOOP_ERR_ARGUMENT, "plant params: null pointer");
+    if (!p) return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "plant params: null pointer");
     m = p->model;
     if (pycoop_model_check_message(m, why, sizeof why))
-        return report(message, size, PYCOOP_ERR_MODEL, "plant.%s", why);
-    if (!p->kin) return report(message, size, PYCOOP_ERR_ARGUMENT, "plant.kin: null pointer");
-    if (!p->theta) return report(message, size, PYCOOP_ERR_ARGUMENT, "plant.theta: null pointer");
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "plant.%s", why);
+    if (!p->kin) return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "plant.kin: null pointer");
+    if (!p->theta) return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "plant.theta: null pointer");
     n = m->n_joints, nt = m->n_task;
     FINITE_ARRAY("plant", "kin", p->kin, m->n_kin);
     KIN_AS_FOLDED("plant", p->kin);
@@ -299,7 +299,7 @@ int pycoop_plant_params_check(const pycoop_plant_params *p, char *message, size_
     FINITE("plant", "max_force", p->max_force);
     ONE("plant", "disturbance.period", p->disturbance.period, v_ > 0, "> 0");
     if (p->substeps < 1 || p->substeps > PYCOOP_MAX_SUBSTEPS)
-        return report(message, size, PYCOOP_ERR_ARGUMENT, "plant.substeps: expected 1 to %d RK4 steps per period, "
+        return pycoop_report(message, size, PYCOOP_ERR_ARGUMENT, "plant.substeps: expected 1 to %d RK4 steps per period, "
                       "got %d", PYCOOP_MAX_SUBSTEPS, p->substeps);
     ONE("plant", "max_speed", p->max_speed, v_ > 0, "> 0");
     ONE("plant", "max_force", p->max_force, v_ > 0, "> 0");

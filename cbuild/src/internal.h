@@ -143,4 +143,8 @@ int pycoop_controller_step_measured(pycoop_controller *c, double t, const double
  * consistent (consistency.c); returns the bits of the bodies projected (pycoop_controller.projected). */
 int pycoop_project_estimates(const pycoop_model *m, const double *gain, double *theta);
 
+/* Write one line (printf's format) into message (size bytes; nothing where NULL or 0) and return
+ * status: how every check names the field it refuses (checks.c). */
+int pycoop_report(char *message, size_t size, int status, const char *fmt, ...);
+
 #endif

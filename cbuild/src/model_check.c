@@ -33,22 +33,12 @@ static int appended(const pycoop_model *m, int slot)
     return m->closure_iterative ? 0 PYCOOP_CARRIED_OUTPUTS(IS_SLOT) : 0 PYCOOP_SOLUTION_OUTPUTS(IS_SLOT);
 }
 
-static int refuse(char *message, size_t size, const char *fmt, ...)
-{
-    va_list ap;
-    if (message && size > 0) {
-        va_start(ap, fmt);
-        vsnprintf(message, size, fmt, ap);
-        va_end(ap);
-    }
-    return PYCOOP_ERR_MODEL;
-}
 
 /* an int field within [lo, hi] */
 #define WITHIN(field, lo, hi, what)                                                                        \
     do {                                                                                                   \
         if (!(m->field >= (lo) && m->field <= (hi)))                                                       \
-            return refuse(message, size, "model." #field ": expected %d to %d " what ", got %d", (int)(lo), \
+            return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model." #field ": expected %d to %d " what ", got %d", (int)(lo), \
                           (int)(hi), m->field);                                                            \
     } while (0)
 
@@ -69,29 +59,29 @@ static int check_dimensions(const pycoop_model *m, char *message, size_t size)
     WITHIN(n_desired_health, 0, PYCOOP_MAX_HEALTH, "health entries");
     WITHIN(n_path, 0, PYCOOP_MAX_PATH, "path parameters (PYCOOP_MAX_PATH)");
     if (m->n_coordinates + m->n_carried != m->n_joints)
-        return refuse(message, size, "model.n_joints: expected n_coordinates + n_carried = %d + %d = %d, got %d",
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.n_joints: expected n_coordinates + n_carried = %d + %d = %d, got %d",
                       m->n_coordinates, m->n_carried, m->n_coordinates + m->n_carried, m->n_joints);
-    if (!m->arm_joints) return refuse(message, size, "model.arm_joints: null pointer");
+    if (!m->arm_joints) return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.arm_joints: null pointer");
     for (i = 0; i < m->n_arms; ++i) {
         if (m->arm_joints[i] < 1)
-            return refuse(message, size, "model.arm_joints[%d]: expected >= 1 joint, got %d", i, m->arm_joints[i]);
+            return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.arm_joints[%d]: expected >= 1 joint, got %d", i, m->arm_joints[i]);
         sum += m->arm_joints[i];
     }
     if (sum != m->n_joints)
-        return refuse(message, size, "model.arm_joints: expected joints summing to n_joints = %d, got %d",
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.arm_joints: expected joints summing to n_joints = %d, got %d",
                       m->n_joints, sum);
-    if (!m->coordinate_joint) return refuse(message, size, "model.coordinate_joint: null pointer");
+    if (!m->coordinate_joint) return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.coordinate_joint: null pointer");
     for (i = 0; i < m->n_joints; ++i) {
         const int j = m->coordinate_joint[i];
         if (j < 0 || j >= m->n_joints)
-            return refuse(message, size, "model.coordinate_joint[%d]: expected a joint 0 to %d, got %d", i,
+            return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.coordinate_joint[%d]: expected a joint 0 to %d, got %d", i,
                           m->n_joints - 1, j);
         if (seen[j]++)
-            return refuse(message, size, "model.coordinate_joint[%d]: expected each of 0..%d once, got %d again", i,
+            return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.coordinate_joint[%d]: expected each of 0..%d once, got %d again", i,
                           m->n_joints - 1, j);
     }
     if (m->revolute_mask < 0 || (m->n_joints < 31 && m->revolute_mask >> m->n_joints))
-        return refuse(message, size, "model.revolute_mask: expected bits 0 to %d only (one per joint), got %#x",
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.revolute_mask: expected bits 0 to %d only (one per joint), got %#x",
                       m->n_joints - 1, (unsigned)m->revolute_mask);
     return PYCOOP_OK;
 }
@@ -99,20 +89,20 @@ static int check_dimensions(const pycoop_model *m, char *message, size_t size)
 int pycoop_model_check_message(const pycoop_model *m, char *message, size_t size)
 {
     int i, status;
-    if (!m) return refuse(message, size, "model: null pointer");
+    if (!m) return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model: null pointer");
     if (m->abi_version != PYCOOP_MODEL_ABI_VERSION)
-        return refuse(message, size, "model.abi_version: expected %d (this runtime's PYCOOP_MODEL_ABI_VERSION), "
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.abi_version: expected %d (this runtime's PYCOOP_MODEL_ABI_VERSION), "
                       "got %d", PYCOOP_MODEL_ABI_VERSION, m->abi_version);
     if ((status = check_dimensions(m, message, size))) return status;
     if (!(m->singular_tolerance >= 0))
-        return refuse(message, size, "model.singular_tolerance: expected >= 0, got %g", m->singular_tolerance);
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.singular_tolerance: expected >= 0, got %g", m->singular_tolerance);
     if (m->closure_iterative != 0 && m->closure_iterative != 1)
-        return refuse(message, size, "model.closure_iterative: expected 0 or 1, got %d", m->closure_iterative);
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.closure_iterative: expected 0 or 1, got %d", m->closure_iterative);
     if ((m->n_path > 0) != (m->kernels[PYCOOP_KERNEL_PATH].eval != 0))
-        return refuse(message, size, "model.n_path: expected > 0 exactly where the path kernel is given, got %d",
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.n_path: expected > 0 exactly where the path kernel is given, got %d",
                       m->n_path);
     if (m->closure_iterative && !m->n_path)
-        return refuse(message, size, "model.n_path: expected a path kernel in an iterative model, got 0");
+        return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.n_path: expected a path kernel in an iterative model, got 0");
     for (i = 0; i < PYCOOP_N_KERNELS; ++i) {
         const pycoop_kernel *k = &m->kernels[i];
         /* desired takes the desired motion first: the path kernel's outputs, or the ellipse's pose,
@@ -121,13 +111,13 @@ int pycoop_model_check_message(const pycoop_model *m, char *message, size_t size
         const int inputs = KERNEL_INPUTS[i] + motion;
         const int outputs = KERNEL_OUTPUTS[i] + appended(m, i);
         if (!k->eval && (i == PYCOOP_KERNEL_PATH || i == PYCOOP_KERNEL_FRAMES)) continue;
-        if (!k->eval) return refuse(message, size, "model.kernels[%s]: expected a kernel, got none", SLOT_NAMES[i]);
+        if (!k->eval) return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.kernels[%s]: expected a kernel, got none", SLOT_NAMES[i]);
         if (k->n_in != inputs || k->n_out < outputs)
-            return refuse(message, size, "model.kernels[%s]: expected %d inputs and at least %d outputs, got %d and %d",
+            return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.kernels[%s]: expected %d inputs and at least %d outputs, got %d and %d",
                           SLOT_NAMES[i], inputs, outputs, k->n_in, k->n_out);
         if (k->sz_arg < k->n_in || k->sz_res < k->n_out || k->sz_iw < 0 || k->sz_w < 0 || k->sz_arg > 64 ||
             k->sz_res > 64 || k->sz_iw > PYCOOP_MAX_KERNEL_WORK || k->sz_w > PYCOOP_MAX_KERNEL_WORK)
-            return refuse(message, size, "model.kernels[%s]: expected work sizes sz_arg >= n_in, sz_res >= n_out "
+            return pycoop_report(message, size, PYCOOP_ERR_MODEL, "model.kernels[%s]: expected work sizes sz_arg >= n_in, sz_res >= n_out "
                           "(at most 64) and sz_iw, sz_w 0 to %d, got %d, %d, %d, %d", SLOT_NAMES[i],
                           PYCOOP_MAX_KERNEL_WORK, k->sz_arg, k->sz_res, k->sz_iw, k->sz_w);
     }
