@@ -202,7 +202,7 @@ def test_cli_identifies_the_arms_from_a_csv_log(logged, tmp_path, capsys):
             identified += 1
     assert identified >= 1
     assert bodies["object"]["mass"] == pytest.approx(truth[list(model.theta_names).index("object.m")], rel=0.01)
-    assert set(arms["consistent"]["friction"]) == set(chain_fit.friction_names(6))
+    assert set(arms["consistent"]["friction"]) == set(chain_fit.friction_names((6, 6)))
     # the text output, on the log without friction (a log with friction fitted without it is another
     # model: its consistent bodies are not the arms')
     chain_fit.save_csv(chain_fit.Log(run.t, q, run.tau), tmp_path / "no_friction.csv")

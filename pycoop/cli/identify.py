@@ -156,6 +156,10 @@ def _log(args, scenario):
     if args.friction and not args.arms:
         raise ScenarioError("--friction: identifies friction beside the arms' parameters; give --arms too")
     model = Model(scenario)
+    if model.n_arms != 2 or model.n_coordinates != model.n_joints_per_arm[0]:
+        raise ScenarioError(f"{scenario.source}: identification from a log is written for two arms without held "
+                            f"joints; this model has {model.n_arms} arms of {list(model.n_joints_per_arm)} joints "
+                            "(docs/redundancy.md)")
     log = chain_fit.load_log(args.source)
     t, q, tau = log.t, log.q[:, :model.n], log.tau
     if log.q.shape[1] != 2 * model.n or tau.shape[1] != 2 * model.n:
