@@ -600,7 +600,7 @@ def test_kernels_follow_the_contract(kernels):
     """Names of kernels (in the runtime's slot order), inputs and outputs (docs/kernels.md),
     shapes, dense outputs."""
     assert list(kernels) == list(_CONTRACT) == list(spatial_kernels.KERNEL_NAMES)
-    n, m, p, k = N, 6, 130, 219
+    n, m, p, k = N, 6, 130, 219   # path: 15 keys and 36 Fourier coefficients (symbolic/spatial_path.py)
     shapes = {"q": (n, 1), "qc": (n, 1), "dq": (n, 1), "kin": (k, 1), "theta": (p, 1), "dqr": (n, 1),
               "ddqr": (n, 1), "tau": (2 * n, 1), "d_t": (2 * n, 1), "d_o": (m, 1), "position": (3, 1),
               "rotation": (3, 3), "twist": (m, 1), "dtwist": (m, 1), "qguess": (n, 1),
@@ -608,7 +608,7 @@ def test_kernels_follow_the_contract(kernels):
               "B": (n, 2 * n), "T": (2 * n, n), "E": (n, n), "Tdot": (2 * n, n), "A": (m, 2 * n),
               "W": (2 * n, p), "ddq": (n, 1), "f": (m, 1), "F": (2 * m, 1), "dqc": (n, 1),
               "ddq_dtau": (n, 2 * n), "closure": (6, 1), "Bt": (2 * n, m), "kinetic": (1, 1),
-              "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1), "t": (1, 1), "path": (15, 1),
+              "potential": (1, 1), "dqd": (n, 1), "ddqd": (n, 1), "t": (1, 1), "path": (51, 1),
               "points": (3, 2 * spatial_kernels.frame_points(N)), "e_v": (n, 1), "Wtheta": (2 * n, 1),
               "s": (2 * n, 1), "Wts": (p, 1), "alignment": (1, 1)}
     for name, (inputs, outputs) in _CONTRACT.items():
