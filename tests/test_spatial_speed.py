@@ -77,10 +77,11 @@ def _closure_residual(library, x, qc, kin):
 #: q̈-only RK4 stages; the closure kernel only when the carried q_c drifts), for the two UR5s of
 #: this module (their URDF origins folded). BEFORE: main at 12ae693 (44 768 a tick); BUDGET: the
 #: counts of the forms in symbolic/spatial_chain.py (plant_rhs 6249, forward_dynamics 7478,
-#: control_terms 7588, desired 2351, path 593; 36 757 a tick) with about 5 % headroom.
+#: control_terms 7588, desired 2351, path 924 with its Fourier series, 593 without; 37 088 a tick)
+#: with about 5 % headroom.
 TICK_CALLS = {"plant_rhs": 3, "forward_dynamics": 1, "control_terms": 1, "desired": 1, "path": 1}
 BEFORE = {"plant_rhs": 7312, "forward_dynamics": 10013, "control_terms": 9621, "desired": 2605, "path": 593}
-BUDGET = {"plant_rhs": 6560, "forward_dynamics": 7850, "control_terms": 7970, "desired": 2470, "path": 623}
+BUDGET = {"plant_rhs": 6560, "forward_dynamics": 7850, "control_terms": 7970, "desired": 2470, "path": 970}
 TICK_BUDGET = 38600
 
 
