@@ -55,7 +55,7 @@ static const int COORDINATE_JOINT[] = {0, 1, 2, 3, 4, 5};
 
 static const pycoop_model MODEL = {
     PYCOOP_MODEL_ABI_VERSION, "planar", "pycoop_planar_",
-    "629bd4a6825a780aa923c82cc5fdb2f23b2b1daa5baad57e170e0815196f6931",
+    "ac4ae8c44df91f4cddef830b9838af7f6a4658a827e395414ef60bfbe06f15ff",
     "3.8.2",
     3, 3, 6, 2, ARM_JOINTS, COORDINATE_JOINT, 3, 3,
     3, 24, 20, 3, 2, 1e-06, 0, 63, 0,
