@@ -167,7 +167,7 @@ def _fourier_search(own):
 
 
 def design(scenario, model=None, maxiter=4, popsize=4, seed=0, harmonics=HARMONICS, time_limit=120.0,
-           family="fourier"):
+           family="keys"):
     """Search the scenario's ``[trajectory]`` for the best-conditioned feasible path (module docstring).
 
     Parameters

@@ -156,9 +156,10 @@ def test_cli_design_writes_a_fragment(designed, tmp_path, capsys):
     assert data["verdict"] == "feasible" and data["condition"] <= data["default_condition"]
     assert tomllib.loads(out.read_text())["trajectory"] == data["trajectory"]
     assert data["trajectory"]["fourier"] == [0.0] * 36
-    # the default family, the Fourier coefficients, cut short by its time limit (the candidates after
-    # it are refused, the best before it kept)
-    assert main(["identify", "--design", str(scenario), "--maxiter", "1", "--popsize", "1", "--time-limit", "5"]) == 0
+    # the Fourier coefficients, cut short by its time limit (the candidates after it are refused, the
+    # best before it kept)
+    assert main(["identify", "--design", str(scenario), "--family", "fourier", "--maxiter", "1", "--popsize", "1",
+                 "--time-limit", "5"]) == 0
     text = capsys.readouterr().out
     assert "condition number of the projected object regressor" in text and "[trajectory]" in text
     assert tomllib.loads(text[text.index("[trajectory]\n"):text.index("condition number of the projected object")]

@@ -33,9 +33,10 @@ def register(sub):
     p.add_argument("--design", action="store_true",
                    help="search SCENARIO's [trajectory] for the feasible path whose log shows the object best")
     p.add_argument("--out", metavar="FILE", help="--design: write the [trajectory] TOML fragment to FILE")
-    p.add_argument("--family", choices=excitation.FAMILIES, default="fourier",
-                   help="--design: the keys searched: the 36 Fourier coefficients of [trajectory] fourier "
-                        "(default), or radius, height, period, amplitude and harmonics (keys)")
+    p.add_argument("--family", choices=excitation.FAMILIES, default="keys",
+                   help="--design: the keys searched: radius, height, period, amplitude and harmonics (keys, "
+                        "the default: the best identification measured, docs/identify.md), or the 36 Fourier "
+                        "coefficients of [trajectory] fourier (fourier)")
     p.add_argument("--maxiter", type=int, default=4, metavar="N",
                    help="--design: differential evolution's generations (default 4)")
     p.add_argument("--popsize", type=int, default=4, metavar="N",
