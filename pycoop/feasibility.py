@@ -165,9 +165,8 @@ def jacobians(scenario, A, rotation):
     (k, 3, 3): J_i = D_i (N A_i) with D_i = [[1, −[r_i]×], [0, 1]], r_i = R_o g_i
     (docs/conventions.md, grasp maps; g_i: ``scenario``'s grasps)."""
     count = len(scenario.arms)
-    joints = A.shape[2] // count if not scenario.chains else None
-    offsets = np.cumsum([0] + [len(c.joints) for c in scenario.chains]) if joints is None else \
-        joints * np.arange(count + 1)
+    per_arm = [len(c.joints) for c in scenario.chains] or [A.shape[2] // count] * count   # planar: equal arms
+    offsets = np.cumsum([0] + per_arm)
     out = []
     for i, arm in enumerate(scenario.arms):
         r = rotation @ np.asarray(arm.grasp[:3], dtype=float)
@@ -290,8 +289,7 @@ def feasibility(scenario, model=None, margin=SIGMA_MARGIN, step=SAMPLE_STEP, dur
     t, k, n = path.t, len(path.t), model.n
     along = path_dynamics(model, path)
     jac, tau, dq_all = along["jacobians"], along["tau"], along["dq"]
-    q_all = np.empty((k, model.n_joints))                       # every arm's joints, arm order
-    q_all[:, list(model.coordinate_joint)] = np.concatenate([path.q_a, path.q_b], axis=1)
+    q_all = model.arm_order(path.q_a, path.q_b)                 # every arm's joints, arm order
     offsets = np.cumsum((0,) + model.n_joints_per_arm)
     solved = model.mechanism.solved_joints(scenario)
     sigma, usage = {}, {"position": [], "velocity": [], "effort": []}

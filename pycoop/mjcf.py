@@ -113,8 +113,7 @@ def spatial_start(scenario, model=None):
     q = model.mechanism.start_q(scenario, model)
     qc = dependent(model, model.create_data(), q)  # fresh Data: warm start the arms' starts
     (position, rotation), _ = model.object_state(q, np.zeros(model.n_coordinates))
-    joints = np.empty(model.n_joints)
-    joints[list(model.coordinate_joint)] = np.concatenate([q, qc])
+    joints = model.arm_order(q, qc)
     offsets = np.cumsum((0,) + model.n_joints_per_arm)
     arms = [joints[offsets[i]:offsets[i + 1]] for i in range(model.n_arms)]
     return arms, np.asarray(position, float), np.asarray(rotation, float)

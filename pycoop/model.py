@@ -183,6 +183,14 @@ class Model:
         order = list(self.coordinate_joint)
         return joints[..., order[:self.n_coordinates]], joints[..., order[self.n_coordinates:]]
 
+    def arm_order(self, q, qc):
+        """Every arm's joints in arm order (…, n_joints) from the independent coordinates q (…,
+        n_coordinates) and the carried ones qc (…, n_carried): ``split_joints`` undone."""
+        q, qc = np.asarray(q, dtype=float), np.asarray(qc, dtype=float)
+        joints = np.empty(q.shape[:-1] + (self.n_joints,))
+        joints[..., list(self.coordinate_joint)] = np.concatenate([q, qc], axis=-1)
+        return joints
+
     def frames(self, q, qc=None):
         """World origins of every arm's frames (3 × Σ(n_i + 2), m); see ``pycoop.model.frames``."""
         return frames(self, self._data(), q, qc)

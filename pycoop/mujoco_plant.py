@@ -238,9 +238,6 @@ def internal_wrench(plant, F=None):
     F = grasp_wrenches(plant) if F is None else F
     moved = _at_origin(plant, F)
     rot = plant.d.xmat[plant.object].reshape(3, 3)
-    if len(moved) == 2:   # the same arithmetic as the runtime's two-arm f
-        diff = 0.5 * (moved[0] - moved[1])
-        return np.concatenate([rot.T @ diff[:3], rot.T @ diff[3:]])
     local = np.concatenate([moved[:, :3] @ rot, moved[:, 3:] @ rot], axis=1)   # u_i, object axes
     return np.concatenate([local.mean(axis=0) - u for u in local[1:]])
 

@@ -190,9 +190,7 @@ def scene_frames(run, frames=200, model=None):
     actual_path = _poses(model, model.split_joints(d["q"][dense])[0])[0]
     desired_path = _poses(model, d["q_d"][dense])[0]
     # every arm's desired joints: the independent ones, the carried ones closing the chain at them
-    desired = np.empty((len(dense), model.n_joints))
-    desired[:, list(model.coordinate_joint)] = np.concatenate([d["q_d"][dense], model.dependent(d["q_d"][dense])],
-                                                              axis=1)
+    desired = model.arm_order(d["q_d"][dense], model.dependent(d["q_d"][dense]))
     errors = per_arm(_wrap(desired - d["q"][dense]))
     errors[0] = d["e_p"][dense][:, :model.n_joints_per_arm[0]]   # arm a's: the run's own q_d − q
     joint_errors = errors

@@ -45,14 +45,20 @@ def test_a_clean_log_gives_the_object(logged):
     assert fit.samples > 1000
 
 
+def _noisy(run):
+    """(q, τ) as sensors give them: arm a's joints on an 18-bit encoder, torques with 0.5 % of each
+    joint's RMS torque of noise (seeded)."""
+    rng = np.random.default_rng(7)
+    tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
+    resolution = 2 * np.pi / 2 ** 18
+    return np.round(run.q[:, :6] / resolution) * resolution, tau
+
+
 def test_noisy_torques_and_quantised_encoders(logged):
     # measured: m 7e-5 relative, COM 6e-5 m, inertia 3.4 % of the largest entry (its smallest
     # products of inertia are the least excited; a 60 s log: 0.9 %), every entry within 2.1 σ
     model, run, dual_ur5 = logged
-    rng = np.random.default_rng(7)
-    tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
-    resolution = 2 * np.pi / 2 ** 18
-    q = np.round(run.q[:, :6] / resolution) * resolution
+    q, tau = _noisy(run)
     fit = log_fit.fit_object(model, run.t, q, tau)
     _check(fit, dual_ur5, 1e-2, 2e-3, 5e-2)
     truth = model.theta()[log_fit.object_columns(model)]
@@ -66,10 +72,7 @@ def test_a_held_out_part_is_predicted_as_well_as_by_the_truth(logged):
     # residual RMS per joint equals the true parameters' own (the noise floor; measured within
     # 0.3 %), and is far below the residual with no object (its RMS)
     model, run, _ = logged
-    rng = np.random.default_rng(7)
-    tau = run.tau + 0.005 * np.sqrt(np.mean(run.tau ** 2, axis=0)) * rng.normal(size=run.tau.shape)
-    resolution = 2 * np.pi / 2 ** 18
-    q = np.round(run.q[:, :6] / resolution) * resolution
+    q, tau = _noisy(run)
     k = np.searchsorted(run.t, 8.0)
     fit = log_fit.fit_object(model, run.t[:k], q[:k], tau[:k])
     held = (run.t[k:], q[k:], tau[k:])

@@ -33,19 +33,13 @@ def _reference(model):
     return FullCoordinates(arms, grasps, model.theta()[-10:], sc.gravity)
 
 
-def _joints(model, q, qc):
-    out = np.empty(model.n_joints)
-    out[list(model.coordinate_joint)] = np.concatenate([q, qc])
-    return out
-
-
 def _state(model, rng):
     """A random consistent state in full coordinates: the independent coordinates within 0.05
     rad of the start, the carried ones closing the chain (Newton), rates q̇_t = T q̇."""
     q = model.mechanism.start_q(model.scenario, model) + rng.uniform(-0.05, 0.05, model.n_coordinates)
     qc = model.dependent(q)
     dq = rng.normal(0.0, 0.5, model.n_coordinates)
-    return q, qc, dq, _joints(model, q, qc), model.terms(q, dq)["T"] @ dq
+    return q, qc, dq, model.arm_order(q, qc), model.terms(q, dq)["T"] @ dq
 
 
 @pytest.mark.parametrize("name", BUILT_IN)

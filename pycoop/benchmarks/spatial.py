@@ -257,8 +257,7 @@ def spatial_benchmarks(scenario=None, repeats=7, duration=1.0, mujoco_steps=1000
     ctrl, _memory = controller(packed)
     x0 = np.ascontiguousarray(initial_state(scenario, library))
     qc0 = np.ascontiguousarray(closure_start(scenario, library))
-    q_full = np.zeros(model.n_joints)   # every joint, arm order
-    q_full[list(model.coordinate_joint)] = np.concatenate([x0[:model.n_coordinates], qc0])
+    q_full = np.ascontiguousarray(model.arm_order(x0[:model.n_coordinates], qc0))   # every joint, arm order
     dq_full, f = np.zeros(model.n_joints), np.zeros(model.n_force)
     samples = controller_samples(ctrl, q_full, dq_full, f, max(2000, 200 * repeats))
     samples = samples[len(samples) // 10:]
